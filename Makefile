@@ -1,0 +1,58 @@
+# gearsweep — build, test and run.  `make` builds build/gearsweep.
+CC      ?= cc
+CFLAGS  ?= -O2 -g
+CFLAGS  += -std=c11 -D_GNU_SOURCE -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -fopenmp -Iinclude
+LDLIBS  = -lsundials_arkode -lsundials_cvode -lsundials_nvecserial -lsundials_sunlinsoldense \
+          -lsundials_sunmatrixdense -lsundials_generic -lfftw3_threads -lfftw3 -linih -llapack -lm
+BUILD   ?= build
+
+LIB_SRC := $(filter-out src/main.c,$(wildcard src/*.c))
+LIB_OBJ := $(LIB_SRC:src/%.c=$(BUILD)/obj/%.o)
+
+all: $(BUILD)/gearsweep
+
+TEST_SRC := $(wildcard tests/test_*.c)
+TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+
+$(BUILD)/obj/%.o: src/%.c $(wildcard include/*.h) | $(BUILD)/obj
+	$(CC) $(CFLAGS) -c $< -o $@
+
+$(BUILD)/obj:
+	mkdir -p $@
+
+$(BUILD)/libgearsweep.a: $(LIB_OBJ)
+	ar rcs $@ $^
+
+$(BUILD)/gearsweep: $(BUILD)/obj/main.o $(BUILD)/libgearsweep.a
+	$(CC) $(CFLAGS) $^ $(LDLIBS) -o $@
+
+$(BUILD)/tests/%: tests/%.c tests/testutil.h $(BUILD)/libgearsweep.a | $(BUILD)/tests
+	$(CC) $(CFLAGS) -Itests $< $(BUILD)/libgearsweep.a $(LDLIBS) -lcmocka -o $@
+
+$(BUILD)/tests:
+	mkdir -p $@
+
+# Set-up: install what is missing (Debian packages), then build.
+deps:
+	scripts/install_deps.sh build
+
+test-deps:
+	scripts/install_deps.sh build test
+
+# The README's test command: every unit and CLI test, then the same under ASan + UBSan.
+test: test-deps
+	$(MAKE) check
+	$(MAKE) check-sanitize
+
+check: $(BUILD)/gearsweep $(TEST_BIN)
+	scripts/run_tests.sh $(BUILD)
+
+# AddressSanitizer + UndefinedBehaviorSanitizer build of everything, in its own directory.
+check-sanitize:
+	$(MAKE) BUILD=build/sanitize CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
+	    GS_SANITIZE=1 check
+
+clean:
+	rm -rf build
+
+.PHONY: all clean deps test-deps test check check-sanitize

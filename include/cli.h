@@ -1,0 +1,8 @@
+/* cli.h — the gearsweep command line: parses arguments, runs a subcommand, returns the
+ * process exit code.  Only this layer (and main) prints. */
+#ifndef GS_CLI_H
+#define GS_CLI_H
+
+int cli_main(int argc, char **argv);
+
+#endif

@@ -1,0 +1,53 @@
+/* integ.h — the integrator wrapper: the model of model.h integrated through SUNDIALS.
+ *
+ * The only module that includes SUNDIALS headers.  Methods (MODEL.md run keys):
+ *   erk — ARKODE ERKStep, adaptive (Dormand–Prince 5(4) table by default);
+ *   bdf — CVODE BDF with a dense direct linear solver, for stiff parameter sets;
+ *   rk4 — ERKStep held at a fixed step with the classical RK4 table (the paper's method).
+ *
+ * One workspace per thread: it owns its SUNContext, vectors and solver memory, created
+ * once and re-initialised for every job.  The integration reports itself step by step
+ * to a caller-given segment callback which may evaluate the continuous (dense) solution
+ * anywhere on the segment; that is how observers find extrema and samples without the
+ * integrator knowing what they are for.
+ */
+#ifndef GS_INTEG_H
+#define GS_INTEG_H
+
+#include <stddef.h>
+
+#include "model.h"
+#include "status.h"
+
+typedef struct integ_workspace integ_workspace;
+
+/* What the integration cost. */
+typedef struct {
+    long steps;          /* accepted steps */
+    long rejected;       /* steps rejected by the error test */
+    long rhs_evals;      /* right-hand-side evaluations (incl. difference-quotient Jacobians) */
+    long switch_restarts;/* restarts at located clearance switches */
+    long jump_restarts;  /* restarts at rectangular stiffness jumps */
+} integ_stats;
+
+/* Segment callback: the solution is known on [t0, t1] (one accepted step, or the part
+ * of it up to a switch); s1 is the state at t1.  Return 0 to go on, 1 to stop the
+ * integration here (success), or a negative value to abort (GS_ERR_INTERNAL). */
+typedef int (*integ_segment_fn)(void *ctx, const integ_workspace *ws, double t0, double t1,
+                                const double *s1);
+
+gs_status integ_workspace_create(integ_workspace **ws, char *err, size_t errlen);
+void integ_workspace_free(integ_workspace *ws);
+
+/* The continuous solution at t inside the current segment (callbacks only). */
+gs_status integ_dense_state(const integ_workspace *ws, double t, double *s);
+
+/* Integrate from (t0, s0) to t_end (or until the callback stops it).  s_final (may be
+ * NULL) receives the state where the integration ended, *t_final (may be NULL) its time. */
+gs_status integ_run(integ_workspace *ws, const gear_model *m, const run_options *opt,
+                    double t0, const double *s0, double t_end,
+                    integ_segment_fn on_segment, void *ctx,
+                    double *s_final, double *t_final, integ_stats *stats,
+                    char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,68 @@
+/* model.h — the right-hand side of MODEL.md §3–6: the 6-DOF internal beveloid gear
+ * pair integrated as the 5 DOF q = (y_p, z_p, y_g, z_g, x) of MODEL.md §1.
+ *
+ * State layout (10 first-order equations): s[0..4] = q, s[5..9] = q̇, in the order
+ * y_p, z_p, y_g, z_g, x.  Pure functions of (t, state, model); no I/O, no SUNDIALS.
+ */
+#ifndef GS_MODEL_H
+#define GS_MODEL_H
+
+#include "params.h"
+
+enum { Q_YP = 0, Q_ZP = 1, Q_YG = 2, Q_ZG = 3, Q_X = 4, MODEL_DOF = 5, MODEL_NSTATE = 10 };
+
+/* Clearance switching functions (MODEL.md §4): u − h and u + h of each dead zone. */
+enum { MODEL_MAX_SWITCHES = 12 };
+
+/* Parameters plus everything the right-hand side can compute once (coefficients
+ * divided by masses, cos β, …) — keeps the hot path to a sincos and a few products. */
+typedef struct {
+    gear_params p;
+    gear_derived d;
+    double cos_beta, sin_beta, tan_beta;
+    double kc, ks;          /* k̄_m cos β, k̄_m sin β */
+    double cc, cs;          /* c_m cos β, c_m sin β */
+    double e_y;             /* e_r cos β: amplitude of the transverse transmission error */
+    double F_a0;            /* axial force per unit (1 + τ sin Ωt): 2 T_at/d_p tan α_n sin δ / cos β */
+    double x_force0;        /* T_at / r_p */
+    double x_force_fluct;   /* m_e (r_p/I_p) T_at τ */
+    double k_single;        /* rectangular: k_s = k̄_m / ε_α */
+    double double_fraction; /* rectangular: ε_α − 1, fraction of a mesh period with two pairs */
+} gear_model;
+
+gs_status model_init(gear_model *m, const gear_params *p, char *err, size_t errlen);
+
+/* f(u; h) of MODEL.md §4. */
+static inline double model_dead_zone(double u, double h)
+{
+    return u > h ? u - h : (u < -h ? u + h : 0.0);
+}
+
+/* k_m(t) of MODEL.md §3 (right-continuous at the rectangular jumps). */
+double model_mesh_stiffness(const gear_model *m, double t);
+
+/* Rectangular shape: the first stiffness jump strictly after t (INFINITY for harmonic). */
+double model_next_stiffness_jump(const gear_model *m, double t);
+
+/* ṡ = f(t, s) of MODEL.md §6 with k_m(t) evaluated from t. */
+void model_rhs(const gear_model *m, double t, const double *s, double *ds);
+
+/* The same with the mesh stiffness given — for integrators that hold the piecewise
+ * constant rectangular stiffness fixed between its jumps; also the harmonic case's core. */
+void model_rhs_k(const gear_model *m, double t, double k_m, const double *s, double *ds);
+
+/* δ_y and δ̇_y of MODEL.md §5. */
+void model_mesh_deflection(const gear_model *m, double t, const double *s, double *delta_y,
+                           double *delta_y_rate);
+/* F_y of MODEL.md §5. */
+double model_mesh_force(const gear_model *m, double t, const double *s);
+
+/* The active clearance switching functions at (t, s); returns their number (≤ 12).
+ * A clearance of zero has no kink and contributes none. */
+int model_switch_count(const gear_model *m);
+void model_switch_functions(const gear_model *m, double t, const double *s, double *g);
+
+/* Linearised system (clearances closed, mean stiffness), M q̈ + C q̇ + K q = …, row-major 5×5. */
+void model_linear_matrices(const gear_model *m, double M[25], double C[25], double K[25]);
+
+#endif

@@ -1,0 +1,132 @@
+/* params.h — the model's parameters (MODEL.md §7), the run keys, and the derived
+ * geometry of MODEL.md §2.
+ *
+ * Every user-facing key lives in one table (name, section, unit, default, range, help).
+ * Values are held in SI inside gs_config; the table's `scale` converts the user's unit
+ * (μm, mm, deg, r/min) to SI.  The table drives INI parsing, --set, validation, the
+ * `params` listing and the README's parameter table, so none of them can drift.
+ */
+#ifndef GS_PARAMS_H
+#define GS_PARAMS_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "status.h"
+
+typedef enum { MESH_K_HARMONIC = 0, MESH_K_RECTANGULAR = 1 } mesh_k_shape;
+typedef enum { METHOD_ERK = 0, METHOD_BDF = 1, METHOD_RK4 = 2 } integ_method;
+
+/* Model parameters, SI (m, kg, s, N, rad). Names follow MODEL.md §7. */
+typedef struct {
+    int teeth_pinion;          /* z_p */
+    int teeth_gear;            /* z_g (internal ring) */
+    double module;             /* m, metres */
+    double pressure_angle;     /* α_n, rad */
+    double cone_angle;         /* δ, rad */
+    double addendum_coef;      /* h_a* */
+    double face_width;         /* b_w, m */
+    double mass_pinion;        /* m_p, kg */
+    double mass_gear;          /* m_g, kg */
+    double inertia_pinion;     /* I_p, kg m² */
+    double inertia_gear;       /* I_g, kg m² */
+    double bearing_k_radial;   /* k_y, N/m */
+    double bearing_k_axial;    /* k_z, N/m */
+    double bearing_c_radial;   /* c_y, N s/m */
+    double bearing_c_axial;    /* c_z, N s/m */
+    double bearing_clearance;  /* b_b, m (half-clearance of each bearing spring) */
+    double mesh_k;             /* k̄_m, N/m */
+    double mesh_k_var;         /* ε_k */
+    int mesh_k_shape;          /* mesh_k_shape */
+    double mesh_c;             /* c_m, N s/m */
+    double backlash;           /* 2b, m (total) */
+    double te;                 /* e_r, m */
+    double speed;              /* Ω = 2π n/60, rad/s */
+    double torque;             /* T_at, N m */
+    double torque_fluct;       /* τ */
+} gear_params;
+
+/* Protocol and solver keys of the [run] section. */
+typedef struct {
+    int method;                /* integ_method */
+    double rtol;
+    double atol;               /* metres (velocities use atol·ω_m) */
+    double t_end;              /* s */
+    double record_from;        /* s */
+    double transient_periods;  /* common periods before the window (used if record_periods > 0) */
+    double record_periods;     /* common periods in the window; 0 = use t_end/record_from */
+    int samples_per_period;    /* output samples per mesh period in the window */
+    int rk4_steps_per_period;  /* fixed RK4 steps per mesh period */
+    double max_steps;          /* integrator step limit per job */
+    int switch_roots;          /* locate clearance switches and restart there (0/1) */
+} run_options;
+
+typedef struct {
+    gear_params model;
+    run_options run;
+} gs_config;
+
+typedef enum { KEY_REAL, KEY_INT, KEY_ENUM, KEY_BOOL } key_type;
+
+/* One user-facing key. Ranges are in user units; `min_open`/`max_open` make a bound strict. */
+typedef struct {
+    const char *section;       /* "model" or "run" */
+    const char *name;          /* as written in INI files and --set */
+    const char *symbol;        /* MODEL.md symbol, "" if none */
+    const char *unit;          /* user-facing unit, "" if dimensionless */
+    key_type type;
+    size_t offset;             /* into gs_config */
+    double scale;              /* SI value = user value × scale (REAL only) */
+    double def;                /* default, user units (ENUM/BOOL: index) */
+    double min, max;
+    int min_open, max_open;
+    const char *const *choices;/* ENUM: NULL-terminated names */
+    const char *help;
+} config_key;
+
+size_t config_key_count(void);
+const config_key *config_key_at(size_t i);
+/* Find a key; section may be NULL (any section). NULL if unknown. */
+const config_key *config_find(const char *section, const char *name);
+
+void config_defaults(gs_config *c);
+
+/* Parse `value` for key `name` (in `section`, or any if NULL) and store it.
+ * On failure err gets "KEY: what is wrong" (the caller prefixes FILE:LINE or the option). */
+gs_status config_set(gs_config *c, const char *section, const char *name,
+                     const char *value, char *err, size_t errlen);
+
+/* The key's current value in user units, formatted (%.10g, or the enum's name). */
+void config_format(const gs_config *c, const config_key *k, char *buf, size_t n);
+/* The key's current value in user units (ENUM/BOOL: index). */
+double config_get_user(const gs_config *c, const config_key *k);
+
+/* Checks that involve more than one key (teeth, window, contact ratio for the
+ * rectangular stiffness). err: "KEY: what is wrong". */
+gs_status config_validate(const gs_config *c, char *err, size_t errlen);
+
+/* Derived quantities of MODEL.md §2 and §4. */
+typedef struct {
+    double alpha_t;      /* transverse pressure angle, rad */
+    double beta;         /* helix angle at the reference circle, rad */
+    double R_p, R_g;     /* reference radii, m */
+    double d_p;          /* pinion reference diameter, m */
+    double r_p, r_g;     /* base radii = mesh lever arms, m */
+    double m_e;          /* equivalent torsional mass, kg */
+    double eps_alpha;    /* transverse contact ratio */
+    double omega_m;      /* mesh frequency, rad/s */
+    double Omega;        /* shaft frequency, rad/s */
+    double mesh_period;  /* 2π/ω_m, s */
+    double shaft_period; /* 2π/Ω, s */
+    double common_period;/* shaft period if τ ≠ 0, else mesh period */
+    double h_y, h_z;     /* mesh half-clearances b cos β, b sin β, m */
+    double b_b;          /* bearing half-clearance, m */
+    double F0;           /* static mesh force T_at / r_p, N */
+} gear_derived;
+
+gs_status params_derive(const gear_params *p, gear_derived *d, char *err, size_t errlen);
+
+/* The recording window [t_from, t_to] of a run (times or common periods). */
+void run_window(const run_options *r, const gear_derived *d, double *t_from, double *t_to);
+
+#endif

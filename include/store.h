@@ -1,0 +1,44 @@
+/* store.h — results on disk: NumPy .npy (format 1.0, little-endian float64), CSV, and
+ * crash-safe whole-file writes (temp file, fsync, rename, fsync of the directory).
+ * Knows nothing of SUNDIALS or of how results were computed.
+ */
+#ifndef GS_STORE_H
+#define GS_STORE_H
+
+#include <stdio.h>
+
+#include "integ.h"
+#include "observe.h"
+#include "status.h"
+
+/* A file being written under a temporary name; it appears under its real name only
+ * after store_commit().  A write error is sticky: commit then fails and removes the temp. */
+typedef struct {
+    FILE *fp;
+    char path[4096];
+    char tmp[4096];
+} store_file;
+
+gs_status store_open(store_file *f, const char *path, char *err, size_t errlen);
+gs_status store_commit(store_file *f, char *err, size_t errlen);
+void store_abort(store_file *f);
+
+/* The .npy header for a rows × cols float64 C-order array. */
+gs_status store_npy_header(FILE *fp, size_t rows, size_t cols);
+/* A whole rows × cols matrix as one .npy file (crash-safe). */
+gs_status store_npy_write(const char *path, const double *data, size_t rows, size_t cols,
+                          char *err, size_t errlen);
+/* The same matrix as CSV with a header line of comma-separated names (crash-safe). */
+gs_status store_csv_matrix(const char *path, const char *header, const double *data,
+                           size_t rows, size_t cols, char *err, size_t errlen);
+
+/* The summary block shared by `sim` and the sweep engine: <obs>_<stat>_um for obs in
+ * y_p z_p y_g z_g x delta_y and stat in mean min max p2p rms, force_ratio, regime,
+ * steps, rhs_evals.  Header and values both start with a comma. */
+void store_summary_columns(FILE *fp);
+void store_summary_values(FILE *fp, const obs_result *r, const integ_stats *s, int have_result);
+
+/* Create a directory (and refuse a non-empty existing one unless force). */
+gs_status store_prepare_dir(const char *dir, int force, char *err, size_t errlen);
+
+#endif

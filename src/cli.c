@@ -1,0 +1,325 @@
+/* cli.c — subcommands `params` and `sim` (and the dispatch for the others). */
+#include "cli.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "integ.h"
+#include "job.h"
+#include "modes.h"
+#include "params.h"
+#include "spec.h"
+#include "spectrum.h"
+#include "status.h"
+#include "store.h"
+
+#define GEARSWEEP_VERSION "0.1.0"
+
+static const char usage_text[] =
+    "usage: gearsweep COMMAND [options]\n"
+    "\n"
+    "commands:\n"
+    "  params [SPEC] [--set KEY=VALUE ...] [--markdown]\n"
+    "      print every parameter (inputs and derived) and the linearised modes\n"
+    "  sim [SPEC] [--set KEY=VALUE ...] -o DIR [--force] [--csv]\n"
+    "      integrate one operating point; write DIR/summary.csv, timeseries.npy, spectrum.csv\n"
+    "\n"
+    "SPEC is an INI file with [model] and [run] sections; --set KEY=VALUE (or\n"
+    "SECTION.KEY=VALUE) overrides it.  Exit codes: 0 ok, 1 run failed, 2 bad input.\n";
+
+/* Options shared by the commands that read a configuration. */
+typedef struct {
+    const char *spec;
+    const char *out_dir;
+    int markdown, force, csv;
+    const char *sets[256];
+    int n_sets;
+} cli_args;
+
+static int parse_args(int argc, char **argv, cli_args *a, char *err, size_t errlen)
+{
+    memset(a, 0, sizeof *a);
+    for (int i = 2; i < argc; i++) {
+        const char *s = argv[i];
+        if (!strcmp(s, "--set")) {
+            if (i + 1 >= argc) return snprintf(err, errlen, "--set needs KEY=VALUE"), -1;
+            if (a->n_sets >= 256) return snprintf(err, errlen, "too many --set options"), -1;
+            a->sets[a->n_sets++] = argv[++i];
+        } else if (!strncmp(s, "--set=", 6)) {
+            if (a->n_sets >= 256) return snprintf(err, errlen, "too many --set options"), -1;
+            a->sets[a->n_sets++] = s + 6;
+        } else if (!strcmp(s, "-o") || !strcmp(s, "--output")) {
+            if (i + 1 >= argc) return snprintf(err, errlen, "%s needs a directory", s), -1;
+            a->out_dir = argv[++i];
+        } else if (!strcmp(s, "--markdown")) {
+            a->markdown = 1;
+        } else if (!strcmp(s, "--force")) {
+            a->force = 1;
+        } else if (!strcmp(s, "--csv")) {
+            a->csv = 1;
+        } else if (s[0] == '-' && s[1] != '\0') {
+            return snprintf(err, errlen, "unknown option '%s'", s), -1;
+        } else if (!a->spec) {
+            a->spec = s;
+        } else {
+            return snprintf(err, errlen, "unexpected argument '%s' (one SPEC file at most)", s), -1;
+        }
+    }
+    return 0;
+}
+
+/* Defaults, then the spec file, then --set; then the cross-key checks. */
+static gs_status load_config(const cli_args *a, gs_config *cfg, char *err, size_t errlen)
+{
+    spec_origin origin;
+    memset(&origin, 0, sizeof origin);
+    config_defaults(cfg);
+    gs_status st;
+    if (a->spec && (st = spec_load(a->spec, cfg, &origin, NULL, NULL, err, errlen)) != GS_OK) return st;
+    for (int i = 0; i < a->n_sets; i++)
+        if ((st = spec_apply_set(cfg, &origin, a->sets[i], err, errlen)) != GS_OK) return st;
+    char msg[512];
+    if ((st = config_validate(cfg, msg, sizeof msg)) != GS_OK) {
+        spec_locate(&origin, msg, err, errlen);
+        return st;
+    }
+    return GS_OK;
+}
+
+/* ---- params ---- */
+
+static void print_range(const config_key *k, char *buf, size_t n)
+{
+    if (k->type == KEY_ENUM) {
+        buf[0] = '\0';
+        for (int i = 0; k->choices[i]; i++)
+            snprintf(buf + strlen(buf), n - strlen(buf), "%s%s", i ? " \\| " : "", k->choices[i]);
+    } else if (k->type == KEY_BOOL) {
+        snprintf(buf, n, "true \\| false");
+    } else {
+        snprintf(buf, n, "%s%.6g, %.6g%s", k->min_open ? "(" : "[", k->min, k->max, k->max_open ? ")" : "]");
+    }
+}
+
+static int cmd_params(const cli_args *a)
+{
+    char err[1024];
+    gs_config cfg;
+    gs_status st = load_config(a, &cfg, err, sizeof err);
+    if (st != GS_OK) {
+        fprintf(stderr, "gearsweep: %s\n", err);
+        return gs_status_exit_code(st);
+    }
+    gear_model m;
+    if ((st = model_init(&m, &cfg.model, err, sizeof err)) != GS_OK) {
+        fprintf(stderr, "gearsweep: %s\n", err);
+        return gs_status_exit_code(st);
+    }
+    linear_modes modes;
+    if ((st = modes_linear(&m, &modes, err, sizeof err)) != GS_OK) {
+        fprintf(stderr, "gearsweep: %s\n", err);
+        return gs_status_exit_code(st);
+    }
+    const gear_derived *d = &m.d;
+    const int md = a->markdown;
+    for (int sec = 0; sec < 2; sec++) {
+        const char *section = sec ? "run" : "model";
+        if (md)
+            printf("%s| key | symbol | unit | value | range | meaning |\n|---|---|---|---|---|---|\n",
+                   sec ? "\n**[run]** — protocol and solver\n\n" : "**[model]** — MODEL.md §7\n\n");
+        else
+            printf("%s[%s]\n", sec ? "\n" : "", section);
+        for (size_t i = 0; i < config_key_count(); i++) {
+            const config_key *k = config_key_at(i);
+            if (strcmp(k->section, section)) continue;
+            char val[64], range[128];
+            config_format(&cfg, k, val, sizeof val);
+            print_range(k, range, sizeof range);
+            if (md)
+                printf("| `%s` | %s | %s | %s | %s | %s |\n", k->name, k->symbol, k->unit, val, range, k->help);
+            else
+                printf("  %-22s = %-12s %-8s %s\n", k->name, val, k->unit, k->help);
+        }
+    }
+    struct { const char *name, *sym, *unit; double v; } derived[] = {
+        {"alpha_t", "α_t", "deg", d->alpha_t * 180 / M_PI},
+        {"beta", "β", "deg", d->beta * 180 / M_PI},
+        {"R_p", "R_p", "mm", d->R_p * 1e3},
+        {"R_g", "R_g", "mm", d->R_g * 1e3},
+        {"r_p", "r_p", "mm", d->r_p * 1e3},
+        {"r_g", "r_g", "mm", d->r_g * 1e3},
+        {"m_e", "m_e", "kg", d->m_e},
+        {"eps_alpha", "ε_α", "", d->eps_alpha},
+        {"omega_m", "ω_m", "rad/s", d->omega_m},
+        {"f_mesh", "ω_m/2π", "Hz", d->omega_m / (2 * M_PI)},
+        {"Omega", "Ω", "rad/s", d->Omega},
+        {"h_y", "h_y", "μm", d->h_y * 1e6},
+        {"h_z", "h_z", "μm", d->h_z * 1e6},
+        {"F0", "T_at/r_p", "N", d->F0},
+    };
+    if (md)
+        printf("\n**Derived** (MODEL.md §2, at the values above)\n\n| quantity | symbol | unit | value |\n|---|---|---|---|\n");
+    else
+        printf("\n[derived]\n");
+    for (size_t i = 0; i < sizeof derived / sizeof derived[0]; i++)
+        if (md)
+            printf("| %s | %s | %s | %.6g |\n", derived[i].name, derived[i].sym, derived[i].unit, derived[i].v);
+        else
+            printf("  %-22s = %-12.6g %-8s %s\n", derived[i].name, derived[i].v, derived[i].unit, derived[i].sym);
+    if (md)
+        printf("\n**Linearised modes** (clearances closed, mean stiffness)\n\n| mode | frequency (Hz) | damping ratio | resonance speed, mesh order 1 (r/min) |\n|---|---|---|---|\n");
+    else
+        printf("\n[modes]  (clearances closed, mean stiffness)\n");
+    for (int i = 0; i < modes.n; i++) {
+        /* ω_m = z_p 2π n/60 equals the mode's frequency at n = 60 f / z_p */
+        double n_res = 60.0 * modes.freq_hz[i] / cfg.model.teeth_pinion;
+        if (md)
+            printf("| %d | %.6g | %.4f | %.1f |\n", i + 1, modes.freq_hz[i], modes.zeta[i], n_res);
+        else
+            printf("  mode %d: %10.6g Hz  zeta = %.4f  (mesh resonance at %.1f r/min)\n", i + 1, modes.freq_hz[i],
+                   modes.zeta[i], n_res);
+    }
+    return 0;
+}
+
+/* ---- sim ---- */
+
+static gs_status write_sim_outputs(const cli_args *a, const job_output *job, char *err, size_t errlen,
+                                   size_t *dominant_line, double *dominant_order)
+{
+    char path[4096];
+    gs_status st;
+    /* summary.csv */
+    store_file f;
+    snprintf(path, sizeof path, "%s/summary.csv", a->out_dir);
+    if ((st = store_open(&f, path, err, errlen)) != GS_OK) return st;
+    fputs("job,status", f.fp);
+    store_summary_columns(f.fp);
+    fprintf(f.fp, "\n0,%s", gs_status_name(job->status));
+    store_summary_values(f.fp, &job->obs, &job->stats, job->status == GS_OK);
+    fputc('\n', f.fp);
+    if ((st = store_commit(&f, err, errlen)) != GS_OK) return st;
+
+    const observer *o = &job->observer;
+    snprintf(path, sizeof path, "%s/timeseries.npy", a->out_dir);
+    if ((st = store_npy_write(path, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK) return st;
+    static const char ts_header[] = "t,y_p,z_p,y_g,z_g,x,v_y_p,v_z_p,v_y_g,v_z_g,v_x,delta_y,F_y";
+    if (a->csv) {
+        snprintf(path, sizeof path, "%s/timeseries.csv", a->out_dir);
+        if ((st = store_csv_matrix(path, ts_header, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK)
+            return st;
+    }
+
+    /* spectrum.csv: y_p z_p y_g z_g x delta_y in μm */
+    *dominant_line = 0;
+    *dominant_order = NAN;
+    if (o->n_samples >= 2) {
+        static const int cols[6] = {1 + Q_YP, 1 + Q_ZP, 1 + Q_YG, 1 + Q_ZG, 1 + Q_X, 1 + MODEL_NSTATE};
+        spectrum sp;
+        if ((st = spectrum_compute(o->samples, o->n_samples, OBS_TS_COLS, cols, 6, o->sample_dt, &sp, err, errlen)) != GS_OK)
+            return st;
+        const double f_mesh = job->model.d.omega_m / (2 * M_PI);
+        double *table = malloc(sp.n_freq * 8 * sizeof *table);
+        if (!table) {
+            spectrum_free(&sp);
+            return gs_fail(err, errlen, GS_ERR_NOMEM, "spectrum table: out of memory");
+        }
+        for (size_t j = 0; j < sp.n_freq; j++) {
+            table[j * 8 + 0] = j * sp.df;
+            table[j * 8 + 1] = j * sp.df / f_mesh;
+            for (int k = 0; k < 6; k++) table[j * 8 + 2 + k] = sp.amp[j * 6 + (size_t)k] * 1e6;
+        }
+        *dominant_line = spectrum_dominant(&sp, 0);
+        *dominant_order = *dominant_line * sp.df / f_mesh;
+        snprintf(path, sizeof path, "%s/spectrum.csv", a->out_dir);
+        st = store_csv_matrix(path, "freq_hz,order,y_p_um,z_p_um,y_g_um,z_g_um,x_um,delta_y_um", table, sp.n_freq, 8,
+                              err, errlen);
+        free(table);
+        spectrum_free(&sp);
+        if (st != GS_OK) return st;
+    }
+    return GS_OK;
+}
+
+static double wall_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static int cmd_sim(const cli_args *a)
+{
+    char err[1024];
+    gs_config cfg;
+    gs_status st = load_config(a, &cfg, err, sizeof err);
+    if (st == GS_OK && !a->out_dir) st = gs_fail(err, sizeof err, GS_ERR_INPUT, "sim: -o DIR is required");
+    if (st == GS_OK) st = store_prepare_dir(a->out_dir, a->force, err, sizeof err);
+    if (st != GS_OK) {
+        fprintf(stderr, "gearsweep: %s\n", err);
+        return gs_status_exit_code(st);
+    }
+    integ_workspace *ws = NULL;
+    if ((st = integ_workspace_create(&ws, err, sizeof err)) != GS_OK) {
+        fprintf(stderr, "gearsweep: %s\n", err);
+        return gs_status_exit_code(st);
+    }
+    job_output job;
+    double t0 = wall_seconds();
+    job_run(ws, &cfg, NULL, cfg.run.samples_per_period, 0.0, &job);
+    double wall = wall_seconds() - t0;
+    integ_workspace_free(ws);
+
+    size_t dom_line = 0;
+    double dom_order = NAN;
+    gs_status wst = write_sim_outputs(a, &job, err, sizeof err, &dom_line, &dom_order);
+    const gear_derived *d = &job.model.d;
+    const int rc = job.status != GS_OK ? gs_status_exit_code(job.status) : gs_status_exit_code(wst);
+    if (job.status != GS_OK) fprintf(stderr, "gearsweep: sim: %s: %s\n", gs_status_text(job.status), job.message);
+    if (wst != GS_OK) fprintf(stderr, "gearsweep: %s\n", err);
+    if (job.status == GS_OK) {
+        const obs_result *r = &job.obs;
+        printf("gearsweep sim: n = %g r/min, T_at = %g N m, window %.6g–%.6g s (%.4g mesh periods)\n",
+               cfg.model.speed * 60 / (2 * M_PI), cfg.model.torque, r->t_from, r->t_to,
+               (r->t_to - r->t_from) / d->mesh_period);
+        printf("  contact regime       %s\n", observe_regime_name(r->regime));
+        printf("  y_p  p2p %9.4f um   mean %9.4f um\n", r->stat[OBS_YP].p2p * 1e6, r->stat[OBS_YP].mean * 1e6);
+        printf("  z_p  p2p %9.4f um   mean %9.4f um (axial means depend on the start: MODEL.md §6)\n",
+               r->stat[OBS_ZP].p2p * 1e6, r->stat[OBS_ZP].mean * 1e6);
+        printf("  dynamic mesh force   max F_y / (T_at/r_p) = %.4g\n", r->force_ratio);
+        printf("  dominant line of y_p order %.4g of the mesh frequency (%.6g Hz)\n", dom_order,
+               dom_order * d->omega_m / (2 * M_PI));
+        printf("  cost                 %ld steps (%ld rejected), %ld RHS evaluations, %ld switch restarts, %.3f s\n",
+               job.stats.steps, job.stats.rejected, job.stats.rhs_evals, job.stats.switch_restarts, wall);
+        if (wst == GS_OK)
+            printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s\n", a->out_dir,
+                   job.observer.n_samples, a->csv ? ", timeseries.csv" : "");
+    }
+    job_output_free(&job);
+    return rc;
+}
+
+int cli_main(int argc, char **argv)
+{
+    if (argc < 2 || !strcmp(argv[1], "-h") || !strcmp(argv[1], "--help") || !strcmp(argv[1], "help")) {
+        fputs(usage_text, argc < 2 ? stderr : stdout);
+        return argc < 2 ? 2 : 0;
+    }
+    if (!strcmp(argv[1], "--version")) {
+        printf("gearsweep %s\n", GEARSWEEP_VERSION);
+        return 0;
+    }
+    cli_args a;
+    char err[512];
+    if (parse_args(argc, argv, &a, err, sizeof err) != 0) {
+        fprintf(stderr, "gearsweep %s: %s\n", argv[1], err);
+        return 2;
+    }
+    if (!strcmp(argv[1], "params")) return cmd_params(&a);
+    if (!strcmp(argv[1], "sim")) return cmd_sim(&a);
+    fprintf(stderr, "gearsweep: unknown command '%s'\n%s", argv[1], usage_text);
+    return 2;
+}

@@ -1,0 +1,27 @@
+/* job.c — one integration with its observer. */
+#include "job.h"
+
+#include <string.h>
+
+gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
+                  int samples_per_period, double poincare_period, job_output *out)
+{
+    memset(out, 0, sizeof *out);
+    gs_status st = model_init(&out->model, &cfg->model, out->message, sizeof out->message);
+    if (st != GS_OK) return out->status = st;
+    double t_from, t_to;
+    run_window(&cfg->run, &out->model.d, &t_from, &t_to);
+    st = observe_init(&out->observer, &out->model, t_from, t_to, samples_per_period, poincare_period,
+                      out->message, sizeof out->message);
+    if (st != GS_OK) return out->status = st;
+    const double rest[MODEL_NSTATE] = {0};
+    st = integ_run(ws, &out->model, &cfg->run, 0.0, s0 ? s0 : rest, t_to, observe_segment, &out->observer,
+                   out->s_final, &out->t_final, &out->stats, out->message, sizeof out->message);
+    observe_result(&out->observer, &out->obs);
+    return out->status = st;
+}
+
+void job_output_free(job_output *out)
+{
+    observe_free(&out->observer);
+}

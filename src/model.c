@@ -1,0 +1,178 @@
+/* model.c — MODEL.md §3 excitations, §4 clearances, §5 mesh forces, §6 equations of motion. */
+#include "model.h"
+
+#include <math.h>
+#include <string.h>
+
+gs_status model_init(gear_model *m, const gear_params *p, char *err, size_t errlen)
+{
+    memset(m, 0, sizeof *m);
+    m->p = *p;
+    gs_status st = params_derive(p, &m->d, err, errlen);
+    if (st != GS_OK) return st;
+    const gear_derived *d = &m->d;
+    m->cos_beta = cos(d->beta);
+    m->sin_beta = sin(d->beta);
+    m->tan_beta = tan(d->beta);
+    m->kc = p->mesh_k * m->cos_beta;
+    m->ks = p->mesh_k * m->sin_beta;
+    m->cc = p->mesh_c * m->cos_beta;
+    m->cs = p->mesh_c * m->sin_beta;
+    m->e_y = p->te * m->cos_beta;
+    /* MODEL.md §3: F_a = (2 T_p / d_p) tan α_n sin δ / cos β */
+    m->F_a0 = 2.0 * p->torque / d->d_p * tan(p->pressure_angle) * sin(p->cone_angle) / m->cos_beta;
+    /* MODEL.md §6, last line: static mesh force plus the torque fluctuation's share */
+    m->x_force0 = p->torque / d->r_p;
+    m->x_force_fluct = d->m_e * (d->r_p / p->inertia_pinion) * p->torque * p->torque_fluct;
+    m->k_single = p->mesh_k / d->eps_alpha;
+    m->double_fraction = d->eps_alpha - 1.0;
+    return GS_OK;
+}
+
+/* Phase in [0, 1) of the mesh cycle. */
+static double mesh_phase(const gear_model *m, double t)
+{
+    double u = t / m->d.mesh_period;
+    return u - floor(u);
+}
+
+double model_mesh_stiffness(const gear_model *m, double t)
+{
+    if (m->p.mesh_k_shape == MESH_K_RECTANGULAR)
+        /* two pairs in contact during the first (ε_α − 1) of each mesh period (MODEL.md §3) */
+        return mesh_phase(m, t) < m->double_fraction ? 2.0 * m->k_single : m->k_single;
+    return m->p.mesh_k * (1.0 + m->p.mesh_k_var * cos(m->d.omega_m * t));
+}
+
+double model_next_stiffness_jump(const gear_model *m, double t)
+{
+    if (m->p.mesh_k_shape != MESH_K_RECTANGULAR) return INFINITY;
+    const double T = m->d.mesh_period;
+    double j = floor(t / T);
+    /* candidates in this and the next cycle; the tolerance keeps a t sitting on a jump
+     * (up to rounding) from returning that same jump again */
+    const double eps = 1e-12 * T;
+    for (int i = 0; i < 3; i++, j += 1.0) {
+        double a = j * T, b = (j + m->double_fraction) * T;
+        if (a > t + eps) return a;
+        if (b > t + eps) return b;
+    }
+    return (j + 1.0) * T;
+}
+
+void model_rhs_k(const gear_model *m, double t, double k_m, const double *s, double *ds)
+{
+    const gear_params *p = &m->p;
+    const double wt = m->d.omega_m * t;
+    const double sin_wt = sin(wt), cos_wt = cos(wt);
+    const double sin_Ot = sin(m->d.Omega * t);
+
+    /* MODEL.md §5: transverse and axial mesh deflections and forces */
+    const double delta_y = s[Q_YP] - s[Q_YG] + s[Q_X] - m->e_y * sin_wt;
+    const double delta_y_rate = s[5 + Q_YP] - s[5 + Q_YG] + s[5 + Q_X] - m->e_y * m->d.omega_m * cos_wt;
+    const double delta_z = (s[Q_ZP] - s[Q_ZG]) - delta_y * m->tan_beta;
+    const double delta_z_rate = (s[5 + Q_ZP] - s[5 + Q_ZG]) - delta_y_rate * m->tan_beta;
+    const double F_y = k_m * m->cos_beta * model_dead_zone(delta_y, m->d.h_y) + m->cc * delta_y_rate;
+    const double F_z = k_m * m->sin_beta * model_dead_zone(delta_z, m->d.h_z) + m->cs * delta_z_rate;
+    /* MODEL.md §3: axial force of the cone angle, +F_a on the pinion, −F_a on the ring */
+    const double F_a = m->F_a0 * (1.0 + p->torque_fluct * sin_Ot);
+    const double b_b = m->d.b_b;
+
+    for (int i = 0; i < MODEL_DOF; i++) ds[i] = s[5 + i];
+    /* MODEL.md §6 */
+    ds[5 + Q_YP] = (-F_y - p->bearing_c_radial * s[5 + Q_YP] - p->bearing_k_radial * model_dead_zone(s[Q_YP], b_b)) / p->mass_pinion;
+    ds[5 + Q_YG] = (F_y - p->bearing_c_radial * s[5 + Q_YG] - p->bearing_k_radial * model_dead_zone(s[Q_YG], b_b)) / p->mass_gear;
+    ds[5 + Q_ZP] = (-F_z + F_a - p->bearing_c_axial * s[5 + Q_ZP] - p->bearing_k_axial * model_dead_zone(s[Q_ZP], b_b)) / p->mass_pinion;
+    ds[5 + Q_ZG] = (F_z - F_a - p->bearing_c_axial * s[5 + Q_ZG] - p->bearing_k_axial * model_dead_zone(s[Q_ZG], b_b)) / p->mass_gear;
+    ds[5 + Q_X] = (m->x_force0 + m->x_force_fluct * sin_Ot - F_y) / m->d.m_e;
+}
+
+void model_rhs(const gear_model *m, double t, const double *s, double *ds)
+{
+    model_rhs_k(m, t, model_mesh_stiffness(m, t), s, ds);
+}
+
+void model_mesh_deflection(const gear_model *m, double t, const double *s, double *delta_y,
+                           double *delta_y_rate)
+{
+    const double wt = m->d.omega_m * t;
+    *delta_y = s[Q_YP] - s[Q_YG] + s[Q_X] - m->e_y * sin(wt);
+    if (delta_y_rate)
+        *delta_y_rate = s[5 + Q_YP] - s[5 + Q_YG] + s[5 + Q_X] - m->e_y * m->d.omega_m * cos(wt);
+}
+
+double model_mesh_force(const gear_model *m, double t, const double *s)
+{
+    double dy, dyr;
+    model_mesh_deflection(m, t, s, &dy, &dyr);
+    return model_mesh_stiffness(m, t) * m->cos_beta * model_dead_zone(dy, m->d.h_y) + m->cc * dyr;
+}
+
+int model_switch_count(const gear_model *m)
+{
+    int n = 0;
+    if (m->d.b_b > 0) n += 8;
+    if (m->d.h_y > 0) n += 2;
+    if (m->d.h_z > 0) n += 2;
+    return n;
+}
+
+void model_switch_functions(const gear_model *m, double t, const double *s, double *g)
+{
+    int n = 0;
+    const double b_b = m->d.b_b;
+    if (b_b > 0) {
+        static const int coord[4] = {Q_YP, Q_ZP, Q_YG, Q_ZG};
+        for (int i = 0; i < 4; i++) {
+            g[n++] = s[coord[i]] - b_b;
+            g[n++] = s[coord[i]] + b_b;
+        }
+    }
+    if (m->d.h_y > 0 || m->d.h_z > 0) {
+        double dy;
+        model_mesh_deflection(m, t, s, &dy, NULL);
+        if (m->d.h_y > 0) {
+            g[n++] = dy - m->d.h_y;
+            g[n++] = dy + m->d.h_y;
+        }
+        if (m->d.h_z > 0) {
+            const double dz = (s[Q_ZP] - s[Q_ZG]) - dy * m->tan_beta;
+            g[n++] = dz - m->d.h_z;
+            g[n++] = dz + m->d.h_z;
+        }
+    }
+}
+
+void model_linear_matrices(const gear_model *m, double M[25], double C[25], double K[25])
+{
+    const gear_params *p = &m->p;
+    memset(M, 0, 25 * sizeof *M);
+    memset(C, 0, 25 * sizeof *C);
+    memset(K, 0, 25 * sizeof *K);
+    M[Q_YP * 5 + Q_YP] = M[Q_ZP * 5 + Q_ZP] = p->mass_pinion;
+    M[Q_YG * 5 + Q_YG] = M[Q_ZG * 5 + Q_ZG] = p->mass_gear;
+    M[Q_X * 5 + Q_X] = m->d.m_e;
+
+    /* ∂δ_y/∂q and ∂δ_z/∂q (MODEL.md §5) */
+    const double dy[5] = {1, 0, -1, 0, 1};
+    double dz[5];
+    for (int j = 0; j < 5; j++) dz[j] = -m->tan_beta * dy[j];
+    dz[Q_ZP] += 1;
+    dz[Q_ZG] -= 1;
+    /* sign with which F_y and F_z enter each equation's left side (MODEL.md §6) */
+    const double sy[5] = {1, 0, -1, 0, 1};
+    const double sz[5] = {0, 1, 0, -1, 0};
+    for (int i = 0; i < 5; i++)
+        for (int j = 0; j < 5; j++) {
+            K[i * 5 + j] = sy[i] * m->kc * dy[j] + sz[i] * m->ks * dz[j];
+            C[i * 5 + j] = sy[i] * m->cc * dy[j] + sz[i] * m->cs * dz[j];
+        }
+    K[Q_YP * 5 + Q_YP] += p->bearing_k_radial;
+    K[Q_YG * 5 + Q_YG] += p->bearing_k_radial;
+    K[Q_ZP * 5 + Q_ZP] += p->bearing_k_axial;
+    K[Q_ZG * 5 + Q_ZG] += p->bearing_k_axial;
+    C[Q_YP * 5 + Q_YP] += p->bearing_c_radial;
+    C[Q_YG * 5 + Q_YG] += p->bearing_c_radial;
+    C[Q_ZP * 5 + Q_ZP] += p->bearing_c_axial;
+    C[Q_ZG * 5 + Q_ZG] += p->bearing_c_axial;
+}

@@ -1,0 +1,285 @@
+/* params.c — the key table, value parsing and validation, and MODEL.md §2 geometry.
+ *
+ * Defaults and sources are those of MODEL.md §7 (paper Tables 1–3, with the page's
+ * marked choices for mesh_k, mesh_k_var and mesh_k_shape).
+ */
+#include "params.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#define DEG (M_PI / 180.0)
+#define UM 1e-6
+#define MM 1e-3
+#define RPM (2.0 * M_PI / 60.0)
+#define NO_LIMIT 1e300
+
+static const char *const shape_choices[] = {"harmonic", "rectangular", NULL};
+static const char *const method_choices[] = {"erk", "bdf", "rk4", NULL};
+
+#define MODEL_REAL(name, sym, unit, field, scale, def, lo, lo_open, hi, hi_open, help) \
+    {"model", name, sym, unit, KEY_REAL, offsetof(gs_config, model.field), scale, def,  \
+     lo, hi, lo_open, hi_open, NULL, help}
+#define MODEL_INT(name, sym, field, def, lo, hi, help) \
+    {"model", name, sym, "", KEY_INT, offsetof(gs_config, model.field), 1.0, def, lo, hi, 0, 0, NULL, help}
+#define RUN_REAL(name, unit, field, scale, def, lo, lo_open, hi, hi_open, help) \
+    {"run", name, "", unit, KEY_REAL, offsetof(gs_config, run.field), scale, def,  \
+     lo, hi, lo_open, hi_open, NULL, help}
+#define RUN_INT(name, field, def, lo, hi, help) \
+    {"run", name, "", "", KEY_INT, offsetof(gs_config, run.field), 1.0, def, lo, hi, 0, 0, NULL, help}
+
+static const config_key keys[] = {
+    MODEL_INT("teeth_pinion", "z_p", teeth_pinion, 45, 3, 10000, "teeth of the pinion (external, input)"),
+    MODEL_INT("teeth_gear", "z_g", teeth_gear, 60, 4, 10000, "teeth of the ring (internal, output); > teeth_pinion"),
+    MODEL_REAL("module_mm", "m", "mm", module, MM, 2.5, 0, 1, 1000, 0, "normal module"),
+    MODEL_REAL("pressure_angle_deg", "α_n", "deg", pressure_angle, DEG, 20, 0, 1, 45, 1, "normal pressure angle"),
+    MODEL_REAL("cone_angle_deg", "δ", "deg", cone_angle, DEG, 5, 0, 0, 45, 1, "cone (machining pitch) angle"),
+    MODEL_REAL("addendum_coef", "h_a*", "", addendum_coef, 1.0, 0.55, 0, 0, 2, 0, "addendum coefficient"),
+    MODEL_REAL("face_width_mm", "b_w", "mm", face_width, MM, 22.5, 0, 1, 10000, 0, "face width"),
+    MODEL_REAL("mass_pinion", "m_p", "kg", mass_pinion, 1.0, 1.345, 0, 1, 1e6, 0, "pinion mass"),
+    MODEL_REAL("mass_gear", "m_g", "kg", mass_gear, 1.0, 1.312, 0, 1, 1e6, 0, "ring mass"),
+    MODEL_REAL("inertia_pinion", "I_p", "kg m²", inertia_pinion, 1.0, 0.002550, 0, 1, 1e6, 0, "pinion polar moment of inertia"),
+    MODEL_REAL("inertia_gear", "I_g", "kg m²", inertia_gear, 1.0, 0.009016, 0, 1, 1e6, 0, "ring polar moment of inertia"),
+    MODEL_REAL("bearing_k_radial", "k_y", "N/m", bearing_k_radial, 1.0, 1.364e8, 0, 1, 1e15, 0, "bearing stiffness along the line of action"),
+    MODEL_REAL("bearing_k_axial", "k_z", "N/m", bearing_k_axial, 1.0, 7.173e7, 0, 1, 1e15, 0, "bearing axial stiffness"),
+    MODEL_REAL("bearing_c_radial", "c_y", "N s/m", bearing_c_radial, 1.0, 2708, 0, 0, 1e12, 0, "bearing damping along the line of action"),
+    MODEL_REAL("bearing_c_axial", "c_z", "N s/m", bearing_c_axial, 1.0, 1964, 0, 0, 1e12, 0, "bearing axial damping"),
+    MODEL_REAL("bearing_clearance_um", "b_b", "μm", bearing_clearance, UM, 20, 0, 0, 1e5, 0, "bearing clearance, used as the half-clearance of all four bearing springs"),
+    MODEL_REAL("mesh_k", "k̄_m", "N/m", mesh_k, 1.0, 3.69e8, 0, 1, 1e15, 0, "mean mesh stiffness"),
+    MODEL_REAL("mesh_k_var", "ε_k", "", mesh_k_var, 1.0, 0.15, 0, 0, 1, 1, "relative mesh stiffness variation (harmonic shape)"),
+    {"model", "mesh_k_shape", "", "", KEY_ENUM, offsetof(gs_config, model.mesh_k_shape), 1.0, 0, 0, 0, 0, 0,
+     shape_choices, "mesh stiffness shape: harmonic or rectangular (1↔2 tooth pairs)"},
+    MODEL_REAL("mesh_c", "c_m", "N s/m", mesh_c, 1.0, 2595.6, 0, 0, 1e12, 0, "mesh damping"),
+    MODEL_REAL("backlash_um", "2b", "μm", backlash, UM, 10, 0, 0, 1e5, 0, "total tooth backlash (half is used)"),
+    MODEL_REAL("te_um", "e_r", "μm", te, UM, 20, 0, 0, 1e5, 0, "transmission error amplitude"),
+    MODEL_REAL("speed_rpm", "n", "r/min", speed, RPM, 1000, 0, 1, 1e6, 0, "pinion speed"),
+    MODEL_REAL("torque_Nm", "T_at", "N m", torque, 1.0, 10, 0, 0, 1e7, 0, "mean input torque"),
+    MODEL_REAL("torque_fluct", "τ", "", torque_fluct, 1.0, 0.05, 0, 0, 10, 0, "torque fluctuation T_f / T_at"),
+
+    {"run", "method", "", "", KEY_ENUM, offsetof(gs_config, run.method), 1.0, 0, 0, 0, 0, 0,
+     method_choices, "integrator: erk (ARKODE ERKStep, adaptive), bdf (CVODE), rk4 (fixed step)"},
+    RUN_REAL("rtol", "", rtol, 1.0, 1e-8, 1e-14, 0, 1e-2, 0, "relative tolerance (erk, bdf)"),
+    RUN_REAL("atol_um", "μm", atol, UM, 1e-6, 0, 1, 1e3, 0, "absolute tolerance of displacements; velocities use atol·ω_m"),
+    RUN_REAL("t_end", "s", t_end, 1.0, 3.0, 0, 1, 1e6, 0, "end of the integration (from rest at t = 0)"),
+    RUN_REAL("record_from", "s", record_from, 1.0, 2.95, 0, 0, 1e6, 0, "start of the recording window"),
+    RUN_REAL("transient_periods", "periods", transient_periods, 1.0, 0, 0, 0, 1e9, 0,
+             "transient in common periods (used when record_periods > 0)"),
+    RUN_REAL("record_periods", "periods", record_periods, 1.0, 0, 0, 0, 1e9, 0,
+             "window in common periods; 0 = use t_end and record_from"),
+    RUN_INT("samples_per_period", samples_per_period, 64, 4, 100000, "output samples per mesh period in the window"),
+    RUN_INT("rk4_steps_per_period", rk4_steps_per_period, 256, 1, 10000000, "steps per mesh period of method = rk4"),
+    RUN_REAL("max_steps", "", max_steps, 1.0, 1e8, 1, 0, 1e12, 0, "step limit of one integration"),
+    {"run", "switch_roots", "", "", KEY_BOOL, offsetof(gs_config, run.switch_roots), 1.0, 1, 0, 1, 0, 0, NULL,
+     "locate each clearance switch and restart the step there (erk, bdf)"},
+};
+
+size_t config_key_count(void) { return sizeof keys / sizeof keys[0]; }
+
+const config_key *config_key_at(size_t i) { return i < config_key_count() ? &keys[i] : NULL; }
+
+const config_key *config_find(const char *section, const char *name)
+{
+    for (size_t i = 0; i < config_key_count(); i++)
+        if (strcmp(keys[i].name, name) == 0 && (!section || strcmp(keys[i].section, section) == 0))
+            return &keys[i];
+    return NULL;
+}
+
+static void *field_ptr(gs_config *c, const config_key *k) { return (char *)c + k->offset; }
+static const void *field_cptr(const gs_config *c, const config_key *k) { return (const char *)c + k->offset; }
+
+static void store_user_value(gs_config *c, const config_key *k, double v)
+{
+    if (k->type == KEY_REAL)
+        *(double *)field_ptr(c, k) = v * k->scale;
+    else
+        *(int *)field_ptr(c, k) = (int)v;
+}
+
+void config_defaults(gs_config *c)
+{
+    memset(c, 0, sizeof *c);
+    for (size_t i = 0; i < config_key_count(); i++)
+        store_user_value(c, &keys[i], keys[i].def);
+}
+
+double config_get_user(const gs_config *c, const config_key *k)
+{
+    if (k->type == KEY_REAL)
+        return *(const double *)field_cptr(c, k) / k->scale;
+    return *(const int *)field_cptr(c, k);
+}
+
+void config_format(const gs_config *c, const config_key *k, char *buf, size_t n)
+{
+    double v = config_get_user(c, k);
+    if (k->type == KEY_ENUM)
+        snprintf(buf, n, "%s", k->choices[(int)v]);
+    else if (k->type == KEY_BOOL)
+        snprintf(buf, n, "%s", v != 0 ? "true" : "false");
+    else
+        snprintf(buf, n, "%.10g", v);
+}
+
+/* Strict number parse: the whole string (modulo surrounding blanks) must be one finite number. */
+static int parse_number(const char *s, double *out)
+{
+    char *end;
+    while (*s == ' ' || *s == '\t') s++;
+    if (*s == '\0') return -1;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (end == s) return -1;
+    while (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n') end++;
+    if (*end != '\0') return -1;
+    if (!isfinite(v) || errno == ERANGE) return -2;
+    *out = v;
+    return 0;
+}
+
+static void format_range(const config_key *k, char *buf, size_t n)
+{
+    if (k->type == KEY_ENUM || k->type == KEY_BOOL) {
+        snprintf(buf, n, "-");
+        return;
+    }
+    snprintf(buf, n, "%s%.6g, %.6g%s", k->min_open ? "(" : "[", k->min, k->max, k->max_open ? ")" : "]");
+}
+
+gs_status config_set(gs_config *c, const char *section, const char *name,
+                     const char *value, char *err, size_t errlen)
+{
+    const config_key *k = config_find(section, name);
+    if (!k) {
+        if (section && config_find(NULL, name))
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: belongs to section [%s], not [%s]",
+                           name, config_find(NULL, name)->section, section);
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown parameter", name);
+    }
+    if (k->type == KEY_ENUM || k->type == KEY_BOOL) {
+        char word[64];
+        size_t len = 0;
+        while (*value == ' ' || *value == '\t') value++;
+        while (value[len] && value[len] != ' ' && value[len] != '\t' && value[len] != '\r' && len + 1 < sizeof word) {
+            word[len] = value[len];
+            len++;
+        }
+        word[len] = '\0';
+        if (k->type == KEY_BOOL) {
+            if (!strcasecmp(word, "true") || !strcmp(word, "1") || !strcasecmp(word, "yes") || !strcasecmp(word, "on"))
+                store_user_value(c, k, 1);
+            else if (!strcasecmp(word, "false") || !strcmp(word, "0") || !strcasecmp(word, "no") || !strcasecmp(word, "off"))
+                store_user_value(c, k, 0);
+            else
+                return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s' is not true or false", name, value);
+            return GS_OK;
+        }
+        for (int i = 0; k->choices[i]; i++)
+            if (strcmp(word, k->choices[i]) == 0) {
+                store_user_value(c, k, i);
+                return GS_OK;
+            }
+        char list[256] = "";
+        for (int i = 0; k->choices[i]; i++) {
+            strncat(list, i ? ", " : "", sizeof list - strlen(list) - 1);
+            strncat(list, k->choices[i], sizeof list - strlen(list) - 1);
+        }
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s' is not one of %s", name, value, list);
+    }
+
+    double v;
+    int rc = parse_number(value, &v);
+    if (rc == -1)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s' is not a number%s%s%s", name, value,
+                       k->unit[0] ? " (unit: " : "", k->unit, k->unit[0] ? ")" : "");
+    if (rc == -2)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s' is not finite", name, value);
+    char range[80];
+    format_range(k, range, sizeof range);
+    if ((k->min_open ? v <= k->min : v < k->min) || (k->max_open ? v >= k->max : v > k->max))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %.10g%s%s is out of range %s", name, v,
+                       k->unit[0] ? " " : "", k->unit, range);
+    if (k->type == KEY_INT && v != floor(v))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %.10g is not a whole number", name, v);
+    store_user_value(c, k, v);
+    return GS_OK;
+}
+
+gs_status config_validate(const gs_config *c, char *err, size_t errlen)
+{
+    const gear_params *p = &c->model;
+    const run_options *r = &c->run;
+    if (p->teeth_gear <= p->teeth_pinion)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "teeth_gear: %d must exceed teeth_pinion = %d for an internal pair",
+                       p->teeth_gear, p->teeth_pinion);
+    if (r->record_periods > 0) {
+        /* the window is given in periods; t_end and record_from are ignored */
+    } else if (r->record_from >= r->t_end) {
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "record_from: %.10g s must be before t_end = %.10g s", r->record_from, r->t_end);
+    }
+    gear_derived d;
+    return params_derive(p, &d, err, errlen);
+}
+
+/* MODEL.md §2 (geometry), §3 (periods), §4 (clearances). */
+gs_status params_derive(const gear_params *p, gear_derived *d, char *err, size_t errlen)
+{
+    memset(d, 0, sizeof *d);
+    const double m = p->module;
+    d->alpha_t = atan(tan(p->pressure_angle) / cos(p->cone_angle));
+    d->beta = atan(tan(p->pressure_angle) * sin(p->cone_angle));
+    d->R_p = m * p->teeth_pinion / 2.0;
+    d->R_g = m * p->teeth_gear / 2.0;
+    d->d_p = 2.0 * d->R_p;
+    /* choice of MODEL.md §2: the lever arms are the base radii (line of action tangent to them) */
+    d->r_p = d->R_p * cos(d->alpha_t);
+    d->r_g = d->R_g * cos(d->alpha_t);
+    d->m_e = 1.0 / (d->r_p * d->r_p / p->inertia_pinion + d->r_g * d->r_g / p->inertia_gear);
+
+    /* contact ratio of the internal pair at the standard centre distance */
+    const double a = m * (p->teeth_gear - p->teeth_pinion) / 2.0;
+    const double r_ap = d->R_p + p->addendum_coef * m;
+    const double r_ag = d->R_g - p->addendum_coef * m;
+    if (r_ag <= d->r_g)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "addendum_coef: the ring's tip circle (%.6g mm) lies inside its base circle (%.6g mm)",
+                       r_ag * 1e3, d->r_g * 1e3);
+    d->eps_alpha = (sqrt(r_ap * r_ap - d->r_p * d->r_p) - sqrt(r_ag * r_ag - d->r_g * d->r_g) +
+                    a * sin(d->alpha_t)) / (M_PI * m * cos(d->alpha_t));
+    if (!(d->eps_alpha > 0))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "addendum_coef: the contact ratio %.6g is not positive",
+                       d->eps_alpha);
+    if (p->mesh_k_shape == MESH_K_RECTANGULAR && (d->eps_alpha < 1.0 || d->eps_alpha >= 2.0))
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "mesh_k_shape: rectangular needs a contact ratio in [1, 2), this pair has %.6g",
+                       d->eps_alpha);
+
+    d->Omega = p->speed;
+    d->omega_m = p->teeth_pinion * p->speed;
+    d->mesh_period = 2.0 * M_PI / d->omega_m;
+    d->shaft_period = 2.0 * M_PI / d->Omega;
+    /* ω_m = z_p Ω exactly, so the shaft period is a whole number of mesh periods */
+    d->common_period = p->torque_fluct != 0.0 ? d->shaft_period : d->mesh_period;
+    const double b = p->backlash / 2.0;
+    d->h_y = b * cos(d->beta);
+    d->h_z = b * sin(d->beta);
+    d->b_b = p->bearing_clearance;
+    d->F0 = p->torque / d->r_p;
+    return GS_OK;
+}
+
+void run_window(const run_options *r, const gear_derived *d, double *t_from, double *t_to)
+{
+    if (r->record_periods > 0) {
+        *t_from = r->transient_periods * d->common_period;
+        *t_to = *t_from + r->record_periods * d->common_period;
+    } else {
+        *t_from = r->record_from;
+        *t_to = r->t_end;
+    }
+}

@@ -1,0 +1,148 @@
+/* store.c — .npy, CSV and crash-safe files. */
+#include "store.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <libgen.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+gs_status store_open(store_file *f, const char *path, char *err, size_t errlen)
+{
+    memset(f, 0, sizeof *f);
+    if (snprintf(f->path, sizeof f->path, "%s", path) >= (int)sizeof f->path ||
+        snprintf(f->tmp, sizeof f->tmp, "%s.tmp.%ld", path, (long)getpid()) >= (int)sizeof f->tmp)
+        return gs_fail(err, errlen, GS_ERR_IO, "%s: path too long", path);
+    f->fp = fopen(f->tmp, "wb");
+    if (!f->fp) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot create: %s", f->tmp, strerror(errno));
+    return GS_OK;
+}
+
+void store_abort(store_file *f)
+{
+    if (f->fp) fclose(f->fp);
+    f->fp = NULL;
+    if (f->tmp[0]) unlink(f->tmp);
+}
+
+static void fsync_parent_dir(const char *path)
+{
+    char copy[4096];
+    snprintf(copy, sizeof copy, "%s", path);
+    int fd = open(dirname(copy), O_RDONLY | O_DIRECTORY);
+    if (fd >= 0) {
+        fsync(fd);
+        close(fd);
+    }
+}
+
+gs_status store_commit(store_file *f, char *err, size_t errlen)
+{
+    int bad = ferror(f->fp) || fflush(f->fp) != 0 || fsync(fileno(f->fp)) != 0;
+    int saved = errno;
+    if (fclose(f->fp) != 0) bad = 1, saved = errno;
+    f->fp = NULL;
+    if (bad) {
+        unlink(f->tmp);
+        return gs_fail(err, errlen, GS_ERR_IO, "%s: write failed: %s", f->path, strerror(saved));
+    }
+    if (rename(f->tmp, f->path) != 0) {
+        saved = errno;
+        unlink(f->tmp);
+        return gs_fail(err, errlen, GS_ERR_IO, "%s: rename failed: %s", f->path, strerror(saved));
+    }
+    fsync_parent_dir(f->path);
+    return GS_OK;
+}
+
+gs_status store_npy_header(FILE *fp, size_t rows, size_t cols)
+{
+    char dict[128];
+    int n = snprintf(dict, sizeof dict, "{'descr': '<f8', 'fortran_order': False, 'shape': (%zu, %zu), }", rows, cols);
+    /* magic (6) + version (2) + header length (2) + dict + padding + '\n', a multiple of 64 */
+    size_t total = 10 + (size_t)n + 1;
+    size_t pad = (64 - total % 64) % 64;
+    uint16_t hlen = (uint16_t)(n + pad + 1);
+    unsigned char pre[10] = {0x93, 'N', 'U', 'M', 'P', 'Y', 1, 0, (unsigned char)(hlen & 0xff), (unsigned char)(hlen >> 8)};
+    fwrite(pre, 1, sizeof pre, fp);
+    fwrite(dict, 1, (size_t)n, fp);
+    for (size_t i = 0; i < pad; i++) fputc(' ', fp);
+    fputc('\n', fp);
+    return ferror(fp) ? GS_ERR_IO : GS_OK;
+}
+
+gs_status store_npy_write(const char *path, const double *data, size_t rows, size_t cols,
+                          char *err, size_t errlen)
+{
+    store_file f;
+    gs_status st = store_open(&f, path, err, errlen);
+    if (st != GS_OK) return st;
+    /* the engine runs on little-endian machines only; doubles are written as they are */
+    store_npy_header(f.fp, rows, cols);
+    if (rows > 0 && cols > 0) fwrite(data, sizeof *data, rows * cols, f.fp);
+    return store_commit(&f, err, errlen);
+}
+
+gs_status store_csv_matrix(const char *path, const char *header, const double *data,
+                           size_t rows, size_t cols, char *err, size_t errlen)
+{
+    store_file f;
+    gs_status st = store_open(&f, path, err, errlen);
+    if (st != GS_OK) return st;
+    fprintf(f.fp, "%s\n", header);
+    for (size_t r = 0; r < rows; r++)
+        for (size_t c = 0; c < cols; c++)
+            fprintf(f.fp, "%.10g%c", data[r * cols + c], c + 1 < cols ? ',' : '\n');
+    return store_commit(&f, err, errlen);
+}
+
+static const char *const stat_names[5] = {"mean", "min", "max", "p2p", "rms"};
+
+void store_summary_columns(FILE *fp)
+{
+    for (int c = 0; c < OBS_DISPLACEMENTS; c++)
+        for (int k = 0; k < 5; k++) fprintf(fp, ",%s_%s_um", observe_channel_names[c], stat_names[k]);
+    fputs(",force_ratio,regime,steps,rhs_evals", fp);
+}
+
+void store_summary_values(FILE *fp, const obs_result *r, const integ_stats *s, int have_result)
+{
+    for (int c = 0; c < OBS_DISPLACEMENTS; c++) {
+        const obs_stat *st = &r->stat[c];
+        const double v[5] = {st->mean, st->min, st->max, st->p2p, st->rms};
+        for (int k = 0; k < 5; k++)
+            if (have_result && isfinite(v[k]))
+                fprintf(fp, ",%.10g", v[k] * 1e6);
+            else
+                fputs(",", fp);
+    }
+    if (have_result && isfinite(r->force_ratio))
+        fprintf(fp, ",%.10g", r->force_ratio);
+    else
+        fputs(",", fp);
+    fprintf(fp, ",%s,%ld,%ld", have_result ? observe_regime_name(r->regime) : "", s->steps, s->rhs_evals);
+}
+
+gs_status store_prepare_dir(const char *dir, int force, char *err, size_t errlen)
+{
+    struct stat sb;
+    if (stat(dir, &sb) == 0) {
+        if (!S_ISDIR(sb.st_mode)) return gs_fail(err, errlen, GS_ERR_IO, "%s: exists and is not a directory", dir);
+        DIR *d = opendir(dir);
+        if (!d) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot open: %s", dir, strerror(errno));
+        int empty = 1;
+        struct dirent *e;
+        while ((e = readdir(d)))
+            if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) empty = 0;
+        closedir(d);
+        if (!empty && !force)
+            return gs_fail(err, errlen, GS_ERR_EXISTS, "%s: holds results already; use --force to overwrite", dir);
+        return GS_OK;
+    }
+    if (mkdir(dir, 0777) != 0) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot create: %s", dir, strerror(errno));
+    return GS_OK;
+}
