@@ -8,6 +8,12 @@
 #include "observe.h"
 #include "params.h"
 
+/* What a job keeps besides its statistics. */
+typedef struct {
+    int samples_per_period;     /* > 0: keep a time history of the window (observer.samples) */
+    double poincare_period;     /* > 0: keep stroboscopic samples of the window (observer.poincare) */
+} job_options;
+
 typedef struct {
     gs_status status;
     char message[512];
@@ -17,13 +23,17 @@ typedef struct {
     double s_final[MODEL_NSTATE];
     double t_final;
     observer observer;      /* owns the time history and Poincaré samples */
+    /* sweep observables (issue 3) */
+    int period;             /* distinct Poincaré points, 1–32; 0 = aperiodic; −1 = not determined */
+    double f_dom_order;     /* dominant spectral line of y_p in mesh orders (NaN if not computed) */
+    double transient_s;     /* time integrated before the window */
 } job_output;
 
-/* Run cfg from s0 (NULL: rest at q = 0, MODEL.md §6).  samples_per_period > 0 keeps a
- * time history of the window; poincare_period > 0 keeps stroboscopic samples.  The
- * status is returned and also kept in out->status with out->message. */
+/* Run cfg from s0 (NULL: rest at q = 0, MODEL.md §6).  The status is returned and also
+ * kept in out->status with out->message; out must be freed with job_output_free even
+ * on failure. */
 gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
-                  int samples_per_period, double poincare_period, job_output *out);
+                  const job_options *opt, job_output *out);
 void job_output_free(job_output *out);
 
 #endif

@@ -16,6 +16,9 @@
 
 typedef enum { MESH_K_HARMONIC = 0, MESH_K_RECTANGULAR = 1 } mesh_k_shape;
 typedef enum { METHOD_ERK = 0, METHOD_BDF = 1, METHOD_RK4 = 2 } integ_method;
+typedef enum { TRANSIENT_FIXED = 0, TRANSIENT_AUTO = 1 } transient_mode;
+typedef enum { POINCARE_AUTO = 0, POINCARE_MESH = 1, POINCARE_SHAFT = 2 } poincare_mode;
+typedef enum { CONTINUATION_NONE = 0, CONTINUATION_UP = 1, CONTINUATION_DOWN = 2, CONTINUATION_BOTH = 3 } continuation_mode;
 
 /* Model parameters, SI (m, kg, s, N, rad). Names follow MODEL.md §7. */
 typedef struct {
@@ -59,6 +62,12 @@ typedef struct {
     int rk4_steps_per_period;  /* fixed RK4 steps per mesh period */
     double max_steps;          /* integrator step limit per job */
     int switch_roots;          /* locate clearance switches and restart there (0/1) */
+    /* sweep engine (issue 3) */
+    int transient;             /* transient_mode */
+    int poincare;              /* poincare_mode: stroboscopic period */
+    int continuation;          /* continuation_mode along the first sweep axis */
+    double settle_min_periods; /* transient = auto: stroboscopic periods before the first test */
+    double settle_tol;         /* transient = auto: repeat tolerance, relative to the response size */
 } run_options;
 
 typedef struct {
@@ -125,6 +134,9 @@ typedef struct {
 } gear_derived;
 
 gs_status params_derive(const gear_params *p, gear_derived *d, char *err, size_t errlen);
+
+/* The stroboscopic period chosen by `poincare` (auto: the common period). */
+double run_poincare_period(const run_options *r, const gear_derived *d);
 
 /* The recording window [t_from, t_to] of a run (times or common periods). */
 void run_window(const run_options *r, const gear_derived *d, double *t_from, double *t_to);

@@ -269,7 +269,8 @@ static int cmd_sim(const cli_args *a)
     }
     job_output job;
     double t0 = wall_seconds();
-    job_run(ws, &cfg, NULL, cfg.run.samples_per_period, 0.0, &job);
+    const job_options jopt = {.samples_per_period = cfg.run.samples_per_period};
+    job_run(ws, &cfg, NULL, &jopt, &job);
     double wall = wall_seconds() - t0;
     integ_workspace_free(ws);
 

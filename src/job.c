@@ -1,17 +1,21 @@
 /* job.c — one integration with its observer. */
 #include "job.h"
 
+#include <math.h>
 #include <string.h>
 
 gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
-                  int samples_per_period, double poincare_period, job_output *out)
+                  const job_options *opt, job_output *out)
 {
     memset(out, 0, sizeof *out);
+    out->period = -1;
+    out->f_dom_order = NAN;
     gs_status st = model_init(&out->model, &cfg->model, out->message, sizeof out->message);
     if (st != GS_OK) return out->status = st;
     double t_from, t_to;
     run_window(&cfg->run, &out->model.d, &t_from, &t_to);
-    st = observe_init(&out->observer, &out->model, t_from, t_to, samples_per_period, poincare_period,
+    out->transient_s = t_from;
+    st = observe_init(&out->observer, &out->model, t_from, t_to, opt->samples_per_period, opt->poincare_period,
                       out->message, sizeof out->message);
     if (st != GS_OK) return out->status = st;
     const double rest[MODEL_NSTATE] = {0};

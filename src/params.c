@@ -19,6 +19,9 @@
 
 static const char *const shape_choices[] = {"harmonic", "rectangular", NULL};
 static const char *const method_choices[] = {"erk", "bdf", "rk4", NULL};
+static const char *const transient_choices[] = {"fixed", "auto", NULL};
+static const char *const poincare_choices[] = {"auto", "mesh", "shaft", NULL};
+static const char *const continuation_choices[] = {"none", "up", "down", "both", NULL};
 
 #define MODEL_REAL(name, sym, unit, field, scale, def, lo, lo_open, hi, hi_open, help) \
     {"model", name, sym, unit, KEY_REAL, offsetof(gs_config, model.field), scale, def,  \
@@ -74,6 +77,16 @@ static const config_key keys[] = {
     RUN_REAL("max_steps", "", max_steps, 1.0, 1e8, 1, 0, 1e12, 0, "step limit of one integration"),
     {"run", "switch_roots", "", "", KEY_BOOL, offsetof(gs_config, run.switch_roots), 1.0, 1, 0, 1, 0, 0, NULL,
      "locate each clearance switch and restart the step there (erk, bdf)"},
+    {"run", "transient", "", "", KEY_ENUM, offsetof(gs_config, run.transient), 1.0, 0, 0, 0, 0, 0,
+     transient_choices, "fixed: the window given; auto: record as soon as the stroboscopic map repeats"},
+    {"run", "poincare", "", "", KEY_ENUM, offsetof(gs_config, run.poincare), 1.0, 0, 0, 0, 0, 0,
+     poincare_choices, "stroboscopic period: auto (common period of all excitations), mesh or shaft"},
+    {"run", "continuation", "", "", KEY_ENUM, offsetof(gs_config, run.continuation), 1.0, 0, 0, 0, 0, 0,
+     continuation_choices, "sweeps: start each job from the previous one's final state along the first axis"},
+    RUN_REAL("settle_min_periods", "periods", settle_min_periods, 1.0, 20, 0, 0, 1e9, 0,
+             "transient = auto: stroboscopic periods integrated before the first repeat test"),
+    RUN_REAL("settle_tol", "", settle_tol, 1.0, 1e-6, 0, 1, 1, 0,
+             "transient = auto: repeat tolerance relative to the response size"),
 };
 
 size_t config_key_count(void) { return sizeof keys / sizeof keys[0]; }
@@ -271,6 +284,15 @@ gs_status params_derive(const gear_params *p, gear_derived *d, char *err, size_t
     d->b_b = p->bearing_clearance;
     d->F0 = p->torque / d->r_p;
     return GS_OK;
+}
+
+double run_poincare_period(const run_options *r, const gear_derived *d)
+{
+    switch (r->poincare) {
+    case POINCARE_MESH: return d->mesh_period;
+    case POINCARE_SHAFT: return d->shaft_period;
+    default: return d->common_period;
+    }
 }
 
 void run_window(const run_options *r, const gear_derived *d, double *t_from, double *t_to)
