@@ -52,7 +52,17 @@ check-sanitize:
 	$(MAKE) BUILD=build/sanitize CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
 	    GS_SANITIZE=1 check
 
+# Regenerate the README's parameter table from the program.
+readme: $(BUILD)/gearsweep
+	scripts/update_readme.sh $(BUILD)/gearsweep
+
+# The README's first command: set up, build, run the default job and show its result.
+demo: deps
+	$(MAKE) $(BUILD)/gearsweep
+	$(BUILD)/gearsweep sim -o $(BUILD)/demo --force
+	@echo; echo "== $(BUILD)/demo/summary.csv (first columns)"; cut -d, -f1-12 $(BUILD)/demo/summary.csv
+
 clean:
 	rm -rf build
 
-.PHONY: all clean deps test-deps test check check-sanitize
+.PHONY: all clean readme demo deps test-deps test check check-sanitize
