@@ -26,7 +26,7 @@ $(BUILD)/libgearsweep.a: $(LIB_OBJ)
 $(BUILD)/gearsweep: $(BUILD)/obj/main.o $(BUILD)/libgearsweep.a
 	$(CC) $(CFLAGS) $^ $(LDLIBS) -o $@
 
-$(BUILD)/tests/%: tests/%.c tests/testutil.h $(BUILD)/libgearsweep.a | $(BUILD)/tests
+$(BUILD)/tests/%: tests/%.c $(wildcard tests/*.h) $(BUILD)/libgearsweep.a | $(BUILD)/tests
 	$(CC) $(CFLAGS) -Itests $< $(BUILD)/libgearsweep.a $(LDLIBS) -lcmocka -o $@
 
 $(BUILD)/tests:

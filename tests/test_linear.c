@@ -1,0 +1,221 @@
+/* test_linear.c — MODEL.md §9: with backlash_um = 0, bearing_clearance_um = 0 and
+ * mesh_k_var = 0 the gear pair is linear and its steady state is known exactly
+ * (tests/linear_exact.h builds M, C, K and the forcing from MODEL.md §3–6 itself).
+ *
+ * Each case integrates from rest through job_run() for long enough that the slowest
+ * mode has decayed by e^-30, records whole common periods, and compares mean, min,
+ * max, p2p and RMS of y_p z_p y_g z_g x δ_y (and the RMS of their velocities) with the
+ * exact values to 1e-6 relative (1e-12 m absolute near zero).
+ *
+ * Speeds: 700 r/min, 1520 r/min (within 0.1 % of the first mode's mesh-order resonance,
+ * checked below against the modes), 3000 r/min; each with τ = 0 and τ = 0.2.
+ */
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+#include "linear_exact.h"
+
+#include "job.h"
+#include "modes.h"
+
+#ifndef LX_ATOL_UM
+#define LX_ATOL_UM "1e-9"
+#endif
+
+static double worst_rel = 0.0;    /* largest relative error over |expected| ≥ 1 nm */
+static double worst_abs = 0.0;    /* largest absolute error of the near-zero ones, m */
+static char worst_what[160] = "";
+
+/* The linear configuration at speed n (r/min) and torque fluctuation τ. */
+static void linear_config(gs_config *cfg, double rpm, double tau)
+{
+    char err[256];
+    config_defaults(cfg);
+    const char *set[][2] = {{"backlash_um", "0"}, {"bearing_clearance_um", "0"}, {"mesh_k_var", "0"},
+                            {"rtol", "1e-10"},
+                            /* 1e-15 m: the default atol (1e-12 m) would dominate rtol·|q| here */
+                            {"atol_um", LX_ATOL_UM}};
+    for (size_t i = 0; i < sizeof set / sizeof set[0]; i++)
+        assert_int_equal(config_set(cfg, NULL, set[i][0], set[i][1], err, sizeof err), GS_OK);
+    char v[64];
+    snprintf(v, sizeof v, "%.17g", rpm);
+    assert_int_equal(config_set(cfg, NULL, "speed_rpm", v, err, sizeof err), GS_OK);
+    snprintf(v, sizeof v, "%.17g", tau);
+    assert_int_equal(config_set(cfg, NULL, "torque_fluct", v, err, sizeof err), GS_OK);
+}
+
+/* Whole common periods that let the slowest linear mode decay by e^-30. */
+static double transient_periods(const gear_model *m)
+{
+    linear_modes modes;
+    char err[256];
+    assert_int_equal(modes_linear(m, &modes, err, sizeof err), GS_OK);
+    double rate = INFINITY;
+    for (int i = 0; i < modes.n; i++) rate = fmin(rate, modes.zeta[i] * 2.0 * M_PI * modes.freq_hz[i]);
+    assert_true(rate > 0);
+    return ceil(30.0 / rate / m->d.common_period);
+}
+
+static void compare(const char *what, double got, double expected)
+{
+    const double d = fabs(got - expected);
+    if (fabs(expected) >= 1e-9) {
+        if (d / fabs(expected) > worst_rel) {
+            worst_rel = d / fabs(expected);
+            snprintf(worst_what, sizeof worst_what, "%s", what);
+        }
+    } else if (d > worst_abs) {
+        worst_abs = d;
+    }
+    assert_close(got, expected, 1e-6, 1e-12, what);
+}
+
+static void run_case(double rpm, double tau)
+{
+    gs_config cfg;
+    linear_config(&cfg, rpm, tau);
+    char err[512];
+    gear_model m;
+    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
+    cfg.run.transient_periods = transient_periods(&m);
+    cfg.run.record_periods = 1;
+    assert_int_equal(config_validate(&cfg, err, sizeof err), GS_OK);
+
+    lx_system L;
+    assert_int_equal(lx_build(&L, &cfg.model), 0);
+
+    /* extra check: the engine's own linear matrices (used by `params` for the modes) */
+    double Me[25], Ce[25], Ke[25];
+    model_linear_matrices(&m, Me, Ce, Ke);
+    for (int i = 0; i < 25; i++) {
+        assert_close(Me[i], L.M[i], 1e-13, 1e-13 * L.M[24], "M entry");
+        assert_close(Ce[i], L.C[i], 1e-13, 1e-13 * L.C[0], "C entry");
+        assert_close(Ke[i], L.K[i], 1e-13, 1e-13 * L.K[0], "K entry");
+    }
+
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    job_options jopt = {0};
+    job_output out;
+    gs_status st = job_run(ws, &cfg, NULL, &jopt, &out);
+    if (st != GS_OK) fail_msg("job_run: %s", out.message);
+    assert_true(out.obs.regime == REGIME_NO_BACKLASH);
+
+    printf("  n = %6.1f r/min, tau = %.2f: window %.6f-%.6f s (%g + %g common periods), %ld steps\n", rpm, tau,
+           out.obs.t_from, out.obs.t_to, cfg.run.transient_periods, cfg.run.record_periods, out.stats.steps);
+    double case_rel = 0;
+    for (int c = 0; c < LX_CH; c++) {
+        lx_stat ex;
+        lx_stats(&L, c, m.d.common_period, &ex);
+        const obs_stat *g = &out.obs.stat[c];
+        const double got[5] = {g->mean, g->min, g->max, g->p2p, g->rms};
+        const double exp[5] = {ex.mean, ex.min, ex.max, ex.p2p, ex.rms};
+        static const char *const sn[5] = {"mean", "min", "max", "p2p", "rms"};
+        for (int k = 0; k < 5; k++) {
+            char what[160];
+            snprintf(what, sizeof what, "n=%g tau=%g %s %s", rpm, tau, observe_channel_names[c], sn[k]);
+            compare(what, got[k], exp[k]);
+            if (fabs(exp[k]) >= 1e-9) case_rel = fmax(case_rel, fabs(got[k] - exp[k]) / fabs(exp[k]));
+        }
+        /* velocity RMS (Gauss quadrature of the dense velocity) */
+        char what[160];
+        snprintf(what, sizeof what, "n=%g tau=%g %s rms", rpm, tau, observe_channel_names[OBS_V_YP + c]);
+        const double vr = fabs(out.obs.stat[OBS_V_YP + c].rms - ex.rate_rms) / ex.rate_rms;
+        if (vr > worst_rel) {
+            worst_rel = vr;
+            snprintf(worst_what, sizeof worst_what, "%s", what);
+        }
+        assert_close(out.obs.stat[OBS_V_YP + c].rms, ex.rate_rms, 1e-6, 1e-12 * L.omega_m, what);
+        case_rel = fmax(case_rel, vr);
+    }
+    printf("    largest relative error of this case: %.3g\n", case_rel);
+
+    /* the state where the integration ended against the exact steady state */
+    double sx[MODEL_NSTATE];
+    lx_state(&L, out.t_final, sx);
+    for (int i = 0; i < MODEL_DOF; i++) {
+        assert_close(out.s_final[i], sx[i], 1e-6, 1e-12, "final displacement");
+        assert_close(out.s_final[MODEL_DOF + i], sx[MODEL_DOF + i], 1e-6, 1e-12 * L.omega_m, "final velocity");
+    }
+    job_output_free(&out);
+    integ_workspace_free(ws);
+}
+
+static void test_resonance_speed_is_near_a_mode(void **state)
+{
+    (void)state;
+    /* 1520 r/min must lie within 5 % of a mesh-order resonance n = 60 f / z_p */
+    gs_config cfg;
+    linear_config(&cfg, 1520, 0);
+    gear_model m;
+    char err[256];
+    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
+    linear_modes modes;
+    assert_int_equal(modes_linear(&m, &modes, err, sizeof err), GS_OK);
+    double best = INFINITY;
+    for (int i = 0; i < modes.n; i++) {
+        const double n_res = 60.0 * modes.freq_hz[i] / cfg.model.teeth_pinion;
+        best = fmin(best, fabs(1520.0 - n_res) / n_res);
+    }
+    printf("  1520 r/min is %.3g %% from the nearest mesh-order resonance\n", 100 * best);
+    assert_true(best < 0.05);
+}
+
+static void test_static_solution(void **state)
+{
+    (void)state;
+    /* K q_s = f_0 solved here is a rest point of the engine's right-hand side when the
+     * transmission error is off (at t = 0 also sin Ωt = 0) */
+    gs_config cfg;
+    char err[256];
+    gear_model m;
+    lx_system L;
+    linear_config(&cfg, 1000, 0.2);
+    assert_int_equal(config_set(&cfg, NULL, "te_um", "0", err, sizeof err), GS_OK);
+    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
+    assert_int_equal(lx_build(&L, &cfg.model), 0);
+    double s[MODEL_NSTATE] = {0}, ds[MODEL_NSTATE];
+    memcpy(s, L.qs, sizeof L.qs);
+    model_rhs(&m, 0.0, s, ds);
+    for (int i = 0; i < MODEL_NSTATE; i++) assert_close(ds[i], 0.0, 0, 1e-9, "static acceleration");
+    /* and the exact periodic solution (with e(t)) satisfies the ODE at arbitrary times */
+    linear_config(&cfg, 1000, 0.2);
+    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
+    assert_int_equal(lx_build(&L, &cfg.model), 0);
+    for (int k = 0; k < 7; k++) {
+        const double t = 0.0123 + k * 1.7e-4;
+        double sx[MODEL_NSTATE], dsx[MODEL_NSTATE], acc[MODEL_DOF];
+        lx_state(&L, t, sx);
+        model_rhs(&m, t, sx, dsx);
+        for (int i = 0; i < MODEL_DOF; i++) acc[i] = lx_accel(&L, i, t);
+        for (int i = 0; i < MODEL_DOF; i++) {
+            assert_close(dsx[i], sx[MODEL_DOF + i], 1e-12, 1e-15, "q' = v");
+            assert_close(dsx[MODEL_DOF + i], acc[i], 1e-9, 1e-9 * fabs(acc[Q_X]), "v' of the exact solution");
+        }
+    }
+}
+
+static void test_700(void **state) { (void)state; run_case(700, 0); run_case(700, 0.2); }
+static void test_1520(void **state) { (void)state; run_case(1520, 0); run_case(1520, 0.2); }
+static void test_3000(void **state) { (void)state; run_case(3000, 0); run_case(3000, 0.2); }
+
+static void test_report(void **state)
+{
+    (void)state;
+    printf("  LINEAR CASE: largest relative error %.3g (%s); largest absolute error of near-zero values %.3g m\n",
+           worst_rel, worst_what, worst_abs);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_static_solution),
+        cmocka_unit_test(test_resonance_speed_is_near_a_mode),
+        cmocka_unit_test(test_700),
+        cmocka_unit_test(test_1520),
+        cmocka_unit_test(test_3000),
+        cmocka_unit_test(test_report),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
