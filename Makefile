@@ -2,7 +2,7 @@
 CC      ?= cc
 CFLAGS  ?= -O2 -g
 CFLAGS  += -std=c11 -D_GNU_SOURCE -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -fopenmp -Iinclude
-LDLIBS  = -lsundials_arkode -lsundials_cvode -lsundials_nvecserial -lsundials_sunlinsoldense \
+LDLIBS  = -lsundials_kinsol -lsundials_arkode -lsundials_cvode -lsundials_nvecserial -lsundials_sunlinsoldense \
           -lsundials_sunmatrixdense -lsundials_generic -lfftw3_threads -lfftw3 -linih -llapack -lm
 BUILD   ?= build
 
@@ -31,6 +31,12 @@ $(BUILD)/tests/%: tests/%.c $(wildcard tests/*.h) $(BUILD)/libgearsweep.a | $(BU
 
 $(BUILD)/tests:
 	mkdir -p $@
+
+# Single-job benchmark of the integrator (issue 2); scripts/bench.sh runs it.
+bench: $(BUILD)/bench_sim
+
+$(BUILD)/bench_sim: scripts/bench_sim.c $(BUILD)/libgearsweep.a
+	$(CC) $(CFLAGS) $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
 
 # Set-up: install what is missing (Debian packages), then build.
 deps:
@@ -65,4 +71,4 @@ demo: deps
 clean:
 	rm -rf build
 
-.PHONY: all clean readme demo deps test-deps test check check-sanitize
+.PHONY: all clean readme demo deps test-deps test check check-sanitize bench
