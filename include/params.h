@@ -70,16 +70,36 @@ typedef struct {
     double settle_tol;         /* transient = auto: repeat tolerance, relative to the response size */
 } run_options;
 
+/* Keys of the [hbm] section (harmonic balance, issue 5; include/hbm.h). */
+typedef enum { HBM_BASE_MESH = 0, HBM_BASE_SHAFT = 1 } hbm_base_mode;
+typedef enum { HBM_JAC_ANALYTIC = 0, HBM_JAC_FD = 1 } hbm_jacobian_mode;
+typedef struct {
+    int harmonics;             /* H */
+    int samples;               /* AFT time points per period; 0 = smallest power of two ≥ 8H */
+    int subharmonic;           /* base = ω_m / subharmonic (base = mesh) */
+    int base;                  /* hbm_base_mode */
+    int param;                 /* continuation parameter: index into hbm_param_names */
+    double from, to;           /* range of param, its user unit; NaN = no range (one point) */
+    double step;               /* first arc-length step, user units of param */
+    int max_points;            /* continuation points at most */
+    int linearize;             /* clearances closed, mean stiffness (the study's Section 4 variant) */
+    int jacobian;              /* hbm_jacobian_mode */
+    double tol;                /* Newton tolerance on the scaled residual */
+} hbm_options;
+/* The [model] keys `param` can name (NULL-terminated). */
+extern const char *const hbm_param_names[];
+
 typedef struct {
     gear_params model;
     run_options run;
+    hbm_options hbm;
 } gs_config;
 
 typedef enum { KEY_REAL, KEY_INT, KEY_ENUM, KEY_BOOL } key_type;
 
 /* One user-facing key. Ranges are in user units; `min_open`/`max_open` make a bound strict. */
 typedef struct {
-    const char *section;       /* "model" or "run" */
+    const char *section;       /* "model", "run" or "hbm" */
     const char *name;          /* as written in INI files and --set */
     const char *symbol;        /* MODEL.md symbol, "" if none */
     const char *unit;          /* user-facing unit, "" if dimensionless */

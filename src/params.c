@@ -22,6 +22,11 @@ static const char *const method_choices[] = {"erk", "bdf", "rk4", NULL};
 static const char *const transient_choices[] = {"fixed", "auto", NULL};
 static const char *const poincare_choices[] = {"auto", "mesh", "shaft", NULL};
 static const char *const continuation_choices[] = {"none", "up", "down", "both", NULL};
+static const char *const hbm_base_choices[] = {"mesh", "shaft", NULL};
+static const char *const hbm_jacobian_choices[] = {"analytic", "fd", NULL};
+const char *const hbm_param_names[] = {"speed_rpm", "torque_Nm", "te_um", "mesh_c", "mesh_k", "mesh_k_var",
+                                       "backlash_um", "bearing_clearance_um", "bearing_c_radial",
+                                       "bearing_c_axial", NULL};
 
 #define MODEL_REAL(name, sym, unit, field, scale, def, lo, lo_open, hi, hi_open, help) \
     {"model", name, sym, unit, KEY_REAL, offsetof(gs_config, model.field), scale, def,  \
@@ -33,6 +38,12 @@ static const char *const continuation_choices[] = {"none", "up", "down", "both",
      lo, hi, lo_open, hi_open, NULL, help}
 #define RUN_INT(name, field, def, lo, hi, help) \
     {"run", name, "", "", KEY_INT, offsetof(gs_config, run.field), 1.0, def, lo, hi, 0, 0, NULL, help}
+#define HBM_INT(name, field, def, lo, hi, help) \
+    {"hbm", name, "", "", KEY_INT, offsetof(gs_config, hbm.field), 1.0, def, lo, hi, 0, 0, NULL, help}
+#define HBM_REAL(name, field, def, lo, lo_open, hi, hi_open, help) \
+    {"hbm", name, "", "", KEY_REAL, offsetof(gs_config, hbm.field), 1.0, def, lo, hi, lo_open, hi_open, NULL, help}
+#define HBM_ENUM(name, field, choices, help) \
+    {"hbm", name, "", "", KEY_ENUM, offsetof(gs_config, hbm.field), 1.0, 0, 0, 0, 0, 0, choices, help}
 
 static const config_key keys[] = {
     MODEL_INT("teeth_pinion", "z_p", teeth_pinion, 45, 3, 10000, "teeth of the pinion (external, input)"),
@@ -87,6 +98,22 @@ static const config_key keys[] = {
              "transient = auto: stroboscopic periods integrated before the first repeat test"),
     RUN_REAL("settle_tol", "", settle_tol, 1.0, 1e-6, 0, 1, 1, 0,
              "transient = auto: repeat tolerance relative to the response size"),
+
+    /* [hbm]: harmonic balance (issue 5, include/hbm.h) */
+    HBM_INT("harmonics", harmonics, 1, 1, 10000, "harmonics H of the base frequency"),
+    HBM_INT("samples", samples, 0, 0, 1 << 24, "AFT time points per period (≥ 2H+1); 0 = smallest power of two ≥ 8H"),
+    HBM_INT("subharmonic", subharmonic, 1, 1, 16, "base frequency ω_m / subharmonic (2: period-2 branches)"),
+    HBM_ENUM("base", base, hbm_base_choices, "base frequency: mesh (ω_m / subharmonic) or shaft (Ω, needed with torque_fluct ≠ 0)"),
+    {"hbm", "param", "", "", KEY_ENUM, offsetof(gs_config, hbm.param), 1.0, 0, 0, 0, 0, 0, hbm_param_names,
+     "continuation parameter (a [model] key)"},
+    HBM_REAL("from", from, NAN, -1e300, 0, 1e300, 0, "start of the continuation range, user unit of param (nan: one point)"),
+    HBM_REAL("to", to, NAN, -1e300, 0, 1e300, 0, "end of the continuation range, user unit of param"),
+    HBM_REAL("step", step, 0, 0, 0, 1e300, 0, "first continuation step in param (0: 1/50 of the range)"),
+    HBM_INT("max_points", max_points, 2000, 1, 100000000, "continuation points at most"),
+    {"hbm", "linearize", "", "", KEY_BOOL, offsetof(gs_config, hbm.linearize), 1.0, 0, 0, 1, 0, 0, NULL,
+     "clearances closed and mean mesh stiffness (the study's linear curve)"},
+    HBM_ENUM("jacobian", jacobian, hbm_jacobian_choices, "Newton Jacobian: analytic or fd (central differences)"),
+    HBM_REAL("tol", tol, 1e-10, 0, 1, 1, 0, "Newton tolerance: residual in units of the force of 1 μm mesh deflection"),
 };
 
 size_t config_key_count(void) { return sizeof keys / sizeof keys[0]; }

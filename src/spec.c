@@ -70,7 +70,7 @@ static int on_key(void *user, const char *section, const char *name, const char 
     if (r->status != GS_OK) return 1; /* report the first problem only */
     char msg[400];
     gs_status st;
-    if (!strcmp(section, "model") || !strcmp(section, "run"))
+    if (!strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm"))
     {
         st = config_set(r->cfg, section, name, value, msg, sizeof msg);
         if (st == GS_OK && r->origin) record_origin(r->origin, section, name, r->line, NULL);

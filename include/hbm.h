@@ -1,0 +1,95 @@
+/* hbm.h — harmonic balance for the periodic steady states of MODEL.md §6 (issue 5).
+ *
+ * Unknowns: the Fourier coefficients of the 5 coordinates q = (y_p, z_p, y_g, z_g, x) of
+ * MODEL.md §1 over the base frequency ω (ω_m / subharmonic, or Ω with base = shaft):
+ *     q_i(t) = a_i0 + Σ_{k=1..H} [a_ik cos kωt + b_ik sin kωt]
+ * stored per coordinate, X[i·(2H+1) + c] with c = 0 → a_i0, c = 2k−1 → a_ik, c = 2k → b_ik
+ * (SI: metres).
+ *
+ * Residual by alternating frequency–time (AFT): X → q, q̇, q̈ at N equally spaced times of
+ * one period (FFTW c2r) → the time residual r(t) = M q̈ − M·a(t, q, q̇), where a is the
+ * acceleration half of model_rhs (the very function the integrator calls: no second copy
+ * of the physics) → its Galerkin projection on the same harmonics (FFTW r2c):
+ *     R_i0 = ⟨r_i⟩,  R_ik = (2/T)∫ r_i cos kωt,  R_ik' = (2/T)∫ r_i sin kωt   (newtons).
+ * The analytic Jacobian ∂R/∂X projects, sample by sample, the local stiffness and
+ * damping of MODEL.md §5–6 — the dead zone's derivative is a step (1 outside the
+ * clearance, 0 inside), the stiffness is k_m(t) — onto the basis; hbm_jacobian_fd is
+ * its central-difference check.
+ *
+ * Newton: SUNDIALS KINSOL through newton.h (this module includes no SUNDIALS header).
+ * Continuation: pseudo-arc-length in one [model] parameter (hbm_continue), with step
+ * adaptation on the Newton iteration count, so that folds are passed.
+ * Not done yet: Floquet stability (no `stable`/`max_multiplier`/`bifurcation` output).
+ *
+ * FFTW plans are made in hbm_create with FFTW_ESTIMATE; FFTW's planner is not
+ * thread-safe unless spectrum_global_init() ran first.
+ */
+#ifndef GS_HBM_H
+#define GS_HBM_H
+
+#include <stddef.h>
+
+#include "model.h"
+#include "params.h"
+#include "status.h"
+
+typedef struct hbm_problem hbm_problem;
+
+/* Observables of one solution (MODEL.md §8 over one period of the HB solution). */
+enum { HBM_OBS = 6, HBM_MAX_REPORT_HARMONICS = 4 };  /* y_p z_p y_g z_g x δ_y */
+typedef struct {
+    double mean[HBM_OBS], p2p[HBM_OBS];        /* m */
+    double delta_y_amp[HBM_MAX_REPORT_HARMONICS]; /* |δ_y| at harmonics 1..4 of the base, m (NaN above H) */
+} hbm_observables;
+
+typedef struct {
+    long iters;         /* Newton iterations */
+    double residual;    /* final max |R| / F_ref, F_ref = k̄_m · 1 μm */
+} hbm_solve_info;
+
+/* Check cfg->hbm against cfg->model and build the problem (model, FFT plans, work
+ * arrays).  Bad settings → GS_ERR_INPUT with "hbm.KEY: what is wrong":
+ * harmonics < subharmonic (the mesh excitation would not be represented), samples
+ * < 2H + 1, torque_fluct ≠ 0 without base = shaft. */
+gs_status hbm_create(hbm_problem **hp, const gs_config *cfg, char *err, size_t errlen);
+void hbm_free(hbm_problem *hp);
+
+size_t hbm_size(const hbm_problem *hp);          /* 5 (2H + 1) */
+int hbm_harmonics(const hbm_problem *hp);
+int hbm_samples(const hbm_problem *hp);
+double hbm_base_omega(const hbm_problem *hp);    /* ω, rad/s */
+const gear_model *hbm_model(const hbm_problem *hp);
+
+/* The continuation parameter (cfg->hbm.param) in its user unit: set (re-derives the
+ * model; GS_ERR_INPUT outside the key's range) and get. */
+gs_status hbm_set_param(hbm_problem *hp, double value, char *err, size_t errlen);
+double hbm_get_param(const hbm_problem *hp);
+
+/* R(X) in newtons; J = ∂R/∂X column-major (J[j·n + i] = ∂R_i/∂X_j).  Return 0. */
+int hbm_residual(hbm_problem *hp, const double *X, double *R);
+int hbm_jacobian(hbm_problem *hp, const double *X, double *J);
+int hbm_jacobian_fd(hbm_problem *hp, const double *X, double *J);
+
+/* Newton from the guess in X (overwritten).  GS_ERR_SOLVER if it does not converge. */
+gs_status hbm_solve(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen);
+
+/* A starting guess for hbm_solve: the linear (closed-clearance, mean-stiffness) solution,
+ * shifted into drive-side tooth contact (x mean + h_y). */
+gs_status hbm_guess(const hbm_problem *hp, double *X, char *err, size_t errlen);
+
+/* The 10-state s = (q, q̇) of the HB solution at time t. */
+void hbm_state(const hbm_problem *hp, const double *X, double t, double *s);
+/* Means, peak-to-peaks (extrema refined on the continuous series) and δ_y harmonics. */
+void hbm_observe(const hbm_problem *hp, const double *X, hbm_observables *o);
+
+/* Pseudo-arc-length continuation of cfg->hbm.param from cfg->hbm.from to .to (a single
+ * point at the [model] value when from/to are NaN).  Each converged point is handed to
+ * on_point (return non-zero to stop); the first Newton failure ends the curve cleanly:
+ * *failed_param and *failed_residual (may be NULL) say where, and the status is GS_OK
+ * if at least one point was found.  lambda: parameter in user units. */
+typedef int (*hbm_point_fn)(void *ctx, const hbm_problem *hp, double lambda, const double *X,
+                            const hbm_solve_info *info);
+gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *n_points,
+                       double *failed_param, double *failed_residual, char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,731 @@
+/* hbm.c — harmonic balance with alternating frequency–time residual (include/hbm.h).
+ *
+ * Equations: the periodic steady state of MODEL.md §6, M q̈ = M·a(t, q, q̇) with a the
+ * acceleration half of model_rhs (MODEL.md §3–6: dead zones §4, mesh forces §5,
+ * time-varying stiffness §3), balanced on H harmonics of the base ω.
+ * Method: AFT with FFTW (c2r synthesis, r2c Galerkin projection on N samples), Newton
+ * by KINSOL through newton.h with the analytic Jacobian, pseudo-arc-length continuation
+ * with a bordered tangent (LAPACK dgesv).  Units: SI throughout; the Newton and
+ * continuation norms measure displacements in μm and forces in F_ref = k̄_m · 1 μm.
+ */
+#include "hbm.h"
+
+#include <complex.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <fftw3.h>
+
+#include "newton.h"
+
+void dgesv_(const int *n, const int *nrhs, double *a, const int *lda, int *ipiv, double *b, const int *ldb,
+            int *info);
+
+#define UM 1e-6
+
+struct hbm_problem {
+    gs_config cfg;              /* working copy: the continuation parameter changes it */
+    const config_key *param_key;
+    gear_model m;
+    int H, N, nc, n;            /* harmonics, samples, 2H + 1, 5 (2H + 1) */
+    int mesh_harmonic;          /* ω_m = mesh_harmonic · ω */
+    double omega, T;
+    double mass[MODEL_DOF];     /* diagonal of M (MODEL.md §6) */
+    double F_ref;
+    /* FFTW */
+    double *tbuf;               /* N */
+    fftw_complex *fbuf;         /* N/2 + 1 */
+    fftw_plan r2c, c2r;
+    /* work */
+    double *q, *qd, *qdd, *r;   /* MODEL_DOF × N each */
+    double *Kloc, *Cloc;        /* N × 25 */
+    double *cosT, *sinT;        /* N × (H + 1): cos, sin of 2π k n / N */
+    double *Rp, *Rm;            /* n */
+};
+
+/* ---------------------------------------------------------------- set-up */
+
+static gs_status derive_model(hbm_problem *hp, char *err, size_t errlen)
+{
+    gear_params p = hp->cfg.model;
+    if (hp->cfg.hbm.linearize) {
+        /* the study's Section 4 variant: each dead zone f(u; h) replaced by its slope
+         * outside the clearance (f ≈ u, the closed clearance) and k_m(t) by its mean k̄_m */
+        p.backlash = 0;
+        p.bearing_clearance = 0;
+        p.mesh_k_var = 0;
+        p.mesh_k_shape = MESH_K_HARMONIC;
+    }
+    gs_status st = model_init(&hp->m, &p, err, errlen);
+    if (st != GS_OK) return st;
+    const gear_derived *d = &hp->m.d;
+    if (hp->cfg.hbm.base == HBM_BASE_SHAFT) {
+        hp->omega = d->Omega;
+        hp->mesh_harmonic = hp->cfg.model.teeth_pinion;
+    } else {
+        hp->omega = d->omega_m / hp->cfg.hbm.subharmonic;
+        hp->mesh_harmonic = hp->cfg.hbm.subharmonic;
+    }
+    hp->T = 2.0 * M_PI / hp->omega;
+    hp->mass[Q_YP] = hp->mass[Q_ZP] = p.mass_pinion;
+    hp->mass[Q_YG] = hp->mass[Q_ZG] = p.mass_gear;
+    hp->mass[Q_X] = d->m_e;
+    hp->F_ref = p.mesh_k * UM;
+    return GS_OK;
+}
+
+static int default_samples(int H)
+{
+    int N = 1;
+    while (N < 8 * H) N *= 2;
+    return N;
+}
+
+gs_status hbm_create(hbm_problem **out, const gs_config *cfg, char *err, size_t errlen)
+{
+    *out = NULL;
+    const hbm_options *o = &cfg->hbm;
+    if (o->harmonics < 1)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "harmonics: %d must be at least 1", o->harmonics);
+    if (cfg->model.torque_fluct != 0.0 && o->base != HBM_BASE_SHAFT)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "torque_fluct: %g makes the response shaft-periodic (%d mesh periods), which harmonics of "
+                       "the mesh frequency cannot represent; set base = shaft (with harmonics ≥ %d) or use "
+                       "`gearsweep run` (time integration)",
+                       cfg->model.torque_fluct, cfg->model.teeth_pinion, cfg->model.teeth_pinion);
+    const int mesh_h = o->base == HBM_BASE_SHAFT ? cfg->model.teeth_pinion : o->subharmonic;
+    if (o->harmonics < mesh_h)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "harmonics: %d is below %d, the harmonic of the base frequency at which the mesh excites",
+                       o->harmonics, mesh_h);
+    const int N = o->samples > 0 ? o->samples : default_samples(o->harmonics);
+    if (N < 2 * o->harmonics + 1)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "samples: %d is below 2·harmonics + 1 = %d (the AFT would alias)", N, 2 * o->harmonics + 1);
+    if (o->param < 0 || !hbm_param_names[o->param])
+        return gs_fail(err, errlen, GS_ERR_INPUT, "param: invalid index %d", o->param);
+
+    hbm_problem *hp = calloc(1, sizeof *hp);
+    if (!hp) return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
+    hp->cfg = *cfg;
+    hp->param_key = config_find("model", hbm_param_names[o->param]);
+    hp->H = o->harmonics;
+    hp->N = N;
+    hp->nc = 2 * hp->H + 1;
+    hp->n = MODEL_DOF * hp->nc;
+    gs_status st = derive_model(hp, err, errlen);
+    if (st != GS_OK || !hp->param_key) {
+        if (st == GS_OK) st = gs_fail(err, errlen, GS_ERR_INTERNAL, "param: %s is not a [model] key", hbm_param_names[o->param]);
+        hbm_free(hp);
+        return st;
+    }
+    const size_t Nn = (size_t)N, H1 = (size_t)hp->H + 1;
+    hp->tbuf = fftw_malloc(Nn * sizeof *hp->tbuf);
+    hp->fbuf = fftw_malloc((Nn / 2 + 1) * sizeof *hp->fbuf);
+    hp->q = malloc(4 * MODEL_DOF * Nn * sizeof *hp->q);
+    hp->Kloc = malloc(2 * 25 * Nn * sizeof *hp->Kloc);
+    hp->cosT = malloc(2 * Nn * H1 * sizeof *hp->cosT);
+    hp->Rp = malloc(2 * (size_t)hp->n * sizeof *hp->Rp);
+    if (!hp->tbuf || !hp->fbuf || !hp->q || !hp->Kloc || !hp->cosT || !hp->Rp) {
+        hbm_free(hp);
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (H = %d, N = %d)", o->harmonics, N);
+    }
+    hp->qd = hp->q + MODEL_DOF * Nn;
+    hp->qdd = hp->qd + MODEL_DOF * Nn;
+    hp->r = hp->qdd + MODEL_DOF * Nn;
+    hp->Cloc = hp->Kloc + 25 * Nn;
+    hp->sinT = hp->cosT + Nn * H1;
+    hp->Rm = hp->Rp + hp->n;
+    for (size_t j = 0; j < Nn; j++)
+        for (size_t k = 0; k < H1; k++) {
+            /* reduce k·j mod N in integers so every table entry is accurate to rounding */
+            const double ang = 2.0 * M_PI * (double)((k * j) % Nn) / (double)Nn;
+            hp->cosT[j * H1 + k] = cos(ang);
+            hp->sinT[j * H1 + k] = sin(ang);
+        }
+    hp->r2c = fftw_plan_dft_r2c_1d(N, hp->tbuf, hp->fbuf, FFTW_ESTIMATE);
+    hp->c2r = fftw_plan_dft_c2r_1d(N, hp->fbuf, hp->tbuf, FFTW_ESTIMATE);
+    if (!hp->r2c || !hp->c2r) {
+        hbm_free(hp);
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: FFTW plans of size %d failed", N);
+    }
+    *out = hp;
+    return GS_OK;
+}
+
+void hbm_free(hbm_problem *hp)
+{
+    if (!hp) return;
+    if (hp->r2c) fftw_destroy_plan(hp->r2c);
+    if (hp->c2r) fftw_destroy_plan(hp->c2r);
+    fftw_free(hp->tbuf);
+    fftw_free(hp->fbuf);
+    free(hp->q);
+    free(hp->Kloc);
+    free(hp->cosT);
+    free(hp->Rp);
+    free(hp);
+}
+
+size_t hbm_size(const hbm_problem *hp) { return (size_t)hp->n; }
+int hbm_harmonics(const hbm_problem *hp) { return hp->H; }
+int hbm_samples(const hbm_problem *hp) { return hp->N; }
+double hbm_base_omega(const hbm_problem *hp) { return hp->omega; }
+const gear_model *hbm_model(const hbm_problem *hp) { return &hp->m; }
+
+gs_status hbm_set_param(hbm_problem *hp, double value, char *err, size_t errlen)
+{
+    char buf[64];
+    snprintf(buf, sizeof buf, "%.17g", value);
+    gs_status st = config_set(&hp->cfg, "model", hp->param_key->name, buf, err, errlen);
+    if (st != GS_OK) return st;
+    return derive_model(hp, err, errlen);
+}
+
+double hbm_get_param(const hbm_problem *hp) { return config_get_user(&hp->cfg, hp->param_key); }
+
+/* ---------------------------------------------------------------- AFT */
+
+/* One coordinate's coefficients c (2H+1) → its d-th time derivative at the N samples. */
+static void synthesize(hbm_problem *hp, const double *c, int d, double *y)
+{
+    const int N = hp->N;
+    memset(hp->fbuf, 0, (size_t)(N / 2 + 1) * sizeof *hp->fbuf);
+    hp->fbuf[0] = d == 0 ? c[0] : 0.0;
+    for (int k = 1; k <= hp->H; k++) {
+        double a = c[2 * k - 1], b = c[2 * k];
+        const double w = k * hp->omega;
+        if (d == 1) {
+            const double t = a;
+            a = w * b;
+            b = -w * t;
+        } else if (d == 2) {
+            a *= -w * w;
+            b *= -w * w;
+        }
+        /* c2r sums Y_k e^{+i 2π kn/N} over the Hermitian spectrum: Y_k = (a − i b)/2 gives
+         * a cos + b sin */
+        hp->fbuf[k] = 0.5 * (a - I * b);
+    }
+    fftw_execute(hp->c2r);
+    memcpy(y, hp->tbuf, (size_t)N * sizeof *y);
+}
+
+/* N samples y → Galerkin coefficients c (2H+1): mean, (2/N) Σ y cos, (2/N) Σ y sin. */
+static void project(hbm_problem *hp, const double *y, double *c)
+{
+    const int N = hp->N;
+    memcpy(hp->tbuf, y, (size_t)N * sizeof *y);
+    fftw_execute(hp->r2c);
+    c[0] = creal(hp->fbuf[0]) / N;
+    for (int k = 1; k <= hp->H; k++) {
+        c[2 * k - 1] = 2.0 * creal(hp->fbuf[k]) / N;
+        c[2 * k] = -2.0 * cimag(hp->fbuf[k]) / N;
+    }
+}
+
+static void synthesize_all(hbm_problem *hp, const double *X)
+{
+    const size_t N = (size_t)hp->N;
+    for (int i = 0; i < MODEL_DOF; i++) {
+        const double *c = X + (size_t)i * (size_t)hp->nc;
+        synthesize(hp, c, 0, hp->q + i * N);
+        synthesize(hp, c, 1, hp->qd + i * N);
+        synthesize(hp, c, 2, hp->qdd + i * N);
+    }
+}
+
+static void sample_state(const hbm_problem *hp, size_t j, double *s)
+{
+    const size_t N = (size_t)hp->N;
+    for (int i = 0; i < MODEL_DOF; i++) {
+        s[i] = hp->q[i * N + j];
+        s[5 + i] = hp->qd[i * N + j];
+    }
+}
+
+int hbm_residual(hbm_problem *hp, const double *X, double *R)
+{
+    const size_t N = (size_t)hp->N;
+    synthesize_all(hp, X);
+    for (size_t j = 0; j < N; j++) {
+        const double t = hp->T * (double)j / (double)N;
+        double s[MODEL_NSTATE], ds[MODEL_NSTATE];
+        sample_state(hp, j, s);
+        /* the integrator's own right-hand side; r = M q̈ − M a (MODEL.md §6 moved left) */
+        model_rhs(&hp->m, t, s, ds);
+        for (int i = 0; i < MODEL_DOF; i++) hp->r[i * N + j] = hp->mass[i] * (hp->qdd[i * N + j] - ds[5 + i]);
+    }
+    for (int i = 0; i < MODEL_DOF; i++) project(hp, hp->r + i * N, R + (size_t)i * (size_t)hp->nc);
+    return 0;
+}
+
+/* Derivative of the dead zone f(u; h) of MODEL.md §4: a step (1 outside, 0 inside);
+ * with h = 0 the function is u itself. */
+static double dead_zone_slope(double u, double h) { return (h <= 0.0 || fabs(u) > h) ? 1.0 : 0.0; }
+
+/* ∂r/∂q and ∂r/∂q̇ (row-major 5×5) at one sample: the mesh terms of MODEL.md §5 with
+ * k_m(t) and the dead zones' slopes, plus the bearings of §6.  Same structure as
+ * model_linear_matrices, which is the special case of closed clearances and mean k. */
+static void local_jacobian(const gear_model *m, double t, const double *s, double *K, double *C)
+{
+    const gear_params *p = &m->p;
+    const double k_m = model_mesh_stiffness(m, t);
+    double dy_val;
+    model_mesh_deflection(m, t, s, &dy_val, NULL);
+    const double dz_val = (s[Q_ZP] - s[Q_ZG]) - dy_val * m->tan_beta;
+    const double ky = k_m * m->cos_beta * dead_zone_slope(dy_val, m->d.h_y);
+    const double kz = k_m * m->sin_beta * dead_zone_slope(dz_val, m->d.h_z);
+    static const double ddy[5] = {1, 0, -1, 0, 1};   /* ∂δ_y/∂q */
+    static const double sy[5] = {1, 0, -1, 0, 1};    /* sign of F_y in each residual row */
+    static const double sz[5] = {0, 1, 0, -1, 0};    /* sign of F_z */
+    double ddz[5];
+    for (int j = 0; j < 5; j++) ddz[j] = -m->tan_beta * ddy[j];
+    ddz[Q_ZP] += 1;
+    ddz[Q_ZG] -= 1;
+    for (int i = 0; i < 5; i++)
+        for (int j = 0; j < 5; j++) {
+            K[i * 5 + j] = sy[i] * ky * ddy[j] + sz[i] * kz * ddz[j];
+            C[i * 5 + j] = sy[i] * m->cc * ddy[j] + sz[i] * m->cs * ddz[j];
+        }
+    const double b_b = m->d.b_b;
+    K[Q_YP * 6] += p->bearing_k_radial * dead_zone_slope(s[Q_YP], b_b);
+    K[Q_YG * 6] += p->bearing_k_radial * dead_zone_slope(s[Q_YG], b_b);
+    K[Q_ZP * 6] += p->bearing_k_axial * dead_zone_slope(s[Q_ZP], b_b);
+    K[Q_ZG * 6] += p->bearing_k_axial * dead_zone_slope(s[Q_ZG], b_b);
+    C[Q_YP * 6] += p->bearing_c_radial;
+    C[Q_YG * 6] += p->bearing_c_radial;
+    C[Q_ZP * 6] += p->bearing_c_axial;
+    C[Q_ZG * 6] += p->bearing_c_axial;
+}
+
+int hbm_jacobian(hbm_problem *hp, const double *X, double *J)
+{
+    const size_t N = (size_t)hp->N, H1 = (size_t)hp->H + 1, nc = (size_t)hp->nc, n = (size_t)hp->n;
+    synthesize_all(hp, X);
+    for (size_t j = 0; j < N; j++) {
+        double s[MODEL_NSTATE];
+        sample_state(hp, j, s);
+        local_jacobian(&hp->m, hp->T * (double)j / (double)N, s, hp->Kloc + 25 * j, hp->Cloc + 25 * j);
+    }
+    double *y = hp->r; /* N doubles of scratch */
+    memset(J, 0, n * n * sizeof *J);
+    for (int jd = 0; jd < MODEL_DOF; jd++)
+        for (size_t cc = 0; cc < nc; cc++) {
+            const size_t col = (size_t)jd * nc + cc;
+            const size_t k = (cc + 1) / 2;
+            const double w = (double)k * hp->omega;
+            for (int id = 0; id < MODEL_DOF; id++) {
+                const size_t e = (size_t)id * 5 + (size_t)jd;
+                int any = id == jd;
+                for (size_t t = 0; t < N && !any; t++) any = hp->Kloc[25 * t + e] != 0 || hp->Cloc[25 * t + e] != 0;
+                if (!any) continue;
+                for (size_t t = 0; t < N; t++) {
+                    /* basis function φ of this column and its derivatives at sample t */
+                    double phi, dphi, ddphi;
+                    if (cc == 0) {
+                        phi = 1, dphi = 0, ddphi = 0;
+                    } else if (cc % 2 == 1) {
+                        phi = hp->cosT[t * H1 + k], dphi = -w * hp->sinT[t * H1 + k], ddphi = -w * w * phi;
+                    } else {
+                        phi = hp->sinT[t * H1 + k], dphi = w * hp->cosT[t * H1 + k], ddphi = -w * w * phi;
+                    }
+                    y[t] = hp->Kloc[25 * t + e] * phi + hp->Cloc[25 * t + e] * dphi +
+                           (id == jd ? hp->mass[id] * ddphi : 0.0);
+                }
+                project(hp, y, J + col * n + (size_t)id * nc);
+            }
+        }
+    return 0;
+}
+
+int hbm_jacobian_fd(hbm_problem *hp, const double *X, double *J)
+{
+    const size_t n = (size_t)hp->n;
+    double *Xp = malloc(n * sizeof *Xp);
+    if (!Xp) return -1;
+    memcpy(Xp, X, n * sizeof *Xp);
+    /* R is piecewise linear in X between contact switches, so a central difference is
+     * exact unless a switch crosses a sample inside the step; the step is 1e-4 μm */
+    const double h = 1e-4 * UM;
+    for (size_t j = 0; j < n; j++) {
+        Xp[j] = X[j] + h;
+        hbm_residual(hp, Xp, hp->Rp);
+        Xp[j] = X[j] - h;
+        hbm_residual(hp, Xp, hp->Rm);
+        Xp[j] = X[j];
+        for (size_t i = 0; i < n; i++) J[j * n + i] = (hp->Rp[i] - hp->Rm[i]) / (2 * h);
+    }
+    free(Xp);
+    return 0;
+}
+
+/* ---------------------------------------------------------------- Newton */
+
+static int newton_res(void *ctx, const double *u, double *f) { return hbm_residual(ctx, u, f); }
+static int newton_jac(void *ctx, const double *u, const double *f, double *J)
+{
+    (void)f;
+    hbm_problem *hp = ctx;
+    return hp->cfg.hbm.jacobian == HBM_JAC_FD ? hbm_jacobian_fd(hp, u, J) : hbm_jacobian(hp, u, J);
+}
+
+static gs_status scales(const hbm_problem *hp, size_t n, double **us, double **fs)
+{
+    *us = malloc(n * sizeof **us);
+    *fs = malloc(n * sizeof **fs);
+    if (!*us || !*fs) {
+        free(*us);
+        free(*fs);
+        return GS_ERR_NOMEM;
+    }
+    for (size_t i = 0; i < n; i++) {
+        (*us)[i] = 1.0 / UM;
+        (*fs)[i] = 1.0 / hp->F_ref;
+    }
+    return GS_OK;
+}
+
+gs_status hbm_solve(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen)
+{
+    const size_t n = (size_t)hp->n;
+    double *us, *fs;
+    if (scales(hp, n, &us, &fs) != GS_OK) return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
+    newton_options o;
+    newton_default_options(&o);
+    o.fnorm_tol = hp->cfg.hbm.tol;
+    o.max_iters = 100;
+    /* KINSOL caps a step at 1000·|u0| scaled, i.e. at 1 μm from rest: allow 10 mm */
+    o.max_step = 1e4;
+    o.u_scale = us;
+    o.f_scale = fs;
+    newton_stats ns;
+    gs_status st = newton_solve(n, X, newton_res, newton_jac, hp, &o, &ns, err, errlen);
+    info->iters = ns.iters;
+    info->residual = ns.fnorm;
+    free(us);
+    free(fs);
+    return st;
+}
+
+gs_status hbm_guess(const hbm_problem *hp, double *X, char *err, size_t errlen)
+{
+    /* the closed-clearance, mean-stiffness problem is linear: one Newton step solves it */
+    gs_config lin = hp->cfg;
+    lin.hbm.linearize = 1;
+    lin.hbm.samples = hp->N;
+    hbm_problem *hl = NULL;
+    gs_status st = hbm_create(&hl, &lin, err, errlen);
+    if (st != GS_OK) return st;
+    memset(X, 0, (size_t)hp->n * sizeof *X);
+    hbm_solve_info info;
+    st = hbm_solve(hl, X, &info, err, errlen);
+    hbm_free(hl);
+    if (st != GS_OK) return st;
+    /* teeth in drive-side contact: the same mesh force needs δ_y larger by h_y (MODEL.md
+     * §4), i.e. x larger by h_y; that also moves δ_z by −h_y tan β = −h_z */
+    X[Q_X * (size_t)hp->nc] += hp->m.d.h_y;
+    return GS_OK;
+}
+
+/* ---------------------------------------------------------------- observables */
+
+/* Value and first two derivatives of a series c (2H+1) at t. */
+static void series_eval(const hbm_problem *hp, const double *c, double t, double *v, double *dv, double *ddv)
+{
+    double f = c[0], df = 0, ddf = 0;
+    const double th = hp->omega * t;
+    const double c1 = cos(th), s1 = sin(th);
+    double ck = 1, sk = 0;
+    for (int k = 1; k <= hp->H; k++) {
+        const double cn = ck * c1 - sk * s1;
+        sk = sk * c1 + ck * s1;
+        ck = cn;
+        const double a = c[2 * k - 1], b = c[2 * k], w = k * hp->omega;
+        f += a * ck + b * sk;
+        df += w * (b * ck - a * sk);
+        ddf -= w * w * (a * ck + b * sk);
+    }
+    *v = f;
+    if (dv) *dv = df;
+    if (ddv) *ddv = ddf;
+}
+
+void hbm_state(const hbm_problem *hp, const double *X, double t, double *s)
+{
+    for (int i = 0; i < MODEL_DOF; i++)
+        series_eval(hp, X + (size_t)i * (size_t)hp->nc, t, &s[i], &s[5 + i], NULL);
+}
+
+/* Extremum near a grid point t0: Newton on the derivative, kept only if it stays within
+ * one grid spacing and improves on the grid value (sign = +1 max, −1 min). */
+static double refine_extremum(const hbm_problem *hp, const double *c, double t0, double v0, double dt, int sign)
+{
+    double t = t0, best = v0;
+    for (int it = 0; it < 8; it++) {
+        double v, dv, ddv;
+        series_eval(hp, c, t, &v, &dv, &ddv);
+        if (ddv == 0) break;
+        const double tn = t - dv / ddv;
+        if (fabs(tn - t0) > dt) break;
+        t = tn;
+        series_eval(hp, c, t, &v, NULL, NULL);
+        if (sign * (v - best) > 0) best = v;
+    }
+    return best;
+}
+
+void hbm_observe(const hbm_problem *hp, const double *X, hbm_observables *o)
+{
+    const size_t nc = (size_t)hp->nc;
+    double c[HBM_OBS][nc > 0 ? nc : 1];
+    for (int i = 0; i < MODEL_DOF; i++) memcpy(c[i], X + i * nc, nc * sizeof(double));
+    /* δ_y = y_p − y_g + x − e_y sin ω_m t (MODEL.md §5), ω_m = mesh_harmonic · ω */
+    for (size_t j = 0; j < nc; j++) c[5][j] = X[Q_YP * nc + j] - X[Q_YG * nc + j] + X[Q_X * nc + j];
+    c[5][2 * (size_t)hp->mesh_harmonic] -= hp->m.e_y;
+    const int G = hp->N * 8 > 2048 ? hp->N * 8 : 2048;
+    const double dt = hp->T / G;
+    for (int ch = 0; ch < HBM_OBS; ch++) {
+        double vmax = -INFINITY, vmin = INFINITY, tmax = 0, tmin = 0;
+        for (int g = 0; g < G; g++) {
+            double v;
+            series_eval(hp, c[ch], g * dt, &v, NULL, NULL);
+            if (v > vmax) vmax = v, tmax = g * dt;
+            if (v < vmin) vmin = v, tmin = g * dt;
+        }
+        vmax = refine_extremum(hp, c[ch], tmax, vmax, dt, +1);
+        vmin = refine_extremum(hp, c[ch], tmin, vmin, dt, -1);
+        o->mean[ch] = c[ch][0];
+        o->p2p[ch] = vmax - vmin;
+    }
+    for (int k = 1; k <= HBM_MAX_REPORT_HARMONICS; k++)
+        o->delta_y_amp[k - 1] = k <= hp->H ? hypot(c[5][2 * k - 1], c[5][2 * k]) : NAN;
+}
+
+/* ---------------------------------------------------------------- continuation */
+
+/* Pseudo-arc-length: unknowns u = (X [m], λ [user unit]); the arc is measured in the
+ * scaled coordinates z = D u, D = diag(1/μm, …, 1/λ_scale), so that a unit of arc is a
+ * micrometre of any coefficient or a hundredth of the parameter range. */
+typedef struct {
+    hbm_problem *hp;
+    size_t n;             /* coefficients; the system has n + 1 unknowns */
+    double lambda_scale;
+    double *tau;          /* unit tangent in z (n + 1) */
+    double *zp;           /* predictor in z (n + 1) */
+    double *J;            /* n × n scratch */
+    double *Rl;           /* ∂R/∂λ (n) */
+    int param_fail;       /* a λ outside the key's range was asked for */
+} arc_ctx;
+
+static double zscale(const arc_ctx *a, size_t j) { return j < a->n ? 1.0 / UM : 1.0 / a->lambda_scale; }
+
+static int arc_set_lambda(arc_ctx *a, double lambda)
+{
+    char e[256];
+    if (hbm_get_param(a->hp) == lambda) return 0;
+    if (hbm_set_param(a->hp, lambda, e, sizeof e) != GS_OK) {
+        a->param_fail = 1;
+        return -1;
+    }
+    return 0;
+}
+
+static int arc_res(void *ctx, const double *u, double *f)
+{
+    arc_ctx *a = ctx;
+    if (arc_set_lambda(a, u[a->n]) != 0) return -1;
+    hbm_residual(a->hp, u, f);
+    double g = 0;
+    for (size_t j = 0; j <= a->n; j++) g += a->tau[j] * (zscale(a, j) * u[j] - a->zp[j]);
+    f[a->n] = g;
+    return 0;
+}
+
+/* ∂R/∂λ by a central difference in the parameter (the parameter enters the model
+ * through model_init, not through a formula this module could differentiate). */
+static int dR_dlambda(arc_ctx *a, const double *X, double lambda, double *Rl)
+{
+    const double h = 1e-6 * fmax(fabs(lambda), a->lambda_scale);
+    if (arc_set_lambda(a, lambda + h) != 0) return -1;
+    hbm_residual(a->hp, X, a->hp->Rp);
+    if (arc_set_lambda(a, lambda - h) != 0) return -1;
+    hbm_residual(a->hp, X, a->hp->Rm);
+    if (arc_set_lambda(a, lambda) != 0) return -1;
+    for (size_t i = 0; i < a->n; i++) Rl[i] = (a->hp->Rp[i] - a->hp->Rm[i]) / (2 * h);
+    return 0;
+}
+
+/* The bordered matrix [∂R/∂X ∂R/∂λ; τᵀD] (column-major, (n+1)²) at u. */
+static int arc_matrix(arc_ctx *a, const double *u, double *A)
+{
+    const size_t n = a->n, n1 = n + 1;
+    hbm_problem *hp = a->hp;
+    if (arc_set_lambda(a, u[n]) != 0) return -1;
+    int rc = hp->cfg.hbm.jacobian == HBM_JAC_FD ? hbm_jacobian_fd(hp, u, a->J) : hbm_jacobian(hp, u, a->J);
+    if (rc != 0 || dR_dlambda(a, u, u[n], a->Rl) != 0) return -1;
+    for (size_t j = 0; j < n; j++) memcpy(A + j * n1, a->J + j * n, n * sizeof *A);
+    memcpy(A + n * n1, a->Rl, n * sizeof *A);
+    for (size_t j = 0; j < n1; j++) A[j * n1 + n] = a->tau[j] * zscale(a, j);
+    return 0;
+}
+
+static int arc_jac(void *ctx, const double *u, const double *f, double *A)
+{
+    (void)f;
+    return arc_matrix(ctx, u, A);
+}
+
+/* New unit tangent at u: solve [∂R/∂X ∂R/∂λ; τ_oldᵀD] w = e_{n+1}; τ = Dw/|Dw| keeps the
+ * orientation of τ_old (τ_oldᵀ D w = 1 > 0), which is what carries the curve round folds. */
+static int arc_tangent(arc_ctx *a, const double *u, double *A, int *ipiv, double *w)
+{
+    const int n1 = (int)a->n + 1, one = 1;
+    int info = 0;
+    if (arc_matrix(a, u, A) != 0) return -1;
+    memset(w, 0, (size_t)n1 * sizeof *w);
+    w[n1 - 1] = 1.0;
+    dgesv_(&n1, &one, A, &n1, ipiv, w, &n1, &info);
+    if (info != 0) return -1;
+    double norm = 0;
+    for (int j = 0; j < n1; j++) {
+        w[j] *= zscale(a, (size_t)j);
+        norm += w[j] * w[j];
+    }
+    norm = sqrt(norm);
+    if (!(norm > 0) || !isfinite(norm)) return -1;
+    for (int j = 0; j < n1; j++) a->tau[j] = w[j] / norm;
+    return 0;
+}
+
+gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *n_points,
+                       double *failed_param, double *failed_residual, char *err, size_t errlen)
+{
+    const hbm_options *o = &hp->cfg.hbm;
+    const size_t n = (size_t)hp->n, n1 = n + 1;
+    *n_points = 0;
+    if (failed_param) *failed_param = NAN;
+    if (failed_residual) *failed_residual = NAN;
+    const int have_range = isfinite(o->from) || isfinite(o->to);
+    if (have_range && !(isfinite(o->from) && isfinite(o->to)))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: a range needs both hbm.from and hbm.to",
+                       isfinite(o->from) ? "to" : "from");
+    if (have_range && o->from == o->to)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "to: the range %g–%g of %s has zero length", o->from, o->to,
+                       hp->param_key->name);
+    gs_status st;
+    if (have_range && (st = hbm_set_param(hp, o->from, err, errlen)) != GS_OK) return st;
+
+    double *u = calloc(n1, sizeof *u), *u0 = calloc(n1, sizeof *u0);
+    double *A = malloc(n1 * n1 * sizeof *A), *w = malloc(n1 * sizeof *w);
+    int *ipiv = malloc(n1 * sizeof *ipiv);
+    arc_ctx a = {.hp = hp, .n = n};
+    a.tau = calloc(n1, sizeof *a.tau);
+    a.zp = calloc(n1, sizeof *a.zp);
+    a.J = malloc(n * n * sizeof *a.J);
+    a.Rl = malloc(n * sizeof *a.Rl);
+    double *us = NULL, *fs = NULL;
+    if (!u || !u0 || !A || !w || !ipiv || !a.tau || !a.zp || !a.J || !a.Rl || scales(hp, n1, &us, &fs) != GS_OK) {
+        st = gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (continuation of %zu unknowns)", n1);
+        goto done;
+    }
+
+    /* first point: Newton at fixed parameter from rest */
+    hbm_solve_info info = {.iters = 0, .residual = NAN};
+    char msg[512];
+    if ((st = hbm_solve(hp, u, &info, msg, sizeof msg)) != GS_OK) {
+        if (failed_param) *failed_param = hbm_get_param(hp);
+        if (failed_residual) *failed_residual = info.residual;
+        st = gs_fail(err, errlen, st, "hbm: no solution at %s = %g: %s", hp->param_key->name, hbm_get_param(hp), msg);
+        goto done;
+    }
+    u[n] = hbm_get_param(hp);
+    (*n_points)++;
+    if (on_point(ctx, hp, u[n], u, &info) != 0 || !have_range) goto done;
+
+    const double dir = o->to > o->from ? 1.0 : -1.0;
+    const double range = fabs(o->to - o->from);
+    a.lambda_scale = range / 100.0;
+    /* arc steps in z-units: the parameter alone spans 100 */
+    double ds = (o->step > 0 ? o->step : range / 50.0) / a.lambda_scale;
+    const double ds_min = ds / 1024.0, ds_max = ds * 8.0;
+    memset(a.tau, 0, n1 * sizeof *a.tau);
+    a.tau[n] = dir;
+    if (arc_tangent(&a, u, A, ipiv, w) != 0) {
+        st = gs_fail(err, errlen, GS_ERR_SOLVER, "hbm: singular tangent at %s = %g", hp->param_key->name, u[n]);
+        goto done;
+    }
+    for (size_t j = 0; j < n1; j++) fs[j] = j < n ? 1.0 / hp->F_ref : 1.0;
+    for (size_t j = 0; j < n1; j++) us[j] = zscale(&a, j);
+    newton_options no;
+    newton_default_options(&no);
+    no.fnorm_tol = o->tol;
+    no.max_iters = 12;
+    no.max_step = 1e4;
+    no.u_scale = us;
+    no.f_scale = fs;
+    int final_step = 0;
+    while (*n_points < o->max_points) {
+        memcpy(u0, u, n1 * sizeof *u);
+        for (size_t j = 0; j < n1; j++) a.zp[j] = zscale(&a, j) * u0[j] + ds * a.tau[j];
+        /* the last step lands on `to` exactly: shorten it if the predictor overshoots */
+        final_step = 0;
+        const double lam_pred = a.zp[n] * a.lambda_scale;
+        if ((lam_pred - o->to) * dir >= 0 && a.tau[n] * dir > 0) {
+            const double shrink = (o->to - u0[n]) / (lam_pred - u0[n]);
+            for (size_t j = 0; j < n1; j++) a.zp[j] = zscale(&a, j) * u0[j] + shrink * ds * a.tau[j];
+            a.zp[n] = o->to / a.lambda_scale;
+            final_step = 1;
+        }
+        for (size_t j = 0; j < n1; j++) u[j] = a.zp[j] / zscale(&a, j);
+        newton_stats ns;
+        a.param_fail = 0;
+        gs_status cst = newton_solve(n1, u, arc_res, arc_jac, &a, &no, &ns, msg, sizeof msg);
+        if (cst != GS_OK) {
+            memcpy(u, u0, n1 * sizeof *u);
+            arc_set_lambda(&a, u[n]);
+            ds *= 0.5;
+            if (ds < ds_min || a.param_fail) {
+                if (failed_param) *failed_param = lam_pred;
+                if (failed_residual) *failed_residual = ns.fnorm;
+                st = GS_OK; /* the curve so far stands; the caller reports where it stopped */
+                snprintf(err, errlen, "hbm: continuation stopped near %s = %g (residual %.3g): %s",
+                         hp->param_key->name, lam_pred, ns.fnorm,
+                         a.param_fail ? "the parameter left its allowed range" : msg);
+                goto done;
+            }
+            continue;
+        }
+        info.iters = ns.iters;
+        info.residual = ns.fnorm;
+        arc_set_lambda(&a, u[n]);
+        (*n_points)++;
+        if (on_point(ctx, hp, u[n], u, &info) != 0) break;
+        if (final_step && fabs(u[n] - o->to) <= 1e-9 * range) break;
+        /* step adaptation on the corrector's effort */
+        if (ns.iters <= 3) ds = fmin(ds * 1.5, ds_max);
+        else if (ns.iters > 6) ds *= 0.7;
+        if (arc_tangent(&a, u, A, ipiv, w) != 0) {
+            st = gs_fail(err, errlen, GS_ERR_SOLVER, "hbm: singular tangent at %s = %g", hp->param_key->name, u[n]);
+            goto done;
+        }
+        /* left the range on the far side of `from` (the branch turned back past it) */
+        if ((u[n] - o->from) * dir < 0) break;
+    }
+    st = GS_OK;
+done:
+    free(u);
+    free(u0);
+    free(A);
+    free(w);
+    free(ipiv);
+    free(a.tau);
+    free(a.zp);
+    free(a.J);
+    free(a.Rl);
+    free(us);
+    free(fs);
+    return st;
+}

@@ -1,0 +1,401 @@
+/* test_hbm.c — harmonic balance (src/hbm.c, src/newton.c) against exact and integrated
+ * solutions.
+ *
+ * 1. MODEL.md §9 linear case: the HB coefficients equal the complex-amplitude solution
+ *    (K − ω²M + iωC) Q = F, with M, C, K, F assembled here from MODEL.md §5–6 (not from
+ *    model_linear_matrices), to 1e-10 relative; on the mesh base and on the shaft base
+ *    with torque fluctuation.
+ * 2. The analytic AFT Jacobian equals central differences of the residual.
+ * 3. Nonlinear periodic cases (b_b = 0, τ = 0 at 800 and 1400 r/min): p2p of y_p and δ_y
+ *    converge with H toward a long, tight time integration (job_run); the table is printed.
+ */
+#include <complex.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+#include "hbm.h"
+#include "integ.h"
+#include "job.h"
+#include "params.h"
+#include "spectrum.h"
+
+static void set(gs_config *c, const char *key, const char *value)
+{
+    char err[512];
+    gs_status st = config_set(c, NULL, key, value, err, sizeof err);
+    if (st != GS_OK) fail_msg("config_set %s=%s: %s", key, value, err);
+}
+
+/* Complex 5×5 solve by Gaussian elimination with partial pivoting (A is destroyed). */
+static void csolve5(double complex A[5][5], double complex b[5])
+{
+    for (int k = 0; k < 5; k++) {
+        int p = k;
+        for (int i = k + 1; i < 5; i++)
+            if (cabs(A[i][k]) > cabs(A[p][k])) p = i;
+        for (int j = 0; j < 5; j++) {
+            double complex t = A[k][j];
+            A[k][j] = A[p][j];
+            A[p][j] = t;
+        }
+        double complex t = b[k];
+        b[k] = b[p];
+        b[p] = t;
+        for (int i = k + 1; i < 5; i++) {
+            double complex f = A[i][k] / A[k][k];
+            for (int j = k; j < 5; j++) A[i][j] -= f * A[k][j];
+            b[i] -= f * b[k];
+        }
+    }
+    for (int k = 4; k >= 0; k--) {
+        for (int j = k + 1; j < 5; j++) b[k] -= A[k][j] * b[j];
+        b[k] /= A[k][k];
+    }
+}
+
+/* The linear system of MODEL.md §9 from MODEL.md §3–6 directly.  Order y_p z_p y_g z_g x.
+ * Forcing: f0 (static), the transmission error at ω_m as Fm_sin sin + Fm_cos cos, and the
+ * torque fluctuation at Ω as FO_sin sin. */
+typedef struct {
+    double M[5][5], C[5][5], K[5][5];
+    double f0[5], Fm_sin[5], Fm_cos[5], FO_sin[5];
+    double omega_m, Omega;
+} linear_system;
+
+static void build_linear(const gear_params *p, linear_system *L)
+{
+    gear_derived d;
+    char err[256];
+    assert_int_equal(params_derive(p, &d, err, sizeof err), GS_OK);
+    memset(L, 0, sizeof *L);
+    const double cb = cos(d.beta), sb = sin(d.beta), tb = tan(d.beta);
+    const double km = p->mesh_k, cm = p->mesh_c;
+    L->M[0][0] = L->M[1][1] = p->mass_pinion;
+    L->M[2][2] = L->M[3][3] = p->mass_gear;
+    L->M[4][4] = d.m_e;
+    /* δ_y = y_p − y_g + x − e_y;  δ_z = z_p − z_g − tan β δ_y  (MODEL.md §5) */
+    const double gy[5] = {1, 0, -1, 0, 1};
+    const double gz[5] = {-tb, 1, tb, -1, -tb};
+    /* F_y enters rows y_p (+), y_g (−), x (+); F_z rows z_p (+), z_g (−)  (MODEL.md §6, left side) */
+    const double ry[5] = {1, 0, -1, 0, 1};
+    const double rz[5] = {0, 1, 0, -1, 0};
+    for (int i = 0; i < 5; i++)
+        for (int j = 0; j < 5; j++) {
+            L->K[i][j] = ry[i] * km * cb * gy[j] + rz[i] * km * sb * gz[j];
+            L->C[i][j] = ry[i] * cm * cb * gy[j] + rz[i] * cm * sb * gz[j];
+        }
+    L->K[0][0] += p->bearing_k_radial;
+    L->K[2][2] += p->bearing_k_radial;
+    L->K[1][1] += p->bearing_k_axial;
+    L->K[3][3] += p->bearing_k_axial;
+    L->C[0][0] += p->bearing_c_radial;
+    L->C[2][2] += p->bearing_c_radial;
+    L->C[1][1] += p->bearing_c_axial;
+    L->C[3][3] += p->bearing_c_axial;
+    const double e_y = p->te * cb;
+    L->omega_m = d.omega_m;
+    L->Omega = d.Omega;
+    /* the −e_y sin ω_m t inside δ_y (and −tan β times it inside δ_z) moved to the right */
+    for (int i = 0; i < 5; i++) {
+        const double dirn = ry[i] * km * cb - rz[i] * km * sb * tb;
+        const double dirc = ry[i] * cm * cb - rz[i] * cm * sb * tb;
+        L->Fm_sin[i] = e_y * dirn;
+        L->Fm_cos[i] = e_y * d.omega_m * dirc;
+    }
+    const double Fa0 = 2 * p->torque / d.d_p * tan(p->pressure_angle) * sin(p->cone_angle) / cb;
+    L->f0[1] = Fa0;
+    L->f0[3] = -Fa0;
+    L->f0[4] = p->torque / d.r_p;
+    L->FO_sin[1] = Fa0 * p->torque_fluct;
+    L->FO_sin[3] = -Fa0 * p->torque_fluct;
+    L->FO_sin[4] = d.m_e * (d.r_p / p->inertia_pinion) * p->torque * p->torque_fluct;
+}
+
+/* Steady state at one frequency w for the forcing Fs sin wt + Fc cos wt:
+ * q = Re(Q e^{iwt}) with F = Fc − i Fs; cos coefficient Re Q, sin coefficient −Im Q. */
+static void linear_response(const linear_system *L, double w, const double *Fs, const double *Fc, double *a,
+                            double *b)
+{
+    double complex A[5][5], Q[5];
+    for (int i = 0; i < 5; i++) {
+        for (int j = 0; j < 5; j++) A[i][j] = L->K[i][j] - w * w * L->M[i][j] + I * w * L->C[i][j];
+        Q[i] = (Fc ? Fc[i] : 0.0) - I * (Fs ? Fs[i] : 0.0);
+    }
+    csolve5(A, Q);
+    for (int i = 0; i < 5; i++) a[i] = creal(Q[i]), b[i] = -cimag(Q[i]);
+}
+
+static void linear_case(gs_config *cfg)
+{
+    config_defaults(cfg);
+    set(cfg, "backlash_um", "0");
+    set(cfg, "bearing_clearance_um", "0");
+    set(cfg, "mesh_k_var", "0");
+    set(cfg, "torque_fluct", "0");
+}
+
+/* HB on cfg vs the exact solution: returns the error relative to the largest coefficient. */
+static double linear_error(const gs_config *cfg)
+{
+    char err[512];
+    hbm_problem *hp = NULL;
+    gs_status st = hbm_create(&hp, cfg, err, sizeof err);
+    if (st != GS_OK) fail_msg("hbm_create: %s", err);
+    const size_t n = hbm_size(hp), nc = n / 5;
+    double *X = calloc(n, sizeof *X), *Xe = calloc(n, sizeof *Xe);
+    assert_non_null(X);
+    assert_non_null(Xe);
+    hbm_solve_info info;
+    st = hbm_solve(hp, X, &info, err, sizeof err);
+    if (st != GS_OK) fail_msg("hbm_solve: %s", err);
+
+    linear_system L;
+    build_linear(&cfg->model, &L);
+    /* static part K q_s = f0 */
+    double as[5], bs[5];
+    linear_response(&L, 0.0, NULL, L.f0, as, bs);
+    const double w = hbm_base_omega(hp);
+    const int km = (int)lround(L.omega_m / w), kO = (int)lround(L.Omega / w);
+    double am[5], bm[5], aO[5], bO[5];
+    linear_response(&L, L.omega_m, L.Fm_sin, L.Fm_cos, am, bm);
+    linear_response(&L, L.Omega, L.FO_sin, NULL, aO, bO);
+    for (int i = 0; i < 5; i++) {
+        Xe[i * nc] = as[i];
+        Xe[i * nc + 2 * (size_t)km - 1] += am[i];
+        Xe[i * nc + 2 * (size_t)km] += bm[i];
+        if (cfg->model.torque_fluct != 0) {
+            Xe[i * nc + 2 * (size_t)kO - 1] += aO[i];
+            Xe[i * nc + 2 * (size_t)kO] += bO[i];
+        }
+    }
+    double emax = 0, xmax = 0;
+    for (size_t j = 0; j < n; j++) {
+        emax = fmax(emax, fabs(X[j] - Xe[j]));
+        xmax = fmax(xmax, fabs(Xe[j]));
+    }
+    printf("  linear case, H = %d, N = %d: %ld Newton iterations, max |X_hb − X_exact| / max |X| = %.3g\n",
+           hbm_harmonics(hp), hbm_samples(hp), info.iters, emax / xmax);
+    free(X);
+    free(Xe);
+    hbm_free(hp);
+    return emax / xmax;
+}
+
+static void test_linear_mesh(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    linear_case(&cfg);
+    cfg.hbm.harmonics = 3;
+    assert_true(linear_error(&cfg) <= 1e-10);
+    /* the same at another speed, with more harmonics than needed (they must come out 0) */
+    set(&cfg, "speed_rpm", "1500");
+    cfg.hbm.harmonics = 5;
+    cfg.hbm.samples = 64;
+    assert_true(linear_error(&cfg) <= 1e-10);
+}
+
+static void test_linear_shaft_base(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    linear_case(&cfg);
+    set(&cfg, "torque_fluct", "0.2");
+    cfg.hbm.base = HBM_BASE_SHAFT;
+    cfg.hbm.harmonics = cfg.model.teeth_pinion;
+    assert_true(linear_error(&cfg) <= 1e-10);
+}
+
+/* A deterministic pseudo-random sequence in [−1, 1]. */
+static double lcg(unsigned long *s)
+{
+    *s = *s * 6364136223846793005UL + 1442695040888963407UL;
+    return (double)(*s >> 11) / (double)(1UL << 52) - 1.0;
+}
+
+static void test_jacobian_vs_fd(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "torque_fluct", "0");      /* keep the defaults' clearances and stiffness variation */
+    cfg.hbm.harmonics = 4;
+    cfg.hbm.samples = 64;
+    char err[512];
+    hbm_problem *hp = NULL;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    const size_t n = hbm_size(hp);
+    double *X = malloc(n * sizeof *X), *Ja = malloc(n * n * sizeof *Ja), *Jf = malloc(n * n * sizeof *Jf);
+    assert_non_null(X);
+    assert_non_null(Ja);
+    assert_non_null(Jf);
+    unsigned long seed = 12345;
+    /* coefficients of ~10 μm: the samples fall both inside and outside every clearance */
+    for (size_t j = 0; j < n; j++) X[j] = 10e-6 * lcg(&seed);
+    hbm_jacobian(hp, X, Ja);
+    hbm_jacobian_fd(hp, X, Jf);
+    double dmax = 0, jmax = 0;
+    for (size_t j = 0; j < n * n; j++) {
+        dmax = fmax(dmax, fabs(Ja[j] - Jf[j]));
+        jmax = fmax(jmax, fabs(Jf[j]));
+    }
+    printf("  Jacobian %zu×%zu: max |analytic − FD| / max |J| = %.3g\n", n, n, dmax / jmax);
+    assert_true(dmax <= 1e-7 * jmax);
+    /* the dead zones matter here: the closed-clearance Jacobian must differ */
+    gs_config lin = cfg;
+    lin.hbm.linearize = 1;
+    hbm_problem *hl = NULL;
+    assert_int_equal(hbm_create(&hl, &lin, err, sizeof err), GS_OK);
+    hbm_jacobian(hl, X, Jf);
+    dmax = 0;
+    for (size_t j = 0; j < n * n; j++) dmax = fmax(dmax, fabs(Ja[j] - Jf[j]));
+    assert_true(dmax > 1e-3 * jmax);
+    hbm_free(hl);
+    free(X);
+    free(Ja);
+    free(Jf);
+    hbm_free(hp);
+}
+
+/* ---- nonlinear periodic cases against the integrator ---- */
+
+typedef struct {
+    double p2p_yp, p2p_dy;
+    int period;
+} reference;
+
+static reference integrate_reference(const gs_config *base)
+{
+    gs_config cfg = *base;
+    cfg.run.rtol = 1e-10;
+    set(&cfg, "atol_um", "1e-8");
+    cfg.run.transient_periods = 1500;  /* mesh periods (τ = 0): the slowest mode has decayed ~e^-30 */
+    cfg.run.record_periods = 20;
+    char err[512];
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    job_output out;
+    const job_options jopt = {.samples_per_period = 0, .poincare_period = 0};
+    gs_status st = job_run(ws, &cfg, NULL, &jopt, &out);
+    if (st != GS_OK) fail_msg("job_run: %s", out.message);
+    reference r = {.p2p_yp = out.obs.stat[OBS_YP].p2p, .p2p_dy = out.obs.stat[OBS_DELTA_Y].p2p, .period = out.period};
+    job_output_free(&out);
+    integ_workspace_free(ws);
+    return r;
+}
+
+static void convergence_case(const char *rpm)
+{
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "bearing_clearance_um", "0");
+    set(&cfg, "torque_fluct", "0");
+    set(&cfg, "speed_rpm", rpm);
+    const reference ref = integrate_reference(&cfg);
+    printf("  n = %s r/min: integration (rtol 1e-10, 1500 + 20 mesh periods) p2p y_p = %.6f um, delta_y = %.6f um\n",
+           rpm, ref.p2p_yp * 1e6, ref.p2p_dy * 1e6);
+    printf("  %4s %5s %5s %12s %12s %10s %10s\n", "H", "N", "iters", "y_p p2p um", "dy p2p um", "err y_p", "err dy");
+    static const int Hs[] = {1, 2, 4, 8, 16, 32, 64};
+    const int nH = (int)(sizeof Hs / sizeof Hs[0]);
+    double *prev = NULL;
+    int prevH = 0, n_conv = 0, last_failed = -1;
+    double err_first = NAN, err_last = NAN;
+    for (int h = 0; h < nH; h++) {
+        cfg.hbm.harmonics = Hs[h];
+        cfg.hbm.samples = 16 * Hs[h] < 64 ? 64 : 16 * Hs[h];
+        char err[512];
+        hbm_problem *hp = NULL;
+        assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+        const size_t n = hbm_size(hp), nc = n / 5;
+        double *X = calloc(n, sizeof *X);
+        assert_non_null(X);
+        /* start from the previous H's solution (its higher harmonics zero), else from the
+         * linear solution shifted into contact */
+        if (prev)
+            for (int i = 0; i < 5; i++)
+                memcpy(X + (size_t)i * nc, prev + (size_t)i * (2 * (size_t)prevH + 1), (2 * (size_t)prevH + 1) * sizeof *X);
+        else
+            assert_int_equal(hbm_guess(hp, X, err, sizeof err), GS_OK);
+        hbm_solve_info info;
+        gs_status st = hbm_solve(hp, X, &info, err, sizeof err);
+        if (st != GS_OK) {
+            /* with impacts a few harmonics may admit no balanced solution at all */
+            printf("  %4d %5d %5ld   no convergence (residual %.3g)\n", Hs[h], hbm_samples(hp), info.iters, info.residual);
+            last_failed = h;
+            free(X);
+            hbm_free(hp);
+            continue;
+        }
+        hbm_observables o;
+        hbm_observe(hp, X, &o);
+        const double eyp = fabs(o.p2p[0] - ref.p2p_yp) / ref.p2p_yp;
+        const double edy = fabs(o.p2p[5] - ref.p2p_dy) / ref.p2p_dy;
+        printf("  %4d %5d %5ld %12.6f %12.6f %10.2e %10.2e\n", Hs[h], hbm_samples(hp), info.iters, o.p2p[0] * 1e6,
+               o.p2p[5] * 1e6, eyp, edy);
+        const double e = fmax(eyp, edy);
+        if (n_conv++ == 0) err_first = e;
+        err_last = e;
+        free(prev);
+        prev = X;
+        prevH = Hs[h];
+        hbm_free(hp);
+    }
+    free(prev);
+    /* every H from the first converged one on must converge, the error must fall, and the
+     * largest H must agree with the integration to 1e-3 */
+    assert_true(last_failed < nH - n_conv);
+    assert_true(n_conv >= 3);
+    assert_true(err_last < err_first);
+    assert_true(err_last <= 1e-3);
+}
+
+static void test_nonlinear_800(void **state)
+{
+    (void)state;
+    convergence_case("800");
+}
+
+static void test_nonlinear_1400(void **state)
+{
+    (void)state;
+    convergence_case("1400");
+}
+
+static void test_bad_settings(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    config_defaults(&cfg);
+    char err[512];
+    hbm_problem *hp = NULL;
+    /* the defaults have τ = 0.05: refused on the mesh base */
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_ERR_INPUT);
+    assert_non_null(strstr(err, "base = shaft"));
+    set(&cfg, "torque_fluct", "0");
+    cfg.hbm.harmonics = 4;
+    cfg.hbm.samples = 8;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_ERR_INPUT);
+    assert_non_null(strstr(err, "samples"));
+    cfg.hbm.samples = 0;
+    cfg.hbm.subharmonic = 2;
+    cfg.hbm.harmonics = 1;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_ERR_INPUT);
+    assert_non_null(strstr(err, "harmonics"));
+    assert_null(hp);
+}
+
+int main(void)
+{
+    spectrum_global_init();
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_bad_settings),
+        cmocka_unit_test(test_linear_mesh),
+        cmocka_unit_test(test_linear_shaft_base),
+        cmocka_unit_test(test_jacobian_vs_fd),
+        cmocka_unit_test(test_nonlinear_800),
+        cmocka_unit_test(test_nonlinear_1400),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
