@@ -1,8 +1,263 @@
-/* job.c — one integration with its observer. */
+/* job.c — one integration with its observer, and the stroboscopic analysis of issue 3.
+ *
+ * Every job integrates from t = 0 (rest, MODEL.md §6, or a given state) through a
+ * transient into a recording window and folds the window into an observer (observe.h).
+ * Around the observer sits one segment callback (job_segment) that also
+ *  - samples y_p uniformly over the window, only to find the dominant spectral line
+ *    (f_dom_order; resolution 1/window, i.e. mesh_period/window in mesh orders);
+ *  - with `transient = auto`, takes stroboscopic samples s(k·T) during the transient
+ *    (T = run_poincare_period) and ends the transient as soon as they repeat:
+ *    after at least settle_min_periods samples, the last poincare_samples_needed(p)
+ *    = max(3p, p+7) samples repeat with some period p ≤ 32 within settle_tol of the
+ *    response's size (the test of poincare.h; sizes are the peak-to-peak of the
+ *    displacements, and separately of the velocities, over the samples' time span, the
+ *    floor the solver's absolute tolerance).  The window then starts at the first whole
+ *    common period at or after that sample, so that every excitation is at phase zero at
+ *    the window's start and at the job's end (MODEL.md §6: continuation hands the final
+ *    state on), and lasts record_periods common periods.  Without a repeat by t_end the
+ *    window starts at the first whole common period at or after t_end (the cap).
+ * The window's own Poincaré samples give `period` with the same test and tolerance, so a
+ * job that settled is (to rounding) reported with the period it settled on, and one that
+ * hit the cap is reported aperiodic unless it repeats in the window.
+ *
+ * `transient = fixed` integrates exactly as before (same solver calls, same window); the
+ * callback only reads the dense solution, which does not change the integration.
+ */
 #include "job.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
+
+#include "poincare.h"
+#include "spectrum.h"
+
+/* settle history: the last samples, each with the range of the state since the one before */
+enum { SETTLE_KEEP = 3 * POINCARE_MAX_PERIOD, SETTLE_COLS = 3 * MODEL_NSTATE };
+/* q-differences shrinking to below this fraction over the history: still collapsing */
+#define SETTLE_SHRINK 0.9
+
+typedef struct {
+    const gear_model *m;
+    const job_options *opt;
+    observer *obs;
+    int auto_mode;
+    int recording;              /* the window has been placed (always, for fixed) */
+    double win_from, win_to;
+    /* y_p samples of the window for the spectrum */
+    double yp_dt;
+    size_t yp_cap, yp_n;
+    double *yp;
+    /* transient = auto */
+    double T_s, T_c;            /* stroboscopic and common period */
+    double win_len;             /* record_periods · T_c */
+    double cap_from;            /* window start if the map never repeats */
+    long k_next, k_min;         /* next stroboscopic sample; first one tested */
+    double rel_tol, abs_floor[MODEL_NSTATE];
+    size_t n_hist;
+    double hist[2 * SETTLE_KEEP][SETTLE_COLS];
+    double cur_lo[MODEL_NSTATE], cur_hi[MODEL_NSTATE];
+    int settled_period;         /* 0 while not settled */
+    /* where the job ends (auto: the window's end, on the dense solution) */
+    int have_end;
+    double s_end[MODEL_NSTATE];
+    char err[256];
+} job_ctx;
+
+/* Displacements (group 0) share one size, velocities (group 1) another. */
+static const int state_group[MODEL_NSTATE] = {0, 0, 0, 0, 0, 1, 1, 1, 1, 1};
+
+/* The absolute floor of the repeat tolerances: 100 times the solver's absolute
+ * tolerance (displacements atol, velocities atol·ω_m as in integ.c).  Successive
+ * stroboscopic samples of a periodic response differ by the solver's error of one period
+ * (measured: 10–1000 atol at the defaults), so differences below this are noise, not a
+ * longer period; it only matters for responses smaller than 100·atol/settle_tol. */
+static void tolerance_floor(const run_options *r, const gear_derived *d, double *floor_)
+{
+    for (int i = 0; i < MODEL_DOF; i++) {
+        floor_[i] = 100.0 * r->atol;
+        floor_[MODEL_DOF + i] = 100.0 * r->atol * d->omega_m;
+    }
+}
+
+/* The first whole common period at or after t (1e-9 periods of slack for rounding). */
+static double next_common(double t, double T_c)
+{
+    return ceil(t / T_c - 1e-9) * T_c;
+}
+
+static void widen(double *lo, double *hi, const double *s)
+{
+    for (int i = 0; i < MODEL_NSTATE; i++) {
+        if (s[i] < lo[i]) lo[i] = s[i];
+        if (s[i] > hi[i]) hi[i] = s[i];
+    }
+}
+
+/* Tolerances for the last n history rows: sizes from the state's range over their span
+ * (the ranges stored with rows 1 … n−1 cover the time from the first to the last). */
+static void settle_tolerances(const job_ctx *c, size_t n, double *tol)
+{
+    const double(*rows)[SETTLE_COLS] = c->hist + (c->n_hist - n);
+    double ext[MODEL_NSTATE];
+    for (int i = 0; i < MODEL_NSTATE; i++) {
+        double lo = INFINITY, hi = -INFINITY;
+        for (size_t k = 1; k < n; k++) {
+            lo = fmin(lo, rows[k][MODEL_NSTATE + i]);
+            hi = fmax(hi, rows[k][2 * MODEL_NSTATE + i]);
+        }
+        ext[i] = hi - lo;
+    }
+    poincare_tolerances(&rows[0][0], n, SETTLE_COLS, 0, MODEL_NSTATE, ext, state_group, c->rel_tol,
+                        c->abs_floor, tol);
+}
+
+/* The smallest p ≤ 32 with which the newest samples repeat (0: none). */
+static int settle_test(const job_ctx *c)
+{
+    const size_t n_all = c->n_hist < SETTLE_KEEP ? c->n_hist : SETTLE_KEEP;
+    if (n_all < poincare_samples_needed(1)) return 0;
+    double tol_all[MODEL_NSTATE], tol[MODEL_NSTATE];
+    /* the widest span's tolerances are the loosest: a cheap necessary test on the newest
+     * pair first, the full test only for the p that pass it */
+    settle_tolerances(c, n_all, tol_all);
+    const double *last = c->hist[c->n_hist - 1];
+    for (int p = 1; p <= POINCARE_MAX_PERIOD; p++) {
+        const size_t need = poincare_samples_needed(p);
+        if (need > n_all) break;
+        const double *back = c->hist[c->n_hist - 1 - (size_t)p];
+        int ok = 1;
+        for (int i = 0; i < MODEL_NSTATE && ok; i++) ok = fabs(last[i] - back[i]) <= tol_all[i];
+        if (!ok) continue;
+        settle_tolerances(c, need, tol);
+        if (!poincare_settled(c->hist[c->n_hist - need], need, SETTLE_COLS, 0, MODEL_NSTATE, tol, p)) continue;
+        /* an orbit still collapsing onto a shorter period q | p (e.g. the slowly dying
+         * alternation next to a flip bifurcation) repeats with p before it does with q:
+         * over the whole history, the q-differences must have stopped shrinking */
+        int collapsing = 0;
+        for (int q = 1; q < p && !collapsing; q++)
+            if (p % q == 0)
+                collapsing = poincare_shrink_ratio(c->hist[c->n_hist - n_all], n_all, SETTLE_COLS, 0, MODEL_NSTATE,
+                                                   tol_all, q) < SETTLE_SHRINK;
+        if (!collapsing) return p;
+    }
+    return 0;
+}
+
+/* Place the window at t_from: (re)initialise the observer for it. */
+static int start_window(job_ctx *c, double t_from)
+{
+    c->win_from = t_from;
+    c->win_to = t_from + c->win_len;
+    observe_free(c->obs);
+    if (observe_init(c->obs, c->m, c->win_from, c->win_to, c->opt->samples_per_period, c->opt->poincare_period,
+                     c->err, sizeof c->err) != GS_OK)
+        return -1;
+    c->recording = 1;
+    return 0;
+}
+
+/* transient = auto, before the window: stroboscopic samples on [t0, t1]. */
+static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, double t1, const double *s1)
+{
+    double s[MODEL_NSTATE];
+    for (;;) {
+        const double tk = (double)c->k_next * c->T_s;
+        if (tk > t1 || tk > c->cap_from) break;
+        if (integ_dense_state(ws, fmax(tk, t0), s) != GS_OK) {
+            snprintf(c->err, sizeof c->err, "dense output failed at t = %.9g s", tk);
+            return -1;
+        }
+        widen(c->cur_lo, c->cur_hi, s);
+        if (c->n_hist == 2 * SETTLE_KEEP) {
+            /* slide: keep the newest SETTLE_KEEP rows (amortised, one copy per 96 samples) */
+            memmove(c->hist, c->hist + SETTLE_KEEP, SETTLE_KEEP * sizeof c->hist[0]);
+            c->n_hist = SETTLE_KEEP;
+        }
+        double *row = c->hist[c->n_hist++];
+        memcpy(row, s, sizeof s);
+        memcpy(row + MODEL_NSTATE, c->cur_lo, sizeof c->cur_lo);
+        memcpy(row + 2 * MODEL_NSTATE, c->cur_hi, sizeof c->cur_hi);
+        memcpy(c->cur_lo, s, sizeof s);
+        memcpy(c->cur_hi, s, sizeof s);
+        c->k_next++;
+        if (c->k_next > c->k_min && (c->settled_period = settle_test(c)) > 0)
+            return start_window(c, next_common(tk, c->T_c));
+    }
+    widen(c->cur_lo, c->cur_hi, s1);
+    if (t1 >= c->cap_from) return start_window(c, c->cap_from);
+    return 0;
+}
+
+static int take_yp(job_ctx *c, const integ_workspace *ws, double t0, double t1)
+{
+    double s[MODEL_NSTATE];
+    while (c->yp_n < c->yp_cap) {
+        const double ts = c->win_from + (double)c->yp_n * c->yp_dt;
+        if (ts > t1) break;
+        if (integ_dense_state(ws, fmax(ts, t0), s) != GS_OK) {
+            snprintf(c->err, sizeof c->err, "dense output failed at t = %.9g s", ts);
+            return -1;
+        }
+        c->yp[c->yp_n++] = s[Q_YP];
+    }
+    return 0;
+}
+
+static int job_segment(void *ctx, const integ_workspace *ws, double t0, double t1, const double *s1)
+{
+    job_ctx *c = ctx;
+    if (!c->recording) {
+        if (settle_segment(c, ws, t0, t1, s1)) return -1;
+        if (!c->recording) return 0;
+    }
+    int rc = observe_segment(c->obs, ws, t0, t1, s1);
+    if (rc) {
+        if (!c->err[0]) snprintf(c->err, sizeof c->err, "observer failed on [%.9g, %.9g] s", t0, t1);
+        return rc;
+    }
+    if (c->yp && t1 >= c->win_from && take_yp(c, ws, t0, t1)) return -1;
+    if (c->auto_mode && t1 >= c->win_to) {
+        /* end exactly at the window's end (a whole common period), not at the step's */
+        if (integ_dense_state(ws, c->win_to, c->s_end) != GS_OK) {
+            snprintf(c->err, sizeof c->err, "dense output failed at t = %.9g s", c->win_to);
+            return -1;
+        }
+        c->have_end = 1;
+        return 1;
+    }
+    return 0;
+}
+
+/* Dominant line of y_p over the window, in mesh orders (NaN without samples). */
+static gs_status dominant_order(const job_ctx *c, double *order, char *err, size_t errlen)
+{
+    *order = NAN;
+    if (c->yp_n < 4) return GS_OK;
+    const int col = 0;
+    spectrum sp;
+    gs_status st = spectrum_compute(c->yp, c->yp_n, 1, &col, 1, c->yp_dt, &sp, err, errlen);
+    if (st != GS_OK) return st;
+    const size_t line = spectrum_dominant(&sp, 0);
+    if (line > 0) *order = (double)line * sp.df / (c->m->d.omega_m / (2.0 * M_PI));
+    spectrum_free(&sp);
+    return GS_OK;
+}
+
+/* Period of the window's Poincaré samples, judged as the settle test judges (−1 without). */
+static int window_period(const gs_config *cfg, const gear_model *m, const observer *o)
+{
+    if (o->n_poincare == 0) return -1;
+    double ext[MODEL_NSTATE], floor_[MODEL_NSTATE], tol[MODEL_NSTATE];
+    for (int i = 0; i < MODEL_DOF; i++) {
+        ext[i] = o->max[OBS_YP + i] - o->min[OBS_YP + i];
+        ext[MODEL_DOF + i] = o->max[OBS_V_YP + i] - o->min[OBS_V_YP + i];
+    }
+    tolerance_floor(&cfg->run, &m->d, floor_);
+    poincare_tolerances(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE, ext, state_group,
+                        cfg->run.settle_tol, floor_, tol);
+    return poincare_period(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE, tol, POINCARE_MAX_PERIOD);
+}
 
 gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
                   const job_options *opt, job_output *out)
@@ -12,16 +267,88 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
     out->f_dom_order = NAN;
     gs_status st = model_init(&out->model, &cfg->model, out->message, sizeof out->message);
     if (st != GS_OK) return out->status = st;
-    double t_from, t_to;
-    run_window(&cfg->run, &out->model.d, &t_from, &t_to);
+    const gear_derived *d = &out->model.d;
+    const run_options *r = &cfg->run;
+    job_ctx *c = calloc(1, sizeof *c);
+    if (!c) return out->status = gs_fail(out->message, sizeof out->message, GS_ERR_NOMEM, "job: out of memory");
+    c->m = &out->model;
+    c->opt = opt;
+    c->obs = &out->observer;
+    c->auto_mode = r->transient == TRANSIENT_AUTO;
+
+    double t_from, t_to, t_stop;
+    if (c->auto_mode) {
+        if (!(r->record_periods > 0)) {
+            st = gs_fail(out->message, sizeof out->message, GS_ERR_INPUT,
+                         "record_periods: transient = auto needs the window in common periods (record_periods > 0)");
+            goto done;
+        }
+        c->T_s = run_poincare_period(r, d);
+        c->T_c = d->common_period;
+        c->win_len = r->record_periods * c->T_c;
+        c->cap_from = next_common(r->t_end, c->T_c);
+        c->win_from = c->cap_from;
+        c->win_to = c->cap_from + c->win_len;
+        c->k_min = (long)ceil(r->settle_min_periods);
+        c->rel_tol = r->settle_tol;
+        tolerance_floor(r, d, c->abs_floor);
+        const double *start = s0 ? s0 : (const double[MODEL_NSTATE]){0};
+        memcpy(c->cur_lo, start, sizeof c->cur_lo);
+        memcpy(c->cur_hi, start, sizeof c->cur_hi);
+        /* the window's start is not known yet: the observer is set up when it is (an
+         * observer on the cap's window until then, so that a failed job still reads) */
+        t_from = c->cap_from;
+        t_to = c->cap_from + c->win_len;
+        t_stop = t_to;
+    } else {
+        run_window(r, d, &t_from, &t_to);
+        t_stop = t_to;
+        c->recording = 1;
+        c->win_from = t_from;
+        c->win_to = t_to;
+    }
     out->transient_s = t_from;
     st = observe_init(&out->observer, &out->model, t_from, t_to, opt->samples_per_period, opt->poincare_period,
                       out->message, sizeof out->message);
-    if (st != GS_OK) return out->status = st;
+    if (st != GS_OK) goto done;
+
+    /* y_p at the run's samples_per_period per mesh period, for f_dom_order only; the
+     * window's end is left out so that a window of whole periods is exactly periodic */
+    c->yp_dt = d->mesh_period / (r->samples_per_period > 0 ? r->samples_per_period : 64);
+    const double span = t_to - t_from;
+    double n_yp = floor(span / c->yp_dt + 1e-9);
+    /* keep it cheap: at most 2^20 samples (coarser sampling on very long windows) */
+    if (n_yp > 1048576.0) {
+        c->yp_dt *= ceil(n_yp / 1048576.0);
+        n_yp = floor(span / c->yp_dt + 1e-9);
+    }
+    c->yp_cap = n_yp > 0 ? (size_t)n_yp : 0;
+    if (c->yp_cap > 0 && !(c->yp = malloc(c->yp_cap * sizeof *c->yp))) {
+        st = gs_fail(out->message, sizeof out->message, GS_ERR_NOMEM, "y_p samples: out of memory");
+        goto done;
+    }
+
     const double rest[MODEL_NSTATE] = {0};
-    st = integ_run(ws, &out->model, &cfg->run, 0.0, s0 ? s0 : rest, t_to, observe_segment, &out->observer,
-                   out->s_final, &out->t_final, &out->stats, out->message, sizeof out->message);
+    st = integ_run(ws, &out->model, r, 0.0, s0 ? s0 : rest, t_stop, job_segment, c, out->s_final, &out->t_final,
+                   &out->stats, out->message, sizeof out->message);
+    if (st != GS_OK && c->err[0]) {
+        /* the callback's own reason is more useful than "observer failed" */
+        size_t len = strlen(out->message);
+        snprintf(out->message + len, sizeof out->message - len, " (%s)", c->err);
+    }
+    if (c->have_end) {
+        memcpy(out->s_final, c->s_end, sizeof c->s_end);
+        out->t_final = c->win_to;
+    }
+    out->transient_s = c->win_from;
     observe_result(&out->observer, &out->obs);
+    if (st == GS_OK) {
+        out->period = window_period(cfg, &out->model, &out->observer);
+        st = dominant_order(c, &out->f_dom_order, out->message, sizeof out->message);
+    }
+done:
+    free(c->yp);
+    free(c);
     return out->status = st;
 }
 

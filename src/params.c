@@ -96,8 +96,8 @@ static const config_key keys[] = {
      continuation_choices, "sweeps: start each job from the previous one's final state along the first axis"},
     RUN_REAL("settle_min_periods", "periods", settle_min_periods, 1.0, 20, 0, 0, 1e9, 0,
              "transient = auto: stroboscopic periods integrated before the first repeat test"),
-    RUN_REAL("settle_tol", "", settle_tol, 1.0, 1e-6, 0, 1, 1, 0,
-             "transient = auto: repeat tolerance relative to the response size"),
+    RUN_REAL("settle_tol", "", settle_tol, 1.0, 1e-3, 0, 1, 1, 0,
+             "repeat tolerance of the stroboscopic map relative to the response size (transient = auto, period)"),
 
     /* [hbm]: harmonic balance (issue 5, include/hbm.h) */
     HBM_INT("harmonics", harmonics, 1, 1, 10000, "harmonics H of the base frequency"),
@@ -256,6 +256,9 @@ gs_status config_validate(const gs_config *c, char *err, size_t errlen)
         return gs_fail(err, errlen, GS_ERR_INPUT,
                        "teeth_gear: %d must exceed teeth_pinion = %d for an internal pair",
                        p->teeth_gear, p->teeth_pinion);
+    if (r->transient == TRANSIENT_AUTO && !(r->record_periods > 0))
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "record_periods: transient = auto needs the window in common periods (record_periods > 0)");
     if (r->record_periods > 0) {
         /* the window is given in periods; t_end and record_from are ignored */
     } else if (r->record_from >= r->t_end) {

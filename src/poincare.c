@@ -1,0 +1,109 @@
+/* poincare.c — period of a stroboscopic sequence (contract in poincare.h). */
+#include "poincare.h"
+
+#include <math.h>
+
+size_t poincare_samples_needed(int p)
+{
+    if (p < 1) p = 1;
+    const size_t a = 3 * (size_t)p, b = (size_t)p + 7;
+    return a > b ? a : b;
+}
+
+int poincare_repeats(const double *rows, size_t n, size_t stride, size_t col0, size_t ncols,
+                     const double *tol, int p)
+{
+    if (p < 1 || n <= (size_t)p) return 0;
+    for (size_t k = 0; k + (size_t)p < n; k++) {
+        const double *a = rows + k * stride + col0, *b = rows + (k + (size_t)p) * stride + col0;
+        for (size_t c = 0; c < ncols; c++)
+            /* written so that a NaN never passes */
+            if (!(fabs(b[c] - a[c]) <= tol[c])) return 0;
+    }
+    return 1;
+}
+
+/* Largest normalised p-difference over the first (A) and the second half (B) of the
+ * comparisons; returns the number of comparisons m = n − p. */
+static size_t half_maxima(const double *rows, size_t n, size_t stride, size_t col0, size_t ncols,
+                          const double *tol, int p, double *A, double *B)
+{
+    const size_t m = n - (size_t)p, half = m / 2;
+    *A = *B = 0.0;
+    for (size_t k = 0; k < m; k++) {
+        const double *a = rows + k * stride + col0, *b = rows + (k + (size_t)p) * stride + col0;
+        double D = 0.0;
+        for (size_t c = 0; c < ncols; c++) {
+            const double d = tol[c] > 0 ? fabs(b[c] - a[c]) / tol[c] : 0.0;
+            if (d > D) D = d;
+        }
+        if (k < half) *A = fmax(*A, D);
+        else *B = fmax(*B, D);
+    }
+    return m;
+}
+
+double poincare_shrink_ratio(const double *rows, size_t n, size_t stride, size_t col0, size_t ncols,
+                             const double *tol, int p)
+{
+    if (p < 1 || n < 2 * (size_t)p + 2) return 1.0;
+    double A, B;
+    half_maxima(rows, n, stride, col0, ncols, tol, p, &A, &B);
+    return A > 0 ? B / A : 1.0;
+}
+
+int poincare_settled(const double *rows, size_t n, size_t stride, size_t col0, size_t ncols,
+                     const double *tol, int p)
+{
+    if (p < 1 || n < 2 * (size_t)p + 2 || !poincare_repeats(rows, n, stride, col0, ncols, tol, p)) return 0;
+    double A, B;
+    const size_t m = half_maxima(rows, n, stride, col0, ncols, tol, p, &A, &B);
+    if (!(B < A) || B == 0.0) return 1;
+    /* under a steady decay the two maxima are the first of each half, m/2 samples apart */
+    const double lambda = pow(B / A, 1.0 / (double)(m / 2));
+    const double lp = pow(lambda, (double)p);
+    return B * lp / (1.0 - lp) <= 1.0;
+}
+
+int poincare_period(const double *rows, size_t n, size_t stride, size_t col0, size_t ncols,
+                    const double *tol, int p_max)
+{
+    if (p_max > POINCARE_MAX_PERIOD) p_max = POINCARE_MAX_PERIOD;
+    if (n < poincare_samples_needed(1)) return -1;
+    for (int p = 1; p <= p_max && n >= poincare_samples_needed(p); p++)
+        if (poincare_repeats(rows, n, stride, col0, ncols, tol, p)) return p;
+    return 0;
+}
+
+void poincare_tolerances(const double *rows, size_t n, size_t stride, size_t col0, size_t ncols,
+                         const double *extent, const int *group, double rel_tol,
+                         const double *abs_floor, double *tol)
+{
+    /* tol[] first holds each coordinate's size */
+    for (size_t c = 0; c < ncols; c++) {
+        double lo = INFINITY, hi = -INFINITY;
+        for (size_t k = 0; k < n; k++) {
+            const double v = rows[k * stride + col0 + c];
+            if (v < lo) lo = v;
+            if (v > hi) hi = v;
+        }
+        double size = n > 0 ? hi - lo : 0.0;
+        if (extent && extent[c] > size) size = extent[c];
+        if (!isfinite(size)) size = 0.0; /* a NaN sample then fails the repeat test itself */
+        tol[c] = size;
+    }
+    if (group) {
+        /* each coordinate takes the largest size of its group; computed on a copy so the
+         * order of the coordinates does not matter */
+        double size[64];
+        const size_t m = ncols < 64 ? ncols : 64;
+        for (size_t c = 0; c < m; c++) size[c] = tol[c];
+        for (size_t c = 0; c < m; c++)
+            for (size_t j = 0; j < m; j++)
+                if (group[j] == group[c] && size[j] > tol[c]) tol[c] = size[j];
+    }
+    for (size_t c = 0; c < ncols; c++) {
+        tol[c] *= rel_tol;
+        if (abs_floor && abs_floor[c] > tol[c]) tol[c] = abs_floor[c];
+    }
+}
