@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <signal.h>
+#include <unistd.h>
 
 #include "integ.h"
 #include "job.h"
@@ -15,6 +17,8 @@
 #include "spectrum.h"
 #include "status.h"
 #include "store.h"
+#include "jobs.h"
+#include "sweep.h"
 
 #define GEARSWEEP_VERSION "0.1.0"
 
@@ -26,6 +30,12 @@ static const char usage_text[] =
     "      print every parameter (inputs and derived) and the linearised modes\n"
     "  sim [SPEC] [--set KEY=VALUE ...] -o DIR [--force] [--csv]\n"
     "      integrate one operating point; write DIR/summary.csv, timeseries.npy, spectrum.csv\n"
+    "  expand SPEC [--max-jobs N]\n"
+    "      print the sweep's job table (CSV: job + one column per axis); the count on stderr\n"
+    "  run SPEC -o DIR [-j N] [--resume] [--shard K/N] [--quiet] [--max-jobs N]\n"
+    "      run every job of the sweep; write DIR/summary.csv, poincare.npy, manifest.json, timing.csv\n"
+    "  merge DIR... -o DIR [--max-jobs N]\n"
+    "      join the shard directories of one sweep into what a single run would have written\n"
     "\n"
     "SPEC is an INI file with [model] and [run] sections; --set KEY=VALUE (or\n"
     "SECTION.KEY=VALUE) overrides it.  Exit codes: 0 ok, 1 run failed, 2 bad input.\n";
@@ -303,6 +313,239 @@ static int cmd_sim(const cli_args *a)
     return rc;
 }
 
+/* ---- sweeps: expand, run, merge ---- */
+
+typedef struct {
+    const char *spec;
+    const char *out_dir;
+    const char *dirs[256];  /* merge: the shard directories */
+    int n_dirs;
+    int threads, resume, quiet, shard_k, shard_n;
+    size_t max_jobs;
+} sweep_args;
+
+static int parse_count(const char *s, double lo, double hi, double *v)
+{
+    char *end;
+    *v = strtod(s, &end);
+    return end != s && *end == '\0' && *v >= lo && *v <= hi && *v == floor(*v) ? 0 : -1;
+}
+
+static int parse_sweep_args(int argc, char **argv, sweep_args *a, char *err, size_t errlen)
+{
+    memset(a, 0, sizeof *a);
+    a->shard_k = a->shard_n = 1;
+    a->max_jobs = 1000000;
+    const int is_run = !strcmp(argv[1], "run"), is_merge = !strcmp(argv[1], "merge");
+    for (int i = 2; i < argc; i++) {
+        const char *s = argv[i];
+        double v;
+        if ((!strcmp(s, "-o") || !strcmp(s, "--output")) && strcmp(argv[1], "expand")) {
+            if (i + 1 >= argc) return snprintf(err, errlen, "%s needs a directory", s), -1;
+            a->out_dir = argv[++i];
+        } else if (is_run && (!strcmp(s, "-j") || !strncmp(s, "-j", 2))) {
+            const char *n = s[2] ? s + 2 : (i + 1 < argc ? argv[++i] : "");
+            if (parse_count(n, 1, 4096, &v)) return snprintf(err, errlen, "-j '%s': need a thread count ≥ 1", n), -1;
+            a->threads = (int)v;
+        } else if (is_run && !strcmp(s, "--resume")) {
+            a->resume = 1;
+        } else if (is_run && !strcmp(s, "--quiet")) {
+            a->quiet = 1;
+        } else if (is_run && !strcmp(s, "--shard")) {
+            int k, n, used = 0;
+            if (i + 1 >= argc || sscanf(argv[i + 1], "%d/%d%n", &k, &n, &used) != 2 || argv[i + 1][used] != '\0' ||
+                n < 1 || k < 1 || k > n)
+                return snprintf(err, errlen, "--shard needs K/N with 1 ≤ K ≤ N"), -1;
+            a->shard_k = k, a->shard_n = n;
+            i++;
+        } else if (!strcmp(s, "--max-jobs")) {
+            if (i + 1 >= argc || parse_count(argv[i + 1], 1, 1e12, &v))
+                return snprintf(err, errlen, "--max-jobs needs a whole number ≥ 1"), -1;
+            a->max_jobs = (size_t)v;
+            i++;
+        } else if (s[0] == '-' && s[1] != '\0') {
+            return snprintf(err, errlen, "unknown option '%s'", s), -1;
+        } else if (is_merge) {
+            if (a->n_dirs >= 256) return snprintf(err, errlen, "too many shard directories"), -1;
+            a->dirs[a->n_dirs++] = s;
+        } else if (!a->spec) {
+            a->spec = s;
+        } else {
+            return snprintf(err, errlen, "unexpected argument '%s' (one SPEC file)", s), -1;
+        }
+    }
+    if (!is_merge && !a->spec) return snprintf(err, errlen, "a SPEC file is required"), -1;
+    if ((is_run || is_merge) && !a->out_dir) return snprintf(err, errlen, "-o DIR is required"), -1;
+    if (is_merge && a->n_dirs == 0) return snprintf(err, errlen, "no shard directories given"), -1;
+    return 0;
+}
+
+static void command_line(int argc, char **argv, char *out, size_t n)
+{
+    out[0] = '\0';
+    for (int i = 0; i < argc; i++) {
+        size_t len = strlen(out);
+        const int quote = strpbrk(argv[i], " \t'\"") != NULL;
+        snprintf(out + len, n - len, "%s%s%s%s", i ? " " : "", quote ? "'" : "", argv[i], quote ? "'" : "");
+    }
+}
+
+static int cmd_expand(int argc, char **argv)
+{
+    sweep_args a;
+    char err[1024];
+    if (parse_sweep_args(argc, argv, &a, err, sizeof err) != 0) {
+        fprintf(stderr, "gearsweep expand: %s\n", err);
+        return 2;
+    }
+    sweep_spec s;
+    gs_status st = jobs_load(a.spec, a.max_jobs, &s, err, sizeof err);
+    if (st != GS_OK) {
+        fprintf(stderr, "gearsweep: %s\n", err);
+        jobs_free(&s);
+        return gs_status_exit_code(st);
+    }
+    fputs("job", stdout);
+    for (int i = 0; i < s.n_axes; i++) printf(",%s", s.axes[i].key->name);
+    putchar('\n');
+    size_t idx[JOBS_MAX_AXES];
+    for (size_t j = 0; j < s.n_jobs; j++) {
+        jobs_indices(&s, j, idx);
+        printf("%zu", j);
+        for (int i = 0; i < s.n_axes; i++) printf(",%s", s.axes[i].values[idx[i]]);
+        putchar('\n');
+    }
+    fprintf(stderr, "gearsweep expand: %zu jobs (%s of %d axes)%s\n", s.n_jobs, s.mode == SWEEP_ZIP ? "zip" : "grid",
+            s.n_axes, s.n_dir == 2 ? ", each run up and down (continuation = both)" : "");
+    jobs_free(&s);
+    return 0;
+}
+
+/* SIGINT/SIGTERM while a sweep runs: counted, acted on by the runner's supervisor. */
+static volatile sig_atomic_t sweep_signals;
+
+static void on_sweep_signal(int sig)
+{
+    (void)sig;
+    if (sweep_signals < 100) sweep_signals++;
+}
+
+typedef struct {
+    int tty;
+    double last;
+    size_t width;
+} progress_state;
+
+static void print_progress(void *ctx, const sweep_progress *p)
+{
+    progress_state *ps = ctx;
+    /* a terminal gets one line redrawn twice a second, a log a plain line every 5 s */
+    if (!p->final && p->elapsed_s - ps->last < (ps->tty ? 0.5 : 5.0)) return;
+    ps->last = p->elapsed_s;
+    const double rate = p->elapsed_s > 0 ? p->ran / p->elapsed_s : 0;
+    char eta[32] = "-";
+    if (p->done >= p->total)
+        snprintf(eta, sizeof eta, "0 s");
+    else if (rate > 0) {
+        double t = (double)(p->total - p->done) / rate;
+        if (t < 120) snprintf(eta, sizeof eta, "%.0f s", t);
+        else if (t < 7200) snprintf(eta, sizeof eta, "%.1f min", t / 60);
+        else snprintf(eta, sizeof eta, "%.1f h", t / 3600);
+    }
+    char line[256];
+    int n = snprintf(line, sizeof line, "gearsweep run: %zu/%zu done (%zu failed), %.3g jobs/s, ETA %s", p->done,
+                     p->total, p->failed, rate, eta);
+    if (ps->tty) {
+        fprintf(stderr, "\r%s%*s%s", line, n < (int)ps->width ? (int)ps->width - n : 0, "", p->final ? "\n" : "");
+        ps->width = (size_t)n;
+    } else {
+        fprintf(stderr, "%s\n", line);
+    }
+    fflush(stderr);
+}
+
+static int cmd_run(int argc, char **argv)
+{
+    sweep_args a;
+    char err[1024];
+    if (parse_sweep_args(argc, argv, &a, err, sizeof err) != 0) {
+        fprintf(stderr, "gearsweep run: %s\n", err);
+        return 2;
+    }
+    sweep_spec s;
+    gs_status st = jobs_load(a.spec, a.max_jobs, &s, err, sizeof err);
+    if (st != GS_OK) {
+        fprintf(stderr, "gearsweep: %s\n", err);
+        jobs_free(&s);
+        return gs_status_exit_code(st);
+    }
+    if (s.min_poincare_samples < 8)
+        fprintf(stderr,
+                "gearsweep run: warning: the recording window of job %zu holds only %zu stroboscopic sample%s "
+                "(fewer than 8); raise record_periods (or the window) to see the response's period\n",
+                s.min_poincare_job, s.min_poincare_samples, s.min_poincare_samples == 1 ? "" : "s");
+    char cmdline[8192];
+    command_line(argc, argv, cmdline, sizeof cmdline);
+    progress_state ps = {.tty = isatty(STDERR_FILENO), .last = -1e9};
+    sweep_options o = {
+        .out_dir = a.out_dir, .threads = a.threads, .resume = a.resume, .shard_k = a.shard_k,
+        .shard_n = a.shard_n, .version = GEARSWEEP_VERSION, .command_line = cmdline, .signals = &sweep_signals,
+        .progress = a.quiet ? NULL : print_progress, .progress_ctx = &ps,
+    };
+    struct sigaction sa, old_int, old_term;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_sweep_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int);
+    sigaction(SIGTERM, &sa, &old_term);
+    sweep_result r;
+    st = sweep_run(&s, &o, &r, err, sizeof err);
+    if (r.abandoned) {
+        /* the running jobs still hold the spec: leave without freeing or waiting for them */
+        fprintf(stderr, "gearsweep run: second signal: running jobs abandoned; %zu/%zu done and written to %s; "
+                        "--resume runs the rest\n", r.p.done, r.p.total, a.out_dir);
+        fflush(NULL);
+        _exit(gs_status_exit_code(GS_INTERRUPTED));
+    }
+    sigaction(SIGINT, &old_int, NULL);
+    sigaction(SIGTERM, &old_term, NULL);
+    int rc = gs_status_exit_code(st);
+    if (st == GS_INTERRUPTED)
+        fprintf(stderr, "gearsweep run: %s (%s)\n", err, a.out_dir);
+    else if (st != GS_OK)
+        fprintf(stderr, "gearsweep run: %s\n", err);
+    else if (!a.quiet)
+        fprintf(stderr, "gearsweep run: %zu jobs done%s%s in %.3g s; wrote %s/summary.csv, poincare.npy, "
+                        "manifest.json, timing.csv\n", r.p.total, r.p.failed ? ", failed: " : "",
+                r.p.failed ? "see the status column" : "", r.p.elapsed_s, a.out_dir);
+    if (st == GS_OK && r.p.failed)
+        fprintf(stderr, "gearsweep run: %zu of %zu jobs failed (status and message in summary.csv)\n", r.p.failed,
+                r.p.total);
+    jobs_free(&s);
+    return rc;
+}
+
+static int cmd_merge(int argc, char **argv)
+{
+    sweep_args a;
+    char err[1024];
+    if (parse_sweep_args(argc, argv, &a, err, sizeof err) != 0) {
+        fprintf(stderr, "gearsweep merge: %s\n", err);
+        return 2;
+    }
+    char cmdline[8192];
+    command_line(argc, argv, cmdline, sizeof cmdline);
+    sweep_result r;
+    gs_status st = sweep_merge(a.dirs, a.n_dirs, a.out_dir, a.max_jobs, GEARSWEEP_VERSION, cmdline, &r, err, sizeof err);
+    if (st != GS_OK) {
+        fprintf(stderr, "gearsweep merge: %s\n", err);
+        return gs_status_exit_code(st);
+    }
+    fprintf(stderr, "gearsweep merge: %d shards, %zu jobs (%zu failed) → %s\n", a.n_dirs, r.p.done, r.p.failed,
+            a.out_dir);
+    return 0;
+}
+
 int cli_main(int argc, char **argv)
 {
     if (argc < 2 || !strcmp(argv[1], "-h") || !strcmp(argv[1], "--help") || !strcmp(argv[1], "help")) {
@@ -313,6 +556,9 @@ int cli_main(int argc, char **argv)
         printf("gearsweep %s\n", GEARSWEEP_VERSION);
         return 0;
     }
+    if (!strcmp(argv[1], "expand")) return cmd_expand(argc, argv);
+    if (!strcmp(argv[1], "run")) return cmd_run(argc, argv);
+    if (!strcmp(argv[1], "merge")) return cmd_merge(argc, argv);
     cli_args a;
     char err[512];
     if (parse_args(argc, argv, &a, err, sizeof err) != 0) {

@@ -1,0 +1,96 @@
+/* jobs.h — a sweep spec: the base configuration ([model], [run]), the axes of [sweep], the
+ * [output] section, and the expansion of all of it into numbered jobs.
+ *
+ * Axis syntax (one line per axis in [sweep], any key of the params.h table, user units):
+ *   name = start:stop:step     inclusive; the count is round((stop − start)/step) + 1 when
+ *                              that is within 1e-9 of a whole number, else its floor, so
+ *                              0.1:0.3:0.1 has 3 values; values are start + i·step
+ *   name = lin(a, b, n)        n values evenly spaced from a to b (both included)
+ *   name = log(a, b, n)        n values evenly spaced in log from a to b (a, b > 0)
+ *   name = v1, v2, v3          a list (numbers, or words for enum keys)
+ * A list may go on over indented continuation lines when a line ends with a comma.
+ *   mode = grid | zip          grid: Cartesian product, first axis varies slowest (default);
+ *                              zip: the axes advance together and must have equal lengths.
+ * [output]
+ *   keep_timeseries = 0, 17    job ids whose time histories are stored as well.
+ *
+ * Every axis value is checked through config_set (range, unit, type) and every job through
+ * config_validate before anything runs; errors read "FILE:LINE: KEY: what is wrong".
+ *
+ * Work units.  With continuation = both every job is run twice (up, down); a unit is one
+ * (job, direction) pair, unit = job · n_dir + dir (dir 0 = up, 1 = down), so outputs ordered
+ * by unit are ordered by job, then up before down.  Without `both` unit = job.
+ *
+ * Chains.  Without continuation every unit is its own chain of length one (chain = unit).
+ * With continuation the jobs sharing the indices of all axes but the first form a chain,
+ * run in order along the first axis — up: from its first value as written to its last;
+ * down: the reverse.  In zip mode all jobs form one chain.  Chain c has direction c % n_dir
+ * and group c / n_dir (the combination of the other axes).
+ */
+#ifndef GS_JOBS_H
+#define GS_JOBS_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "params.h"
+#include "spec.h"
+#include "status.h"
+
+enum { JOBS_MAX_AXES = 16 };
+typedef enum { SWEEP_GRID = 0, SWEEP_ZIP = 1 } sweep_mode;
+
+typedef struct {
+    const config_key *key;  /* the parameter varied */
+    int line;               /* its line in the spec */
+    size_t n;               /* number of values */
+    char **values;          /* each as handed to config_set: "%.12g" for numbers, the word for enums */
+} sweep_axis;
+
+typedef struct {
+    char *path;             /* spec file as given */
+    char *text;             /* its bytes, verbatim */
+    size_t text_len;
+    uint64_t hash;          /* FNV-1a 64 of text: the manifest hash */
+    gs_config base;         /* defaults + [model] + [run] */
+    spec_origin origin;
+    int n_axes;
+    sweep_axis axes[JOBS_MAX_AXES];
+    int mode;               /* sweep_mode */
+    int mode_line;
+    size_t n_jobs;
+    int n_dir;              /* 2 with continuation = both, else 1 */
+    size_t n_units;         /* n_jobs · n_dir */
+    size_t n_chains;
+    size_t *keep;           /* keep_timeseries job ids, ascending */
+    size_t n_keep;
+    /* the fewest stroboscopic samples any job's window holds, and that job */
+    size_t min_poincare_samples;
+    size_t min_poincare_job;
+} sweep_spec;
+
+/* Read and expand the spec at path; refuse (GS_ERR_INPUT, "FILE:LINE: ...") a bad value,
+ * zero jobs or more than max_jobs.  s must be freed with jobs_free even on failure. */
+gs_status jobs_load(const char *path, size_t max_jobs, sweep_spec *s, char *err, size_t errlen);
+void jobs_free(sweep_spec *s);
+
+/* The value index of every axis for a job (first axis slowest in grid mode). */
+void jobs_indices(const sweep_spec *s, size_t job, size_t *idx);
+/* The job's configuration: base plus its axis values. */
+gs_status jobs_config(const sweep_spec *s, size_t job, gs_config *cfg, char *err, size_t errlen);
+
+size_t jobs_chain_length(const sweep_spec *s);
+/* The unit at position pos (0 … jobs_chain_length − 1, in running order) of chain c. */
+size_t jobs_chain_unit(const sweep_spec *s, size_t c, size_t pos);
+/* Shard k of n (1 ≤ k ≤ n) owns chain c when c % n == k − 1. */
+static inline int jobs_chain_in_shard(size_t c, int k, int n) { return (int)(c % (size_t)n) == k - 1; }
+/* The chain a unit belongs to. */
+size_t jobs_unit_chain(const sweep_spec *s, size_t unit);
+
+/* 1 if job is listed in keep_timeseries. */
+int jobs_keep_timeseries(const sweep_spec *s, size_t job);
+
+/* FNV-1a 64. */
+uint64_t jobs_hash(const void *data, size_t n);
+
+#endif

@@ -1,0 +1,92 @@
+/* journal.h — the sweep's append-only journal: one complete, checksummed record per
+ * finished work unit, flushed to the disk (fflush + fsync) before the unit counts as done.
+ *
+ * File layout (little-endian, the machine's doubles):
+ *   header, 40 bytes:  "GSJOURN1" | u64 spec hash | u64 n_units | u32 shard k | u32 shard n
+ *                      | u32 Poincaré columns per row (12) | u32 0
+ *   records:           u32 magic 0x52434a47 ("GJCR") | u32 body length L | body (L bytes)
+ *                      | u32 CRC-32 (IEEE 802.3) of the body
+ *   body:              u64 unit | i32 status | i32 thread | f64 wall_s | f64 s_final[10]
+ *                      | u32 row length R | u32 Poincaré rows P | R bytes of summary row
+ *                      | 0–7 zero bytes (to a multiple of 8 in the body) | P × 12 f64 (t, state[10], δ_y)
+ * The summary row is the CSV text of the row after its key columns (job, axes, direction):
+ * "status,<summary values>,period,f_dom_order,transient_s,message".
+ *
+ * A record that is cut short or fails its checksum ends the journal: everything from its
+ * first byte on is a torn tail (a crash mid-write) and is discarded on resume.
+ * A write error is sticky: every later append fails with the first error.
+ */
+#ifndef GS_JOURNAL_H
+#define GS_JOURNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "model.h"
+#include "status.h"
+
+enum { JOURNAL_PC_COLS = 12, JOURNAL_HEADER_BYTES = 40 };
+
+typedef struct {
+    uint64_t hash, n_units;
+    uint32_t shard_k, shard_n;
+} journal_header;
+
+typedef struct {
+    uint64_t unit;
+    int32_t status;             /* gs_status of the job */
+    int32_t thread;
+    double wall_s;
+    double s_final[MODEL_NSTATE];
+    uint32_t row_len;
+    uint32_t n_poincare;
+    const char *row;            /* row_len bytes, not terminated */
+    const double *poincare;     /* n_poincare × JOURNAL_PC_COLS */
+} journal_record;
+
+typedef struct {
+    FILE *fp;
+    char path[4096];
+    gs_status sticky;           /* first write failure, GS_OK until then */
+    char err[512];
+} journal;
+
+/* A record in memory, ready to append (so that workers encode and one writer writes). */
+typedef struct {
+    unsigned char *bytes;
+    size_t len;
+} journal_blob;
+
+gs_status journal_encode(const journal_record *r, journal_blob *b, char *err, size_t errlen);
+void journal_blob_free(journal_blob *b);
+
+/* A new journal (refuses an existing file). */
+gs_status journal_create(journal *j, const char *path, const journal_header *h, char *err, size_t errlen);
+
+/* Called for every valid record, in file order; offset is where the record starts.
+ * r's pointers are valid during the call only. Return GS_OK to go on. */
+typedef gs_status (*journal_record_fn)(void *ctx, const journal_record *r, long offset);
+
+/* Read a journal from the start: its header into *h, every valid record to fn (may be NULL).
+ * *good_end (may be NULL) receives the end of the last valid record, *torn the bytes after it. */
+gs_status journal_scan(const char *path, journal_header *h, journal_record_fn fn, void *ctx, long *good_end,
+                       long *torn, char *err, size_t errlen);
+
+/* Open an existing journal for appending after journal_scan: the torn tail past good_end is cut off. */
+gs_status journal_reopen(journal *j, const char *path, long good_end, char *err, size_t errlen);
+
+/* Append one record and make it durable (fflush + fsync).  Not thread-safe: the caller
+ * holds the one writer lock. */
+gs_status journal_append(journal *j, const journal_blob *b, char *err, size_t errlen);
+
+gs_status journal_close(journal *j, char *err, size_t errlen);
+
+/* Read the record at offset of an open file (for writing the final outputs).  The record's
+ * pointers refer to *buf, which is (re)allocated as needed and freed by the caller. */
+gs_status journal_read_at(FILE *fp, long offset, journal_record *r, unsigned char **buf, size_t *cap,
+                          char *err, size_t errlen);
+
+uint32_t journal_crc32(const void *data, size_t n);
+
+#endif

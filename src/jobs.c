@@ -1,0 +1,563 @@
+/* jobs.c — sweep specs: [sweep] axes and [output], expanded into numbered jobs (jobs.h).
+ *
+ * The spec file is read once into memory (its bytes are the manifest's spec and hash) and
+ * parsed by spec_load, which hands us the [sweep] and [output] lines.  Axis values are kept
+ * as the text config_set receives, so `expand`, the summary's axis columns and the run all
+ * see exactly the same value.
+ */
+#include "jobs.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "params.h"
+
+uint64_t jobs_hash(const void *data, size_t n)
+{
+    const unsigned char *p = data;
+    uint64_t h = 1469598103934665603ULL;
+    for (size_t i = 0; i < n; i++) {
+        h ^= p[i];
+        h *= 1099511628211ULL;
+    }
+    return h;
+}
+
+/* Raw [sweep]/[output] text gathered while spec_load reads the file; expanded afterwards,
+ * once the whole [run] section (continuation, …) is known. */
+typedef struct {
+    sweep_spec *s;
+    char *raw[JOBS_MAX_AXES];
+    char *keep_raw;
+    int keep_line;
+    int last_axis;          /* index of the axis read last, −1 if the last line was not one */
+    size_t max_jobs;
+} loader;
+
+static char *dup_str(const char *a)
+{
+    size_t n = strlen(a);
+    char *p = malloc(n + 1);
+    if (p) memcpy(p, a, n + 1);
+    return p;
+}
+
+static char *append_str(char *a, const char *b)
+{
+    size_t na = strlen(a), nb = strlen(b);
+    char *p = realloc(a, na + nb + 2);
+    if (!p) return NULL;
+    p[na] = ' ';
+    memcpy(p + na + 1, b, nb + 1);
+    return p;
+}
+
+static const char *trim_left(const char *s)
+{
+    while (*s == ' ' || *s == '\t') s++;
+    return s;
+}
+
+/* Copy s without surrounding blanks into buf. */
+static void trim_copy(const char *s, size_t n, char *buf, size_t buflen)
+{
+    while (n > 0 && (*s == ' ' || *s == '\t')) s++, n--;
+    while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t' || s[n - 1] == '\r' || s[n - 1] == '\n')) n--;
+    if (n >= buflen) n = buflen - 1;
+    memcpy(buf, s, n);
+    buf[n] = '\0';
+}
+
+static int ends_with_comma(const char *s)
+{
+    size_t n = strlen(s);
+    while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t')) n--;
+    return n > 0 && s[n - 1] == ',';
+}
+
+static gs_status on_section(void *user, const char *section, const char *key, const char *value, int line,
+                            char *err, size_t errlen)
+{
+    loader *L = user;
+    sweep_spec *s = L->s;
+    if (!strcmp(section, "sweep")) {
+        if (!strcmp(key, "mode")) {
+            L->last_axis = -1;
+            char w[32];
+            trim_copy(value, strlen(value), w, sizeof w);
+            if (!strcmp(w, "grid"))
+                s->mode = SWEEP_GRID;
+            else if (!strcmp(w, "zip"))
+                s->mode = SWEEP_ZIP;
+            else
+                return gs_fail(err, errlen, GS_ERR_INPUT, "mode: '%s' is not one of grid, zip", value);
+            s->mode_line = line;
+            return GS_OK;
+        }
+        const config_key *k = config_find(NULL, key);
+        if (!k)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown parameter (an axis must be a [model] or [run] key)",
+                           key);
+        if (!strcmp(k->name, "continuation") || !strcmp(k->name, "transient") || !strcmp(k->name, "poincare"))
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: is a protocol choice of the whole sweep, not an axis", key);
+        for (int a = 0; a < s->n_axes; a++) {
+            if (s->axes[a].key != k) continue;
+            /* inih hands an indented continuation line over as the same key again */
+            if (a == L->last_axis && ends_with_comma(L->raw[a])) {
+                char *p = append_str(L->raw[a], value);
+                if (!p) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
+                L->raw[a] = p;
+                return GS_OK;
+            }
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: axis given twice (first at line %d)", key, s->axes[a].line);
+        }
+        if (s->n_axes >= JOBS_MAX_AXES)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: more than %d axes", key, JOBS_MAX_AXES);
+        sweep_axis *ax = &s->axes[s->n_axes];
+        ax->key = k;
+        ax->line = line;
+        if (!(L->raw[s->n_axes] = dup_str(value))) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
+        L->last_axis = s->n_axes++;
+        return GS_OK;
+    }
+    L->last_axis = -1;
+    if (!strcmp(section, "output")) {
+        if (!strcmp(key, "keep_timeseries")) {
+            free(L->keep_raw);
+            if (!(L->keep_raw = dup_str(value))) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
+            L->keep_line = line;
+            return GS_OK;
+        }
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown key of [output] (known: keep_timeseries)", key);
+    }
+    if (section[0] == '\0')
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: key outside any section", key);
+    return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown section [%s] (known: model, run, sweep, output)", key,
+                   section);
+}
+
+/* One finite number, the whole token. */
+static int parse_real(const char *tok, double *v)
+{
+    char buf[128];
+    trim_copy(tok, strlen(tok), buf, sizeof buf);
+    if (!buf[0]) return -1;
+    char *end;
+    errno = 0;
+    *v = strtod(buf, &end);
+    return (*end != '\0' || !isfinite(*v) || errno == ERANGE) ? -1 : 0;
+}
+
+/* Split "a, b, c" (no nesting) into at most max tokens. */
+static int split_commas(const char *s, char tok[][128], int max)
+{
+    int n = 0;
+    for (;;) {
+        const char *c = strchr(s, ',');
+        size_t len = c ? (size_t)(c - s) : strlen(s);
+        if (n == max) return -1;
+        trim_copy(s, len, tok[n], 128);
+        n++;
+        if (!c) return n;
+        s = c + 1;
+    }
+}
+
+static gs_status add_value(sweep_axis *ax, size_t i, const char *text, char *err, size_t errlen)
+{
+    if (!(ax->values[i] = dup_str(text))) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", ax->key->name);
+    return GS_OK;
+}
+
+static gs_status alloc_values(sweep_axis *ax, size_t n, size_t max_jobs, char *err, size_t errlen)
+{
+    if (n == 0) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: empty range", ax->key->name);
+    if (n > max_jobs)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %zu values, more than --max-jobs = %zu", ax->key->name, n,
+                       max_jobs);
+    ax->values = calloc(n, sizeof *ax->values);
+    if (!ax->values) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", ax->key->name);
+    ax->n = n;
+    return GS_OK;
+}
+
+/* Expand one axis's text into its values ("KEY: what is wrong" on failure). */
+static gs_status expand_axis(sweep_axis *ax, const char *raw, size_t max_jobs, char *err, size_t errlen)
+{
+    const char *name = ax->key->name;
+    const char *s = trim_left(raw);
+    char num[32];
+    gs_status st;
+    int is_lin = !strncmp(s, "lin(", 4), is_log = !strncmp(s, "log(", 4);
+    if (is_lin || is_log) {
+        const char *close = strrchr(s, ')');
+        char inner[256], tok[4][128];
+        if (!close || *trim_left(close + 1) != '\0')
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected %s(a, b, n)", name, raw, is_lin ? "lin" : "log");
+        trim_copy(s + 4, (size_t)(close - s - 4), inner, sizeof inner);
+        double a, b, nr;
+        if (split_commas(inner, tok, 4) != 3 || parse_real(tok[0], &a) || parse_real(tok[1], &b) ||
+            parse_real(tok[2], &nr))
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected %s(a, b, n) with three numbers", name, raw,
+                           is_lin ? "lin" : "log");
+        if (nr < 1 || nr != floor(nr))
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': n must be a whole number ≥ 1", name, raw);
+        if (is_log && !(a > 0 && b > 0))
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': log needs a > 0 and b > 0", name, raw);
+        if (nr > (double)max_jobs)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %.0f values, more than --max-jobs = %zu", name, nr, max_jobs);
+        size_t n = (size_t)nr;
+        if ((st = alloc_values(ax, n, max_jobs, err, errlen)) != GS_OK) return st;
+        for (size_t i = 0; i < n; i++) {
+            double f = n > 1 ? (double)i / (double)(n - 1) : 0.0, v;
+            if (i == 0)
+                v = a;
+            else if (i == n - 1)
+                v = b; /* the end points exactly as written */
+            else
+                v = is_lin ? a + (b - a) * f : exp(log(a) + (log(b) - log(a)) * f);
+            snprintf(num, sizeof num, "%.12g", v);
+            if ((st = add_value(ax, i, num, err, errlen)) != GS_OK) return st;
+        }
+        return GS_OK;
+    }
+    if (strchr(s, ':')) {
+        char tok[3][128];
+        int nt = 0;
+        const char *p = s;
+        for (;;) {
+            const char *c = strchr(p, ':');
+            size_t len = c ? (size_t)(c - p) : strlen(p);
+            if (nt == 3) { nt = 4; break; }
+            trim_copy(p, len, tok[nt++], 128);
+            if (!c) break;
+            p = c + 1;
+        }
+        double a, b, h;
+        if (nt != 3 || parse_real(tok[0], &a) || parse_real(tok[1], &b) || parse_real(tok[2], &h))
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected start:stop:step with three numbers", name, raw);
+        if (h == 0) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': the step is zero", name, raw);
+        /* the count of steps, forgiving the rounding of decimal steps (0.1:0.3:0.1 is 2 steps) */
+        double q = (b - a) / h;
+        if (q < -1e-9)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': empty range (the step goes away from stop)", name, raw);
+        if (q + 1 > (double)max_jobs)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': %.0f values, more than --max-jobs = %zu", name, raw,
+                           floor(q + 1e-9) + 1, max_jobs);
+        size_t n = (size_t)floor(q + 1e-9) + 1;
+        if ((st = alloc_values(ax, n, max_jobs, err, errlen)) != GS_OK) return st;
+        for (size_t i = 0; i < n; i++) {
+            double v = a + (double)i * h; /* by multiplication: no accumulated rounding */
+            if (fabs(v) < 1e-12 * fabs(h)) v = 0.0; /* −1:1:0.1 passes 0, not 1e-17 */
+            snprintf(num, sizeof num, "%.12g", v);
+            if ((st = add_value(ax, i, num, err, errlen)) != GS_OK) return st;
+        }
+        return GS_OK;
+    }
+    /* a list */
+    size_t n = 1;
+    for (const char *c = s; *c; c++) n += *c == ',';
+    if ((st = alloc_values(ax, n, max_jobs, err, errlen)) != GS_OK) return st;
+    const char *p = s;
+    for (size_t i = 0; i < n; i++) {
+        const char *c = strchr(p, ',');
+        size_t len = c ? (size_t)(c - p) : strlen(p);
+        char tok[128];
+        trim_copy(p, len, tok, sizeof tok);
+        if (!tok[0]) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': empty list item %zu", name, raw, i + 1);
+        double v;
+        if (ax->key->type == KEY_REAL || ax->key->type == KEY_INT) {
+            if (parse_real(tok, &v))
+                return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s' is not a number", name, tok);
+            snprintf(num, sizeof num, "%.12g", v);
+            if ((st = add_value(ax, i, num, err, errlen)) != GS_OK) return st;
+        } else if ((st = add_value(ax, i, tok, err, errlen)) != GS_OK) {
+            return st;
+        }
+        p = c ? c + 1 : p + len;
+    }
+    return GS_OK;
+}
+
+static gs_status read_file(const char *path, sweep_spec *s, char *err, size_t errlen)
+{
+    FILE *fp = fopen(path, "rb");
+    if (!fp) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: cannot open: %s", path, strerror(errno));
+    size_t cap = 4096, n = 0;
+    char *buf = malloc(cap);
+    while (buf) {
+        if (n + 1 >= cap) {
+            char *p = realloc(buf, cap *= 2);
+            if (!p) {
+                free(buf);
+                buf = NULL;
+                break;
+            }
+            buf = p;
+        }
+        size_t got = fread(buf + n, 1, cap - n - 1, fp);
+        n += got;
+        if (got == 0) break;
+    }
+    int bad = ferror(fp);
+    fclose(fp);
+    if (!buf) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", path);
+    if (bad) {
+        free(buf);
+        return gs_fail(err, errlen, GS_ERR_IO, "%s: read error", path);
+    }
+    buf[n] = '\0';
+    s->text = buf;
+    s->text_len = n;
+    s->hash = jobs_hash(buf, n);
+    return GS_OK;
+}
+
+static int cmp_size(const void *a, const void *b)
+{
+    size_t x = *(const size_t *)a, y = *(const size_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+static gs_status parse_keep(loader *L, char *err, size_t errlen)
+{
+    sweep_spec *s = L->s;
+    const char *p = L->keep_raw;
+    size_t n = 1;
+    for (const char *c = p; *c; c++) n += *c == ',';
+    s->keep = calloc(n, sizeof *s->keep);
+    if (!s->keep) return gs_fail(err, errlen, GS_ERR_NOMEM, "keep_timeseries: out of memory");
+    for (size_t i = 0; i < n; i++) {
+        const char *c = strchr(p, ',');
+        size_t len = c ? (size_t)(c - p) : strlen(p);
+        char tok[128];
+        trim_copy(p, len, tok, sizeof tok);
+        double v;
+        if (parse_real(tok, &v) || v < 0 || v != floor(v))
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s:%d: keep_timeseries: '%s' is not a job id", s->path,
+                           L->keep_line, tok);
+        if (v >= (double)s->n_jobs)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s:%d: keep_timeseries: job %s does not exist (jobs 0–%zu)",
+                           s->path, L->keep_line, tok, s->n_jobs - 1);
+        s->keep[s->n_keep++] = (size_t)v;
+        p = c ? c + 1 : p + len;
+    }
+    qsort(s->keep, s->n_keep, sizeof *s->keep, cmp_size);
+    size_t m = 0;
+    for (size_t i = 0; i < s->n_keep; i++)
+        if (m == 0 || s->keep[m - 1] != s->keep[i]) s->keep[m++] = s->keep[i];
+    s->n_keep = m;
+    return GS_OK;
+}
+
+static size_t key_index(const config_key *k)
+{
+    for (size_t i = 0; i < config_key_count(); i++)
+        if (config_key_at(i) == k) return i;
+    return 0;
+}
+
+gs_status jobs_load(const char *path, size_t max_jobs, sweep_spec *s, char *err, size_t errlen)
+{
+    memset(s, 0, sizeof *s);
+    loader L = {.s = s, .last_axis = -1, .max_jobs = max_jobs};
+    gs_status st;
+    char msg[512];
+    if (!(s->path = dup_str(path))) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
+    if ((st = read_file(path, s, err, errlen)) != GS_OK) return st;
+    config_defaults(&s->base);
+    if ((st = spec_load(path, &s->base, &s->origin, on_section, &L, err, errlen)) != GS_OK) goto done;
+
+    /* axes: values, each checked alone through config_set */
+    for (int a = 0; a < s->n_axes; a++) {
+        sweep_axis *ax = &s->axes[a];
+        if ((st = expand_axis(ax, L.raw[a], max_jobs, msg, sizeof msg)) != GS_OK) {
+            gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
+            goto done;
+        }
+        for (size_t i = 0; i < ax->n; i++) {
+            gs_config c = s->base;
+            if ((st = config_set(&c, ax->key->section, ax->key->name, ax->values[i], msg, sizeof msg)) != GS_OK) {
+                gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
+                goto done;
+            }
+        }
+        /* a cross-key error about an axis key points at its axis line */
+        size_t ki = key_index(ax->key);
+        if (ki < SPEC_MAX_KEYS) {
+            s->origin.line[ki] = ax->line;
+            s->origin.option[ki] = NULL;
+        }
+    }
+
+    /* the job count, refused before anything is allocated per job */
+    if (s->mode == SWEEP_ZIP) {
+        for (int a = 1; a < s->n_axes; a++)
+            if (s->axes[a].n != s->axes[0].n) {
+                st = gs_fail(err, errlen, GS_ERR_INPUT,
+                             "%s:%d: %s: %zu values, but mode = zip needs every axis as long as %s (%zu values, line %d)",
+                             path, s->axes[a].line, s->axes[a].key->name, s->axes[a].n, s->axes[0].key->name,
+                             s->axes[0].n, s->axes[0].line);
+                goto done;
+            }
+        s->n_jobs = s->n_axes ? s->axes[0].n : 1;
+    } else {
+        double count = 1;
+        for (int a = 0; a < s->n_axes; a++) {
+            count *= (double)s->axes[a].n;
+            if (count > (double)max_jobs) {
+                st = gs_fail(err, errlen, GS_ERR_INPUT, "%s:%d: %s: the sweep expands to %.0f jobs or more, more than --max-jobs = %zu",
+                             path, s->axes[a].line, s->axes[a].key->name, count, max_jobs);
+                goto done;
+            }
+        }
+        s->n_jobs = (size_t)count;
+    }
+    if (s->n_jobs == 0) {
+        st = gs_fail(err, errlen, GS_ERR_INPUT, "%s: the sweep expands to no jobs", path);
+        goto done;
+    }
+
+    const int cont = s->base.run.continuation;
+    s->n_dir = cont == CONTINUATION_BOTH ? 2 : 1;
+    s->n_units = s->n_jobs * (size_t)s->n_dir;
+    if (cont != CONTINUATION_NONE && s->n_axes == 0) {
+        spec_locate(&s->origin, "continuation: needs a [sweep] axis to continue along", err, errlen);
+        st = GS_ERR_INPUT;
+        goto done;
+    }
+    if (cont == CONTINUATION_NONE)
+        s->n_chains = s->n_units;
+    else
+        s->n_chains = (s->n_jobs / jobs_chain_length(s)) * (size_t)s->n_dir;
+
+    /* every job whole: cross-key checks, and the stroboscopic samples its window holds */
+    s->min_poincare_samples = (size_t)-1;
+    for (size_t j = 0; j < s->n_jobs; j++) {
+        gs_config c;
+        if ((st = jobs_config(s, j, &c, msg, sizeof msg)) == GS_OK) st = config_validate(&c, msg, sizeof msg);
+        if (st == GS_OK && cont != CONTINUATION_NONE && !(c.run.record_periods > 0))
+            st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
+                         "continuation: needs record_periods > 0 so that every job ends on a whole number of periods "
+                         "(MODEL.md §6)");
+        if (st != GS_OK) {
+            char located[600];
+            spec_locate(&s->origin, msg, located, sizeof located);
+            gs_fail(err, errlen, st, "%s", located);
+            if (s->n_axes) {
+                size_t idx[JOBS_MAX_AXES];
+                jobs_indices(s, j, idx);
+                size_t len = strlen(err);
+                snprintf(err + len, errlen - len, " (job %zu:", j);
+                for (int a = 0; a < s->n_axes; a++) {
+                    len = strlen(err);
+                    snprintf(err + len, errlen - len, " %s = %s", s->axes[a].key->name, s->axes[a].values[idx[a]]);
+                }
+                len = strlen(err);
+                snprintf(err + len, errlen - len, ")");
+            }
+            goto done;
+        }
+        gear_derived d;
+        if ((st = params_derive(&c.model, &d, msg, sizeof msg)) != GS_OK) {
+            gs_fail(err, errlen, st, "%s: job %zu: %s", path, j, msg);
+            goto done;
+        }
+        double t_from, t_to;
+        run_window(&c.run, &d, &t_from, &t_to);
+        /* the observer's count: both ends of a window of whole periods (observe.c) */
+        size_t n = (size_t)floor((t_to - t_from) / run_poincare_period(&c.run, &d) + 1e-9) + 1;
+        if (n < s->min_poincare_samples) {
+            s->min_poincare_samples = n;
+            s->min_poincare_job = j;
+        }
+    }
+    if (L.keep_raw && (st = parse_keep(&L, err, errlen)) != GS_OK) goto done;
+    st = GS_OK;
+done:
+    for (int a = 0; a < JOBS_MAX_AXES; a++) free(L.raw[a]);
+    free(L.keep_raw);
+    return st;
+}
+
+void jobs_free(sweep_spec *s)
+{
+    for (int a = 0; a < s->n_axes; a++) {
+        for (size_t i = 0; s->axes[a].values && i < s->axes[a].n; i++) free(s->axes[a].values[i]);
+        free(s->axes[a].values);
+    }
+    free(s->keep);
+    free(s->text);
+    free(s->path);
+    memset(s, 0, sizeof *s);
+}
+
+void jobs_indices(const sweep_spec *s, size_t job, size_t *idx)
+{
+    if (s->mode == SWEEP_ZIP) {
+        for (int a = 0; a < s->n_axes; a++) idx[a] = job;
+        return;
+    }
+    for (int a = s->n_axes - 1; a >= 0; a--) {
+        idx[a] = job % s->axes[a].n;
+        job /= s->axes[a].n;
+    }
+}
+
+gs_status jobs_config(const sweep_spec *s, size_t job, gs_config *cfg, char *err, size_t errlen)
+{
+    size_t idx[JOBS_MAX_AXES];
+    *cfg = s->base;
+    jobs_indices(s, job, idx);
+    for (int a = 0; a < s->n_axes; a++) {
+        const sweep_axis *ax = &s->axes[a];
+        gs_status st = config_set(cfg, ax->key->section, ax->key->name, ax->values[idx[a]], err, errlen);
+        if (st != GS_OK) return st;
+    }
+    return GS_OK;
+}
+
+size_t jobs_chain_length(const sweep_spec *s)
+{
+    if (s->base.run.continuation == CONTINUATION_NONE || s->n_axes == 0) return 1;
+    return s->mode == SWEEP_ZIP ? s->n_jobs : s->axes[0].n;
+}
+
+/* Direction of a chain: 1 when it runs down the first axis. */
+static int chain_down(const sweep_spec *s, size_t c)
+{
+    int cont = s->base.run.continuation;
+    return cont == CONTINUATION_DOWN || (cont == CONTINUATION_BOTH && c % 2 == 1);
+}
+
+size_t jobs_chain_unit(const sweep_spec *s, size_t c, size_t pos)
+{
+    if (s->base.run.continuation == CONTINUATION_NONE) return c;
+    const size_t len = jobs_chain_length(s), groups = s->n_jobs / len;
+    const size_t dir = c % (size_t)s->n_dir, g = c / (size_t)s->n_dir;
+    const size_t i0 = chain_down(s, c) ? len - 1 - pos : pos;
+    const size_t job = i0 * groups + g; /* first axis slowest: its index is the leading digit */
+    return job * (size_t)s->n_dir + dir;
+}
+
+size_t jobs_unit_chain(const sweep_spec *s, size_t unit)
+{
+    if (s->base.run.continuation == CONTINUATION_NONE) return unit;
+    const size_t groups = s->n_jobs / jobs_chain_length(s);
+    const size_t job = unit / (size_t)s->n_dir, dir = unit % (size_t)s->n_dir;
+    return (job % groups) * (size_t)s->n_dir + dir;
+}
+
+int jobs_keep_timeseries(const sweep_spec *s, size_t job)
+{
+    size_t lo = 0, hi = s->n_keep;
+    while (lo < hi) {
+        size_t mid = (lo + hi) / 2;
+        if (s->keep[mid] == job) return 1;
+        if (s->keep[mid] < job) lo = mid + 1; else hi = mid;
+    }
+    return 0;
+}
