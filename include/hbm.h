@@ -50,7 +50,7 @@ typedef struct {
 /* Check cfg->hbm against cfg->model and build the problem (model, FFT plans, work
  * arrays).  Bad settings → GS_ERR_INPUT with "hbm.KEY: what is wrong":
  * harmonics < subharmonic (the mesh excitation would not be represented), samples
- * < 2H + 1, torque_fluct ≠ 0 without base = shaft. */
+ * < 2H + 1, torque_fluct ≠ 0 without base = shaft, only one of from/to, from = to. */
 gs_status hbm_create(hbm_problem **hp, const gs_config *cfg, char *err, size_t errlen);
 void hbm_free(hbm_problem *hp);
 

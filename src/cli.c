@@ -1,5 +1,6 @@
 /* cli.c — subcommands `params` and `sim` (and the dispatch for the others). */
 #include "cli.h"
+#include "cli_hbm.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -30,6 +31,9 @@ static const char usage_text[] =
     "      print every parameter (inputs and derived) and the linearised modes\n"
     "  sim [SPEC] [--set KEY=VALUE ...] -o DIR [--force] [--csv]\n"
     "      integrate one operating point; write DIR/summary.csv, timeseries.npy, spectrum.csv\n"
+    "  hbm [SPEC] [--set KEY=VALUE ...] -o DIR [--force]\n"
+    "      harmonic balance ([hbm] keys): periodic solution, continued over hbm.from..to in\n"
+    "      hbm.param; write DIR/frf.csv (one row per point) and coeffs.npy\n"
     "  expand SPEC [--max-jobs N]\n"
     "      print the sweep's job table (CSV: job + one column per axis); the count on stderr\n"
     "  run SPEC -o DIR [-j N] [--resume] [--shard K/N] [--quiet] [--max-jobs N]\n"
@@ -556,6 +560,7 @@ int cli_main(int argc, char **argv)
         printf("gearsweep %s\n", GEARSWEEP_VERSION);
         return 0;
     }
+    if (!strcmp(argv[1], "hbm")) return cli_hbm(argc, argv);
     if (!strcmp(argv[1], "expand")) return cmd_expand(argc, argv);
     if (!strcmp(argv[1], "run")) return cmd_run(argc, argv);
     if (!strcmp(argv[1], "merge")) return cmd_merge(argc, argv);

@@ -104,6 +104,12 @@ gs_status hbm_create(hbm_problem **out, const gs_config *cfg, char *err, size_t 
     if (N < 2 * o->harmonics + 1)
         return gs_fail(err, errlen, GS_ERR_INPUT,
                        "samples: %d is below 2·harmonics + 1 = %d (the AFT would alias)", N, 2 * o->harmonics + 1);
+    const int have_range = isfinite(o->from) || isfinite(o->to);
+    if (have_range && !(isfinite(o->from) && isfinite(o->to)))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: a range needs both from and to",
+                       isfinite(o->from) ? "to" : "from");
+    if (have_range && o->from == o->to)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "to: the range %g to %g has zero length", o->from, o->to);
     if (o->param < 0 || !hbm_param_names[o->param])
         return gs_fail(err, errlen, GS_ERR_INPUT, "param: invalid index %d", o->param);
 
@@ -608,13 +614,7 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     *n_points = 0;
     if (failed_param) *failed_param = NAN;
     if (failed_residual) *failed_residual = NAN;
-    const int have_range = isfinite(o->from) || isfinite(o->to);
-    if (have_range && !(isfinite(o->from) && isfinite(o->to)))
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: a range needs both hbm.from and hbm.to",
-                       isfinite(o->from) ? "to" : "from");
-    if (have_range && o->from == o->to)
-        return gs_fail(err, errlen, GS_ERR_INPUT, "to: the range %g–%g of %s has zero length", o->from, o->to,
-                       hp->param_key->name);
+    const int have_range = isfinite(o->from) && isfinite(o->to); /* checked in hbm_create */
     gs_status st;
     if (have_range && (st = hbm_set_param(hp, o->from, err, errlen)) != GS_OK) return st;
 
@@ -632,10 +632,15 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
         goto done;
     }
 
-    /* first point: Newton at fixed parameter from rest */
+    /* first point: Newton at fixed parameter from the linear solution moved into contact,
+     * or from rest if that fails */
     hbm_solve_info info = {.iters = 0, .residual = NAN};
     char msg[512];
-    if ((st = hbm_solve(hp, u, &info, msg, sizeof msg)) != GS_OK) {
+    if (hbm_guess(hp, u, msg, sizeof msg) != GS_OK || hbm_solve(hp, u, &info, msg, sizeof msg) != GS_OK) {
+        memset(u, 0, n1 * sizeof *u);
+        st = hbm_solve(hp, u, &info, msg, sizeof msg);
+    }
+    if (st != GS_OK) {
         if (failed_param) *failed_param = hbm_get_param(hp);
         if (failed_residual) *failed_residual = info.residual;
         st = gs_fail(err, errlen, st, "hbm: no solution at %s = %g: %s", hp->param_key->name, hbm_get_param(hp), msg);
@@ -666,23 +671,36 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     no.max_step = 1e4;
     no.u_scale = us;
     no.f_scale = fs;
-    int final_step = 0;
     while (*n_points < o->max_points) {
         memcpy(u0, u, n1 * sizeof *u);
         for (size_t j = 0; j < n1; j++) a.zp[j] = zscale(&a, j) * u0[j] + ds * a.tau[j];
-        /* the last step lands on `to` exactly: shorten it if the predictor overshoots */
-        final_step = 0;
         const double lam_pred = a.zp[n] * a.lambda_scale;
-        if ((lam_pred - o->to) * dir >= 0 && a.tau[n] * dir > 0) {
-            const double shrink = (o->to - u0[n]) / (lam_pred - u0[n]);
-            for (size_t j = 0; j < n1; j++) a.zp[j] = zscale(&a, j) * u0[j] + shrink * ds * a.tau[j];
-            a.zp[n] = o->to / a.lambda_scale;
-            final_step = 1;
-        }
-        for (size_t j = 0; j < n1; j++) u[j] = a.zp[j] / zscale(&a, j);
-        newton_stats ns;
+        int past_end = (lam_pred - o->to) * dir >= 0;
+        newton_stats ns = {.fnorm = NAN};
+        gs_status cst;
         a.param_fail = 0;
-        gs_status cst = newton_solve(n1, u, arc_res, arc_jac, &a, &no, &ns, msg, sizeof msg);
+        if (past_end) {
+            /* the last point lies on `to` exactly: Newton at fixed parameter from the
+             * predictor cut back to `to` */
+            const double shrink = (o->to - u0[n]) / (lam_pred - u0[n]);
+            for (size_t j = 0; j < n; j++) u[j] = u0[j] + shrink * ds * a.tau[j] / zscale(&a, j);
+            u[n] = o->to;
+            cst = arc_set_lambda(&a, o->to) != 0 ? GS_ERR_INPUT : hbm_solve(hp, u, &info, msg, sizeof msg);
+            ns.iters = info.iters;
+            ns.fnorm = info.residual;
+        } else {
+            for (size_t j = 0; j < n1; j++) u[j] = a.zp[j] / zscale(&a, j);
+            cst = newton_solve(n1, u, arc_res, arc_jac, &a, &no, &ns, msg, sizeof msg);
+            info.iters = ns.iters;
+            info.residual = ns.fnorm;
+            if (cst == GS_OK && (u[n] - o->to) * dir > 0) {
+                /* the corrector slid past `to`: finish there at fixed parameter */
+                past_end = 1;
+                u[n] = o->to;
+                cst = arc_set_lambda(&a, o->to) != 0 ? GS_ERR_INPUT : hbm_solve(hp, u, &info, msg, sizeof msg);
+                ns.fnorm = info.residual;
+            }
+        }
         if (cst != GS_OK) {
             memcpy(u, u0, n1 * sizeof *u);
             arc_set_lambda(&a, u[n]);
@@ -698,12 +716,9 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
             }
             continue;
         }
-        info.iters = ns.iters;
-        info.residual = ns.fnorm;
         arc_set_lambda(&a, u[n]);
         (*n_points)++;
-        if (on_point(ctx, hp, u[n], u, &info) != 0) break;
-        if (final_step && fabs(u[n] - o->to) <= 1e-9 * range) break;
+        if (on_point(ctx, hp, u[n], u, &info) != 0 || past_end) break;
         /* step adaptation on the corrector's effort */
         if (ns.iters <= 3) ds = fmin(ds * 1.5, ds_max);
         else if (ns.iters > 6) ds *= 0.7;

@@ -1,0 +1,173 @@
+/* cli_hbm.c — `gearsweep hbm`: harmonic-balance frequency response (issue 5, hbm.h).
+ *
+ * Kept apart from cli.c so the sweep commands and this one can grow independently; it is
+ * part of the CLI layer (it prints).  Reads [model], [run] and [hbm] from SPEC and --set,
+ * continues the periodic solution in hbm.param over [from, to] (one point without a
+ * range) and writes DIR/frf.csv (one row per point) and DIR/coeffs.npy (parameter, ω_m,
+ * then the 5 (2H+1) Fourier coefficients in metres, hbm.h's layout).
+ */
+#include "cli_hbm.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hbm.h"
+#include "params.h"
+#include "spec.h"
+#include "status.h"
+#include "store.h"
+
+static const char *const obs_names[HBM_OBS] = {"y_p", "z_p", "y_g", "z_g", "x", "delta_y"};
+
+typedef struct {
+    size_t n;               /* coefficients per point */
+    int n_harm;             /* δ_y harmonic columns */
+    size_t rows, cap;
+    double *coeffs;         /* rows × (2 + n) */
+    double *table;          /* rows × cols of frf.csv */
+    size_t cols;
+} frf_rows;
+
+static int on_point(void *ctx, const hbm_problem *hp, double lambda, const double *X, const hbm_solve_info *info)
+{
+    frf_rows *f = ctx;
+    if (f->rows == f->cap) {
+        size_t cap = f->cap ? 2 * f->cap : 64;
+        double *c = realloc(f->coeffs, cap * (2 + f->n) * sizeof *c);
+        if (!c) return -1;
+        f->coeffs = c;
+        double *t = realloc(f->table, cap * f->cols * sizeof *t);
+        if (!t) return -1;
+        f->table = t;
+        f->cap = cap;
+    }
+    const double omega_m = hbm_model(hp)->d.omega_m;
+    double *c = f->coeffs + f->rows * (2 + f->n);
+    c[0] = lambda;
+    c[1] = omega_m;
+    memcpy(c + 2, X, f->n * sizeof *X);
+    hbm_observables o;
+    hbm_observe(hp, X, &o);
+    double *r = f->table + f->rows * f->cols;
+    size_t k = 0;
+    r[k++] = lambda;
+    r[k++] = omega_m;
+    for (int i = 0; i < HBM_OBS; i++) {
+        r[k++] = o.p2p[i] * 1e6;
+        r[k++] = o.mean[i] * 1e6;
+    }
+    for (int h = 0; h < f->n_harm; h++) r[k++] = o.delta_y_amp[h] * 1e6;
+    r[k++] = (double)info->iters;
+    r[k++] = info->residual;
+    f->rows++;
+    return 0;
+}
+
+static gs_status write_frf(const char *dir, const char *param, const frf_rows *f, char *err, size_t errlen)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/frf.csv", dir);
+    store_file sf;
+    gs_status st = store_open(&sf, path, err, errlen);
+    if (st != GS_OK) return st;
+    fprintf(sf.fp, "%s,omega_m", param);
+    for (int i = 0; i < HBM_OBS; i++) fprintf(sf.fp, ",%s_p2p_um,%s_mean_um", obs_names[i], obs_names[i]);
+    for (int h = 1; h <= f->n_harm; h++) fprintf(sf.fp, ",delta_y_h%d_um", h);
+    fputs(",newton_iters,residual\n", sf.fp);
+    for (size_t r = 0; r < f->rows; r++) {
+        const double *v = f->table + r * f->cols;
+        for (size_t k = 0; k < f->cols; k++) fprintf(sf.fp, k ? ",%.10g" : "%.10g", v[k]);
+        fputc('\n', sf.fp);
+    }
+    if ((st = store_commit(&sf, err, errlen)) != GS_OK) return st;
+    snprintf(path, sizeof path, "%s/coeffs.npy", dir);
+    return store_npy_write(path, f->coeffs, f->rows, 2 + f->n, err, errlen);
+}
+
+int cli_hbm(int argc, char **argv)
+{
+    const char *spec = NULL, *out_dir = NULL;
+    const char *sets[256];
+    int n_sets = 0, force = 0;
+    for (int i = 2; i < argc; i++) {
+        const char *s = argv[i];
+        if (!strcmp(s, "--set") || !strncmp(s, "--set=", 6)) {
+            const char *v = s[5] == '=' ? s + 6 : (i + 1 < argc ? argv[++i] : NULL);
+            if (!v || n_sets >= 256) {
+                fprintf(stderr, "gearsweep hbm: %s\n", v ? "too many --set options" : "--set needs KEY=VALUE");
+                return 2;
+            }
+            sets[n_sets++] = v;
+        } else if (!strcmp(s, "-o") || !strcmp(s, "--output")) {
+            if (i + 1 >= argc) {
+                fprintf(stderr, "gearsweep hbm: %s needs a directory\n", s);
+                return 2;
+            }
+            out_dir = argv[++i];
+        } else if (!strcmp(s, "--force")) {
+            force = 1;
+        } else if (s[0] == '-' && s[1] != '\0') {
+            fprintf(stderr, "gearsweep hbm: unknown option '%s'\n", s);
+            return 2;
+        } else if (!spec) {
+            spec = s;
+        } else {
+            fprintf(stderr, "gearsweep hbm: unexpected argument '%s' (one SPEC file at most)\n", s);
+            return 2;
+        }
+    }
+    char err[1024], msg[1024];
+    gs_config cfg;
+    spec_origin origin;
+    memset(&origin, 0, sizeof origin);
+    config_defaults(&cfg);
+    gs_status st = GS_OK;
+    if (spec) st = spec_load(spec, &cfg, &origin, NULL, NULL, err, sizeof err);
+    for (int i = 0; st == GS_OK && i < n_sets; i++) st = spec_apply_set(&cfg, &origin, sets[i], err, sizeof err);
+    if (st == GS_OK && (st = config_validate(&cfg, msg, sizeof msg)) != GS_OK) spec_locate(&origin, msg, err, sizeof err);
+    if (st == GS_OK && !out_dir) st = gs_fail(err, sizeof err, GS_ERR_INPUT, "hbm: -o DIR is required");
+    hbm_problem *hp = NULL;
+    if (st == GS_OK && (st = hbm_create(&hp, &cfg, msg, sizeof msg)) != GS_OK) spec_locate(&origin, msg, err, sizeof err);
+    if (st == GS_OK) st = store_prepare_dir(out_dir, force, err, sizeof err);
+    if (st != GS_OK) {
+        fprintf(stderr, "gearsweep: %s\n", err);
+        hbm_free(hp);
+        return gs_status_exit_code(st);
+    }
+
+    const char *param = hbm_param_names[cfg.hbm.param];
+    frf_rows f = {.n = hbm_size(hp)};
+    f.n_harm = hbm_harmonics(hp) < HBM_MAX_REPORT_HARMONICS ? hbm_harmonics(hp) : HBM_MAX_REPORT_HARMONICS;
+    f.cols = 2 + 2 * HBM_OBS + (size_t)f.n_harm + 2;
+    long n_points = 0;
+    double failed_param = NAN, failed_residual = NAN;
+    err[0] = '\0';
+    st = hbm_continue(hp, on_point, &f, &n_points, &failed_param, &failed_residual, err, sizeof err);
+    int rc = gs_status_exit_code(st);
+    if (st != GS_OK) {
+        fprintf(stderr, "gearsweep hbm: %s\n", err);
+    } else if (isfinite(failed_param)) {
+        fprintf(stderr, "gearsweep hbm: Newton failed near %s = %g (residual %.3g); the curve stops there: %s\n", param,
+                failed_param, failed_residual, err);
+        rc = 1;
+    }
+    if (f.rows > 0) {
+        char werr[1024];
+        gs_status wst = write_frf(out_dir, param, &f, werr, sizeof werr);
+        if (wst != GS_OK) {
+            fprintf(stderr, "gearsweep: %s\n", werr);
+            rc = gs_status_exit_code(wst);
+        } else {
+            printf("gearsweep hbm: H = %d, N = %d, %zu points of %s", hbm_harmonics(hp), hbm_samples(hp), f.rows, param);
+            if (f.rows > 1)
+                printf(" from %g to %g", f.table[0], f.table[(f.rows - 1) * f.cols]);
+            printf("\n  wrote %s/frf.csv, coeffs.npy (%zu × %zu)\n", out_dir, f.rows, 2 + f.n);
+        }
+    }
+    free(f.coeffs);
+    free(f.table);
+    hbm_free(hp);
+    return rc;
+}

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# `gearsweep hbm`: bad input exits 2 with a message naming the key (issue 5); a good
+# single point and a short continuation write frf.csv and coeffs.npy.
+set -u
+bin=${GEARSWEEP:-build/gearsweep}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0
+base=(--set torque_fluct=0 --set bearing_clearance_um=0)
+
+# expect_fail NAME PATTERN ARGS...: exit code 2 and PATTERN in stderr
+expect_fail() {
+  local name=$1 pat=$2
+  shift 2
+  "$bin" hbm "$@" -o "$tmp/$name" >"$tmp/out" 2>"$tmp/err"
+  local rc=$?
+  if [ $rc -ne 2 ] || ! grep -q -- "$pat" "$tmp/err"; then
+    echo "FAIL: $name: exit $rc (want 2), stderr: $(cat "$tmp/err")"
+    fails=$((fails + 1))
+  else
+    echo "PASS: $name: $(cat "$tmp/err")"
+  fi
+}
+
+expect_fail h0 "harmonics: 0 is out of range" "${base[@]}" --set harmonics=0
+expect_fail samples "samples: 8 is below 2·harmonics + 1 = 9" "${base[@]}" --set harmonics=4 --set samples=8
+expect_fail tau "torque_fluct: 0.05 makes the response shaft-periodic.*base = shaft.*gearsweep run" --set bearing_clearance_um=0
+expect_fail range0 "to: the range 1000 to 1000 has zero length" "${base[@]}" --set from=1000 --set to=1000
+expect_fail half_range "to: a range needs both from and to" "${base[@]}" --set from=1000
+expect_fail subh "harmonics: 1 is below 2" "${base[@]}" --set subharmonic=2
+expect_fail param "param: 'rtol' is not one of" "${base[@]}" --set hbm.param=rtol
+
+# the spec file's line is named
+printf '[hbm]\nharmonics = 3\nsamples = 4\n' >"$tmp/bad.ini"
+expect_fail spec_line "bad.ini:3: samples" "$tmp/bad.ini" "${base[@]}"
+
+# good runs
+if "$bin" hbm "${base[@]}" --set harmonics=8 -o "$tmp/one" >"$tmp/out" 2>"$tmp/err" &&
+   [ "$(wc -l <"$tmp/one/frf.csv")" -eq 2 ] && [ -s "$tmp/one/coeffs.npy" ] &&
+   head -1 "$tmp/one/frf.csv" | grep -q '^speed_rpm,omega_m,y_p_p2p_um,y_p_mean_um,.*delta_y_h4_um,newton_iters,residual$'; then
+  echo "PASS: single point: $(tail -1 "$tmp/one/frf.csv" | cut -d, -f1-3)"
+else
+  echo "FAIL: single point: $(cat "$tmp/err")"; fails=$((fails + 1))
+fi
+if "$bin" hbm "${base[@]}" --set harmonics=8 --set from=1000 --set to=1100 -o "$tmp/curve" >"$tmp/out" 2>"$tmp/err" &&
+   [ "$(wc -l <"$tmp/curve/frf.csv")" -ge 4 ] && tail -1 "$tmp/curve/frf.csv" | grep -q '^1100,'; then
+  echo "PASS: continuation 1000 to 1100: $(($(wc -l <"$tmp/curve/frf.csv") - 1)) points"
+else
+  echo "FAIL: continuation: $(cat "$tmp/err") $(cat "$tmp/curve/frf.csv" 2>/dev/null | tail -2)"; fails=$((fails + 1))
+fi
+
+[ $fails -eq 0 ]
