@@ -21,6 +21,9 @@
 
 #include "params.h"
 
+/* each test uses only some of these helpers */
+#define LX_FN static __attribute__((unused))
+
 enum { LX_N = 5, LX_CH = 6 }; /* y_p z_p y_g z_g x, and δ_y as channel 5 */
 
 typedef struct {
@@ -39,7 +42,7 @@ typedef struct {
 } lx_system;
 
 /* Solve the n×n complex system a x = b in place (partial pivoting); 0 on success. */
-static int lx_csolve(int n, double complex *a, double complex *b)
+LX_FN int lx_csolve(int n, double complex *a, double complex *b)
 {
     for (int k = 0; k < n; k++) {
         int p = k;
@@ -71,7 +74,7 @@ static int lx_csolve(int n, double complex *a, double complex *b)
 }
 
 /* Q = (K − ω² M + iω C)⁻¹ F */
-static int lx_response(const lx_system *L, double w, const double complex *F, double complex *Q)
+LX_FN int lx_response(const lx_system *L, double w, const double complex *F, double complex *Q)
 {
     double complex a[25];
     for (int i = 0; i < 25; i++) a[i] = L->K[i] - w * w * L->M[i] + I * w * L->C[i];
@@ -80,7 +83,7 @@ static int lx_response(const lx_system *L, double w, const double complex *F, do
 }
 
 /* Build and solve the system of MODEL.md §9 for the parameters p (SI). 0 on success. */
-static int lx_build(lx_system *L, const gear_params *p)
+LX_FN int lx_build(lx_system *L, const gear_params *p)
 {
     memset(L, 0, sizeof *L);
     /* MODEL.md §2 */
@@ -164,30 +167,96 @@ static int lx_build(lx_system *L, const gear_params *p)
 }
 
 /* Channel c (0–5) and its first two derivatives at t. */
-static double lx_value(const lx_system *L, int c, double t)
+LX_FN double lx_value(const lx_system *L, int c, double t)
 {
     return L->s[c] + cimag(L->A[c] * cexp(I * L->omega_m * t)) + cimag(L->B[c] * cexp(I * L->Omega * t));
 }
 
-static double lx_rate(const lx_system *L, int c, double t)
+LX_FN double lx_rate(const lx_system *L, int c, double t)
 {
     return cimag(I * L->omega_m * L->A[c] * cexp(I * L->omega_m * t)) +
            cimag(I * L->Omega * L->B[c] * cexp(I * L->Omega * t));
 }
 
-static double lx_accel(const lx_system *L, int c, double t)
+LX_FN double lx_accel(const lx_system *L, int c, double t)
 {
     const double w = L->omega_m, W = L->Omega;
     return -cimag(w * w * L->A[c] * cexp(I * w * t)) - cimag(W * W * L->B[c] * cexp(I * W * t));
 }
 
 /* The exact state s(t) (10 entries: q, q̇) of the steady state. */
-static void lx_state(const lx_system *L, double t, double *s)
+LX_FN void lx_state(const lx_system *L, double t, double *s)
 {
     for (int i = 0; i < LX_N; i++) {
         s[i] = lx_value(L, i, t);
         s[LX_N + i] = lx_rate(L, i, t);
     }
+}
+
+/* The homogeneous part, for transients: s(t) = s_p(t) + e^{A t} (s(0) − s_p(0)) with
+ * A = [0 I; −M⁻¹K −M⁻¹C] and s_p the periodic solution above.  e^{At} by scaling and
+ * squaring of a Taylor series, on velocities scaled by w0 to balance the blocks. */
+LX_FN void lx_expm_apply(const lx_system *L, double t, const double *x0, double *x)
+{
+    enum { N = 2 * LX_N };
+    const double w0 = L->omega_m;
+    double A[N * N] = {0};
+    for (int i = 0; i < LX_N; i++) {
+        A[i * N + LX_N + i] = w0; /* q̇ = w0 ṽ */
+        for (int j = 0; j < LX_N; j++) {
+            A[(LX_N + i) * N + j] = -L->K[i * LX_N + j] / L->M[i * 6] / w0;
+            A[(LX_N + i) * N + LX_N + j] = -L->C[i * LX_N + j] / L->M[i * 6];
+        }
+    }
+    double norm = 0;
+    for (int i = 0; i < N; i++) {
+        double r = 0;
+        for (int j = 0; j < N; j++) r += fabs(A[i * N + j]) * t;
+        norm = fmax(norm, r);
+    }
+    int sq = 0;
+    while (norm / ldexp(1.0, sq) > 0.25) sq++;
+    const double sc = t / ldexp(1.0, sq);
+    /* E = Σ (A sc)^k / k!, k ≤ 20 */
+    double E[N * N] = {0}, T[N * N] = {0}, U[N * N];
+    for (int i = 0; i < N; i++) E[i * N + i] = T[i * N + i] = 1.0;
+    for (int k = 1; k <= 20; k++) {
+        for (int i = 0; i < N; i++)
+            for (int j = 0; j < N; j++) {
+                double a = 0;
+                for (int l = 0; l < N; l++) a += T[i * N + l] * A[l * N + j] * sc;
+                U[i * N + j] = a / k;
+            }
+        memcpy(T, U, sizeof T);
+        for (int i = 0; i < N * N; i++) E[i] += T[i];
+    }
+    for (int s = 0; s < sq; s++) {
+        for (int i = 0; i < N; i++)
+            for (int j = 0; j < N; j++) {
+                double a = 0;
+                for (int l = 0; l < N; l++) a += E[i * N + l] * E[l * N + j];
+                U[i * N + j] = a;
+            }
+        memcpy(E, U, sizeof E);
+    }
+    double y0[N];
+    for (int i = 0; i < N; i++) y0[i] = i < LX_N ? x0[i] : x0[i] / w0;
+    for (int i = 0; i < N; i++) {
+        double a = 0;
+        for (int j = 0; j < N; j++) a += E[i * N + j] * y0[j];
+        x[i] = i < LX_N ? a : a * w0;
+    }
+}
+
+/* The exact solution at t from the state s0 at t = 0 (transient included). */
+LX_FN void lx_solution(const lx_system *L, const double *s0, double t, double *s)
+{
+    double p0[2 * LX_N], d0[2 * LX_N], h[2 * LX_N];
+    lx_state(L, 0.0, p0);
+    for (int i = 0; i < 2 * LX_N; i++) d0[i] = s0[i] - p0[i];
+    lx_expm_apply(L, t, d0, h);
+    lx_state(L, t, s);
+    for (int i = 0; i < 2 * LX_N; i++) s[i] += h[i];
 }
 
 typedef struct { double mean, min, max, p2p, rms, rate_rms; } lx_stat;
@@ -196,7 +265,7 @@ typedef struct { double mean, min, max, p2p, rms, rate_rms; } lx_stat;
  * period of the excitations present: the window must hold whole periods of both lines).
  * Mean and RMS in closed form (cross terms of distinct lines average to zero); extrema by
  * a dense scan over one period and Newton's method on the derivative. */
-static void lx_stats(const lx_system *L, int c, double period, lx_stat *st)
+LX_FN void lx_stats(const lx_system *L, int c, double period, lx_stat *st)
 {
     const double a = cabs(L->A[c]), b = cabs(L->B[c]);
     st->mean = L->s[c];

@@ -1,0 +1,165 @@
+/* test_convergence.c — does the answer converge as the solver is tightened?
+ *
+ * 1. The paper's base case with b_b = 0 (defaults otherwise, protocol 0–3 s, window
+ *    2.95–3.00 s; a periodic response with backlash impacts): p2p(y_p) at rtol 1e-8 and
+ *    1e-10 must agree to 1e-6 relative.  Done twice: with the default atol (1e-12 m),
+ *    and with atol = 1e-15 m.  With the default atol the error control is set by atol,
+ *    not rtol (rtol·|q| ≈ 1e-10 × 10 μm ≪ 1e-12 m), so the two rtol values run nearly
+ *    the same steps and agree only to the atol-limited accuracy (≈ 1e-6); with the
+ *    small atol the comparison really measures rtol.
+ * 2. method = rk4 has order 4: on the linear case of MODEL.md §9, from rest over two mesh
+ *    periods, the error of the final state against the exact solution (tests/
+ *    linear_exact.h: periodic part plus e^{At} transient) falls by ≈ 16 per halving of
+ *    the step (asserted within 12–20).  The transient matters: in the damped steady
+ *    state RK4's h^4 term is so small that h^5 dominates at any practical N.
+ */
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+#include "linear_exact.h"
+
+#include "job.h"
+
+static void set(gs_config *cfg, const char *key, const char *value)
+{
+    char err[256];
+    if (config_set(cfg, NULL, key, value, err, sizeof err) != GS_OK) fail_msg("%s", err);
+}
+
+static double base_case_p2p(const char *rtol, const char *atol_um, long *steps)
+{
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "bearing_clearance_um", "0");
+    set(&cfg, "rtol", rtol);
+    if (atol_um) set(&cfg, "atol_um", atol_um);
+    char err[512];
+    assert_int_equal(config_validate(&cfg, err, sizeof err), GS_OK);
+    assert_close(cfg.run.t_end, 3.0, 0, 0, "protocol t_end");
+    assert_close(cfg.run.record_from, 2.95, 0, 0, "protocol record_from");
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    job_options jopt = {0};
+    job_output out;
+    gs_status st = job_run(ws, &cfg, NULL, &jopt, &out);
+    integ_workspace_free(ws);
+    if (st != GS_OK) fail_msg("job_run: %s", out.message);
+    const double p2p = out.obs.stat[OBS_YP].p2p;
+    *steps = out.stats.steps;
+    printf("  rtol %-6s atol %-5s um: p2p(y_p) = %.12g um  (%ld steps, %ld switch restarts, regime %s)\n", rtol,
+           atol_um ? atol_um : "1e-6", p2p * 1e6, out.stats.steps, out.stats.switch_restarts,
+           observe_regime_name(out.obs.regime));
+    job_output_free(&out);
+    return p2p;
+}
+
+static void test_base_case_default_atol(void **state)
+{
+    (void)state;
+    long s8, s10;
+    const double a = base_case_p2p("1e-8", NULL, &s8), b = base_case_p2p("1e-10", NULL, &s10);
+    printf("  CONVERGENCE (default atol): |p2p(1e-8) - p2p(1e-10)| / p2p = %.3g; steps %ld vs %ld\n",
+           fabs(a - b) / fabs(b), s8, s10);
+    assert_close(a, b, 1e-6, 0, "p2p(y_p) at rtol 1e-8 vs 1e-10, default atol (atol-limited, see header)");
+}
+
+static void test_base_case_small_atol(void **state)
+{
+    (void)state;
+    long s8, s10;
+    const double a = base_case_p2p("1e-8", "1e-9", &s8), b = base_case_p2p("1e-10", "1e-9", &s10);
+    printf("  CONVERGENCE (atol 1e-15 m): |p2p(1e-8) - p2p(1e-10)| / p2p = %.3g; steps %ld vs %ld\n",
+           fabs(a - b) / fabs(b), s8, s10);
+    assert_close(a, b, 1e-6, 0, "p2p(y_p) at rtol 1e-8 vs 1e-10, atol 1e-15 m");
+}
+
+/* The linear case of MODEL.md §9 with torque fluctuation, from rest over two mesh
+ * periods: the exact solution (tests/linear_exact.h, transient included through e^{At})
+ * and the state reached by `method` with N steps per mesh period (rk4) or rtol (erk).
+ * Returns the largest displacement error relative to the largest displacement. */
+static double linear_transient_error(const char *method, int N, const char *rtol)
+{
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "backlash_um", "0");
+    set(&cfg, "bearing_clearance_um", "0");
+    set(&cfg, "mesh_k_var", "0");
+    set(&cfg, "torque_fluct", "0.2");
+    set(&cfg, "method", method);
+    char v[32];
+    snprintf(v, sizeof v, "%d", N);
+    if (N > 0) set(&cfg, "rk4_steps_per_period", v);
+    if (rtol) {
+        set(&cfg, "rtol", rtol);
+        set(&cfg, "atol_um", "1e-10");
+    }
+    char err[512];
+    gear_model m;
+    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
+    lx_system L;
+    assert_int_equal(lx_build(&L, &cfg.model), 0);
+    /* two mesh periods: the free vibration started by the load step is still large, so
+     * the error is that of the method on all five modes, not a damped steady state */
+    const double t_end = 2.0 * m.d.mesh_period;
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    const double rest[MODEL_NSTATE] = {0};
+    double s[MODEL_NSTATE], t_final;
+    integ_stats stats;
+    gs_status st = integ_run(ws, &m, &cfg.run, 0.0, rest, t_end, NULL, NULL, s, &t_final, &stats, err, sizeof err);
+    integ_workspace_free(ws);
+    if (st != GS_OK) fail_msg("integ_run: %s", err);
+    assert_close(t_final, t_end, 1e-14, 0, "end time");
+    double sx[MODEL_NSTATE];
+    lx_solution(&L, rest, t_final, sx);
+    double e = 0, scale = 0;
+    for (int i = 0; i < MODEL_DOF; i++) {
+        e = fmax(e, fabs(s[i] - sx[i]));
+        scale = fmax(scale, fabs(sx[i]));
+    }
+    char what[48];
+    if (rtol)
+        snprintf(what, sizeof what, "rtol %s", rtol);
+    else
+        snprintf(what, sizeof what, "N = %d", N);
+    printf("  %s, %-10s: %6ld steps, %6ld RHS evaluations: final-state error %.4g m (relative %.4g)\n", method, what,
+           stats.steps, stats.rhs_evals, e, e / scale);
+    return e / scale;
+}
+
+static void test_exact_transient_reference(void **state)
+{
+    (void)state;
+    /* the reference itself (e^{At} of linear_exact.h) against the adaptive method at a
+     * tight tolerance: they must agree far below the RK4 errors measured next */
+    const double e = linear_transient_error("erk", 0, "1e-12");
+    assert_true(e < 1e-9);
+}
+
+static void test_rk4_order(void **state)
+{
+    (void)state;
+    const int N0 = 128;
+    const double e1 = linear_transient_error("rk4", N0, NULL), e2 = linear_transient_error("rk4", 2 * N0, NULL),
+                 e4 = linear_transient_error("rk4", 4 * N0, NULL);
+    const double r1 = e1 / e2, r2 = e2 / e4;
+    printf("  RK4 ORDER: error ratios %.3f (N=%d→%d) and %.3f (N=%d→%d); observed order %.3f, %.3f\n", r1, N0,
+           2 * N0, r2, 2 * N0, 4 * N0, log2(r1), log2(r2));
+    if (!(r1 >= 12 && r1 <= 20 && r2 >= 12 && r2 <= 20))
+        fail_msg("method = rk4 is not of order 4 (error ratios %.3g, %.3g; 16 expected, 8 would be order 3). With SUNDIALS 6.4.1 a table "
+                 "with c_s = 1 is taken as FSAL (llnl/sundials#311): classical RK4 then starts each step from "
+                 "f(t+h, y+h k3) instead of f(t+h, y_n+1). See the report of issue 2.",
+                 r1, r2);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_exact_transient_reference),
+        cmocka_unit_test(test_rk4_order),
+        cmocka_unit_test(test_base_case_default_atol),
+        cmocka_unit_test(test_base_case_small_atol),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
