@@ -229,14 +229,19 @@ static int job_segment(void *ctx, const integ_workspace *ws, double t0, double t
     return 0;
 }
 
-/* Dominant line of y_p over the window, in mesh orders (NaN without samples). */
+/* Dominant line of y_p over the window, in mesh orders (NaN without samples): from the
+ * observer's time history when it keeps one, else from job_segment's own y_p samples. */
 static gs_status dominant_order(const job_ctx *c, double *order, char *err, size_t errlen)
 {
     *order = NAN;
-    if (c->yp_n < 4) return GS_OK;
-    const int col = 0;
+    const observer *o = c->obs;
+    const int own = o->n_samples == 0;
+    const size_t n = own ? c->yp_n : o->n_samples;
+    if (n < 4) return GS_OK;
+    const int col = own ? 0 : 1 + Q_YP;
     spectrum sp;
-    gs_status st = spectrum_compute(c->yp, c->yp_n, 1, &col, 1, c->yp_dt, &sp, err, errlen);
+    gs_status st = own ? spectrum_compute(c->yp, n, 1, &col, 1, c->yp_dt, &sp, err, errlen)
+                       : spectrum_compute(o->samples, n, OBS_TS_COLS, &col, 1, o->sample_dt, &sp, err, errlen);
     if (st != GS_OK) return st;
     const size_t line = spectrum_dominant(&sp, 0);
     if (line > 0) *order = (double)line * sp.df / (c->m->d.omega_m / (2.0 * M_PI));
@@ -312,8 +317,11 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
                       out->message, sizeof out->message);
     if (st != GS_OK) goto done;
 
-    /* y_p at the run's samples_per_period per mesh period, for f_dom_order only; the
-     * window's end is left out so that a window of whole periods is exactly periodic */
+    /* y_p at the run's samples_per_period per mesh period, for f_dom_order only, unless
+     * the observer keeps a time history anyway (then its samples serve, and the
+     * integration sees exactly the dense-output calls it always did: ARKODE counts a
+     * right-hand side evaluation for each); the window's end is left out so that a
+     * window of whole periods is exactly periodic */
     c->yp_dt = d->mesh_period / (r->samples_per_period > 0 ? r->samples_per_period : 64);
     const double span = t_to - t_from;
     double n_yp = floor(span / c->yp_dt + 1e-9);
@@ -322,7 +330,7 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
         c->yp_dt *= ceil(n_yp / 1048576.0);
         n_yp = floor(span / c->yp_dt + 1e-9);
     }
-    c->yp_cap = n_yp > 0 ? (size_t)n_yp : 0;
+    c->yp_cap = (n_yp > 0 && opt->samples_per_period <= 0) ? (size_t)n_yp : 0;
     if (c->yp_cap > 0 && !(c->yp = malloc(c->yp_cap * sizeof *c->yp))) {
         st = gs_fail(out->message, sizeof out->message, GS_ERR_NOMEM, "y_p samples: out of memory");
         goto done;
