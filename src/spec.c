@@ -58,6 +58,22 @@ void spec_locate(const spec_origin *o, const char *msg, char *out, size_t outlen
             return;
         }
     }
+    /* KEY kept its default, so the conflict was made by another key the message names
+     * ("teeth_gear: 60 must exceed teeth_pinion = 70"): point at where that one was set */
+    for (size_t i = 0; o && i < config_key_count() && i < SPEC_MAX_KEYS; i++) {
+        const config_key *other = config_key_at(i);
+        char pat[96];
+        snprintf(pat, sizeof pat, " %s = ", other->name);
+        if (other == k || !strstr(msg, pat)) continue;
+        if (o->option[i]) {
+            snprintf(out, outlen, "--set %s: %s (%s: default value)", o->option[i], msg, key);
+            return;
+        }
+        if (o->path && o->line[i] > 0) {
+            snprintf(out, outlen, "%s:%d: %s: %s (%s: default value)", o->path, o->line[i], other->name, msg, key);
+            return;
+        }
+    }
     if (o && o->path)
         snprintf(out, outlen, "%s: %s (default value)", o->path, msg);
     else
