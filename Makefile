@@ -1,7 +1,7 @@
 # gearsweep — build, test and run.  `make` builds build/gearsweep.
 CC      ?= cc
 CFLAGS  ?= -O2 -g
-CFLAGS  += -std=c11 -D_GNU_SOURCE -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -fopenmp -Iinclude
+override CFLAGS += -std=c11 -D_GNU_SOURCE -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -fopenmp -Iinclude
 LDLIBS  = -lsundials_kinsol -lsundials_arkode -lsundials_cvode -lsundials_nvecserial -lsundials_sunlinsoldense \
           -lsundials_sunmatrixdense -lsundials_generic -lfftw3_threads -lfftw3 -linih -llapack -lm
 BUILD   ?= build

@@ -667,7 +667,7 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     newton_options no;
     newton_default_options(&no);
     no.fnorm_tol = o->tol;
-    no.max_iters = 12;
+    no.max_iters = 40;
     no.max_step = 1e4;
     no.u_scale = us;
     no.f_scale = fs;

@@ -11,6 +11,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <kinsol/kinsol.h>
@@ -140,9 +141,10 @@ gs_status newton_solve(size_t n, double *u, newton_fn f, newton_jac_fn jac, void
     stats->fnorm = fnorm;
     stats->converged = fnorm <= opt->fnorm_tol;
     if (flag < 0 || !stats->converged) {
+        char *name = KINGetReturnFlagName(flag); /* malloc'd by KINSOL */
         st = gs_fail(err, errlen, GS_ERR_SOLVER, "newton: KINSol returned %s after %ld iterations, residual %.3g (tolerance %.3g)%s%s",
-                     KINGetReturnFlagName(flag), iters, fnorm, opt->fnorm_tol, call.kin_msg[0] ? ": " : "",
-                     call.kin_msg);
+                     name ? name : "?", iters, fnorm, opt->fnorm_tol, call.kin_msg[0] ? ": " : "", call.kin_msg);
+        free(name);
     }
     goto done;
 

@@ -363,6 +363,90 @@ static void test_nonlinear_1400(void **state)
     convergence_case("1400");
 }
 
+/* ---- continuation ---- */
+
+typedef struct {
+    long n;
+    double lambda[4096];
+    double p2p_yp[4096];
+    double max_residual;
+} curve;
+
+static int collect(void *ctx, const hbm_problem *hp, double lambda, const double *X, const hbm_solve_info *info)
+{
+    curve *c = ctx;
+    if (c->n >= 4096) return 1;
+    hbm_observables o;
+    hbm_observe(hp, X, &o);
+    c->lambda[c->n] = lambda;
+    c->p2p_yp[c->n] = o.p2p[0];
+    c->max_residual = fmax(c->max_residual, info->residual);
+    c->n++;
+    return 0;
+}
+
+/* p2p of y_p by Newton at fixed speed (from the linear guess) at `rpm`. */
+static double fixed_point_p2p(const gs_config *base, double rpm)
+{
+    gs_config cfg = *base;
+    char err[512], v[64];
+    snprintf(v, sizeof v, "%.17g", rpm);
+    set(&cfg, "speed_rpm", v);
+    cfg.hbm.from = cfg.hbm.to = NAN;
+    hbm_problem *hp = NULL;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    double *X = calloc(hbm_size(hp), sizeof *X);
+    assert_non_null(X);
+    assert_int_equal(hbm_guess(hp, X, err, sizeof err), GS_OK);
+    hbm_solve_info info;
+    if (hbm_solve(hp, X, &info, err, sizeof err) != GS_OK) fail_msg("fixed point at %g r/min: %s", rpm, err);
+    hbm_observables o;
+    hbm_observe(hp, X, &o);
+    free(X);
+    hbm_free(hp);
+    return o.p2p[0];
+}
+
+/* Arc-length continuation over the 1500 r/min resonance (b_b = 0, τ = 0): reaches `to`
+ * exactly, every point is a solution (the points picked at random along the curve equal
+ * Newton at that fixed speed), and the peak lies inside the range. */
+static void test_continuation_speed(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "bearing_clearance_um", "0");
+    set(&cfg, "torque_fluct", "0");
+    cfg.hbm.harmonics = 16;
+    cfg.hbm.from = 1300;
+    cfg.hbm.to = 1700;
+    char err[512];
+    hbm_problem *hp = NULL;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    static curve c;
+    memset(&c, 0, sizeof c);
+    long np = 0;
+    double fp = 0, fr = 0;
+    gs_status st = hbm_continue(hp, collect, &c, &np, &fp, &fr, err, sizeof err);
+    if (st != GS_OK || isfinite(fp)) fail_msg("continuation: %s", err);
+    hbm_free(hp);
+    printf("  continuation 1300 to 1700 r/min: %ld points, largest residual %.3g\n", c.n, c.max_residual);
+    assert_int_equal(np, c.n);
+    assert_true(c.n >= 5);
+    assert_true(c.lambda[0] == 1300 && c.lambda[c.n - 1] == 1700);
+    long peak = 0;
+    for (long i = 0; i < c.n; i++) {
+        if (i > 0) assert_true(c.lambda[i] > c.lambda[i - 1]); /* no fold on this curve */
+        if (c.p2p_yp[i] > c.p2p_yp[peak]) peak = i;
+    }
+    assert_true(peak > 0 && peak < c.n - 1);
+    const long pick[3] = {1, c.n / 2, c.n - 1};
+    for (int k = 0; k < 3; k++) {
+        const double p = fixed_point_p2p(&cfg, c.lambda[pick[k]]);
+        assert_close(c.p2p_yp[pick[k]], p, 1e-8, 0, "p2p y_p on the curve vs Newton at fixed speed");
+    }
+}
+
 static void test_bad_settings(void **state)
 {
     (void)state;
@@ -396,6 +480,7 @@ int main(void)
         cmocka_unit_test(test_jacobian_vs_fd),
         cmocka_unit_test(test_nonlinear_800),
         cmocka_unit_test(test_nonlinear_1400),
+        cmocka_unit_test(test_continuation_speed),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
