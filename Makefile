@@ -68,7 +68,15 @@ demo: deps
 	$(BUILD)/gearsweep sim -o $(BUILD)/demo --force
 	@echo; echo "== $(BUILD)/demo/summary.csv (first columns)"; cut -d, -f1-12 $(BUILD)/demo/summary.csv
 
+# Figures of a result directory (sim or run): make plot RUN=DIR [PLOT_KIND=bifurcation]
+# [PLOT_ARGS='--coord z_p'].  Installs python3-numpy and python3-matplotlib if missing.
+PLOT_KIND ?= all
+plot:
+	@test -n "$(RUN)" || { echo "usage: make plot RUN=DIR [PLOT_KIND=all|bifurcation|amplitude|time|spectrum|phase|map] [PLOT_ARGS=...]" >&2; exit 2; }
+	scripts/install_deps.sh plot
+	/usr/bin/python3 scripts/plot.py $(PLOT_KIND) $(RUN) $(PLOT_ARGS)
+
 clean:
 	rm -rf build
 
-.PHONY: all clean readme demo deps test-deps test check check-sanitize bench
+.PHONY: all clean readme demo deps test-deps test check check-sanitize bench plot

@@ -1,0 +1,1140 @@
+#!/usr/bin/python3
+"""plot.py — figures of a gearsweep result directory.
+
+Reads what `gearsweep sim -o DIR` and `gearsweep run SPEC -o DIR` write (issue 3):
+  summary.csv      one row per job: job, <axis columns>, status, <obs>_<stat>_um, force_ratio,
+                   regime, steps, rhs_evals [, period, f_dom_order, transient_s, direction]
+  poincare.npy     float64 rows: job, k, t, y_p z_p y_g z_g x, their 5 velocities, delta_y (SI)
+  timeseries.npy   (sim) / timeseries_<job>.npy (run): rows t, 5 displacements, 5 velocities,
+                   delta_y, F_y (SI: s, m, m/s, N)
+  spectrum.csv     (sim) freq_hz, order, <obs>_um amplitudes
+  manifest.json    (run) used only for the fixed values named in titles; its layout is not
+                   relied on — the swept axes are the summary columns between job and status.
+
+Kinds of figure (one subcommand each; `all` draws every kind the directory supports):
+  bifurcation  swept parameter vs the Poincaré samples of one coordinate; the up and down
+               continuation branches in two colours
+  amplitude    p2p (or another statistic) of observables vs the swept parameter
+  time         time history of one job over its recording window
+  spectrum     amplitude spectrum of one job, x axis in mesh orders (MODEL.md §2: ω_m = z_p Ω)
+  phase        phase portrait (coordinate vs its velocity) of one job with its Poincaré points
+  map          two-parameter sweep: one map coloured by detected period, one by p2p
+
+Displacements are shown in μm and velocities in mm/s; MODEL.md §8 reads the paper's
+"amplitude" as peak-to-peak, which is the default statistic here.
+
+Exit status: 0 ok, 2 bad input (missing file, wrong columns, unknown job…), 3 numpy or
+matplotlib missing (install them with `scripts/install_deps.sh plot`).
+"""
+
+import argparse
+import configparser
+import csv
+import json
+import math
+import os
+import sys
+
+try:
+    import numpy as np
+except ImportError:  # reported in main(), where the user sees a message instead of a traceback
+    np = None
+
+PROG = "plot.py"
+
+# State layout shared by poincare.npy (after job, k, t) and the time series (after t):
+# MODEL.md §1, q = (y_p, z_p, y_g, z_g, x), then the velocities, then δ_y (§5).
+COORDS = ["y_p", "z_p", "y_g", "z_g", "x",
+          "v_y_p", "v_z_p", "v_y_g", "v_z_g", "v_x", "delta_y"]
+TS_COLS = ["t"] + COORDS + ["F_y"]
+PC_COLS = ["job", "k", "t"] + COORDS
+OBS = ["y_p", "z_p", "y_g", "z_g", "x", "delta_y"]
+STATS = ["mean", "min", "max", "p2p", "rms"]
+
+# Human-readable names of observables and axes; units come from unit_of().
+NAMES = {
+    "y_p": "pinion radial y_p", "z_p": "pinion axial z_p", "y_g": "ring radial y_g",
+    "z_g": "ring axial z_g", "x": "transmission error x", "delta_y": "mesh deflection δ_y",
+    "F_y": "mesh force F_y",
+    "speed_rpm": "pinion speed n", "torque_Nm": "input torque T_at",
+    "torque_fluct": "torque fluctuation τ", "bearing_clearance_um": "bearing clearance b_b",
+    "backlash_um": "total backlash 2b", "te_um": "transmission error e_r",
+    "mesh_k": "mean mesh stiffness k̄_m", "mesh_k_var": "mesh stiffness variation ε_k",
+    "mesh_c": "mesh damping c_m", "cone_angle_deg": "cone angle δ",
+}
+STAT_NAMES = {"mean": "mean", "min": "min", "max": "max", "p2p": "peak-to-peak", "rms": "RMS"}
+UNITS = {
+    "mesh_k": "N/m", "bearing_k_radial": "N/m", "bearing_k_axial": "N/m",
+    "bearing_c_radial": "N s/m", "bearing_c_axial": "N s/m", "mesh_c": "N s/m",
+    "mass_pinion": "kg", "mass_gear": "kg", "inertia_pinion": "kg m²", "inertia_gear": "kg m²",
+    "F_y": "N", "t": "s",
+}
+SUFFIX_UNITS = [("_rpm", "r/min"), ("_um", "μm"), ("_mm", "mm"), ("_deg", "deg"), ("_Nm", "N m")]
+
+# MODEL.md §7 defaults, used only to place mesh orders when neither the axes nor the
+# manifest give the speed or the tooth count.
+DEFAULT_SPEED_RPM = 1000.0
+DEFAULT_TEETH_PINION = 45.0
+
+
+class UserError(Exception):
+    """Bad input: reported as one line on stderr, exit status 2."""
+
+
+def unit_of(name):
+    if name in UNITS:
+        return UNITS[name]
+    for suf, unit in SUFFIX_UNITS:
+        if name.endswith(suf):
+            return unit
+    return ""
+
+
+def label(name):
+    """Axis label of a summary column or parameter: readable name and unit."""
+    unit = unit_of(name)
+    text = NAMES.get(name, name)
+    return "%s [%s]" % (text, unit) if unit else text
+
+
+def coord_scale(coord):
+    """Factor and unit that turn the SI value of a state coordinate into what is shown."""
+    if coord.startswith("v_"):
+        return 1e3, "mm/s"
+    if coord == "F_y":
+        return 1.0, "N"
+    return 1e6, "μm"
+
+
+def coord_label(coord):
+    scale, unit = coord_scale(coord)
+    if coord.startswith("v_"):
+        base = coord[2:]
+        return "velocity of %s [%s]" % (NAMES.get(base, base), unit)
+    return "%s [%s]" % (NAMES.get(coord, coord), unit)
+
+
+def fmt_value(v):
+    if isinstance(v, float):
+        return "%g" % v
+    return str(v)
+
+
+# ---------------------------------------------------------------------------------------
+# Reading a result directory
+# ---------------------------------------------------------------------------------------
+
+def need_file(path, what):
+    if not os.path.isfile(path):
+        raise UserError("%s: no such file (%s)" % (path, what))
+    return path
+
+
+def to_float(s):
+    try:
+        return float(s)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+class Summary:
+    """summary.csv as columns; axes = the columns between `job` and `status` other than
+    `direction` (which the sweep engine puts there with continuation = both; issue 3 also
+    allows it at the end).  Up and down rows may share a job id: a row is (job, direction)."""
+
+    def __init__(self, path):
+        need_file(path, "the summary every gearsweep result directory has")
+        try:
+            with open(path, newline="") as f:
+                rows = list(csv.reader(f))
+        except (OSError, UnicodeDecodeError, csv.Error) as e:
+            raise UserError("%s: cannot read: %s" % (path, e))
+        if not rows:
+            raise UserError("%s: empty file" % path)
+        header = [h.strip() for h in rows[0]]
+        self.path = path
+        self.header = header
+        if not header or header[0] != "job" or "status" not in header:
+            raise UserError("%s: not a gearsweep summary: the header must start with 'job' and "
+                            "hold 'status' (it starts %s)" % (path, ",".join(header[:4])))
+        self.axes = [h for h in header[1:header.index("status")] if h != "direction"]
+        body = [r for r in rows[1:] if r and any(c.strip() for c in r)]
+        for i, r in enumerate(body):
+            if len(r) != len(header):
+                raise UserError("%s:%d: %d fields, the header has %d" % (path, i + 2, len(r), len(header)))
+        if not body:
+            raise UserError("%s: no job rows" % path)
+        self.raw = {h: [r[j].strip() for r in body] for j, h in enumerate(header)}
+        self.n = len(body)
+        try:
+            self.job = np.array([int(float(v)) for v in self.raw["job"]])
+        except ValueError:
+            raise UserError("%s: column 'job' holds a value that is not an integer" % path)
+        self.ok = np.array([s == "ok" for s in self.raw["status"]])
+        self.dirs = self.directions()
+        self.row_of = {}
+        for i, (j, d) in enumerate(zip(self.job, self.dirs)):
+            if (int(j), d) in self.row_of:
+                raise UserError("%s:%d: job %d%s appears twice" % (path, i + 2, j, "" if d == "none" else " " + d))
+            self.row_of[(int(j), d)] = i
+
+    def find_row(self, job, direction=None):
+        """Row of job (and direction): with direction None, the only row of that job, or its
+        up row when it has two; -1 if there is none."""
+        if direction is not None:
+            r = self.row_of.get((job, direction), -1)
+            if r < 0 and (job, "none") in self.row_of:
+                r = self.row_of[(job, "none")]
+            return r
+        for d in ("none", "up", "down"):
+            if (job, d) in self.row_of:
+                return self.row_of[(job, d)]
+        return -1
+
+    def has(self, col):
+        return col in self.raw
+
+    def num(self, col):
+        if col not in self.raw:
+            raise UserError("%s: no column '%s' (columns: %s)" % (self.path, col, ", ".join(self.header)))
+        return np.array([to_float(v) for v in self.raw[col]])
+
+    def directions(self):
+        if "direction" in self.raw:
+            return np.array([d if d else "none" for d in self.raw["direction"]])
+        return np.array(["none"] * self.n)
+
+
+def axis_positions(values):
+    """Numeric positions of an axis column, or (index positions, tick labels) if the axis
+    is categorical (a list axis of e.g. mesh_k_shape)."""
+    nums = np.array([to_float(v) for v in values])
+    if np.all(np.isfinite(nums)):
+        return nums, None
+    cats = []
+    for v in values:
+        if v not in cats:
+            cats.append(v)
+    return np.array([float(cats.index(v)) for v in values]), cats
+
+
+def load_npy(path, what, ncols):
+    need_file(path, what)
+    try:
+        a = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as e:
+        raise UserError("%s: not a readable .npy file: %s" % (path, e))
+    if a.ndim == 1 and a.size == 0:
+        a = a.reshape(0, ncols)
+    if a.ndim != 2 or a.shape[1] != ncols:
+        raise UserError("%s: expected a 2-D array of %d columns (%s), found shape %s"
+                        % (path, ncols, what, a.shape))
+    return a.astype(float)
+
+
+def read_manifest(run_dir):
+    path = os.path.join(run_dir, "manifest.json")
+    try:
+        with open(path) as f:
+            m = json.load(f)
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    return m if isinstance(m, dict) else None
+
+
+def load_poincare(run_dir, summ):
+    """poincare.npy as (samples in PC_COLS order, summary row of each sample or -1).
+    Columns: named by the manifest's poincare_columns when it has them, else issue 3's
+    job, k, t, 10 states, delta_y, with a 15th column direction (+1 up, -1 down) as the
+    sweep engine writes for continuation = both."""
+    path = os.path.join(run_dir, "poincare.npy")
+    need_file(path, "the Poincaré samples `gearsweep run` writes")
+    try:
+        a = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as e:
+        raise UserError("%s: not a readable .npy file: %s" % (path, e))
+    if a.ndim == 1 and a.size == 0:
+        a = a.reshape(0, len(PC_COLS))
+    names = None
+    m = read_manifest(run_dir)
+    if m and isinstance(m.get("poincare_columns"), list) and a.ndim == 2 and len(m["poincare_columns"]) == a.shape[1]:
+        names = [str(n) for n in m["poincare_columns"]]
+    elif a.ndim == 2 and a.shape[1] == len(PC_COLS):
+        names = list(PC_COLS)
+    elif a.ndim == 2 and a.shape[1] == len(PC_COLS) + 1:
+        names = PC_COLS + ["direction"]
+    if names is None or any(n not in names for n in PC_COLS):
+        raise UserError("%s: expected a 2-D array of %d columns (job, k, t, 10 states, delta_y[, direction]), "
+                        "found shape %s" % (path, len(PC_COLS), a.shape))
+    a = a.astype(float)
+    pc = a[:, [names.index(n) for n in PC_COLS]]
+    if "direction" in names:
+        dcol = a[:, names.index("direction")]
+        sdir = np.where(dcol > 0, "up", np.where(dcol < 0, "down", "none"))
+    else:
+        sdir = np.array(["none"] * len(a))
+    shared = len(set(summ.job.tolist())) < summ.n  # up and down rows share job ids
+    rows = np.full(len(a), -1, dtype=int)
+    for i, (j, d) in enumerate(zip(pc[:, 0].astype(int), sdir)):
+        if d == "none" and shared:
+            raise UserError("%s: samples carry no direction column, but %s has up and down rows "
+                            "under the same job ids" % (path, summ.path))
+        rows[i] = summ.find_row(int(j), None if d == "none" else d)
+    return pc, rows
+
+
+def read_manifest_spec(run_dir):
+    """The [model] keys that the run's spec fixed, from manifest.json, or None when the
+    manifest is missing or holds nothing recognisable (the title then names no values)."""
+    m = read_manifest(run_dir)
+    if m is None:
+        return None
+    texts, dicts = [], []
+
+    def walk(o, key=None):
+        if isinstance(o, dict):
+            if key in ("model", "base") and all(not isinstance(v, (dict, list)) for v in o.values()):
+                dicts.append(o)
+            for k, v in o.items():
+                walk(v, k)
+        elif isinstance(o, list):
+            for v in o:
+                walk(v)
+        elif isinstance(o, str) and "[" in o and "=" in o:
+            texts.append(o)
+
+    walk(m)
+    for text in texts:
+        cp = configparser.ConfigParser(interpolation=None, strict=False,
+                                       inline_comment_prefixes=(";", "#"))
+        cp.optionxform = str  # keys are case-sensitive (torque_Nm)
+        try:
+            cp.read_string(text)
+        except configparser.Error:
+            continue
+        if cp.has_section("model") or cp.has_section("sweep"):
+            return dict(cp.items("model")) if cp.has_section("model") else {}
+    if dicts:
+        return {k: str(v) for k, v in dicts[0].items()}
+    return None
+
+
+def fixed_text(run_dir, axes, where):
+    """'at …' for a title: the values held fixed (spec [model] keys that are not axes, and
+    the --where selections); empty when nothing is known."""
+    parts = ["%s = %s" % (k, v) for k, v in where]
+    spec = read_manifest_spec(run_dir)
+    if spec is not None:
+        parts += ["%s = %s" % (k, v) for k, v in sorted(spec.items()) if k not in axes]
+        parts.append("others at defaults" if parts else "all other parameters at defaults")
+    return ", ".join(parts)
+
+
+def select_rows(summ, where):
+    """Boolean mask of the rows matching every --where NAME=VALUE (numeric comparison with a
+    relative tolerance, so 0.1 matches 0.1000000001)."""
+    mask = np.ones(summ.n, dtype=bool)
+    for name, value in where:
+        if name == "direction":
+            mask &= summ.directions() == value
+            continue
+        if name not in summ.axes:
+            raise UserError("--where %s: not a swept axis of %s (axes: %s)"
+                            % (name, summ.path, ", ".join(summ.axes) or "none"))
+        col = summ.raw[name]
+        v = to_float(value)
+        if math.isfinite(v):
+            x = np.array([to_float(c) for c in col])
+            m = np.isclose(x, v, rtol=1e-9, atol=1e-12 * max(1.0, abs(v)))
+        else:
+            m = np.array([c == value for c in col])
+        if not m.any():
+            raise UserError("--where %s=%s: no job has that value (values: %s)"
+                            % (name, value, ", ".join(sorted(set(col), key=lambda s: (to_float(s), s)))))
+        mask &= m
+    return mask
+
+
+# ---------------------------------------------------------------------------------------
+# Figures
+# ---------------------------------------------------------------------------------------
+
+class Out:
+    """Where figures go and how big they are: every figure is exactly size × dpi pixels
+    (no tight bounding box, so the tests can check the PNG header)."""
+
+    def __init__(self, args, run_dir):
+        self.dir = args.out_dir or run_dir
+        self.file = getattr(args, "output", None)
+        self.fmt = args.format
+        self.dpi = args.dpi
+        self.size = args.size
+        self.written = []
+
+    def path(self, stem):
+        if self.file:
+            return self.file
+        return os.path.join(self.dir, "%s.%s" % (stem, self.fmt))
+
+    def figure(self, nrows=1, ncols=1, **kw):
+        plt = pyplot()
+        fig, ax = plt.subplots(nrows, ncols, figsize=self.size, dpi=self.dpi, squeeze=False,
+                               constrained_layout=True, **kw)
+        return fig, ax
+
+    def save(self, fig, stem):
+        path = self.path(stem)
+        d = os.path.dirname(path)
+        if d and not os.path.isdir(d):
+            try:
+                os.makedirs(d)
+            except OSError as e:
+                raise UserError("%s: cannot create directory: %s" % (d, e))
+        try:
+            fig.savefig(path, dpi=self.dpi, format=self.fmt)
+        except OSError as e:
+            raise UserError("%s: cannot write: %s" % (path, e))
+        finally:
+            pyplot().close(fig)
+        self.written.append(path)
+
+
+_plt = None
+
+
+def pyplot():
+    global _plt
+    if _plt is None:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        plt.rcParams.update({"font.size": 9, "axes.titlesize": 9, "figure.titlesize": 10,
+                             "legend.fontsize": 8})
+        _plt = plt
+    return _plt
+
+
+BRANCH_STYLE = {"up": ("C0", "up (increasing)"), "down": ("C3", "down (decreasing)"),
+                "none": ("k", None)}
+
+
+def title_for(what, swept, fixed):
+    t = "%s vs %s" % (what, swept)
+    return t + ("\n" + fixed if fixed else "")
+
+
+def groups_of(summ, mask, axis, ignore=()):
+    """Split the selected rows by the values of the axes other than `axis` (one group per
+    combination); returns [(description, row mask)]."""
+    others = [a for a in summ.axes if a != axis and a not in ignore]
+    keys = {}
+    for i in np.nonzero(mask)[0]:
+        key = tuple(summ.raw[a][i] for a in others)
+        keys.setdefault(key, []).append(i)
+    out = []
+    for key in sorted(keys, key=lambda k: [(to_float(v), v) for v in k]):
+        m = np.zeros(summ.n, dtype=bool)
+        m[keys[key]] = True
+        desc = ", ".join("%s = %s" % (a, v) for a, v in zip(others, key))
+        out.append((desc, m))
+    return out
+
+
+def pick_axis(summ, args):
+    if not summ.axes:
+        raise UserError("%s: no swept axis (no columns between 'job' and 'status'): a `gearsweep "
+                        "run` directory is needed for this figure" % summ.path)
+    axis = args.axis or summ.axes[0]
+    if axis not in summ.axes:
+        raise UserError("--axis %s: not a swept axis of %s (axes: %s)" % (axis, summ.path, ", ".join(summ.axes)))
+    return axis
+
+
+def set_axis_ticks(ax, cats, which="x"):
+    if cats is not None:
+        pos = list(range(len(cats)))
+        if which == "x":
+            ax.set_xticks(pos)
+            ax.set_xticklabels(cats)
+        else:
+            ax.set_yticks(pos)
+            ax.set_yticklabels(cats)
+
+
+MAX_PANELS = 12
+
+
+def plot_bifurcation(run_dir, summ, args, out):
+    axis = pick_axis(summ, args)
+    coord = args.coord
+    if coord not in COORDS:
+        raise UserError("--coord %s: unknown (one of %s)" % (coord, ", ".join(COORDS)))
+    pc, rows = load_poincare(run_dir, summ)
+    mask = select_rows(summ, args.where) & summ.ok
+    groups = groups_of(summ, mask, axis)
+    if not groups:
+        raise UserError("%s: no successful job to draw (after --where)" % summ.path)
+    if len(groups) > MAX_PANELS:
+        raise UserError("%d combinations of the other axes (%s): choose some with --where NAME=VALUE"
+                        % (len(groups), ", ".join(a for a in summ.axes if a != axis)))
+    pos, cats = axis_positions(summ.raw[axis])
+    scale, _ = coord_scale(coord)
+    yv = pc[:, PC_COLS.index(coord)] * scale
+    dirs = summ.directions()
+    fig, axs = out.figure(len(groups), 1, sharex=True)
+    drawn = 0
+    for gi, (desc, gmask) in enumerate(groups):
+        ax = axs[gi][0]
+        inside = (rows >= 0) & gmask[np.maximum(rows, 0)]
+        for d in ("up", "down", "none"):
+            sel = inside & (dirs[np.maximum(rows, 0)] == d)
+            if not sel.any():
+                continue
+            colour, name = BRANCH_STYLE[d]
+            # Half-transparent, so that where the branches coincide both colours show.
+            ax.scatter(pos[rows[sel]], yv[sel], s=args.dot_size, c=colour, marker="o",
+                       linewidths=0, label=name, rasterized=True, alpha=0.6 if d != "none" else 1.0)
+            drawn += int(sel.sum())
+        if desc:
+            ax.set_title(desc, loc="left", fontsize=8)
+        ax.set_ylabel(coord_label(coord))
+        ax.grid(True, lw=0.3, alpha=0.5)
+        if ax.get_legend_handles_labels()[1]:
+            ax.legend(loc="best", markerscale=max(1.0, 5.0 / math.sqrt(args.dot_size)), title="continuation")
+    if drawn == 0:
+        pyplot().close(fig)
+        raise UserError("%s: no Poincaré sample belongs to the selected jobs" % os.path.join(run_dir, "poincare.npy"))
+    axs[-1][0].set_xlabel(label(axis))
+    set_axis_ticks(axs[-1][0], cats)
+    fixed = fixed_text(run_dir, summ.axes, args.where)
+    fig.suptitle(title_for("Bifurcation diagram: Poincaré samples of %s" % coord, NAMES.get(axis, axis), fixed))
+    out.save(fig, "bifurcation_%s" % coord)
+
+
+def parse_obs_list(summ, obs, stat):
+    cols = []
+    for o in obs:
+        if o in OBS:
+            cols.append(("%s_%s_um" % (o, stat), "%s %s" % (o, STAT_NAMES[stat]), "μm"))
+        elif summ.has(o):
+            cols.append((o, o, unit_of(o)))
+        else:
+            raise UserError("--obs %s: neither an observable (%s) nor a column of %s"
+                            % (o, ", ".join(OBS), summ.path))
+        if not summ.has(cols[-1][0]):
+            raise UserError("%s: no column '%s'" % (summ.path, cols[-1][0]))
+    return cols
+
+
+def plot_amplitude(run_dir, summ, args, out):
+    axis = pick_axis(summ, args)
+    cols = parse_obs_list(summ, args.obs, args.stat)
+    # Failed jobs stay in as NaN so that their lines show a gap rather than bridge it.
+    mask = select_rows(summ, args.where)
+    if not (mask & summ.ok).any():
+        raise UserError("%s: no successful job to draw (after --where)" % summ.path)
+    groups = groups_of(summ, mask, axis)
+    if len(groups) > MAX_PANELS:
+        raise UserError("%d combinations of the other axes: choose some with --where NAME=VALUE" % len(groups))
+    pos, cats = axis_positions(summ.raw[axis])
+    dirs = summ.directions()
+    units = sorted(set(c[2] for c in cols))
+    fig, axs = out.figure(len(units), 1, sharex=True)
+    styles = {"up": "-", "down": "--", "none": "-"}
+    for ui, unit in enumerate(units):
+        ax = axs[ui][0]
+        n_line = 0
+        for col, name, u in cols:
+            if u != unit:
+                continue
+            y = summ.num(col)
+            y[~summ.ok] = np.nan
+            for desc, gmask in groups:
+                for d in ("up", "down", "none"):
+                    sel = gmask & (dirs == d)
+                    if not sel.any():
+                        continue
+                    order = np.argsort(pos[sel], kind="stable")
+                    lab = name + (" — " + desc if desc else "") + (" (%s)" % d if d != "none" else "")
+                    ax.plot(pos[sel][order], y[sel][order], styles[d], marker="." if sel.sum() < 200 else None,
+                            ms=3, lw=1, color="C%d" % (n_line % 10), label=lab)
+                n_line += 1
+        ax.set_ylabel("%s [%s]" % (STAT_NAMES.get(args.stat, args.stat) if len(cols) > 1 else cols[0][1], unit)
+                      if unit else "value")
+        ax.grid(True, lw=0.3, alpha=0.5)
+        ax.legend(loc="best")
+    axs[-1][0].set_xlabel(label(axis))
+    set_axis_ticks(axs[-1][0], cats)
+    what = "%s of %s" % (STAT_NAMES.get(args.stat, args.stat).capitalize(), ", ".join(args.obs))
+    fixed = fixed_text(run_dir, summ.axes, args.where)
+    if args.stat in ("mean", "min", "max") and any(o in ("z_p", "z_g") for o in args.obs):
+        fixed = (fixed + "\n" if fixed else "") + "axial mean/min/max depend on the start state (MODEL.md §6)"
+    fig.suptitle(title_for(what, NAMES.get(axis, axis), fixed))
+    out.save(fig, "amplitude_%s_%s" % (args.stat, "_".join(args.obs)))
+
+
+# --- one job -----------------------------------------------------------------------------
+
+class JobData:
+    """One job's time history, its spectrum source and its Poincaré points.  A sim directory
+    has one job (timeseries.npy); a run directory keeps timeseries_<job>.npy or, with
+    continuation = both, timeseries_<job>_up.npy / _down.npy."""
+
+    def __init__(self, run_dir, summ, args):
+        self.run_dir = run_dir
+        self.summ = summ
+        direction = getattr(args, "direction", None)
+        sim_ts = os.path.join(run_dir, "timeseries.npy")
+        if args.job is None:
+            if not os.path.isfile(sim_ts):
+                have = kept_series(run_dir)
+                if have:
+                    raise UserError("%s: a run directory: choose the job with --job N (time series kept for: %s)"
+                                    % (run_dir, series_list(have)))
+                need_file(sim_ts, "the time history `gearsweep sim` writes")
+            self.job, self.direction, path = int(summ.job[0]), None, sim_ts
+            self.label = "gearsweep sim %s" % os.path.basename(os.path.normpath(run_dir))
+            self.from_run = False
+        else:
+            self.job = args.job
+            if self.job not in summ.job:
+                raise UserError("--job %d: no such job in %s (jobs %d–%d)"
+                                % (self.job, summ.path, summ.job.min(), summ.job.max()))
+            have = kept_series(run_dir)
+            mine = [(j, d) for j, d in have if j == self.job and (direction is None or d in (direction, None))]
+            if not mine and summ.n == 1 and os.path.isfile(sim_ts):
+                path, self.direction = sim_ts, None
+            elif not mine:
+                want = "timeseries_%d%s.npy" % (self.job, "_" + direction if direction else "")
+                raise UserError("%s: no such file: job %d's time history was not kept (keep_timeseries in "
+                                "[output]; kept: %s)" % (os.path.join(run_dir, want), self.job,
+                                                         series_list(have) or "none"))
+            else:
+                # Prefer the up branch when both were kept and --direction does not say.
+                mine.sort(key=lambda jd: {None: 0, "up": 1, "down": 2}[jd[1]])
+                self.direction = mine[0][1] or direction
+                path = series_path(run_dir, self.job, mine[0][1])
+            self.label = "job %d" % self.job
+            self.from_run = True
+        self.ts = load_npy(path, "t, 10 states, delta_y, F_y", len(TS_COLS))
+        if self.ts.shape[0] < 4:
+            raise UserError("%s: %d samples, too few to draw" % (path, self.ts.shape[0]))
+        self.row = summ.find_row(self.job, self.direction)
+        if self.row < 0:
+            raise UserError("%s: no row for job %d %s" % (summ.path, self.job, self.direction or ""))
+        self.axis_desc = ", ".join("%s = %s" % (a, summ.raw[a][self.row]) for a in summ.axes)
+        if summ.dirs[self.row] != "none":
+            self.axis_desc += " (%s)" % summ.dirs[self.row]
+        self.f_mesh = self._mesh_frequency(args)
+        self.spectrum_csv = None if self.from_run else os.path.join(run_dir, "spectrum.csv")
+
+    def stem(self):
+        if not self.from_run:
+            return ""
+        d = self.summ.dirs[self.row]
+        return "job%d_%s" % (self.job, d + "_" if d != "none" else "")
+
+    def _param(self, key, default):
+        if key in self.summ.axes:
+            v = to_float(self.summ.raw[key][self.row])
+            if math.isfinite(v):
+                return v, "axis"
+        spec = read_manifest_spec(self.run_dir)
+        if spec and key in spec and math.isfinite(to_float(spec[key])):
+            return to_float(spec[key]), "spec"
+        return default, "default"
+
+    def _mesh_frequency(self, args):
+        """ω_m/2π = z_p n / 60 (MODEL.md §2): from --f-mesh, the sim's spectrum.csv (freq / order),
+        or the job's speed and tooth count (axis, manifest, or the §7 default)."""
+        if args.f_mesh:
+            return args.f_mesh
+        spec_csv = os.path.join(self.run_dir, "spectrum.csv")
+        if not self.from_run and os.path.isfile(spec_csv):
+            try:
+                with open(spec_csv, newline="") as f:
+                    r = csv.DictReader(f)
+                    for row in r:
+                        fr, od = to_float(row.get("freq_hz")), to_float(row.get("order"))
+                        if od > 0 and fr > 0:
+                            return fr / od
+            except (OSError, csv.Error, UnicodeDecodeError):
+                pass
+        n, _ = self._param("speed_rpm", DEFAULT_SPEED_RPM)
+        z, _ = self._param("teeth_pinion", DEFAULT_TEETH_PINION)
+        return z * n / 60.0
+
+    def poincare(self, args):
+        """(points of the job's stroboscopic map as rows in PC_COLS order, description)."""
+        pc_path = os.path.join(self.run_dir, "poincare.npy")
+        if self.from_run and os.path.isfile(pc_path):
+            pc, rows = load_poincare(self.run_dir, self.summ)
+            return pc[rows == self.row], "from poincare.npy"
+        # A sim directory has none on disk: sample the window at whole mesh periods (phase
+        # zero of e(t) and k_m(t), MODEL.md §3) by cubic Hermite interpolation between the
+        # stored samples, which carry each displacement's velocity.
+        period = 1.0 / self.f_mesh
+        if args.strobe == "shaft":
+            z, _ = self._param("teeth_pinion", DEFAULT_TEETH_PINION)
+            period *= z
+        t = self.ts[:, 0]
+        k0, k1 = math.ceil(t[0] / period - 1e-9), math.floor(t[-1] / period + 1e-9)
+        tk = np.arange(k0, k1 + 1) * period
+        tk = tk[(tk >= t[0]) & (tk <= t[-1])]
+        rows = np.zeros((tk.size, len(PC_COLS)))
+        rows[:, 0] = self.job
+        rows[:, 1] = np.arange(tk.size)
+        rows[:, 2] = tk
+        for ci in range(5):
+            rows[:, 3 + ci] = hermite(t, self.ts[:, 1 + ci], self.ts[:, 6 + ci], tk)
+            rows[:, 8 + ci] = np.interp(tk, t, self.ts[:, 6 + ci])
+        rows[:, 13] = np.interp(tk, t, self.ts[:, 11])
+        return rows, "every %s period (interpolated)" % args.strobe
+
+
+def kept_series(run_dir):
+    """(job, direction or None) of every time history a run kept, ascending."""
+    out = []
+    for f in os.listdir(run_dir):
+        if not (f.startswith("timeseries_") and f.endswith(".npy")):
+            continue
+        parts = f[11:-4].split("_")
+        if parts[0].isdigit() and (len(parts) == 1 or (len(parts) == 2 and parts[1] in ("up", "down"))):
+            out.append((int(parts[0]), parts[1] if len(parts) == 2 else None))
+    return sorted(out, key=lambda jd: (jd[0], {None: 0, "up": 1, "down": 2}[jd[1]]))
+
+
+def series_path(run_dir, job, direction):
+    return os.path.join(run_dir, "timeseries_%d%s.npy" % (job, "_" + direction if direction else ""))
+
+
+def series_list(have):
+    return ", ".join("%d%s" % (j, " " + d if d else "") for j, d in have)
+
+
+def hermite(t, y, v, tq):
+    """Cubic Hermite interpolation of y (slopes v) at tq — accurate to the sampling's h⁴
+    where linear interpolation would smear the Poincaré points by h²."""
+    i = np.clip(np.searchsorted(t, tq, side="right") - 1, 0, len(t) - 2)
+    h = t[i + 1] - t[i]
+    s = (tq - t[i]) / h
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    return h00 * y[i] + h10 * h * v[i] + h01 * y[i + 1] + h11 * h * v[i + 1]
+
+
+def job_title(jd, what, run_dir, args):
+    head = "%s — %s" % (what, jd.label)
+    if jd.axis_desc:
+        head += ": " + jd.axis_desc
+    fixed = fixed_text(run_dir, jd.summ.axes, []) if jd.from_run else ""
+    return head + ("\n" + fixed if fixed else "")
+
+
+def plot_time(run_dir, summ, args, out):
+    jd = JobData(run_dir, summ, args)
+    coords = args.obs_ts
+    for c in coords:
+        if c not in TS_COLS[1:]:
+            raise UserError("--obs %s: not a time-series column (%s)" % (c, ", ".join(TS_COLS[1:])))
+    fig, axs = out.figure(len(coords), 1, sharex=True)
+    t = jd.ts[:, 0]
+    for i, c in enumerate(coords):
+        ax = axs[i][0]
+        scale, _ = coord_scale(c)
+        ax.plot(t, jd.ts[:, TS_COLS.index(c)] * scale, lw=0.8, color="C%d" % i)
+        ax.set_ylabel(coord_label(c))
+        ax.grid(True, lw=0.3, alpha=0.5)
+    axs[-1][0].set_xlabel("time t [s]")
+    fig.suptitle(job_title(jd, "Time history %.4g–%.4g s" % (t[0], t[-1]), run_dir, args))
+    out.save(fig, "time_%s" % jd.stem() + "_".join(coords))
+
+
+def job_spectrum(jd, coords):
+    """(orders, {coord: amplitude in display units}) — spectrum.csv when the sim wrote one,
+    else the same one-sided amplitude spectrum (|X_0|/N, 2|X_j|/N, no window) as the engine's
+    spectrum module, computed here from the time history."""
+    if jd.spectrum_csv and os.path.isfile(jd.spectrum_csv) and all(c in OBS for c in coords):
+        with open(jd.spectrum_csv, newline="") as f:
+            rows = list(csv.reader(f))
+        if not rows:
+            raise UserError("%s: empty file" % jd.spectrum_csv)
+        head = [h.strip() for h in rows[0]]
+        need = ["freq_hz"] + ["%s_um" % c for c in coords]
+        missing = [n for n in need if n not in head]
+        if missing:
+            raise UserError("%s: missing column(s) %s" % (jd.spectrum_csv, ", ".join(missing)))
+        data = np.array([[to_float(v) for v in r] for r in rows[1:] if r], dtype=float)
+        if data.size == 0:
+            raise UserError("%s: no rows" % jd.spectrum_csv)
+        freq = data[:, head.index("freq_hz")]
+        return freq / jd.f_mesh, {c: data[:, head.index("%s_um" % c)] for c in coords}
+    t = jd.ts[:, 0]
+    n = len(t)
+    dt = (t[-1] - t[0]) / (n - 1)
+    freq = np.arange(n // 2 + 1) / (n * dt)
+    amps = {}
+    for c in coords:
+        scale, _ = coord_scale(c)
+        X = np.abs(np.fft.rfft(jd.ts[:, TS_COLS.index(c)] * scale)) / n
+        X[1:] *= 2.0
+        if n % 2 == 0:
+            X[-1] /= 2.0
+        amps[c] = X
+    return freq / jd.f_mesh, amps
+
+
+def plot_spectrum(run_dir, summ, args, out):
+    jd = JobData(run_dir, summ, args)
+    coords = args.obs_ts
+    for c in coords:
+        if c not in TS_COLS[1:]:
+            raise UserError("--obs %s: not a time-series column (%s)" % (c, ", ".join(TS_COLS[1:])))
+    orders, amps = job_spectrum(jd, coords)
+    fig, axs = out.figure(len(coords), 1, sharex=True)
+    keep = orders > 0  # the mean (line 0) is a static offset, not a vibration line
+    top = min(args.max_order, orders[keep].max()) if keep.any() else args.max_order
+    for i, c in enumerate(coords):
+        ax = axs[i][0]
+        _, unit = coord_scale(c)
+        ax.vlines(orders[keep], 0, amps[c][keep], lw=0.8, color="C%d" % i)
+        ax.set_ylabel("%s amplitude [%s]" % (c, unit))
+        ax.set_xlim(0, top)
+        ax.set_ylim(bottom=0)
+        ax.grid(True, lw=0.3, alpha=0.5)
+        # Whole mesh orders are where the excitations of MODEL.md §3 put their lines.
+        ax.set_xticks(np.arange(0, math.floor(top) + 1, max(1, int(round(top / 10)))))
+    bottom = axs[-1][0]
+    bottom.set_xlabel("frequency [mesh orders: f / f_mesh, f_mesh = %.4g Hz]" % jd.f_mesh)
+    sec = axs[0][0].secondary_xaxis("top", functions=(lambda o: o * jd.f_mesh, lambda f: f / jd.f_mesh))
+    sec.set_xlabel("frequency [Hz]")
+    fig.suptitle(job_title(jd, "Amplitude spectrum", run_dir, args))
+    out.save(fig, "spectrum_%s" % jd.stem() + "_".join(coords))
+
+
+def plot_phase(run_dir, summ, args, out):
+    jd = JobData(run_dir, summ, args)
+    c = args.coord
+    if c not in ["y_p", "z_p", "y_g", "z_g", "x"]:
+        raise UserError("--coord %s: the phase portrait needs a displacement (y_p z_p y_g z_g x)" % c)
+    v = "v_" + c
+    pts, how = jd.poincare(args)
+    fig, axs = out.figure()
+    ax = axs[0][0]
+    sx, _ = coord_scale(c)
+    sv, _ = coord_scale(v)
+    ax.plot(jd.ts[:, TS_COLS.index(c)] * sx, jd.ts[:, TS_COLS.index(v)] * sv, lw=0.5, color="0.45",
+            label="trajectory over the window")
+    if len(pts):
+        ax.scatter(pts[:, PC_COLS.index(c)] * sx, pts[:, PC_COLS.index(v)] * sv, s=14, c="C3", zorder=3,
+                   label="%d Poincaré points, %s" % (len(pts), how))
+    ax.set_xlabel(coord_label(c))
+    ax.set_ylabel(coord_label(v))
+    ax.grid(True, lw=0.3, alpha=0.5)
+    ax.legend(loc="best")
+    fig.suptitle(job_title(jd, "Phase portrait", run_dir, args))
+    out.save(fig, "phase_%s%s" % (jd.stem(), c))
+
+
+# --- two-parameter maps -------------------------------------------------------------------
+
+def cell_edges(v):
+    """Edges of the cells centred on the sorted distinct values v (geometric midpoints when
+    the axis is log-spaced)."""
+    if len(v) == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5]) if v[0] == 0 else np.array([v[0] * 0.9, v[0] * 1.1]), False
+    logsp = bool(np.all(v > 0) and len(v) > 2 and np.allclose(np.diff(np.log(v)), np.log(v[1] / v[0]), rtol=1e-6)
+                 and not np.allclose(np.diff(v), v[1] - v[0], rtol=1e-6))
+    w = np.log(v) if logsp else v
+    mid = (w[1:] + w[:-1]) / 2
+    e = np.concatenate([[w[0] - (mid[0] - w[0])], mid, [w[-1] + (w[-1] - mid[-1])]])
+    return (np.exp(e) if logsp else e), logsp
+
+
+def plot_map(run_dir, summ, args, out):
+    if len(summ.axes) < 2:
+        raise UserError("%s: %d swept axis; a map needs a two-parameter sweep" % (summ.path, len(summ.axes)))
+    xa = args.axis or summ.axes[0]
+    ya = args.axis2 or next(a for a in summ.axes if a != xa)
+    for a, opt in ((xa, "--axis"), (ya, "--axis2")):
+        if a not in summ.axes:
+            raise UserError("%s %s: not a swept axis of %s (axes: %s)" % (opt, a, summ.path, ", ".join(summ.axes)))
+    if xa == ya:
+        raise UserError("--axis and --axis2 name the same axis %s" % xa)
+    where = list(args.where)
+    dirs = summ.directions()
+    if "direction" in summ.raw and not any(k == "direction" for k, _ in where):
+        where.append(("direction", "up" if (dirs == "up").any() else dirs[0]))
+    mask = select_rows(summ, where)
+    rest = [a for a in summ.axes if a not in (xa, ya) and len(set(np.array(summ.raw[a])[mask])) > 1]
+    if rest:
+        raise UserError("axes %s also vary: fix them with --where NAME=VALUE" % ", ".join(rest))
+    if not summ.has("period"):
+        raise UserError("%s: no column 'period' (written by `gearsweep run`)" % summ.path)
+    xpos, xcats = axis_positions(summ.raw[xa])
+    ypos, ycats = axis_positions(summ.raw[ya])
+    idx = np.nonzero(mask)[0]
+    xs, ys = np.unique(xpos[idx]), np.unique(ypos[idx])
+    ix, iy = np.searchsorted(xs, xpos[idx]), np.searchsorted(ys, ypos[idx])
+    cells = set(zip(ix.tolist(), iy.tolist()))
+    grid = len(cells) == len(idx) == len(xs) * len(ys)
+
+    # Period categories (issue 3: 1–32 or `aperiodic`; empty = not determined).
+    per_raw = np.array(summ.raw["period"])
+    cat_names, codes = [], np.zeros(summ.n, dtype=int)
+    numeric = sorted(set(int(to_float(p)) for p, ok in zip(per_raw[idx], summ.ok[idx])
+                         if ok and math.isfinite(to_float(p)) and to_float(p) >= 1))
+    cat_names = ["period %d" % p for p in numeric]
+    extra = [("aperiodic", "k"), ("not determined", "0.85"), ("failed", "#ff00ff")]
+    for i in idx:
+        p = per_raw[i]
+        if not summ.ok[i]:
+            codes[i] = len(numeric) + 2
+        elif math.isfinite(to_float(p)) and to_float(p) >= 1:
+            codes[i] = numeric.index(int(to_float(p)))
+        elif p.lower().startswith("aperiodic") or p == "0":
+            codes[i] = len(numeric)
+        else:
+            codes[i] = len(numeric) + 1
+    cmap_colours = [pyplot().get_cmap("tab20")(j % 20) for j in range(len(numeric))] + [c for _, c in extra]
+    names = cat_names + [n for n, _ in extra]
+    from matplotlib.colors import ListedColormap, BoundaryNorm
+    from matplotlib.patches import Patch
+    cmap = ListedColormap(cmap_colours)
+    norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, len(names))
+
+    col = "%s_%s_um" % (args.coord, args.stat) if args.coord in OBS else args.coord
+    if not summ.has(col):
+        raise UserError("%s: no column '%s' (--coord/--stat)" % (summ.path, col))
+    val = summ.num(col)
+    val[~summ.ok] = np.nan
+
+    fixed = fixed_text(run_dir, summ.axes, where)
+    fig, axs = out.figure(1, 2)
+    for k, ax in enumerate(axs[0]):
+        if k == 0:
+            z, kw = codes.astype(float), dict(cmap=cmap, norm=norm)
+        else:
+            z, kw = val, dict(cmap="viridis")
+        if grid:
+            Z = np.full((len(ys), len(xs)), np.nan)
+            Z[iy, ix] = z[idx]
+            xe, xlog = cell_edges(xs) if xcats is None else (np.arange(len(xs) + 1) - 0.5, False)
+            ye, ylog = cell_edges(ys) if ycats is None else (np.arange(len(ys) + 1) - 0.5, False)
+            m = ax.pcolormesh(xe, ye, np.ma.masked_invalid(Z), shading="flat", **kw)
+            if xlog:
+                ax.set_xscale("log")
+            if ylog:
+                ax.set_yscale("log")
+        else:
+            m = ax.scatter(xpos[idx], ypos[idx], c=z[idx], marker="s", s=30, **kw)
+        ax.set_xlabel(label(xa))
+        ax.set_ylabel(label(ya))
+        set_axis_ticks(ax, xcats, "x")
+        set_axis_ticks(ax, ycats, "y")
+        if k == 0:
+            present = sorted(set(codes[idx].tolist()))
+            ax.legend(handles=[Patch(color=cmap_colours[j], label=names[j]) for j in present],
+                      loc="upper left", bbox_to_anchor=(1.02, 1), borderaxespad=0, fontsize=7)
+            ax.set_title("detected period of the Poincaré map")
+        else:
+            cb = fig.colorbar(m, ax=ax)
+            cb.set_label("%s %s [%s]" % (args.coord, STAT_NAMES.get(args.stat, args.stat), unit_of(col) or "μm"))
+            ax.set_title("%s %s" % (NAMES.get(args.coord, args.coord), STAT_NAMES.get(args.stat, args.stat)))
+    fig.suptitle(title_for("Two-parameter map", "%s and %s" % (NAMES.get(xa, xa), NAMES.get(ya, ya)), fixed))
+    out.save(fig, "map_%s_%s" % (xa, ya))
+
+
+# ---------------------------------------------------------------------------------------
+# Command line
+# ---------------------------------------------------------------------------------------
+
+def parse_size(s):
+    try:
+        w, h = (float(v) for v in s.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError("'%s': expected WIDTHxHEIGHT in inches, e.g. 8x5" % s)
+    if not (0 < w <= 100 and 0 < h <= 100):
+        raise argparse.ArgumentTypeError("'%s': width and height must be in (0, 100] inches" % s)
+    return (w, h)
+
+
+def parse_where(s):
+    if "=" not in s:
+        raise argparse.ArgumentTypeError("'%s': expected NAME=VALUE" % s)
+    k, v = s.split("=", 1)
+    return (k.strip(), v.strip())
+
+
+def positive(s):
+    try:
+        v = float(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError("'%s' is not a number" % s)
+    if not v > 0:
+        raise argparse.ArgumentTypeError("'%s' must be > 0" % s)
+    return v
+
+
+def comma_list(s):
+    items = [x.strip() for x in s.split(",") if x.strip()]
+    if not items:
+        raise argparse.ArgumentTypeError("empty list")
+    return items
+
+
+KINDS = {
+    "bifurcation": plot_bifurcation, "amplitude": plot_amplitude, "time": plot_time,
+    "spectrum": plot_spectrum, "phase": plot_phase, "map": plot_map,
+}
+
+
+def build_parser():
+    p = argparse.ArgumentParser(
+        prog=PROG, description="Figures of a gearsweep result directory (`gearsweep sim -o DIR` or "
+        "`gearsweep run SPEC -o DIR`). Each kind writes DIR/<kind>_<what>.<format> unless -o/--out-dir say "
+        "otherwise, and prints the paths it wrote.",
+        epilog="Exit status: 0 ok, 2 bad input, 3 numpy/matplotlib missing (scripts/install_deps.sh plot).")
+    sub = p.add_subparsers(dest="kind", metavar="KIND")
+    sub.required = True
+
+    def common(sp, single=True):
+        sp.add_argument("dir", metavar="DIR", help="result directory")
+        if single:
+            sp.add_argument("-o", "--output", metavar="FILE", help="write the figure here")
+        sp.add_argument("--out-dir", metavar="D", help="directory for the figures (default: DIR)")
+        sp.add_argument("--format", choices=["png", "svg", "pdf"], default="png", help="default png")
+        sp.add_argument("--dpi", type=positive, default=100.0, help="dots per inch (default 100)")
+        sp.add_argument("--size", type=parse_size, default=(8.0, 5.0), metavar="WxH",
+                        help="figure size in inches (default 8x5); pixels = size × dpi")
+        sp.add_argument("--where", type=parse_where, action="append", default=[], metavar="NAME=VALUE",
+                        help="keep only jobs with this axis value (or direction=up|down); repeatable")
+
+    def job_opts(sp):
+        sp.add_argument("--job", type=int, help="job id in a run directory (needs DIR/timeseries_N[_up|_down].npy)")
+        sp.add_argument("--direction", choices=["up", "down"],
+                        help="continuation branch of the job (default: up when both were kept)")
+        sp.add_argument("--f-mesh", type=positive, metavar="HZ",
+                        help="mesh frequency (default: from spectrum.csv, or z_p n / 60 from the job's "
+                        "axes, the manifest or the MODEL.md defaults)")
+
+    s = sub.add_parser("bifurcation", help="swept parameter vs Poincaré samples (up/down branches)")
+    common(s)
+    s.add_argument("--coord", default="y_p", help="state coordinate (default y_p; %s)" % " ".join(COORDS))
+    s.add_argument("--axis", help="swept axis on x (default: the first)")
+    s.add_argument("--dot-size", type=positive, default=4.0, help="marker area in points² (default 4)")
+
+    s = sub.add_parser("amplitude", help="a statistic of observables vs the swept parameter")
+    common(s)
+    s.add_argument("--obs", type=comma_list, default=["y_p", "z_p"],
+                   help="comma-separated observables (%s) or summary columns; default y_p,z_p" % " ".join(OBS))
+    s.add_argument("--stat", choices=STATS, default="p2p", help="default p2p")
+    s.add_argument("--axis", help="swept axis on x (default: the first)")
+
+    for name, hlp in (("time", "time history of one job"), ("spectrum", "amplitude spectrum of one job")):
+        s = sub.add_parser(name, help=hlp)
+        common(s)
+        job_opts(s)
+        s.add_argument("--obs", dest="obs_ts", type=comma_list, default=["y_p", "z_p"],
+                       help="comma-separated time-series columns (default y_p,z_p)")
+        if name == "spectrum":
+            s.add_argument("--max-order", type=positive, default=5.0,
+                           help="highest mesh order shown (default 5)")
+
+    s = sub.add_parser("phase", help="phase portrait of one job with its Poincaré points")
+    common(s)
+    job_opts(s)
+    s.add_argument("--coord", default="y_p", help="displacement (default y_p)")
+    s.add_argument("--strobe", choices=["mesh", "shaft"], default="mesh",
+                   help="sim directories: sample every mesh or shaft period (default mesh); "
+                   "run directories use poincare.npy")
+
+    s = sub.add_parser("map", help="two-parameter sweep: map of detected period and of a statistic")
+    common(s)
+    s.add_argument("--axis", help="axis on x (default: the first)")
+    s.add_argument("--axis2", help="axis on y (default: the next)")
+    s.add_argument("--coord", default="y_p", help="observable of the right-hand map (default y_p)")
+    s.add_argument("--stat", choices=STATS, default="p2p", help="default p2p")
+
+    s = sub.add_parser("all", help="every kind of figure DIR supports")
+    common(s, single=False)
+    s.add_argument("--job", type=int, help="job for time/spectrum/phase (default: every kept time series)")
+    return p
+
+
+def namespace(base, **kw):
+    ns = argparse.Namespace(**vars(base))
+    for k, v in kw.items():
+        setattr(ns, k, v)
+    return ns
+
+
+def run_all(run_dir, summ, args, out):
+    """Every figure the directory's files allow; a kind that cannot be drawn is named on
+    stderr, and it is an error only if nothing could be drawn."""
+    dflt = dict(output=None, coord="y_p", axis=None, axis2=None, dot_size=4.0, obs=["y_p", "z_p"],
+                stat="p2p", obs_ts=["y_p", "z_p"], f_mesh=None, max_order=5.0, strobe="mesh")
+    plans = []
+    if summ.axes:
+        if os.path.isfile(os.path.join(run_dir, "poincare.npy")):
+            plans += [("bifurcation", dict(coord="y_p")), ("bifurcation", dict(coord="z_p"))]
+        plans.append(("amplitude", {}))
+        if len(summ.axes) >= 2 and summ.has("period"):
+            plans.append(("map", {}))
+    if os.path.isfile(os.path.join(run_dir, "timeseries.npy")) and args.job is None:
+        series = [(None, None)]
+    else:
+        series = [(j, d) for j, d in kept_series(run_dir) if args.job is None or j == args.job]
+        if args.job is not None and not series:
+            series = [(args.job, None)]  # so that the missing file is reported
+    for j, d in series:
+        kw = dict(job=j, direction=d)
+        plans += [("time", kw), ("spectrum", kw), ("phase", kw)]
+    if not plans:
+        raise UserError("%s: nothing to draw (no axes, no poincare.npy, no time series)" % run_dir)
+    failures = []
+    for kind, kw in plans:
+        d = dict(dflt)
+        d.update(kw)
+        try:
+            KINDS[kind](run_dir, summ, namespace(args, **d), out)
+        except UserError as e:
+            failures.append("%s: %s" % (kind, e))
+    for f in failures:
+        print("%s: skipped %s" % (PROG, f), file=sys.stderr)
+    if len(failures) == len(plans):
+        raise UserError("%s: no figure could be drawn" % run_dir)
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    if np is None:
+        print("%s: numpy is not installed for %s (scripts/install_deps.sh plot)" % (PROG, sys.executable),
+              file=sys.stderr)
+        return 3
+    import importlib.util
+    # Only looked up here (importing it costs most of a second; figures import it when drawn).
+    if importlib.util.find_spec("matplotlib") is None:
+        print("%s: matplotlib is not installed for %s (scripts/install_deps.sh plot)" % (PROG, sys.executable),
+              file=sys.stderr)
+        return 3
+    try:
+        run_dir = args.dir
+        if not os.path.isdir(run_dir):
+            raise UserError("%s: no such directory" % run_dir)
+        summ = Summary(os.path.join(run_dir, "summary.csv"))
+        out = Out(args, run_dir)
+        if args.kind == "all":
+            run_all(run_dir, summ, args, out)
+        else:
+            KINDS[args.kind](run_dir, summ, args, out)
+    except UserError as e:
+        print("%s: error: %s" % (PROG, e), file=sys.stderr)
+        return 2
+    for path in out.written:
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
