@@ -249,8 +249,12 @@ static gs_status dominant_order(const job_ctx *c, double *order, char *err, size
     return GS_OK;
 }
 
-/* Period of the window's Poincaré samples, judged as the settle test judges (−1 without). */
-static int window_period(const gs_config *cfg, const gear_model *m, const observer *o)
+/* Period of the window's Poincaré samples, judged as the settle test judges (−1 without).
+ * A window too short to show the period the transient settled on (fewer than
+ * max(3p, p+7) samples, e.g. p = 20 in a window of 40) keeps that period as long as the
+ * window's samples go on repeating with it: the settle test saw its 3p samples just
+ * before, with the same stroboscopic period. */
+static int window_period(const gs_config *cfg, const gear_model *m, const observer *o, int settled, double T_s)
 {
     if (o->n_poincare == 0) return -1;
     double ext[MODEL_NSTATE], floor_[MODEL_NSTATE], tol[MODEL_NSTATE];
@@ -261,7 +265,13 @@ static int window_period(const gs_config *cfg, const gear_model *m, const observ
     tolerance_floor(&cfg->run, &m->d, floor_);
     poincare_tolerances(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE, ext, state_group,
                         cfg->run.settle_tol, floor_, tol);
-    return poincare_period(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE, tol, POINCARE_MAX_PERIOD);
+    const int p = poincare_period(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE, tol, POINCARE_MAX_PERIOD);
+    if (p <= 0 && settled > 0 && o->n_poincare < poincare_samples_needed(settled) &&
+        fabs(o->poincare_period - T_s) <= 1e-12 * T_s &&
+        (o->n_poincare <= (size_t)settled ||
+         poincare_repeats(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE, tol, settled)))
+        return settled;
+    return p;
 }
 
 gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
@@ -351,7 +361,7 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
     out->transient_s = c->win_from;
     observe_result(&out->observer, &out->obs);
     if (st == GS_OK) {
-        out->period = window_period(cfg, &out->model, &out->observer);
+        out->period = window_period(cfg, &out->model, &out->observer, c->settled_period, c->T_s);
         st = dominant_order(c, &out->f_dom_order, out->message, sizeof out->message);
     }
 done:
