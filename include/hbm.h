@@ -19,7 +19,8 @@
  * Newton: SUNDIALS KINSOL through newton.h (this module includes no SUNDIALS header).
  * Continuation: pseudo-arc-length in one [model] parameter (hbm_continue), with step
  * adaptation on the Newton iteration count, so that folds are passed.
- * Not done yet: Floquet stability (no `stable`/`max_multiplier`/`bifurcation` output).
+ * Stability: Floquet multipliers of the monodromy matrix (hbm_floquet); the CLI does not
+ * yet write stable/max_multiplier/bifurcation columns.
  *
  * FFTW plans are made in hbm_create with FFTW_ESTIMATE; FFTW's planner is not
  * thread-safe unless spectrum_global_init() ran first.
@@ -81,6 +82,13 @@ gs_status hbm_guess(const hbm_problem *hp, double *X, char *err, size_t errlen);
 void hbm_state(const hbm_problem *hp, const double *X, double t, double *s);
 /* Means, peak-to-peaks (extrema refined on the continuous series) and δ_y harmonics. */
 void hbm_observe(const hbm_problem *hp, const double *X, hbm_observables *o);
+
+/* Floquet multipliers of the HB solution X: the monodromy matrix of the linearised
+ * equations (10 states, MODEL.md §6 with the dead zones' slopes and k_m(t)) over one base
+ * period by fixed-step RK4 with `steps` steps (≤ 0: 400 per mesh period), then its
+ * eigenvalues (LAPACK dgeev).  mu_re, mu_im: 10 entries; *max_abs = max |μ| (stable < 1). */
+gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double *mu_re, double *mu_im,
+                      double *max_abs, char *err, size_t errlen);
 
 /* Pseudo-arc-length continuation of cfg->hbm.param from cfg->hbm.from to .to (a single
  * point at the [model] value when from/to are NaN).  Each converged point is handed to

@@ -510,6 +510,77 @@ void hbm_observe(const hbm_problem *hp, const double *X, hbm_observables *o)
         o->delta_y_amp[k - 1] = k <= hp->H ? hypot(c[5][2 * k - 1], c[5][2 * k]) : NAN;
 }
 
+/* ---------------------------------------------------------------- Floquet */
+
+void dgeev_(const char *jobvl, const char *jobvr, const int *n, double *a, const int *lda, double *wr, double *wi,
+            double *vl, const int *ldvl, double *vr, const int *ldvr, double *work, const int *lwork, int *info);
+
+/* ṡ-Jacobian A(t) (10×10 row-major) of MODEL.md §6 about the HB solution at t:
+ * [0 I; −M⁻¹K(t) −M⁻¹C(t)] with K, C the local stiffness and damping of local_jacobian. */
+static void state_jacobian(const hbm_problem *hp, const double *X, double t, double *A)
+{
+    double s[MODEL_NSTATE], K[25], C[25];
+    hbm_state(hp, X, t, s);
+    local_jacobian(&hp->m, t, s, K, C);
+    memset(A, 0, 100 * sizeof *A);
+    for (int i = 0; i < 5; i++) {
+        A[i * 10 + 5 + i] = 1.0;
+        for (int j = 0; j < 5; j++) {
+            A[(5 + i) * 10 + j] = -K[i * 5 + j] / hp->mass[i];
+            A[(5 + i) * 10 + 5 + j] = -C[i * 5 + j] / hp->mass[i];
+        }
+    }
+}
+
+static void mat_apply(const double *A, const double *P, double *out)
+{
+    for (int i = 0; i < 10; i++)
+        for (int j = 0; j < 10; j++) {
+            double v = 0;
+            for (int k = 0; k < 10; k++) v += A[i * 10 + k] * P[k * 10 + j];
+            out[i * 10 + j] = v;
+        }
+}
+
+gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double *mu_re, double *mu_im,
+                      double *max_abs, char *err, size_t errlen)
+{
+    if (steps < 1) steps = 400 * hp->mesh_harmonic;
+    /* the dead-zone forces are continuous in the state, so the variational equation needs no
+     * saltation at contact switches; its coefficient jumps there, which a fixed-step RK4
+     * resolves to first order in the step — hence many steps */
+    const double h = hp->T / steps;
+    double P[100], k1[100], k2[100], k3[100], k4[100], tmp[100], A[100];
+    memset(P, 0, sizeof P);
+    for (int i = 0; i < 10; i++) P[i * 11] = 1.0;
+    for (int n = 0; n < steps; n++) {
+        const double t = n * h;
+        state_jacobian(hp, X, t, A);
+        mat_apply(A, P, k1);
+        for (int i = 0; i < 100; i++) tmp[i] = P[i] + 0.5 * h * k1[i];
+        state_jacobian(hp, X, t + 0.5 * h, A);
+        mat_apply(A, tmp, k2);
+        for (int i = 0; i < 100; i++) tmp[i] = P[i] + 0.5 * h * k2[i];
+        mat_apply(A, tmp, k3);
+        for (int i = 0; i < 100; i++) tmp[i] = P[i] + h * k3[i];
+        state_jacobian(hp, X, t + h, A);
+        mat_apply(A, tmp, k4);
+        for (int i = 0; i < 100; i++) P[i] += h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    }
+    /* LAPACK is column-major: hand it the transpose (same eigenvalues) */
+    double a[100], work[400], dummy[1];
+    for (int i = 0; i < 10; i++)
+        for (int j = 0; j < 10; j++) a[j * 10 + i] = P[i * 10 + j];
+    const int n10 = 10, one = 1, lwork = 400;
+    int info = 0;
+    dgeev_("N", "N", &n10, a, &n10, mu_re, mu_im, dummy, &one, dummy, &one, work, &lwork, &info);
+    if (info != 0) return gs_fail(err, errlen, GS_ERR_INTERNAL, "hbm: dgeev of the monodromy matrix failed (info %d)", info);
+    double m = 0;
+    for (int i = 0; i < 10; i++) m = fmax(m, hypot(mu_re[i], mu_im[i]));
+    *max_abs = m;
+    return GS_OK;
+}
+
 /* ---------------------------------------------------------------- continuation */
 
 /* Pseudo-arc-length: unknowns u = (X [m], λ [user unit]); the arc is measured in the

@@ -208,6 +208,64 @@ static void test_linear_shaft_base(void **state)
     assert_true(linear_error(&cfg) <= 1e-10);
 }
 
+void dgeev_(const char *jobvl, const char *jobvr, const int *n, double *a, const int *lda, double *wr, double *wi,
+            double *vl, const int *ldvl, double *vr, const int *ldvr, double *work, const int *lwork, int *info);
+
+static int cmp_double(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* Linear case: the monodromy of a constant system is e^{AT}, so the multipliers' moduli
+ * are e^{Re λ_i T} with λ_i the eigenvalues of A = [0 I; −M⁻¹K −M⁻¹C] (built here). */
+static void test_floquet_linear(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    linear_case(&cfg);
+    cfg.hbm.harmonics = 3;
+    char err[512];
+    hbm_problem *hp = NULL;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    double *X = calloc(hbm_size(hp), sizeof *X);
+    assert_non_null(X);
+    hbm_solve_info info;
+    assert_int_equal(hbm_solve(hp, X, &info, err, sizeof err), GS_OK);
+    double mr[10], mi[10], mmax;
+    assert_int_equal(hbm_floquet(hp, X, 0, mr, mi, &mmax, err, sizeof err), GS_OK);
+    linear_system L;
+    build_linear(&cfg.model, &L);
+    double a[100], wr[10], wi[10], work[400], dummy[1];
+    memset(a, 0, sizeof a);
+    for (int i = 0; i < 5; i++) {
+        a[(5 + i) * 10 + i] = 1.0; /* column-major: a[col·10 + row], row i, col 5+i */
+        for (int j = 0; j < 5; j++) {
+            a[j * 10 + 5 + i] = -L.K[i][j] / L.M[i][i];
+            a[(5 + j) * 10 + 5 + i] = -L.C[i][j] / L.M[i][i];
+        }
+    }
+    const int n10 = 10, one = 1, lwork = 400;
+    int inf = 0;
+    dgeev_("N", "N", &n10, a, &n10, wr, wi, dummy, &one, dummy, &one, work, &lwork, &inf);
+    assert_int_equal(inf, 0);
+    const double T = 2 * M_PI / hbm_base_omega(hp);
+    double got[10], want[10];
+    for (int i = 0; i < 10; i++) {
+        got[i] = hypot(mr[i], mi[i]);
+        want[i] = exp(wr[i] * T);
+    }
+    qsort(got, 10, sizeof *got, cmp_double);
+    qsort(want, 10, sizeof *want, cmp_double);
+    /* RK4's error grows on the fast, heavily damped modes: judge all against the largest */
+    for (int i = 0; i < 10; i++)
+        assert_close(got[i], want[i], 1e-6, 1e-6 * want[9], "|Floquet multiplier| vs e^{Re λ T}");
+    printf("  linear case: max |multiplier| %.8f, exact %.8f\n", mmax, want[9]);
+    assert_close(mmax, want[9], 1e-6, 0, "max |multiplier|");
+    free(X);
+    hbm_free(hp);
+}
+
 /* A deterministic pseudo-random sequence in [−1, 1]. */
 static double lcg(unsigned long *s)
 {
@@ -335,6 +393,13 @@ static void convergence_case(const char *rpm)
         printf("  %4d %5d %5ld %12.6f %12.6f %10.2e %10.2e\n", Hs[h], hbm_samples(hp), info.iters, o.p2p[0] * 1e6,
                o.p2p[5] * 1e6, eyp, edy);
         const double e = fmax(eyp, edy);
+        if (h == nH - 1) {
+            /* the integrator settled onto this orbit, so it must be stable */
+            double mr[10], mi[10], mmax;
+            assert_int_equal(hbm_floquet(hp, X, 0, mr, mi, &mmax, err, sizeof err), GS_OK);
+            printf("  H = %d: max |Floquet multiplier| = %.6f\n", Hs[h], mmax);
+            assert_true(mmax < 1.0);
+        }
         if (n_conv++ == 0) err_first = e;
         err_last = e;
         free(prev);
@@ -478,6 +543,7 @@ int main(void)
         cmocka_unit_test(test_linear_mesh),
         cmocka_unit_test(test_linear_shaft_base),
         cmocka_unit_test(test_jacobian_vs_fd),
+        cmocka_unit_test(test_floquet_linear),
         cmocka_unit_test(test_nonlinear_800),
         cmocka_unit_test(test_nonlinear_1400),
         cmocka_unit_test(test_continuation_speed),
