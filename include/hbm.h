@@ -19,8 +19,8 @@
  * Newton: SUNDIALS KINSOL through newton.h (this module includes no SUNDIALS header).
  * Continuation: pseudo-arc-length in one [model] parameter (hbm_continue), with step
  * adaptation on the Newton iteration count, so that folds are passed.
- * Stability: Floquet multipliers of the monodromy matrix (hbm_floquet); the CLI does not
- * yet write stable/max_multiplier/bifurcation columns.
+ * Stability: Floquet multipliers of the monodromy matrix (hbm_floquet), bifurcations
+ * between neighbouring points from them (hbm_classify).
  *
  * FFTW plans are made in hbm_create with FFTW_ESTIMATE; FFTW's planner is not
  * thread-safe unless spectrum_global_init() ran first.
@@ -78,6 +78,10 @@ gs_status hbm_solve(hbm_problem *hp, double *X, hbm_solve_info *info, char *err,
  * shifted into drive-side tooth contact (x mean + h_y). */
 gs_status hbm_guess(const hbm_problem *hp, double *X, char *err, size_t errlen);
 
+/* hbm_solve from hbm_guess; if that fails, by a homotopy in the transmission error e_r
+ * (small e_r: the teeth stay in contact) back up to its value. */
+gs_status hbm_solve_cold(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen);
+
 /* The 10-state s = (q, q̇) of the HB solution at time t. */
 void hbm_state(const hbm_problem *hp, const double *X, double t, double *s);
 /* Means, peak-to-peaks (extrema refined on the continuous series) and δ_y harmonics. */
@@ -89,6 +93,12 @@ void hbm_observe(const hbm_problem *hp, const double *X, hbm_observables *o);
  * eigenvalues (LAPACK dgeev).  mu_re, mu_im: 10 entries; *max_abs = max |μ| (stable < 1). */
 gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double *mu_re, double *mu_im,
                       double *max_abs, char *err, size_t errlen);
+
+/* The bifurcation between two neighbouring solutions from their multipliers: "" when the
+ * stability (max |μ| < 1) is the same, else by the multiplier outside the unit circle on
+ * the unstable side: "fold" (real > 0, through +1), "pd" (real < 0, through −1), "ns"
+ * (a complex pair). */
+const char *hbm_classify(const double *mr0, const double *mi0, const double *mr1, const double *mi1);
 
 /* Pseudo-arc-length continuation of cfg->hbm.param from cfg->hbm.from to .to (a single
  * point at the [model] value when from/to are NaN).  Each converged point is handed to

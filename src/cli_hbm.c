@@ -28,6 +28,10 @@ typedef struct {
     double *coeffs;         /* rows × (2 + n) */
     double *table;          /* rows × cols of frf.csv */
     size_t cols;
+    char (*bif)[8];         /* rows: bifurcation label between the previous point and this one */
+    double mr[10], mi[10];  /* multipliers of the previous point */
+    gs_status floquet_status;
+    char floquet_err[256];
 } frf_rows;
 
 static int on_point(void *ctx, const hbm_problem *hp, double lambda, const double *X, const hbm_solve_info *info)
@@ -41,6 +45,9 @@ static int on_point(void *ctx, const hbm_problem *hp, double lambda, const doubl
         double *t = realloc(f->table, cap * f->cols * sizeof *t);
         if (!t) return -1;
         f->table = t;
+        char(*b)[8] = realloc(f->bif, cap * sizeof *b);
+        if (!b) return -1;
+        f->bif = b;
         f->cap = cap;
     }
     const double omega_m = hbm_model(hp)->d.omega_m;
@@ -59,6 +66,18 @@ static int on_point(void *ctx, const hbm_problem *hp, double lambda, const doubl
         r[k++] = o.mean[i] * 1e6;
     }
     for (int h = 0; h < f->n_harm; h++) r[k++] = o.delta_y_amp[h] * 1e6;
+    /* stability from the Floquet multipliers; the label compares with the previous point */
+    double mr[10], mi[10], mmax = NAN;
+    gs_status st = hbm_floquet(hp, X, 0, mr, mi, &mmax, f->floquet_err, sizeof f->floquet_err);
+    if (st != GS_OK) {
+        f->floquet_status = st;
+        return -1;
+    }
+    r[k++] = mmax < 1.0;
+    r[k++] = mmax;
+    snprintf(f->bif[f->rows], sizeof f->bif[f->rows], "%s", f->rows ? hbm_classify(f->mr, f->mi, mr, mi) : "");
+    memcpy(f->mr, mr, sizeof mr);
+    memcpy(f->mi, mi, sizeof mi);
     r[k++] = (double)info->iters;
     r[k++] = info->residual;
     f->rows++;
@@ -75,10 +94,17 @@ static gs_status write_frf(const char *dir, const char *param, const frf_rows *f
     fprintf(sf.fp, "%s,omega_m", param);
     for (int i = 0; i < HBM_OBS; i++) fprintf(sf.fp, ",%s_p2p_um,%s_mean_um", obs_names[i], obs_names[i]);
     for (int h = 1; h <= f->n_harm; h++) fprintf(sf.fp, ",delta_y_h%d_um", h);
-    fputs(",newton_iters,residual\n", sf.fp);
+    fputs(",stable,max_multiplier,bifurcation,newton_iters,residual\n", sf.fp);
     for (size_t r = 0; r < f->rows; r++) {
         const double *v = f->table + r * f->cols;
-        for (size_t k = 0; k < f->cols; k++) fprintf(sf.fp, k ? ",%.10g" : "%.10g", v[k]);
+        for (size_t k = 0; k < f->cols; k++) {
+            /* the label sits between max_multiplier and newton_iters */
+            if (k == f->cols - 2) fprintf(sf.fp, ",%s", f->bif[r]);
+            if (k == f->cols - 4)
+                fprintf(sf.fp, ",%d", (int)v[k]);
+            else
+                fprintf(sf.fp, k ? ",%.10g" : "%.10g", v[k]);
+        }
         fputc('\n', sf.fp);
     }
     if ((st = store_commit(&sf, err, errlen)) != GS_OK) return st;
@@ -140,13 +166,16 @@ int cli_hbm(int argc, char **argv)
     const char *param = hbm_param_names[cfg.hbm.param];
     frf_rows f = {.n = hbm_size(hp)};
     f.n_harm = hbm_harmonics(hp) < HBM_MAX_REPORT_HARMONICS ? hbm_harmonics(hp) : HBM_MAX_REPORT_HARMONICS;
-    f.cols = 2 + 2 * HBM_OBS + (size_t)f.n_harm + 2;
+    f.cols = 2 + 2 * HBM_OBS + (size_t)f.n_harm + 4;
     long n_points = 0;
     double failed_param = NAN, failed_residual = NAN;
     err[0] = '\0';
     st = hbm_continue(hp, on_point, &f, &n_points, &failed_param, &failed_residual, err, sizeof err);
     int rc = gs_status_exit_code(st);
-    if (st != GS_OK) {
+    if (f.floquet_status != GS_OK) {
+        fprintf(stderr, "gearsweep hbm: %s\n", f.floquet_err);
+        rc = gs_status_exit_code(f.floquet_status);
+    } else if (st != GS_OK) {
         fprintf(stderr, "gearsweep hbm: %s\n", err);
     } else if (isfinite(failed_param)) {
         fprintf(stderr, "gearsweep hbm: Newton failed near %s = %g (residual %.3g); the curve stops there: %s\n", param,
@@ -168,6 +197,7 @@ int cli_hbm(int argc, char **argv)
     }
     free(f.coeffs);
     free(f.table);
+    free(f.bif);
     hbm_free(hp);
     return rc;
 }

@@ -436,6 +436,47 @@ gs_status hbm_guess(const hbm_problem *hp, double *X, char *err, size_t errlen)
     return GS_OK;
 }
 
+gs_status hbm_solve_cold(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen)
+{
+    gs_status st = hbm_guess(hp, X, err, errlen);
+    if (st == GS_OK && (st = hbm_solve(hp, X, info, err, errlen)) == GS_OK) return GS_OK;
+    if (st == GS_ERR_NOMEM) return st;
+    /* homotopy in the transmission error: with a small e_r the teeth stay in contact and
+     * the guess is close; then e_r grows back to its value, each solution seeding the next */
+    const double te = hp->cfg.model.te;
+    if (!(te > 0)) return st;
+    double s = 0.05, ds = 0.05;
+    memset(X, 0, (size_t)hp->n * sizeof *X);
+    int have = 0;
+    double *Xs = malloc((size_t)hp->n * sizeof *Xs);
+    if (!Xs) return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
+    for (;;) {
+        hp->cfg.model.te = te * s;
+        if ((st = derive_model(hp, err, errlen)) != GS_OK) break;
+        if (!have) st = hbm_guess(hp, X, err, errlen);
+        if (st == GS_OK) {
+            memcpy(Xs, X, (size_t)hp->n * sizeof *Xs);
+            st = hbm_solve(hp, X, info, err, errlen);
+        }
+        if (st == GS_OK) {
+            have = 1;
+            if (s >= 1.0) break;
+            ds = fmin(ds * 1.5, 0.25);
+            s = fmin(1.0, s + ds);
+        } else {
+            if (!have || ds < 1e-3) break;
+            memcpy(X, Xs, (size_t)hp->n * sizeof *X);
+            s -= ds;
+            ds *= 0.5;
+            s += ds;
+        }
+    }
+    free(Xs);
+    hp->cfg.model.te = te;
+    gs_status dst = derive_model(hp, err, errlen);
+    return st != GS_OK ? st : dst;
+}
+
 /* ---------------------------------------------------------------- observables */
 
 /* Value and first two derivatives of a series c (2H+1) at t. */
@@ -581,6 +622,22 @@ gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double 
     return GS_OK;
 }
 
+const char *hbm_classify(const double *mr0, const double *mi0, const double *mr1, const double *mi1)
+{
+    double m0 = 0, m1 = 0;
+    int k0 = 0, k1 = 0;
+    for (int i = 0; i < 10; i++) {
+        const double a = hypot(mr0[i], mi0[i]), b = hypot(mr1[i], mi1[i]);
+        if (a > m0) m0 = a, k0 = i;
+        if (b > m1) m1 = b, k1 = i;
+    }
+    if ((m0 < 1.0) == (m1 < 1.0)) return "";
+    /* the multiplier that is outside the unit circle on the unstable side */
+    const double re = m0 >= 1.0 ? mr0[k0] : mr1[k1], im = m0 >= 1.0 ? mi0[k0] : mi1[k1];
+    if (fabs(im) > 1e-6 * hypot(re, im)) return "ns";
+    return re > 0 ? "fold" : "pd";
+}
+
 /* ---------------------------------------------------------------- continuation */
 
 /* Pseudo-arc-length: unknowns u = (X [m], λ [user unit]); the arc is measured in the
@@ -704,14 +761,10 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     }
 
     /* first point: Newton at fixed parameter from the linear solution moved into contact,
-     * or from rest if that fails */
+     * with a homotopy in e_r if that fails */
     hbm_solve_info info = {.iters = 0, .residual = NAN};
     char msg[512];
-    if (hbm_guess(hp, u, msg, sizeof msg) != GS_OK || hbm_solve(hp, u, &info, msg, sizeof msg) != GS_OK) {
-        memset(u, 0, n1 * sizeof *u);
-        st = hbm_solve(hp, u, &info, msg, sizeof msg);
-    }
-    if (st != GS_OK) {
+    if ((st = hbm_solve_cold(hp, u, &info, msg, sizeof msg)) != GS_OK) {
         if (failed_param) *failed_param = hbm_get_param(hp);
         if (failed_residual) *failed_residual = info.residual;
         st = gs_fail(err, errlen, st, "hbm: no solution at %s = %g: %s", hp->param_key->name, hbm_get_param(hp), msg);

@@ -428,6 +428,132 @@ static void test_nonlinear_1400(void **state)
     convergence_case("1400");
 }
 
+/* ---- period doubling (b_b = 0, τ = 0, 2600 r/min) ---- */
+
+typedef struct {
+    double *X;
+    size_t n;
+    double lambda;
+} last_point;
+
+static int keep_last(void *ctx, const hbm_problem *hp, double lambda, const double *X, const hbm_solve_info *info)
+{
+    (void)hp;
+    (void)info;
+    last_point *lp = ctx;
+    memcpy(lp->X, X, lp->n * sizeof *X);
+    lp->lambda = lambda;
+    return 0;
+}
+
+/* The period-1 orbit is unstable through a real multiplier below −1, and the
+ * subharmonic = 2 balance, started from the integrator's own orbit, converges to a
+ * period-2 solution whose p2p equals the integration's. */
+static void test_period_doubling(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "bearing_clearance_um", "0");
+    set(&cfg, "torque_fluct", "0");
+    set(&cfg, "speed_rpm", "2600");
+    char err[512];
+
+    /* period 1: H = 16 continued in speed from 2200 r/min (a cold Newton start at 2600
+     * stalls at the onset of back-side contact), then H = 32 from that */
+    cfg.hbm.harmonics = 16;
+    set(&cfg, "speed_rpm", "2200");
+    cfg.hbm.from = 2200;
+    cfg.hbm.to = 2600;
+    hbm_problem *hp = NULL;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    last_point lp = {.X = calloc(hbm_size(hp), sizeof(double)), .n = hbm_size(hp)};
+    assert_non_null(lp.X);
+    long np = 0;
+    double fp = 0, fr = 0;
+    if (hbm_continue(hp, keep_last, &lp, &np, &fp, &fr, err, sizeof err) != GS_OK || isfinite(fp))
+        fail_msg("continuation to 2600 r/min: %s", err);
+    assert_true(lp.lambda == 2600);
+    double *X16 = lp.X;
+    hbm_free(hp);
+    set(&cfg, "speed_rpm", "2600");
+    cfg.hbm.from = cfg.hbm.to = NAN;
+    hbm_solve_info info;
+    cfg.hbm.harmonics = 32;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    double *X = calloc(hbm_size(hp), sizeof *X);
+    assert_non_null(X);
+    for (int i = 0; i < 5; i++) memcpy(X + i * 65, X16 + i * 33, 33 * sizeof *X);
+    free(X16);
+    if (hbm_solve(hp, X, &info, err, sizeof err) != GS_OK) fail_msg("period 1, H = 32: %s", err);
+    double mr[10], mi[10], mmax;
+    assert_int_equal(hbm_floquet(hp, X, 0, mr, mi, &mmax, err, sizeof err), GS_OK);
+    double most_negative = 0;
+    for (int i = 0; i < 10; i++)
+        if (fabs(mi[i]) < 1e-9 && mr[i] < most_negative) most_negative = mr[i];
+    hbm_observables o1;
+    hbm_observe(hp, X, &o1);
+    printf("  2600 r/min period 1 (H = 32): y_p p2p %.5f um, max |mu| %.4f, most negative real mu %.4f\n",
+           o1.p2p[0] * 1e6, mmax, most_negative);
+    assert_true(most_negative < -1.0);
+    free(X);
+    hbm_free(hp);
+
+    /* the integrator's orbit over two mesh periods */
+    gs_config ic = cfg;
+    ic.run.rtol = 1e-10;
+    set(&ic, "atol_um", "1e-8");
+    ic.run.transient_periods = 3000;
+    ic.run.record_periods = 40;
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    job_output out;
+    const job_options jopt = {.samples_per_period = 64};
+    if (job_run(ws, &ic, NULL, &jopt, &out) != GS_OK) fail_msg("job_run: %s", out.message);
+    const double p2p_yp = out.obs.stat[OBS_YP].p2p, p2p_dy = out.obs.stat[OBS_DELTA_Y].p2p;
+
+    cfg.hbm.subharmonic = 2;
+    cfg.hbm.harmonics = 64;
+    cfg.hbm.samples = 1024;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    const size_t n = hbm_size(hp), nc = n / 5;
+    X = calloc(n, sizeof *X);
+    assert_non_null(X);
+    const size_t ns = 128; /* two mesh periods of samples */
+    assert_true(out.observer.n_samples >= ns);
+    const double w = hbm_base_omega(hp);
+    for (size_t j = 0; j < ns; j++) {
+        const double *row = out.observer.samples + j * OBS_TS_COLS;
+        const double t = row[0];
+        for (int i = 0; i < 5; i++) {
+            double *c = X + (size_t)i * nc;
+            c[0] += row[1 + i] / (double)ns;
+            for (int k = 1; k <= hbm_harmonics(hp) && k < 64; k++) {
+                c[2 * k - 1] += 2.0 * row[1 + i] * cos(k * w * t) / (double)ns;
+                c[2 * k] += 2.0 * row[1 + i] * sin(k * w * t) / (double)ns;
+            }
+        }
+    }
+    job_output_free(&out);
+    integ_workspace_free(ws);
+    if (hbm_solve(hp, X, &info, err, sizeof err) != GS_OK) fail_msg("period 2: %s", err);
+    hbm_observables o2;
+    hbm_observe(hp, X, &o2);
+    /* a genuine period-2 orbit: its odd harmonics of ω_m/2 are not zero */
+    double odd = 0;
+    for (int k = 1; k <= hbm_harmonics(hp); k += 2) odd = fmax(odd, hypot(X[Q_YP * nc + 2 * (size_t)k - 1], X[Q_YP * nc + 2 * (size_t)k]));
+    assert_int_equal(hbm_floquet(hp, X, 0, mr, mi, &mmax, err, sizeof err), GS_OK);
+    printf("  2600 r/min period 2 (H = 64 of w_m/2): y_p p2p %.5f um (integration %.5f), delta_y p2p %.5f um (%.5f), "
+           "largest odd harmonic of y_p %.3g um, max |mu| %.4f\n",
+           o2.p2p[0] * 1e6, p2p_yp * 1e6, o2.p2p[5] * 1e6, p2p_dy * 1e6, odd * 1e6, mmax);
+    assert_true(odd > 1e-3 * o2.p2p[0]);
+    assert_close(o2.p2p[0], p2p_yp, 1e-3, 0, "period-2 p2p y_p vs integration");
+    assert_close(o2.p2p[5], p2p_dy, 1e-3, 0, "period-2 p2p delta_y vs integration");
+    assert_true(mmax < 1.0);
+    free(X);
+    hbm_free(hp);
+}
+
 /* ---- continuation ---- */
 
 typedef struct {
@@ -547,6 +673,7 @@ int main(void)
         cmocka_unit_test(test_nonlinear_800),
         cmocka_unit_test(test_nonlinear_1400),
         cmocka_unit_test(test_continuation_speed),
+        cmocka_unit_test(test_period_doubling),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
