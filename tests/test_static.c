@@ -79,11 +79,12 @@ static void run(gs_config *cfg, double record_from, double t_end, job_output *ou
     if (st != GS_OK) fail_msg("job_run: %s", out->message);
 }
 
-static void test_settles_to_static_deflection(void **state)
+static void settles_to_static_deflection(int switch_roots)
 {
-    (void)state;
     gs_config cfg;
     static_config(&cfg);
+    cfg.run.switch_roots = switch_roots;
+    printf("  switch_roots = %d\n", switch_roots);
     static_solution ex;
     exact_static(&cfg.model, &ex);
 
@@ -98,7 +99,9 @@ static void test_settles_to_static_deflection(void **state)
         assert_true(out.obs.stat[c].max < b_b && out.obs.stat[c].min > -b_b);
     }
     printf("  %ld steps, %ld switch restarts\n", out.stats.steps, out.stats.switch_restarts);
-    assert_true(out.stats.switch_restarts > 0); /* the transient crossed clearances */
+    /* from q = 0 the transient crosses the bearing clearance (y_p ends beyond −b_b) and
+     * closes the backlash; with switch_roots each crossing is a located restart */
+    if (switch_roots) assert_true(out.stats.switch_restarts >= 3);
     double err_max = 0;
     for (int i = 0; i < MODEL_DOF; i++) {
         err_max = fmax(err_max, fabs(out.s_final[i] - ex.q[i]) / fabs(ex.q[i]));
@@ -136,10 +139,16 @@ static void test_settles_to_static_deflection(void **state)
     job_output_free(&out);
 }
 
+/* both ways of treating the kinks: stepping across them under error control, and
+ * locating each switch and restarting there */
+static void test_static_stepping_across(void **state) { (void)state; settles_to_static_deflection(0); }
+static void test_static_switch_roots(void **state) { (void)state; settles_to_static_deflection(1); }
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_settles_to_static_deflection),
+        cmocka_unit_test(test_static_stepping_across),
+        cmocka_unit_test(test_static_switch_roots),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
