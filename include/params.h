@@ -16,6 +16,7 @@
 
 typedef enum { MESH_K_HARMONIC = 0, MESH_K_RECTANGULAR = 1 } mesh_k_shape;
 typedef enum { METHOD_ERK = 0, METHOD_BDF = 1, METHOD_RK4 = 2 } integ_method;
+typedef enum { ERK_TABLE_CASH_KARP = 0, ERK_TABLE_DORMAND_PRINCE = 1 } erk_table;
 typedef enum { TRANSIENT_FIXED = 0, TRANSIENT_AUTO = 1 } transient_mode;
 typedef enum { POINCARE_AUTO = 0, POINCARE_MESH = 1, POINCARE_SHAFT = 2 } poincare_mode;
 typedef enum { CONTINUATION_NONE = 0, CONTINUATION_UP = 1, CONTINUATION_DOWN = 2, CONTINUATION_BOTH = 3 } continuation_mode;
@@ -68,6 +69,7 @@ typedef struct {
     int continuation;          /* continuation_mode along the first sweep axis */
     double settle_min_periods; /* transient = auto: stroboscopic periods before the first test */
     double settle_tol;         /* transient = auto: repeat tolerance, relative to the response size */
+    int erk_table;             /* erk_table: Butcher table of method = erk (issue 2) */
 } run_options;
 
 /* Keys of the [hbm] section (harmonic balance, issue 5; include/hbm.h). */

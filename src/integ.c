@@ -7,7 +7,17 @@
  *    across a kink loses the method's order and tends to be rejected; with
  *    switch_roots = true the switch is located by SUNDIALS' rootfinding on u ∓ h and the
  *    integrator is restarted there (ERKStepReset / CVodeReInit), keeping the last step
- *    size as the first guess so the restart is cheap.
+ *    size as the first guess.  Measured (scripts/bench.sh, issue 2) this costs more than
+ *    it saves: rootfinding evaluates the degree-5 Hermite interpolant on every step
+ *    (which costs up to two extra RHS evaluations per step: 1.4 on the b_b = 0 base
+ *    case), each restart evaluates f again, and the located state
+ *    carries the interpolant's error into the restart, so the default is false and the
+ *    error control simply steps across the kinks.
+ *  - method = erk uses the Cash–Karp 5(4) table by default: at this problem's tight
+ *    tolerances it takes fewer RHS evaluations than Dormand–Prince 5(4) (6 stages
+ *    against 7: ERKStep does not reuse the last stage) at the same accuracy;
+ *    erk_table = dormand_prince selects the latter.
+ *  - The serial vector kernels are replaced by optimised ones (see "vector kernels").
  *  - The rectangular mesh stiffness jumps at known times: the integration stops there
  *    (stop time) and restarts, and the right-hand side holds the stiffness of the current
  *    piece fixed, so no step ever straddles a jump.
@@ -41,20 +51,242 @@ struct integ_workspace {
     char solver_msg[256];       /* last message of SUNDIALS' error handler */
 };
 
+/* ---- vector kernels ----
+ *
+ * Debian 12's SUNDIALS 6.4.1 libraries are compiled without optimisation (-O0: every
+ * loop index and operand goes through the stack — see `objdump -d` of
+ * N_VLinearCombination_Serial).  With a 10-element state the solver's time was ~60 %
+ * in these serial vector kernels (callgrind: N_VLinearCombination_Serial alone 40 % of
+ * all instructions of a job).  SUNDIALS lets a vector carry its own operations, so the
+ * hot ones are replaced here by the same arithmetic in the same order — results are
+ * bit for bit those of nvector_serial.c, including its special cases of LinearSum
+ * (a = b → a(x + y), a = −b → a(x − y)) — compiled with our flags.  Every vector the
+ * solvers use is cloned from ws->y and inherits these operations. */
+
+#define VDATA(v) NV_DATA_S(v)
+#define VLEN(v) NV_LENGTH_S(v)
+
+#if defined(__GNUC__) && MODEL_NSTATE % 2 == 0
+/* Two-lane vectors (SSE2, the x86-64 baseline) for the engine's own length: the
+ * arithmetic per lane is the scalar IEEE arithmetic, so the results do not change. */
+#define VK_LANES 1
+typedef double v2d __attribute__((vector_size(16)));
+enum { NPAIR = MODEL_NSTATE / 2 };
+static inline v2d ld2(const double *p)
+{
+    v2d v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+static inline void st2(double *p, v2d v) { memcpy(p, &v, sizeof v); }
+#endif
+
+static void vk_linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z)
+{
+    const realtype *xd = VDATA(x), *yd = VDATA(y);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    if (a == b)
+        for (sunindextype i = 0; i < n; i++) zd[i] = a * (xd[i] + yd[i]);
+    else if (a == -b)
+        for (sunindextype i = 0; i < n; i++) zd[i] = a * (xd[i] - yd[i]);
+    else
+        for (sunindextype i = 0; i < n; i++) zd[i] = a * xd[i] + b * yd[i];
+}
+
+static void vk_scale(realtype c, N_Vector x, N_Vector z)
+{
+    const realtype *xd = VDATA(x);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+#ifdef VK_LANES
+    if (n == MODEL_NSTATE) {
+        const v2d cc = {c, c};
+        for (int j = 0; j < NPAIR; j++) st2(zd + 2 * j, cc * ld2(xd + 2 * j));
+        return;
+    }
+#endif
+    for (sunindextype i = 0; i < n; i++) zd[i] = c * xd[i];
+}
+
+static void vk_const(realtype c, N_Vector z)
+{
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    for (sunindextype i = 0; i < n; i++) zd[i] = c;
+}
+
+static void vk_abs(N_Vector x, N_Vector z)
+{
+    const realtype *xd = VDATA(x);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    for (sunindextype i = 0; i < n; i++) zd[i] = fabs(xd[i]);
+}
+
+static void vk_inv(N_Vector x, N_Vector z)
+{
+    const realtype *xd = VDATA(x);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    for (sunindextype i = 0; i < n; i++) zd[i] = 1.0 / xd[i];
+}
+
+static void vk_add_const(N_Vector x, realtype b, N_Vector z)
+{
+    const realtype *xd = VDATA(x);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] + b;
+}
+
+static void vk_prod(N_Vector x, N_Vector y, N_Vector z)
+{
+    const realtype *xd = VDATA(x), *yd = VDATA(y);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] * yd[i];
+}
+
+static realtype vk_wsqrsum(N_Vector x, N_Vector w)
+{
+    const realtype *xd = VDATA(x), *wd = VDATA(w);
+    const sunindextype n = VLEN(x);
+    realtype sum = 0.0;
+    for (sunindextype i = 0; i < n; i++) {
+        const realtype p = xd[i] * wd[i];
+        sum += p * p;
+    }
+    return sum;
+}
+
+static realtype vk_wrms_norm(N_Vector x, N_Vector w)
+{
+    const realtype q = vk_wsqrsum(x, w) / (realtype)VLEN(x);
+    return q <= 0.0 ? 0.0 : sqrt(q);
+}
+
+static realtype vk_max_norm(N_Vector x)
+{
+    const realtype *xd = VDATA(x);
+    const sunindextype n = VLEN(x);
+    realtype m = 0.0;
+    for (sunindextype i = 0; i < n; i++)
+        if (fabs(xd[i]) > m) m = fabs(xd[i]);
+    return m;
+}
+
+/* z = Σ c_i X_i, summed in the order i = 0, 1, … as nvector_serial does; element by
+ * element, so z may alias any X_i */
+static int vk_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
+{
+    if (nvec < 1) return -1;
+    if (nvec == 1) {
+        vk_scale(c[0], X[0], z);
+        return 0;
+    }
+    if (nvec == 2) {
+        vk_linear_sum(c[0], X[0], c[1], X[1], z);
+        return 0;
+    }
+    enum { MAXV = 32 };
+    if (nvec > MAXV) return -1;
+    const realtype *xd[MAXV];
+    for (int k = 0; k < nvec; k++) xd[k] = VDATA(X[k]);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+#ifdef VK_LANES
+    if (n == MODEL_NSTATE) {
+        /* the engine's own length: five accumulators held in registers */
+        _Static_assert(NPAIR == 5, "the unrolled kernel is written for 10 states");
+        const v2d c0 = {c[0], c[0]};
+        const realtype *x0 = xd[0];
+        v2d a0 = c0 * ld2(x0), a1 = c0 * ld2(x0 + 2), a2 = c0 * ld2(x0 + 4), a3 = c0 * ld2(x0 + 6),
+            a4 = c0 * ld2(x0 + 8);
+        for (int k = 1; k < nvec; k++) {
+            const v2d ck = {c[k], c[k]};
+            const realtype *xk = xd[k];
+            a0 += ck * ld2(xk);
+            a1 += ck * ld2(xk + 2);
+            a2 += ck * ld2(xk + 4);
+            a3 += ck * ld2(xk + 6);
+            a4 += ck * ld2(xk + 8);
+        }
+        st2(zd, a0);
+        st2(zd + 2, a1);
+        st2(zd + 4, a2);
+        st2(zd + 6, a3);
+        st2(zd + 8, a4);
+        return 0;
+    }
+#endif
+    enum { MAXN = 16 };
+    if (n <= MAXN) {
+        /* vector by vector into a local accumulator: the inner loop vectorises */
+        realtype acc[MAXN];
+        for (sunindextype i = 0; i < n; i++) acc[i] = c[0] * xd[0][i];
+        for (int k = 1; k < nvec; k++) {
+            const realtype ck = c[k], *xk = xd[k];
+            for (sunindextype i = 0; i < n; i++) acc[i] += ck * xk[i];
+        }
+        for (sunindextype i = 0; i < n; i++) zd[i] = acc[i];
+        return 0;
+    }
+    for (sunindextype i = 0; i < n; i++) {
+        realtype sum = c[0] * xd[0][i];
+        for (int k = 1; k < nvec; k++) sum += c[k] * xd[k][i];
+        zd[i] = sum;
+    }
+    return 0;
+}
+
+/* Z_k = a_k x + Y_k */
+static int vk_scale_add_multi(int nvec, realtype *a, N_Vector x, N_Vector *Y, N_Vector *Z)
+{
+    if (nvec < 1) return -1;
+    const realtype *xd = VDATA(x);
+    const sunindextype n = VLEN(x);
+    for (int k = 0; k < nvec; k++) {
+        const realtype *yd = VDATA(Y[k]);
+        realtype *zd = VDATA(Z[k]);
+        for (sunindextype i = 0; i < n; i++) zd[i] = a[k] * xd[i] + yd[i];
+    }
+    return 0;
+}
+
+static void use_fast_kernels(N_Vector v)
+{
+    v->ops->nvlinearsum = vk_linear_sum;
+    v->ops->nvscale = vk_scale;
+    v->ops->nvconst = vk_const;
+    v->ops->nvabs = vk_abs;
+    v->ops->nvinv = vk_inv;
+    v->ops->nvaddconst = vk_add_const;
+    v->ops->nvprod = vk_prod;
+    v->ops->nvwsqrsumlocal = vk_wsqrsum;
+    v->ops->nvwrmsnorm = vk_wrms_norm;
+    v->ops->nvmaxnorm = vk_max_norm;
+    v->ops->nvlinearcombination = vk_linear_combination;
+    v->ops->nvscaleaddmulti = vk_scale_add_multi;
+}
+
 /* ---- right-hand side and switching functions, as SUNDIALS wants them ---- */
 
 static int rhs(realtype t, N_Vector y, N_Vector ydot, void *user_data)
 {
     integ_workspace *ws = user_data;
-    const double k_m = ws->hold_stiffness ? ws->k_segment : model_mesh_stiffness(ws->model, t);
-    model_rhs_k(ws->model, t, k_m, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+    /* NV_DATA_S, not N_VGetArrayPointer: two unoptimised library calls less per evaluation */
+    if (ws->hold_stiffness)
+        model_rhs_k(ws->model, t, ws->k_segment, VDATA(y), VDATA(ydot));
+    else
+        model_rhs(ws->model, t, VDATA(y), VDATA(ydot));
     return 0;
 }
 
 static int switches(realtype t, N_Vector y, realtype *g, void *user_data)
 {
     integ_workspace *ws = user_data;
-    model_switch_functions(ws->model, t, N_VGetArrayPointer(y), g);
+    model_switch_functions(ws->model, t, VDATA(y), g);
     return 0;
 }
 
@@ -82,8 +314,12 @@ gs_status integ_workspace_create(integ_workspace **out, char *err, size_t errlen
     ws->atol = N_VNew_Serial(MODEL_NSTATE, ws->ctx);
     ws->dky = N_VNew_Serial(MODEL_NSTATE, ws->ctx);
     if (!ws->y || !ws->atol || !ws->dky) goto fail;
-    /* fused vector operations cut the per-stage overhead of the 10-element state */
+    /* fused vector operations cut the per-stage overhead of the 10-element state; the
+     * solvers' vectors are cloned from y and inherit its operations */
     if (N_VEnableFusedOps_Serial(ws->y, SUNTRUE) != 0) goto fail;
+    use_fast_kernels(ws->y);
+    use_fast_kernels(ws->atol);
+    use_fast_kernels(ws->dky);
     N_VConst(0.0, ws->y);
 
     ws->erk_mem = ERKStepCreate(rhs, 0.0, ws->y, ws->ctx);
@@ -91,11 +327,21 @@ gs_status integ_workspace_create(integ_workspace **out, char *err, size_t errlen
     if (ERKStepSetUserData(ws->erk_mem, ws) != ARK_SUCCESS) goto fail;
     if (ERKStepSetErrHandlerFn(ws->erk_mem, keep_erk_message, ws) != ARK_SUCCESS) goto fail;
 
-    /* classical RK4: c = (0, ½, ½, 1), b = (⅙, ⅓, ⅓, ⅙), no embedding */
-    const realtype c[4] = {0.0, 0.5, 0.5, 1.0};
-    const realtype A[16] = {0, 0, 0, 0, 0.5, 0, 0, 0, 0, 0.5, 0, 0, 0, 0, 1.0, 0};
-    const realtype b[4] = {1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0};
-    ws->rk4_table = ARKodeButcherTable_Create(4, 4, 0, (realtype *)c, (realtype *)A, (realtype *)b, NULL);
+    /* classical RK4, c = (0, ½, ½, 1), b = (⅙, ⅓, ⅓, ⅙), no embedding — written in its
+     * first-same-as-last form with a fifth stage f(t + h, y_n+1) (row 5 of A = b, b_5 = 0).
+     * Why: SUNDIALS 6.4.1 takes any table with c_s = 1 for FSAL and reuses its last stage
+     * as f(t_n+1, y_n+1) (llnl/sundials#311).  For the plain 4-stage table that stage is
+     * f(t + h, y_n + h k_3), so every step started from a wrong slope and the method
+     * was of order 3 (tests/test_convergence.c, test_rk4_order).  In this form the reuse
+     * is right, y_n+1 is unchanged (b_5 = 0) and a step still costs four evaluations. */
+    const realtype c[5] = {0.0, 0.5, 0.5, 1.0, 1.0};
+    const realtype A[25] = {0, 0, 0, 0, 0,
+                            0.5, 0, 0, 0, 0,
+                            0, 0.5, 0, 0, 0,
+                            0, 0, 1.0, 0, 0,
+                            1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0, 0};
+    const realtype b[5] = {1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0, 0.0};
+    ws->rk4_table = ARKodeButcherTable_Create(5, 4, 0, (realtype *)c, (realtype *)A, (realtype *)b, NULL);
     if (!ws->rk4_table) goto fail;
     return GS_OK;
 fail:
@@ -190,9 +436,11 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
         CHECK(ERKStepSetTable(ws->erk_mem, ws->rk4_table));
         CHECK(ERKStepSetFixedStep(ws->erk_mem, m->d.mesh_period / opt->rk4_steps_per_period));
     } else {
-        CHECK(ERKStepSetTableNum(ws->erk_mem, ARKODE_DORMAND_PRINCE_7_4_5));
+        CHECK(ERKStepSetTableNum(ws->erk_mem, opt->erk_table == ERK_TABLE_DORMAND_PRINCE ? ARKODE_DORMAND_PRINCE_7_4_5
+                                                                                          : ARKODE_CASH_KARP_6_4_5));
         CHECK(ERKStepSetFixedStep(ws->erk_mem, 0.0)); /* back to adaptive */
         CHECK(ERKStepSVtolerances(ws->erk_mem, opt->rtol, ws->atol));
+
         CHECK(ERKStepSetInitStep(ws->erk_mem, 0.0));
     }
     CHECK(ERKStepRootInit(ws->erk_mem, nswitch, nswitch ? switches : NULL));

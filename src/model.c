@@ -60,12 +60,13 @@ double model_next_stiffness_jump(const gear_model *m, double t)
     return (j + 1.0) * T;
 }
 
-void model_rhs_k(const gear_model *m, double t, double k_m, const double *s, double *ds)
+/* The right-hand side given the excitation phases: sin ω_m t, cos ω_m t (MODEL.md §3,
+ * e(t) and ė(t)) and sin Ω t (torque fluctuation).  Split out so that the harmonic
+ * stiffness can share cos ω_m t instead of computing it a second time. */
+static inline void rhs_core(const gear_model *m, double k_m, double sin_wt, double cos_wt, double sin_Ot,
+                            const double *s, double *ds)
 {
     const gear_params *p = &m->p;
-    const double wt = m->d.omega_m * t;
-    const double sin_wt = sin(wt), cos_wt = cos(wt);
-    const double sin_Ot = sin(m->d.Omega * t);
 
     /* MODEL.md §5: transverse and axial mesh deflections and forces */
     const double delta_y = s[Q_YP] - s[Q_YG] + s[Q_X] - m->e_y * sin_wt;
@@ -87,9 +88,23 @@ void model_rhs_k(const gear_model *m, double t, double k_m, const double *s, dou
     ds[5 + Q_X] = (m->x_force0 + m->x_force_fluct * sin_Ot - F_y) / m->d.m_e;
 }
 
+void model_rhs_k(const gear_model *m, double t, double k_m, const double *s, double *ds)
+{
+    const double wt = m->d.omega_m * t;
+    rhs_core(m, k_m, sin(wt), cos(wt), sin(m->d.Omega * t), s, ds);
+}
+
 void model_rhs(const gear_model *m, double t, const double *s, double *ds)
 {
-    model_rhs_k(m, t, model_mesh_stiffness(m, t), s, ds);
+    if (m->p.mesh_k_shape == MESH_K_RECTANGULAR) {
+        model_rhs_k(m, t, model_mesh_stiffness(m, t), s, ds);
+        return;
+    }
+    /* harmonic k_m(t) = k̄_m [1 + ε_k cos ω_m t] (MODEL.md §3), the same expression as
+     * model_mesh_stiffness, from the cos ω_m t the mesh deflection needs anyway */
+    const double wt = m->d.omega_m * t;
+    const double sin_wt = sin(wt), cos_wt = cos(wt);
+    rhs_core(m, m->p.mesh_k * (1.0 + m->p.mesh_k_var * cos_wt), sin_wt, cos_wt, sin(m->d.Omega * t), s, ds);
 }
 
 void model_mesh_deflection(const gear_model *m, double t, const double *s, double *delta_y,

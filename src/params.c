@@ -19,6 +19,7 @@
 
 static const char *const shape_choices[] = {"harmonic", "rectangular", NULL};
 static const char *const method_choices[] = {"erk", "bdf", "rk4", NULL};
+static const char *const erk_table_choices[] = {"cash_karp", "dormand_prince", NULL};
 static const char *const transient_choices[] = {"fixed", "auto", NULL};
 static const char *const poincare_choices[] = {"auto", "mesh", "shaft", NULL};
 static const char *const continuation_choices[] = {"none", "up", "down", "both", NULL};
@@ -75,6 +76,8 @@ static const config_key keys[] = {
 
     {"run", "method", "", "", KEY_ENUM, offsetof(gs_config, run.method), 1.0, 0, 0, 0, 0, 0,
      method_choices, "integrator: erk (ARKODE ERKStep, adaptive), bdf (CVODE), rk4 (fixed step)"},
+    {"run", "erk_table", "", "", KEY_ENUM, offsetof(gs_config, run.erk_table), 1.0, 0, 0, 0, 0, 0,
+     erk_table_choices, "Butcher table of method = erk: cash_karp or dormand_prince, both 5(4)"},
     RUN_REAL("rtol", "", rtol, 1.0, 1e-8, 1e-14, 0, 1e-2, 0, "relative tolerance (erk, bdf)"),
     RUN_REAL("atol_um", "μm", atol, UM, 1e-6, 0, 1, 1e3, 0, "absolute tolerance of displacements; velocities use atol·ω_m"),
     RUN_REAL("t_end", "s", t_end, 1.0, 3.0, 0, 1, 1e6, 0, "end of the integration (from rest at t = 0)"),
@@ -86,8 +89,8 @@ static const config_key keys[] = {
     RUN_INT("samples_per_period", samples_per_period, 64, 4, 100000, "output samples per mesh period in the window"),
     RUN_INT("rk4_steps_per_period", rk4_steps_per_period, 256, 1, 10000000, "steps per mesh period of method = rk4"),
     RUN_REAL("max_steps", "", max_steps, 1.0, 1e8, 1, 0, 1e12, 0, "step limit of one integration"),
-    {"run", "switch_roots", "", "", KEY_BOOL, offsetof(gs_config, run.switch_roots), 1.0, 1, 0, 1, 0, 0, NULL,
-     "locate each clearance switch and restart the step there (erk, bdf)"},
+    {"run", "switch_roots", "", "", KEY_BOOL, offsetof(gs_config, run.switch_roots), 1.0, 0, 0, 1, 0, 0, NULL,
+     "locate each clearance switch and restart the step there (erk, bdf); off: step across, faster"},
     {"run", "transient", "", "", KEY_ENUM, offsetof(gs_config, run.transient), 1.0, 0, 0, 0, 0, 0,
      transient_choices, "fixed: the window given; auto: record as soon as the stroboscopic map repeats"},
     {"run", "poincare", "", "", KEY_ENUM, offsetof(gs_config, run.poincare), 1.0, 0, 0, 0, 0, 0,
