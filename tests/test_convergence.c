@@ -27,13 +27,15 @@ static void set(gs_config *cfg, const char *key, const char *value)
     if (config_set(cfg, NULL, key, value, err, sizeof err) != GS_OK) fail_msg("%s", err);
 }
 
-static double base_case_p2p(const char *rtol, const char *atol_um, long *steps)
+/* switch_roots: −1 keeps the default */
+static double base_case_p2p(const char *rtol, const char *atol_um, int switch_roots, long *steps)
 {
     gs_config cfg;
     config_defaults(&cfg);
     set(&cfg, "bearing_clearance_um", "0");
     set(&cfg, "rtol", rtol);
     if (atol_um) set(&cfg, "atol_um", atol_um);
+    if (switch_roots >= 0) set(&cfg, "switch_roots", switch_roots ? "true" : "false");
     char err[512];
     assert_int_equal(config_validate(&cfg, err, sizeof err), GS_OK);
     assert_close(cfg.run.t_end, 3.0, 0, 0, "protocol t_end");
@@ -47,9 +49,10 @@ static double base_case_p2p(const char *rtol, const char *atol_um, long *steps)
     if (st != GS_OK) fail_msg("job_run: %s", out.message);
     const double p2p = out.obs.stat[OBS_YP].p2p;
     *steps = out.stats.steps;
-    printf("  rtol %-6s atol %-5s um: p2p(y_p) = %.12g um  (%ld steps, %ld switch restarts, regime %s)\n", rtol,
-           atol_um ? atol_um : "1e-6", p2p * 1e6, out.stats.steps, out.stats.switch_restarts,
-           observe_regime_name(out.obs.regime));
+    printf("  rtol %-6s atol %-5s um, switch_roots %d: p2p(y_p) = %.12g um  (%ld steps, %ld switch restarts, "
+           "regime %s)\n",
+           rtol, atol_um ? atol_um : "1e-6", cfg.run.switch_roots, p2p * 1e6, out.stats.steps,
+           out.stats.switch_restarts, observe_regime_name(out.obs.regime));
     job_output_free(&out);
     return p2p;
 }
@@ -58,7 +61,7 @@ static void test_base_case_default_atol(void **state)
 {
     (void)state;
     long s8, s10;
-    const double a = base_case_p2p("1e-8", NULL, &s8), b = base_case_p2p("1e-10", NULL, &s10);
+    const double a = base_case_p2p("1e-8", NULL, -1, &s8), b = base_case_p2p("1e-10", NULL, -1, &s10);
     printf("  CONVERGENCE (default atol): |p2p(1e-8) - p2p(1e-10)| / p2p = %.3g; steps %ld vs %ld\n",
            fabs(a - b) / fabs(b), s8, s10);
     assert_close(a, b, 1e-6, 0, "p2p(y_p) at rtol 1e-8 vs 1e-10, default atol (atol-limited, see header)");
@@ -68,10 +71,33 @@ static void test_base_case_small_atol(void **state)
 {
     (void)state;
     long s8, s10;
-    const double a = base_case_p2p("1e-8", "1e-9", &s8), b = base_case_p2p("1e-10", "1e-9", &s10);
+    const double a = base_case_p2p("1e-8", "1e-9", -1, &s8), b = base_case_p2p("1e-10", "1e-9", -1, &s10);
     printf("  CONVERGENCE (atol 1e-15 m): |p2p(1e-8) - p2p(1e-10)| / p2p = %.3g; steps %ld vs %ld\n",
            fabs(a - b) / fabs(b), s8, s10);
     assert_close(a, b, 1e-6, 0, "p2p(y_p) at rtol 1e-8 vs 1e-10, atol 1e-15 m");
+}
+
+/* The other way of treating the kinks (switch_roots toggled from its default): located
+ * switches with restarts against stepping across under error control, both at rtol 1e-10,
+ * atol 1e-15 m, must give the same p2p — and rtol 1e-8 must agree with rtol 1e-10 too. */
+static void test_base_case_switch_roots_toggled(void **state)
+{
+    (void)state;
+    if (getenv("GS_SANITIZE") && !strcmp(getenv("GS_SANITIZE"), "1")) {
+        printf("  skipped under GS_SANITIZE=1 (two more 3 s integrations; run in the normal build)\n");
+        skip();
+    }
+    gs_config def;
+    config_defaults(&def);
+    const int other = !def.run.switch_roots;
+    long s8, s10, sd;
+    const double a = base_case_p2p("1e-8", "1e-9", other, &s8), b = base_case_p2p("1e-10", "1e-9", other, &s10);
+    const double d = base_case_p2p("1e-10", "1e-9", def.run.switch_roots, &sd);
+    printf("  CONVERGENCE (atol 1e-15 m, switch_roots %d): rtol 1e-8 vs 1e-10 %.3g; switch_roots %d vs %d at rtol "
+           "1e-10: %.3g\n",
+           other, fabs(a - b) / fabs(b), other, def.run.switch_roots, fabs(b - d) / fabs(d));
+    assert_close(a, b, 1e-6, 0, "p2p(y_p) at rtol 1e-8 vs 1e-10, switch_roots toggled");
+    assert_close(b, d, 1e-6, 0, "p2p(y_p) with switch_roots on vs off");
 }
 
 /* The linear case of MODEL.md §9 with torque fluctuation, from rest over two mesh
@@ -160,6 +186,7 @@ int main(void)
         cmocka_unit_test(test_rk4_order),
         cmocka_unit_test(test_base_case_default_atol),
         cmocka_unit_test(test_base_case_small_atol),
+        cmocka_unit_test(test_base_case_switch_roots_toggled),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
