@@ -129,6 +129,23 @@ static void run_case(double rpm, double tau)
         assert_close(out.obs.stat[OBS_V_YP + c].rms, ex.rate_rms, 1e-6, 1e-12 * L.omega_m, what);
         case_rel = fmax(case_rel, vr);
     }
+    /* max F_y: F_y = k̄ cos β δ_y + c_m cos β δ̇_y is one more line-spectrum signal */
+    {
+        lx_system Lf = L;
+        const double kc = cfg.model.mesh_k * cos(L.beta), cc = cfg.model.mesh_c * cos(L.beta);
+        Lf.s[0] = kc * L.s[5];
+        Lf.A[0] = (kc + I * L.omega_m * cc) * L.A[5];
+        Lf.B[0] = (kc + I * L.Omega * cc) * L.B[5];
+        lx_stat fx;
+        lx_stats(&Lf, 0, m.d.common_period, &fx);
+        const double fr = fx.max / (cfg.model.torque / L.r_p);
+        char what[160];
+        snprintf(what, sizeof what, "n=%g tau=%g force ratio", rpm, tau);
+        printf("    force ratio: got %.10g, exact %.10g (relative error %.3g)\n", out.obs.force_ratio, fr,
+               fabs(out.obs.force_ratio - fr) / fr);
+        compare(what, out.obs.force_ratio, fr);
+        case_rel = fmax(case_rel, fabs(out.obs.force_ratio - fr) / fr);
+    }
     printf("    largest relative error of this case: %.3g\n", case_rel);
 
     /* the state where the integration ended against the exact steady state */
