@@ -779,7 +779,8 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     a.lambda_scale = range / 100.0;
     /* arc steps in z-units: the parameter alone spans 100 */
     double ds = (o->step > 0 ? o->step : range / 50.0) / a.lambda_scale;
-    const double ds_min = ds / 1024.0, ds_max = ds * 8.0;
+    const double ds_init = ds, ds_min = ds / 1024.0, ds_max = ds * 8.0;
+    int jumps = 0;
     memset(a.tau, 0, n1 * sizeof *a.tau);
     a.tau[n] = dir;
     if (arc_tangent(&a, u, A, ipiv, w) != 0) {
@@ -828,8 +829,21 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
         if (cst != GS_OK) {
             memcpy(u, u0, n1 * sizeof *u);
             arc_set_lambda(&a, u[n]);
-            ds *= 0.5;
-            if (ds < ds_min || a.param_fail) {
+            /* halve the step; below ds_min try jumping over the trouble instead (a grazing
+             * contact makes the branch non-smooth: small steps stall at the corner, a step
+             * of the initial size or more may land on the smooth part beyond it) */
+            if (jumps == 0) ds *= 0.5;
+            if (ds < ds_min && jumps < 3 && !a.param_fail) {
+                ds = ds_init * (double)(1 << jumps);
+                jumps++;
+                continue;
+            }
+            if (jumps > 0 && jumps < 3 && !a.param_fail) {
+                ds = ds_init * (double)(1 << jumps);
+                jumps++;
+                continue;
+            }
+            if (ds < ds_min || jumps > 0 || a.param_fail) {
                 if (failed_param) *failed_param = lam_pred;
                 if (failed_residual) *failed_residual = ns.fnorm;
                 st = GS_OK; /* the curve so far stands; the caller reports where it stopped */
@@ -841,6 +855,7 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
             continue;
         }
         arc_set_lambda(&a, u[n]);
+        jumps = 0;
         (*n_points)++;
         if (on_point(ctx, hp, u[n], u, &info) != 0 || past_end) break;
         /* step adaptation on the corrector's effort */

@@ -638,6 +638,72 @@ static void test_continuation_speed(void **state)
     }
 }
 
+/* Folds: with light damping (mesh_c and bearing damping × 0.2) and e_r = 5 μm the primary
+ * resonance bends over at contact loss; the arc-length continuation must pass both turning
+ * points of the resulting S (speed reverses twice), with the stability flipping there and
+ * labelled a fold (a real multiplier through +1). */
+typedef struct {
+    long n;
+    double lambda[64];
+    double mmax[64];
+    char bif[64][8];
+    double mr[10], mi[10];
+} fold_curve;
+
+static int collect_fold(void *ctx, const hbm_problem *hp, double lambda, const double *X, const hbm_solve_info *info)
+{
+    (void)info;
+    fold_curve *c = ctx;
+    if (c->n >= 64) return 1;
+    double mr[10], mi[10];
+    char err[256];
+    if (hbm_floquet(hp, X, 0, mr, mi, &c->mmax[c->n], err, sizeof err) != GS_OK) return -1;
+    snprintf(c->bif[c->n], sizeof c->bif[c->n], "%s", c->n ? hbm_classify(c->mr, c->mi, mr, mi) : "");
+    memcpy(c->mr, mr, sizeof mr);
+    memcpy(c->mi, mi, sizeof mi);
+    c->lambda[c->n++] = lambda;
+    return 0;
+}
+
+static void test_folds(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "bearing_clearance_um", "0");
+    set(&cfg, "torque_fluct", "0");
+    set(&cfg, "mesh_c", "519");
+    set(&cfg, "bearing_c_radial", "541");
+    set(&cfg, "bearing_c_axial", "392");
+    set(&cfg, "te_um", "5");
+    cfg.hbm.harmonics = 20;
+    cfg.hbm.from = 1000;
+    cfg.hbm.to = 2000;
+    cfg.hbm.max_points = 30; /* enough to pass both turning points */
+    char err[512];
+    hbm_problem *hp = NULL;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    static fold_curve c;
+    memset(&c, 0, sizeof c);
+    long np = 0;
+    double fp = 0, fr = 0;
+    assert_int_equal(hbm_continue(hp, collect_fold, &c, &np, &fp, &fr, err, sizeof err), GS_OK);
+    hbm_free(hp);
+    int turns = 0;
+    for (long i = 1; i + 1 < c.n; i++) {
+        const double d0 = c.lambda[i] - c.lambda[i - 1], d1 = c.lambda[i + 1] - c.lambda[i];
+        if (d0 * d1 >= 0) continue;
+        turns++;
+        /* the fold label sits on the turning point or a neighbour */
+        int labelled = 0;
+        for (long j = i - 1; j <= i + 1; j++) labelled |= !strcmp(c.bif[j], "fold");
+        printf("  turning point %d at %.3f r/min (max |mu| %.3f, %.3f, %.3f around it), fold label %s\n", turns,
+               c.lambda[i], c.mmax[i - 1], c.mmax[i], c.mmax[i + 1], labelled ? "yes" : "no");
+        assert_true(labelled);
+    }
+    assert_int_equal(turns, 2);
+}
+
 static void test_bad_settings(void **state)
 {
     (void)state;
@@ -674,6 +740,7 @@ int main(void)
         cmocka_unit_test(test_nonlinear_1400),
         cmocka_unit_test(test_continuation_speed),
         cmocka_unit_test(test_period_doubling),
+        cmocka_unit_test(test_folds),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
