@@ -7,8 +7,12 @@
  * max, p2p and RMS of y_p z_p y_g z_g x δ_y (and the RMS of their velocities) with the
  * exact values to 1e-6 relative (1e-12 m absolute near zero).
  *
+ * Also checked: the force ratio max F_y/(T_at/r_p), the uniform time-history samples and
+ * the Poincaré samples (state at their times), and the final state.
+ *
  * Speeds: 700 r/min, 1520 r/min (within 0.1 % of the first mode's mesh-order resonance,
- * checked below against the modes), 3000 r/min; each with τ = 0 and τ = 0.2.
+ * checked below against the modes), 3000 r/min; each with τ = 0 and τ = 0.2; method erk
+ * (the default), and method bdf once at 1520 r/min.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -57,6 +61,8 @@ static double transient_periods(const gear_model *m)
     return ceil(30.0 / rate / m->d.common_period);
 }
 
+static const double case_tol = 1e-6; /* relative tolerance of the comparisons */
+
 static void compare(const char *what, double got, double expected)
 {
     const double d = fabs(got - expected);
@@ -68,13 +74,14 @@ static void compare(const char *what, double got, double expected)
     } else if (d > worst_abs) {
         worst_abs = d;
     }
-    assert_close(got, expected, 1e-6, 1e-12, what);
+    assert_close(got, expected, case_tol, 1e-12, what);
 }
 
-static void run_case(double rpm, double tau)
+static void run_case_method(double rpm, double tau, const char *method)
 {
     gs_config cfg;
     linear_config(&cfg, rpm, tau);
+    assert_int_equal(config_set(&cfg, NULL, "method", method, NULL, 0), GS_OK);
     char err[512];
     gear_model m;
     assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
@@ -96,13 +103,14 @@ static void run_case(double rpm, double tau)
 
     integ_workspace *ws = NULL;
     assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
-    job_options jopt = {0};
+    /* also keep a time history and stroboscopic samples, checked against q(t) below */
+    job_options jopt = {.samples_per_period = 16, .poincare_period = m.d.common_period};
     job_output out;
     gs_status st = job_run(ws, &cfg, NULL, &jopt, &out);
     if (st != GS_OK) fail_msg("job_run: %s", out.message);
     assert_true(out.obs.regime == REGIME_NO_BACKLASH);
 
-    printf("  n = %6.1f r/min, tau = %.2f: window %.6f-%.6f s (%g + %g common periods), %ld steps\n", rpm, tau,
+    printf("  %s, n = %6.1f r/min, tau = %.2f: window %.6f-%.6f s (%g + %g common periods), %ld steps\n", method, rpm, tau,
            out.obs.t_from, out.obs.t_to, cfg.run.transient_periods, cfg.run.record_periods, out.stats.steps);
     double case_rel = 0;
     for (int c = 0; c < LX_CH; c++) {
@@ -126,7 +134,7 @@ static void run_case(double rpm, double tau)
             worst_rel = vr;
             snprintf(worst_what, sizeof worst_what, "%s", what);
         }
-        assert_close(out.obs.stat[OBS_V_YP + c].rms, ex.rate_rms, 1e-6, 1e-12 * L.omega_m, what);
+        assert_close(out.obs.stat[OBS_V_YP + c].rms, ex.rate_rms, case_tol, 1e-12 * L.omega_m, what);
         case_rel = fmax(case_rel, vr);
     }
     /* max F_y: F_y = k̄ cos β δ_y + c_m cos β δ̇_y is one more line-spectrum signal */
@@ -148,12 +156,39 @@ static void run_case(double rpm, double tau)
     }
     printf("    largest relative error of this case: %.3g\n", case_rel);
 
+    /* uniform samples (t, q, q̇, δ_y, F_y) and Poincaré samples (t, q, q̇, δ_y) on the
+     * dense solution, against the exact state at their times */
+    const observer *o = &out.observer;
+    const size_t n_expect = (size_t)llround((out.obs.t_to - out.obs.t_from) / m.d.mesh_period * 16);
+    assert_int_equal(o->n_samples, n_expect);
+    assert_int_equal(o->n_poincare, 2);
+    double tol[MODEL_NSTATE + 1];
+    for (int i = 0; i < MODEL_DOF; i++) {
+        tol[i] = case_tol * (fabs(L.s[i]) + cabs(L.A[i]) + cabs(L.B[i]));
+        tol[MODEL_DOF + i] = case_tol * (L.omega_m * cabs(L.A[i]) + L.Omega * cabs(L.B[i]));
+    }
+    tol[MODEL_NSTATE] = case_tol * (fabs(L.s[5]) + cabs(L.A[5]) + cabs(L.B[5]));
+    for (int kind = 0; kind < 2; kind++) {
+        const size_t n = kind ? o->n_poincare : o->n_samples, cols = kind ? OBS_PC_COLS : OBS_TS_COLS;
+        const double *rows = kind ? o->poincare : o->samples;
+        for (size_t r = 0; r < n; r++) {
+            const double *row = rows + r * cols;
+            const double t_expect = out.obs.t_from + r * (kind ? m.d.common_period : m.d.mesh_period / 16);
+            assert_close(row[0], t_expect, 1e-12, 0, kind ? "Poincare sample time" : "sample time");
+            double sx[MODEL_NSTATE];
+            lx_state(&L, row[0], sx);
+            for (int i = 0; i < MODEL_NSTATE; i++)
+                assert_close(row[1 + i], sx[i], 0, tol[i], kind ? "Poincare sample state" : "sample state");
+            assert_close(row[1 + MODEL_NSTATE], lx_value(&L, 5, row[0]), 0, tol[MODEL_NSTATE], "sample delta_y");
+        }
+    }
+
     /* the state where the integration ended against the exact steady state */
     double sx[MODEL_NSTATE];
     lx_state(&L, out.t_final, sx);
     for (int i = 0; i < MODEL_DOF; i++) {
-        assert_close(out.s_final[i], sx[i], 1e-6, 1e-12, "final displacement");
-        assert_close(out.s_final[MODEL_DOF + i], sx[MODEL_DOF + i], 1e-6, 1e-12 * L.omega_m, "final velocity");
+        assert_close(out.s_final[i], sx[i], case_tol, 1e-12, "final displacement");
+        assert_close(out.s_final[MODEL_DOF + i], sx[MODEL_DOF + i], case_tol, 1e-12 * L.omega_m, "final velocity");
     }
     job_output_free(&out);
     integ_workspace_free(ws);
@@ -213,14 +248,27 @@ static void test_static_solution(void **state)
     }
 }
 
+static void run_case(double rpm, double tau) { run_case_method(rpm, tau, "erk"); }
+
 static void test_700(void **state) { (void)state; run_case(700, 0); run_case(700, 0.2); }
 static void test_1520(void **state) { (void)state; run_case(1520, 0); run_case(1520, 0.2); }
 static void test_3000(void **state) { (void)state; run_case(3000, 0); run_case(3000, 0.2); }
 
+/* CVODE BDF (variable-order multistep) at the same rtol and the same 1e-6 comparison */
+static void test_bdf(void **state)
+{
+    (void)state;
+    const double keep = worst_rel;
+    worst_rel = 0;
+    run_case_method(1520, 0.2, "bdf");
+    printf("  LINEAR CASE, method = bdf: largest relative error %.3g (%s)\n", worst_rel, worst_what);
+    worst_rel = keep;
+}
+
 static void test_report(void **state)
 {
     (void)state;
-    printf("  LINEAR CASE: largest relative error %.3g (%s); largest absolute error of near-zero values %.3g m\n",
+    printf("  LINEAR CASE, method = erk: largest relative error %.3g (%s); largest absolute error of near-zero values %.3g m\n",
            worst_rel, worst_what, worst_abs);
 }
 
@@ -233,6 +281,7 @@ int main(void)
         cmocka_unit_test(test_1520),
         cmocka_unit_test(test_3000),
         cmocka_unit_test(test_report),
+        cmocka_unit_test(test_bdf),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
