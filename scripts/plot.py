@@ -507,6 +507,9 @@ def plot_bifurcation(run_dir, summ, args, out):
     axs[-1][0].set_xlabel(label(axis))
     set_axis_ticks(axs[-1][0], cats)
     fixed = fixed_text(run_dir, summ.axes, args.where)
+    if coord in ("z_p", "z_g"):
+        fixed = (fixed + "\n" if fixed else "") + ("with bearing clearance the axial pair floats: its position "
+                                                   "depends on the start state (MODEL.md §6)")
     fig.suptitle(title_for("Bifurcation diagram: Poincaré samples of %s" % coord, NAMES.get(axis, axis), fixed))
     out.save(fig, "bifurcation_%s" % coord)
 
@@ -851,6 +854,23 @@ def cell_edges(v):
     return (np.exp(e) if logsp else e), logsp
 
 
+MAP_FEW = 10
+
+
+def few_as_categories(pos, cats, idx):
+    """An axis with few values (two clearances, three torques) gets one equal cell per value,
+    labelled with the value, instead of cells sized by the gaps (which would run to −10 μm of
+    clearance below a value of 0)."""
+    if cats is not None:
+        return pos, cats
+    vals = np.unique(pos[idx])
+    if len(vals) > MAP_FEW:
+        return pos, None
+    out = np.full(len(pos), -1.0)
+    out[idx] = np.searchsorted(vals, pos[idx]).astype(float)
+    return out, [fmt_value(float(v)) for v in vals]
+
+
 def plot_map(run_dir, summ, args, out):
     if len(summ.axes) < 2:
         raise UserError("%s: %d swept axis; a map needs a two-parameter sweep" % (summ.path, len(summ.axes)))
@@ -871,9 +891,9 @@ def plot_map(run_dir, summ, args, out):
         raise UserError("axes %s also vary: fix them with --where NAME=VALUE" % ", ".join(rest))
     if not summ.has("period"):
         raise UserError("%s: no column 'period' (written by `gearsweep run`)" % summ.path)
-    xpos, xcats = axis_positions(summ.raw[xa])
-    ypos, ycats = axis_positions(summ.raw[ya])
     idx = np.nonzero(mask)[0]
+    xpos, xcats = few_as_categories(*axis_positions(summ.raw[xa]), idx)
+    ypos, ycats = few_as_categories(*axis_positions(summ.raw[ya]), idx)
     xs, ys = np.unique(xpos[idx]), np.unique(ypos[idx])
     ix, iy = np.searchsorted(xs, xpos[idx]), np.searchsorted(ys, ypos[idx])
     cells = set(zip(ix.tolist(), iy.tolist()))

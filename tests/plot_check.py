@@ -8,20 +8,27 @@ Usage: plot_check.py png FILE WIDTH_IN HEIGHT_IN DPI
 png: the signature, the IHDR width × height equal to round(size × dpi) (plot.py never
 crops to a tight bounding box), and pixels that are not all one colour (something was
 drawn).  svg/pdf: the file starts as its format does and is not trivially small.
-Prints one PASS/FAIL line; exit 0 on PASS, 1 on FAIL.
+Prints one PASS/FAIL line; exit 0 on PASS, 1 on FAIL.  check_png/check_vector are also
+imported by plot_batch.py: they return the PASS message or raise CheckFailed.
 """
 import struct
 import sys
 
 
+class CheckFailed(Exception):
+    pass
+
+
 def fail(msg):
-    print("FAIL: %s" % msg)
-    sys.exit(1)
+    raise CheckFailed(msg)
 
 
 def check_png(path, w_in, h_in, dpi):
-    with open(path, "rb") as f:
-        head = f.read(33)
+    try:
+        with open(path, "rb") as f:
+            head = f.read(33)
+    except OSError as e:
+        fail("%s: %s" % (path, e.strerror))
     if len(head) < 33 or head[:8] != b"\x89PNG\r\n\x1a\n":
         fail("%s: not a PNG file" % path)
     length, ctype = struct.unpack(">I4s", head[8:16])
@@ -44,27 +51,34 @@ def check_png(path, w_in, h_in, dpi):
     n_colours = len(np.unique((rgb * 255).astype(np.uint8), axis=0))
     if n_colours < 3:
         fail("%s: only %d colour(s): nothing drawn" % (path, n_colours))
-    print("PASS: %s is a %d × %d PNG with %d colours" % (path, width, height, n_colours))
+    return "%s is a %d × %d PNG with %d colours" % (path, width, height, n_colours)
 
 
 def check_vector(kind, path):
-    with open(path, "rb") as f:
-        data = f.read()
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except OSError as e:
+        fail("%s: %s" % (path, e.strerror))
     if kind == "pdf" and not data.startswith(b"%PDF-"):
         fail("%s: not a PDF file" % path)
     if kind == "svg" and (b"<svg" not in data[:2000]):
         fail("%s: not an SVG file" % path)
     if len(data) < 2000:
         fail("%s: only %d bytes" % (path, len(data)))
-    print("PASS: %s is a %s of %d bytes" % (path, kind.upper(), len(data)))
+    return "%s is a %s of %d bytes" % (path, kind.upper(), len(data))
 
 
 if __name__ == "__main__":
     a = sys.argv[1:]
-    if len(a) == 5 and a[0] == "png":
-        check_png(a[1], float(a[2]), float(a[3]), float(a[4]))
-    elif len(a) == 2 and a[0] in ("svg", "pdf"):
-        check_vector(a[0], a[1])
-    else:
-        print(__doc__)
-        sys.exit(2)
+    try:
+        if len(a) == 5 and a[0] == "png":
+            print("PASS: " + check_png(a[1], float(a[2]), float(a[3]), float(a[4])))
+        elif len(a) == 2 and a[0] in ("svg", "pdf"):
+            print("PASS: " + check_vector(a[0], a[1]))
+        else:
+            print(__doc__)
+            sys.exit(2)
+    except CheckFailed as e:
+        print("FAIL: %s" % e)
+        sys.exit(1)

@@ -25,38 +25,26 @@ fails=0 passes=0
 pass() { passes=$((passes + 1)); echo "PASS: $*"; }
 fail() { fails=$((fails + 1)); echo "FAIL: $*"; }
 
-# check_png FILE W H DPI — via plot_check.py (IHDR size, not blank)
-check_png() {
-  if out=$("$py" tests/plot_check.py png "$@"); then passes=$((passes + 1)); echo "$out"; else fails=$((fails + 1)); echo "$out"; fi
-}
-
-# draw NAME EXPECTED_FILE W H DPI -- plot.py arguments: runs plot.py, checks exit 0, that it
-# printed the file it wrote, and the PNG.
-draw() {
-  local name=$1 file=$2 w=$3 h=$4 dpi=$5
-  shift 6
-  local log="$tmp/log.$passes.$fails"
-  if ! $plot "$@" >"$log" 2>&1; then
-    fail "$name: plot.py $* exited non-zero:"; sed 's/^/    /' "$log"; return
-  fi
-  if ! grep -qxF "$file" "$log"; then
-    fail "$name: plot.py did not report writing $file:"; sed 's/^/    /' "$log"; return
-  fi
-  check_png "$file" "$w" "$h" "$dpi"
-}
-
-# refuse NAME PATTERN -- plot.py arguments: must exit 2 with a message matching PATTERN and
-# no Python traceback.
-refuse() {
-  local name=$1 pat=$2
-  shift 2
-  local err="$tmp/err"
-  $plot "$@" >/dev/null 2>"$err"
-  local rc=$?
-  if [ $rc -ne 2 ]; then fail "$name: exit $rc, expected 2"; sed 's/^/    /' "$err"; return; fi
-  if grep -q Traceback "$err"; then fail "$name: traceback instead of a message"; sed 's/^/    /' "$err"; return; fi
-  if ! grep -qE -e "$pat" "$err"; then fail "$name: message does not match /$pat/"; sed 's/^/    /' "$err"; return; fi
-  pass "$name: exit 2: $(head -1 "$err")"
+# The figures are drawn by tests/plot_batch.py in one process (importing matplotlib once,
+# not per figure); these helpers queue its cases, run_queue runs them.
+queue="$tmp/cases"
+: >"$queue"
+q() { printf '%s\t' "$@" >>"$queue"; printf '\n' >>"$queue"; }
+# draw NAME FILE W H DPI -- ARGS: exit 0, FILE reported, a W×H in PNG at DPI, not blank.
+draw() { q draw "$@"; }
+# refuse NAME REGEX -- ARGS: exit 2, stderr matches REGEX, no traceback.
+refuse() { local name=$1 pat=$2; shift 2; q refuse "$name" "$pat" -- "$@"; }
+# all_figs NAME W H DPI STEM,STEM,... -- ARGS: `plot.py all` skipped nothing, wrote those.
+all_figs() { q all "$@"; }
+run_queue() {
+  local t0=$SECONDS
+  "$py" tests/plot_batch.py "$queue" >"$tmp/batch.log" 2>&1
+  grep -v '^batch: ' "$tmp/batch.log"
+  passes=$((passes + $(grep -c '^PASS' "$tmp/batch.log")))
+  fails=$((fails + $(grep -c '^FAIL' "$tmp/batch.log")))
+  if ! grep -q '^batch: ' "$tmp/batch.log"; then fails=$((fails + 1)); echo "FAIL: plot_batch.py did not finish"; fi
+  echo "($(grep -c . "$queue") plot.py cases in $((SECONDS - t0)) s)"
+  : >"$queue"
 }
 
 # --- synthetic run directories -----------------------------------------------------------
@@ -83,30 +71,16 @@ draw "bifurcation of a 2-axis sweep (one panel per clearance)" "$tmp/b2.png" 8 1
 draw "amplitude of a 2-axis sweep at one clearance" "$tmp/a2.png" 8 5 100 -- amplitude "$s2" --where bearing_clearance_um=20 -o "$tmp/a2.png"
 
 # `all` writes every kind the directory supports.
-rm -rf "$tmp/all1" "$tmp/all2"
-if $plot all "$s1" --out-dir "$tmp/all1" >"$tmp/all1.log" 2>&1; then
-  for f in bifurcation_y_p bifurcation_z_p amplitude_p2p_y_p_z_p time_job3_up_y_p_z_p spectrum_job3_up_y_p_z_p \
-           phase_job3_up_y_p time_job3_down_y_p_z_p spectrum_job3_down_y_p_z_p phase_job3_down_y_p \
-           time_job10_up_y_p_z_p spectrum_job10_up_y_p_z_p phase_job10_up_y_p; do
-    check_png "$tmp/all1/$f.png" 8 5 100
-  done
-else
-  fail "plot.py all sweep1:"; sed 's/^/    /' "$tmp/all1.log"
-fi
-if $plot all "$s2" --out-dir "$tmp/all2" --dpi 50 >"$tmp/all2.log" 2>&1; then
-  for f in map_speed_rpm_bearing_clearance_um bifurcation_y_p amplitude_p2p_y_p_z_p time_job0_y_p_z_p; do
-    check_png "$tmp/all2/$f.png" 8 5 50
-  done
-else
-  fail "plot.py all sweep2:"; sed 's/^/    /' "$tmp/all2.log"
-fi
+all_figs "all, sweep 1" 8 5 100 bifurcation_y_p,bifurcation_z_p,amplitude_p2p_y_p_z_p,time_job3_up_y_p_z_p,spectrum_job3_up_y_p_z_p,phase_job3_up_y_p,time_job3_down_y_p_z_p,spectrum_job3_down_y_p_z_p,phase_job3_down_y_p,time_job10_up_y_p_z_p,spectrum_job10_up_y_p_z_p,phase_job10_up_y_p \
+  -- all "$s1" --out-dir "$tmp/all1"
+all_figs "all, sweep 2 at 50 dpi" 8 5 50 map_speed_rpm_bearing_clearance_um,bifurcation_y_p,bifurcation_z_p,amplitude_p2p_y_p_z_p,time_job0_y_p_z_p,spectrum_job0_y_p_z_p,phase_job0_y_p \
+  -- all "$s2" --out-dir "$tmp/all2" --dpi 50
+all_figs "all, issue-3 layout" 8 5 100 bifurcation_y_p,amplitude_p2p_y_p_z_p,time_job3_up_y_p_z_p,phase_job20_down_y_p \
+  -- all "$s1b" --out-dir "$tmp/all1b"
 
 # Vector formats.
-for fmt in svg pdf; do
-  if $plot bifurcation "$s1" --format $fmt --out-dir "$tmp/vec" >/dev/null 2>"$tmp/err" &&
-     out=$("$py" tests/plot_check.py $fmt "$tmp/vec/bifurcation_y_p.$fmt"); then pass "$out"
-  else fail "--format $fmt"; cat "$tmp/err"; fi
-done
+q vector "--format svg" svg "$tmp/vec/bifurcation_y_p.svg" -- bifurcation "$s1" --format svg --out-dir "$tmp/vec"
+q vector "--format pdf" pdf "$tmp/vec/map_speed_rpm_bearing_clearance_um.pdf" -- map "$s2" --format pdf --out-dir "$tmp/vec"
 
 # --- a real `gearsweep sim` --------------------------------------------------------------
 sim="$tmp/sim"
@@ -120,9 +94,7 @@ else
   draw "sim spectrum to order 12, F_y from the time series" "$tmp/sim_sp.png" 6 3 100 -- spectrum "$sim" --obs y_p,F_y --max-order 12 -o "$tmp/sim_sp.png" --size 6x3
   draw "sim phase portrait" "$sim/phase_y_p.png" 8 5 100 -- phase "$sim"
   draw "sim phase portrait of x, shaft strobe" "$tmp/sim_ph.png" 4 4 100 -- phase "$sim" --coord x --strobe shaft -o "$tmp/sim_ph.png" --size 4x4
-  if $plot all "$sim" --out-dir "$tmp/simall" --size 6.4x4.8 --dpi 50 >"$tmp/simall.log" 2>&1; then
-    for f in time_y_p_z_p spectrum_y_p_z_p phase_y_p; do check_png "$tmp/simall/$f.png" 6.4 4.8 50; done
-  else fail "plot.py all on a sim directory:"; sed 's/^/    /' "$tmp/simall.log"; fi
+  all_figs "all, sim directory" 6.4 4.8 50 time_y_p_z_p,spectrum_y_p_z_p,phase_y_p -- all "$sim" --out-dir "$tmp/simall" --size 6.4x4.8 --dpi 50
   # The numbers behind the figures.
   if "$py" tests/plot_selftest.py "$sim" "$s1" "$s2" >"$tmp/self.log" 2>&1; then
     pass "plot_selftest.py ($(grep -c '^PASS' "$tmp/self.log") checks)"
@@ -143,8 +115,8 @@ cp -r "$s1" "$tmp/nopc" && rm "$tmp/nopc/poincare.npy"
 refuse "bifurcation without poincare.npy" "poincare.npy: no such file" bifurcation "$tmp/nopc"
 cp -r "$s1" "$tmp/badpc" && "$py" -c "import numpy as np; np.save('$tmp/badpc/poincare.npy', np.zeros((4, 7)))"
 refuse "poincare.npy with the wrong column count" "expected a 2-D array of 14 columns" bifurcation "$tmp/badpc"
-printf 'not npy' >"$tmp/badpc/poincare.npy"
-refuse "poincare.npy that is not .npy" "not a readable .npy" bifurcation "$tmp/badpc"
+cp -r "$s1" "$tmp/notnpy" && printf 'not npy' >"$tmp/notnpy/poincare.npy"
+refuse "poincare.npy that is not .npy" "not a readable .npy" bifurcation "$tmp/notnpy"
 refuse "unknown coordinate" "--coord q_p: unknown" bifurcation "$s1" --coord q_p
 refuse "unknown axis" "--axis torque_Nm: not a swept axis" amplitude "$s1" --axis torque_Nm
 refuse "unknown observable" "--obs foo" amplitude "$s1" --obs y_p,foo
@@ -159,29 +131,59 @@ refuse "map of a 1-axis sweep" "a map needs a two-parameter sweep" map "$s1"
 refuse "bad --size" "expected WIDTHxHEIGHT" bifurcation "$s1" --size 8by5
 refuse "unknown format" "invalid choice" bifurcation "$s1" --format gif
 refuse "unknown kind" "invalid choice" histogram "$s1"
+run_queue
 
-# --- a real tiny sweep, once `gearsweep run` exists ----------------------------------------
-if [ -x "$bin" ] && ! "$bin" run 2>&1 | grep -q "unknown command 'run'"; then
-  spec=sweeps/smoke.ini
-  if [ ! -f "$spec" ]; then
-    spec="$tmp/tiny.ini"
-    printf '[model]\nbearing_clearance_um = 0\ntorque_fluct = 0\n[sweep]\nspeed_rpm = 900, 1000, 1100\n[run]\ntransient_periods = 100\nrecord_periods = 20\ncontinuation = both\n[output]\nkeep_timeseries = 0\n' >"$spec"
-  fi
-  if "$bin" run "$spec" -o "$tmp/run" -j 2 --quiet >"$tmp/run.log" 2>&1; then
-    if $plot all "$tmp/run" --out-dir "$tmp/runfig" >"$tmp/runfig.log" 2>"$tmp/runfig.err"; then
-      n=0
-      while read -r f; do check_png "$f" 8 5 100; n=$((n + 1)); done <"$tmp/runfig.log"
-      [ "$n" -ge 2 ] && pass "plot.py all on gearsweep run $spec: $n figures" || fail "plot.py all on $spec wrote $n figures"
-      grep -q '^.*bifurcation_y_p.png$' "$tmp/runfig.log" && pass "real sweep: bifurcation diagram drawn" ||
-        fail "real sweep: no bifurcation diagram"
-    else
-      fail "plot.py all on gearsweep run $spec:"; sed 's/^/    /' "$tmp/runfig.err"
-    fi
-  else
-    fail "gearsweep run $spec:"; sed 's/^/    /' "$tmp/run.log" | head -20
-  fi
+# The command line itself (the cases above ran in-process): a real process's output and
+# exit status, and the message for a Python that lacks numpy.
+if out=$($plot amplitude "$s1" -o "$tmp/cli.png" 2>&1) && [ "$out" = "$tmp/cli.png" ] &&
+   r=$("$py" tests/plot_check.py png "$tmp/cli.png" 8 5 100); then pass "command line: $r"
+else fail "command line: plot.py amplitude: $out"; fi
+$plot map "$s1" >/dev/null 2>"$tmp/err"; rc=$?
+if [ $rc -eq 2 ] && ! grep -q Traceback "$tmp/err" && [ "$(wc -l <"$tmp/err")" -eq 1 ]; then
+  pass "command line: exit 2 with one line: $(cat "$tmp/err")"
+else fail "command line: map of a 1-axis sweep: exit $rc"; sed 's/^/    /' "$tmp/err"; fi
+nonumpy=
+for p in $(type -ap python3) /usr/local/bin/python3; do
+  [ -x "$p" ] && [ "$p" != "$py" ] && ! "$p" -c 'import numpy' 2>/dev/null && "$p" -c 'import sys' 2>/dev/null && { nonumpy=$p; break; }
+done
+if [ -n "$nonumpy" ]; then
+  "$nonumpy" scripts/plot.py amplitude "$s1" >/dev/null 2>"$tmp/err"; rc=$?
+  if [ $rc -eq 3 ] && grep -q "numpy is not installed" "$tmp/err"; then pass "without numpy ($nonumpy): exit 3: $(cat "$tmp/err")"
+  else fail "without numpy ($nonumpy): exit $rc"; sed 's/^/    /' "$tmp/err"; fi
 else
-  echo "NOTE: $bin has no 'run' command yet: real-sweep part not exercised"
+  echo "NOTE: no python3 without numpy on this machine: the missing-numpy message is not exercised"
+fi
+
+# --- real sweeps, once `gearsweep run` exists ----------------------------------------------
+# run_and_plot NAME SPEC FIGURE... — gearsweep run SPEC, then plot.py all; every figure it
+# reports is checked, and each named FIGURE (a file stem) must be among them.
+run_and_plot() {
+  local name=$1 spec=$2
+  shift 2
+  local dir="$tmp/run_$name"
+  if ! "$bin" run "$spec" -o "$dir" -j 2 --quiet >"$dir.log" 2>&1; then
+    fail "gearsweep run $spec:"; sed 's/^/    /' "$dir.log" | head -20; return
+  fi
+  local stems
+  stems=$(IFS=,; echo "$*")
+  all_figs "all, gearsweep run $spec" 8 5 100 "$stems" -- all "$dir" --out-dir "$dir/fig"
+}
+if [ -x "$bin" ] && ! "$bin" run 2>&1 | grep -q "unknown command 'run'"; then
+  # A tiny continuation sweep both ways (periodic: b_b = 0, τ = 0), time series of job 0.
+  printf '%s\n' '[model]' 'bearing_clearance_um = 0' 'torque_fluct = 0' '[sweep]' 'speed_rpm = 900, 1000, 1100' \
+    '[run]' 'transient_periods = 100' 'record_periods = 20' 'continuation = both' '[output]' 'keep_timeseries = 0' \
+    >"$tmp/tiny_both.ini"
+  run_and_plot both "$tmp/tiny_both.ini" bifurcation_y_p bifurcation_z_p amplitude_p2p_y_p_z_p \
+    time_job0_up_y_p_z_p spectrum_job0_down_y_p_z_p phase_job0_up_y_p
+  # The CI smoke sweep: two axes, so the period map is drawn from the engine's own periods.
+  if [ -f sweeps/smoke.ini ]; then
+    run_and_plot smoke sweeps/smoke.ini bifurcation_y_p amplitude_p2p_y_p_z_p map_speed_rpm_bearing_clearance_um
+  else
+    echo "NOTE: sweeps/smoke.ini missing: the smoke sweep is not plotted"
+  fi
+  run_queue
+else
+  echo "NOTE: $bin has no 'run' command yet: real sweeps not exercised"
 fi
 
 echo "plot: $passes passed, $fails failed"
