@@ -17,6 +17,8 @@ typedef struct {
     const char *path;
     gs_status status;         /* first failure */
     char err[512];
+    int indented_line;        /* last line read that starts with blanks and holds text */
+    char last_name[128];      /* key of the previous handler call */
 } spec_reader;
 
 /* inih's reader hook: fgets that counts lines, so the handler knows where it is. */
@@ -24,7 +26,12 @@ static char *read_line(char *buf, int size, void *stream)
 {
     spec_reader *r = stream;
     char *s = fgets(buf, size, r->fp);
-    if (s) r->line++;
+    if (s) {
+        r->line++;
+        const char *c = s;
+        while (*c == ' ' || *c == '\t') c++;
+        if (c != s && *c && !strchr("\r\n;#", *c)) r->indented_line = r->line;
+    }
     return s;
 }
 
@@ -86,7 +93,17 @@ static int on_key(void *user, const char *section, const char *name, const char 
     if (r->status != GS_OK) return 1; /* report the first problem only */
     char msg[400];
     gs_status st;
-    if (!strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm"))
+    /* inih (INI_ALLOW_MULTILINE) reads an indented line after a key as more of that key's
+     * value: "  mass_gear = 2" under "mass_pinion = 1" would arrive as mass_pinion's */
+    const int continuation = r->indented_line == r->line && !strcmp(name, r->last_name);
+    snprintf(r->last_name, sizeof r->last_name, "%s", name);
+    if (continuation && (!strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm")))
+    {
+        st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
+                     "%s: this indented line ('%s') would continue the value of %s on the line above; "
+                     "remove the leading blanks", name, value, name);
+    }
+    else if (!strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm"))
     {
         st = config_set(r->cfg, section, name, value, msg, sizeof msg);
         if (st == GS_OK && r->origin) record_origin(r->origin, section, name, r->line, NULL);
