@@ -28,6 +28,20 @@ static char *read_line(char *buf, int size, void *stream)
     char *s = fgets(buf, size, r->fp);
     if (s) {
         r->line++;
+        /* inih hands at most size − 1 characters at a time and takes the rest of a longer
+         * line for a line of its own (shifting every later line number): refuse it */
+        const size_t n = strlen(s);
+        if (n > 0 && s[n - 1] != '\n') {
+            const int next = fgetc(r->fp);
+            if (next != EOF && next != '\n') {
+                if (r->status == GS_OK) {
+                    r->status = GS_ERR_INPUT;
+                    snprintf(r->err, sizeof r->err, "%s:%d: line longer than %d characters", r->path, r->line,
+                             size - 1);
+                }
+                return NULL; /* end of input for inih; spec_load reports r->status */
+            }
+        }
         const char *c = s;
         while (*c == ' ' || *c == '\t') c++;
         if (c != s && *c && !strchr("\r\n;#", *c)) r->indented_line = r->line;
