@@ -72,6 +72,8 @@ spec unit_slip_um           2 backlash_um        "[model]\nbacklash_um = 10 um\n
 spec bad_enum               2 mesh_k_shape       "[model]\nmesh_k_shape = square\n"
 spec indented_key           3 mass_pinion        "[model]\nmass_pinion = 1.3\n  mass_gear = 2\n"
 spec indented_section       3 rtol               "[run]\nrtol = 1e-9\n  [model]\nmass_gear = 2\n"
+spec long_line              2 ""                 "[model]\n; $(printf '%0.s-' $(seq 1 230))\nmass_pinion = -1\n"
+spec line_after_long_comment 3 mass_pinion       "[model]\n; $(printf '%0.s-' $(seq 1 190))\nmass_pinion = -1\n"
 spec record_from_at_t_end   2 record_from        "[run]\nrecord_from = 3\nt_end = 3\n"
 spec record_from_after_t_end 3 record_from       "[run]\nt_end = 2\nrecord_from = 2.5\n"
 spec t_end_before_default_record_from 2 t_end    "[run]\nt_end = 2\n"
