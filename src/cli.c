@@ -519,9 +519,8 @@ static int cmd_run(int argc, char **argv)
     else if (st != GS_OK)
         fprintf(stderr, "gearsweep run: %s\n", err);
     else if (!a.quiet)
-        fprintf(stderr, "gearsweep run: %zu jobs done%s%s in %.3g s; wrote %s/summary.csv, poincare.npy, "
-                        "manifest.json, timing.csv\n", r.p.total, r.p.failed ? ", failed: " : "",
-                r.p.failed ? "see the status column" : "", r.p.elapsed_s, a.out_dir);
+        fprintf(stderr, "gearsweep run: %zu jobs done (%zu run now) in %.3g s; wrote %s/summary.csv, poincare.npy, "
+                        "manifest.json, timing.csv\n", r.p.total, r.p.ran, r.p.elapsed_s, a.out_dir);
     if (st == GS_OK && r.p.failed)
         fprintf(stderr, "gearsweep run: %zu of %zu jobs failed (status and message in summary.csv)\n", r.p.failed,
                 r.p.total);

@@ -721,7 +721,7 @@ gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, 
                       const char *version, const char *command_line, sweep_result *res, char *err, size_t errlen)
 {
     memset(res, 0, sizeof *res);
-    if (n_dirs < 1) return gs_fail(err, errlen, GS_ERR_INPUT, "merge: no shard directories given");
+    if (n_dirs < 1) return gs_fail(err, errlen, GS_ERR_INPUT, "no shard directories given");
     char path[4096];
     journal_header h0, h;
     path_join(path, sizeof path, dirs[0], "journal.bin");
@@ -731,7 +731,7 @@ gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, 
         path_join(path, sizeof path, dirs[i], "journal.bin");
         if ((st = journal_scan(path, &h, NULL, NULL, NULL, NULL, err, errlen)) != GS_OK) return st;
         if (h.hash != h0.hash || h.n_units != h0.n_units)
-            return gs_fail(err, errlen, GS_ERR_INPUT, "merge: %s and %s were run from different specs (hash %016llx vs %016llx)",
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s and %s were run from different specs (hash %016llx vs %016llx)",
                            dirs[0], dirs[i], (unsigned long long)h0.hash, (unsigned long long)h.hash);
     }
     sweep_spec s;
@@ -770,7 +770,7 @@ gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, 
         if (M.src[u] < 0 && missing++ == 0) first_missing = u;
     if (missing) {
         st = gs_fail(err, errlen, GS_ERR_INPUT,
-                     "merge: %zu of %zu jobs are in none of the shards (first: job %zu); a shard is missing or unfinished "
+                     "%zu of %zu jobs are in none of the shards (first: job %zu); a shard is missing or unfinished "
                      "(finish it with run --resume)",
                      missing, s.n_units, first_missing / (size_t)s.n_dir);
         goto done;

@@ -1,0 +1,23 @@
+# sweep_common.inc — shared set-up of the tests/sweep_*.sh CLI tests (sourced, not run).
+set -u
+G=${GEARSWEEP:-build/gearsweep}
+case "$G" in /*) ;; *) G="$PWD/$G" ;; esac
+T=$(mktemp -d /tmp/gs_sweep_test.XXXXXX)
+trap 'rm -rf "$T"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+ok() { echo "ok: $*"; }
+same() { # same FILE... in two directories: byte-identical
+  local a=$1 b=$2; shift 2
+  for f in "$@"; do cmp -s "$a/$f" "$b/$f" || fail "$a/$f and $b/$f differ"; done
+}
+# A tiny sweep: τ = 0 makes the common period the mesh period (1.3 ms at 1000 r/min), so a
+# job is a few hundredths of a second even under ASan.
+tiny_spec() { # tiny_spec FILE [extra [run] lines]
+  {
+    printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 60\nrecord_periods = 10\n'
+    [ $# -gt 1 ] && printf '%s\n' "${@:2}"
+    printf '[sweep]\nspeed_rpm = 800:1300:100\nbearing_clearance_um = 0, 20\n'
+  } > "$1"
+}
+NUMPY=/usr/bin/python3
+have_numpy() { [ -x "$NUMPY" ] && "$NUMPY" -c 'import numpy' 2>/dev/null; }
