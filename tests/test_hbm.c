@@ -690,6 +690,7 @@ static void test_folds(void **state)
     assert_int_equal(hbm_continue(hp, collect_fold, &c, &np, &fp, &fr, err, sizeof err), GS_OK);
     hbm_free(hp);
     int turns = 0;
+    double first_fold = NAN;
     for (long i = 1; i + 1 < c.n; i++) {
         const double d0 = c.lambda[i] - c.lambda[i - 1], d1 = c.lambda[i + 1] - c.lambda[i];
         if (d0 * d1 >= 0) continue;
@@ -700,8 +701,42 @@ static void test_folds(void **state)
         printf("  turning point %d at %.3f r/min (max |mu| %.3f, %.3f, %.3f around it), fold label %s\n", turns,
                c.lambda[i], c.mmax[i - 1], c.mmax[i], c.mmax[i + 1], labelled ? "yes" : "no");
         assert_true(labelled);
+        if (turns == 1) first_fold = c.lambda[i];
     }
     assert_int_equal(turns, 2);
+
+    /* the integrator's up-sweep (each job from the previous one's final state) must jump off
+     * the lower branch at the first fold: lower-branch p2p just below it, a jump just above */
+    if (getenv("GS_SANITIZE") && !strcmp(getenv("GS_SANITIZE"), "1")) {
+        printf("  integrator up-sweep skipped under GS_SANITIZE=1\n");
+        return;
+    }
+    gs_config ic = cfg;
+    ic.run.rtol = 1e-9;
+    set(&ic, "atol_um", "1e-8");
+    ic.run.transient_periods = 1500;
+    ic.run.record_periods = 20;
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    static const double speeds[] = {1200, 1210, 1215, 1219, 1221, 1222, 1222.5, 1223, 1224};
+    double s_prev[MODEL_NSTATE], jump_lo = NAN, jump_hi = NAN, p2p_prev = NAN;
+    for (size_t k = 0; k < sizeof speeds / sizeof speeds[0]; k++) {
+        char v[32];
+        snprintf(v, sizeof v, "%g", speeds[k]);
+        set(&ic, "speed_rpm", v);
+        job_output out;
+        const job_options jopt = {0};
+        if (job_run(ws, &ic, k ? s_prev : NULL, &jopt, &out) != GS_OK) fail_msg("job_run: %s", out.message);
+        memcpy(s_prev, out.s_final, sizeof s_prev);
+        const double p2p = out.obs.stat[OBS_YP].p2p;
+        job_output_free(&out);
+        if (k > 0 && isnan(jump_hi) && p2p > 2 * p2p_prev) jump_lo = speeds[k - 1], jump_hi = speeds[k];
+        p2p_prev = p2p;
+    }
+    integ_workspace_free(ws);
+    printf("  integrator up-sweep jumps between %g and %g r/min; HB fold at %.3f r/min\n", jump_lo, jump_hi, first_fold);
+    assert_true(isfinite(jump_lo));
+    assert_true(first_fold >= jump_lo && first_fold <= jump_hi);
 }
 
 static void test_bad_settings(void **state)
