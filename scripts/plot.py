@@ -359,6 +359,9 @@ def select_rows(summ, where):
 # Figures
 # ---------------------------------------------------------------------------------------
 
+FORMATS = ["png", "svg", "pdf"]
+
+
 class Out:
     """Where figures go and how big they are: every figure is exactly size × dpi pixels
     (no tight bounding box, so the tests can check the PNG header)."""
@@ -366,7 +369,11 @@ class Out:
     def __init__(self, args, run_dir):
         self.dir = args.out_dir or run_dir
         self.file = getattr(args, "output", None)
-        self.fmt = args.format
+        ext = os.path.splitext(self.file)[1].lower().lstrip(".") if self.file else ""
+        if args.format and ext in FORMATS and ext != args.format:
+            raise UserError("-o %s: the name says %s, --format says %s" % (self.file, ext, args.format))
+        # -o x.svg alone means SVG; otherwise --format, default PNG.
+        self.fmt = args.format or (ext if ext in FORMATS else "png")
         self.dpi = args.dpi
         self.size = args.size
         self.written = []
@@ -491,9 +498,11 @@ def plot_bifurcation(run_dir, summ, args, out):
             if not sel.any():
                 continue
             colour, name = BRANCH_STYLE[d]
-            # Half-transparent, so that where the branches coincide both colours show.
-            ax.scatter(pos[rows[sel]], yv[sel], s=args.dot_size, c=colour, marker="o",
-                       linewidths=0, label=name, rasterized=True, alpha=0.6 if d != "none" else 1.0)
+            # The up branch is drawn larger and underneath, so that where the branches coincide
+            # each down dot sits inside an up dot and both colours stay visible.
+            size = args.dot_size * (2.5 if d == "up" else 1.0)
+            ax.scatter(pos[rows[sel]], yv[sel], s=size, c=colour, marker="o",
+                       linewidths=0, label=name, rasterized=True, alpha=0.7 if d != "none" else 1.0)
             drawn += int(sel.sum())
         if desc:
             ax.set_title(desc, loc="left", fontsize=8)
@@ -1023,7 +1032,7 @@ def build_parser():
         if single:
             sp.add_argument("-o", "--output", metavar="FILE", help="write the figure here")
         sp.add_argument("--out-dir", metavar="D", help="directory for the figures (default: DIR)")
-        sp.add_argument("--format", choices=["png", "svg", "pdf"], default="png", help="default png")
+        sp.add_argument("--format", choices=FORMATS, help="png (default, or the -o file's extension), svg or pdf")
         sp.add_argument("--dpi", type=positive, default=100.0, help="dots per inch (default 100)")
         sp.add_argument("--size", type=parse_size, default=(8.0, 5.0), metavar="WxH",
                         help="figure size in inches (default 8x5); pixels = size × dpi")

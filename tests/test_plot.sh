@@ -81,6 +81,8 @@ all_figs "all, issue-3 layout" 8 5 100 bifurcation_y_p,amplitude_p2p_y_p_z_p,tim
 # Vector formats.
 q vector "--format svg" svg "$tmp/vec/bifurcation_y_p.svg" -- bifurcation "$s1" --format svg --out-dir "$tmp/vec"
 q vector "--format pdf" pdf "$tmp/vec/map_speed_rpm_bearing_clearance_um.pdf" -- map "$s2" --format pdf --out-dir "$tmp/vec"
+q vector "-o x.svg means SVG" svg "$tmp/vec/x.svg" -- phase "$s1" --job 10 -o "$tmp/vec/x.svg"
+refuse "-o name and --format disagree" "the name says svg, --format says pdf" amplitude "$s1" -o "$tmp/y.svg" --format pdf
 
 # --- a real `gearsweep sim` --------------------------------------------------------------
 sim="$tmp/sim"
