@@ -17,8 +17,9 @@
  * the cubic Hermite interpolant of (y_p, ẏ_p) on every step (its extremum where the
  * cubic's derivative vanishes), so their p2p is comparable with the engine's.
  *
- * Extra rows: the engine with switch_roots = false (lever of issue 2) and a tight
- * reference (rtol 1e-10, atol 1e-4 of the default) for the convergence check.
+ * Extra rows (levers of issue 2 and the convergence check): the engine with switch_roots
+ * toggled, with the other erk_table, at rtol 1e-10 (same atol), and a tight reference
+ * (rtol/100, atol/1e4) — the p2p(y_p) column shows how far each is from converged.
  *
  * Usage: bench_sim [--reps N] [--csv FILE] [--set KEY=VALUE]... [--engine-only]
  * --set applies to every job (e.g. --set switch_roots=false).  Prints a table to
@@ -462,6 +463,33 @@ int main(int argc, char **argv)
                 break;
             }
             sw->ns_rhs = ns;
+
+            /* lever: the other Butcher table */
+            gs_config tab = cfg;
+            tab.run.erk_table = cfg.run.erk_table == ERK_TABLE_CASH_KARP ? ERK_TABLE_DORMAND_PRINCE : ERK_TABLE_CASH_KARP;
+            bench_row *tb = &rows[nrows++];
+            memset(tb, 0, sizeof *tb);
+            snprintf(tb->case_name, sizeof tb->case_name, "%s", case_names[c]);
+            snprintf(tb->solver, sizeof tb->solver, "engine, erk_table=%s",
+                     tab.run.erk_table == ERK_TABLE_CASH_KARP ? "cash_karp" : "dormand_prince");
+            if (engine_job(ws, &tab, reps, tb, NULL, NULL)) {
+                rc = 1;
+                break;
+            }
+            tb->ns_rhs = ns;
+
+            /* convergence: rtol 1e-10 at the same atol (atol-limited: see test_convergence.c) */
+            gs_config r10 = cfg;
+            r10.run.rtol = 1e-10;
+            bench_row *ra = &rows[nrows++];
+            memset(ra, 0, sizeof *ra);
+            snprintf(ra->case_name, sizeof ra->case_name, "%s", case_names[c]);
+            snprintf(ra->solver, sizeof ra->solver, "engine, rtol 1e-10");
+            if (engine_job(ws, &r10, 1, ra, NULL, NULL)) {
+                rc = 1;
+                break;
+            }
+            ra->ns_rhs = ns;
 
             /* convergence reference: much tighter tolerances, one run */
             gs_config tight = cfg;

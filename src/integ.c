@@ -43,6 +43,9 @@ struct integ_workspace {
     SUNMatrix A;
     SUNLinearSolver LS;
     ARKodeButcherTable rk4_table;
+    ARKodeButcherTable erk_tables[2]; /* by erk_table: Cash–Karp, Dormand–Prince */
+    int erk_stages;             /* stages ERKStep's memory holds storage for (0: none yet) */
+    ARKodeButcherTable erk_sized_for; /* the table of that size */
     int cvode_initialised;
     int active_method;          /* method of the job in progress */
     const gear_model *model;    /* the job in progress */
@@ -304,6 +307,26 @@ static void keep_cvode_message(int code, const char *module, const char *functio
 
 /* ---- workspace ---- */
 
+/* ERKStepFree frees the stage vectors of the table set last: set the one the memory
+ * was sized for so that none is left behind. */
+static void erk_free(integ_workspace *ws)
+{
+    if (!ws->erk_mem) return;
+    if (ws->erk_sized_for) (void)ERKStepSetTable(ws->erk_mem, ws->erk_sized_for); /* a failure only leaks */
+    ERKStepFree(&ws->erk_mem);
+}
+
+static int erk_create(integ_workspace *ws)
+{
+    ws->erk_mem = ERKStepCreate(rhs, 0.0, ws->y, ws->ctx);
+    ws->erk_stages = 0;
+    ws->erk_sized_for = NULL;
+    if (!ws->erk_mem) return -1;
+    if (ERKStepSetUserData(ws->erk_mem, ws) != ARK_SUCCESS) return -1;
+    if (ERKStepSetErrHandlerFn(ws->erk_mem, keep_erk_message, ws) != ARK_SUCCESS) return -1;
+    return 0;
+}
+
 gs_status integ_workspace_create(integ_workspace **out, char *err, size_t errlen)
 {
     integ_workspace *ws = calloc(1, sizeof *ws);
@@ -322,10 +345,10 @@ gs_status integ_workspace_create(integ_workspace **out, char *err, size_t errlen
     use_fast_kernels(ws->dky);
     N_VConst(0.0, ws->y);
 
-    ws->erk_mem = ERKStepCreate(rhs, 0.0, ws->y, ws->ctx);
-    if (!ws->erk_mem) goto fail;
-    if (ERKStepSetUserData(ws->erk_mem, ws) != ARK_SUCCESS) goto fail;
-    if (ERKStepSetErrHandlerFn(ws->erk_mem, keep_erk_message, ws) != ARK_SUCCESS) goto fail;
+    if (erk_create(ws) != 0) goto fail;
+    ws->erk_tables[ERK_TABLE_CASH_KARP] = ARKodeButcherTable_LoadERK(ARKODE_CASH_KARP_6_4_5);
+    ws->erk_tables[ERK_TABLE_DORMAND_PRINCE] = ARKodeButcherTable_LoadERK(ARKODE_DORMAND_PRINCE_7_4_5);
+    if (!ws->erk_tables[0] || !ws->erk_tables[1]) goto fail;
 
     /* classical RK4, c = (0, ½, ½, 1), b = (⅙, ⅓, ⅓, ⅙), no embedding — written in its
      * first-same-as-last form with a fifth stage f(t + h, y_n+1) (row 5 of A = b, b_5 = 0).
@@ -353,11 +376,13 @@ fail:
 void integ_workspace_free(integ_workspace *ws)
 {
     if (!ws) return;
-    if (ws->erk_mem) ERKStepFree(&ws->erk_mem);
+    erk_free(ws);
     if (ws->cvode_mem) CVodeFree(&ws->cvode_mem);
     if (ws->LS) SUNLinSolFree(ws->LS);
     if (ws->A) SUNMatDestroy(ws->A);
     if (ws->rk4_table) ARKodeButcherTable_Free(ws->rk4_table);
+    for (int i = 0; i < 2; i++)
+        if (ws->erk_tables[i]) ARKodeButcherTable_Free(ws->erk_tables[i]);
     if (ws->y) N_VDestroy(ws->y);
     if (ws->atol) N_VDestroy(ws->atol);
     if (ws->dky) N_VDestroy(ws->dky);
@@ -431,13 +456,25 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
         if (nswitch) CHECK(CVodeSetNoInactiveRootWarn(ws->cvode_mem));
         return GS_OK;
     }
+    const ARKodeButcherTable table = ws->active_method == METHOD_RK4 ? ws->rk4_table
+                                     : ws->erk_tables[opt->erk_table == ERK_TABLE_DORMAND_PRINCE];
+    if (ws->erk_stages > 0 && table->stages > ws->erk_stages) {
+        /* SUNDIALS 6.4.1 allocates the stage vectors (and its fused-op arrays) once, at
+         * the first step after ERKStepCreate, for the table set then, and never grows
+         * them: a later table with more stages would write past them.  A fresh
+         * ERKStep memory sizes them for this table. */
+        erk_free(ws);
+        if (erk_create(ws) != 0) return gs_fail(err, errlen, GS_ERR_SOLVER, "ERKStepCreate failed");
+    }
     CHECK(ERKStepReInit(ws->erk_mem, rhs, t0, ws->y));
+    CHECK(ERKStepSetTable(ws->erk_mem, table));
+    if (table->stages > ws->erk_stages) {
+        ws->erk_stages = table->stages;
+        ws->erk_sized_for = table;
+    }
     if (ws->active_method == METHOD_RK4) {
-        CHECK(ERKStepSetTable(ws->erk_mem, ws->rk4_table));
         CHECK(ERKStepSetFixedStep(ws->erk_mem, m->d.mesh_period / opt->rk4_steps_per_period));
     } else {
-        CHECK(ERKStepSetTableNum(ws->erk_mem, opt->erk_table == ERK_TABLE_DORMAND_PRINCE ? ARKODE_DORMAND_PRINCE_7_4_5
-                                                                                          : ARKODE_CASH_KARP_6_4_5));
         CHECK(ERKStepSetFixedStep(ws->erk_mem, 0.0)); /* back to adaptive */
         CHECK(ERKStepSVtolerances(ws->erk_mem, opt->rtol, ws->atol));
 
