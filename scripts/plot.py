@@ -61,7 +61,11 @@ NAMES = {
     "backlash_um": "total backlash 2b", "te_um": "transmission error e_r",
     "mesh_k": "mean mesh stiffness k̄_m", "mesh_k_var": "mesh stiffness variation ε_k",
     "mesh_c": "mesh damping c_m", "cone_angle_deg": "cone angle δ",
+    "force_ratio": "mesh force ratio max F_y / (T_at/r_p)", "f_dom_order": "dominant line of y_p [mesh orders]",
+    "transient_s": "transient integrated [s]",
 }
+SHORT_NAMES = {"force_ratio": "max F_y r_p / T_at", "f_dom_order": "dominant order",
+               "transient_s": "transient [s]"}
 STAT_NAMES = {"mean": "mean", "min": "min", "max": "max", "p2p": "peak-to-peak", "rms": "RMS"}
 UNITS = {
     "mesh_k": "N/m", "bearing_k_radial": "N/m", "bearing_k_axial": "N/m",
@@ -524,21 +528,29 @@ def plot_bifurcation(run_dir, summ, args, out):
 
 
 def parse_obs_list(summ, obs, stat):
+    """[(column, y label)] of --obs: an observable of MODEL.md §8 (with --stat) or any
+    numeric summary column (force_ratio, f_dom_order, transient_s, steps, …)."""
     cols = []
     for o in obs:
         if o in OBS:
-            cols.append(("%s_%s_um" % (o, stat), "%s %s" % (o, STAT_NAMES[stat]), "μm"))
+            col = "%s_%s_um" % (o, stat)
+            text = "%s %s [μm]" % (o, stat)  # short: several panels share the height
         elif summ.has(o):
-            cols.append((o, o, unit_of(o)))
+            col = o
+            unit = unit_of(o)
+            text = SHORT_NAMES.get(o, o) + (" [%s]" % unit if unit else "")
         else:
             raise UserError("--obs %s: neither an observable (%s) nor a column of %s"
                             % (o, ", ".join(OBS), summ.path))
-        if not summ.has(cols[-1][0]):
-            raise UserError("%s: no column '%s'" % (summ.path, cols[-1][0]))
+        if not summ.has(col):
+            raise UserError("%s: no column '%s'" % (summ.path, col))
+        cols.append((col, text))
     return cols
 
 
 def plot_amplitude(run_dir, summ, args, out):
+    """One panel per observable (radial and axial differ by an order of magnitude), one line
+    per combination of the other axes, the down branch dashed."""
     axis = pick_axis(summ, args)
     cols = parse_obs_list(summ, args.obs, args.stat)
     # Failed jobs stay in as NaN so that their lines show a gap rather than bridge it.
@@ -549,32 +561,29 @@ def plot_amplitude(run_dir, summ, args, out):
     if len(groups) > MAX_PANELS:
         raise UserError("%d combinations of the other axes: choose some with --where NAME=VALUE" % len(groups))
     pos, cats = axis_positions(summ.raw[axis])
-    dirs = summ.directions()
-    units = sorted(set(c[2] for c in cols))
-    fig, axs = out.figure(len(units), 1, sharex=True)
+    dirs = summ.dirs
+    fig, axs = out.figure(len(cols), 1, sharex=True)
     styles = {"up": "-", "down": "--", "none": "-"}
-    for ui, unit in enumerate(units):
-        ax = axs[ui][0]
-        n_line = 0
-        for col, name, u in cols:
-            if u != unit:
-                continue
-            y = summ.num(col)
-            y[~summ.ok] = np.nan
-            for desc, gmask in groups:
-                for d in ("up", "down", "none"):
-                    sel = gmask & (dirs == d)
-                    if not sel.any():
-                        continue
-                    order = np.argsort(pos[sel], kind="stable")
-                    lab = name + (" — " + desc if desc else "") + (" (%s)" % d if d != "none" else "")
-                    ax.plot(pos[sel][order], y[sel][order], styles[d], marker="." if sel.sum() < 200 else None,
-                            ms=3, lw=1, color="C%d" % (n_line % 10), label=lab)
-                n_line += 1
-        ax.set_ylabel("%s [%s]" % (STAT_NAMES.get(args.stat, args.stat) if len(cols) > 1 else cols[0][1], unit)
-                      if unit else "value")
+    for ci, (col, text) in enumerate(cols):
+        ax = axs[ci][0]
+        y = summ.num(col)
+        y[~summ.ok] = np.nan
+        for gi, (desc, gmask) in enumerate(groups):
+            for d in ("up", "down", "none"):
+                sel = gmask & (dirs == d)
+                if not sel.any():
+                    continue
+                order = np.argsort(pos[sel], kind="stable")
+                parts = ([desc] if desc else []) + ([BRANCH_STYLE[d][1]] if d != "none" else [])
+                # One line set: the branches in the bifurcation diagram's colours; several:
+                # a colour per set, the down branch dashed.
+                colour = BRANCH_STYLE[d][0] if len(groups) == 1 and d != "none" else "C%d" % (gi % 10)
+                ax.plot(pos[sel][order], y[sel][order], styles[d], marker="." if sel.sum() < 200 else None,
+                        ms=3, lw=1, color=colour, label=", ".join(parts) or None)
+        ax.set_ylabel(text)
         ax.grid(True, lw=0.3, alpha=0.5)
-        ax.legend(loc="best")
+        if ci == 0 and ax.get_legend_handles_labels()[1]:
+            ax.legend(loc="best")
     axs[-1][0].set_xlabel(label(axis))
     set_axis_ticks(axs[-1][0], cats)
     what = "%s of %s" % (STAT_NAMES.get(args.stat, args.stat).capitalize(), ", ".join(args.obs))
