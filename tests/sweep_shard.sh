@@ -5,6 +5,7 @@
 
 for variant in plain both; do
   if [ $variant = both ]; then tiny_spec "$T/$variant.ini" "continuation = both"; else tiny_spec "$T/$variant.ini"; fi
+  printf '[output]\nkeep_timeseries = 1\n' >> "$T/$variant.ini"
   "$G" run "$T/$variant.ini" -o "$T/$variant.one" -j 2 --quiet || fail "$variant: single run"
   for k in 1 2 3; do
     "$G" run "$T/$variant.ini" -o "$T/$variant.s$k" --shard $k/3 -j 1 --quiet || fail "$variant: shard $k/3"
@@ -17,6 +18,8 @@ for variant in plain both; do
   "$G" merge "$T/$variant.s3" "$T/$variant.s1" "$T/$variant.s2" -o "$T/$variant.m" 2> "$T/merge.err" ||
     fail "$variant: merge: $(cat "$T/merge.err")"
   same "$T/$variant.one" "$T/$variant.m" summary.csv poincare.npy
+  if [ $variant = both ]; then same "$T/$variant.one" "$T/$variant.m" timeseries_1_up.npy timeseries_1_down.npy
+  else same "$T/$variant.one" "$T/$variant.m" timeseries_1.npy; fi
   ok "$variant: 3 shards merged = one run"
 done
 
