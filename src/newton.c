@@ -1,7 +1,8 @@
 /* newton.c — newton.h through SUNDIALS KINSOL 6.4.1 (see the header for the contract).
  *
- * Method: KINSOL's Newton iteration with a dense direct linear solver
- * (SUNLinSol_Dense on a SUNDenseMatrix) and, if asked, its global line search.  The
+ * Method: KINSOL's Newton iteration with a dense direct linear solver (LU by LAPACK
+ * dgetrf/dgetrs behind the SUNLinearSolver interface, on a SUNDenseMatrix) and, if
+ * asked, its global line search.  The
  * Jacobian is refreshed at every iteration (KINSetMaxSetupCalls(1)): the harmonic-balance
  * Jacobian of a dead-zone system changes abruptly when a contact switch moves past a
  * sample, and a stale one stalls the iteration.  KINSOL's messages are captured into the
@@ -17,8 +18,95 @@
 #include <kinsol/kinsol.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_dense.h>
+#include <sundials/sundials_linearsolver.h>
 #include <sunmatrix/sunmatrix_dense.h>
+
+/* ---- a dense direct linear solver on LAPACK ----
+ * Debian's SUNDIALS 6.4.1 is built without optimisation and without its LAPACK solver, and
+ * its own dense LU (SUNDlsMat_denseGETRF) took three quarters of a harmonic-balance
+ * continuation; this SUNLinearSolver does the same LU through LAPACK dgetrf/dgetrs. */
+void dgetrf_(const int *m, const int *n, double *a, const int *lda, int *ipiv, int *info);
+void dgetrs_(const char *trans, const int *n, const int *nrhs, const double *a, const int *lda, const int *ipiv,
+             double *b, const int *ldb, int *info);
+
+typedef struct {
+    int n;
+    double *lu;
+    int *ipiv;
+    sunindextype last_flag;
+} lapack_ls;
+
+static SUNLinearSolver_Type lapack_gettype(SUNLinearSolver S)
+{
+    (void)S;
+    return SUNLINEARSOLVER_DIRECT;
+}
+
+static int lapack_initialize(SUNLinearSolver S)
+{
+    ((lapack_ls *)S->content)->last_flag = 0;
+    return SUNLS_SUCCESS;
+}
+
+static int lapack_setup(SUNLinearSolver S, SUNMatrix A)
+{
+    lapack_ls *c = S->content;
+    memcpy(c->lu, SUNDenseMatrix_Data(A), (size_t)c->n * (size_t)c->n * sizeof *c->lu);
+    int info = 0;
+    dgetrf_(&c->n, &c->n, c->lu, &c->n, c->ipiv, &info);
+    c->last_flag = info;
+    /* a singular matrix is recoverable for KINSOL (it may retry with a fresh Jacobian) */
+    return info < 0 ? SUNLS_ILL_INPUT : info > 0 ? SUNLS_LUFACT_FAIL : SUNLS_SUCCESS;
+}
+
+static int lapack_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol)
+{
+    (void)A;
+    (void)tol;
+    lapack_ls *c = S->content;
+    const int one = 1;
+    int info = 0;
+    N_VScale(1.0, b, x);
+    dgetrs_("N", &c->n, &one, c->lu, &c->n, c->ipiv, N_VGetArrayPointer(x), &c->n, &info);
+    c->last_flag = info;
+    return info == 0 ? SUNLS_SUCCESS : SUNLS_PACKAGE_FAIL_UNREC;
+}
+
+static sunindextype lapack_lastflag(SUNLinearSolver S) { return ((lapack_ls *)S->content)->last_flag; }
+
+static int lapack_free(SUNLinearSolver S)
+{
+    if (!S) return SUNLS_SUCCESS;
+    lapack_ls *c = S->content;
+    if (c) {
+        free(c->lu);
+        free(c->ipiv);
+        free(c);
+    }
+    S->content = NULL;
+    SUNLinSolFreeEmpty(S);
+    return SUNLS_SUCCESS;
+}
+
+static SUNLinearSolver lapack_dense(size_t n, SUNContext sctx)
+{
+    SUNLinearSolver S = SUNLinSolNewEmpty(sctx);
+    if (!S) return NULL;
+    lapack_ls *c = calloc(1, sizeof *c);
+    S->content = c;
+    S->ops->gettype = lapack_gettype;
+    S->ops->initialize = lapack_initialize;
+    S->ops->setup = lapack_setup;
+    S->ops->solve = lapack_solve;
+    S->ops->lastflag = lapack_lastflag;
+    S->ops->free = lapack_free;
+    if (!c || !(c->lu = malloc(n * n * sizeof *c->lu)) || !(c->ipiv = malloc(n * sizeof *c->ipiv))) {
+        lapack_free(S);
+        return NULL;
+    }
+    c->n = (int)n;
+    return S;
+}
 
 typedef struct {
     newton_fn f;
@@ -94,7 +182,7 @@ gs_status newton_solve(size_t n, double *u, newton_fn f, newton_jac_fn jac, void
         what = "vectors";
         goto fail;
     }
-    LS = SUNLinSol_Dense(uu, J, sctx);
+    LS = lapack_dense(n, sctx);
     kin = KINCreate(sctx);
     if (!LS || !kin) {
         st = GS_ERR_NOMEM;
