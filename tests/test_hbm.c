@@ -195,6 +195,13 @@ static void test_linear_mesh(void **state)
     cfg.hbm.harmonics = 5;
     cfg.hbm.samples = 64;
     assert_true(linear_error(&cfg) <= 1e-10);
+    /* linearize = true on the defaults' clearances and stiffness variation is this same
+     * linear system (the exact solution does not involve b, b_b or ε_k) */
+    config_defaults(&cfg);
+    set(&cfg, "torque_fluct", "0");
+    cfg.hbm.linearize = 1;
+    cfg.hbm.harmonics = 3;
+    assert_true(linear_error(&cfg) <= 1e-10);
 }
 
 static void test_linear_shaft_base(void **state)
