@@ -872,6 +872,28 @@ def cell_edges(v):
     return (np.exp(e) if logsp else e), logsp
 
 
+def period_categories(summ, idx):
+    """The colour classes of the period map (issue 3: `period` is 1–32 or `aperiodic`, empty
+    when not determined): (the distinct periods found, ascending; a code per row: i < P for
+    the i-th period, P aperiodic, P+1 not determined, P+2 failed job)."""
+    per_raw = summ.raw["period"]
+    good = [i for i in idx if summ.ok[i] and math.isfinite(to_float(per_raw[i])) and to_float(per_raw[i]) >= 1]
+    numeric = sorted(set(int(to_float(per_raw[i])) for i in good))
+    P = len(numeric)
+    codes = np.full(summ.n, -1, dtype=int)
+    for i in idx:
+        p = per_raw[i].strip().lower()
+        if not summ.ok[i]:
+            codes[i] = P + 2
+        elif i in good:
+            codes[i] = numeric.index(int(to_float(p)))
+        elif p.startswith("aperiodic") or p == "0":
+            codes[i] = P
+        else:
+            codes[i] = P + 1
+    return numeric, codes
+
+
 MAP_FEW = 10
 
 
@@ -917,23 +939,9 @@ def plot_map(run_dir, summ, args, out):
     cells = set(zip(ix.tolist(), iy.tolist()))
     grid = len(cells) == len(idx) == len(xs) * len(ys)
 
-    # Period categories (issue 3: 1–32 or `aperiodic`; empty = not determined).
-    per_raw = np.array(summ.raw["period"])
-    cat_names, codes = [], np.zeros(summ.n, dtype=int)
-    numeric = sorted(set(int(to_float(p)) for p, ok in zip(per_raw[idx], summ.ok[idx])
-                         if ok and math.isfinite(to_float(p)) and to_float(p) >= 1))
-    cat_names = ["period %d" % p for p in numeric]
+    numeric, codes = period_categories(summ, idx)
     extra = [("aperiodic", "k"), ("not determined", "0.85"), ("failed", "#ff00ff")]
-    for i in idx:
-        p = per_raw[i]
-        if not summ.ok[i]:
-            codes[i] = len(numeric) + 2
-        elif math.isfinite(to_float(p)) and to_float(p) >= 1:
-            codes[i] = numeric.index(int(to_float(p)))
-        elif p.lower().startswith("aperiodic") or p == "0":
-            codes[i] = len(numeric)
-        else:
-            codes[i] = len(numeric) + 1
+    cat_names = ["period %d" % p for p in numeric]
     cmap_colours = [pyplot().get_cmap("tab20")(j % 20) for j in range(len(numeric))] + [c for _, c in extra]
     names = cat_names + [n for n, _ in extra]
     from matplotlib.colors import ListedColormap, BoundaryNorm

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """plot_selftest.py — the numbers behind plot.py's figures, checked against known answers.
 
-Usage: plot_selftest.py SIM_DIR SWEEP1_DIR SWEEP2_DIR
+Usage: plot_selftest.py SIM_DIR SWEEP1_DIR SWEEP2_DIR [SWEEP1B_DIR]
   SIM_DIR     a `gearsweep sim -o` directory (timeseries.npy + spectrum.csv)
   SWEEP*_DIR  the synthetic run directories of plot_synth.py
 
@@ -12,6 +12,8 @@ Checks:
 - the mesh frequency a sim directory yields (freq / order) is z_p n / 60 at the defaults;
 - the cubic Hermite interpolation used for a sim directory's Poincaré points is accurate on a
   sine sampled as coarsely as the engine samples (64 per period), far better than linear;
+- Poincaré samples are matched to their (job, branch) row in the engine's layout and in
+  issue 3's (distinct ids per branch), and the period map's classes are the known ones;
 - the titles' fixed values come from the manifest's spec and leave out the swept axes.
 Prints PASS/FAIL lines; exit 1 if any check failed.
 """
@@ -42,7 +44,7 @@ def args_for(job=None):
     return plot.argparse.Namespace(job=job, f_mesh=None, strobe="mesh")
 
 
-def main(sim_dir, s1, s2):
+def main(sim_dir, s1, s2, s1b=None):
     # 1. numpy spectrum vs the engine's spectrum.csv, same samples.
     summ = plot.Summary(os.path.join(sim_dir, "summary.csv"))
     jd = plot.JobData(sim_dir, summ, args_for())
@@ -102,11 +104,37 @@ def main(sim_dir, s1, s2):
         check(np.allclose(pts[i, 3:8], ts[r, 1:6], rtol=0, atol=1e-11),
               "a strobe time on a sample reproduces it (to 1e-5 μm)")
 
-    # 6. fixed values in titles.
+    # 6. Poincaré samples reach the right summary row (job and branch) in both layouts.
+    raw = np.load(os.path.join(s1, "poincare.npy"))
+    pc, rows = plot.load_poincare(s1, summ1)
+    sign = np.where(summ1.dirs[rows] == "up", 1.0, -1.0)
+    check(np.all(rows >= 0) and np.all(summ1.job[rows] == pc[:, 0]) and np.all(sign == raw[:, 14]),
+          "engine layout: %d samples matched to (job, direction) rows" % len(rows))
+    if s1b:
+        summ1b = plot.Summary(os.path.join(s1b, "summary.csv"))
+        pcb, rowsb = plot.load_poincare(s1b, summ1b)
+        # Same sweep, other layout: the samples of each (speed, branch) must be the same.
+        key = lambda sm, r: (sm.raw["speed_rpm"][r], sm.dirs[r])
+        a = sorted((key(summ1, r), tuple(p[3:])) for r, p in zip(rows, pc))
+        b = sorted((key(summ1b, r), tuple(p[3:])) for r, p in zip(rowsb, pcb))
+        check(np.all(rowsb >= 0) and a == b, "issue-3 layout: the same samples on the same (speed, branch)")
+
+    # 7. the period map's classes on sweep 2 (plot_synth: period 1 + job % 4, job 5 aperiodic,
+    # job 9 not determined, job 14 failed).
+    summ2 = plot.Summary(os.path.join(s2, "summary.csv"))
+    numeric, codes = plot.period_categories(summ2, np.arange(summ2.n))
+    P = len(numeric)
+    want = []
+    for j in summ2.job:
+        want.append(P if j == 5 else P + 1 if j == 9 else P + 2 if j == 14 else numeric.index(1 + j % 4)
+                    if 1 + j % 4 in numeric else -99)
+    check(numeric == [1, 2, 3, 4] and list(codes) == want,
+          "period classes: periods %s, aperiodic/undetermined/failed at jobs 5/9/14" % numeric)
+
+    # 8. fixed values in titles.
     ft = plot.fixed_text(s1, summ1.axes, [])
     check("bearing_clearance_um = 0" in ft and "torque_fluct = 0" in ft and "speed_rpm" not in ft
           and "paper" not in ft, "sweep 1 title names the fixed values: '%s'" % ft)
-    summ2 = plot.Summary(os.path.join(s2, "summary.csv"))
     ft = plot.fixed_text(s2, summ2.axes, [("bearing_clearance_um", "10")])
     check(ft.startswith("bearing_clearance_um = 10") and "torque_Nm = 15" in ft and "speed_rpm" not in ft,
           "sweep 2 title with --where: '%s'" % ft)
@@ -116,6 +144,6 @@ def main(sim_dir, s1, s2):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 4:
-        sys.exit("usage: plot_selftest.py SIM_DIR SWEEP1_DIR SWEEP2_DIR")
+    if len(sys.argv) not in (4, 5):
+        sys.exit("usage: plot_selftest.py SIM_DIR SWEEP1_DIR SWEEP2_DIR [SWEEP1B_DIR]")
     sys.exit(main(*sys.argv[1:]))

@@ -98,7 +98,7 @@ else
   draw "sim phase portrait of x, shaft strobe" "$tmp/sim_ph.png" 4 4 100 -- phase "$sim" --coord x --strobe shaft -o "$tmp/sim_ph.png" --size 4x4
   all_figs "all, sim directory" 6.4 4.8 50 time_y_p_z_p,spectrum_y_p_z_p,phase_y_p -- all "$sim" --out-dir "$tmp/simall" --size 6.4x4.8 --dpi 50
   # The numbers behind the figures.
-  if "$py" tests/plot_selftest.py "$sim" "$s1" "$s2" >"$tmp/self.log" 2>&1; then
+  if "$py" tests/plot_selftest.py "$sim" "$s1" "$s2" "$s1b" >"$tmp/self.log" 2>&1; then
     pass "plot_selftest.py ($(grep -c '^PASS' "$tmp/self.log") checks)"
   else fail "plot_selftest.py:"; sed 's/^/    /' "$tmp/self.log"; fi
   refuse "sim dir has no axes for a bifurcation diagram" "no swept axis" bifurcation "$sim"
