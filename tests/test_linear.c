@@ -8,7 +8,8 @@
  * exact values to 1e-6 relative (1e-12 m absolute near zero).
  *
  * Also checked: the force ratio max F_y/(T_at/r_p), the uniform time-history samples and
- * the Poincaré samples (state at their times), and the final state.
+ * the Poincaré samples (state at their times), and the final state; and mesh_k_shape =
+ * rectangular with clearances closed, exact by pieces (erk, and rk4's order across jumps).
  *
  * Speeds: 700 r/min, 1520 r/min (within 0.1 % of the first mode's mesh-order resonance,
  * checked below against the modes), 3000 r/min; each with τ = 0 and τ = 0.2; method erk
@@ -254,6 +255,85 @@ static void test_700(void **state) { (void)state; run_case(700, 0); run_case(700
 static void test_1520(void **state) { (void)state; run_case(1520, 0); run_case(1520, 0.2); }
 static void test_3000(void **state) { (void)state; run_case(3000, 0); run_case(3000, 0.2); }
 
+/* mesh_k_shape = rectangular with clearances closed: linear with a piecewise constant
+ * stiffness (2 k_s for the first (ε_α − 1) of each mesh period, then k_s; MODEL.md §3).
+ * Exact by pieces: on a piece of stiffness k the solution is that piece's periodic
+ * solution plus e^{A_k (t − t_j)} (s(t_j) − s_p^k(t_j)), carried from jump to jump.
+ * The integrator must stop at every jump (integ.c) for the two to agree. */
+static double rectangular_error(const char *method, int N)
+{
+    gs_config cfg;
+    linear_config(&cfg, 1520, 0.2);
+    char err[512], v[32];
+    assert_int_equal(config_set(&cfg, NULL, "mesh_k_shape", "rectangular", err, sizeof err), GS_OK);
+    assert_int_equal(config_set(&cfg, NULL, "method", method, err, sizeof err), GS_OK);
+    snprintf(v, sizeof v, "%d", N);
+    if (N > 0) assert_int_equal(config_set(&cfg, NULL, "rk4_steps_per_period", v, err, sizeof err), GS_OK);
+    gear_model m;
+    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
+    const double T = m.d.mesh_period, ea = m.d.eps_alpha, ks = cfg.model.mesh_k / ea;
+    const int periods = 20;
+    const double t_end = periods * T;
+
+    /* exact: the two linear systems, and the state carried across the 2·periods pieces */
+    lx_system Lk[2];
+    gear_params pk = cfg.model;
+    pk.mesh_k_var = 0;
+    pk.mesh_k = 2 * ks;
+    assert_int_equal(lx_build(&Lk[0], &pk), 0);
+    pk.mesh_k = ks;
+    assert_int_equal(lx_build(&Lk[1], &pk), 0);
+    double sx[MODEL_NSTATE] = {0};
+    double t = 0;
+    for (int j = 0; j < periods; j++)
+        for (int h = 0; h < 2; h++) {
+            const double t1 = h == 0 ? (j + ea - 1) * T : (j + 1) * T;
+            const lx_system *L = &Lk[h];
+            double p0[MODEL_NSTATE], p1[MODEL_NSTATE], d0[MODEL_NSTATE], d1[MODEL_NSTATE];
+            lx_state(L, t, p0);
+            lx_state(L, t1, p1);
+            for (int i = 0; i < MODEL_NSTATE; i++) d0[i] = sx[i] - p0[i];
+            lx_expm_apply(L, t1 - t, d0, d1);
+            for (int i = 0; i < MODEL_NSTATE; i++) sx[i] = p1[i] + d1[i];
+            t = t1;
+        }
+
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    const double rest[MODEL_NSTATE] = {0};
+    double s[MODEL_NSTATE], t_final;
+    integ_stats stats;
+    gs_status st = integ_run(ws, &m, &cfg.run, 0.0, rest, t_end, NULL, NULL, s, &t_final, &stats, err, sizeof err);
+    integ_workspace_free(ws);
+    if (st != GS_OK) fail_msg("integ_run: %s", err);
+    assert_close(t_final, t_end, 1e-14, 0, "end time");
+    double e = 0, scale = 0, ev = 0, vscale = 0;
+    for (int i = 0; i < MODEL_DOF; i++) {
+        e = fmax(e, fabs(s[i] - sx[i]));
+        scale = fmax(scale, fabs(sx[i]));
+        ev = fmax(ev, fabs(s[MODEL_DOF + i] - sx[MODEL_DOF + i]));
+        vscale = fmax(vscale, fabs(sx[MODEL_DOF + i]));
+    }
+    printf("  rectangular stiffness, %s%s%s, %d mesh periods: %ld steps, %ld jump restarts; final-state error "
+           "%.3g m (relative %.3g), velocities %.3g\n",
+           method, N > 0 ? " N = " : "", N > 0 ? v : "", periods, stats.steps, stats.jump_restarts, e, e / scale,
+           ev / vscale);
+    /* one restart per jump inside (0, t_end): two per period, less the one at t_end */
+    assert_int_equal(stats.jump_restarts, 2 * periods - 1);
+    return fmax(e / scale, ev / vscale);
+}
+
+static void test_rectangular_by_pieces(void **state)
+{
+    (void)state;
+    const double e = rectangular_error("erk", 0);
+    assert_true(e < 1e-6);
+    /* the fixed-step method keeps its order across the jumps (its steps are cut there) */
+    const double e1 = rectangular_error("rk4", 256), e2 = rectangular_error("rk4", 512);
+    printf("  rectangular stiffness, rk4: error ratio %.3f for N = 256 → 512 (16 for order 4)\n", e1 / e2);
+    assert_true(e1 / e2 >= 12 && e1 / e2 <= 20);
+}
+
 /* CVODE BDF (variable-order multistep) at the same rtol and the same 1e-6 comparison */
 static void test_bdf(void **state)
 {
@@ -280,6 +360,7 @@ int main(void)
         cmocka_unit_test(test_700),
         cmocka_unit_test(test_1520),
         cmocka_unit_test(test_3000),
+        cmocka_unit_test(test_rectangular_by_pieces),
         cmocka_unit_test(test_report),
         cmocka_unit_test(test_bdf),
     };
