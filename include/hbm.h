@@ -78,8 +78,15 @@ gs_status hbm_solve(hbm_problem *hp, double *X, hbm_solve_info *info, char *err,
  * shifted into drive-side tooth contact (x mean + h_y). */
 gs_status hbm_guess(const hbm_problem *hp, double *X, char *err, size_t errlen);
 
-/* hbm_solve from hbm_guess; if that fails, by a homotopy in the transmission error e_r
- * (small e_r: the teeth stay in contact) back up to its value. */
+/* A starting guess from the integrator: job_run of the balanced model (its [run] solver
+ * keys; transient_periods, if 0, becomes 2000 mesh or 60 shaft periods) and the DFT of
+ * exactly one base period of its samples.  Needed for a period-2 branch (subharmonic = 2),
+ * which the linear guess — itself period 1 — does not lead to. */
+gs_status hbm_seed_integrate(const hbm_problem *hp, double *X, char *err, size_t errlen);
+
+/* The first point.  start = integrate: hbm_solve from hbm_seed_integrate.  start = auto:
+ * from hbm_guess; if that fails, by a homotopy in the transmission error e_r (small e_r:
+ * the teeth stay in contact) back up to its value; if that fails too, from the integrator. */
 gs_status hbm_solve_cold(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen);
 
 /* The 10-state s = (q, q̇) of the HB solution at time t. */

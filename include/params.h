@@ -75,6 +75,7 @@ typedef struct {
 /* Keys of the [hbm] section (harmonic balance, issue 5; include/hbm.h). */
 typedef enum { HBM_BASE_MESH = 0, HBM_BASE_SHAFT = 1 } hbm_base_mode;
 typedef enum { HBM_JAC_ANALYTIC = 0, HBM_JAC_FD = 1 } hbm_jacobian_mode;
+typedef enum { HBM_START_AUTO = 0, HBM_START_INTEGRATE = 1 } hbm_start_mode;
 typedef struct {
     int harmonics;             /* H */
     int samples;               /* AFT time points per period; 0 = smallest power of two ≥ 8H */
@@ -87,6 +88,7 @@ typedef struct {
     int linearize;             /* clearances closed, mean stiffness (the study's Section 4 variant) */
     int jacobian;              /* hbm_jacobian_mode */
     double tol;                /* Newton tolerance on the scaled residual */
+    int start;                 /* hbm_start_mode: the first point's starting guess */
 } hbm_options;
 /* The [model] keys `param` can name (NULL-terminated). */
 extern const char *const hbm_param_names[];

@@ -18,6 +18,7 @@
 
 #include <fftw3.h>
 
+#include "job.h"
 #include "newton.h"
 
 void dgesv_(const int *n, const int *nrhs, double *a, const int *lda, int *ipiv, double *b, const int *ldb,
@@ -436,11 +437,77 @@ gs_status hbm_guess(const hbm_problem *hp, double *X, char *err, size_t errlen)
     return GS_OK;
 }
 
+static gs_status solve_by_te_homotopy(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen);
+
+gs_status hbm_seed_integrate(const hbm_problem *hp, double *X, char *err, size_t errlen)
+{
+    /* integrate the balanced model itself (linearised if asked) with the [run] solver keys */
+    gs_config ic = hp->cfg;
+    ic.model = hp->m.p;
+    const int mesh_per_base = hp->mesh_harmonic; /* ν, or z_p with base = shaft */
+    const double common_per_base = hp->cfg.hbm.base == HBM_BASE_SHAFT ? 1.0 : (double)hp->cfg.hbm.subharmonic;
+    if (!(ic.run.transient_periods > 0))
+        ic.run.transient_periods = hp->cfg.hbm.base == HBM_BASE_SHAFT ? 60.0 : 2000.0;
+    ic.run.record_periods = common_per_base;
+    int spp = (4 * hp->nc + mesh_per_base - 1) / mesh_per_base;
+    if (spp < 16) spp = 16;
+    const size_t M = (size_t)spp * (size_t)mesh_per_base; /* samples over one base period */
+    integ_workspace *ws = NULL;
+    gs_status st = integ_workspace_create(&ws, err, errlen);
+    if (st != GS_OK) return st;
+    job_output out;
+    const job_options jopt = {.samples_per_period = spp};
+    st = job_run(ws, &ic, NULL, &jopt, &out);
+    integ_workspace_free(ws);
+    if (st == GS_OK && out.observer.n_samples < M)
+        st = gs_fail(err, errlen, GS_ERR_INTERNAL, "hbm: the seed integration kept %zu samples, not %zu",
+                     out.observer.n_samples, M);
+    else if (st != GS_OK)
+        gs_fail(err, errlen, st, "hbm: seed integration: %s", out.message);
+    if (st == GS_OK) {
+        /* DFT of exactly one base period of uniform samples, at their absolute times (the
+         * excitation phases are those of t) */
+        const size_t nc = (size_t)hp->nc;
+        memset(X, 0, (size_t)hp->n * sizeof *X);
+        for (size_t j = 0; j < M; j++) {
+            const double *row = out.observer.samples + j * OBS_TS_COLS;
+            const double th = hp->omega * row[0];
+            for (int i = 0; i < MODEL_DOF; i++) {
+                double *c = X + (size_t)i * nc;
+                const double q = row[1 + i];
+                c[0] += q / (double)M;
+                for (int k = 1; k <= hp->H && 2 * (size_t)k < M; k++) {
+                    c[2 * k - 1] += 2.0 * q * cos(k * th) / (double)M;
+                    c[2 * k] += 2.0 * q * sin(k * th) / (double)M;
+                }
+            }
+        }
+    }
+    job_output_free(&out);
+    return st;
+}
+
 gs_status hbm_solve_cold(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen)
 {
-    gs_status st = hbm_guess(hp, X, err, errlen);
+    gs_status st;
+    if (hp->cfg.hbm.start == HBM_START_INTEGRATE) {
+        if ((st = hbm_seed_integrate(hp, X, err, errlen)) != GS_OK) return st;
+        return hbm_solve(hp, X, info, err, errlen);
+    }
+    st = hbm_guess(hp, X, err, errlen);
     if (st == GS_OK && (st = hbm_solve(hp, X, info, err, errlen)) == GS_OK) return GS_OK;
     if (st == GS_ERR_NOMEM) return st;
+    st = solve_by_te_homotopy(hp, X, info, err, errlen);
+    if (st == GS_OK || st == GS_ERR_NOMEM) return st;
+    /* last resort: the integrator's steady state */
+    char e2[512];
+    if (hbm_seed_integrate(hp, X, e2, sizeof e2) != GS_OK) return st;
+    return hbm_solve(hp, X, info, err, errlen);
+}
+
+static gs_status solve_by_te_homotopy(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen)
+{
+    gs_status st = GS_ERR_SOLVER;
     /* homotopy in the transmission error: with a small e_r the teeth stay in contact and
      * the guess is close; then e_r grows back to its value, each solution seeding the next */
     const double te = hp->cfg.model.te;

@@ -25,6 +25,7 @@ static const char *const poincare_choices[] = {"auto", "mesh", "shaft", NULL};
 static const char *const continuation_choices[] = {"none", "up", "down", "both", NULL};
 static const char *const hbm_base_choices[] = {"mesh", "shaft", NULL};
 static const char *const hbm_jacobian_choices[] = {"analytic", "fd", NULL};
+static const char *const hbm_start_choices[] = {"auto", "integrate", NULL};
 const char *const hbm_param_names[] = {"speed_rpm", "torque_Nm", "te_um", "mesh_c", "mesh_k", "mesh_k_var",
                                        "backlash_um", "bearing_clearance_um", "bearing_c_radial",
                                        "bearing_c_axial", NULL};
@@ -117,6 +118,8 @@ static const config_key keys[] = {
      "clearances closed and mean mesh stiffness (the study's linear curve)"},
     HBM_ENUM("jacobian", jacobian, hbm_jacobian_choices, "Newton Jacobian: analytic or fd (central differences)"),
     HBM_REAL("tol", tol, 1e-10, 0, 1, 1, 0, "Newton tolerance: residual in units of the force of 1 μm mesh deflection"),
+    HBM_ENUM("start", start, hbm_start_choices,
+             "first point from: auto (linear solution, then an e_r homotopy, then integration) or integrate ([run] settings)"),
 };
 
 size_t config_key_count(void) { return sizeof keys / sizeof keys[0]; }

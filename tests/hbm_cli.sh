@@ -49,4 +49,20 @@ else
   echo "FAIL: continuation: $(cat "$tmp/err") $(cat "$tmp/curve/frf.csv" 2>/dev/null | tail -2)"; fails=$((fails + 1))
 fi
 
+# a period-2 branch from the integrator's orbit (start = integrate) against `sim` itself
+if "$bin" hbm "${base[@]}" --set speed_rpm=2600 --set subharmonic=2 --set harmonics=32 --set start=integrate \
+     -o "$tmp/sub" >"$tmp/out" 2>"$tmp/err" &&
+   "$bin" sim "${base[@]}" --set speed_rpm=2600 --set transient_periods=3000 --set record_periods=40 \
+     -o "$tmp/sim" >/dev/null 2>>"$tmp/err"; then
+  hb=$(tail -1 "$tmp/sub/frf.csv" | cut -d, -f3)
+  si=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "y_p_p2p_um") c = i } NR == 2 { print $c }' "$tmp/sim/summary.csv")
+  if awk -v a="$hb" -v b="$si" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= 1e-3 * b) }'; then
+    echo "PASS: period 2 at 2600 r/min: hbm y_p p2p $hb um, sim $si um"
+  else
+    echo "FAIL: period 2 at 2600 r/min: hbm y_p p2p $hb um, sim $si um"; fails=$((fails + 1))
+  fi
+else
+  echo "FAIL: period 2 at 2600 r/min: $(cat "$tmp/err")"; fails=$((fails + 1))
+fi
+
 [ $fails -eq 0 ]
