@@ -444,7 +444,7 @@ static void print_progress(void *ctx, const sweep_progress *p)
 {
     progress_state *ps = ctx;
     /* a terminal gets one line redrawn twice a second, a log a plain line every 5 s */
-    if (!p->final && p->elapsed_s - ps->last < (ps->tty ? 0.5 : 5.0)) return;
+    if (!p->final && (p->elapsed_s - ps->last < (ps->tty ? 0.5 : 5.0) || p->done >= p->total)) return;
     ps->last = p->elapsed_s;
     const double rate = p->elapsed_s > 0 ? p->ran / p->elapsed_s : 0;
     char eta[32] = "-";
@@ -499,6 +499,7 @@ static int cmd_run(int argc, char **argv)
     struct sigaction sa, old_int, old_term;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_sweep_signal;
+    sa.sa_flags = SA_RESTART; /* a signal must not turn a write into an error */
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, &old_int);
     sigaction(SIGTERM, &sa, &old_term);

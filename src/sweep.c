@@ -464,6 +464,13 @@ static void warm_up(integ_workspace *ws, const sweep_spec *s)
 static void *team_main(void *arg)
 {
     run_state *R = arg;
+    /* signals are the supervisor's business: the workers (which inherit this mask) never
+     * see them, so no write or fsync of theirs is ever cut short by EINTR */
+    sigset_t block;
+    sigemptyset(&block);
+    sigaddset(&block, SIGINT);
+    sigaddset(&block, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &block, NULL);
 #pragma omp parallel num_threads(R->threads)
     {
         integ_workspace *ws = NULL;
