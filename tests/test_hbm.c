@@ -318,6 +318,37 @@ static void test_jacobian_vs_fd(void **state)
     for (size_t j = 0; j < n * n; j++) dmax = fmax(dmax, fabs(Ja[j] - Jf[j]));
     assert_true(dmax > 1e-3 * jmax);
     hbm_free(hl);
+
+    /* Newton with the finite-difference fallback lands on the same solution */
+    gs_config fc = cfg;
+    set(&fc, "bearing_clearance_um", "0");
+    set(&fc, "speed_rpm", "800");
+    fc.hbm.harmonics = 8;
+    fc.hbm.samples = 128;
+    double *Xs[2] = {NULL, NULL};
+    long iters[2];
+    for (int mode = 0; mode < 2; mode++) {
+        fc.hbm.jacobian = mode ? HBM_JAC_FD : HBM_JAC_ANALYTIC;
+        hbm_problem *hf = NULL;
+        assert_int_equal(hbm_create(&hf, &fc, err, sizeof err), GS_OK);
+        Xs[mode] = calloc(hbm_size(hf), sizeof(double));
+        assert_non_null(Xs[mode]);
+        assert_int_equal(hbm_guess(hf, Xs[mode], err, sizeof err), GS_OK);
+        hbm_solve_info info;
+        if (hbm_solve(hf, Xs[mode], &info, err, sizeof err) != GS_OK) fail_msg("jacobian mode %d: %s", mode, err);
+        iters[mode] = info.iters;
+        hbm_free(hf);
+    }
+    double xd = 0, xm = 0;
+    for (size_t j = 0; j < 5 * 17; j++) {
+        xd = fmax(xd, fabs(Xs[0][j] - Xs[1][j]));
+        xm = fmax(xm, fabs(Xs[0][j]));
+    }
+    printf("  Newton at 800 r/min, H = 8: analytic %ld, fd %ld iterations, solutions differ by %.3g relative\n", iters[0],
+           iters[1], xd / xm);
+    assert_true(xd <= 1e-9 * xm);
+    free(Xs[0]);
+    free(Xs[1]);
     free(X);
     free(Ja);
     free(Jf);
