@@ -20,6 +20,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -284,6 +286,7 @@ typedef struct {
     char err[512];
     atomic_int stop;            /* stop dispatching: a signal or an error */
     atomic_int finished;        /* the team has returned */
+    int lock_fd;                /* DIR/run.lock, held (flock) for the whole run */
 } run_state;
 
 static void fatal(run_state *R, gs_status st, const char *msg)
@@ -459,6 +462,12 @@ static void warm_up(integ_workspace *ws, const sweep_spec *s)
     double s_end[MODEL_NSTATE], t_end;
     integ_stats stats;
     integ_run(ws, &m, &cfg.run, 0.0, rest, 2 * m.d.mesh_period, NULL, NULL, s_end, &t_end, &stats, msg, sizeof msg);
+    /* a `method` axis: every method's solver memory gets its first use here too */
+    for (int a = 0; a < s->n_axes; a++)
+        for (size_t i = 0; !strcmp(s->axes[a].key->name, "method") && i < s->axes[a].n; i++)
+            if (config_set(&cfg, "run", "method", s->axes[a].values[i], msg, sizeof msg) == GS_OK)
+                integ_run(ws, &m, &cfg.run, 0.0, rest, 2 * m.d.mesh_period, NULL, NULL, s_end, &t_end, &stats, msg,
+                          sizeof msg);
 }
 
 static void *team_main(void *arg)
@@ -528,6 +537,19 @@ static void snapshot(run_state *R, double t0, int final, sweep_progress *p)
     p->final = final;
 }
 
+/* One run per directory at a time (a requeued batch task while the old one still runs
+ * would otherwise journal every job twice): an exclusive flock on DIR/run.lock. */
+static gs_status lock_dir(const char *dir, run_state *R, char *err, size_t errlen)
+{
+    char path[4096];
+    path_join(path, sizeof path, dir, "run.lock");
+    R->lock_fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (R->lock_fd < 0) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
+    if (flock(R->lock_fd, LOCK_EX | LOCK_NB) != 0)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: another gearsweep run is working in this directory", dir);
+    return GS_OK;
+}
+
 static gs_status open_output(const sweep_spec *s, const sweep_options *o, run_state *R, char *err, size_t errlen)
 {
     char jpath[4096];
@@ -542,6 +564,7 @@ static gs_status open_output(const sweep_spec *s, const sweep_options *o, run_st
                            "%s: holds results already; use --resume to continue that sweep, or another directory",
                            o->out_dir);
         if (st != GS_OK) return st;
+        if ((st = lock_dir(o->out_dir, R, err, errlen)) != GS_OK) return st;
         char path[4096];
         path_join(path, sizeof path, o->out_dir, "spec.ini");
         if ((st = write_bytes_file(path, s->text, s->text_len, err, errlen)) != GS_OK) return st;
@@ -551,6 +574,10 @@ static gs_status open_output(const sweep_spec *s, const sweep_options *o, run_st
         return journal_create(&R->j, jpath, &want, err, errlen);
     }
     unsigned long long mh;
+    struct stat dsb;
+    if (stat(o->out_dir, &dsb) != 0 || !S_ISDIR(dsb.st_mode))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: no such directory; nothing to resume", o->out_dir);
+    if ((st = lock_dir(o->out_dir, R, err, errlen)) != GS_OK) return st;
     if (manifest_hash(o->out_dir, &mh) != 0)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s/manifest.json: missing or unreadable; nothing to resume",
                        o->out_dir);
@@ -586,6 +613,7 @@ gs_status sweep_run(const sweep_spec *s, const sweep_options *o, sweep_result *r
     if (!R) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
     atomic_init(&R->stop, 0);
     atomic_init(&R->finished, 0);
+    R->lock_fd = -1;
     R->s = s;
     R->o = o;
     R->threads = o->threads > 0 ? o->threads : omp_get_num_procs();
@@ -668,6 +696,7 @@ gs_status sweep_run(const sweep_spec *s, const sweep_options *o, sweep_result *r
         st = GS_OK;
     }
 out:
+    if (R->lock_fd >= 0) close(R->lock_fd);
     omp_destroy_lock(&R->lock);
     free(R->done);
     free(R->s_final);

@@ -65,3 +65,13 @@ cmp -s "$T/s.ini" "$T/s2.ini" && fail "test set-up: s2.ini unchanged"
 "$G" run "$T/s.ini" -o "$T/k" --resume --quiet || fail "resume of a finished run"
 same "$T/ref" "$T/k" summary.csv poincare.npy
 ok "changed spec and used directory refused"
+
+# one run per directory: a second one (say a requeued batch task) is refused while the first works
+"$G" run "$T/s.ini" -o "$T/busy" -j 1 --quiet & pid=$!
+i=0; while [ "$(journal_records "$T/busy")" -lt 1 ] && [ $i -lt 2000 ]; do sleep 0.01; i=$((i + 1)); done
+"$G" run "$T/s.ini" -o "$T/busy" --resume --quiet 2> "$T/busy.err"; rc=$?
+kill -KILL $pid 2>/dev/null; { wait $pid; } 2>/dev/null
+[ $rc -eq 2 ] && grep -q "another gearsweep run" "$T/busy.err" || fail "concurrent run: exit $rc, $(cat "$T/busy.err")"
+"$G" run "$T/s.ini" -o "$T/busy" --resume --quiet || fail "resume once the other run is gone"
+same "$T/ref" "$T/busy" summary.csv poincare.npy
+ok "a second run in a busy directory refused"
