@@ -1,15 +1,21 @@
 #!/usr/bin/python3
 """plot.py — figures of a gearsweep result directory.
 
-Reads what `gearsweep sim -o DIR` and `gearsweep run SPEC -o DIR` write (issue 3):
-  summary.csv      one row per job: job, <axis columns>, status, <obs>_<stat>_um, force_ratio,
-                   regime, steps, rhs_evals [, period, f_dom_order, transient_s, direction]
-  poincare.npy     float64 rows: job, k, t, y_p z_p y_g z_g x, their 5 velocities, delta_y (SI)
-  timeseries.npy   (sim) / timeseries_<job>.npy (run): rows t, 5 displacements, 5 velocities,
-                   delta_y, F_y (SI: s, m, m/s, N)
-  spectrum.csv     (sim) freq_hz, order, <obs>_um amplitudes
-  manifest.json    (run) used only for the fixed values named in titles; its layout is not
-                   relied on — the swept axes are the summary columns between job and status.
+Reads what `gearsweep sim -o DIR` and `gearsweep run SPEC -o DIR` write (issue 3, src/sweep.c):
+  summary.csv      one row per job (per job and branch with continuation = both): job,
+                   <axis columns>, [direction,] status, <obs>_<stat>_um, force_ratio, regime,
+                   steps, rhs_evals [, period, f_dom_order, transient_s, message]; the axes
+                   are the columns between job and status other than direction, which may
+                   also come last; up and down rows may share a job id
+  poincare.npy     float64 rows: job, k, t, y_p z_p y_g z_g x, their 5 velocities, delta_y
+                   (SI) [, direction +1 up / -1 down]; columns named by the manifest's
+                   poincare_columns when it has them
+  timeseries.npy   (sim) / timeseries_<job>[_up|_down].npy (run): rows t, 5 displacements,
+                   5 velocities, delta_y, F_y (SI: s, m, m/s, N)
+  spectrum.csv     (sim) freq_hz, order, <obs>_um amplitudes (a run's spectra are computed
+                   here from the kept time series, the same way)
+  manifest.json    (run) only for the fixed values named in titles (its spec text); a
+                   missing or unreadable manifest just leaves them out
 
 Kinds of figure (one subcommand each; `all` draws every kind the directory supports):
   bifurcation  swept parameter vs the Poincaré samples of one coordinate; the up and down
@@ -19,6 +25,14 @@ Kinds of figure (one subcommand each; `all` draws every kind the directory suppo
   spectrum     amplitude spectrum of one job, x axis in mesh orders (MODEL.md §2: ω_m = z_p Ω)
   phase        phase portrait (coordinate vs its velocity) of one job with its Poincaré points
   map          two-parameter sweep: one map coloured by detected period, one by p2p
+
+Examples:
+  plot.py all out/speed                               every figure, into out/speed/
+  plot.py bifurcation out/bif --coord z_p --format svg
+  plot.py amplitude out/speed_clearance --obs y_p,z_p,force_ratio --where bearing_clearance_um=0
+  plot.py phase out/smoke --job 3 -o phase.png --size 6x6 --dpi 150
+  plot.py map out/speed_clearance --stat rms
+  make plot RUN=out/speed [PLOT_KIND=bifurcation] [PLOT_ARGS='--coord z_p']
 
 Displacements are shown in μm and velocities in mm/s; MODEL.md §8 reads the paper's
 "amplitude" as peak-to-peak, which is the default statistic here.
@@ -815,6 +829,7 @@ def plot_spectrum(run_dir, summ, args, out):
     fig, axs = out.figure(len(coords), 1, sharex=True)
     keep = orders > 0  # the mean (line 0) is a static offset, not a vibration line
     top = min(args.max_order, orders[keep].max()) if keep.any() else args.max_order
+    keep &= orders <= top * 1.0001  # lines past the axis must not set its height
     for i, c in enumerate(coords):
         ax = axs[i][0]
         _, unit = coord_scale(c)
