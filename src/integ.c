@@ -192,10 +192,6 @@ static int vk_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
         vk_linear_sum(c[0], X[0], c[1], X[1], z);
         return 0;
     }
-    enum { MAXV = 32 };
-    if (nvec > MAXV) return -1;
-    const realtype *xd[MAXV];
-    for (int k = 0; k < nvec; k++) xd[k] = VDATA(X[k]);
     realtype *zd = VDATA(z);
     const sunindextype n = VLEN(z);
 #ifdef VK_LANES
@@ -203,12 +199,12 @@ static int vk_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
         /* the engine's own length: five accumulators held in registers */
         _Static_assert(NPAIR == 5, "the unrolled kernel is written for 10 states");
         const v2d c0 = {c[0], c[0]};
-        const realtype *x0 = xd[0];
+        const realtype *x0 = VDATA(X[0]);
         v2d a0 = c0 * ld2(x0), a1 = c0 * ld2(x0 + 2), a2 = c0 * ld2(x0 + 4), a3 = c0 * ld2(x0 + 6),
             a4 = c0 * ld2(x0 + 8);
         for (int k = 1; k < nvec; k++) {
             const v2d ck = {c[k], c[k]};
-            const realtype *xk = xd[k];
+            const realtype *xk = VDATA(X[k]);
             a0 += ck * ld2(xk);
             a1 += ck * ld2(xk + 2);
             a2 += ck * ld2(xk + 4);
@@ -223,6 +219,10 @@ static int vk_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
         return 0;
     }
 #endif
+    enum { MAXV = 32 };
+    if (nvec > MAXV) return -1;
+    const realtype *xd[MAXV];
+    for (int k = 0; k < nvec; k++) xd[k] = VDATA(X[k]);
     enum { MAXN = 16 };
     if (n <= MAXN) {
         /* vector by vector into a local accumulator: the inner loop vectorises */
@@ -477,6 +477,10 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
     } else {
         CHECK(ERKStepSetFixedStep(ws->erk_mem, 0.0)); /* back to adaptive */
         CHECK(ERKStepSVtolerances(ws->erk_mem, opt->rtol, ws->atol));
+        /* the step controller stays 6.4.1's default PI: the plain I controller (method
+         * 2) saves 9 % of the instructions on the protocol job, but where the step is
+         * held by stability (a damped state at rest) it jitters more, beyond what
+         * tests/test_static.c allows */
 
         CHECK(ERKStepSetInitStep(ws->erk_mem, 0.0));
     }
