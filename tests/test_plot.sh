@@ -11,7 +11,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 bin=${GEARSWEEP:-build/gearsweep}
 case "$bin" in /*) ;; *) bin="$PWD/$bin" ;; esac
 cd "$root" || exit 1
-py=/usr/bin/python3
+py=${GS_PLOT_PYTHON:-/usr/bin/python3}  # the Debian Python with python3-numpy/matplotlib
 plot="$py $root/scripts/plot.py"
 
 if ! [ -x "$py" ] || ! "$py" -c 'import numpy, matplotlib' 2>/dev/null; then
