@@ -107,6 +107,14 @@ gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double 
  * (a complex pair). */
 const char *hbm_classify(const double *mr0, const double *mi0, const double *mr1, const double *mi1);
 
+/* Where the stability changes between two solutions (Xa at parameter la, Xb at lb, on a
+ * stretch of curve where the parameter is monotone — not across a fold): `iters`
+ * bisections in the parameter, each midpoint solved at fixed parameter and judged by its
+ * Floquet multipliers.  *l_star: the midpoint of the final bracket.  The problem's
+ * parameter is restored. */
+gs_status hbm_locate(hbm_problem *hp, const double *Xa, double la, const double *Xb, double lb, int iters,
+                     double *l_star, char *err, size_t errlen);
+
 /* Pseudo-arc-length continuation of cfg->hbm.param from cfg->hbm.from to .to (a single
  * point at the [model] value when from/to are NaN).  Each converged point is handed to
  * on_point (return non-zero to stop); the first Newton failure ends the curve cleanly:

@@ -29,6 +29,7 @@ typedef struct {
     double *table;          /* rows × cols of frf.csv */
     size_t cols;
     char (*bif)[8];         /* rows: bifurcation label between the previous point and this one */
+    double *bif_at;         /* rows: where (parameter); NaN if not located */
     double mr[10], mi[10];  /* multipliers of the previous point */
     gs_status floquet_status;
     char floquet_err[256];
@@ -48,6 +49,9 @@ static int on_point(void *ctx, const hbm_problem *hp, double lambda, const doubl
         char(*b)[8] = realloc(f->bif, cap * sizeof *b);
         if (!b) return -1;
         f->bif = b;
+        double *ba = realloc(f->bif_at, cap * sizeof *ba);
+        if (!ba) return -1;
+        f->bif_at = ba;
         f->cap = cap;
     }
     const double omega_m = hbm_model(hp)->d.omega_m;
@@ -78,10 +82,37 @@ static int on_point(void *ctx, const hbm_problem *hp, double lambda, const doubl
     snprintf(f->bif[f->rows], sizeof f->bif[f->rows], "%s", f->rows ? hbm_classify(f->mr, f->mi, mr, mi) : "");
     memcpy(f->mr, mr, sizeof mr);
     memcpy(f->mi, mi, sizeof mi);
+    f->bif_at[f->rows] = NAN;
     r[k++] = (double)info->iters;
     r[k++] = info->residual;
     f->rows++;
     return 0;
+}
+
+/* bifurcation_at: a fold is the turning point of the parameter (the extreme parameter
+ * among the labelled point and its neighbours); pd and ns are located by bisection
+ * between the two points whose stability differs (hbm_locate, 12 halvings).  A failed
+ * bisection leaves the column empty. */
+static void locate_bifurcations(hbm_problem *hp, frf_rows *f)
+{
+    for (size_t r = 1; r < f->rows; r++) {
+        if (!f->bif[r][0]) continue;
+        const double *ca = f->coeffs + (r - 1) * (2 + f->n), *cb = f->coeffs + r * (2 + f->n);
+        if (!strcmp(f->bif[r], "fold")) {
+            double best = cb[0];
+            const double dir = r + 1 < f->rows ? cb[0] - ca[0] : 0;
+            for (size_t q = r - 1; q <= r + 1 && q < f->rows; q++) {
+                const double l = f->coeffs[q * (2 + f->n)];
+                if ((dir > 0 && l > best) || (dir < 0 && l < best)) best = l;
+            }
+            f->bif_at[r] = best;
+            continue;
+        }
+        if (ca[0] == cb[0]) continue;
+        double at;
+        char err[256];
+        if (hbm_locate(hp, ca + 2, ca[0], cb + 2, cb[0], 12, &at, err, sizeof err) == GS_OK) f->bif_at[r] = at;
+    }
 }
 
 static gs_status write_frf(const char *dir, const char *param, const frf_rows *f, char *err, size_t errlen)
@@ -94,12 +125,15 @@ static gs_status write_frf(const char *dir, const char *param, const frf_rows *f
     fprintf(sf.fp, "%s,omega_m", param);
     for (int i = 0; i < HBM_OBS; i++) fprintf(sf.fp, ",%s_p2p_um,%s_mean_um", obs_names[i], obs_names[i]);
     for (int h = 1; h <= f->n_harm; h++) fprintf(sf.fp, ",delta_y_h%d_um", h);
-    fputs(",stable,max_multiplier,bifurcation,newton_iters,residual\n", sf.fp);
+    fputs(",stable,max_multiplier,bifurcation,bifurcation_at,newton_iters,residual\n", sf.fp);
     for (size_t r = 0; r < f->rows; r++) {
         const double *v = f->table + r * f->cols;
         for (size_t k = 0; k < f->cols; k++) {
             /* the label sits between max_multiplier and newton_iters */
-            if (k == f->cols - 2) fprintf(sf.fp, ",%s", f->bif[r]);
+            if (k == f->cols - 2) {
+                fprintf(sf.fp, ",%s,", f->bif[r]);
+                if (isfinite(f->bif_at[r])) fprintf(sf.fp, "%.10g", f->bif_at[r]);
+            }
             if (k == f->cols - 4)
                 fprintf(sf.fp, ",%d", (int)v[k]);
             else
@@ -182,6 +216,7 @@ int cli_hbm(int argc, char **argv)
                 failed_param, failed_residual, err);
         rc = 1;
     }
+    locate_bifurcations(hp, &f);
     if (f.rows > 0) {
         char werr[1024];
         gs_status wst = write_frf(out_dir, param, &f, werr, sizeof werr);
@@ -198,6 +233,7 @@ int cli_hbm(int argc, char **argv)
     free(f.coeffs);
     free(f.table);
     free(f.bif);
+    free(f.bif_at);
     hbm_free(hp);
     return rc;
 }

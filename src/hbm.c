@@ -705,6 +705,44 @@ const char *hbm_classify(const double *mr0, const double *mi0, const double *mr1
     return re > 0 ? "fold" : "pd";
 }
 
+gs_status hbm_locate(hbm_problem *hp, const double *Xa, double la, const double *Xb, double lb, int iters,
+                     double *l_star, char *err, size_t errlen)
+{
+    const size_t n = (size_t)hp->n;
+    const double p0 = hbm_get_param(hp);
+    double *A = malloc(3 * n * sizeof *A);
+    if (!A) return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
+    double *B = A + n, *Xm = B + n;
+    memcpy(A, Xa, n * sizeof *A);
+    memcpy(B, Xb, n * sizeof *B);
+    double mr[10], mi[10], m;
+    gs_status st = hbm_set_param(hp, la, err, errlen);
+    if (st == GS_OK) st = hbm_floquet(hp, A, 0, mr, mi, &m, err, errlen);
+    const int stable_a = m < 1.0;
+    for (int it = 0; st == GS_OK && it < iters; it++) {
+        /* bisection in the parameter, each midpoint solved at fixed parameter from the
+         * interpolated coefficients */
+        const double lm = 0.5 * (la + lb);
+        for (size_t j = 0; j < n; j++) Xm[j] = 0.5 * (A[j] + B[j]);
+        hbm_solve_info info;
+        if ((st = hbm_set_param(hp, lm, err, errlen)) != GS_OK) break;
+        if ((st = hbm_solve(hp, Xm, &info, err, errlen)) != GS_OK) break;
+        if ((st = hbm_floquet(hp, Xm, 0, mr, mi, &m, err, errlen)) != GS_OK) break;
+        if ((m < 1.0) == stable_a) {
+            la = lm;
+            memcpy(A, Xm, n * sizeof *A);
+        } else {
+            lb = lm;
+            memcpy(B, Xm, n * sizeof *B);
+        }
+    }
+    free(A);
+    *l_star = 0.5 * (la + lb);
+    char e2[256];
+    gs_status rst = hbm_set_param(hp, p0, e2, sizeof e2);
+    return st != GS_OK ? st : rst;
+}
+
 /* ---------------------------------------------------------------- continuation */
 
 /* Pseudo-arc-length: unknowns u = (X [m], λ [user unit]); the arc is measured in the

@@ -37,7 +37,7 @@ expect_fail spec_line "bad.ini:3: samples" "$tmp/bad.ini" "${base[@]}"
 # good runs
 if "$bin" hbm "${base[@]}" --set harmonics=8 -o "$tmp/one" >"$tmp/out" 2>"$tmp/err" &&
    [ "$(wc -l <"$tmp/one/frf.csv")" -eq 2 ] && [ -s "$tmp/one/coeffs.npy" ] &&
-   head -1 "$tmp/one/frf.csv" | grep -q '^speed_rpm,omega_m,y_p_p2p_um,y_p_mean_um,.*delta_y_h4_um,stable,max_multiplier,bifurcation,newton_iters,residual$'; then
+   head -1 "$tmp/one/frf.csv" | grep -q '^speed_rpm,omega_m,y_p_p2p_um,y_p_mean_um,.*delta_y_h4_um,stable,max_multiplier,bifurcation,bifurcation_at,newton_iters,residual$'; then
   echo "PASS: single point: $(tail -1 "$tmp/one/frf.csv" | cut -d, -f1-3)"
 else
   echo "FAIL: single point: $(cat "$tmp/err")"; fails=$((fails + 1))
