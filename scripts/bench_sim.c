@@ -42,7 +42,7 @@ enum { MAX_SETS = 32, MAX_ROWS = 32 };
 typedef struct {
     char case_name[32];
     char solver[48];
-    double wall_med, wall_min;
+    double wall_med, cpu_med;  /* medians: wall clock and this thread's CPU time */
     long steps, rejected, rhs_evals, switch_restarts;
     double ns_rhs;
     double p2p_yp_um;
@@ -53,6 +53,13 @@ static double now_s(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -268,21 +275,22 @@ static double time_rhs(const gear_model *m, const double *s_ref)
 
 /* ---- the engine ---- */
 
-static int engine_job(integ_workspace *ws, const gs_config *cfg, int reps, bench_row *row, double *s_final,
-                      gear_model *model_out)
+enum { MAX_REPS = 64 };
+
+/* One engine job; its wall and CPU time go to *wall, *cpu. */
+static int engine_once(integ_workspace *ws, const gs_config *cfg, bench_row *row, double *s_final,
+                       gear_model *model_out, double *wall, double *cpu)
 {
-    double *walls = malloc((size_t)reps * sizeof *walls);
-    if (!walls) return -1;
     const job_options jopt = {0, 0.0};
-    for (int r = 0; r < reps; r++) {
+    {
         job_output out;
-        const double t0 = now_s();
+        const double t0 = now_s(), c0 = cpu_s();
         gs_status st = job_run(ws, cfg, NULL, &jopt, &out);
-        walls[r] = now_s() - t0;
+        *cpu = cpu_s() - c0;
+        *wall = now_s() - t0;
         if (st != GS_OK) {
             fprintf(stderr, "bench_sim: job failed: %s\n", out.message);
             job_output_free(&out);
-            free(walls);
             return -1;
         }
         row->steps = out.stats.steps;
@@ -294,10 +302,19 @@ static int engine_job(integ_workspace *ws, const gs_config *cfg, int reps, bench
         if (model_out) *model_out = out.model;
         job_output_free(&out);
     }
-    row->wall_med = median(walls, reps);
-    row->wall_min = walls[0];
-    free(walls);
     row->note = NAN;
+    return 0;
+}
+
+static int engine_job(integ_workspace *ws, const gs_config *cfg, int reps, bench_row *row, double *s_final,
+                      gear_model *model_out)
+{
+    double walls[MAX_REPS], cpus[MAX_REPS];
+    if (reps > MAX_REPS) reps = MAX_REPS;
+    for (int r = 0; r < reps; r++)
+        if (engine_once(ws, cfg, row, s_final, model_out, &walls[r], &cpus[r])) return -1;
+    row->wall_med = median(walls, reps);
+    row->cpu_med = median(cpus, reps);
     return 0;
 }
 
@@ -325,12 +342,12 @@ static int set_all(gs_config *cfg, int nsets, char **sets)
     return 0;
 }
 
-static void print_row(const bench_row *r, double floor_wall)
+static void print_row(const bench_row *r, double floor_wall, double floor_cpu)
 {
     const double overhead = r->wall_med / ((double)r->rhs_evals * r->ns_rhs * 1e-9);
-    printf("%-8s %-26s %8.3f %8.2f %9ld %8ld %10ld %8ld %7.1f %8.2f %12.6f", r->case_name, r->solver, r->wall_med,
-           r->wall_med / floor_wall, r->steps, r->rejected, r->rhs_evals, r->switch_restarts, r->ns_rhs, overhead,
-           r->p2p_yp_um);
+    printf("%-8s %-33s %7.3f %6.2f %7.3f %6.2f %8ld %7ld %9ld %6ld %6.1f %6.2f %11.6f", r->case_name, r->solver,
+           r->wall_med, r->wall_med / floor_wall, r->cpu_med, r->cpu_med / floor_cpu, r->steps, r->rejected,
+           r->rhs_evals, r->switch_restarts, r->ns_rhs, overhead, r->p2p_yp_um);
     if (isfinite(r->note)) printf("  (%g steps/mesh period)", r->note);
     printf("\n");
 }
@@ -365,11 +382,11 @@ int main(int argc, char **argv)
     static const char *const case_names[2] = {"base", "bb0"};
     bench_row rows[MAX_ROWS];
     int nrows = 0;
-    double floor_wall[2] = {NAN, NAN};
+    double floor_wall[2] = {NAN, NAN}, floor_cpu[2] = {NAN, NAN};
     int rc = 0;
 
-    printf("%-8s %-26s %8s %8s %9s %8s %10s %8s %7s %8s %12s\n", "case", "solver", "wall_s", "/floor",
-           "steps", "rejected", "rhs_evals", "switches", "ns/rhs", "overhead", "p2p_yp_um");
+    printf("%-8s %-33s %7s %6s %7s %6s %8s %7s %9s %6s %6s %6s %11s\n", "case", "solver", "wall_s", "/floor",
+           "cpu_s", "/floor", "steps", "reject", "rhs_evals", "switch", "ns/rhs", "ovhd", "p2p_yp_um");
     for (int c = 0; c < 2 && rc == 0; c++) {
         gs_config cfg;
         config_defaults(&cfg);
@@ -388,7 +405,9 @@ int main(int argc, char **argv)
         memset(eng, 0, sizeof *eng);
         snprintf(eng->case_name, sizeof eng->case_name, "%s", case_names[c]);
         snprintf(eng->solver, sizeof eng->solver, "engine (default method)");
-        if (engine_job(ws, &cfg, reps, eng, s_final, &m)) {
+        /* a first run gives the model and a state for the RHS timing (and warms up) */
+        double w_e[MAX_REPS], c_e[MAX_REPS], w_f[MAX_REPS], c_f[MAX_REPS];
+        if (engine_once(ws, &cfg, eng, s_final, &m, &w_e[0], &c_e[0])) {
             rc = 1;
             break;
         }
@@ -397,22 +416,36 @@ int main(int argc, char **argv)
         double t_from, t_to;
         run_window(&cfg.run, &m.d, &t_from, &t_to);
 
+        if (engine_only && engine_job(ws, &cfg, reps, eng, NULL, NULL)) {
+            rc = 1;
+            break;
+        }
         if (!engine_only) {
             /* the floor: plain DP5 */
             bench_row *dp = &rows[nrows++];
             memset(dp, 0, sizeof *dp);
             snprintf(dp->case_name, sizeof dp->case_name, "%s", case_names[c]);
             snprintf(dp->solver, sizeof dp->solver, "plain DP5 (floor)");
-            double walls[64];
-            const int nr = reps < 64 ? reps : 64;
+            double walls[MAX_REPS], cpus[MAX_REPS];
+            const int nr = reps < MAX_REPS ? reps : MAX_REPS;
             plain_result pr = {0};
+            /* engine and floor alternate, so that both see the same load on a shared machine */
             for (int r = 0; r < nr; r++) {
-                const double t0 = now_s();
+                if (engine_once(ws, &cfg, eng, NULL, NULL, &w_e[r], &c_e[r])) {
+                    rc = 1;
+                    break;
+                }
+                const double t0 = now_s(), c0 = cpu_s();
                 pr = plain_dp5(&m, &cfg.run, t_from, t_to);
-                walls[r] = now_s() - t0;
+                c_f[r] = cpu_s() - c0;
+                w_f[r] = now_s() - t0;
             }
+            if (rc) break;
             if (!pr.ok) fprintf(stderr, "bench_sim: plain DP5 diverged\n");
-            dp->wall_med = median(walls, nr);
+            eng->wall_med = median(w_e, nr);
+            eng->cpu_med = median(c_e, nr);
+            dp->wall_med = median(w_f, nr);
+            dp->cpu_med = median(c_f, nr);
             dp->steps = pr.steps;
             dp->rejected = pr.rejected;
             dp->rhs_evals = pr.rhs_evals;
@@ -421,6 +454,7 @@ int main(int argc, char **argv)
             dp->p2p_yp_um = pr.p2p * 1e6;
             dp->note = NAN;
             floor_wall[c] = dp->wall_med;
+            floor_cpu[c] = dp->cpu_med;
 
             /* the floor: plain RK4 at the coarsest ladder step matching the engine's p2p to 1e-4 */
             static const int ladder[] = {64, 96, 128, 192, 256, 384, 512, 768, 1024, 1536, 2048, 3072, 4096};
@@ -436,8 +470,9 @@ int main(int argc, char **argv)
             }
             const int use = found >= 0 ? found : nl - 1;
             for (int r = 0; r < nr; r++) {
-                const double t0 = now_s();
+                const double t0 = now_s(), c0 = cpu_s();
                 rk = plain_rk4(&m, ladder[use], t_from, t_to);
+                cpus[r] = cpu_s() - c0;
                 walls[r] = now_s() - t0;
             }
             bench_row *rr = &rows[nrows++];
@@ -445,6 +480,7 @@ int main(int argc, char **argv)
             snprintf(rr->case_name, sizeof rr->case_name, "%s", case_names[c]);
             snprintf(rr->solver, sizeof rr->solver, found >= 0 ? "plain RK4 (p2p to 1e-4)" : "plain RK4 (1e-4 NOT met)");
             rr->wall_med = median(walls, nr);
+            rr->cpu_med = median(cpus, nr);
             rr->steps = rk.steps;
             rr->rhs_evals = rk.rhs_evals;
             rr->ns_rhs = ns;
@@ -507,7 +543,8 @@ int main(int argc, char **argv)
         }
         for (int i = 0; i < nrows; i++)
             if (!strcmp(rows[i].case_name, case_names[c]))
-                print_row(&rows[i], isfinite(floor_wall[c]) ? floor_wall[c] : rows[i].wall_med);
+                print_row(&rows[i], isfinite(floor_wall[c]) ? floor_wall[c] : rows[i].wall_med,
+                          isfinite(floor_cpu[c]) ? floor_cpu[c] : rows[i].cpu_med);
         fflush(stdout);
     }
     integ_workspace_free(ws);
@@ -517,13 +554,14 @@ int main(int argc, char **argv)
             perror(csv);
             return 1;
         }
-        fprintf(f, "case,solver,wall_median_s,wall_over_dp5_floor,steps,rejected,rhs_evals,switch_restarts,"
-                   "ns_per_rhs,solver_overhead,p2p_yp_um,rk4_steps_per_mesh_period\n");
+        fprintf(f, "case,solver,wall_median_s,wall_over_dp5_floor,cpu_median_s,cpu_over_dp5_floor,steps,rejected,"
+                   "rhs_evals,switch_restarts,ns_per_rhs,solver_overhead,p2p_yp_um,rk4_steps_per_mesh_period\n");
         for (int i = 0; i < nrows; i++) {
             const bench_row *r = &rows[i];
             const int c = strcmp(r->case_name, "base") ? 1 : 0;
-            fprintf(f, "%s,\"%s\",%.6f,%.4f,%ld,%ld,%ld,%ld,%.2f,%.3f,%.9f,%s%.0f\n", r->case_name, r->solver,
-                    r->wall_med, r->wall_med / floor_wall[c], r->steps, r->rejected, r->rhs_evals,
+            fprintf(f, "%s,\"%s\",%.6f,%.4f,%.6f,%.4f,%ld,%ld,%ld,%ld,%.2f,%.3f,%.9f,%s%.0f\n", r->case_name, r->solver,
+                    r->wall_med, r->wall_med / floor_wall[c], r->cpu_med, r->cpu_med / floor_cpu[c], r->steps,
+                    r->rejected, r->rhs_evals,
                     r->switch_restarts, r->ns_rhs, r->wall_med / ((double)r->rhs_evals * r->ns_rhs * 1e-9),
                     r->p2p_yp_um, "", isfinite(r->note) ? r->note : 0.0);
         }

@@ -51,6 +51,7 @@ struct integ_workspace {
     const gear_model *model;    /* the job in progress */
     double k_segment;           /* rectangular: stiffness of the current piece */
     int hold_stiffness;         /* 1 for the rectangular shape */
+    double rtol;                /* the job's rtol (erk error weights) */
     char solver_msg[256];       /* last message of SUNDIALS' error handler */
 };
 
@@ -286,6 +287,23 @@ static int rhs(realtype t, N_Vector y, N_Vector ydot, void *user_data)
     return 0;
 }
 
+/* Error weights w_i = 1/(rtol |y_i| + atol_i) with the engine's atol vector: the same
+ * arithmetic as SUNDIALS' weights for ERKStepSVtolerances, in one pass instead of four
+ * unoptimised vector calls (and a minimum) per step. */
+static int erk_weights(N_Vector y, N_Vector ewt, void *user_data)
+{
+    const integ_workspace *ws = user_data;
+    const realtype *yd = VDATA(y), *ad = VDATA(ws->atol);
+    realtype *wd = VDATA(ewt);
+    const sunindextype n = VLEN(y);
+    for (sunindextype i = 0; i < n; i++) {
+        const realtype d = ws->rtol * fabs(yd[i]) + ad[i];
+        if (!(d > 0.0)) return -1;
+        wd[i] = 1.0 / d;
+    }
+    return 0;
+}
+
 static int switches(realtype t, N_Vector y, realtype *g, void *user_data)
 {
     integ_workspace *ws = user_data;
@@ -476,7 +494,8 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
         CHECK(ERKStepSetFixedStep(ws->erk_mem, m->d.mesh_period / opt->rk4_steps_per_period));
     } else {
         CHECK(ERKStepSetFixedStep(ws->erk_mem, 0.0)); /* back to adaptive */
-        CHECK(ERKStepSVtolerances(ws->erk_mem, opt->rtol, ws->atol));
+        ws->rtol = opt->rtol;
+        CHECK(ERKStepWFtolerances(ws->erk_mem, erk_weights));
         /* the step controller stays 6.4.1's default PI: the plain I controller (method
          * 2) saves 9 % of the instructions on the protocol job, but where the step is
          * held by stability (a damped state at rest) it jitters more, beyond what
