@@ -592,6 +592,66 @@ static void test_period_doubling(void **state)
     hbm_free(hp);
 }
 
+/* hbm_locate brackets the period doubling of the period-1 branch near 2355 r/min: just
+ * below the located speed the orbit is stable, just above it is not. */
+static double solve_at(const gs_config *base, double rpm, double *X, size_t n, int *stable)
+{
+    gs_config cfg = *base;
+    char err[512], v[64];
+    snprintf(v, sizeof v, "%.17g", rpm);
+    set(&cfg, "speed_rpm", v);
+    hbm_problem *hp = NULL;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    assert_int_equal(hbm_size(hp), n);
+    hbm_solve_info info;
+    if (hbm_solve(hp, X, &info, err, sizeof err) != GS_OK) fail_msg("%g r/min: %s", rpm, err);
+    double mr[10], mi[10], m;
+    assert_int_equal(hbm_floquet(hp, X, 0, mr, mi, &m, err, sizeof err), GS_OK);
+    *stable = m < 1.0;
+    hbm_free(hp);
+    return m;
+}
+
+static void test_locate_period_doubling(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "bearing_clearance_um", "0");
+    set(&cfg, "torque_fluct", "0");
+    set(&cfg, "speed_rpm", "2340");
+    cfg.hbm.harmonics = 16;
+    char err[512];
+    hbm_problem *hp = NULL;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    const size_t n = hbm_size(hp);
+    double *Xa = calloc(n, sizeof *Xa), *Xb = calloc(n, sizeof *Xb), *Xt = calloc(n, sizeof *Xt);
+    assert_non_null(Xa);
+    assert_non_null(Xb);
+    assert_non_null(Xt);
+    hbm_solve_info info;
+    if (hbm_solve_cold(hp, Xa, &info, err, sizeof err) != GS_OK) fail_msg("2340 r/min: %s", err);
+    memcpy(Xb, Xa, n * sizeof *Xb);
+    int sa, sb;
+    solve_at(&cfg, 2340, Xa, n, &sa);
+    solve_at(&cfg, 2370, Xb, n, &sb);
+    assert_true(sa && !sb);
+    double at = NAN;
+    assert_int_equal(hbm_locate(hp, Xa, 2340, Xb, 2370, 12, &at, err, sizeof err), GS_OK);
+    assert_true(hbm_get_param(hp) == 2340); /* restored */
+    int s_lo, s_hi;
+    memcpy(Xt, Xa, n * sizeof *Xt);
+    const double m_lo = solve_at(&cfg, at - 0.05, Xt, n, &s_lo);
+    memcpy(Xt, Xb, n * sizeof *Xt);
+    const double m_hi = solve_at(&cfg, at + 0.05, Xt, n, &s_hi);
+    printf("  period doubling located at %.3f r/min: max |mu| %.4f at -0.05, %.4f at +0.05\n", at, m_lo, m_hi);
+    assert_true(s_lo && !s_hi);
+    free(Xa);
+    free(Xb);
+    free(Xt);
+    hbm_free(hp);
+}
+
 /* ---- continuation ---- */
 
 typedef struct {
@@ -813,6 +873,7 @@ int main(void)
         cmocka_unit_test(test_nonlinear_1400),
         cmocka_unit_test(test_continuation_speed),
         cmocka_unit_test(test_period_doubling),
+        cmocka_unit_test(test_locate_period_doubling),
         cmocka_unit_test(test_folds),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
