@@ -766,8 +766,23 @@ def job_title(jd, what, run_dir, args):
     return head + ("\n" + fixed if fixed else "")
 
 
+def restrict(jd, args):
+    """Keep the samples (and say which) inside --t-range; the whole window without it."""
+    tr = getattr(args, "t_range", None)
+    if tr is None:
+        return ""
+    t = jd.ts[:, 0]
+    sel = (t >= tr[0]) & (t <= tr[1])
+    if sel.sum() < 2:
+        raise UserError("--t-range %g:%g: holds %d samples of the window %.6g–%.6g s"
+                        % (tr[0], tr[1], sel.sum(), t[0], t[-1]))
+    jd.ts = jd.ts[sel]
+    return " (part of the window)"
+
+
 def plot_time(run_dir, summ, args, out):
     jd = JobData(run_dir, summ, args)
+    part = restrict(jd, args)
     coords = args.obs_ts
     for c in coords:
         if c not in TS_COLS[1:]:
@@ -781,7 +796,7 @@ def plot_time(run_dir, summ, args, out):
         ax.set_ylabel(coord_label(c))
         ax.grid(True, lw=0.3, alpha=0.5)
     axs[-1][0].set_xlabel("time t [s]")
-    fig.suptitle(job_title(jd, "Time history %.4g–%.4g s" % (t[0], t[-1]), run_dir, args))
+    fig.suptitle(job_title(jd, "Time history %.6g–%.6g s%s" % (t[0], t[-1], part), run_dir, args))
     out.save(fig, "time_%s" % jd.stem() + "_".join(coords))
 
 
@@ -854,13 +869,15 @@ def plot_phase(run_dir, summ, args, out):
     if c not in ["y_p", "z_p", "y_g", "z_g", "x"]:
         raise UserError("--coord %s: the phase portrait needs a displacement (y_p z_p y_g z_g x)" % c)
     v = "v_" + c
+    part = restrict(jd, args)
     pts, how = jd.poincare(args)
+    pts = pts[(pts[:, 2] >= jd.ts[0, 0] - 1e-12) & (pts[:, 2] <= jd.ts[-1, 0] + 1e-12)]
     fig, axs = out.figure()
     ax = axs[0][0]
     sx, _ = coord_scale(c)
     sv, _ = coord_scale(v)
     ax.plot(jd.ts[:, TS_COLS.index(c)] * sx, jd.ts[:, TS_COLS.index(v)] * sv, lw=0.5, color="0.45",
-            label="trajectory over the window")
+            label="trajectory %.6g–%.6g s%s" % (jd.ts[0, 0], jd.ts[-1, 0], part))
     if len(pts):
         ax.scatter(pts[:, PC_COLS.index(c)] * sx, pts[:, PC_COLS.index(v)] * sv, s=14, c="C3", zorder=3,
                    label="%d Poincaré points, %s" % (len(pts), how))
@@ -1020,6 +1037,16 @@ def parse_size(s):
     return (w, h)
 
 
+def parse_range(s):
+    try:
+        a, b = (float(v) for v in s.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError("'%s': expected T0:T1 in seconds, e.g. 2.95:2.96" % s)
+    if not a < b:
+        raise argparse.ArgumentTypeError("'%s': T0 must be below T1" % s)
+    return (a, b)
+
+
 def parse_where(s):
     if "=" not in s:
         raise argparse.ArgumentTypeError("'%s': expected NAME=VALUE" % s)
@@ -1101,11 +1128,16 @@ def build_parser():
         if name == "spectrum":
             s.add_argument("--max-order", type=positive, default=5.0,
                            help="highest mesh order shown (default 5)")
+        else:
+            s.add_argument("--t-range", type=parse_range, metavar="T0:T1",
+                           help="part of the window to show, in s (default: all of it)")
 
     s = sub.add_parser("phase", help="phase portrait of one job with its Poincaré points")
     common(s)
     job_opts(s)
     s.add_argument("--coord", default="y_p", help="displacement (default y_p)")
+    s.add_argument("--t-range", type=parse_range, metavar="T0:T1",
+                   help="part of the window to show, in s (default: all of it)")
     s.add_argument("--strobe", choices=["mesh", "shaft"], default="mesh",
                    help="sim directories: sample every mesh or shaft period (default mesh); "
                    "run directories use poincare.npy")

@@ -95,6 +95,10 @@ else
   draw "sim spectrum (spectrum.csv)" "$sim/spectrum_y_p_z_p.png" 8 5 100 -- spectrum "$sim"
   draw "sim spectrum to order 12, F_y from the time series" "$tmp/sim_sp.png" 6 3 100 -- spectrum "$sim" --obs y_p,F_y --max-order 12 -o "$tmp/sim_sp.png" --size 6x3
   draw "sim phase portrait" "$sim/phase_y_p.png" 8 5 100 -- phase "$sim"
+  draw "sim time history, 2 ms of the window" "$tmp/sim_t.png" 8 5 100 -- time "$sim" --t-range 0.16:0.162 -o "$tmp/sim_t.png"
+  draw "sim phase portrait, 10 ms of the window" "$tmp/sim_p.png" 8 5 100 -- phase "$sim" --t-range 0.16:0.17 -o "$tmp/sim_p.png"
+  refuse "--t-range outside the window" "--t-range 5:6: holds 0 samples" time "$sim" --t-range 5:6
+  refuse "--t-range reversed" "T0 must be below T1" phase "$sim" --t-range 0.17:0.16
   draw "sim phase portrait of x, shaft strobe" "$tmp/sim_ph.png" 4 4 100 -- phase "$sim" --coord x --strobe shaft -o "$tmp/sim_ph.png" --size 4x4
   all_figs "all, sim directory" 6.4 4.8 50 time_y_p_z_p,spectrum_y_p_z_p,phase_y_p -- all "$sim" --out-dir "$tmp/simall" --size 6.4x4.8 --dpi 50
   # The numbers behind the figures.
