@@ -550,14 +550,32 @@ static gs_status lock_dir(const char *dir, run_state *R, char *err, size_t errle
     return GS_OK;
 }
 
+/* spec.ini, manifest.json and an empty journal in a prepared, locked directory. */
+static gs_status start_fresh(const sweep_spec *s, const sweep_options *o, run_state *R, const char *jpath,
+                             const journal_header *want, char *err, size_t errlen)
+{
+    char path[4096];
+    gs_status st;
+    path_join(path, sizeof path, o->out_dir, "spec.ini");
+    if ((st = write_bytes_file(path, s->text, s->text_len, err, errlen)) != GS_OK) return st;
+    if ((st = write_manifest(o->out_dir, s, o->shard_k, o->shard_n, o->version, o->command_line, err, errlen)) != GS_OK)
+        return st;
+    return journal_create(&R->j, jpath, want, err, errlen);
+}
+
+/* A fresh run needs an empty (or new) directory.  --resume continues the sweep found there
+ * — or starts it when there is none yet (no directory, or one a crash left before its
+ * manifest was written), so that a batch script can always pass --resume. */
 static gs_status open_output(const sweep_spec *s, const sweep_options *o, run_state *R, char *err, size_t errlen)
 {
-    char jpath[4096];
+    char jpath[4096], mpath[4096];
     path_join(jpath, sizeof jpath, o->out_dir, "journal.bin");
+    path_join(mpath, sizeof mpath, o->out_dir, "manifest.json");
     const journal_header want = {.hash = s->hash, .n_units = s->n_units, .shard_k = (uint32_t)o->shard_k,
                                  .shard_n = (uint32_t)o->shard_n};
     gs_status st;
-    if (!o->resume) {
+    struct stat sb;
+    if (!o->resume || stat(o->out_dir, &sb) != 0) {
         st = store_prepare_dir(o->out_dir, 0, err, errlen);
         if (st == GS_ERR_EXISTS)
             return gs_fail(err, errlen, GS_ERR_EXISTS,
@@ -565,28 +583,25 @@ static gs_status open_output(const sweep_spec *s, const sweep_options *o, run_st
                            o->out_dir);
         if (st != GS_OK) return st;
         if ((st = lock_dir(o->out_dir, R, err, errlen)) != GS_OK) return st;
-        char path[4096];
-        path_join(path, sizeof path, o->out_dir, "spec.ini");
-        if ((st = write_bytes_file(path, s->text, s->text_len, err, errlen)) != GS_OK) return st;
-        if ((st = write_manifest(o->out_dir, s, o->shard_k, o->shard_n, o->version, o->command_line, err, errlen)) !=
-            GS_OK)
-            return st;
-        return journal_create(&R->j, jpath, &want, err, errlen);
+        return start_fresh(s, o, R, jpath, &want, err, errlen);
     }
-    unsigned long long mh;
-    struct stat dsb;
-    if (stat(o->out_dir, &dsb) != 0 || !S_ISDIR(dsb.st_mode))
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: no such directory; nothing to resume", o->out_dir);
+    if (!S_ISDIR(sb.st_mode)) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: not a directory", o->out_dir);
     if ((st = lock_dir(o->out_dir, R, err, errlen)) != GS_OK) return st;
+    unsigned long long mh;
+    if (stat(mpath, &sb) != 0) {
+        if (stat(jpath, &sb) == 0)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: a journal without manifest.json: not a gearsweep sweep directory",
+                           o->out_dir);
+        /* the manifest is written before the journal: nothing of this sweep ran yet */
+        return start_fresh(s, o, R, jpath, &want, err, errlen);
+    }
     if (manifest_hash(o->out_dir, &mh) != 0)
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s/manifest.json: missing or unreadable; nothing to resume",
-                       o->out_dir);
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unreadable, or not a gearsweep manifest", mpath);
     if (mh != (unsigned long long)s->hash)
         return gs_fail(err, errlen, GS_ERR_INPUT,
                        "%s: the spec changed since this sweep started (manifest hash %016llx, %s has %016llx); "
                        "resuming is refused: run it into a new directory",
                        o->out_dir, mh, s->path, (unsigned long long)s->hash);
-    struct stat sb;
     if (stat(jpath, &sb) != 0 || sb.st_size < JOURNAL_HEADER_BYTES) {
         /* a crash between creating the journal and its header reaching the disk */
         unlink(jpath);

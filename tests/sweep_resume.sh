@@ -75,3 +75,12 @@ kill -KILL $pid 2>/dev/null; { wait $pid; } 2>/dev/null
 "$G" run "$T/s.ini" -o "$T/busy" --resume --quiet || fail "resume once the other run is gone"
 same "$T/ref" "$T/busy" summary.csv poincare.npy
 ok "a second run in a busy directory refused"
+
+# --resume starts a sweep whose directory does not exist yet, or holds no manifest (a crash
+# before anything ran), so that batch scripts can always pass it
+"$G" run "$T/s.ini" -o "$T/new" --resume --quiet || fail "--resume into a new directory"
+same "$T/ref" "$T/new" summary.csv poincare.npy
+mkdir "$T/early"; cp "$T/s.ini" "$T/early/spec.ini"; : > "$T/early/run.lock"
+"$G" run "$T/s.ini" -o "$T/early" --resume --quiet || fail "--resume after a crash before the manifest"
+same "$T/ref" "$T/early" summary.csv poincare.npy
+ok "--resume starts a sweep that never began"
