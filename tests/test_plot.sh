@@ -3,9 +3,11 @@
 # each PNG has the pixel size its --size × --dpi promise and is not blank; the numbers behind
 # the figures are checked against known answers (tests/plot_selftest.py); bad input gives a
 # one-line message and exit 2, never a traceback.  Skipped (exit 0, "SKIP") where
-# /usr/bin/python3 lacks numpy or matplotlib.
-# Data: tests/plot_synth.py (a 1-axis up/down sweep, a 2-axis sweep with periods), a short
-# `gearsweep sim`, and a tiny `gearsweep run` once the sweep engine exists.
+# /usr/bin/python3 (or $GS_PLOT_PYTHON) lacks numpy or matplotlib.
+# Data: tests/plot_synth.py (a 1-axis up/down sweep in the engine's layout and in issue 3's,
+# a 2-axis sweep with periods), a short `gearsweep sim`, and — once `gearsweep run` exists —
+# a tiny continuation-both sweep and sweeps/smoke.ini.  The figure cases run in one Python
+# process (tests/plot_batch.py); a few run as real processes to check the command line.
 set -u
 root=$(cd "$(dirname "$0")/.." && pwd)
 bin=${GEARSWEEP:-build/gearsweep}
