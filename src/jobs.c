@@ -443,6 +443,16 @@ gs_status jobs_load(const char *path, size_t max_jobs, sweep_spec *s, char *err,
             st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
                          "continuation: needs record_periods > 0 so that every job ends on a whole number of periods "
                          "(MODEL.md §6)");
+        /* the state handed on must be at excitation phase zero: whole periods only */
+        if (st == GS_OK && cont != CONTINUATION_NONE && c.run.record_periods != floor(c.run.record_periods))
+            st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
+                         "record_periods: %.10g is not a whole number; continuation hands each job's final state on "
+                         "and needs it at excitation phase zero (MODEL.md §6)", c.run.record_periods);
+        if (st == GS_OK && cont != CONTINUATION_NONE && c.run.transient == TRANSIENT_FIXED &&
+            c.run.transient_periods != floor(c.run.transient_periods))
+            st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
+                         "transient_periods: %.10g is not a whole number; continuation hands each job's final state "
+                         "on and needs it at excitation phase zero (MODEL.md §6)", c.run.transient_periods);
         if (st != GS_OK) {
             char located[600];
             spec_locate(&s->origin, msg, located, sizeof located);

@@ -184,6 +184,10 @@ static void test_refusals(void **state)
     expect_refused("[sweep]\nteeth_gear = 60, 44\n", 1000000, 2, "teeth_gear");
     /* continuation needs whole-period windows */
     expect_refused("[run]\ncontinuation = up\n[sweep]\nspeed_rpm = 500, 600\n", 1000000, 2, "record_periods");
+    expect_refused("[run]\ncontinuation = up\nrecord_periods = 8.5\n[sweep]\nspeed_rpm = 500, 600\n", 1000000, 3,
+                   "record_periods");
+    expect_refused("[run]\ncontinuation = both\nrecord_periods = 8\ntransient_periods = 0.5\n[sweep]\nspeed_rpm = 5, 6\n",
+                   1000000, 4, "transient_periods");
 }
 
 static void test_keep_and_poincare_count(void **state)
