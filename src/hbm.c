@@ -96,6 +96,10 @@ gs_status hbm_create(hbm_problem **out, const gs_config *cfg, char *err, size_t 
                        "the mesh frequency cannot represent; set base = shaft (with harmonics ≥ %d) or use "
                        "`gearsweep run` (time integration)",
                        cfg->model.torque_fluct, cfg->model.teeth_pinion, cfg->model.teeth_pinion);
+    if (o->base == HBM_BASE_SHAFT && o->subharmonic != 1)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "subharmonic: %d applies to base = mesh; with base = shaft the base frequency is the shaft's",
+                       o->subharmonic);
     const int mesh_h = o->base == HBM_BASE_SHAFT ? cfg->model.teeth_pinion : o->subharmonic;
     if (o->harmonics < mesh_h)
         return gs_fail(err, errlen, GS_ERR_INPUT,

@@ -29,6 +29,7 @@ expect_fail range0 "to: the range 1000 to 1000 has zero length" "${base[@]}" --s
 expect_fail half_range "to: a range needs both from and to" "${base[@]}" --set from=1000
 expect_fail subh "harmonics: 1 is below 2" "${base[@]}" --set subharmonic=2
 expect_fail param "param: 'rtol' is not one of" "${base[@]}" --set hbm.param=rtol
+expect_fail subh_shaft "subharmonic: 2 applies to base = mesh" "${base[@]}" --set base=shaft --set subharmonic=2 --set harmonics=90
 
 # the spec file's line is named
 printf '[hbm]\nharmonics = 3\nsamples = 4\n' >"$tmp/bad.ini"
