@@ -91,6 +91,11 @@ gs_status hbm_solve_cold(hbm_problem *hp, double *X, hbm_solve_info *info, char 
 
 /* The 10-state s = (q, q̇) of the HB solution at time t. */
 void hbm_state(const hbm_problem *hp, const double *X, double t, double *s);
+/* One base period of the HB solution at `rows` equally spaced times from t = 0, row-major
+ * HBM_ORBIT_COLS columns: t, q (5), q̇ (5), q̈ (5), δ_y — SI. */
+enum { HBM_ORBIT_COLS = 1 + 3 * MODEL_DOF + 1 };
+void hbm_orbit(const hbm_problem *hp, const double *X, size_t rows, double *out);
+
 /* Means, peak-to-peaks (extrema refined on the continuous series) and δ_y harmonics. */
 void hbm_observe(const hbm_problem *hp, const double *X, hbm_observables *o);
 

@@ -146,6 +146,20 @@ static gs_status write_frf(const char *dir, const char *param, const frf_rows *f
     return store_npy_write(path, f->coeffs, f->rows, 2 + f->n, err, errlen);
 }
 
+/* A single point also gets its orbit: one base period, 64 samples per mesh period. */
+static gs_status write_orbit(const char *dir, const hbm_problem *hp, const frf_rows *f, char *err, size_t errlen)
+{
+    const size_t rows = 64 * (size_t)llround(hbm_model(hp)->d.omega_m / hbm_base_omega(hp));
+    double *o = malloc(rows * HBM_ORBIT_COLS * sizeof *o);
+    if (!o) return gs_fail(err, errlen, GS_ERR_NOMEM, "orbit: out of memory");
+    hbm_orbit(hp, f->coeffs + 2, rows, o);
+    char path[4096];
+    snprintf(path, sizeof path, "%s/orbit.npy", dir);
+    gs_status st = store_npy_write(path, o, rows, HBM_ORBIT_COLS, err, errlen);
+    free(o);
+    return st;
+}
+
 int cli_hbm(int argc, char **argv)
 {
     const char *spec = NULL, *out_dir = NULL;
@@ -220,6 +234,8 @@ int cli_hbm(int argc, char **argv)
     if (f.rows > 0) {
         char werr[1024];
         gs_status wst = write_frf(out_dir, param, &f, werr, sizeof werr);
+        const int single = !isfinite(cfg.hbm.from);
+        if (wst == GS_OK && single) wst = write_orbit(out_dir, hp, &f, werr, sizeof werr);
         if (wst != GS_OK) {
             fprintf(stderr, "gearsweep: %s\n", werr);
             rc = gs_status_exit_code(wst);
@@ -227,7 +243,8 @@ int cli_hbm(int argc, char **argv)
             printf("gearsweep hbm: H = %d, N = %d, %zu points of %s", hbm_harmonics(hp), hbm_samples(hp), f.rows, param);
             if (f.rows > 1)
                 printf(" from %g to %g", f.table[0], f.table[(f.rows - 1) * f.cols]);
-            printf("\n  wrote %s/frf.csv, coeffs.npy (%zu × %zu)\n", out_dir, f.rows, 2 + f.n);
+            printf("\n  wrote %s/frf.csv, coeffs.npy (%zu × %zu)%s\n", out_dir, f.rows, 2 + f.n,
+                   single ? ", orbit.npy (t, q, q', q'', delta_y over one period)" : "");
         }
     }
     free(f.coeffs);

@@ -577,6 +577,21 @@ void hbm_state(const hbm_problem *hp, const double *X, double t, double *s)
         series_eval(hp, X + (size_t)i * (size_t)hp->nc, t, &s[i], &s[5 + i], NULL);
 }
 
+void hbm_orbit(const hbm_problem *hp, const double *X, size_t rows, double *out)
+{
+    const size_t nc = (size_t)hp->nc;
+    for (size_t r = 0; r < rows; r++) {
+        const double t = hp->T * (double)r / (double)rows;
+        double *o = out + r * HBM_ORBIT_COLS;
+        o[0] = t;
+        for (int i = 0; i < MODEL_DOF; i++)
+            series_eval(hp, X + (size_t)i * nc, t, &o[1 + i], &o[1 + MODEL_DOF + i], &o[1 + 2 * MODEL_DOF + i]);
+        double s[MODEL_NSTATE];
+        for (int i = 0; i < MODEL_DOF; i++) s[i] = o[1 + i], s[5 + i] = o[1 + MODEL_DOF + i];
+        model_mesh_deflection(&hp->m, t, s, &o[1 + 3 * MODEL_DOF], NULL);
+    }
+}
+
 /* Extremum near a grid point t0: Newton on the derivative, kept only if it stays within
  * one grid spacing and improves on the grid value (sign = +1 max, −1 min). */
 static double refine_extremum(const hbm_problem *hp, const double *c, double t0, double v0, double dt, int sign)

@@ -37,14 +37,15 @@ expect_fail spec_line "bad.ini:3: samples" "$tmp/bad.ini" "${base[@]}"
 
 # good runs
 if "$bin" hbm "${base[@]}" --set harmonics=8 -o "$tmp/one" >"$tmp/out" 2>"$tmp/err" &&
-   [ "$(wc -l <"$tmp/one/frf.csv")" -eq 2 ] && [ -s "$tmp/one/coeffs.npy" ] &&
+   [ "$(wc -l <"$tmp/one/frf.csv")" -eq 2 ] && [ -s "$tmp/one/coeffs.npy" ] && [ -s "$tmp/one/orbit.npy" ] &&
    head -1 "$tmp/one/frf.csv" | grep -q '^speed_rpm,omega_m,y_p_p2p_um,y_p_mean_um,.*delta_y_h4_um,stable,max_multiplier,bifurcation,bifurcation_at,newton_iters,residual$'; then
   echo "PASS: single point: $(tail -1 "$tmp/one/frf.csv" | cut -d, -f1-3)"
 else
   echo "FAIL: single point: $(cat "$tmp/err")"; fails=$((fails + 1))
 fi
 if "$bin" hbm "${base[@]}" --set harmonics=8 --set from=1000 --set to=1100 -o "$tmp/curve" >"$tmp/out" 2>"$tmp/err" &&
-   [ "$(wc -l <"$tmp/curve/frf.csv")" -ge 4 ] && tail -1 "$tmp/curve/frf.csv" | grep -q '^1100,'; then
+   [ "$(wc -l <"$tmp/curve/frf.csv")" -ge 4 ] && tail -1 "$tmp/curve/frf.csv" | grep -q '^1100,' &&
+   [ ! -e "$tmp/curve/orbit.npy" ]; then
   echo "PASS: continuation 1000 to 1100: $(($(wc -l <"$tmp/curve/frf.csv") - 1)) points"
 else
   echo "FAIL: continuation: $(cat "$tmp/err") $(cat "$tmp/curve/frf.csv" 2>/dev/null | tail -2)"; fails=$((fails + 1))
