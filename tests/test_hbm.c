@@ -273,6 +273,43 @@ static void test_floquet_linear(void **state)
     hbm_free(hp);
 }
 
+/* hbm_orbit of the linear case satisfies the equations of motion pointwise: its q̈ equals
+ * model_rhs's acceleration at its (t, q, q̇), and its δ_y is model_mesh_deflection's. */
+static void test_orbit_linear(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    linear_case(&cfg);
+    cfg.hbm.harmonics = 3;
+    char err[512];
+    hbm_problem *hp = NULL;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    double *X = calloc(hbm_size(hp), sizeof *X);
+    assert_non_null(X);
+    hbm_solve_info info;
+    assert_int_equal(hbm_solve(hp, X, &info, err, sizeof err), GS_OK);
+    enum { ROWS = 50 };
+    double o[ROWS * HBM_ORBIT_COLS];
+    hbm_orbit(hp, X, ROWS, o);
+    double dmax = 0, amax = 0;
+    for (int r = 0; r < ROWS; r++) {
+        const double *row = o + r * HBM_ORBIT_COLS;
+        double s[MODEL_NSTATE], ds[MODEL_NSTATE], dy;
+        memcpy(s, row + 1, MODEL_NSTATE * sizeof *s);
+        model_rhs(hbm_model(hp), row[0], s, ds);
+        for (int i = 0; i < 5; i++) {
+            dmax = fmax(dmax, fabs(row[11 + i] - ds[5 + i]));
+            amax = fmax(amax, fabs(ds[5 + i]));
+        }
+        model_mesh_deflection(hbm_model(hp), row[0], s, &dy, NULL);
+        assert_close(row[16], dy, 1e-14, 1e-20, "orbit delta_y");
+    }
+    printf("  linear orbit: max |q'' - a(t, q, q')| / max |a| = %.3g\n", dmax / amax);
+    assert_true(dmax <= 1e-10 * amax);
+    free(X);
+    hbm_free(hp);
+}
+
 /* A deterministic pseudo-random sequence in [−1, 1]. */
 static double lcg(unsigned long *s)
 {
@@ -869,6 +906,7 @@ int main(void)
         cmocka_unit_test(test_linear_shaft_base),
         cmocka_unit_test(test_jacobian_vs_fd),
         cmocka_unit_test(test_floquet_linear),
+        cmocka_unit_test(test_orbit_linear),
         cmocka_unit_test(test_nonlinear_800),
         cmocka_unit_test(test_nonlinear_1400),
         cmocka_unit_test(test_continuation_speed),
