@@ -73,6 +73,13 @@ assert set(a[:, 14]) == {1.0, -1.0}
 fi
 ok "continuation = both: direction column, deterministic"
 
+# a method axis: each workspace switches integrators between jobs, results still per job only
+printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 40\nrecord_periods = 8\n[sweep]\nspeed_rpm = 800, 900\nmethod = erk, rk4, bdf\nbearing_clearance_um = 0, 20\n' > "$T/m.ini"
+"$G" run "$T/m.ini" -o "$T/m1" -j 1 --quiet || fail "method axis -j 1"
+"$G" run "$T/m.ini" -o "$T/m2" -j 2 --quiet || fail "method axis -j 2"
+same "$T/m1" "$T/m2" summary.csv poincare.npy
+ok "method axis: -j 1 and -j 2 byte-identical"
+
 # a job that fails (step limit) gets its status and message; the others go on
 printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 20\nrecord_periods = 10\n[sweep]\nmax_steps = 1e8, 50\nspeed_rpm = 900, 1000\n' > "$T/f.ini"
 "$G" run "$T/f.ini" -o "$T/f" -j 2 2> "$T/f.err"; rc=$?
