@@ -20,7 +20,14 @@
  * Continuation: pseudo-arc-length in one [model] parameter (hbm_continue), with step
  * adaptation on the Newton iteration count, so that folds are passed.
  * Stability: Floquet multipliers of the monodromy matrix (hbm_floquet), bifurcations
- * between neighbouring points from them (hbm_classify).
+ * between neighbouring points from them (hbm_classify), located by bisection (hbm_locate).
+ *
+ * Limits (measured, see tests/test_hbm.c): with impacts a few harmonics may admit no
+ * balanced solution (1400 r/min: none for H ≤ 4); a cold Newton start can stall where
+ * contact is just being lost (hbm_solve_cold then falls back to an e_r homotopy and to
+ * the integrator); the continuation can stall at such a grazing corner (it then tries
+ * larger steps, else stops and says where).  With b_b > 0 and both axial bearings inside
+ * their clearance the axial mean is undetermined (MODEL.md §6): the Jacobian is singular.
  *
  * FFTW plans are made in hbm_create with FFTW_ESTIMATE; FFTW's planner is not
  * thread-safe unless spectrum_global_init() ran first.

@@ -5,8 +5,11 @@
  * time-varying stiffness §3), balanced on H harmonics of the base ω.
  * Method: AFT with FFTW (c2r synthesis, r2c Galerkin projection on N samples), Newton
  * by KINSOL through newton.h with the analytic Jacobian, pseudo-arc-length continuation
- * with a bordered tangent (LAPACK dgesv).  Units: SI throughout; the Newton and
- * continuation norms measure displacements in μm and forces in F_ref = k̄_m · 1 μm.
+ * with a bordered tangent (LAPACK dgesv), stability from the Floquet multipliers of the
+ * monodromy matrix (fixed-step RK4 of the variational equation, LAPACK dgeev), first
+ * guesses from the linear solution, an e_r homotopy or the integrator (job_run).
+ * Units: SI throughout; the Newton and continuation norms measure displacements in μm
+ * and forces in F_ref = k̄_m · 1 μm.
  */
 #include "hbm.h"
 
