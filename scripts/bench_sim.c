@@ -21,7 +21,9 @@
  * toggled, with the other erk_table, at rtol 1e-10 (same atol), and a tight reference
  * (rtol/100, atol/1e4) — the p2p(y_p) column shows how far each is from converged.
  *
- * Usage: bench_sim [--reps N] [--csv FILE] [--set KEY=VALUE]... [--engine-only]
+ * Usage: bench_sim [--reps N] [--csv FILE] [--set KEY=VALUE]... [--engine-only | --core]
+ * (--core: only the engine's default and the DP5 floor, e.g. to compare them under
+ * valgrind --tool=callgrind, whose instruction counts do not depend on the load)
  * --set applies to every job (e.g. --set switch_roots=false).  Prints a table to
  * stdout; writes FILE (CSV, one row per case × solver) if given.
  */
@@ -354,7 +356,7 @@ static void print_row(const bench_row *r, double floor_wall, double floor_cpu)
 
 int main(int argc, char **argv)
 {
-    int reps = 5, engine_only = 0, nsets = 0;
+    int reps = 5, engine_only = 0, core_only = 0, nsets = 0;
     const char *csv = NULL;
     char *sets[MAX_SETS];
     for (int i = 1; i < argc; i++) {
@@ -366,8 +368,10 @@ int main(int argc, char **argv)
             sets[nsets++] = argv[++i];
         else if (!strcmp(argv[i], "--engine-only"))
             engine_only = 1;
+        else if (!strcmp(argv[i], "--core"))
+            core_only = 1;
         else {
-            fprintf(stderr, "usage: bench_sim [--reps N] [--csv FILE] [--set KEY=VALUE]... [--engine-only]\n");
+            fprintf(stderr, "usage: bench_sim [--reps N] [--csv FILE] [--set KEY=VALUE]... [--engine-only | --core]\n");
             return 2;
         }
     }
@@ -456,6 +460,7 @@ int main(int argc, char **argv)
             floor_wall[c] = dp->wall_med;
             floor_cpu[c] = dp->cpu_med;
 
+            if (core_only) goto print;
             /* the floor: plain RK4 at the coarsest ladder step matching the engine's p2p to 1e-4 */
             static const int ladder[] = {64, 96, 128, 192, 256, 384, 512, 768, 1024, 1536, 2048, 3072, 4096};
             const int nl = (int)(sizeof ladder / sizeof ladder[0]);
@@ -541,6 +546,7 @@ int main(int argc, char **argv)
             }
             tr->ns_rhs = ns;
         }
+    print:
         for (int i = 0; i < nrows; i++)
             if (!strcmp(rows[i].case_name, case_names[c]))
                 print_row(&rows[i], isfinite(floor_wall[c]) ? floor_wall[c] : rows[i].wall_med,
