@@ -108,7 +108,8 @@ void hbm_observe(const hbm_problem *hp, const double *X, hbm_observables *o);
 
 /* Floquet multipliers of the HB solution X: the monodromy matrix of the linearised
  * equations (10 states, MODEL.md §6 with the dead zones' slopes and k_m(t)) over one base
- * period by fixed-step RK4 with `steps` steps (≤ 0: 400 per mesh period), then its
+ * period by fixed-step RK4 with `steps` steps (≤ 0: 200 per mesh period; the steps also
+ * end on the orbit's contact switches and stiffness jumps, located first), then its
  * eigenvalues (LAPACK dgeev).  mu_re, mu_im: 10 entries; *max_abs = max |μ| (stable < 1). */
 gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double *mu_re, double *mu_im,
                       double *max_abs, char *err, size_t errlen);

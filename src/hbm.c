@@ -672,31 +672,106 @@ static void mat_apply(const double *A, const double *P, double *out)
         }
 }
 
+/* Switching function k of the HB orbit at t (MODEL.md §4 clearances, model_switch_functions). */
+static double orbit_switch(const hbm_problem *hp, const double *X, double t, int k)
+{
+    double s[MODEL_NSTATE], g[MODEL_MAX_SWITCHES];
+    hbm_state(hp, X, t, s);
+    model_switch_functions(&hp->m, t, s, g);
+    return g[k];
+}
+
+static int cmp_time(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* One RK4 step of Φ' = A(t) Φ on [t, t + h] inside a piece [lo, hi] on which the local
+ * Jacobian is smooth: A is evaluated at times kept a hair inside the piece, so that at a
+ * breakpoint the slope of the dead zone is that of the piece being integrated. */
+static void rk4_step(const hbm_problem *hp, const double *X, double t, double h, double lo, double hi, double *P)
+{
+    double k1[100], k2[100], k3[100], k4[100], tmp[100], A[100];
+    const double eps = 1e-9 * (hi - lo);
+    const double t0 = fmax(t, lo + eps), t1 = fmin(t + 0.5 * h, hi - eps), t2 = fmin(t + h, hi - eps);
+    state_jacobian(hp, X, t0, A);
+    mat_apply(A, P, k1);
+    for (int i = 0; i < 100; i++) tmp[i] = P[i] + 0.5 * h * k1[i];
+    state_jacobian(hp, X, t1, A);
+    mat_apply(A, tmp, k2);
+    for (int i = 0; i < 100; i++) tmp[i] = P[i] + 0.5 * h * k2[i];
+    mat_apply(A, tmp, k3);
+    for (int i = 0; i < 100; i++) tmp[i] = P[i] + h * k3[i];
+    state_jacobian(hp, X, t2, A);
+    mat_apply(A, tmp, k4);
+    for (int i = 0; i < 100; i++) P[i] += h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+}
+
 gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double *mu_re, double *mu_im,
                       double *max_abs, char *err, size_t errlen)
 {
-    if (steps < 1) steps = 400 * hp->mesh_harmonic;
-    /* the dead-zone forces are continuous in the state, so the variational equation needs no
-     * saltation at contact switches; its coefficient jumps there, which a fixed-step RK4
-     * resolves to first order in the step — hence many steps */
-    const double h = hp->T / steps;
-    double P[100], k1[100], k2[100], k3[100], k4[100], tmp[100], A[100];
+    if (steps < 1) steps = 200 * hp->mesh_harmonic;
+    /* The dead-zone forces are continuous in the state, so the variational equation needs
+     * no saltation at contact switches; but its coefficient jumps there (the dead zone's
+     * slope) and at the rectangular stiffness's jumps.  Those times are located first —
+     * sign changes of the orbit's switching functions on the step grid, refined by
+     * bisection — and the RK4 steps end on them, keeping the method's fourth order. */
+    const double T = hp->T, h = T / steps;
+    const int nsw = model_switch_count(&hp->m);
+    size_t nb = 0, cap = 64;
+    double *bp = malloc(cap * sizeof *bp);
+    if (!bp) return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
+    bp[nb++] = 0.0;
+    for (int k = 0; k < nsw; k++) {
+        double ga = orbit_switch(hp, X, 0.0, k);
+        for (int n = 1; n <= steps; n++) {
+            const double tb = n * h, gb = orbit_switch(hp, X, tb, k);
+            if ((ga < 0) != (gb < 0)) {
+                double lo = tb - h, hi = tb, glo = ga;
+                for (int it = 0; it < 50 && hi - lo > 1e-14 * T; it++) {
+                    const double mid = 0.5 * (lo + hi), gm = orbit_switch(hp, X, mid, k);
+                    if ((gm < 0) == (glo < 0)) lo = mid, glo = gm;
+                    else hi = mid;
+                }
+                if (nb == cap) {
+                    double *q = realloc(bp, 2 * cap * sizeof *bp);
+                    if (!q) {
+                        free(bp);
+                        return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
+                    }
+                    bp = q;
+                    cap *= 2;
+                }
+                bp[nb++] = 0.5 * (lo + hi);
+            }
+            ga = gb;
+        }
+    }
+    for (double tj = model_next_stiffness_jump(&hp->m, 0.0); tj < T; tj = model_next_stiffness_jump(&hp->m, tj)) {
+        if (nb == cap) {
+            double *q = realloc(bp, 2 * cap * sizeof *bp);
+            if (!q) {
+                free(bp);
+                return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
+            }
+            bp = q;
+            cap *= 2;
+        }
+        bp[nb++] = tj;
+    }
+    qsort(bp, nb, sizeof *bp, cmp_time);
+    double P[100];
     memset(P, 0, sizeof P);
     for (int i = 0; i < 10; i++) P[i * 11] = 1.0;
-    for (int n = 0; n < steps; n++) {
-        const double t = n * h;
-        state_jacobian(hp, X, t, A);
-        mat_apply(A, P, k1);
-        for (int i = 0; i < 100; i++) tmp[i] = P[i] + 0.5 * h * k1[i];
-        state_jacobian(hp, X, t + 0.5 * h, A);
-        mat_apply(A, tmp, k2);
-        for (int i = 0; i < 100; i++) tmp[i] = P[i] + 0.5 * h * k2[i];
-        mat_apply(A, tmp, k3);
-        for (int i = 0; i < 100; i++) tmp[i] = P[i] + h * k3[i];
-        state_jacobian(hp, X, t + h, A);
-        mat_apply(A, tmp, k4);
-        for (int i = 0; i < 100; i++) P[i] += h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    for (size_t b = 0; b < nb; b++) {
+        const double lo = bp[b], hi = b + 1 < nb ? bp[b + 1] : T;
+        if (!(hi - lo > 1e-13 * T)) continue;
+        const int m = (int)ceil((hi - lo) / h);
+        const double hs = (hi - lo) / m;
+        for (int n = 0; n < m; n++) rk4_step(hp, X, lo + n * hs, hs, lo, hi, P);
     }
+    free(bp);
     /* LAPACK is column-major: hand it the transpose (same eigenvalues) */
     double a[100], work[400], dummy[1];
     for (int i = 0; i < 10; i++)

@@ -264,11 +264,17 @@ static void test_floquet_linear(void **state)
     }
     qsort(got, 10, sizeof *got, cmp_double);
     qsort(want, 10, sizeof *want, cmp_double);
-    /* RK4's error grows on the fast, heavily damped modes: judge all against the largest */
+    /* RK4's error grows on the fast, heavily damped modes: judge all against the largest;
+     * the default 200 steps per mesh period, then 1600 (fourth order: 4096 times smaller) */
     for (int i = 0; i < 10; i++)
-        assert_close(got[i], want[i], 1e-6, 1e-6 * want[9], "|Floquet multiplier| vs e^{Re λ T}");
-    printf("  linear case: max |multiplier| %.8f, exact %.8f\n", mmax, want[9]);
+        assert_close(got[i], want[i], 1e-6, 1e-5 * want[9], "|Floquet multiplier| vs e^{Re λ T}");
+    printf("  linear case: max |multiplier| %.10f, exact %.10f\n", mmax, want[9]);
     assert_close(mmax, want[9], 1e-6, 0, "max |multiplier|");
+    assert_int_equal(hbm_floquet(hp, X, 1600, mr, mi, &mmax, err, sizeof err), GS_OK);
+    for (int i = 0; i < 10; i++) got[i] = hypot(mr[i], mi[i]);
+    qsort(got, 10, sizeof *got, cmp_double);
+    for (int i = 0; i < 10; i++)
+        assert_close(got[i], want[i], 1e-9, 1e-9 * want[9], "|Floquet multiplier| (1600 steps) vs e^{Re λ T}");
     free(X);
     hbm_free(hp);
 }
@@ -563,6 +569,12 @@ static void test_period_doubling(void **state)
     if (hbm_solve(hp, X, &info, err, sizeof err) != GS_OK) fail_msg("period 1, H = 32: %s", err);
     double mr[10], mi[10], mmax;
     assert_int_equal(hbm_floquet(hp, X, 0, mr, mi, &mmax, err, sizeof err), GS_OK);
+    /* the RK4 steps end on the orbit's contact switches, so the impacting orbit's
+     * multipliers converge at the method's order: the default steps agree with 16 times more */
+    double mr2[10], mi2[10], mmax2;
+    assert_int_equal(hbm_floquet(hp, X, 3200, mr2, mi2, &mmax2, err, sizeof err), GS_OK);
+    printf("  2600 r/min period 1: max |mu| %.8f (200 steps per mesh period), %.8f (3200)\n", mmax, mmax2);
+    assert_close(mmax, mmax2, 1e-5, 0, "max |mu| vs 16 times more steps");
     double most_negative = 0;
     for (int i = 0; i < 10; i++)
         if (fabs(mi[i]) < 1e-9 && mr[i] < most_negative) most_negative = mr[i];
