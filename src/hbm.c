@@ -623,18 +623,29 @@ void hbm_observe(const hbm_problem *hp, const double *X, hbm_observables *o)
     c[5][2 * (size_t)hp->mesh_harmonic] -= hp->m.e_y;
     const int G = hp->N * 8 > 2048 ? hp->N * 8 : 2048;
     const double dt = hp->T / G;
-    for (int ch = 0; ch < HBM_OBS; ch++) {
-        double vmax = -INFINITY, vmin = INFINITY, tmax = 0, tmin = 0;
-        for (int g = 0; g < G; g++) {
-            double v;
-            series_eval(hp, c[ch], g * dt, &v, NULL, NULL);
-            if (v > vmax) vmax = v, tmax = g * dt;
-            if (v < vmin) vmin = v, tmin = g * dt;
+    double vmax[HBM_OBS], vmin[HBM_OBS], tmax[HBM_OBS], tmin[HBM_OBS];
+    for (int ch = 0; ch < HBM_OBS; ch++) vmax[ch] = -INFINITY, vmin[ch] = INFINITY, tmax[ch] = tmin[ch] = 0;
+    /* the grid: cos kθ, sin kθ once per time for all six channels */
+    for (int g = 0; g < G; g++) {
+        const double th = hp->omega * g * dt, c1 = cos(th), s1 = sin(th);
+        double v[HBM_OBS], ck = 1, sk = 0;
+        for (int ch = 0; ch < HBM_OBS; ch++) v[ch] = c[ch][0];
+        for (int k = 1; k <= hp->H; k++) {
+            const double cn = ck * c1 - sk * s1;
+            sk = sk * c1 + ck * s1;
+            ck = cn;
+            for (int ch = 0; ch < HBM_OBS; ch++) v[ch] += c[ch][2 * k - 1] * ck + c[ch][2 * k] * sk;
         }
-        vmax = refine_extremum(hp, c[ch], tmax, vmax, dt, +1);
-        vmin = refine_extremum(hp, c[ch], tmin, vmin, dt, -1);
+        for (int ch = 0; ch < HBM_OBS; ch++) {
+            if (v[ch] > vmax[ch]) vmax[ch] = v[ch], tmax[ch] = g * dt;
+            if (v[ch] < vmin[ch]) vmin[ch] = v[ch], tmin[ch] = g * dt;
+        }
+    }
+    for (int ch = 0; ch < HBM_OBS; ch++) {
+        const double hi = refine_extremum(hp, c[ch], tmax[ch], vmax[ch], dt, +1);
+        const double lo = refine_extremum(hp, c[ch], tmin[ch], vmin[ch], dt, -1);
         o->mean[ch] = c[ch][0];
-        o->p2p[ch] = vmax - vmin;
+        o->p2p[ch] = hi - lo;
     }
     for (int k = 1; k <= HBM_MAX_REPORT_HARMONICS; k++)
         o->delta_y_amp[k - 1] = k <= hp->H ? hypot(c[5][2 * k - 1], c[5][2 * k]) : NAN;
@@ -723,10 +734,19 @@ gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double 
     double *bp = malloc(cap * sizeof *bp);
     if (!bp) return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
     bp[nb++] = 0.0;
-    for (int k = 0; k < nsw; k++) {
-        double ga = orbit_switch(hp, X, 0.0, k);
-        for (int n = 1; n <= steps; n++) {
-            const double tb = n * h, gb = orbit_switch(hp, X, tb, k);
+    double gprev[MODEL_MAX_SWITCHES], gcur[MODEL_MAX_SWITCHES];
+    {
+        double s0[MODEL_NSTATE];
+        hbm_state(hp, X, 0.0, s0);
+        model_switch_functions(&hp->m, 0.0, s0, gprev);
+    }
+    for (int n = 1; n <= steps && nsw > 0; n++) {
+        const double tb = n * h;
+        double sb[MODEL_NSTATE];
+        hbm_state(hp, X, tb, sb);
+        model_switch_functions(&hp->m, tb, sb, gcur);
+        for (int k = 0; k < nsw; k++) {
+            const double ga = gprev[k], gb = gcur[k];
             if ((ga < 0) != (gb < 0)) {
                 double lo = tb - h, hi = tb, glo = ga;
                 for (int it = 0; it < 50 && hi - lo > 1e-14 * T; it++) {
@@ -745,8 +765,8 @@ gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double 
                 }
                 bp[nb++] = 0.5 * (lo + hi);
             }
-            ga = gb;
         }
+        memcpy(gprev, gcur, sizeof gprev);
     }
     for (double tj = model_next_stiffness_jump(&hp->m, 0.0); tj < T; tj = model_next_stiffness_jump(&hp->m, tj)) {
         if (nb == cap) {
