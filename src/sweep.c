@@ -33,7 +33,7 @@
 #include "store.h"
 
 /* the journal stores the observer's Poincaré rows as they are */
-_Static_assert(OBS_PC_COLS == JOURNAL_PC_COLS, "journal and observer Poincaré rows differ");
+_Static_assert((int)OBS_PC_COLS == (int)JOURNAL_PC_COLS, "journal and observer Poincaré rows differ");
 
 static const char *const pc_state_names[MODEL_NSTATE + 1] = {"y_p",   "z_p",   "y_g",   "z_g", "x",      "v_y_p",
                                                               "v_z_p", "v_y_g", "v_z_g", "v_x", "delta_y"};
