@@ -4,8 +4,10 @@
  * window 2.95–3.00 s) and the same job with bearing_clearance_um = 0, it measures
  *   - the engine (job_run with the default method, rtol 1e-8): wall time (median of
  *     --reps runs), steps, rejected steps, RHS evaluations, switch restarts;
- *   - ns per RHS evaluation: model_rhs alone, timed in a loop;
+ *   - ns per RHS evaluation: model_rhs alone, timed in a loop (thread CPU time);
  *   - solver overhead = wall / (RHS evaluations × ns per RHS);
+ *   - beside the wall-clock medians, medians of the thread's CPU time (less disturbed by
+ *     other processes on a shared machine); engine and DP5 floor runs alternate;
  * and, in the same run, the floor:
  *   - a plain adaptive Dormand–Prince 5(4) loop (FSAL, no SUNDIALS) with the engine's
  *     tolerances and error weights: w_i = 1/(rtol |y_i| + atol_i), atol_i = atol for
@@ -259,7 +261,8 @@ static double time_rhs(const gear_model *m, const double *s_ref)
     memcpy(s, s_ref, sizeof s);
     const double dt = 1e-7; /* ~ a step: the phases move as in a real run */
     for (int r = 0; r < REPS; r++) {
-        const double t0 = now_s();
+        /* CPU time of this thread: on a shared machine, time spent preempted is not the RHS's */
+        const double t0 = cpu_s();
         double t = 2.0;
         for (int i = 0; i < LOOP; i++) {
             model_rhs(m, t, s, ds);
@@ -268,7 +271,7 @@ static double time_rhs(const gear_model *m, const double *s_ref)
             sink += ds[5];
             t += dt;
         }
-        v[r] = (now_s() - t0) / LOOP * 1e9;
+        v[r] = (cpu_s() - t0) / LOOP * 1e9;
     }
     volatile double keep = sink;
     (void)keep;
