@@ -46,6 +46,8 @@ struct integ_workspace {
     ARKodeButcherTable erk_tables[2]; /* by erk_table: Cash–Karp, Dormand–Prince */
     int erk_stages;             /* stages ERKStep's memory holds storage for (0: none yet) */
     ARKodeButcherTable erk_sized_for; /* the table of that size */
+    ARKodeButcherTable erk_last_table; /* table of the last ERKStep job */
+    int erk_last_nswitch;       /* its number of switching functions */
     int cvode_initialised;
     int active_method;          /* method of the job in progress */
     const gear_model *model;    /* the job in progress */
@@ -476,14 +478,20 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
     }
     const ARKodeButcherTable table = ws->active_method == METHOD_RK4 ? ws->rk4_table
                                      : ws->erk_tables[opt->erk_table == ERK_TABLE_DORMAND_PRINCE];
-    if (ws->erk_stages > 0 && table->stages > ws->erk_stages) {
-        /* SUNDIALS 6.4.1 allocates the stage vectors (and its fused-op arrays) once, at
-         * the first step after ERKStepCreate, for the table set then, and never grows
-         * them: a later table with more stages would write past them.  A fresh
-         * ERKStep memory sizes them for this table. */
+    if (ws->erk_stages > 0 && (table != ws->erk_last_table || nswitch != ws->erk_last_nswitch)) {
+        /* A job of another kind (table, hence method, or rootfinding set-up) than the
+         * last one gets a fresh ERKStep memory, for two reasons.  SUNDIALS 6.4.1
+         * allocates the stage vectors (and its fused-op arrays) once, at the first step
+         * after ERKStepCreate, for the table set then, and never grows them: a later
+         * table with more stages would write past them.  And ERKStepReInit does not
+         * clear everything a previous job of another kind left (erk after rk4 differed
+         * in the last digits; the RHS count after a rootfinding job by a few): the
+         * results must not depend on which jobs a thread ran before. */
         erk_free(ws);
         if (erk_create(ws) != 0) return gs_fail(err, errlen, GS_ERR_SOLVER, "ERKStepCreate failed");
     }
+    ws->erk_last_table = table;
+    ws->erk_last_nswitch = nswitch;
     CHECK(ERKStepReInit(ws->erk_mem, rhs, t0, ws->y));
     CHECK(ERKStepSetTable(ws->erk_mem, table));
     if (table->stages > ws->erk_stages) {

@@ -449,31 +449,6 @@ static void run_chain(run_state *R, size_t c, integ_workspace *ws, int tid)
     }
 }
 
-/* With a `method` axis a workspace switches methods between jobs, and in 6.4.1 through
- * integ.c an erk job that follows erk → rk4 in one workspace is not bit-identical to one in
- * a fresh workspace (zip axes method = erk, rk4, erk at 900 r/min, τ = 0: job 2's y_p max
- * 2.033823756 μm vs job 0's 2.033825663 μm) — so results would depend on which jobs a thread
- * ran before.  Until integ.c resets that state, every workspace first runs each method of
- * the axis once (two mesh periods each), so that all of them share the same history. */
-static void warm_up_methods(integ_workspace *ws, const sweep_spec *s)
-{
-    int a = 0;
-    while (a < s->n_axes && strcmp(s->axes[a].key->name, "method")) a++;
-    if (a == s->n_axes) return;
-    gs_config cfg;
-    gear_model m;
-    char msg[512];
-    if (jobs_config(s, 0, &cfg, msg, sizeof msg) != GS_OK || model_init(&m, &cfg.model, msg, sizeof msg) != GS_OK)
-        return;
-    const double rest[MODEL_NSTATE] = {0};
-    double s_end[MODEL_NSTATE], t_end;
-    integ_stats stats;
-    for (size_t i = 0; i < s->axes[a].n; i++)
-        if (config_set(&cfg, "run", "method", s->axes[a].values[i], msg, sizeof msg) == GS_OK)
-            integ_run(ws, &m, &cfg.run, 0.0, rest, 2 * m.d.mesh_period, NULL, NULL, s_end, &t_end, &stats, msg,
-                      sizeof msg);
-}
-
 static void *team_main(void *arg)
 {
     run_state *R = arg;
@@ -493,7 +468,6 @@ static void *team_main(void *arg)
             fatal(R, GS_ERR_SOLVER, msg);
             omp_unset_lock(&R->lock);
         }
-        if (ws) warm_up_methods(ws, R->s);
         const int tid = omp_get_thread_num();
 #pragma omp for schedule(dynamic, 1)
         for (size_t i = 0; i < R->n_pending; i++) {

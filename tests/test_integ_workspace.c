@@ -8,8 +8,8 @@
  * wrote past it (heap corruption; under ASan, make check-sanitize, an immediate error).
  * The sequence below goes up and down in stage count and between erk, bdf and rk4, with
  * and without switch location; every job's final state, steps and rejected steps are
- * compared bit for bit with the same job on a workspace of its own (the RHS count to
- * 0.1 %: see below).
+ * compared bit for bit with the same job on a workspace of its own, RHS count included
+ * (the summary reports it). A sequence erk → rk4 → erk once differed in the last digits.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -55,7 +55,9 @@ static void test_reuse_equals_fresh(void **state)
     static const job_kind seq[] = {
         {"rk4", "cash_karp", "false"},      {"erk", "cash_karp", "false"},      {"erk", "dormand_prince", "true"},
         {"erk", "cash_karp", "true"},       {"rk4", "cash_karp", "false"},      {"bdf", "cash_karp", "false"},
-        {"erk", "dormand_prince", "false"}, {"erk", "cash_karp", "false"},
+        {"erk", "dormand_prince", "false"}, {"erk", "cash_karp", "false"},  {"rk4", "cash_karp", "false"},
+        {"erk", "cash_karp", "false"},      {"erk", "cash_karp", "false"},      {"bdf", "cash_karp", "true"},
+        {"erk", "cash_karp", "false"},
     };
     char err[512];
     integ_workspace *shared = NULL;
@@ -74,10 +76,8 @@ static void test_reuse_equals_fresh(void **state)
                sa.steps, sa.rhs_evals, sa.rejected);
         assert_memory_equal(a, b, sizeof a);
         assert_int_equal(sa.steps, sb.steps);
-        /* known 6.4.1 quirk: a re-initialised ERKStep memory may count a few RHS
-         * evaluations more or less than a fresh one (1 here after rk4 and bdf jobs, ~10
-         * with rootfinding) for the bit-identical solution */
-        assert_close((double)sa.rhs_evals, (double)sb.rhs_evals, 1e-3, 0, "RHS evaluations");
+        /* the RHS count is a summary column: it must not depend on the jobs before */
+        assert_int_equal(sa.rhs_evals, sb.rhs_evals);
         assert_int_equal(sa.rejected, sb.rejected);
     }
     integ_workspace_free(shared);
