@@ -65,8 +65,10 @@ readme: $(BUILD)/gearsweep
 # The README's first command: set up, build, run the default job and show its result.
 demo: deps
 	$(MAKE) $(BUILD)/gearsweep
-	$(BUILD)/gearsweep sim -o $(BUILD)/demo --force
-	@echo; echo "== $(BUILD)/demo/summary.csv (first columns)"; cut -d, -f1-12 $(BUILD)/demo/summary.csv
+	rm -rf $(BUILD)/demo
+	$(BUILD)/gearsweep run sweeps/smoke.ini -o $(BUILD)/demo
+	@echo; echo "== $(BUILD)/demo/summary.csv: sweeps/smoke.ini (speed x bearing clearance)"
+	@scripts/summary_table.py $(BUILD)/demo/summary.csv
 
 # Figures of a result directory (sim or run): make plot RUN=DIR [PLOT_KIND=bifurcation]
 # [PLOT_ARGS='--coord z_p'].  Installs python3-numpy and python3-matplotlib if missing.
