@@ -394,21 +394,30 @@ static void command_line(int argc, char **argv, char *out, size_t n)
     }
 }
 
+/* The arguments and the expanded spec of `expand` and `run`: 0 when both are good,
+ * else the exit code (the message is printed). */
+static int load_sweep(int argc, char **argv, sweep_args *a, sweep_spec *s)
+{
+    char err[1024];
+    if (parse_sweep_args(argc, argv, a, err, sizeof err) != 0) {
+        fprintf(stderr, "gearsweep %s: %s\n", argv[1], err);
+        return 2;
+    }
+    gs_status st = jobs_load(a->spec, a->max_jobs, s, err, sizeof err);
+    if (st != GS_OK) {
+        fprintf(stderr, "gearsweep: %s\n", err);
+        jobs_free(s);
+        return gs_status_exit_code(st);
+    }
+    return 0;
+}
+
 static int cmd_expand(int argc, char **argv)
 {
     sweep_args a;
-    char err[1024];
-    if (parse_sweep_args(argc, argv, &a, err, sizeof err) != 0) {
-        fprintf(stderr, "gearsweep expand: %s\n", err);
-        return 2;
-    }
     sweep_spec s;
-    gs_status st = jobs_load(a.spec, a.max_jobs, &s, err, sizeof err);
-    if (st != GS_OK) {
-        fprintf(stderr, "gearsweep: %s\n", err);
-        jobs_free(&s);
-        return gs_status_exit_code(st);
-    }
+    int rc = load_sweep(argc, argv, &a, &s);
+    if (rc != 0) return rc;
     fputs("job", stdout);
     for (int i = 0; i < s.n_axes; i++) printf(",%s", s.axes[i].key->name);
     putchar('\n');
@@ -471,18 +480,11 @@ static void print_progress(void *ctx, const sweep_progress *p)
 static int cmd_run(int argc, char **argv)
 {
     sweep_args a;
-    char err[1024];
-    if (parse_sweep_args(argc, argv, &a, err, sizeof err) != 0) {
-        fprintf(stderr, "gearsweep run: %s\n", err);
-        return 2;
-    }
     sweep_spec s;
-    gs_status st = jobs_load(a.spec, a.max_jobs, &s, err, sizeof err);
-    if (st != GS_OK) {
-        fprintf(stderr, "gearsweep: %s\n", err);
-        jobs_free(&s);
-        return gs_status_exit_code(st);
-    }
+    char err[1024];
+    int rc = load_sweep(argc, argv, &a, &s);
+    if (rc != 0) return rc;
+    gs_status st;
     if (s.min_poincare_samples < 8)
         fprintf(stderr,
                 "gearsweep run: warning: the recording window of job %zu holds only %zu stroboscopic sample%s "
@@ -514,7 +516,7 @@ static int cmd_run(int argc, char **argv)
     }
     sigaction(SIGINT, &old_int, NULL);
     sigaction(SIGTERM, &old_term, NULL);
-    int rc = gs_status_exit_code(st);
+    rc = gs_status_exit_code(st);
     if (st == GS_INTERRUPTED)
         fprintf(stderr, "gearsweep run: %s (%s)\n", err, a.out_dir);
     else if (st != GS_OK)
