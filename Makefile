@@ -78,7 +78,13 @@ plot:
 	scripts/install_deps.sh plot
 	/usr/bin/python3 scripts/plot.py $(PLOT_KIND) $(RUN) $(PLOT_ARGS)
 
+# The reproduction report of the paper's study (MODEL.md §10, issue 4): runs sweeps/paper/*.ini
+# into $(BUILD)/paper, writes results/paper/REPORT.md with its CSVs and PNGs (about 1 min on 2 cores).
+paper: $(BUILD)/gearsweep
+	scripts/install_deps.sh plot
+	/usr/bin/python3 scripts/paper_report.py --bin $(BUILD)/gearsweep --build $(BUILD)/paper --out results/paper
+
 clean:
 	rm -rf build
 
-.PHONY: all clean readme demo deps test-deps test check check-sanitize bench plot
+.PHONY: all clean readme demo deps test-deps test check check-sanitize bench plot paper

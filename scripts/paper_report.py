@@ -1,0 +1,914 @@
+#!/usr/bin/python3
+"""paper_report.py — the reproduction report of the seed paper's study (MODEL.md §10).
+
+`make paper` runs this.  It runs every spec of sweeps/paper/ with `gearsweep run` (and the
+harmonic-balance check with `gearsweep hbm`) into BUILD (default build/paper), then writes
+OUT (default results/paper): REPORT.md, its CSVs and its PNGs.
+
+  paper_report.py [--bin build/gearsweep] [--build build/paper] [--out results/paper]
+                  [-j N] [--skip-runs]
+
+--skip-runs rewrites the report from the runs already in BUILD (their recorded run times are
+kept in BUILD/runtimes.json).
+
+Every qualitative claim of MODEL.md §10 is decided by one function below (criterion_*),
+on plain numbers, so that tests/paper_criteria_test.py can check each on synthetic data
+where the answer is known.  The thresholds are module constants and are printed in the
+report beside the numbers they judge.
+
+Exit status: 0 ok, 1 a run failed, 2 bad input (missing file), 3 numpy/matplotlib missing.
+"""
+
+import argparse
+import csv
+import json
+import math
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import time
+
+try:
+    import numpy as np
+except ImportError:  # reported in main(); the criteria on plain lists still import
+    np = None
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SPEC_DIR = os.path.join("sweeps", "paper")
+
+# --- the published numbers (MODEL.md §10: "amplitude" of y_p and z_p, μm) --------------------
+# study label, spec (sweeps/paper/<spec>.ini), swept axis, [(value, radial, axial)], changes
+PUBLISHED = [
+    ("Fig. 2", "fig02_03_base", "bearing_clearance_um", [(20, 30.975, 6.8650)], "base case"),
+    ("Figs. 4–5", "fig04_05_torque_fluct", "torque_fluct",
+     [(0, 8.053, 0.960), (0.05, 8.111, 1.064), (0.2, 8.475, 1.419)], "b_b = 0"),
+    ("Figs. 6–7", "fig06_07_torque", "torque_Nm",
+     [(10, 29.738, 6.754), (15, 30.938, 6.875), (20, 34.828, 7.019)], "τ = 0"),
+    ("Figs. 8–9", "fig08_09_backlash", "backlash_um",
+     [(0, 29.208, 6.706), (10, 29.738, 6.754), (100, 30.698, 6.981)], "τ = 0"),
+    ("Figs. 10–11", "fig10_11_speed", "speed_rpm",
+     [(900, 5.578, 0.8007), (1000, 8.059, 0.9603), (1100, 10.729, 1.2034)], "τ = 0, b_b = 0"),
+]
+AXIS_SYMBOL = {"bearing_clearance_um": "b_b", "torque_fluct": "τ", "torque_Nm": "T_at",
+               "backlash_um": "2b", "speed_rpm": "n", "mesh_c": "c_m"}
+AXIS_UNIT = {"bearing_clearance_um": "μm", "torque_fluct": "", "torque_Nm": "N m",
+             "backlash_um": "μm", "speed_rpm": "r/min", "mesh_c": "N s/m"}
+
+RUN_SPECS = ["fig02_03_base", "fig04_05_torque_fluct", "fig06_07_torque", "fig08_09_backlash",
+             "fig10_11_speed", "check_periodicity", "check_speed", "check_damping"]
+HBM_SPEC = "check_damping_hbm"
+MESH_C = 2595.6                       # Table 3; the damping sweeps use × 0.5, 1, 2
+MESH_C_FACTORS = [0.5, 1.0, 2.0]
+
+# --- thresholds of the criteria (printed in the report) ---------------------------------
+LINE_HALF_WIDTH = 0.1      # mesh orders: a "line" is |f/f_m − k| ≤ this (Hann main lobe of a
+                           # 37.5-period window is ±0.053; wide enough for shaft sidebands)
+SHIFT_TOL = 0.25           # (ii) "about b_b": |Δ mean y_p| within (1 ± 0.25) b_b
+RISE_MIN_RATIO = 1.5       # (iv) p2p at the end of the rise range ≥ 1.5 × at its start ...
+RISE_DROP_TOL = 0.10       # ... and no step down by more than 10 % (the chaotic 50 ms window's
+                           # p2p scatter, 31.4–34.0 μm at the base case, MODEL.md §8, is ±4 %)
+LEVEL_SPREAD_TOL = 0.10    # (iv) "levels off": (max − min)/mean over 3000–4000 r/min ≤ 10 %
+STRONG_FACTOR = 0.5        # (v) "strongly": the peak's prominence at 2 c_m ≤ 0.5 × at 0.5 c_m
+
+
+class ReportError(Exception):
+    """A missing or malformed input: main() prints it as one line and exits 2."""
+
+
+# =========================================================================================
+# Criteria: pure functions on numbers (tested by tests/paper_criteria_test.py)
+# =========================================================================================
+
+def ratio(a, b):
+    """a / b, or nan when b is zero or either is missing."""
+    try:
+        a, b = float(a), float(b)
+    except (TypeError, ValueError):
+        return math.nan
+    return a / b if b != 0 and math.isfinite(a) and math.isfinite(b) else math.nan
+
+
+def amplitude_row(study, axis, value, pub_radial, pub_axial, ours_radial_p2p, ours_axial_p2p):
+    """One line of the ours-vs-paper table: our p2p and half p2p beside the published
+    "amplitude", and ours / published for both readings."""
+    return {
+        "study": study, "axis": axis, "value": value,
+        "paper_radial_um": pub_radial, "ours_radial_p2p_um": ours_radial_p2p,
+        "ours_radial_half_um": ours_radial_p2p / 2.0,
+        "ratio_radial_p2p": ratio(ours_radial_p2p, pub_radial),
+        "ratio_radial_half": ratio(ours_radial_p2p / 2.0, pub_radial),
+        "paper_axial_um": pub_axial, "ours_axial_p2p_um": ours_axial_p2p,
+        "ours_axial_half_um": ours_axial_p2p / 2.0,
+        "ratio_axial_p2p": ratio(ours_axial_p2p, pub_axial),
+        "ratio_axial_half": ratio(ours_axial_p2p / 2.0, pub_axial),
+    }
+
+
+def line_energies(y, dt, f_mesh, half_width=LINE_HALF_WIDTH):
+    """Split the vibration energy of a uniformly sampled signal among the mesh-order lines.
+
+    The mean is removed, a Hann window applied and the one-sided power |Y_j|² of the FFT
+    taken for every bin j ≥ 1 (bin 0 is the mean).  Bins within half_width mesh orders of
+    order k form line k: 'low' is line 0 (f/f_m ≤ half_width: the slow, shaft-rate part
+    that torque fluctuation forces), 'fundamental' line 1, 'super' the lines k ≥ 2, 'off'
+    all the rest (sub- and inter-harmonics, broadband).  Returns the four energies as
+    fractions of the total and
+        harmonic_content = 1 − fundamental  (the share of the energy not at the mesh line),
+        super_ratio = super / fundamental."""
+    y = np.asarray(y, dtype=float)
+    n = y.size
+    if n < 16:
+        raise ReportError("line_energies: %d samples, need at least 16" % n)
+    w = np.hanning(n)
+    p = np.abs(np.fft.rfft((y - y.mean()) * w)) ** 2
+    order = np.fft.rfftfreq(n, dt) / f_mesh
+    p, order = p[1:], order[1:]
+    total = p.sum()
+    if total <= 0:
+        return {"low": 0.0, "fundamental": 1.0, "super": 0.0, "off": 0.0,
+                "harmonic_content": 0.0, "super_ratio": 0.0}
+    k = np.rint(order)
+    on_line = np.abs(order - k) <= half_width
+    e = {"low": p[on_line & (k == 0)].sum() / total,
+         "fundamental": p[on_line & (k == 1)].sum() / total,
+         "super": p[on_line & (k >= 2)].sum() / total}
+    e["off"] = max(0.0, 1.0 - e["low"] - e["fundamental"] - e["super"])
+    e["harmonic_content"] = 1.0 - e["fundamental"]
+    e["super_ratio"] = e["super"] / e["fundamental"] if e["fundamental"] > 0 else math.inf
+    return e
+
+
+def period_rank(p):
+    """The engine's `period` column as a number: 1–32 → that, 'aperiodic' → inf,
+    empty (undetermined: too few stroboscopic samples) → None."""
+    p = (p or "").strip()
+    if p == "":
+        return None
+    if p == "aperiodic":
+        return math.inf
+    try:
+        v = int(p)
+    except ValueError:
+        raise ReportError("period %r: expected 1–32, 'aperiodic' or empty" % p)
+    if v < 1:
+        raise ReportError("period %r: expected 1–32, 'aperiodic' or empty" % p)
+    return v
+
+
+def more_periodic(period_without, period_with):
+    """True if the response without clearance has a detected finite period and the one
+    with clearance is aperiodic or has a longer period; False if not; None if either is
+    undetermined."""
+    a, b = period_rank(period_without), period_rank(period_with)
+    if a is None or b is None:
+        return None
+    return math.isfinite(a) and a < b
+
+
+def criterion_periodic(pairs):
+    """Claim (i): with b_b = 0 the response is more periodic and its spectrum has weaker
+    harmonics.  pairs: dicts with period_without, period_with (the engine's strings, may be
+    empty), off_without, off_with (off-line energy fraction of y_p, line_energies 'off')
+    and sup_without, sup_with (super_ratio of y_p).
+    more periodic: every pair with a determined period is more_periodic (at least one pair
+      has one), and every pair has less off-line energy without clearance;
+    weaker harmonics: every pair has a lower super-harmonic ratio without clearance.
+    Holds if both."""
+    periodic = [more_periodic(p["period_without"], p["period_with"]) for p in pairs]
+    decided = [x for x in periodic if x is not None]
+    less_off = [p["off_without"] < p["off_with"] for p in pairs]
+    weaker = [p["sup_without"] < p["sup_with"] for p in pairs]
+    more = bool(decided) and all(decided) and all(less_off)
+    return {"more_periodic": more, "weaker_harmonics": all(weaker) if pairs else False,
+            "holds": more and all(weaker) and bool(pairs),
+            "periodic": periodic, "less_off": less_off, "weaker": weaker}
+
+
+def criterion_shift(mean_with, mean_without, b_b, tol=SHIFT_TOL):
+    """Claim (ii): the bearing clearance shifts the equilibrium by about b_b.  The shift is
+    |mean with clearance − mean without|; it holds if shift / b_b is within 1 ± tol."""
+    shift = abs(mean_with - mean_without)
+    r = ratio(shift, b_b)
+    return {"shift": shift, "ratio": r, "holds": math.isfinite(r) and abs(r - 1.0) <= tol}
+
+
+def relative_increase(a0, a1):
+    """(a1 − a0) / a0."""
+    return ratio(a1 - a0, a0)
+
+
+def criterion_fluct(radial0, radial1, axial0, axial1):
+    """Claim (iii): τ raises the axial amplitude more than the radial.  Relative increase of
+    p2p from τ = 0 (…0) to τ = 0.2 (…1); holds if the axial one is the larger and positive."""
+    rr, ra = relative_increase(radial0, radial1), relative_increase(axial0, axial1)
+    return {"radial_increase": rr, "axial_increase": ra, "holds": ra > 0 and ra > rr}
+
+
+def criterion_speed(speeds, amps, rise=(400, 1200), plateau=(3000, 4000),
+                    min_ratio=RISE_MIN_RATIO, drop_tol=RISE_DROP_TOL, spread_tol=LEVEL_SPREAD_TOL):
+    """Claim (iv): amplitude rises with speed over `rise` and levels off over `plateau`.
+    rises: amp at the last point of the range ≥ min_ratio × at the first, and no step from
+      one speed to the next falls by more than drop_tol of the earlier value;
+    levels off: (max − min) / mean of amp over the plateau points ≤ spread_tol."""
+    s = [float(v) for v in speeds]
+    a = [float(v) for v in amps]
+    order = sorted(range(len(s)), key=lambda i: s[i])
+    s, a = [s[i] for i in order], [a[i] for i in order]
+    r = [a[i] for i in range(len(s)) if rise[0] <= s[i] <= rise[1]]
+    p = [a[i] for i in range(len(s)) if plateau[0] <= s[i] <= plateau[1]]
+    if len(r) < 2 or len(p) < 2:
+        raise ReportError("criterion_speed: need at least 2 speeds in %s and in %s" % (rise, plateau))
+    rise_ratio = ratio(r[-1], r[0])
+    worst_drop = max([0.0] + [(r[i] - r[i + 1]) / r[i] for i in range(len(r) - 1) if r[i] > 0])
+    rises = rise_ratio >= min_ratio and worst_drop <= drop_tol
+    mean_p = sum(p) / len(p)
+    spread = (max(p) - min(p)) / mean_p if mean_p > 0 else math.inf
+    levels = spread <= spread_tol
+    return {"rise_ratio": rise_ratio, "worst_drop": worst_drop, "rises": rises,
+            "plateau_spread": spread, "levels_off": levels, "holds": rises and levels}
+
+
+def peaks_in_band(x, y, lo, hi):
+    """Interior local maxima of y(x) with lo ≤ x ≤ hi, each with its prominence inside the
+    band: the height above the higher of the two lowest points met walking left and right
+    from the peak until the curve rises above it or the band ends.  x ascending.
+    Returns [(x, y, prominence)], most prominent first."""
+    idx = [i for i in range(len(x)) if lo <= x[i] <= hi]
+    out = []
+    for j in range(1, len(idx) - 1):
+        i = idx[j]
+        if not (y[i] > y[idx[j - 1]] and y[i] >= y[idx[j + 1]]):
+            continue
+        cols = []
+        for step in (-1, 1):
+            m, k = y[i], j + step
+            while 0 <= k < len(idx) and y[idx[k]] <= y[i]:
+                m = min(m, y[idx[k]])
+                k += step
+            cols.append(m)
+        out.append((x[i], y[i], y[i] - max(cols)))
+    out.sort(key=lambda t: -t[2])
+    return out
+
+
+def criterion_damping(curves, lo, hi, strong=STRONG_FACTOR):
+    """Claim (v): mesh damping strongly lowers the super-harmonic resonance peaks.
+    curves: {c_m: (x, y)}; in the band [lo, hi] (below the primary mesh resonances) the
+    most prominent peak of each curve (prominence 0 if it has none).  lowers: the prominence
+    falls strictly as c_m grows (or is already 0); strongly: at the largest c_m it is at most
+    `strong` × that at the smallest.  Holds if both."""
+    cs = sorted(curves)
+    peak = {}
+    for c in cs:
+        x, y = curves[c]
+        pk = peaks_in_band(list(x), list(y), lo, hi)
+        peak[c] = pk[0] if pk else (math.nan, math.nan, 0.0)
+    prom = [peak[c][2] for c in cs]
+    if prom[0] <= 0:
+        return {"peaks": peak, "lowers": None, "strongly": None, "holds": None,
+                "reduction": math.nan}
+    lowers = all(prom[i + 1] < prom[i] or prom[i] == 0 for i in range(len(prom) - 1))
+    reduction = 1.0 - prom[-1] / prom[0]
+    strongly = prom[-1] <= strong * prom[0]
+    return {"peaks": peak, "lowers": lowers, "strongly": strongly,
+            "holds": lowers and strongly, "reduction": reduction}
+
+
+def verdict(h):
+    return "not decided" if h is None else ("**holds**" if h else "**does not hold**")
+
+
+# =========================================================================================
+# Reading runs
+# =========================================================================================
+
+def read_summary(run_dir):
+    path = os.path.join(run_dir, "summary.csv")
+    if not os.path.isfile(path):
+        raise ReportError("%s: no such file (run the sweeps: make paper)" % path)
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        if r.get("status") != "ok":
+            raise ReportError("%s: job %s status %s: %s" % (path, r.get("job"), r.get("status"), r.get("message")))
+    return rows
+
+
+def fnum(r, col):
+    try:
+        return float(r[col])
+    except (KeyError, ValueError):
+        raise ReportError("summary column %s: missing or not a number (%r)" % (col, r.get(col)))
+
+
+def find_row(rows, **axes):
+    for r in rows:
+        if all(abs(float(r[k]) - float(v)) <= 1e-9 * max(1.0, abs(float(v))) for k, v in axes.items()):
+            return r
+    raise ReportError("no job with %s" % axes)
+
+
+def series(run_dir, job):
+    path = os.path.join(run_dir, "timeseries_%d.npy" % int(job))
+    if not os.path.isfile(path):
+        raise ReportError("%s: no such file (keep_timeseries in the spec)" % path)
+    return np.load(path)
+
+
+def f_mesh_of(speed_rpm, teeth=45):
+    """MODEL.md §2: ω_m = z_p · 2π n / 60, in Hz."""
+    return teeth * speed_rpm / 60.0
+
+
+def spectrum_split(run_dir, job, speed_rpm, col=1):
+    """line_energies of column col (1 = y_p, 2 = z_p) of a kept time series."""
+    ts = series(run_dir, job)
+    dt = float(np.median(np.diff(ts[:, 0])))
+    return line_energies(ts[:, col], dt, f_mesh_of(speed_rpm))
+
+
+def mesh_resonances(binary):
+    """The linearised modes' mesh-resonance speeds from `gearsweep params`."""
+    out = subprocess.run([binary, "params"], capture_output=True, text=True, check=True).stdout
+    speeds = []
+    for line in out.splitlines():
+        if "mesh resonance at" in line:
+            speeds.append(float(line.split("mesh resonance at")[1].split()[0]))
+    if not speeds:
+        raise ReportError("gearsweep params printed no mesh resonances")
+    return speeds
+
+
+# =========================================================================================
+# Running
+# =========================================================================================
+
+def run_all(binary, build, jobs):
+    """Run every spec into build/<spec> (afresh) and the HBM check; return wall times."""
+    os.makedirs(build, exist_ok=True)
+    times = {}
+    for spec in RUN_SPECS:
+        out = os.path.join(build, spec)
+        if os.path.isdir(out):
+            shutil.rmtree(out)
+        cmd = [binary, "run", os.path.join(SPEC_DIR, spec + ".ini"), "-o", out, "-j", str(jobs), "--quiet"]
+        t0 = time.monotonic()
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        times[spec] = time.monotonic() - t0
+        if p.returncode != 0:
+            sys.stderr.write(p.stderr)
+            raise RuntimeError("%s failed (exit %d)" % (" ".join(cmd), p.returncode))
+        print("paper_report: %-24s %6.1f s" % (spec, times[spec]), file=sys.stderr)
+    t0 = time.monotonic()
+    for fac in MESH_C_FACTORS:
+        out = os.path.join(build, "hbm_c%g" % fac)
+        cmd = [binary, "hbm", os.path.join(SPEC_DIR, HBM_SPEC + ".ini"), "--set", "mesh_c=%g" % (MESH_C * fac),
+               "-o", out, "--force"]
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        if p.returncode != 0:
+            sys.stderr.write(p.stderr)
+            raise RuntimeError("%s failed (exit %d)" % (" ".join(cmd), p.returncode))
+    times[HBM_SPEC] = time.monotonic() - t0
+    print("paper_report: %-24s %6.1f s" % (HBM_SPEC, times[HBM_SPEC]), file=sys.stderr)
+    with open(os.path.join(build, "runtimes.json"), "w") as f:
+        json.dump({"jobs": jobs, "wall_s": times}, f, indent=1)
+    return times
+
+
+# =========================================================================================
+# The report
+# =========================================================================================
+
+def write_csv(path, rows, cols):
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(cols)
+        for r in rows:
+            w.writerow([fmt_csv(r[c]) for c in cols])
+
+
+def fmt_csv(v):
+    if isinstance(v, float):
+        return "%.6g" % v
+    return "" if v is None else str(v)
+
+
+def f3(v, nd=3):
+    return "–" if v is None or (isinstance(v, float) and not math.isfinite(v)) else ("%.*f" % (nd, v))
+
+
+def g4(v):
+    return "–" if v is None or (isinstance(v, float) and not math.isfinite(v)) else ("%.4g" % v)
+
+
+def pct(v):
+    return "–" if v is None or not math.isfinite(v) else "%+.1f %%" % (100.0 * v)
+
+
+def plot_figures(build, out, plt, speed_rows, damp_rows, hbm, n_primary, band):
+    """Figures beyond scripts/plot.py's: the speed sweep and the two damping sweeps."""
+    figs = []
+    # (iv) amplitude vs speed
+    fig, axs = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for bb, colr in ((20.0, "C0"), (0.0, "C1")):
+        rr = sorted([r for r in speed_rows if float(r["bearing_clearance_um"]) == bb], key=lambda r: float(r["speed_rpm"]))
+        n = [float(r["speed_rpm"]) for r in rr]
+        for ax, col in zip(axs, ("y_p_p2p_um", "z_p_p2p_um")):
+            ax.plot(n, [float(r[col]) for r in rr], "o-", color=colr, ms=3, label="b_b = %g μm" % bb)
+    for ax, name in zip(axs, ("radial y_p p2p [μm]", "axial z_p p2p [μm]")):
+        ax.axvspan(400, 1200, color="0.9", zorder=0)
+        ax.axvspan(3000, 4000, color="0.9", zorder=0)
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+        ax.legend()
+    axs[1].set_yscale("log")
+    axs[1].set_xlabel("pinion speed n [r/min]")
+    axs[0].set_title("Claim (iv): p2p vs speed, base case (τ = 0.05), 0–3 s from rest, window 2.95–3 s\n"
+                     "shaded: the rise (400–1200) and plateau (3000–4000) ranges judged")
+    fig.tight_layout()
+    p = os.path.join(out, "speed_sweep.png")
+    fig.savefig(p, dpi=80)
+    plt.close(fig)
+    figs.append(p)
+    # (v) damping
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.5))
+    for fac, colr in zip(MESH_C_FACTORS, ("C0", "C1", "C2")):
+        c = MESH_C * fac
+        rr = sorted([r for r in damp_rows if abs(float(r["mesh_c"]) - c) < 1e-6], key=lambda r: float(r["speed_rpm"]))
+        axs[0].plot([float(r["speed_rpm"]) for r in rr], [float(r["y_p_p2p_um"]) for r in rr], "-", color=colr,
+                    lw=1, marker=".", ms=3, label="c_m × %g" % fac)
+        x, h2, h3 = hbm[fac]
+        axs[1].semilogy(x, h2, "-", color=colr, lw=1, label="δ_y 2nd harmonic, c_m × %g" % fac)
+        axs[1].semilogy(x, h3, "--", color=colr, lw=1, label="δ_y 3rd harmonic, c_m × %g" % fac)
+    for ax in axs:
+        ax.axvspan(band[0], band[1], color="0.92", zorder=0)
+        for nr in n_primary:
+            ax.axvline(nr, color="0.6", lw=0.6, ls=":")
+        ax.set_xlabel("pinion speed n [r/min]")
+        ax.grid(alpha=0.3)
+    axs[0].set_ylabel("y_p p2p [μm]")
+    axs[0].set_title("time integration: τ = 0, b_b = 0, 2b = 10 μm", fontsize=10)
+    axs[1].set_ylabel("harmonic amplitude of δ_y [μm]")
+    axs[1].set_title("harmonic balance: T_at = 0, no clearances, e_r = 10 μm", fontsize=10)
+    axs[0].legend(fontsize=8)
+    axs[1].legend(fontsize=7, ncol=2)
+    fig.suptitle("Claim (v): mesh damping vs the super-harmonic peaks (shaded: the band judged; dotted: "
+                 "linear mesh resonances)", fontsize=10)
+    fig.tight_layout()
+    p = os.path.join(out, "damping_sweep.png")
+    fig.savefig(p, dpi=80)
+    plt.close(fig)
+    figs.append(p)
+    return figs
+
+
+def report(binary, build, out, times, jobs):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    os.makedirs(out, exist_ok=True)
+    d = lambda spec: os.path.join(build, spec)  # noqa: E731
+    sums = {spec: read_summary(d(spec)) for spec in RUN_SPECS}
+
+    # ---- ours vs the paper ------------------------------------------------------------
+    table = []
+    for study, spec, axis, cases, changes in PUBLISHED:
+        for value, pr, pa in cases:
+            r = find_row(sums[spec], **{axis: value})
+            row = amplitude_row(study, axis, value, pr, pa, fnum(r, "y_p_p2p_um"), fnum(r, "z_p_p2p_um"))
+            row.update({"changes": changes, "period": r["period"], "regime": r["regime"],
+                        "y_p_mean_um": fnum(r, "y_p_mean_um"), "z_p_mean_um": fnum(r, "z_p_mean_um")})
+            table.append(row)
+    cols = ["study", "axis", "value", "paper_radial_um", "ours_radial_p2p_um", "ours_radial_half_um",
+            "ratio_radial_p2p", "ratio_radial_half", "paper_axial_um", "ours_axial_p2p_um",
+            "ours_axial_half_um", "ratio_axial_p2p", "ratio_axial_half", "period", "regime",
+            "y_p_mean_um", "z_p_mean_um"]
+    write_csv(os.path.join(out, "amplitudes.csv"), table, cols)
+    # The same operating point appears in two studies (T_at = 10 N m, τ = 0 of Figs. 6–7 and
+    # 2b = 10 μm of Figs. 8–9; τ = 0 of Figs. 4–5 and n = 1000 of Figs. 10–11): ours must agree
+    # exactly (deterministic runs), the paper's may not.
+    dup = []
+    for (sa, va), (sb, vb) in (((2, 10), (3, 10)), ((1, 0), (4, 1000))):
+        ra = next(t for t in table if t["study"] == PUBLISHED[sa][0] and t["value"] == va)
+        rb = next(t for t in table if t["study"] == PUBLISHED[sb][0] and t["value"] == vb)
+        dup.append((ra, rb))
+
+    # ---- (i) periodicity and harmonic content -----------------------------------------
+    hc_rows = []
+    pairs = []
+    base = sums["fig02_03_base"]
+    per = sums["check_periodicity"]
+    def pair(label, window, d_with, r_with, d_without, r_without, speed):
+        sw = spectrum_split(d_with, r_with["job"], speed)
+        so = spectrum_split(d_without, r_without["job"], speed)
+        zw = spectrum_split(d_with, r_with["job"], speed, col=2)
+        zo = spectrum_split(d_without, r_without["job"], speed, col=2)
+        for bb, r, s, z in ((20, r_with, sw, zw), (0, r_without, so, zo)):
+            hc_rows.append({"case": label, "window": window, "b_b_um": bb, "period": r["period"],
+                            "y_p_low": s["low"], "y_p_fundamental": s["fundamental"], "y_p_super": s["super"],
+                            "y_p_off": s["off"], "y_p_harmonic_content": s["harmonic_content"],
+                            "y_p_super_ratio": s["super_ratio"], "z_p_off": z["off"],
+                            "z_p_super_ratio": z["super_ratio"], "z_p_harmonic_content": z["harmonic_content"],
+                            "regime": r["regime"]})
+        pairs.append({"label": label, "window": window, "period_with": r_with["period"],
+                      "period_without": r_without["period"], "off_with": sw["off"], "off_without": so["off"],
+                      "sup_with": sw["super_ratio"], "sup_without": so["super_ratio"]})
+    pair("base case (τ = 0.05)", "2.95–3.00 s (paper)", d("fig02_03_base"), find_row(base, bearing_clearance_um=20),
+         d("fig02_03_base"), find_row(base, bearing_clearance_um=0), 1000.0)
+    pair("base case (τ = 0.05)", "32 shaft periods after 3 s", d("check_periodicity"),
+         find_row(per, bearing_clearance_um=20), d("check_periodicity"), find_row(per, bearing_clearance_um=0), 1000.0)
+    pair("τ = 0 (Figs. 6–7 vs 10–11 at 1000 r/min)", "2.95–3.00 s (paper)", d("fig06_07_torque"),
+         find_row(sums["fig06_07_torque"], torque_Nm=10), d("fig10_11_speed"),
+         find_row(sums["fig10_11_speed"], speed_rpm=1000), 1000.0)
+    crit_i = criterion_periodic(pairs)
+    write_csv(os.path.join(out, "harmonic_content.csv"), hc_rows,
+              ["case", "window", "b_b_um", "period", "regime", "y_p_low", "y_p_fundamental", "y_p_super", "y_p_off",
+               "y_p_harmonic_content", "y_p_super_ratio", "z_p_off", "z_p_super_ratio", "z_p_harmonic_content"])
+
+    # ---- (ii) equilibrium shift -------------------------------------------------------
+    speed = sums["check_speed"]
+    shift_rows = []
+    for label, rw, ro in (("base case, 1000 r/min", find_row(base, bearing_clearance_um=20),
+                           find_row(base, bearing_clearance_um=0)),
+                          ("400 r/min (no impacts)", find_row(speed, speed_rpm=400, bearing_clearance_um=20),
+                           find_row(speed, speed_rpm=400, bearing_clearance_um=0)),
+                          ("4000 r/min", find_row(speed, speed_rpm=4000, bearing_clearance_um=20),
+                           find_row(speed, speed_rpm=4000, bearing_clearance_um=0))):
+        for coord in ("y_p", "y_g"):
+            c = criterion_shift(fnum(rw, coord + "_mean_um"), fnum(ro, coord + "_mean_um"), 20.0)
+            shift_rows.append({"case": label, "coord": coord, "mean_with_um": fnum(rw, coord + "_mean_um"),
+                               "mean_without_um": fnum(ro, coord + "_mean_um"), "shift_um": c["shift"],
+                               "shift_over_b_b": c["ratio"], "holds": c["holds"]})
+    write_csv(os.path.join(out, "equilibrium_shift.csv"), shift_rows,
+              ["case", "coord", "mean_with_um", "mean_without_um", "shift_um", "shift_over_b_b", "holds"])
+    crit_ii_base = shift_rows[0]["holds"]
+
+    # ---- (iii) torque fluctuation -----------------------------------------------------
+    tf = sums["fig04_05_torque_fluct"]
+    r0, r2 = find_row(tf, torque_fluct=0), find_row(tf, torque_fluct=0.2)
+    crit_iii = criterion_fluct(fnum(r0, "y_p_p2p_um"), fnum(r2, "y_p_p2p_um"), fnum(r0, "z_p_p2p_um"), fnum(r2, "z_p_p2p_um"))
+    pub_iii = criterion_fluct(8.053, 8.475, 0.960, 1.419)
+
+    # ---- (iv) speed ---------------------------------------------------------------------
+    crit_iv = {}
+    speed_csv = []
+    for bb in (20.0, 0.0):
+        rr = [r for r in speed if float(r["bearing_clearance_um"]) == bb]
+        for coord in ("y_p", "z_p"):
+            crit_iv[(bb, coord)] = criterion_speed([fnum(r, "speed_rpm") for r in rr], [fnum(r, coord + "_p2p_um") for r in rr])
+    for r in speed:
+        speed_csv.append({k: r[k] for k in ("speed_rpm", "bearing_clearance_um", "y_p_p2p_um", "z_p_p2p_um",
+                                              "y_p_mean_um", "regime", "f_dom_order")})
+    write_csv(os.path.join(out, "speed_sweep.csv"), speed_csv, list(speed_csv[0].keys()))
+
+    # ---- (v) damping --------------------------------------------------------------------
+    n_primary = mesh_resonances(binary)
+    n_primary = [v for v in n_primary if v <= 2600]
+    band = (400.0, 0.95 * min(n_primary))
+    damp = sums["check_damping"]
+    curves_run = {}
+    for fac in MESH_C_FACTORS:
+        rr = sorted([r for r in damp if abs(float(r["mesh_c"]) - MESH_C * fac) < 1e-6], key=lambda r: float(r["speed_rpm"]))
+        curves_run[fac] = ([float(r["speed_rpm"]) for r in rr], [float(r["y_p_p2p_um"]) for r in rr])
+    crit_v_run = criterion_damping(curves_run, *band)
+    hbm = {}
+    for fac in MESH_C_FACTORS:
+        path = os.path.join(build, "hbm_c%g" % fac, "frf.csv")
+        if not os.path.isfile(path):
+            raise ReportError("%s: no such file" % path)
+        with open(path, newline="") as f:
+            rr = list(csv.DictReader(f))
+        hbm[fac] = ([float(r["speed_rpm"]) for r in rr], [float(r["delta_y_h2_um"]) for r in rr],
+                    [float(r["delta_y_h3_um"]) for r in rr])
+    crit_v_h2 = criterion_damping({f: (hbm[f][0], hbm[f][1]) for f in MESH_C_FACTORS}, *band)
+    crit_v_h3 = criterion_damping({f: (hbm[f][0], hbm[f][2]) for f in MESH_C_FACTORS}, *band)
+    prim_run = {f: max(curves_run[f][1]) for f in MESH_C_FACTORS}
+    damp_csv = []
+    for name, cr in (("run: y_p p2p (τ = 0, b_b = 0, 2b = 10 μm)", crit_v_run),
+                     ("hbm: δ_y 2nd harmonic (HBM case)", crit_v_h2), ("hbm: δ_y 3rd harmonic (HBM case)", crit_v_h3)):
+        for fac in MESH_C_FACTORS:
+            x, y, pr = cr["peaks"][fac]
+            damp_csv.append({"measure": name, "mesh_c_factor": fac, "peak_speed_rpm": x, "peak_um": y,
+                             "prominence_um": pr})
+    write_csv(os.path.join(out, "damping_peaks.csv"), damp_csv,
+              ["measure", "mesh_c_factor", "peak_speed_rpm", "peak_um", "prominence_um"])
+
+    # ---- figures ---------------------------------------------------------------------
+    figs = []
+    plot = [sys.executable, os.path.join(ROOT, "scripts", "plot.py")]
+    for job, tag in ((0, "bb20"), (1, "bb0")):
+        for kind in ("time", "spectrum"):
+            p = os.path.join(out, "fig02_03_%s_%s.png" % (kind, tag))
+            subprocess.run(plot + [kind, d("fig02_03_base"), "--job", str(job), "-o", p, "--dpi", "80"],
+                           check=True, capture_output=True)
+            figs.append(p)
+    figs += plot_figures(build, out, plt, speed, damp, hbm, n_primary, band)
+
+    # ---- REPORT.md ---------------------------------------------------------------------
+    total = sum(times.values()) if times else math.nan
+    L = []
+    A = L.append
+    A("# Reproducing the seed paper's study (MODEL.md §10)")
+    A("")
+    A("*Generated by `make paper` (scripts/paper_report.py); do not edit by hand.*")
+    A("")
+    A("Command: `make paper` — runs every spec of `sweeps/paper/` with `gearsweep run -j %d` into "
+      "`%s/` (and `gearsweep hbm sweeps/paper/%s.ini` at three mesh dampings), then writes this "
+      "file, its CSVs and PNGs into `%s/`." % (jobs, build, HBM_SPEC, out))
+    A("")
+    A("Machine: %d cores (`os.cpu_count()`), %s; runs with `-j %d`. Run time of the simulations: "
+      "**%.1f s** wall in all (per spec below)." % (os.cpu_count() or 0, platform.machine(), jobs, total))
+    A("")
+    A("| spec | what | jobs | wall [s] |")
+    A("|---|---|---|---|")
+    what = {"fig02_03_base": "Figs. 2–3: base case, b_b = 20 and 0 μm",
+            "fig04_05_torque_fluct": "Figs. 4–5: τ = 0, 0.05, 0.2 (b_b = 0)",
+            "fig06_07_torque": "Figs. 6–7: T_at = 10, 15, 20 N m (τ = 0)",
+            "fig08_09_backlash": "Figs. 8–9: 2b = 0, 10, 100 μm (τ = 0)",
+            "fig10_11_speed": "Figs. 10–11: n = 900, 1000, 1100 r/min (τ = 0, b_b = 0)",
+            "check_periodicity": "claim (i): base case ± clearance, 32-shaft-period window",
+            "check_speed": "claim (iv): 400–4000 r/min step 200 × b_b = 20, 0",
+            "check_damping": "claim (v): 400–2600 r/min step 20 × c_m × 0.5, 1, 2 (integrator)",
+            HBM_SPEC: "claim (v): harmonic balance 400–2600 r/min × c_m × 0.5, 1, 2"}
+    for spec in RUN_SPECS + [HBM_SPEC]:
+        nj = len(sums[spec]) if spec in sums else 3
+        A("| `sweeps/paper/%s.ini` | %s | %d | %s |" % (spec, what[spec], nj, f3(times.get(spec, math.nan), 1)))
+    A("")
+    A("Parameters: MODEL.md §7 defaults (`gearsweep params`) except where a study changes them: "
+      "n = 1000 r/min, T_at = 10 N m, τ = 0.05, e_r = 20 μm, 2b = 10 μm, b_b = 20 μm, "
+      "k̄_m = 3.69e8 N/m, ε_k = 0.15 (harmonic), c_m = 2595.6 N s/m. Protocol of every "
+      "figure case: the paper's — from rest, 0–3 s, statistics over 2.95–3.00 s (`[run]` "
+      "defaults, written out in each spec); solver: adaptive Cash–Karp 5(4), rtol 1e-8.")
+    A("")
+    A("## Caveats (MODEL.md)")
+    A("")
+    A("- The paper's mesh stiffness is not published; k̄_m = 3.69e8 N/m and ε_k = 0.15 are "
+      "MODEL.md's choices (ISO 6336-1 estimate), so the paper's numbers are not expected to be "
+      "met exactly. Nothing here is tuned to match them.")
+    A("- The base case is chaotic with these defaults (MODEL.md §8): the p2p over a 50 ms "
+      "window is itself random — MODEL.md quotes y_p p2p anywhere in 31.4–34.0 μm depending on "
+      "where the window falls, and correct solvers at different tolerances differ by a few "
+      "per cent. Only periodic cases can agree exactly.")
+    A("- Below 1200 r/min the 50 ms window is shorter than one shaft period (60 ms at "
+      "1000 r/min), so with τ > 0 even a periodic response's statistics depend on where the "
+      "window falls in the torque cycle.")
+    A("- With b_b > 0 the axial pair floats between its bearing clearances: axial means (z_p, "
+      "z_g) depend on the initial state (here: rest at q = 0) and may differ by up to b_b "
+      "between runs that start differently; their p2p does not (MODEL.md §6).")
+    A("- \"Amplitude\" in the paper is ambiguous: both p2p and half p2p are shown below.")
+    A("")
+    A("## Ours beside the paper's")
+    A("")
+    A("Pinion radial (y_p) and axial (z_p) displacement, μm; ratio = ours / paper. "
+      "CSV: [amplitudes.csv](amplitudes.csv).")
+    A("")
+    A("| study | case | paper radial | ours p2p | ours ½p2p | ratio p2p | ratio ½p2p | paper axial | ours p2p | ours ½p2p | ratio p2p | ratio ½p2p | our period | regime |")
+    A("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for t in table:
+        unit = AXIS_UNIT[t["axis"]]
+        case = "%s = %g%s" % (AXIS_SYMBOL[t["axis"]], t["value"], (" " + unit) if unit else "")
+        if t["study"] == "Fig. 2":
+            case = "base"
+        A("| %s | %s | %g | %s | %s | %s | %s | %g | %s | %s | %s | %s | %s | %s |" % (
+            t["study"], case, t["paper_radial_um"], f3(t["ours_radial_p2p_um"]), f3(t["ours_radial_half_um"]),
+            f3(t["ratio_radial_p2p"], 2), f3(t["ratio_radial_half"], 2), t["paper_axial_um"],
+            f3(t["ours_axial_p2p_um"], 4), f3(t["ours_axial_half_um"], 4), f3(t["ratio_axial_p2p"], 3),
+            f3(t["ratio_axial_half"], 3), t["period"] or "– (window < shaft period)", t["regime"]))
+    A("")
+    rr = [t["ratio_radial_p2p"] for t in table]
+    ra = [t["ratio_axial_p2p"] for t in table]
+    A("Radial: our p2p is %.2f–%.2f × the paper's value (half p2p: %.2f–%.2f ×), so the paper's "
+      "radial \"amplitude\" reads as p2p and is reproduced to the right order. Axial: our p2p is "
+      "only %.3f–%.3f × the paper's (%.0f–%.0f × smaller). With MODEL.md's one-way coupling "
+      "(§5: δ_z = (z_p − z_g) − δ_y tan β, F_z ∝ sin β, β = 1.82°) the axial mesh force is "
+      "about tan β ≈ 0.03 of the transverse one, which cannot give the paper's axial/radial "
+      "ratio of ~0.1–0.2; the paper's axial coupling must differ from MODEL.md's. "
+      "This is reported, not tuned." % (min(rr), max(rr), min(rr) / 2, max(rr) / 2, min(ra), max(ra),
+                                         1 / max(ra), 1 / min(ra)))
+    A("")
+    for ra_, rb_ in dup:
+        same = ra_["ours_radial_p2p_um"] == rb_["ours_radial_p2p_um"] and ra_["ours_axial_p2p_um"] == rb_["ours_axial_p2p_um"]
+        A("- Same operating point in two studies (%s %s = %g and %s %s = %g): ours %s (%s / %s μm); "
+          "the paper's %g / %g and %g / %g." % (
+              ra_["study"], AXIS_SYMBOL[ra_["axis"]], ra_["value"], rb_["study"], AXIS_SYMBOL[rb_["axis"]],
+              rb_["value"], "identical" if same else "DIFFER", f3(ra_["ours_radial_p2p_um"]),
+              f3(ra_["ours_axial_p2p_um"], 4), ra_["paper_radial_um"], ra_["paper_axial_um"],
+              rb_["paper_radial_um"], rb_["paper_axial_um"]))
+    A("")
+    A("Base case: our y_p p2p %s μm lies %s MODEL.md §8's range 31.4–34.0 μm for a 50 ms window of "
+      "this chaotic response." % (f3(table[0]["ours_radial_p2p_um"]),
+                                  "inside" if 31.4 <= table[0]["ours_radial_p2p_um"] <= 34.0 else "OUTSIDE"))
+    A("")
+    A("### Figs. 2–3: the base case with and without bearing clearance")
+    A("")
+    A("| b_b = 20 μm (the paper's Fig. 2 case) | b_b = 0 |")
+    A("|---|---|")
+    A("| ![time history, b_b = 20](fig02_03_time_bb20.png) | ![time history, b_b = 0](fig02_03_time_bb0.png) |")
+    A("| ![spectrum, b_b = 20](fig02_03_spectrum_bb20.png) | ![spectrum, b_b = 0](fig02_03_spectrum_bb0.png) |")
+    A("")
+
+    # claims
+    A("## The paper's claims, checked")
+    A("")
+    summary_lines = []
+    # (i)
+    A("### (i) With b_b = 0 the response is more periodic and its spectrum has weaker harmonics — %s"
+      % verdict(crit_i["holds"]))
+    A("")
+    A("Measures, on y_p. *Period*: the engine's detected period of the stroboscopic map "
+      "(`period` in summary.csv: number of distinct Poincaré points, or `aperiodic`; empty when "
+      "the window holds too few samples — with τ = 0.05 the strobe is the 60 ms shaft period, "
+      "longer than the paper's window, hence the long-window run). *Spectrum*: the mean "
+      "removed, Hann window, FFT power split into mesh-order lines |f/f_m − k| ≤ %g: slow "
+      "(k = 0), mesh line (k = 1), super-harmonic lines (k ≥ 2) and off-line (everything else: "
+      "sub-/inter-harmonics, broadband), each as a fraction of the total. "
+      "*More periodic*: every pair with a determined period has a finite period without "
+      "clearance and a longer one (or aperiodic) with it, and every pair has a smaller "
+      "off-line fraction without clearance. *Weaker harmonics*: every pair has a smaller "
+      "super-harmonic ratio S = (k ≥ 2 lines)/(k = 1 line) without clearance. "
+      "CSV: [harmonic_content.csv](harmonic_content.csv)." % LINE_HALF_WIDTH)
+    A("")
+    A("| case | window | b_b [μm] | period | regime | slow | mesh line | super-harm. | off-line | S (y_p) | off-line (z_p) | S (z_p) |")
+    A("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for h in hc_rows:
+        A("| %s | %s | %g | %s | %s | %.3f | %.3f | %.3f | **%.3f** | **%.3f** | %.3f | %.3f |" % (
+            h["case"], h["window"], h["b_b_um"], h["period"] or "–", h["regime"], h["y_p_low"], h["y_p_fundamental"],
+            h["y_p_super"], h["y_p_off"], h["y_p_super_ratio"], h["z_p_off"], h["z_p_super_ratio"]))
+    A("")
+    A("More periodic without clearance: %s. Weaker harmonics without clearance: %s." % (
+        verdict(crit_i["more_periodic"]), verdict(crit_i["weaker_harmonics"])))
+    A("")
+    if crit_i["more_periodic"] and not crit_i["weaker_harmonics"]:
+        A("Without bearing clearance the response locks to the mesh period (no off-line energy) "
+          "but, with double-sided tooth impacts, carries *stronger* mesh harmonics than the "
+          "aperiodic single-sided-impact response with clearance, whose extra energy is "
+          "broadband. The paper's \"weaker harmonics\" holds only if read as \"fewer "
+          "off-line components\".")
+        A("")
+    summary_lines.append("(i) b_b = 0 more periodic: %s, weaker harmonics: %s — %s" % (
+        verdict(crit_i["more_periodic"]), verdict(crit_i["weaker_harmonics"]),
+        "; ".join("%s, %s: period %s → %s, off-line %.3f → %.3f, S %.3f → %.3f" % (
+            p["label"], p["window"], p["period_with"] or "–", p["period_without"] or "–", p["off_with"], p["off_without"],
+            p["sup_with"], p["sup_without"]) for p in pairs)))
+    # (ii)
+    A("### (ii) The bearing clearance shifts the equilibrium by about b_b — at the base case %s for the pinion y_p "
+      "(%.2f b_b), %s for the ring y_g (%.2f b_b)" % (verdict(crit_ii_base), shift_rows[0]["shift_over_b_b"],
+                                                     verdict(shift_rows[1]["holds"]), shift_rows[1]["shift_over_b_b"]))
+    A("")
+    A("Measure: the window mean of y_p (and y_g) with b_b = 20 μm minus that with b_b = 0, "
+      "same everything else; criterion |shift|/b_b within 1 ± %g. (Radial means only: axial "
+      "means depend on the initial state, MODEL.md §6.) CSV: "
+      "[equilibrium_shift.csv](equilibrium_shift.csv)." % SHIFT_TOL)
+    A("")
+    A("| case | coord | mean, b_b = 20 [μm] | mean, b_b = 0 [μm] | shift [μm] | shift / b_b | within 1 ± %g |" % SHIFT_TOL)
+    A("|---|---|---|---|---|---|---|")
+    for s in shift_rows:
+        A("| %s | %s | %.3f | %.3f | %.3f | %.3f | %s |" % (s["case"], s["coord"], s["mean_with_um"], s["mean_without_um"],
+                                                          s["shift_um"], s["shift_over_b_b"], "yes" if s["holds"] else "no"))
+    A("")
+    A("The shift equals b_b where the response is small and the pinion rests on one side of its "
+      "clearance (400 r/min); at the base case the pinion bounces across the clearance and the "
+      "mean moves by only part of b_b.")
+    A("")
+    summary_lines.append("(ii) equilibrium shift ≈ b_b: at the base case %s for y_p (shift %.2f μm = %.2f b_b), "
+                         "%s for y_g (%.2f b_b); at 400 r/min (no impacts) y_p %.2f b_b, at 4000 r/min %.2f b_b" % (
+                             verdict(crit_ii_base), shift_rows[0]["shift_um"], shift_rows[0]["shift_over_b_b"],
+                             verdict(shift_rows[1]["holds"]), shift_rows[1]["shift_over_b_b"],
+                             shift_rows[2]["shift_over_b_b"], shift_rows[4]["shift_over_b_b"]))
+    # (iii)
+    A("### (iii) τ raises the axial amplitude more than the radial — %s" % verdict(crit_iii["holds"]))
+    A("")
+    A("Measure: relative increase of p2p from τ = 0 to τ = 0.2 (b_b = 0, Figs. 4–5 cases); "
+      "criterion: axial increase > radial increase, and > 0.")
+    A("")
+    A("| | radial y_p | axial z_p |")
+    A("|---|---|---|")
+    A("| ours: p2p at τ = 0 → 0.2 [μm] | %.3f → %.3f | %.4f → %.4f |" % (
+        fnum(r0, "y_p_p2p_um"), fnum(r2, "y_p_p2p_um"), fnum(r0, "z_p_p2p_um"), fnum(r2, "z_p_p2p_um")))
+    A("| ours: relative increase | %s | %s |" % (pct(crit_iii["radial_increase"]), pct(crit_iii["axial_increase"])))
+    A("| paper: relative increase | %s | %s |" % (pct(pub_iii["radial_increase"]), pct(pub_iii["axial_increase"])))
+    A("")
+    summary_lines.append("(iii) τ raises axial more than radial: %s (τ 0 → 0.2: radial %s, axial %s; paper %s, %s)" % (
+        verdict(crit_iii["holds"]), pct(crit_iii["radial_increase"]), pct(crit_iii["axial_increase"]),
+        pct(pub_iii["radial_increase"]), pct(pub_iii["axial_increase"])))
+    # (iv)
+    hold_iv = crit_iv[(20.0, "y_p")]["holds"]
+    A("### (iv) Amplitude rises with speed from 400 to 1200 r/min and levels off between 3000 and 4000 r/min — %s at the base case"
+      % verdict(hold_iv))
+    A("")
+    A("Measure: p2p over the paper's window at 400–4000 r/min in steps of 200 (base case, "
+      "τ = 0.05, from rest each). *Rises*: p2p(1200) ≥ %g × p2p(400) and no step down of more "
+      "than %g %% (the 50 ms window's scatter of a chaotic p2p is ±4 %%, MODEL.md §8). *Levels "
+      "off*: (max − min)/mean of p2p over the six speeds 3000–4000 r/min ≤ %g %%. "
+      "CSV: [speed_sweep.csv](speed_sweep.csv)." % (RISE_MIN_RATIO, 100 * RISE_DROP_TOL, 100 * LEVEL_SPREAD_TOL))
+    A("")
+    A("| b_b [μm] | coord | p2p(1200)/p2p(400) | worst step down | rises | spread 3000–4000 | levels off | claim |")
+    A("|---|---|---|---|---|---|---|---|")
+    for (bb, coord), c in crit_iv.items():
+        A("| %g | %s | %.2f | %s | %s | %.1f %% | %s | %s |" % (bb, coord, c["rise_ratio"], "%.1f %%" % (100 * c["worst_drop"]),
+                                                           "yes" if c["rises"] else "no", 100 * c["plateau_spread"],
+                                                           "yes" if c["levels_off"] else "no", verdict(c["holds"])))
+    A("")
+    A("![p2p vs speed](speed_sweep.png)")
+    A("")
+    summary_lines.append("(iv) rise 400–1200, level 3000–4000: " + "; ".join(
+        "b_b = %g %s: ratio %.1f, drop %.0f %%, spread %.0f %% → %s" % (bb, coord, c["rise_ratio"], 100 * c["worst_drop"],
+                                                                    100 * c["plateau_spread"], verdict(c["holds"]))
+        for (bb, coord), c in crit_iv.items()))
+    # (v)
+    A("### (v) Mesh damping strongly lowers the super-harmonic resonance peaks — see below")
+    A("")
+    A("Measure: frequency sweeps at c_m × 0.5, 1, 2; in the band %.0f–%.0f r/min (below 0.95 × "
+      "the lowest linearised mesh resonance, %.0f r/min, where a peak can only be a "
+      "super-harmonic one) the most prominent local maximum and its prominence (height above "
+      "the higher of the two valleys that separate it from higher ground, within the band). "
+      "*Lowers*: prominence falls as c_m grows; *strongly*: at 2 c_m it is ≤ %g × that at "
+      "0.5 c_m. Two systems: the time integrator on the base case with backlash but τ = 0, "
+      "b_b = 0 (y_p p2p, transient = auto, 64-mesh-period window), and harmonic balance on the "
+      "paper's HBM case (T_at = 0, no clearances, e_r = 10 μm: a parametrically excited linear "
+      "system; 2nd and 3rd harmonic amplitudes of δ_y). "
+      "CSV: [damping_peaks.csv](damping_peaks.csv)."
+      % (band[0], band[1], min(n_primary), STRONG_FACTOR))
+    A("")
+    A("| measure | peak at c_m × 0.5 | × 1 | × 2 | prominence × 0.5 → × 1 → × 2 | reduction | lowers | strongly |")
+    A("|---|---|---|---|---|---|---|---|")
+    for name, cr in (("integrator: y_p p2p", crit_v_run), ("HBM: δ_y 2nd harmonic", crit_v_h2),
+                     ("HBM: δ_y 3rd harmonic", crit_v_h3)):
+        pk = cr["peaks"]
+        loc = ["%s μm at %s r/min" % (g4(pk[f][1]), "%.0f" % pk[f][0] if math.isfinite(pk[f][0]) else "–")
+               if math.isfinite(pk[f][0]) else "no peak" for f in MESH_C_FACTORS]
+        A("| %s | %s | %s | %s | %s | %s | %s | %s |" % (
+            name, loc[0], loc[1], loc[2], " → ".join(g4(pk[f][2]) for f in MESH_C_FACTORS),
+            "%.0f %%" % (100 * cr["reduction"]) if math.isfinite(cr["reduction"]) else "–",
+            "–" if cr["lowers"] is None else ("yes" if cr["lowers"] else "no"),
+            "–" if cr["strongly"] is None else ("yes" if cr["strongly"] else "no")))
+    A("")
+    A("For scale, the primary resonance peak of y_p p2p (integrator): %s μm at c_m × 0.5, 1, 2."
+      % " / ".join("%.1f" % prim_run[f] for f in MESH_C_FACTORS))
+    A("")
+    A("Verdict: with backlash (integrator) %s; in the HBM case %s (2nd harmonic) and %s (3rd)."
+      % (verdict(crit_v_run["holds"]), verdict(crit_v_h2["holds"]), verdict(crit_v_h3["holds"])))
+    A("")
+    A("![damping sweeps](damping_sweep.png)")
+    A("")
+    summary_lines.append("(v) damping lowers super-harmonic peaks strongly: integrator %s (prominence reduction %s); "
+                         "HBM 2nd harmonic %s (%s), 3rd %s (%s)" % (
+                             verdict(crit_v_run["holds"]), "%.0f %%" % (100 * crit_v_run["reduction"]),
+                             verdict(crit_v_h2["holds"]), "%.0f %%" % (100 * crit_v_h2["reduction"]),
+                             verdict(crit_v_h3["holds"]), "%.0f %%" % (100 * crit_v_h3["reduction"])))
+    A("## Summary of the claims")
+    A("")
+    for s in summary_lines:
+        A("- " + s)
+    A("")
+    with open(os.path.join(out, "REPORT.md"), "w") as f:
+        f.write("\n".join(L))
+    for s in summary_lines:
+        print("paper_report: " + s.replace("**", ""), file=sys.stderr)
+    return os.path.join(out, "REPORT.md")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="paper_report.py", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--bin", default=os.path.join("build", "gearsweep"))
+    ap.add_argument("--build", default=os.path.join("build", "paper"))
+    ap.add_argument("--out", default=os.path.join("results", "paper"))
+    ap.add_argument("-j", "--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--skip-runs", action="store_true", help="report from the runs already in --build")
+    a = ap.parse_args(argv)
+    if np is None:
+        print("paper_report.py: numpy is not installed (scripts/install_deps.sh plot)", file=sys.stderr)
+        return 3
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        print("paper_report.py: matplotlib is not installed (scripts/install_deps.sh plot)", file=sys.stderr)
+        return 3
+    os.chdir(ROOT)
+    try:
+        if a.skip_runs:
+            path = os.path.join(a.build, "runtimes.json")
+            if not os.path.isfile(path):
+                raise ReportError("%s: no such file (run make paper once without --skip-runs)" % path)
+            with open(path) as f:
+                rec = json.load(f)
+            times, a.jobs = rec["wall_s"], rec["jobs"]
+        else:
+            if not os.access(a.bin, os.X_OK):
+                raise ReportError("%s: not built (make)" % a.bin)
+            times = run_all(a.bin, a.build, a.jobs)
+        print(report(a.bin, a.build, a.out, times, a.jobs))
+    except ReportError as e:
+        print("paper_report.py: %s" % e, file=sys.stderr)
+        return 2
+    except (RuntimeError, subprocess.CalledProcessError) as e:
+        print("paper_report.py: %s" % e, file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# The computed criteria of scripts/paper_report.py (the `make paper` report, issue 4) on
+# synthetic data with known answers: tests/paper_criteria_test.py (a few seconds, no
+# simulation).  Also checks that every spec of sweeps/paper/ expands (`gearsweep expand`)
+# and that the report refuses a missing run directory with exit 2.
+# Skipped (exit 0, "SKIP") where /usr/bin/python3 (or $GS_PLOT_PYTHON) lacks numpy.
+set -u
+root=$(cd "$(dirname "$0")/.." && pwd)
+bin=${GEARSWEEP:-build/gearsweep}
+case "$bin" in /*) ;; *) bin="$PWD/$bin" ;; esac
+cd "$root" || exit 1
+py=${GS_PLOT_PYTHON:-/usr/bin/python3}
+if ! [ -x "$py" ] || ! "$py" -c 'import numpy' 2>/dev/null; then
+  echo "SKIP: $py has no numpy (scripts/install_deps.sh plot installs it)"
+  exit 0
+fi
+fails=0
+if "$py" tests/paper_criteria_test.py; then echo "PASS: paper_criteria_test.py"
+else echo "FAIL: paper_criteria_test.py"; fails=$((fails + 1)); fi
+
+if [ -x "$bin" ]; then
+  for spec in sweeps/paper/*.ini; do
+    case "$spec" in *_hbm.ini) continue ;; esac   # an [hbm] spec, not a sweep
+    if "$bin" expand "$spec" >/dev/null 2>&1; then echo "PASS: expand $spec"
+    else echo "FAIL: expand $spec"; "$bin" expand "$spec" 2>&1 | sed 's/^/    /'; fails=$((fails + 1)); fi
+  done
+else
+  echo "NOTE: $bin not built: sweeps/paper specs not expanded"
+fi
+
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+"$py" scripts/paper_report.py --skip-runs --build "$tmp/none" --out "$tmp/out" >/dev/null 2>"$tmp/err"; rc=$?
+if [ $rc -eq 2 ] && ! grep -q Traceback "$tmp/err"; then echo "PASS: missing runs: exit 2: $(cat "$tmp/err")"
+else echo "FAIL: missing runs: exit $rc"; sed 's/^/    /' "$tmp/err"; fails=$((fails + 1)); fi
+
+[ "$fails" -eq 0 ]
