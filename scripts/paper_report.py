@@ -348,6 +348,10 @@ def mesh_resonances(binary):
 def run_all(binary, build, jobs):
     """Run every spec into build/<spec> (afresh) and the HBM check; return wall times."""
     os.makedirs(build, exist_ok=True)
+    # Run a private copy: a `make` elsewhere in the checkout may relink the binary mid-run.
+    snap = os.path.join(build, "gearsweep")
+    shutil.copy2(binary, snap)
+    binary = snap
     times = {}
     for spec in RUN_SPECS:
         out = os.path.join(build, spec)
@@ -464,7 +468,7 @@ def plot_figures(build, out, plt, speed_rows, damp_rows, hbm, n_primary, band):
     return figs
 
 
-def report(binary, build, out, times, jobs):
+def report(binary, build, out, times, jobs, t_start=None, fresh=True):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -609,6 +613,7 @@ def report(binary, build, out, times, jobs):
 
     # ---- REPORT.md ---------------------------------------------------------------------
     total = sum(times.values()) if times else math.nan
+    analysis = time.monotonic() - t_start if t_start is not None else math.nan
     L = []
     A = L.append
     A("# Reproducing the seed paper's study (MODEL.md §10)")
@@ -620,7 +625,9 @@ def report(binary, build, out, times, jobs):
       "file, its CSVs and PNGs into `%s/`." % (jobs, build, HBM_SPEC, out))
     A("")
     A("Machine: %d cores (`os.cpu_count()`), %s; runs with `-j %d`. Run time of the simulations: "
-      "**%.1f s** wall in all (per spec below)." % (os.cpu_count() or 0, platform.machine(), jobs, total))
+      "**%.1f s** wall in all (per spec below); this run of the report itself (spectra, criteria, "
+      "figures) %.1f s%s." % (os.cpu_count() or 0, platform.machine(), jobs, total, analysis,
+                               "" if fresh else " (with --skip-runs: the run times are those recorded)"))
     A("")
     A("| spec | what | jobs | wall [s] |")
     A("|---|---|---|---|")
@@ -896,15 +903,20 @@ def main(argv=None):
             with open(path) as f:
                 rec = json.load(f)
             times, a.jobs = rec["wall_s"], rec["jobs"]
+            a.bin = os.path.join(a.build, "gearsweep")      # the copy the runs used
+            t_start = time.monotonic()
         else:
             if not os.access(a.bin, os.X_OK):
                 raise ReportError("%s: not built (make)" % a.bin)
             times = run_all(a.bin, a.build, a.jobs)
-        print(report(a.bin, a.build, a.out, times, a.jobs))
+            a.bin = os.path.join(a.build, "gearsweep")
+            t_start = time.monotonic()
+        fresh = not a.skip_runs
+        print(report(a.bin, a.build, a.out, times, a.jobs, t_start, fresh))
     except ReportError as e:
         print("paper_report.py: %s" % e, file=sys.stderr)
         return 2
-    except (RuntimeError, subprocess.CalledProcessError) as e:
+    except (RuntimeError, subprocess.CalledProcessError, OSError) as e:
         print("paper_report.py: %s" % e, file=sys.stderr)
         return 1
     return 0
