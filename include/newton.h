@@ -34,6 +34,11 @@ typedef struct {
     double max_step;       /* largest scaled Newton step (0: KINSOL's default) */
     const double *u_scale; /* n entries or NULL */
     const double *f_scale; /* n entries or NULL */
+    /* Optional structure of ∂F/∂u (see newton_blocklu): block_lead > 0 and block_perm
+     * (n entries) → the LU is done by blocks whenever the permuted upper-right block is
+     * exactly zero (checked at every factorisation; dense otherwise). */
+    size_t block_lead;
+    const size_t *block_perm;
 } newton_options;
 
 typedef struct {
@@ -44,6 +49,32 @@ typedef struct {
 } newton_stats;
 
 void newton_default_options(newton_options *o);
+
+/* LU of a matrix A (n × n, column-major) that becomes block lower triangular under one
+ * symmetric permutation: with B[k][l] = A[perm[k]][perm[l]] and a leading block of order
+ * m, B = [B11 0; B21 B22].  Then A x = b is B11 x1 = b1, B22 x2 = b2 − B21 x1: two LUs of
+ * orders m and n − m instead of one of order n (for m ≈ 0.6 n, a third of the flops).
+ * Used for one-way coupled systems (the axial motion of MODEL.md §5 is driven by the
+ * transverse one and never feeds back).  newton_blocklu_factor checks that B12 is exactly
+ * zero and otherwise falls back to the dense LU of A, so a wrong structure costs speed,
+ * never correctness.  m = 0 or perm = NULL: always dense. */
+typedef struct {
+    size_t n, m;
+    const size_t *perm;       /* perm[k]: the original index at permuted position k */
+    double *a11, *a21, *a22;  /* the blocks of B, column-major (their LU factors) */
+    double *full;             /* n × n: the dense fallback's LU */
+    int *ipiv;                /* n */
+    double *b;                /* n: permuted right side */
+    int dense;                /* the last factorisation was dense */
+} newton_blocklu;
+
+/* 0, or −1 when out of memory (L is then safe to free). */
+int newton_blocklu_init(newton_blocklu *L, size_t n, size_t m, const size_t *perm);
+void newton_blocklu_free(newton_blocklu *L);
+/* LAPACK dgetrf's info: 0 success, > 0 an exactly singular block. */
+int newton_blocklu_factor(newton_blocklu *L, const double *A);
+/* x ← A⁻¹ x after a successful factorisation. */
+void newton_blocklu_solve(newton_blocklu *L, double *x);
 
 /* Solve F(u) = 0 from the guess in u (overwritten with the last iterate).  jac NULL:
  * KINSOL's own difference-quotient Jacobian.  GS_OK only when fnorm ≤ fnorm_tol;

@@ -24,9 +24,6 @@
 #include "job.h"
 #include "newton.h"
 
-void dgesv_(const int *n, const int *nrhs, double *a, const int *lda, int *ipiv, double *b, const int *ldb,
-            int *info);
-
 #define UM 1e-6
 
 struct hbm_problem {
@@ -315,43 +312,91 @@ static void local_jacobian(const gear_model *m, double t, const double *s, doubl
     C[Q_ZG * 6] += p->bearing_c_axial;
 }
 
+/* The discrete cosine and sine sums of N samples y: Cs[m] = (1/N) Σ_j y_j cos(2π m j/N),
+ * Sn[m] = (1/N) Σ_j y_j sin(2π m j/N), m = 0 … 2H (any m by the DFT's periodicity). */
+static void cos_sin_sums(hbm_problem *hp, const double *y, double *Cs, double *Sn)
+{
+    const int N = hp->N;
+    memcpy(hp->tbuf, y, (size_t)N * sizeof *y);
+    fftw_execute(hp->r2c);
+    for (int m = 0; m <= 2 * hp->H; m++) {
+        const int mm = m % N;
+        if (mm <= N / 2) {
+            Cs[m] = creal(hp->fbuf[mm]) / N;
+            Sn[m] = -cimag(hp->fbuf[mm]) / N;
+        } else {
+            Cs[m] = creal(hp->fbuf[N - mm]) / N;
+            Sn[m] = cimag(hp->fbuf[N - mm]) / N;
+        }
+    }
+}
+
+/* Galerkin coefficient r (project's normalisation) of f(t)·φ(t), φ = cos lθ (sine = 0)
+ * or sin lθ (sine = 1), θ = ωt, from the sums of f: the products of cosines and sines
+ * are sums of the harmonics k ± l, and the identities hold exactly for the sampled sums. */
+static double product_coeff(const double *Cs, const double *Sn, int sine, int l, int r)
+{
+#define GS_C(m) Cs[abs(m)]
+#define GS_S(m) ((m) < 0 ? -Sn[-(m)] : Sn[(m)])
+    if (r == 0) return sine ? GS_S(l) : GS_C(l);
+    const int k = (r + 1) / 2;
+    if (r % 2 == 1) return sine ? GS_S(k + l) - GS_S(k - l) : GS_C(k - l) + GS_C(k + l);
+    return sine ? GS_C(k - l) - GS_C(k + l) : GS_S(k + l) + GS_S(k - l);
+#undef GS_C
+#undef GS_S
+}
+
 int hbm_jacobian(hbm_problem *hp, const double *X, double *J)
 {
-    const size_t N = (size_t)hp->N, H1 = (size_t)hp->H + 1, nc = (size_t)hp->nc, n = (size_t)hp->n;
+    const size_t N = (size_t)hp->N, nc = (size_t)hp->nc, n = (size_t)hp->n;
+    const size_t nm = 2 * (size_t)hp->H + 1;
     synthesize_all(hp, X);
     for (size_t j = 0; j < N; j++) {
         double s[MODEL_NSTATE];
         sample_state(hp, j, s);
         local_jacobian(&hp->m, hp->T * (double)j / (double)N, s, hp->Kloc + 25 * j, hp->Cloc + 25 * j);
     }
+    /* ∂R_(id, r)/∂X_(jd, c) = ⟨K_e φ_c + C_e φ_c' + [id = jd] m_id φ_c'', ψ_r⟩ with the
+     * local stiffness K_e(t) and damping C_e(t) of entry e = (id, jd): from the sums of
+     * K_e and C_e (two FFTs per entry) instead of one FFT per column */
+    double *sums = malloc(4 * nm * sizeof *sums);
+    if (!sums) return -1;
+    double *Kc = sums, *Ks = sums + nm, *Cc = sums + 2 * nm, *Cs = sums + 3 * nm;
     double *y = hp->r; /* N doubles of scratch */
     memset(J, 0, n * n * sizeof *J);
-    for (int jd = 0; jd < MODEL_DOF; jd++)
-        for (size_t cc = 0; cc < nc; cc++) {
-            const size_t col = (size_t)jd * nc + cc;
-            const size_t k = (cc + 1) / 2;
-            const double w = (double)k * hp->omega;
-            for (int id = 0; id < MODEL_DOF; id++) {
-                const size_t e = (size_t)id * 5 + (size_t)jd;
-                int any = id == jd;
-                for (size_t t = 0; t < N && !any; t++) any = hp->Kloc[25 * t + e] != 0 || hp->Cloc[25 * t + e] != 0;
-                if (!any) continue;
-                for (size_t t = 0; t < N; t++) {
-                    /* basis function φ of this column and its derivatives at sample t */
-                    double phi, dphi, ddphi;
-                    if (cc == 0) {
-                        phi = 1, dphi = 0, ddphi = 0;
-                    } else if (cc % 2 == 1) {
-                        phi = hp->cosT[t * H1 + k], dphi = -w * hp->sinT[t * H1 + k], ddphi = -w * w * phi;
-                    } else {
-                        phi = hp->sinT[t * H1 + k], dphi = w * hp->cosT[t * H1 + k], ddphi = -w * w * phi;
-                    }
-                    y[t] = hp->Kloc[25 * t + e] * phi + hp->Cloc[25 * t + e] * dphi +
-                           (id == jd ? hp->mass[id] * ddphi : 0.0);
+    for (int id = 0; id < MODEL_DOF; id++)
+        for (int jd = 0; jd < MODEL_DOF; jd++) {
+            const size_t e = (size_t)id * 5 + (size_t)jd;
+            int anyK = 0, anyC = 0;
+            for (size_t t = 0; t < N; t++) {
+                anyK |= hp->Kloc[25 * t + e] != 0;
+                anyC |= hp->Cloc[25 * t + e] != 0;
+            }
+            if (!anyK && !anyC && id != jd) continue;
+            memset(sums, 0, 4 * nm * sizeof *sums);
+            if (anyK) {
+                for (size_t t = 0; t < N; t++) y[t] = hp->Kloc[25 * t + e];
+                cos_sin_sums(hp, y, Kc, Ks);
+            }
+            if (anyC) {
+                for (size_t t = 0; t < N; t++) y[t] = hp->Cloc[25 * t + e];
+                cos_sin_sums(hp, y, Cc, Cs);
+            }
+            const double mass = id == jd ? hp->mass[id] : 0.0;
+            for (size_t cc = 0; cc < nc; cc++) {
+                const int l = (int)(cc + 1) / 2, sine = cc > 0 && cc % 2 == 0;
+                const double w = l * hp->omega;
+                double *col = J + ((size_t)jd * nc + cc) * n + (size_t)id * nc;
+                for (size_t r = 0; r < nc; r++) {
+                    /* φ' = −w sin lθ for cos lθ, +w cos lθ for sin lθ; φ'' = −w² φ */
+                    double v = product_coeff(Kc, Ks, sine, l, (int)r);
+                    if (l > 0 && anyC) v += (sine ? w : -w) * product_coeff(Cc, Cs, !sine, l, (int)r);
+                    if (mass != 0 && r == cc) v -= mass * w * w;
+                    col[r] = v;
                 }
-                project(hp, y, J + col * n + (size_t)id * nc);
             }
         }
+    free(sums);
     return 0;
 }
 
@@ -402,6 +447,28 @@ static gs_status scales(const hbm_problem *hp, size_t n, double **us, double **f
     return GS_OK;
 }
 
+/* The one-way coupling of MODEL.md §5: the transverse residuals (y_p, y_g, x) do not
+ * depend on the axial coefficients (z_p, z_g), so with the transverse unknowns first —
+ * and, when `bordered`, the continuation parameter and its arc-length row next — the
+ * Jacobian is block lower triangular (newton_blocklu).  perm: n + bordered entries. */
+static int is_axial(const hbm_problem *hp, size_t j)
+{
+    const size_t i = j / (size_t)hp->nc;
+    return j < (size_t)hp->n && (i == Q_ZP || i == Q_ZG);
+}
+
+static size_t transverse_first(const hbm_problem *hp, int bordered, size_t *perm)
+{
+    const size_t n = (size_t)hp->n + (bordered ? 1 : 0);
+    size_t k = 0;
+    for (size_t j = 0; j < n; j++)
+        if (!is_axial(hp, j)) perm[k++] = j;
+    const size_t lead = k;
+    for (size_t j = 0; j < n; j++)
+        if (is_axial(hp, j)) perm[k++] = j;
+    return lead;
+}
+
 gs_status hbm_solve(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen)
 {
     const size_t n = (size_t)hp->n;
@@ -415,10 +482,19 @@ gs_status hbm_solve(hbm_problem *hp, double *X, hbm_solve_info *info, char *err,
     o.max_step = 1e4;
     o.u_scale = us;
     o.f_scale = fs;
+    size_t *perm = malloc(n * sizeof *perm);
+    if (!perm) {
+        free(us);
+        free(fs);
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
+    }
+    o.block_lead = transverse_first(hp, 0, perm);
+    o.block_perm = perm;
     newton_stats ns;
     gs_status st = newton_solve(n, X, newton_res, newton_jac, hp, &o, &ns, err, errlen);
     info->iters = ns.iters;
     info->residual = ns.fnorm;
+    free(perm);
     free(us);
     free(fs);
     return st;
@@ -869,7 +945,8 @@ typedef struct {
     hbm_problem *hp;
     size_t n;             /* coefficients; the system has n + 1 unknowns */
     double lambda_scale;
-    double *tau;          /* unit tangent in z (n + 1) */
+    double *tau;          /* tangent in z (n + 1), unit in its transverse and λ part */
+    double *row;          /* τ with its axial entries zeroed: the arc-length row */
     double *zp;           /* predictor in z (n + 1) */
     double *J;            /* n × n scratch */
     double *Rl;           /* ∂R/∂λ (n) */
@@ -895,7 +972,7 @@ static int arc_res(void *ctx, const double *u, double *f)
     if (arc_set_lambda(a, u[a->n]) != 0) return -1;
     hbm_residual(a->hp, u, f);
     double g = 0;
-    for (size_t j = 0; j <= a->n; j++) g += a->tau[j] * (zscale(a, j) * u[j] - a->zp[j]);
+    for (size_t j = 0; j <= a->n; j++) g += a->row[j] * (zscale(a, j) * u[j] - a->zp[j]);
     f[a->n] = g;
     return 0;
 }
@@ -924,7 +1001,7 @@ static int arc_matrix(arc_ctx *a, const double *u, double *A)
     if (rc != 0 || dR_dlambda(a, u, u[n], a->Rl) != 0) return -1;
     for (size_t j = 0; j < n; j++) memcpy(A + j * n1, a->J + j * n, n * sizeof *A);
     memcpy(A + n * n1, a->Rl, n * sizeof *A);
-    for (size_t j = 0; j < n1; j++) A[j * n1 + n] = a->tau[j] * zscale(a, j);
+    for (size_t j = 0; j < n1; j++) A[j * n1 + n] = a->row[j] * zscale(a, j);
     return 0;
 }
 
@@ -934,25 +1011,30 @@ static int arc_jac(void *ctx, const double *u, const double *f, double *A)
     return arc_matrix(ctx, u, A);
 }
 
-/* New unit tangent at u: solve [∂R/∂X ∂R/∂λ; τ_oldᵀD] w = e_{n+1}; τ = Dw/|Dw| keeps the
- * orientation of τ_old (τ_oldᵀ D w = 1 > 0), which is what carries the curve round folds. */
-static int arc_tangent(arc_ctx *a, const double *u, double *A, int *ipiv, double *w)
+/* New tangent at u: solve [∂R/∂X ∂R/∂λ; ρ_oldᵀD] w = e_{n+1} (ρ: the arc-length row);
+ * τ = Dw/|Dw| keeps the orientation of τ_old (ρ_oldᵀ D w = 1 > 0), which is what carries
+ * the curve round folds.  The arc is measured in the transverse coefficients and λ only:
+ * the axial ones are driven by them (MODEL.md §5) and turn with them, and leaving them out
+ * of the row keeps the bordered matrix block lower triangular (newton_blocklu). */
+static int arc_tangent(arc_ctx *a, const double *u, double *A, newton_blocklu *bl, double *w)
 {
-    const int n1 = (int)a->n + 1, one = 1;
-    int info = 0;
+    const size_t n1 = a->n + 1;
     if (arc_matrix(a, u, A) != 0) return -1;
-    memset(w, 0, (size_t)n1 * sizeof *w);
+    if (newton_blocklu_factor(bl, A) != 0) return -1;
+    memset(w, 0, n1 * sizeof *w);
     w[n1 - 1] = 1.0;
-    dgesv_(&n1, &one, A, &n1, ipiv, w, &n1, &info);
-    if (info != 0) return -1;
+    newton_blocklu_solve(bl, w);
     double norm = 0;
-    for (int j = 0; j < n1; j++) {
-        w[j] *= zscale(a, (size_t)j);
-        norm += w[j] * w[j];
+    for (size_t j = 0; j < n1; j++) {
+        w[j] *= zscale(a, j);
+        if (!is_axial(a->hp, j)) norm += w[j] * w[j];
     }
     norm = sqrt(norm);
     if (!(norm > 0) || !isfinite(norm)) return -1;
-    for (int j = 0; j < n1; j++) a->tau[j] = w[j] / norm;
+    for (size_t j = 0; j < n1; j++) {
+        a->tau[j] = w[j] / norm;
+        a->row[j] = is_axial(a->hp, j) ? 0.0 : a->tau[j];
+    }
     return 0;
 }
 
@@ -970,14 +1052,18 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
 
     double *u = calloc(n1, sizeof *u), *u0 = calloc(n1, sizeof *u0);
     double *A = malloc(n1 * n1 * sizeof *A), *w = malloc(n1 * sizeof *w);
-    int *ipiv = malloc(n1 * sizeof *ipiv);
+    size_t *perm = malloc(n1 * sizeof *perm);
+    newton_blocklu bl;
+    const size_t lead = perm ? transverse_first(hp, 1, perm) : 0;
+    const int bl_ok = perm && newton_blocklu_init(&bl, n1, lead, perm) == 0;
     arc_ctx a = {.hp = hp, .n = n};
     a.tau = calloc(n1, sizeof *a.tau);
+    a.row = calloc(n1, sizeof *a.row);
     a.zp = calloc(n1, sizeof *a.zp);
     a.J = malloc(n * n * sizeof *a.J);
     a.Rl = malloc(n * sizeof *a.Rl);
     double *us = NULL, *fs = NULL;
-    if (!u || !u0 || !A || !w || !ipiv || !a.tau || !a.zp || !a.J || !a.Rl || scales(hp, n1, &us, &fs) != GS_OK) {
+    if (!u || !u0 || !A || !w || !bl_ok || !a.tau || !a.row || !a.zp || !a.J || !a.Rl || scales(hp, n1, &us, &fs) != GS_OK) {
         st = gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (continuation of %zu unknowns)", n1);
         goto done;
     }
@@ -1005,7 +1091,8 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     int jumps = 0;
     memset(a.tau, 0, n1 * sizeof *a.tau);
     a.tau[n] = dir;
-    if (arc_tangent(&a, u, A, ipiv, w) != 0) {
+    a.row[n] = dir;
+    if (arc_tangent(&a, u, A, &bl, w) != 0) {
         st = gs_fail(err, errlen, GS_ERR_SOLVER, "hbm: singular tangent at %s = %g", hp->param_key->name, u[n]);
         goto done;
     }
@@ -1018,6 +1105,8 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     no.max_step = 1e4;
     no.u_scale = us;
     no.f_scale = fs;
+    no.block_lead = lead;
+    no.block_perm = perm;
     while (*n_points < o->max_points) {
         memcpy(u0, u, n1 * sizeof *u);
         for (size_t j = 0; j < n1; j++) a.zp[j] = zscale(&a, j) * u0[j] + ds * a.tau[j];
@@ -1083,7 +1172,7 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
         /* step adaptation on the corrector's effort */
         if (ns.iters <= 3) ds = fmin(ds * 1.5, ds_max);
         else if (ns.iters > 6) ds *= 0.7;
-        if (arc_tangent(&a, u, A, ipiv, w) != 0) {
+        if (arc_tangent(&a, u, A, &bl, w) != 0) {
             st = gs_fail(err, errlen, GS_ERR_SOLVER, "hbm: singular tangent at %s = %g", hp->param_key->name, u[n]);
             goto done;
         }
@@ -1096,8 +1185,10 @@ done:
     free(u0);
     free(A);
     free(w);
-    free(ipiv);
+    if (bl_ok) newton_blocklu_free(&bl);
+    free(perm);
     free(a.tau);
+    free(a.row);
     free(a.zp);
     free(a.J);
     free(a.Rl);

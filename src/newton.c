@@ -29,10 +29,103 @@ void dgetrf_(const int *m, const int *n, double *a, const int *lda, int *ipiv, i
 void dgetrs_(const char *trans, const int *n, const int *nrhs, const double *a, const int *lda, const int *ipiv,
              double *b, const int *ldb, int *info);
 
+int newton_blocklu_init(newton_blocklu *L, size_t n, size_t m, const size_t *perm)
+{
+    memset(L, 0, sizeof *L);
+    L->n = n;
+    L->m = (perm && m < n) ? m : 0;
+    L->perm = perm;
+    const size_t r = n - L->m;
+    L->full = malloc(n * n * sizeof *L->full);
+    L->ipiv = malloc(n * sizeof *L->ipiv);
+    L->b = malloc(n * sizeof *L->b);
+    if (L->m > 0) {
+        L->a11 = malloc(L->m * L->m * sizeof *L->a11);
+        L->a21 = malloc(r * L->m * sizeof *L->a21);
+        L->a22 = malloc(r * r * sizeof *L->a22);
+    }
+    if (!L->full || !L->ipiv || !L->b || (L->m > 0 && (!L->a11 || !L->a21 || !L->a22))) {
+        newton_blocklu_free(L);
+        return -1;
+    }
+    return 0;
+}
+
+void newton_blocklu_free(newton_blocklu *L)
+{
+    free(L->a11);
+    free(L->a21);
+    free(L->a22);
+    free(L->full);
+    free(L->ipiv);
+    free(L->b);
+    memset(L, 0, sizeof *L);
+}
+
+int newton_blocklu_factor(newton_blocklu *L, const double *A)
+{
+    const size_t n = L->n, m = L->m, r = n - m;
+    const size_t *p = L->perm;
+    int info = 0;
+    L->dense = 1;
+    if (m > 0) {
+        L->dense = 0;
+        for (size_t l = m; l < n && !L->dense; l++)
+            for (size_t k = 0; k < m; k++)
+                if (A[p[l] * n + p[k]] != 0.0) {
+                    L->dense = 1;
+                    break;
+                }
+    }
+    if (L->dense) {
+        const int ni = (int)n;
+        memcpy(L->full, A, n * n * sizeof *A);
+        dgetrf_(&ni, &ni, L->full, &ni, L->ipiv, &info);
+        return info;
+    }
+    for (size_t l = 0; l < m; l++) {
+        const double *col = A + p[l] * n;
+        for (size_t k = 0; k < m; k++) L->a11[l * m + k] = col[p[k]];
+        for (size_t k = 0; k < r; k++) L->a21[l * r + k] = col[p[m + k]];
+    }
+    for (size_t l = 0; l < r; l++) {
+        const double *col = A + p[m + l] * n;
+        for (size_t k = 0; k < r; k++) L->a22[l * r + k] = col[p[m + k]];
+    }
+    const int mi = (int)m, ri = (int)r;
+    dgetrf_(&mi, &mi, L->a11, &mi, L->ipiv, &info);
+    if (info != 0) return info;
+    dgetrf_(&ri, &ri, L->a22, &ri, L->ipiv + m, &info);
+    return info > 0 ? info + mi : info;
+}
+
+void newton_blocklu_solve(newton_blocklu *L, double *x)
+{
+    const size_t n = L->n, m = L->m, r = n - m;
+    const int one = 1;
+    int info = 0;
+    if (L->dense) {
+        const int ni = (int)n;
+        dgetrs_("N", &ni, &one, L->full, &ni, L->ipiv, x, &ni, &info);
+        return;
+    }
+    const size_t *p = L->perm;
+    double *b = L->b;
+    for (size_t k = 0; k < n; k++) b[k] = x[p[k]];
+    const int mi = (int)m, ri = (int)r;
+    dgetrs_("N", &mi, &one, L->a11, &mi, L->ipiv, b, &mi, &info);
+    for (size_t l = 0; l < m; l++) {
+        const double bl = b[l];
+        if (bl == 0.0) continue;
+        const double *col = L->a21 + l * r;
+        for (size_t k = 0; k < r; k++) b[m + k] -= col[k] * bl;
+    }
+    dgetrs_("N", &ri, &one, L->a22, &ri, L->ipiv + m, b + m, &ri, &info);
+    for (size_t k = 0; k < n; k++) x[p[k]] = b[k];
+}
+
 typedef struct {
-    int n;
-    double *lu;
-    int *ipiv;
+    newton_blocklu bl;
     sunindextype last_flag;
 } lapack_ls;
 
@@ -51,9 +144,7 @@ static int lapack_initialize(SUNLinearSolver S)
 static int lapack_setup(SUNLinearSolver S, SUNMatrix A)
 {
     lapack_ls *c = S->content;
-    memcpy(c->lu, SUNDenseMatrix_Data(A), (size_t)c->n * (size_t)c->n * sizeof *c->lu);
-    int info = 0;
-    dgetrf_(&c->n, &c->n, c->lu, &c->n, c->ipiv, &info);
+    const int info = newton_blocklu_factor(&c->bl, SUNDenseMatrix_Data(A));
     c->last_flag = info;
     /* a singular matrix is recoverable for KINSOL (it may retry with a fresh Jacobian) */
     return info < 0 ? SUNLS_ILL_INPUT : info > 0 ? SUNLS_LUFACT_FAIL : SUNLS_SUCCESS;
@@ -64,12 +155,10 @@ static int lapack_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, 
     (void)A;
     (void)tol;
     lapack_ls *c = S->content;
-    const int one = 1;
-    int info = 0;
     N_VScale(1.0, b, x);
-    dgetrs_("N", &c->n, &one, c->lu, &c->n, c->ipiv, N_VGetArrayPointer(x), &c->n, &info);
-    c->last_flag = info;
-    return info == 0 ? SUNLS_SUCCESS : SUNLS_PACKAGE_FAIL_UNREC;
+    newton_blocklu_solve(&c->bl, N_VGetArrayPointer(x));
+    c->last_flag = 0;
+    return SUNLS_SUCCESS;
 }
 
 static sunindextype lapack_lastflag(SUNLinearSolver S) { return ((lapack_ls *)S->content)->last_flag; }
@@ -79,8 +168,7 @@ static int lapack_free(SUNLinearSolver S)
     if (!S) return SUNLS_SUCCESS;
     lapack_ls *c = S->content;
     if (c) {
-        free(c->lu);
-        free(c->ipiv);
+        newton_blocklu_free(&c->bl);
         free(c);
     }
     S->content = NULL;
@@ -88,7 +176,7 @@ static int lapack_free(SUNLinearSolver S)
     return SUNLS_SUCCESS;
 }
 
-static SUNLinearSolver lapack_dense(size_t n, SUNContext sctx)
+static SUNLinearSolver lapack_dense(size_t n, size_t m, const size_t *perm, SUNContext sctx)
 {
     SUNLinearSolver S = SUNLinSolNewEmpty(sctx);
     if (!S) return NULL;
@@ -100,11 +188,10 @@ static SUNLinearSolver lapack_dense(size_t n, SUNContext sctx)
     S->ops->solve = lapack_solve;
     S->ops->lastflag = lapack_lastflag;
     S->ops->free = lapack_free;
-    if (!c || !(c->lu = malloc(n * n * sizeof *c->lu)) || !(c->ipiv = malloc(n * sizeof *c->ipiv))) {
+    if (!c || newton_blocklu_init(&c->bl, n, m, perm) != 0) {
         lapack_free(S);
         return NULL;
     }
-    c->n = (int)n;
     return S;
 }
 
@@ -182,7 +269,7 @@ gs_status newton_solve(size_t n, double *u, newton_fn f, newton_jac_fn jac, void
         what = "vectors";
         goto fail;
     }
-    LS = lapack_dense(n, sctx);
+    LS = lapack_dense(n, opt->block_perm ? opt->block_lead : 0, opt->block_perm, sctx);
     kin = KINCreate(sctx);
     if (!LS || !kin) {
         st = GS_ERR_NOMEM;
