@@ -1,13 +1,31 @@
 #!/bin/sh
-# bench.sh — single-job benchmark of the integrator (issue 2).
+# bench.sh — the benchmarks: single job of the integrator (issue 2) and the sweep (issue 3).
 #
-# Builds build/bench_sim (make bench) and runs it: the paper's protocol job and the same
-# job with bearing_clearance_um = 0, engine (default method, rtol 1e-8) beside the floor
-# (plain Dormand–Prince 5(4) and plain fixed-step RK4 written in scripts/bench_sim.c),
+# Single job: builds build/bench_sim (make bench) and runs it: the paper's protocol job and
+# the same job with bearing_clearance_um = 0, engine (default method, rtol 1e-8) beside the
+# floor (plain Dormand–Prince 5(4) and plain fixed-step RK4 written in scripts/bench_sim.c),
 # all in one run.  Prints the table and writes results/bench/sim.csv.
-# Extra arguments go to bench_sim (e.g. --reps 3, --set switch_roots=false, --engine-only).
+# Sweep: scripts/bench_sweep.sh (sweeps/speed.ini thinned to 73 speeds, -j 1 / -j 2, fixed
+# vs auto transient); prints its table and writes results/bench/sweep.csv (~10 min).
+#
+# Usage: scripts/bench.sh [--sim-only | --sweep-only] [--sweep-reps N] [bench_sim args...]
+# Other arguments go to bench_sim (e.g. --reps 3, --set switch_roots=false, --engine-only).
 set -eu
 cd "$(dirname "$0")/.."
-make -s bench
+sim=1 sweep=1 sweep_reps=3
+while [ $# -gt 0 ]; do
+  case $1 in
+    --sim-only) sweep=0; shift ;;
+    --sweep-only) sim=0; shift ;;
+    --sweep-reps) sweep_reps=$2; shift 2 ;;
+    *) break ;;
+  esac
+done
 mkdir -p results/bench
-exec build/bench_sim --csv results/bench/sim.csv "$@"
+if [ "$sim" = 1 ]; then
+  make -s bench
+  build/bench_sim --csv results/bench/sim.csv "$@"
+fi
+if [ "$sweep" = 1 ]; then
+  scripts/bench_sweep.sh --reps "$sweep_reps"
+fi
