@@ -329,16 +329,28 @@ def spectrum_split(run_dir, job, speed_rpm, col=1):
     return line_energies(ts[:, col], dt, f_mesh_of(speed_rpm))
 
 
-def mesh_resonances(binary):
-    """The linearised modes' mesh-resonance speeds from `gearsweep params`."""
-    out = subprocess.run([binary, "params"], capture_output=True, text=True, check=True).stdout
-    speeds = []
+def linear_modes(binary, sets=()):
+    """The linearised modes (clearances closed, mean stiffness) from `gearsweep params`:
+    [(frequency Hz, damping ratio ζ, mesh-resonance speed r/min)]."""
+    cmd = [binary, "params"]
+    for kv in sets:
+        cmd += ["--set", kv]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    modes = []
     for line in out.splitlines():
-        if "mesh resonance at" in line:
-            speeds.append(float(line.split("mesh resonance at")[1].split()[0]))
-    if not speeds:
-        raise ReportError("gearsweep params printed no mesh resonances")
-    return speeds
+        if "mesh resonance at" in line and "zeta =" in line:
+            f = float(line.split(":", 1)[1].split("Hz")[0])
+            z = float(line.split("zeta =")[1].split()[0])
+            n = float(line.split("mesh resonance at")[1].split()[0])
+            modes.append((f, z, n))
+    if not modes:
+        raise ReportError("%s printed no linearised modes" % " ".join(cmd))
+    return modes
+
+
+def mesh_resonances(binary):
+    """The linearised modes' mesh-resonance speeds."""
+    return [m[2] for m in linear_modes(binary)]
 
 
 # =========================================================================================
@@ -590,6 +602,7 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
     crit_v_h2 = criterion_damping({f: (hbm[f][0], hbm[f][1]) for f in MESH_C_FACTORS}, *band)
     crit_v_h3 = criterion_damping({f: (hbm[f][0], hbm[f][2]) for f in MESH_C_FACTORS}, *band)
     prim_run = {f: max(curves_run[f][1]) for f in MESH_C_FACTORS}
+    zetas = {f: linear_modes(binary, ["mesh_c=%g" % (MESH_C * f)]) for f in MESH_C_FACTORS}
     damp_csv = []
     for name, cr in (("run: y_p p2p (τ = 0, b_b = 0, 2b = 10 μm)", crit_v_run),
                      ("hbm: δ_y 2nd harmonic (HBM case)", crit_v_h2), ("hbm: δ_y 3rd harmonic (HBM case)", crit_v_h3)):
@@ -687,14 +700,17 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
     A("")
     rr = [t["ratio_radial_p2p"] for t in table]
     ra = [t["ratio_axial_p2p"] for t in table]
+    ar_ours = [t["ours_axial_p2p_um"] / t["ours_radial_p2p_um"] for t in table]
+    ar_pub = [t["paper_axial_um"] / t["paper_radial_um"] for t in table]
     A("Radial: our p2p is %.2f–%.2f × the paper's value (half p2p: %.2f–%.2f ×), so the paper's "
       "radial \"amplitude\" reads as p2p and is reproduced to the right order. Axial: our p2p is "
-      "only %.3f–%.3f × the paper's (%.0f–%.0f × smaller). With MODEL.md's one-way coupling "
-      "(§5: δ_z = (z_p − z_g) − δ_y tan β, F_z ∝ sin β, β = 1.82°) the axial mesh force is "
-      "about tan β ≈ 0.03 of the transverse one, which cannot give the paper's axial/radial "
-      "ratio of ~0.1–0.2; the paper's axial coupling must differ from MODEL.md's. "
-      "This is reported, not tuned." % (min(rr), max(rr), min(rr) / 2, max(rr) / 2, min(ra), max(ra),
-                                         1 / max(ra), 1 / min(ra)))
+      "only %.3f–%.3f × the paper's (%.0f–%.0f × smaller): our axial/radial p2p ratio is "
+      "%.4f–%.4f, the paper's %.3f–%.3f. In MODEL.md §5 the axial motion is driven only "
+      "through the small helix angle (δ_z = (z_p − z_g) − δ_y tan β, F_z ∝ sin β, β = 1.82°, "
+      "tan β = 0.032) plus the cone force F_a, and never feeds back; the paper's much larger "
+      "axial response needs a stronger axial coupling than MODEL.md states. Reported, not tuned."
+      % (min(rr), max(rr), min(rr) / 2, max(rr) / 2, min(ra), max(ra), 1 / max(ra), 1 / min(ra),
+         min(ar_ours), max(ar_ours), min(ar_pub), max(ar_pub)))
     A("")
     for ra_, rb_ in dup:
         same = ra_["ours_radial_p2p_um"] == rb_["ours_radial_p2p_um"] and ra_["ours_axial_p2p_um"] == rb_["ours_axial_p2p_um"]
@@ -855,6 +871,21 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
     A("")
     A("For scale, the primary resonance peak of y_p p2p (integrator): %s μm at c_m × 0.5, 1, 2."
       % " / ".join("%.1f" % prim_run[f] for f in MESH_C_FACTORS))
+    A("")
+    A("Why the linear peaks hardly move: the damping ratios of the linearised modes "
+      "(`gearsweep params --set mesh_c=…`) at c_m × 0.5 / 1 / 2 —")
+    A("")
+    A("| mode | f [Hz] | mesh resonance [r/min] | ζ at c_m × 0.5 | × 1 | × 2 |")
+    A("|---|---|---|---|---|---|")
+    for i, m in enumerate(zetas[1.0]):
+        A("| %d | %.1f | %.1f | %s |" % (i + 1, m[0], m[2], " | ".join("%.4f" % zetas[f][i][1] for f in MESH_C_FACTORS)))
+    A("")
+    A("The super-harmonic peaks of the HBM case sit at half and a third of mode 1's mesh "
+      "resonance (%.0f r/min), and mode 1's damping ratio changes by only %.1f %% over the "
+      "4× range of c_m: its damping comes almost entirely from the bearing dampers. "
+      "Mesh damping mainly damps the high mode %d (ζ %.3f → %.3f)." % (
+          zetas[1.0][0][2], 100 * (zetas[2.0][0][1] / zetas[0.5][0][1] - 1), len(zetas[1.0]),
+          zetas[0.5][-1][1], zetas[2.0][-1][1]))
     A("")
     A("Verdict: with backlash (integrator) %s; in the HBM case %s (2nd harmonic) and %s (3rd)."
       % (verdict(crit_v_run["holds"]), verdict(crit_v_h2["holds"]), verdict(crit_v_h3["holds"])))
