@@ -39,6 +39,10 @@ typedef struct {
      * exactly zero (checked at every factorisation; dense otherwise). */
     size_t block_lead;
     const size_t *block_perm;
+    /* Optional: factorise into this caller-owned newton_blocklu (initialised for this n;
+     * then block_lead/block_perm are its own) and leave the last factorisation there —
+     * the Jacobian at the last-but-one iterate — for the caller to reuse. */
+    struct newton_blocklu *lu;
 } newton_options;
 
 typedef struct {
@@ -58,7 +62,7 @@ void newton_default_options(newton_options *o);
  * transverse one and never feeds back).  newton_blocklu_factor checks that B12 is exactly
  * zero and otherwise falls back to the dense LU of A, so a wrong structure costs speed,
  * never correctness.  m = 0 or perm = NULL: always dense. */
-typedef struct {
+typedef struct newton_blocklu {
     size_t n, m;
     const size_t *perm;       /* perm[k]: the original index at permuted position k */
     double *a11, *a21, *a22;  /* the blocks of B, column-major (their LU factors) */
@@ -66,6 +70,7 @@ typedef struct {
     int *ipiv;                /* n */
     double *b;                /* n: permuted right side */
     int dense;                /* the last factorisation was dense */
+    long factorizations;      /* successful ones so far */
 } newton_blocklu;
 
 /* 0, or −1 when out of memory (L is then safe to free). */

@@ -8,6 +8,7 @@
  */
 #include "cli_hbm.h"
 
+#include <malloc.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -162,6 +163,11 @@ static gs_status write_orbit(const char *dir, const hbm_problem *hp, const frf_r
 
 int cli_hbm(int argc, char **argv)
 {
+    /* Every Newton solve of the continuation allocates and frees Jacobians of a few
+     * hundred kB; above glibc's mmap threshold each one is a fresh mapping whose first
+     * touch page-faults (a tenth of the run).  Keep them in the heap instead. */
+    mallopt(M_MMAP_THRESHOLD, 64 << 20);
+    mallopt(M_TRIM_THRESHOLD, 128 << 20);
     const char *spec = NULL, *out_dir = NULL;
     const char *sets[256];
     int n_sets = 0, force = 0;

@@ -331,19 +331,32 @@ static void cos_sin_sums(hbm_problem *hp, const double *y, double *Cs, double *S
     }
 }
 
-/* Galerkin coefficient r (project's normalisation) of f(t)·φ(t), φ = cos lθ (sine = 0)
- * or sin lθ (sine = 1), θ = ωt, from the sums of f: the products of cosines and sines
- * are sums of the harmonics k ± l, and the identities hold exactly for the sampled sums. */
-static double product_coeff(const double *Cs, const double *Sn, int sine, int l, int r)
+/* One column (basis function φ_l = cos lθ, or sin lθ when `sine`, θ = ωt) of the Galerkin
+ * coefficients (project's normalisation) of f(t)·φ_l, added times `scale` into col[0 … 2H],
+ * from the sums of f extended to negative indices (Cx[m] = C[|m|], Sx[m] = sign(m) S[|m|],
+ * both centred at m = 0): products of cosines and sines are sums of the harmonics k ± l,
+ * and the identities hold exactly for the sampled sums. */
+static void product_column(const double *Cx, const double *Sx, int H, int sine, int l, double scale, double *col)
 {
-#define GS_C(m) Cs[abs(m)]
-#define GS_S(m) ((m) < 0 ? -Sn[-(m)] : Sn[(m)])
-    if (r == 0) return sine ? GS_S(l) : GS_C(l);
-    const int k = (r + 1) / 2;
-    if (r % 2 == 1) return sine ? GS_S(k + l) - GS_S(k - l) : GS_C(k - l) + GS_C(k + l);
-    return sine ? GS_C(k - l) - GS_C(k + l) : GS_S(k + l) + GS_S(k - l);
-#undef GS_C
-#undef GS_S
+    col[0] += scale * (sine ? Sx[l] : Cx[l]);
+    for (int k = 1; k <= H; k++) {
+        if (sine) {
+            col[2 * k - 1] += scale * (Sx[k + l] - Sx[k - l]);
+            col[2 * k] += scale * (Cx[k - l] - Cx[k + l]);
+        } else {
+            col[2 * k - 1] += scale * (Cx[k - l] + Cx[k + l]);
+            col[2 * k] += scale * (Sx[k + l] + Sx[k - l]);
+        }
+    }
+}
+
+static void extend_sums(const double *C, const double *S, int H, double *Cx, double *Sx)
+{
+    for (int m = 0; m <= 2 * H; m++) {
+        Cx[2 * H + m] = Cx[2 * H - m] = C[m];
+        Sx[2 * H + m] = S[m];
+        Sx[2 * H - m] = -S[m];
+    }
 }
 
 int hbm_jacobian(hbm_problem *hp, const double *X, double *J)
@@ -359,9 +372,12 @@ int hbm_jacobian(hbm_problem *hp, const double *X, double *J)
     /* ∂R_(id, r)/∂X_(jd, c) = ⟨K_e φ_c + C_e φ_c' + [id = jd] m_id φ_c'', ψ_r⟩ with the
      * local stiffness K_e(t) and damping C_e(t) of entry e = (id, jd): from the sums of
      * K_e and C_e (two FFTs per entry) instead of one FFT per column */
-    double *sums = malloc(4 * nm * sizeof *sums);
+    const int H = hp->H;
+    const size_t nx = 4 * (size_t)H + 1; /* m = −2H … 2H */
+    double *sums = malloc((4 * nm + 4 * nx) * sizeof *sums);
     if (!sums) return -1;
     double *Kc = sums, *Ks = sums + nm, *Cc = sums + 2 * nm, *Cs = sums + 3 * nm;
+    double *Kcx = sums + 4 * nm, *Ksx = Kcx + nx, *Ccx = Ksx + nx, *Csx = Ccx + nx;
     double *y = hp->r; /* N doubles of scratch */
     memset(J, 0, n * n * sizeof *J);
     for (int id = 0; id < MODEL_DOF; id++)
@@ -373,27 +389,25 @@ int hbm_jacobian(hbm_problem *hp, const double *X, double *J)
                 anyC |= hp->Cloc[25 * t + e] != 0;
             }
             if (!anyK && !anyC && id != jd) continue;
-            memset(sums, 0, 4 * nm * sizeof *sums);
             if (anyK) {
                 for (size_t t = 0; t < N; t++) y[t] = hp->Kloc[25 * t + e];
                 cos_sin_sums(hp, y, Kc, Ks);
+                extend_sums(Kc, Ks, H, Kcx, Ksx);
             }
             if (anyC) {
                 for (size_t t = 0; t < N; t++) y[t] = hp->Cloc[25 * t + e];
                 cos_sin_sums(hp, y, Cc, Cs);
+                extend_sums(Cc, Cs, H, Ccx, Csx);
             }
             const double mass = id == jd ? hp->mass[id] : 0.0;
             for (size_t cc = 0; cc < nc; cc++) {
                 const int l = (int)(cc + 1) / 2, sine = cc > 0 && cc % 2 == 0;
                 const double w = l * hp->omega;
                 double *col = J + ((size_t)jd * nc + cc) * n + (size_t)id * nc;
-                for (size_t r = 0; r < nc; r++) {
-                    /* φ' = −w sin lθ for cos lθ, +w cos lθ for sin lθ; φ'' = −w² φ */
-                    double v = product_coeff(Kc, Ks, sine, l, (int)r);
-                    if (l > 0 && anyC) v += (sine ? w : -w) * product_coeff(Cc, Cs, !sine, l, (int)r);
-                    if (mass != 0 && r == cc) v -= mass * w * w;
-                    col[r] = v;
-                }
+                if (anyK) product_column(Kcx + 2 * H, Ksx + 2 * H, H, sine, l, 1.0, col);
+                /* φ' = −w sin lθ for cos lθ, +w cos lθ for sin lθ; φ'' = −w² φ */
+                if (l > 0 && anyC) product_column(Ccx + 2 * H, Csx + 2 * H, H, !sine, l, sine ? w : -w, col);
+                if (mass != 0) col[cc] -= mass * w * w;
             }
         }
     free(sums);
@@ -652,8 +666,32 @@ static void series_eval(const hbm_problem *hp, const double *c, double t, double
 
 void hbm_state(const hbm_problem *hp, const double *X, double t, double *s)
 {
-    for (int i = 0; i < MODEL_DOF; i++)
-        series_eval(hp, X + (size_t)i * (size_t)hp->nc, t, &s[i], &s[5 + i], NULL);
+    enum { SHARED_MAX_H = 128 };
+    if (hp->H > SHARED_MAX_H) {
+        for (int i = 0; i < MODEL_DOF; i++)
+            series_eval(hp, X + (size_t)i * (size_t)hp->nc, t, &s[i], &s[5 + i], NULL);
+        return;
+    }
+    /* the same recurrence as series_eval, run once for all five coordinates (the Floquet
+     * integration evaluates the orbit at every RK4 stage) */
+    double ck[SHARED_MAX_H + 1], sk[SHARED_MAX_H + 1];
+    const double th = hp->omega * t, c1 = cos(th), s1 = sin(th);
+    ck[0] = 1, sk[0] = 0;
+    for (int k = 1; k <= hp->H; k++) {
+        ck[k] = ck[k - 1] * c1 - sk[k - 1] * s1;
+        sk[k] = sk[k - 1] * c1 + ck[k - 1] * s1;
+    }
+    for (int i = 0; i < MODEL_DOF; i++) {
+        const double *c = X + (size_t)i * (size_t)hp->nc;
+        double f = c[0], df = 0;
+        for (int k = 1; k <= hp->H; k++) {
+            const double a = c[2 * k - 1], b = c[2 * k], w = k * hp->omega;
+            f += a * ck[k] + b * sk[k];
+            df += w * (b * ck[k] - a * sk[k]);
+        }
+        s[i] = f;
+        s[5 + i] = df;
+    }
 }
 
 void hbm_orbit(const hbm_problem *hp, const double *X, size_t rows, double *out)
@@ -749,9 +787,12 @@ static void state_jacobian(const hbm_problem *hp, const double *X, double t, dou
     }
 }
 
+/* out = A P for A = [0 I; −M⁻¹K −M⁻¹C] (state_jacobian): the upper half is P's lower half
+ * (the terms skipped are exact zeros, so the sums are the full product's) */
 static void mat_apply(const double *A, const double *P, double *out)
 {
-    for (int i = 0; i < 10; i++)
+    memcpy(out, P + 50, 50 * sizeof *out);
+    for (int i = 5; i < 10; i++)
         for (int j = 0; j < 10; j++) {
             double v = 0;
             for (int k = 0; k < 10; k++) v += A[i * 10 + k] * P[k * 10 + j];
@@ -1015,12 +1056,17 @@ static int arc_jac(void *ctx, const double *u, const double *f, double *A)
  * τ = Dw/|Dw| keeps the orientation of τ_old (ρ_oldᵀ D w = 1 > 0), which is what carries
  * the curve round folds.  The arc is measured in the transverse coefficients and λ only:
  * the axial ones are driven by them (MODEL.md §5) and turn with them, and leaving them out
- * of the row keeps the bordered matrix block lower triangular (newton_blocklu). */
-static int arc_tangent(arc_ctx *a, const double *u, double *A, newton_blocklu *bl, double *w)
+ * of the row keeps the bordered matrix block lower triangular (newton_blocklu).
+ * reuse: bl already holds the corrector's last factorisation — the bordered matrix at its
+ * last-but-one iterate with the same row ρ_old — which is good enough for a predictor
+ * direction and saves a Jacobian and an LU per point. */
+static int arc_tangent(arc_ctx *a, const double *u, double *A, newton_blocklu *bl, double *w, int reuse)
 {
     const size_t n1 = a->n + 1;
-    if (arc_matrix(a, u, A) != 0) return -1;
-    if (newton_blocklu_factor(bl, A) != 0) return -1;
+    if (!reuse) {
+        if (arc_matrix(a, u, A) != 0) return -1;
+        if (newton_blocklu_factor(bl, A) != 0) return -1;
+    }
     memset(w, 0, n1 * sizeof *w);
     w[n1 - 1] = 1.0;
     newton_blocklu_solve(bl, w);
@@ -1092,7 +1138,7 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     memset(a.tau, 0, n1 * sizeof *a.tau);
     a.tau[n] = dir;
     a.row[n] = dir;
-    if (arc_tangent(&a, u, A, &bl, w) != 0) {
+    if (arc_tangent(&a, u, A, &bl, w, 0) != 0) {
         st = gs_fail(err, errlen, GS_ERR_SOLVER, "hbm: singular tangent at %s = %g", hp->param_key->name, u[n]);
         goto done;
     }
@@ -1107,6 +1153,7 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     no.f_scale = fs;
     no.block_lead = lead;
     no.block_perm = perm;
+    no.lu = &bl;
     while (*n_points < o->max_points) {
         memcpy(u0, u, n1 * sizeof *u);
         for (size_t j = 0; j < n1; j++) a.zp[j] = zscale(&a, j) * u0[j] + ds * a.tau[j];
@@ -1114,6 +1161,7 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
         int past_end = (lam_pred - o->to) * dir >= 0;
         newton_stats ns = {.fnorm = NAN};
         gs_status cst;
+        int fresh_lu = 0;
         a.param_fail = 0;
         if (past_end) {
             /* the last point lies on `to` exactly: Newton at fixed parameter from the
@@ -1126,7 +1174,9 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
             ns.fnorm = info.residual;
         } else {
             for (size_t j = 0; j < n1; j++) u[j] = a.zp[j] / zscale(&a, j);
+            const long f0 = bl.factorizations;
             cst = newton_solve(n1, u, arc_res, arc_jac, &a, &no, &ns, msg, sizeof msg);
+            fresh_lu = cst == GS_OK && bl.factorizations > f0;
             info.iters = ns.iters;
             info.residual = ns.fnorm;
             if (cst == GS_OK && (u[n] - o->to) * dir > 0) {
@@ -1172,7 +1222,7 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
         /* step adaptation on the corrector's effort */
         if (ns.iters <= 3) ds = fmin(ds * 1.5, ds_max);
         else if (ns.iters > 6) ds *= 0.7;
-        if (arc_tangent(&a, u, A, &bl, w) != 0) {
+        if (arc_tangent(&a, u, A, &bl, w, fresh_lu) != 0) {
             st = gs_fail(err, errlen, GS_ERR_SOLVER, "hbm: singular tangent at %s = %g", hp->param_key->name, u[n]);
             goto done;
         }

@@ -81,6 +81,7 @@ int newton_blocklu_factor(newton_blocklu *L, const double *A)
         const int ni = (int)n;
         memcpy(L->full, A, n * n * sizeof *A);
         dgetrf_(&ni, &ni, L->full, &ni, L->ipiv, &info);
+        if (info == 0) L->factorizations++;
         return info;
     }
     for (size_t l = 0; l < m; l++) {
@@ -96,6 +97,7 @@ int newton_blocklu_factor(newton_blocklu *L, const double *A)
     dgetrf_(&mi, &mi, L->a11, &mi, L->ipiv, &info);
     if (info != 0) return info;
     dgetrf_(&ri, &ri, L->a22, &ri, L->ipiv + m, &info);
+    if (info == 0) L->factorizations++;
     return info > 0 ? info + mi : info;
 }
 
@@ -125,7 +127,8 @@ void newton_blocklu_solve(newton_blocklu *L, double *x)
 }
 
 typedef struct {
-    newton_blocklu bl;
+    newton_blocklu own;
+    newton_blocklu *bl;       /* &own or the caller's (newton_options.lu) */
     sunindextype last_flag;
 } lapack_ls;
 
@@ -144,7 +147,7 @@ static int lapack_initialize(SUNLinearSolver S)
 static int lapack_setup(SUNLinearSolver S, SUNMatrix A)
 {
     lapack_ls *c = S->content;
-    const int info = newton_blocklu_factor(&c->bl, SUNDenseMatrix_Data(A));
+    const int info = newton_blocklu_factor(c->bl, SUNDenseMatrix_Data(A));
     c->last_flag = info;
     /* a singular matrix is recoverable for KINSOL (it may retry with a fresh Jacobian) */
     return info < 0 ? SUNLS_ILL_INPUT : info > 0 ? SUNLS_LUFACT_FAIL : SUNLS_SUCCESS;
@@ -156,7 +159,7 @@ static int lapack_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, 
     (void)tol;
     lapack_ls *c = S->content;
     N_VScale(1.0, b, x);
-    newton_blocklu_solve(&c->bl, N_VGetArrayPointer(x));
+    newton_blocklu_solve(c->bl, N_VGetArrayPointer(x));
     c->last_flag = 0;
     return SUNLS_SUCCESS;
 }
@@ -168,7 +171,7 @@ static int lapack_free(SUNLinearSolver S)
     if (!S) return SUNLS_SUCCESS;
     lapack_ls *c = S->content;
     if (c) {
-        newton_blocklu_free(&c->bl);
+        newton_blocklu_free(&c->own);
         free(c);
     }
     S->content = NULL;
@@ -176,7 +179,7 @@ static int lapack_free(SUNLinearSolver S)
     return SUNLS_SUCCESS;
 }
 
-static SUNLinearSolver lapack_dense(size_t n, size_t m, const size_t *perm, SUNContext sctx)
+static SUNLinearSolver lapack_dense(size_t n, size_t m, const size_t *perm, newton_blocklu *ext, SUNContext sctx)
 {
     SUNLinearSolver S = SUNLinSolNewEmpty(sctx);
     if (!S) return NULL;
@@ -188,10 +191,11 @@ static SUNLinearSolver lapack_dense(size_t n, size_t m, const size_t *perm, SUNC
     S->ops->solve = lapack_solve;
     S->ops->lastflag = lapack_lastflag;
     S->ops->free = lapack_free;
-    if (!c || newton_blocklu_init(&c->bl, n, m, perm) != 0) {
+    if (!c || (!ext && newton_blocklu_init(&c->own, n, m, perm) != 0) || (ext && ext->n != n)) {
         lapack_free(S);
         return NULL;
     }
+    c->bl = ext ? ext : &c->own;
     return S;
 }
 
@@ -269,7 +273,7 @@ gs_status newton_solve(size_t n, double *u, newton_fn f, newton_jac_fn jac, void
         what = "vectors";
         goto fail;
     }
-    LS = lapack_dense(n, opt->block_perm ? opt->block_lead : 0, opt->block_perm, sctx);
+    LS = lapack_dense(n, opt->block_perm ? opt->block_lead : 0, opt->block_perm, opt->lu, sctx);
     kin = KINCreate(sctx);
     if (!LS || !kin) {
         st = GS_ERR_NOMEM;

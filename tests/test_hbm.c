@@ -18,6 +18,7 @@
 #include "hbm.h"
 #include "integ.h"
 #include "job.h"
+#include "newton.h"
 #include "params.h"
 #include "spectrum.h"
 
@@ -909,11 +910,46 @@ static void test_bad_settings(void **state)
     assert_null(hp);
 }
 
+/* newton_blocklu: on a matrix that is block lower triangular under a permutation the
+ * block solve equals the dense LU's to rounding; a non-zero entry in the upper-right block
+ * makes it fall back to the dense LU (and still solve correctly). */
+static void test_blocklu(void **state)
+{
+    (void)state;
+    enum { n = 9, m = 5 };
+    const size_t perm[n] = {0, 2, 4, 6, 8, 1, 3, 5, 7}; /* even indices lead */
+    double A[n * n], x[n], b[n];
+    unsigned seed = 12345;
+    for (int pass = 0; pass < 2; pass++) {
+        for (size_t j = 0; j < n; j++)
+            for (size_t i = 0; i < n; i++) {
+                seed = seed * 1103515245u + 12345u;
+                double v = (double)(seed >> 8 & 0xffff) / 65536.0 - 0.5;
+                /* the upper-right block (even row, odd column) is zero on pass 0 */
+                if (i % 2 == 0 && j % 2 == 1) v = pass == 0 ? 0.0 : (i == 0 && j == 1 ? 0.3 : 0.0);
+                A[j * n + i] = v + (i == j ? 3.0 : 0.0);
+            }
+        for (size_t i = 0; i < n; i++) x[i] = (double)i - 3.5;
+        for (size_t i = 0; i < n; i++) {
+            b[i] = 0;
+            for (size_t j = 0; j < n; j++) b[i] += A[j * n + i] * x[j];
+        }
+        newton_blocklu L;
+        assert_int_equal(newton_blocklu_init(&L, n, m, perm), 0);
+        assert_int_equal(newton_blocklu_factor(&L, A), 0);
+        assert_int_equal(L.dense, pass);
+        newton_blocklu_solve(&L, b);
+        for (size_t i = 0; i < n; i++) assert_close(b[i], x[i], 1e-13, 1e-13, "block solve");
+        newton_blocklu_free(&L);
+    }
+}
+
 int main(void)
 {
     spectrum_global_init();
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bad_settings),
+        cmocka_unit_test(test_blocklu),
         cmocka_unit_test(test_linear_mesh),
         cmocka_unit_test(test_linear_shaft_base),
         cmocka_unit_test(test_jacobian_vs_fd),
