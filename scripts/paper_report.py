@@ -276,6 +276,26 @@ def criterion_damping(curves, lo, hi, strong=STRONG_FACTOR):
             "holds": lowers and strongly, "reduction": reduction}
 
 
+def window_p2p(t, y, width):
+    """p2p of y over consecutive non-overlapping windows of `width` seconds (the whole
+    windows only) of a uniformly sampled record: how much a short window's statistic of a
+    chaotic response depends on where the window falls."""
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    k = np.floor((t - t[0]) / width + 1e-9).astype(int)
+    n = int((t[-1] - t[0] + (t[1] - t[0])) / width + 1e-9)
+    return [float(y[k == i].max() - y[k == i].min()) for i in range(n)]
+
+
+def where_in(v, lo, hi):
+    """'inside', or how far below / above [lo, hi] v lies, in per cent of the near end."""
+    if v < lo:
+        return "%.1f %% below" % (100 * (lo - v) / lo)
+    if v > hi:
+        return "%.1f %% above" % (100 * (v - hi) / hi)
+    return "inside"
+
+
 def verdict(h):
     return "not decided" if h is None else ("**holds**" if h else "**does not hold**")
 
@@ -721,9 +741,35 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
               f3(ra_["ours_axial_p2p_um"], 4), ra_["paper_radial_um"], ra_["paper_axial_um"],
               rb_["paper_radial_um"], rb_["paper_axial_um"]))
     A("")
+    spread_rows = []
+    for bb in (20, 0):
+        r = find_row(per, bearing_clearance_um=bb)
+        ts = series(d("check_periodicity"), r["job"])
+        for col, coord in ((1, "y_p"), (2, "z_p")):
+            w = window_p2p(ts[:, 0], ts[:, col] * 1e6, 0.05)
+            spread_rows.append({"b_b_um": bb, "coord": coord, "windows": len(w), "min_um": min(w),
+                                "median_um": float(np.median(w)), "max_um": max(w), "period": r["period"]})
+    write_csv(os.path.join(out, "window_spread.csv"), spread_rows,
+              ["b_b_um", "coord", "period", "windows", "min_um", "median_um", "max_um"])
+    A("How much the 50 ms window matters: p2p over each of the consecutive 50 ms windows of "
+      "the long run (`check_periodicity`, 3.00–4.92 s, sampled 64 × per mesh period), beside "
+      "the paper's value. CSV: [window_spread.csv](window_spread.csv).")
+    A("")
+    A("| b_b [μm] | coord | our period | windows | p2p min | median | max [μm] | paper (base / Figs. 4–5 τ = 0.05) |")
+    A("|---|---|---|---|---|---|---|---|")
+    pub_of = {(20, "y_p"): 30.975, (20, "z_p"): 6.865, (0, "y_p"): 8.111, (0, "z_p"): 1.064}
+    for w in spread_rows:
+        A("| %g | %s | %s | %d | %.3f | %.3f | %.3f | %g |" % (w["b_b_um"], w["coord"], w["period"], w["windows"],
+                                                             w["min_um"], w["median_um"], w["max_um"],
+                                                             pub_of[(w["b_b_um"], w["coord"])]))
+    A("")
     A("Base case: our y_p p2p %s μm lies %s MODEL.md §8's range 31.4–34.0 μm for a 50 ms window of "
-      "this chaotic response." % (f3(table[0]["ours_radial_p2p_um"]),
-                                  "inside" if 31.4 <= table[0]["ours_radial_p2p_um"] <= 34.0 else "OUTSIDE"))
+      "this chaotic response; the paper's %g μm lies %s the range of our 50 ms windows above "
+      "(%.3f–%.3f μm)." % (f3(table[0]["ours_radial_p2p_um"]),
+                           "inside" if 31.4 <= table[0]["ours_radial_p2p_um"] <= 34.0 else "OUTSIDE",
+                           PUBLISHED[0][3][0][1], where_in(PUBLISHED[0][3][0][1], spread_rows[0]["min_um"],
+                                                           spread_rows[0]["max_um"]),
+                           spread_rows[0]["min_um"], spread_rows[0]["max_um"]))
     A("")
     A("### Figs. 2–3: the base case with and without bearing clearance")
     A("")

@@ -257,6 +257,28 @@ class Damping(unittest.TestCase):
         self.assertIsNone(self.run_with([0.0, 0.0, 0.0])["holds"])
 
 
+class Windows(unittest.TestCase):
+    def test_window_p2p_of_a_growing_sine(self):
+        # a sine of amplitude growing 1, 2, 3 per 50 ms window: p2p 2, 4, 6
+        dt = 1e-4
+        t = 3.0 + np.arange(1500) * dt
+        amp = 1.0 + np.floor((t - 3.0) / 0.05 + 1e-9)
+        y = amp * np.sin(2 * np.pi * 1250.0 * t)          # 8 samples a period: the peaks are samples
+        w = pr.window_p2p(t, y, 0.05)
+        self.assertEqual(len(w), 3)
+        for got, a in zip(w, (1, 2, 3)):
+            self.assertAlmostEqual(got, 2 * a, delta=2 * a * 1e-3)
+
+    def test_partial_window_dropped(self):
+        t = np.arange(120) * 1e-3
+        self.assertEqual(len(pr.window_p2p(t, np.sin(t * 100), 0.05)), 2)
+
+    def test_where_in(self):
+        self.assertEqual(pr.where_in(2.0, 1.0, 3.0), "inside")
+        self.assertEqual(pr.where_in(0.9, 1.0, 3.0), "10.0 % below")
+        self.assertEqual(pr.where_in(3.3, 1.0, 3.0), "10.0 % above")
+
+
 class Summaries(unittest.TestCase):
     """read_summary / find_row on a synthetic summary.csv in the engine's layout."""
 
