@@ -926,12 +926,20 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
     for i, m in enumerate(zetas[1.0]):
         A("| %d | %.1f | %.1f | %s |" % (i + 1, m[0], m[2], " | ".join("%.4f" % zetas[f][i][1] for f in MESH_C_FACTORS)))
     A("")
-    A("The super-harmonic peaks of the HBM case sit at half and a third of mode 1's mesh "
-      "resonance (%.0f r/min), and mode 1's damping ratio changes by only %.1f %% over the "
-      "4× range of c_m: its damping comes almost entirely from the bearing dampers. "
-      "Mesh damping mainly damps the high mode %d (ζ %.3f → %.3f)." % (
-          zetas[1.0][0][2], 100 * (zetas[2.0][0][1] / zetas[0.5][0][1] - 1), len(zetas[1.0]),
-          zetas[0.5][-1][1], zetas[2.0][-1][1]))
+    def nearest(xp):
+        return min(((abs(xp - m[2] / k), i + 1, k, m[2] / k) for i, m in enumerate(zetas[1.0]) for k in (2, 3)))
+    for name, cr in (("integrator", crit_v_run), ("HBM", crit_v_h2)):
+        xp = cr["peaks"][1.0][0]
+        if math.isfinite(xp):
+            _, mi, k, nk = nearest(xp)
+            A("- The %s peak at %.0f r/min is nearest to 1/%d of mode %d's mesh resonance (%.0f r/min): "
+              "consistent with an order-%d super-harmonic resonance of mode %d (ζ %s at c_m × 0.5 / 1 / 2)." % (
+                  name, xp, k, mi, nk, k, mi, " / ".join("%.4f" % zetas[f][mi - 1][1] for f in MESH_C_FACTORS)))
+    A("")
+    A("Mode 1's damping ratio changes by only %.1f %% over the 4× range of c_m: its damping "
+      "comes almost entirely from the bearing dampers. Mesh damping mainly damps the high "
+      "mode %d (ζ %.3f → %.3f)." % (100 * (zetas[2.0][0][1] / zetas[0.5][0][1] - 1), len(zetas[1.0]),
+                                      zetas[0.5][-1][1], zetas[2.0][-1][1]))
     A("")
     A("Verdict: with backlash (integrator) %s; in the HBM case %s (2nd harmonic) and %s (3rd)."
       % (verdict(crit_v_run["holds"]), verdict(crit_v_h2["holds"]), verdict(crit_v_h3["holds"])))
