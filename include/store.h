@@ -38,7 +38,7 @@ gs_status store_csv_matrix(const char *path, const char *header, const double *d
 void store_summary_columns(FILE *fp);
 void store_summary_values(FILE *fp, const obs_result *r, const integ_stats *s, int have_result);
 
-/* Create a directory (and refuse a non-empty existing one unless force). */
+/* Create a directory and any missing parents; refuse a non-empty existing one unless force. */
 gs_status store_prepare_dir(const char *dir, int force, char *err, size_t errlen);
 
 #endif

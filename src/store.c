@@ -143,6 +143,18 @@ gs_status store_prepare_dir(const char *dir, int force, char *err, size_t errlen
             return gs_fail(err, errlen, GS_ERR_EXISTS, "%s: holds results already; use --force to overwrite", dir);
         return GS_OK;
     }
-    if (mkdir(dir, 0777) != 0) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot create: %s", dir, strerror(errno));
+    /* like mkdir -p: `-o out/speed/run1` should not need its parents made by hand */
+    char path[4096];
+    if (snprintf(path, sizeof path, "%s", dir) >= (int)sizeof path)
+        return gs_fail(err, errlen, GS_ERR_IO, "%s: path too long", dir);
+    for (char *p = path + 1; *p; p++) {
+        if (*p != '/') continue;
+        *p = '\0';
+        if (mkdir(path, 0777) != 0 && errno != EEXIST)
+            return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
+        *p = '/';
+    }
+    if (mkdir(path, 0777) != 0 && errno != EEXIST)
+        return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot create: %s", dir, strerror(errno));
     return GS_OK;
 }
