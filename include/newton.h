@@ -76,7 +76,7 @@ typedef struct newton_blocklu {
 /* 0, or −1 when out of memory (L is then safe to free). */
 int newton_blocklu_init(newton_blocklu *L, size_t n, size_t m, const size_t *perm);
 void newton_blocklu_free(newton_blocklu *L);
-/* LAPACK dgetrf's info: 0 success, > 0 an exactly singular block. */
+/* LAPACK dgetf2's info: 0 success, > 0 an exactly singular block. */
 int newton_blocklu_factor(newton_blocklu *L, const double *A);
 /* x ← A⁻¹ x after a successful factorisation. */
 void newton_blocklu_solve(newton_blocklu *L, double *x);
