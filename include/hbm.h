@@ -17,8 +17,13 @@
  * its central-difference check.
  *
  * Newton: SUNDIALS KINSOL through newton.h (this module includes no SUNDIALS header).
+ * The one-way coupling of MODEL.md §5 (the transverse residuals hold no axial
+ * coefficient) makes the Jacobian block lower triangular once the transverse unknowns are
+ * put first: the LU is done by blocks (newton_blocklu, checked at every factorisation).
  * Continuation: pseudo-arc-length in one [model] parameter (hbm_continue), with step
- * adaptation on the Newton iteration count, so that folds are passed.
+ * adaptation on the Newton iteration count, so that folds are passed; the arc length is
+ * measured in the transverse coefficients and the parameter (the axial ones follow them),
+ * and the next tangent reuses the corrector's last factorisation.
  * Stability: Floquet multipliers of the monodromy matrix (hbm_floquet), bifurcations
  * between neighbouring points from them (hbm_classify), located by bisection (hbm_locate).
  *

@@ -981,7 +981,8 @@ gs_status hbm_locate(hbm_problem *hp, const double *Xa, double la, const double 
 
 /* Pseudo-arc-length: unknowns u = (X [m], λ [user unit]); the arc is measured in the
  * scaled coordinates z = D u, D = diag(1/μm, …, 1/λ_scale), so that a unit of arc is a
- * micrometre of any coefficient or a hundredth of the parameter range. */
+ * micrometre of any transverse coefficient or a hundredth of the parameter range (the
+ * axial coefficients are left out of the arc: see arc_tangent). */
 typedef struct {
     hbm_problem *hp;
     size_t n;             /* coefficients; the system has n + 1 unknowns */
