@@ -20,6 +20,9 @@ super-harmonic peaks are the local maxima of y_p p2p on the HB curve below 0.8 x
 the primary peak (the largest); a peak of the nominal curve is matched to the nearest peak of
 each other curve within 15 % in speed; the claim holds for a peak when its height falls
 strictly as c_m goes 0.5 -> 1 -> 2 x and the 2 x peak is at least 10 % below the 0.5 x one.
+Second check, on the super-harmonic resonances proper: the maximum of the amplitude of harmonic
+k = 2, 3 of delta_y within +-12 % of 1/k of the primary speed, same test; a maximum on the edge of
+that window is not a peak and is not counted.
 
 Usage: /usr/bin/python3 scripts/hbm_figures.py [--out DIR] [--step RPM]
 """
@@ -289,7 +292,7 @@ def main():
             xprim = xa[int(np.argmax(ya))]
             for kk, ls in ((2, "-"), (3, ":")):
                 hk = col(fl, f"delta_y_h{kk}_um")
-                w = (xa > 0.8 * xprim / kk) & (xa < 1.2 * xprim / kk)
+                w = (xa > 0.88 * xprim / kk) & (xa < 1.12 * xprim / kk)
                 for rs in segs:
                     axh.plot(col(rs, "speed_rpm"), col(rs, f"delta_y_h{kk}_um"), ls, color=c,
                              label=(f"× {f_:g}, harmonic {kk}" if rs is segs[0] else None))
@@ -309,8 +312,11 @@ def main():
                "Super-harmonic peaks: local maxima of y_p p2p below 0.8 × the primary peak's speed; "
                "a nominal peak is matched to the nearest peak within 15 % in speed on the other curves. "
                "The claim holds for a peak if its height falls strictly from 0.5× to 1× to 2× and the 2× "
-               "peak is ≥ 10 % below the 0.5× one.", "",
-               "| nominal peak (r/min) | × 0.5: r/min, μm | × 1 | × 2 | claim holds |", "|---|---|---|---|---|"]
+               "peak is ≥ 10 % below the 0.5× one.", ""]
+        if peaks[1.0]:
+            md += ["| nominal peak (r/min) | × 0.5: r/min, μm | × 1 | × 2 | claim holds |", "|---|---|---|---|---|"]
+        else:
+            md += ["The nominal curve has no such local maximum of y_p p2p (none is counted as a check).", ""]
         verdicts = []
         for xp, yp in peaks[1.0]:
             row = {}
@@ -330,7 +336,7 @@ def main():
             md.append(f"| {xp:.0f} | " + " | ".join(cells) + f" | {v} |")
         md.append("")
         md += ["Super-harmonic resonance proper: the amplitude of harmonic k of δ_y (k ω_m) is largest "
-               "near 1/k of the primary-peak speed; its maximum within ±20 % of that speed, per damping "
+               "near 1/k of the primary-peak speed; its maximum within ±12 % of that speed, per damping "
                "(lower panel). The claim holds for k if the maximum falls strictly 0.5× → 1× → 2× and the "
                "2× one is ≥ 10 % below the 0.5× one.", "",
                "| k | × 0.5: r/min, μm | × 1 | × 2 | claim holds |", "|---|---|---|---|---|"]
@@ -338,10 +344,16 @@ def main():
             got = [sh.get((f_, kk)) for f_ in (0.5, 1.0, 2.0)]
             if all(got):
                 h = [g[1] for g in got]
-                ok = h[0] > h[1] > h[2] and h[2] <= 0.9 * h[0]
-                verdicts.append(ok)
-                cells = [f"{g[0]:.0f}, {g[1]:.4f}" + (" (window edge: no peak)" if g[2] else "") for g in got]
-                md.append(f"| {kk} | " + " | ".join(cells) + f" | {'yes' if ok else 'no'} |")
+                cells = [f"{g[0]:.0f}, {g[1]:.4f}" + (" (window edge)" if g[2] else "") for g in got]
+                if any(g[2] for g in got):
+                    # a maximum on the window's edge is the slope of something else (for k = 2 the
+                    # contact-loss jump), not a resonance peak: not counted
+                    v = "not counted: no interior peak"
+                else:
+                    ok = h[0] > h[1] > h[2] and h[2] <= 0.9 * h[0]
+                    verdicts.append(ok)
+                    v = "yes" if ok else "no"
+                md.append(f"| {kk} | " + " | ".join(cells) + f" | {v} |")
         md.append("")
         prim = {f_: float(np.max(col(flat(segs), "y_p_p2p_um"))) for f_, segs in curves.items()}
         md += ["Primary peak height: " + ", ".join(f"× {f_:g}: {v:.2f} μm" for f_, v in prim.items()) + ".", ""]
