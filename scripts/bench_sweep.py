@@ -13,12 +13,27 @@ import subprocess
 import sys
 
 FULL_JOBS = 3601          # sweeps/speed.ini: 400:4000:1
-T_END_FIXED = 3.0         # the paper protocol integrates 0–3 s (transient = fixed, MODEL.md §6)
+T_END_FIXED = 3.0         # the paper protocol integrates 0–3 s (MODEL.md §7, run protocol) ...
+RECORD_FROM_FIXED = 2.95  # ... and records from 2.95 s: its transient is 2.95 s
 
 
 def read_csv(path):
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
+
+
+def settle_min(spec):
+    """settle_min_periods of a spec (default 20).  With torque_fluct != 0 the common
+    (Poincaré) period is the shaft period 60/n s (issue 3, poincare = auto), so the auto
+    transient is at least settle_min_periods * 60/n s."""
+    val, sec = 20.0, ""
+    for line in open(spec):
+        line = line.split(";")[0].strip()
+        if line.startswith("["):
+            sec = line
+        elif sec == "[run]" and "=" in line and line.split("=")[0].strip() == "settle_min_periods":
+            val = float(line.split("=")[1])
+    return val
 
 
 def med(xs):
@@ -76,22 +91,24 @@ def main():
         "t1/(2 t2) of the medians; per repeat %s" % " ".join("%.3f" % x for x in paired),
         ">= 0.9", "yes" if eff >= 0.9 else "no", load("overnight", 2))
 
-    # The machine is shared: a -j 2 run whose threads got less than two cores measures the
-    # load, not the engine.  Load-independent estimate of the same efficiency: the CPU work
-    # -j 2 spends per -j 1 CPU second, times the balance of the schedule (busy time of the
-    # two threads from timing.csv / (2 x the busier one), the idle tail of dynamic scheduling).
-    c1 = med([float(r["cpu_s"]) for r in by[("overnight", 1)]])
-    c2 = med([float(r["cpu_s"]) for r in by[("overnight", 2)]])
+    # The machine is shared and the noise only ever slows a run down, so the fastest repeat
+    # is the better estimate of the unloaded time: the same ratio from the minima.  (CPU
+    # time is no way out: under contention it grows too, a -j 1 run was seen to take more
+    # CPU seconds than the -j 2 run of the same jobs.)  The schedule itself: busy time of the
+    # two threads from timing.csv / (2 x the busier one) = the idle tail of dynamic scheduling.
+    m1 = min(float(r["wall_s"]) for r in by[("overnight", 1)])
+    m2 = min(float(r["wall_s"]) for r in by[("overnight", 2)])
+    add("parallel_efficiency_min", "overnight", "1 vs 2", njobs, "%.3f" % (m1 / (2 * m2)), "",
+        "t1/(2 t2) of the fastest repeats (%.2f s, %.2f s)" % (m1, m2), load=load("overnight", 2))
     bal = []
     for d in rundirs("overnight", 2):
         busy = {}
         for r in read_csv(os.path.join(d, "timing.csv")):
             busy[r["thread"]] = busy.get(r["thread"], 0.0) + float(r["wall_s"])
         bal.append(sum(busy.values()) / (2 * max(busy.values())) if len(busy) == 2 else 0.5)
-    add("parallel_efficiency_cpu", "overnight", "1 vs 2", njobs, "%.3f" % (c1 / c2 * med(bal)), "",
-        "load-independent estimate: CPU(-j1)/CPU(-j2) = %.1f/%.1f s = %.3f times schedule balance "
-        "%.3f (median of %s)" % (c1, c2, c1 / c2, med(bal), " ".join("%.3f" % b for b in bal)),
-        load=load("overnight", 2))
+    add("schedule_balance", "overnight", 2, njobs, "%.3f" % med(bal), "",
+        "sum of per-job wall / (2 x the busier thread's), per repeat %s: the bound dynamic "
+        "scheduling puts on the efficiency" % " ".join("%.3f" % x for x in bal))
 
     # per-job wall of one configuration: median over the repeats of DIR/timing.csv
     def job_walls(config, threads):
@@ -168,6 +185,14 @@ def main():
                 % (label, T_END_FIXED, med(trans), min(trans),
                    min(ends[j] - float(sa[j]["transient_s"]) for j in per),
                    max(ends[j] - float(sa[j]["transient_s"]) for j in per)))
+        # the transient alone (what the settle detection saves, the window aside)
+        rf = float(sf[per[0]]["transient_s"]) if sf[per[0]]["transient_s"] else RECORD_FROM_FIXED
+        tr = sum(rf for j in per) / sum(float(sa[j]["transient_s"]) for j in per)
+        smin = settle_min(os.path.join(rundir, auto + ".ini"))
+        floor = sum(1 for j in per if abs(float(sa[j]["transient_s"]) - smin * 60.0 / float(sa[j]["speed_rpm"])) < 1e-6)
+        add("auto_transient_ratio_periodic", auto, "", len(per), "%.2f" % tr, "x",
+            "%s: simulated transient fixed (%.2f s) / auto over the same jobs; %d of them stopped at "
+            "the minimum, settle_min_periods = %g shaft periods" % (label, rf, floor, smin))
         aper = [j for j in sorted(sa) if sa[j]["period"] == "aperiodic"]
         if aper:
             add("aperiodic_jobs", auto, "", len(aper), len(aper), "jobs",
@@ -182,11 +207,6 @@ def main():
             "%s: %d jobs / %.3f jobs/s = %.0f s = %dh%02dm"
             % (what, FULL_JOBS, rate, sec, int(sec // 3600), int(sec % 3600 // 60)),
             load=load(config, 2))
-    # the same from the CPU time of the -j 1 run: what 2 unloaded cores would take
-    sec = FULL_JOBS * c1 / njobs / (2 * (c1 / c2 * med(bal)))
-    add("projected_full_sweep_cpu", "overnight", 2, FULL_JOBS, "%.2f" % (sec / 3600), "h",
-        "load-independent: %d jobs x %.3f CPU s/job (-j1) / (2 cores x efficiency estimate above) "
-        "= %.0f s = %dh%02dm" % (FULL_JOBS, c1 / njobs, sec, int(sec // 3600), int(sec % 3600 // 60)))
 
     up = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     lo = min(float(r["load1"]) for r in runs)
@@ -204,10 +224,10 @@ def main():
         w.writerows(rows)
     os.replace(out + ".tmp", out)
 
-    print("%-28s %-10s %-7s %5s %9s %-4s %-6s %-4s %6s  %s"
+    print("%-30s %-10s %-7s %5s %9s %-4s %-6s %-4s %6s  %s"
           % ("metric", "config", "-j", "jobs", "value", "unit", "target", "met", "load1", "detail"))
     for r in rows:
-        print("%-28s %-10s %-7s %5s %9s %-4s %-6s %-4s %6s  %s"
+        print("%-30s %-10s %-7s %5s %9s %-4s %-6s %-4s %6s  %s"
               % (r["metric"], r["config"], r["threads"], r["jobs"], r["value"], r["unit"],
                  r["target"], r["met"], r["load1"], r["detail"]))
     print("(%d repeat(s); medians; written to %s)" % (reps, out))
