@@ -1211,7 +1211,8 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
                 st = GS_OK; /* the curve so far stands; the caller reports where it stopped */
                 snprintf(err, errlen, "hbm: continuation stopped near %s = %g (residual %.3g): %s",
                          hp->param_key->name, lam_pred, ns.fnorm,
-                         a.param_fail ? "the parameter left its allowed range" : msg);
+                         a.param_fail ? "the corrector diverged (an iterate asked for the parameter outside its range)"
+                                      : msg);
                 goto done;
             }
             continue;
