@@ -836,6 +836,23 @@ static void rk4_step(const hbm_problem *hp, const double *X, double t, double h,
     for (int i = 0; i < 100; i++) P[i] += h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
 }
 
+/* Append t to the growing array *bp (doubling it when full); on failure *bp is freed. */
+static int push_time(double **bp, size_t *nb, size_t *cap, double t)
+{
+    if (*nb == *cap) {
+        double *q = realloc(*bp, 2 * *cap * sizeof *q);
+        if (!q) {
+            free(*bp);
+            *bp = NULL;
+            return -1;
+        }
+        *bp = q;
+        *cap *= 2;
+    }
+    (*bp)[(*nb)++] = t;
+    return 0;
+}
+
 gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double *mu_re, double *mu_im,
                       double *max_abs, char *err, size_t errlen)
 {
@@ -871,31 +888,14 @@ gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double 
                     if ((gm < 0) == (glo < 0)) lo = mid, glo = gm;
                     else hi = mid;
                 }
-                if (nb == cap) {
-                    double *q = realloc(bp, 2 * cap * sizeof *bp);
-                    if (!q) {
-                        free(bp);
-                        return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
-                    }
-                    bp = q;
-                    cap *= 2;
-                }
-                bp[nb++] = 0.5 * (lo + hi);
+                if (push_time(&bp, &nb, &cap, 0.5 * (lo + hi)) != 0)
+                    return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
             }
         }
         memcpy(gprev, gcur, sizeof gprev);
     }
     for (double tj = model_next_stiffness_jump(&hp->m, 0.0); tj < T; tj = model_next_stiffness_jump(&hp->m, tj)) {
-        if (nb == cap) {
-            double *q = realloc(bp, 2 * cap * sizeof *bp);
-            if (!q) {
-                free(bp);
-                return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
-            }
-            bp = q;
-            cap *= 2;
-        }
-        bp[nb++] = tj;
+        if (push_time(&bp, &nb, &cap, tj) != 0) return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
     }
     qsort(bp, nb, sizeof *bp, cmp_time);
     double P[100];
