@@ -128,17 +128,12 @@ static double linear_transient_error(const char *method, int N, const char *rtol
     /* two mesh periods: the free vibration started by the load step is still large, so
      * the error is that of the method on all five modes, not a damped steady state */
     const double t_end = 2.0 * m.d.mesh_period;
-    integ_workspace *ws = NULL;
-    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
     const double rest[MODEL_NSTATE] = {0};
-    double s[MODEL_NSTATE], t_final;
+    double s[MODEL_NSTATE];
     integ_stats stats;
-    gs_status st = integ_run(ws, &m, &cfg.run, 0.0, rest, t_end, NULL, NULL, s, &t_final, &stats, err, sizeof err);
-    integ_workspace_free(ws);
-    if (st != GS_OK) fail_msg("integ_run: %s", err);
-    assert_close(t_final, t_end, 1e-14, 0, "end time");
+    integrate_from_rest(&m, &cfg.run, t_end, s, &stats);
     double sx[MODEL_NSTATE];
-    lx_solution(&L, rest, t_final, sx);
+    lx_solution(&L, rest, t_end, sx);
     double e = 0, scale = 0;
     for (int i = 0; i < MODEL_DOF; i++) {
         e = fmax(e, fabs(s[i] - sx[i]));

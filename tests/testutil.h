@@ -11,6 +11,8 @@
 
 #include <cmocka.h>
 
+#include "integ.h"
+
 /* |a − b| ≤ max(rel·|b|, abs), with a message naming what was compared. */
 #define assert_close(a, b, rel, abs_tol, what)                                                   \
     do {                                                                                         \
@@ -20,5 +22,21 @@
             fail_msg("%s: got %.12g, expected %.12g (|diff| %.3g > tol %.3g)", (what), a_, b_,   \
                      fabs(a_ - b_), tol_);                                                       \
     } while (0)
+
+/* Integrate m from rest at t = 0 to t_end on a workspace of its own; fails the test on any
+ * error and checks the integration ended at t_end.  s receives the final state. */
+static inline void integrate_from_rest(const gear_model *m, const run_options *run, double t_end, double *s,
+                                       integ_stats *stats)
+{
+    char err[512];
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    const double rest[MODEL_NSTATE] = {0};
+    double t_final = 0;
+    gs_status st = integ_run(ws, m, run, 0.0, rest, t_end, NULL, NULL, s, &t_final, stats, err, sizeof err);
+    integ_workspace_free(ws);
+    if (st != GS_OK) fail_msg("integ_run: %s", err);
+    assert_close(t_final, t_end, 1e-14, 0, "end time");
+}
 
 #endif
