@@ -39,8 +39,18 @@ typedef int (*integ_segment_fn)(void *ctx, const integ_workspace *ws, double t0,
 gs_status integ_workspace_create(integ_workspace **ws, char *err, size_t errlen);
 void integ_workspace_free(integ_workspace *ws);
 
-/* The continuous solution at t inside the current segment (callbacks only). */
+/* The continuous solution at t inside the current segment (callbacks only): for each
+ * coordinate the quintic Hermite polynomial through its value, velocity and acceleration
+ * at both ends of the step, and its derivative for the velocities (integ.c, "dense
+ * output").  GS_ERR_SOLVER for a t outside the segment. */
 gs_status integ_dense_state(const integ_workspace *ws, double t, double *s);
+
+/* Just coordinate i (0 … MODEL_DOF−1) and its velocity at t inside the current segment,
+ * on the same polynomial: what a root search on one velocity needs (no range check). */
+void integ_dense_coordinate(const integ_workspace *ws, int i, double t, double *q, double *v);
+
+/* The current segment's length (the step). */
+double integ_segment_length(const integ_workspace *ws);
 
 /* Integrate from (t0, s0) to t_end (or until the callback stops it).  s_final (may be
  * NULL) receives the state where the integration ended, *t_final (may be NULL) its time. */

@@ -54,8 +54,11 @@ void model_rhs_k(const gear_model *m, double t, double k_m, const double *s, dou
 /* δ_y and δ̇_y of MODEL.md §5. */
 void model_mesh_deflection(const gear_model *m, double t, const double *s, double *delta_y,
                            double *delta_y_rate);
-/* F_y of MODEL.md §5. */
-double model_mesh_force(const gear_model *m, double t, const double *s);
+/* F_y of MODEL.md §5; δ_y and δ̇_y too where the pointers are not NULL. */
+double model_mesh_force(const gear_model *m, double t, const double *s, double *delta_y, double *delta_y_rate);
+/* The same with sin ω_m t and cos ω_m t given. */
+double model_mesh_force_trig(const gear_model *m, double t, double sin_wt, double cos_wt, const double *s,
+                             double *delta_y, double *delta_y_rate);
 
 /* The active clearance switching functions at (t, s); returns their number (≤ 12).
  * A clearance of zero has no kink and contributes none. */

@@ -56,6 +56,10 @@ typedef struct {
     double sum[OBS_COUNT], sumsq[OBS_COUNT], min[OBS_COUNT], max[OBS_COUNT];
     double F_y_max;
     double covered;             /* seconds of the window seen */
+    /* channels at the end of the last segment folded in (the next one's start) */
+    int have_end;
+    double end_t, end_ch[OBS_COUNT], end_F_y, end_sin, end_cos;
+    int force_max_at_end;       /* its largest force sample was at its end */
 } observer;
 
 /* samples_per_period: uniform samples per mesh period in the window (0: none).

@@ -8,10 +8,10 @@
  *    switch_roots = true the switch is located by SUNDIALS' rootfinding on u ∓ h and the
  *    integrator is restarted there (ERKStepReset / CVodeReInit), keeping the last step
  *    size as the first guess.  Measured (scripts/bench.sh, issue 2) this costs more than
- *    it saves: rootfinding evaluates the degree-5 Hermite interpolant on every step
- *    (which costs up to two extra RHS evaluations per step: 1.4 on the b_b = 0 base
- *    case), each restart evaluates f again, and the located state
- *    carries the interpolant's error into the restart, so the default is false and the
+ *    it saves: each restart evaluates f again, and the located state carries the
+ *    interpolant's error into the restart (with ARKODE's degree-5 interpolant, as
+ *    measured then, rootfinding also cost 1.4 extra RHS evaluations per step; the
+ *    interpolant is now the cubic, see "dense output"), so the default is false and the
  *    error control simply steps across the kinks.
  *  - method = erk uses the Cash–Karp 5(4) table by default: at this problem's tight
  *    tolerances it takes fewer RHS evaluations than Dormand–Prince 5(4) (6 stages
@@ -24,6 +24,7 @@
  */
 #include "integ.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -55,6 +56,12 @@ struct integ_workspace {
     int hold_stiffness;         /* 1 for the rectangular shape */
     double rtol;                /* the job's rtol (erk error weights) */
     char solver_msg[256];       /* last message of SUNDIALS' error handler */
+    /* dense output of the current segment (see "dense output" below) */
+    double seg_t0, seg_t1, seg_h;
+    double seg_y0[MODEL_NSTATE], seg_y1[MODEL_NSTATE];
+    double seg_f1[MODEL_NSTATE];  /* right-hand side at its end */
+    int seg_continues;          /* 1: the next step starts where this segment ends */
+    double seg_c[MODEL_DOF][6]; /* quintic of each coordinate in s = (t − t0)/h */
 };
 
 /* ---- vector kernels ----
@@ -410,13 +417,109 @@ void integ_workspace_free(integ_workspace *ws)
     free(ws);
 }
 
-gs_status integ_dense_state(const integ_workspace *cws, double t, double *s)
+/* ---- dense output ----
+ *
+ * Observers evaluate the solution inside every step (means, extrema, samples), many
+ * times per step.  SUNDIALS' own dense output is costly here: ARKODE's default degree-5
+ * Hermite interpolant bootstraps itself through two extra right-hand-side evaluations
+ * on every call (four, counting the quartic it builds on), so a recording window cost
+ * 2.5 times plain integration.  Instead, each step is fitted once: for every coordinate
+ * q the quintic Hermite polynomial through q, q̇ and q̈ at both ends of the step — q̇ is
+ * a velocity state and q̈ the right-hand side of that velocity, all known exactly at the
+ * ends — and the velocities are its derivative.  The coordinates are then of order 6 in
+ * h, the velocities of order 5, like the 5(4) methods themselves, and an evaluation is
+ * a few Horner steps.  The end data come from the solver's interpolant at the two ends
+ * (exact there: ERKStep's values and right-hand sides, CVODE's Nordsieck history), set
+ * to the cubic degree that needs no extra evaluations. */
+
+static gs_status solver_error(integ_workspace *ws, const char *call, int flag, char *err, size_t errlen);
+
+static void fit_segment(integ_workspace *ws, double t0, double t1, const double *y0, const double *f0,
+                        const double *y1, const double *f1)
 {
-    integ_workspace *ws = (integ_workspace *)cws; /* GetDky writes only into dky */
-    int flag = ws->active_method == METHOD_BDF ? CVodeGetDky(ws->cvode_mem, t, 0, ws->dky)
-                                               : ERKStepGetDky(ws->erk_mem, t, 0, ws->dky);
-    if (flag != 0) return GS_ERR_SOLVER;
-    memcpy(s, N_VGetArrayPointer(ws->dky), MODEL_NSTATE * sizeof *s);
+    const double h = t1 - t0;
+    ws->seg_t0 = t0;
+    ws->seg_t1 = t1;
+    ws->seg_h = h;
+    memcpy(ws->seg_y0, y0, sizeof ws->seg_y0);
+    memcpy(ws->seg_y1, y1, sizeof ws->seg_y1);
+    for (int i = 0; i < MODEL_DOF; i++) {
+        const double dq = y1[i] - y0[i];
+        const double v0 = h * y0[MODEL_DOF + i], v1 = h * y1[MODEL_DOF + i];
+        const double a0 = h * h * f0[MODEL_DOF + i], a1 = h * h * f1[MODEL_DOF + i];
+        double *c = ws->seg_c[i];
+        c[0] = y0[i];
+        c[1] = v0;
+        c[2] = 0.5 * a0;
+        c[3] = 10.0 * dq - 6.0 * v0 - 4.0 * v1 - 0.5 * (3.0 * a0 - a1);
+        c[4] = -15.0 * dq + 8.0 * v0 + 7.0 * v1 + 0.5 * (3.0 * a0 - 2.0 * a1);
+        c[5] = 6.0 * dq - 3.0 * (v0 + v1) - 0.5 * (a0 - a1);
+    }
+}
+
+/* Fit the step just taken, [t0, t1], from the solver's end values.  Its start is the
+ * previous step's end (kept: one interpolant call per step, and the dense solution is
+ * continuous with two derivatives across steps) unless the solver was (re)started at
+ * t0, when the start values are read too. */
+static gs_status fit_step(integ_workspace *ws, double t0, double t1, const double *y1, char *err, size_t errlen)
+{
+    double y0[MODEL_NSTATE], f0[MODEL_NSTATE], f1[MODEL_NSTATE];
+    const N_Vector d = ws->dky;
+    const double *dd = NV_DATA_S(d);
+    const int bdf = ws->active_method == METHOD_BDF;
+#define DKY(t, k, dst)                                                                         \
+    do {                                                                                       \
+        int flag_ = bdf ? CVodeGetDky(ws->cvode_mem, (t), (k), d) : ERKStepGetDky(ws->erk_mem, (t), (k), d); \
+        if (flag_ < 0) return solver_error(ws, bdf ? "CVodeGetDky" : "ERKStepGetDky", flag_, err, errlen); \
+        memcpy((dst), dd, sizeof(dst));                                                        \
+    } while (0)
+    if (ws->seg_continues && ws->seg_t1 == t0) {
+        memcpy(y0, ws->seg_y1, sizeof y0);
+        memcpy(f0, ws->seg_f1, sizeof f0);
+    } else {
+        DKY(t0, 0, y0);
+        DKY(t0, 1, f0);
+    }
+    DKY(t1, 1, f1);
+#undef DKY
+    fit_segment(ws, t0, t1, y0, f0, y1, f1);
+    memcpy(ws->seg_f1, f1, sizeof f1);
+    ws->seg_continues = 1;
+    return GS_OK;
+}
+
+void integ_dense_coordinate(const integ_workspace *ws, int i, double t, double *q, double *v)
+{
+    const double h = ws->seg_h;
+    const double x = h != 0.0 ? (t - ws->seg_t0) / h : 0.0;
+    const double *c = ws->seg_c[i];
+    *q = c[0] + x * (c[1] + x * (c[2] + x * (c[3] + x * (c[4] + x * c[5]))));
+    *v = h != 0.0 ? (c[1] + x * (2.0 * c[2] + x * (3.0 * c[3] + x * (4.0 * c[4] + x * 5.0 * c[5])))) / h
+                  : ws->seg_y0[MODEL_DOF + i];
+}
+
+double integ_segment_length(const integ_workspace *ws) { return ws->seg_h; }
+
+gs_status integ_dense_state(const integ_workspace *ws, double t, double *s)
+{
+    const double h = ws->seg_h;
+    /* a little slack for times computed as k·T that round past an end */
+    const double slack = 1e-9 * fabs(h) + 4.0 * DBL_EPSILON * fabs(ws->seg_t1);
+    if (!(t >= ws->seg_t0 - slack && t <= ws->seg_t1 + slack)) return GS_ERR_SOLVER;
+    if (t == ws->seg_t1) {
+        memcpy(s, ws->seg_y1, sizeof ws->seg_y1);
+        return GS_OK;
+    }
+    if (t == ws->seg_t0 || h == 0.0) {
+        memcpy(s, ws->seg_y0, sizeof ws->seg_y0);
+        return GS_OK;
+    }
+    const double x = (t - ws->seg_t0) / h;
+    for (int i = 0; i < MODEL_DOF; i++) {
+        const double *c = ws->seg_c[i];
+        s[i] = c[0] + x * (c[1] + x * (c[2] + x * (c[3] + x * (c[4] + x * c[5]))));
+        s[MODEL_DOF + i] = (c[1] + x * (2.0 * c[2] + x * (3.0 * c[3] + x * (4.0 * c[4] + x * 5.0 * c[5])))) / h;
+    }
     return GS_OK;
 }
 
@@ -494,6 +597,9 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
     ws->erk_last_nswitch = nswitch;
     CHECK(ERKStepReInit(ws->erk_mem, rhs, t0, ws->y));
     CHECK(ERKStepSetTable(ws->erk_mem, table));
+    /* the cubic needs no extra right-hand sides; the observers' dense output is our own
+     * quintic (fit_step), and rootfinding (switch_roots) reads this one */
+    CHECK(ERKStepSetInterpolantDegree(ws->erk_mem, 3));
     if (table->stages > ws->erk_stages) {
         ws->erk_stages = table->stages;
         ws->erk_sized_for = table;
@@ -531,6 +637,7 @@ static gs_status restart(integ_workspace *ws, double t, double tstop, char *err,
         acc->rejected += netf;
         realtype h = 0;
         CHECK(CVodeGetLastStep(ws->cvode_mem, &h));
+        ws->seg_continues = 0;
         CHECK(CVodeReInit(ws->cvode_mem, t, ws->y));
         CHECK(CVodeSetInitStep(ws->cvode_mem, h));
         CHECK(CVodeSetStopTime(ws->cvode_mem, tstop));
@@ -541,6 +648,7 @@ static gs_status restart(integ_workspace *ws, double t, double tstop, char *err,
         CHECK(ERKStepGetLastStep(ws->erk_mem, &h));
         CHECK(ERKStepSetInitStep(ws->erk_mem, h));
     }
+    ws->seg_continues = 0; /* the restart state is not the fitted end: read it afresh */
     CHECK(ERKStepReset(ws->erk_mem, t, ws->y));
     /* a reset forgets the stop time: arm it again */
     CHECK(ERKStepSetStopTime(ws->erk_mem, tstop));
@@ -580,6 +688,7 @@ gs_status integ_run(integ_workspace *ws, const gear_model *m, const run_options 
     ws->active_method = opt->method;
     ws->hold_stiffness = m->p.mesh_k_shape == MESH_K_RECTANGULAR;
     ws->solver_msg[0] = '\0';
+    ws->seg_continues = 0;
     double *y = N_VGetArrayPointer(ws->y);
     memcpy(y, s0, MODEL_NSTATE * sizeof *y);
 
@@ -614,6 +723,7 @@ gs_status integ_run(integ_workspace *ws, const gear_model *m, const run_options 
                 goto done;
             }
         if (on_segment) {
+            if ((st = fit_step(ws, t, tret, y, err, errlen)) != GS_OK) break;
             int rc = on_segment(ctx, ws, t, tret, y);
             if (rc < 0) {
                 st = gs_fail(err, errlen, GS_ERR_INTERNAL, "observer failed at t = %.9g s", tret);

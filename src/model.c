@@ -116,11 +116,24 @@ void model_mesh_deflection(const gear_model *m, double t, const double *s, doubl
         *delta_y_rate = s[5 + Q_YP] - s[5 + Q_YG] + s[5 + Q_X] - m->e_y * m->d.omega_m * cos(wt);
 }
 
-double model_mesh_force(const gear_model *m, double t, const double *s)
+double model_mesh_force_trig(const gear_model *m, double t, double sin_wt, double cos_wt, const double *s,
+                             double *delta_y, double *delta_y_rate)
 {
-    double dy, dyr;
-    model_mesh_deflection(m, t, s, &dy, &dyr);
-    return model_mesh_stiffness(m, t) * m->cos_beta * model_dead_zone(dy, m->d.h_y) + m->cc * dyr;
+    /* the expressions of model_mesh_deflection and model_mesh_stiffness, from one given
+     * sin/cos pair of ω_m t (observers evaluate this several times per step) */
+    const double dy = s[Q_YP] - s[Q_YG] + s[Q_X] - m->e_y * sin_wt;
+    const double dyr = s[5 + Q_YP] - s[5 + Q_YG] + s[5 + Q_X] - m->e_y * m->d.omega_m * cos_wt;
+    const double k_m = m->p.mesh_k_shape == MESH_K_RECTANGULAR ? model_mesh_stiffness(m, t)
+                                                               : m->p.mesh_k * (1.0 + m->p.mesh_k_var * cos_wt);
+    if (delta_y) *delta_y = dy;
+    if (delta_y_rate) *delta_y_rate = dyr;
+    return k_m * m->cos_beta * model_dead_zone(dy, m->d.h_y) + m->cc * dyr;
+}
+
+double model_mesh_force(const gear_model *m, double t, const double *s, double *delta_y, double *delta_y_rate)
+{
+    const double wt = m->d.omega_m * t;
+    return model_mesh_force_trig(m, t, sin(wt), cos(wt), s, delta_y, delta_y_rate);
 }
 
 int model_switch_count(const gear_model *m)

@@ -14,17 +14,46 @@ static const char *const regime_names[] = {"no_backlash", "no_impact", "single_s
 
 const char *observe_regime_name(contact_regime r) { return regime_names[r]; }
 
-void observe_channels(const gear_model *m, double t, const double *s, double *ch, double *F_y)
+/* The channels at one state, with sin ω_m t and cos ω_m t given (F_y may be NULL). */
+static void channels_trig(const gear_model *m, double t, double sin_wt, double cos_wt, const double *s, double *ch,
+                          double *F_y)
 {
     double dy, dyr;
-    model_mesh_deflection(m, t, s, &dy, &dyr);
+    const double F = model_mesh_force_trig(m, t, sin_wt, cos_wt, s, &dy, &dyr);
+    if (F_y) *F_y = F;
     for (int i = 0; i < MODEL_DOF; i++) {
         ch[OBS_YP + i] = s[i];
         ch[OBS_V_YP + i] = s[MODEL_DOF + i];
     }
     ch[OBS_DELTA_Y] = dy;
     ch[OBS_V_DELTA_Y] = dyr;
-    if (F_y) *F_y = model_mesh_stiffness(m, t) * m->cos_beta * model_dead_zone(dy, m->d.h_y) + m->cc * dyr;
+}
+
+/* sin and cos of a small angle d (|d| ≤ 0.5: Taylor series to the 15th/16th power,
+ * below 1e-16 of the result; larger angles by the library). */
+static void small_angle(double d, double *sin_d, double *cos_d)
+{
+    if (!(fabs(d) <= 0.5)) {
+        *sin_d = sin(d);
+        *cos_d = cos(d);
+        return;
+    }
+    const double q = d * d;
+    /* nested: 1 − q/(2·3) (1 − q/(4·5) (…)), the reciprocals folded at compile time */
+    *sin_d = d * (1 - q * (1.0 / 6) *
+                          (1 - q * (1.0 / 20) *
+                                   (1 - q * (1.0 / 42) * (1 - q * (1.0 / 72) * (1 - q * (1.0 / 110) * (1 - q * (1.0 / 156)))))));
+    *cos_d = 1 - q * 0.5 *
+                     (1 - q * (1.0 / 12) *
+                              (1 - q * (1.0 / 30) *
+                                       (1 - q * (1.0 / 56) *
+                                                (1 - q * (1.0 / 90) * (1 - q * (1.0 / 132) * (1 - q * (1.0 / 182)))))));
+}
+
+void observe_channels(const gear_model *m, double t, const double *s, double *ch, double *F_y)
+{
+    const double wt = m->d.omega_m * t;
+    channels_trig(m, t, sin(wt), cos(wt), s, ch, F_y);
 }
 
 gs_status observe_init(observer *o, const gear_model *m, double t_from, double t_to,
@@ -71,15 +100,6 @@ void observe_free(observer *o)
     o->samples = o->poincare = NULL;
 }
 
-static void take_extremes(observer *o, const double *ch, double F_y)
-{
-    for (int c = 0; c < OBS_COUNT; c++) {
-        if (ch[c] < o->min[c]) o->min[c] = ch[c];
-        if (ch[c] > o->max[c]) o->max[c] = ch[c];
-    }
-    if (F_y > o->F_y_max) o->F_y_max = F_y;
-}
-
 /* Channel values at t on the dense solution. */
 static int eval_at(const observer *o, const integ_workspace *ws, double t, double *s, double *ch, double *F_y)
 {
@@ -88,18 +108,32 @@ static int eval_at(const observer *o, const integ_workspace *ws, double t, doubl
     return 0;
 }
 
+/* Displacement channel c (a coordinate or δ_y) and its rate at t: all a root search
+ * needs, from the coordinates it involves only. */
+static void channel_at(const observer *o, const integ_workspace *ws, int c, double t, double *value, double *rate)
+{
+    if (c < MODEL_DOF) {
+        integ_dense_coordinate(ws, c, t, value, rate);
+        return;
+    }
+    double s[MODEL_NSTATE] = {0};
+    static const int used[3] = {Q_YP, Q_YG, Q_X}; /* δ_y of MODEL.md §5 */
+    for (int k = 0; k < 3; k++) integ_dense_coordinate(ws, used[k], t, &s[used[k]], &s[MODEL_DOF + used[k]]);
+    model_mesh_deflection(o->m, t, s, value, rate);
+}
+
 /* The velocity of displacement channel c changes sign on [ta, tb] (va, vb): locate its
- * root by the Illinois variant of regula falsi and fold the extremum in. */
+ * root by the Illinois variant of regula falsi and fold the extremum of c in.  The root
+ * is wanted to 1e-9 of the step: the value's error is of the square of that. */
 static int refine_extremum(observer *o, const integ_workspace *ws, int c, double ta, double va, double tb, double vb)
 {
-    double s[MODEL_NSTATE], ch[OBS_COUNT], F_y;
-    double t = ta;
+    const double t_tol = 1e-9 * integ_segment_length(ws);
+    double t = ta, x, v;
     int side = 0;
-    for (int it = 0; it < 60 && tb - ta > 1e-15 * fabs(tb); it++) {
+    for (int it = 0; it < 60 && tb - ta > t_tol; it++) {
         t = (ta * vb - tb * va) / (vb - va);
         if (!(t > ta && t < tb)) t = 0.5 * (ta + tb);
-        if (eval_at(o, ws, t, s, ch, &F_y)) return -1;
-        const double v = ch[c + OBS_V_YP];
+        channel_at(o, ws, c, t, &x, &v);
         if (v == 0.0) break;
         if ((v > 0) == (va > 0)) {
             ta = t, va = v;
@@ -111,8 +145,44 @@ static int refine_extremum(observer *o, const integ_workspace *ws, int c, double
             side = 1;
         }
     }
-    if (eval_at(o, ws, t, s, ch, &F_y)) return -1;
-    take_extremes(o, ch, F_y);
+    channel_at(o, ws, c, t, &x, &v);
+    if (x < o->min[c]) o->min[c] = x;
+    if (x > o->max[c]) o->max[c] = x;
+    return 0;
+}
+
+/* The mesh force at t on the dense solution. */
+static int force_at(const observer *o, const integ_workspace *ws, double t, double *F_y)
+{
+    double s[MODEL_NSTATE];
+    if (integ_dense_state(ws, t, s) != GS_OK) return -1;
+    *F_y = model_mesh_force(o->m, t, s, NULL, NULL);
+    return 0;
+}
+
+/* F_y's largest value on [ta, tb] by golden-section search (to 1e-9 of the step), folded
+ * into F_y_max.  Called only where a sampled value has just raised F_y_max: after the
+ * first periods of a window the samples no longer beat the refined maximum, so this is
+ * rare. */
+static int refine_force_max(observer *o, const integ_workspace *ws, double ta, double tb)
+{
+    static const double g = 0.6180339887498949; /* (√5 − 1)/2 */
+    const double t_tol = 1e-9 * integ_segment_length(ws);
+    double x1 = tb - g * (tb - ta), x2 = ta + g * (tb - ta), f1, f2;
+    if (force_at(o, ws, x1, &f1) || force_at(o, ws, x2, &f2)) return -1;
+    for (int it = 0; it < 80 && tb - ta > t_tol; it++) {
+        if (f1 >= f2) {
+            tb = x2, x2 = x1, f2 = f1;
+            x1 = tb - g * (tb - ta);
+            if (force_at(o, ws, x1, &f1)) return -1;
+        } else {
+            ta = x1, x1 = x2, f1 = f2;
+            x2 = ta + g * (tb - ta);
+            if (force_at(o, ws, x2, &f2)) return -1;
+        }
+    }
+    const double f = f1 > f2 ? f1 : f2;
+    if (f > o->F_y_max) o->F_y_max = f;
     return 0;
 }
 
@@ -160,21 +230,76 @@ int observe_segment(void *ctx, const integ_workspace *ws, double t0, double t1, 
     const double half = 0.5 * (b - a), mid = 0.5 * (a + b);
     double tp[5] = {a, mid + half * gx[0], mid, mid + half * gx[2], b};
     double ch[5][OBS_COUNT], F[5], s[MODEL_NSTATE];
-    for (int k = 0; k < 5; k++) {
-        if (eval_at(o, ws, tp[k], s, ch[k], &F[k])) return -1;
-        take_extremes(o, ch[k], F[k]);
+    /* a segment's start is the last one's end: those values (folded in then) are kept;
+     * sin/cos ω_m t by the library at the ends, rotated from the start inside: the
+     * observer's trigonometry is then one pair per step */
+    const double w = o->m->d.omega_m;
+    double sin_a, cos_a;
+    const int have_start = o->have_end && o->end_t == a;
+    if (have_start) {
+        memcpy(ch[0], o->end_ch, sizeof ch[0]);
+        F[0] = o->end_F_y;
+        sin_a = o->end_sin;
+        cos_a = o->end_cos;
+    } else {
+        sin_a = sin(w * a);
+        cos_a = cos(w * a);
     }
-    for (int g = 0; g < 3; g++)
-        for (int c = 0; c < OBS_COUNT; c++) {
-            o->sum[c] += half * gw[g] * ch[g + 1][c];
-            o->sumsq[c] += half * gw[g] * ch[g + 1][c] * ch[g + 1][c];
+    for (int k = have_start; k < 5; k++) {
+        double sin_t, cos_t;
+        if (k == 0) {
+            sin_t = sin_a, cos_t = cos_a;
+        } else if (k == 4) {
+            sin_t = sin(w * b), cos_t = cos(w * b);
+        } else {
+            double sd, cd;
+            small_angle(w * (tp[k] - a), &sd, &cd);
+            sin_t = sin_a * cd + cos_a * sd;
+            cos_t = cos_a * cd - sin_a * sd;
         }
+        if (integ_dense_state(ws, tp[k], s) != GS_OK) return -1;
+        channels_trig(o->m, tp[k], sin_t, cos_t, s, ch[k], &F[k]);
+        if (k == 4) o->end_sin = sin_t, o->end_cos = cos_t;
+    }
+    /* the force's maximum: the largest sample, refined around it when it beats the
+     * window's so far (the maximum of F_y is not at an extremum of δ_y: k_m(t) and the
+     * damping term move it) */
+    int k_max = 0;
+    for (int k = 1; k < 5; k++)
+        if (F[k] > F[k_max]) k_max = k;
+    const int pending = have_start && o->force_max_at_end;
+    o->force_max_at_end = 0;
+    if (F[k_max] > o->F_y_max || (pending && k_max == 0)) {
+        /* a largest sample at the segment's end may sit beside a maximum in the next
+         * segment: that one searches its own side too */
+        if (F[k_max] > o->F_y_max) o->F_y_max = F[k_max];
+        o->force_max_at_end = k_max == 4;
+        if (refine_force_max(o, ws, tp[k_max > 0 ? k_max - 1 : 0], tp[k_max < 4 ? k_max + 1 : 4])) return -1;
+    }
+    o->have_end = 1;
+    o->end_t = b;
+    memcpy(o->end_ch, ch[4], sizeof o->end_ch);
+    o->end_F_y = F[4];
+    /* one pass over the channels: the new points' extrema, and the quadrature */
+    for (int c = 0; c < OBS_COUNT; c++) {
+        double lo = o->min[c], hi = o->max[c];
+        for (int k = have_start; k < 5; k++) {
+            const double v = ch[k][c];
+            lo = v < lo ? v : lo;
+            hi = v > hi ? v : hi;
+        }
+        o->min[c] = lo;
+        o->max[c] = hi;
+        const double y1 = ch[1][c], y2 = ch[2][c], y3 = ch[3][c];
+        o->sum[c] += half * (gw[0] * y1 + gw[1] * y2 + gw[2] * y3);
+        o->sumsq[c] += half * (gw[0] * y1 * y1 + gw[1] * y2 * y2 + gw[2] * y3 * y3);
+    }
     o->covered += b - a;
     /* extrema of the displacements between the evaluation points */
     for (int k = 0; k < 4; k++)
         for (int c = 0; c < OBS_DISPLACEMENTS; c++) {
             const double va = ch[k][c + OBS_V_YP], vb = ch[k + 1][c + OBS_V_YP];
-            if ((va > 0 && vb < 0) || (va < 0 && vb > 0))
+            if (va * vb < 0.0) /* a sign change (an end at exactly 0 is an extremum there, folded in already) */
                 if (refine_extremum(o, ws, c, tp[k], va, tp[k + 1], vb)) return -1;
         }
     return 0;
