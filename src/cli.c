@@ -42,7 +42,12 @@ static const char usage_text[] =
     "      join the shard directories of one sweep into what a single run would have written\n"
     "\n"
     "SPEC is an INI file with [model] and [run] sections; --set KEY=VALUE (or\n"
-    "SECTION.KEY=VALUE) overrides it.  Exit codes: 0 ok, 1 run failed, 2 bad input.\n";
+    "SECTION.KEY=VALUE) overrides it.  Exit codes: 0 ok, 1 run failed, 2 bad input,\n"
+    "3 a sweep finished but some of its jobs failed (see summary.csv), 130 interrupted.\n";
+
+/* `run` and `merge` when every job ran but some failed: the files are complete, yet a
+ * batch script should notice (a failure of the run itself is 1). */
+enum { EXIT_JOBS_FAILED = 3 };
 
 /* Options shared by the commands that read a configuration. */
 typedef struct {
@@ -524,9 +529,11 @@ static int cmd_run(int argc, char **argv)
     else if (!a.quiet)
         fprintf(stderr, "gearsweep run: %zu jobs done (%zu run now) in %.3g s; wrote %s/summary.csv, poincare.npy, "
                         "manifest.json, timing.csv\n", r.p.total, r.p.ran, r.p.elapsed_s, a.out_dir);
-    if (st == GS_OK && r.p.failed)
+    if (st == GS_OK && r.p.failed) {
         fprintf(stderr, "gearsweep run: %zu of %zu jobs failed (status and message in summary.csv)\n", r.p.failed,
                 r.p.total);
+        rc = EXIT_JOBS_FAILED;
+    }
     jobs_free(&s);
     return rc;
 }
@@ -549,7 +556,7 @@ static int cmd_merge(int argc, char **argv)
     }
     fprintf(stderr, "gearsweep merge: %d shards, %zu jobs (%zu failed) → %s\n", a.n_dirs, r.p.done, r.p.failed,
             a.out_dir);
-    return 0;
+    return r.p.failed ? EXIT_JOBS_FAILED : 0;
 }
 
 int cli_main(int argc, char **argv)

@@ -34,3 +34,15 @@ done
 "$G" run "$T/plain.ini" -o "$T/plain.s1" --shard 2/3 --resume --quiet 2> "$T/sh.err"; rc=$?
 [ $rc -eq 2 ] && grep -q "shard 1/3" "$T/sh.err" || fail "resume as another shard: exit $rc, $(cat "$T/sh.err")"
 ok "gaps, overlaps, different specs and shard mix-ups refused"
+
+# shards holding failed jobs: each shard and the merge finish, and exit 3 like one run
+printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 20\nrecord_periods = 10\n[sweep]\nmax_steps = 1e8, 50\nspeed_rpm = 900, 1000\n' > "$T/f.ini"
+for k in 1 2; do
+  "$G" run "$T/f.ini" -o "$T/f.s$k" --shard $k/2 -j 1 --quiet; rc=$?
+  [ $rc -eq 3 ] || fail "shard $k/2 with a failed job: exit $rc, expected 3"
+done
+"$G" merge "$T/f.s1" "$T/f.s2" -o "$T/f.m" 2> "$T/fm.err"; rc=$?
+[ $rc -eq 3 ] && grep -q "(2 failed)" "$T/fm.err" || fail "merge with failed jobs: exit $rc, $(cat "$T/fm.err")"
+[ "$(tail -n +2 "$T/f.m/summary.csv" | cut -d, -f4 | tr '\n' ' ')" = "ok ok step_limit step_limit " ] ||
+  fail "merged statuses: $(cut -d, -f1-4 "$T/f.m/summary.csv")"
+ok "failed jobs: shards and merge exit 3 with complete files"
