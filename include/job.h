@@ -36,4 +36,8 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
                   const job_options *opt, job_output *out);
 void job_output_free(job_output *out);
 
+/* A thread that ran jobs calls this before it ends: it frees what the thread keeps from
+ * job to job (the spectrum's FFT plan, spectrum.h). */
+void job_thread_release(void);
+
 #endif

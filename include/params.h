@@ -67,7 +67,7 @@ typedef struct {
     int transient;             /* transient_mode */
     int poincare;              /* poincare_mode: stroboscopic period */
     int continuation;          /* continuation_mode along the first sweep axis */
-    double settle_min_periods; /* transient = auto: stroboscopic periods before the first test */
+    double settle_min_periods; /* transient = auto: earliest window start, in stroboscopic periods */
     double settle_tol;         /* transient = auto: repeat tolerance, relative to the response size */
     int erk_table;             /* erk_table: Butcher table of method = erk (issue 2) */
 } run_options;

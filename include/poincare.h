@@ -25,6 +25,15 @@ enum { POINCARE_MAX_PERIOD = 32 };
 /* max(3p, p + 7): samples needed to claim period p (see above). */
 size_t poincare_samples_needed(int p);
 
+/* The same for samples taken n_sub times per stroboscopic period (the settle test of
+ * `transient = auto` samples every mesh period, n_sub = T / T_mesh, and compares at lag
+ * L = p·n_sub, i.e. whole orbits rather than one point per period):
+ *     L + max(L + 2, 2p, 7)
+ * — at least L + 2 comparisons, so that the last period compared has a full period
+ * before it (the shrink estimate of poincare_settled), and never fewer than the
+ * stroboscopic rule's.  With n_sub = 1 this is poincare_samples_needed(p). */
+size_t poincare_lag_samples_needed(int p, int n_sub);
+
 /* 1 if all n samples agree with the one p later within tol (n > p required, else 0).
  * rows: n rows of `stride` doubles; the coordinates are columns col0 … col0+ncols−1. */
 int poincare_repeats(const double *rows, size_t n, size_t stride, size_t col0, size_t ncols,

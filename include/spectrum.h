@@ -24,6 +24,10 @@ gs_status spectrum_compute(const double *data, size_t n, size_t stride, const in
                            double dt, spectrum *sp, char *err, size_t errlen);
 void spectrum_free(spectrum *sp);
 
+/* Each thread keeps the FFTW plan of its last spectrum_compute for the next call of the
+ * same length; a thread that computed spectra releases it with this before it ends. */
+void spectrum_thread_release(void);
+
 /* The line (≥ 1) of largest amplitude of series k; 0 if there is none. */
 size_t spectrum_dominant(const spectrum *sp, size_t k);
 

@@ -22,20 +22,6 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
-def settle_min(spec):
-    """settle_min_periods of a spec (default 20).  With torque_fluct != 0 the common
-    (Poincaré) period is the shaft period 60/n s (issue 3, poincare = auto), so the auto
-    transient is at least settle_min_periods * 60/n s."""
-    val, sec = 20.0, ""
-    for line in open(spec):
-        line = line.split(";")[0].strip()
-        if line.startswith("["):
-            sec = line
-        elif sec == "[run]" and "=" in line and line.split("=")[0].strip() == "settle_min_periods":
-            val = float(line.split("=")[1])
-    return val
-
-
 def med(xs):
     return statistics.median(xs)
 
@@ -148,7 +134,10 @@ def main():
 
     # transient = auto vs fixed on the jobs the auto run calls periodic
     for auto, fixed, label, with_target in (("auto_bb0", "paper_bb0", "b_b = 0", True),
+                                            ("auto_bb0_tau0", "paper_bb0_tau0", "b_b = 0, tau = 0", False),
                                             ("overnight", "paper", "b_b default", False)):
+        if (auto, 2) not in by or (fixed, 2) not in by:
+            continue
         sa, sf = summary(auto, 2), summary(fixed, 2)
         ta, tf = job_walls(auto, 2), job_walls(fixed, 2)
         per = [j for j in sorted(sa) if sa[j]["status"] == "ok" and sa[j]["period"] not in ("", "aperiodic")]
@@ -188,11 +177,18 @@ def main():
         # the transient alone (what the settle detection saves, the window aside)
         rf = float(sf[per[0]]["transient_s"]) if sf[per[0]]["transient_s"] else RECORD_FROM_FIXED
         tr = sum(rf for j in per) / sum(float(sa[j]["transient_s"]) for j in per)
-        smin = settle_min(os.path.join(rundir, auto + ".ini"))
-        floor = sum(1 for j in per if abs(float(sa[j]["transient_s"]) - smin * 60.0 / float(sa[j]["speed_rpm"])) < 1e-6)
+        # the auto transients in stroboscopic periods (shaft periods 60/n s with torque
+        # fluctuation, mesh periods 60/(z_p n) s without; z_p = 45 as in speed.ini)
+        tau0 = "tau0" in auto
+        hist = {}
+        for j in per:
+            T = 60.0 / float(sa[j]["speed_rpm"]) / (45.0 if tau0 else 1.0)
+            k = int(round(float(sa[j]["transient_s"]) / T))
+            hist[k] = hist.get(k, 0) + 1
         add("auto_transient_ratio_periodic", auto, "", len(per), "%.2f" % tr, "x",
-            "%s: simulated transient fixed (%.2f s) / auto over the same jobs; %d of them stopped at "
-            "the minimum, settle_min_periods = %g shaft periods" % (label, rf, floor, smin))
+            "%s: simulated transient fixed (%.2f s) / auto over the same jobs; auto transients in %s "
+            "periods: %s" % (label, rf, "mesh" if tau0 else "shaft",
+                             ", ".join("%d x%d" % (k, hist[k]) for k in sorted(hist))))
         aper = [j for j in sorted(sa) if sa[j]["period"] == "aperiodic"]
         if aper:
             add("aperiodic_jobs", auto, "", len(aper), len(aper), "jobs",

@@ -7,7 +7,8 @@
 #   paper        transient = fixed, record_periods = 0 (0–3 s, window 2.95–3.00 s),  -j 2
 #   auto_bb0     overnight with bearing_clearance_um = 0,                              -j 2
 #   paper_bb0    paper with bearing_clearance_um = 0,                                  -j 2
-# Every repeat runs all five, in an order rotated from repeat to repeat, so a change of the
+#   auto_bb0_tau0, paper_bb0_tau0   the two above with torque_fluct = 0 as well       -j 2
+# Every repeat runs all seven, in an order rotated from repeat to repeat, so a change of the
 # (shared, noisy) machine's load hits every configuration alike; medians over the repeats.
 #   parallel efficiency = t1 / (2 t2) of the overnight configuration (target >= 0.9)
 #   auto speedup (b_b = 0) = fixed / auto wall time over the jobs the auto run itself calls
@@ -54,13 +55,14 @@ set_key() {
   ' "$1" > "$1.new" && mv "$1.new" "$1"
 }
 
-mkspec() {  # mkspec NAME transient record_periods [bearing_clearance_um]
+mkspec() {  # mkspec NAME transient record_periods [bearing_clearance_um [torque_fluct]]
   local f=$tmp/$1.ini
   cp sweeps/speed.ini "$f"
   set_key "$f" sweep speed_rpm "$speeds"
   set_key "$f" run transient "$2"
   set_key "$f" run record_periods "$3"
   [ $# -lt 4 ] || set_key "$f" model bearing_clearance_um "$4"
+  [ $# -lt 5 ] || set_key "$f" model torque_fluct "$5"
   n=
   n=$("$gs" expand "$f" 2>&1 >/dev/null | sed -n 's/.*: \([0-9]*\) jobs.*/\1/p')
   [ "$speeds" != 400:4000:50 ] || [ "$n" = 73 ] \
@@ -75,8 +77,11 @@ mkspec overnight "${auto_tr:-auto}" "${auto_rp:-32}"
 mkspec paper fixed 0
 mkspec auto_bb0 "${auto_tr:-auto}" "${auto_rp:-32}" 0
 mkspec paper_bb0 fixed 0 0
+# the same without torque fluctuation: mesh-periodic responses, the mesh-period stroboscope
+mkspec auto_bb0_tau0 "${auto_tr:-auto}" "${auto_rp:-32}" 0 0
+mkspec paper_bb0_tau0 fixed 0 0 0
 
-configs=("overnight 1" "overnight 2" "paper 2" "auto_bb0 2" "paper_bb0 2")
+configs=("overnight 1" "overnight 2" "paper 2" "auto_bb0 2" "paper_bb0 2" "auto_bb0_tau0 2" "paper_bb0_tau0 2")
 runs=$tmp/runs.csv
 echo "config,threads,rep,wall_s,cpu_s,load1,load5,load15,summary_md5" > "$runs"
 echo "bench_sweep: $reps repeat(s) of ${#configs[@]} runs of $n jobs ($speeds r/min); runs in $tmp" >&2

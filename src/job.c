@@ -5,20 +5,28 @@
  * Around the observer sits one segment callback (job_segment) that also
  *  - samples y_p uniformly over the window, only to find the dominant spectral line
  *    (f_dom_order; resolution 1/window, i.e. mesh_period/window in mesh orders);
- *  - with `transient = auto`, takes stroboscopic samples s(k·T) during the transient
- *    (T = run_poincare_period) and ends the transient as soon as they repeat:
- *    after at least settle_min_periods samples, the last poincare_samples_needed(p)
- *    = max(3p, p+7) samples repeat with some period p ≤ 32 within settle_tol of the
- *    response's size (the test of poincare.h; sizes are the peak-to-peak of the
- *    displacements, and separately of the velocities, over the samples' time span, the
- *    floor the solver's absolute tolerance).  The window then starts at the first whole
- *    common period at or after that sample, so that every excitation is at phase zero at
- *    the window's start and at the job's end (MODEL.md §6: continuation hands the final
- *    state on), and lasts record_periods common periods.  Without a repeat by t_end the
- *    window starts at the first whole common period at or after t_end (the cap).
- * The window's own Poincaré samples give `period` with the same test and tolerance, so a
- * job that settled is (to rounding) reported with the period it settled on, and one that
- * hit the cap is reported aperiodic unless it repeats in the window.
+ *  - with `transient = auto`, samples the state once per mesh period during the
+ *    transient and ends it as soon as the orbit repeats: the last
+ *    poincare_lag_samples_needed(p, n_sub) samples (n_sub = T/T_mesh mesh periods per
+ *    stroboscopic period T = run_poincare_period) agree with the ones p·n_sub samples
+ *    before, i.e. the whole orbit of the last p stroboscopic periods repeats the p before
+ *    it, not one point per period, for some p ≤ 32, within settle_tol of the response's
+ *    size and no longer converging (the test of poincare.h; sizes are the peak-to-peak
+ *    of the displacements, and separately of the velocities, over the samples' time
+ *    span, the floor 100 times the solver's absolute tolerance).  Meanwhile a candidate
+ *    window follows the solution from the latest whole common period; when the test
+ *    passes, the candidate becomes the window if it started inside the span the test
+ *    has just found to repeat (otherwise the window starts at the next common period),
+ *    so every excitation is at phase zero at the window's start and at the job's end
+ *    (MODEL.md §6: continuation hands the final state on).  The window lasts
+ *    record_periods common periods and never starts before settle_min_periods
+ *    stroboscopic periods.  Without a repeat by t_end it starts at the first whole
+ *    common period at or after t_end (the cap).
+ * The window's own Poincaré samples give `period` with the stroboscopic test of
+ * poincare.h and the same tolerance; a window too short to show the period the transient
+ * settled on keeps that period if its samples go on repeating with it.  So a job that
+ * settled is (to rounding) reported with the period it settled on, and one that hit the
+ * cap is reported aperiodic unless it repeats in the window.
  *
  * `transient = fixed` integrates exactly as before (same solver calls, same window); the
  * callback only reads the dense solution, which does not change the integration.
@@ -32,8 +40,10 @@
 #include "poincare.h"
 #include "spectrum.h"
 
-/* settle history: the last samples, each with the range of the state since the one before */
-enum { SETTLE_KEEP = 3 * POINCARE_MAX_PERIOD, SETTLE_COLS = 3 * MODEL_NSTATE };
+/* settle history: the last mesh-period samples, each with the range of the state since
+ * the one before; enough for poincare_lag_samples_needed(p, n_sub) up to p = 11 with a
+ * 45-tooth pinion's shaft period (n_sub = 45), up to 32 with the mesh period */
+enum { SETTLE_KEEP = 1024, SETTLE_COLS = 3 * MODEL_NSTATE };
 /* q-differences shrinking to below this fraction over the history: still collapsing */
 #define SETTLE_SHRINK 0.9
 
@@ -49,10 +59,12 @@ typedef struct {
     size_t yp_cap, yp_n;
     double *yp;
     /* transient = auto */
-    double T_s, T_c;            /* stroboscopic and common period */
+    double T_s, T_c, T_m;       /* stroboscopic, common and mesh period */
+    int n_sub;                  /* mesh periods per stroboscopic period */
+    long n_common;              /* mesh periods per common period */
     double win_len;             /* record_periods · T_c */
     double cap_from;            /* window start if the map never repeats */
-    long k_next, k_min;         /* next stroboscopic sample; first one tested */
+    long k_next, k_min;         /* next mesh-period sample; first one tested */
     double rel_tol, abs_floor[MODEL_NSTATE];
     size_t n_hist;
     double hist[2 * SETTLE_KEEP][SETTLE_COLS];
@@ -112,57 +124,76 @@ static void settle_tolerances(const job_ctx *c, size_t n, double *tol)
                         c->abs_floor, tol);
 }
 
-/* The smallest p ≤ 32 with which the newest samples repeat (0: none). */
+/* The smallest p ≤ 32 with which the newest samples repeat (0: none): the mesh-period
+ * samples at lag L = p·n_sub, i.e. the whole orbit of the last p stroboscopic periods
+ * against the one before, not one point per period (poincare.h). */
 static int settle_test(const job_ctx *c)
 {
     const size_t n_all = c->n_hist < SETTLE_KEEP ? c->n_hist : SETTLE_KEEP;
-    if (n_all < poincare_samples_needed(1)) return 0;
+    if (n_all < poincare_lag_samples_needed(1, c->n_sub)) return 0;
     double tol_all[MODEL_NSTATE], tol[MODEL_NSTATE];
     /* the widest span's tolerances are the loosest: a cheap necessary test on the newest
      * pair first, the full test only for the p that pass it */
     settle_tolerances(c, n_all, tol_all);
     const double *last = c->hist[c->n_hist - 1];
     for (int p = 1; p <= POINCARE_MAX_PERIOD; p++) {
-        const size_t need = poincare_samples_needed(p);
+        const size_t need = poincare_lag_samples_needed(p, c->n_sub);
+        const int L = p * c->n_sub;
         if (need > n_all) break;
-        const double *back = c->hist[c->n_hist - 1 - (size_t)p];
+        const double *back = c->hist[c->n_hist - 1 - (size_t)L];
         int ok = 1;
         for (int i = 0; i < MODEL_NSTATE && ok; i++) ok = fabs(last[i] - back[i]) <= tol_all[i];
         if (!ok) continue;
         settle_tolerances(c, need, tol);
-        if (!poincare_settled(c->hist[c->n_hist - need], need, SETTLE_COLS, 0, MODEL_NSTATE, tol, p)) continue;
+        if (!poincare_settled(c->hist[c->n_hist - need], need, SETTLE_COLS, 0, MODEL_NSTATE, tol, L)) continue;
         /* an orbit still collapsing onto a shorter period q | p (e.g. the slowly dying
          * alternation next to a flip bifurcation) repeats with p before it does with q:
-         * over the whole history, the q-differences must have stopped shrinking */
+         * over the samples just tested, the q-differences must have stopped shrinking
+         * (over the whole history they always shrink: it starts in the transient) */
         int collapsing = 0;
         for (int q = 1; q < p && !collapsing; q++)
             if (p % q == 0)
-                collapsing = poincare_shrink_ratio(c->hist[c->n_hist - n_all], n_all, SETTLE_COLS, 0, MODEL_NSTATE,
-                                                   tol_all, q) < SETTLE_SHRINK;
+                collapsing = poincare_shrink_ratio(c->hist[c->n_hist - need], need, SETTLE_COLS, 0, MODEL_NSTATE, tol,
+                                                   q * c->n_sub) < SETTLE_SHRINK;
         if (!collapsing) return p;
     }
     return 0;
 }
 
-/* Place the window at t_from: (re)initialise the observer for it. */
-static int start_window(job_ctx *c, double t_from)
+/* Follow the solution from t_from with a fresh observer and fresh spectrum samples: the
+ * window's candidate start, until the settle test accepts it (see settle_segment). */
+static int start_candidate(job_ctx *c, double t_from)
 {
     c->win_from = t_from;
     c->win_to = t_from + c->win_len;
+    c->yp_n = 0;
     observe_free(c->obs);
     if (observe_init(c->obs, c->m, c->win_from, c->win_to, c->opt->samples_per_period, c->opt->poincare_period,
                      c->err, sizeof c->err) != GS_OK)
         return -1;
+    return 0;
+}
+
+/* Place the window at t_from for good. */
+static int start_window(job_ctx *c, double t_from)
+{
+    if (start_candidate(c, t_from)) return -1;
     c->recording = 1;
     return 0;
 }
 
-/* transient = auto, before the window: stroboscopic samples on [t0, t1]. */
+/* transient = auto, before the window: mesh-period samples on [t0, t1], the settle test
+ * on each, and a candidate window restarted at every common period.  When the test passes
+ * with period p at t_k, the last p stroboscopic periods [t_k − p·T, t_k] have just been
+ * found to repeat the p before them: the candidate started at the last common period
+ * boundary inside that span becomes the window (it has observed the solution since);
+ * a boundary outside it (a common period longer than p·T) waits for the next one. */
 static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, double t1, const double *s1)
 {
     double s[MODEL_NSTATE];
     for (;;) {
-        const double tk = (double)c->k_next * c->T_s;
+        const long k = c->k_next;
+        const double tk = (double)k * c->T_m;
         if (tk > t1 || tk > c->cap_from) break;
         if (integ_dense_state(ws, fmax(tk, t0), s) != GS_OK) {
             snprintf(c->err, sizeof c->err, "dense output failed at t = %.9g s", tk);
@@ -170,7 +201,7 @@ static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, doub
         }
         widen(c->cur_lo, c->cur_hi, s);
         if (c->n_hist == 2 * SETTLE_KEEP) {
-            /* slide: keep the newest SETTLE_KEEP rows (amortised, one copy per 96 samples) */
+            /* slide: keep the newest SETTLE_KEEP rows (amortised, one copy per SETTLE_KEEP samples) */
             memmove(c->hist, c->hist + SETTLE_KEEP, SETTLE_KEEP * sizeof c->hist[0]);
             c->n_hist = SETTLE_KEEP;
         }
@@ -181,8 +212,15 @@ static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, doub
         memcpy(c->cur_lo, s, sizeof s);
         memcpy(c->cur_hi, s, sizeof s);
         c->k_next++;
-        if (c->k_next > c->k_min && (c->settled_period = settle_test(c)) > 0)
+        if (k >= c->k_min && (c->settled_period = settle_test(c)) > 0) {
+            const double verified_from = tk - c->settled_period * c->T_s;
+            if (c->win_from >= verified_from - 1e-9 * c->T_m) {
+                c->recording = 1;
+                return 0;
+            }
             return start_window(c, next_common(tk, c->T_c));
+        }
+        if (k > 0 && k % c->n_common == 0 && start_candidate(c, (double)(k / c->n_common) * c->T_c)) return -1;
     }
     widen(c->cur_lo, c->cur_hi, s1);
     if (t1 >= c->cap_from) return start_window(c, c->cap_from);
@@ -207,17 +245,15 @@ static int take_yp(job_ctx *c, const integ_workspace *ws, double t0, double t1)
 static int job_segment(void *ctx, const integ_workspace *ws, double t0, double t1, const double *s1)
 {
     job_ctx *c = ctx;
-    if (!c->recording) {
-        if (settle_segment(c, ws, t0, t1, s1)) return -1;
-        if (!c->recording) return 0;
-    }
+    if (!c->recording && settle_segment(c, ws, t0, t1, s1)) return -1;
+    /* the window, or before it is placed the candidate (clipped to its own start) */
     int rc = observe_segment(c->obs, ws, t0, t1, s1);
     if (rc) {
         if (!c->err[0]) snprintf(c->err, sizeof c->err, "observer failed on [%.9g, %.9g] s", t0, t1);
         return rc;
     }
     if (c->yp && t1 >= c->win_from && take_yp(c, ws, t0, t1)) return -1;
-    if (c->auto_mode && t1 >= c->win_to) {
+    if (c->auto_mode && c->recording && t1 >= c->win_to) {
         /* end exactly at the window's end (a whole common period), not at the step's */
         if (integ_dense_state(ws, c->win_to, c->s_end) != GS_OK) {
             snprintf(c->err, sizeof c->err, "dense output failed at t = %.9g s", c->win_to);
@@ -300,21 +336,29 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
         }
         c->T_s = run_poincare_period(r, d);
         c->T_c = d->common_period;
+        c->T_m = d->mesh_period;
+        /* every stroboscopic period is a whole number of mesh periods (MODEL.md §2) */
+        c->n_sub = (int)lround(c->T_s / c->T_m);
+        if (c->n_sub < 1) c->n_sub = 1;
+        c->n_common = lround(c->T_c / c->T_m);
+        if (c->n_common < 1) c->n_common = 1;
         c->win_len = r->record_periods * c->T_c;
         c->cap_from = next_common(r->t_end, c->T_c);
-        c->win_from = c->cap_from;
-        c->win_to = c->cap_from + c->win_len;
-        c->k_min = (long)ceil(r->settle_min_periods);
+        /* no test before the first common period at or after settle_min_periods
+         * stroboscopic periods: then every candidate the test can accept starts there or
+         * later */
+        c->k_min = lround(next_common(r->settle_min_periods * c->T_s, c->T_c) / c->T_m);
         c->rel_tol = r->settle_tol;
         tolerance_floor(r, d, c->abs_floor);
         const double *start = s0 ? s0 : (const double[MODEL_NSTATE]){0};
         memcpy(c->cur_lo, start, sizeof c->cur_lo);
         memcpy(c->cur_hi, start, sizeof c->cur_hi);
-        /* the window's start is not known yet: the observer is set up when it is (an
-         * observer on the cap's window until then, so that a failed job still reads) */
-        t_from = c->cap_from;
-        t_to = c->cap_from + c->win_len;
-        t_stop = t_to;
+        /* the window's start is not known yet: the first candidate starts at t = 0 */
+        t_from = 0.0;
+        t_to = c->win_len;
+        t_stop = c->cap_from + c->win_len;
+        c->win_from = t_from;
+        c->win_to = t_to;
     } else {
         run_window(r, d, &t_from, &t_to);
         t_stop = t_to;
@@ -328,10 +372,8 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
     if (st != GS_OK) goto done;
 
     /* y_p at the run's samples_per_period per mesh period, for f_dom_order only, unless
-     * the observer keeps a time history anyway (then its samples serve, and the
-     * integration sees exactly the dense-output calls it always did: ARKODE counts a
-     * right-hand side evaluation for each); the window's end is left out so that a
-     * window of whole periods is exactly periodic */
+     * the observer keeps a time history anyway (then its samples serve); the window's
+     * end is left out so that a window of whole periods is exactly periodic */
     c->yp_dt = d->mesh_period / (r->samples_per_period > 0 ? r->samples_per_period : 64);
     const double span = t_to - t_from;
     double n_yp = floor(span / c->yp_dt + 1e-9);
@@ -373,4 +415,9 @@ done:
 void job_output_free(job_output *out)
 {
     observe_free(&out->observer);
+}
+
+void job_thread_release(void)
+{
+    spectrum_thread_release();
 }

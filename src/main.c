@@ -5,5 +5,7 @@
 int main(int argc, char **argv)
 {
     spectrum_global_init();
-    return cli_main(argc, argv);
+    const int rc = cli_main(argc, argv);
+    spectrum_thread_release(); /* the main thread's (gearsweep sim) */
+    return rc;
 }

@@ -98,8 +98,8 @@ static const config_key keys[] = {
      poincare_choices, "stroboscopic period: auto (common period of all excitations), mesh or shaft"},
     {"run", "continuation", "", "", KEY_ENUM, offsetof(gs_config, run.continuation), 1.0, 0, 0, 0, 0, 0,
      continuation_choices, "sweeps: start each job from the previous one's final state along the first axis"},
-    RUN_REAL("settle_min_periods", "periods", settle_min_periods, 1.0, 20, 0, 0, 1e9, 0,
-             "transient = auto: stroboscopic periods integrated before the first repeat test"),
+    RUN_REAL("settle_min_periods", "periods", settle_min_periods, 1.0, 2, 0, 0, 1e9, 0,
+             "transient = auto: the window starts no earlier than this many stroboscopic periods"),
     RUN_REAL("settle_tol", "", settle_tol, 1.0, 1e-3, 0, 1, 1, 0,
              "repeat tolerance of the stroboscopic map relative to the response size (transient = auto, period)"),
 

@@ -10,6 +10,17 @@ size_t poincare_samples_needed(int p)
     return a > b ? a : b;
 }
 
+size_t poincare_lag_samples_needed(int p, int n_sub)
+{
+    if (p < 1) p = 1;
+    if (n_sub < 1) n_sub = 1;
+    const size_t L = (size_t)p * (size_t)n_sub;
+    size_t m = L + 2;
+    if (2 * (size_t)p > m) m = 2 * (size_t)p;
+    if (m < 7) m = 7;
+    return L + m;
+}
+
 int poincare_repeats(const double *rows, size_t n, size_t stride, size_t col0, size_t ncols,
                      const double *tol, int p)
 {

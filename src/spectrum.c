@@ -12,6 +12,45 @@ void spectrum_global_init(void)
     fftw_make_planner_thread_safe();
 }
 
+/* Making an FFTW plan costs far more than using it, even with FFTW_ESTIMATE (20 160
+ * points: 35 M instructions to plan, 0.5 M to transform), and the jobs of a sweep with
+ * transient = auto all transform the same length: each thread keeps its last plan, with
+ * the arrays it was made for, until a call with another length or
+ * spectrum_thread_release. */
+static _Thread_local struct {
+    size_t n;
+    fftw_plan plan;
+    double *in;
+    fftw_complex *out;
+} last_plan;
+
+void spectrum_thread_release(void)
+{
+    if (last_plan.plan) fftw_destroy_plan(last_plan.plan);
+    fftw_free(last_plan.in);
+    fftw_free(last_plan.out);
+    last_plan.plan = NULL;
+    last_plan.in = NULL;
+    last_plan.out = NULL;
+    last_plan.n = 0;
+}
+
+static int plan_for(size_t n)
+{
+    if (last_plan.plan && last_plan.n == n) return 0;
+    spectrum_thread_release();
+    last_plan.in = fftw_malloc(n * sizeof *last_plan.in);
+    last_plan.out = fftw_malloc((n / 2 + 1) * sizeof *last_plan.out);
+    if (last_plan.in && last_plan.out)
+        last_plan.plan = fftw_plan_dft_r2c_1d((int)n, last_plan.in, last_plan.out, FFTW_ESTIMATE);
+    if (!last_plan.plan) {
+        spectrum_thread_release();
+        return -1;
+    }
+    last_plan.n = n;
+    return 0;
+}
+
 gs_status spectrum_compute(const double *data, size_t n, size_t stride, const int *cols, size_t n_series,
                            double dt, spectrum *sp, char *err, size_t errlen)
 {
@@ -19,28 +58,21 @@ gs_status spectrum_compute(const double *data, size_t n, size_t stride, const in
     sp->n_series = n_series;
     sp->df = 1.0 / (n * dt);
     sp->amp = calloc(sp->n_freq * n_series, sizeof *sp->amp);
-    double *in = fftw_malloc(n * sizeof *in);
-    fftw_complex *out = fftw_malloc(sp->n_freq * sizeof *out);
-    fftw_plan plan = (in && out) ? fftw_plan_dft_r2c_1d((int)n, in, out, FFTW_ESTIMATE) : NULL;
-    if (!sp->amp || !plan) {
-        if (plan) fftw_destroy_plan(plan);
-        fftw_free(in);
-        fftw_free(out);
+    if (!sp->amp || plan_for(n) != 0) {
         spectrum_free(sp);
         return gs_fail(err, errlen, GS_ERR_NOMEM, "spectrum of %zu samples: out of memory", n);
     }
+    double *in = last_plan.in;
+    const fftw_complex *out = last_plan.out;
     for (size_t k = 0; k < n_series; k++) {
         for (size_t i = 0; i < n; i++) in[i] = data[i * stride + (size_t)cols[k]];
-        fftw_execute(plan);
+        fftw_execute(last_plan.plan);
         for (size_t j = 0; j < sp->n_freq; j++) {
             double a = cabs(out[j]) / (double)n;
             if (j > 0 && !(n % 2 == 0 && j == n / 2)) a *= 2.0;
             sp->amp[j * n_series + k] = a;
         }
     }
-    fftw_destroy_plan(plan);
-    fftw_free(in);
-    fftw_free(out);
     return GS_OK;
 }
 

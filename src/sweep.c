@@ -474,6 +474,7 @@ static void *team_main(void *arg)
             if (ws && !atomic_load(&R->stop)) run_chain(R, R->pending[i], ws, tid);
         }
         integ_workspace_free(ws);
+        job_thread_release();
     }
     atomic_store(&R->finished, 1);
     return NULL;

@@ -68,6 +68,24 @@ static void test_samples_needed(void **state)
     assert_int_equal(poincare_samples_needed(POINCARE_MAX_PERIOD), 96);
 }
 
+/* The whole-orbit rule: one sample per stroboscopic period is the stroboscopic rule; with
+ * n_sub samples per period, two whole orbits of p periods and two samples more. */
+static void test_lag_samples_needed(void **state)
+{
+    (void)state;
+    for (int p = 1; p <= POINCARE_MAX_PERIOD; p++)
+        assert_int_equal(poincare_lag_samples_needed(p, 1), poincare_samples_needed(p));
+    assert_int_equal(poincare_lag_samples_needed(1, 45), 92);   /* 45-tooth pinion, shaft period */
+    assert_int_equal(poincare_lag_samples_needed(2, 45), 182);
+    assert_int_equal(poincare_lag_samples_needed(1, 3), 10);    /* 3 + max(5, 2, 7) */
+    for (int n_sub = 2; n_sub <= 60; n_sub++)
+        for (int p = 1; p <= 4; p++) {
+            const size_t L = (size_t)p * (size_t)n_sub, need = poincare_lag_samples_needed(p, n_sub);
+            assert_true(need >= 2 * L + 2);        /* a whole orbit compared with the one before, and the shrink test */
+            assert_true(need - L >= 7);            /* never fewer comparisons than the stroboscopic rule */
+        }
+}
+
 static void test_periods_exact_and_noisy(void **state)
 {
     (void)state;
@@ -215,6 +233,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_samples_needed),
+        cmocka_unit_test(test_lag_samples_needed),
         cmocka_unit_test(test_periods_exact_and_noisy),
         cmocka_unit_test(test_random_is_aperiodic),
         cmocka_unit_test(test_too_few_samples),

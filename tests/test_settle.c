@@ -8,6 +8,8 @@
  *    the window's end, and a job continued from it settles at once on the same point.
  * 3. A period-2 case (b_b = 0, τ = 0, 2600 r/min) is found period 2 both ways and the
  *    two points agree (skipped under the sanitizers: long fixed transient).
+ * 3b. With torque fluctuation (shaft-period stroboscope, 3000 r/min) auto settles within
+ *    four shaft periods on the long run's point and peak-to-peak.
  * 4. The chaotic case (defaults with τ = 0 at 1000 r/min, MODEL.md §8) is aperiodic over
  *    100 mesh periods, and transient = auto runs to its cap and reports it aperiodic.
  * 5. f_dom_order on linear cases whose spectrum is known: mesh order 1 for the
@@ -174,7 +176,13 @@ static void test_auto_matches_long_fixed_period1(void **state)
     const job_options opt = {.poincare_period = run_poincare_period(&autoc.run, &m.d)};
     assert_int_equal(job_run(ws, &autoc, au.s_final, &opt, &next), GS_OK);
     assert_int_equal(next.period, 1);
-    assert_close(next.transient_s, ceil(autoc.run.settle_min_periods) * Tc, 1e-12, 0, "continued job's transient");
+    /* it settles as early as the test can decide: the whole-orbit test first passes at
+     * mesh sample need − 1, with the candidate window of the common period before */
+    const double T_m = m.d.mesh_period;
+    const long n_sub = lround(opt.poincare_period / T_m), n_common = lround(Tc / T_m);
+    const long need = (long)poincare_lag_samples_needed(1, (int)n_sub);
+    const double earliest = fmax((double)((need - 2) / n_common) * Tc, ceil(autoc.run.settle_min_periods) * Tc);
+    assert_close(next.transient_s, earliest, 1e-12, 0, "continued job's transient");
     assert_true(distance(next.observer.poincare + 1, lf.observer.poincare + 1, tol) <= 1.0);
     job_output_free(&next);
     job_output_free(&lf);
@@ -211,6 +219,42 @@ static void test_auto_matches_long_fixed_period2(void **state)
                               distance(pt, lf.observer.poincare + OBS_PC_COLS + 1, tol));
         if (!(d <= 1.0)) fail_msg("auto Poincaré point %zu is %.3g tolerances from the long run's orbit", k, d);
     }
+    job_output_free(&lf);
+    job_output_free(&au);
+}
+
+/* With torque fluctuation the stroboscope is the shaft period (45 mesh periods): the
+ * whole-orbit test settles within a few shaft periods (the old one-point-per-period test
+ * needed 20), on the long run's Poincaré point and peak-to-peak. */
+static void test_auto_shaft_period(void **state)
+{
+    (void)state;
+    gs_config fixed, autoc;
+    periodic_config(&fixed, "3000");
+    set(&fixed, "torque_fluct", "0.05");
+    set(&fixed, "record_periods", "7");
+    set(&fixed, "transient_periods", sanitized() ? "20" : "40");
+    autoc = fixed;
+    set(&autoc, "transient", "auto");
+    job_output lf, au;
+    run(&fixed, &lf);
+    run(&autoc, &au);
+    const double Ts = au.model.d.shaft_period;
+    assert_close(au.model.d.common_period, Ts, 1e-15, 0, "common period = shaft period");
+    assert_int_equal(lf.period, 1);
+    assert_int_equal(au.period, 1);
+    assert_whole_periods(au.transient_s, Ts, "auto window start in shaft periods");
+    assert_true(au.transient_s >= 2 * Ts - 1e-12);
+    assert_true(au.transient_s <= 4 * Ts + 1e-12);
+    assert_int_equal(au.observer.n_poincare, 8);
+    double tol[MODEL_NSTATE];
+    window_tolerances(&fixed, &lf, tol);
+    for (size_t k = 0; k < au.observer.n_poincare; k++) {
+        const double d = distance(au.observer.poincare + k * OBS_PC_COLS + 1, lf.observer.poincare + 1, tol);
+        if (!(d <= 1.0)) fail_msg("auto Poincaré point %zu is %.3g tolerances from the long run's", k, d);
+    }
+    for (int c = 0; c < OBS_DISPLACEMENTS; c++)
+        assert_close(au.obs.stat[c].p2p, lf.obs.stat[c].p2p, autoc.run.settle_tol, 1e-12, observe_channel_names[c]);
     job_output_free(&lf);
     job_output_free(&au);
 }
@@ -308,6 +352,7 @@ int main(void)
         cmocka_unit_test(test_fixed_path_unchanged),
         cmocka_unit_test(test_auto_matches_long_fixed_period1),
         cmocka_unit_test(test_auto_matches_long_fixed_period2),
+        cmocka_unit_test(test_auto_shaft_period),
         cmocka_unit_test(test_chaotic_is_aperiodic),
         cmocka_unit_test(test_dominant_order),
         cmocka_unit_test(test_auto_needs_record_periods),
