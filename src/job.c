@@ -53,6 +53,7 @@ typedef struct {
     observer *obs;
     int auto_mode;
     int recording;              /* the window has been placed (always, for fixed) */
+    int candidate;              /* before that: a candidate window is following the solution */
     double win_from, win_to;
     /* y_p samples of the window for the spectrum */
     double yp_dt;
@@ -126,11 +127,15 @@ static void settle_tolerances(const job_ctx *c, size_t n, double *tol)
 
 /* The smallest p ≤ 32 with which the newest samples repeat (0: none): the mesh-period
  * samples at lag L = p·n_sub, i.e. the whole orbit of the last p stroboscopic periods
- * against the one before, not one point per period (poincare.h). */
-static int settle_test(const job_ctx *c)
+ * against the one before, not one point per period (poincare.h).  *near: the newest
+ * sample is within tolerance of the one L before for some p (or the history is still too
+ * short to tell) — the test may pass soon, so a candidate window is worth keeping. */
+static int settle_test(const job_ctx *c, int *near)
 {
     const size_t n_all = c->n_hist < SETTLE_KEEP ? c->n_hist : SETTLE_KEEP;
+    *near = 1;
     if (n_all < poincare_lag_samples_needed(1, c->n_sub)) return 0;
+    *near = 0;
     double tol_all[MODEL_NSTATE], tol[MODEL_NSTATE];
     /* the widest span's tolerances are the loosest: a cheap necessary test on the newest
      * pair first, the full test only for the p that pass it */
@@ -139,11 +144,13 @@ static int settle_test(const job_ctx *c)
     for (int p = 1; p <= POINCARE_MAX_PERIOD; p++) {
         const size_t need = poincare_lag_samples_needed(p, c->n_sub);
         const int L = p * c->n_sub;
-        if (need > n_all) break;
+        if ((size_t)L >= n_all) break;
         const double *back = c->hist[c->n_hist - 1 - (size_t)L];
         int ok = 1;
         for (int i = 0; i < MODEL_NSTATE && ok; i++) ok = fabs(last[i] - back[i]) <= tol_all[i];
         if (!ok) continue;
+        *near = 1;
+        if (need > n_all) continue;
         settle_tolerances(c, need, tol);
         if (!poincare_settled(c->hist[c->n_hist - need], need, SETTLE_COLS, 0, MODEL_NSTATE, tol, L)) continue;
         /* an orbit still collapsing onto a shorter period q | p (e.g. the slowly dying
@@ -167,6 +174,7 @@ static int start_candidate(job_ctx *c, double t_from)
     c->win_from = t_from;
     c->win_to = t_from + c->win_len;
     c->yp_n = 0;
+    c->candidate = 1;
     observe_free(c->obs);
     if (observe_init(c->obs, c->m, c->win_from, c->win_to, c->opt->samples_per_period, c->opt->poincare_period,
                      c->err, sizeof c->err) != GS_OK)
@@ -212,15 +220,21 @@ static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, doub
         memcpy(c->cur_lo, s, sizeof s);
         memcpy(c->cur_hi, s, sizeof s);
         c->k_next++;
-        if (k >= c->k_min && (c->settled_period = settle_test(c)) > 0) {
+        int near = 1;
+        if (k >= c->k_min && (c->settled_period = settle_test(c, &near)) > 0) {
             const double verified_from = tk - c->settled_period * c->T_s;
-            if (c->win_from >= verified_from - 1e-9 * c->T_m) {
+            if (c->candidate && c->win_from >= verified_from - 1e-9 * c->T_m) {
                 c->recording = 1;
                 return 0;
             }
             return start_window(c, next_common(tk, c->T_c));
         }
-        if (k > 0 && k % c->n_common == 0 && start_candidate(c, (double)(k / c->n_common) * c->T_c)) return -1;
+        /* a new candidate at each common period while the test is near passing (none
+         * through a long aperiodic transient: the observer would cost a third more) */
+        if (k > 0 && k % c->n_common == 0) {
+            c->candidate = 0;
+            if (near && start_candidate(c, (double)(k / c->n_common) * c->T_c)) return -1;
+        }
     }
     widen(c->cur_lo, c->cur_hi, s1);
     if (t1 >= c->cap_from) return start_window(c, c->cap_from);
@@ -247,6 +261,7 @@ static int job_segment(void *ctx, const integ_workspace *ws, double t0, double t
     job_ctx *c = ctx;
     if (!c->recording && settle_segment(c, ws, t0, t1, s1)) return -1;
     /* the window, or before it is placed the candidate (clipped to its own start) */
+    if (!c->recording && !c->candidate) return 0;
     int rc = observe_segment(c->obs, ws, t0, t1, s1);
     if (rc) {
         if (!c->err[0]) snprintf(c->err, sizeof c->err, "observer failed on [%.9g, %.9g] s", t0, t1);
@@ -359,6 +374,7 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
         t_stop = c->cap_from + c->win_len;
         c->win_from = t_from;
         c->win_to = t_to;
+        c->candidate = 1;
     } else {
         run_window(r, d, &t_from, &t_to);
         t_stop = t_to;
