@@ -223,7 +223,8 @@ static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, doub
         int near = 1;
         if (k >= c->k_min && (c->settled_period = settle_test(c, &near)) > 0) {
             const double verified_from = tk - c->settled_period * c->T_s;
-            if (c->candidate && c->win_from >= verified_from - 1e-9 * c->T_m) {
+            /* (a window shorter than the span may have ended already: then the next) */
+            if (c->candidate && c->win_from >= verified_from - 1e-9 * c->T_m && c->win_to >= tk) {
                 c->recording = 1;
                 return 0;
             }

@@ -255,6 +255,16 @@ static void test_auto_shaft_period(void **state)
     }
     for (int c = 0; c < OBS_DISPLACEMENTS; c++)
         assert_close(au.obs.stat[c].p2p, lf.obs.stat[c].p2p, autoc.run.settle_tol, 1e-12, observe_channel_names[c]);
+
+    /* a window shorter than a shaft period: the candidate that the test accepts must not
+     * have ended already (it had, and the job failed on a dense output in the past) */
+    set(&autoc, "record_periods", "0.3");
+    job_output sh;
+    run(&autoc, &sh);
+    assert_int_equal(sh.status, GS_OK);
+    assert_whole_periods(sh.transient_s, Ts, "short window's start");
+    assert_close(sh.t_final, sh.transient_s + 0.3 * Ts, 1e-12, 0, "short window's end");
+    job_output_free(&sh);
     job_output_free(&lf);
     job_output_free(&au);
 }
