@@ -70,6 +70,7 @@ typedef struct {
     size_t n_hist;
     double hist[2 * SETTLE_KEEP][SETTLE_COLS];
     double cur_lo[MODEL_NSTATE], cur_hi[MODEL_NSTATE];
+    double hist_lo[MODEL_NSTATE], hist_hi[MODEL_NSTATE]; /* range of the state over the history */
     int settled_period;         /* 0 while not settled */
     /* where the job ends (auto: the window's end, on the dense solution) */
     int have_end;
@@ -116,8 +117,9 @@ static void settle_tolerances(const job_ctx *c, size_t n, double *tol)
     for (int i = 0; i < MODEL_NSTATE; i++) {
         double lo = INFINITY, hi = -INFINITY;
         for (size_t k = 1; k < n; k++) {
-            lo = fmin(lo, rows[k][MODEL_NSTATE + i]);
-            hi = fmax(hi, rows[k][2 * MODEL_NSTATE + i]);
+            const double a = rows[k][MODEL_NSTATE + i], b = rows[k][2 * MODEL_NSTATE + i];
+            lo = a < lo ? a : lo;
+            hi = b > hi ? b : hi;
         }
         ext[i] = hi - lo;
     }
@@ -137,9 +139,13 @@ static int settle_test(const job_ctx *c, int *near)
     if (n_all < poincare_lag_samples_needed(1, c->n_sub)) return 0;
     *near = 0;
     double tol_all[MODEL_NSTATE], tol[MODEL_NSTATE];
-    /* the widest span's tolerances are the loosest: a cheap necessary test on the newest
-     * pair first, the full test only for the p that pass it */
-    settle_tolerances(c, n_all, tol_all);
+    /* the whole history's tolerances are the loosest (its range, kept as it grows): a
+     * cheap necessary test on the newest pair first, the full test only for the p that
+     * pass it */
+    double ext[MODEL_NSTATE];
+    for (int i = 0; i < MODEL_NSTATE; i++) ext[i] = c->hist_hi[i] - c->hist_lo[i];
+    poincare_tolerances(c->hist[0], 0, SETTLE_COLS, 0, MODEL_NSTATE, ext, state_group, c->rel_tol, c->abs_floor,
+                        tol_all);
     const double *last = c->hist[c->n_hist - 1];
     for (int p = 1; p <= POINCARE_MAX_PERIOD; p++) {
         const size_t need = poincare_lag_samples_needed(p, c->n_sub);
@@ -209,14 +215,22 @@ static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, doub
         }
         widen(c->cur_lo, c->cur_hi, s);
         if (c->n_hist == 2 * SETTLE_KEEP) {
-            /* slide: keep the newest SETTLE_KEEP rows (amortised, one copy per SETTLE_KEEP samples) */
+            /* slide: keep the newest SETTLE_KEEP rows (amortised, one copy per SETTLE_KEEP
+             * samples), and their range */
             memmove(c->hist, c->hist + SETTLE_KEEP, SETTLE_KEEP * sizeof c->hist[0]);
             c->n_hist = SETTLE_KEEP;
+            for (int i = 0; i < MODEL_NSTATE; i++) c->hist_lo[i] = INFINITY, c->hist_hi[i] = -INFINITY;
+            for (size_t r = 0; r < c->n_hist; r++) {
+                widen(c->hist_lo, c->hist_hi, c->hist[r] + MODEL_NSTATE);
+                widen(c->hist_lo, c->hist_hi, c->hist[r] + 2 * MODEL_NSTATE);
+            }
         }
         double *row = c->hist[c->n_hist++];
         memcpy(row, s, sizeof s);
         memcpy(row + MODEL_NSTATE, c->cur_lo, sizeof c->cur_lo);
         memcpy(row + 2 * MODEL_NSTATE, c->cur_hi, sizeof c->cur_hi);
+        widen(c->hist_lo, c->hist_hi, c->cur_lo);
+        widen(c->hist_lo, c->hist_hi, c->cur_hi);
         memcpy(c->cur_lo, s, sizeof s);
         memcpy(c->cur_hi, s, sizeof s);
         c->k_next++;
@@ -369,6 +383,7 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
         const double *start = s0 ? s0 : (const double[MODEL_NSTATE]){0};
         memcpy(c->cur_lo, start, sizeof c->cur_lo);
         memcpy(c->cur_hi, start, sizeof c->cur_hi);
+        for (int i = 0; i < MODEL_NSTATE; i++) c->hist_lo[i] = INFINITY, c->hist_hi[i] = -INFINITY;
         /* the window's start is not known yet: the first candidate starts at t = 0 */
         t_from = 0.0;
         t_to = c->win_len;
