@@ -25,7 +25,8 @@ typedef struct integ_workspace integ_workspace;
 typedef struct {
     long steps;          /* accepted steps */
     long rejected;       /* steps rejected by the error test */
-    long rhs_evals;      /* right-hand-side evaluations (incl. difference-quotient Jacobians) */
+    long rhs_evals;      /* the solver's right-hand-side evaluations (incl. difference-quotient
+                          * Jacobians; not the dense output's one per (re)start) */
     long switch_restarts;/* restarts at located clearance switches */
     long jump_restarts;  /* restarts at rectangular stiffness jumps */
 } integ_stats;

@@ -457,10 +457,11 @@ static void fit_segment(integ_workspace *ws, double t0, double t1, const double 
     }
 }
 
-/* Fit the step just taken, [t0, t1], from the solver's end values.  Its start is the
- * previous step's end (kept: one interpolant call per step, and the dense solution is
- * continuous with two derivatives across steps) unless the solver was (re)started at
- * t0, when the start values are read too. */
+/* Fit the step just taken, [t0, t1], from the solver's end values: its start is the
+ * previous step's end, or the state the solver was (re)started from (start_segment), so
+ * one interpolant call per step, and the dense solution is continuous with two
+ * derivatives across steps.  (The interpolant read back at t0 after the step is not
+ * exactly the previous end: up to 1e-7 relative in the accelerations with ERKStep.) */
 static gs_status fit_step(integ_workspace *ws, double t0, double t1, const double *y1, char *err, size_t errlen)
 {
     double y0[MODEL_NSTATE], f0[MODEL_NSTATE], f1[MODEL_NSTATE];
@@ -477,6 +478,7 @@ static gs_status fit_step(integ_workspace *ws, double t0, double t1, const doubl
         memcpy(y0, ws->seg_y1, sizeof y0);
         memcpy(f0, ws->seg_f1, sizeof f0);
     } else {
+        /* not reached: every (re)start records its state (start_segment) */
         DKY(t0, 0, y0);
         DKY(t0, 1, f0);
     }
@@ -486,6 +488,19 @@ static gs_status fit_step(integ_workspace *ws, double t0, double t1, const doubl
     memcpy(ws->seg_f1, f1, sizeof f1);
     ws->seg_continues = 1;
     return GS_OK;
+}
+
+/* The solver (re)starts at (t, ws->y): record that state and its right-hand side (the
+ * right limit, after a stiffness jump) as the start of the next fitted step.  This one
+ * evaluation per (re)start is the dense output's, not the solver's: integ_stats does not
+ * count it. */
+static void start_segment(integ_workspace *ws, double t)
+{
+    rhs(t, ws->y, ws->dky, ws);
+    ws->seg_t1 = t;
+    memcpy(ws->seg_y1, NV_DATA_S(ws->y), sizeof ws->seg_y1);
+    memcpy(ws->seg_f1, NV_DATA_S(ws->dky), sizeof ws->seg_f1);
+    ws->seg_continues = 1;
 }
 
 void integ_dense_coordinate(const integ_workspace *ws, int i, double t, double *q, double *v)
@@ -637,7 +652,7 @@ static gs_status restart(integ_workspace *ws, double t, double tstop, char *err,
         acc->rejected += netf;
         realtype h = 0;
         CHECK(CVodeGetLastStep(ws->cvode_mem, &h));
-        ws->seg_continues = 0;
+        start_segment(ws, t);
         CHECK(CVodeReInit(ws->cvode_mem, t, ws->y));
         CHECK(CVodeSetInitStep(ws->cvode_mem, h));
         CHECK(CVodeSetStopTime(ws->cvode_mem, tstop));
@@ -648,7 +663,7 @@ static gs_status restart(integ_workspace *ws, double t, double tstop, char *err,
         CHECK(ERKStepGetLastStep(ws->erk_mem, &h));
         CHECK(ERKStepSetInitStep(ws->erk_mem, h));
     }
-    ws->seg_continues = 0; /* the restart state is not the fitted end: read it afresh */
+    start_segment(ws, t); /* the restart state, not the fitted end */
     CHECK(ERKStepReset(ws->erk_mem, t, ws->y));
     /* a reset forgets the stop time: arm it again */
     CHECK(ERKStepSetStopTime(ws->erk_mem, tstop));
@@ -699,6 +714,7 @@ gs_status integ_run(integ_workspace *ws, const gear_model *m, const run_options 
 
     double t = t0;
     double piece_end = enter_stiffness_piece(ws, t);
+    start_segment(ws, t);
     double tstop = fmin(piece_end, t_end);
     if (ws->active_method == METHOD_BDF) {
         int flag = CVodeSetStopTime(ws->cvode_mem, tstop);
