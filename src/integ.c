@@ -60,7 +60,6 @@ struct integ_workspace {
     double seg_t0, seg_t1, seg_h;
     double seg_y0[MODEL_NSTATE], seg_y1[MODEL_NSTATE];
     double seg_f1[MODEL_NSTATE];  /* right-hand side at its end */
-    int seg_continues;          /* 1: the next step starts where this segment ends */
     double seg_c[MODEL_DOF][6]; /* quintic of each coordinate in s = (t − t0)/h */
 };
 
@@ -464,29 +463,18 @@ static void fit_segment(integ_workspace *ws, double t0, double t1, const double 
  * exactly the previous end: up to 1e-7 relative in the accelerations with ERKStep.) */
 static gs_status fit_step(integ_workspace *ws, double t0, double t1, const double *y1, char *err, size_t errlen)
 {
-    double y0[MODEL_NSTATE], f0[MODEL_NSTATE], f1[MODEL_NSTATE];
-    const N_Vector d = ws->dky;
-    const double *dd = NV_DATA_S(d);
+    if (ws->seg_t1 != t0)
+        return gs_fail(err, errlen, GS_ERR_INTERNAL,
+                       "dense output: the step from t = %.17g s does not start at the last end or restart (%.17g s)", t0,
+                       ws->seg_t1);
     const int bdf = ws->active_method == METHOD_BDF;
-#define DKY(t, k, dst)                                                                         \
-    do {                                                                                       \
-        int flag_ = bdf ? CVodeGetDky(ws->cvode_mem, (t), (k), d) : ERKStepGetDky(ws->erk_mem, (t), (k), d); \
-        if (flag_ < 0) return solver_error(ws, bdf ? "CVodeGetDky" : "ERKStepGetDky", flag_, err, errlen); \
-        memcpy((dst), dd, sizeof(dst));                                                        \
-    } while (0)
-    if (ws->seg_continues && ws->seg_t1 == t0) {
-        memcpy(y0, ws->seg_y1, sizeof y0);
-        memcpy(f0, ws->seg_f1, sizeof f0);
-    } else {
-        /* not reached: every (re)start records its state (start_segment) */
-        DKY(t0, 0, y0);
-        DKY(t0, 1, f0);
-    }
-    DKY(t1, 1, f1);
-#undef DKY
-    fit_segment(ws, t0, t1, y0, f0, y1, f1);
-    memcpy(ws->seg_f1, f1, sizeof f1);
-    ws->seg_continues = 1;
+    const int flag = bdf ? CVodeGetDky(ws->cvode_mem, t1, 1, ws->dky) : ERKStepGetDky(ws->erk_mem, t1, 1, ws->dky);
+    if (flag < 0) return solver_error(ws, bdf ? "CVodeGetDky" : "ERKStepGetDky", flag, err, errlen);
+    double y0[MODEL_NSTATE], f0[MODEL_NSTATE];
+    memcpy(y0, ws->seg_y1, sizeof y0);
+    memcpy(f0, ws->seg_f1, sizeof f0);
+    fit_segment(ws, t0, t1, y0, f0, y1, NV_DATA_S(ws->dky));
+    memcpy(ws->seg_f1, NV_DATA_S(ws->dky), sizeof ws->seg_f1);
     return GS_OK;
 }
 
@@ -500,7 +488,6 @@ static void start_segment(integ_workspace *ws, double t)
     ws->seg_t1 = t;
     memcpy(ws->seg_y1, NV_DATA_S(ws->y), sizeof ws->seg_y1);
     memcpy(ws->seg_f1, NV_DATA_S(ws->dky), sizeof ws->seg_f1);
-    ws->seg_continues = 1;
 }
 
 void integ_dense_coordinate(const integ_workspace *ws, int i, double t, double *q, double *v)
@@ -703,7 +690,6 @@ gs_status integ_run(integ_workspace *ws, const gear_model *m, const run_options 
     ws->active_method = opt->method;
     ws->hold_stiffness = m->p.mesh_k_shape == MESH_K_RECTANGULAR;
     ws->solver_msg[0] = '\0';
-    ws->seg_continues = 0;
     double *y = N_VGetArrayPointer(ws->y);
     memcpy(y, s0, MODEL_NSTATE * sizeof *y);
 
