@@ -196,6 +196,32 @@ static int start_window(job_ctx *c, double t_from)
     return 0;
 }
 
+/* Append the sample s to the settle history with the state's range since the last one
+ * (and keep the range of the whole history). */
+static void history_push(job_ctx *c, const double *s)
+{
+    widen(c->cur_lo, c->cur_hi, s);
+    if (c->n_hist == 2 * SETTLE_KEEP) {
+        /* slide: keep the newest SETTLE_KEEP rows (amortised, one copy per SETTLE_KEEP
+         * samples), and their range */
+        memmove(c->hist, c->hist + SETTLE_KEEP, SETTLE_KEEP * sizeof c->hist[0]);
+        c->n_hist = SETTLE_KEEP;
+        for (int i = 0; i < MODEL_NSTATE; i++) c->hist_lo[i] = INFINITY, c->hist_hi[i] = -INFINITY;
+        for (size_t r = 0; r < c->n_hist; r++) {
+            widen(c->hist_lo, c->hist_hi, c->hist[r] + MODEL_NSTATE);
+            widen(c->hist_lo, c->hist_hi, c->hist[r] + 2 * MODEL_NSTATE);
+        }
+    }
+    double *row = c->hist[c->n_hist++];
+    memcpy(row, s, MODEL_NSTATE * sizeof *s);
+    memcpy(row + MODEL_NSTATE, c->cur_lo, sizeof c->cur_lo);
+    memcpy(row + 2 * MODEL_NSTATE, c->cur_hi, sizeof c->cur_hi);
+    widen(c->hist_lo, c->hist_hi, c->cur_lo);
+    widen(c->hist_lo, c->hist_hi, c->cur_hi);
+    memcpy(c->cur_lo, s, sizeof c->cur_lo);
+    memcpy(c->cur_hi, s, sizeof c->cur_hi);
+}
+
 /* transient = auto, before the window: mesh-period samples on [t0, t1], the settle test
  * on each, and a candidate window restarted at every common period.  When the test passes
  * with period p at t_k, the last p stroboscopic periods [t_k − p·T, t_k] have just been
@@ -213,26 +239,7 @@ static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, doub
             snprintf(c->err, sizeof c->err, "dense output failed at t = %.9g s", tk);
             return -1;
         }
-        widen(c->cur_lo, c->cur_hi, s);
-        if (c->n_hist == 2 * SETTLE_KEEP) {
-            /* slide: keep the newest SETTLE_KEEP rows (amortised, one copy per SETTLE_KEEP
-             * samples), and their range */
-            memmove(c->hist, c->hist + SETTLE_KEEP, SETTLE_KEEP * sizeof c->hist[0]);
-            c->n_hist = SETTLE_KEEP;
-            for (int i = 0; i < MODEL_NSTATE; i++) c->hist_lo[i] = INFINITY, c->hist_hi[i] = -INFINITY;
-            for (size_t r = 0; r < c->n_hist; r++) {
-                widen(c->hist_lo, c->hist_hi, c->hist[r] + MODEL_NSTATE);
-                widen(c->hist_lo, c->hist_hi, c->hist[r] + 2 * MODEL_NSTATE);
-            }
-        }
-        double *row = c->hist[c->n_hist++];
-        memcpy(row, s, sizeof s);
-        memcpy(row + MODEL_NSTATE, c->cur_lo, sizeof c->cur_lo);
-        memcpy(row + 2 * MODEL_NSTATE, c->cur_hi, sizeof c->cur_hi);
-        widen(c->hist_lo, c->hist_hi, c->cur_lo);
-        widen(c->hist_lo, c->hist_hi, c->cur_hi);
-        memcpy(c->cur_lo, s, sizeof s);
-        memcpy(c->cur_hi, s, sizeof s);
+        history_push(c, s);
         c->k_next++;
         int near = 1;
         if (k >= c->k_min && (c->settled_period = settle_test(c, &near)) > 0) {
