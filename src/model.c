@@ -107,22 +107,31 @@ void model_rhs(const gear_model *m, double t, const double *s, double *ds)
     rhs_core(m, m->p.mesh_k * (1.0 + m->p.mesh_k_var * cos_wt), sin_wt, cos_wt, sin(m->d.Omega * t), s, ds);
 }
 
+/* δ_y and δ̇_y of MODEL.md §5 from sin ω_m t and cos ω_m t (e(t) = e_r sin ω_m t). */
+static inline double deflection(const gear_model *m, const double *s, double sin_wt)
+{
+    return s[Q_YP] - s[Q_YG] + s[Q_X] - m->e_y * sin_wt;
+}
+
+static inline double deflection_rate(const gear_model *m, const double *s, double cos_wt)
+{
+    return s[5 + Q_YP] - s[5 + Q_YG] + s[5 + Q_X] - m->e_y * m->d.omega_m * cos_wt;
+}
+
 void model_mesh_deflection(const gear_model *m, double t, const double *s, double *delta_y,
                            double *delta_y_rate)
 {
     const double wt = m->d.omega_m * t;
-    *delta_y = s[Q_YP] - s[Q_YG] + s[Q_X] - m->e_y * sin(wt);
-    if (delta_y_rate)
-        *delta_y_rate = s[5 + Q_YP] - s[5 + Q_YG] + s[5 + Q_X] - m->e_y * m->d.omega_m * cos(wt);
+    *delta_y = deflection(m, s, sin(wt));
+    if (delta_y_rate) *delta_y_rate = deflection_rate(m, s, cos(wt));
 }
 
 double model_mesh_force_trig(const gear_model *m, double t, double sin_wt, double cos_wt, const double *s,
                              double *delta_y, double *delta_y_rate)
 {
-    /* the expressions of model_mesh_deflection and model_mesh_stiffness, from one given
-     * sin/cos pair of ω_m t (observers evaluate this several times per step) */
-    const double dy = s[Q_YP] - s[Q_YG] + s[Q_X] - m->e_y * sin_wt;
-    const double dyr = s[5 + Q_YP] - s[5 + Q_YG] + s[5 + Q_X] - m->e_y * m->d.omega_m * cos_wt;
+    /* from one given sin/cos pair of ω_m t (observers evaluate this several times per
+     * step); k_m(t) as model_mesh_stiffness */
+    const double dy = deflection(m, s, sin_wt), dyr = deflection_rate(m, s, cos_wt);
     const double k_m = m->p.mesh_k_shape == MESH_K_RECTANGULAR ? model_mesh_stiffness(m, t)
                                                                : m->p.mesh_k * (1.0 + m->p.mesh_k_var * cos_wt);
     if (delta_y) *delta_y = dy;
