@@ -24,6 +24,8 @@ typedef struct {
     double cc, cs;          /* c_m cos β, c_m sin β */
     double e_y;             /* e_r cos β: amplitude of the transverse transmission error */
     double F_a0;            /* axial force per unit (1 + τ sin Ωt): 2 T_at/d_p tan α_n sin δ / cos β */
+    double c_a;             /* axial_force = dynamic: F_a = c_a F_y, c_a = cos α_t tan α_n sin δ / cos β */
+    int axial_dynamic;      /* axial_force = dynamic (MODEL.md §3) */
     double x_force0;        /* T_at / r_p */
     double x_force_fluct;   /* m_e (r_p/I_p) T_at τ */
     double k_single;        /* rectangular: k_s = k̄_m / ε_α */
@@ -65,7 +67,15 @@ double model_mesh_force_trig(const gear_model *m, double t, double sin_wt, doubl
 int model_switch_count(const gear_model *m);
 void model_switch_functions(const gear_model *m, double t, const double *s, double *g);
 
-/* Linearised system (clearances closed, mean stiffness), M q̈ + C q̇ + K q = …, row-major 5×5. */
+/* F_a of MODEL.md §3 given F_y and sin Ω t: from the input torque (static) or c_a F_y
+ * (dynamic); +F_a acts on the pinion, −F_a on the ring. */
+static inline double model_axial_force(const gear_model *m, double F_y, double sin_Ot)
+{
+    return m->axial_dynamic ? m->c_a * F_y : m->F_a0 * (1.0 + m->p.torque_fluct * sin_Ot);
+}
+
+/* Linearised system (clearances closed, mean stiffness), M q̈ + C q̇ + K q = …, row-major 5×5;
+ * with axial_force = dynamic the axial rows hold −/+ c_a times F_y's stiffness and damping. */
 void model_linear_matrices(const gear_model *m, double M[25], double C[25], double K[25]);
 
 #endif

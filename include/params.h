@@ -15,6 +15,8 @@
 #include "status.h"
 
 typedef enum { MESH_K_HARMONIC = 0, MESH_K_RECTANGULAR = 1 } mesh_k_shape;
+/* MODEL.md §3: the cone-angle thrust from the input torque or from the dynamic F_y */
+typedef enum { AXIAL_FORCE_STATIC = 0, AXIAL_FORCE_DYNAMIC = 1 } axial_force_mode;
 typedef enum { METHOD_ERK = 0, METHOD_BDF = 1, METHOD_RK4 = 2 } integ_method;
 typedef enum { ERK_TABLE_CASH_KARP = 0, ERK_TABLE_DORMAND_PRINCE = 1 } erk_table;
 typedef enum { TRANSIENT_FIXED = 0, TRANSIENT_AUTO = 1 } transient_mode;
@@ -42,6 +44,7 @@ typedef struct {
     double mesh_k;             /* k̄_m, N/m */
     double mesh_k_var;         /* ε_k */
     int mesh_k_shape;          /* mesh_k_shape */
+    int axial_force;           /* axial_force_mode */
     double mesh_c;             /* c_m, N s/m */
     double backlash;           /* 2b, m (total) */
     double te;                 /* e_r, m */

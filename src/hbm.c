@@ -301,6 +301,16 @@ static void local_jacobian(const gear_model *m, double t, const double *s, doubl
             K[i * 5 + j] = sy[i] * ky * ddy[j] + sz[i] * kz * ddz[j];
             C[i * 5 + j] = sy[i] * m->cc * ddy[j] + sz[i] * m->cs * ddz[j];
         }
+    /* axial_force = dynamic: F_a = c_a F_y on the right of the z_p row (+) and the z_g row
+     * (−), so those rows gain −/+ c_a times F_y's derivatives (MODEL.md §11); the
+     * transverse rows keep no axial entries */
+    if (m->axial_dynamic)
+        for (int j = 0; j < 5; j++) {
+            K[Q_ZP * 5 + j] -= m->c_a * ky * ddy[j];
+            K[Q_ZG * 5 + j] += m->c_a * ky * ddy[j];
+            C[Q_ZP * 5 + j] -= m->c_a * m->cc * ddy[j];
+            C[Q_ZG * 5 + j] += m->c_a * m->cc * ddy[j];
+        }
     const double b_b = m->d.b_b;
     K[Q_YP * 6] += p->bearing_k_radial * dead_zone_slope(s[Q_YP], b_b);
     K[Q_YG * 6] += p->bearing_k_radial * dead_zone_slope(s[Q_YG], b_b);

@@ -21,6 +21,9 @@ gs_status model_init(gear_model *m, const gear_params *p, char *err, size_t errl
     m->e_y = p->te * m->cos_beta;
     /* MODEL.md §3: F_a = (2 T_p / d_p) tan α_n sin δ / cos β */
     m->F_a0 = 2.0 * p->torque / d->d_p * tan(p->pressure_angle) * sin(p->cone_angle) / m->cos_beta;
+    /* MODEL.md §3, axial_force = dynamic: F_a = F_y cos α_t tan α_n sin δ / cos β */
+    m->c_a = cos(d->alpha_t) * tan(p->pressure_angle) * sin(p->cone_angle) / m->cos_beta;
+    m->axial_dynamic = p->axial_force == AXIAL_FORCE_DYNAMIC;
     /* MODEL.md §6, last line: static mesh force plus the torque fluctuation's share */
     m->x_force0 = p->torque / d->r_p;
     m->x_force_fluct = d->m_e * (d->r_p / p->inertia_pinion) * p->torque * p->torque_fluct;
@@ -76,7 +79,7 @@ static inline void rhs_core(const gear_model *m, double k_m, double sin_wt, doub
     const double F_y = k_m * m->cos_beta * model_dead_zone(delta_y, m->d.h_y) + m->cc * delta_y_rate;
     const double F_z = k_m * m->sin_beta * model_dead_zone(delta_z, m->d.h_z) + m->cs * delta_z_rate;
     /* MODEL.md §3: axial force of the cone angle, +F_a on the pinion, −F_a on the ring */
-    const double F_a = m->F_a0 * (1.0 + p->torque_fluct * sin_Ot);
+    const double F_a = model_axial_force(m, F_y, sin_Ot);
     const double b_b = m->d.b_b;
 
     for (int i = 0; i < MODEL_DOF; i++) ds[i] = s[5 + i];
@@ -203,6 +206,15 @@ void model_linear_matrices(const gear_model *m, double M[25], double C[25], doub
         for (int j = 0; j < 5; j++) {
             K[i * 5 + j] = sy[i] * m->kc * dy[j] + sz[i] * m->ks * dz[j];
             C[i * 5 + j] = sy[i] * m->cc * dy[j] + sz[i] * m->cs * dz[j];
+        }
+    /* axial_force = dynamic: F_a = c_a F_y enters the z_p row's right side with +, the
+     * z_g row's with − (MODEL.md §11) */
+    if (m->axial_dynamic)
+        for (int j = 0; j < 5; j++) {
+            K[Q_ZP * 5 + j] -= m->c_a * m->kc * dy[j];
+            K[Q_ZG * 5 + j] += m->c_a * m->kc * dy[j];
+            C[Q_ZP * 5 + j] -= m->c_a * m->cc * dy[j];
+            C[Q_ZG * 5 + j] += m->c_a * m->cc * dy[j];
         }
     K[Q_YP * 5 + Q_YP] += p->bearing_k_radial;
     K[Q_YG * 5 + Q_YG] += p->bearing_k_radial;

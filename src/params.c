@@ -1,7 +1,7 @@
 /* params.c — the key table, value parsing and validation, and MODEL.md §2 geometry.
  *
  * Defaults and sources are those of MODEL.md §7 (paper Tables 1–3, with the page's
- * marked choices for mesh_k, mesh_k_var and mesh_k_shape).
+ * marked choices for mesh_k, mesh_k_var, mesh_k_shape and axial_force).
  */
 #include "params.h"
 
@@ -18,6 +18,7 @@
 #define NO_LIMIT 1e300
 
 static const char *const shape_choices[] = {"harmonic", "rectangular", NULL};
+static const char *const axial_force_choices[] = {"static", "dynamic", NULL};
 static const char *const method_choices[] = {"erk", "bdf", "rk4", NULL};
 static const char *const erk_table_choices[] = {"cash_karp", "dormand_prince", NULL};
 static const char *const transient_choices[] = {"fixed", "auto", NULL};
@@ -68,6 +69,8 @@ static const config_key keys[] = {
     MODEL_REAL("mesh_k_var", "ε_k", "", mesh_k_var, 1.0, 0.15, 0, 0, 1, 1, "relative mesh stiffness variation (harmonic shape)"),
     {"model", "mesh_k_shape", "", "", KEY_ENUM, offsetof(gs_config, model.mesh_k_shape), 1.0, 0, 0, 0, 0, 0,
      shape_choices, "mesh stiffness shape: harmonic or rectangular (1↔2 tooth pairs)"},
+    {"model", "axial_force", "", "", KEY_ENUM, offsetof(gs_config, model.axial_force), 1.0, 0, 0, 0, 0, 0,
+     axial_force_choices, "cone-angle thrust F_a: static (from the input torque) or dynamic (from the tooth force F_y)"},
     MODEL_REAL("mesh_c", "c_m", "N s/m", mesh_c, 1.0, 2595.6, 0, 0, 1e12, 0, "mesh damping"),
     MODEL_REAL("backlash_um", "2b", "μm", backlash, UM, 10, 0, 0, 1e5, 0, "total tooth backlash (half is used)"),
     MODEL_REAL("te_um", "e_r", "μm", te, UM, 20, 0, 0, 1e5, 0, "transmission error amplitude"),

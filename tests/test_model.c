@@ -5,7 +5,10 @@
  *   §3 the excitation coefficients, the harmonic and rectangular mesh stiffness (mean
  *      over a period = k̄_m; jump times from model_next_stiffness_jump);
  *   §5–6 the right-hand side against an independent transcription of the equations,
- *      at states on every side of every clearance.
+ *      at states on every side of every clearance, with both forms of the axial force
+ *      F_a of §3 (axial_force = static and dynamic);
+ *   §9 the dynamic F_a's static limit: at the static mesh force F_y = T_at/r_p it is the
+ *      static F_a of the mean torque.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -201,7 +204,10 @@ static void reference_rhs(const gs_config *cfg, double t, double k_m, const doub
     const double Fy = k_m * cos(be) * model_dead_zone(dy, hy) + p->mesh_c * cos(be) * dyd;
     const double Fz = k_m * sin(be) * model_dead_zone(dz, hz) + p->mesh_c * sin(be) * dzd;
     const double Tp = p->torque * (1 + p->torque_fluct * sin(W * t));
-    const double Fa = 2 * Tp / (p->module * p->teeth_pinion) * tan(p->pressure_angle) * sin(p->cone_angle) / cos(be);
+    /* MODEL.md §3: from the input torque, or the axial share of the dynamic tooth force */
+    const double Fa = p->axial_force == AXIAL_FORCE_DYNAMIC
+                          ? Fy * cos(at) * tan(p->pressure_angle) * sin(p->cone_angle) / cos(be)
+                          : 2 * Tp / (p->module * p->teeth_pinion) * tan(p->pressure_angle) * sin(p->cone_angle) / cos(be);
     ds[0] = vyp;
     ds[1] = vzp;
     ds[2] = vyg;
@@ -222,11 +228,13 @@ static void reference_rhs(const gs_config *cfg, double t, double k_m, const doub
 static void test_rhs_against_reference(void **state)
 {
     (void)state;
-    for (int shape = 0; shape < 2; shape++) {
+    for (int variant = 0; variant < 4; variant++) {
+        const int shape = variant & 1, dynamic = variant >> 1;
         gs_config cfg;
         char err[256];
         config_defaults(&cfg);
         if (shape) assert_int_equal(config_set(&cfg, NULL, "mesh_k_shape", "rectangular", err, sizeof err), GS_OK);
+        if (dynamic) assert_int_equal(config_set(&cfg, NULL, "axial_force", "dynamic", err, sizeof err), GS_OK);
         /* a clearance wide enough that random states land on every side of it */
         assert_int_equal(config_set(&cfg, NULL, "backlash_um", "30", err, sizeof err), GS_OK);
         gear_model m;
@@ -258,6 +266,31 @@ static void test_rhs_against_reference(void **state)
         for (int c = 0; c < 4; c++)
             for (int k = 0; k < 3; k++) assert_true(sides[c][k] > 0);
     }
+}
+
+/* MODEL.md §3: at the static mesh force F_y = T_at/r_p the dynamic F_a = c_a F_y is the
+ * static F_a of the mean torque (r_p = R_p cos α_t); with F_y elsewhere it scales with F_y. */
+static void test_axial_force_static_limit(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    char err[256];
+    config_defaults(&cfg);
+    gear_model ms, md;
+    assert_int_equal(model_init(&ms, &cfg.model, err, sizeof err), GS_OK);
+    assert_int_equal(config_set(&cfg, NULL, "axial_force", "dynamic", err, sizeof err), GS_OK);
+    assert_int_equal(model_init(&md, &cfg.model, err, sizeof err), GS_OK);
+    assert_false(ms.axial_dynamic);
+    assert_true(md.axial_dynamic);
+    const double F0 = cfg.model.torque / md.d.r_p;
+    printf("  static F_a %.12g N, dynamic F_a at F_y = T_at/r_p %.12g N\n", model_axial_force(&ms, F0, 0.0),
+           model_axial_force(&md, F0, 0.0));
+    assert_close(model_axial_force(&md, F0, 0.0), ms.F_a0, 1e-14, 0, "dynamic F_a at the static mesh force");
+    assert_close(model_axial_force(&ms, F0, 0.0), ms.F_a0, 1e-15, 0, "static F_a at sin Ωt = 0");
+    /* the dynamic form ignores the torque phase and follows F_y; the static one the reverse */
+    assert_close(model_axial_force(&md, 3 * F0, 1.0), 3 * ms.F_a0, 1e-14, 0, "dynamic F_a ∝ F_y");
+    assert_close(model_axial_force(&ms, 3 * F0, 1.0), ms.F_a0 * (1 + cfg.model.torque_fluct), 1e-14, 0,
+                 "static F_a from T_p(t)");
 }
 
 static void test_switch_functions(void **state)
@@ -294,6 +327,7 @@ int main(void)
         cmocka_unit_test(test_harmonic_stiffness),
         cmocka_unit_test(test_rectangular_stiffness),
         cmocka_unit_test(test_rhs_against_reference),
+        cmocka_unit_test(test_axial_force_static_limit),
         cmocka_unit_test(test_switch_functions),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
