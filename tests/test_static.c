@@ -17,6 +17,11 @@
  *                       axial bearing force while inside the clearance): z_p + z_g = 0.
  *
  * All to 1e-9 relative, on the final state and on the window statistics.
+ *
+ * Both forms of the axial force (MODEL.md §3): at rest F_y = F_0, and the dynamic
+ * F_a = F_y cos α_t tan α_n sin δ / cos β is then F_a0 (r_p = R_p cos α_t), so the same
+ * deflections hold for axial_force = dynamic; the two final states are also compared
+ * with each other, to 1e-9.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -79,12 +84,15 @@ static void run(gs_config *cfg, double record_from, double t_end, job_output *ou
     if (st != GS_OK) fail_msg("job_run: %s", out->message);
 }
 
-static void settles_to_static_deflection(int switch_roots)
+/* Runs the static case and checks it against the exact deflections; q_final receives the
+ * final displacements. */
+static void settles_to_static_deflection(int switch_roots, const char *axial_force, double *q_final)
 {
     gs_config cfg;
     static_config(&cfg);
     cfg.run.switch_roots = switch_roots;
-    printf("  switch_roots = %d\n", switch_roots);
+    assert_int_equal(config_set(&cfg, NULL, "axial_force", axial_force, NULL, 0), GS_OK);
+    printf("  switch_roots = %d, axial_force = %s\n", switch_roots, axial_force);
     static_solution ex;
     exact_static(&cfg.model, &ex);
 
@@ -110,6 +118,7 @@ static void settles_to_static_deflection(int switch_roots)
         assert_close(out.s_final[MODEL_DOF + i], 0.0, 0, 1e-9 * fabs(ex.q[Q_X]) * out.model.d.omega_m,
                      "final velocity");
     }
+    for (int i = 0; i < MODEL_DOF; i++) q_final[i] = out.s_final[i];
     double dy;
     model_mesh_deflection(&out.model, out.t_final, out.s_final, &dy, NULL);
     assert_close(dy, ex.delta_y, 1e-9, 0, "delta_y");
@@ -139,10 +148,24 @@ static void settles_to_static_deflection(int switch_roots)
     job_output_free(&out);
 }
 
+/* Both forms of F_a settle to the same deflections, to 1e-9 of each other. */
+static void both_axial_forces(int switch_roots)
+{
+    double qs[MODEL_DOF], qd[MODEL_DOF];
+    settles_to_static_deflection(switch_roots, "static", qs);
+    settles_to_static_deflection(switch_roots, "dynamic", qd);
+    double worst = 0;
+    for (int i = 0; i < MODEL_DOF; i++) {
+        worst = fmax(worst, fabs(qd[i] - qs[i]) / fabs(qs[i]));
+        assert_close(qd[i], qs[i], 1e-9, 0, observe_channel_names[i]);
+    }
+    printf("  STATIC CASE: axial_force = dynamic vs static, largest relative difference %.3g\n", worst);
+}
+
 /* both ways of treating the kinks: stepping across them under error control, and
  * locating each switch and restarting there */
-static void test_static_stepping_across(void **state) { (void)state; settles_to_static_deflection(0); }
-static void test_static_switch_roots(void **state) { (void)state; settles_to_static_deflection(1); }
+static void test_static_stepping_across(void **state) { (void)state; both_axial_forces(0); }
+static void test_static_switch_roots(void **state) { (void)state; both_axial_forces(1); }
 
 int main(void)
 {
