@@ -10,6 +10,12 @@
  * K q_s = f_0 and Q = (K − ω² M + iω C)⁻¹ F (own complex Gaussian elimination).
  * A forcing a sin ωt + b cos ωt is written Im((a + i b) e^{iωt}).
  *
+ * With axial_force = dynamic (MODEL.md §3) F_a = c_a F_y, c_a = cos α_t tan α_n sin δ / cos β:
+ * the axial rows gain −/+ c_a times F_y's stiffness and damping terms, the e(t) terms of
+ * c_a F_y join the mesh-frequency forcing, and the torque-driven F_a terms of the static and
+ * shaft-frequency forcing drop out (the mean and the torque fluctuation then reach the axial
+ * rows only through F_y).
+ *
  * Header-only (static functions): each test program is one translation unit.
  */
 #ifndef GS_LINEAR_EXACT_H
@@ -129,22 +135,39 @@ LX_FN int lx_build(lx_system *L, const gear_params *p)
     };
     memcpy(L->K, Krows, sizeof Krows);
     memcpy(L->C, Crows, sizeof Crows);
+    /* axial_force = dynamic: F_a = c_a F_y moved to the left of the z_p (−) and z_g (+) rows,
+     * c_a F_y = c_a [kc (y_p − y_g + x) + cc (ẏ_p − ẏ_g + ẋ) − kc e_y sin − cc e_y ω cos] */
+    const int dynamic = p->axial_force == AXIAL_FORCE_DYNAMIC;
+    const double c_a = cos(L->alpha_t) * tan(p->pressure_angle) * sin(p->cone_angle) / cb;
+    if (dynamic) {
+        const double g[LX_N] = {1, 0, -1, 0, 1}; /* ∂δ_y/∂q */
+        for (int j = 0; j < LX_N; j++) {
+            L->K[1 * LX_N + j] -= c_a * kc * g[j];
+            L->K[3 * LX_N + j] += c_a * kc * g[j];
+            L->C[1 * LX_N + j] -= c_a * cc * g[j];
+            L->C[3 * LX_N + j] += c_a * cc * g[j];
+        }
+    }
+    /* the F_a of the input torque: static only */
+    const double Fa_torque = dynamic ? 0.0 : Fa0;
     L->M[0 * 6] = p->mass_pinion;
     L->M[1 * 6] = p->mass_pinion;
     L->M[2 * 6] = p->mass_gear;
     L->M[3 * 6] = p->mass_gear;
     L->M[4 * 6] = L->m_e;
 
-    /* static forcing: T_at/r_p on x, +F_a0 on z_p, −F_a0 on z_g */
-    const double f0[LX_N] = {0, Fa0, 0, -Fa0, F0};
+    /* static forcing: T_at/r_p on x, +F_a0 on z_p, −F_a0 on z_g (static F_a) */
+    const double f0[LX_N] = {0, Fa_torque, 0, -Fa_torque, F0};
     memcpy(L->f0, f0, sizeof f0);
     /* mesh-frequency forcing: the e(t) terms moved to the right side (sin → real, cos → imag) */
     const double complex gy = ey * (kc + I * w * cc);      /* from −F_y's e terms */
     const double complex gz = tb * ey * (ks + I * w * cs); /* from F_z's e terms */
-    const double complex Fm[LX_N] = {gy, -gz, -gy, gz, gy};
+    /* dynamic F_a: the e terms of +c_a F_y on the z_p row's right side, i.e. −c_a gy */
+    const double complex ga = dynamic ? c_a * gy : 0.0;
+    const double complex Fm[LX_N] = {gy, -gz - ga, -gy, gz + ga, gy};
     memcpy(L->Fm, Fm, sizeof Fm);
-    /* shaft-frequency forcing: torque fluctuation on x and through F_a on z_p, z_g */
-    const double complex FO[LX_N] = {0, Fa0 * p->torque_fluct, 0, -Fa0 * p->torque_fluct, xfl};
+    /* shaft-frequency forcing: torque fluctuation on x and (static F_a) on z_p, z_g */
+    const double complex FO[LX_N] = {0, Fa_torque * p->torque_fluct, 0, -Fa_torque * p->torque_fluct, xfl};
     memcpy(L->FO, FO, sizeof FO);
 
     /* K q_s = f_0 (ω = 0 of the same solver) */

@@ -13,7 +13,8 @@
  *
  * Speeds: 700 r/min, 1520 r/min (within 0.1 % of the first mode's mesh-order resonance,
  * checked below against the modes), 3000 r/min; each with τ = 0 and τ = 0.2; method erk
- * (the default), and method bdf once at 1520 r/min.
+ * (the default), and method bdf once at 1520 r/min; and the same six cases with
+ * axial_force = dynamic (MODEL.md §3) against linear_exact.h's solution of that system.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -78,11 +79,12 @@ static void compare(const char *what, double got, double expected)
     assert_close(got, expected, case_tol, 1e-12, what);
 }
 
-static void run_case_method(double rpm, double tau, const char *method)
+static void run_case_method(double rpm, double tau, const char *method, const char *axial_force)
 {
     gs_config cfg;
     linear_config(&cfg, rpm, tau);
     assert_int_equal(config_set(&cfg, NULL, "method", method, NULL, 0), GS_OK);
+    assert_int_equal(config_set(&cfg, NULL, "axial_force", axial_force, NULL, 0), GS_OK);
     char err[512];
     gear_model m;
     assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
@@ -111,8 +113,9 @@ static void run_case_method(double rpm, double tau, const char *method)
     if (st != GS_OK) fail_msg("job_run: %s", out.message);
     assert_true(out.obs.regime == REGIME_NO_BACKLASH);
 
-    printf("  %s, n = %6.1f r/min, tau = %.2f: window %.6f-%.6f s (%g + %g common periods), %ld steps\n", method, rpm, tau,
-           out.obs.t_from, out.obs.t_to, cfg.run.transient_periods, cfg.run.record_periods, out.stats.steps);
+    printf("  %s, axial_force = %s, n = %6.1f r/min, tau = %.2f: window %.6f-%.6f s (%g + %g common periods), %ld steps\n",
+           method, axial_force, rpm, tau, out.obs.t_from, out.obs.t_to, cfg.run.transient_periods,
+           cfg.run.record_periods, out.stats.steps);
     double case_rel = 0;
     for (int c = 0; c < LX_CH; c++) {
         lx_stat ex;
@@ -123,13 +126,13 @@ static void run_case_method(double rpm, double tau, const char *method)
         static const char *const sn[5] = {"mean", "min", "max", "p2p", "rms"};
         for (int k = 0; k < 5; k++) {
             char what[160];
-            snprintf(what, sizeof what, "n=%g tau=%g %s %s", rpm, tau, observe_channel_names[c], sn[k]);
+            snprintf(what, sizeof what, "%s n=%g tau=%g %s %s", axial_force, rpm, tau, observe_channel_names[c], sn[k]);
             compare(what, got[k], exp[k]);
             if (fabs(exp[k]) >= 1e-9) case_rel = fmax(case_rel, fabs(got[k] - exp[k]) / fabs(exp[k]));
         }
         /* velocity RMS (Gauss quadrature of the dense velocity) */
         char what[160];
-        snprintf(what, sizeof what, "n=%g tau=%g %s rms", rpm, tau, observe_channel_names[OBS_V_YP + c]);
+        snprintf(what, sizeof what, "%s n=%g tau=%g %s rms", axial_force, rpm, tau, observe_channel_names[OBS_V_YP + c]);
         const double vr = fabs(out.obs.stat[OBS_V_YP + c].rms - ex.rate_rms) / ex.rate_rms;
         if (vr > worst_rel) {
             worst_rel = vr;
@@ -215,9 +218,8 @@ static void test_resonance_speed_is_near_a_mode(void **state)
     assert_true(best < 0.05);
 }
 
-static void test_static_solution(void **state)
+static void static_solution(const char *axial_force)
 {
-    (void)state;
     /* K q_s = f_0 solved here is a rest point of the engine's right-hand side when the
      * transmission error is off (at t = 0 also sin Ωt = 0) */
     gs_config cfg;
@@ -225,6 +227,7 @@ static void test_static_solution(void **state)
     gear_model m;
     lx_system L;
     linear_config(&cfg, 1000, 0.2);
+    assert_int_equal(config_set(&cfg, NULL, "axial_force", axial_force, err, sizeof err), GS_OK);
     assert_int_equal(config_set(&cfg, NULL, "te_um", "0", err, sizeof err), GS_OK);
     assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
     assert_int_equal(lx_build(&L, &cfg.model), 0);
@@ -234,6 +237,7 @@ static void test_static_solution(void **state)
     for (int i = 0; i < MODEL_NSTATE; i++) assert_close(ds[i], 0.0, 0, 1e-9, "static acceleration");
     /* and the exact periodic solution (with e(t)) satisfies the ODE at arbitrary times */
     linear_config(&cfg, 1000, 0.2);
+    assert_int_equal(config_set(&cfg, NULL, "axial_force", axial_force, err, sizeof err), GS_OK);
     assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
     assert_int_equal(lx_build(&L, &cfg.model), 0);
     for (int k = 0; k < 7; k++) {
@@ -244,16 +248,53 @@ static void test_static_solution(void **state)
         for (int i = 0; i < MODEL_DOF; i++) acc[i] = lx_accel(&L, i, t);
         for (int i = 0; i < MODEL_DOF; i++) {
             assert_close(dsx[i], sx[MODEL_DOF + i], 1e-12, 1e-15, "q' = v");
-            assert_close(dsx[MODEL_DOF + i], acc[i], 1e-9, 1e-9 * fabs(acc[Q_X]), "v' of the exact solution");
+            /* each row to 1e-9 of its own largest term's scale: the axial accelerations are
+             * far smaller than the torsional one */
+            assert_close(dsx[MODEL_DOF + i], acc[i], 1e-9, 1e-12 * fabs(acc[Q_X]), "v' of the exact solution");
         }
     }
 }
 
-static void run_case(double rpm, double tau) { run_case_method(rpm, tau, "erk"); }
+static void test_static_solution(void **state)
+{
+    (void)state;
+    static_solution("static");
+    static_solution("dynamic");
+}
+
+static void run_case(double rpm, double tau) { run_case_method(rpm, tau, "erk", "static"); }
 
 static void test_700(void **state) { (void)state; run_case(700, 0); run_case(700, 0.2); }
 static void test_1520(void **state) { (void)state; run_case(1520, 0); run_case(1520, 0.2); }
 static void test_3000(void **state) { (void)state; run_case(3000, 0); run_case(3000, 0.2); }
+
+/* axial_force = dynamic (MODEL.md §3): F_a = c_a F_y puts terms in δ_y and δ̇_y into the
+ * axial rows; the same three speeds and two τ against linear_exact.h's own solution of
+ * that system.  Its axial p2p differs from the static form's by far more than the 1e-6
+ * tolerance (printed), so the comparison tells the two apart. */
+static void test_dynamic_axial(void **state)
+{
+    (void)state;
+    const double rpms[3] = {700, 1520, 3000}, taus[2] = {0, 0.2};
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 2; j++) {
+            run_case_method(rpms[i], taus[j], "erk", "dynamic");
+            gs_config cfg;
+            linear_config(&cfg, rpms[i], taus[j]);
+            lx_system Ls, Ld;
+            assert_int_equal(lx_build(&Ls, &cfg.model), 0);
+            cfg.model.axial_force = AXIAL_FORCE_DYNAMIC;
+            assert_int_equal(lx_build(&Ld, &cfg.model), 0);
+            gear_derived d;
+            assert_int_equal(params_derive(&cfg.model, &d, NULL, 0), GS_OK);
+            lx_stat zs, zd;
+            lx_stats(&Ls, Q_ZP, d.common_period, &zs);
+            lx_stats(&Ld, Q_ZP, d.common_period, &zd);
+            printf("    exact z_p p2p: static %.6g um, dynamic %.6g um (ratio %.3f)\n", zs.p2p * 1e6, zd.p2p * 1e6,
+                   zd.p2p / zs.p2p);
+            assert_true(fabs(zd.p2p - zs.p2p) > 1e-3 * zs.p2p);
+        }
+}
 
 /* mesh_k_shape = rectangular with clearances closed: linear with a piecewise constant
  * stiffness (2 k_s for the first (ε_α − 1) of each mesh period, then k_s; MODEL.md §3).
@@ -334,7 +375,7 @@ static void test_bdf(void **state)
     (void)state;
     const double keep = worst_rel;
     worst_rel = 0;
-    run_case_method(1520, 0.2, "bdf");
+    run_case_method(1520, 0.2, "bdf", "static");
     printf("  LINEAR CASE, method = bdf: largest relative error %.3g (%s)\n", worst_rel, worst_what);
     worst_rel = keep;
 }
@@ -354,6 +395,7 @@ int main(void)
         cmocka_unit_test(test_700),
         cmocka_unit_test(test_1520),
         cmocka_unit_test(test_3000),
+        cmocka_unit_test(test_dynamic_axial),
         cmocka_unit_test(test_rectangular_by_pieces),
         cmocka_unit_test(test_report),
         cmocka_unit_test(test_bdf),
