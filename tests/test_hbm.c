@@ -5,7 +5,9 @@
  *    (K − ω²M + iωC) Q = F, with M, C, K, F assembled here from MODEL.md §5–6 (not from
  *    model_linear_matrices), to 1e-10 relative; on the mesh base and on the shaft base
  *    with torque fluctuation.
- * 2. The analytic AFT Jacobian equals central differences of the residual.
+ *    Both with axial_force = static and dynamic (MODEL.md §3).
+ * 2. The analytic AFT Jacobian equals central differences of the residual (both forms of
+ *    F_a; the dynamic one adds entries only in the axial rows' transverse columns).
  * 3. Nonlinear periodic cases (b_b = 0, τ = 0 at 800 and 1400 r/min): p2p of y_p and δ_y
  *    converge with H toward a long, tight time integration (job_run); the table is printed.
  */
@@ -105,7 +107,22 @@ static void build_linear(const gear_params *p, linear_system *L)
         L->Fm_sin[i] = e_y * dirn;
         L->Fm_cos[i] = e_y * d.omega_m * dirc;
     }
-    const double Fa0 = 2 * p->torque / d.d_p * tan(p->pressure_angle) * sin(p->cone_angle) / cb;
+    /* F_a of MODEL.md §3: from the input torque (static), or c_a F_y (dynamic), whose δ_y and
+     * δ̇_y terms join the axial rows (−c_a on z_p, +c_a on z_g, moved left) and whose e(t)
+     * terms join the mesh forcing */
+    const int dynamic = p->axial_force == AXIAL_FORCE_DYNAMIC;
+    const double c_a = cos(d.alpha_t) * tan(p->pressure_angle) * sin(p->cone_angle) / cb;
+    if (dynamic)
+        for (int j = 0; j < 5; j++) {
+            L->K[1][j] -= c_a * km * cb * gy[j];
+            L->K[3][j] += c_a * km * cb * gy[j];
+            L->C[1][j] -= c_a * cm * cb * gy[j];
+            L->C[3][j] += c_a * cm * cb * gy[j];
+            const double sgn = j == 1 ? -1.0 : j == 3 ? 1.0 : 0.0;
+            L->Fm_sin[j] += sgn * c_a * e_y * km * cb;
+            L->Fm_cos[j] += sgn * c_a * e_y * d.omega_m * cm * cb;
+        }
+    const double Fa0 = dynamic ? 0.0 : 2 * p->torque / d.d_p * tan(p->pressure_angle) * sin(p->cone_angle) / cb;
     L->f0[1] = Fa0;
     L->f0[3] = -Fa0;
     L->f0[4] = p->torque / d.r_p;
@@ -210,6 +227,21 @@ static void test_linear_shaft_base(void **state)
     (void)state;
     gs_config cfg;
     linear_case(&cfg);
+    set(&cfg, "torque_fluct", "0.2");
+    cfg.hbm.base = HBM_BASE_SHAFT;
+    cfg.hbm.harmonics = cfg.model.teeth_pinion;
+    assert_true(linear_error(&cfg) <= 1e-10);
+}
+
+/* axial_force = dynamic: the same linear comparisons with F_a = c_a F_y (MODEL.md §3) */
+static void test_linear_dynamic_axial(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    linear_case(&cfg);
+    set(&cfg, "axial_force", "dynamic");
+    cfg.hbm.harmonics = 3;
+    assert_true(linear_error(&cfg) <= 1e-10);
     set(&cfg, "torque_fluct", "0.2");
     cfg.hbm.base = HBM_BASE_SHAFT;
     cfg.hbm.harmonics = cfg.model.teeth_pinion;
@@ -352,6 +384,38 @@ static void test_jacobian_vs_fd(void **state)
     }
     printf("  Jacobian %zu×%zu: max |analytic − FD| / max |J| = %.3g\n", n, n, dmax / jmax);
     assert_true(dmax <= 1e-7 * jmax);
+    /* axial_force = dynamic (MODEL.md §11): the axial rows gain c_a times F_y's terms; the
+     * same comparison, and the axial-row entries the dynamic force adds must be there */
+    {
+        gs_config dc = cfg;
+        set(&dc, "axial_force", "dynamic");
+        hbm_problem *hd = NULL;
+        assert_int_equal(hbm_create(&hd, &dc, err, sizeof err), GS_OK);
+        double *Jd = malloc(n * n * sizeof *Jd);
+        assert_non_null(Jd);
+        hbm_jacobian(hd, X, Jd);
+        hbm_jacobian_fd(hd, X, Jf);
+        double ddmax = 0, djmax = 0, added = 0;
+        for (size_t j = 0; j < n * n; j++) {
+            ddmax = fmax(ddmax, fabs(Jd[j] - Jf[j]));
+            djmax = fmax(djmax, fabs(Jf[j]));
+            added = fmax(added, fabs(Jd[j] - Ja[j]));
+        }
+        printf("  Jacobian, axial_force = dynamic: max |analytic − FD| / max |J| = %.3g; largest entry the dynamic F_a "
+               "adds %.3g of max |J|\n", ddmax / djmax, added / djmax);
+        assert_true(ddmax <= 1e-7 * djmax);
+        assert_true(added >= 1e-4 * djmax);
+        /* the added entries lie in the axial rows, in the transverse columns only */
+        const size_t nc = n / 5;
+        for (size_t col = 0; col < n; col++)
+            for (size_t row = 0; row < n; row++) {
+                const size_t ir = row / nc, ic = col / nc;
+                const int axial_row = ir == Q_ZP || ir == Q_ZG, transverse_col = ic != Q_ZP && ic != Q_ZG;
+                if (!(axial_row && transverse_col)) assert_true(Jd[col * n + row] == Ja[col * n + row]);
+            }
+        free(Jd);
+        hbm_free(hd);
+    }
     /* the dead zones matter here: the closed-clearance Jacobian must differ */
     gs_config lin = cfg;
     lin.hbm.linearize = 1;
@@ -952,6 +1016,7 @@ int main(void)
         cmocka_unit_test(test_blocklu),
         cmocka_unit_test(test_linear_mesh),
         cmocka_unit_test(test_linear_shaft_base),
+        cmocka_unit_test(test_linear_dynamic_axial),
         cmocka_unit_test(test_jacobian_vs_fd),
         cmocka_unit_test(test_floquet_linear),
         cmocka_unit_test(test_orbit_linear),
