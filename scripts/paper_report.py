@@ -2,8 +2,10 @@
 """paper_report.py — the reproduction report of the seed paper's study (MODEL.md §10).
 
 `make paper` runs this.  It runs every spec of sweeps/paper/ with `gearsweep run` (and the
-harmonic-balance check with `gearsweep hbm`) into BUILD (default build/paper), then writes
-OUT (default results/paper): REPORT.md, its CSVs and its PNGs.
+harmonic-balance check with `gearsweep hbm`) into BUILD (default build/paper), and the figure
+specs once more with the dynamic cone-angle thrust (MODEL.md §3, `axial_force = dynamic`;
+BUILD/<spec>_dynamic.ini), then writes OUT (default results/paper): REPORT.md, its CSVs and
+its PNGs.
 
   paper_report.py [--bin build/gearsweep] [--build build/paper] [--out results/paper]
                   [-j N] [--skip-runs]
@@ -59,6 +61,11 @@ AXIS_UNIT = {"bearing_clearance_um": "μm", "torque_fluct": "", "torque_Nm": "N 
 RUN_SPECS = ["fig02_03_base", "fig04_05_torque_fluct", "fig06_07_torque", "fig08_09_backlash",
              "fig10_11_speed", "check_periodicity", "check_speed", "check_damping"]
 HBM_SPEC = "check_damping_hbm"
+# The figure specs run a second time with the cone-angle thrust from the dynamic tooth force
+# (MODEL.md §3, `[model] axial_force = dynamic`): BUILD/<spec>_dynamic.ini is the spec's text
+# with that one key appended (dynamic_spec_text), run into BUILD/<spec>_dynamic.
+AXIAL_SPECS = [p[1] for p in PUBLISHED]
+DYNAMIC_SUFFIX = "_dynamic"
 MESH_C = 2595.6                       # Table 3; the damping sweeps use × 0.5, 1, 2
 MESH_C_FACTORS = [0.5, 1.0, 2.0]
 
@@ -104,6 +111,30 @@ def amplitude_row(study, axis, value, pub_radial, pub_axial, ours_radial_p2p, ou
         "ratio_axial_p2p": ratio(ours_axial_p2p, pub_axial),
         "ratio_axial_half": ratio(ours_axial_p2p / 2.0, pub_axial),
     }
+
+
+def axial_row(study, axis, value, pub_axial, static_p2p, dynamic_p2p, static_radial, dynamic_radial):
+    """One line of the two-variant axial table: the paper's axial "amplitude" beside our z_p
+    p2p with the static and the dynamic cone-angle thrust (MODEL.md §3), ours / paper for
+    each, dynamic / static, and the dynamic run's radial y_p p2p relative to the static
+    run's (the one-way coupling keeps it; a chaotic response only to within its scatter)."""
+    return {
+        "study": study, "axis": axis, "value": value, "paper_axial_um": pub_axial,
+        "static_p2p_um": static_p2p, "dynamic_p2p_um": dynamic_p2p,
+        "ratio_static": ratio(static_p2p, pub_axial), "ratio_dynamic": ratio(dynamic_p2p, pub_axial),
+        "dynamic_over_static": ratio(dynamic_p2p, static_p2p),
+        "radial_dynamic_over_static": ratio(dynamic_radial, static_radial),
+    }
+
+
+def dynamic_spec_text(text):
+    """A sweep spec's text with the cone-angle thrust switched to the dynamic tooth force
+    (MODEL.md §3): a [model] section holding only axial_force = dynamic, appended (INI
+    sections may repeat; the last value of a key wins, and the figure specs do not set it)."""
+    if "axial_force" in text:
+        raise ReportError("spec already sets axial_force: cannot derive its dynamic variant")
+    return text.rstrip("\n") + "\n\n; added by scripts/paper_report.py: the dynamic cone-angle thrust (MODEL.md §3)\n" \
+        "[model]\naxial_force = dynamic\n"
 
 
 def line_energies(y, dt, f_mesh, half_width=LINE_HALF_WIDTH):
@@ -385,11 +416,19 @@ def run_all(binary, build, jobs):
     shutil.copy2(binary, snap)
     binary = snap
     times = {}
-    for spec in RUN_SPECS:
+    runs = [(spec, os.path.join(SPEC_DIR, spec + ".ini")) for spec in RUN_SPECS]
+    for spec in AXIAL_SPECS:
+        with open(os.path.join(SPEC_DIR, spec + ".ini")) as f:
+            text = dynamic_spec_text(f.read())
+        path = os.path.join(build, spec + DYNAMIC_SUFFIX + ".ini")
+        with open(path, "w") as f:
+            f.write(text)
+        runs.append((spec + DYNAMIC_SUFFIX, path))
+    for spec, spec_path in runs:
         out = os.path.join(build, spec)
         if os.path.isdir(out):
             shutil.rmtree(out)
-        cmd = [binary, "run", os.path.join(SPEC_DIR, spec + ".ini"), "-o", out, "-j", str(jobs), "--quiet"]
+        cmd = [binary, "run", spec_path, "-o", out, "-j", str(jobs), "--quiet"]
         t0 = time.monotonic()
         p = subprocess.run(cmd, capture_output=True, text=True)
         times[spec] = time.monotonic() - t0
@@ -508,6 +547,7 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
     os.makedirs(out, exist_ok=True)
     d = lambda spec: os.path.join(build, spec)  # noqa: E731
     sums = {spec: read_summary(d(spec)) for spec in RUN_SPECS}
+    sums_dyn = {spec: read_summary(d(spec + DYNAMIC_SUFFIX)) for spec in AXIAL_SPECS}
 
     # ---- ours vs the paper ------------------------------------------------------------
     table = []
@@ -523,6 +563,20 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
             "ours_axial_half_um", "ratio_axial_p2p", "ratio_axial_half", "period", "regime",
             "y_p_mean_um", "z_p_mean_um"]
     write_csv(os.path.join(out, "amplitudes.csv"), table, cols)
+
+    # ---- the axial question: both forms of the cone-angle thrust (MODEL.md §3) ----------
+    axial = []
+    for study, spec, axis, cases, changes in PUBLISHED:
+        for value, pr, pa in cases:
+            rs, rd = find_row(sums[spec], **{axis: value}), find_row(sums_dyn[spec], **{axis: value})
+            row = axial_row(study, axis, value, pa, fnum(rs, "z_p_p2p_um"), fnum(rd, "z_p_p2p_um"),
+                            fnum(rs, "y_p_p2p_um"), fnum(rd, "y_p_p2p_um"))
+            row.update({"changes": changes, "period_static": rs["period"], "period_dynamic": rd["period"]})
+            axial.append(row)
+    write_csv(os.path.join(out, "axial_force.csv"), axial,
+              ["study", "axis", "value", "paper_axial_um", "static_p2p_um", "dynamic_p2p_um", "ratio_static",
+               "ratio_dynamic", "dynamic_over_static", "radial_dynamic_over_static", "period_static",
+               "period_dynamic"])
     # The same operating point appears in two studies (T_at = 10 N m, τ = 0 of Figs. 6–7 and
     # 2b = 10 μm of Figs. 8–9; τ = 0 of Figs. 4–5 and n = 1000 of Figs. 10–11): ours must agree
     # exactly (deterministic runs), the paper's may not.
@@ -587,6 +641,10 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
     r0, r2 = find_row(tf, torque_fluct=0), find_row(tf, torque_fluct=0.2)
     crit_iii = criterion_fluct(fnum(r0, "y_p_p2p_um"), fnum(r2, "y_p_p2p_um"), fnum(r0, "z_p_p2p_um"), fnum(r2, "z_p_p2p_um"))
     pub_iii = criterion_fluct(8.053, 8.475, 0.960, 1.419)
+    tfd = sums_dyn["fig04_05_torque_fluct"]
+    r0d, r2d = find_row(tfd, torque_fluct=0), find_row(tfd, torque_fluct=0.2)
+    crit_iii_dyn = criterion_fluct(fnum(r0d, "y_p_p2p_um"), fnum(r2d, "y_p_p2p_um"), fnum(r0d, "z_p_p2p_um"),
+                                   fnum(r2d, "z_p_p2p_um"))
 
     # ---- (iv) speed ---------------------------------------------------------------------
     crit_iv = {}
@@ -654,7 +712,8 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
     A("*Generated by `make paper` (scripts/paper_report.py); do not edit by hand.*")
     A("")
     A("Command: `make paper` — runs every spec of `sweeps/paper/` with `gearsweep run -j %d` into "
-      "`%s/` (and `gearsweep hbm sweeps/paper/%s.ini` at three mesh dampings), then writes this "
+      "`%s/` (and `gearsweep hbm sweeps/paper/%s.ini` at three mesh dampings), the five figure "
+      "specs once more with `[model] axial_force = dynamic` appended, then writes this "
       "file, its CSVs and PNGs into `%s/`." % (jobs, build, HBM_SPEC, out))
     A("")
     A("Machine: %d cores (`os.cpu_count()`), %s; runs with `-j %d`. Run time of the simulations: "
@@ -676,6 +735,9 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
     for spec in RUN_SPECS + [HBM_SPEC]:
         nj = len(sums[spec]) if spec in sums else 3
         A("| `sweeps/paper/%s.ini` | %s | %d | %s |" % (spec, what[spec], nj, f3(times.get(spec, math.nan), 1)))
+    for spec in AXIAL_SPECS:
+        A("| `%s/%s%s.ini` | the same as `%s.ini` with `axial_force = dynamic` | %d | %s |" % (
+            build, spec, DYNAMIC_SUFFIX, spec, len(sums_dyn[spec]), f3(times.get(spec + DYNAMIC_SUFFIX, math.nan), 1)))
     A("")
     A("Parameters: MODEL.md §7 defaults (`gearsweep params`) except where a study changes them: "
       "n = 1000 r/min, T_at = 10 N m, τ = 0.05, e_r = 20 μm, 2b = 10 μm, b_b = 20 μm, "
@@ -722,15 +784,75 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
     ra = [t["ratio_axial_p2p"] for t in table]
     ar_ours = [t["ours_axial_p2p_um"] / t["ours_radial_p2p_um"] for t in table]
     ar_pub = [t["paper_axial_um"] / t["paper_radial_um"] for t in table]
+    xs = [a["ratio_static"] for a in axial]
+    xd = [a["ratio_dynamic"] for a in axial]
+    ar_dyn = [a["dynamic_p2p_um"] / t["ours_radial_p2p_um"] for a, t in zip(axial, table)]
     A("Radial: our p2p is %.2f–%.2f × the paper's value (half p2p: %.2f–%.2f ×), so the paper's "
-      "radial \"amplitude\" reads as p2p and is reproduced to the right order. Axial: our p2p is "
-      "only %.3f–%.3f × the paper's (%.0f–%.0f × smaller): our axial/radial p2p ratio is "
-      "%.4f–%.4f, the paper's %.3f–%.3f. In MODEL.md §5 the axial motion is driven only "
-      "through the small helix angle (δ_z = (z_p − z_g) − δ_y tan β, F_z ∝ sin β, β = 1.82°, "
-      "tan β = 0.032) plus the cone force F_a, and never feeds back; the paper's much larger "
-      "axial response needs a stronger axial coupling than MODEL.md states. Reported, not tuned."
-      % (min(rr), max(rr), min(rr) / 2, max(rr) / 2, min(ra), max(ra), 1 / max(ra), 1 / min(ra),
-         min(ar_ours), max(ar_ours), min(ar_pub), max(ar_pub)))
+      "radial \"amplitude\" reads as p2p and is reproduced to the right order. Axial, with "
+      "MODEL.md's default thrust (`axial_force = static`, the paper's F_a from the input torque): "
+      "our p2p is only %.3f–%.3f × the paper's (%.0f–%.0f × smaller); our axial/radial p2p ratio "
+      "is %.4f–%.4f, the paper's %.3f–%.3f. With the thrust from the dynamic tooth force "
+      "(`axial_force = dynamic`, MODEL.md §3) it is %.2f–%.2f × the paper's (%.1f–%.1f × smaller; "
+      "axial/radial %.3f–%.3f): the larger part of the gap is the form of F_a, but neither form "
+      "reaches the paper's axial values, so its axial model must differ in a way it does not state. "
+      "Both forms side by side in the next table. Reported, not tuned."
+      % (min(rr), max(rr), min(rr) / 2, max(rr) / 2, min(xs), max(xs), 1 / max(xs), 1 / min(xs),
+         min(ar_ours), max(ar_ours), min(ar_pub), max(ar_pub), min(xd), max(xd), 1 / max(xd), 1 / min(xd),
+         min(ar_dyn), max(ar_dyn)))
+    A("")
+    A("### The axial question: the cone-angle thrust from the input torque or from the tooth force")
+    A("")
+    A("MODEL.md §3 gives two forms of the axial force of the cone angle: `static` (the default, "
+      "the paper's formula as written) F_a = (2 T_p(t)/d_p) tan α_n sin δ / cos β, from the input "
+      "torque, nearly constant; `dynamic` F_a = F_y(t) cos α_t tan α_n sin δ / cos β, the axial "
+      "component of the instantaneous tooth force F_y of §5 (stiffness and damping). They are "
+      "the same force in the static limit. The figure specs are run a second time with "
+      "`[model] axial_force = dynamic` appended (`%s/<spec>%s.ini`); everything else the same. "
+      "Pinion axial z_p p2p, μm; CSV: [axial_force.csv](axial_force.csv)." % (build, DYNAMIC_SUFFIX))
+    A("")
+    A("| study | case | paper axial | static p2p | static / paper | dynamic p2p | dynamic / paper | dynamic / static | y_p p2p dynamic / static | period static, dynamic |")
+    A("|---|---|---|---|---|---|---|---|---|---|")
+    for a in axial:
+        unit = AXIS_UNIT[a["axis"]]
+        case = "%s = %g%s" % (AXIS_SYMBOL[a["axis"]], a["value"], (" " + unit) if unit else "")
+        if a["study"] == "Fig. 2":
+            case = "base"
+        A("| %s | %s | %g | %s | %s | %s | %s | %s | %s | %s, %s |" % (
+            a["study"], case, a["paper_axial_um"], f3(a["static_p2p_um"], 4), f3(a["ratio_static"], 3),
+            f3(a["dynamic_p2p_um"], 4), f3(a["ratio_dynamic"], 3), f3(a["dynamic_over_static"], 1),
+            f3(a["radial_dynamic_over_static"], 6), a["period_static"] or "–", a["period_dynamic"] or "–"))
+    A("")
+    sp = [a for a in axial if a["axis"] == "speed_rpm"]
+    tf = [a for a in axial if a["axis"] == "torque_fluct"]
+    def rise_words(vals):
+        steps = [vals[i + 1] - vals[i] for i in range(len(vals) - 1)]
+        return "rises at every step" if all(v > 0 for v in steps) else (
+            "falls at every step" if all(v < 0 for v in steps) else "does not change monotonically")
+    trend = []
+    for name, key in (("paper", "paper_axial_um"), ("static", "static_p2p_um"), ("dynamic", "dynamic_p2p_um")):
+        v = [a[key] for a in sp]
+        trend.append("%s %s (%s, %s from %g to %g r/min)" % (
+            name, " / ".join("%.3g" % x for x in v), rise_words(v), pct(relative_increase(v[0], v[-1])),
+            sp[0]["value"], sp[-1]["value"]))
+    A("Speed (Figs. 10–11, τ = 0, b_b = 0), axial p2p at %s r/min: %s." % (
+        " / ".join("%g" % a["value"] for a in sp), "; ".join(trend)))
+    A("")
+    t0 = next(a for a in tf if a["value"] == 0)
+    t2 = next(a for a in tf if a["value"] == 0.2)
+    A("Torque fluctuation (Figs. 4–5, b_b = 0), relative increase of the axial p2p from τ = 0 to "
+      "0.2: paper %s, static %s, dynamic %s (claim (iii) below judges the static form)." % (
+          pct(relative_increase(t0["paper_axial_um"], t2["paper_axial_um"])),
+          pct(relative_increase(t0["static_p2p_um"], t2["static_p2p_um"])),
+          pct(relative_increase(t0["dynamic_p2p_um"], t2["dynamic_p2p_um"]))))
+    A("")
+    rad = [abs(a["radial_dynamic_over_static"] - 1) for a in axial]
+    rad_per = [abs(a["radial_dynamic_over_static"] - 1) for a in axial if period_rank(a["period_static"]) not in
+               (None, math.inf)]
+    A("The transverse motion does not depend on the form of F_a (one-way coupling, MODEL.md §5): "
+      "the dynamic runs' radial y_p p2p is within %s of the static runs' on the cases with a "
+      "detected period (the adaptive steps differ, so the two agree to the solver's accuracy) "
+      "and within %s over all cases (the chaotic ones differ by their window scatter)."
+      % ("%.1e" % max(rad_per) if rad_per else "–", "%.1e" % max(rad)))
     A("")
     for ra_, rb_ in dup:
         same = ra_["ours_radial_p2p_um"] == rb_["ours_radial_p2p_um"] and ra_["ours_axial_p2p_um"] == rb_["ours_axial_p2p_um"]
@@ -859,10 +981,16 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
         fnum(r0, "y_p_p2p_um"), fnum(r2, "y_p_p2p_um"), fnum(r0, "z_p_p2p_um"), fnum(r2, "z_p_p2p_um")))
     A("| ours: relative increase | %s | %s |" % (pct(crit_iii["radial_increase"]), pct(crit_iii["axial_increase"])))
     A("| paper: relative increase | %s | %s |" % (pct(pub_iii["radial_increase"]), pct(pub_iii["axial_increase"])))
+    A("| ours, `axial_force = dynamic`: p2p at τ = 0 → 0.2 [μm] | %.3f → %.3f | %.4f → %.4f |" % (
+        fnum(r0d, "y_p_p2p_um"), fnum(r2d, "y_p_p2p_um"), fnum(r0d, "z_p_p2p_um"), fnum(r2d, "z_p_p2p_um")))
+    A("| ours, `axial_force = dynamic`: relative increase | %s | %s — %s |" % (
+        pct(crit_iii_dyn["radial_increase"]), pct(crit_iii_dyn["axial_increase"]), verdict(crit_iii_dyn["holds"])))
     A("")
-    summary_lines.append("(iii) τ raises axial more than radial: %s (τ 0 → 0.2: radial %s, axial %s; paper %s, %s)" % (
+    summary_lines.append("(iii) τ raises axial more than radial: %s (τ 0 → 0.2: radial %s, axial %s; paper %s, %s; "
+                         "with axial_force = dynamic %s: axial %s)" % (
         verdict(crit_iii["holds"]), pct(crit_iii["radial_increase"]), pct(crit_iii["axial_increase"]),
-        pct(pub_iii["radial_increase"]), pct(pub_iii["axial_increase"])))
+        pct(pub_iii["radial_increase"]), pct(pub_iii["axial_increase"]), verdict(crit_iii_dyn["holds"]),
+        pct(crit_iii_dyn["axial_increase"])))
     # (iv)
     hold_iv = crit_iv[(20.0, "y_p")]["holds"]
     A("### (iv) Amplitude rises with speed from 400 to 1200 r/min and levels off between 3000 and 4000 r/min — %s at the base case"

@@ -47,6 +47,25 @@ class AmplitudeTable(unittest.TestCase):
         self.assertTrue(math.isnan(pr.ratio("", 2.0)))
 
 
+class AxialTable(unittest.TestCase):
+    def test_ratios_of_both_forms(self):
+        r = pr.axial_row("Fig. X", "speed_rpm", 900, 0.8, 0.05, 0.4, 8.0, 8.2)
+        self.assertAlmostEqual(r["ratio_static"], 0.05 / 0.8)
+        self.assertAlmostEqual(r["ratio_dynamic"], 0.4 / 0.8)
+        self.assertAlmostEqual(r["dynamic_over_static"], 0.4 / 0.05)
+        self.assertAlmostEqual(r["radial_dynamic_over_static"], 8.2 / 8.0)
+
+    def test_dynamic_spec_text(self):
+        text = "; a spec\n[model]\ntorque_fluct = 0\n\n[sweep]\nspeed_rpm = 900, 1000\n"
+        out = pr.dynamic_spec_text(text)
+        self.assertTrue(out.startswith(text.rstrip("\n")))
+        tail = [line.strip() for line in out[len(text.rstrip()):].splitlines()
+                if line.strip() and not line.strip().startswith(";")]
+        self.assertEqual(tail, ["[model]", "axial_force = dynamic"])
+        with self.assertRaises(pr.ReportError):
+            pr.dynamic_spec_text(text + "[model]\naxial_force = static\n")
+
+
 class LineEnergies(unittest.TestCase):
     def test_pure_mesh_tone(self):
         e = pr.line_energies(*mesh_signal([(1.0, 2.0)]))

@@ -24,6 +24,15 @@ if [ -x "$bin" ]; then
     if "$bin" expand "$spec" >/dev/null 2>&1; then echo "PASS: expand $spec"
     else echo "FAIL: expand $spec"; "$bin" expand "$spec" 2>&1 | sed 's/^/    /'; fails=$((fails + 1)); fi
   done
+  # the figure specs' dynamic-thrust variants that the report runs (dynamic_spec_text)
+  vtmp=$(mktemp -d)
+  for spec in $("$py" -c 'import sys; sys.path.insert(0, "scripts"); import paper_report as p; print(" ".join(p.AXIAL_SPECS))'); do
+    "$py" -c 'import sys; sys.path.insert(0, "scripts"); import paper_report as p; sys.stdout.write(p.dynamic_spec_text(open(sys.argv[1]).read()))' \
+      "sweeps/paper/$spec.ini" > "$vtmp/$spec.ini"
+    if "$bin" expand "$vtmp/$spec.ini" >/dev/null 2>&1; then echo "PASS: expand the axial_force = dynamic variant of $spec"
+    else echo "FAIL: expand the axial_force = dynamic variant of $spec"; "$bin" expand "$vtmp/$spec.ini" 2>&1 | sed 's/^/    /'; fails=$((fails + 1)); fi
+  done
+  rm -rf "$vtmp"
 else
   echo "NOTE: $bin not built: sweeps/paper specs not expanded"
 fi
