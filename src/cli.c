@@ -110,17 +110,28 @@ static gs_status load_config(const cli_args *a, gs_config *cfg, char *err, size_
 
 /* ---- params ---- */
 
-static void print_range(const config_key *k, char *buf, size_t n)
+/* The key's admissible values; `bar` separates choices (" \\| " inside a Markdown table). */
+static void print_range(const config_key *k, const char *bar, char *buf, size_t n)
 {
     if (k->type == KEY_ENUM) {
         buf[0] = '\0';
         for (int i = 0; k->choices[i]; i++)
-            snprintf(buf + strlen(buf), n - strlen(buf), "%s%s", i ? " \\| " : "", k->choices[i]);
+            snprintf(buf + strlen(buf), n - strlen(buf), "%s%s", i ? bar : "", k->choices[i]);
     } else if (k->type == KEY_BOOL) {
-        snprintf(buf, n, "true \\| false");
+        snprintf(buf, n, "true%sfalse", bar);
     } else {
         snprintf(buf, n, "%s%.6g, %.6g%s", k->min_open ? "(" : "[", k->min, k->max, k->max_open ? ")" : "]");
     }
+}
+
+/* s, then blanks up to `width` columns and one more: the width counts code points, not
+ * bytes, so that μm and kg m² line up with ASCII units on a terminal. */
+static void put_column(const char *s, int width)
+{
+    int cols = 0;
+    for (const char *c = s; *c; c++) cols += ((unsigned char)*c & 0xC0) != 0x80;
+    fputs(s, stdout);
+    printf("%*s", (cols < width ? width - cols : 0) + 1, "");
 }
 
 static int cmd_params(const cli_args *a)
@@ -156,11 +167,16 @@ static int cmd_params(const cli_args *a)
             if (strcmp(k->section, section)) continue;
             char val[64], range[128];
             config_format(&cfg, k, val, sizeof val);
-            print_range(k, range, sizeof range);
-            if (md)
+            print_range(k, md ? " \\| " : " | ", range, sizeof range);
+            if (md) {
                 printf("| `%s` | %s | %s | %s | %s | %s |\n", k->name, k->symbol, k->unit, val, range, k->help);
-            else
-                printf("  %-22s = %-12s %-8s %s\n", k->name, val, k->unit, k->help);
+            } else {
+                printf("  %-22s = ", k->name);
+                put_column(val, 12);
+                put_column(k->unit, 7);
+                put_column(range, 26);
+                printf("%s\n", k->help);
+            }
         }
     }
     struct { const char *name, *sym, *unit; double v; } derived[] = {
@@ -187,7 +203,14 @@ static int cmd_params(const cli_args *a)
         if (md)
             printf("| %s | %s | %s | %.6g |\n", derived[i].name, derived[i].sym, derived[i].unit, derived[i].v);
         else
-            printf("  %-22s = %-12.6g %-8s %s\n", derived[i].name, derived[i].v, derived[i].unit, derived[i].sym);
+        {
+            char val[32];
+            snprintf(val, sizeof val, "%.6g", derived[i].v);
+            printf("  %-22s = ", derived[i].name);
+            put_column(val, 12);
+            put_column(derived[i].unit, 7);
+            printf("%s\n", derived[i].sym);
+        }
     if (md)
         printf("\n**Linearised modes** (clearances closed, mean stiffness)\n\n| mode | frequency (Hz) | damping ratio | resonance speed, mesh order 1 (r/min) |\n|---|---|---|---|\n");
     else
