@@ -73,18 +73,30 @@ demo: deps
 # Figures of a result directory (sim or run): make plot RUN=DIR [PLOT_KIND=bifurcation]
 # [PLOT_ARGS='--coord z_p'].  Installs python3-numpy and python3-matplotlib if missing.
 PLOT_KIND ?= all
+# The plots need numpy and matplotlib importable by /usr/bin/python3 (however installed).
+PLOT_PYTHON_OK = /usr/bin/python3 -c 'import numpy, matplotlib' 2>/dev/null
 plot:
 	@test -n "$(RUN)" || { echo "usage: make plot RUN=DIR [PLOT_KIND=all|bifurcation|amplitude|time|spectrum|phase|map] [PLOT_ARGS=...]" >&2; exit 2; }
-	scripts/install_deps.sh plot
+	@$(PLOT_PYTHON_OK) || scripts/install_deps.sh plot
 	/usr/bin/python3 scripts/plot.py $(PLOT_KIND) $(RUN) $(PLOT_ARGS)
 
 # The reproduction report of the paper's study (MODEL.md §10, issue 4): runs sweeps/paper/*.ini
 # into $(BUILD)/paper, writes results/paper/REPORT.md with its CSVs and PNGs (about 1 min on 2 cores).
 paper: $(BUILD)/gearsweep
-	scripts/install_deps.sh plot
+	@$(PLOT_PYTHON_OK) || scripts/install_deps.sh plot
 	/usr/bin/python3 scripts/paper_report.py --bin $(BUILD)/gearsweep --build $(BUILD)/paper --out results/paper
+
+# Install the program: make install [PREFIX=/usr/local] [DESTDIR=staging root].
+PREFIX  ?= /usr/local
+BINDIR  ?= $(PREFIX)/bin
+install: $(BUILD)/gearsweep
+	install -d $(DESTDIR)$(BINDIR)
+	install -m 755 $(BUILD)/gearsweep $(DESTDIR)$(BINDIR)/gearsweep
+
+uninstall:
+	rm -f $(DESTDIR)$(BINDIR)/gearsweep
 
 clean:
 	rm -rf build
 
-.PHONY: all clean readme demo deps test-deps test check check-sanitize bench plot paper
+.PHONY: all clean install uninstall readme demo deps test-deps test check check-sanitize bench plot paper
