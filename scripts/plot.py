@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """plot.py — figures of a gearsweep result directory.
 
-Reads what `gearsweep sim -o DIR` and `gearsweep run SPEC -o DIR` write (issue 3, src/sweep.c):
+Reads what `gearsweep sim -o DIR`, `gearsweep run SPEC -o DIR` and `gearsweep hbm -o DIR` write:
   summary.csv      one row per job (per job and branch with continuation = both): job,
                    <axis columns>, [direction,] status, <obs>_<stat>_um, force_ratio, regime,
                    steps, rhs_evals [, period, f_dom_order, transient_s, message]; the axes
@@ -16,15 +16,21 @@ Reads what `gearsweep sim -o DIR` and `gearsweep run SPEC -o DIR` write (issue 3
                    here from the kept time series, the same way)
   manifest.json    (run) only for the fixed values named in titles (its spec text); a
                    missing or unreadable manifest just leaves them out
+  frf.csv          (hbm; a directory without summary.csv) one row per continuation point,
+                   read by column name: the parameter (first column), <obs>_p2p_um,
+                   <obs>_mean_um, stable, bifurcation, bifurcation_at
 
 Kinds of figure (one subcommand each; `all` draws every kind the directory supports):
   bifurcation  swept parameter vs the Poincaré samples of one coordinate; the up and down
                continuation branches in two colours
   amplitude    p2p (or another statistic) of observables vs the swept parameter
-  time         time history of one job over its recording window
+  time         time history of one job: the last 40 mesh periods of its window (--whole:
+               all of it; --t-range: any part)
   spectrum     amplitude spectrum of one job, x axis in mesh orders (MODEL.md §2: ω_m = z_p Ω)
   phase        phase portrait (coordinate vs its velocity) of one job with its Poincaré points
   map          two-parameter sweep: one map coloured by detected period, one by p2p
+  frf          harmonic balance: the response curve, stable solid, unstable dashed, each
+               change of stability (fold, pd, ns) marked and labelled with its parameter
 
 Examples:
   plot.py all out/speed                               every figure, into out/speed/
@@ -32,6 +38,8 @@ Examples:
   plot.py amplitude out/speed_clearance --obs y_p,z_p,force_ratio --where bearing_clearance_um=0
   plot.py phase out/smoke --job 3 -o phase.png --size 6x6 --dpi 150
   plot.py map out/speed_clearance --stat rms
+  plot.py frf out/hbm --obs y_p,delta_y_h2_um
+  plot.py time out/smoke --where speed_rpm=800 --where bearing_clearance_um=20 --whole
   make plot RUN=out/speed [PLOT_KIND=bifurcation] [PLOT_ARGS='--coord z_p']
 
 Displacements are shown in μm and velocities in mm/s; MODEL.md §8 reads the paper's
@@ -88,6 +96,16 @@ UNITS = {
     "F_y": "N", "t": "s",
 }
 SUFFIX_UNITS = [("_rpm", "r/min"), ("_um", "μm"), ("_mm", "mm"), ("_deg", "deg"), ("_Nm", "N m")]
+# The model's symbols for its parameters (the table of `gearsweep params`, README §7), so
+# that legends and titles say "b_b = 20 μm" where the axes say "bearing clearance b_b [μm]".
+SYMBOLS = {
+    "teeth_pinion": "z_p", "teeth_gear": "z_g", "module_mm": "m", "pressure_angle_deg": "α_n",
+    "cone_angle_deg": "δ", "addendum_coef": "h_a*", "face_width_mm": "b_w", "mass_pinion": "m_p",
+    "mass_gear": "m_g", "inertia_pinion": "I_p", "inertia_gear": "I_g", "bearing_k_radial": "k_y",
+    "bearing_k_axial": "k_z", "bearing_c_radial": "c_y", "bearing_c_axial": "c_z",
+    "bearing_clearance_um": "b_b", "mesh_k": "k̄_m", "mesh_k_var": "ε_k", "mesh_c": "c_m",
+    "backlash_um": "2b", "te_um": "e_r", "speed_rpm": "n", "torque_Nm": "T_at", "torque_fluct": "τ",
+}
 
 # MODEL.md §7 defaults, used only to place mesh orders when neither the axes nor the
 # manifest give the speed or the tooth count.
@@ -113,6 +131,15 @@ def label(name):
     unit = unit_of(name)
     text = NAMES.get(name, name)
     return "%s [%s]" % (text, unit) if unit else text
+
+
+def value_text(name, value):
+    """'b_b = 20 μm' for a parameter and its value (the raw key when it has no symbol)."""
+    unit = unit_of(name)
+    v = value if isinstance(value, str) else fmt_value(value)
+    if name in SYMBOLS:
+        return "%s = %s%s" % (SYMBOLS[name], v, " " + unit if unit and unit != "periods" else "")
+    return "%s = %s" % (name, v)
 
 
 def coord_scale(coord):
@@ -340,10 +367,10 @@ def read_manifest_spec(run_dir):
 def fixed_text(run_dir, axes, where):
     """'at …' for a title: the values held fixed (spec [model] keys that are not axes, and
     the --where selections); empty when nothing is known."""
-    parts = ["%s = %s" % (k, v) for k, v in where]
+    parts = [value_text(k, v) for k, v in where]
     spec = read_manifest_spec(run_dir)
     if spec is not None:
-        parts += ["%s = %s" % (k, v) for k, v in sorted(spec.items()) if k not in axes]
+        parts += [value_text(k, v) for k, v in sorted(spec.items()) if k not in axes]
         parts.append("others at defaults" if parts else "all other parameters at defaults")
     return ", ".join(parts)
 
@@ -384,6 +411,10 @@ class Out:
     """Where figures go and how big they are: every figure is exactly size × dpi pixels
     (no tight bounding box, so the tests can check the PNG header)."""
 
+    # Tests set this to a function(fig, path), called with every figure once it is saved
+    # (laid out), to check what the figure shows; None when plot.py runs as a program.
+    inspect = None
+
     def __init__(self, args, run_dir):
         self.dir = args.out_dir or run_dir
         self.file = getattr(args, "output", None)
@@ -417,6 +448,8 @@ class Out:
                 raise UserError("%s: cannot create directory: %s" % (d, e))
         try:
             fig.savefig(path, dpi=self.dpi, format=self.fmt)
+            if Out.inspect is not None:
+                Out.inspect(fig, path)
         except OSError as e:
             raise UserError("%s: cannot write: %s" % (path, e))
         finally:
@@ -460,7 +493,7 @@ def groups_of(summ, mask, axis, ignore=()):
     for key in sorted(keys, key=lambda k: [(to_float(v), v) for v in k]):
         m = np.zeros(summ.n, dtype=bool)
         m[keys[key]] = True
-        desc = ", ".join("%s = %s" % (a, v) for a, v in zip(others, key))
+        desc = ", ".join(value_text(a, v) for a, v in zip(others, key))
         out.append((desc, m))
     return out
 
@@ -620,7 +653,31 @@ class JobData:
         self.summ = summ
         direction = getattr(args, "direction", None)
         sim_ts = os.path.join(run_dir, "timeseries.npy")
-        if args.job is None:
+        # --where direction=… names the branch as --direction does; --where on an axis
+        # picks the kept job with that value (or checks that --job has it).
+        where = list(getattr(args, "where", None) or [])
+        for k, v in where:
+            if k != "direction":
+                continue
+            if v not in ("up", "down"):
+                raise UserError("--where direction=%s: the branch is up or down" % v)
+            if direction is not None and direction != v:
+                raise UserError("--where direction=%s contradicts --direction %s" % (v, direction))
+            direction = v
+        on_axes = [(k, v) for k, v in where if k != "direction"]
+        match = select_rows(summ, on_axes) if on_axes else None
+        job = args.job
+        if job is None and match is not None and not os.path.isfile(sim_ts):
+            cands = sorted(set(j for j, d in kept_series(run_dir)
+                               if (direction is None or d in (direction, None))
+                               and summ.find_row(j, d) >= 0 and match[summ.find_row(j, d)]))
+            if len(cands) != 1:
+                raise UserError("--where %s: %s kept time histor%s match (kept: %s); choose with --job N"
+                                % (" ".join("%s=%s" % kv for kv in where), len(cands) or "no",
+                                   "y does" if len(cands) == 1 else "ies",
+                                   series_list(kept_series(run_dir)) or "none"))
+            job = cands[0]
+        if job is None:
             if not os.path.isfile(sim_ts):
                 have = kept_series(run_dir)
                 if have:
@@ -631,7 +688,7 @@ class JobData:
             self.label = "gearsweep sim %s" % os.path.basename(os.path.normpath(run_dir))
             self.from_run = False
         else:
-            self.job = args.job
+            self.job = job
             if self.job not in summ.job:
                 raise UserError("--job %d: no such job in %s (jobs %d–%d)"
                                 % (self.job, summ.path, summ.job.min(), summ.job.max()))
@@ -657,7 +714,11 @@ class JobData:
         self.row = summ.find_row(self.job, self.direction)
         if self.row < 0:
             raise UserError("%s: no row for job %d %s" % (summ.path, self.job, self.direction or ""))
-        self.axis_desc = ", ".join("%s = %s" % (a, summ.raw[a][self.row]) for a in summ.axes)
+        if match is not None and not match[self.row]:
+            raise UserError("--where %s: job %d has %s" % (" ".join("%s=%s" % kv for kv in on_axes), self.job,
+                                                           ", ".join("%s = %s" % (k, summ.raw[k][self.row])
+                                                                     for k, _ in on_axes)))
+        self.axis_desc = ", ".join(value_text(a, summ.raw[a][self.row]) for a in summ.axes)
         if summ.dirs[self.row] != "none":
             self.axis_desc += " (%s)" % summ.dirs[self.row]
         self.f_mesh = self._mesh_frequency(args)
@@ -758,12 +819,13 @@ def hermite(t, y, v, tq):
     return h00 * y[i] + h10 * h * v[i] + h01 * y[i + 1] + h11 * h * v[i + 1]
 
 
-def job_title(jd, what, run_dir, args):
+def job_title(jd, what, run_dir, args, note=""):
+    """What, which job (its axis values), an optional line `note`, the fixed values."""
     head = "%s — %s" % (what, jd.label)
     if jd.axis_desc:
         head += ": " + jd.axis_desc
     fixed = fixed_text(run_dir, jd.summ.axes, []) if jd.from_run else ""
-    return head + ("\n" + fixed if fixed else "")
+    return head + "".join("\n" + x for x in (note, fixed) if x)
 
 
 def restrict(jd, args):
@@ -780,9 +842,36 @@ def restrict(jd, args):
     return " (part of the window)"
 
 
+# A time history longer than this many mesh periods is drawn over its last TIME_SPAN
+# periods (a whole window of hundreds of periods is a solid band): --whole draws it all.
+TIME_SPAN = 40
+
+
+def last_periods(jd, args):
+    """Without --t-range or --whole, keep the last TIME_SPAN mesh periods of the window;
+    the title's note says which part is shown."""
+    if getattr(args, "t_range", None) is not None or getattr(args, "whole", True):
+        return ""
+    t = jd.ts[:, 0]
+    dt = (t[-1] - t[0]) / (len(t) - 1)
+    window = (t[-1] - t[0] + dt) * jd.f_mesh  # mesh periods in the window (samples cover [from, to))
+    if window <= TIME_SPAN * (1 + 1e-6):
+        return ""
+    jd.ts = jd.ts[t >= t[-1] + dt - TIME_SPAN / jd.f_mesh - 0.5 * dt]
+    return ": the last %d of the window's %.4g mesh periods (--whole for all)" % (TIME_SPAN, window)
+
+
+def ts_label(c, n_panels):
+    """Y label of a time-series panel: the readable name, or just the symbol and unit when
+    more than two panels share the figure's height (long labels would run into each other)."""
+    if n_panels <= 2:
+        return coord_label(c)
+    return "%s [%s]" % (c, coord_scale(c)[1])
+
+
 def plot_time(run_dir, summ, args, out):
     jd = JobData(run_dir, summ, args)
-    part = restrict(jd, args)
+    part = restrict(jd, args) or last_periods(jd, args)
     coords = args.obs_ts
     for c in coords:
         if c not in TS_COLS[1:]:
@@ -793,10 +882,11 @@ def plot_time(run_dir, summ, args, out):
         ax = axs[i][0]
         scale, _ = coord_scale(c)
         ax.plot(t, jd.ts[:, TS_COLS.index(c)] * scale, lw=0.8, color="C%d" % i)
-        ax.set_ylabel(coord_label(c))
+        ax.set_ylabel(ts_label(c, len(coords)))
         ax.grid(True, lw=0.3, alpha=0.5)
     axs[-1][0].set_xlabel("time t [s]")
-    fig.suptitle(job_title(jd, "Time history %.6g–%.6g s%s" % (t[0], t[-1], part), run_dir, args))
+    fig.align_ylabels([a[0] for a in axs])
+    fig.suptitle(job_title(jd, "Time history", run_dir, args, "%.6g–%.6g s%s" % (t[0], t[-1], part)))
     out.save(fig, "time_%s" % jd.stem() + "_".join(coords))
 
 
@@ -849,12 +939,13 @@ def plot_spectrum(run_dir, summ, args, out):
         ax = axs[i][0]
         _, unit = coord_scale(c)
         ax.vlines(orders[keep], 0, amps[c][keep], lw=0.8, color="C%d" % i)
-        ax.set_ylabel("%s amplitude [%s]" % (c, unit))
+        ax.set_ylabel(("%s amplitude [%s]" if len(coords) <= 2 else "%s [%s]") % (c, unit))
         ax.set_xlim(0, top)
         ax.set_ylim(bottom=0)
         ax.grid(True, lw=0.3, alpha=0.5)
         # Whole mesh orders are where the excitations of MODEL.md §3 put their lines.
         ax.set_xticks(np.arange(0, math.floor(top) + 1, max(1, int(round(top / 10)))))
+    fig.align_ylabels([a[0] for a in axs])
     bottom = axs[-1][0]
     bottom.set_xlabel("frequency [mesh orders: f / f_mesh, f_mesh = %.4g Hz]" % jd.f_mesh)
     sec = axs[0][0].secondary_xaxis("top", functions=(lambda o: o * jd.f_mesh, lambda f: f / jd.f_mesh))
@@ -871,7 +962,11 @@ def plot_phase(run_dir, summ, args, out):
     v = "v_" + c
     part = restrict(jd, args)
     pts, how = jd.poincare(args)
-    pts = pts[(pts[:, 2] >= jd.ts[0, 0] - 1e-12) & (pts[:, 2] <= jd.ts[-1, 0] + 1e-12)]
+    tr = getattr(args, "t_range", None)
+    if tr is not None:
+        # the window's points inside the range asked for (the samples end one sample
+        # before the window does, so they cannot bound its last point)
+        pts = pts[(pts[:, 2] >= tr[0] - 1e-12) & (pts[:, 2] <= tr[1] + 1e-12)]
     fig, axs = out.figure()
     ax = axs[0][0]
     sx, _ = coord_scale(c)
@@ -889,18 +984,168 @@ def plot_phase(run_dir, summ, args, out):
     out.save(fig, "phase_%s%s" % (jd.stem(), c))
 
 
+
+# --- harmonic balance --------------------------------------------------------------------
+
+FRF_BIFURCATIONS = {"fold": ("s", "fold (turning point)"), "pd": ("o", "pd: period doubling"),
+                    "ns": ("D", "ns: Neimark–Sacker")}
+
+
+class FRF:
+    """frf.csv of `gearsweep hbm -o DIR`: one row per continuation point, in the order of
+    the curve (which may turn back at a fold).  Columns are read by name: the continuation
+    parameter (the first column, or the manifest's hbm param), `<obs>_p2p_um`,
+    `<obs>_mean_um`, `stable` (1/0, empty if not computed), `bifurcation` (fold, pd, ns or
+    empty) and `bifurcation_at`; other columns are ignored."""
+
+    def __init__(self, run_dir):
+        self.path = need_file(os.path.join(run_dir, "frf.csv"), "the response curve `gearsweep hbm` writes")
+        try:
+            with open(self.path, newline="") as f:
+                rows = [r for r in csv.reader(f) if r and any(c.strip() for c in r)]
+        except (OSError, UnicodeDecodeError, csv.Error) as e:
+            raise UserError("%s: cannot read: %s" % (self.path, e))
+        if len(rows) < 2:
+            raise UserError("%s: no points" % self.path)
+        self.header = [h.strip() for h in rows[0]]
+        for i, r in enumerate(rows[1:]):
+            if len(r) != len(self.header):
+                raise UserError("%s:%d: %d fields, the header has %d" % (self.path, i + 2, len(r), len(self.header)))
+        self.raw = {h: [r[j].strip() for r in rows[1:]] for j, h in enumerate(self.header)}
+        self.n = len(rows) - 1
+        m = read_manifest(run_dir) or {}
+        named = [v for k, v in walk_items(m) if k == "param" and isinstance(v, str)]
+        self.param = next((p for p in named if p in self.raw), self.header[0])
+        if not np.all(np.isfinite(self.num(self.param))):
+            raise UserError("%s: column '%s' (the continuation parameter) is not numeric" % (self.path, self.param))
+
+    def has(self, col):
+        return col in self.raw
+
+    def num(self, col):
+        if col not in self.raw:
+            raise UserError("%s: no column '%s' (columns: %s)" % (self.path, col, ", ".join(self.header)))
+        return np.array([to_float(v) for v in self.raw[col]])
+
+    def stability(self):
+        """Per point: 'stable', 'unstable' or 'unknown' (no `stable` column, or empty)."""
+        if "stable" not in self.raw:
+            return np.array(["unknown"] * self.n)
+        return np.array(["stable" if v == "1" else "unstable" if v == "0" else "unknown" for v in self.raw["stable"]])
+
+    def bifurcations(self):
+        """[(kind, parameter value, row)] of the points where the stability changes."""
+        out = []
+        if "bifurcation" not in self.raw:
+            return out
+        x = self.num(self.param)
+        at = self.num("bifurcation_at") if "bifurcation_at" in self.raw else np.full(self.n, np.nan)
+        for i, b in enumerate(self.raw["bifurcation"]):
+            if b:
+                out.append((b, at[i] if math.isfinite(at[i]) else x[i], i))
+        return out
+
+
+def walk_items(o):
+    """Every (key, value) of a JSON object, nested ones included."""
+    if isinstance(o, dict):
+        for k, v in o.items():
+            yield k, v
+            yield from walk_items(v)
+    elif isinstance(o, list):
+        for v in o:
+            yield from walk_items(v)
+
+
+FRF_STYLE = {"stable": dict(ls="-", color="C0", label="stable"),
+             "unstable": dict(ls="--", color="C3", label="unstable (Floquet |μ| > 1)"),
+             "unknown": dict(ls=":", color="0.4", label="stability not computed")}
+
+
+def plot_frf(run_dir, args, out):
+    """The harmonic-balance response curve: one panel per observable against the
+    continuation parameter, stable stretches solid, unstable dashed, and each change of
+    stability marked and labelled with its kind and parameter value."""
+    frf = FRF(run_dir)
+    cols = []
+    for o in args.obs:
+        col = "%s_%s_um" % (o, args.stat) if o in OBS else o
+        if not frf.has(col):
+            raise UserError("--obs %s: %s has no column '%s'" % (o, frf.path, col))
+        text = ("%s %s [μm]" % (o, args.stat)) if o in OBS else ("%s [%s]" % (o, unit_of(o)) if unit_of(o) else o)
+        cols.append((col, text))
+    x = frf.num(frf.param)
+    stab = frf.stability()
+    bifs = frf.bifurcations()
+    fig, axs = out.figure(len(cols), 1, sharex=True)
+    for ci, (col, text) in enumerate(cols):
+        ax = axs[ci][0]
+        y = frf.num(col)
+        seen = set()
+        i = 0
+        while i < frf.n:  # runs of equal stability, each joined to the next point
+            j = i
+            while j + 1 < frf.n and stab[j + 1] == stab[i]:
+                j += 1
+            k = min(j + 1, frf.n - 1)
+            st = dict(FRF_STYLE[stab[i]])
+            if stab[i] in seen:
+                st.pop("label")
+            seen.add(stab[i])
+            ax.plot(x[i:k + 1], y[i:k + 1], lw=1.2, marker="." if frf.n < 60 else None, ms=3, **st)
+            i = j + 1
+        for kind in sorted(set(b for b, _, _ in bifs), key=lambda b: (b not in FRF_BIFURCATIONS, b)):
+            pts = [frf_point(x, y, at, r) for b, at, r in bifs if b == kind]
+            mk, name = FRF_BIFURCATIONS.get(kind, ("x", kind))
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], mk, ms=6, mfc="none", mec="k", ls="none", label=name)
+        for _, at, _ in bifs:
+            ax.axvline(at, color="0.5", lw=0.6, ls=":")
+        ax.set_ylabel(text)
+        ax.grid(True, lw=0.3, alpha=0.5)
+        if ci == 0:  # beside the panel: inside it would cover the labels or the curve
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1), borderaxespad=0, fontsize=7)
+    top = axs[0][0]
+    for kind, at, _ in bifs:
+        top.annotate("%s %.5g" % (kind, at), xy=(at, 1), xycoords=("data", "axes fraction"), xytext=(2, -3),
+                     textcoords="offset points", rotation=90, va="top", ha="left", fontsize=7, gid="bifurcation")
+    axs[-1][0].set_xlabel(label(frf.param))
+    what = "Harmonic balance: %s of %s" % (STAT_NAMES.get(args.stat, args.stat), ", ".join(args.obs))
+    n_unst = int((stab == "unstable").sum())
+    note = "%d points, %d unstable, %d change%s of stability" % (frf.n, n_unst, len(bifs), "" if len(bifs) == 1 else "s")
+    fixed = fixed_text(run_dir, [frf.param], [])
+    fig.suptitle(title_for(what, NAMES.get(frf.param, frf.param), note + ("; " + fixed if fixed else "")))
+    out.save(fig, "frf_%s_%s" % (args.stat, "_".join(args.obs)))
+
+
+def frf_point(x, y, at, row):
+    """Where a change of stability at parameter `at` lies on the curve: on the straight
+    piece between the point before `row` and `row` (the first point of the new stability)
+    when `at` falls there, else at `row`."""
+    if row > 0 and min(x[row - 1], x[row]) <= at <= max(x[row - 1], x[row]) and x[row] != x[row - 1]:
+        f = (at - x[row - 1]) / (x[row] - x[row - 1])
+        return at, y[row - 1] + f * (y[row] - y[row - 1])
+    return x[row], y[row]
+
+
+def is_hbm_dir(run_dir):
+    return (not os.path.isfile(os.path.join(run_dir, "summary.csv"))
+            and os.path.isfile(os.path.join(run_dir, "frf.csv")))
+
+
 # --- two-parameter maps -------------------------------------------------------------------
 
 def cell_edges(v):
-    """Edges of the cells centred on the sorted distinct values v (geometric midpoints when
-    the axis is log-spaced)."""
+    """Edges of the cells of the sorted distinct values v: halfway between neighbours
+    (geometric halfway when the axis is log-spaced), and the outer edges at the first and
+    last value, so that a map covers the swept range and nothing beyond it (no cell of
+    clearance below 0)."""
     if len(v) == 1:
-        return np.array([v[0] - 0.5, v[0] + 0.5]) if v[0] == 0 else np.array([v[0] * 0.9, v[0] * 1.1]), False
+        w = 0.05 * abs(v[0]) if v[0] != 0 else 0.5
+        return (np.array([v[0], v[0] + 2 * w]) if v[0] == 0 else np.array([v[0] - w, v[0] + w])), False
     logsp = bool(np.all(v > 0) and len(v) > 2 and np.allclose(np.diff(np.log(v)), np.log(v[1] / v[0]), rtol=1e-6)
                  and not np.allclose(np.diff(v), v[1] - v[0], rtol=1e-6))
     w = np.log(v) if logsp else v
-    mid = (w[1:] + w[:-1]) / 2
-    e = np.concatenate([[w[0] - (mid[0] - w[0])], mid, [w[-1] + (w[-1] - mid[-1])]])
+    e = np.concatenate([[w[0]], (w[1:] + w[:-1]) / 2, [w[-1]]])
     return (np.exp(e) if logsp else e), logsp
 
 
@@ -929,20 +1174,6 @@ def period_categories(summ, idx):
 MAP_FEW = 10
 
 
-def few_as_categories(pos, cats, idx):
-    """An axis with few values (two clearances, three torques) gets one equal cell per value,
-    labelled with the value, instead of cells sized by the gaps (which would run to −10 μm of
-    clearance below a value of 0)."""
-    if cats is not None:
-        return pos, cats
-    vals = np.unique(pos[idx])
-    if len(vals) > MAP_FEW:
-        return pos, None
-    out = np.full(len(pos), -1.0)
-    out[idx] = np.searchsorted(vals, pos[idx]).astype(float)
-    return out, [fmt_value(float(v)) for v in vals]
-
-
 def plot_map(run_dir, summ, args, out):
     if len(summ.axes) < 2:
         raise UserError("%s: %d swept axis; a map needs a two-parameter sweep" % (summ.path, len(summ.axes)))
@@ -964,8 +1195,8 @@ def plot_map(run_dir, summ, args, out):
     if not summ.has("period"):
         raise UserError("%s: no column 'period' (written by `gearsweep run`)" % summ.path)
     idx = np.nonzero(mask)[0]
-    xpos, xcats = few_as_categories(*axis_positions(summ.raw[xa]), idx)
-    ypos, ycats = few_as_categories(*axis_positions(summ.raw[ya]), idx)
+    xpos, xcats = axis_positions(summ.raw[xa])
+    ypos, ycats = axis_positions(summ.raw[ya])
     xs, ys = np.unique(xpos[idx]), np.unique(ypos[idx])
     ix, iy = np.searchsorted(xs, xpos[idx]), np.searchsorted(ys, ypos[idx])
     cells = set(zip(ix.tolist(), iy.tolist()))
@@ -1010,6 +1241,11 @@ def plot_map(run_dir, summ, args, out):
         ax.set_ylabel(label(ya))
         set_axis_ticks(ax, xcats, "x")
         set_axis_ticks(ax, ycats, "y")
+        # few values: a tick at each (the cells' edges are halfway between them)
+        if xcats is None and len(xs) <= MAP_FEW:
+            ax.set_xticks(xs)
+        if ycats is None and len(ys) <= MAP_FEW:
+            ax.set_yticks(ys)
         if k == 0:
             present = sorted(set(codes[idx].tolist()))
             ax.legend(handles=[Patch(color=cmap_colours[j], label=names[j]) for j in present],
@@ -1130,7 +1366,10 @@ def build_parser():
                            help="highest mesh order shown (default 5)")
         else:
             s.add_argument("--t-range", type=parse_range, metavar="T0:T1",
-                           help="part of the window to show, in s (default: all of it)")
+                           help="part of the window to show, in s (default: its last %d mesh periods)" % TIME_SPAN)
+            s.add_argument("--whole", action="store_true",
+                           help="draw the whole window (default: the last %d mesh periods of a longer one)"
+                           % TIME_SPAN)
 
     s = sub.add_parser("phase", help="phase portrait of one job with its Poincaré points")
     common(s)
@@ -1149,9 +1388,18 @@ def build_parser():
     s.add_argument("--coord", default="y_p", help="observable of the right-hand map (default y_p)")
     s.add_argument("--stat", choices=STATS, default="p2p", help="default p2p")
 
+    s = sub.add_parser("frf", help="harmonic balance (`gearsweep hbm -o DIR`): response curve with "
+                       "stability and bifurcations")
+    common(s)
+    s.add_argument("--obs", type=comma_list, default=["y_p", "z_p"],
+                   help="comma-separated observables (%s) or frf.csv columns (e.g. delta_y_h2_um); "
+                   "default y_p,z_p" % " ".join(OBS))
+    s.add_argument("--stat", choices=["p2p", "mean"], default="p2p", help="default p2p")
+
     s = sub.add_parser("all", help="every kind of figure DIR supports")
     common(s, single=False)
     s.add_argument("--job", type=int, help="job for time/spectrum/phase (default: every kept time series)")
+    s.add_argument("--whole", action="store_true", help="time histories over the whole window")
     return p
 
 
@@ -1166,7 +1414,7 @@ def run_all(run_dir, summ, args, out):
     """Every figure the directory's files allow; a kind that cannot be drawn is named on
     stderr, and it is an error only if nothing could be drawn."""
     dflt = dict(output=None, coord="y_p", axis=None, axis2=None, dot_size=4.0, obs=["y_p", "z_p"],
-                stat="p2p", obs_ts=["y_p", "z_p"], f_mesh=None, max_order=5.0, strobe="mesh")
+                stat="p2p", obs_ts=["y_p", "z_p"], f_mesh=None, max_order=5.0, strobe="mesh", whole=getattr(args, "whole", False))
     plans = []
     if summ.axes:
         if os.path.isfile(os.path.join(run_dir, "poincare.npy")):
@@ -1215,8 +1463,17 @@ def main(argv=None):
         run_dir = args.dir
         if not os.path.isdir(run_dir):
             raise UserError("%s: no such directory" % run_dir)
-        summ = Summary(os.path.join(run_dir, "summary.csv"))
         out = Out(args, run_dir)
+        if is_hbm_dir(run_dir) or args.kind == "frf":
+            if args.kind not in ("frf", "all"):
+                raise UserError("%s: a `gearsweep hbm` directory (frf.csv, no summary.csv): draw it with "
+                                "`plot.py frf` or `plot.py all`" % run_dir)
+            plot_frf(run_dir, namespace(args, obs=getattr(args, "obs", ["y_p", "z_p"]),
+                                        stat=getattr(args, "stat", "p2p")), out)
+            for path in out.written:
+                print(path)
+            return 0
+        summ = Summary(os.path.join(run_dir, "summary.csv"))
         if args.kind == "all":
             run_all(run_dir, summ, args, out)
         else:

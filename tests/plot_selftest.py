@@ -133,10 +133,10 @@ def main(sim_dir, s1, s2, s1b=None):
 
     # 8. fixed values in titles.
     ft = plot.fixed_text(s1, summ1.axes, [])
-    check("bearing_clearance_um = 0" in ft and "torque_fluct = 0" in ft and "speed_rpm" not in ft
-          and "paper" not in ft, "sweep 1 title names the fixed values: '%s'" % ft)
+    check("b_b = 0 μm" in ft and "τ = 0" in ft and "n = " not in ft
+          and "paper" not in ft, "sweep 1 title names the fixed values by symbol: '%s'" % ft)
     ft = plot.fixed_text(s2, summ2.axes, [("bearing_clearance_um", "10")])
-    check(ft.startswith("bearing_clearance_um = 10") and "torque_Nm = 15" in ft and "speed_rpm" not in ft,
+    check(ft.startswith("b_b = 10 μm") and "T_at = 15 N m" in ft and "n = " not in ft,
           "sweep 2 title with --where: '%s'" % ft)
     empty = plot.fixed_text(sim_dir, [], [])
     check(empty == "", "no manifest: no fixed values claimed ('%s')" % empty)

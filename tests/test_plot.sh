@@ -2,11 +2,13 @@
 # scripts/plot.py draws every kind of figure from real and synthetic result directories:
 # each PNG has the pixel size its --size × --dpi promise and is not blank; the numbers behind
 # the figures are checked against known answers (tests/plot_selftest.py); bad input gives a
-# one-line message and exit 2, never a traceback.  Skipped (exit 0, "SKIP") where
-# /usr/bin/python3 (or $GS_PLOT_PYTHON) lacks numpy or matplotlib.
+# one-line message and exit 2, never a traceback; what the figures show (labels, spans,
+# limits, legends) is read back from the figures themselves (tests/plot_inspect.py).  Fails
+# where /usr/bin/python3 (or $GS_PLOT_PYTHON) lacks numpy or matplotlib: `make test` installs
+# them (scripts/install_deps.sh).
 # Data: tests/plot_synth.py (a 1-axis up/down sweep in the engine's layout and in issue 3's,
 # a 2-axis sweep with periods), a short `gearsweep sim`, and — once `gearsweep run` exists —
-# a tiny continuation-both sweep and sweeps/smoke.ini.  The figure cases run in one Python
+# a tiny continuation-both sweep, sweeps/smoke.ini and a `gearsweep hbm` response curve.  The figure cases run in one Python
 # process (tests/plot_batch.py); a few run as real processes to check the command line.
 set -u
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -17,8 +19,8 @@ py=${GS_PLOT_PYTHON:-/usr/bin/python3}  # the Debian Python with python3-numpy/m
 plot="$py $root/scripts/plot.py"
 
 if ! [ -x "$py" ] || ! "$py" -c 'import numpy, matplotlib' 2>/dev/null; then
-  echo "SKIP: $py has no numpy/matplotlib (scripts/install_deps.sh plot installs them)"
-  exit 0
+  echo "FAIL: $py has no numpy/matplotlib (scripts/install_deps.sh plot installs them)"
+  exit 1
 fi
 
 tmp=$(mktemp -d)
@@ -176,22 +178,55 @@ run_and_plot() {
   stems=$(IFS=,; echo "$*")
   all_figs "all, gearsweep run $spec" 8 5 100 "$stems" -- all "$dir" --out-dir "$dir/fig"
 }
-if [ -x "$bin" ] && ! "$bin" run 2>&1 | grep -q "unknown command 'run'"; then
+if [ ! -x "$bin" ]; then
+  fail "$bin: not built: real sweeps and harmonic balance not plotted"
+else
   # A tiny continuation sweep both ways (periodic: b_b = 0, τ = 0), time series of job 0.
   printf '%s\n' '[model]' 'bearing_clearance_um = 0' 'torque_fluct = 0' '[sweep]' 'speed_rpm = 900, 1000, 1100' \
     '[run]' 'transient_periods = 100' 'record_periods = 20' 'continuation = both' '[output]' 'keep_timeseries = 0' \
     >"$tmp/tiny_both.ini"
   run_and_plot both "$tmp/tiny_both.ini" bifurcation_y_p bifurcation_z_p amplitude_p2p_y_p_z_p \
     time_job0_up_y_p_z_p spectrum_job0_down_y_p_z_p phase_job0_up_y_p
-  # The CI smoke sweep: two axes, so the period map is drawn from the engine's own periods.
-  if [ -f sweeps/smoke.ini ]; then
-    run_and_plot smoke sweeps/smoke.ini bifurcation_y_p amplitude_p2p_y_p_z_p map_speed_rpm_bearing_clearance_um
+  # The CI smoke sweep: two axes, so the period map is drawn from the engine's own periods;
+  # job 3's time history is kept over 8 shaft periods (360 mesh periods).
+  run_and_plot smoke sweeps/smoke.ini bifurcation_y_p amplitude_p2p_y_p_z_p map_speed_rpm_bearing_clearance_um \
+    time_job3_y_p_z_p phase_job3_y_p
+  # Harmonic balance: a response curve with period doublings (b_b = 0, τ = 0).
+  hbm="$tmp/hbm"
+  if "$bin" hbm --set torque_fluct=0 --set bearing_clearance_um=0 --set harmonics=8 --set from=400 --set to=4000 \
+       -o "$hbm" >"$tmp/hbm.log" 2>&1; then
+    all_figs "all, gearsweep hbm" 8 5 100 frf_p2p_y_p_z_p -- all "$hbm" --out-dir "$hbm/fig"
+    draw "frf, δ_y harmonics, 6x4" "$tmp/frf_h.png" 6 4 100 -- frf "$hbm" --obs delta_y_h1_um,delta_y_h2_um -o "$tmp/frf_h.png" --size 6x4
+    refuse "frf: unknown column" "has no column 'foo'" frf "$hbm" --obs foo
+    refuse "bifurcation of an hbm directory" "a .gearsweep hbm. directory" bifurcation "$hbm"
+    refuse "frf of a run directory" "frf.csv: no such file" frf "$s1"
   else
-    echo "NOTE: sweeps/smoke.ini missing: the smoke sweep is not plotted"
+    fail "gearsweep hbm:"; sed 's/^/    /' "$tmp/hbm.log"
   fi
   run_queue
-else
-  echo "NOTE: $bin has no 'run' command yet: real sweeps not exercised"
+  # What the figures show, read back from them.
+  if [ -d "$tmp/run_smoke" ] && [ -f "$hbm/frf.csv" ]; then
+    if "$py" tests/plot_inspect.py "$tmp/inspect" "$s1" "$s2" "$tmp/run_smoke" "$hbm" >"$tmp/inspect.log" 2>&1; then
+      pass "plot_inspect.py ($(grep -c '^PASS' "$tmp/inspect.log") checks)"
+    else fail "plot_inspect.py:"; sed 's/^/    /' "$tmp/inspect.log"; fi
+  else
+    fail "plot_inspect.py not run: the smoke sweep or the hbm curve is missing"
+  fi
+  # `make plot` uses the Python it finds importing numpy and matplotlib, however they were
+  # installed: with dpkg reporting nothing installed (a pip install, say), apt-get is not run.
+  stubs="$tmp/stubs"
+  mkdir -p "$stubs"
+  for c in apt-get sudo dpkg-query; do
+    printf '#!/bin/sh\necho "%s $*" >>"%s/called"\nexit 1\n' "$c" "$stubs" >"$stubs/$c"
+    chmod +x "$stubs/$c"
+  done
+  if PATH="$stubs:$PATH" make -s -C "$root" plot RUN="$tmp/run_smoke" PLOT_KIND=amplitude \
+       PLOT_ARGS="-o $tmp/make_plot.png" >"$tmp/make_plot.log" 2>&1 && [ -s "$tmp/make_plot.png" ] &&
+     [ ! -e "$stubs/called" ]; then
+    pass "make plot with numpy and matplotlib importable: no dpkg-query, no apt-get, figure written"
+  else
+    fail "make plot: $(cat "$stubs/called" 2>/dev/null | tr '\n' ';') $(tail -3 "$tmp/make_plot.log")"
+  fi
 fi
 
 echo "plot: $passes passed, $fails failed"
