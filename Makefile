@@ -70,13 +70,13 @@ demo: deps
 	@echo; echo "== $(BUILD)/demo/summary.csv: sweeps/smoke.ini (speed x bearing clearance)"
 	@scripts/summary_table.py $(BUILD)/demo/summary.csv
 
-# Figures of a result directory (sim or run): make plot RUN=DIR [PLOT_KIND=bifurcation]
+# Figures of a result directory (sim, run or hbm): make plot RUN=DIR [PLOT_KIND=bifurcation]
 # [PLOT_ARGS='--coord z_p'].  Installs python3-numpy and python3-matplotlib if missing.
 PLOT_KIND ?= all
 # The plots need numpy and matplotlib importable by /usr/bin/python3 (however installed).
 PLOT_PYTHON_OK = /usr/bin/python3 -c 'import numpy, matplotlib' 2>/dev/null
 plot:
-	@test -n "$(RUN)" || { echo "usage: make plot RUN=DIR [PLOT_KIND=all|bifurcation|amplitude|time|spectrum|phase|map] [PLOT_ARGS=...]" >&2; exit 2; }
+	@test -n "$(RUN)" || { echo "usage: make plot RUN=DIR [PLOT_KIND=all|bifurcation|amplitude|time|spectrum|phase|map|frf] [PLOT_ARGS=...]" >&2; exit 2; }
 	@$(PLOT_PYTHON_OK) || scripts/install_deps.sh plot
 	/usr/bin/python3 scripts/plot.py $(PLOT_KIND) $(RUN) $(PLOT_ARGS)
 

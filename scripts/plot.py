@@ -569,7 +569,7 @@ def plot_bifurcation(run_dir, summ, args, out):
     fixed = fixed_text(run_dir, summ.axes, args.where)
     if coord in ("z_p", "z_g"):
         fixed = (fixed + "\n" if fixed else "") + ("with bearing clearance the axial pair floats: its position "
-                                                   "depends on the start state (MODEL.md §6)")
+                                                   "depends on the start state (README, the model §6)")
     fig.suptitle(title_for("Bifurcation diagram: Poincaré samples of %s" % coord, NAMES.get(axis, axis), fixed))
     out.save(fig, "bifurcation_%s" % coord)
 
@@ -636,7 +636,7 @@ def plot_amplitude(run_dir, summ, args, out):
     what = "%s of %s" % (STAT_NAMES.get(args.stat, args.stat).capitalize(), ", ".join(args.obs))
     fixed = fixed_text(run_dir, summ.axes, args.where)
     if args.stat in ("mean", "min", "max") and any(o in ("z_p", "z_g") for o in args.obs):
-        fixed = (fixed + "\n" if fixed else "") + "axial mean/min/max depend on the start state (MODEL.md §6)"
+        fixed = (fixed + "\n" if fixed else "") + "axial mean/min/max depend on the start state (README, the model §6)"
     fig.suptitle(title_for(what, NAMES.get(axis, axis), fixed))
     out.save(fig, "amplitude_%s_%s" % (args.stat, "_".join(args.obs)))
 
@@ -1315,7 +1315,7 @@ KINDS = {
 
 def build_parser():
     p = argparse.ArgumentParser(
-        prog=PROG, description="Figures of a gearsweep result directory (`gearsweep sim -o DIR` or "
+        prog=PROG, description="Figures of a gearsweep result directory (`gearsweep sim -o DIR`, `gearsweep hbm -o DIR` or "
         "`gearsweep run SPEC -o DIR`). Each kind writes DIR/<kind>_<what>.<format> unless -o/--out-dir say "
         "otherwise, and prints the paths it wrote.",
         epilog="Exit status: 0 ok, 2 bad input, 3 numpy/matplotlib missing (scripts/install_deps.sh plot).")
@@ -1340,7 +1340,7 @@ def build_parser():
                         help="continuation branch of the job (default: up when both were kept)")
         sp.add_argument("--f-mesh", type=positive, metavar="HZ",
                         help="mesh frequency (default: from spectrum.csv, or z_p n / 60 from the job's "
-                        "axes, the manifest or the MODEL.md defaults)")
+                        "axes, the manifest or the defaults of the model, §7)")
 
     s = sub.add_parser("bifurcation", help="swept parameter vs Poincaré samples (up/down branches)")
     common(s)

@@ -159,7 +159,7 @@ static int cmd_params(const cli_args *a)
         const char *section = sec ? "run" : "model";
         if (md)
             printf("%s| key | symbol | unit | value | range | meaning |\n|---|---|---|---|---|---|\n",
-                   sec ? "\n**[run]** — protocol and solver\n\n" : "**[model]** — MODEL.md §7\n\n");
+                   sec ? "\n**[run]** — protocol and solver\n\n" : "**[model]** — the model's parameters (§7)\n\n");
         else
             printf("%s[%s]\n", sec ? "\n" : "", section);
         for (size_t i = 0; i < config_key_count(); i++) {
@@ -196,7 +196,7 @@ static int cmd_params(const cli_args *a)
         {"F0", "T_at/r_p", "N", d->F0},
     };
     if (md)
-        printf("\n**Derived** (MODEL.md §2, at the values above)\n\n| quantity | symbol | unit | value |\n|---|---|---|---|\n");
+        printf("\n**Derived** (§2, at the values above)\n\n| quantity | symbol | unit | value |\n|---|---|---|---|\n");
     else
         printf("\n[derived]\n");
     for (size_t i = 0; i < sizeof derived / sizeof derived[0]; i++)
@@ -330,7 +330,7 @@ static int cmd_sim(const cli_args *a)
                (r->t_to - r->t_from) / d->mesh_period);
         printf("  contact regime       %s\n", observe_regime_name(r->regime));
         printf("  y_p  p2p %9.4f um   mean %9.4f um\n", r->stat[OBS_YP].p2p * 1e6, r->stat[OBS_YP].mean * 1e6);
-        printf("  z_p  p2p %9.4f um   mean %9.4f um (axial means depend on the start: MODEL.md §6)\n",
+        printf("  z_p  p2p %9.4f um   mean %9.4f um (axial means depend on the start: README, the model §6)\n",
                r->stat[OBS_ZP].p2p * 1e6, r->stat[OBS_ZP].mean * 1e6);
         printf("  dynamic mesh force   max F_y / (T_at/r_p) = %.4g\n", r->force_ratio);
         printf("  dominant line of y_p order %.4g of the mesh frequency (%.6g Hz)\n", dom_order,
