@@ -557,7 +557,7 @@ def plot_bifurcation(run_dir, summ, args, out):
             drawn += int(sel.sum())
         if desc:
             ax.set_title(desc, loc="left", fontsize=8)
-        ax.set_ylabel(coord_label(coord))
+        ax.set_ylabel(ts_label(coord, len(groups)))
         ax.grid(True, lw=0.3, alpha=0.5)
         if ax.get_legend_handles_labels()[1]:
             ax.legend(loc="best", markerscale=max(1.0, 5.0 / math.sqrt(args.dot_size)), title="continuation")
@@ -566,6 +566,7 @@ def plot_bifurcation(run_dir, summ, args, out):
         raise UserError("%s: no Poincaré sample belongs to the selected jobs" % os.path.join(run_dir, "poincare.npy"))
     axs[-1][0].set_xlabel(label(axis))
     set_axis_ticks(axs[-1][0], cats)
+    fig.align_ylabels([a[0] for a in axs])
     fixed = fixed_text(run_dir, summ.axes, args.where)
     if coord in ("z_p", "z_g"):
         fixed = (fixed + "\n" if fixed else "") + ("with bearing clearance the axial pair floats: its position "
@@ -1092,7 +1093,8 @@ def plot_frf(run_dir, args, out):
             if stab[i] in seen:
                 st.pop("label")
             seen.add(stab[i])
-            ax.plot(x[i:k + 1], y[i:k + 1], lw=1.2, marker="." if frf.n < 60 else None, ms=3, **st)
+            ax.plot(x[i:k + 1], y[i:k + 1], lw=1.2, marker="o" if frf.n == 1 else "." if frf.n < 60 else None,
+                    ms=5 if frf.n == 1 else 3, **st)
             i = j + 1
         for kind in sorted(set(b for b, _, _ in bifs), key=lambda b: (b not in FRF_BIFURCATIONS, b)):
             pts = [frf_point(x, y, at, r) for b, at, r in bifs if b == kind]
@@ -1111,7 +1113,8 @@ def plot_frf(run_dir, args, out):
     axs[-1][0].set_xlabel(label(frf.param))
     what = "Harmonic balance: %s of %s" % (STAT_NAMES.get(args.stat, args.stat), ", ".join(args.obs))
     n_unst = int((stab == "unstable").sum())
-    note = "%d points, %d unstable, %d change%s of stability" % (frf.n, n_unst, len(bifs), "" if len(bifs) == 1 else "s")
+    note = "%d point%s, %d unstable, %d change%s of stability" % (frf.n, "" if frf.n == 1 else "s", n_unst, len(bifs),
+                                                               "" if len(bifs) == 1 else "s")
     fixed = fixed_text(run_dir, [frf.param], [])
     fig.suptitle(title_for(what, NAMES.get(frf.param, frf.param), note + ("; " + fixed if fixed else "")))
     out.save(fig, "frf_%s_%s" % (args.stat, "_".join(args.obs)))
@@ -1425,7 +1428,10 @@ def run_all(run_dir, summ, args, out):
     if os.path.isfile(os.path.join(run_dir, "timeseries.npy")) and args.job is None:
         series = [(None, None)]
     else:
-        series = [(j, d) for j, d in kept_series(run_dir) if args.job is None or j == args.job]
+        # the kept series that --where (axis values, direction) leaves in
+        keep = select_rows(summ, args.where)
+        series = [(j, d) for j, d in kept_series(run_dir) if (args.job is None or j == args.job)
+                  and summ.find_row(j, d) >= 0 and keep[summ.find_row(j, d)]]
         if args.job is not None and not series:
             series = [(args.job, None)]  # so that the missing file is reported
     for j, d in series:

@@ -16,7 +16,8 @@ captured after it was saved: its text, limits, lines and label boxes.  Checks:
 - a long kept time history is drawn over its last TIME_SPAN mesh periods, --whole over
   the window;
 - the phase portrait's legend counts every Poincaré point poincare.npy holds for the job;
-- four --obs panels: the y labels do not run into each other;
+- four panels (four --obs, or a bifurcation diagram per clearance): the y labels do not
+  run into each other;
 - two-parameter maps do not extend an axis beyond the swept values (no clearance below 0);
 - legends and titles name parameters by their symbols, as the axes do (no raw keys);
 - --where direction=down with --job draws the down branch; --where on an axis picks the
@@ -166,9 +167,12 @@ def main(tmp, s1, s2, smoke, hbm):
         check(m is not None and int(m.group(1)) == n3, "phase legend '%s': poincare.npy holds %d for job 3" % (leg, n3))
 
     # --- four panels: y labels apart ---------------------------------------------------------------
-    for kind in ("time", "spectrum"):
-        t = one([kind, smoke, "--job", "3", "--obs", "y_p,z_p,y_g,x", "-o", os.path.join(tmp, "k4.png")],
-                kind + " with four --obs")
+    for argv in (["time", smoke, "--job", "3", "--obs", "y_p,z_p,y_g,x"],
+                 ["spectrum", smoke, "--job", "3", "--obs", "y_p,z_p,y_g,x"],
+                 ["amplitude", smoke, "--obs", "y_p,z_p,y_g,x"],
+                 ["bifurcation", s2]):  # one panel per clearance: four
+        kind = argv[0]
+        t = one(argv + ["-o", os.path.join(tmp, "k4.png")], kind + " with four panels")
         if t:
             boxes = [a["ylabel_box"] for a in t["axes"] if a["ylabel_box"] is not None]
             clash = [(i, j) for i in range(len(boxes)) for j in range(i + 1, len(boxes)) if boxes[i].overlaps(boxes[j])]
