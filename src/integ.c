@@ -17,12 +17,16 @@
  *    tolerances it takes fewer RHS evaluations than Dormand–Prince 5(4) (6 stages
  *    against 7: ERKStep does not reuse the last stage) at the same accuracy;
  *    erk_table = dormand_prince selects the latter.
+ *  - The error weights are SUNDIALS' own, w_i = 1/(rtol |y_i| + atol_i), with one absolute
+ *    tolerance per state from tolerance.h (scaled from the problem, or the user's atol_um).
  *  - The serial vector kernels are replaced by optimised ones (see "vector kernels").
  *  - The rectangular mesh stiffness jumps at known times: the integration stops there
  *    (stop time) and restarts, and the right-hand side holds the stiffness of the current
  *    piece fixed, so no step ever straddles a jump.
  */
 #include "integ.h"
+
+#include "tolerance.h"
 
 #include <float.h>
 #include <math.h>
@@ -54,7 +58,6 @@ struct integ_workspace {
     const gear_model *model;    /* the job in progress */
     double k_segment;           /* rectangular: stiffness of the current piece */
     int hold_stiffness;         /* 1 for the rectangular shape */
-    double rtol;                /* the job's rtol (erk error weights) */
     char solver_msg[256];       /* last message of SUNDIALS' error handler */
     /* dense output of the current segment (see "dense output" below) */
     double seg_t0, seg_t1, seg_h;
@@ -292,23 +295,6 @@ static int rhs(realtype t, N_Vector y, N_Vector ydot, void *user_data)
         model_rhs_k(ws->model, t, ws->k_segment, VDATA(y), VDATA(ydot));
     else
         model_rhs(ws->model, t, VDATA(y), VDATA(ydot));
-    return 0;
-}
-
-/* Error weights w_i = 1/(rtol |y_i| + atol_i) with the engine's atol vector: the same
- * arithmetic as SUNDIALS' weights for ERKStepSVtolerances, in one pass instead of four
- * unoptimised vector calls (and a minimum) per step. */
-static int erk_weights(N_Vector y, N_Vector ewt, void *user_data)
-{
-    const integ_workspace *ws = user_data;
-    const realtype *yd = VDATA(y), *ad = VDATA(ws->atol);
-    realtype *wd = VDATA(ewt);
-    const sunindextype n = VLEN(y);
-    for (sunindextype i = 0; i < n; i++) {
-        const realtype d = ws->rtol * fabs(yd[i]) + ad[i];
-        if (!(d > 0.0)) return -1;
-        wd[i] = 1.0 / d;
-    }
     return 0;
 }
 
@@ -556,11 +542,8 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
                            char *err, size_t errlen)
 {
     const gear_model *m = ws->model;
-    double *atol = N_VGetArrayPointer(ws->atol);
-    for (int i = 0; i < MODEL_DOF; i++) {
-        atol[i] = opt->atol;
-        atol[MODEL_DOF + i] = opt->atol * m->d.omega_m;
-    }
+    /* one absolute tolerance per state (tolerance.h: scaled from the problem, or the user's atol_um) */
+    tolerance_absolute(m, opt, NV_DATA_S(ws->atol));
     if (ws->active_method == METHOD_BDF) {
         if (!ws->cvode_mem) {
             ws->cvode_mem = CVodeCreate(CV_BDF, ws->ctx);
@@ -610,8 +593,7 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
         CHECK(ERKStepSetFixedStep(ws->erk_mem, m->d.mesh_period / opt->rk4_steps_per_period));
     } else {
         CHECK(ERKStepSetFixedStep(ws->erk_mem, 0.0)); /* back to adaptive */
-        ws->rtol = opt->rtol;
-        CHECK(ERKStepWFtolerances(ws->erk_mem, erk_weights));
+        CHECK(ERKStepSVtolerances(ws->erk_mem, opt->rtol, ws->atol));
         /* the step controller stays 6.4.1's default PI: the plain I controller (method
          * 2) saves 9 % of the instructions on the protocol job, but where the step is
          * held by stability (a damped state at rest) it jitters more, beyond what

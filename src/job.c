@@ -39,6 +39,7 @@
 
 #include "poincare.h"
 #include "spectrum.h"
+#include "tolerance.h"
 
 /* settle history: the last mesh-period samples, each with the range of the state since
  * the one before; enough for poincare_lag_samples_needed(p, n_sub) up to p = 11 with a
@@ -82,16 +83,14 @@ typedef struct {
 static const int state_group[MODEL_NSTATE] = {0, 0, 0, 0, 0, 1, 1, 1, 1, 1};
 
 /* The absolute floor of the repeat tolerances: 100 times the solver's absolute
- * tolerance (displacements atol, velocities atol·ω_m as in integ.c).  Successive
- * stroboscopic samples of a periodic response differ by the solver's error of one period
- * (measured: 10–1000 atol at the defaults), so differences below this are noise, not a
- * longer period; it only matters for responses smaller than 100·atol/settle_tol. */
-static void tolerance_floor(const run_options *r, const gear_derived *d, double *floor_)
+ * tolerance of each state (tolerance.h, the one the integrator uses).  Successive
+ * stroboscopic samples of a periodic response differ by the solver's error of one period,
+ * so differences below this are noise, not a longer period; it only matters for
+ * responses smaller than 100·atol/settle_tol. */
+static void tolerance_floor(const gear_model *m, const run_options *r, double *floor_)
 {
-    for (int i = 0; i < MODEL_DOF; i++) {
-        floor_[i] = 100.0 * r->atol;
-        floor_[MODEL_DOF + i] = 100.0 * r->atol * d->omega_m;
-    }
+    tolerance_absolute(m, r, floor_);
+    for (int i = 0; i < MODEL_NSTATE; i++) floor_[i] *= 100.0;
 }
 
 /* The first whole common period at or after t (1e-9 periods of slack for rounding). */
@@ -335,7 +334,7 @@ static int window_period(const gs_config *cfg, const gear_model *m, const observ
         ext[i] = o->max[OBS_YP + i] - o->min[OBS_YP + i];
         ext[MODEL_DOF + i] = o->max[OBS_V_YP + i] - o->min[OBS_V_YP + i];
     }
-    tolerance_floor(&cfg->run, &m->d, floor_);
+    tolerance_floor(m, &cfg->run, floor_);
     poincare_tolerances(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE, ext, state_group,
                         cfg->run.settle_tol, floor_, tol);
     const int p = poincare_period(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE, tol, POINCARE_MAX_PERIOD);
@@ -386,7 +385,7 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
          * later */
         c->k_min = lround(next_common(r->settle_min_periods * c->T_s, c->T_c) / c->T_m);
         c->rel_tol = r->settle_tol;
-        tolerance_floor(r, d, c->abs_floor);
+        tolerance_floor(c->m, r, c->abs_floor);
         const double *start = s0 ? s0 : (const double[MODEL_NSTATE]){0};
         memcpy(c->cur_lo, start, sizeof c->cur_lo);
         memcpy(c->cur_hi, start, sizeof c->cur_hi);
