@@ -1,12 +1,11 @@
 /* test_convergence.c — does the answer converge as the solver is tightened?
  *
  * 1. The paper's base case with b_b = 0 (defaults otherwise, protocol 0–3 s, window
- *    2.95–3.00 s; a periodic response with backlash impacts): p2p(y_p) at rtol 1e-8 and
- *    1e-10 must agree to 1e-6 relative.  Done twice: with the default atol (1e-12 m),
- *    and with atol = 1e-15 m.  With the default atol the error control is set by atol,
- *    not rtol (rtol·|q| ≈ 1e-10 × 10 μm ≪ 1e-12 m), so the two rtol values run nearly
- *    the same steps and agree only to the atol-limited accuracy (≈ 1e-6); with the
- *    small atol the comparison really measures rtol.
+ *    2.95–3.00 s; a periodic response with backlash impacts): p2p(y_p) at rtol 1e-8 must
+ *    agree with rtol 1e-10 at atol = 1e-15 m to 1e-6 relative, both with the default
+ *    absolute tolerance (rtol × each coordinate's scale, tolerance.h) and with atol_um =
+ *    1e-9 (1e-15 m, far below rtol·|q|, so that the comparison measures rtol).  The
+ *    rtol 1e-10 reference is integrated once and shared.
  * 2. method = rk4 has order 4: on the linear case of MODEL.md §9, from rest over two mesh
  *    periods, the error of the final state against the exact solution (tests/
  *    linear_exact.h: periodic part plus e^{At} transient) falls by ≈ 16 per halving of
@@ -51,29 +50,38 @@ static double base_case_p2p(const char *rtol, const char *atol_um, int switch_ro
     *steps = out.stats.steps;
     printf("  rtol %-6s atol %-5s um, switch_roots %d: p2p(y_p) = %.12g um  (%ld steps, %ld switch restarts, "
            "regime %s)\n",
-           rtol, atol_um ? atol_um : "1e-6", cfg.run.switch_roots, p2p * 1e6, out.stats.steps,
+           rtol, atol_um ? atol_um : "0", cfg.run.switch_roots, p2p * 1e6, out.stats.steps,
            out.stats.switch_restarts, observe_regime_name(out.obs.regime));
     job_output_free(&out);
+    return p2p;
+}
+
+/* p2p(y_p) at rtol 1e-10, atol 1e-15 m, switch_roots as by default: integrated once */
+static double reference_p2p(void)
+{
+    static double p2p = NAN;
+    static long steps;
+    if (isnan(p2p)) p2p = base_case_p2p("1e-10", "1e-9", -1, &steps);
     return p2p;
 }
 
 static void test_base_case_default_atol(void **state)
 {
     (void)state;
-    long s8, s10;
-    const double a = base_case_p2p("1e-8", NULL, -1, &s8), b = base_case_p2p("1e-10", NULL, -1, &s10);
-    printf("  CONVERGENCE (default atol): |p2p(1e-8) - p2p(1e-10)| / p2p = %.3g; steps %ld vs %ld\n",
-           fabs(a - b) / fabs(b), s8, s10);
-    assert_close(a, b, 1e-6, 0, "p2p(y_p) at rtol 1e-8 vs 1e-10, default atol (atol-limited, see header)");
+    long s8;
+    const double a = base_case_p2p("1e-8", NULL, -1, &s8), b = reference_p2p();
+    printf("  CONVERGENCE (default atol): |p2p(1e-8) - p2p(1e-10, atol 1e-15 m)| / p2p = %.3g; %ld steps\n",
+           fabs(a - b) / fabs(b), s8);
+    assert_close(a, b, 1e-6, 0, "p2p(y_p) at rtol 1e-8 with the default atol vs rtol 1e-10, atol 1e-15 m");
 }
 
 static void test_base_case_small_atol(void **state)
 {
     (void)state;
-    long s8, s10;
-    const double a = base_case_p2p("1e-8", "1e-9", -1, &s8), b = base_case_p2p("1e-10", "1e-9", -1, &s10);
-    printf("  CONVERGENCE (atol 1e-15 m): |p2p(1e-8) - p2p(1e-10)| / p2p = %.3g; steps %ld vs %ld\n",
-           fabs(a - b) / fabs(b), s8, s10);
+    long s8;
+    const double a = base_case_p2p("1e-8", "1e-9", -1, &s8), b = reference_p2p();
+    printf("  CONVERGENCE (atol 1e-15 m): |p2p(1e-8) - p2p(1e-10)| / p2p = %.3g; %ld steps\n", fabs(a - b) / fabs(b),
+           s8);
     assert_close(a, b, 1e-6, 0, "p2p(y_p) at rtol 1e-8 vs 1e-10, atol 1e-15 m");
 }
 
@@ -90,9 +98,9 @@ static void test_base_case_switch_roots_toggled(void **state)
     gs_config def;
     config_defaults(&def);
     const int other = !def.run.switch_roots;
-    long s8, s10, sd;
+    long s8, s10;
     const double a = base_case_p2p("1e-8", "1e-9", other, &s8), b = base_case_p2p("1e-10", "1e-9", other, &s10);
-    const double d = base_case_p2p("1e-10", "1e-9", def.run.switch_roots, &sd);
+    const double d = reference_p2p();
     printf("  CONVERGENCE (atol 1e-15 m, switch_roots %d): rtol 1e-8 vs 1e-10 %.3g; switch_roots %d vs %d at rtol "
            "1e-10: %.3g\n",
            other, fabs(a - b) / fabs(b), other, def.run.switch_roots, fabs(b - d) / fabs(d));
