@@ -6,8 +6,9 @@
  * the size of the response of coordinate i in the linearised problem (clearances closed,
  * mean stiffness: MODEL.md §9) — its static deflection plus the amplitudes of its
  * mesh-frequency and shaft-frequency responses.  The axial coordinates (MODEL.md §5:
- * driven through tan β and the small cone-angle force) are about thirty times smaller than
- * the transverse ones, so one absolute tolerance for all of them cannot serve both.
+ * driven through tan β and the small cone-angle force) move one to two orders of
+ * magnitude less than the transverse ones, so one absolute tolerance for all of them
+ * cannot serve both.
  * A user's atol_um > 0 overrides the scaling: atol for every displacement, atol·ω_m for
  * every velocity.  Pure functions of the model; no SUNDIALS.
  */

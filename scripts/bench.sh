@@ -1,5 +1,5 @@
 #!/bin/sh
-# bench.sh — the benchmarks: single job of the integrator (issue 2) and the sweep (issue 3).
+# bench.sh — the benchmarks: single job of the integrator, the sweep, and the tolerances.
 #
 # Single job: builds build/bench_sim (make bench) and runs it: the paper's protocol job and
 # the same job with bearing_clearance_um = 0, engine (default method, rtol 1e-8) beside the
@@ -7,16 +7,19 @@
 # all in one run.  Prints the table and writes results/bench/sim.csv.
 # Sweep: scripts/bench_sweep.sh (sweeps/speed.ini thinned to 73 speeds, -j 1 / -j 2, fixed
 # vs auto transient); prints its table and writes results/bench/sweep.csv (~10 min).
+# Tolerances: scripts/bench_tol.sh (the same 73 speeds at the default tolerances, rtol 1e-6
+# and the uniform atol_um = 1e-6, against rtol 1e-10); writes results/bench/tolerance.csv (~4 min).
 #
-# Usage: scripts/bench.sh [--sim-only | --sweep-only] [--sweep-reps N] [bench_sim args...]
+# Usage: scripts/bench.sh [--sim-only | --sweep-only | --tol-only] [--sweep-reps N] [bench_sim args...]
 # Other arguments go to bench_sim (e.g. --reps 3, --set switch_roots=false, --engine-only).
 set -eu
 cd "$(dirname "$0")/.."
-sim=1 sweep=1 sweep_reps=3
+sim=1 sweep=1 tol=1 sweep_reps=3
 while [ $# -gt 0 ]; do
   case $1 in
-    --sim-only) sweep=0; shift ;;
-    --sweep-only) sim=0; shift ;;
+    --sim-only) sweep=0; tol=0; shift ;;
+    --sweep-only) sim=0; tol=0; shift ;;
+    --tol-only) sim=0; sweep=0; shift ;;
     --sweep-reps) sweep_reps=$2; shift 2 ;;
     *) break ;;
   esac
@@ -28,4 +31,7 @@ if [ "$sim" = 1 ]; then
 fi
 if [ "$sweep" = 1 ]; then
   scripts/bench_sweep.sh --reps "$sweep_reps"
+fi
+if [ "$tol" = 1 ]; then
+  scripts/bench_tol.sh --reps "$sweep_reps"
 fi

@@ -10,18 +10,22 @@
  *     other processes on a shared machine); engine and DP5 floor runs alternate;
  * and, in the same run, the floor:
  *   - a plain adaptive Dormand–Prince 5(4) loop (FSAL, no SUNDIALS) with the engine's
- *     tolerances and error weights: w_i = 1/(rtol |y_i| + atol_i), atol_i = atol for
- *     displacements and atol·ω_m for velocities, WRMS norm, step accepted if ‖err‖ ≤ 1;
+ *     tolerances and error weights: w_i = 1/(rtol |y_i| + atol_i), atol_i from
+ *     tolerance_absolute (tolerance.h: the same per-state absolute tolerances the engine
+ *     uses), WRMS norm, step accepted if ‖err‖ ≤ 1;
  *   - a plain fixed-step RK4 at the smallest step (steps per mesh period from a doubling
  *     ladder) whose p2p(y_p) matches the engine's to 1e-4 (relative).
  * Both plain loops see the model only through model_rhs (the same pure function as the
  * engine), cross the clearance kinks as they come, and find p2p(y_p) on the window from
  * the cubic Hermite interpolant of (y_p, ẏ_p) on every step (its extremum where the
- * cubic's derivative vanishes), so their p2p is comparable with the engine's.
+ * cubic's derivative vanishes), so their p2p is comparable with the engine's; p2p(z_p)
+ * likewise, the axial observable.
  *
- * Extra rows (levers of issue 2 and the convergence check): the engine with switch_roots
- * toggled, with the other erk_table, at rtol 1e-10 (same atol), and a tight reference
- * (rtol/100, atol/1e4) — the p2p(y_p) column shows how far each is from converged.
+ * Extra rows (levers of the integrator, and the convergence check): the engine with
+ * switch_roots toggled, with the other erk_table, with the uniform absolute tolerance
+ * atol_um = 1e-6 (the per-job cost of the scaled default against it), at rtol 1e-6 (what a
+ * looser sweep gains), at rtol 1e-10, and a tight reference (rtol/100) — the p2p columns
+ * show how far each is from converged.
  *
  * Usage: bench_sim [--reps N] [--csv FILE] [--set KEY=VALUE]... [--engine-only | --core]
  * (--core: only the engine's default and the DP5 floor, e.g. to compare them under
@@ -40,6 +44,7 @@
 #include "model.h"
 #include "observe.h"
 #include "params.h"
+#include "tolerance.h"
 
 enum { MAX_SETS = 32, MAX_ROWS = 32 };
 
@@ -49,7 +54,7 @@ typedef struct {
     double wall_med, cpu_med;  /* medians: wall clock and this thread's CPU time */
     long steps, rejected, rhs_evals, switch_restarts;
     double ns_rhs;
-    double p2p_yp_um;
+    double p2p_yp_um, p2p_zp_um;
     double note;       /* RK4: steps per mesh period; others NaN */
 } bench_row;
 
@@ -82,6 +87,7 @@ static double median(double *v, int n)
 /* ---- window extremum of y_p from the cubic Hermite interpolant of one step ---- */
 
 typedef struct {
+    int coord;          /* the coordinate (Q_YP, Q_ZP) */
     double t_from, t_to;
     double min, max;
 } window_p2p;
@@ -100,12 +106,13 @@ static void fold(window_p2p *w, double y)
     if (y > w->max) w->max = y;
 }
 
-/* One step [t0, t1] with states s0, s1 (y_p = s[0], ẏ_p = s[5]). */
+/* One step [t0, t1] with states s0, s1 (the coordinate and its velocity). */
 static void window_step(window_p2p *w, double t0, const double *s0, double t1, const double *s1)
 {
     if (t1 < w->t_from || t0 > w->t_to) return;
     const double h = t1 - t0;
-    const double y0 = s0[Q_YP], v0 = s0[5 + Q_YP], y1 = s1[Q_YP], v1 = s1[5 + Q_YP];
+    const int k = w->coord;
+    const double y0 = s0[k], v0 = s0[MODEL_DOF + k], y1 = s1[k], v1 = s1[MODEL_DOF + k];
     const double ta = fmax(0.0, (w->t_from - t0) / h), tb = fmin(1.0, (w->t_to - t0) / h);
     double y;
     hermite_eval(h, y0, v0, y1, v1, ta, &y);
@@ -140,16 +147,13 @@ static void window_step(window_p2p *w, double t0, const double *s0, double t1, c
 
 typedef struct {
     long steps, rejected, rhs_evals;
-    double p2p;
+    double p2p, p2p_z;  /* y_p, z_p */
     int ok;
 } plain_result;
 
-static void weights(const gear_model *m, const run_options *r, const double *y, double *w)
+static void weights(const run_options *r, const double *atol, const double *y, double *w)
 {
-    for (int i = 0; i < MODEL_NSTATE; i++) {
-        const double atol = i < MODEL_DOF ? r->atol : r->atol * m->d.omega_m;
-        w[i] = 1.0 / (r->rtol * fabs(y[i]) + atol);
-    }
+    for (int i = 0; i < MODEL_NSTATE; i++) w[i] = 1.0 / (r->rtol * fabs(y[i]) + atol[i]);
 }
 
 static plain_result plain_dp5(const gear_model *m, const run_options *r, double t_from, double t_to)
@@ -167,9 +171,10 @@ static plain_result plain_dp5(const gear_model *m, const run_options *r, double 
     static const double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
                         e6 = 22.0 / 525, e7 = -1.0 / 40;
     enum { N = MODEL_NSTATE };
-    plain_result res = {0, 0, 0, NAN, 1};
-    window_p2p w = {t_from, t_to, INFINITY, -INFINITY};
-    double y[N] = {0}, yn[N], tmp[N], k1[N], k2[N], k3[N], k4[N], k5[N], k6[N], k7[N], wt[N];
+    plain_result res = {0, 0, 0, NAN, NAN, 1};
+    window_p2p w = {Q_YP, t_from, t_to, INFINITY, -INFINITY}, wz = {Q_ZP, t_from, t_to, INFINITY, -INFINITY};
+    double y[N] = {0}, yn[N], tmp[N], k1[N], k2[N], k3[N], k4[N], k5[N], k6[N], k7[N], wt[N], atol[N];
+    tolerance_absolute(m, r, atol);
     double t = 0.0, h = 1e-7;
     int last_rejected = 0;
     model_rhs(m, t, y, k1);
@@ -190,7 +195,7 @@ static plain_result plain_dp5(const gear_model *m, const run_options *r, double 
         for (int i = 0; i < N; i++) yn[i] = y[i] + h * (b1 * k1[i] + b3 * k3[i] + b4 * k4[i] + b5 * k5[i] + b6 * k6[i]);
         model_rhs(m, t + h, yn, k7);
         res.rhs_evals += 6;
-        weights(m, r, y, wt);
+        weights(r, atol, y, wt);
         double sum = 0;
         for (int i = 0; i < N; i++) {
             const double e = h * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i] + e7 * k7[i]);
@@ -203,6 +208,7 @@ static plain_result plain_dp5(const gear_model *m, const run_options *r, double 
         }
         if (err <= 1.0) {
             window_step(&w, t, y, t + h, yn);
+            window_step(&wz, t, y, t + h, yn);
             t += h;
             memcpy(y, yn, sizeof y);
             memcpy(k1, k7, sizeof k1); /* FSAL */
@@ -218,6 +224,7 @@ static plain_result plain_dp5(const gear_model *m, const run_options *r, double 
         }
     }
     res.p2p = w.max - w.min;
+    res.p2p_z = wz.max - wz.min;
     return res;
 }
 
@@ -226,8 +233,8 @@ static plain_result plain_dp5(const gear_model *m, const run_options *r, double 
 static plain_result plain_rk4(const gear_model *m, int per_period, double t_from, double t_to)
 {
     enum { N = MODEL_NSTATE };
-    plain_result res = {0, 0, 0, NAN, 1};
-    window_p2p w = {t_from, t_to, INFINITY, -INFINITY};
+    plain_result res = {0, 0, 0, NAN, NAN, 1};
+    window_p2p w = {Q_YP, t_from, t_to, INFINITY, -INFINITY}, wz = {Q_ZP, t_from, t_to, INFINITY, -INFINITY};
     const double h = m->d.mesh_period / per_period;
     const long nsteps = lround(t_to / h);
     double y[N] = {0}, yn[N], tmp[N], k1[N], k2[N], k3[N], k4[N];
@@ -242,6 +249,7 @@ static plain_result plain_rk4(const gear_model *m, int per_period, double t_from
         model_rhs(m, t + h, tmp, k4);
         for (int i = 0; i < N; i++) yn[i] = y[i] + h / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
         window_step(&w, t, y, t + h, yn);
+        window_step(&wz, t, y, t + h, yn);
         memcpy(y, yn, sizeof y);
     }
     res.steps = nsteps;
@@ -249,6 +257,7 @@ static plain_result plain_rk4(const gear_model *m, int per_period, double t_from
     for (int i = 0; i < N; i++)
         if (!isfinite(y[i])) res.ok = 0;
     res.p2p = w.max - w.min;
+    res.p2p_z = wz.max - wz.min;
     return res;
 }
 
@@ -303,6 +312,7 @@ static int engine_once(integ_workspace *ws, const gs_config *cfg, bench_row *row
         row->rhs_evals = out.stats.rhs_evals;
         row->switch_restarts = out.stats.switch_restarts;
         row->p2p_yp_um = out.obs.stat[OBS_YP].p2p * 1e6;
+        row->p2p_zp_um = out.obs.stat[OBS_ZP].p2p * 1e6;
         if (s_final) memcpy(s_final, out.s_final, sizeof out.s_final);
         if (model_out) *model_out = out.model;
         job_output_free(&out);
@@ -350,9 +360,9 @@ static int set_all(gs_config *cfg, int nsets, char **sets)
 static void print_row(const bench_row *r, double floor_wall, double floor_cpu)
 {
     const double overhead = r->wall_med / ((double)r->rhs_evals * r->ns_rhs * 1e-9);
-    printf("%-8s %-33s %7.3f %6.2f %7.3f %6.2f %8ld %7ld %9ld %6ld %6.1f %6.2f %11.6f", r->case_name, r->solver,
+    printf("%-8s %-33s %7.3f %6.2f %7.3f %6.2f %8ld %7ld %9ld %6ld %6.1f %6.2f %13.9f %12.9f", r->case_name, r->solver,
            r->wall_med, r->wall_med / floor_wall, r->cpu_med, r->cpu_med / floor_cpu, r->steps, r->rejected,
-           r->rhs_evals, r->switch_restarts, r->ns_rhs, overhead, r->p2p_yp_um);
+           r->rhs_evals, r->switch_restarts, r->ns_rhs, overhead, r->p2p_yp_um, r->p2p_zp_um);
     if (isfinite(r->note)) printf("  (%g steps/mesh period)", r->note);
     printf("\n");
 }
@@ -392,8 +402,8 @@ int main(int argc, char **argv)
     double floor_wall[2] = {NAN, NAN}, floor_cpu[2] = {NAN, NAN};
     int rc = 0;
 
-    printf("%-8s %-33s %7s %6s %7s %6s %8s %7s %9s %6s %6s %6s %11s\n", "case", "solver", "wall_s", "/floor",
-           "cpu_s", "/floor", "steps", "reject", "rhs_evals", "switch", "ns/rhs", "ovhd", "p2p_yp_um");
+    printf("%-8s %-33s %7s %6s %7s %6s %8s %7s %9s %6s %6s %6s %13s %12s\n", "case", "solver", "wall_s", "/floor",
+           "cpu_s", "/floor", "steps", "reject", "rhs_evals", "switch", "ns/rhs", "ovhd", "p2p_yp_um", "p2p_zp_um");
     for (int c = 0; c < 2 && rc == 0; c++) {
         gs_config cfg;
         config_defaults(&cfg);
@@ -459,6 +469,7 @@ int main(int argc, char **argv)
             dp->switch_restarts = 0;
             dp->ns_rhs = ns;
             dp->p2p_yp_um = pr.p2p * 1e6;
+            dp->p2p_zp_um = pr.p2p_z * 1e6;
             dp->note = NAN;
             floor_wall[c] = dp->wall_med;
             floor_cpu[c] = dp->cpu_med;
@@ -493,6 +504,7 @@ int main(int argc, char **argv)
             rr->rhs_evals = rk.rhs_evals;
             rr->ns_rhs = ns;
             rr->p2p_yp_um = rk.p2p * 1e6;
+            rr->p2p_zp_um = rk.p2p_z * 1e6;
             rr->note = ladder[use];
 
             /* lever: the engine without switch location */
@@ -522,7 +534,33 @@ int main(int argc, char **argv)
             }
             tb->ns_rhs = ns;
 
-            /* convergence: rtol 1e-10 at the same atol (atol-limited: see test_convergence.c) */
+            /* cost of the scaled absolute tolerance: the uniform atol_um = 1e-6 */
+            gs_config uni = cfg;
+            uni.run.atol = 1e-12;
+            bench_row *ua = &rows[nrows++];
+            memset(ua, 0, sizeof *ua);
+            snprintf(ua->case_name, sizeof ua->case_name, "%s", case_names[c]);
+            snprintf(ua->solver, sizeof ua->solver, "engine, atol_um 1e-6");
+            if (engine_job(ws, &uni, reps, ua, NULL, NULL)) {
+                rc = 1;
+                break;
+            }
+            ua->ns_rhs = ns;
+
+            /* a looser sweep: rtol 1e-6 */
+            gs_config r6 = cfg;
+            r6.run.rtol = 1e-6;
+            bench_row *rs = &rows[nrows++];
+            memset(rs, 0, sizeof *rs);
+            snprintf(rs->case_name, sizeof rs->case_name, "%s", case_names[c]);
+            snprintf(rs->solver, sizeof rs->solver, "engine, rtol 1e-6");
+            if (engine_job(ws, &r6, reps, rs, NULL, NULL)) {
+                rc = 1;
+                break;
+            }
+            rs->ns_rhs = ns;
+
+            /* convergence: rtol 1e-10 (the absolute tolerance scales with it by default) */
             gs_config r10 = cfg;
             r10.run.rtol = 1e-10;
             bench_row *ra = &rows[nrows++];
@@ -538,11 +576,11 @@ int main(int argc, char **argv)
             /* convergence reference: much tighter tolerances, one run */
             gs_config tight = cfg;
             tight.run.rtol = cfg.run.rtol * 1e-2;
-            tight.run.atol = cfg.run.atol * 1e-4;
+            tight.run.atol = cfg.run.atol * 1e-2; /* 0 (scaled) stays 0 */
             bench_row *tr = &rows[nrows++];
             memset(tr, 0, sizeof *tr);
             snprintf(tr->case_name, sizeof tr->case_name, "%s", case_names[c]);
-            snprintf(tr->solver, sizeof tr->solver, "engine, rtol/100 atol/1e4");
+            snprintf(tr->solver, sizeof tr->solver, "engine, rtol/100 atol/100");
             if (engine_job(ws, &tight, 1, tr, NULL, NULL)) {
                 rc = 1;
                 break;
@@ -564,15 +602,15 @@ int main(int argc, char **argv)
             return 1;
         }
         fprintf(f, "case,solver,wall_median_s,wall_over_dp5_floor,cpu_median_s,cpu_over_dp5_floor,steps,rejected,"
-                   "rhs_evals,switch_restarts,ns_per_rhs,solver_overhead,p2p_yp_um,rk4_steps_per_mesh_period\n");
+                   "rhs_evals,switch_restarts,ns_per_rhs,solver_overhead,p2p_yp_um,p2p_zp_um,rk4_steps_per_mesh_period\n");
         for (int i = 0; i < nrows; i++) {
             const bench_row *r = &rows[i];
             const int c = strcmp(r->case_name, "base") ? 1 : 0;
-            fprintf(f, "%s,\"%s\",%.6f,%.4f,%.6f,%.4f,%ld,%ld,%ld,%ld,%.2f,%.3f,%.9f,%s%.0f\n", r->case_name, r->solver,
+            fprintf(f, "%s,\"%s\",%.6f,%.4f,%.6f,%.4f,%ld,%ld,%ld,%ld,%.2f,%.3f,%.9f,%.12f,%s%.0f\n", r->case_name, r->solver,
                     r->wall_med, r->wall_med / floor_wall[c], r->cpu_med, r->cpu_med / floor_cpu[c], r->steps,
                     r->rejected, r->rhs_evals,
                     r->switch_restarts, r->ns_rhs, r->wall_med / ((double)r->rhs_evals * r->ns_rhs * 1e-9),
-                    r->p2p_yp_um, "", isfinite(r->note) ? r->note : 0.0);
+                    r->p2p_yp_um, r->p2p_zp_um, "", isfinite(r->note) ? r->note : 0.0);
         }
         if (fclose(f) != 0) {
             perror(csv);

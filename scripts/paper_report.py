@@ -681,7 +681,8 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
       "n = 1000 r/min, T_at = 10 N m, τ = 0.05, e_r = 20 μm, 2b = 10 μm, b_b = 20 μm, "
       "k̄_m = 3.69e8 N/m, ε_k = 0.15 (harmonic), c_m = 2595.6 N s/m. Protocol of every "
       "figure case: the paper's — from rest, 0–3 s, statistics over 2.95–3.00 s (`[run]` "
-      "defaults, written out in each spec); solver: adaptive Cash–Karp 5(4), rtol 1e-8.")
+      "defaults, written out in each spec); solver: adaptive Cash–Karp 5(4), rtol 1e-8 with "
+      "the absolute tolerance of each coordinate scaled from the problem (README, Integration).")
     A("")
     A("## Caveats (MODEL.md)")
     A("")

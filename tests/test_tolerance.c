@@ -2,8 +2,8 @@
  *
  * The case: 2600 r/min, bearing_clearance_um = 0, torque_fluct = 0 (a mesh-periodic
  * response with backlash impacts), from rest over 0–1 s, statistics over 0.95–1 s.  The
- * axial coordinates move about thirty times less than the transverse ones (MODEL.md §5),
- * so one absolute tolerance for all of them leaves the axial ones atol-limited; the
+ * axial coordinates move two orders of magnitude less than the transverse ones (MODEL.md
+ * §5), so one absolute tolerance for all of them leaves the axial ones atol-limited; the
  * default absolute tolerance is therefore scaled per coordinate (tolerance.h).
  *
  * 1. tolerance_scales is the size of the linearised problem's response: in the linear
