@@ -26,8 +26,6 @@
  */
 #include "integ.h"
 
-#include "tolerance.h"
-
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
@@ -39,6 +37,8 @@
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
+
+#include "tolerance.h"
 
 struct integ_workspace {
     SUNContext ctx;

@@ -325,16 +325,16 @@ static gs_status dominant_order(const job_ctx *c, double *order, char *err, size
  * A window too short to show the period the transient settled on (fewer than
  * max(3p, p+7) samples, e.g. p = 20 in a window of 40) keeps that period as long as the
  * window's samples go on repeating with it: the settle test saw its 3p samples just
- * before, with the same stroboscopic period. */
-static int window_period(const gs_config *cfg, const gear_model *m, const observer *o, int settled, double T_s)
+ * before, with the same stroboscopic period.  floor_: the absolute floor of the repeat
+ * tolerances (tolerance_floor). */
+static int window_period(const gs_config *cfg, const double *floor_, const observer *o, int settled, double T_s)
 {
     if (o->n_poincare == 0) return -1;
-    double ext[MODEL_NSTATE], floor_[MODEL_NSTATE], tol[MODEL_NSTATE];
+    double ext[MODEL_NSTATE], tol[MODEL_NSTATE];
     for (int i = 0; i < MODEL_DOF; i++) {
         ext[i] = o->max[OBS_YP + i] - o->min[OBS_YP + i];
         ext[MODEL_DOF + i] = o->max[OBS_V_YP + i] - o->min[OBS_V_YP + i];
     }
-    tolerance_floor(m, &cfg->run, floor_);
     poincare_tolerances(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE, ext, state_group,
                         cfg->run.settle_tol, floor_, tol);
     const int p = poincare_period(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE, tol, POINCARE_MAX_PERIOD);
@@ -362,6 +362,7 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
     c->opt = opt;
     c->obs = &out->observer;
     c->auto_mode = r->transient == TRANSIENT_AUTO;
+    tolerance_floor(c->m, r, c->abs_floor);
 
     double t_from, t_to, t_stop;
     if (c->auto_mode) {
@@ -385,7 +386,6 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
          * later */
         c->k_min = lround(next_common(r->settle_min_periods * c->T_s, c->T_c) / c->T_m);
         c->rel_tol = r->settle_tol;
-        tolerance_floor(c->m, r, c->abs_floor);
         const double *start = s0 ? s0 : (const double[MODEL_NSTATE]){0};
         memcpy(c->cur_lo, start, sizeof c->cur_lo);
         memcpy(c->cur_hi, start, sizeof c->cur_hi);
@@ -441,7 +441,7 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
     out->transient_s = c->win_from;
     observe_result(&out->observer, &out->obs);
     if (st == GS_OK) {
-        out->period = window_period(cfg, &out->model, &out->observer, c->settled_period, c->T_s);
+        out->period = window_period(cfg, c->abs_floor, &out->observer, c->settled_period, c->T_s);
         st = dominant_order(c, &out->f_dom_order, out->message, sizeof out->message);
     }
 done:
