@@ -4,7 +4,8 @@
 # Single job: builds build/bench_sim (make bench) and runs it: the paper's protocol job and
 # the same job with bearing_clearance_um = 0, engine (default method, rtol 1e-8) beside the
 # floor (plain Dormand–Prince 5(4) and plain fixed-step RK4 written in scripts/bench_sim.c),
-# all in one run.  Prints the table and writes results/bench/sim.csv.
+# all in one run.  Prints the table and writes results/bench/sim.csv; then the engine and
+# the DP5 floor alone at rtol 1e-9 (results/bench/sim_rtol1e-9.csv).
 # Sweep: scripts/bench_sweep.sh (sweeps/speed.ini thinned to 73 speeds, -j 1 / -j 2, fixed
 # vs auto transient); prints its table and writes results/bench/sweep.csv (~10 min).
 # Tolerances: scripts/bench_tol.sh (the same 73 speeds at the default tolerances, rtol 1e-6
@@ -28,6 +29,8 @@ mkdir -p results/bench
 if [ "$sim" = 1 ]; then
   make -s bench
   build/bench_sim --csv results/bench/sim.csv "$@"
+  # the floor at a tighter rtol, to compare the default with it at the same accuracy
+  build/bench_sim --core --set rtol=1e-9 --csv results/bench/sim_rtol1e-9.csv "$@"
 fi
 if [ "$sweep" = 1 ]; then
   scripts/bench_sweep.sh --reps "$sweep_reps"
