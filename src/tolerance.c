@@ -93,15 +93,20 @@ void tolerance_scales(const gear_model *m, double scale[MODEL_NSTATE])
     } else {
         memset(scale, 0, MODEL_NSTATE * sizeof *scale);
     }
-    /* Floors, so that every weight is finite: a coordinate the linear problem barely moves
-     * is held relative to a thousandth of the largest displacement (and its velocity to
-     * ω_m times its own scale); a problem with no excitation at all (which stays at rest)
-     * to 1 μm. */
+    /* Floors, so that every weight is finite.  A problem with no excitation at all stays
+     * at rest, and any positive scale serves: 1 μm.  A coordinate the linear problem
+     * barely moves is held relative to a millionth of the largest displacement — the
+     * axial ones can be four orders of magnitude below it (no torque, no cone force) and
+     * keep their own scale.  A velocity is held relative to at least a thousandth of ω_m
+     * times its coordinate's scale. */
     double largest = 0.0;
     for (int i = 0; i < N; i++) largest = fmax(largest, scale[i]);
-    if (!(largest > 0.0) || !isfinite(largest)) largest = 1e-6;
+    if (!(largest > 0.0) || !isfinite(largest)) {
+        largest = 1e-6;
+        for (int i = 0; i < N; i++) scale[i] = largest;
+    }
     for (int i = 0; i < N; i++) {
-        if (!(scale[i] >= 1e-3 * largest) || !isfinite(scale[i])) scale[i] = 1e-3 * largest;
+        if (!(scale[i] >= 1e-6 * largest) || !isfinite(scale[i])) scale[i] = 1e-6 * largest;
         const double v_floor = 1e-3 * m->d.omega_m * scale[i];
         double *v = &scale[MODEL_DOF + i];
         if (!(*v >= v_floor) || !isfinite(*v)) *v = v_floor;

@@ -9,8 +9,9 @@
  * 1. tolerance_scales is the size of the linearised problem's response: in the linear
  *    case of MODEL.md §9 (mesh_k_var = 0) it equals |q_s| + |Q_m| + |Q_Ω| of the exact
  *    solution (tests/linear_exact.h, derived independently of model.c), velocities
- *    ω_m |Q_m| + Ω |Q_Ω|; atol_um > 0 overrides it (atol, atol·ω_m), atol_um = 0 gives
- *    rtol × scale.
+ *    ω_m |Q_m| + Ω |Q_Ω| — at the defaults and in the paper's HBM case, where the axial
+ *    scale is four orders of magnitude below x's; atol_um > 0 overrides it (atol,
+ *    atol·ω_m), atol_um = 0 gives rtol × scale.
  * 2. At rtol 1e-10 and the default absolute tolerance, p2p(z_p) is within 1e-6 relative of
  *    a converged run (rtol 1e-12, atol_um 1e-12).
  * 3. Over rtol 1e-6 … 1e-10 (default absolute tolerance) the error of every reported p2p
@@ -94,24 +95,18 @@ static double rel_error(const case_result *a, const case_result *ref, int j)
     return fabs(a->v[j] - ref->v[j]) / fabs(ref->v[j]);
 }
 
-/* 1. the scale is the linear response, and the override */
-static void test_scales_are_the_linear_response(void **state)
+/* tolerance_scales of cfg against the exact linear response (MODEL.md §9) of the same
+ * parameters with the clearances closed; scale receives the scales */
+static void check_scales(const gs_config *cfg, double *scale)
 {
-    (void)state;
-    gs_config cfg;
-    config_defaults(&cfg);
-    set(&cfg, "mesh_k_var", "0");
-    set(&cfg, "speed_rpm", "2600");
     char err[256];
     gear_model m;
-    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
-    /* the exact solution of the same parameters with the clearances closed */
-    gear_params lp = cfg.model;
+    assert_int_equal(model_init(&m, &cfg->model, err, sizeof err), GS_OK);
+    gear_params lp = cfg->model;
     lp.backlash = 0;
     lp.bearing_clearance = 0;
     lx_system L;
     assert_int_equal(lx_build(&L, &lp), 0);
-    double scale[MODEL_NSTATE];
     tolerance_scales(&m, scale);
     for (int i = 0; i < MODEL_DOF; i++) {
         const double want = fabs(L.qs[i]) + cabs(L.Qm[i]) + cabs(L.QO[i]);
@@ -121,6 +116,34 @@ static void test_scales_are_the_linear_response(void **state)
         assert_close(scale[i], want, 1e-9, 0, "displacement scale vs the exact linear response");
         assert_close(scale[MODEL_DOF + i], want_v, 1e-9, 0, "velocity scale vs the exact linear response");
     }
+}
+
+/* 1. the scale is the linear response, and the override */
+static void test_scales_are_the_linear_response(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    double scale[MODEL_NSTATE];
+    /* the paper's HBM case (MODEL.md §10, Figs. 12–13): no torque, so the axial pair moves
+     * four orders of magnitude less than x and must still keep its own scale */
+    config_defaults(&cfg);
+    set(&cfg, "mesh_k_var", "0");
+    set(&cfg, "speed_rpm", "500");
+    set(&cfg, "torque_Nm", "0");
+    set(&cfg, "torque_fluct", "0");
+    set(&cfg, "te_um", "10");
+    printf("  paper's HBM case, 500 r/min:\n");
+    check_scales(&cfg, scale);
+    assert_true(scale[Q_ZP] < 1e-3 * scale[Q_X]);
+
+    config_defaults(&cfg);
+    set(&cfg, "mesh_k_var", "0");
+    set(&cfg, "speed_rpm", "2600");
+    printf("  defaults, 2600 r/min:\n");
+    check_scales(&cfg, scale);
+    char err[256];
+    gear_model m;
+    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
     /* the axial scales are the small ones: that is why one atol cannot serve all */
     assert_true(scale[Q_ZP] < 0.1 * scale[Q_YP]);
     assert_true(scale[Q_ZG] < 0.1 * scale[Q_YG]);
