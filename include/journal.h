@@ -2,8 +2,8 @@
  * finished work unit, flushed to the disk (fflush + fsync) before the unit counts as done.
  *
  * File layout (little-endian, the machine's doubles):
- *   header, 40 bytes:  "GSJOURN1" | u64 spec hash | u64 n_units | u32 shard k | u32 shard n
- *                      | u32 Poincaré columns per row (12) | u32 0
+ *   header, 40 bytes:  "GSJOURN2" | u64 spec hash | u64 n_units | u32 shard k | u32 shard n
+ *                      | u32 Poincaré columns per row (12) | u32 CRC-32 of the header's first 36 bytes
  *   records:           u32 magic 0x52434a47 ("GJCR") | u32 body length L | body (L bytes)
  *                      | u32 CRC-32 (IEEE 802.3) of the body
  *   body:              u64 unit | i32 status | i32 thread | f64 wall_s | f64 s_final[10]
@@ -12,6 +12,8 @@
  * The summary row is the CSV text of the row after its key columns (job, axes, direction):
  * "status,<summary values>,period,f_dom_order,transient_s,message".
  *
+ * A header that fails its checksum, or holds fields no writer produces (no units, a shard k
+ * outside 1…n, another column count), makes the whole journal unreadable: it is refused.
  * A record that is cut short or fails its checksum ends the journal: everything from its
  * first byte on is a torn tail (a crash mid-write) and is discarded on resume.
  * A write error is sticky: every later append fails with the first error.
@@ -72,6 +74,14 @@ typedef gs_status (*journal_record_fn)(void *ctx, const journal_record *r, long 
  * *good_end (may be NULL) receives the end of the last valid record, *torn the bytes after it. */
 gs_status journal_scan(const char *path, journal_header *h, journal_record_fn fn, void *ctx, long *good_end,
                        long *torn, char *err, size_t errlen);
+
+/* The same on an open stream positioned at the journal's start; name is used in messages. */
+gs_status journal_scan_stream(FILE *fp, const char *name, journal_header *h, journal_record_fn fn, void *ctx,
+                              long *good_end, long *torn, char *err, size_t errlen);
+
+/* The header alone (checked as journal_scan checks it), so that a caller can compare it
+ * with what it expects before any record is handed over. */
+gs_status journal_read_header(const char *path, journal_header *h, char *err, size_t errlen);
 
 /* Open an existing journal for appending after journal_scan: the torn tail past good_end is cut off. */
 gs_status journal_reopen(journal *j, const char *path, long good_end, char *err, size_t errlen);

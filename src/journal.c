@@ -13,7 +13,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-static const char header_magic[8] = {'G', 'S', 'J', 'O', 'U', 'R', 'N', '1'};
+static const char header_magic[8] = {'G', 'S', 'J', 'O', 'U', 'R', 'N', '2'};
+/* the format before the header carried its checksum: recognised, to say so */
+static const char header_magic_v1[8] = {'G', 'S', 'J', 'O', 'U', 'R', 'N', '1'};
+enum { HEADER_CRC_AT = 36 };
 enum { RECORD_MAGIC = 0x52434a47u, BODY_FIXED = 8 + 4 + 4 + 8 + 8 * MODEL_NSTATE + 4 + 4 };
 /* a body larger than this is not believed (a corrupt length field) */
 #define MAX_BODY ((uint32_t)1 << 30)
@@ -80,6 +83,34 @@ static void encode_header(const journal_header *h, unsigned char out[JOURNAL_HEA
     memcpy(out + 28, &h->shard_n, 4);
     uint32_t cols = JOURNAL_PC_COLS;
     memcpy(out + 32, &cols, 4);
+    const uint32_t crc = journal_crc32(out, HEADER_CRC_AT);
+    memcpy(out + HEADER_CRC_AT, &crc, 4);
+}
+
+/* Check and decode a header: magic, checksum, then fields no writer produces. */
+static gs_status decode_header(const unsigned char hb[JOURNAL_HEADER_BYTES], const char *name, journal_header *h,
+                               char *err, size_t errlen)
+{
+    if (!memcmp(hb, header_magic_v1, 8))
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "%s: a journal of an older gearsweep (format 1, no header checksum): run the sweep again "
+                       "into a new directory", name);
+    if (memcmp(hb, header_magic, 8) != 0)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: not a gearsweep journal (bad header)", name);
+    uint32_t crc, cols;
+    memcpy(&crc, hb + HEADER_CRC_AT, 4);
+    if (journal_crc32(hb, HEADER_CRC_AT) != crc)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: corrupt journal (the header fails its checksum)", name);
+    memcpy(&h->hash, hb + 8, 8);
+    memcpy(&h->n_units, hb + 16, 8);
+    memcpy(&h->shard_k, hb + 24, 4);
+    memcpy(&h->shard_n, hb + 28, 4);
+    memcpy(&cols, hb + 32, 4);
+    if (cols != JOURNAL_PC_COLS || h->n_units == 0 || h->shard_n == 0 || h->shard_k == 0 || h->shard_k > h->shard_n)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "%s: corrupt journal (header fields out of range: %llu units, shard %u/%u, %u columns)", name,
+                       (unsigned long long)h->n_units, h->shard_k, h->shard_n, cols);
+    return GS_OK;
 }
 
 static gs_status sync_file(journal *j, char *err, size_t errlen)
@@ -148,29 +179,22 @@ static int read_record(FILE *fp, journal_record *r, unsigned char **buf, size_t 
     return decode_body(*buf, hdr[1], r);
 }
 
-gs_status journal_scan(const char *path, journal_header *h, journal_record_fn fn, void *ctx, long *good_end,
-                       long *torn, char *err, size_t errlen)
+gs_status journal_scan_stream(FILE *fp, const char *name, journal_header *h, journal_record_fn fn, void *ctx,
+                              long *good_end, long *torn, char *err, size_t errlen)
 {
-    FILE *fp = fopen(path, "rb");
-    if (!fp) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     unsigned char hb[JOURNAL_HEADER_BYTES];
-    gs_status st = GS_OK;
+    if (!read_exact(fp, hb, sizeof hb))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: not a gearsweep journal (shorter than its header)", name);
+    gs_status st = decode_header(hb, name, h, err, errlen);
+    if (st != GS_OK) return st;
     unsigned char *buf = NULL;
     size_t cap = 0;
-    if (!read_exact(fp, hb, sizeof hb) || memcmp(hb, header_magic, 8) != 0) {
-        st = gs_fail(err, errlen, GS_ERR_INPUT, "%s: not a gearsweep journal (bad header)", path);
-        goto done;
-    }
-    memcpy(&h->hash, hb + 8, 8);
-    memcpy(&h->n_units, hb + 16, 8);
-    memcpy(&h->shard_k, hb + 24, 4);
-    memcpy(&h->shard_n, hb + 28, 4);
     long end = JOURNAL_HEADER_BYTES;
     for (;;) {
         journal_record r;
         int ok = read_record(fp, &r, &buf, &cap);
         if (ok < 0) {
-            st = gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", path);
+            st = gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", name);
             goto done;
         }
         if (!ok) break;
@@ -185,6 +209,27 @@ gs_status journal_scan(const char *path, journal_header *h, journal_record_fn fn
     }
 done:
     free(buf);
+    return st;
+}
+
+gs_status journal_read_header(const char *path, journal_header *h, char *err, size_t errlen)
+{
+    FILE *fp = fopen(path, "rb");
+    if (!fp) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    unsigned char hb[JOURNAL_HEADER_BYTES];
+    gs_status st = read_exact(fp, hb, sizeof hb)
+                       ? decode_header(hb, path, h, err, errlen)
+                       : gs_fail(err, errlen, GS_ERR_INPUT, "%s: not a gearsweep journal (shorter than its header)", path);
+    fclose(fp);
+    return st;
+}
+
+gs_status journal_scan(const char *path, journal_header *h, journal_record_fn fn, void *ctx, long *good_end,
+                       long *torn, char *err, size_t errlen)
+{
+    FILE *fp = fopen(path, "rb");
+    if (!fp) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    gs_status st = journal_scan_stream(fp, path, h, fn, ctx, good_end, torn, err, errlen);
     fclose(fp);
     return st;
 }

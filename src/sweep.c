@@ -169,11 +169,17 @@ typedef struct {
     long *offset;       /* by unit; −1: not in the journal */
     size_t rows;        /* Poincaré rows of the units found */
     size_t found;
+    size_t n_units;     /* the spec's */
+    char *err;
+    size_t errlen;
 } journal_index;
 
 static gs_status index_record(void *ctx, const journal_record *r, long offset)
 {
     journal_index *ix = ctx;
+    if (r->unit >= ix->n_units)
+        return gs_fail(ix->err, ix->errlen, GS_ERR_INPUT, "journal: unit %llu beyond the spec's %zu",
+                       (unsigned long long)r->unit, ix->n_units);
     if (ix->offset[r->unit] >= 0) return GS_OK; /* a duplicate (cannot happen by design): first wins */
     ix->offset[r->unit] = offset;
     ix->rows += r->n_poincare;
@@ -203,7 +209,8 @@ static gs_status finalize(const char *dir, const sweep_spec *s, char *err, size_
 {
     char path[4096];
     path_join(path, sizeof path, dir, "journal.bin");
-    journal_index ix = {.offset = malloc(s->n_units * sizeof(long))};
+    journal_index ix = {.offset = malloc(s->n_units * sizeof(long)), .n_units = s->n_units,
+                        .err = err, .errlen = errlen};
     if (!ix.offset) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
     for (size_t u = 0; u < s->n_units; u++) ix.offset[u] = -1;
     journal_header h;
@@ -211,7 +218,10 @@ static gs_status finalize(const char *dir, const sweep_spec *s, char *err, size_
     FILE *jf = NULL;
     unsigned char *buf = NULL;
     size_t cap = 0;
-    gs_status st = journal_scan(path, &h, index_record, &ix, NULL, NULL, err, errlen);
+    gs_status st = journal_read_header(path, &h, err, errlen);
+    if (st == GS_OK && (h.hash != s->hash || h.n_units != s->n_units))
+        st = gs_fail(err, errlen, GS_ERR_INPUT, "%s: journal belongs to another spec", path);
+    if (st == GS_OK) st = journal_scan(path, &h, index_record, &ix, NULL, NULL, err, errlen);
     if (st != GS_OK) goto fail;
     if (!(jf = fopen(path, "rb"))) {
         st = gs_fail(err, errlen, GS_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
@@ -483,6 +493,8 @@ static void *team_main(void *arg)
 typedef struct {
     run_state *R;
     size_t foreign;
+    char *err;
+    size_t errlen;
 } resume_ctx;
 
 static gs_status resume_record(void *ctx, const journal_record *r, long offset)
@@ -492,6 +504,7 @@ static gs_status resume_record(void *ctx, const journal_record *r, long offset)
     run_state *R = C->R;
     const sweep_spec *s = R->s;
     const size_t u = (size_t)r->unit;
+    if (u >= s->n_units) return gs_fail(C->err, C->errlen, GS_ERR_INPUT, "journal: unit %zu beyond the spec's %zu", u, s->n_units);
     if (!jobs_chain_in_shard(jobs_unit_chain(s, u), R->o->shard_k, R->o->shard_n)) {
         C->foreign++;
         return GS_OK;
@@ -588,13 +601,17 @@ static gs_status open_output(const sweep_spec *s, const sweep_options *o, run_st
     }
     journal_header h;
     long good_end, torn;
-    resume_ctx C = {.R = R};
-    if ((st = journal_scan(jpath, &h, resume_record, &C, &good_end, &torn, err, errlen)) != GS_OK) return st;
+    resume_ctx C = {.R = R, .err = err, .errlen = errlen};
+    /* the header first: its unit count bounds the records the scan hands to resume_record */
+    if ((st = journal_read_header(jpath, &h, err, errlen)) != GS_OK) return st;
     if (h.hash != s->hash || h.n_units != s->n_units)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: journal belongs to another spec", jpath);
     if (h.shard_k != (uint32_t)o->shard_k || h.shard_n != (uint32_t)o->shard_n)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: this directory holds shard %u/%u, not %d/%d", o->out_dir,
                        h.shard_k, h.shard_n, o->shard_k, o->shard_n);
+    if ((st = journal_scan(jpath, &h, resume_record, &C, &good_end, &torn, err, errlen)) != GS_OK) return st;
+    if (h.hash != s->hash || h.n_units != s->n_units)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: journal belongs to another spec", jpath);
     return journal_reopen(&R->j, jpath, good_end, err, errlen);
 }
 
@@ -710,12 +727,15 @@ typedef struct {
     char *err;
     size_t errlen;
     size_t units;
+    size_t n_units;     /* the spec's */
 } merge_ctx;
 
 static gs_status merge_record(void *ctx, const journal_record *r, long offset)
 {
     merge_ctx *M = ctx;
     const size_t u = (size_t)r->unit;
+    if (u >= M->n_units)
+        return gs_fail(M->err, M->errlen, GS_ERR_INPUT, "%s: journal belongs to another spec", M->dirs[M->dir]);
     if (M->src[u] == M->dir) return GS_OK;
     if (M->src[u] >= 0)
         return gs_fail(M->err, M->errlen, GS_ERR_INPUT, "unit %zu (job %zu) is in both %s and %s: shards overlap", u,
@@ -770,7 +790,7 @@ gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, 
         jobs_free(&s);
         return st;
     }
-    merge_ctx M = {.dirs = dirs, .err = err, .errlen = errlen, .units = (size_t)s.n_dir};
+    merge_ctx M = {.dirs = dirs, .err = err, .errlen = errlen, .units = (size_t)s.n_dir, .n_units = s.n_units};
     M.src = malloc(s.n_units * sizeof *M.src);
     M.offset = malloc(s.n_units * sizeof *M.offset);
     FILE **in = calloc((size_t)n_dirs, sizeof *in);

@@ -175,6 +175,43 @@ static void test_corrupt_record(void **state)
     unlink(path);
 }
 
+/* Every single flipped bit of the header makes the journal refused as a whole: never read
+ * as another shard, unit count or spec. */
+static void test_corrupt_header(void **state)
+{
+    (void)state;
+    long ends[3];
+    char err[512];
+    write_journal(3, ends);
+    unsigned char orig[JOURNAL_HEADER_BYTES];
+    FILE *fp = fopen(path, "r+b");
+    assert_non_null(fp);
+    assert_int_equal(fread(orig, 1, sizeof orig, fp), sizeof orig);
+    journal_header h;
+    assert_int_equal(journal_read_header(path, &h, err, sizeof err), GS_OK);
+    for (int byte = 0; byte < JOURNAL_HEADER_BYTES; byte++)
+        for (int bit = 0; bit < 8; bit++) {
+            unsigned char bad = (unsigned char)(orig[byte] ^ (1u << bit));
+            fseek(fp, byte, SEEK_SET);
+            fputc(bad, fp);
+            fflush(fp);
+            scan_ctx c = {0};
+            assert_int_equal(journal_scan(path, &h, check_record, &c, NULL, NULL, err, sizeof err), GS_ERR_INPUT);
+            assert_int_equal(c.n, 0);
+            assert_true(strstr(err, "corrupt journal") || strstr(err, "not a gearsweep journal"));
+            assert_int_equal(journal_read_header(path, &h, err, sizeof err), GS_ERR_INPUT);
+            fseek(fp, byte, SEEK_SET);
+            fputc(orig[byte], fp);
+            fflush(fp);
+        }
+    fclose(fp);
+    /* restored, it reads again */
+    scan_ctx c = {0};
+    assert_int_equal(journal_scan(path, &h, check_record, &c, NULL, NULL, err, sizeof err), GS_OK);
+    assert_int_equal(c.n, 3);
+    unlink(path);
+}
+
 static void test_write_error_is_sticky(void **state)
 {
     (void)state;
@@ -214,7 +251,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_round_trip),          cmocka_unit_test(test_torn_tail),
         cmocka_unit_test(test_corrupt_record),      cmocka_unit_test(test_write_error_is_sticky),
-        cmocka_unit_test(test_crc32_known_value),
+        cmocka_unit_test(test_crc32_known_value),   cmocka_unit_test(test_corrupt_header),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

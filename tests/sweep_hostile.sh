@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# sweep_hostile.sh — hostile inputs to `run`, `merge` and the spec reader are refused with a
+# clear message and exit 2, and nothing already written is damaged: another sweep's journal,
+# a corrupt journal header, a directory that holds no sweep, a spec on a pipe, repeated keys
+# and sections, malformed section lines, over-long paths and lines.
+. "$(dirname "$0")/sweep_common.inc"
+
+small_spec() { # small_spec FILE SPEEDS [extra [run] lines]
+  {
+    printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 60\nrecord_periods = 10\n'
+    [ $# -gt 2 ] && printf '%s\n' "${@:3}"
+    printf '[sweep]\nspeed_rpm = %s\n' "$2"
+  } > "$1"
+}
+# expect_refused NAME PATTERN CMD...: exit 2 and PATTERN in the message
+expect_refused() {
+  local name=$1 pat=$2; shift 2
+  "$@" > "$T/out" 2> "$T/err"; local rc=$?
+  [ $rc -eq 2 ] || fail "$name: exit $rc, expected 2 ($(cat "$T/err"))"
+  grep -q -- "$pat" "$T/err" || fail "$name: message lacks '$pat': $(cat "$T/err")"
+}
+
+# another sweep's journal copied in (a larger sweep): refused before any record is used,
+# with and without continuation (which also carries each unit's final state)
+for cont in none both; do
+  small_spec "$T/a_$cont.ini" "800, 900" "continuation = $cont"
+  small_spec "$T/b_$cont.ini" "800:1300:100" "continuation = $cont"
+  "$G" run "$T/a_$cont.ini" -o "$T/A_$cont" --quiet || fail "run A ($cont)"
+  "$G" run "$T/b_$cont.ini" -o "$T/B_$cont" --quiet || fail "run B ($cont)"
+  cp "$T/A_$cont/summary.csv" "$T/A_$cont.summary"
+  cp "$T/B_$cont/journal.bin" "$T/A_$cont/"
+  expect_refused "another sweep's journal ($cont)" "journal belongs to another spec" \
+    "$G" run "$T/a_$cont.ini" -o "$T/A_$cont" --resume --quiet
+  cmp -s "$T/A_$cont/summary.csv" "$T/A_$cont.summary" || fail "refused resume changed summary.csv ($cont)"
+done
+ok "another sweep's journal: refused (journal belongs to another spec), exit 2"
+
+# one corrupted header byte: a corrupt journal, not another shard or spec
+small_spec "$T/c.ini" "800, 900"
+"$G" run "$T/c.ini" -o "$T/C" --quiet || fail "run C"
+for at in 8 16 24 28 32 36; do
+  cp -r "$T/C" "$T/C$at"
+  printf '\376' | dd of="$T/C$at/journal.bin" bs=1 seek=$at conv=notrunc status=none
+  expect_refused "header byte $at corrupted" "corrupt journal" "$G" run "$T/c.ini" -o "$T/C$at" --resume --quiet
+  expect_refused "header byte $at corrupted, merge" "corrupt journal" "$G" merge "$T/C$at" -o "$T/M$at"
+done
+ok "a corrupted header byte: reported as a corrupt journal"
