@@ -72,6 +72,9 @@ typedef struct {
 /* Read and expand the spec at path; refuse (GS_ERR_INPUT, "FILE:LINE: ...") a bad value,
  * zero jobs or more than max_jobs.  s must be freed with jobs_free even on failure. */
 gs_status jobs_load(const char *path, size_t max_jobs, sweep_spec *s, char *err, size_t errlen);
+/* The same from spec text in memory (len bytes, copied; path names it in messages). */
+gs_status jobs_parse(const char *path, const char *text, size_t len, size_t max_jobs, sweep_spec *s, char *err,
+                     size_t errlen);
 void jobs_free(sweep_spec *s);
 
 /* The value index of every axis for a job (first axis slowest in grid mode). */

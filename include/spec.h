@@ -32,9 +32,18 @@ void spec_locate(const spec_origin *o, const char *msg, char *out, size_t outlen
 typedef gs_status (*spec_section_fn)(void *user, const char *section, const char *key,
                                      const char *value, int line, char *err, size_t errlen);
 
-/* Apply the file at `path` on top of *c. */
+/* Apply the file at `path` on top of *c (spec_read_file, then spec_parse). */
 gs_status spec_load(const char *path, gs_config *c, spec_origin *origin, spec_section_fn extra,
                     void *user, char *err, size_t errlen);
+
+/* The whole file (a pipe too) in one read: *text (NUL-terminated, freed by the caller) and *len. */
+gs_status spec_read_file(const char *path, char **text, size_t *len, char *err, size_t errlen);
+
+/* Apply spec text (len bytes; path names it in messages) on top of *c.  Refused: a line longer
+ * than inih's 199 characters, a NUL byte, a section line without ']', a section or a [model],
+ * [run] or [hbm] key given twice (the message names both lines). */
+gs_status spec_parse(const char *path, const char *text, size_t len, gs_config *c, spec_origin *origin,
+                     spec_section_fn extra, void *user, char *err, size_t errlen);
 
 /* Apply one "KEY=VALUE" or "SECTION.KEY=VALUE" option on top of *c. */
 gs_status spec_apply_set(gs_config *c, spec_origin *origin, const char *assignment, char *err,

@@ -1,7 +1,7 @@
 /* jobs.c — sweep specs: [sweep] axes and [output], expanded into numbered jobs (jobs.h).
  *
  * The spec file is read once into memory (its bytes are the manifest's spec and hash) and
- * parsed by spec_load, which hands us the [sweep] and [output] lines.  Axis values are kept
+ * that text is parsed by spec_parse, which hands us the [sweep] and [output] lines.  Axis values are kept
  * as the text config_set receives, so `expand`, the summary's axis columns and the run all
  * see exactly the same value.
  */
@@ -28,9 +28,16 @@ uint64_t jobs_hash(const void *data, size_t n)
 
 /* Raw [sweep]/[output] text gathered while spec_load reads the file; expanded afterwards,
  * once the whole [run] section (continuation, …) is known. */
+/* Text that grows by appending (an axis list over continuation lines): doubling capacity
+ * keeps a list of any length linear to gather. */
+typedef struct {
+    char *p;
+    size_t len, cap;
+} text_buf;
+
 typedef struct {
     sweep_spec *s;
-    char *raw[JOBS_MAX_AXES];
+    text_buf raw[JOBS_MAX_AXES];
     char *keep_raw;
     int keep_line;
     int last_axis;          /* index of the axis read last, −1 if the last line was not one */
@@ -45,14 +52,22 @@ static char *dup_str(const char *a)
     return p;
 }
 
-static char *append_str(char *a, const char *b)
+/* Append sep (0: none) and b to t. */
+static int text_append(text_buf *t, char sep, const char *b)
 {
-    size_t na = strlen(a), nb = strlen(b);
-    char *p = realloc(a, na + nb + 2);
-    if (!p) return NULL;
-    p[na] = ' ';
-    memcpy(p + na + 1, b, nb + 1);
-    return p;
+    const size_t nb = strlen(b), need = t->len + (sep ? 1 : 0) + nb + 1;
+    if (need > t->cap) {
+        size_t cap = t->cap ? t->cap : 64;
+        while (cap < need) cap *= 2;
+        char *p = realloc(t->p, cap);
+        if (!p) return -1;
+        t->p = p;
+        t->cap = cap;
+    }
+    if (sep) t->p[t->len++] = sep;
+    memcpy(t->p + t->len, b, nb + 1);
+    t->len += nb;
+    return 0;
 }
 
 static const char *trim_left(const char *s)
@@ -71,9 +86,10 @@ static void trim_copy(const char *s, size_t n, char *buf, size_t buflen)
     buf[n] = '\0';
 }
 
-static int ends_with_comma(const char *s)
+static int ends_with_comma(const text_buf *t)
 {
-    size_t n = strlen(s);
+    const char *s = t->p;
+    size_t n = t->len;
     while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t')) n--;
     return n > 0 && s[n - 1] == ',';
 }
@@ -86,6 +102,8 @@ static gs_status on_section(void *user, const char *section, const char *key, co
     if (!strcmp(section, "sweep")) {
         if (!strcmp(key, "mode")) {
             L->last_axis = -1;
+            if (s->mode_line > 0)
+                return gs_fail(err, errlen, GS_ERR_INPUT, "mode: given twice (first at line %d)", s->mode_line);
             char w[32];
             trim_copy(value, strlen(value), w, sizeof w);
             if (!strcmp(w, "grid"))
@@ -106,10 +124,9 @@ static gs_status on_section(void *user, const char *section, const char *key, co
         for (int a = 0; a < s->n_axes; a++) {
             if (s->axes[a].key != k) continue;
             /* inih hands an indented continuation line over as the same key again */
-            if (a == L->last_axis && ends_with_comma(L->raw[a])) {
-                char *p = append_str(L->raw[a], value);
-                if (!p) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
-                L->raw[a] = p;
+            if (a == L->last_axis && ends_with_comma(&L->raw[a])) {
+                if (text_append(&L->raw[a], ' ', value) != 0)
+                    return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
                 return GS_OK;
             }
             return gs_fail(err, errlen, GS_ERR_INPUT, "%s: axis given twice (first at line %d)", key, s->axes[a].line);
@@ -119,14 +136,17 @@ static gs_status on_section(void *user, const char *section, const char *key, co
         sweep_axis *ax = &s->axes[s->n_axes];
         ax->key = k;
         ax->line = line;
-        if (!(L->raw[s->n_axes] = dup_str(value))) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
+        if (text_append(&L->raw[s->n_axes], 0, value) != 0)
+            return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
         L->last_axis = s->n_axes++;
         return GS_OK;
     }
     L->last_axis = -1;
     if (!strcmp(section, "output")) {
         if (!strcmp(key, "keep_timeseries")) {
-            free(L->keep_raw);
+            if (L->keep_raw)
+                return gs_fail(err, errlen, GS_ERR_INPUT, "keep_timeseries: given twice (first at line %d)",
+                               L->keep_line);
             if (!(L->keep_raw = dup_str(value))) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
             L->keep_line = line;
             return GS_OK;
@@ -282,40 +302,6 @@ static gs_status expand_axis(sweep_axis *ax, const char *raw, size_t max_jobs, c
     return GS_OK;
 }
 
-static gs_status read_file(const char *path, sweep_spec *s, char *err, size_t errlen)
-{
-    FILE *fp = fopen(path, "rb");
-    if (!fp) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: cannot open: %s", path, strerror(errno));
-    size_t cap = 4096, n = 0;
-    char *buf = malloc(cap);
-    while (buf) {
-        if (n + 1 >= cap) {
-            char *p = realloc(buf, cap *= 2);
-            if (!p) {
-                free(buf);
-                buf = NULL;
-                break;
-            }
-            buf = p;
-        }
-        size_t got = fread(buf + n, 1, cap - n - 1, fp);
-        n += got;
-        if (got == 0) break;
-    }
-    int bad = ferror(fp);
-    fclose(fp);
-    if (!buf) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", path);
-    if (bad) {
-        free(buf);
-        return gs_fail(err, errlen, GS_ERR_IO, "%s: read error", path);
-    }
-    buf[n] = '\0';
-    s->text = buf;
-    s->text_len = n;
-    s->hash = jobs_hash(buf, n);
-    return GS_OK;
-}
-
 static int cmp_size(const void *a, const void *b)
 {
     size_t x = *(const size_t *)a, y = *(const size_t *)b;
@@ -353,6 +339,9 @@ static gs_status parse_keep(loader *L, char *err, size_t errlen)
     return GS_OK;
 }
 
+static gs_status expand(const char *path, char *text, size_t len, size_t max_jobs, sweep_spec *s, char *err,
+                        size_t errlen);
+
 static size_t key_index(const config_key *k)
 {
     for (size_t i = 0; i < config_key_count(); i++)
@@ -363,18 +352,43 @@ static size_t key_index(const config_key *k)
 gs_status jobs_load(const char *path, size_t max_jobs, sweep_spec *s, char *err, size_t errlen)
 {
     memset(s, 0, sizeof *s);
+    char *text;
+    size_t len;
+    gs_status st = spec_read_file(path, &text, &len, err, errlen);
+    if (st != GS_OK) return st;
+    return expand(path, text, len, max_jobs, s, err, errlen);
+}
+
+gs_status jobs_parse(const char *path, const char *text, size_t len, size_t max_jobs, sweep_spec *s, char *err,
+                     size_t errlen)
+{
+    memset(s, 0, sizeof *s);
+    char *copy = malloc(len + 1);
+    if (!copy) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", path);
+    memcpy(copy, text, len);
+    copy[len] = '\0';
+    return expand(path, copy, len, max_jobs, s, err, errlen);
+}
+
+/* Parse and expand text (len bytes, owned by s from here on). */
+static gs_status expand(const char *path, char *text, size_t len, size_t max_jobs, sweep_spec *s, char *err,
+                        size_t errlen)
+{
     loader L = {.s = s, .last_axis = -1, .max_jobs = max_jobs};
     gs_status st;
     char msg[512];
+    /* the bytes parsed are the bytes hashed and copied into the manifest and spec.ini */
+    s->text = text;
+    s->text_len = len;
+    s->hash = jobs_hash(text, len);
     if (!(s->path = dup_str(path))) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
-    if ((st = read_file(path, s, err, errlen)) != GS_OK) return st;
     config_defaults(&s->base);
-    if ((st = spec_load(path, &s->base, &s->origin, on_section, &L, err, errlen)) != GS_OK) goto done;
+    if ((st = spec_parse(path, text, len, &s->base, &s->origin, on_section, &L, err, errlen)) != GS_OK) goto done;
 
     /* axes: values, each checked alone through config_set */
     for (int a = 0; a < s->n_axes; a++) {
         sweep_axis *ax = &s->axes[a];
-        if ((st = expand_axis(ax, L.raw[a], max_jobs, msg, sizeof msg)) != GS_OK) {
+        if ((st = expand_axis(ax, L.raw[a].p, max_jobs, msg, sizeof msg)) != GS_OK) {
             gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
             goto done;
         }
@@ -460,14 +474,14 @@ gs_status jobs_load(const char *path, size_t max_jobs, sweep_spec *s, char *err,
             if (s->n_axes) {
                 size_t idx[JOBS_MAX_AXES];
                 jobs_indices(s, j, idx);
-                size_t len = strlen(err);
-                snprintf(err + len, errlen - len, " (job %zu:", j);
+                size_t at = strlen(err);
+                snprintf(err + at, errlen - at, " (job %zu:", j);
                 for (int a = 0; a < s->n_axes; a++) {
-                    len = strlen(err);
-                    snprintf(err + len, errlen - len, " %s = %s", s->axes[a].key->name, s->axes[a].values[idx[a]]);
+                    at = strlen(err);
+                    snprintf(err + at, errlen - at, " %s = %s", s->axes[a].key->name, s->axes[a].values[idx[a]]);
                 }
-                len = strlen(err);
-                snprintf(err + len, errlen - len, ")");
+                at = strlen(err);
+                snprintf(err + at, errlen - at, ")");
             }
             goto done;
         }
@@ -488,7 +502,7 @@ gs_status jobs_load(const char *path, size_t max_jobs, sweep_spec *s, char *err,
     if (L.keep_raw && (st = parse_keep(&L, err, errlen)) != GS_OK) goto done;
     st = GS_OK;
 done:
-    for (int a = 0; a < JOBS_MAX_AXES; a++) free(L.raw[a]);
+    for (int a = 0; a < JOBS_MAX_AXES; a++) free(L.raw[a].p);
     free(L.keep_raw);
     return st;
 }

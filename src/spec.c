@@ -1,15 +1,21 @@
-/* spec.c — INI specs through inih, with the line of every key kept for messages. */
+/* spec.c — INI specs through inih, with the line of every key kept for messages.
+ *
+ * A spec is read once into memory (so a pipe or /dev/stdin works, and the text that is
+ * hashed and copied is the text parsed) and handed to inih line by line. */
 #include "spec.h"
 
 #include <errno.h>
+#include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <ini.h>
 
 typedef struct {
-    FILE *fp;
-    int line;                 /* line last read by the reader */
+    const char *text;         /* the whole spec, read once (spec_read_file) */
+    size_t len, pos;          /* its length, and where the next line starts */
+    int line;                 /* line last handed to inih */
     gs_config *cfg;
     spec_origin *origin;
     spec_section_fn extra;
@@ -19,34 +25,107 @@ typedef struct {
     char err[512];
     int indented_line;        /* last line read that starts with blanks and holds text */
     char last_name[128];      /* key of the previous handler call */
+    int have_prev_name;       /* inih's own state: a key was read since the last section line */
+    int key_line[SPEC_MAX_KEYS]; /* by config key index: the line that set it, 0 = not yet */
+    struct { char name[64]; int line; } sections[32];
+    int n_sections;
 } spec_reader;
 
-/* inih's reader hook: fgets that counts lines, so the handler knows where it is. */
+static void reader_fail(spec_reader *r, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void reader_fail(spec_reader *r, const char *fmt, ...)
+{
+    if (r->status != GS_OK) return;
+    r->status = GS_ERR_INPUT;
+    char msg[400];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    snprintf(r->err, sizeof r->err, "%s:%d: %s", r->path, r->line, msg);
+}
+
+/* Where an inline comment or one of `chars` starts in s, as inih finds it: a ';' counts as a
+ * comment only after a blank. */
+static const char *find_chars_or_comment(const char *s, const char *chars)
+{
+    int was_space = 0;
+    while (*s && (!chars || !strchr(chars, *s)) && !(was_space && *s == ';')) {
+        was_space = *s == ' ' || *s == '\t' || *s == '\r' || *s == '\n' || *s == '\f' || *s == '\v';
+        s++;
+    }
+    return s;
+}
+
+/* A "[section]" line, recognised as inih recognises it: refuse one without its ']', and a
+ * section given twice. */
+static void check_section_line(spec_reader *r, const char *line)
+{
+    const char *start = line;
+    if (r->line == 1 && !strncmp(start, "\xEF\xBB\xBF", 3)) start += 3;
+    while (*start == ' ' || *start == '\t' || *start == '\r' || *start == '\n' || *start == '\f' || *start == '\v')
+        start++;
+    if (!*start || strchr(";#", *start)) return;            /* blank or comment */
+    if (r->have_prev_name && start > line) return;          /* a continuation line */
+    if (*start != '[') return;                               /* a key = value line */
+    const char *end = find_chars_or_comment(start + 1, "]");
+    if (*end != ']') {
+        reader_fail(r, "section line '%.60s' has no closing ']'", start);
+        return;
+    }
+    char name[64];
+    size_t n = (size_t)(end - start - 1);
+    if (n >= 50) n = 49; /* inih keeps 49 characters of a section name */
+    memcpy(name, start + 1, n);
+    name[n] = '\0';
+    r->have_prev_name = 0;
+    for (int i = 0; i < r->n_sections; i++)
+        if (!strcmp(r->sections[i].name, name)) {
+            reader_fail(r, "[%s] given twice (first at line %d); write each section once", name, r->sections[i].line);
+            return;
+        }
+    if (r->n_sections < (int)(sizeof r->sections / sizeof r->sections[0])) {
+        snprintf(r->sections[r->n_sections].name, sizeof r->sections[0].name, "%s", name);
+        r->sections[r->n_sections++].line = r->line;
+    }
+}
+
+/* inih's reader hook: the next line of the text in memory, counted, so that the handler
+ * knows where it is.  inih takes at most size − 1 characters; a longer line would be split
+ * into lines of its own (shifting every later line number): refuse it. */
 static char *read_line(char *buf, int size, void *stream)
 {
     spec_reader *r = stream;
-    char *s = fgets(buf, size, r->fp);
-    if (s) {
-        r->line++;
-        /* inih hands at most size − 1 characters at a time and takes the rest of a longer
-         * line for a line of its own (shifting every later line number): refuse it */
-        const size_t n = strlen(s);
-        if (n > 0 && s[n - 1] != '\n') {
-            const int next = fgetc(r->fp);
-            if (next != EOF && next != '\n') {
-                if (r->status == GS_OK) {
-                    r->status = GS_ERR_INPUT;
-                    snprintf(r->err, sizeof r->err, "%s:%d: line longer than %d characters", r->path, r->line,
-                             size - 1);
-                }
-                return NULL; /* end of input for inih; spec_load reports r->status */
-            }
-        }
-        const char *c = s;
-        while (*c == ' ' || *c == '\t') c++;
-        if (c != s && *c && !strchr("\r\n;#", *c)) r->indented_line = r->line;
+    if (r->status != GS_OK || r->pos >= r->len) return NULL;
+    const char *s = r->text + r->pos;
+    const char *nl = memchr(s, '\n', r->len - r->pos);
+    const size_t n = nl ? (size_t)(nl - s) + 1 : r->len - r->pos; /* with its newline */
+    r->pos += n;
+    r->line++;
+    size_t content = n - (nl ? 1 : 0);
+    if (content > 0 && s[content - 1] == '\r') content--;
+    if (memchr(s, '\0', n)) {
+        reader_fail(r, "a NUL byte in the line: not a text file");
+        return NULL; /* end of input for inih; spec_parse reports r->status */
     }
-    return s;
+    if (content > (size_t)size - 1) {
+        reader_fail(r, "line longer than %d characters", size - 1);
+        return NULL;
+    }
+    memcpy(buf, s, content);
+    buf[content] = '\0';
+    check_section_line(r, buf);
+    if (r->status != GS_OK) return NULL;
+    const char *c = buf;
+    while (*c == ' ' || *c == '\t') c++;
+    if (c != buf && *c && !strchr(";#", *c)) r->indented_line = r->line;
+    return buf;
+}
+
+static int key_index(const config_key *k)
+{
+    for (size_t i = 0; k && i < config_key_count() && i < SPEC_MAX_KEYS; i++)
+        if (config_key_at(i) == k) return (int)i;
+    return -1;
 }
 
 static void record_origin(spec_origin *o, const char *section, const char *name, int line,
@@ -111,16 +190,25 @@ static int on_key(void *user, const char *section, const char *name, const char 
      * value: "  mass_gear = 2" under "mass_pinion = 1" would arrive as mass_pinion's */
     const int continuation = r->indented_line == r->line && !strcmp(name, r->last_name);
     snprintf(r->last_name, sizeof r->last_name, "%s", name);
+    r->have_prev_name = 1;
+    const int model_run = !strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm");
+    const int ki = model_run && !continuation ? key_index(config_find(section, name)) : -1;
     if (continuation && (!strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm")))
     {
         st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
                      "%s: this indented line ('%s') would continue the value of %s on the line above; "
                      "remove the leading blanks", name, value, name);
     }
-    else if (!strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm"))
+    else if (ki >= 0 && r->key_line[ki] > 0)
+    {
+        st = gs_fail(msg, sizeof msg, GS_ERR_INPUT, "%s: given twice (first at line %d); write each key once",
+                     name, r->key_line[ki]);
+    }
+    else if (model_run)
     {
         st = config_set(r->cfg, section, name, value, msg, sizeof msg);
         if (st == GS_OK && r->origin) record_origin(r->origin, section, name, r->line, NULL);
+        if (st == GS_OK && ki >= 0) r->key_line[ki] = r->line;
     }
     else if (r->extra)
         st = r->extra(r->user, section, name, value, r->line, msg, sizeof msg);
@@ -135,20 +223,71 @@ static int on_key(void *user, const char *section, const char *name, const char 
     return 1;
 }
 
+gs_status spec_read_file(const char *path, char **text, size_t *len, char *err, size_t errlen)
+{
+    *text = NULL;
+    *len = 0;
+    FILE *fp = fopen(path, "rb");
+    if (!fp) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: cannot open: %s", path, strerror(errno));
+    size_t cap = 4096, n = 0;
+    char *buf = malloc(cap);
+    while (buf) {
+        if (n + 1 >= cap) {
+            char *p = realloc(buf, cap *= 2);
+            if (!p) {
+                free(buf);
+                buf = NULL;
+                break;
+            }
+            buf = p;
+        }
+        size_t got = fread(buf + n, 1, cap - n - 1, fp);
+        n += got;
+        if (got == 0) break;
+    }
+    int bad = ferror(fp);
+    fclose(fp);
+    if (!buf) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", path);
+    if (bad) {
+        free(buf);
+        return gs_fail(err, errlen, GS_ERR_IO, "%s: read error", path);
+    }
+    buf[n] = '\0';
+    *text = buf;
+    *len = n;
+    return GS_OK;
+}
+
+gs_status spec_parse(const char *path, const char *text, size_t len, gs_config *c, spec_origin *origin,
+                     spec_section_fn extra, void *user, char *err, size_t errlen)
+{
+    if (origin) origin->path = path;
+    spec_reader *r = calloc(1, sizeof *r);
+    if (!r) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", path);
+    *r = (spec_reader){.text = text, .len = len, .cfg = c, .origin = origin, .extra = extra, .user = user,
+                       .path = path, .status = GS_OK};
+    int rc = ini_parse_stream(read_line, r, on_key, r);
+    gs_status st = GS_OK;
+    if (r->status != GS_OK)
+        st = gs_fail(err, errlen, r->status, "%s", r->err);
+    else if (rc > 0)
+        st = gs_fail(err, errlen, GS_ERR_INPUT, "%s:%d: malformed line (expected [section] or key = value)", path, rc);
+    else if (rc < 0)
+        st = gs_fail(err, errlen, GS_ERR_IO, "%s: read error", path);
+    free(r);
+    return st;
+}
+
 gs_status spec_load(const char *path, gs_config *c, spec_origin *origin, spec_section_fn extra,
                     void *user, char *err, size_t errlen)
 {
-    if (origin) origin->path = path;
-    spec_reader r = {.cfg = c, .origin = origin, .extra = extra, .user = user, .path = path, .status = GS_OK};
-    r.fp = fopen(path, "r");
-    if (!r.fp) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: cannot open: %s", path, strerror(errno));
-    int rc = ini_parse_stream(read_line, &r, on_key, &r);
-    fclose(r.fp);
-    if (r.status != GS_OK) return gs_fail(err, errlen, r.status, "%s", r.err);
-    if (rc > 0)
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s:%d: malformed line (expected [section] or key = value)", path, rc);
-    if (rc < 0) return gs_fail(err, errlen, GS_ERR_IO, "%s: read error", path);
-    return GS_OK;
+    char *text;
+    size_t len;
+    gs_status st = spec_read_file(path, &text, &len, err, errlen);
+    if (st != GS_OK) return st;
+    st = spec_parse(path, text, len, c, origin, extra, user, err, errlen);
+    free(text);
+    return st;
 }
 
 gs_status spec_apply_set(gs_config *c, spec_origin *origin, const char *assignment, char *err,

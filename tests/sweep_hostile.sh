@@ -45,3 +45,25 @@ for at in 8 16 24 28 32 36; do
   expect_refused "header byte $at corrupted, merge" "corrupt journal" "$G" merge "$T/C$at" -o "$T/M$at"
 done
 ok "a corrupted header byte: reported as a corrupt journal"
+
+# a spec on a pipe is read once: the text hashed and copied is the text that ran
+small_spec "$T/p.ini" "800, 900"
+"$G" run <(cat "$T/p.ini") -o "$T/P1" --quiet || fail "run from a pipe"
+"$G" run /dev/stdin -o "$T/P2" --quiet < <(cat "$T/p.ini") || fail "run from /dev/stdin"
+"$G" run "$T/p.ini" -o "$T/P3" --quiet || fail "run from the file"
+for d in P1 P2; do
+  cmp -s "$T/p.ini" "$T/$d/spec.ini" || fail "$d: spec.ini is not the spec given"
+  same "$T/P3" "$T/$d" summary.csv poincare.npy
+done
+ok "a spec on a pipe or /dev/stdin: read once, runs its own jobs"
+
+# repeated keys and sections, a section line without ']': refused with their lines
+printf '[model]\nmass_pinion = 1\n[run]\nrecord_periods = 10\nrecord_periods = 12\n' > "$T/d.ini"
+expect_refused "repeated [run] key (sim)" "d.ini:5: record_periods: given twice (first at line 4)" \
+  "$G" sim "$T/d.ini" -o "$T/dsim"
+expect_refused "repeated [run] key (run)" "d.ini:5: record_periods: given twice (first at line 4)" \
+  "$G" run "$T/d.ini" -o "$T/drun"
+[ ! -e "$T/drun" ] || fail "a refused spec created its output directory"
+printf '[run]\nrecord_periods = 10\n[model\nmass_pinion = 1\n' > "$T/m.ini"
+expect_refused "section line without ]" "m.ini:3: section line '\[model' has no closing" "$G" params "$T/m.ini"
+ok "repeated keys and sections, a section line without ']': refused with FILE:LINE"

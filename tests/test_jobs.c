@@ -266,6 +266,82 @@ static void test_chains_and_shards(void **state)
     jobs_free(&s);
 }
 
+/* Repeated keys, sections and `mode` are refused like a repeated axis, naming both lines;
+ * a section line without ']' is reported on its own line; lines up to inih's 199
+ * characters are read, longer ones refused. */
+static void expect_twice(const char *text, int line, int first, const char *key)
+{
+    char first_at[64];
+    snprintf(first_at, sizeof first_at, "first at line %d", first);
+    sweep_spec s;
+    char err[1024] = "";
+    gs_status st = load_text(text, 1000000, &s, err, sizeof err);
+    jobs_free(&s);
+    if (st != GS_ERR_INPUT || !strstr(err, first_at)) fail_msg("expected '%s' in a refusal, got %d: %s", first_at, st, err);
+    expect_refused(text, 1000000, line, key);
+}
+
+static void test_syntax_refusals(void **state)
+{
+    (void)state;
+    expect_twice("[model]\nmass_pinion = 1\nmass_gear = 2\nmass_pinion = 3\n", 4, 2, "mass_pinion");
+    expect_twice("[run]\nrecord_periods = 10\n\nrecord_periods = 20\n", 4, 2, "record_periods");
+    expect_twice("[model]\nmass_pinion = 1\n[run]\nrtol = 1e-8\n[model]\nmass_gear = 2\n", 5, 1, "[model]");
+    expect_twice("[sweep]\nmode = zip\nspeed_rpm = 500, 600\nmode = grid\n", 4, 2, "mode");
+    expect_twice("[output]\nkeep_timeseries = 0\nkeep_timeseries = 1\n[sweep]\nspeed_rpm = 1:3:1\n", 3, 2,
+                 "keep_timeseries");
+    /* a section line without ']': that line, not the key after it */
+    expect_refused("[run]\nrtol = 1e-8\n[model\nmass_pinion = 1\n", 1000000, 3, "[model");
+    expect_refused("[model ; comment]\nmass_pinion = 1\n", 1000000, 1, "[model");
+    /* a NUL byte: not a text file */
+    {
+        static const char text[] = "[model]\nmass_pinion = 1\0\n";
+        sweep_spec s;
+        char err[1024] = "";
+        assert_int_equal(jobs_parse("nul.ini", text, sizeof text - 1, 10, &s, err, sizeof err), GS_ERR_INPUT);
+        assert_non_null(strstr(err, "nul.ini:2: "));
+        jobs_free(&s);
+    }
+    /* line length: 199 characters are read (with or without CR LF), 200 refused on their line */
+    char line199[256], text[512];
+    for (int crlf = 0; crlf < 2; crlf++) {
+        const char *eol = crlf ? "\r\n" : "\n";
+        snprintf(line199, sizeof line199, "; %0197d", 0);
+        assert_int_equal(strlen(line199), 199);
+        snprintf(text, sizeof text, "[model]%s%s%smass_pinion = 1%s", eol, line199, eol, eol);
+        sweep_spec s;
+        load_ok(text, &s);
+        jobs_free(&s);
+        snprintf(text, sizeof text, "[model]%s%s0%smass_pinion = 1%s", eol, line199, eol, eol);
+        expect_refused(text, 1000000, 2, "longer than 199 characters");
+    }
+    /* keys may repeat across sections only as what they are: the same key twice is refused
+     * even when the values agree */
+    expect_twice("[model]\nmass_pinion = 1\nmass_pinion = 1\n", 3, 2, "mass_pinion");
+}
+
+/* A long list over continuation lines is gathered whole, in order. */
+static void test_long_continued_list(void **state)
+{
+    (void)state;
+    enum { N = 20000 };
+    size_t cap = 64 + (size_t)N * 16, n = 0;
+    char *text = malloc(cap);
+    assert_non_null(text);
+    n += (size_t)snprintf(text + n, cap - n, "[sweep]\nspeed_rpm = ");
+    for (int i = 0; i < N; i++)
+        n += (size_t)snprintf(text + n, cap - n, "%d%s", 100 + i, i + 1 < N ? ",\n  " : "\n");
+    sweep_spec s;
+    char err[1024] = "";
+    gs_status st = jobs_parse("long.ini", text, n, 1000000, &s, err, sizeof err);
+    if (st != GS_OK) fail_msg("%s", err);
+    assert_int_equal(s.n_axes, 1);
+    assert_int_equal(s.axes[0].n, N);
+    for (int i = 0; i < N; i++) assert_int_equal(atoi(s.axes[0].values[i]), 100 + i);
+    jobs_free(&s);
+    free(text);
+}
+
 static void test_hash_is_of_the_text(void **state)
 {
     (void)state;
@@ -285,6 +361,7 @@ int main(void)
         cmocka_unit_test(test_lin_log_list),          cmocka_unit_test(test_zip),
         cmocka_unit_test(test_refusals),              cmocka_unit_test(test_keep_and_poincare_count),
         cmocka_unit_test(test_chains_and_shards),     cmocka_unit_test(test_hash_is_of_the_text),
+        cmocka_unit_test(test_syntax_refusals),       cmocka_unit_test(test_long_continued_list),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
