@@ -38,6 +38,49 @@ bench: $(BUILD)/bench_sim
 $(BUILD)/bench_sim: scripts/bench_sim.c $(BUILD)/libgearsweep.a
 	$(CC) $(CFLAGS) $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
 
+# Fuzz targets (tests/fuzz/): libFuzzer through clang, with ASan + UBSan.  Their objects are
+# clang's own, in $(BUILD)/fuzz/obj; the rest of the build stays with $(CC) and $(CFLAGS).
+# The replay drivers feed the kept inputs to the same entry functions and are built with
+# $(CC), so `make check` replays them without clang.
+FUZZ_CC      ?= clang
+FUZZ_SECONDS ?= 60
+FUZZ_CFLAGS  := -std=c11 -D_GNU_SOURCE -Wall -Wextra -Iinclude -g -O1 -fno-omit-frame-pointer \
+                -fsanitize=address,undefined -fno-sanitize-recover=undefined
+FUZZ_TARGETS := journal spec
+FUZZ_SRC_journal := journal status
+FUZZ_SRC_spec    := jobs spec params status
+FUZZ_REPLAY := $(FUZZ_TARGETS:%=$(BUILD)/fuzz/replay_%)
+
+$(BUILD)/fuzz/obj/%.o: src/%.c $(wildcard include/*.h) | $(BUILD)/fuzz/obj
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+
+$(BUILD)/fuzz/obj:
+	mkdir -p $@
+
+$(BUILD)/fuzz/fuzz_journal: tests/fuzz/fuzz_journal.c $(FUZZ_SRC_journal:%=$(BUILD)/fuzz/obj/%.o)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $^ -lm -o $@
+
+$(BUILD)/fuzz/fuzz_spec: tests/fuzz/fuzz_spec.c $(FUZZ_SRC_spec:%=$(BUILD)/fuzz/obj/%.o)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $^ -linih -lm -o $@
+
+$(BUILD)/fuzz/replay_%: tests/fuzz/replay.c tests/fuzz/fuzz_%.c $(BUILD)/libgearsweep.a | $(BUILD)/fuzz/obj
+	$(CC) $(CFLAGS) tests/fuzz/replay.c tests/fuzz/fuzz_$*.c $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
+
+# Each target for FUZZ_SECONDS from the kept seed corpus (new inputs go to
+# $(BUILD)/fuzz/corpus/TARGET, crashes to $(BUILD)/fuzz/crash-TARGET-*); fuzz-ci: 20 s each.
+fuzz: $(FUZZ_TARGETS:%=$(BUILD)/fuzz/fuzz_%)
+	@for t in $(FUZZ_TARGETS); do \
+	    mkdir -p $(BUILD)/fuzz/corpus/$$t; \
+	    echo "== fuzz $$t for $(FUZZ_SECONDS) s"; \
+	    $(BUILD)/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=2048 -max_len=8192 \
+	        -print_final_stats=1 -artifact_prefix=$(BUILD)/fuzz/crash-$$t- \
+	        $$(test -f tests/fuzz/$$t.dict && echo -dict=tests/fuzz/$$t.dict) \
+	        $(BUILD)/fuzz/corpus/$$t tests/fuzz/corpus/$$t || exit 1; \
+	done
+
+fuzz-ci:
+	$(MAKE) fuzz FUZZ_SECONDS=20
+
 # Set-up: install what is missing (Debian packages), then build.
 deps:
 	scripts/install_deps.sh build
@@ -50,7 +93,7 @@ test: test-deps
 	$(MAKE) check
 	$(MAKE) check-sanitize
 
-check: $(BUILD)/gearsweep $(TEST_BIN)
+check: $(BUILD)/gearsweep $(TEST_BIN) $(FUZZ_REPLAY)
 	scripts/run_tests.sh $(BUILD)
 
 # AddressSanitizer + UndefinedBehaviorSanitizer build of everything, in its own directory.
@@ -87,4 +130,4 @@ paper: $(BUILD)/gearsweep
 clean:
 	rm -rf build
 
-.PHONY: all clean readme demo deps test-deps test check check-sanitize bench plot paper
+.PHONY: all clean readme demo deps test-deps test check check-sanitize bench plot paper fuzz fuzz-ci

@@ -156,6 +156,9 @@ static int decode_body(const unsigned char *q, uint32_t body, journal_record *r)
     const uint64_t need = (uint64_t)BODY_FIXED + r->row_len + row_pad(r->row_len) +
                           (uint64_t)r->n_poincare * JOURNAL_PC_COLS * sizeof(double);
     if (need != body) return 0;
+    /* the padding is zero as journal_encode writes it: an accepted record re-encodes to its bytes */
+    for (size_t i = 0; i < row_pad(r->row_len); i++)
+        if (q[r->row_len + i] != 0) return 0;
     r->row = (const char *)q;
     r->poincare = (const double *)(const void *)(q + r->row_len + row_pad(r->row_len));
     return 1;
@@ -167,6 +170,12 @@ static int read_record(FILE *fp, journal_record *r, unsigned char **buf, size_t 
     uint32_t hdr[2], crc;
     if (!read_exact(fp, hdr, sizeof hdr)) return 0;
     if (hdr[0] != RECORD_MAGIC || hdr[1] > MAX_BODY) return 0;
+    /* a length field past the end of the file is a torn record: not worth an allocation */
+    const long at = ftell(fp);
+    if (at < 0 || fseek(fp, 0, SEEK_END) != 0) return 0;
+    const long size = ftell(fp);
+    if (size < 0 || fseek(fp, at, SEEK_SET) != 0) return 0;
+    if ((uint64_t)(size - at) < (uint64_t)hdr[1] + 4) return 0;
     if (*cap < hdr[1] || !*buf) {
         /* malloc alignment keeps the Poincaré doubles (at a multiple of 8 in the body) aligned */
         unsigned char *p = realloc(*buf, hdr[1] ? hdr[1] : 1);
