@@ -12,6 +12,7 @@
  */
 #include "sweep.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <math.h>
 #include <omp.h>
@@ -30,6 +31,7 @@
 #include "job.h"
 #include "journal.h"
 #include "observe.h"
+#include "spec.h"
 #include "store.h"
 
 /* the journal stores the observer's Poincaré rows as they are */
@@ -555,6 +557,44 @@ static gs_status start_fresh(const sweep_spec *s, const sweep_options *o, run_st
     return journal_create(&R->j, jpath, want, err, errlen);
 }
 
+/* 1 when DIR holds nothing but what a run that stopped before its manifest leaves behind:
+ * run.lock, this spec's spec.ini, and temporary files of the two; else 0 and the first
+ * other entry's name in *other. */
+static int holds_only_start_of(const char *dir, const sweep_spec *s, char *other, size_t n)
+{
+    DIR *d = opendir(dir);
+    if (!d) {
+        snprintf(other, n, "(unreadable: %s)", strerror(errno));
+        return 0;
+    }
+    int only = 1;
+    struct dirent *e;
+    while (only && (e = readdir(d))) {
+        const char *name = e->d_name;
+        if (!strcmp(name, ".") || !strcmp(name, "..") || !strcmp(name, "run.lock") ||
+            !strncmp(name, "spec.ini.tmp.", 13) || !strncmp(name, "manifest.json.tmp.", 18))
+            continue;
+        if (!strcmp(name, "spec.ini")) {
+            char path[4096], *text = NULL;
+            size_t len = 0;
+            char msg[256];
+            path_join(path, sizeof path, dir, name);
+            if (spec_read_file(path, &text, &len, msg, sizeof msg) == GS_OK && len == s->text_len &&
+                !memcmp(text, s->text, len)) {
+                free(text);
+                continue;
+            }
+            free(text);
+            snprintf(other, n, "spec.ini (another spec's)");
+        } else {
+            snprintf(other, n, "%s", name);
+        }
+        only = 0;
+    }
+    closedir(d);
+    return only;
+}
+
 /* A fresh run needs an empty (or new) directory.  --resume continues the sweep found there
  * — or starts it when there is none yet (no directory, or one a crash left before its
  * manifest was written), so that a batch script can always pass --resume. */
@@ -578,15 +618,26 @@ static gs_status open_output(const sweep_spec *s, const sweep_options *o, run_st
         return start_fresh(s, o, R, jpath, &want, err, errlen);
     }
     if (!S_ISDIR(sb.st_mode)) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: not a directory", o->out_dir);
-    if ((st = lock_dir(o->out_dir, R, err, errlen)) != GS_OK) return st;
     unsigned long long mh;
     if (stat(mpath, &sb) != 0) {
         if (stat(jpath, &sb) == 0)
             return gs_fail(err, errlen, GS_ERR_INPUT, "%s: a journal without manifest.json: not a gearsweep sweep directory",
                            o->out_dir);
-        /* the manifest is written before the journal: nothing of this sweep ran yet */
+        /* the manifest is written before the journal: nothing of this sweep ran yet — unless
+         * the directory holds something else (a sim's results, another sweep's files), which
+         * resuming must not overwrite; checked before the lock file is made, and again after */
+        char other[300];
+        for (int locked = 0; locked < 2; locked++) {
+            if (!holds_only_start_of(o->out_dir, s, other, sizeof other))
+                return gs_fail(err, errlen, GS_ERR_INPUT,
+                               "%s: holds %s but no manifest.json: not a directory of this sweep; resuming is refused "
+                               "and nothing was changed: run into a new or empty directory",
+                               o->out_dir, other);
+            if (!locked && (st = lock_dir(o->out_dir, R, err, errlen)) != GS_OK) return st;
+        }
         return start_fresh(s, o, R, jpath, &want, err, errlen);
     }
+    if ((st = lock_dir(o->out_dir, R, err, errlen)) != GS_OK) return st;
     if (manifest_hash(o->out_dir, &mh) != 0)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unreadable, or not a gearsweep manifest", mpath);
     if (mh != (unsigned long long)s->hash)

@@ -67,3 +67,25 @@ expect_refused "repeated [run] key (run)" "d.ini:5: record_periods: given twice 
 printf '[run]\nrecord_periods = 10\n[model\nmass_pinion = 1\n' > "$T/m.ini"
 expect_refused "section line without ]" "m.ini:3: section line '\[model' has no closing" "$G" params "$T/m.ini"
 ok "repeated keys and sections, a section line without ']': refused with FILE:LINE"
+
+# --resume into a directory that holds no sweep: refused, and nothing in it touched
+small_spec "$T/r.ini" "800, 900"
+printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 60\nrecord_periods = 10\n' > "$T/sim.ini"
+"$G" sim "$T/sim.ini" -o "$T/SIM" > /dev/null || fail "sim"
+"$G" run "$T/b_none.ini" -o "$T/OTHER" --quiet || fail "another sweep"
+rm "$T/OTHER/manifest.json" "$T/OTHER/journal.bin"
+mkdir "$T/SPEC_ONLY"; cp "$T/b_none.ini" "$T/SPEC_ONLY/spec.ini"   # another spec's start
+for d in SIM OTHER SPEC_ONLY; do
+  (cd "$T/$d" && find . -type f -exec sha256sum {} + | sort) > "$T/$d.before"
+  expect_refused "--resume into $d" "no manifest.json: not a directory of this sweep" \
+    "$G" run "$T/r.ini" -o "$T/$d" --resume --quiet
+  (cd "$T/$d" && find . -type f -exec sha256sum {} + | sort) > "$T/$d.after"
+  cmp -s "$T/$d.before" "$T/$d.after" || fail "--resume into $d changed it: $(diff "$T/$d.before" "$T/$d.after")"
+done
+# what a run stopped before its manifest leaves (its own spec.ini, run.lock) is resumed
+mkdir "$T/STARTED"; cp "$T/r.ini" "$T/STARTED/spec.ini"; : > "$T/STARTED/run.lock"
+"$G" run "$T/r.ini" -o "$T/STARTED" --resume --quiet || fail "--resume of a run stopped before its manifest"
+mkdir "$T/EMPTY"
+"$G" run "$T/r.ini" -o "$T/EMPTY" --resume --quiet || fail "--resume into an empty directory"
+same "$T/STARTED" "$T/EMPTY" summary.csv poincare.npy
+ok "--resume into a sim's or another sweep's directory: refused, untouched; a bare start resumes"

@@ -76,7 +76,7 @@ kill -KILL $pid 2>/dev/null; { wait $pid; } 2>/dev/null
 same "$T/ref" "$T/busy" summary.csv poincare.npy
 ok "a second run in a busy directory refused"
 
-# --resume starts a sweep whose directory does not exist yet, or holds no manifest (a crash
+# --resume starts a sweep whose directory does not exist yet, or holds only its start (a crash
 # before anything ran), so that batch scripts can always pass it
 "$G" run "$T/s.ini" -o "$T/new" --resume --quiet || fail "--resume into a new directory"
 same "$T/ref" "$T/new" summary.csv poincare.npy
