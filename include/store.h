@@ -38,7 +38,13 @@ gs_status store_csv_matrix(const char *path, const char *header, const double *d
 void store_summary_columns(FILE *fp);
 void store_summary_values(FILE *fp, const obs_result *r, const integ_stats *s, int have_result);
 
-/* Create a directory and any missing parents; refuse a non-empty existing one unless force. */
+/* Refuse a result directory whose path leaves no room, within the 4096-byte paths the
+ * writers build, for the longest file name written into it (with its temporary suffix). */
+enum { STORE_PATH_MAX = 4096, STORE_NAME_MAX = 96 };
+gs_status store_check_dir(const char *dir, char *err, size_t errlen);
+
+/* Create a directory and any missing parents; refuse a non-empty existing one unless force,
+ * and a path store_check_dir refuses. */
 gs_status store_prepare_dir(const char *dir, int force, char *err, size_t errlen);
 
 #endif

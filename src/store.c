@@ -127,8 +127,19 @@ void store_summary_values(FILE *fp, const obs_result *r, const integ_stats *s, i
     fprintf(fp, ",%s,%ld,%ld", have_result ? observe_regime_name(r->regime) : "", s->steps, s->rhs_evals);
 }
 
+gs_status store_check_dir(const char *dir, char *err, size_t errlen)
+{
+    const size_t n = strlen(dir);
+    if (n + 1 + STORE_NAME_MAX >= STORE_PATH_MAX)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%.60s…: a directory path of %zu characters is too long (at most %d)",
+                       dir, n, STORE_PATH_MAX - 2 - STORE_NAME_MAX);
+    return GS_OK;
+}
+
 gs_status store_prepare_dir(const char *dir, int force, char *err, size_t errlen)
 {
+    gs_status st = store_check_dir(dir, err, errlen);
+    if (st != GS_OK) return st;
     struct stat sb;
     if (stat(dir, &sb) == 0) {
         if (!S_ISDIR(sb.st_mode)) return gs_fail(err, errlen, GS_ERR_IO, "%s: exists and is not a directory", dir);

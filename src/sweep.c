@@ -607,6 +607,7 @@ static gs_status open_output(const sweep_spec *s, const sweep_options *o, run_st
                                  .shard_n = (uint32_t)o->shard_n};
     gs_status st;
     struct stat sb;
+    if ((st = store_check_dir(o->out_dir, err, errlen)) != GS_OK) return st;
     if (!o->resume || stat(o->out_dir, &sb) != 0) {
         st = store_prepare_dir(o->out_dir, 0, err, errlen);
         if (st == GS_ERR_EXISTS)
@@ -823,10 +824,13 @@ gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, 
 {
     memset(res, 0, sizeof *res);
     if (n_dirs < 1) return gs_fail(err, errlen, GS_ERR_INPUT, "no shard directories given");
+    gs_status st = store_check_dir(out_dir, err, errlen);
+    for (int i = 0; i < n_dirs && st == GS_OK; i++) st = store_check_dir(dirs[i], err, errlen);
+    if (st != GS_OK) return st;
     char path[4096];
     journal_header h0, h;
     path_join(path, sizeof path, dirs[0], "journal.bin");
-    gs_status st = journal_scan(path, &h0, NULL, NULL, NULL, NULL, err, errlen);
+    st = journal_scan(path, &h0, NULL, NULL, NULL, NULL, err, errlen);
     if (st != GS_OK) return st;
     for (int i = 1; i < n_dirs; i++) {
         path_join(path, sizeof path, dirs[i], "journal.bin");

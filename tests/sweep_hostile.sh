@@ -89,3 +89,15 @@ mkdir "$T/EMPTY"
 "$G" run "$T/r.ini" -o "$T/EMPTY" --resume --quiet || fail "--resume into an empty directory"
 same "$T/STARTED" "$T/EMPTY" summary.csv poincare.npy
 ok "--resume into a sim's or another sweep's directory: refused, untouched; a bare start resumes"
+
+# an output path too long for the files written into it: refused before anything is made
+# (it used to cut "run.lock" short into a stray file)
+long="$T/L"; while [ ${#long} -lt 4040 ]; do long="$long/$(printf 'd%.0s' {1..200})"; done
+expect_refused "over-long -o (run)" "too long" "$G" run "$T/r.ini" -o "$long" --quiet
+expect_refused "over-long -o (sim)" "too long" "$G" sim "$T/sim.ini" -o "$long"
+expect_refused "over-long -o (merge)" "too long" "$G" merge "$T/EMPTY" -o "$long"
+[ ! -e "$T/L" ] || fail "a refused over-long path created directories"
+mkdir -p "$long" || fail "test set-up: mkdir -p of a ${#long}-character path"
+expect_refused "over-long -o (run --resume)" "too long" "$G" run "$T/r.ini" -o "$long" --resume --quiet
+[ -z "$(find "$T/L" -type f)" ] || fail "a refused over-long path left files: $(find "$T/L" -type f | head -3)"
+ok "an over-long output path: refused cleanly, nothing made"
