@@ -819,6 +819,26 @@ static gs_status copy_file(const char *from, const char *to, char *err, size_t e
     return store_commit(&f, err, errlen);
 }
 
+/* A failed merge leaves nothing half-made: every file it writes into the (empty or new)
+ * output directory is removed again, and the directory too when merge made it, so that
+ * the same merge can simply be run again. */
+static void remove_merge_output(const char *out_dir, const sweep_spec *s, int remove_dir)
+{
+    static const char *const names[] = {"spec.ini", "manifest.json", "journal.bin", "summary.csv", "poincare.npy",
+                                        "timing.csv"};
+    char path[4096];
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
+        path_join(path, sizeof path, out_dir, names[i]);
+        unlink(path);
+    }
+    for (size_t i = 0; i < s->n_keep; i++)
+        for (int d = 0; d < s->n_dir; d++) {
+            timeseries_path(path, sizeof path, out_dir, s, s->keep[i] * (size_t)s->n_dir + (size_t)d);
+            unlink(path);
+        }
+    if (remove_dir) rmdir(out_dir);
+}
+
 gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, size_t max_jobs,
                       const char *version, const char *command_line, sweep_result *res, char *err, size_t errlen)
 {
@@ -852,6 +872,7 @@ gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, 
     unsigned char *buf = NULL;
     size_t cap = 0;
     journal out = {0};
+    int made = 0; /* 1: out_dir was empty and is being filled, 2: and merge created it */
     if (!M.src || !M.offset || !in) {
         st = gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
         goto done;
@@ -880,7 +901,15 @@ gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, 
                      missing, s.n_units, first_missing / (size_t)s.n_dir);
         goto done;
     }
-    if ((st = store_prepare_dir(out_dir, 0, err, errlen)) != GS_OK) goto done;
+    struct stat sb;
+    const int existed = stat(out_dir, &sb) == 0;
+    if ((st = store_prepare_dir(out_dir, 0, err, errlen)) != GS_OK) {
+        if (st == GS_ERR_EXISTS)
+            st = gs_fail(err, errlen, GS_ERR_EXISTS, "%s: holds files already; merge into a new or empty directory",
+                         out_dir);
+        goto done;
+    }
+    made = existed ? 1 : 2;
     path_join(path, sizeof path, out_dir, "spec.ini");
     if ((st = write_bytes_file(path, s.text, s.text_len, err, errlen)) != GS_OK) goto done;
     if ((st = write_manifest(out_dir, &s, 1, 1, version, command_line, err, errlen)) != GS_OK) goto done;
@@ -921,6 +950,7 @@ gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, 
     st = finalize(out_dir, &s, err, errlen);
 done:
     if (out.fp) fclose(out.fp);
+    if (st != GS_OK && made) remove_merge_output(out_dir, &s, made == 2);
     for (int i = 0; in && i < n_dirs; i++)
         if (in[i]) fclose(in[i]);
     free(in);

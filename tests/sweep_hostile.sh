@@ -101,3 +101,30 @@ mkdir -p "$long" || fail "test set-up: mkdir -p of a ${#long}-character path"
 expect_refused "over-long -o (run --resume)" "too long" "$G" run "$T/r.ini" -o "$long" --resume --quiet
 [ -z "$(find "$T/L" -type f)" ] || fail "a refused over-long path left files: $(find "$T/L" -type f | head -3)"
 ok "an over-long output path: refused cleanly, nothing made"
+
+# a merge that fails midway (a shard's kept time history is missing) leaves nothing behind,
+# and the same merge, run again once the file is back, succeeds
+small_spec "$T/k.ini" "800, 900"
+printf '[output]\nkeep_timeseries = 0, 1\n' >> "$T/k.ini"
+"$G" run "$T/k.ini" -o "$T/K1" --shard 1/2 --quiet || fail "shard 1/2"
+"$G" run "$T/k.ini" -o "$T/K2" --shard 2/2 --quiet || fail "shard 2/2"
+"$G" run "$T/k.ini" -o "$T/KALL" --quiet || fail "unsharded run"
+ts=$(cd "$T/K1" && ls timeseries_*.npy | head -1)
+[ -n "$ts" ] || fail "test set-up: shard 1 kept no time history"
+mv "$T/K1/$ts" "$T/$ts"
+"$G" merge "$T/K1" "$T/K2" -o "$T/KM" 2> "$T/err"; rc=$?
+[ $rc -ne 0 ] || fail "merge with a missing time history succeeded"
+[ ! -e "$T/KM" ] || fail "a failed merge left $(ls "$T/KM" | tr '\n' ' ')"
+mkdir "$T/KE"
+"$G" merge "$T/K1" "$T/K2" -o "$T/KE" 2> "$T/err" && fail "merge into an empty directory succeeded"
+[ -d "$T/KE" ] && [ -z "$(ls -A "$T/KE")" ] || fail "a failed merge into an empty directory left $(ls -A "$T/KE")"
+mv "$T/$ts" "$T/K1/$ts"
+"$G" merge "$T/K1" "$T/K2" -o "$T/KM" 2> "$T/err" || fail "retried merge: $(cat "$T/err")"
+"$G" merge "$T/K1" "$T/K2" -o "$T/KE" 2> "$T/err" || fail "retried merge into the empty directory: $(cat "$T/err")"
+same "$T/KALL" "$T/KM" summary.csv poincare.npy "$ts"
+same "$T/KALL" "$T/KE" summary.csv poincare.npy
+# a used directory is refused with a hint merge can follow (merge has no --force)
+expect_refused "merge into a used directory" "merge into a new or empty directory" \
+  "$G" merge "$T/K1" "$T/K2" -o "$T/KM"
+grep -q -- "--force" "$T/err" && fail "merge's refusal names --force, an option merge does not have"
+ok "a failed merge leaves nothing half-made; its retry works; a used directory is refused honestly"
