@@ -69,7 +69,10 @@ static void check_section_line(spec_reader *r, const char *line)
     if (*start != '[') return;                               /* a key = value line */
     const char *end = find_chars_or_comment(start + 1, "]");
     if (*end != ']') {
-        reader_fail(r, "section line '%.60s' has no closing ']'", start);
+        if (strchr(start, ']'))
+            reader_fail(r, "section line '%.60s': its ']' comes after a ';' comment", start);
+        else
+            reader_fail(r, "section line '%.60s' has no closing ']'", start);
         return;
     }
     char name[64];
