@@ -54,7 +54,7 @@ FUZZ_REPLAY := $(FUZZ_TARGETS:%=$(BUILD)/fuzz/replay_%)
 $(BUILD)/fuzz/obj/%.o: src/%.c $(wildcard include/*.h) | $(BUILD)/fuzz/obj
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
 
-$(BUILD)/fuzz/obj:
+$(BUILD)/fuzz $(BUILD)/fuzz/obj:
 	mkdir -p $@
 
 $(BUILD)/fuzz/fuzz_journal: tests/fuzz/fuzz_journal.c $(FUZZ_SRC_journal:%=$(BUILD)/fuzz/obj/%.o)
@@ -63,23 +63,26 @@ $(BUILD)/fuzz/fuzz_journal: tests/fuzz/fuzz_journal.c $(FUZZ_SRC_journal:%=$(BUI
 $(BUILD)/fuzz/fuzz_spec: tests/fuzz/fuzz_spec.c $(FUZZ_SRC_spec:%=$(BUILD)/fuzz/obj/%.o)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $^ -linih -lm -o $@
 
-$(BUILD)/fuzz/replay_%: tests/fuzz/replay.c tests/fuzz/fuzz_%.c $(BUILD)/libgearsweep.a | $(BUILD)/fuzz/obj
+$(BUILD)/fuzz/replay_%: tests/fuzz/replay.c tests/fuzz/fuzz_%.c $(BUILD)/libgearsweep.a | $(BUILD)/fuzz
 	$(CC) $(CFLAGS) tests/fuzz/replay.c tests/fuzz/fuzz_$*.c $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
 
-# Each target for FUZZ_SECONDS from the kept seed corpus (new inputs go to
+# Each target for FUZZ_SECONDS from the kept seed corpus and regression inputs (new inputs go to
 # $(BUILD)/fuzz/corpus/TARGET, crashes to $(BUILD)/fuzz/crash-TARGET-*); fuzz-ci: 20 s each.
-fuzz: $(FUZZ_TARGETS:%=$(BUILD)/fuzz/fuzz_%)
+fuzz: fuzz-cc $(FUZZ_TARGETS:%=$(BUILD)/fuzz/fuzz_%)
 	@for t in $(FUZZ_TARGETS); do \
 	    mkdir -p $(BUILD)/fuzz/corpus/$$t; \
 	    echo "== fuzz $$t for $(FUZZ_SECONDS) s"; \
 	    $(BUILD)/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=2048 -max_len=8192 \
 	        -print_final_stats=1 -artifact_prefix=$(BUILD)/fuzz/crash-$$t- \
 	        $$(test -f tests/fuzz/$$t.dict && echo -dict=tests/fuzz/$$t.dict) \
-	        $(BUILD)/fuzz/corpus/$$t tests/fuzz/corpus/$$t || exit 1; \
+	        $(BUILD)/fuzz/corpus/$$t tests/fuzz/corpus/$$t tests/fuzz/regress/$$t || exit 1; \
 	done
 
 fuzz-ci:
 	$(MAKE) fuzz FUZZ_SECONDS=20
+
+fuzz-cc:
+	@command -v $(FUZZ_CC) > /dev/null || { echo "make fuzz: $(FUZZ_CC) not found (Debian: apt-get install clang libclang-rt-14-dev)" >&2; exit 2; }
 
 # Set-up: install what is missing (Debian packages), then build.
 deps:
@@ -130,4 +133,4 @@ paper: $(BUILD)/gearsweep
 clean:
 	rm -rf build
 
-.PHONY: all clean readme demo deps test-deps test check check-sanitize bench plot paper fuzz fuzz-ci
+.PHONY: all clean readme demo deps test-deps test check check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc
