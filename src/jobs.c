@@ -383,7 +383,8 @@ static gs_status expand(const char *path, char *text, size_t len, size_t max_job
     s->hash = jobs_hash(text, len);
     if (!(s->path = dup_str(path))) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
     config_defaults(&s->base);
-    if ((st = spec_parse(path, text, len, &s->base, &s->origin, on_section, &L, err, errlen)) != GS_OK) goto done;
+    /* s->path, not path: s->origin keeps the pointer, and a caller's buffer may be reused */
+    if ((st = spec_parse(s->path, text, len, &s->base, &s->origin, on_section, &L, err, errlen)) != GS_OK) goto done;
 
     /* axes: values, each checked alone through config_set */
     for (int a = 0; a < s->n_axes; a++) {
