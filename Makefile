@@ -67,12 +67,13 @@ $(BUILD)/fuzz/replay_%: tests/fuzz/replay.c tests/fuzz/fuzz_%.c $(BUILD)/libgear
 	$(CC) $(CFLAGS) tests/fuzz/replay.c tests/fuzz/fuzz_$*.c $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
 
 # Each target for FUZZ_SECONDS from the kept seed corpus and regression inputs (new inputs go to
-# $(BUILD)/fuzz/corpus/TARGET, crashes to $(BUILD)/fuzz/crash-TARGET-*); fuzz-ci: 20 s each.
+# $(BUILD)/fuzz/corpus/TARGET, crashes to $(BUILD)/fuzz/crash-TARGET-*; an allocation over 64 MB,
+# which no input of at most 8 KB needs, counts as a crash); fuzz-ci: 20 s each.
 fuzz: fuzz-cc $(FUZZ_TARGETS:%=$(BUILD)/fuzz/fuzz_%)
 	@for t in $(FUZZ_TARGETS); do \
 	    mkdir -p $(BUILD)/fuzz/corpus/$$t; \
 	    echo "== fuzz $$t for $(FUZZ_SECONDS) s"; \
-	    $(BUILD)/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=2048 -max_len=8192 \
+	    $(BUILD)/fuzz/fuzz_$$t -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=64 -max_len=8192 \
 	        -print_final_stats=1 -artifact_prefix=$(BUILD)/fuzz/crash-$$t- \
 	        $$(test -f tests/fuzz/$$t.dict && echo -dict=tests/fuzz/$$t.dict) \
 	        $(BUILD)/fuzz/corpus/$$t tests/fuzz/corpus/$$t tests/fuzz/regress/$$t || exit 1; \
