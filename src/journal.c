@@ -14,7 +14,7 @@
 #include <unistd.h>
 
 static const char header_magic[8] = {'G', 'S', 'J', 'O', 'U', 'R', 'N', '2'};
-/* the format before the header carried its checksum: recognised, to say so */
+/* format 1, whose header has no checksum: recognised, to say so */
 static const char header_magic_v1[8] = {'G', 'S', 'J', 'O', 'U', 'R', 'N', '1'};
 enum { HEADER_CRC_AT = 36 };
 enum { RECORD_MAGIC = 0x52434a47u, BODY_FIXED = 8 + 4 + 4 + 8 + 8 * MODEL_NSTATE + 4 + 4 };

@@ -91,7 +91,7 @@ same "$T/STARTED" "$T/EMPTY" summary.csv poincare.npy
 ok "--resume into a sim's or another sweep's directory: refused, untouched; a bare start resumes"
 
 # an output path too long for the files written into it: refused before anything is made
-# (it used to cut "run.lock" short into a stray file)
+# (no file name cut short into a stray file such as "run.l")
 long="$T/L"; while [ ${#long} -lt 4040 ]; do long="$long/$(printf 'd%.0s' {1..200})"; done
 expect_refused "over-long -o (run)" "too long" "$G" run "$T/r.ini" -o "$long" --quiet
 expect_refused "over-long -o (sim)" "too long" "$G" sim "$T/sim.ini" -o "$long"
