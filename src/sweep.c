@@ -12,6 +12,7 @@
  */
 #include "sweep.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <math.h>
 #include <omp.h>
@@ -30,6 +31,7 @@
 #include "job.h"
 #include "journal.h"
 #include "observe.h"
+#include "spec.h"
 #include "store.h"
 
 /* the journal stores the observer's Poincaré rows as they are */
@@ -169,11 +171,17 @@ typedef struct {
     long *offset;       /* by unit; −1: not in the journal */
     size_t rows;        /* Poincaré rows of the units found */
     size_t found;
+    size_t n_units;     /* the spec's */
+    char *err;
+    size_t errlen;
 } journal_index;
 
 static gs_status index_record(void *ctx, const journal_record *r, long offset)
 {
     journal_index *ix = ctx;
+    if (r->unit >= ix->n_units)
+        return gs_fail(ix->err, ix->errlen, GS_ERR_INPUT, "journal: unit %llu beyond the spec's %zu",
+                       (unsigned long long)r->unit, ix->n_units);
     if (ix->offset[r->unit] >= 0) return GS_OK; /* a duplicate (cannot happen by design): first wins */
     ix->offset[r->unit] = offset;
     ix->rows += r->n_poincare;
@@ -203,7 +211,8 @@ static gs_status finalize(const char *dir, const sweep_spec *s, char *err, size_
 {
     char path[4096];
     path_join(path, sizeof path, dir, "journal.bin");
-    journal_index ix = {.offset = malloc(s->n_units * sizeof(long))};
+    journal_index ix = {.offset = malloc(s->n_units * sizeof(long)), .n_units = s->n_units,
+                        .err = err, .errlen = errlen};
     if (!ix.offset) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
     for (size_t u = 0; u < s->n_units; u++) ix.offset[u] = -1;
     journal_header h;
@@ -211,7 +220,10 @@ static gs_status finalize(const char *dir, const sweep_spec *s, char *err, size_
     FILE *jf = NULL;
     unsigned char *buf = NULL;
     size_t cap = 0;
-    gs_status st = journal_scan(path, &h, index_record, &ix, NULL, NULL, err, errlen);
+    gs_status st = journal_read_header(path, &h, err, errlen);
+    if (st == GS_OK && (h.hash != s->hash || h.n_units != s->n_units))
+        st = gs_fail(err, errlen, GS_ERR_INPUT, "%s: journal belongs to another spec", path);
+    if (st == GS_OK) st = journal_scan(path, &h, index_record, &ix, NULL, NULL, err, errlen);
     if (st != GS_OK) goto fail;
     if (!(jf = fopen(path, "rb"))) {
         st = gs_fail(err, errlen, GS_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
@@ -483,6 +495,8 @@ static void *team_main(void *arg)
 typedef struct {
     run_state *R;
     size_t foreign;
+    char *err;
+    size_t errlen;
 } resume_ctx;
 
 static gs_status resume_record(void *ctx, const journal_record *r, long offset)
@@ -492,6 +506,7 @@ static gs_status resume_record(void *ctx, const journal_record *r, long offset)
     run_state *R = C->R;
     const sweep_spec *s = R->s;
     const size_t u = (size_t)r->unit;
+    if (u >= s->n_units) return gs_fail(C->err, C->errlen, GS_ERR_INPUT, "journal: unit %zu beyond the spec's %zu", u, s->n_units);
     if (!jobs_chain_in_shard(jobs_unit_chain(s, u), R->o->shard_k, R->o->shard_n)) {
         C->foreign++;
         return GS_OK;
@@ -542,6 +557,44 @@ static gs_status start_fresh(const sweep_spec *s, const sweep_options *o, run_st
     return journal_create(&R->j, jpath, want, err, errlen);
 }
 
+/* 1 when DIR holds nothing but what a run that stopped before its manifest leaves behind:
+ * run.lock, this spec's spec.ini, and temporary files of the two; else 0 and the first
+ * other entry's name in *other. */
+static int holds_only_start_of(const char *dir, const sweep_spec *s, char *other, size_t n)
+{
+    DIR *d = opendir(dir);
+    if (!d) {
+        snprintf(other, n, "(unreadable: %s)", strerror(errno));
+        return 0;
+    }
+    int only = 1;
+    struct dirent *e;
+    while (only && (e = readdir(d))) {
+        const char *name = e->d_name;
+        if (!strcmp(name, ".") || !strcmp(name, "..") || !strcmp(name, "run.lock") ||
+            !strncmp(name, "spec.ini.tmp.", 13) || !strncmp(name, "manifest.json.tmp.", 18))
+            continue;
+        if (!strcmp(name, "spec.ini")) {
+            char path[4096], *text = NULL;
+            size_t len = 0;
+            char msg[256];
+            path_join(path, sizeof path, dir, name);
+            if (spec_read_file(path, &text, &len, msg, sizeof msg) == GS_OK && len == s->text_len &&
+                !memcmp(text, s->text, len)) {
+                free(text);
+                continue;
+            }
+            free(text);
+            snprintf(other, n, "spec.ini (another spec's)");
+        } else {
+            snprintf(other, n, "%s", name);
+        }
+        only = 0;
+    }
+    closedir(d);
+    return only;
+}
+
 /* A fresh run needs an empty (or new) directory.  --resume continues the sweep found there
  * — or starts it when there is none yet (no directory, or one a crash left before its
  * manifest was written), so that a batch script can always pass --resume. */
@@ -554,6 +607,7 @@ static gs_status open_output(const sweep_spec *s, const sweep_options *o, run_st
                                  .shard_n = (uint32_t)o->shard_n};
     gs_status st;
     struct stat sb;
+    if ((st = store_check_dir(o->out_dir, err, errlen)) != GS_OK) return st;
     if (!o->resume || stat(o->out_dir, &sb) != 0) {
         st = store_prepare_dir(o->out_dir, 0, err, errlen);
         if (st == GS_ERR_EXISTS)
@@ -565,15 +619,26 @@ static gs_status open_output(const sweep_spec *s, const sweep_options *o, run_st
         return start_fresh(s, o, R, jpath, &want, err, errlen);
     }
     if (!S_ISDIR(sb.st_mode)) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: not a directory", o->out_dir);
-    if ((st = lock_dir(o->out_dir, R, err, errlen)) != GS_OK) return st;
     unsigned long long mh;
     if (stat(mpath, &sb) != 0) {
         if (stat(jpath, &sb) == 0)
             return gs_fail(err, errlen, GS_ERR_INPUT, "%s: a journal without manifest.json: not a gearsweep sweep directory",
                            o->out_dir);
-        /* the manifest is written before the journal: nothing of this sweep ran yet */
+        /* the manifest is written before the journal: nothing of this sweep ran yet — unless
+         * the directory holds something else (a sim's results, another sweep's files), which
+         * resuming must not overwrite; checked before the lock file is made, and again after */
+        char other[300];
+        for (int locked = 0; locked < 2; locked++) {
+            if (!holds_only_start_of(o->out_dir, s, other, sizeof other))
+                return gs_fail(err, errlen, GS_ERR_INPUT,
+                               "%s: holds %s but no manifest.json: not a directory of this sweep; resuming is refused "
+                               "and nothing was changed: run into a new or empty directory",
+                               o->out_dir, other);
+            if (!locked && (st = lock_dir(o->out_dir, R, err, errlen)) != GS_OK) return st;
+        }
         return start_fresh(s, o, R, jpath, &want, err, errlen);
     }
+    if ((st = lock_dir(o->out_dir, R, err, errlen)) != GS_OK) return st;
     if (manifest_hash(o->out_dir, &mh) != 0)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unreadable, or not a gearsweep manifest", mpath);
     if (mh != (unsigned long long)s->hash)
@@ -588,13 +653,17 @@ static gs_status open_output(const sweep_spec *s, const sweep_options *o, run_st
     }
     journal_header h;
     long good_end, torn;
-    resume_ctx C = {.R = R};
-    if ((st = journal_scan(jpath, &h, resume_record, &C, &good_end, &torn, err, errlen)) != GS_OK) return st;
+    resume_ctx C = {.R = R, .err = err, .errlen = errlen};
+    /* the header first: its unit count bounds the records the scan hands to resume_record */
+    if ((st = journal_read_header(jpath, &h, err, errlen)) != GS_OK) return st;
     if (h.hash != s->hash || h.n_units != s->n_units)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: journal belongs to another spec", jpath);
     if (h.shard_k != (uint32_t)o->shard_k || h.shard_n != (uint32_t)o->shard_n)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: this directory holds shard %u/%u, not %d/%d", o->out_dir,
                        h.shard_k, h.shard_n, o->shard_k, o->shard_n);
+    if ((st = journal_scan(jpath, &h, resume_record, &C, &good_end, &torn, err, errlen)) != GS_OK) return st;
+    if (h.hash != s->hash || h.n_units != s->n_units)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: journal belongs to another spec", jpath);
     return journal_reopen(&R->j, jpath, good_end, err, errlen);
 }
 
@@ -710,12 +779,15 @@ typedef struct {
     char *err;
     size_t errlen;
     size_t units;
+    size_t n_units;     /* the spec's */
 } merge_ctx;
 
 static gs_status merge_record(void *ctx, const journal_record *r, long offset)
 {
     merge_ctx *M = ctx;
     const size_t u = (size_t)r->unit;
+    if (u >= M->n_units)
+        return gs_fail(M->err, M->errlen, GS_ERR_INPUT, "%s: journal belongs to another spec", M->dirs[M->dir]);
     if (M->src[u] == M->dir) return GS_OK;
     if (M->src[u] >= 0)
         return gs_fail(M->err, M->errlen, GS_ERR_INPUT, "unit %zu (job %zu) is in both %s and %s: shards overlap", u,
@@ -747,15 +819,38 @@ static gs_status copy_file(const char *from, const char *to, char *err, size_t e
     return store_commit(&f, err, errlen);
 }
 
+/* A failed merge leaves nothing half-made: every file it writes into the (empty or new)
+ * output directory is removed again, and the directory too when merge made it, so that
+ * the same merge can simply be run again. */
+static void remove_merge_output(const char *out_dir, const sweep_spec *s, int remove_dir)
+{
+    static const char *const names[] = {"spec.ini", "manifest.json", "journal.bin", "summary.csv", "poincare.npy",
+                                        "timing.csv"};
+    char path[4096];
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
+        path_join(path, sizeof path, out_dir, names[i]);
+        unlink(path);
+    }
+    for (size_t i = 0; i < s->n_keep; i++)
+        for (int d = 0; d < s->n_dir; d++) {
+            timeseries_path(path, sizeof path, out_dir, s, s->keep[i] * (size_t)s->n_dir + (size_t)d);
+            unlink(path);
+        }
+    if (remove_dir) rmdir(out_dir);
+}
+
 gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, size_t max_jobs,
                       const char *version, const char *command_line, sweep_result *res, char *err, size_t errlen)
 {
     memset(res, 0, sizeof *res);
     if (n_dirs < 1) return gs_fail(err, errlen, GS_ERR_INPUT, "no shard directories given");
+    gs_status st = store_check_dir(out_dir, err, errlen);
+    for (int i = 0; i < n_dirs && st == GS_OK; i++) st = store_check_dir(dirs[i], err, errlen);
+    if (st != GS_OK) return st;
     char path[4096];
     journal_header h0, h;
     path_join(path, sizeof path, dirs[0], "journal.bin");
-    gs_status st = journal_scan(path, &h0, NULL, NULL, NULL, NULL, err, errlen);
+    st = journal_scan(path, &h0, NULL, NULL, NULL, NULL, err, errlen);
     if (st != GS_OK) return st;
     for (int i = 1; i < n_dirs; i++) {
         path_join(path, sizeof path, dirs[i], "journal.bin");
@@ -770,13 +865,14 @@ gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, 
         jobs_free(&s);
         return st;
     }
-    merge_ctx M = {.dirs = dirs, .err = err, .errlen = errlen, .units = (size_t)s.n_dir};
+    merge_ctx M = {.dirs = dirs, .err = err, .errlen = errlen, .units = (size_t)s.n_dir, .n_units = s.n_units};
     M.src = malloc(s.n_units * sizeof *M.src);
     M.offset = malloc(s.n_units * sizeof *M.offset);
     FILE **in = calloc((size_t)n_dirs, sizeof *in);
     unsigned char *buf = NULL;
     size_t cap = 0;
     journal out = {0};
+    int made = 0; /* 1: out_dir was empty and is being filled, 2: and merge created it */
     if (!M.src || !M.offset || !in) {
         st = gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
         goto done;
@@ -805,7 +901,15 @@ gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, 
                      missing, s.n_units, first_missing / (size_t)s.n_dir);
         goto done;
     }
-    if ((st = store_prepare_dir(out_dir, 0, err, errlen)) != GS_OK) goto done;
+    struct stat sb;
+    const int existed = stat(out_dir, &sb) == 0;
+    if ((st = store_prepare_dir(out_dir, 0, err, errlen)) != GS_OK) {
+        if (st == GS_ERR_EXISTS)
+            st = gs_fail(err, errlen, GS_ERR_EXISTS, "%s: holds files already; merge into a new or empty directory",
+                         out_dir);
+        goto done;
+    }
+    made = existed ? 1 : 2;
     path_join(path, sizeof path, out_dir, "spec.ini");
     if ((st = write_bytes_file(path, s.text, s.text_len, err, errlen)) != GS_OK) goto done;
     if ((st = write_manifest(out_dir, &s, 1, 1, version, command_line, err, errlen)) != GS_OK) goto done;
@@ -846,6 +950,7 @@ gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, 
     st = finalize(out_dir, &s, err, errlen);
 done:
     if (out.fp) fclose(out.fp);
+    if (st != GS_OK && made) remove_merge_output(out_dir, &s, made == 2);
     for (int i = 0; in && i < n_dirs; i++)
         if (in[i]) fclose(in[i]);
     free(in);
