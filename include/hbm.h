@@ -31,8 +31,15 @@
  * balanced solution (1400 r/min: none for H ≤ 4); a cold Newton start can stall where
  * contact is just being lost (hbm_solve_cold then falls back to an e_r homotopy and to
  * the integrator); the continuation can stall at such a grazing corner (it then tries
- * larger steps, else stops and says where).  With b_b > 0 and both axial bearings inside
- * their clearance the axial mean is undetermined (MODEL.md §6): the Jacobian is singular.
+ * larger steps, else stops and says where).
+ *
+ * Floating axial pair (MODEL.md §6): with b_b > 0 and neither axial bearing touching, the
+ * common axial position is undetermined by the equations; the balance then replaces the
+ * ring's mean axial row by the axial centre condition — mean of z_p + z_g zero, where a
+ * start from rest leaves it, or the nearest contact-free position (hbm.c, axial_centre) —
+ * and hbm_floquet sets the common shift's neutral multiplier apart.  A coordinate that no
+ * spring holds at all (the teeth inside the backlash, a radial bearing inside its
+ * clearance, over the whole period) makes the Jacobian singular: hbm_solve then says which.
  *
  * FFTW plans are made in hbm_create with FFTW_ESTIMATE; FFTW's planner is not
  * thread-safe unless spectrum_global_init() ran first.
@@ -58,6 +65,7 @@ typedef struct {
 typedef struct {
     long iters;         /* Newton iterations */
     double residual;    /* final max |R| / F_ref, F_ref = k̄_m · 1 μm */
+    int singular;       /* Newton stopped on a singular Jacobian (the message says which coordinate is free) */
 } hbm_solve_info;
 
 /* Check cfg->hbm against cfg->model and build the problem (model, FFT plans, work
@@ -115,7 +123,10 @@ void hbm_observe(const hbm_problem *hp, const double *X, hbm_observables *o);
  * equations (10 states, MODEL.md §6 with the dead zones' slopes and k_m(t)) over one base
  * period by fixed-step RK4 with `steps` steps (≤ 0: 200 per mesh period; the steps also
  * end on the orbit's contact switches and stiffness jumps, located first), then its
- * eigenvalues (LAPACK dgeev).  mu_re, mu_im: 10 entries; *max_abs = max |μ| (stable < 1). */
+ * eigenvalues (LAPACK dgeev).  mu_re, mu_im: 10 entries; *max_abs = max |μ| (stable < 1).
+ * When the axial pair floats along the orbit (MODEL.md §6) the common axial shift is
+ * neutral: its multiplier is reported as exactly 1 + 0i in entry 9, the other nine are
+ * those of the quotient, and entry 9 is left out of *max_abs and of hbm_classify. */
 gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double *mu_re, double *mu_im,
                       double *max_abs, char *err, size_t errlen);
 

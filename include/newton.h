@@ -50,6 +50,7 @@ typedef struct {
     long f_evals;          /* residual evaluations (excluding those of a DQ Jacobian) */
     double fnorm;          /* final max |f_scale·F| */
     int converged;         /* fnorm ≤ fnorm_tol */
+    int singular;          /* stopped because the Jacobian could not be factorised */
 } newton_stats;
 
 void newton_default_options(newton_options *o);

@@ -257,6 +257,84 @@ static void sample_state(const hbm_problem *hp, size_t j, double *s)
     }
 }
 
+/* ---------------------------------------------------------------- axial centre */
+
+/* MODEL.md §6: with b_b > 0 and the axial pair clear of both axial bearings over the whole
+ * period, nothing but damping holds the pair's common axial position: shifting z_p and z_g
+ * together by any c that keeps them clear is again a solution, and the two mean balances
+ * of the axial equations are then one (their sum is the mean axial bearing force, zero
+ * without contact).  The balance therefore replaces the ring's mean axial row R_(z_g, 0)
+ * by the axial centre condition
+ *     E = k_z · clamp(−⟨z_p + z_g⟩ / 2, −m_lo, m_hi),
+ * m_hi = b_b − max_t max(z_p, z_g), m_lo = b_b + min_t min(z_p, z_g) (the room left on
+ * each side): the mean of z_p + z_g is zero — where a start from rest at q = 0 leaves it,
+ * since the sum of the axial equations integrates to m_p ż_p + m_g ż_g + c_z (z_p + z_g)
+ * = 0 while neither bearing touches — or, if that position would touch, the pair sits at
+ * the nearest contact-free one.  An iterate that touches an axial bearing keeps the true
+ * mean row (the bearing force then determines the position); the rows are computed on the
+ * AFT samples, as the residual is. */
+typedef struct {
+    int active;     /* the iterate is clear of both axial bearings: E replaces R_(z_g, 0) */
+    int clamped;    /* 0: the centring term; else E = k_z m_hi or −k_z m_lo at (coord, sample) */
+    int coord;      /* Q_ZP or Q_ZG: where the binding extremum lies */
+    size_t sample;
+    double E;       /* N */
+} axial_centre;
+
+static size_t axial_centre_row(const hbm_problem *hp) { return (size_t)Q_ZG * (size_t)hp->nc; }
+
+/* From the samples hp->q of X (synthesize_all done). */
+static void axial_centre_eval(const hbm_problem *hp, const double *X, axial_centre *ac)
+{
+    memset(ac, 0, sizeof *ac);
+    const double b_b = hp->m.d.b_b;
+    if (!(b_b > 0)) return;
+    const size_t N = (size_t)hp->N;
+    double zmax = -INFINITY, zmin = INFINITY;
+    int cmax = Q_ZP, cmin = Q_ZP;
+    size_t jmax = 0, jmin = 0;
+    static const int coords[2] = {Q_ZP, Q_ZG};
+    for (int k = 0; k < 2; k++)
+        for (size_t j = 0; j < N; j++) {
+            const double z = hp->q[(size_t)coords[k] * N + j];
+            if (z > zmax) zmax = z, cmax = coords[k], jmax = j;
+            if (z < zmin) zmin = z, cmin = coords[k], jmin = j;
+        }
+    if (zmax > b_b || zmin < -b_b) return; /* touching: the bearing force holds the pair */
+    const double k_z = hp->m.p.bearing_k_axial, m_hi = b_b - zmax, m_lo = b_b + zmin;
+    const size_t nc = (size_t)hp->nc;
+    const double shift = -0.5 * (X[Q_ZP * nc] + X[Q_ZG * nc]);
+    ac->active = 1;
+    if (shift > m_hi) {
+        ac->clamped = 1, ac->coord = cmax, ac->sample = jmax, ac->E = k_z * m_hi;
+    } else if (shift < -m_lo) {
+        ac->clamped = -1, ac->coord = cmin, ac->sample = jmin, ac->E = -k_z * m_lo;
+    } else {
+        ac->E = k_z * shift;
+    }
+}
+
+/* The row ∂E/∂X into the column-major Jacobian J (n × n), replacing R_(z_g, 0)'s. */
+static void axial_centre_jacobian(const hbm_problem *hp, const axial_centre *ac, double *J)
+{
+    const size_t n = (size_t)hp->n, nc = (size_t)hp->nc, row = axial_centre_row(hp);
+    const double k_z = hp->m.p.bearing_k_axial;
+    for (size_t j = 0; j < n; j++) J[j * n + row] = 0.0;
+    if (!ac->clamped) {
+        J[(Q_ZP * nc) * n + row] = J[(Q_ZG * nc) * n + row] = -0.5 * k_z;
+        return;
+    }
+    /* E = k_z (b_b − z_c(t_j)) or −k_z (b_b + z_c(t_j)): both −k_z times the basis at t_j */
+    const size_t H1 = (size_t)hp->H + 1, c0 = (size_t)ac->coord * nc, j = ac->sample;
+    J[c0 * n + row] = -k_z;
+    for (size_t k = 1; k <= (size_t)hp->H; k++) {
+        J[(c0 + 2 * k - 1) * n + row] = -k_z * hp->cosT[j * H1 + k];
+        J[(c0 + 2 * k) * n + row] = -k_z * hp->sinT[j * H1 + k];
+    }
+}
+
+/* ---------------------------------------------------------------- residual */
+
 int hbm_residual(hbm_problem *hp, const double *X, double *R)
 {
     const size_t N = (size_t)hp->N;
@@ -270,6 +348,9 @@ int hbm_residual(hbm_problem *hp, const double *X, double *R)
         for (int i = 0; i < MODEL_DOF; i++) hp->r[i * N + j] = hp->mass[i] * (hp->qdd[i * N + j] - ds[5 + i]);
     }
     for (int i = 0; i < MODEL_DOF; i++) project(hp, hp->r + i * N, R + (size_t)i * (size_t)hp->nc);
+    axial_centre ac;
+    axial_centre_eval(hp, X, &ac);
+    if (ac.active) R[axial_centre_row(hp)] = ac.E;
     return 0;
 }
 
@@ -411,6 +492,9 @@ int hbm_jacobian(hbm_problem *hp, const double *X, double *J)
             }
         }
     free(sums);
+    axial_centre ac;
+    axial_centre_eval(hp, X, &ac); /* hp->q still holds X's samples */
+    if (ac.active) axial_centre_jacobian(hp, &ac, J);
     return 0;
 }
 
@@ -483,6 +567,39 @@ static size_t transverse_first(const hbm_problem *hp, int bordered, size_t *perm
     return lead;
 }
 
+/* Why the Jacobian at X cannot be factorised, in the user's terms: a coordinate that no
+ * spring holds over the whole period (MODEL.md §4, §6) — the teeth inside the backlash
+ * leave x free, a radial bearing inside its clearance leaves that gear's y free.  The axial
+ * pair inside its bearings is no such case (axial_centre fixes its position). */
+static void explain_singular(hbm_problem *hp, const double *X, char *err, size_t errlen)
+{
+    const size_t N = (size_t)hp->N;
+    synthesize_all(hp, X);
+    int mesh = 0, yp = 0, yg = 0;
+    for (size_t j = 0; j < N; j++) {
+        double s[MODEL_NSTATE], dy;
+        sample_state(hp, j, s);
+        model_mesh_deflection(&hp->m, hp->T * (double)j / (double)N, s, &dy, NULL);
+        mesh |= dead_zone_slope(dy, hp->m.d.h_y) != 0;
+        yp |= dead_zone_slope(s[Q_YP], hp->m.d.b_b) != 0;
+        yg |= dead_zone_slope(s[Q_YG], hp->m.d.b_b) != 0;
+    }
+    if (!mesh)
+        snprintf(err, errlen,
+                 "the teeth stay inside the backlash (backlash_um = %g) over the whole period, so nothing fixes the "
+                 "mean of x and harmonic balance has no unique solution; raise torque_Nm or lower backlash_um, or use "
+                 "`gearsweep run`",
+                 hp->cfg.model.backlash * 1e6);
+    else if (!yp || !yg)
+        snprintf(err, errlen,
+                 "the %s stays inside its radial bearing clearance (bearing_clearance_um = %g) over the whole "
+                 "period, so nothing fixes its mean position and harmonic balance has no unique solution; raise "
+                 "torque_Nm or lower bearing_clearance_um, or use `gearsweep run`",
+                 !yp ? "pinion" : "ring", hp->m.d.b_b * 1e6);
+    else
+        snprintf(err, errlen, "the balance's Jacobian is singular (no isolated periodic solution here)");
+}
+
 gs_status hbm_solve(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen)
 {
     const size_t n = (size_t)hp->n;
@@ -506,8 +623,14 @@ gs_status hbm_solve(hbm_problem *hp, double *X, hbm_solve_info *info, char *err,
     o.block_perm = perm;
     newton_stats ns;
     gs_status st = newton_solve(n, X, newton_res, newton_jac, hp, &o, &ns, err, errlen);
+    if (st == GS_ERR_SOLVER && ns.singular)
+        explain_singular(hp, X, err, errlen);
+    else if (st == GS_ERR_SOLVER)
+        snprintf(err, errlen, "Newton did not converge (residual %.3g of k̄_m·1 μm after %ld iterations)", ns.fnorm,
+                 ns.iters);
     info->iters = ns.iters;
     info->residual = ns.fnorm;
+    info->singular = ns.singular;
     free(perm);
     free(us);
     free(fs);
@@ -587,19 +710,28 @@ gs_status hbm_seed_integrate(const hbm_problem *hp, double *X, char *err, size_t
 gs_status hbm_solve_cold(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen)
 {
     gs_status st;
+    char why[512];
     if (hp->cfg.hbm.start == HBM_START_INTEGRATE) {
         if ((st = hbm_seed_integrate(hp, X, err, errlen)) != GS_OK) return st;
-        return hbm_solve(hp, X, info, err, errlen);
+        if ((st = hbm_solve(hp, X, info, why, sizeof why)) != GS_OK)
+            gs_fail(err, errlen, st, info->singular ? "%s" : "no periodic solution found from the integrator's state: %s",
+                    why);
+        return st;
     }
     st = hbm_guess(hp, X, err, errlen);
-    if (st == GS_OK && (st = hbm_solve(hp, X, info, err, errlen)) == GS_OK) return GS_OK;
-    if (st == GS_ERR_NOMEM) return st;
-    st = solve_by_te_homotopy(hp, X, info, err, errlen);
+    if (st == GS_OK && (st = hbm_solve(hp, X, info, why, sizeof why)) == GS_OK) return GS_OK;
+    if (st == GS_ERR_NOMEM) return gs_fail(err, errlen, st, "%s", why);
+    st = solve_by_te_homotopy(hp, X, info, why, sizeof why);
     if (st == GS_OK || st == GS_ERR_NOMEM) return st;
     /* last resort: the integrator's steady state */
     char e2[512];
-    if (hbm_seed_integrate(hp, X, e2, sizeof e2) != GS_OK) return st;
-    return hbm_solve(hp, X, info, err, errlen);
+    if (hbm_seed_integrate(hp, X, e2, sizeof e2) == GS_OK) {
+        if ((st = hbm_solve(hp, X, info, why, sizeof why)) == GS_OK) return GS_OK;
+    }
+    if (info->singular) return gs_fail(err, errlen, st, "%s", why);
+    return gs_fail(err, errlen, st,
+                   "no periodic solution found from the linear guess, an e_r homotopy or the integrator's state: %s",
+                   why);
 }
 
 static gs_status solve_by_te_homotopy(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen)
@@ -853,6 +985,20 @@ static int push_time(double **bp, size_t *nb, size_t *cap, double t)
     return 0;
 }
 
+/* MODEL.md §6, floating axial pair: the common axial shift u = e_zp + e_zg (positions) is
+ * a fixed vector of the monodromy matrix, P u = u, whenever neither axial bearing touches
+ * along the orbit (the linearised equations then do not see it: A u = 0).  In the basis
+ * with e_zg replaced by u, P's column for u is e_zg; deleting that row and column leaves
+ * the other nine multipliers.  The test allows for the rounding of the RK4 products. */
+static int neutral_axial_shift(const double *P)
+{
+    double pmax = 0, dmax = 0;
+    for (int i = 0; i < 100; i++) pmax = fmax(pmax, fabs(P[i]));
+    for (int i = 0; i < 10; i++)
+        dmax = fmax(dmax, fabs(P[i * 10 + Q_ZP] + P[i * 10 + Q_ZG] - (i == Q_ZP || i == Q_ZG ? 1.0 : 0.0)));
+    return dmax <= 1e-10 * pmax;
+}
+
 gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double *mu_re, double *mu_im,
                       double *max_abs, char *err, size_t errlen)
 {
@@ -909,16 +1055,24 @@ gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double 
         for (int n = 0; n < m; n++) rk4_step(hp, X, lo + n * hs, hs, lo, hi, P);
     }
     free(bp);
-    /* LAPACK is column-major: hand it the transpose (same eigenvalues) */
-    double a[100], work[400], dummy[1];
+    /* the floating axial pair's neutral shift: its multiplier is 1 by symmetry; the other
+     * nine are P's eigenvalues on the quotient by u (neutral_axial_shift) */
+    const int neutral = neutral_axial_shift(P);
+    int idx[10], nk = 0;
     for (int i = 0; i < 10; i++)
-        for (int j = 0; j < 10; j++) a[j * 10 + i] = P[i * 10 + j];
-    const int n10 = 10, one = 1, lwork = 400;
+        if (!neutral || i != Q_ZG) idx[nk++] = i;
+    /* LAPACK is column-major */
+    double a[100], work[400], dummy[1];
+    for (int i = 0; i < nk; i++)
+        for (int j = 0; j < nk; j++)
+            a[j * nk + i] = P[idx[i] * 10 + idx[j]] - (neutral && idx[i] == Q_ZP ? P[Q_ZG * 10 + idx[j]] : 0.0);
+    const int one = 1, lwork = 400;
     int info = 0;
-    dgeev_("N", "N", &n10, a, &n10, mu_re, mu_im, dummy, &one, dummy, &one, work, &lwork, &info);
+    dgeev_("N", "N", &nk, a, &nk, mu_re, mu_im, dummy, &one, dummy, &one, work, &lwork, &info);
     if (info != 0) return gs_fail(err, errlen, GS_ERR_INTERNAL, "hbm: dgeev of the monodromy matrix failed (info %d)", info);
+    if (neutral) mu_re[9] = 1.0, mu_im[9] = 0.0;
     double m = 0;
-    for (int i = 0; i < 10; i++) m = fmax(m, hypot(mu_re[i], mu_im[i]));
+    for (int i = 0; i < nk; i++) m = fmax(m, hypot(mu_re[i], mu_im[i]));
     *max_abs = m;
     return GS_OK;
 }
@@ -928,7 +1082,9 @@ const char *hbm_classify(const double *mr0, const double *mi0, const double *mr1
     double m0 = 0, m1 = 0;
     int k0 = 0, k1 = 0;
     for (int i = 0; i < 10; i++) {
-        const double a = hypot(mr0[i], mi0[i]), b = hypot(mr1[i], mi1[i]);
+        /* the neutral axial shift (hbm_floquet) judges nothing */
+        const double a = i == 9 && mr0[9] == 1.0 && mi0[9] == 0.0 ? 0.0 : hypot(mr0[i], mi0[i]);
+        const double b = i == 9 && mr1[9] == 1.0 && mi1[9] == 0.0 ? 0.0 : hypot(mr1[i], mi1[i]);
         if (a > m0) m0 = a, k0 = i;
         if (b > m1) m1 = b, k1 = i;
     }
@@ -1122,7 +1278,13 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     if ((st = hbm_solve_cold(hp, u, &info, msg, sizeof msg)) != GS_OK) {
         if (failed_param) *failed_param = hbm_get_param(hp);
         if (failed_residual) *failed_residual = info.residual;
-        st = gs_fail(err, errlen, st, "hbm: no solution at %s = %g: %s", hp->param_key->name, hbm_get_param(hp), msg);
+        if (info.singular)
+            st = gs_fail(err, errlen, st, "hbm: at %s = %g %s", hp->param_key->name, hbm_get_param(hp), msg);
+        else
+            st = gs_fail(err, errlen, st,
+                         "hbm: at %s = %g %s; the response there may not be periodic (`gearsweep sim` shows it) or "
+                         "be reached only by a continuation (from, to) from a periodic point",
+                         hp->param_key->name, hbm_get_param(hp), msg);
         goto done;
     }
     u[n] = hbm_get_param(hp);

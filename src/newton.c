@@ -322,6 +322,7 @@ gs_status newton_solve(size_t n, double *u, newton_fn f, newton_jac_fn jac, void
     }
     stats->fnorm = fnorm;
     stats->converged = fnorm <= opt->fnorm_tol;
+    stats->singular = flag == KIN_LSETUP_FAIL;
     if (flag < 0 || !stats->converged) {
         char *name = KINGetReturnFlagName(flag); /* malloc'd by KINSOL */
         st = gs_fail(err, errlen, GS_ERR_SOLVER, "newton: KINSol returned %s after %ld iterations, residual %.3g (tolerance %.3g)%s%s",

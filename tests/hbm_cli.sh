@@ -67,4 +67,34 @@ else
   echo "FAIL: period 2 at 2600 r/min: $(cat "$tmp/err")"; fails=$((fails + 1))
 fi
 
+# the defaults' clearances (b_b = 20 um: the axial pair floats, MODEL.md §6), from the
+# linear guess and from the integrator: the axial means are centred (z_p = -z_g)
+for start in auto integrate; do
+  if "$bin" hbm --set torque_fluct=0 --set harmonics=16 --set speed_rpm=600 --set start=$start -o "$tmp/def_$start" \
+       >"$tmp/out" 2>"$tmp/err" &&
+     awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i }
+              NR == 2 { zp = $c["z_p_mean_um"]; zg = $c["z_g_mean_um"]; d = zp + zg; if (d < 0) d = -d
+                        exit !(zp > 0 && d <= 1e-9 * zp && $c["stable"] == 1) }' "$tmp/def_$start/frf.csv"; then
+    echo "PASS: defaults at 600 r/min, start = $start: $(tail -1 "$tmp/def_$start/frf.csv" | cut -d, -f1-6)"
+  else
+    echo "FAIL: defaults at 600 r/min, start = $start: $(cat "$tmp/err")"; fails=$((fails + 1))
+  fi
+done
+# where no solution is found, or none is unique, one plain sentence names the parameter
+# (exit 1, the directory left empty) and no solver code
+expect_plain() {
+  local name=$1 pat=$2
+  shift 2
+  "$bin" hbm "$@" -o "$tmp/$name" >"$tmp/out" 2>"$tmp/err"
+  local rc=$?
+  if [ $rc -eq 1 ] && grep -q -- "$pat" "$tmp/err" && ! grep -q 'KIN' "$tmp/err" && [ ! -e "$tmp/$name/frf.csv" ]; then
+    echo "PASS: $name: $(cat "$tmp/err")"
+  else
+    echo "FAIL: $name: exit $rc (want 1), stderr: $(cat "$tmp/err")"; fails=$((fails + 1))
+  fi
+}
+expect_plain def_1000 "at speed_rpm = 1000 no periodic solution found" --set torque_fluct=0 --set harmonics=16
+expect_plain floating_pinion "pinion stays inside its radial bearing clearance (bearing_clearance_um = 20)" \
+  --set torque_fluct=0 --set harmonics=8 --set torque_Nm=0
+
 [ $fails -eq 0 ]

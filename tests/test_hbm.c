@@ -887,6 +887,106 @@ static void test_folds(void **state)
     assert_true(first_fold >= jump_lo && first_fold <= jump_hi);
 }
 
+/* Largest |analytic − FD| over one row of the column-major Jacobians, relative to the
+ * row's largest FD entry. */
+static double row_mismatch(const double *Ja, const double *Jf, size_t n, size_t row)
+{
+    double d = 0, m = 0;
+    for (size_t j = 0; j < n; j++) {
+        d = fmax(d, fabs(Ja[j * n + row] - Jf[j * n + row]));
+        m = fmax(m, fabs(Jf[j * n + row]));
+    }
+    return m > 0 ? d / m : d;
+}
+
+/* MODEL.md §6 at the defaults' clearances (b_b = 20 μm; τ = 0): the axial pair floats.
+ * The balance is regular with the axial centre condition (mean of z_p + z_g zero), and the
+ * solution is the one a start from rest settles on: same axial means, same p2p; the
+ * common axial shift's multiplier is 1 and is not what decides stability. */
+static void test_default_clearances(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "torque_fluct", "0");
+    set(&cfg, "speed_rpm", "600");
+    cfg.hbm.harmonics = 16;
+    char err[512];
+    hbm_problem *hp = NULL;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    const size_t n = hbm_size(hp), nc = n / 5;
+    double *X = calloc(n, sizeof *X);
+    assert_non_null(X);
+    hbm_solve_info info;
+    if (hbm_solve_cold(hp, X, &info, err, sizeof err) != GS_OK) fail_msg("default clearances, 600 r/min: %s", err);
+    const double zp0 = X[1 * nc], zg0 = X[3 * nc];
+    printf("  b_b = 20 um, 600 r/min, H = 16: %ld Newton iterations; axial means %.10f, %.10f um\n", info.iters,
+           zp0 * 1e6, zg0 * 1e6);
+    assert_true(fabs(zp0 + zg0) <= 1e-12 * fabs(zp0));
+
+    /* the integrator from rest at q = 0 */
+    gs_config ic = cfg;
+    ic.run.rtol = 1e-10;
+    set(&ic, "atol_um", "1e-8");
+    ic.run.transient_periods = 3000;
+    ic.run.record_periods = 20;
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    job_output out;
+    const job_options jopt = {.samples_per_period = 0, .poincare_period = 0};
+    if (job_run(ws, &ic, NULL, &jopt, &out) != GS_OK) fail_msg("job_run: %s", out.message);
+    hbm_observables o;
+    hbm_observe(hp, X, &o);
+    const double e_zmean = fabs(o.mean[1] - out.obs.stat[OBS_ZP].mean) / fabs(out.obs.stat[OBS_ZP].mean);
+    const double e_yp = fabs(o.p2p[0] - out.obs.stat[OBS_YP].p2p) / out.obs.stat[OBS_YP].p2p;
+    const double e_zp = fabs(o.p2p[1] - out.obs.stat[OBS_ZP].p2p) / out.obs.stat[OBS_ZP].p2p;
+    printf("  against the integration from rest: z_p mean %.3g, y_p p2p %.3g, z_p p2p %.3g relative\n", e_zmean, e_yp,
+           e_zp);
+    assert_true(e_zmean <= 1e-6);
+    assert_true(e_yp <= 1e-4);
+    assert_true(e_zp <= 1e-4);
+    job_output_free(&out);
+    integ_workspace_free(ws);
+
+    double mr[10], mi[10], mmax;
+    assert_int_equal(hbm_floquet(hp, X, 0, mr, mi, &mmax, err, sizeof err), GS_OK);
+    printf("  max |multiplier| without the neutral axial shift: %.6f\n", mmax);
+    assert_true(mr[9] == 1.0 && mi[9] == 0.0);
+    assert_true(mmax < 1.0);
+
+    /* the condition's Jacobian row, centring and clamped: the second X puts the pinion
+     * 0.5 um from its bearing while centring would need 1.25 um more room */
+    double *Ja = malloc(n * n * sizeof *Ja), *Jf = malloc(n * n * sizeof *Jf);
+    assert_non_null(Ja);
+    assert_non_null(Jf);
+    const size_t row = 3 * nc;
+    for (int pass = 0; pass < 2; pass++) {
+        if (pass == 1) {
+            memset(X + nc, 0, nc * sizeof *X);
+            memset(X + 3 * nc, 0, nc * sizeof *X);
+            X[1 * nc] = 14.75e-6, X[1 * nc + 1] = 4.75e-6;
+            X[3 * nc] = -17.5e-6, X[3 * nc + 1] = 0.5e-6;
+        }
+        hbm_jacobian(hp, X, Ja);
+        hbm_jacobian_fd(hp, X, Jf);
+        const double e = row_mismatch(Ja, Jf, n, row);
+        printf("  axial centre row (%s): max |analytic - FD| = %.3g of the row\n", pass ? "clamped" : "centring", e);
+        assert_true(e <= 1e-7);
+    }
+    double *R = malloc(n * sizeof *R);
+    assert_non_null(R);
+    hbm_residual(hp, X, R);
+    /* clamped: E = k_z m_hi with m_hi = 20 − 19.5 um */
+    const double k_z = cfg.model.bearing_k_axial;
+    printf("  clamped: E = %.9g N, k_z m_hi = %.9g N\n", R[row], k_z * 0.5e-6);
+    assert_true(fabs(R[row] - k_z * 0.5e-6) <= 1e-6 * k_z * 0.5e-6);
+    free(R);
+    free(Ja);
+    free(Jf);
+    free(X);
+    hbm_free(hp);
+}
+
 static void test_bad_settings(void **state)
 {
     (void)state;
@@ -961,6 +1061,7 @@ int main(void)
         cmocka_unit_test(test_period_doubling),
         cmocka_unit_test(test_locate_period_doubling),
         cmocka_unit_test(test_folds),
+        cmocka_unit_test(test_default_clearances),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
