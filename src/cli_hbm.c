@@ -90,20 +90,22 @@ static int on_point(void *ctx, const hbm_problem *hp, double lambda, const doubl
     return 0;
 }
 
-/* bifurcation_at: a fold is the turning point of the parameter (the extreme parameter
- * among the labelled point and its neighbours); pd and ns are located by bisection
- * between the two points whose stability differs (hbm_locate, 12 halvings).  A failed
- * bisection leaves the column empty. */
+/* bifurcation_at: a fold is the turning point of the parameter — the extreme, in the
+ * direction the curve travelled into the labelled stretch, of the parameter at that
+ * stretch's ends and the next point; pd and ns are located by bisection between the two
+ * points whose stability differs (hbm_locate, 12 halvings).  A failed bisection leaves
+ * the column empty. */
 static void locate_bifurcations(hbm_problem *hp, frf_rows *f)
 {
+    const size_t w = 2 + f->n;
     for (size_t r = 1; r < f->rows; r++) {
         if (!f->bif[r][0]) continue;
-        const double *ca = f->coeffs + (r - 1) * (2 + f->n), *cb = f->coeffs + r * (2 + f->n);
+        const double *ca = f->coeffs + (r - 1) * w, *cb = f->coeffs + r * w;
         if (!strcmp(f->bif[r], "fold")) {
-            double best = cb[0];
-            const double dir = r + 1 < f->rows ? cb[0] - ca[0] : 0;
-            for (size_t q = r - 1; q <= r + 1 && q < f->rows; q++) {
-                const double l = f->coeffs[q * (2 + f->n)];
+            const double dir = r >= 2 ? ca[0] - f->coeffs[(r - 2) * w] : cb[0] - ca[0];
+            double best = ca[0];
+            for (size_t q = r; q <= r + 1 && q < f->rows; q++) {
+                const double l = f->coeffs[q * w];
                 if ((dir > 0 && l > best) || (dir < 0 && l < best)) best = l;
             }
             f->bif_at[r] = best;

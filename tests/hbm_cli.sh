@@ -67,6 +67,24 @@ else
   echo "FAIL: period 2 at 2600 r/min: $(cat "$tmp/err")"; fails=$((fails + 1))
 fi
 
+# folds (the test_hbm.c case with two turning points): bifurcation_at is the turning
+# point, the extreme parameter of the points around the label
+if "$bin" hbm --set torque_fluct=0 --set bearing_clearance_um=0 --set mesh_c=519 --set bearing_c_radial=541 \
+     --set bearing_c_axial=392 --set te_um=5 --set harmonics=20 --set from=1000 --set to=2000 --set max_points=30 \
+     -o "$tmp/folds" >"$tmp/out" 2>"$tmp/err" &&
+   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
+            { p[NR] = $1; b[NR] = $c["bifurcation"]; at[NR] = $c["bifurcation_at"] }
+            END { n = 0
+                  for (r in b) if (b[r] == "fold") {
+                    n++; lo = 1e300; hi = -1e300
+                    for (q = r - 3; q <= r + 3; q++) if (q in p) { if (p[q] < lo) lo = p[q]; if (p[q] > hi) hi = p[q] }
+                    if (at[r] != lo && at[r] != hi) exit 1 }
+                  exit !(n == 2) }' "$tmp/folds/frf.csv"; then
+  echo "PASS: folds at $(awk -F, '$0 ~ /,fold,/ { printf "%s ", $(NF - 2) }' "$tmp/folds/frf.csv")r/min (turning points)"
+else
+  echo "FAIL: folds: $(cat "$tmp/err") $(grep fold "$tmp/folds/frf.csv" 2>/dev/null)"; fails=$((fails + 1))
+fi
+
 # the defaults' clearances (b_b = 20 um: the axial pair floats, MODEL.md §6), from the
 # linear guess and from the integrator: the axial means are centred (z_p = -z_g)
 for start in auto integrate; do
