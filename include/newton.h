@@ -43,6 +43,10 @@ typedef struct {
      * then block_lead/block_perm are its own) and leave the last factorisation there —
      * the Jacobian at the last-but-one iterate — for the caller to reuse. */
     struct newton_blocklu *lu;
+    /* 1: once converged, one more full Newton step with a fresh Jacobian (jac needed), kept
+     * if it does not raise the residual: the answer is then converged to rounding rather
+     * than just below fnorm_tol, for the price of one Jacobian and LU. */
+    int polish;
 } newton_options;
 
 typedef struct {

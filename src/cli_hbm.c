@@ -135,12 +135,12 @@ static gs_status write_frf(const char *dir, const char *param, const frf_rows *f
             /* the label sits between max_multiplier and newton_iters */
             if (k == f->cols - 2) {
                 fprintf(sf.fp, ",%s,", f->bif[r]);
-                if (isfinite(f->bif_at[r])) fprintf(sf.fp, "%.10g", f->bif_at[r]);
+                if (isfinite(f->bif_at[r])) fprintf(sf.fp, "%.17g", f->bif_at[r]);
             }
             if (k == f->cols - 4)
                 fprintf(sf.fp, ",%d", (int)v[k]);
             else
-                fprintf(sf.fp, k ? ",%.10g" : "%.10g", v[k]);
+                fprintf(sf.fp, k ? ",%.17g" : "%.17g", v[k]);
         }
         fputc('\n', sf.fp);
     }

@@ -613,6 +613,7 @@ gs_status hbm_solve(hbm_problem *hp, double *X, hbm_solve_info *info, char *err,
     o.max_step = 1e4;
     o.u_scale = us;
     o.f_scale = fs;
+    o.polish = 1; /* the reported solution converged to rounding (the linear case: exact) */
     size_t *perm = malloc(n * sizeof *perm);
     if (!perm) {
         free(us);
@@ -841,22 +842,26 @@ void hbm_orbit(const hbm_problem *hp, const double *X, size_t rows, double *out)
     }
 }
 
-/* Extremum near a grid point t0: Newton on the derivative, kept only if it stays within
- * one grid spacing and improves on the grid value (sign = +1 max, −1 min). */
-static double refine_extremum(const hbm_problem *hp, const double *c, double t0, double v0, double dt, int sign)
+/* A root of the series' derivative in [a, b], where it changes sign (da, db: its values
+ * there): Newton on the derivative, kept inside the bracket by bisection, to the last
+ * representable time; returns the series' value there. */
+static double stationary_value(const hbm_problem *hp, const double *c, double a, double b, double da)
 {
-    double t = t0, best = v0;
-    for (int it = 0; it < 8; it++) {
+    double t = 0.5 * (a + b);
+    for (int it = 0; it < 100; it++) {
         double v, dv, ddv;
         series_eval(hp, c, t, &v, &dv, &ddv);
-        if (ddv == 0) break;
-        const double tn = t - dv / ddv;
-        if (fabs(tn - t0) > dt) break;
+        if (dv == 0) break;
+        if ((dv < 0) == (da < 0)) a = t, da = dv;
+        else b = t;
+        double tn = ddv != 0 ? t - dv / ddv : 0.5 * (a + b);
+        if (!(tn > a && tn < b)) tn = 0.5 * (a + b);
+        if (tn == t || b - a <= 4 * 2.3e-16 * fabs(t) + 1e-300) break;
         t = tn;
-        series_eval(hp, c, t, &v, NULL, NULL);
-        if (sign * (v - best) > 0) best = v;
     }
-    return best;
+    double v;
+    series_eval(hp, c, t, &v, NULL, NULL);
+    return v;
 }
 
 void hbm_observe(const hbm_problem *hp, const double *X, hbm_observables *o)
@@ -867,31 +872,49 @@ void hbm_observe(const hbm_problem *hp, const double *X, hbm_observables *o)
     /* δ_y = y_p − y_g + x − e_y sin ω_m t (MODEL.md §5), ω_m = mesh_harmonic · ω */
     for (size_t j = 0; j < nc; j++) c[5][j] = X[Q_YP * nc + j] - X[Q_YG * nc + j] + X[Q_X * nc + j];
     c[5][2 * (size_t)hp->mesh_harmonic] -= hp->m.e_y;
-    const int G = hp->N * 8 > 2048 ? hp->N * 8 : 2048;
+    /* Extrema of the truncated series itself (MODEL.md §8: on the continuous solution): the
+     * derivative, a trigonometric polynomial with at most 2H roots a period, is sampled on
+     * a grid of at least 32 points per period of the highest harmonic; each sign change
+     * brackets a stationary point, found by stationary_value.  The grid values themselves
+     * are candidates too (a pair of roots closer than the grid spacing is a bump smaller
+     * than the grid's own error). */
+    int G = hp->N * 8 > 2048 ? hp->N * 8 : 2048;
+    if (G < 32 * hp->H) G = 32 * hp->H;
     const double dt = hp->T / G;
-    double vmax[HBM_OBS], vmin[HBM_OBS], tmax[HBM_OBS], tmin[HBM_OBS];
-    for (int ch = 0; ch < HBM_OBS; ch++) vmax[ch] = -INFINITY, vmin[ch] = INFINITY, tmax[ch] = tmin[ch] = 0;
-    /* the grid: cos kθ, sin kθ once per time for all six channels */
-    for (int g = 0; g < G; g++) {
-        const double th = hp->omega * g * dt, c1 = cos(th), s1 = sin(th);
-        double v[HBM_OBS], ck = 1, sk = 0;
-        for (int ch = 0; ch < HBM_OBS; ch++) v[ch] = c[ch][0];
+    double vmax[HBM_OBS], vmin[HBM_OBS], d0[HBM_OBS], dprev[HBM_OBS];
+    for (int ch = 0; ch < HBM_OBS; ch++) vmax[ch] = -INFINITY, vmin[ch] = INFINITY;
+    for (int g = 0; g <= G; g++) {
+        /* g = G is t = T again: its derivative closes the last bracket */
+        const double th = hp->omega * (g % G) * dt, c1 = cos(th), s1 = sin(th);
+        double v[HBM_OBS], dv[HBM_OBS], ck = 1, sk = 0;
+        for (int ch = 0; ch < HBM_OBS; ch++) v[ch] = c[ch][0], dv[ch] = 0;
         for (int k = 1; k <= hp->H; k++) {
             const double cn = ck * c1 - sk * s1;
             sk = sk * c1 + ck * s1;
             ck = cn;
-            for (int ch = 0; ch < HBM_OBS; ch++) v[ch] += c[ch][2 * k - 1] * ck + c[ch][2 * k] * sk;
+            const double w = k * hp->omega;
+            for (int ch = 0; ch < HBM_OBS; ch++) {
+                const double a = c[ch][2 * k - 1], b = c[ch][2 * k];
+                v[ch] += a * ck + b * sk;
+                dv[ch] += w * (b * ck - a * sk);
+            }
         }
         for (int ch = 0; ch < HBM_OBS; ch++) {
-            if (v[ch] > vmax[ch]) vmax[ch] = v[ch], tmax[ch] = g * dt;
-            if (v[ch] < vmin[ch]) vmin[ch] = v[ch], tmin[ch] = g * dt;
+            if (g == G) dv[ch] = d0[ch];
+            if (g == 0) d0[ch] = dv[ch];
+            vmax[ch] = fmax(vmax[ch], v[ch]);
+            vmin[ch] = fmin(vmin[ch], v[ch]);
+            if (g > 0 && (dprev[ch] < 0) != (dv[ch] < 0) && dprev[ch] != 0) {
+                const double e = stationary_value(hp, c[ch], (g - 1) * dt, g * dt, dprev[ch]);
+                vmax[ch] = fmax(vmax[ch], e);
+                vmin[ch] = fmin(vmin[ch], e);
+            }
+            dprev[ch] = dv[ch];
         }
     }
     for (int ch = 0; ch < HBM_OBS; ch++) {
-        const double hi = refine_extremum(hp, c[ch], tmax[ch], vmax[ch], dt, +1);
-        const double lo = refine_extremum(hp, c[ch], tmin[ch], vmin[ch], dt, -1);
         o->mean[ch] = c[ch][0];
-        o->p2p[ch] = hi - lo;
+        o->p2p[ch] = vmax[ch] - vmin[ch];
     }
     for (int k = 1; k <= HBM_MAX_REPORT_HARMONICS; k++)
         o->delta_y_amp[k - 1] = k <= hp->H ? hypot(c[5][2 * k - 1], c[5][2 * k]) : NAN;
@@ -1317,6 +1340,7 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     no.block_lead = lead;
     no.block_perm = perm;
     no.lu = &bl;
+    no.polish = 1; /* each point converged to rounding; the tangent reuses the polishing LU */
     while (*n_points < o->max_points) {
         memcpy(u0, u, n1 * sizeof *u);
         for (size_t j = 0; j < n1; j++) a.zp[j] = zscale(&a, j) * u0[j] + ds * a.tau[j];

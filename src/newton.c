@@ -245,6 +245,33 @@ static void err_handler(int code, const char *module, const char *function, char
     snprintf(c->kin_msg, sizeof c->kin_msg, "%s %s (%d): %s", module, function, code, msg);
 }
 
+/* newton_options.polish: u ← u − J(u)⁻¹ F(u), kept if max |f_scale·F| does not grow.
+ * Jd: n × n storage; bl: the factorisation to use.  0 if kept, 1 if not (a failed
+ * evaluation or factorisation included), −1 out of memory. */
+static int polish_step(size_t n, double *u, newton_fn f, newton_jac_fn jac, void *ctx, newton_blocklu *bl, double *Jd,
+                       const double *fscale, double *fnorm)
+{
+    double *r = malloc(2 * n * sizeof *r);
+    if (!r) return -1;
+    double *u1 = r + n;
+    int rc = 1;
+    if (f(ctx, u, r) == 0 && jac(ctx, u, r, Jd) == 0 && newton_blocklu_factor(bl, Jd) == 0) {
+        newton_blocklu_solve(bl, r);
+        for (size_t i = 0; i < n; i++) u1[i] = u[i] - r[i];
+        if (f(ctx, u1, r) == 0) {
+            double fn = 0;
+            for (size_t i = 0; i < n; i++) fn = fmax(fn, fabs(fscale[i] * r[i]));
+            if (fn <= *fnorm) {
+                memcpy(u, u1, n * sizeof *u);
+                *fnorm = fn;
+                rc = 0;
+            }
+        }
+    }
+    free(r);
+    return rc;
+}
+
 gs_status newton_solve(size_t n, double *u, newton_fn f, newton_jac_fn jac, void *ctx,
                        const newton_options *opt, newton_stats *stats, char *err, size_t errlen)
 {
@@ -319,6 +346,14 @@ gs_status newton_solve(size_t n, double *u, newton_fn f, newton_jac_fn jac, void
             for (size_t i = 0; i < n; i++) fnorm = fmax(fnorm, fabs(fd[i] * fv[i]));
         }
         if (fu) N_VDestroy(fu);
+    }
+    if (flag >= 0 && fnorm <= opt->fnorm_tol && opt->polish && jac) {
+        const int rc = polish_step(n, u, f, jac, ctx, ((lapack_ls *)LS->content)->bl, SUNDenseMatrix_Data(J),
+                                   N_VGetArrayPointer(fs), &fnorm);
+        if (rc < 0) {
+            st = gs_fail(err, errlen, GS_ERR_NOMEM, "newton: the polishing step failed");
+            goto done;
+        }
     }
     stats->fnorm = fnorm;
     stats->converged = fnorm <= opt->fnorm_tol;

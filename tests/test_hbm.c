@@ -15,12 +15,15 @@
 
 #include "testutil.h"
 
+#include "cli_hbm.h"
 #include "hbm.h"
 #include "integ.h"
 #include "job.h"
 #include "newton.h"
 #include "params.h"
 #include "spectrum.h"
+
+#include "linear_exact.h"
 
 static void set(gs_config *c, const char *key, const char *value)
 {
@@ -214,6 +217,144 @@ static void test_linear_shaft_base(void **state)
     cfg.hbm.base = HBM_BASE_SHAFT;
     cfg.hbm.harmonics = cfg.model.teeth_pinion;
     assert_true(linear_error(&cfg) <= 1e-10);
+}
+
+/* ---- observables of the linear case (MODEL.md §8–9) ---- */
+
+/* Largest relative error of hbm_observe's p2p and mean of all six channels against the
+ * exact statistics of tests/linear_exact.h (over `period`, the exact solution's common
+ * period); X solved by hbm_solve from rest. */
+static double linear_observables_error(const gs_config *cfg, double period)
+{
+    char err[512];
+    hbm_problem *hp = NULL;
+    if (hbm_create(&hp, cfg, err, sizeof err) != GS_OK) fail_msg("hbm_create: %s", err);
+    double *X = calloc(hbm_size(hp), sizeof *X);
+    assert_non_null(X);
+    hbm_solve_info info;
+    if (hbm_solve(hp, X, &info, err, sizeof err) != GS_OK) fail_msg("hbm_solve: %s", err);
+    hbm_observables o;
+    hbm_observe(hp, X, &o);
+    lx_system L;
+    assert_int_equal(lx_build(&L, &cfg->model), 0);
+    double e = 0;
+    for (int c = 0; c < LX_CH; c++) {
+        lx_stat st;
+        lx_stats(&L, c, period, &st);
+        e = fmax(e, fabs(o.p2p[c] - st.p2p) / st.p2p);
+        e = fmax(e, fabs(o.mean[c] - st.mean) / fabs(st.mean));
+    }
+    free(X);
+    hbm_free(hp);
+    return e;
+}
+
+/* The first `rows` data rows of DIR/frf.csv against the exact solution at each row's
+ * parameter (speed_rpm, printed to round trip): the largest relative p2p error over
+ * y_p z_p y_g z_g δ_y. */
+static double frf_linear_error(const char *dir, const gs_config *base, int *rows)
+{
+    char path[512], line[8192];
+    snprintf(path, sizeof path, "%s/frf.csv", dir);
+    FILE *fp = fopen(path, "r");
+    if (!fp) fail_msg("no %s", path);
+    assert_non_null(fgets(line, sizeof line, fp));
+    double e = 0;
+    *rows = 0;
+    while (fgets(line, sizeof line, fp)) {
+        double v[14];
+        char *p = line;
+        for (int k = 0; k < 14; k++) {
+            v[k] = strtod(p, &p);
+            if (*p == ',') p++;
+        }
+        gs_config cfg = *base;
+        char speed[64];
+        snprintf(speed, sizeof speed, "%.17g", v[0]);
+        set(&cfg, "speed_rpm", speed);
+        lx_system L;
+        assert_int_equal(lx_build(&L, &cfg.model), 0);
+        static const int chans[] = {0, 1, 2, 3, 5}; /* frf.csv: <obs>_p2p_um at column 2 + 2·channel */
+        for (size_t k = 0; k < sizeof chans / sizeof chans[0]; k++) {
+            const int c = chans[k];
+            lx_stat st;
+            lx_stats(&L, c, 2 * M_PI / L.omega_m, &st);
+            e = fmax(e, fabs(v[2 + 2 * c] * 1e-6 - st.p2p) / st.p2p);
+        }
+        (*rows)++;
+    }
+    fclose(fp);
+    return e;
+}
+
+static void run_cli_hbm(const char *dir, const char *const *sets, int n_sets)
+{
+    char *argv[64];
+    int argc = 0;
+    argv[argc++] = (char *)"gearsweep";
+    argv[argc++] = (char *)"hbm";
+    for (int i = 0; i < n_sets; i++) {
+        argv[argc++] = (char *)"--set";
+        argv[argc++] = (char *)sets[i];
+    }
+    argv[argc++] = (char *)"--force";
+    argv[argc++] = (char *)"-o";
+    argv[argc++] = (char *)dir;
+    argv[argc] = NULL;
+    assert_int_equal(cli_hbm(argc, argv), 0);
+}
+
+/* MODEL.md §9: the HB coefficients are exact, so the reported p2p and means must be the
+ * exact ones — extrema taken on the series itself, the CSV printed to round trip, each
+ * continuation point converged to rounding. */
+static void test_linear_observables(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    linear_case(&cfg);
+    cfg.hbm.harmonics = 3;
+    double e = 0;
+    static const char *const speeds[] = {"400", "1517", "3000", "4000"};
+    for (size_t i = 0; i < sizeof speeds / sizeof speeds[0]; i++) {
+        set(&cfg, "speed_rpm", speeds[i]);
+        const double ei = linear_observables_error(&cfg, 2 * M_PI / (cfg.model.teeth_pinion * cfg.model.speed));
+        printf("  linear case, H = 3, %s r/min: p2p and means within %.3g of the exact ones\n", speeds[i], ei);
+        e = fmax(e, ei);
+    }
+    assert_true(e <= 1e-12);
+    /* two lines (shaft and mesh): several extrema a period */
+    linear_case(&cfg);
+    set(&cfg, "torque_fluct", "0.2");
+    cfg.hbm.base = HBM_BASE_SHAFT;
+    cfg.hbm.harmonics = cfg.model.teeth_pinion;
+    e = linear_observables_error(&cfg, 2 * M_PI / cfg.model.speed);
+    printf("  linear case, shaft base, tau = 0.2: within %.3g\n", e);
+    assert_true(e <= 1e-12);
+
+    /* frf.csv of `gearsweep hbm`: a single point and a continuation */
+    char dir[] = "/tmp/test_hbm_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char out[600];
+    snprintf(out, sizeof out, "%s/frf", dir);
+    linear_case(&cfg);
+    static const char *const one[] = {"backlash_um=0", "bearing_clearance_um=0", "mesh_k_var=0", "torque_fluct=0",
+                                      "harmonics=3", "speed_rpm=3000"};
+    static const char *const curve[] = {"backlash_um=0", "bearing_clearance_um=0", "mesh_k_var=0", "torque_fluct=0",
+                                        "harmonics=3", "from=400", "to=4000"};
+    int rows = 0;
+    run_cli_hbm(out, one, 6);
+    e = frf_linear_error(out, &cfg, &rows);
+    printf("  frf.csv, 3000 r/min: p2p within %.3g of the exact ones\n", e);
+    assert_int_equal(rows, 1);
+    assert_true(e <= 1e-12);
+    run_cli_hbm(out, curve, 7);
+    e = frf_linear_error(out, &cfg, &rows);
+    printf("  frf.csv, continuation 400-4000 r/min (%d points): p2p within %.3g of the exact ones\n", rows, e);
+    assert_true(rows > 10);
+    assert_true(e <= 1e-12);
+    char cmd[700];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    assert_int_equal(system(cmd), 0);
 }
 
 void dgeev_(const char *jobvl, const char *jobvr, const int *n, double *a, const int *lda, double *wr, double *wi,
@@ -1052,6 +1193,7 @@ int main(void)
         cmocka_unit_test(test_blocklu),
         cmocka_unit_test(test_linear_mesh),
         cmocka_unit_test(test_linear_shaft_base),
+        cmocka_unit_test(test_linear_observables),
         cmocka_unit_test(test_jacobian_vs_fd),
         cmocka_unit_test(test_floquet_linear),
         cmocka_unit_test(test_orbit_linear),
