@@ -32,8 +32,6 @@ typedef struct {
     char (*bif)[8];         /* rows: bifurcation label between the previous point and this one */
     double *bif_at;         /* rows: where (parameter); NaN if not located */
     double mr[10], mi[10];  /* multipliers of the previous point */
-    gs_status floquet_status;
-    char floquet_err[256];
 } frf_rows;
 
 static int on_point(void *ctx, const hbm_problem *hp, double lambda, const double *X, const hbm_solve_info *info)
@@ -71,18 +69,14 @@ static int on_point(void *ctx, const hbm_problem *hp, double lambda, const doubl
         r[k++] = o.mean[i] * 1e6;
     }
     for (int h = 0; h < f->n_harm; h++) r[k++] = o.delta_y_amp[h] * 1e6;
-    /* stability from the Floquet multipliers; the label compares with the previous point */
-    double mr[10], mi[10], mmax = NAN;
-    gs_status st = hbm_floquet(hp, X, 0, mr, mi, &mmax, f->floquet_err, sizeof f->floquet_err);
-    if (st != GS_OK) {
-        f->floquet_status = st;
-        return -1;
-    }
+    /* stability from the Floquet multipliers (hbm_continue's); the label compares with the
+     * previous point */
+    const double *mr = info->mu_re, *mi = info->mu_im, mmax = info->max_multiplier;
     r[k++] = mmax < 1.0;
     r[k++] = mmax;
     snprintf(f->bif[f->rows], sizeof f->bif[f->rows], "%s", f->rows ? hbm_classify(f->mr, f->mi, mr, mi) : "");
-    memcpy(f->mr, mr, sizeof mr);
-    memcpy(f->mi, mi, sizeof mi);
+    memcpy(f->mr, mr, sizeof f->mr);
+    memcpy(f->mi, mi, sizeof f->mi);
     f->bif_at[f->rows] = NAN;
     r[k++] = (double)info->iters;
     r[k++] = info->residual;
@@ -228,14 +222,14 @@ int cli_hbm(int argc, char **argv)
     err[0] = '\0';
     st = hbm_continue(hp, on_point, &f, &n_points, &failed_param, &failed_residual, err, sizeof err);
     int rc = gs_status_exit_code(st);
-    if (f.floquet_status != GS_OK) {
-        fprintf(stderr, "gearsweep hbm: %s\n", f.floquet_err);
-        rc = gs_status_exit_code(f.floquet_status);
-    } else if (st != GS_OK) {
+    if (st != GS_OK) {
         fprintf(stderr, "gearsweep hbm: %s\n", err);
     } else if (isfinite(failed_param)) {
-        fprintf(stderr, "gearsweep hbm: Newton failed near %s = %g (residual %.3g); the curve stops there: %s\n", param,
-                failed_param, failed_residual, err);
+        if (isfinite(failed_residual))
+            fprintf(stderr, "gearsweep hbm: Newton failed near %s = %g (residual %.3g); the curve stops there: %s\n",
+                    param, failed_param, failed_residual, err);
+        else
+            fprintf(stderr, "gearsweep hbm: the curve stops near %s = %g: %s\n", param, failed_param, err);
         rc = 1;
     }
     locate_bifurcations(hp, &f);

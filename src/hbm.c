@@ -1264,6 +1264,72 @@ static int arc_tangent(arc_ctx *a, const double *u, double *A, newton_blocklu *b
     return 0;
 }
 
+/* The largest change of max |μ| between neighbouring continuation points (above the
+ * floor step): larger changes are refined. */
+#define HBM_MAX_MULTIPLIER_STEP 0.1
+
+/* The step limit that keeps the continuation from stepping over a change of stability
+ * (hbm.h): m0, m1 are the largest multipliers at the last two points u0, u1 (arc distance
+ * d apart, measured as the arc is); extrapolating m linearly, a step toward |μ| = 1 is
+ * held to half the distance predicted to reach it, one away from it to twice that
+ * distance, and neither below floor.  Returns the limited step. */
+static double stability_step(const arc_ctx *a, const double *u0, const double *u1, double m0, double m1, double ds,
+                             double floor)
+{
+    double d = 0;
+    for (size_t j = 0; j <= a->n; j++)
+        if (!is_axial(a->hp, j)) d += pow(zscale(a, j) * (u1[j] - u0[j]), 2);
+    d = sqrt(d);
+    const double dm = m1 - m0;
+    if (!(d > 0) || dm == 0 || !isfinite(dm)) return ds;
+    const double reach = fabs(1.0 - m1) * d / fabs(dm);
+    const int toward = (1.0 - m1) * dm > 0;
+    const double lim = fmax(floor, toward ? 0.25 * reach : reach);
+    return fmin(ds, lim);
+}
+
+/* The points traced so far, in the arc's scaled coordinates (transverse coefficients and
+ * λ; the axial ones are left out of the arc). */
+typedef struct {
+    double *z;
+    size_t rows, cap, dim;
+} trace;
+
+static int trace_push(const arc_ctx *a, trace *tr, const double *u)
+{
+    if (!tr->dim)
+        for (size_t j = 0; j <= a->n; j++) tr->dim += !is_axial(a->hp, j);
+    if (tr->rows == tr->cap) {
+        const size_t cap = tr->cap ? 2 * tr->cap : 256;
+        double *z = realloc(tr->z, cap * tr->dim * sizeof *z);
+        if (!z) return -1;
+        tr->z = z, tr->cap = cap;
+    }
+    double *r = tr->z + tr->rows++ * tr->dim;
+    for (size_t j = 0, k = 0; j <= a->n; j++)
+        if (!is_axial(a->hp, j)) r[k++] = zscale(a, j) * u[j];
+    return 0;
+}
+
+/* The new point u1 (one step from u0) lies closer to a point traced before — not one of
+ * the last three — than half that step: at a non-smooth corner the arc-length corrector
+ * can turn onto the part of the branch it came along, and would trace it again. */
+static int retraced(const arc_ctx *a, const trace *tr, const double *u0, const double *u1)
+{
+    double step = 0;
+    for (size_t j = 0; j <= a->n; j++)
+        if (!is_axial(a->hp, j)) step += pow(zscale(a, j) * (u1[j] - u0[j]), 2);
+    const double lim = 0.25 * step; /* (half the step)² */
+    for (size_t r = 0; r + 3 < tr->rows; r++) {
+        const double *z = tr->z + r * tr->dim;
+        double d = 0;
+        for (size_t j = 0, k = 0; j <= a->n && d < lim; j++)
+            if (!is_axial(a->hp, j)) d += pow(zscale(a, j) * u1[j] - z[k++], 2);
+        if (d < lim) return 1;
+    }
+    return 0;
+}
+
 gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *n_points,
                        double *failed_param, double *failed_residual, char *err, size_t errlen)
 {
@@ -1289,6 +1355,7 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     a.J = malloc(n * n * sizeof *a.J);
     a.Rl = malloc(n * sizeof *a.Rl);
     double *us = NULL, *fs = NULL;
+    trace hist = {0};
     if (!u || !u0 || !A || !w || !bl_ok || !a.tau || !a.row || !a.zp || !a.J || !a.Rl || scales(hp, n1, &us, &fs) != GS_OK) {
         st = gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (continuation of %zu unknowns)", n1);
         goto done;
@@ -1311,6 +1378,11 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
         goto done;
     }
     u[n] = hbm_get_param(hp);
+    if ((st = hbm_floquet(hp, u, 0, info.mu_re, info.mu_im, &info.max_multiplier, err, errlen)) != GS_OK) goto done;
+    if (trace_push(&a, &hist, u) != 0) {
+        st = gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (continuation history)");
+        goto done;
+    }
     (*n_points)++;
     if (on_point(ctx, hp, u[n], u, &info) != 0 || !have_range) goto done;
 
@@ -1318,8 +1390,9 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     const double range = fabs(o->to - o->from);
     a.lambda_scale = range / 100.0;
     /* arc steps in z-units: the parameter alone spans 100 */
-    double ds = (o->step > 0 ? o->step : range / 50.0) / a.lambda_scale;
-    const double ds_init = ds, ds_min = ds / 1024.0, ds_max = ds * 8.0;
+    double ds = (o->step > 0 ? o->step : range / 100.0) / a.lambda_scale;
+    const double ds_init = ds, ds_min = ds / 1024.0, ds_max = ds * 2.0, ds_floor = ds / 64.0;
+    double m_prev = info.max_multiplier;
     int jumps = 0;
     memset(a.tau, 0, n1 * sizeof *a.tau);
     a.tau[n] = dir;
@@ -1374,6 +1447,24 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
                 ns.fnorm = info.residual;
             }
         }
+        if (cst == GS_OK) {
+            /* accept a converged point only near its predictor and without a jump in
+             * stability that a smaller step could resolve (hbm.h) */
+            arc_set_lambda(&a, u[n]);
+            if ((st = hbm_floquet(hp, u, 0, info.mu_re, info.mu_im, &info.max_multiplier, err, errlen)) != GS_OK)
+                goto done;
+            double off = 0;
+            for (size_t j = 0; j <= n; j++)
+                if (!is_axial(hp, j)) off += pow(zscale(&a, j) * u[j] - a.zp[j], 2);
+            const int far = !past_end && sqrt(off) > 0.3 * ds;
+            const int jump = fabs(info.max_multiplier - m_prev) > HBM_MAX_MULTIPLIER_STEP;
+            if ((far || jump) && ds > ds_floor) {
+                memcpy(u, u0, n1 * sizeof *u);
+                arc_set_lambda(&a, u[n]);
+                ds = fmax(0.5 * ds, ds_floor);
+                continue;
+            }
+        }
         if (cst != GS_OK) {
             memcpy(u, u0, n1 * sizeof *u);
             arc_set_lambda(&a, u[n]);
@@ -1403,13 +1494,27 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
             }
             continue;
         }
-        arc_set_lambda(&a, u[n]);
         jumps = 0;
+        if (retraced(&a, &hist, u0, u)) {
+            if (failed_param) *failed_param = u0[n];
+            st = GS_OK; /* the curve so far stands; the caller reports where it stopped */
+            snprintf(err, errlen,
+                     "hbm: continuation stopped near %s = %g: the branch turned back onto the part already traced "
+                     "(a non-smooth corner where a contact grazes); a continuation started beyond it may go on",
+                     hp->param_key->name, u0[n]);
+            goto done;
+        }
+        if (trace_push(&a, &hist, u) != 0) {
+            st = gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (continuation history)");
+            goto done;
+        }
         (*n_points)++;
         if (on_point(ctx, hp, u[n], u, &info) != 0 || past_end) break;
         /* step adaptation on the corrector's effort */
         if (ns.iters <= 3) ds = fmin(ds * 1.5, ds_max);
         else if (ns.iters > 6) ds *= 0.7;
+        ds = stability_step(&a, u0, u, m_prev, info.max_multiplier, ds, ds_floor);
+        m_prev = info.max_multiplier;
         if (arc_tangent(&a, u, A, &bl, w, fresh_lu) != 0) {
             st = gs_fail(err, errlen, GS_ERR_SOLVER, "hbm: singular tangent at %s = %g", hp->param_key->name, u[n]);
             goto done;
@@ -1419,6 +1524,7 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     }
     st = GS_OK;
 done:
+    free(hist.z);
     free(u);
     free(u0);
     free(A);

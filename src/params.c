@@ -104,7 +104,8 @@ static const config_key keys[] = {
              "repeat tolerance of the stroboscopic map relative to the response size (transient = auto, period)"),
 
     /* [hbm]: harmonic balance (issue 5, include/hbm.h) */
-    HBM_INT("harmonics", harmonics, 1, 1, 10000, "harmonics H of the base frequency"),
+    HBM_INT("harmonics", harmonics, 16, 1, 10000,
+            "harmonics H of the base frequency (16: p2p within about 1e-4 of long integrations on the mesh base)"),
     HBM_INT("samples", samples, 0, 0, 1 << 24, "AFT time points per period (≥ 2H+1); 0 = smallest power of two ≥ 8H"),
     HBM_INT("subharmonic", subharmonic, 1, 1, 16, "base frequency ω_m / subharmonic (2: period-2 branches)"),
     HBM_ENUM("base", base, hbm_base_choices, "base frequency: mesh (ω_m / subharmonic) or shaft (Ω, needed with torque_fluct ≠ 0)"),
@@ -112,7 +113,9 @@ static const config_key keys[] = {
      "continuation parameter (a [model] key)"},
     HBM_REAL("from", from, NAN, -1e300, 0, 1e300, 0, "start of the continuation range, user unit of param (nan: one point)"),
     HBM_REAL("to", to, NAN, -1e300, 0, 1e300, 0, "end of the continuation range, user unit of param"),
-    HBM_REAL("step", step, 0, 0, 0, 1e300, 0, "first continuation step in param (0: 1/50 of the range)"),
+    HBM_REAL("step", step, 0, 0, 0, 1e300, 0,
+             "first continuation step in param (0: 1/100 of the range); steps adapt between 1/64 and 2 times it, "
+             "finest where the largest Floquet multiplier nears 1"),
     HBM_INT("max_points", max_points, 2000, 1, 100000000, "continuation points at most"),
     {"hbm", "linearize", "", "", KEY_BOOL, offsetof(gs_config, hbm.linearize), 1.0, 0, 0, 1, 0, 0, NULL,
      "clearances closed and mean mesh stiffness (the study's linear curve)"},

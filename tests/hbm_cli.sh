@@ -27,7 +27,7 @@ expect_fail samples "samples: 8 is below 2·harmonics + 1 = 9" "${base[@]}" --se
 expect_fail tau "torque_fluct: 0.05 makes the response shaft-periodic.*base = shaft.*gearsweep run" --set bearing_clearance_um=0
 expect_fail range0 "to: the range 1000 to 1000 has zero length" "${base[@]}" --set from=1000 --set to=1000
 expect_fail half_range "to: a range needs both from and to" "${base[@]}" --set from=1000
-expect_fail subh "harmonics: 1 is below 2" "${base[@]}" --set subharmonic=2
+expect_fail subh "harmonics: 1 is below 2" "${base[@]}" --set subharmonic=2 --set harmonics=1
 expect_fail param "param: 'rtol' is not one of" "${base[@]}" --set hbm.param=rtol
 expect_fail subh_shaft "subharmonic: 2 applies to base = mesh" "${base[@]}" --set base=shaft --set subharmonic=2 --set harmonics=90
 
@@ -68,10 +68,12 @@ else
 fi
 
 # folds (the test_hbm.c case with two turning points): bifurcation_at is the turning
-# point, the extreme parameter of the points around the label
-if "$bin" hbm --set torque_fluct=0 --set bearing_clearance_um=0 --set mesh_c=519 --set bearing_c_radial=541 \
-     --set bearing_c_axial=392 --set te_um=5 --set harmonics=20 --set from=1000 --set to=2000 --set max_points=30 \
-     -o "$tmp/folds" >"$tmp/out" 2>"$tmp/err" &&
+# point, the extreme parameter of the points around the label (the curve may stop later,
+# at a grazing corner above both folds: exit 1 with the curve written)
+"$bin" hbm --set torque_fluct=0 --set bearing_clearance_um=0 --set mesh_c=519 --set bearing_c_radial=541 \
+  --set bearing_c_axial=392 --set te_um=5 --set harmonics=20 --set from=1000 --set to=2000 --set max_points=200 \
+  -o "$tmp/folds" >"$tmp/out" 2>"$tmp/err"
+if [ -s "$tmp/folds/frf.csv" ] &&
    awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
             { p[NR] = $1; b[NR] = $c["bifurcation"]; at[NR] = $c["bifurcation_at"] }
             END { n = 0
@@ -83,6 +85,31 @@ if "$bin" hbm --set torque_fluct=0 --set bearing_clearance_um=0 --set mesh_c=519
   echo "PASS: folds at $(awk -F, '$0 ~ /,fold,/ { printf "%s ", $(NF - 2) }' "$tmp/folds/frf.csv")r/min (turning points)"
 else
   echo "FAIL: folds: $(cat "$tmp/err") $(grep fold "$tmp/folds/frf.csv" 2>/dev/null)"; fails=$((fails + 1))
+fi
+
+# the default step control finds, over the README's 400-4000 r/min, every change of
+# stability that 1 r/min steps find where they cluster (the narrow period-2 window near
+# 900 r/min; the Neimark-Sacker pair and period doublings near 1860-1920 r/min): same
+# kind, within 0.5 r/min
+bifs() { awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
+                  $c["bifurcation"] != "" { print $c["bifurcation"], $c["bifurcation_at"] }' "$1"; }
+"$bin" hbm "${base[@]}" --set from=400 --set to=4000 -o "$tmp/readme" >"$tmp/out" 2>"$tmp/err"
+rc_readme=$?
+missing=""
+for r in "850 1000" "1820 1960"; do
+  set -- $r
+  "$bin" hbm "${base[@]}" --set from=$1 --set to=$2 --set step=1 -o "$tmp/fine_$1" >"$tmp/out" 2>>"$tmp/err"
+  while read -r kind at; do
+    bifs "$tmp/readme/frf.csv" | awk -v k="$kind" -v a="$at" '$1 == k { d = $2 - a; if (d < 0) d = -d; if (d <= 0.5) f = 1 }
+                                                         END { exit !f }' || missing="$missing $kind@$at"
+  done < <(bifs "$tmp/fine_$1/frf.csv")
+done
+n_fine=$(cat "$tmp"/fine_*/frf.csv | awk -F, '$0 ~ /,(pd|ns|fold),/' | wc -l)
+if [ $rc_readme -eq 0 ] && [ -z "$missing" ] && [ "$n_fine" -ge 6 ]; then
+  echo "PASS: README continuation: $(($(wc -l <"$tmp/readme/frf.csv") - 1)) points; $(bifs "$tmp/readme/frf.csv" | tr '\n' ' ')"
+else
+  echo "FAIL: README continuation (exit $rc_readme) misses$missing of the $n_fine found with 1 r/min steps: $(cat "$tmp/err")"
+  fails=$((fails + 1))
 fi
 
 # the defaults' clearances (b_b = 20 um: the axial pair floats, MODEL.md §6), from the

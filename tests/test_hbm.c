@@ -933,23 +933,23 @@ static void test_continuation_speed(void **state)
  * labelled a fold (a real multiplier through +1). */
 typedef struct {
     long n;
-    double lambda[64];
-    double mmax[64];
-    char bif[64][8];
+    double lambda[256];
+    double mmax[256];
+    char bif[256][8];
     double mr[10], mi[10];
 } fold_curve;
 
 static int collect_fold(void *ctx, const hbm_problem *hp, double lambda, const double *X, const hbm_solve_info *info)
 {
-    (void)info;
+    (void)hp;
+    (void)X;
     fold_curve *c = ctx;
-    if (c->n >= 64) return 1;
-    double mr[10], mi[10];
-    char err[256];
-    if (hbm_floquet(hp, X, 0, mr, mi, &c->mmax[c->n], err, sizeof err) != GS_OK) return -1;
-    snprintf(c->bif[c->n], sizeof c->bif[c->n], "%s", c->n ? hbm_classify(c->mr, c->mi, mr, mi) : "");
-    memcpy(c->mr, mr, sizeof mr);
-    memcpy(c->mi, mi, sizeof mi);
+    if (c->n >= 256) return 1;
+    /* the multipliers hbm_continue computed for its step control */
+    c->mmax[c->n] = info->max_multiplier;
+    snprintf(c->bif[c->n], sizeof c->bif[c->n], "%s", c->n ? hbm_classify(c->mr, c->mi, info->mu_re, info->mu_im) : "");
+    memcpy(c->mr, info->mu_re, sizeof c->mr);
+    memcpy(c->mi, info->mu_im, sizeof c->mi);
     c->lambda[c->n++] = lambda;
     return 0;
 }
@@ -968,7 +968,7 @@ static void test_folds(void **state)
     cfg.hbm.harmonics = 20;
     cfg.hbm.from = 1000;
     cfg.hbm.to = 2000;
-    cfg.hbm.max_points = 30; /* enough to pass both turning points */
+    cfg.hbm.max_points = 200; /* enough to pass both turning points */
     char err[512];
     hbm_problem *hp = NULL;
     assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
@@ -980,13 +980,29 @@ static void test_folds(void **state)
     hbm_free(hp);
     int turns = 0;
     double first_fold = NAN;
-    for (long i = 1; i + 1 < c.n; i++) {
-        const double d0 = c.lambda[i] - c.lambda[i - 1], d1 = c.lambda[i + 1] - c.lambda[i];
-        if (d0 * d1 >= 0) continue;
+    /* turning points of the parameter: reversals by more than 0.5 r/min (near a fold the
+     * AFT's sampled contact makes the nearly vertical curve wiggle by less) */
+    const double reversal = 0.5;
+    double ext = c.lambda[0];
+    long iext = 0;
+    int dirn = 0;
+    for (long k = 1; k < c.n; k++) {
+        const double l = c.lambda[k];
+        if (dirn == 0) {
+            if (fabs(l - c.lambda[0]) > reversal) dirn = l > c.lambda[0] ? 1 : -1, ext = l, iext = k;
+            continue;
+        }
+        if (dirn * (l - ext) > 0) {
+            ext = l, iext = k;
+            continue;
+        }
+        if (dirn * (ext - l) <= reversal) continue;
+        const long i = iext;
+        dirn = -dirn, ext = l, iext = k;
         turns++;
-        /* the fold label sits on the turning point or a neighbour */
+        /* the fold label sits on the turning point or near it */
         int labelled = 0;
-        for (long j = i - 1; j <= i + 1; j++) labelled |= !strcmp(c.bif[j], "fold");
+        for (long j = i - 3; j <= i + 3; j++) labelled |= j >= 0 && j < c.n && !strcmp(c.bif[j], "fold");
         printf("  turning point %d at %.3f r/min (max |mu| %.3f, %.3f, %.3f around it), fold label %s\n", turns,
                c.lambda[i], c.mmax[i - 1], c.mmax[i], c.mmax[i + 1], labelled ? "yes" : "no");
         assert_true(labelled);
