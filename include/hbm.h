@@ -1,4 +1,4 @@
-/* hbm.h — harmonic balance for the periodic steady states of MODEL.md §6 (issue 5).
+/* hbm.h — harmonic balance for the periodic steady states of MODEL.md §6.
  *
  * Unknowns: the Fourier coefficients of the 5 coordinates q = (y_p, z_p, y_g, z_g, x) of
  * MODEL.md §1 over the base frequency ω (ω_m / subharmonic, or Ω with base = shaft):
@@ -20,10 +20,14 @@
  * The one-way coupling of MODEL.md §5 (the transverse residuals hold no axial
  * coefficient) makes the Jacobian block lower triangular once the transverse unknowns are
  * put first: the LU is done by blocks (newton_blocklu, checked at every factorisation).
- * Continuation: pseudo-arc-length in one [model] parameter (hbm_continue), with step
- * adaptation on the Newton iteration count, so that folds are passed; the arc length is
- * measured in the transverse coefficients and the parameter (the axial ones follow them),
- * and the next tangent reuses the corrector's last factorisation.
+ * Continuation: pseudo-arc-length in one [model] parameter (hbm_continue), so that folds
+ * are passed; the arc length is measured in the transverse coefficients and the parameter
+ * (the axial ones follow them), and the next tangent reuses the corrector's last
+ * factorisation.  The step adapts to the Newton iteration count and to stability, so that
+ * no change of stability is stepped over: each point's Floquet multipliers are computed,
+ * a step toward max |μ| = 1 is held to a quarter of the distance a linear extrapolation
+ * of max |μ| predicts, a point whose max |μ| differs from the last one's by more than 0.1
+ * or that lies far from its predictor is refined, down to 1/64 of the first step.
  * Stability: Floquet multipliers of the monodromy matrix (hbm_floquet), bifurcations
  * between neighbouring points from them (hbm_classify), located by bisection (hbm_locate).
  *
@@ -148,7 +152,8 @@ gs_status hbm_locate(hbm_problem *hp, const double *Xa, double la, const double 
 
 /* Pseudo-arc-length continuation of cfg->hbm.param from cfg->hbm.from to .to (a single
  * point at the [model] value when from/to are NaN).  Each converged point is handed to
- * on_point (return non-zero to stop); the first Newton failure ends the curve cleanly:
+ * on_point (return non-zero to stop) with its Floquet multipliers in info; the first
+ * Newton failure, or a turn back onto the part already traced, ends the curve cleanly:
  * *failed_param and *failed_residual (may be NULL) say where, and the status is GS_OK
  * if at least one point was found.  lambda: parameter in user units. */
 typedef int (*hbm_point_fn)(void *ctx, const hbm_problem *hp, double lambda, const double *X,

@@ -72,7 +72,7 @@ typedef struct {
     int erk_table;             /* erk_table: Butcher table of method = erk (issue 2) */
 } run_options;
 
-/* Keys of the [hbm] section (harmonic balance, issue 5; include/hbm.h). */
+/* Keys of the [hbm] section (harmonic balance, include/hbm.h). */
 typedef enum { HBM_BASE_MESH = 0, HBM_BASE_SHAFT = 1 } hbm_base_mode;
 typedef enum { HBM_JAC_ANALYTIC = 0, HBM_JAC_FD = 1 } hbm_jacobian_mode;
 typedef enum { HBM_START_AUTO = 0, HBM_START_INTEGRATE = 1 } hbm_start_mode;

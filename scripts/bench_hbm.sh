@@ -1,5 +1,5 @@
 #!/bin/sh
-# bench_hbm.sh — harmonic balance vs brute-force time integration (issue 5 benchmark).
+# bench_hbm.sh — harmonic balance vs brute-force time integration (benchmark).
 #
 # The periodic response over 400–4000 r/min with b_b = 0, τ = 0: `gearsweep hbm`
 # (arc-length continuation, H harmonics) against `gearsweep run` at 10 r/min steps

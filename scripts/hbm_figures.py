@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""hbm_figures.py — the harmonic-balance pictures of issue 5, item 8.
+"""hbm_figures.py — the harmonic-balance pictures beside the integrator.
 
 Runs build/gearsweep (hbm, run, sim) into a temporary directory and writes under
 results/hbm/ (or --out):
@@ -13,7 +13,10 @@ results/hbm/ (or --out):
   linear.png         linearize = true vs the nonlinear curve, 400-4000 r/min;
   damping.png        mesh damping x 0.5 / 1 / 2, with the super-harmonic peaks found on each
                      curve and the criterion below;
-  README-section.md  the numbers behind the pictures, computed here.
+  README-section.md  the numbers behind the pictures, computed here;
+  bifurcations.md    the one paragraph on the bifurcations of the README's `hbm` command (its
+                     very run: the FRF curve above), which scripts/update_readme.sh copies
+                     into the README and README-section.md quotes.
 
 Criterion for the study's claim "mesh damping strongly lowers the super-harmonic peaks": the
 super-harmonic peaks are the local maxima of y_p p2p on the HB curve below 0.8 x the speed of
@@ -68,7 +71,7 @@ def hbm(tmp, name, extra, lo=400.0, hi=4000.0, step=None, restart=25.0, pieces=8
     `restart` r/min further on; the gaps are listed in NOTES."""
     segs = []
     while lo < hi and len(segs) < pieces:
-        d = {**BASE, "harmonics": "16", **extra, "from": repr(lo), "to": repr(hi)}
+        d = {**BASE, **extra, "from": repr(lo), "to": repr(hi)}
         if step:
             d["step"] = str(step)
         out = os.path.join(tmp, f"{name}_{len(segs)}")
@@ -135,6 +138,26 @@ def draw_segment(ax, rs, color, label):
     return marks
 
 
+README_COMMAND = ("build/gearsweep hbm --set torque_fluct=0 --set bearing_clearance_um=0 "
+                  "--set from=400 --set to=4000 -o out/hbm")
+KINDS = (("pd", "period doubling", "period doublings"), ("ns", "Neimark–Sacker", "Neimark–Sacker"),
+         ("fold", "fold", "folds"))
+
+
+def bifurcation_paragraph(segs, marks):
+    """The README's sentence on the HB bifurcations, from the run of its own command."""
+    n = len(flat(segs))
+    parts = []
+    for key, one, many in KINDS:
+        at = [f"{x:.1f}" for b, x, _ in marks if b == key]
+        if at:
+            parts.append(f"{one if len(at) == 1 else many} at {', '.join(at)}")
+    found = "; ".join(parts) if parts else "no change of stability"
+    gaps = " (in pieces: a continuation stopped and was restarted further on)" if len(segs) > 1 else ""
+    return (f"`{README_COMMAND}` (b_b = 0, τ = 0, the defaults H = 16 and adaptive step) gives {n} points "
+            f"from 400 to 4000 r/min{gaps}; its stability changes (`bifurcation_at`, r/min): {found}.")
+
+
 def local_peaks(x, y):
     """Interior local maxima of y along the curve order."""
     return [i for i in range(1, len(y) - 1) if y[i] > y[i - 1] and y[i] >= y[i + 1]]
@@ -143,12 +166,13 @@ def local_peaks(x, y):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=os.path.join(ROOT, "results", "hbm"))
-    ap.add_argument("--step", type=float, default=10.0, help="first continuation step, r/min (0: hbm's default, 1/50 of the range)")
+    ap.add_argument("--step", type=float, default=0.0,
+                    help="first continuation step, r/min (0: hbm's default, 1/100 of the range, adaptive)")
     a = ap.parse_args()
     if not os.access(GS, os.X_OK):
         sys.exit(f"hbm_figures: {GS} missing: run make first")
     os.makedirs(a.out, exist_ok=True)
-    md = ["## Harmonic balance: pictures (issue 5, item 8)", "",
+    md = ["## Harmonic balance: pictures", "",
           "Made by `/usr/bin/python3 scripts/hbm_figures.py` (all numbers below are computed by it).", ""]
     with tempfile.TemporaryDirectory() as tmp:
         # ---------------------------------------------------------------- FRF + run sweep
@@ -178,6 +202,8 @@ def main():
         md += ["### FRF and the integrator's sweep (`frf.png`)", "",
                f"HB: {len(flat(nl))} points, 400–4000 r/min, b_b = 0, τ = 0, H = 16. "
                f"Integrator: `run`, 400:4000:40 r/min, continuation = both, transient = auto, 32-period window.", ""]
+        bif_text = bifurcation_paragraph(nl, marks)
+        md += [bif_text, ""]
         if marks:
             md += ["| bifurcation (HB) | at r/min | y_p p2p there (μm) |", "|---|---|---|"]
             md += [f"| {b} | {at:.1f} | {yy:.2f} |" for b, at, yy in marks]
@@ -372,7 +398,10 @@ def main():
         md.append("")
     with open(os.path.join(a.out, "README-section.md"), "w") as f:
         f.write("\n".join(md))
-    print(f"hbm_figures: wrote {a.out}/frf.png, fig12_13.png, linear.png, damping.png, README-section.md")
+    with open(os.path.join(a.out, "bifurcations.md"), "w") as f:
+        f.write(bif_text + "\n")
+    print(f"hbm_figures: wrote {a.out}/frf.png, fig12_13.png, linear.png, damping.png, README-section.md, "
+          "bifurcations.md")
 
 
 if __name__ == "__main__":

@@ -144,17 +144,19 @@ static int cmd_params(const cli_args *a)
     }
     const gear_derived *d = &m.d;
     const int md = a->markdown;
-    for (int sec = 0; sec < 2; sec++) {
-        const char *section = sec ? "run" : "model";
+    static const char *const sections[] = {"model", "run", "hbm"};
+    static const char *const titles[] = {"**[model]** — MODEL.md §7\n\n", "\n**[run]** — protocol and solver\n\n",
+                                         "\n**[hbm]** — harmonic balance (`gearsweep hbm`)\n\n"};
+    for (int sec = 0; sec < 3; sec++) {
+        const char *section = sections[sec];
         if (md)
-            printf("%s| key | symbol | unit | value | range | meaning |\n|---|---|---|---|---|---|\n",
-                   sec ? "\n**[run]** — protocol and solver\n\n" : "**[model]** — MODEL.md §7\n\n");
+            printf("%s| key | symbol | unit | value | range | meaning |\n|---|---|---|---|---|---|\n", titles[sec]);
         else
             printf("%s[%s]\n", sec ? "\n" : "", section);
         for (size_t i = 0; i < config_key_count(); i++) {
             const config_key *k = config_key_at(i);
             if (strcmp(k->section, section)) continue;
-            char val[64], range[128];
+            char val[64], range[256];
             config_format(&cfg, k, val, sizeof val);
             print_range(k, range, sizeof range);
             if (md)

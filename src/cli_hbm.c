@@ -1,4 +1,4 @@
-/* cli_hbm.c — `gearsweep hbm`: harmonic-balance frequency response (issue 5, hbm.h).
+/* cli_hbm.c — `gearsweep hbm`: harmonic-balance frequency response (hbm.h).
  *
  * Kept apart from cli.c so the sweep commands and this one can grow independently; it is
  * part of the CLI layer (it prints).  Reads [model], [run] and [hbm] from SPEC and --set,

@@ -103,7 +103,7 @@ static const config_key keys[] = {
     RUN_REAL("settle_tol", "", settle_tol, 1.0, 1e-3, 0, 1, 1, 0,
              "repeat tolerance of the stroboscopic map relative to the response size (transient = auto, period)"),
 
-    /* [hbm]: harmonic balance (issue 5, include/hbm.h) */
+    /* [hbm]: harmonic balance (include/hbm.h) */
     HBM_INT("harmonics", harmonics, 16, 1, 10000,
             "harmonics H of the base frequency (16: p2p within about 1e-4 of long integrations on the mesh base)"),
     HBM_INT("samples", samples, 0, 0, 1 << 24, "AFT time points per period (≥ 2H+1); 0 = smallest power of two ≥ 8H"),
