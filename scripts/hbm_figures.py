@@ -191,6 +191,7 @@ def main():
             ax.plot(col(sel, "speed_rpm"), col(sel, "y_p_p2p_um"), mk, ms=3.5, color=c,
                     label=f"integration, continuation {dirn}")
         ax.plot([], [], "s", color="C0", mfc="none", label="period doubling (HB)")
+        ax.plot([], [], "D", color="C0", mfc="none", label="Neimark–Sacker (HB)")
         ax.plot([], [], "v", color="C0", mfc="none", label="fold (HB)")
         ax.set_xlabel("speed (r/min)")
         ax.set_ylabel("y_p peak-to-peak (μm)")
