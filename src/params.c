@@ -105,7 +105,7 @@ static const config_key keys[] = {
 
     /* [hbm]: harmonic balance (include/hbm.h) */
     HBM_INT("harmonics", harmonics, 16, 1, 10000,
-            "harmonics H of the base frequency (16: p2p within about 1e-4 of long integrations on the mesh base)"),
+            "harmonics H of the base frequency (16: p2p within a few 1e-4 of long integrations on the mesh base)"),
     HBM_INT("samples", samples, 0, 0, 1 << 24, "AFT time points per period (≥ 2H+1); 0 = smallest power of two ≥ 8H"),
     HBM_INT("subharmonic", subharmonic, 1, 1, 16, "base frequency ω_m / subharmonic (2: period-2 branches)"),
     HBM_ENUM("base", base, hbm_base_choices, "base frequency: mesh (ω_m / subharmonic) or shaft (Ω, needed with torque_fluct ≠ 0)"),
