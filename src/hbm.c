@@ -711,7 +711,7 @@ gs_status hbm_seed_integrate(const hbm_problem *hp, double *X, char *err, size_t
 gs_status hbm_solve_cold(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen)
 {
     gs_status st;
-    char why[512];
+    char why[512] = "";
     if (hp->cfg.hbm.start == HBM_START_INTEGRATE) {
         if ((st = hbm_seed_integrate(hp, X, err, errlen)) != GS_OK) return st;
         if ((st = hbm_solve(hp, X, info, why, sizeof why)) != GS_OK)
@@ -719,7 +719,7 @@ gs_status hbm_solve_cold(hbm_problem *hp, double *X, hbm_solve_info *info, char 
                     why);
         return st;
     }
-    st = hbm_guess(hp, X, err, errlen);
+    st = hbm_guess(hp, X, why, sizeof why);
     if (st == GS_OK && (st = hbm_solve(hp, X, info, why, sizeof why)) == GS_OK) return GS_OK;
     if (st == GS_ERR_NOMEM) return gs_fail(err, errlen, st, "%s", why);
     st = solve_by_te_homotopy(hp, X, info, why, sizeof why);
@@ -842,8 +842,8 @@ void hbm_orbit(const hbm_problem *hp, const double *X, size_t rows, double *out)
     }
 }
 
-/* A root of the series' derivative in [a, b], where it changes sign (da, db: its values
- * there): Newton on the derivative, kept inside the bracket by bisection, to the last
+/* A root of the series' derivative in [a, b], where it changes sign (da: its value at a):
+ * Newton on the derivative, kept inside the bracket by bisection, to the last
  * representable time; returns the series' value there. */
 static double stationary_value(const hbm_problem *hp, const double *c, double a, double b, double da)
 {
