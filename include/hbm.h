@@ -1,4 +1,4 @@
-/* hbm.h — harmonic balance for the periodic steady states of MODEL.md §6 (issue 5).
+/* hbm.h — harmonic balance for the periodic steady states of MODEL.md §6.
  *
  * Unknowns: the Fourier coefficients of the 5 coordinates q = (y_p, z_p, y_g, z_g, x) of
  * MODEL.md §1 over the base frequency ω (ω_m / subharmonic, or Ω with base = shaft):
@@ -20,10 +20,14 @@
  * The one-way coupling of MODEL.md §5 (the transverse residuals hold no axial
  * coefficient) makes the Jacobian block lower triangular once the transverse unknowns are
  * put first: the LU is done by blocks (newton_blocklu, checked at every factorisation).
- * Continuation: pseudo-arc-length in one [model] parameter (hbm_continue), with step
- * adaptation on the Newton iteration count, so that folds are passed; the arc length is
- * measured in the transverse coefficients and the parameter (the axial ones follow them),
- * and the next tangent reuses the corrector's last factorisation.
+ * Continuation: pseudo-arc-length in one [model] parameter (hbm_continue), so that folds
+ * are passed; the arc length is measured in the transverse coefficients and the parameter
+ * (the axial ones follow them), and the next tangent reuses the corrector's last
+ * factorisation.  The step adapts to the Newton iteration count and to stability, so that
+ * no change of stability is stepped over: each point's Floquet multipliers are computed,
+ * a step toward max |μ| = 1 is held to a quarter of the distance a linear extrapolation
+ * of max |μ| predicts, a point whose max |μ| differs from the last one's by more than 0.1
+ * or that lies far from its predictor is refined, down to 1/64 of the first step.
  * Stability: Floquet multipliers of the monodromy matrix (hbm_floquet), bifurcations
  * between neighbouring points from them (hbm_classify), located by bisection (hbm_locate).
  *
@@ -31,8 +35,15 @@
  * balanced solution (1400 r/min: none for H ≤ 4); a cold Newton start can stall where
  * contact is just being lost (hbm_solve_cold then falls back to an e_r homotopy and to
  * the integrator); the continuation can stall at such a grazing corner (it then tries
- * larger steps, else stops and says where).  With b_b > 0 and both axial bearings inside
- * their clearance the axial mean is undetermined (MODEL.md §6): the Jacobian is singular.
+ * larger steps, else stops and says where).
+ *
+ * Floating axial pair (MODEL.md §6): with b_b > 0 and neither axial bearing touching, the
+ * common axial position is undetermined by the equations; the balance then replaces the
+ * ring's mean axial row by the axial centre condition — mean of z_p + z_g zero, where a
+ * start from rest leaves it, or the nearest contact-free position (hbm.c, axial_centre) —
+ * and hbm_floquet sets the common shift's neutral multiplier apart.  A coordinate that no
+ * spring holds at all (the teeth inside the backlash, a radial bearing inside its
+ * clearance, over the whole period) makes the Jacobian singular: hbm_solve then says which.
  *
  * FFTW plans are made in hbm_create with FFTW_ESTIMATE; FFTW's planner is not
  * thread-safe unless spectrum_global_init() ran first.
@@ -58,6 +69,9 @@ typedef struct {
 typedef struct {
     long iters;         /* Newton iterations */
     double residual;    /* final max |R| / F_ref, F_ref = k̄_m · 1 μm */
+    int singular;       /* Newton stopped on a singular Jacobian (the message says which coordinate is free) */
+    /* hbm_continue's points: the Floquet multipliers (hbm_floquet) and their largest |μ| */
+    double mu_re[10], mu_im[10], max_multiplier;
 } hbm_solve_info;
 
 /* Check cfg->hbm against cfg->model and build the problem (model, FFT plans, work
@@ -115,7 +129,10 @@ void hbm_observe(const hbm_problem *hp, const double *X, hbm_observables *o);
  * equations (10 states, MODEL.md §6 with the dead zones' slopes and k_m(t)) over one base
  * period by fixed-step RK4 with `steps` steps (≤ 0: 200 per mesh period; the steps also
  * end on the orbit's contact switches and stiffness jumps, located first), then its
- * eigenvalues (LAPACK dgeev).  mu_re, mu_im: 10 entries; *max_abs = max |μ| (stable < 1). */
+ * eigenvalues (LAPACK dgeev).  mu_re, mu_im: 10 entries; *max_abs = max |μ| (stable < 1).
+ * When the axial pair floats along the orbit (MODEL.md §6) the common axial shift is
+ * neutral: its multiplier is reported as exactly 1 + 0i in entry 9, the other nine are
+ * those of the quotient, and entry 9 is left out of *max_abs and of hbm_classify. */
 gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double *mu_re, double *mu_im,
                       double *max_abs, char *err, size_t errlen);
 
@@ -135,7 +152,8 @@ gs_status hbm_locate(hbm_problem *hp, const double *Xa, double la, const double 
 
 /* Pseudo-arc-length continuation of cfg->hbm.param from cfg->hbm.from to .to (a single
  * point at the [model] value when from/to are NaN).  Each converged point is handed to
- * on_point (return non-zero to stop); the first Newton failure ends the curve cleanly:
+ * on_point (return non-zero to stop) with its Floquet multipliers in info; the first
+ * Newton failure, or a turn back onto the part already traced, ends the curve cleanly:
  * *failed_param and *failed_residual (may be NULL) say where, and the status is GS_OK
  * if at least one point was found.  lambda: parameter in user units. */
 typedef int (*hbm_point_fn)(void *ctx, const hbm_problem *hp, double lambda, const double *X,

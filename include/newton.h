@@ -43,6 +43,10 @@ typedef struct {
      * then block_lead/block_perm are its own) and leave the last factorisation there —
      * the Jacobian at the last-but-one iterate — for the caller to reuse. */
     struct newton_blocklu *lu;
+    /* 1: once converged, one more full Newton step with a fresh Jacobian (jac needed), kept
+     * if it does not raise the residual: the answer is then converged to rounding rather
+     * than just below fnorm_tol, for the price of one Jacobian and LU. */
+    int polish;
 } newton_options;
 
 typedef struct {
@@ -50,6 +54,7 @@ typedef struct {
     long f_evals;          /* residual evaluations (excluding those of a DQ Jacobian) */
     double fnorm;          /* final max |f_scale·F| */
     int converged;         /* fnorm ≤ fnorm_tol */
+    int singular;          /* stopped because the Jacobian could not be factorised */
 } newton_stats;
 
 void newton_default_options(newton_options *o);

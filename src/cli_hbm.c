@@ -1,4 +1,4 @@
-/* cli_hbm.c — `gearsweep hbm`: harmonic-balance frequency response (issue 5, hbm.h).
+/* cli_hbm.c — `gearsweep hbm`: harmonic-balance frequency response (hbm.h).
  *
  * Kept apart from cli.c so the sweep commands and this one can grow independently; it is
  * part of the CLI layer (it prints).  Reads [model], [run] and [hbm] from SPEC and --set,
@@ -32,8 +32,6 @@ typedef struct {
     char (*bif)[8];         /* rows: bifurcation label between the previous point and this one */
     double *bif_at;         /* rows: where (parameter); NaN if not located */
     double mr[10], mi[10];  /* multipliers of the previous point */
-    gs_status floquet_status;
-    char floquet_err[256];
 } frf_rows;
 
 static int on_point(void *ctx, const hbm_problem *hp, double lambda, const double *X, const hbm_solve_info *info)
@@ -71,18 +69,14 @@ static int on_point(void *ctx, const hbm_problem *hp, double lambda, const doubl
         r[k++] = o.mean[i] * 1e6;
     }
     for (int h = 0; h < f->n_harm; h++) r[k++] = o.delta_y_amp[h] * 1e6;
-    /* stability from the Floquet multipliers; the label compares with the previous point */
-    double mr[10], mi[10], mmax = NAN;
-    gs_status st = hbm_floquet(hp, X, 0, mr, mi, &mmax, f->floquet_err, sizeof f->floquet_err);
-    if (st != GS_OK) {
-        f->floquet_status = st;
-        return -1;
-    }
+    /* stability from the Floquet multipliers (hbm_continue's); the label compares with the
+     * previous point */
+    const double *mr = info->mu_re, *mi = info->mu_im, mmax = info->max_multiplier;
     r[k++] = mmax < 1.0;
     r[k++] = mmax;
     snprintf(f->bif[f->rows], sizeof f->bif[f->rows], "%s", f->rows ? hbm_classify(f->mr, f->mi, mr, mi) : "");
-    memcpy(f->mr, mr, sizeof mr);
-    memcpy(f->mi, mi, sizeof mi);
+    memcpy(f->mr, mr, sizeof f->mr);
+    memcpy(f->mi, mi, sizeof f->mi);
     f->bif_at[f->rows] = NAN;
     r[k++] = (double)info->iters;
     r[k++] = info->residual;
@@ -90,20 +84,22 @@ static int on_point(void *ctx, const hbm_problem *hp, double lambda, const doubl
     return 0;
 }
 
-/* bifurcation_at: a fold is the turning point of the parameter (the extreme parameter
- * among the labelled point and its neighbours); pd and ns are located by bisection
- * between the two points whose stability differs (hbm_locate, 12 halvings).  A failed
- * bisection leaves the column empty. */
+/* bifurcation_at: a fold is the turning point of the parameter — the extreme, in the
+ * direction the curve travelled into the labelled stretch, of the parameter at that
+ * stretch's ends and the next point; pd and ns are located by bisection between the two
+ * points whose stability differs (hbm_locate, 12 halvings).  A failed bisection leaves
+ * the column empty. */
 static void locate_bifurcations(hbm_problem *hp, frf_rows *f)
 {
+    const size_t w = 2 + f->n;
     for (size_t r = 1; r < f->rows; r++) {
         if (!f->bif[r][0]) continue;
-        const double *ca = f->coeffs + (r - 1) * (2 + f->n), *cb = f->coeffs + r * (2 + f->n);
+        const double *ca = f->coeffs + (r - 1) * w, *cb = f->coeffs + r * w;
         if (!strcmp(f->bif[r], "fold")) {
-            double best = cb[0];
-            const double dir = r + 1 < f->rows ? cb[0] - ca[0] : 0;
-            for (size_t q = r - 1; q <= r + 1 && q < f->rows; q++) {
-                const double l = f->coeffs[q * (2 + f->n)];
+            const double dir = r >= 2 ? ca[0] - f->coeffs[(r - 2) * w] : cb[0] - ca[0];
+            double best = ca[0];
+            for (size_t q = r; q <= r + 1 && q < f->rows; q++) {
+                const double l = f->coeffs[q * w];
                 if ((dir > 0 && l > best) || (dir < 0 && l < best)) best = l;
             }
             f->bif_at[r] = best;
@@ -133,12 +129,12 @@ static gs_status write_frf(const char *dir, const char *param, const frf_rows *f
             /* the label sits between max_multiplier and newton_iters */
             if (k == f->cols - 2) {
                 fprintf(sf.fp, ",%s,", f->bif[r]);
-                if (isfinite(f->bif_at[r])) fprintf(sf.fp, "%.10g", f->bif_at[r]);
+                if (isfinite(f->bif_at[r])) fprintf(sf.fp, "%.17g", f->bif_at[r]);
             }
             if (k == f->cols - 4)
                 fprintf(sf.fp, ",%d", (int)v[k]);
             else
-                fprintf(sf.fp, k ? ",%.10g" : "%.10g", v[k]);
+                fprintf(sf.fp, k ? ",%.17g" : "%.17g", v[k]);
         }
         fputc('\n', sf.fp);
     }
@@ -226,14 +222,14 @@ int cli_hbm(int argc, char **argv)
     err[0] = '\0';
     st = hbm_continue(hp, on_point, &f, &n_points, &failed_param, &failed_residual, err, sizeof err);
     int rc = gs_status_exit_code(st);
-    if (f.floquet_status != GS_OK) {
-        fprintf(stderr, "gearsweep hbm: %s\n", f.floquet_err);
-        rc = gs_status_exit_code(f.floquet_status);
-    } else if (st != GS_OK) {
+    if (st != GS_OK) {
         fprintf(stderr, "gearsweep hbm: %s\n", err);
     } else if (isfinite(failed_param)) {
-        fprintf(stderr, "gearsweep hbm: Newton failed near %s = %g (residual %.3g); the curve stops there: %s\n", param,
-                failed_param, failed_residual, err);
+        if (isfinite(failed_residual))
+            fprintf(stderr, "gearsweep hbm: Newton failed near %s = %g (residual %.3g); the curve stops there: %s\n",
+                    param, failed_param, failed_residual, err);
+        else
+            fprintf(stderr, "gearsweep hbm: the curve stops near %s = %g: %s\n", param, failed_param, err);
         rc = 1;
     }
     locate_bifurcations(hp, &f);

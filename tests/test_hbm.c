@@ -17,12 +17,15 @@
 
 #include "testutil.h"
 
+#include "cli_hbm.h"
 #include "hbm.h"
 #include "integ.h"
 #include "job.h"
 #include "newton.h"
 #include "params.h"
 #include "spectrum.h"
+
+#include "linear_exact.h"
 
 static void set(gs_config *c, const char *key, const char *value)
 {
@@ -246,6 +249,144 @@ static void test_linear_dynamic_axial(void **state)
     cfg.hbm.base = HBM_BASE_SHAFT;
     cfg.hbm.harmonics = cfg.model.teeth_pinion;
     assert_true(linear_error(&cfg) <= 1e-10);
+}
+
+/* ---- observables of the linear case (MODEL.md §8–9) ---- */
+
+/* Largest relative error of hbm_observe's p2p and mean of all six channels against the
+ * exact statistics of tests/linear_exact.h (over `period`, the exact solution's common
+ * period); X solved by hbm_solve from rest. */
+static double linear_observables_error(const gs_config *cfg, double period)
+{
+    char err[512];
+    hbm_problem *hp = NULL;
+    if (hbm_create(&hp, cfg, err, sizeof err) != GS_OK) fail_msg("hbm_create: %s", err);
+    double *X = calloc(hbm_size(hp), sizeof *X);
+    assert_non_null(X);
+    hbm_solve_info info;
+    if (hbm_solve(hp, X, &info, err, sizeof err) != GS_OK) fail_msg("hbm_solve: %s", err);
+    hbm_observables o;
+    hbm_observe(hp, X, &o);
+    lx_system L;
+    assert_int_equal(lx_build(&L, &cfg->model), 0);
+    double e = 0;
+    for (int c = 0; c < LX_CH; c++) {
+        lx_stat st;
+        lx_stats(&L, c, period, &st);
+        e = fmax(e, fabs(o.p2p[c] - st.p2p) / st.p2p);
+        e = fmax(e, fabs(o.mean[c] - st.mean) / fabs(st.mean));
+    }
+    free(X);
+    hbm_free(hp);
+    return e;
+}
+
+/* The first `rows` data rows of DIR/frf.csv against the exact solution at each row's
+ * parameter (speed_rpm, printed to round trip): the largest relative p2p error over
+ * y_p z_p y_g z_g δ_y. */
+static double frf_linear_error(const char *dir, const gs_config *base, int *rows)
+{
+    char path[512], line[8192];
+    snprintf(path, sizeof path, "%s/frf.csv", dir);
+    FILE *fp = fopen(path, "r");
+    if (!fp) fail_msg("no %s", path);
+    assert_non_null(fgets(line, sizeof line, fp));
+    double e = 0;
+    *rows = 0;
+    while (fgets(line, sizeof line, fp)) {
+        double v[14];
+        char *p = line;
+        for (int k = 0; k < 14; k++) {
+            v[k] = strtod(p, &p);
+            if (*p == ',') p++;
+        }
+        gs_config cfg = *base;
+        char speed[64];
+        snprintf(speed, sizeof speed, "%.17g", v[0]);
+        set(&cfg, "speed_rpm", speed);
+        lx_system L;
+        assert_int_equal(lx_build(&L, &cfg.model), 0);
+        static const int chans[] = {0, 1, 2, 3, 5}; /* frf.csv: <obs>_p2p_um at column 2 + 2·channel */
+        for (size_t k = 0; k < sizeof chans / sizeof chans[0]; k++) {
+            const int c = chans[k];
+            lx_stat st;
+            lx_stats(&L, c, 2 * M_PI / L.omega_m, &st);
+            e = fmax(e, fabs(v[2 + 2 * c] * 1e-6 - st.p2p) / st.p2p);
+        }
+        (*rows)++;
+    }
+    fclose(fp);
+    return e;
+}
+
+static void run_cli_hbm(const char *dir, const char *const *sets, int n_sets)
+{
+    char *argv[64];
+    int argc = 0;
+    argv[argc++] = (char *)"gearsweep";
+    argv[argc++] = (char *)"hbm";
+    for (int i = 0; i < n_sets; i++) {
+        argv[argc++] = (char *)"--set";
+        argv[argc++] = (char *)sets[i];
+    }
+    argv[argc++] = (char *)"--force";
+    argv[argc++] = (char *)"-o";
+    argv[argc++] = (char *)dir;
+    argv[argc] = NULL;
+    assert_int_equal(cli_hbm(argc, argv), 0);
+}
+
+/* MODEL.md §9: the HB coefficients are exact, so the reported p2p and means must be the
+ * exact ones — extrema taken on the series itself, the CSV printed to round trip, each
+ * continuation point converged to rounding. */
+static void test_linear_observables(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    linear_case(&cfg);
+    cfg.hbm.harmonics = 3;
+    double e = 0;
+    static const char *const speeds[] = {"400", "1517", "3000", "4000"};
+    for (size_t i = 0; i < sizeof speeds / sizeof speeds[0]; i++) {
+        set(&cfg, "speed_rpm", speeds[i]);
+        const double ei = linear_observables_error(&cfg, 2 * M_PI / (cfg.model.teeth_pinion * cfg.model.speed));
+        printf("  linear case, H = 3, %s r/min: p2p and means within %.3g of the exact ones\n", speeds[i], ei);
+        e = fmax(e, ei);
+    }
+    assert_true(e <= 1e-12);
+    /* two lines (shaft and mesh): several extrema a period */
+    linear_case(&cfg);
+    set(&cfg, "torque_fluct", "0.2");
+    cfg.hbm.base = HBM_BASE_SHAFT;
+    cfg.hbm.harmonics = cfg.model.teeth_pinion;
+    e = linear_observables_error(&cfg, 2 * M_PI / cfg.model.speed);
+    printf("  linear case, shaft base, tau = 0.2: within %.3g\n", e);
+    assert_true(e <= 1e-12);
+
+    /* frf.csv of `gearsweep hbm`: a single point and a continuation */
+    char dir[] = "/tmp/test_hbm_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char out[600];
+    snprintf(out, sizeof out, "%s/frf", dir);
+    linear_case(&cfg);
+    static const char *const one[] = {"backlash_um=0", "bearing_clearance_um=0", "mesh_k_var=0", "torque_fluct=0",
+                                      "harmonics=3", "speed_rpm=3000"};
+    static const char *const curve[] = {"backlash_um=0", "bearing_clearance_um=0", "mesh_k_var=0", "torque_fluct=0",
+                                        "harmonics=3", "from=400", "to=4000"};
+    int rows = 0;
+    run_cli_hbm(out, one, 6);
+    e = frf_linear_error(out, &cfg, &rows);
+    printf("  frf.csv, 3000 r/min: p2p within %.3g of the exact ones\n", e);
+    assert_int_equal(rows, 1);
+    assert_true(e <= 1e-12);
+    run_cli_hbm(out, curve, 7);
+    e = frf_linear_error(out, &cfg, &rows);
+    printf("  frf.csv, continuation 400-4000 r/min (%d points): p2p within %.3g of the exact ones\n", rows, e);
+    assert_true(rows > 10);
+    assert_true(e <= 1e-12);
+    char cmd[700];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    assert_int_equal(system(cmd), 0);
 }
 
 void dgeev_(const char *jobvl, const char *jobvr, const int *n, double *a, const int *lda, double *wr, double *wi,
@@ -856,23 +997,23 @@ static void test_continuation_speed(void **state)
  * labelled a fold (a real multiplier through +1). */
 typedef struct {
     long n;
-    double lambda[64];
-    double mmax[64];
-    char bif[64][8];
+    double lambda[256];
+    double mmax[256];
+    char bif[256][8];
     double mr[10], mi[10];
 } fold_curve;
 
 static int collect_fold(void *ctx, const hbm_problem *hp, double lambda, const double *X, const hbm_solve_info *info)
 {
-    (void)info;
+    (void)hp;
+    (void)X;
     fold_curve *c = ctx;
-    if (c->n >= 64) return 1;
-    double mr[10], mi[10];
-    char err[256];
-    if (hbm_floquet(hp, X, 0, mr, mi, &c->mmax[c->n], err, sizeof err) != GS_OK) return -1;
-    snprintf(c->bif[c->n], sizeof c->bif[c->n], "%s", c->n ? hbm_classify(c->mr, c->mi, mr, mi) : "");
-    memcpy(c->mr, mr, sizeof mr);
-    memcpy(c->mi, mi, sizeof mi);
+    if (c->n >= 256) return 1;
+    /* the multipliers hbm_continue computed for its step control */
+    c->mmax[c->n] = info->max_multiplier;
+    snprintf(c->bif[c->n], sizeof c->bif[c->n], "%s", c->n ? hbm_classify(c->mr, c->mi, info->mu_re, info->mu_im) : "");
+    memcpy(c->mr, info->mu_re, sizeof c->mr);
+    memcpy(c->mi, info->mu_im, sizeof c->mi);
     c->lambda[c->n++] = lambda;
     return 0;
 }
@@ -891,7 +1032,7 @@ static void test_folds(void **state)
     cfg.hbm.harmonics = 20;
     cfg.hbm.from = 1000;
     cfg.hbm.to = 2000;
-    cfg.hbm.max_points = 30; /* enough to pass both turning points */
+    cfg.hbm.max_points = 200; /* enough to pass both turning points */
     char err[512];
     hbm_problem *hp = NULL;
     assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
@@ -903,13 +1044,29 @@ static void test_folds(void **state)
     hbm_free(hp);
     int turns = 0;
     double first_fold = NAN;
-    for (long i = 1; i + 1 < c.n; i++) {
-        const double d0 = c.lambda[i] - c.lambda[i - 1], d1 = c.lambda[i + 1] - c.lambda[i];
-        if (d0 * d1 >= 0) continue;
+    /* turning points of the parameter: reversals by more than 0.5 r/min (near a fold the
+     * AFT's sampled contact makes the nearly vertical curve wiggle by less) */
+    const double reversal = 0.5;
+    double ext = c.lambda[0];
+    long iext = 0;
+    int dirn = 0;
+    for (long k = 1; k < c.n; k++) {
+        const double l = c.lambda[k];
+        if (dirn == 0) {
+            if (fabs(l - c.lambda[0]) > reversal) dirn = l > c.lambda[0] ? 1 : -1, ext = l, iext = k;
+            continue;
+        }
+        if (dirn * (l - ext) > 0) {
+            ext = l, iext = k;
+            continue;
+        }
+        if (dirn * (ext - l) <= reversal) continue;
+        const long i = iext;
+        dirn = -dirn, ext = l, iext = k;
         turns++;
-        /* the fold label sits on the turning point or a neighbour */
+        /* the fold label sits on the turning point or near it */
         int labelled = 0;
-        for (long j = i - 1; j <= i + 1; j++) labelled |= !strcmp(c.bif[j], "fold");
+        for (long j = i - 3; j <= i + 3; j++) labelled |= j >= 0 && j < c.n && !strcmp(c.bif[j], "fold");
         printf("  turning point %d at %.3f r/min (max |mu| %.3f, %.3f, %.3f around it), fold label %s\n", turns,
                c.lambda[i], c.mmax[i - 1], c.mmax[i], c.mmax[i + 1], labelled ? "yes" : "no");
         assert_true(labelled);
@@ -949,6 +1106,106 @@ static void test_folds(void **state)
     printf("  integrator up-sweep jumps between %g and %g r/min; HB fold at %.3f r/min\n", jump_lo, jump_hi, first_fold);
     assert_true(isfinite(jump_lo));
     assert_true(first_fold >= jump_lo && first_fold <= jump_hi);
+}
+
+/* Largest |analytic − FD| over one row of the column-major Jacobians, relative to the
+ * row's largest FD entry. */
+static double row_mismatch(const double *Ja, const double *Jf, size_t n, size_t row)
+{
+    double d = 0, m = 0;
+    for (size_t j = 0; j < n; j++) {
+        d = fmax(d, fabs(Ja[j * n + row] - Jf[j * n + row]));
+        m = fmax(m, fabs(Jf[j * n + row]));
+    }
+    return m > 0 ? d / m : d;
+}
+
+/* MODEL.md §6 at the defaults' clearances (b_b = 20 μm; τ = 0): the axial pair floats.
+ * The balance is regular with the axial centre condition (mean of z_p + z_g zero), and the
+ * solution is the one a start from rest settles on: same axial means, same p2p; the
+ * common axial shift's multiplier is 1 and is not what decides stability. */
+static void test_default_clearances(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "torque_fluct", "0");
+    set(&cfg, "speed_rpm", "600");
+    cfg.hbm.harmonics = 16;
+    char err[512];
+    hbm_problem *hp = NULL;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    const size_t n = hbm_size(hp), nc = n / 5;
+    double *X = calloc(n, sizeof *X);
+    assert_non_null(X);
+    hbm_solve_info info;
+    if (hbm_solve_cold(hp, X, &info, err, sizeof err) != GS_OK) fail_msg("default clearances, 600 r/min: %s", err);
+    const double zp0 = X[1 * nc], zg0 = X[3 * nc];
+    printf("  b_b = 20 um, 600 r/min, H = 16: %ld Newton iterations; axial means %.10f, %.10f um\n", info.iters,
+           zp0 * 1e6, zg0 * 1e6);
+    assert_true(fabs(zp0 + zg0) <= 1e-12 * fabs(zp0));
+
+    /* the integrator from rest at q = 0 */
+    gs_config ic = cfg;
+    ic.run.rtol = 1e-10;
+    set(&ic, "atol_um", "1e-8");
+    ic.run.transient_periods = 3000;
+    ic.run.record_periods = 20;
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    job_output out;
+    const job_options jopt = {.samples_per_period = 0, .poincare_period = 0};
+    if (job_run(ws, &ic, NULL, &jopt, &out) != GS_OK) fail_msg("job_run: %s", out.message);
+    hbm_observables o;
+    hbm_observe(hp, X, &o);
+    const double e_zmean = fabs(o.mean[1] - out.obs.stat[OBS_ZP].mean) / fabs(out.obs.stat[OBS_ZP].mean);
+    const double e_yp = fabs(o.p2p[0] - out.obs.stat[OBS_YP].p2p) / out.obs.stat[OBS_YP].p2p;
+    const double e_zp = fabs(o.p2p[1] - out.obs.stat[OBS_ZP].p2p) / out.obs.stat[OBS_ZP].p2p;
+    printf("  against the integration from rest: z_p mean %.3g, y_p p2p %.3g, z_p p2p %.3g relative\n", e_zmean, e_yp,
+           e_zp);
+    assert_true(e_zmean <= 1e-6);
+    assert_true(e_yp <= 1e-4);
+    assert_true(e_zp <= 1e-4);
+    job_output_free(&out);
+    integ_workspace_free(ws);
+
+    double mr[10], mi[10], mmax;
+    assert_int_equal(hbm_floquet(hp, X, 0, mr, mi, &mmax, err, sizeof err), GS_OK);
+    printf("  max |multiplier| without the neutral axial shift: %.6f\n", mmax);
+    assert_true(mr[9] == 1.0 && mi[9] == 0.0);
+    assert_true(mmax < 1.0);
+
+    /* the condition's Jacobian row, centring and clamped: the second X puts the pinion
+     * 0.5 um from its bearing while centring would need 1.25 um more room */
+    double *Ja = malloc(n * n * sizeof *Ja), *Jf = malloc(n * n * sizeof *Jf);
+    assert_non_null(Ja);
+    assert_non_null(Jf);
+    const size_t row = 3 * nc;
+    for (int pass = 0; pass < 2; pass++) {
+        if (pass == 1) {
+            memset(X + nc, 0, nc * sizeof *X);
+            memset(X + 3 * nc, 0, nc * sizeof *X);
+            X[1 * nc] = 14.75e-6, X[1 * nc + 1] = 4.75e-6;
+            X[3 * nc] = -17.5e-6, X[3 * nc + 1] = 0.5e-6;
+        }
+        hbm_jacobian(hp, X, Ja);
+        hbm_jacobian_fd(hp, X, Jf);
+        const double e = row_mismatch(Ja, Jf, n, row);
+        printf("  axial centre row (%s): max |analytic - FD| = %.3g of the row\n", pass ? "clamped" : "centring", e);
+        assert_true(e <= 1e-7);
+    }
+    double *R = malloc(n * sizeof *R);
+    assert_non_null(R);
+    hbm_residual(hp, X, R);
+    /* clamped: E = k_z m_hi with m_hi = 20 − 19.5 um */
+    const double k_z = cfg.model.bearing_k_axial;
+    printf("  clamped: E = %.9g N, k_z m_hi = %.9g N\n", R[row], k_z * 0.5e-6);
+    assert_true(fabs(R[row] - k_z * 0.5e-6) <= 1e-6 * k_z * 0.5e-6);
+    free(R);
+    free(Ja);
+    free(Jf);
+    free(X);
+    hbm_free(hp);
 }
 
 static void test_bad_settings(void **state)
@@ -1017,6 +1274,7 @@ int main(void)
         cmocka_unit_test(test_linear_mesh),
         cmocka_unit_test(test_linear_shaft_base),
         cmocka_unit_test(test_linear_dynamic_axial),
+        cmocka_unit_test(test_linear_observables),
         cmocka_unit_test(test_jacobian_vs_fd),
         cmocka_unit_test(test_floquet_linear),
         cmocka_unit_test(test_orbit_linear),
@@ -1026,6 +1284,7 @@ int main(void)
         cmocka_unit_test(test_period_doubling),
         cmocka_unit_test(test_locate_period_doubling),
         cmocka_unit_test(test_folds),
+        cmocka_unit_test(test_default_clearances),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
