@@ -53,6 +53,12 @@ test: test-deps
 check: $(BUILD)/gearsweep $(TEST_BIN)
 	scripts/run_tests.sh $(BUILD)
 
+# The scripts/slurm/ files on a one-node SLURM cluster that the test starts on this host, as
+# root, under a temporary directory (installs slurm-wlm and munge if missing); not part of test.
+test-slurm: $(BUILD)/gearsweep
+	scripts/install_deps.sh slurm
+	tests/slurm/test_slurm.sh $(BUILD)
+
 # AddressSanitizer + UndefinedBehaviorSanitizer build of everything, in its own directory.
 check-sanitize:
 	$(MAKE) BUILD=build/sanitize CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
@@ -87,4 +93,4 @@ paper: $(BUILD)/gearsweep
 clean:
 	rm -rf build
 
-.PHONY: all clean readme demo deps test-deps test check check-sanitize bench plot paper
+.PHONY: all clean readme demo deps test-deps test test-slurm check check-sanitize bench plot paper
