@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Replace the README's parameter table (between the params markers) with the program's own.
+# Replace the README's parameter table (between the params markers) with the program's own,
+# and each shipped file shown between <!-- file:PATH --> and <!-- file:end --> with PATH.
 set -euo pipefail
 bin=${1:-build/gearsweep}
 table=$(mktemp)
@@ -7,6 +8,13 @@ table=$(mktemp)
 /usr/bin/env awk -v table="$table" '
   /<!-- params:begin -->/ { print; while ((getline line < table) > 0) print line; skip = 1; next }
   /<!-- params:end -->/ { skip = 0 }
-  !skip { print }' README.md > README.md.new
+  !skip { print }' README.md |
+/usr/bin/env awk '
+  skip && /^<!-- file:end -->$/ { skip = 0 }
+  !skip && /^<!-- file:.* -->$/ && $0 != "<!-- file:end -->" {
+    print; f = $0; sub(/^<!-- file:/, "", f); sub(/ -->$/, "", f)
+    print "```bash"; while ((getline line < f) > 0) print line; close(f); print "```"
+    skip = 1; next }
+  !skip { print }' > README.md.new
 mv README.md.new README.md
 rm -f "$table"

@@ -20,4 +20,4 @@ array=${array%%;*}
 merge=$(sbatch --parsable --dependency="afterany:$array" --output="$out/logs/merge.out" --open-mode=append \
                "$here/sweep_merge.sh" "$out" "$n")
 merge=${merge%%;*}
-echo "array job $array (tasks $tasks of $n, $cpus cores each), merge job $merge -> $out/all"
+echo "array job $array (tasks $tasks of $n shards, $cpus cpus per task), merge job $merge -> $out/all"

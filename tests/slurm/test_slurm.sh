@@ -156,7 +156,7 @@ bearing_clearance_um = 0, 10, 20
 EOF
 "$G" run B.ini -o B.local -j 2 --quiet || fail "local run of B.ini"
 per_shard=$(( $("$G" expand B.ini 2>/dev/null | tail -n +2 | wc -l) / 4 ))
-log "2. B.ini (24 jobs of about 1 s, $per_shard a shard) as 4 shards; task 2 requeued once its journal holds a job"
+log "2. B.ini (24 jobs, $per_shard a shard) as 4 shards; task 2 requeued once its journal holds a job"
 submit B.ini B 4 1
 task=${array}_2
 running_with_record() { [ "$(field "$task" JobState)" = RUNNING ] && [ "$(records B/shard_2)" -ge 1 ]; }
