@@ -28,6 +28,10 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 ok() { echo "ok: $*"; }
 log() { cluster_log "$@"; }
 [ -x "$G" ] || fail "$G not built"
+if [ "$(id -u)" -ne 0 ]; then
+  echo "test-slurm: NOT RUN — slurmd and slurmctld need root here (uid $(id -u)); run it as root" >&2
+  rm -rf "$T"; exit 1
+fi
 
 # where SLURM and munge keep things by default: none of it may change
 system_paths=(/etc/slurm /etc/munge /var/spool/slurm /var/spool/slurmd /var/spool/slurmctld /var/spool/slurm-llnl
