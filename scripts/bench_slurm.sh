@@ -58,7 +58,6 @@ cluster_run() {
   line=$(scripts/slurm/submit.sh "$@")
   array=$(sed -n 's/^array job \([0-9]*\) .*/\1/p' <<< "$line")
   merge=$(sed -n 's/.* merge job \([0-9]*\) .*/\1/p' <<< "$line")
-  cluster_track "$array" "$merge"
   wait_for 3600 finished "$merge"
   calc "$(now) - $t0"
   [ "$(field "$merge" ExitCode)" = 0:0 ] || { echo "bench_slurm.sh: merge job $merge: $(cat "$2/logs/merge.out")" >&2; exit 1; }

@@ -3,12 +3,13 @@
 #   cluster_start DIR   munged, slurmctld, slurmd with their key, sockets, state, spool,
 #                       logs and pid files under DIR; exports SLURM_CONF; returns non-zero
 #                       with a message on stderr if this host cannot run them
-#   cluster_stop        cancels what is left of the jobs, stops the daemons by pid
+#   cluster_stop        cancels every job left in this private cluster, stops the daemons
+#                       by pid (also done by a watchdog if the calling shell dies first)
 # A requeued job waits cred_expire seconds before it starts again (120 by default; 10 here).
 # No cgroup plugins (proctrack/linuxproc, task/none), so it runs in a plain container as root.
 
 cluster_pids=()   # daemons started, in start order
-cluster_jobs=()   # job ids submitted through cluster_track
+cluster_watchdog=
 
 cluster_log() { echo "[$(date -u +%H:%M:%S)] $*"; }
 
@@ -16,11 +17,13 @@ free_port() { # a TCP port nobody listens on
   /usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'
 }
 
-# wait_for SECONDS COMMAND...: poll COMMAND every 0.2 s until it succeeds
+# wait_for SECONDS COMMAND...: poll COMMAND every 0.2 s until it succeeds (gives up early
+# when the process cluster_owner, if set, is gone)
 wait_for() {
   local limit=$(( $1 * 5 )) i=0; shift
   until "$@" >/dev/null 2>&1; do
     i=$((i + 1)); [ $i -ge $limit ] && return 1
+    [ -n "${cluster_owner:-}" ] && ! kill -0 "$cluster_owner" 2>/dev/null && return 1
     sleep 0.2
   done
 }
@@ -102,19 +105,40 @@ CONF
     echo "cannot run a SLURM cluster here: slurmd did not register its node ($(tail -5 "$d/log/slurmd.log" "$d/log/slurmd.stderr" 2>/dev/null))" >&2
     return 1
   fi
+  start_watchdog
   cluster_log "cluster up: node $node ($cpus CPUs), slurmctld port $port_ctl, slurmd port $port_d, munged/slurmctld/slurmd pids ${cluster_pids[*]}"
 }
 
 node_idle() { sinfo -h -n "$1" -o %T | grep -qx idle; }
 
-# cluster_track JOBID...: remember jobs to cancel on the way out
-cluster_track() { cluster_jobs+=("$@"); }
+# A process that outlives a shell killed before it could stop the cluster (SIGKILL, or a
+# crash of bash itself), then stops it and what the shell ran against it; it keeps
+# SLURM_CONF out of its own children.
+start_watchdog() {
+  local owner=$$ conf=$SLURM_CONF
+  (
+    trap '' INT TERM HUP
+    unset SLURM_CONF
+    while kill -0 "$owner" 2>/dev/null; do sleep 1; done
+    export SLURM_CONF=$conf
+    cluster_stop
+    # and what the dead shell ran against the cluster (it all carries SLURM_CONF)
+    pids=$(leftover_processes "$(dirname "$conf")")
+    [ -n "$pids" ] && kill -TERM $pids
+  ) < /dev/null > /dev/null 2>&1 &
+  cluster_watchdog=$!
+}
 
 cluster_stop() {
-  local pid i
-  if [ ${#cluster_jobs[@]} -gt 0 ] && [ -n "${SLURM_CONF:-}" ]; then
-    scancel "${cluster_jobs[@]}" 2>/dev/null
-    wait_for 30 no_jobs_left
+  local pid i jobs
+  if [ -n "$cluster_watchdog" ] && [ "$BASHPID" = $$ ]; then
+    kill -KILL "$cluster_watchdog" 2>/dev/null; wait "$cluster_watchdog" 2>/dev/null
+    cluster_watchdog=
+  fi
+  if [ ${#cluster_pids[@]} -gt 0 ] && [ -n "${SLURM_CONF:-}" ]; then
+    # every job of this private cluster is ours
+    jobs=$(squeue -h -o %A 2>/dev/null | sort -u)
+    [ -n "$jobs" ] && { scancel $jobs 2>/dev/null; wait_for 30 no_jobs_left; }
   fi
   # daemons in reverse order: slurmd, slurmctld, munged
   for ((i = ${#cluster_pids[@]} - 1; i >= 0; i--)); do

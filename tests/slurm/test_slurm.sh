@@ -21,7 +21,7 @@ case "$build" in /*) ;; *) build="$repo/$build" ;; esac
 G=$build/gearsweep
 export GEARSWEEP=$G             # sweep_array.sh and sweep_merge.sh run this program
 SLURM_DIR=$repo/scripts/slurm
-T=$(mktemp -d /tmp/gs_slurm.XXXXXX)
+if [ "${GS_SLURM_CHECKS:-}" = 1 ]; then T=$GS_SLURM_DIR; else T=$(mktemp -d /tmp/gs_slurm.XXXXXX); fi
 . "$repo/tests/slurm/cluster.inc"
 
 fail() { echo "FAIL: $*" >&2; exit 1; }
@@ -43,14 +43,13 @@ system_state() {
     if [ -e "$p" ]; then find "$p" -printf '%p %y %s %T@\n'; else echo "$p absent"; fi
   done | sort
 }
-system_state > "$T/system.before"
-(cd "$repo" && git status --porcelain --untracked-files=all 2>/dev/null | grep -v '^?? build/') > "$T/repo.before"
+repo_state() { (cd "$repo" && git status --porcelain --untracked-files=all 2>/dev/null | grep -v '^?? build/'); }
 
 finish() {
   local rc=$? pids
   trap - EXIT INT TERM
   cluster_stop
-  pids=$(leftover_processes "$T")
+  pids=$(leftover_processes "$T/cluster")
   if [ -n "$pids" ]; then
     echo "FAIL: processes of the cluster still running after shutdown:" >&2
     ps -o pid,ppid,cmd -p $pids >&2
@@ -65,25 +64,36 @@ finish() {
     diff "$T/system.before" "$T/system.after" >&2
     rc=1
   fi
-  (cd "$repo" && git status --porcelain --untracked-files=all 2>/dev/null | grep -v '^?? build/') > "$T/repo.after"
+  repo_state > "$T/repo.after"
   if ! cmp -s "$T/repo.before" "$T/repo.after"; then
     echo "FAIL: the test changed the working tree:" >&2
     diff "$T/repo.before" "$T/repo.after" >&2
     rc=1
   fi
   [ $rc -eq 0 ] && log "nothing written outside $T"
-  if [ $rc -ne 0 ] && [ -d "$T/log" ]; then
+  if [ $rc -ne 0 ] && [ -d "$T/cluster/log" ]; then
     echo "--- last lines of the daemons' logs" >&2
-    tail -n 15 "$T"/log/*.log >&2
+    tail -n 15 "$T"/cluster/log/*.log >&2
   fi
   rm -rf "$T"
   exit $rc
 }
-trap finish EXIT
-trap 'exit 130' INT TERM
+if [ "${GS_SLURM_CHECKS:-}" != 1 ]; then
+  system_state > "$T/system.before"
+  repo_state > "$T/repo.before"
+  trap finish EXIT
+  cluster_start "$T/cluster" || { echo "test-slurm: NOT RUN — this host cannot run the SLURM test cluster" >&2; exit 1; }
+  # the checks run in a child, so that a signal finds this shell waiting (and the trap safe)
+  GS_SLURM_CHECKS=1 GS_SLURM_DIR=$T bash "$0" "$build" &
+  checks=$!
+  descendants() { local c; for c in $(ps -o pid= --ppid "$1"); do echo "$c"; descendants "$c"; done; }
+  # on a signal: the checks and what they run stop first; the jobs go with cluster_stop
+  trap 'kill -TERM $checks $(descendants $checks) 2>/dev/null; wait $checks; exit 130' INT TERM
+  wait $checks
+  exit $?
+fi
 
-cluster_start "$T/cluster" || { echo "test-slurm: NOT RUN — this host cannot run the SLURM test cluster" >&2; exit 1; }
-
+cluster_owner=$PPID   # the shell that owns the cluster: without it, stop waiting
 mkdir "$T/work"
 cd "$T/work" || fail "cd $T/work"
 
@@ -95,7 +105,6 @@ submit() {
   array=$(sed -n 's/^array job \([0-9]*\) .*/\1/p' <<< "$line")
   merge=$(sed -n 's/.* merge job \([0-9]*\) .*/\1/p' <<< "$line")
   [ -n "$array" ] && [ -n "$merge" ] || fail "submit.sh printed no job ids: $line"
-  cluster_track "$array" "$merge"
 }
 finished() { [ -z "$(squeue -h -j "$1" -o %i 2>/dev/null)" ]; }
 # wait_jobs SECONDS JOBID...: until none of them is pending or running
