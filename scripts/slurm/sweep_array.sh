@@ -26,7 +26,7 @@ if ! [ "$k" -ge 1 ] 2>/dev/null || [ "$k" -gt "$n" ]; then
   exit 2
 fi
 echo "task ${SLURM_ARRAY_JOB_ID}_$k (job $SLURM_JOB_ID) attempt $((${SLURM_RESTART_COUNT:-0} + 1)) on $(hostname):" \
-     "shard $k/$n of $spec, $cpus cores -> $out/shard_$k"
+     "shard $k/$n of $spec, $cpus cpus -> $out/shard_$k"
 # srun is given the cores: Slurm 22.05 steps do not inherit --cpus-per-task
 rc=0
 srun --ntasks=1 --cpus-per-task="$cpus" "$gearsweep" run "$spec" -o "$out/shard_$k" \
