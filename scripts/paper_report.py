@@ -130,10 +130,15 @@ def axial_row(study, axis, value, pub_axial, static_p2p, dynamic_p2p, static_rad
 
 def dynamic_spec_text(text):
     """A sweep spec's text with the cone-angle thrust switched to the dynamic tooth force
-    (MODEL.md §3): a [model] section holding only axial_force = dynamic, appended (INI
-    sections may repeat; the last value of a key wins, and the figure specs do not set it)."""
+    (MODEL.md §3): `axial_force = dynamic` as the first key of its [model] section, or a
+    [model] section holding only that key appended where the spec has none (a spec names
+    each section and key once, and the figure specs do not set it)."""
     if "axial_force" in text:
         raise ReportError("spec already sets axial_force: cannot derive its dynamic variant")
+    lines = text.splitlines(keepends=True)
+    for i, line in enumerate(lines):
+        if line.split(";", 1)[0].strip() == "[model]":
+            return "".join(lines[:i + 1]) + "axial_force = dynamic\n" + "".join(lines[i + 1:])
     return text.rstrip("\n") + "\n\n; added by scripts/paper_report.py: the dynamic cone-angle thrust (MODEL.md §3)\n" \
         "[model]\naxial_force = dynamic\n"
 

@@ -126,12 +126,33 @@ static void print_range(const config_key *k, const char *bar, char *buf, size_t 
 
 /* s, then blanks up to `width` columns and one more: the width counts code points, not
  * bytes, so that μm and kg m² line up with ASCII units on a terminal. */
-static void put_column(const char *s, int width)
+static int text_columns(const char *s)
 {
     int cols = 0;
     for (const char *c = s; *c; c++) cols += ((unsigned char)*c & 0xC0) != 0x80;
+    return cols;
+}
+
+static void put_column(const char *s, int width)
+{
+    const int cols = text_columns(s);
     fputs(s, stdout);
     printf("%*s", (cols < width ? width - cols : 0) + 1, "");
+}
+
+/* The plain listing's range column: 26 columns, or the section's widest range (a long list
+ * of choices), so that the meaning column starts at one column throughout the section. */
+static int range_column_width(const char *section)
+{
+    int width = 26;
+    for (size_t i = 0; i < config_key_count(); i++) {
+        const config_key *k = config_key_at(i);
+        if (strcmp(k->section, section)) continue;
+        char range[256];
+        print_range(k, " | ", range, sizeof range);
+        if (text_columns(range) > width) width = text_columns(range);
+    }
+    return width;
 }
 
 static int cmd_params(const cli_args *a)
@@ -164,6 +185,7 @@ static int cmd_params(const cli_args *a)
             printf("%s| key | symbol | unit | value | range | meaning |\n|---|---|---|---|---|---|\n", titles[sec]);
         else
             printf("%s[%s]\n", sec ? "\n" : "", section);
+        const int range_width = md ? 0 : range_column_width(section);
         for (size_t i = 0; i < config_key_count(); i++) {
             const config_key *k = config_key_at(i);
             if (strcmp(k->section, section)) continue;
@@ -176,7 +198,7 @@ static int cmd_params(const cli_args *a)
                 printf("  %-22s = ", k->name);
                 put_column(val, 12);
                 put_column(k->unit, 7);
-                put_column(range, 26);
+                put_column(range, range_width);
                 printf("%s\n", k->help);
             }
         }

@@ -32,7 +32,7 @@ for line in plain:
         section = line.split("]")[0] + "]"
         continue
     name = line.split("=")[0].strip()
-    if section in ("[model]", "[run]") and name in keys:
+    if section in ("[model]", "[run]", "[hbm]") and name in keys:
         unit, value, rng, meaning = keys[name]
         cols = []
         pos = 0
@@ -54,6 +54,8 @@ check(not left, "every key of --markdown is listed%s" % (": missing " + ", ".joi
 for section, rows in starts.items():
     for f, what in enumerate(("value", "unit", "range", "meaning")):
         at = set(c[f] for _, c in rows if len(c) > f and c[f] is not None)
+        if not at and what == "unit":
+            continue  # a section of unitless keys ([hbm]) has no unit column to line up
         check(len(at) == 1, "%s: the %s column starts at one character column (%s)" % (section, what, sorted(at)))
 # [derived]: name = value unit symbol; the symbol column lines up whatever the unit
 # (μm for h_y, deg for alpha_t, none for eps_alpha).

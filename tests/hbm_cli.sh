@@ -138,7 +138,18 @@ expect_plain() {
     echo "FAIL: $name: exit $rc (want 1), stderr: $(cat "$tmp/err")"; fails=$((fails + 1))
   fi
 }
-expect_plain def_1000 "at speed_rpm = 1000 no periodic solution found" --set torque_fluct=0 --set harmonics=16
+# the paper's base case (b_b = 20 um, 1000 r/min, tau = 0): the integration from rest does not
+# settle there, so a converged balance is an unstable orbit (largest multiplier > 1), axially
+# centred (mean z_p + z_g = 0)
+if "$bin" hbm --set torque_fluct=0 --set harmonics=16 -o "$tmp/def_1000" >"$tmp/out" 2>"$tmp/err" &&
+   awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i }
+            NR == 2 { zp = $c["z_p_mean_um"]; d = zp + $c["z_g_mean_um"]; if (d < 0) d = -d
+                      exit !($c["residual"] + 0 <= 1e-10 && d <= 1e-9 * (zp < 0 ? -zp : zp) &&
+                             $c["stable"] == 0 && $c["max_multiplier"] > 1) }' "$tmp/def_1000/frf.csv"; then
+  echo "PASS: defaults at 1000 r/min: an unstable orbit, $(tail -1 "$tmp/def_1000/frf.csv" | cut -d, -f1-4)"
+else
+  echo "FAIL: defaults at 1000 r/min: $(cat "$tmp/err")"; fails=$((fails + 1))
+fi
 expect_plain floating_pinion "pinion stays inside its radial bearing clearance (bearing_clearance_um = 20)" \
   --set torque_fluct=0 --set harmonics=8 --set torque_Nm=0
 

@@ -56,14 +56,20 @@ class AxialTable(unittest.TestCase):
         self.assertAlmostEqual(r["radial_dynamic_over_static"], 8.2 / 8.0)
 
     def test_dynamic_spec_text(self):
+        # a spec with a [model] section: the key goes into it (a section may not repeat)
         text = "; a spec\n[model]\ntorque_fluct = 0\n\n[sweep]\nspeed_rpm = 900, 1000\n"
         out = pr.dynamic_spec_text(text)
-        self.assertTrue(out.startswith(text.rstrip("\n")))
-        tail = [line.strip() for line in out[len(text.rstrip()):].splitlines()
+        self.assertEqual(out, "; a spec\n[model]\naxial_force = dynamic\ntorque_fluct = 0\n\n[sweep]\nspeed_rpm = 900, 1000\n")
+        self.assertEqual(out.count("[model]"), 1)
+        # a spec without one: a [model] section is appended
+        bare = "[sweep]\nspeed_rpm = 900\n"
+        out = pr.dynamic_spec_text(bare)
+        self.assertTrue(out.startswith(bare.rstrip("\n")))
+        tail = [line.strip() for line in out[len(bare.rstrip()):].splitlines()
                 if line.strip() and not line.strip().startswith(";")]
         self.assertEqual(tail, ["[model]", "axial_force = dynamic"])
         with self.assertRaises(pr.ReportError):
-            pr.dynamic_spec_text(text + "[model]\naxial_force = static\n")
+            pr.dynamic_spec_text(text + "axial_force = static\n")
 
 
 class LineEnergies(unittest.TestCase):
