@@ -7,6 +7,8 @@
 #ifndef GS_MODEL_H
 #define GS_MODEL_H
 
+#include <math.h>
+
 #include "params.h"
 
 enum { Q_YP = 0, Q_ZP = 1, Q_YG = 2, Q_ZG = 3, Q_X = 4, MODEL_DOF = 5, MODEL_NSTATE = 10 };
@@ -77,5 +79,32 @@ static inline double model_axial_force(const gear_model *m, double F_y, double s
 /* Linearised system (clearances closed, mean stiffness), M q̈ + C q̇ + K q = …, row-major 5×5;
  * with axial_force = dynamic the axial rows hold −/+ c_a times F_y's stiffness and damping. */
 void model_linear_matrices(const gear_model *m, double M[25], double C[25], double K[25]);
+
+/* Slope of the dead zone f(u; h) of MODEL.md §4: 1 outside the clearance, 0 inside;
+ * with h = 0 the function is u itself (slope 1). */
+static inline double model_dead_zone_slope(double u, double h)
+{
+    return (h <= 0.0 || fabs(u) > h) ? 1.0 : 0.0;
+}
+
+/* The local stiffness K(t, s) = ∂G/∂q and the damping C of MODEL.md §11 (row-major
+ * 5×5, in the sign of the equations' left side, M q̈ + C q̇ + G = P): the mesh terms of
+ * §5 with k_m(t) and the dead zones' slopes, the bearings of §6, and with
+ * axial_force = dynamic the F_a = c_a F_y rows.  model_linear_matrices is the special
+ * case of closed clearances and mean stiffness.  This is the model's one Jacobian:
+ * harmonic balance, its Floquet multipliers and the Lyapunov exponents all use it. */
+void model_jacobian(const gear_model *m, double t, const double *s, double K[25], double C[25]);
+
+/* The same with the mesh stiffness given (the piece's k_m of a rectangular shape held
+ * between its jumps, as model_rhs_k). */
+void model_jacobian_k(const gear_model *m, double t, double k_m, const double *s, double K[25], double C[25]);
+
+/* The state Jacobian ∂ṡ/∂s = [0 I; −M⁻¹K −M⁻¹C] of MODEL.md §11, row-major 10×10, with
+ * k_m given (model_mesh_stiffness(m, t) for the right-continuous value). */
+void model_state_jacobian_k(const gear_model *m, double t, double k_m, const double *s, double J[100]);
+
+/* tr(M⁻¹C): constant, so −tr(M⁻¹C) = tr J is the sum of all ten Lyapunov exponents of
+ * any orbit (MODEL.md §11). */
+double model_damping_trace(const gear_model *m);
 
 #endif

@@ -273,55 +273,6 @@ int hbm_residual(hbm_problem *hp, const double *X, double *R)
     return 0;
 }
 
-/* Derivative of the dead zone f(u; h) of MODEL.md §4: a step (1 outside, 0 inside);
- * with h = 0 the function is u itself. */
-static double dead_zone_slope(double u, double h) { return (h <= 0.0 || fabs(u) > h) ? 1.0 : 0.0; }
-
-/* ∂r/∂q and ∂r/∂q̇ (row-major 5×5) at one sample: the mesh terms of MODEL.md §5 with
- * k_m(t) and the dead zones' slopes, plus the bearings of §6.  Same structure as
- * model_linear_matrices, which is the special case of closed clearances and mean k. */
-static void local_jacobian(const gear_model *m, double t, const double *s, double *K, double *C)
-{
-    const gear_params *p = &m->p;
-    const double k_m = model_mesh_stiffness(m, t);
-    double dy_val;
-    model_mesh_deflection(m, t, s, &dy_val, NULL);
-    const double dz_val = (s[Q_ZP] - s[Q_ZG]) - dy_val * m->tan_beta;
-    const double ky = k_m * m->cos_beta * dead_zone_slope(dy_val, m->d.h_y);
-    const double kz = k_m * m->sin_beta * dead_zone_slope(dz_val, m->d.h_z);
-    static const double ddy[5] = {1, 0, -1, 0, 1};   /* ∂δ_y/∂q */
-    static const double sy[5] = {1, 0, -1, 0, 1};    /* sign of F_y in each residual row */
-    static const double sz[5] = {0, 1, 0, -1, 0};    /* sign of F_z */
-    double ddz[5];
-    for (int j = 0; j < 5; j++) ddz[j] = -m->tan_beta * ddy[j];
-    ddz[Q_ZP] += 1;
-    ddz[Q_ZG] -= 1;
-    for (int i = 0; i < 5; i++)
-        for (int j = 0; j < 5; j++) {
-            K[i * 5 + j] = sy[i] * ky * ddy[j] + sz[i] * kz * ddz[j];
-            C[i * 5 + j] = sy[i] * m->cc * ddy[j] + sz[i] * m->cs * ddz[j];
-        }
-    /* axial_force = dynamic: F_a = c_a F_y on the right of the z_p row (+) and the z_g row
-     * (−), so those rows gain −/+ c_a times F_y's derivatives (MODEL.md §11); the
-     * transverse rows keep no axial entries */
-    if (m->axial_dynamic)
-        for (int j = 0; j < 5; j++) {
-            K[Q_ZP * 5 + j] -= m->c_a * ky * ddy[j];
-            K[Q_ZG * 5 + j] += m->c_a * ky * ddy[j];
-            C[Q_ZP * 5 + j] -= m->c_a * m->cc * ddy[j];
-            C[Q_ZG * 5 + j] += m->c_a * m->cc * ddy[j];
-        }
-    const double b_b = m->d.b_b;
-    K[Q_YP * 6] += p->bearing_k_radial * dead_zone_slope(s[Q_YP], b_b);
-    K[Q_YG * 6] += p->bearing_k_radial * dead_zone_slope(s[Q_YG], b_b);
-    K[Q_ZP * 6] += p->bearing_k_axial * dead_zone_slope(s[Q_ZP], b_b);
-    K[Q_ZG * 6] += p->bearing_k_axial * dead_zone_slope(s[Q_ZG], b_b);
-    C[Q_YP * 6] += p->bearing_c_radial;
-    C[Q_YG * 6] += p->bearing_c_radial;
-    C[Q_ZP * 6] += p->bearing_c_axial;
-    C[Q_ZG * 6] += p->bearing_c_axial;
-}
-
 /* The discrete cosine and sine sums of N samples y: Cs[m] = (1/N) Σ_j y_j cos(2π m j/N),
  * Sn[m] = (1/N) Σ_j y_j sin(2π m j/N), m = 0 … 2H (any m by the DFT's periodicity). */
 static void cos_sin_sums(hbm_problem *hp, const double *y, double *Cs, double *Sn)
@@ -377,7 +328,7 @@ int hbm_jacobian(hbm_problem *hp, const double *X, double *J)
     for (size_t j = 0; j < N; j++) {
         double s[MODEL_NSTATE];
         sample_state(hp, j, s);
-        local_jacobian(&hp->m, hp->T * (double)j / (double)N, s, hp->Kloc + 25 * j, hp->Cloc + 25 * j);
+        model_jacobian(&hp->m, hp->T * (double)j / (double)N, s, hp->Kloc + 25 * j, hp->Cloc + 25 * j);
     }
     /* ∂R_(id, r)/∂X_(jd, c) = ⟨K_e φ_c + C_e φ_c' + [id = jd] m_id φ_c'', ψ_r⟩ with the
      * local stiffness K_e(t) and damping C_e(t) of entry e = (id, jd): from the sums of
@@ -781,12 +732,12 @@ void dgeev_(const char *jobvl, const char *jobvr, const int *n, double *a, const
             double *vl, const int *ldvl, double *vr, const int *ldvr, double *work, const int *lwork, int *info);
 
 /* ṡ-Jacobian A(t) (10×10 row-major) of MODEL.md §6 about the HB solution at t:
- * [0 I; −M⁻¹K(t) −M⁻¹C(t)] with K, C the local stiffness and damping of local_jacobian. */
+ * [0 I; −M⁻¹K(t) −M⁻¹C(t)] with K, C the local stiffness and damping of model_jacobian. */
 static void state_jacobian(const hbm_problem *hp, const double *X, double t, double *A)
 {
     double s[MODEL_NSTATE], K[25], C[25];
     hbm_state(hp, X, t, s);
-    local_jacobian(&hp->m, t, s, K, C);
+    model_jacobian(&hp->m, t, s, K, C);
     memset(A, 0, 100 * sizeof *A);
     for (int i = 0; i < 5; i++) {
         A[i * 10 + 5 + i] = 1.0;

@@ -225,3 +225,82 @@ void model_linear_matrices(const gear_model *m, double M[25], double C[25], doub
     C[Q_ZP * 5 + Q_ZP] += p->bearing_c_axial;
     C[Q_ZG * 5 + Q_ZG] += p->bearing_c_axial;
 }
+
+void model_jacobian_k(const gear_model *m, double t, double k_m, const double *s, double K[25], double C[25])
+{
+    const gear_params *p = &m->p;
+    double dy_val;
+    model_mesh_deflection(m, t, s, &dy_val, NULL);
+    const double dz_val = (s[Q_ZP] - s[Q_ZG]) - dy_val * m->tan_beta;
+    const double ky = k_m * m->cos_beta * model_dead_zone_slope(dy_val, m->d.h_y);
+    const double kz = k_m * m->sin_beta * model_dead_zone_slope(dz_val, m->d.h_z);
+    static const double ddy[5] = {1, 0, -1, 0, 1};   /* ∂δ_y/∂q = g_y */
+    static const double sy[5] = {1, 0, -1, 0, 1};    /* sign of F_y on each left side */
+    static const double sz[5] = {0, 1, 0, -1, 0};    /* sign of F_z */
+    double ddz[5];
+    for (int j = 0; j < 5; j++) ddz[j] = -m->tan_beta * ddy[j];
+    ddz[Q_ZP] += 1;
+    ddz[Q_ZG] -= 1;
+    for (int i = 0; i < 5; i++)
+        for (int j = 0; j < 5; j++) {
+            K[i * 5 + j] = sy[i] * ky * ddy[j] + sz[i] * kz * ddz[j];
+            C[i * 5 + j] = sy[i] * m->cc * ddy[j] + sz[i] * m->cs * ddz[j];
+        }
+    /* axial_force = dynamic: F_a = c_a F_y on the right of the z_p row (+) and the z_g row
+     * (−), so those rows gain −/+ c_a times F_y's derivatives (MODEL.md §11); the
+     * transverse rows keep no axial entries */
+    if (m->axial_dynamic)
+        for (int j = 0; j < 5; j++) {
+            K[Q_ZP * 5 + j] -= m->c_a * ky * ddy[j];
+            K[Q_ZG * 5 + j] += m->c_a * ky * ddy[j];
+            C[Q_ZP * 5 + j] -= m->c_a * m->cc * ddy[j];
+            C[Q_ZG * 5 + j] += m->c_a * m->cc * ddy[j];
+        }
+    const double b_b = m->d.b_b;
+    K[Q_YP * 6] += p->bearing_k_radial * model_dead_zone_slope(s[Q_YP], b_b);
+    K[Q_YG * 6] += p->bearing_k_radial * model_dead_zone_slope(s[Q_YG], b_b);
+    K[Q_ZP * 6] += p->bearing_k_axial * model_dead_zone_slope(s[Q_ZP], b_b);
+    K[Q_ZG * 6] += p->bearing_k_axial * model_dead_zone_slope(s[Q_ZG], b_b);
+    C[Q_YP * 6] += p->bearing_c_radial;
+    C[Q_YG * 6] += p->bearing_c_radial;
+    C[Q_ZP * 6] += p->bearing_c_axial;
+    C[Q_ZG * 6] += p->bearing_c_axial;
+}
+
+void model_jacobian(const gear_model *m, double t, const double *s, double K[25], double C[25])
+{
+    model_jacobian_k(m, t, model_mesh_stiffness(m, t), s, K, C);
+}
+
+/* Diagonal of M (MODEL.md §11): m_p, m_p, m_g, m_g, m_e. */
+static void mass_diagonal(const gear_model *m, double mass[MODEL_DOF])
+{
+    mass[Q_YP] = mass[Q_ZP] = m->p.mass_pinion;
+    mass[Q_YG] = mass[Q_ZG] = m->p.mass_gear;
+    mass[Q_X] = m->d.m_e;
+}
+
+void model_state_jacobian_k(const gear_model *m, double t, double k_m, const double *s, double J[100])
+{
+    double K[25], C[25], mass[MODEL_DOF];
+    model_jacobian_k(m, t, k_m, s, K, C);
+    mass_diagonal(m, mass);
+    memset(J, 0, 100 * sizeof *J);
+    for (int i = 0; i < MODEL_DOF; i++) {
+        J[i * 10 + 5 + i] = 1.0;
+        for (int j = 0; j < MODEL_DOF; j++) {
+            J[(5 + i) * 10 + j] = -K[i * 5 + j] / mass[i];
+            J[(5 + i) * 10 + 5 + j] = -C[i * 5 + j] / mass[i];
+        }
+    }
+}
+
+double model_damping_trace(const gear_model *m)
+{
+    double M[25], C[25], K[25], mass[MODEL_DOF];
+    model_linear_matrices(m, M, C, K);
+    mass_diagonal(m, mass);
+    double tr = 0.0;
+    for (int i = 0; i < MODEL_DOF; i++) tr += C[i * 6] / mass[i];
+    return tr;
+}
