@@ -1,0 +1,89 @@
+/* lyapunov.h — Lyapunov exponents of a flow ẏ = f(t, y) (MODEL.md §11).
+ *
+ * The tangent (variational) equations u̇ = J(t, y(t)) u of k vectors are integrated with
+ * the state as one system (integ.h's generic integrator, error-controlled as a whole) and
+ * kept orthonormal by a QR factorisation (modified Gram–Schmidt) at the end of every
+ * renormalisation interval: the logarithms of R's diagonal are the growth of the volumes
+ * the vectors span (Benettin; Shimada–Nagashima), and their time averages the k largest
+ * exponents.  Each exponent's uncertainty is the standard error of its block averages.
+ *
+ * Generic over the system (function pointers and user data) so that it can be checked on
+ * other systems; lyapunov_gear is the gear model of model.h through it.  The forces of the
+ * gear model are continuous in the state, so the tangent vectors need no jump (saltation)
+ * where a clearance opens or closes (MODEL.md §11); jumps in time (the rectangular mesh
+ * stiffness) are stops of the integration: the system names them (next_break) and is told
+ * when a smooth piece starts (enter_piece), as integ.c does for the gear job.
+ */
+#ifndef GS_LYAPUNOV_H
+#define GS_LYAPUNOV_H
+
+#include <stddef.h>
+
+#include "integ.h"
+#include "params.h"
+#include "status.h"
+
+enum { LYAP_MAX_DIM = 16 };
+
+typedef struct {
+    int n;                    /* state dimension, 1 … LYAP_MAX_DIM */
+    ode_rhs_fn rhs;           /* ẏ = f(t, y) */
+    /* ∂f/∂y at (t, y), row-major n×n; return non-zero for a failure */
+    int (*jacobian)(void *user, double t, const double *y, double *J);
+    /* optional: the first time strictly after t at which f jumps in t (INFINITY: none) */
+    double (*next_break)(void *user, double t);
+    /* optional: a smooth piece [t0, t1] of f starts (t1 may be INFINITY); called before f
+     * is evaluated on it */
+    void (*enter_piece)(void *user, double t0, double t1);
+    void *user;
+    const double *atol;       /* n: absolute tolerance of the state */
+    /* n, or NULL for ones: units of the tangent space, v = diag(scale) u.  The exponents do
+     * not depend on them; the QR's inner product and the tangent error weights do. */
+    const double *scale;
+} lyap_system;
+
+typedef struct {
+    int k;                    /* exponents wanted, 0 … n (0: the state alone, a baseline) */
+    double interval;          /* renormalisation interval (time unit of the system) */
+    long discard;             /* intervals integrated before averaging: the vectors align */
+    long intervals;           /* intervals averaged */
+    int blocks;               /* blocks for the uncertainty, 2 … intervals */
+    double rtol;              /* relative tolerance of state and tangent vectors */
+    double tangent_atol;      /* absolute tolerance of the (scaled, unit) tangent vectors */
+    int erk_table;            /* erk_table of params.h */
+    double max_steps;         /* steps per renormalisation interval at most */
+} lyap_options;
+
+typedef struct {
+    int k;
+    double lambda[LYAP_MAX_DIM]; /* exponents in 1/(time unit), in the order of the vectors (largest first) */
+    double error[LYAP_MAX_DIM];  /* standard error of each from its block averages */
+    double sum;                  /* Σ of the k exponents (for k = n: the mean of tr J) */
+    double t_start, t_end;       /* the averaging span */
+    ode_stats stats;             /* the whole integration's cost (discarded intervals included) */
+} lyap_result;
+
+/* From (t0, y) integrate discard + intervals renormalisation intervals; y (n entries)
+ * receives the final state.  The tangent vectors start as k fixed pseudo-random orthonormal
+ * vectors.
+ * Owns its integrator (and SUNContext) for the call: one call per thread at a time. */
+gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t0, double *y,
+                       lyap_result *res, char *err, size_t errlen);
+
+/* Options of the gear model's exponents: k, and the averaging length in stroboscopic
+ * periods (run_poincare_period); the renormalisation interval is the mesh period (a
+ * whole fraction of every stroboscopic period), one stroboscopic period is discarded,
+ * rtol, atol (MODEL.md run keys) and the table from the run options. */
+typedef struct {
+    int k;
+    double periods;           /* stroboscopic periods averaged */
+    int blocks;               /* 0: min(10, periods) */
+} lyap_gear_options;
+
+/* The k largest exponents (1/s) of the gear model of cfg continued from (t0, s0): s0 and
+ * t0 are where a job ended (or rest at t = 0 for a cold start: the start transient is then
+ * inside the average).  s_final (may be NULL) receives the state at the end. */
+gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, double t0,
+                        const double *s0, double *s_final, lyap_result *res, char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,305 @@
+/* lyapunov.c — Lyapunov exponents by tangent integration and QR (MODEL.md §11). */
+#include "lyapunov.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model.h"
+
+/* The extended system: the state y (n) followed by k tangent vectors u_j (n each, in the
+ * scaled units u = v / scale), u̇_j = diag(scale)⁻¹ J diag(scale) u_j. */
+typedef struct {
+    const lyap_system *sys;
+    int n, k;
+    double scale[LYAP_MAX_DIM], inv_scale[LYAP_MAX_DIM];
+    double J[LYAP_MAX_DIM * LYAP_MAX_DIM];
+} extended;
+
+static int extended_rhs(void *user, double t, const double *y, double *dy)
+{
+    extended *e = user;
+    const lyap_system *sys = e->sys;
+    const int n = e->n;
+    if (sys->rhs(sys->user, t, y, dy)) return -1;
+    if (e->k == 0) return 0;
+    if (sys->jacobian(sys->user, t, y, e->J)) return -1;
+    for (int j = 0; j < e->k; j++) {
+        const double *u = y + n + (size_t)j * n;
+        double *w = dy + n + (size_t)j * n;
+        double v[LYAP_MAX_DIM];
+        for (int l = 0; l < n; l++) v[l] = e->scale[l] * u[l];
+        for (int i = 0; i < n; i++) {
+            const double *row = e->J + (size_t)i * n;
+            double acc = 0.0;
+            for (int l = 0; l < n; l++) acc += row[l] * v[l];
+            w[i] = acc * e->inv_scale[i];
+        }
+    }
+    return 0;
+}
+
+/* Modified Gram–Schmidt on the k columns U (n each, contiguous): U becomes Q, r the
+ * diagonal of R.  Returns the first column that lost its length (or −1: none). */
+static int orthonormalise(int n, int k, double *U, double *r)
+{
+    for (int j = 0; j < k; j++) {
+        double *u = U + (size_t)j * n;
+        for (int i = 0; i < j; i++) {
+            const double *q = U + (size_t)i * n;
+            double d = 0.0;
+            for (int l = 0; l < n; l++) d += q[l] * u[l];
+            for (int l = 0; l < n; l++) u[l] -= d * q[l];
+        }
+        double s = 0.0;
+        for (int l = 0; l < n; l++) s += u[l] * u[l];
+        const double len = sqrt(s);
+        if (!(len > 0.0) || !isfinite(len)) return j;
+        for (int l = 0; l < n; l++) u[l] /= len;
+        r[j] = len;
+    }
+    return -1;
+}
+
+/* The tangent vectors' start: k orthonormal vectors of fixed pseudo-random entries
+ * (xorshift64, a fixed seed: runs repeat).  Unit vectors e_1 … e_k would be a poor start:
+ * a direction of the dominant subspace nearly orthogonal to all of them is reached only
+ * after a long alignment, which biases the average. */
+static void start_vectors(int n, int k, double *U)
+{
+    uint64_t x = 0x9e3779b97f4a7c15u;
+    for (int i = 0; i < n * k; i++) {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        U[i] = (double)(x >> 11) / 9007199254740992.0 - 0.5; /* uniform in [−0.5, 0.5) */
+    }
+    double r[LYAP_MAX_DIM];
+    (void)orthonormalise(n, k, U, r); /* independent with probability one */
+}
+
+/* Integrate the extended system from the current time to t_to, stopping at the system's
+ * breaks in time and restarting after each with the next piece entered. */
+static gs_status advance_to(ode_integrator *ode, const lyap_system *sys, double t_to, double *y, char *err,
+                            size_t errlen)
+{
+    for (;;) {
+        const double t = ode_time(ode);
+        const double brk = sys->next_break ? sys->next_break(sys->user, t) : INFINITY;
+        const double stop = brk < t_to ? brk : t_to;
+        gs_status st = ode_advance(ode, stop, y, err, errlen);
+        if (st != GS_OK) return st;
+        if (stop < t_to || brk == t_to) {
+            /* a jump of f in t: the next piece starts here */
+            if (sys->enter_piece) sys->enter_piece(sys->user, stop, sys->next_break(sys->user, stop));
+            if ((st = ode_reset(ode, y, err, errlen)) != GS_OK) return st;
+        }
+        if (stop >= t_to) return GS_OK;
+    }
+}
+
+gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t0, double *y, lyap_result *res,
+                       char *err, size_t errlen)
+{
+    const int n = sys->n, k = opt->k;
+    memset(res, 0, sizeof *res);
+    if (n < 1 || n > LYAP_MAX_DIM)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: dimension %d is not in 1 … %d", n, LYAP_MAX_DIM);
+    if (k < 0 || k > n) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: %d exponents of a %d-dimensional system", k, n);
+    if (!(opt->interval > 0.0) || !isfinite(opt->interval))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: renormalisation interval %g is not positive", opt->interval);
+    if (opt->intervals < 2 || opt->discard < 0)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: %ld intervals averaged (at least 2), %ld discarded",
+                       opt->intervals, opt->discard);
+    if (opt->blocks < 2 || opt->blocks > opt->intervals)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: %d blocks for %ld intervals (2 … intervals)", opt->blocks,
+                       opt->intervals);
+    if (k > 0 && !sys->jacobian) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: the system has no Jacobian");
+
+    extended e = {.sys = sys, .n = n, .k = k};
+    for (int i = 0; i < n; i++) {
+        e.scale[i] = sys->scale ? sys->scale[i] : 1.0;
+        if (!(e.scale[i] > 0.0)) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: scale %d is not positive", i);
+        e.inv_scale[i] = 1.0 / e.scale[i];
+    }
+    const int N = n * (k + 1);
+    double *Y = calloc((size_t)N * 2 + (size_t)opt->blocks * (size_t)(k + 1), sizeof *Y);
+    if (!Y) return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
+    double *atol = Y + N, *block_sum = atol + N; /* block_sum[b * k + j]; one spare row */
+    long *block_count = calloc((size_t)opt->blocks, sizeof *block_count);
+    if (!block_count) {
+        free(Y);
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
+    }
+    memcpy(Y, y, (size_t)n * sizeof *y);
+    start_vectors(n, k, Y + n);
+    memcpy(atol, sys->atol, (size_t)n * sizeof *atol);
+    for (int i = n; i < N; i++) atol[i] = opt->tangent_atol;
+
+    gs_status st = GS_OK;
+    ode_integrator *ode = NULL;
+    if (k > 0 && !(opt->tangent_atol > 0.0)) {
+        st = gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: tangent_atol %g is not positive", opt->tangent_atol);
+        goto done;
+    }
+    if ((st = ode_create(&ode, N, err, errlen)) != GS_OK) goto done;
+    if ((st = ode_start(ode, extended_rhs, &e, opt->erk_table, opt->rtol, atol, opt->max_steps, t0, Y, err, errlen)) !=
+        GS_OK)
+        goto done;
+    if (sys->enter_piece)
+        sys->enter_piece(sys->user, t0, sys->next_break ? sys->next_break(sys->user, t0) : INFINITY);
+
+    double total[LYAP_MAX_DIM] = {0};
+    const long n_all = opt->discard + opt->intervals;
+    for (long i = 1; i <= n_all; i++) {
+        /* interval ends from their index: no drift of the renormalisation times */
+        const double t_i = t0 + (double)i * opt->interval;
+        if ((st = advance_to(ode, sys, t_i, Y, err, errlen)) != GS_OK) goto done;
+        if (k == 0) continue;
+        double r[LYAP_MAX_DIM];
+        const int lost = orthonormalise(n, k, Y + n, r);
+        if (lost >= 0) {
+            st = gs_fail(err, errlen, GS_ERR_NAN, "lyapunov: tangent vector %d collapsed at t = %.9g", lost + 1, t_i);
+            goto done;
+        }
+        if ((st = ode_reset(ode, Y, err, errlen)) != GS_OK) goto done;
+        if (i <= opt->discard) continue;
+        const long a = i - opt->discard - 1; /* 0 … intervals − 1 */
+        const long b = a * opt->blocks / opt->intervals;
+        block_count[b]++;
+        for (int j = 0; j < k; j++) {
+            const double g = log(r[j]);
+            total[j] += g;
+            block_sum[b * k + j] += g;
+        }
+    }
+    res->k = k;
+    res->t_start = t0 + (double)opt->discard * opt->interval;
+    res->t_end = t0 + (double)n_all * opt->interval;
+    const double span = (double)opt->intervals * opt->interval;
+    for (int j = 0; j < k; j++) {
+        res->lambda[j] = total[j] / span;
+        res->sum += res->lambda[j];
+        /* standard error of the mean from the spread of the block means */
+        double mean = 0.0, ss = 0.0;
+        for (int b = 0; b < opt->blocks; b++) mean += block_sum[b * k + j] / ((double)block_count[b] * opt->interval);
+        mean /= opt->blocks;
+        for (int b = 0; b < opt->blocks; b++) {
+            const double d = block_sum[b * k + j] / ((double)block_count[b] * opt->interval) - mean;
+            ss += d * d;
+        }
+        res->error[j] = sqrt(ss / (opt->blocks - 1) / opt->blocks);
+    }
+    memcpy(y, Y, (size_t)n * sizeof *y);
+done:
+    if (ode) ode_get_stats(ode, &res->stats);
+    ode_free(ode);
+    free(block_count);
+    free(Y);
+    return st;
+}
+
+/* ---- the gear model through it ---- */
+
+typedef struct {
+    gear_model m;
+    int hold;        /* rectangular shape: k_m held per piece, as integ.c holds it */
+    double k_piece;  /* the current piece's k_m */
+} gear_system;
+
+static int gear_rhs(void *user, double t, const double *y, double *dy)
+{
+    const gear_system *g = user;
+    if (g->hold)
+        model_rhs_k(&g->m, t, g->k_piece, y, dy);
+    else
+        model_rhs(&g->m, t, y, dy);
+    return 0;
+}
+
+static int gear_jacobian(void *user, double t, const double *y, double *J)
+{
+    const gear_system *g = user;
+    model_state_jacobian_k(&g->m, t, g->hold ? g->k_piece : model_mesh_stiffness(&g->m, t), y, J);
+    return 0;
+}
+
+static double gear_next_break(void *user, double t)
+{
+    const gear_system *g = user;
+    return model_next_stiffness_jump(&g->m, t);
+}
+
+static void gear_enter_piece(void *user, double t0, double t1)
+{
+    gear_system *g = user;
+    /* the middle of the piece is safely away from rounding at either jump */
+    g->k_piece = model_mesh_stiffness(&g->m, 0.5 * (t0 + t1));
+}
+
+gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, double t0, const double *s0,
+                        double *s_final, lyap_result *res, char *err, size_t errlen)
+{
+    gear_system *g = calloc(1, sizeof *g);
+    if (!g) return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
+    gs_status st = model_init(&g->m, &cfg->model, err, errlen);
+    if (st != GS_OK) {
+        free(g);
+        return st;
+    }
+    g->hold = cfg->model.mesh_k_shape == MESH_K_RECTANGULAR;
+    const gear_derived *d = &g->m.d;
+    double atol[MODEL_NSTATE], scale[MODEL_NSTATE];
+    /* the job's tolerances (integ.c setup_job); the tangent space in the same units, so
+     * that unit tangent vectors weigh displacements and velocities alike */
+    for (int i = 0; i < MODEL_DOF; i++) {
+        atol[i] = cfg->run.atol;
+        atol[MODEL_DOF + i] = cfg->run.atol * d->omega_m;
+        scale[i] = 1.0;
+        scale[MODEL_DOF + i] = d->omega_m;
+    }
+    const lyap_system sys = {
+        .n = MODEL_NSTATE,
+        .rhs = gear_rhs,
+        .jacobian = gear_jacobian,
+        .next_break = g->hold ? gear_next_break : NULL,
+        .enter_piece = g->hold ? gear_enter_piece : NULL,
+        .user = g,
+        .atol = atol,
+        .scale = scale,
+    };
+    /* renormalised every mesh period: the spread of the exponents times the interval
+     * stays a few units, far from what Gram–Schmidt would lose to rounding */
+    const double P = run_poincare_period(&cfg->run, d);
+    const long per = lround(P / d->mesh_period);
+    if (per < 1 || fabs((double)per * d->mesh_period - P) > 1e-9 * P) {
+        free(g);
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: the stroboscopic period %.9g s is not a whole number of mesh periods", P);
+    }
+    const long periods = lround(gopt->periods);
+    if (periods < 2) {
+        free(g);
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov_periods: %g is below 2", gopt->periods);
+    }
+    const lyap_options opt = {
+        .k = gopt->k,
+        .interval = d->mesh_period,
+        .discard = per,
+        .intervals = periods * per,
+        .blocks = gopt->blocks > 0 ? gopt->blocks : (periods < 10 ? (int)periods : 10),
+        .rtol = cfg->run.rtol,
+        .tangent_atol = cfg->run.rtol,
+        .erk_table = cfg->run.erk_table,
+        .max_steps = cfg->run.max_steps,
+    };
+    double y[MODEL_NSTATE];
+    if (s0)
+        memcpy(y, s0, sizeof y);
+    else
+        memset(y, 0, sizeof y);
+    st = lyapunov_run(&sys, &opt, t0, y, res, err, errlen);
+    if (st == GS_OK && s_final) memcpy(s_final, y, sizeof y);
+    free(g);
+    return st;
+}

@@ -1,0 +1,385 @@
+/* test_lyapunov.c — Lyapunov exponents (src/lyapunov.c) and the model's Jacobian (MODEL.md §11).
+ *
+ * 1. The state Jacobian of model.c equals central differences of the right-hand side
+ *    (both forms of F_a, both stiffness shapes), at a state inside and one outside the
+ *    clearances.
+ * 2. Lorenz (σ = 10, ρ = 28, β = 8/3), a right-hand side of this test: (0.9056, 0, −14.5723)
+ *    to 1 %, the zero one to ±0.01, the sum to −(σ + 1 + β).
+ * 3. The linear case of MODEL.md §9 with ε_k = 0: the ten exponents are the real parts
+ *    −ζᵢωᵢ of the modes module's eigenvalues, each twice (mean of each pair to 1 %).
+ * 4. The sum of all ten exponents of a chaotic orbit equals −tr(M⁻¹C), assembled here from
+ *    the parameters by MODEL.md §11's formula, to 1e-6 relative (harmonic and rectangular
+ *    stiffness).
+ * 5. A periodic orbit (b_b = 0, τ = 0, 800 r/min): λ₁ = ln|μ_max| / T from harmonic
+ *    balance's Floquet multipliers, to 1 %.
+ * 6. A chaotic orbit (defaults, 1500 r/min): the tangent estimate of λ₁ agrees within its
+ *    uncertainty with a two-trajectory (finite separation, renormalised) estimate made
+ *    here with the generic integrator on the same span, and is positive beyond it.
+ * 7. Bad options are refused with a message.
+ */
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+#include "hbm.h"
+#include "integ.h"
+#include "lyapunov.h"
+#include "model.h"
+#include "modes.h"
+#include "params.h"
+
+static void set(gs_config *c, const char *key, const char *value)
+{
+    char err[512];
+    gs_status st = config_set(c, NULL, key, value, err, sizeof err);
+    if (st != GS_OK) fail_msg("config_set %s=%s: %s", key, value, err);
+}
+
+static int cmp_desc(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x < y) - (x > y);
+}
+
+/* The state after `periods` stroboscopic periods from rest (k = 0: the state alone). */
+static void settle(const gs_config *cfg, double periods, double *s, double *t)
+{
+    char err[512];
+    lyap_result r;
+    const lyap_gear_options g = {.k = 0, .periods = periods};
+    if (lyapunov_gear(cfg, &g, 0.0, NULL, s, &r, err, sizeof err) != GS_OK) fail_msg("transient: %s", err);
+    *t = r.t_end;
+}
+
+/* ---- 1. the Jacobian against differences of the right-hand side ---- */
+
+static void check_jacobian(const gs_config *cfg, const double *s, double t, const char *what)
+{
+    char err[512];
+    gear_model m;
+    assert_int_equal(model_init(&m, &cfg->model, err, sizeof err), GS_OK);
+    double J[100];
+    model_state_jacobian_k(&m, t, model_mesh_stiffness(&m, t), s, J);
+    const double scale[10] = {1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 0.05, 0.05, 0.05, 0.05, 0.05};
+    double worst = 0;
+    for (int j = 0; j < 10; j++) {
+        const double h = 1e-7 * scale[j];
+        double sp[10], sm[10], fp[10], fm[10];
+        memcpy(sp, s, sizeof sp);
+        memcpy(sm, s, sizeof sm);
+        sp[j] += h;
+        sm[j] -= h;
+        model_rhs(&m, t, sp, fp);
+        model_rhs(&m, t, sm, fm);
+        for (int i = 0; i < 10; i++) {
+            const double fd = (fp[i] - fm[i]) / (2 * h), an = J[i * 10 + j];
+            /* against the row's largest entry: the rows mix stiffness and damping scales */
+            double rowmax = 0;
+            for (int l = 0; l < 10; l++) rowmax = fmax(rowmax, fabs(J[i * 10 + l] * scale[l]));
+            const double e = fabs(fd - an) * scale[j] / fmax(rowmax, 1e-300);
+            if (e > worst) worst = e;
+            if (!(e < 1e-6)) fail_msg("%s: J[%d][%d] = %.10g, differences %.10g", what, i, j, an, fd);
+        }
+    }
+    printf("  %s: worst relative difference %.2g\n", what, worst);
+}
+
+static void test_jacobian_vs_differences(void **state)
+{
+    (void)state;
+    /* in contact with every bearing outside its clearance, and a state with the teeth
+     * apart and the bearings inside (nothing at a kink: |u| ≠ h by far more than h) */
+    const double outside[10] = {3e-5, -2.5e-5, -3.1e-5, 2.7e-5, 4e-5, 0.01, -0.02, 0.03, 0.015, -0.04};
+    const double inside[10] = {1e-6, -2e-6, 1.5e-6, 0.5e-6, -1e-6, 0.01, -0.02, 0.03, 0.015, -0.04};
+    const char *shapes[2] = {"harmonic", "rectangular"}, *axial[2] = {"static", "dynamic"};
+    for (int a = 0; a < 2; a++)
+        for (int sh = 0; sh < 2; sh++) {
+            gs_config cfg;
+            config_defaults(&cfg);
+            set(&cfg, "axial_force", axial[a]);
+            set(&cfg, "mesh_k_shape", shapes[sh]);
+            char what[128];
+            /* t = 0.3 ms: inside the first rectangular piece, away from its jumps */
+            snprintf(what, sizeof what, "%s stiffness, %s F_a, clearances closed", shapes[sh], axial[a]);
+            check_jacobian(&cfg, outside, 3e-4, what);
+            snprintf(what, sizeof what, "%s stiffness, %s F_a, inside the clearances", shapes[sh], axial[a]);
+            check_jacobian(&cfg, inside, 3e-4, what);
+        }
+}
+
+/* ---- 2. Lorenz ---- */
+
+static int lorenz_rhs(void *user, double t, const double *y, double *dy)
+{
+    (void)user;
+    (void)t;
+    dy[0] = 10.0 * (y[1] - y[0]);
+    dy[1] = y[0] * (28.0 - y[2]) - y[1];
+    dy[2] = y[0] * y[1] - 8.0 / 3.0 * y[2];
+    return 0;
+}
+
+static int lorenz_jacobian(void *user, double t, const double *y, double *J)
+{
+    (void)user;
+    (void)t;
+    const double row[9] = {-10.0, 10.0, 0.0, 28.0 - y[2], -1.0, -y[0], y[1], y[0], -8.0 / 3.0};
+    memcpy(J, row, sizeof row);
+    return 0;
+}
+
+static void test_lorenz(void **state)
+{
+    (void)state;
+    const double atol[3] = {1e-9, 1e-9, 1e-9};
+    const lyap_system sys = {.n = 3, .rhs = lorenz_rhs, .jacobian = lorenz_jacobian, .atol = atol};
+    /* averaged over 16000 time units after 20 of alignment, renormalised every unit: the
+     * estimates of shorter runs scatter by ±0.4 % (5000 units) */
+    const lyap_options opt = {.k = 3, .interval = 1.0, .discard = 20, .intervals = 16000, .blocks = 10,
+                              .rtol = 1e-8, .tangent_atol = 1e-8, .erk_table = ERK_TABLE_CASH_KARP,
+                              .max_steps = 1e6};
+    double y[3] = {1.0, 1.0, 20.0};
+    lyap_result r;
+    char err[512];
+    if (lyapunov_run(&sys, &opt, 0.0, y, &r, err, sizeof err) != GS_OK) fail_msg("lyapunov_run: %s", err);
+    printf("  Lorenz: %.5f ± %.5f, %.5f ± %.5f, %.5f ± %.5f (sum %.8f; %ld steps)\n", r.lambda[0], r.error[0],
+           r.lambda[1], r.error[1], r.lambda[2], r.error[2], r.sum, r.stats.steps);
+    assert_close(r.lambda[0], 0.9056, 0.01, 0, "Lorenz lambda_1");
+    assert_close(r.lambda[1], 0.0, 0, 0.01, "Lorenz lambda_2");
+    assert_close(r.lambda[2], -14.5723, 0.01, 0, "Lorenz lambda_3");
+    /* tr J = −(σ + 1 + β) everywhere */
+    assert_close(r.sum, -(10.0 + 1.0 + 8.0 / 3.0), 1e-6, 0, "Lorenz sum of exponents");
+    assert_true(r.error[0] > 0 && r.error[0] < 0.01);
+}
+
+/* ---- 3. the linear case ---- */
+
+static void test_linear_pairs(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "backlash_um", "0");
+    set(&cfg, "bearing_clearance_um", "0");
+    set(&cfg, "mesh_k_var", "0");
+    char err[512];
+    gear_model m;
+    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
+    linear_modes lm;
+    assert_int_equal(modes_linear(&m, &lm, err, sizeof err), GS_OK);
+    assert_int_equal(lm.n, 5);
+    double want[5];
+    for (int i = 0; i < 5; i++) {
+        assert_true(lm.zeta[i] < 1.0); /* five oscillatory modes: each a complex pair */
+        want[i] = -lm.zeta[i] * 2 * M_PI * lm.freq_hz[i];
+    }
+    qsort(want, 5, sizeof *want, cmp_desc);
+    /* from rest: the tangent dynamics of a linear system do not depend on the state */
+    lyap_result r;
+    const lyap_gear_options g = {.k = 10, .periods = 5};
+    if (lyapunov_gear(&cfg, &g, 0.0, NULL, NULL, &r, err, sizeof err) != GS_OK) fail_msg("lyapunov_gear: %s", err);
+    double got[10];
+    memcpy(got, r.lambda, sizeof got);
+    qsort(got, 10, sizeof *got, cmp_desc);
+    for (int i = 0; i < 5; i++) {
+        const double mean = 0.5 * (got[2 * i] + got[2 * i + 1]);
+        printf("  linear mode %d: -zeta omega = %.3f /s; exponents %.3f, %.3f (mean %.3f)\n", i + 1, want[i],
+               got[2 * i], got[2 * i + 1], mean);
+        assert_close(mean, want[i], 0.01, 0, "mean of the pair vs -zeta omega of modes_linear");
+    }
+}
+
+/* ---- 4. the trace ---- */
+
+/* tr(M⁻¹C) of MODEL.md §11 from the parameters (β and m_e of MODEL.md §2). */
+static double damping_trace(const gs_config *cfg)
+{
+    char err[512];
+    gear_derived d;
+    assert_int_equal(params_derive(&cfg->model, &d, err, sizeof err), GS_OK);
+    const gear_params *p = &cfg->model;
+    const double inv = 1.0 / p->mass_pinion + 1.0 / p->mass_gear;
+    return (p->mesh_c * cos(d.beta) + p->bearing_c_radial) * inv + (p->mesh_c * sin(d.beta) + p->bearing_c_axial) * inv +
+           p->mesh_c * cos(d.beta) / d.m_e;
+}
+
+static void trace_case(const char *shape)
+{
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "speed_rpm", "1500");
+    set(&cfg, "mesh_k_shape", shape);
+    double s[10], t0;
+    settle(&cfg, 4, s, &t0);
+    char err[512];
+    lyap_result r;
+    const lyap_gear_options g = {.k = 10, .periods = 3};
+    if (lyapunov_gear(&cfg, &g, t0, s, NULL, &r, err, sizeof err) != GS_OK) fail_msg("lyapunov_gear: %s", err);
+    const double want = -damping_trace(&cfg);
+    printf("  1500 r/min, %s stiffness: lambda_1 = %.1f ± %.1f /s, sum of 10 = %.6f /s, -tr(M^-1 C) = %.6f /s "
+           "(relative %.2g)\n",
+           shape, r.lambda[0], r.error[0], r.sum, want, fabs(r.sum - want) / fabs(want));
+    assert_close(r.sum, want, 1e-6, 0, "sum of the ten exponents vs -tr(M^-1 C)");
+}
+
+static void test_trace_sum(void **state)
+{
+    (void)state;
+    trace_case("harmonic");
+    trace_case("rectangular");
+}
+
+/* ---- 5. a periodic orbit against harmonic balance's Floquet multipliers ---- */
+
+static void test_floquet(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "bearing_clearance_um", "0");
+    set(&cfg, "torque_fluct", "0");
+    set(&cfg, "speed_rpm", "800");
+    cfg.hbm.harmonics = 24;
+    char err[512];
+    hbm_problem *hp = NULL;
+    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    double *X = calloc(hbm_size(hp), sizeof *X);
+    assert_non_null(X);
+    hbm_solve_info info;
+    if (hbm_solve_cold(hp, X, &info, err, sizeof err) != GS_OK) fail_msg("hbm_solve_cold: %s", err);
+    double mr[10], mi[10], mmax;
+    assert_int_equal(hbm_floquet(hp, X, 0, mr, mi, &mmax, err, sizeof err), GS_OK);
+    const double T = 2 * M_PI / hbm_base_omega(hp);
+    free(X);
+    hbm_free(hp);
+    const double want = log(mmax) / T;
+
+    /* τ = 0: the stroboscopic period is the mesh period (T) */
+    double s[10], t0;
+    settle(&cfg, 200, s, &t0);
+    lyap_result r;
+    const lyap_gear_options g = {.k = 1, .periods = 1000};
+    if (lyapunov_gear(&cfg, &g, t0, s, NULL, &r, err, sizeof err) != GS_OK) fail_msg("lyapunov_gear: %s", err);
+    printf("  800 r/min, b_b = 0, tau = 0: max |mu| = %.6f per %.6g s, ln|mu|/T = %.3f /s; lambda_1 = %.3f ± %.3f /s\n",
+           mmax, T, want, r.lambda[0], r.error[0]);
+    assert_true(mmax < 1.0);
+    assert_close(r.lambda[0], want, 0.01, 0, "lambda_1 vs ln|mu_max|/T of harmonic balance");
+}
+
+/* ---- 6. tangent against two trajectories at a chaotic speed ---- */
+
+typedef struct {
+    gear_model m;
+} pair_system;
+
+/* the reference and the perturbed state side by side: one error control for both */
+static int pair_rhs(void *user, double t, const double *y, double *dy)
+{
+    const pair_system *p = user;
+    model_rhs(&p->m, t, y, dy);
+    model_rhs(&p->m, t, y + 10, dy + 10);
+    return 0;
+}
+
+/* λ₁ from the separation of two trajectories, renormalised to d0 (in the tangent space's
+ * units of lyapunov_gear: displacements, velocities / ω_m) every mesh period; `discard`
+ * periods first, then `intervals` averaged — the same span as lyapunov_gear's. */
+static double two_trajectory(const gs_config *cfg, double t0, const double *s0, long discard, long intervals,
+                             double d0)
+{
+    char err[512];
+    pair_system p;
+    assert_int_equal(model_init(&p.m, &cfg->model, err, sizeof err), GS_OK);
+    const double w = p.m.d.omega_m, T = p.m.d.mesh_period;
+    double scale[10], atol[20], y[20];
+    for (int i = 0; i < 5; i++) {
+        scale[i] = 1.0;
+        scale[5 + i] = w;
+    }
+    for (int i = 0; i < 20; i++) atol[i] = cfg->run.atol * scale[i % 10];
+    memcpy(y, s0, 10 * sizeof *y);
+    for (int i = 0; i < 10; i++) y[10 + i] = s0[i] + d0 * scale[i] / sqrt(10.0);
+    ode_integrator *ode = NULL;
+    assert_int_equal(ode_create(&ode, 20, err, sizeof err), GS_OK);
+    if (ode_start(ode, pair_rhs, &p, cfg->run.erk_table, cfg->run.rtol, atol, 1e8, t0, y, err, sizeof err) != GS_OK)
+        fail_msg("ode_start: %s", err);
+    double sum = 0;
+    for (long i = 1; i <= discard + intervals; i++) {
+        if (ode_advance(ode, t0 + (double)i * T, y, err, sizeof err) != GS_OK) fail_msg("ode_advance: %s", err);
+        double d2 = 0;
+        for (int j = 0; j < 10; j++) d2 += pow((y[10 + j] - y[j]) / scale[j], 2);
+        const double d = sqrt(d2);
+        if (i > discard) sum += log(d / d0);
+        for (int j = 0; j < 10; j++) y[10 + j] = y[j] + (y[10 + j] - y[j]) * (d0 / d);
+        if (ode_reset(ode, y, err, sizeof err) != GS_OK) fail_msg("ode_reset: %s", err);
+    }
+    ode_free(ode);
+    return sum / ((double)intervals * T);
+}
+
+static void test_two_trajectory(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "speed_rpm", "1500");
+    double s[10], t0;
+    settle(&cfg, 8, s, &t0);
+    char err[512];
+    lyap_result r;
+    const double periods = 10;
+    const lyap_gear_options g = {.k = 1, .periods = periods};
+    if (lyapunov_gear(&cfg, &g, t0, s, NULL, &r, err, sizeof err) != GS_OK) fail_msg("lyapunov_gear: %s", err);
+    gear_model m;
+    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
+    const long per = lround(run_poincare_period(&cfg.run, &m.d) / m.d.mesh_period);
+    const double two = two_trajectory(&cfg, t0, s, per, (long)periods * per, 1e-10);
+    printf("  1500 r/min: tangent lambda_1 = %.2f ± %.2f /s, two trajectories (d0 = 1e-10) %.2f /s\n", r.lambda[0],
+           r.error[0], two);
+    assert_true(r.lambda[0] > 3 * r.error[0]); /* chaotic: positive beyond its uncertainty */
+    assert_close(two, r.lambda[0], 0, r.error[0], "two-trajectory lambda_1 vs the tangent estimate");
+}
+
+/* ---- 7. bad options ---- */
+
+static void test_bad_options(void **state)
+{
+    (void)state;
+    const double atol[3] = {1e-9, 1e-9, 1e-9};
+    const lyap_system sys = {.n = 3, .rhs = lorenz_rhs, .jacobian = lorenz_jacobian, .atol = atol};
+    lyap_options opt = {.k = 4, .interval = 1.0, .discard = 0, .intervals = 10, .blocks = 5, .rtol = 1e-8,
+                        .tangent_atol = 1e-8, .max_steps = 1e5};
+    double y[3] = {1, 1, 20};
+    lyap_result r;
+    char err[512];
+    assert_int_equal(lyapunov_run(&sys, &opt, 0.0, y, &r, err, sizeof err), GS_ERR_INPUT);
+    assert_non_null(strstr(err, "4 exponents of a 3-dimensional system"));
+    opt.k = 2;
+    opt.blocks = 11;
+    assert_int_equal(lyapunov_run(&sys, &opt, 0.0, y, &r, err, sizeof err), GS_ERR_INPUT);
+    assert_non_null(strstr(err, "11 blocks for 10 intervals"));
+    opt.blocks = 5;
+    opt.interval = 0;
+    assert_int_equal(lyapunov_run(&sys, &opt, 0.0, y, &r, err, sizeof err), GS_ERR_INPUT);
+    assert_non_null(strstr(err, "interval"));
+    gs_config cfg;
+    config_defaults(&cfg);
+    const lyap_gear_options g = {.k = 1, .periods = 1};
+    assert_int_equal(lyapunov_gear(&cfg, &g, 0.0, NULL, NULL, &r, err, sizeof err), GS_ERR_INPUT);
+    assert_non_null(strstr(err, "lyapunov_periods: 1 is below 2"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_jacobian_vs_differences),
+        cmocka_unit_test(test_lorenz),
+        cmocka_unit_test(test_linear_pairs),
+        cmocka_unit_test(test_trace_sum),
+        cmocka_unit_test(test_floquet),
+        cmocka_unit_test(test_two_trajectory),
+        cmocka_unit_test(test_bad_options),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
