@@ -74,6 +74,8 @@ typedef struct ode_integrator ode_integrator;
 
 /* ẏ = f(t, y); return 0, or non-zero for a failure (the integration stops). */
 typedef int (*ode_rhs_fn)(void *user, double t, const double *y, double *dy);
+/* Root functions g(t, y) (nroots of them) whose sign changes stop the integration. */
+typedef int (*ode_root_fn)(void *user, double t, const double *y, double *g);
 
 typedef struct {
     long steps;      /* accepted steps */
@@ -86,14 +88,18 @@ gs_status ode_create(ode_integrator **out, int n, char *err, size_t errlen);
 void ode_free(ode_integrator *o);
 
 /* Start at (t0, y0): error weights 1/(rtol |y_i| + atol_i) (atol: n entries, copied),
- * Butcher table table_choice (erk_table), at most max_steps steps per ode_advance.
- * Counters start from zero. */
+ * Butcher table table_choice (erk_table), at most max_steps steps per ode_advance, and
+ * nroots root functions g (0 and NULL: none).  Counters start from zero. */
 gs_status ode_start(ode_integrator *o, ode_rhs_fn f, void *user, int table_choice, double rtol, const double *atol,
-                    double max_steps, double t0, const double *y0, char *err, size_t errlen);
+                    double max_steps, int nroots, ode_root_fn g, double t0, const double *y0, char *err,
+                    size_t errlen);
 
 /* Integrate from the current time to tout exactly (a stop time: no right-hand side is
- * evaluated beyond tout); y (n entries) receives the state there. */
-gs_status ode_advance(ode_integrator *o, double tout, double *y, char *err, size_t errlen);
+ * evaluated beyond tout), or to the first root of g before it; y (n entries) receives the
+ * state there.  root_dirs (nroots entries, may be NULL) receives for each root function
+ * +1 or −1 if it crossed zero rising or falling at the stop, else 0.  After a root the
+ * step that found it lies beyond: continue with ode_reset. */
+gs_status ode_advance(ode_integrator *o, double tout, double *y, int *root_dirs, char *err, size_t errlen);
 
 /* Continue from the current time with the state y instead (a changed state, or a new
  * smooth piece of f): a fresh start that keeps the last step size as its first guess. */

@@ -25,11 +25,21 @@
 
 enum { LYAP_MAX_DIM = 16 };
 
+enum { LYAP_MAX_SWITCHES = 32 };
+
 typedef struct {
     int n;                    /* state dimension, 1 … LYAP_MAX_DIM */
-    ode_rhs_fn rhs;           /* ẏ = f(t, y) */
+    /* Switching functions (optional: nswitch = 0): where one changes sign the Jacobian
+     * jumps (a kink of f).  Each is located and the integration restarted there, and the
+     * sides of all (side[i] = ±1, the sign of g_i on the current piece, NULL without
+     * switches) are handed to rhs and jacobian, which may hold their piece's branch: the
+     * tangent equations then see no jump inside a step. */
+    int nswitch;              /* 0 … LYAP_MAX_SWITCHES */
+    ode_root_fn switches;
+    /* ẏ = f(t, y); return non-zero for a failure */
+    int (*rhs)(void *user, double t, const double *y, const signed char *side, double *dy);
     /* ∂f/∂y at (t, y), row-major n×n; return non-zero for a failure */
-    int (*jacobian)(void *user, double t, const double *y, double *J);
+    int (*jacobian)(void *user, double t, const double *y, const signed char *side, double *J);
     /* optional: the first time strictly after t at which f jumps in t (INFINITY: none) */
     double (*next_break)(void *user, double t);
     /* optional: a smooth piece [t0, t1] of f starts (t1 may be INFINITY); called before f
@@ -59,8 +69,10 @@ typedef struct {
     double lambda[LYAP_MAX_DIM]; /* exponents in 1/(time unit), in the order of the vectors (largest first) */
     double error[LYAP_MAX_DIM];  /* standard error of each from its block averages */
     double sum;                  /* Σ of the k exponents (for k = n: the mean of tr J) */
+    int blocks;                  /* block averages behind the errors */
     double t_start, t_end;       /* the averaging span */
     ode_stats stats;             /* the whole integration's cost (discarded intervals included) */
+    long switches;               /* located switches (restarts among stats.restarts) */
 } lyap_result;
 
 /* From (t0, y) integrate discard + intervals renormalisation intervals; y (n entries)
@@ -78,6 +90,7 @@ typedef struct {
     int k;
     double periods;           /* stroboscopic periods averaged */
     int blocks;               /* 0: min(10, periods) */
+    double tangent_atol;      /* 0: the default (see lyapunov_gear) */
 } lyap_gear_options;
 
 /* The k largest exponents (1/s) of the gear model of cfg continued from (t0, s0): s0 and

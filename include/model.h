@@ -55,6 +55,16 @@ void model_rhs(const gear_model *m, double t, const double *s, double *ds);
  * constant rectangular stiffness fixed between its jumps; also the harmonic case's core. */
 void model_rhs_k(const gear_model *m, double t, double k_m, const double *s, double *ds);
 
+/* Branches of the six dead zones (MODEL.md §4), indexed Q_YP, Q_ZP, Q_YG, Q_ZG (bearings),
+ * MODEL_BRANCH_Y and MODEL_BRANCH_Z (mesh): +1 for u > h, 0 inside, −1 for u < −h.  Held
+ * fixed between located clearance switches, they give the Jacobian of that piece, also at
+ * the switch that starts it, where the state alone cannot tell the side. */
+enum { MODEL_BRANCH_Y = 4, MODEL_BRANCH_Z = 5, MODEL_BRANCHES = 6 };
+
+/* The branches from the sides of the switching functions (model_switch_functions order;
+ * side[i] > 0: g_i > 0).  A zero clearance has no switch: its branch is +1 (f(u; 0) = u). */
+void model_branches_from_sides(const gear_model *m, const signed char *side, signed char br[MODEL_BRANCHES]);
+
 /* δ_y and δ̇_y of MODEL.md §5. */
 void model_mesh_deflection(const gear_model *m, double t, const double *s, double *delta_y,
                            double *delta_y_rate);
@@ -100,8 +110,11 @@ void model_jacobian(const gear_model *m, double t, const double *s, double K[25]
 void model_jacobian_k(const gear_model *m, double t, double k_m, const double *s, double K[25], double C[25]);
 
 /* The state Jacobian ∂ṡ/∂s = [0 I; −M⁻¹K −M⁻¹C] of MODEL.md §11, row-major 10×10, with
- * k_m given (model_mesh_stiffness(m, t) for the right-continuous value). */
-void model_state_jacobian_k(const gear_model *m, double t, double k_m, const double *s, double J[100]);
+ * k_m given (model_mesh_stiffness(m, t) for the right-continuous value) and the dead
+ * zones' slopes from the held branches br (slope 0 on branch 0), or from the state s where
+ * br is NULL. */
+void model_state_jacobian_k(const gear_model *m, double t, double k_m, const signed char *br, const double *s,
+                            double J[100]);
 
 /* tr(M⁻¹C): constant, so −tr(M⁻¹C) = tr J is the sum of all ten Lyapunov exponents of
  * any orbit (MODEL.md §11). */

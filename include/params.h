@@ -73,6 +73,8 @@ typedef struct {
     double settle_min_periods; /* transient = auto: earliest window start, in stroboscopic periods */
     double settle_tol;         /* transient = auto: repeat tolerance, relative to the response size */
     int erk_table;             /* erk_table: Butcher table of method = erk (issue 2) */
+    int lyapunov;              /* sim: k largest Lyapunov exponents after the job (0: none) */
+    double lyapunov_periods;   /* their averaging length, stroboscopic periods */
 } run_options;
 
 /* Keys of the [hbm] section (harmonic balance, issue 5; include/hbm.h). */

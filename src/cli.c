@@ -12,6 +12,7 @@
 
 #include "integ.h"
 #include "job.h"
+#include "lyapunov.h"
 #include "modes.h"
 #include "params.h"
 #include "spec.h"
@@ -270,6 +271,34 @@ static double wall_seconds(void)
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
+/* `lyapunov = k`: the k largest exponents continued from where the job ended (its final
+ * state and time), averaged over lyapunov_periods stroboscopic periods (MODEL.md §11). */
+static int print_lyapunov(const gs_config *cfg, const job_output *job)
+{
+    char err[1024];
+    const lyap_gear_options g = {.k = cfg->run.lyapunov, .periods = cfg->run.lyapunov_periods};
+    lyap_result r;
+    const double t0 = wall_seconds();
+    gs_status st = lyapunov_gear(cfg, &g, job->t_final, job->s_final, NULL, &r, err, sizeof err);
+    const double wall = wall_seconds() - t0;
+    if (st != GS_OK) {
+        fprintf(stderr, "gearsweep: sim: lyapunov: %s\n", err);
+        return gs_status_exit_code(st);
+    }
+    printf("  Lyapunov exponents   after the job: %.6g–%.6g s (%g stroboscopic periods), renormalised every mesh "
+           "period, method erk\n",
+           r.t_start, r.t_end, cfg->run.lyapunov_periods);
+    for (int j = 0; j < r.k; j++)
+        printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages)\n", j + 1, r.lambda[j],
+               r.error[j], r.blocks);
+    if (r.k == MODEL_NSTATE)
+        printf("    sum        %+12.3f /s  (-tr M^-1 C = %+.3f /s, MODEL.md §11)\n", r.sum,
+               -model_damping_trace(&job->model));
+    printf("    cost       %ld steps (%ld rejected), %ld RHS evaluations, %.3f s\n", r.stats.steps, r.stats.rejected,
+           r.stats.rhs_evals, wall);
+    return 0;
+}
+
 static int cmd_sim(const cli_args *a)
 {
     char err[1024];
@@ -318,8 +347,10 @@ static int cmd_sim(const cli_args *a)
             printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s\n", a->out_dir,
                    job.observer.n_samples, a->csv ? ", timeseries.csv" : "");
     }
+    int lrc = 0;
+    if (job.status == GS_OK && cfg.run.lyapunov > 0) lrc = print_lyapunov(&cfg, &job);
     job_output_free(&job);
-    return rc;
+    return rc ? rc : lrc;
 }
 
 /* ---- sweeps: expand, run, merge ---- */

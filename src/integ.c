@@ -781,6 +781,8 @@ struct ode_integrator {
     ARKodeButcherTable sized_for; /* the table the memory's stage vectors were made for */
     int n;
     ode_rhs_fn f;
+    ode_root_fn g;
+    int nroots;
     void *user;
     double rtol;
     double t;                     /* current time */
@@ -793,6 +795,12 @@ static int ode_rhs(realtype t, N_Vector y, N_Vector ydot, void *user_data)
 {
     ode_integrator *o = user_data;
     return o->f(o->user, t, VDATA(y), VDATA(ydot)) ? -1 : 0;
+}
+
+static int ode_roots(realtype t, N_Vector y, realtype *g, void *user_data)
+{
+    ode_integrator *o = user_data;
+    return o->g(o->user, t, VDATA(y), g) ? -1 : 0;
 }
 
 /* the job's error weights (erk_weights) with this integrator's rtol and atol */
@@ -878,11 +886,16 @@ void ode_free(ode_integrator *o)
 }
 
 gs_status ode_start(ode_integrator *o, ode_rhs_fn f, void *user, int table_choice, double rtol, const double *atol,
-                    double max_steps, double t0, const double *y0, char *err, size_t errlen)
+                    double max_steps, int nroots, ode_root_fn g, double t0, const double *y0, char *err,
+                    size_t errlen)
 {
+    if (nroots < 0 || (nroots > 0 && !g))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "generic integrator: %d root functions without a function", nroots);
     if (!(rtol > 0.0)) return gs_fail(err, errlen, GS_ERR_INPUT, "generic integrator: rtol %g is not positive", rtol);
     if (!(max_steps >= 1.0)) return gs_fail(err, errlen, GS_ERR_INPUT, "generic integrator: max_steps %g is below 1", max_steps);
     o->f = f;
+    o->g = g;
+    o->nroots = nroots;
     o->user = user;
     o->rtol = rtol;
     o->t = t0;
@@ -904,12 +917,18 @@ gs_status ode_start(ode_integrator *o, ode_rhs_fn f, void *user, int table_choic
     ODE_CHECK(ERKStepSetInterpolantDegree(o->erk_mem, 3));
     ODE_CHECK(ERKStepWFtolerances(o->erk_mem, ode_weights));
     ODE_CHECK(ERKStepSetMaxNumSteps(o->erk_mem, max_steps > 2e9 ? 2000000000L : (long)max_steps));
+    if (nroots > 0) {
+        ODE_CHECK(ERKStepRootInit(o->erk_mem, nroots, ode_roots));
+        ODE_CHECK(ERKStepSetNoInactiveRootWarn(o->erk_mem));
+    }
     o->started = 1;
     return GS_OK;
 }
 
-gs_status ode_advance(ode_integrator *o, double tout, double *y, char *err, size_t errlen)
+gs_status ode_advance(ode_integrator *o, double tout, double *y, int *root_dirs, char *err, size_t errlen)
 {
+    if (root_dirs)
+        for (int i = 0; i < o->nroots; i++) root_dirs[i] = 0;
     if (!o->started) return gs_fail(err, errlen, GS_ERR_INTERNAL, "generic integrator: not started");
     if (!(tout > o->t)) {
         memcpy(y, VDATA(o->y), (size_t)o->n * sizeof *y);
@@ -919,8 +938,10 @@ gs_status ode_advance(ode_integrator *o, double tout, double *y, char *err, size
     }
     ODE_CHECK(ERKStepSetStopTime(o->erk_mem, tout));
     realtype tret = o->t;
-    ODE_CHECK(ERKStepEvolve(o->erk_mem, tout, o->y, &tret, ARK_NORMAL));
+    int flag = ERKStepEvolve(o->erk_mem, tout, o->y, &tret, ARK_NORMAL);
+    if (flag < 0) return ode_error(o, "ERKStepEvolve", flag, err, errlen);
     o->t = tret;
+    if (flag == ARK_ROOT_RETURN && root_dirs) ODE_CHECK(ERKStepGetRootInfo(o->erk_mem, root_dirs));
     const double *yd = VDATA(o->y);
     for (int i = 0; i < o->n; i++)
         if (!isfinite(yd[i])) return gs_fail(err, errlen, GS_ERR_NAN, "component %d is not finite at t = %.9g s", i, tret);

@@ -15,6 +15,9 @@ typedef struct {
     int n, k;
     double scale[LYAP_MAX_DIM], inv_scale[LYAP_MAX_DIM];
     double J[LYAP_MAX_DIM * LYAP_MAX_DIM];
+    signed char side[LYAP_MAX_SWITCHES]; /* sign of each switching function on this piece */
+    const signed char *sides;            /* side, or NULL without switches */
+    long located;                        /* switches located */
 } extended;
 
 static int extended_rhs(void *user, double t, const double *y, double *dy)
@@ -22,9 +25,9 @@ static int extended_rhs(void *user, double t, const double *y, double *dy)
     extended *e = user;
     const lyap_system *sys = e->sys;
     const int n = e->n;
-    if (sys->rhs(sys->user, t, y, dy)) return -1;
+    if (sys->rhs(sys->user, t, y, e->sides, dy)) return -1;
     if (e->k == 0) return 0;
-    if (sys->jacobian(sys->user, t, y, e->J)) return -1;
+    if (sys->jacobian(sys->user, t, y, e->sides, e->J)) return -1;
     for (int j = 0; j < e->k; j++) {
         const double *u = y + n + (size_t)j * n;
         double *w = dy + n + (size_t)j * n;
@@ -38,6 +41,13 @@ static int extended_rhs(void *user, double t, const double *y, double *dy)
         }
     }
     return 0;
+}
+
+/* The system's switching functions of the state part of the extended vector. */
+static int switch_functions(void *user, double t, const double *y, double *g)
+{
+    const extended *e = user;
+    return e->sys->switches(e->sys->user, t, y, g);
 }
 
 /* Modified Gram–Schmidt on the k columns U (n each, contiguous): U becomes Q, r the
@@ -81,15 +91,24 @@ static void start_vectors(int n, int k, double *U)
 
 /* Integrate the extended system from the current time to t_to, stopping at the system's
  * breaks in time and restarting after each with the next piece entered. */
-static gs_status advance_to(ode_integrator *ode, const lyap_system *sys, double t_to, double *y, char *err,
-                            size_t errlen)
+static gs_status advance_to(ode_integrator *ode, extended *e, double t_to, double *y, char *err, size_t errlen)
 {
+    const lyap_system *sys = e->sys;
     for (;;) {
         const double t = ode_time(ode);
         const double brk = sys->next_break ? sys->next_break(sys->user, t) : INFINITY;
         const double stop = brk < t_to ? brk : t_to;
-        gs_status st = ode_advance(ode, stop, y, err, errlen);
+        int dirs[LYAP_MAX_SWITCHES] = {0};
+        gs_status st = ode_advance(ode, stop, y, dirs, err, errlen);
         if (st != GS_OK) return st;
+        if (ode_time(ode) < stop) {
+            /* a located switch: the crossing functions change side, a new piece starts */
+            for (int i = 0; i < LYAP_MAX_SWITCHES; i++)
+                if (dirs[i]) e->side[i] = dirs[i] > 0 ? 1 : -1;
+            e->located++;
+            if ((st = ode_reset(ode, y, err, errlen)) != GS_OK) return st;
+            continue;
+        }
         if (stop < t_to || brk == t_to) {
             /* a jump of f in t: the next piece starts here */
             if (sys->enter_piece) sys->enter_piece(sys->user, stop, sys->next_break(sys->user, stop));
@@ -116,6 +135,9 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: %d blocks for %ld intervals (2 … intervals)", opt->blocks,
                        opt->intervals);
     if (k > 0 && !sys->jacobian) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: the system has no Jacobian");
+    if (sys->nswitch < 0 || sys->nswitch > LYAP_MAX_SWITCHES || (sys->nswitch > 0 && !sys->switches))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: %d switching functions (0 … %d, with a function)",
+                       sys->nswitch, LYAP_MAX_SWITCHES);
 
     extended e = {.sys = sys, .n = n, .k = k};
     for (int i = 0; i < n; i++) {
@@ -143,9 +165,21 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
         st = gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: tangent_atol %g is not positive", opt->tangent_atol);
         goto done;
     }
+    /* the switches matter to the tangent vectors only: the state alone (k = 0) steps across */
+    const int nswitch = k > 0 ? sys->nswitch : 0;
+    if (nswitch > 0) {
+        /* the sides at the start; a function exactly at zero counts as positive */
+        double g[LYAP_MAX_SWITCHES];
+        if (sys->switches(sys->user, t0, Y, g)) {
+            st = gs_fail(err, errlen, GS_ERR_INTERNAL, "lyapunov: the switching functions failed at t = %.9g", t0);
+            goto done;
+        }
+        for (int i = 0; i < nswitch; i++) e.side[i] = g[i] >= 0 ? 1 : -1;
+        e.sides = e.side;
+    }
     if ((st = ode_create(&ode, N, err, errlen)) != GS_OK) goto done;
-    if ((st = ode_start(ode, extended_rhs, &e, opt->erk_table, opt->rtol, atol, opt->max_steps, t0, Y, err, errlen)) !=
-        GS_OK)
+    if ((st = ode_start(ode, extended_rhs, &e, opt->erk_table, opt->rtol, atol, opt->max_steps, nswitch,
+                        nswitch ? switch_functions : NULL, t0, Y, err, errlen)) != GS_OK)
         goto done;
     if (sys->enter_piece)
         sys->enter_piece(sys->user, t0, sys->next_break ? sys->next_break(sys->user, t0) : INFINITY);
@@ -155,7 +189,7 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
     for (long i = 1; i <= n_all; i++) {
         /* interval ends from their index: no drift of the renormalisation times */
         const double t_i = t0 + (double)i * opt->interval;
-        if ((st = advance_to(ode, sys, t_i, Y, err, errlen)) != GS_OK) goto done;
+        if ((st = advance_to(ode, &e, t_i, Y, err, errlen)) != GS_OK) goto done;
         if (k == 0) continue;
         double r[LYAP_MAX_DIM];
         const int lost = orthonormalise(n, k, Y + n, r);
@@ -175,6 +209,7 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
         }
     }
     res->k = k;
+    res->blocks = opt->blocks;
     res->t_start = t0 + (double)opt->discard * opt->interval;
     res->t_end = t0 + (double)n_all * opt->interval;
     const double span = (double)opt->intervals * opt->interval;
@@ -194,6 +229,7 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
     memcpy(y, Y, (size_t)n * sizeof *y);
 done:
     if (ode) ode_get_stats(ode, &res->stats);
+    res->switches = e.located;
     ode_free(ode);
     free(block_count);
     free(Y);
@@ -208,8 +244,9 @@ typedef struct {
     double k_piece;  /* the current piece's k_m */
 } gear_system;
 
-static int gear_rhs(void *user, double t, const double *y, double *dy)
+static int gear_rhs(void *user, double t, const double *y, const signed char *side, double *dy)
 {
+    (void)side; /* the state sees the true dead zones: f is continuous across every switch */
     const gear_system *g = user;
     if (g->hold)
         model_rhs_k(&g->m, t, g->k_piece, y, dy);
@@ -218,10 +255,19 @@ static int gear_rhs(void *user, double t, const double *y, double *dy)
     return 0;
 }
 
-static int gear_jacobian(void *user, double t, const double *y, double *J)
+static int gear_jacobian(void *user, double t, const double *y, const signed char *side, double *J)
 {
     const gear_system *g = user;
-    model_state_jacobian_k(&g->m, t, g->hold ? g->k_piece : model_mesh_stiffness(&g->m, t), y, J);
+    signed char br[MODEL_BRANCHES];
+    if (side) model_branches_from_sides(&g->m, side, br);
+    model_state_jacobian_k(&g->m, t, g->hold ? g->k_piece : model_mesh_stiffness(&g->m, t), side ? br : NULL, y, J);
+    return 0;
+}
+
+static int gear_switches(void *user, double t, const double *y, double *g)
+{
+    const gear_system *gs = user;
+    model_switch_functions(&gs->m, t, y, g);
     return 0;
 }
 
@@ -261,6 +307,8 @@ gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, dou
     }
     const lyap_system sys = {
         .n = MODEL_NSTATE,
+        .nswitch = model_switch_count(&g->m),
+        .switches = gear_switches,
         .rhs = gear_rhs,
         .jacobian = gear_jacobian,
         .next_break = g->hold ? gear_next_break : NULL,
@@ -289,7 +337,7 @@ gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, dou
         .intervals = periods * per,
         .blocks = gopt->blocks > 0 ? gopt->blocks : (periods < 10 ? (int)periods : 10),
         .rtol = cfg->run.rtol,
-        .tangent_atol = cfg->run.rtol,
+        .tangent_atol = gopt->tangent_atol > 0 ? gopt->tangent_atol : cfg->run.rtol,
         .erk_table = cfg->run.erk_table,
         .max_steps = cfg->run.max_steps,
     };

@@ -110,6 +110,22 @@ void model_rhs(const gear_model *m, double t, const double *s, double *ds)
     rhs_core(m, m->p.mesh_k * (1.0 + m->p.mesh_k_var * cos_wt), sin_wt, cos_wt, sin(m->d.Omega * t), s, ds);
 }
 
+void model_branches_from_sides(const gear_model *m, const signed char *side, signed char br[MODEL_BRANCHES])
+{
+    /* the order of model_switch_functions; a zero clearance has no switch and one branch */
+    int n = 0;
+    for (int i = 0; i < MODEL_BRANCHES; i++) br[i] = 1;
+    if (m->d.b_b > 0) {
+        static const int coord[4] = {Q_YP, Q_ZP, Q_YG, Q_ZG};
+        for (int i = 0; i < 4; i++, n += 2) br[coord[i]] = side[n] > 0 ? 1 : (side[n + 1] < 0 ? -1 : 0);
+    }
+    if (m->d.h_y > 0) {
+        br[MODEL_BRANCH_Y] = side[n] > 0 ? 1 : (side[n + 1] < 0 ? -1 : 0);
+        n += 2;
+    }
+    if (m->d.h_z > 0) br[MODEL_BRANCH_Z] = side[n] > 0 ? 1 : (side[n + 1] < 0 ? -1 : 0);
+}
+
 /* δ_y and δ̇_y of MODEL.md §5 from sin ω_m t and cos ω_m t (e(t) = e_r sin ω_m t). */
 static inline double deflection(const gear_model *m, const double *s, double sin_wt)
 {
@@ -226,14 +242,13 @@ void model_linear_matrices(const gear_model *m, double M[25], double C[25], doub
     C[Q_ZG * 5 + Q_ZG] += p->bearing_c_axial;
 }
 
-void model_jacobian_k(const gear_model *m, double t, double k_m, const double *s, double K[25], double C[25])
+/* K and C of MODEL.md §11 given the six dead-zone slopes a (1.0 or 0.0, in the branch
+ * slots of model.h). */
+static void jacobian_core(const gear_model *m, double k_m, const double a[MODEL_BRANCHES], double K[25], double C[25])
 {
     const gear_params *p = &m->p;
-    double dy_val;
-    model_mesh_deflection(m, t, s, &dy_val, NULL);
-    const double dz_val = (s[Q_ZP] - s[Q_ZG]) - dy_val * m->tan_beta;
-    const double ky = k_m * m->cos_beta * model_dead_zone_slope(dy_val, m->d.h_y);
-    const double kz = k_m * m->sin_beta * model_dead_zone_slope(dz_val, m->d.h_z);
+    const double ky = k_m * m->cos_beta * a[MODEL_BRANCH_Y];
+    const double kz = k_m * m->sin_beta * a[MODEL_BRANCH_Z];
     static const double ddy[5] = {1, 0, -1, 0, 1};   /* ∂δ_y/∂q = g_y */
     static const double sy[5] = {1, 0, -1, 0, 1};    /* sign of F_y on each left side */
     static const double sz[5] = {0, 1, 0, -1, 0};    /* sign of F_z */
@@ -256,15 +271,36 @@ void model_jacobian_k(const gear_model *m, double t, double k_m, const double *s
             C[Q_ZP * 5 + j] -= m->c_a * m->cc * ddy[j];
             C[Q_ZG * 5 + j] += m->c_a * m->cc * ddy[j];
         }
-    const double b_b = m->d.b_b;
-    K[Q_YP * 6] += p->bearing_k_radial * model_dead_zone_slope(s[Q_YP], b_b);
-    K[Q_YG * 6] += p->bearing_k_radial * model_dead_zone_slope(s[Q_YG], b_b);
-    K[Q_ZP * 6] += p->bearing_k_axial * model_dead_zone_slope(s[Q_ZP], b_b);
-    K[Q_ZG * 6] += p->bearing_k_axial * model_dead_zone_slope(s[Q_ZG], b_b);
+    K[Q_YP * 6] += p->bearing_k_radial * a[Q_YP];
+    K[Q_YG * 6] += p->bearing_k_radial * a[Q_YG];
+    K[Q_ZP * 6] += p->bearing_k_axial * a[Q_ZP];
+    K[Q_ZG * 6] += p->bearing_k_axial * a[Q_ZG];
     C[Q_YP * 6] += p->bearing_c_radial;
     C[Q_YG * 6] += p->bearing_c_radial;
     C[Q_ZP * 6] += p->bearing_c_axial;
     C[Q_ZG * 6] += p->bearing_c_axial;
+}
+
+/* The slopes of the dead zones at the state s. */
+static void slopes_at(const gear_model *m, double t, const double *s, double a[MODEL_BRANCHES])
+{
+    double dy_val;
+    model_mesh_deflection(m, t, s, &dy_val, NULL);
+    const double dz_val = (s[Q_ZP] - s[Q_ZG]) - dy_val * m->tan_beta;
+    const double b_b = m->d.b_b;
+    a[MODEL_BRANCH_Y] = model_dead_zone_slope(dy_val, m->d.h_y);
+    a[MODEL_BRANCH_Z] = model_dead_zone_slope(dz_val, m->d.h_z);
+    a[Q_YP] = model_dead_zone_slope(s[Q_YP], b_b);
+    a[Q_YG] = model_dead_zone_slope(s[Q_YG], b_b);
+    a[Q_ZP] = model_dead_zone_slope(s[Q_ZP], b_b);
+    a[Q_ZG] = model_dead_zone_slope(s[Q_ZG], b_b);
+}
+
+void model_jacobian_k(const gear_model *m, double t, double k_m, const double *s, double K[25], double C[25])
+{
+    double a[MODEL_BRANCHES];
+    slopes_at(m, t, s, a);
+    jacobian_core(m, k_m, a, K, C);
 }
 
 void model_jacobian(const gear_model *m, double t, const double *s, double K[25], double C[25])
@@ -280,10 +316,15 @@ static void mass_diagonal(const gear_model *m, double mass[MODEL_DOF])
     mass[Q_X] = m->d.m_e;
 }
 
-void model_state_jacobian_k(const gear_model *m, double t, double k_m, const double *s, double J[100])
+void model_state_jacobian_k(const gear_model *m, double t, double k_m, const signed char *br, const double *s,
+                            double J[100])
 {
-    double K[25], C[25], mass[MODEL_DOF];
-    model_jacobian_k(m, t, k_m, s, K, C);
+    double K[25], C[25], mass[MODEL_DOF], a[MODEL_BRANCHES];
+    if (br)
+        for (int i = 0; i < MODEL_BRANCHES; i++) a[i] = br[i] != 0 ? 1.0 : 0.0;
+    else
+        slopes_at(m, t, s, a);
+    jacobian_core(m, k_m, a, K, C);
     mass_diagonal(m, mass);
     memset(J, 0, 100 * sizeof *J);
     for (int i = 0; i < MODEL_DOF; i++) {

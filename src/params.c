@@ -105,6 +105,10 @@ static const config_key keys[] = {
              "transient = auto: the window starts no earlier than this many stroboscopic periods"),
     RUN_REAL("settle_tol", "", settle_tol, 1.0, 1e-3, 0, 1, 1, 0,
              "repeat tolerance of the stroboscopic map relative to the response size (transient = auto, period)"),
+    RUN_INT("lyapunov", lyapunov, 0, 0, 10,
+            "sim: the k largest Lyapunov exponents after the job (0: none; MODEL.md §11)"),
+    RUN_REAL("lyapunov_periods", "periods", lyapunov_periods, 1.0, 50, 2, 0, 1e9, 0,
+             "sim: stroboscopic periods the exponents are averaged over (lyapunov > 0)"),
 
     /* [hbm]: harmonic balance (issue 5, include/hbm.h) */
     HBM_INT("harmonics", harmonics, 1, 1, 10000, "harmonics H of the base frequency"),

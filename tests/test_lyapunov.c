@@ -28,6 +28,7 @@
 #include "model.h"
 #include "modes.h"
 #include "params.h"
+#include "spectrum.h"
 
 static void set(gs_config *c, const char *key, const char *value)
 {
@@ -59,8 +60,16 @@ static void check_jacobian(const gs_config *cfg, const double *s, double t, cons
     char err[512];
     gear_model m;
     assert_int_equal(model_init(&m, &cfg->model, err, sizeof err), GS_OK);
-    double J[100];
-    model_state_jacobian_k(&m, t, model_mesh_stiffness(&m, t), s, J);
+    double J[100], Jb[100], g[MODEL_MAX_SWITCHES];
+    model_state_jacobian_k(&m, t, model_mesh_stiffness(&m, t), NULL, s, J);
+    /* the branches held from the switching functions' sides give the same Jacobian */
+    signed char side[MODEL_MAX_SWITCHES], br[MODEL_BRANCHES];
+    model_switch_functions(&m, t, s, g);
+    for (int i = 0; i < model_switch_count(&m); i++) side[i] = g[i] > 0 ? 1 : -1;
+    model_branches_from_sides(&m, side, br);
+    model_state_jacobian_k(&m, t, model_mesh_stiffness(&m, t), br, s, Jb);
+    for (int i = 0; i < 100; i++)
+        if (Jb[i] != J[i]) fail_msg("%s: J[%d] = %.10g from the state, %.10g from the held branches", what, i, J[i], Jb[i]);
     const double scale[10] = {1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 0.05, 0.05, 0.05, 0.05, 0.05};
     double worst = 0;
     for (int j = 0; j < 10; j++) {
@@ -110,9 +119,10 @@ static void test_jacobian_vs_differences(void **state)
 
 /* ---- 2. Lorenz ---- */
 
-static int lorenz_rhs(void *user, double t, const double *y, double *dy)
+static int lorenz_rhs(void *user, double t, const double *y, const signed char *side, double *dy)
 {
     (void)user;
+    (void)side;
     (void)t;
     dy[0] = 10.0 * (y[1] - y[0]);
     dy[1] = y[0] * (28.0 - y[2]) - y[1];
@@ -120,9 +130,10 @@ static int lorenz_rhs(void *user, double t, const double *y, double *dy)
     return 0;
 }
 
-static int lorenz_jacobian(void *user, double t, const double *y, double *J)
+static int lorenz_jacobian(void *user, double t, const double *y, const signed char *side, double *J)
 {
     (void)user;
+    (void)side;
     (void)t;
     const double row[9] = {-10.0, 10.0, 0.0, 28.0 - y[2], -1.0, -y[0], y[1], y[0], -8.0 / 3.0};
     memcpy(J, row, sizeof row);
@@ -243,7 +254,7 @@ static void test_floquet(void **state)
     cfg.hbm.harmonics = 24;
     char err[512];
     hbm_problem *hp = NULL;
-    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
+    if (hbm_create(&hp, &cfg, err, sizeof err) != GS_OK) fail_msg("hbm_create: %s", err);
     double *X = calloc(hbm_size(hp), sizeof *X);
     assert_non_null(X);
     hbm_solve_info info;
@@ -302,11 +313,12 @@ static double two_trajectory(const gs_config *cfg, double t0, const double *s0, 
     for (int i = 0; i < 10; i++) y[10 + i] = s0[i] + d0 * scale[i] / sqrt(10.0);
     ode_integrator *ode = NULL;
     assert_int_equal(ode_create(&ode, 20, err, sizeof err), GS_OK);
-    if (ode_start(ode, pair_rhs, &p, cfg->run.erk_table, cfg->run.rtol, atol, 1e8, t0, y, err, sizeof err) != GS_OK)
+    if (ode_start(ode, pair_rhs, &p, cfg->run.erk_table, cfg->run.rtol, atol, 1e8, 0, NULL, t0, y, err, sizeof err) !=
+        GS_OK)
         fail_msg("ode_start: %s", err);
     double sum = 0;
     for (long i = 1; i <= discard + intervals; i++) {
-        if (ode_advance(ode, t0 + (double)i * T, y, err, sizeof err) != GS_OK) fail_msg("ode_advance: %s", err);
+        if (ode_advance(ode, t0 + (double)i * T, y, NULL, err, sizeof err) != GS_OK) fail_msg("ode_advance: %s", err);
         double d2 = 0;
         for (int j = 0; j < 10; j++) d2 += pow((y[10 + j] - y[j]) / scale[j], 2);
         const double d = sqrt(d2);
@@ -372,6 +384,7 @@ static void test_bad_options(void **state)
 
 int main(void)
 {
+    spectrum_global_init();
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_jacobian_vs_differences),
         cmocka_unit_test(test_lorenz),
