@@ -33,9 +33,13 @@ $(BUILD)/tests:
 	mkdir -p $@
 
 # Single-job benchmark of the integrator (issue 2); scripts/bench.sh runs it.
-bench: $(BUILD)/bench_sim
+bench: $(BUILD)/bench_sim $(BUILD)/bench_lyapunov
 
 $(BUILD)/bench_sim: scripts/bench_sim.c $(BUILD)/libgearsweep.a
+	$(CC) $(CFLAGS) $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
+
+# What the Lyapunov exponents cost against the job's integration; scripts/bench_lyapunov.sh runs it.
+$(BUILD)/bench_lyapunov: scripts/bench_lyapunov.c $(BUILD)/libgearsweep.a
 	$(CC) $(CFLAGS) $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
 
 # Set-up: install what is missing (Debian packages), then build.

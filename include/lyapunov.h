@@ -36,10 +36,16 @@ typedef struct {
      * tangent equations then see no jump inside a step. */
     int nswitch;              /* 0 … LYAP_MAX_SWITCHES */
     ode_root_fn switches;
+    /* optional: the sides changed (at the start and at every located switch) — where a
+     * system derives what it holds per piece from them */
+    void (*sides_changed)(void *user, const signed char *side);
     /* ẏ = f(t, y); return non-zero for a failure */
     int (*rhs)(void *user, double t, const double *y, const signed char *side, double *dy);
     /* ∂f/∂y at (t, y), row-major n×n; return non-zero for a failure */
     int (*jacobian)(void *user, double t, const double *y, const signed char *side, double *J);
+    /* optional, preferred to jacobian where given: W = ∂f/∂y V for k vectors (column j at
+     * V + n j), the product without the matrix */
+    int (*tangent)(void *user, double t, const double *y, const signed char *side, int k, const double *V, double *W);
     /* optional: the first time strictly after t at which f jumps in t (INFINITY: none) */
     double (*next_break)(void *user, double t);
     /* optional: a smooth piece [t0, t1] of f starts (t1 may be INFINITY); called before f

@@ -116,6 +116,14 @@ void model_jacobian_k(const gear_model *m, double t, double k_m, const double *s
 void model_state_jacobian_k(const gear_model *m, double t, double k_m, const signed char *br, const double *s,
                             double J[100]);
 
+/* The same Jacobian applied to k tangent vectors: W = J V (column j at V + 10 j), written
+ * as the linearisation of the equations of §6 — δ_y, δ_z and F_y, F_z of the tangent —
+ * at O(10) operations per vector instead of a 10×10 product.  Slopes as
+ * model_state_jacobian_k (br or the state).  tests/test_lyapunov.c checks it against the
+ * matrix. */
+void model_tangent_k(const gear_model *m, double t, double k_m, const signed char *br, const double *s, int k,
+                     const double *V, double *W);
+
 /* tr(M⁻¹C): constant, so −tr(M⁻¹C) = tr J is the sum of all ten Lyapunov exponents of
  * any orbit (MODEL.md §11). */
 double model_damping_trace(const gear_model *m);

@@ -791,6 +791,57 @@ struct ode_integrator {
     char solver_msg[256];
 };
 
+/* z = Σ c_i X_i for any length, in the summation order of nvector_serial (i = 0, 1, …
+ * per element), ten elements at a time with their sums held in registers (as
+ * vk_linear_combination does for the engine's own length; the extended systems of the
+ * Lyapunov module are multiples of it), the rest through a local accumulator.  Each block
+ * is read whole before it is written, so z may alias any X_i. */
+static int ode_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
+{
+    if (nvec < 3) return vk_linear_combination(nvec, c, X, z);
+    enum { MAXV = 32 };
+    if (nvec > MAXV) return -1;
+    const realtype *xd[MAXV];
+    for (int k = 0; k < nvec; k++) xd[k] = VDATA(X[k]);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    sunindextype i0 = 0;
+#ifdef VK_LANES
+    for (; i0 + 10 <= n; i0 += 10) {
+        const v2d c0 = {c[0], c[0]};
+        const realtype *x0 = xd[0] + i0;
+        v2d a0 = c0 * ld2(x0), a1 = c0 * ld2(x0 + 2), a2 = c0 * ld2(x0 + 4), a3 = c0 * ld2(x0 + 6),
+            a4 = c0 * ld2(x0 + 8);
+        for (int k = 1; k < nvec; k++) {
+            const v2d ck = {c[k], c[k]};
+            const realtype *xk = xd[k] + i0;
+            a0 += ck * ld2(xk);
+            a1 += ck * ld2(xk + 2);
+            a2 += ck * ld2(xk + 4);
+            a3 += ck * ld2(xk + 6);
+            a4 += ck * ld2(xk + 8);
+        }
+        st2(zd + i0, a0);
+        st2(zd + i0 + 2, a1);
+        st2(zd + i0 + 4, a2);
+        st2(zd + i0 + 6, a3);
+        st2(zd + i0 + 8, a4);
+    }
+#endif
+    enum { BLOCK = 16 };
+    for (; i0 < n; i0 += BLOCK) {
+        const sunindextype m = n - i0 < BLOCK ? n - i0 : BLOCK;
+        realtype acc[BLOCK];
+        for (sunindextype i = 0; i < m; i++) acc[i] = c[0] * xd[0][i0 + i];
+        for (int k = 1; k < nvec; k++) {
+            const realtype ck = c[k], *xk = xd[k] + i0;
+            for (sunindextype i = 0; i < m; i++) acc[i] += ck * xk[i];
+        }
+        for (sunindextype i = 0; i < m; i++) zd[i0 + i] = acc[i];
+    }
+    return 0;
+}
+
 static int ode_rhs(realtype t, N_Vector y, N_Vector ydot, void *user_data)
 {
     ode_integrator *o = user_data;
@@ -862,6 +913,7 @@ gs_status ode_create(ode_integrator **out, int n, char *err, size_t errlen)
     if (N_VEnableFusedOps_Serial(o->y, SUNTRUE) != 0) goto fail;
     use_fast_kernels(o->y);
     use_fast_kernels(o->atol);
+    o->y->ops->nvlinearcombination = ode_linear_combination;
     N_VConst(0.0, o->y);
     o->tables[ERK_TABLE_CASH_KARP] = ARKodeButcherTable_LoadERK(ARKODE_CASH_KARP_6_4_5);
     o->tables[ERK_TABLE_DORMAND_PRINCE] = ARKodeButcherTable_LoadERK(ARKODE_DORMAND_PRINCE_7_4_5);

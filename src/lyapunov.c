@@ -15,6 +15,9 @@ typedef struct {
     int n, k;
     double scale[LYAP_MAX_DIM], inv_scale[LYAP_MAX_DIM];
     double J[LYAP_MAX_DIM * LYAP_MAX_DIM];
+    double V[LYAP_MAX_DIM * LYAP_MAX_DIM];       /* tangent: the vectors unscaled */
+    double scale_k[LYAP_MAX_DIM * LYAP_MAX_DIM]; /* scale and 1/scale repeated for the k vectors */
+    double inv_scale_k[LYAP_MAX_DIM * LYAP_MAX_DIM];
     signed char side[LYAP_MAX_SWITCHES]; /* sign of each switching function on this piece */
     const signed char *sides;            /* side, or NULL without switches */
     long located;                        /* switches located */
@@ -27,6 +30,15 @@ static int extended_rhs(void *user, double t, const double *y, double *dy)
     const int n = e->n;
     if (sys->rhs(sys->user, t, y, e->sides, dy)) return -1;
     if (e->k == 0) return 0;
+    if (sys->tangent) {
+        /* v = diag(scale) u, w = J v, u̇ = w / scale */
+        const int nk = n * e->k;
+        double *V = e->V, *W = dy + n;
+        for (int i = 0; i < nk; i++) V[i] = e->scale_k[i] * y[n + i];
+        if (sys->tangent(sys->user, t, y, e->sides, e->k, V, W)) return -1;
+        for (int i = 0; i < nk; i++) W[i] *= e->inv_scale_k[i];
+        return 0;
+    }
     if (sys->jacobian(sys->user, t, y, e->sides, e->J)) return -1;
     for (int j = 0; j < e->k; j++) {
         const double *u = y + n + (size_t)j * n;
@@ -106,6 +118,7 @@ static gs_status advance_to(ode_integrator *ode, extended *e, double t_to, doubl
             for (int i = 0; i < LYAP_MAX_SWITCHES; i++)
                 if (dirs[i]) e->side[i] = dirs[i] > 0 ? 1 : -1;
             e->located++;
+            if (sys->sides_changed) sys->sides_changed(sys->user, e->side);
             if ((st = ode_reset(ode, y, err, errlen)) != GS_OK) return st;
             continue;
         }
@@ -134,7 +147,8 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
     if (opt->blocks < 2 || opt->blocks > opt->intervals)
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: %d blocks for %ld intervals (2 … intervals)", opt->blocks,
                        opt->intervals);
-    if (k > 0 && !sys->jacobian) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: the system has no Jacobian");
+    if (k > 0 && !sys->jacobian && !sys->tangent)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: the system has no Jacobian");
     if (sys->nswitch < 0 || sys->nswitch > LYAP_MAX_SWITCHES || (sys->nswitch > 0 && !sys->switches))
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: %d switching functions (0 … %d, with a function)",
                        sys->nswitch, LYAP_MAX_SWITCHES);
@@ -145,6 +159,11 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
         if (!(e.scale[i] > 0.0)) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: scale %d is not positive", i);
         e.inv_scale[i] = 1.0 / e.scale[i];
     }
+    for (int j = 0; j < k; j++)
+        for (int i = 0; i < n; i++) {
+            e.scale_k[j * n + i] = e.scale[i];
+            e.inv_scale_k[j * n + i] = e.inv_scale[i];
+        }
     const int N = n * (k + 1);
     double *Y = calloc((size_t)N * 2 + (size_t)opt->blocks * (size_t)(k + 1), sizeof *Y);
     if (!Y) return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
@@ -176,6 +195,7 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
         }
         for (int i = 0; i < nswitch; i++) e.side[i] = g[i] >= 0 ? 1 : -1;
         e.sides = e.side;
+        if (sys->sides_changed) sys->sides_changed(sys->user, e.side);
     }
     if ((st = ode_create(&ode, N, err, errlen)) != GS_OK) goto done;
     if ((st = ode_start(ode, extended_rhs, &e, opt->erk_table, opt->rtol, atol, opt->max_steps, nswitch,
@@ -242,6 +262,7 @@ typedef struct {
     gear_model m;
     int hold;        /* rectangular shape: k_m held per piece, as integ.c holds it */
     double k_piece;  /* the current piece's k_m */
+    signed char br[MODEL_BRANCHES]; /* the dead zones' branches on the current piece */
 } gear_system;
 
 static int gear_rhs(void *user, double t, const double *y, const signed char *side, double *dy)
@@ -258,10 +279,22 @@ static int gear_rhs(void *user, double t, const double *y, const signed char *si
 static int gear_jacobian(void *user, double t, const double *y, const signed char *side, double *J)
 {
     const gear_system *g = user;
-    signed char br[MODEL_BRANCHES];
-    if (side) model_branches_from_sides(&g->m, side, br);
-    model_state_jacobian_k(&g->m, t, g->hold ? g->k_piece : model_mesh_stiffness(&g->m, t), side ? br : NULL, y, J);
+    model_state_jacobian_k(&g->m, t, g->hold ? g->k_piece : model_mesh_stiffness(&g->m, t), side ? g->br : NULL, y, J);
     return 0;
+}
+
+static int gear_tangent(void *user, double t, const double *y, const signed char *side, int k, const double *V,
+                        double *W)
+{
+    const gear_system *g = user;
+    model_tangent_k(&g->m, t, g->hold ? g->k_piece : model_mesh_stiffness(&g->m, t), side ? g->br : NULL, y, k, V, W);
+    return 0;
+}
+
+static void gear_sides_changed(void *user, const signed char *side)
+{
+    gear_system *g = user;
+    model_branches_from_sides(&g->m, side, g->br);
 }
 
 static int gear_switches(void *user, double t, const double *y, double *g)
@@ -309,8 +342,10 @@ gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, dou
         .n = MODEL_NSTATE,
         .nswitch = model_switch_count(&g->m),
         .switches = gear_switches,
+        .sides_changed = gear_sides_changed,
         .rhs = gear_rhs,
         .jacobian = gear_jacobian,
+        .tangent = gear_tangent,
         .next_break = g->hold ? gear_next_break : NULL,
         .enter_piece = g->hold ? gear_enter_piece : NULL,
         .user = g,

@@ -336,6 +336,40 @@ void model_state_jacobian_k(const gear_model *m, double t, double k_m, const sig
     }
 }
 
+void model_tangent_k(const gear_model *m, double t, double k_m, const signed char *br, const double *s, int k,
+                     const double *V, double *W)
+{
+    const gear_params *p = &m->p;
+    double a[MODEL_BRANCHES];
+    if (br)
+        for (int i = 0; i < MODEL_BRANCHES; i++) a[i] = br[i] != 0 ? 1.0 : 0.0;
+    else
+        slopes_at(m, t, s, a);
+    const double ky = k_m * m->cos_beta * a[MODEL_BRANCH_Y], kz = k_m * m->sin_beta * a[MODEL_BRANCH_Z];
+    const double kyp = p->bearing_k_radial * a[Q_YP], kyg = p->bearing_k_radial * a[Q_YG];
+    const double kzp = p->bearing_k_axial * a[Q_ZP], kzg = p->bearing_k_axial * a[Q_ZG];
+    const double c_y = p->bearing_c_radial, c_z = p->bearing_c_axial;
+    const double inv_mp = 1.0 / p->mass_pinion, inv_mg = 1.0 / p->mass_gear, inv_me = 1.0 / m->d.m_e;
+    for (int j = 0; j < k; j++) {
+        const double *v = V + (size_t)j * MODEL_NSTATE;
+        double *w = W + (size_t)j * MODEL_NSTATE;
+        const double *dq = v, *dv = v + MODEL_DOF;
+        /* MODEL.md §5 for the tangent: e(t) drops out, the dead zones become their slopes */
+        const double dy = dq[Q_YP] - dq[Q_YG] + dq[Q_X], dy_rate = dv[Q_YP] - dv[Q_YG] + dv[Q_X];
+        const double dz = (dq[Q_ZP] - dq[Q_ZG]) - dy * m->tan_beta, dz_rate = (dv[Q_ZP] - dv[Q_ZG]) - dy_rate * m->tan_beta;
+        const double F_y = ky * dy + m->cc * dy_rate;
+        const double F_z = kz * dz + m->cs * dz_rate;
+        const double F_a = m->axial_dynamic ? m->c_a * F_y : 0.0; /* static F_a has no state part */
+        for (int i = 0; i < MODEL_DOF; i++) w[i] = dv[i];
+        /* MODEL.md §6 */
+        w[5 + Q_YP] = (-F_y - c_y * dv[Q_YP] - kyp * dq[Q_YP]) * inv_mp;
+        w[5 + Q_YG] = (F_y - c_y * dv[Q_YG] - kyg * dq[Q_YG]) * inv_mg;
+        w[5 + Q_ZP] = (-F_z + F_a - c_z * dv[Q_ZP] - kzp * dq[Q_ZP]) * inv_mp;
+        w[5 + Q_ZG] = (F_z - F_a - c_z * dv[Q_ZG] - kzg * dq[Q_ZG]) * inv_mg;
+        w[5 + Q_X] = -F_y * inv_me;
+    }
+}
+
 double model_damping_trace(const gear_model *m)
 {
     double M[25], C[25], K[25], mass[MODEL_DOF];

@@ -2,7 +2,7 @@
  *
  * 1. The state Jacobian of model.c equals central differences of the right-hand side
  *    (both forms of F_a, both stiffness shapes), at a state inside and one outside the
- *    clearances.
+ *    clearances; the same from held branches; model_tangent_k equals the matrix's product.
  * 2. Lorenz (σ = 10, ρ = 28, β = 8/3), a right-hand side of this test: (0.9056, 0, −14.5723)
  *    to 1 %, the zero one to ±0.01, the sum to −(σ + 1 + β).
  * 3. The linear case of MODEL.md §9 with ε_k = 0: the ten exponents are the real parts
@@ -70,6 +70,22 @@ static void check_jacobian(const gs_config *cfg, const double *s, double t, cons
     model_state_jacobian_k(&m, t, model_mesh_stiffness(&m, t), br, s, Jb);
     for (int i = 0; i < 100; i++)
         if (Jb[i] != J[i]) fail_msg("%s: J[%d] = %.10g from the state, %.10g from the held branches", what, i, J[i], Jb[i]);
+    /* the matrix-free product of the tangent equations equals the matrix's, for three
+     * vectors at once, with the slopes from the state and from the branches */
+    double V[30], W[30], Wb[30];
+    for (int i = 0; i < 30; i++) V[i] = sin(1.0 + 3.7 * i) * (i % 10 < 5 ? 1.0 : 5000.0);
+    model_tangent_k(&m, t, model_mesh_stiffness(&m, t), NULL, s, 3, V, W);
+    model_tangent_k(&m, t, model_mesh_stiffness(&m, t), br, s, 3, V, Wb);
+    for (int j = 0; j < 3; j++)
+        for (int i = 0; i < 10; i++) {
+            double want = 0, size = 0;
+            for (int l = 0; l < 10; l++) {
+                want += J[i * 10 + l] * V[j * 10 + l];
+                size += fabs(J[i * 10 + l] * V[j * 10 + l]);
+            }
+            assert_close(W[j * 10 + i], want, 0, 1e-13 * size, "model_tangent_k vs the state Jacobian");
+            assert_close(Wb[j * 10 + i], want, 0, 1e-13 * size, "model_tangent_k (held branches) vs the state Jacobian");
+        }
     const double scale[10] = {1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 0.05, 0.05, 0.05, 0.05, 0.05};
     double worst = 0;
     for (int j = 0; j < 10; j++) {
