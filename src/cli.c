@@ -285,8 +285,8 @@ static int print_lyapunov(const gs_config *cfg, const job_output *job)
         fprintf(stderr, "gearsweep: sim: lyapunov: %s\n", err);
         return gs_status_exit_code(st);
     }
-    printf("  Lyapunov exponents   after the job: %.6g–%.6g s (%g stroboscopic periods), renormalised every mesh "
-           "period, method erk\n",
+    printf("  Lyapunov exponents   continued from the job's end, averaged over %.6g–%.6g s (%g stroboscopic "
+           "periods after one to align), renormalised every mesh period, method erk\n",
            r.t_start, r.t_end, cfg->run.lyapunov_periods);
     for (int j = 0; j < r.k; j++)
         printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages)\n", j + 1, r.lambda[j],
