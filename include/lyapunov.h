@@ -10,9 +10,13 @@
  * Generic over the system (function pointers and user data) so that it can be checked on
  * other systems; lyapunov_gear is the gear model of model.h through it.  The forces of the
  * gear model are continuous in the state, so the tangent vectors need no jump (saltation)
- * where a clearance opens or closes (MODEL.md §11); jumps in time (the rectangular mesh
- * stiffness) are stops of the integration: the system names them (next_break) and is told
- * when a smooth piece starts (enter_piece), as integ.c does for the gear job.
+ * where a clearance opens or closes (MODEL.md §11) — but J jumps there, and an error-
+ * controlled step across a jump of the tangent's derivative shrinks without end; so each
+ * switch is located (ERKStep's rootfinding on the system's switching functions), the
+ * integration restarts on it, and J is held on the piece's side of every switch.  Jumps in
+ * time (the rectangular mesh stiffness) are stops of the integration: the system names them
+ * (next_break) and is told when a smooth piece starts (enter_piece), as integ.c does for
+ * the gear job.  With k = 0 (the state alone, a baseline) no switch is located.
  */
 #ifndef GS_LYAPUNOV_H
 #define GS_LYAPUNOV_H
@@ -90,8 +94,9 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
 
 /* Options of the gear model's exponents: k, and the averaging length in stroboscopic
  * periods (run_poincare_period); the renormalisation interval is the mesh period (a
- * whole fraction of every stroboscopic period), one stroboscopic period is discarded,
- * rtol, atol (MODEL.md run keys) and the table from the run options. */
+ * whole fraction of every stroboscopic period), one stroboscopic period is discarded;
+ * rtol, atol_um and erk_table from the run options (method = erk whatever `method` says);
+ * the tangent vectors' absolute tolerance rtol unless tangent_atol is given. */
 typedef struct {
     int k;
     double periods;           /* stroboscopic periods averaged */
