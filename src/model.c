@@ -110,6 +110,22 @@ void model_rhs(const gear_model *m, double t, const double *s, double *ds)
     rhs_core(m, m->p.mesh_k * (1.0 + m->p.mesh_k_var * cos_wt), sin_wt, cos_wt, sin(m->d.Omega * t), s, ds);
 }
 
+void model_branches_from_sides(const gear_model *m, const signed char *side, signed char br[MODEL_BRANCHES])
+{
+    /* the order of model_switch_functions; a zero clearance has no switch and one branch */
+    int n = 0;
+    for (int i = 0; i < MODEL_BRANCHES; i++) br[i] = 1;
+    if (m->d.b_b > 0) {
+        static const int coord[4] = {Q_YP, Q_ZP, Q_YG, Q_ZG};
+        for (int i = 0; i < 4; i++, n += 2) br[coord[i]] = side[n] > 0 ? 1 : (side[n + 1] < 0 ? -1 : 0);
+    }
+    if (m->d.h_y > 0) {
+        br[MODEL_BRANCH_Y] = side[n] > 0 ? 1 : (side[n + 1] < 0 ? -1 : 0);
+        n += 2;
+    }
+    if (m->d.h_z > 0) br[MODEL_BRANCH_Z] = side[n] > 0 ? 1 : (side[n + 1] < 0 ? -1 : 0);
+}
+
 /* δ_y and δ̇_y of MODEL.md §5 from sin ω_m t and cos ω_m t (e(t) = e_r sin ω_m t). */
 static inline double deflection(const gear_model *m, const double *s, double sin_wt)
 {
@@ -224,4 +240,142 @@ void model_linear_matrices(const gear_model *m, double M[25], double C[25], doub
     C[Q_YG * 5 + Q_YG] += p->bearing_c_radial;
     C[Q_ZP * 5 + Q_ZP] += p->bearing_c_axial;
     C[Q_ZG * 5 + Q_ZG] += p->bearing_c_axial;
+}
+
+/* K and C of MODEL.md §11 given the six dead-zone slopes a (1.0 or 0.0, in the branch
+ * slots of model.h). */
+static void jacobian_core(const gear_model *m, double k_m, const double a[MODEL_BRANCHES], double K[25], double C[25])
+{
+    const gear_params *p = &m->p;
+    const double ky = k_m * m->cos_beta * a[MODEL_BRANCH_Y];
+    const double kz = k_m * m->sin_beta * a[MODEL_BRANCH_Z];
+    static const double ddy[5] = {1, 0, -1, 0, 1};   /* ∂δ_y/∂q = g_y */
+    static const double sy[5] = {1, 0, -1, 0, 1};    /* sign of F_y on each left side */
+    static const double sz[5] = {0, 1, 0, -1, 0};    /* sign of F_z */
+    double ddz[5];
+    for (int j = 0; j < 5; j++) ddz[j] = -m->tan_beta * ddy[j];
+    ddz[Q_ZP] += 1;
+    ddz[Q_ZG] -= 1;
+    for (int i = 0; i < 5; i++)
+        for (int j = 0; j < 5; j++) {
+            K[i * 5 + j] = sy[i] * ky * ddy[j] + sz[i] * kz * ddz[j];
+            C[i * 5 + j] = sy[i] * m->cc * ddy[j] + sz[i] * m->cs * ddz[j];
+        }
+    /* axial_force = dynamic: F_a = c_a F_y on the right of the z_p row (+) and the z_g row
+     * (−), so those rows gain −/+ c_a times F_y's derivatives (MODEL.md §11); the
+     * transverse rows keep no axial entries */
+    if (m->axial_dynamic)
+        for (int j = 0; j < 5; j++) {
+            K[Q_ZP * 5 + j] -= m->c_a * ky * ddy[j];
+            K[Q_ZG * 5 + j] += m->c_a * ky * ddy[j];
+            C[Q_ZP * 5 + j] -= m->c_a * m->cc * ddy[j];
+            C[Q_ZG * 5 + j] += m->c_a * m->cc * ddy[j];
+        }
+    K[Q_YP * 6] += p->bearing_k_radial * a[Q_YP];
+    K[Q_YG * 6] += p->bearing_k_radial * a[Q_YG];
+    K[Q_ZP * 6] += p->bearing_k_axial * a[Q_ZP];
+    K[Q_ZG * 6] += p->bearing_k_axial * a[Q_ZG];
+    C[Q_YP * 6] += p->bearing_c_radial;
+    C[Q_YG * 6] += p->bearing_c_radial;
+    C[Q_ZP * 6] += p->bearing_c_axial;
+    C[Q_ZG * 6] += p->bearing_c_axial;
+}
+
+/* The slopes of the dead zones at the state s. */
+static void slopes_at(const gear_model *m, double t, const double *s, double a[MODEL_BRANCHES])
+{
+    double dy_val;
+    model_mesh_deflection(m, t, s, &dy_val, NULL);
+    const double dz_val = (s[Q_ZP] - s[Q_ZG]) - dy_val * m->tan_beta;
+    const double b_b = m->d.b_b;
+    a[MODEL_BRANCH_Y] = model_dead_zone_slope(dy_val, m->d.h_y);
+    a[MODEL_BRANCH_Z] = model_dead_zone_slope(dz_val, m->d.h_z);
+    a[Q_YP] = model_dead_zone_slope(s[Q_YP], b_b);
+    a[Q_YG] = model_dead_zone_slope(s[Q_YG], b_b);
+    a[Q_ZP] = model_dead_zone_slope(s[Q_ZP], b_b);
+    a[Q_ZG] = model_dead_zone_slope(s[Q_ZG], b_b);
+}
+
+void model_jacobian_k(const gear_model *m, double t, double k_m, const double *s, double K[25], double C[25])
+{
+    double a[MODEL_BRANCHES];
+    slopes_at(m, t, s, a);
+    jacobian_core(m, k_m, a, K, C);
+}
+
+void model_jacobian(const gear_model *m, double t, const double *s, double K[25], double C[25])
+{
+    model_jacobian_k(m, t, model_mesh_stiffness(m, t), s, K, C);
+}
+
+/* Diagonal of M (MODEL.md §11): m_p, m_p, m_g, m_g, m_e. */
+static void mass_diagonal(const gear_model *m, double mass[MODEL_DOF])
+{
+    mass[Q_YP] = mass[Q_ZP] = m->p.mass_pinion;
+    mass[Q_YG] = mass[Q_ZG] = m->p.mass_gear;
+    mass[Q_X] = m->d.m_e;
+}
+
+void model_state_jacobian_k(const gear_model *m, double t, double k_m, const signed char *br, const double *s,
+                            double J[100])
+{
+    double K[25], C[25], mass[MODEL_DOF], a[MODEL_BRANCHES];
+    if (br)
+        for (int i = 0; i < MODEL_BRANCHES; i++) a[i] = br[i] != 0 ? 1.0 : 0.0;
+    else
+        slopes_at(m, t, s, a);
+    jacobian_core(m, k_m, a, K, C);
+    mass_diagonal(m, mass);
+    memset(J, 0, 100 * sizeof *J);
+    for (int i = 0; i < MODEL_DOF; i++) {
+        J[i * 10 + 5 + i] = 1.0;
+        for (int j = 0; j < MODEL_DOF; j++) {
+            J[(5 + i) * 10 + j] = -K[i * 5 + j] / mass[i];
+            J[(5 + i) * 10 + 5 + j] = -C[i * 5 + j] / mass[i];
+        }
+    }
+}
+
+void model_tangent_k(const gear_model *m, double t, double k_m, const signed char *br, const double *s, int k,
+                     const double *V, double *W)
+{
+    const gear_params *p = &m->p;
+    double a[MODEL_BRANCHES];
+    if (br)
+        for (int i = 0; i < MODEL_BRANCHES; i++) a[i] = br[i] != 0 ? 1.0 : 0.0;
+    else
+        slopes_at(m, t, s, a);
+    const double ky = k_m * m->cos_beta * a[MODEL_BRANCH_Y], kz = k_m * m->sin_beta * a[MODEL_BRANCH_Z];
+    const double kyp = p->bearing_k_radial * a[Q_YP], kyg = p->bearing_k_radial * a[Q_YG];
+    const double kzp = p->bearing_k_axial * a[Q_ZP], kzg = p->bearing_k_axial * a[Q_ZG];
+    const double c_y = p->bearing_c_radial, c_z = p->bearing_c_axial;
+    const double inv_mp = 1.0 / p->mass_pinion, inv_mg = 1.0 / p->mass_gear, inv_me = 1.0 / m->d.m_e;
+    for (int j = 0; j < k; j++) {
+        const double *v = V + (size_t)j * MODEL_NSTATE;
+        double *w = W + (size_t)j * MODEL_NSTATE;
+        const double *dq = v, *dv = v + MODEL_DOF;
+        /* MODEL.md §5 for the tangent: e(t) drops out, the dead zones become their slopes */
+        const double dy = dq[Q_YP] - dq[Q_YG] + dq[Q_X], dy_rate = dv[Q_YP] - dv[Q_YG] + dv[Q_X];
+        const double dz = (dq[Q_ZP] - dq[Q_ZG]) - dy * m->tan_beta, dz_rate = (dv[Q_ZP] - dv[Q_ZG]) - dy_rate * m->tan_beta;
+        const double F_y = ky * dy + m->cc * dy_rate;
+        const double F_z = kz * dz + m->cs * dz_rate;
+        const double F_a = m->axial_dynamic ? m->c_a * F_y : 0.0; /* static F_a has no state part */
+        for (int i = 0; i < MODEL_DOF; i++) w[i] = dv[i];
+        /* MODEL.md §6 */
+        w[5 + Q_YP] = (-F_y - c_y * dv[Q_YP] - kyp * dq[Q_YP]) * inv_mp;
+        w[5 + Q_YG] = (F_y - c_y * dv[Q_YG] - kyg * dq[Q_YG]) * inv_mg;
+        w[5 + Q_ZP] = (-F_z + F_a - c_z * dv[Q_ZP] - kzp * dq[Q_ZP]) * inv_mp;
+        w[5 + Q_ZG] = (F_z - F_a - c_z * dv[Q_ZG] - kzg * dq[Q_ZG]) * inv_mg;
+        w[5 + Q_X] = -F_y * inv_me;
+    }
+}
+
+double model_damping_trace(const gear_model *m)
+{
+    double M[25], C[25], K[25], mass[MODEL_DOF];
+    model_linear_matrices(m, M, C, K);
+    mass_diagonal(m, mass);
+    double tr = 0.0;
+    for (int i = 0; i < MODEL_DOF; i++) tr += C[i * 6] / mass[i];
+    return tr;
 }
