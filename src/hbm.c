@@ -541,9 +541,9 @@ static void explain_singular(hbm_problem *hp, const double *X, char *err, size_t
         double s[MODEL_NSTATE], dy;
         sample_state(hp, j, s);
         model_mesh_deflection(&hp->m, hp->T * (double)j / (double)N, s, &dy, NULL);
-        mesh |= dead_zone_slope(dy, hp->m.d.h_y) != 0;
-        yp |= dead_zone_slope(s[Q_YP], hp->m.d.b_b) != 0;
-        yg |= dead_zone_slope(s[Q_YG], hp->m.d.b_b) != 0;
+        mesh |= model_dead_zone_slope(dy, hp->m.d.h_y) != 0;
+        yp |= model_dead_zone_slope(s[Q_YP], hp->m.d.b_b) != 0;
+        yg |= model_dead_zone_slope(s[Q_YG], hp->m.d.b_b) != 0;
     }
     if (!mesh)
         snprintf(err, errlen,
