@@ -1,5 +1,6 @@
 /* lyapunov.c — Lyapunov exponents by tangent integration and QR (MODEL.md §11). */
 #include "lyapunov.h"
+#include "tolerance.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -330,11 +331,11 @@ gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, dou
     g->hold = cfg->model.mesh_k_shape == MESH_K_RECTANGULAR;
     const gear_derived *d = &g->m.d;
     double atol[MODEL_NSTATE], scale[MODEL_NSTATE];
-    /* the job's tolerances (integ.c setup_job); the tangent space in the same units, so
-     * that unit tangent vectors weigh displacements and velocities alike */
+    /* the job's tolerances (tolerance.h: scaled per state, or the user's atol_um); the
+     * tangent space in the units of the state, so that unit tangent vectors weigh
+     * displacements and velocities alike */
+    tolerance_absolute(&g->m, &cfg->run, atol);
     for (int i = 0; i < MODEL_DOF; i++) {
-        atol[i] = cfg->run.atol;
-        atol[MODEL_DOF + i] = cfg->run.atol * d->omega_m;
         scale[i] = 1.0;
         scale[MODEL_DOF + i] = d->omega_m;
     }
