@@ -1,23 +1,43 @@
 #!/usr/bin/env bash
 # Install the Debian packages gearsweep builds, tests and plots with — only those missing.
 # Usage: scripts/install_deps.sh [build|test|plot]...   (default: build)
+# A Python package counts as present only when /usr/bin/python3 imports its module (the
+# scripts and tests run that interpreter); dpkg's word alone is not enough.
 set -euo pipefail
 want=(libsundials-dev libfftw3-dev libinih-dev liblapack-dev make gcc pkg-config)
 for group in "${@:-build}"; do
   case "$group" in
     build) ;;
-    test) want+=(libcmocka-dev python3-numpy valgrind) ;;
+    test) want+=(libcmocka-dev python3-numpy python3-matplotlib valgrind) ;;
     plot) want+=(python3-numpy python3-matplotlib) ;;
     *) echo "install_deps.sh: unknown group '$group' (build, test, plot)" >&2; exit 2 ;;
   esac
 done
-missing=()
-for p in "${want[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+py=/usr/bin/python3
+module_of() { case "$1" in python3-numpy) echo numpy ;; python3-matplotlib) echo matplotlib ;; esac; }
+imports() { [ -x "$py" ] && "$py" -c "import $1" >/dev/null 2>&1; }
+missing=() broken=() modules=()
+for p in $(printf '%s\n' "${want[@]}" | awk '!seen[$0]++'); do
+  m=$(module_of "$p")
+  [ -n "$m" ] && modules+=("$m")
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  elif [ -n "$m" ] && ! imports "$m"; then
+    broken+=("$p")   # installed by dpkg, yet the interpreter cannot import it
+  fi
 done
-[ ${#missing[@]} -eq 0 ] && exit 0
-echo "installing: ${missing[*]}" >&2
+[ ${#missing[@]} -eq 0 ] && [ ${#broken[@]} -eq 0 ] && exit 0
 if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "installing: ${missing[*]}" >&2
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+if [ ${#broken[@]} -gt 0 ]; then
+  echo "reinstalling (installed, but $py cannot import them): ${broken[*]}" >&2
+  $SUDO apt-get install -y -qq --no-install-recommends --reinstall "${broken[@]}" >/dev/null
+fi
+for m in "${modules[@]}"; do
+  imports "$m" || { echo "install_deps.sh: $py still cannot import $m: $("$py" -c "import $m" 2>&1 | tail -1)" >&2; exit 1; }
+done

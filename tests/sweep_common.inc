@@ -19,5 +19,5 @@ tiny_spec() { # tiny_spec FILE [extra [run] lines]
     printf '[sweep]\nspeed_rpm = 800:1300:100\nbearing_clearance_um = 0, 20\n'
   } > "$1"
 }
-NUMPY=/usr/bin/python3
+NUMPY=/usr/bin/python3   # the Debian Python that `make test` gives python3-numpy
 have_numpy() { [ -x "$NUMPY" ] && "$NUMPY" -c 'import numpy' 2>/dev/null; }

@@ -3,6 +3,7 @@
 # poincare.npy (also with continuation = both); a failing job does not stop the others;
 # the output formats (summary rows, poincare.npy rows, manifest, timing, time histories).
 . "$(dirname "$0")/sweep_common.inc"
+have_numpy || fail "$NUMPY cannot import numpy (make test-deps installs it)"
 
 tiny_spec "$T/s.ini"
 printf '[output]\nkeep_timeseries = 2\n' >> "$T/s.ini"
@@ -24,8 +25,7 @@ head -1 "$T/j1/summary.csv" | grep -q ',y_p_p2p_um,.*,period,f_dom_order,transie
 [ -s "$T/j1/manifest.json" ] && cmp -s "$T/j1/spec.ini" "$T/s.ini" || fail "manifest/spec copy"
 ok "summary rows, timing, kept time history"
 
-if have_numpy; then
-  "$NUMPY" - "$T/j1" "$T/s.ini" <<'PY' || fail "poincare.npy / manifest content"
+"$NUMPY" - "$T/j1" "$T/s.ini" <<'PY' || fail "poincare.npy / manifest content"
 import json, sys, numpy as np, math
 d, spec = sys.argv[1], sys.argv[2]
 a = np.load(d + "/poincare.npy")
@@ -48,10 +48,7 @@ assert m["spec_hash"].startswith("fnv1a64:") and m["n_jobs"] == 12
 ts = np.load(d + "/timeseries_2.npy")
 assert ts.shape[1] == 13 and ts.shape[0] == 10 * 64, ts.shape
 PY
-  ok "poincare.npy loads with numpy: rows job, k, t, state[10], delta_y"
-else
-  echo "skip: $NUMPY has no numpy; poincare.npy not loaded"
-fi
+ok "poincare.npy loads with numpy: rows job, k, t, state[10], delta_y"
 
 # continuation = both: a direction column, up before down, and still schedule-independent
 tiny_spec "$T/c.ini" "continuation = both"
@@ -64,13 +61,11 @@ same "$T/c1" "$T/c2" summary.csv poincare.npy
 # the chains really carry the state: an up step differs from a cold start of the same job
 tail -n +2 "$T/c1/summary.csv" | grep '^2,' | cut -d, -f5- | sort -u | wc -l | grep -q 2 ||
   fail "up and down rows of job 2 are identical: no state was carried"
-if have_numpy; then
-  "$NUMPY" -c "
+"$NUMPY" -c "
 import numpy as np; a = np.load('$T/c1/poincare.npy')
 assert a.shape == (24 * 11, 15), a.shape
 assert set(a[:, 14]) == {1.0, -1.0}
 " || fail "continuation poincare.npy direction column"
-fi
 ok "continuation = both: direction column, deterministic"
 
 # a method axis: each workspace switches integrators between jobs, results still per job only

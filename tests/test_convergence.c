@@ -14,7 +14,6 @@
  *    state RK4's h^4 term is so small that h^5 dominates at any practical N.
  */
 #include <stdlib.h>
-#include <string.h>
 
 #include "testutil.h"
 #include "linear_exact.h"
@@ -83,10 +82,6 @@ static void test_base_case_small_atol(void **state)
 static void test_base_case_switch_roots_toggled(void **state)
 {
     (void)state;
-    if (getenv("GS_SANITIZE") && !strcmp(getenv("GS_SANITIZE"), "1")) {
-        printf("  skipped under GS_SANITIZE=1 (two more 3 s integrations; run in the normal build)\n");
-        skip();
-    }
     gs_config def;
     config_defaults(&def);
     const int other = !def.run.switch_roots;

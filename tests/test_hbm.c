@@ -855,10 +855,6 @@ static void test_folds(void **state)
 
     /* the integrator's up-sweep (each job from the previous one's final state) must jump off
      * the lower branch at the first fold: lower-branch p2p just below it, a jump just above */
-    if (getenv("GS_SANITIZE") && !strcmp(getenv("GS_SANITIZE"), "1")) {
-        printf("  integrator up-sweep skipped under GS_SANITIZE=1\n");
-        return;
-    }
     gs_config ic = cfg;
     ic.run.rtol = 1e-9;
     set(&ic, "atol_um", "1e-8");

@@ -183,7 +183,7 @@ static void test_write_error_is_sticky(void **state)
     memset(&j, 0, sizeof j);
     snprintf(j.path, sizeof j.path, "/dev/full");
     j.fp = fopen("/dev/full", "wb");
-    if (!j.fp) skip();
+    assert_non_null(j.fp);
     char err[512];
     journal_record r;
     double pc[4 * JOURNAL_PC_COLS];

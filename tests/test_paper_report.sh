@@ -3,29 +3,30 @@
 # synthetic data with known answers: tests/paper_criteria_test.py (a few seconds, no
 # simulation).  Also checks that every spec of sweeps/paper/ expands (`gearsweep expand`)
 # and that the report refuses a missing run directory with exit 2.
-# Skipped (exit 0, "SKIP") where /usr/bin/python3 (or $GS_PLOT_PYTHON) lacks numpy.
+# Fails where /usr/bin/python3 (or $GS_PLOT_PYTHON) lacks numpy or matplotlib (the report
+# draws its figures with it): `make test` installs both.
 set -u
 root=$(cd "$(dirname "$0")/.." && pwd)
 bin=${GEARSWEEP:-build/gearsweep}
 case "$bin" in /*) ;; *) bin="$PWD/$bin" ;; esac
 cd "$root" || exit 1
 py=${GS_PLOT_PYTHON:-/usr/bin/python3}
-if ! [ -x "$py" ] || ! "$py" -c 'import numpy' 2>/dev/null; then
-  echo "SKIP: $py has no numpy (scripts/install_deps.sh plot installs it)"
-  exit 0
+if ! [ -x "$py" ] || ! "$py" -c 'import numpy, matplotlib' 2>/dev/null; then
+  echo "FAIL: $py cannot import numpy and matplotlib (make test-deps installs them)"
+  exit 1
 fi
 fails=0
 if "$py" tests/paper_criteria_test.py; then echo "PASS: paper_criteria_test.py"
 else echo "FAIL: paper_criteria_test.py"; fails=$((fails + 1)); fi
 
-if [ -x "$bin" ]; then
+if [ ! -x "$bin" ]; then
+  echo "FAIL: $bin not built (make): sweeps/paper specs not expanded"; fails=$((fails + 1))
+else
   for spec in sweeps/paper/*.ini; do
     case "$spec" in *_hbm.ini) continue ;; esac   # an [hbm] spec, not a sweep
     if "$bin" expand "$spec" >/dev/null 2>&1; then echo "PASS: expand $spec"
     else echo "FAIL: expand $spec"; "$bin" expand "$spec" 2>&1 | sed 's/^/    /'; fails=$((fails + 1)); fi
   done
-else
-  echo "NOTE: $bin not built: sweeps/paper specs not expanded"
 fi
 
 tmp=$(mktemp -d)

@@ -2,12 +2,12 @@
 # scripts/plot.py draws every kind of figure from real and synthetic result directories:
 # each PNG has the pixel size its --size × --dpi promise and is not blank; the numbers behind
 # the figures are checked against known answers (tests/plot_selftest.py); bad input gives a
-# one-line message and exit 2, never a traceback.  Skipped (exit 0, "SKIP") where
-# /usr/bin/python3 (or $GS_PLOT_PYTHON) lacks numpy or matplotlib.
+# one-line message and exit 2, never a traceback; without numpy it says so (exit 3).  Fails
+# where /usr/bin/python3 (or $GS_PLOT_PYTHON) lacks numpy or matplotlib: `make test` installs them.
 # Data: tests/plot_synth.py (a 1-axis up/down sweep in the engine's layout and in issue 3's,
-# a 2-axis sweep with periods), a short `gearsweep sim`, and — once `gearsweep run` exists —
-# a tiny continuation-both sweep and sweeps/smoke.ini.  The figure cases run in one Python
-# process (tests/plot_batch.py); a few run as real processes to check the command line.
+# a 2-axis sweep with periods), a short `gearsweep sim`, a tiny continuation-both sweep and
+# sweeps/smoke.ini.  The figure cases run in one Python process (tests/plot_batch.py); a few
+# run as real processes to check the command line.
 set -u
 root=$(cd "$(dirname "$0")/.." && pwd)
 bin=${GEARSWEEP:-build/gearsweep}
@@ -17,8 +17,8 @@ py=${GS_PLOT_PYTHON:-/usr/bin/python3}  # the Debian Python with python3-numpy/m
 plot="$py $root/scripts/plot.py"
 
 if ! [ -x "$py" ] || ! "$py" -c 'import numpy, matplotlib' 2>/dev/null; then
-  echo "SKIP: $py has no numpy/matplotlib (scripts/install_deps.sh plot installs them)"
-  exit 0
+  echo "FAIL: $py cannot import numpy and matplotlib (make test-deps installs them)"
+  exit 1
 fi
 
 tmp=$(mktemp -d)
@@ -150,19 +150,16 @@ $plot map "$s1" >/dev/null 2>"$tmp/err"; rc=$?
 if [ $rc -eq 2 ] && ! grep -q Traceback "$tmp/err" && [ "$(wc -l <"$tmp/err")" -eq 1 ]; then
   pass "command line: exit 2 with one line: $(cat "$tmp/err")"
 else fail "command line: map of a 1-axis sweep: exit $rc"; sed 's/^/    /' "$tmp/err"; fi
-nonumpy=
-for p in $(type -ap python3) /usr/local/bin/python3; do
-  [ -x "$p" ] && [ "$p" != "$py" ] && ! "$p" -c 'import numpy' 2>/dev/null && "$p" -c 'import sys' 2>/dev/null && { nonumpy=$p; break; }
-done
-if [ -n "$nonumpy" ]; then
-  "$nonumpy" scripts/plot.py amplitude "$s1" >/dev/null 2>"$tmp/err"; rc=$?
-  if [ $rc -eq 3 ] && grep -q "numpy is not installed" "$tmp/err"; then pass "without numpy ($nonumpy): exit 3: $(cat "$tmp/err")"
-  else fail "without numpy ($nonumpy): exit $rc"; sed 's/^/    /' "$tmp/err"; fi
-else
-  echo "NOTE: no python3 without numpy on this machine: the missing-numpy message is not exercised"
-fi
+# A Python without numpy: the same interpreter with a numpy package first on its path that
+# fails to import, as a missing one does.
+mkdir -p "$tmp/nonumpy/numpy"
+echo 'raise ImportError("No module named numpy")' >"$tmp/nonumpy/numpy/__init__.py"
+PYTHONPATH="$tmp/nonumpy" $plot amplitude "$s1" >/dev/null 2>"$tmp/err"; rc=$?
+if [ $rc -eq 3 ] && grep -q "numpy is not installed" "$tmp/err" && ! grep -q Traceback "$tmp/err"; then
+  pass "without numpy: exit 3: $(cat "$tmp/err")"
+else fail "without numpy: exit $rc"; sed 's/^/    /' "$tmp/err"; fi
 
-# --- real sweeps, once `gearsweep run` exists ----------------------------------------------
+# --- real sweeps (gearsweep run) -----------------------------------------------------------
 # run_and_plot NAME SPEC FIGURE... — gearsweep run SPEC, then plot.py all; every figure it
 # reports is checked, and each named FIGURE (a file stem) must be among them.
 run_and_plot() {
@@ -176,7 +173,7 @@ run_and_plot() {
   stems=$(IFS=,; echo "$*")
   all_figs "all, gearsweep run $spec" 8 5 100 "$stems" -- all "$dir" --out-dir "$dir/fig"
 }
-if [ -x "$bin" ] && ! "$bin" run 2>&1 | grep -q "unknown command 'run'"; then
+if [ -x "$bin" ]; then
   # A tiny continuation sweep both ways (periodic: b_b = 0, τ = 0), time series of job 0.
   printf '%s\n' '[model]' 'bearing_clearance_um = 0' 'torque_fluct = 0' '[sweep]' 'speed_rpm = 900, 1000, 1100' \
     '[run]' 'transient_periods = 100' 'record_periods = 20' 'continuation = both' '[output]' 'keep_timeseries = 0' \
@@ -184,14 +181,8 @@ if [ -x "$bin" ] && ! "$bin" run 2>&1 | grep -q "unknown command 'run'"; then
   run_and_plot both "$tmp/tiny_both.ini" bifurcation_y_p bifurcation_z_p amplitude_p2p_y_p_z_p \
     time_job0_up_y_p_z_p spectrum_job0_down_y_p_z_p phase_job0_up_y_p
   # The CI smoke sweep: two axes, so the period map is drawn from the engine's own periods.
-  if [ -f sweeps/smoke.ini ]; then
-    run_and_plot smoke sweeps/smoke.ini bifurcation_y_p amplitude_p2p_y_p_z_p map_speed_rpm_bearing_clearance_um
-  else
-    echo "NOTE: sweeps/smoke.ini missing: the smoke sweep is not plotted"
-  fi
+  run_and_plot smoke sweeps/smoke.ini bifurcation_y_p amplitude_p2p_y_p_z_p map_speed_rpm_bearing_clearance_um
   run_queue
-else
-  echo "NOTE: $bin has no 'run' command yet: real sweeps not exercised"
 fi
 
 echo "plot: $passes passed, $fails failed"

@@ -7,7 +7,7 @@
  *    peak-to-peak agree with the long run's to the settle tolerance; the final state is
  *    the window's end, and a job continued from it settles at once on the same point.
  * 3. A period-2 case (b_b = 0, τ = 0, 2600 r/min) is found period 2 both ways and the
- *    two points agree (skipped under the sanitizers: long fixed transient).
+ *    two points agree.
  * 3b. With torque fluctuation (shaft-period stroboscope, 3000 r/min) auto settles within
  *    four shaft periods on the long run's point and peak-to-peak.
  * 4. The chaotic case (defaults with τ = 0 at 1000 r/min, MODEL.md §8) is aperiodic over
@@ -192,10 +192,6 @@ static void test_auto_matches_long_fixed_period1(void **state)
 static void test_auto_matches_long_fixed_period2(void **state)
 {
     (void)state;
-    if (sanitized()) {
-        print_message("skipped under the sanitizers (a 1000-period fixed transient)\n");
-        return;
-    }
     gs_config fixed, autoc;
     periodic_config(&fixed, "2600");
     set(&fixed, "transient_periods", "1000");
