@@ -1,0 +1,171 @@
+#!/usr/bin/env bash
+# fresh_check.sh — the README's two commands on a brand-new minimal Debian 12 machine.
+#
+# Creates a Debian 12 root with mmdebstrap (--variant=apt: the Essential packages and apt),
+# mounts /proc, /sys, /dev, /dev/pts and a /dev/shm into it, installs git and make there and
+# nothing else, clones this checkout's committed HEAD into /root/gearsweep, and runs
+# `make demo` and then `make test` there exactly as the README writes them.  It passes only
+# when both exit 0, the demo printed its table and two PNG paths that are PNG files, and no
+# line of either output reports a skipped test.  Every mount is undone and the root deleted
+# on exit, whatever the exit.
+#
+# Needs root, mmdebstrap, git and a reachable Debian mirror (about 2 GB of disk while it
+# runs).  A host without them is told so with exit 2: nothing is reported as passing that
+# did not run.
+#
+# Usage: scripts/fresh_check.sh
+#   FRESH_CHECK_DIR=DIR      where the root is made (default /var/tmp)
+#   FRESH_CHECK_KEEP=1       keep the root (unmounted) for inspection
+#   FRESH_CHECK_MIRROR='M…'  mirror arguments for mmdebstrap (default: its own, deb.debian.org)
+#   FRESH_CHECK_TIMEOUT=S    limit of each command in the root, in seconds (default 2400)
+# Exit: 0 pass, 1 fail, 2 this host cannot run the check, 130 interrupted.
+set -euo pipefail
+
+say() { echo "fresh_check: $*"; }
+cannot() { say "cannot run here: $*" >&2; exit 2; }
+
+[ "$(id -u)" -eq 0 ] || cannot "it must run as root (it creates a chroot and mounts into it)"
+for c in mmdebstrap git chroot mount umount timeout realpath; do
+  command -v "$c" >/dev/null || cannot "$c is not installed${c/#mmdebstrap/ (apt-get install mmdebstrap)}"
+done
+repo=$(git -C "$(dirname "$0")/.." rev-parse --show-toplevel 2>/dev/null) || cannot "$(dirname "$0")/.. is not a git checkout"
+head=$(git -C "$repo" rev-parse HEAD)
+[ -z "$(git -C "$repo" status --porcelain --untracked-files=no)" ] ||
+  say "note: $repo has uncommitted changes; the check runs the committed HEAD only"
+
+work=$(realpath "$(mktemp -d "${FRESH_CHECK_DIR:-/var/tmp}/gearsweep-fresh.XXXXXX")")
+root=$work/root
+limit=${FRESH_CHECK_TIMEOUT:-2400}
+mounts=()
+child=
+
+# Ends what runs inside the root, undoes the mounts (last first), then deletes the root —
+# only when nothing is mounted under it any more, and never across a file system boundary.
+cleanup() {
+  local rc=$? p m i
+  trap - EXIT INT TERM HUP
+  [ -n "$child" ] && kill -TERM "$child" 2>/dev/null
+  for i in 1 2 3 4 5 6 7 8 9 10; do   # whatever still runs inside the root
+    local left=0
+    for p in /proc/[0-9]*; do
+      [ "$(readlink "$p/root" 2>/dev/null)" = "$root" ] && { kill -KILL "${p#/proc/}" 2>/dev/null; left=1; }
+    done
+    [ "$left" -eq 0 ] && break
+    sleep 0.5
+  done
+  for ((i = ${#mounts[@]} - 1; i >= 0; i--)); do
+    m=${mounts[i]}
+    umount "$m" 2>/dev/null || umount -l "$m" || say "could not unmount $m" >&2
+  done
+  if awk -v r="$root/" 'index($2 "/", r) == 1 { found = 1 } END { exit !found }' /proc/self/mounts; then
+    say "something is still mounted under $root: left in place, remove it by hand" >&2
+    [ "$rc" -eq 0 ] && rc=1
+  elif [ "${FRESH_CHECK_KEEP:-0}" = 1 ]; then
+    say "root kept in $root"
+  else
+    rm -rf --one-file-system "$work"
+  fi
+  exit "$rc"
+}
+trap cleanup EXIT
+trap 'exit 130' INT TERM HUP
+
+mount_in() { # mount_in TARGET MOUNT-ARGS...: mount and remember it for the clean-up
+  local target=$root$1
+  shift
+  mount "$@" "$target" || return
+  mounts+=("$target")
+}
+
+# in_root LOG COMMAND: bash -c COMMAND in the root with a clean environment, its output to
+# stdout and LOG.  In the background, so that an interrupt reaches the trap at once.
+in_root() {
+  local log=$1 cmd=$2 rc
+  {
+    timeout --kill-after=30 "$limit" chroot "$root" /usr/bin/env -i HOME=/root LANG=C.UTF-8 TERM=dumb \
+      PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin ${CI:+CI=$CI} \
+      /bin/bash -c "$cmd" </dev/null 2>&1 | tee "$log"
+    exit "${PIPESTATUS[0]}"
+  } &
+  child=$!
+  wait "$child" && rc=0 || rc=$?
+  child=
+  [ "$rc" -ne 124 ] || say "timed out after $limit s (FRESH_CHECK_TIMEOUT)" >&2
+  return "$rc"
+}
+
+t0=$SECONDS
+phase() { say "$(printf '%-28s %4d s' "$1" $((SECONDS - t_phase)))"; times+=("$1 $((SECONDS - t_phase)) s"); }
+times=()
+
+say "checking $repo at ${head:0:12} in a fresh Debian 12 root under $work"
+t_phase=$SECONDS
+# shellcheck disable=SC2086  # FRESH_CHECK_MIRROR is a list of arguments
+if ! mmdebstrap --variant=apt bookworm "$root" ${FRESH_CHECK_MIRROR:-} >"$work/mmdebstrap.log" 2>&1; then
+  sed 's/^/    /' "$work/mmdebstrap.log" | tail -20 >&2
+  cannot "mmdebstrap could not create the root (log above)"
+fi
+phase "mmdebstrap"
+
+[ -s "$root/etc/resolv.conf" ] || cp --remove-destination -L /etc/resolv.conf "$root/etc/resolv.conf"
+mount_in /proc -t proc proc
+mount_in /sys -t sysfs sysfs 2>/dev/null || mount_in /sys --bind /sys
+mount_in /dev --bind /dev
+mount --make-rslave "$root/dev"   # mounts below the root's /dev stay the root's
+mount_in /dev/pts --bind /dev/pts
+mount_in /dev/shm -t tmpfs -o mode=1777,nosuid,nodev tmpfs
+
+git -C "$repo" bundle create "$root/root/gearsweep.bundle" HEAD 2>"$work/bundle.log" ||
+  { cat "$work/bundle.log" >&2; exit 1; }
+t_phase=$SECONDS
+in_root "$work/setup.log" 'set -e
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends git make >/dev/null
+  git -c advice.detachedHead=false clone -q /root/gearsweep.bundle /root/gearsweep
+  rm /root/gearsweep.bundle
+  echo "root: $(dpkg-query -W -f="\${db:Status-Abbrev}\n" | grep -c "^ii") packages; $(git --version); $(make --version | head -1)"
+  git -C /root/gearsweep log -1 --format="clone: %h %s"' ||
+  { say "FAIL: installing git and make or cloning in the root failed"; exit 1; }
+phase "git, make and the clone"
+
+fails=()
+t_phase=$SECONDS
+in_root "$work/demo.log" 'cd /root/gearsweep && make demo' || fails+=("make demo exited $?")
+phase "make demo"
+pngs=$(grep -E '^build/demo/.+\.png$' "$work/demo.log" || true)
+[ "$(grep -c . <<<"$pngs")" -eq 2 ] || fails+=("make demo printed $(grep -c . <<<"$pngs") PNG paths, not 2")
+for f in $pngs; do
+  [ "$(head -c 8 "$root/root/gearsweep/$f" 2>/dev/null | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] ||
+    fails+=("make demo's $f is not a PNG file")
+done
+grep -q '^== build/demo/summary.csv' "$work/demo.log" || fails+=("make demo printed no summary table")
+
+t_phase=$SECONDS
+in_root "$work/test.log" 'cd /root/gearsweep && make test' || fails+=("make test exited $?")
+phase "make test"
+
+# A skip report in any wording (SKIP, [  SKIPPED ], "skipped …"), but not an option name
+# such as --skip-runs.
+skip_re='(^|[^[:alnum:]_-])(SKIP|[Ss]kip(ped|ping|s)?)([^[:alnum:]_-]|$)'
+skips=$(cat "$work/demo.log" "$work/test.log" | grep -E "$skip_re" || true)
+[ -z "$skips" ] || fails+=("$(grep -c . <<<"$skips") line(s) report a skip")
+summary=$(grep -E '^test programs: ' "$work/test.log" || true)
+
+echo
+say "== summary: ${head:0:12} on a fresh Debian 12 root (mmdebstrap --variant=apt bookworm)"
+for t in "${times[@]}"; do say "  $t"; done
+say "  total $((SECONDS - t0)) s"
+[ -n "$summary" ] && while read -r l; do say "  $l"; done <<<"$summary"
+for f in $pngs; do say "  demo figure: $f"; done
+if [ -n "$skips" ]; then
+  say "  skip lines:"
+  while IFS= read -r l; do say "    $l"; done <<<"$skips"
+else
+  say "  skip lines: none"
+fi
+if [ ${#fails[@]} -gt 0 ]; then
+  for f in "${fails[@]}"; do say "FAIL: $f"; done
+  exit 1
+fi
+say "PASS: make demo and make test on a fresh Debian 12 root, nothing skipped"
