@@ -9,13 +9,15 @@
 # line of either output reports a skipped test.  Every mount is undone and the root deleted
 # on exit, whatever the exit.
 #
-# Needs root, mmdebstrap, git and a reachable Debian mirror (about 2 GB of disk while it
-# runs).  A host without them is told so with exit 2: nothing is reported as passing that
-# did not run.
+# Needs root, mmdebstrap, git and a reachable Debian mirror.  The root (about 2.3 GB once
+# everything is installed) lives on a tmpfs when 8 GiB of memory are available, else on
+# disk under FRESH_CHECK_DIR.  A host without them is told so with exit 2: nothing is
+# reported as passing that did not run.
 #
 # Usage: scripts/fresh_check.sh
 #   FRESH_CHECK_DIR=DIR      where the root is made (default /var/tmp)
-#   FRESH_CHECK_KEEP=1       keep the root (unmounted) for inspection
+#   FRESH_CHECK_TMPFS=0      the root on disk even when the memory would hold it
+#   FRESH_CHECK_KEEP=1       keep the root (unmounted, on disk) for inspection
 #   FRESH_CHECK_MIRROR='M…'  mirror arguments for mmdebstrap (default: its own, deb.debian.org)
 #   FRESH_CHECK_TIMEOUT=S    limit of each command in the root, in seconds (default 2400)
 # Exit: 0 pass, 1 fail, 2 this host cannot run the check, 130 interrupted.
@@ -26,7 +28,7 @@ cannot() { say "cannot run here: $*" >&2; exit 2; }
 
 [ "$(id -u)" -eq 0 ] || cannot "it must run as root (it creates a chroot and mounts into it)"
 for c in mmdebstrap git chroot mount umount timeout realpath; do
-  command -v "$c" >/dev/null || cannot "$c is not installed${c/#mmdebstrap/ (apt-get install mmdebstrap)}"
+  command -v "$c" >/dev/null || cannot "$c is not installed$([ "$c" = mmdebstrap ] && echo ' (apt-get install mmdebstrap)')"
 done
 repo=$(git -C "$(dirname "$0")/.." rev-parse --show-toplevel 2>/dev/null) || cannot "$(dirname "$0")/.. is not a git checkout"
 head=$(git -C "$repo" rev-parse HEAD)
@@ -39,16 +41,20 @@ limit=${FRESH_CHECK_TIMEOUT:-2400}
 mounts=()
 child=
 
-# Ends what runs inside the root, undoes the mounts (last first), then deletes the root —
+# Ends what still runs (mmdebstrap, or anything inside the root), undoes the mounts (ours
+# last first, then any other left below the root, deepest first), then deletes the root —
 # only when nothing is mounted under it any more, and never across a file system boundary.
 cleanup() {
-  local rc=$? p m i
+  local rc=$? p m i left
   trap - EXIT INT TERM HUP
-  [ -n "$child" ] && kill -TERM "$child" 2>/dev/null
-  for i in 1 2 3 4 5 6 7 8 9 10; do   # whatever still runs inside the root
-    local left=0
+  if [ -n "$child" ]; then
+    kill -TERM "$child" 2>/dev/null
+    for ((i = 0; i < 60; i++)); do kill -0 "$child" 2>/dev/null || break; sleep 0.5; done
+  fi
+  for ((i = 0; i < 10; i++)); do
+    left=0
     for p in /proc/[0-9]*; do
-      [ "$(readlink "$p/root" 2>/dev/null)" = "$root" ] && { kill -KILL "${p#/proc/}" 2>/dev/null; left=1; }
+      [ "$p/root" -ef "$root" ] && { kill -KILL "${p#/proc/}" 2>/dev/null; left=1; }
     done
     [ "$left" -eq 0 ] && break
     sleep 0.5
@@ -57,7 +63,9 @@ cleanup() {
     m=${mounts[i]}
     umount "$m" 2>/dev/null || umount -l "$m" || say "could not unmount $m" >&2
   done
-  if awk -v r="$root/" 'index($2 "/", r) == 1 { found = 1 } END { exit !found }' /proc/self/mounts; then
+  below() { awk -v r="$root/" 'index($2 "/", r) == 1 { print $2 }' /proc/self/mounts | sort -r; }
+  for m in $(below); do umount "$m" 2>/dev/null || umount -l "$m"; done
+  if [ -n "$(below)" ]; then
     say "something is still mounted under $root: left in place, remove it by hand" >&2
     [ "$rc" -eq 0 ] && rc=1
   elif [ "${FRESH_CHECK_KEEP:-0}" = 1 ]; then
@@ -68,7 +76,7 @@ cleanup() {
   exit "$rc"
 }
 trap cleanup EXIT
-trap 'exit 130' INT TERM HUP
+trap 'say "interrupted: cleaning up" >&2; exit 130' INT TERM HUP
 
 mount_in() { # mount_in TARGET MOUNT-ARGS...: mount and remember it for the clean-up
   local target=$root$1
@@ -98,13 +106,23 @@ t0=$SECONDS
 phase() { say "$(printf '%-28s %4d s' "$1" $((SECONDS - t_phase)))"; times+=("$1 $((SECONDS - t_phase)) s"); }
 times=()
 
-say "checking $repo at ${head:0:12} in a fresh Debian 12 root under $work"
+mkdir "$root"
+where="on disk"
+avail_kb=$(awk '/^MemAvailable:/ { print $2 }' /proc/meminfo)
+if [ "${FRESH_CHECK_TMPFS:-1}" != 0 ] && [ "${FRESH_CHECK_KEEP:-0}" != 1 ] && [ "${avail_kb:-0}" -ge $((8 * 1024 * 1024)) ]; then
+  mount_in "" -t tmpfs -o size=6g,mode=755 tmpfs && where="on a tmpfs"
+fi
+say "checking $repo at ${head:0:12} in a fresh Debian 12 root $where in $root"
 t_phase=$SECONDS
 # shellcheck disable=SC2086  # FRESH_CHECK_MIRROR is a list of arguments
-if ! mmdebstrap --variant=apt bookworm "$root" ${FRESH_CHECK_MIRROR:-} >"$work/mmdebstrap.log" 2>&1; then
+mmdebstrap --variant=apt bookworm "$root" ${FRESH_CHECK_MIRROR:-} >"$work/mmdebstrap.log" 2>&1 &
+child=$!
+if ! wait "$child"; then
+  child=
   sed 's/^/    /' "$work/mmdebstrap.log" | tail -20 >&2
   cannot "mmdebstrap could not create the root (log above)"
 fi
+child=
 phase "mmdebstrap"
 
 [ -s "$root/etc/resolv.conf" ] || cp --remove-destination -L /etc/resolv.conf "$root/etc/resolv.conf"
