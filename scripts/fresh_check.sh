@@ -163,10 +163,10 @@ t_phase=$SECONDS
 in_root "$work/test.log" 'cd /root/gearsweep && make test' || fails+=("make test exited $?")
 phase "make test"
 
-# A skip report in any wording (SKIP, [  SKIPPED ], "skipped …"), but not an option name
-# such as --skip-runs.
-skip_re='(^|[^[:alnum:]_-])(SKIP|[Ss]kip(ped|ping|s)?)([^[:alnum:]_-]|$)'
-skips=$(cat "$work/demo.log" "$work/test.log" | grep -E "$skip_re" || true)
+# A skip report in any wording and case (SKIP:, [  SKIPPED ], "skipped …"), but not an
+# option name such as --skip-runs.
+skip_re='(^|[^[:alnum:]_-])skip(ped|ping|s)?([^[:alnum:]_-]|$)'
+skips=$(cat "$work/demo.log" "$work/test.log" | grep -iE "$skip_re" || true)
 [ -z "$skips" ] || fails+=("$(grep -c . <<<"$skips") line(s) report a skip")
 summary=$(grep -E '^test programs: ' "$work/test.log" || true)
 
