@@ -152,19 +152,16 @@ $plot map "$s1" >/dev/null 2>"$tmp/err"; rc=$?
 if [ $rc -eq 2 ] && ! grep -q Traceback "$tmp/err" && [ "$(wc -l <"$tmp/err")" -eq 1 ]; then
   pass "command line: exit 2 with one line: $(cat "$tmp/err")"
 else fail "command line: map of a 1-axis sweep: exit $rc"; sed 's/^/    /' "$tmp/err"; fi
-nonumpy=
-for p in $(type -ap python3) /usr/local/bin/python3; do
-  [ -x "$p" ] && [ "$p" != "$py" ] && ! "$p" -c 'import numpy' 2>/dev/null && "$p" -c 'import sys' 2>/dev/null && { nonumpy=$p; break; }
-done
-if [ -n "$nonumpy" ]; then
-  "$nonumpy" scripts/plot.py amplitude "$s1" >/dev/null 2>"$tmp/err"; rc=$?
-  if [ $rc -eq 3 ] && grep -q "numpy is not installed" "$tmp/err"; then pass "without numpy ($nonumpy): exit 3: $(cat "$tmp/err")"
-  else fail "without numpy ($nonumpy): exit $rc"; sed 's/^/    /' "$tmp/err"; fi
-else
-  echo "NOTE: no python3 without numpy on this machine: the missing-numpy message is not exercised"
-fi
+# A Python without numpy: the same interpreter with a numpy package first on its path that
+# fails to import, as a missing one does.
+mkdir -p "$tmp/nonumpy/numpy"
+echo 'raise ImportError("No module named numpy")' >"$tmp/nonumpy/numpy/__init__.py"
+PYTHONPATH="$tmp/nonumpy" $plot amplitude "$s1" >/dev/null 2>"$tmp/err"; rc=$?
+if [ $rc -eq 3 ] && grep -q "numpy is not installed" "$tmp/err" && ! grep -q Traceback "$tmp/err"; then
+  pass "without numpy: exit 3: $(cat "$tmp/err")"
+else fail "without numpy: exit $rc"; sed 's/^/    /' "$tmp/err"; fi
 
-# --- real sweeps, once `gearsweep run` exists ----------------------------------------------
+# --- real sweeps (gearsweep run) -----------------------------------------------------------
 # run_and_plot NAME SPEC FIGURE... — gearsweep run SPEC, then plot.py all; every figure it
 # reports is checked, and each named FIGURE (a file stem) must be among them.
 run_and_plot() {
