@@ -1340,11 +1340,295 @@ static int retraced(const arc_ctx *a, const trace *tr, const double *u0, const d
     return 0;
 }
 
+/* The continuation's workspace and step control (hbm_continue).  Arc steps ds are in
+ * z-units: the parameter alone spans 100 of them over the range. */
+typedef struct {
+    hbm_problem *hp;
+    arc_ctx a;
+    double *u, *u0;         /* the point being solved and the last accepted one (n + 1) */
+    double *A, *w;          /* bordered matrix ((n + 1)²) and the tangent's solution (n + 1) */
+    size_t *perm;           /* unknowns, transverse ones first (newton_blocklu) */
+    size_t lead;            /* the transverse block's size */
+    newton_blocklu bl;
+    int bl_ok;
+    double *us, *fs;        /* Newton's unknown and residual scales */
+    trace hist;
+    newton_options no;      /* the corrector's */
+    double dir;             /* +1 or −1: the direction from `from` to `to` */
+    double ds, ds_init, ds_min, ds_max, ds_floor;
+    double m_prev;          /* largest multiplier of the last accepted point */
+    int jumps;              /* jumps over a stalled corner since the last accepted point */
+    double *failed_param, *failed_residual;
+} continuation;
+
+/* One predictor–corrector step. */
+typedef struct {
+    gs_status st;           /* the corrector's */
+    double lam_pred;        /* the predictor's parameter */
+    int past_end;           /* the point is the last one, on `to` */
+    int fresh_lu;           /* the corrector factorised the bordered matrix (arc_tangent reuses it) */
+    newton_stats ns;
+} arc_step;
+
+static void cont_free(continuation *c)
+{
+    free(c->hist.z);
+    free(c->u);
+    free(c->u0);
+    free(c->A);
+    free(c->w);
+    if (c->bl_ok) newton_blocklu_free(&c->bl);
+    free(c->perm);
+    free(c->a.tau);
+    free(c->a.row);
+    free(c->a.zp);
+    free(c->a.J);
+    free(c->a.Rl);
+    free(c->us);
+    free(c->fs);
+}
+
+static gs_status cont_alloc(continuation *c, hbm_problem *hp, char *err, size_t errlen)
+{
+    const size_t n = (size_t)hp->n, n1 = n + 1;
+    c->hp = hp;
+    c->u = calloc(n1, sizeof *c->u);
+    c->u0 = calloc(n1, sizeof *c->u0);
+    c->A = malloc(n1 * n1 * sizeof *c->A);
+    c->w = malloc(n1 * sizeof *c->w);
+    c->perm = malloc(n1 * sizeof *c->perm);
+    c->lead = c->perm ? transverse_first(hp, 1, c->perm) : 0;
+    c->bl_ok = c->perm && newton_blocklu_init(&c->bl, n1, c->lead, c->perm) == 0;
+    c->a = (arc_ctx){.hp = hp, .n = n};
+    c->a.tau = calloc(n1, sizeof *c->a.tau);
+    c->a.row = calloc(n1, sizeof *c->a.row);
+    c->a.zp = calloc(n1, sizeof *c->a.zp);
+    c->a.J = malloc(n * n * sizeof *c->a.J);
+    c->a.Rl = malloc(n * sizeof *c->a.Rl);
+    if (!c->u || !c->u0 || !c->A || !c->w || !c->bl_ok || !c->a.tau || !c->a.row || !c->a.zp || !c->a.J ||
+        !c->a.Rl || scales(hp, n1, &c->us, &c->fs) != GS_OK)
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (continuation of %zu unknowns)", n1);
+    return GS_OK;
+}
+
+/* The first point: Newton at fixed parameter from the linear solution moved into contact,
+ * with a homotopy in e_r if that fails (hbm_solve_cold), and its multipliers. */
+static gs_status cont_first_point(continuation *c, hbm_solve_info *info, char *msg, size_t msglen, char *err,
+                                  size_t errlen)
+{
+    hbm_problem *hp = c->hp;
+    gs_status st = hbm_solve_cold(hp, c->u, info, msg, msglen);
+    if (st != GS_OK) {
+        if (c->failed_param) *c->failed_param = hbm_get_param(hp);
+        if (c->failed_residual) *c->failed_residual = info->residual;
+        if (info->singular)
+            return gs_fail(err, errlen, st, "hbm: at %s = %g %s", hp->param_key->name, hbm_get_param(hp), msg);
+        return gs_fail(err, errlen, st,
+                       "hbm: at %s = %g %s; the response there may not be periodic (`gearsweep sim` shows it) or "
+                       "be reached only by a continuation (from, to) from a periodic point",
+                       hp->param_key->name, hbm_get_param(hp), msg);
+    }
+    c->u[c->a.n] = hbm_get_param(hp);
+    if ((st = hbm_floquet(hp, c->u, 0, info->mu_re, info->mu_im, &info->max_multiplier, err, errlen)) != GS_OK)
+        return st;
+    if (trace_push(&c->a, &c->hist, c->u) != 0)
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (continuation history)");
+    return GS_OK;
+}
+
+/* The corrector's Newton options: scaled like the arc, block LU on the bordered matrix. */
+static void cont_newton_options(continuation *c)
+{
+    const size_t n = c->a.n, n1 = n + 1;
+    for (size_t j = 0; j < n1; j++) c->fs[j] = j < n ? 1.0 / c->hp->F_ref : 1.0;
+    for (size_t j = 0; j < n1; j++) c->us[j] = zscale(&c->a, j);
+    newton_options *no = &c->no;
+    newton_default_options(no);
+    no->fnorm_tol = c->hp->cfg.hbm.tol;
+    no->max_iters = 40;
+    no->max_step = 1e4;
+    no->u_scale = c->us;
+    no->f_scale = c->fs;
+    no->block_lead = c->lead;
+    no->block_perm = c->perm;
+    no->lu = &c->bl;
+    no->polish = 1; /* each point converged to rounding; the tangent reuses the polishing LU */
+}
+
+/* Step sizes, the first tangent (pointing from `from` to `to`) and the corrector's options;
+ * m_first: the first point's largest multiplier. */
+static gs_status cont_start(continuation *c, double m_first, char *err, size_t errlen)
+{
+    const hbm_options *o = &c->hp->cfg.hbm;
+    const size_t n = c->a.n;
+    c->dir = o->to > o->from ? 1.0 : -1.0;
+    const double range = fabs(o->to - o->from);
+    c->a.lambda_scale = range / 100.0;
+    c->ds = (o->step > 0 ? o->step : range / 100.0) / c->a.lambda_scale;
+    c->ds_init = c->ds, c->ds_min = c->ds / 1024.0, c->ds_max = c->ds * 2.0, c->ds_floor = c->ds / 64.0;
+    c->m_prev = m_first;
+    c->jumps = 0;
+    memset(c->a.tau, 0, (n + 1) * sizeof *c->a.tau);
+    c->a.tau[n] = c->dir;
+    c->a.row[n] = c->dir;
+    if (arc_tangent(&c->a, c->u, c->A, &c->bl, c->w, 0) != 0)
+        return gs_fail(err, errlen, GS_ERR_SOLVER, "hbm: singular tangent at %s = %g", c->hp->param_key->name,
+                       c->u[n]);
+    cont_newton_options(c);
+    return GS_OK;
+}
+
+/* Back to the last accepted point. */
+static void cont_restore(continuation *c)
+{
+    memcpy(c->u, c->u0, (c->a.n + 1) * sizeof *c->u);
+    arc_set_lambda(&c->a, c->u[c->a.n]);
+}
+
+/* Predictor: ds along the tangent from the last accepted point (a.zp, in z). */
+static void arc_predict(continuation *c, arc_step *s)
+{
+    const size_t n = c->a.n;
+    memcpy(c->u0, c->u, (n + 1) * sizeof *c->u);
+    for (size_t j = 0; j <= n; j++) c->a.zp[j] = zscale(&c->a, j) * c->u0[j] + c->ds * c->a.tau[j];
+    s->lam_pred = c->a.zp[n] * c->a.lambda_scale;
+    s->past_end = (s->lam_pred - c->hp->cfg.hbm.to) * c->dir >= 0;
+    s->ns = (newton_stats){.fnorm = NAN};
+    s->fresh_lu = 0;
+    c->a.param_fail = 0;
+}
+
+/* Newton at the fixed parameter `to` from u: the last point lies on `to` exactly. */
+static gs_status solve_at_end(continuation *c, hbm_solve_info *info, char *msg, size_t msglen)
+{
+    const double to = c->hp->cfg.hbm.to;
+    c->u[c->a.n] = to;
+    return arc_set_lambda(&c->a, to) != 0 ? GS_ERR_INPUT : hbm_solve(c->hp, c->u, info, msg, msglen);
+}
+
+/* Corrector: Newton on the bordered system from the predictor; a predictor past `to` is cut
+ * back to `to`, and a corrector that slides past `to` finishes there, both at fixed
+ * parameter. */
+static void arc_correct(continuation *c, arc_step *s, hbm_solve_info *info, char *msg, size_t msglen)
+{
+    const size_t n = c->a.n;
+    const double to = c->hp->cfg.hbm.to;
+    if (s->past_end) {
+        const double shrink = (to - c->u0[n]) / (s->lam_pred - c->u0[n]);
+        for (size_t j = 0; j < n; j++) c->u[j] = c->u0[j] + shrink * c->ds * c->a.tau[j] / zscale(&c->a, j);
+        s->st = solve_at_end(c, info, msg, msglen);
+        s->ns.iters = info->iters;
+        s->ns.fnorm = info->residual;
+        return;
+    }
+    for (size_t j = 0; j <= n; j++) c->u[j] = c->a.zp[j] / zscale(&c->a, j);
+    const long f0 = c->bl.factorizations;
+    s->st = newton_solve(n + 1, c->u, arc_res, arc_jac, &c->a, &c->no, &s->ns, msg, msglen);
+    s->fresh_lu = s->st == GS_OK && c->bl.factorizations > f0;
+    info->iters = s->ns.iters;
+    info->residual = s->ns.fnorm;
+    if (s->st == GS_OK && (c->u[n] - to) * c->dir > 0) {
+        s->past_end = 1;
+        s->st = solve_at_end(c, info, msg, msglen);
+        s->ns.fnorm = info->residual;
+    }
+}
+
+/* A converged point is accepted only near its predictor and without a jump in stability
+ * that a smaller step could resolve (hbm.h); otherwise *refine is set, u goes back to the
+ * last accepted point and the step is halved (not below ds_floor). */
+static gs_status cont_refine(continuation *c, const arc_step *s, hbm_solve_info *info, int *refine, char *err,
+                             size_t errlen)
+{
+    hbm_problem *hp = c->hp;
+    const size_t n = c->a.n;
+    *refine = 0;
+    arc_set_lambda(&c->a, c->u[n]);
+    gs_status st = hbm_floquet(hp, c->u, 0, info->mu_re, info->mu_im, &info->max_multiplier, err, errlen);
+    if (st != GS_OK) return st;
+    double off = 0;
+    for (size_t j = 0; j <= n; j++)
+        if (!is_axial(hp, j)) off += pow(zscale(&c->a, j) * c->u[j] - c->a.zp[j], 2);
+    const int far = !s->past_end && sqrt(off) > 0.3 * c->ds;
+    const int jump = fabs(info->max_multiplier - c->m_prev) > HBM_MAX_MULTIPLIER_STEP;
+    if ((far || jump) && c->ds > c->ds_floor) {
+        cont_restore(c);
+        c->ds = fmax(0.5 * c->ds, c->ds_floor);
+        *refine = 1;
+    }
+    return GS_OK;
+}
+
+/* The corrector failed: back to the last accepted point and halve the step; below ds_min
+ * jump over the trouble instead, with steps of 1, 2 and 4 times the initial one (a grazing
+ * contact makes the branch non-smooth: small steps stall at the corner, a step of the
+ * initial size or more may land on the smooth part beyond it).  Returns 1 when the
+ * continuation stops here, with err saying where and why (the curve so far stands). */
+static int cont_step_failed(continuation *c, const arc_step *s, const char *msg, char *err, size_t errlen)
+{
+    cont_restore(c);
+    if (c->jumps == 0) c->ds *= 0.5;
+    const int may_jump = c->jumps < 3 && !c->a.param_fail;
+    if (may_jump && (c->ds < c->ds_min || c->jumps > 0)) {
+        c->ds = c->ds_init * (double)(1 << c->jumps);
+        c->jumps++;
+        return 0;
+    }
+    if (!(c->ds < c->ds_min || c->jumps > 0 || c->a.param_fail)) return 0;
+    if (c->failed_param) *c->failed_param = s->lam_pred;
+    if (c->failed_residual) *c->failed_residual = s->ns.fnorm;
+    snprintf(err, errlen, "hbm: continuation stopped near %s = %g (residual %.3g): %s", c->hp->param_key->name,
+             s->lam_pred, s->ns.fnorm,
+             c->a.param_fail ? "the corrector diverged (an iterate asked for the parameter outside its range)" : msg);
+    return 1;
+}
+
+/* Step adaptation on the corrector's effort and on the multipliers (stability_step), then
+ * the tangent at the new point u. */
+static gs_status cont_next_step(continuation *c, const arc_step *s, double m, char *err, size_t errlen)
+{
+    if (s->ns.iters <= 3) c->ds = fmin(c->ds * 1.5, c->ds_max);
+    else if (s->ns.iters > 6) c->ds *= 0.7;
+    c->ds = stability_step(&c->a, c->u0, c->u, c->m_prev, m, c->ds, c->ds_floor);
+    c->m_prev = m;
+    if (arc_tangent(&c->a, c->u, c->A, &c->bl, c->w, s->fresh_lu) != 0)
+        return gs_fail(err, errlen, GS_ERR_SOLVER, "hbm: singular tangent at %s = %g", c->hp->param_key->name,
+                       c->u[c->a.n]);
+    return GS_OK;
+}
+
+/* The accepted point u goes to on_point, unless the branch turns back onto the part
+ * already traced; *stop is set when the continuation ends here. */
+static gs_status cont_accept(continuation *c, const arc_step *s, const hbm_solve_info *info, hbm_point_fn on_point,
+                             void *ctx, long *n_points, int *stop, char *err, size_t errlen)
+{
+    hbm_problem *hp = c->hp;
+    const size_t n = c->a.n;
+    c->jumps = 0;
+    *stop = 1;
+    if (retraced(&c->a, &c->hist, c->u0, c->u)) {
+        if (c->failed_param) *c->failed_param = c->u0[n];
+        snprintf(err, errlen,
+                 "hbm: continuation stopped near %s = %g: the branch turned back onto the part already traced "
+                 "(a non-smooth corner where a contact grazes); a continuation started beyond it may go on",
+                 hp->param_key->name, c->u0[n]);
+        return GS_OK; /* the curve so far stands; the caller reports where it stopped */
+    }
+    if (trace_push(&c->a, &c->hist, c->u) != 0)
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (continuation history)");
+    (*n_points)++;
+    if (on_point(ctx, hp, c->u[n], c->u, info) != 0 || s->past_end) return GS_OK;
+    gs_status st = cont_next_step(c, s, info->max_multiplier, err, errlen);
+    /* going on unless it left the range on the far side of `from` (the branch turned back
+     * past it) */
+    *stop = st != GS_OK || (c->u[n] - c->hp->cfg.hbm.from) * c->dir < 0;
+    return st;
+}
+
 gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *n_points,
                        double *failed_param, double *failed_residual, char *err, size_t errlen)
 {
     const hbm_options *o = &hp->cfg.hbm;
-    const size_t n = (size_t)hp->n, n1 = n + 1;
     *n_points = 0;
     if (failed_param) *failed_param = NAN;
     if (failed_residual) *failed_residual = NAN;
@@ -1352,201 +1636,27 @@ gs_status hbm_continue(hbm_problem *hp, hbm_point_fn on_point, void *ctx, long *
     gs_status st;
     if (have_range && (st = hbm_set_param(hp, o->from, err, errlen)) != GS_OK) return st;
 
-    double *u = calloc(n1, sizeof *u), *u0 = calloc(n1, sizeof *u0);
-    double *A = malloc(n1 * n1 * sizeof *A), *w = malloc(n1 * sizeof *w);
-    size_t *perm = malloc(n1 * sizeof *perm);
-    newton_blocklu bl;
-    const size_t lead = perm ? transverse_first(hp, 1, perm) : 0;
-    const int bl_ok = perm && newton_blocklu_init(&bl, n1, lead, perm) == 0;
-    arc_ctx a = {.hp = hp, .n = n};
-    a.tau = calloc(n1, sizeof *a.tau);
-    a.row = calloc(n1, sizeof *a.row);
-    a.zp = calloc(n1, sizeof *a.zp);
-    a.J = malloc(n * n * sizeof *a.J);
-    a.Rl = malloc(n * sizeof *a.Rl);
-    double *us = NULL, *fs = NULL;
-    trace hist = {0};
-    if (!u || !u0 || !A || !w || !bl_ok || !a.tau || !a.row || !a.zp || !a.J || !a.Rl || scales(hp, n1, &us, &fs) != GS_OK) {
-        st = gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (continuation of %zu unknowns)", n1);
-        goto done;
-    }
-
-    /* first point: Newton at fixed parameter from the linear solution moved into contact,
-     * with a homotopy in e_r if that fails */
+    continuation c = {.failed_param = failed_param, .failed_residual = failed_residual};
     hbm_solve_info info = {.iters = 0, .residual = NAN};
     char msg[512];
-    if ((st = hbm_solve_cold(hp, u, &info, msg, sizeof msg)) != GS_OK) {
-        if (failed_param) *failed_param = hbm_get_param(hp);
-        if (failed_residual) *failed_residual = info.residual;
-        if (info.singular)
-            st = gs_fail(err, errlen, st, "hbm: at %s = %g %s", hp->param_key->name, hbm_get_param(hp), msg);
-        else
-            st = gs_fail(err, errlen, st,
-                         "hbm: at %s = %g %s; the response there may not be periodic (`gearsweep sim` shows it) or "
-                         "be reached only by a continuation (from, to) from a periodic point",
-                         hp->param_key->name, hbm_get_param(hp), msg);
+    if ((st = cont_alloc(&c, hp, err, errlen)) != GS_OK ||
+        (st = cont_first_point(&c, &info, msg, sizeof msg, err, errlen)) != GS_OK)
         goto done;
-    }
-    u[n] = hbm_get_param(hp);
-    if ((st = hbm_floquet(hp, u, 0, info.mu_re, info.mu_im, &info.max_multiplier, err, errlen)) != GS_OK) goto done;
-    if (trace_push(&a, &hist, u) != 0) {
-        st = gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (continuation history)");
-        goto done;
-    }
     (*n_points)++;
-    if (on_point(ctx, hp, u[n], u, &info) != 0 || !have_range) goto done;
-
-    const double dir = o->to > o->from ? 1.0 : -1.0;
-    const double range = fabs(o->to - o->from);
-    a.lambda_scale = range / 100.0;
-    /* arc steps in z-units: the parameter alone spans 100 */
-    double ds = (o->step > 0 ? o->step : range / 100.0) / a.lambda_scale;
-    const double ds_init = ds, ds_min = ds / 1024.0, ds_max = ds * 2.0, ds_floor = ds / 64.0;
-    double m_prev = info.max_multiplier;
-    int jumps = 0;
-    memset(a.tau, 0, n1 * sizeof *a.tau);
-    a.tau[n] = dir;
-    a.row[n] = dir;
-    if (arc_tangent(&a, u, A, &bl, w, 0) != 0) {
-        st = gs_fail(err, errlen, GS_ERR_SOLVER, "hbm: singular tangent at %s = %g", hp->param_key->name, u[n]);
-        goto done;
-    }
-    for (size_t j = 0; j < n1; j++) fs[j] = j < n ? 1.0 / hp->F_ref : 1.0;
-    for (size_t j = 0; j < n1; j++) us[j] = zscale(&a, j);
-    newton_options no;
-    newton_default_options(&no);
-    no.fnorm_tol = o->tol;
-    no.max_iters = 40;
-    no.max_step = 1e4;
-    no.u_scale = us;
-    no.f_scale = fs;
-    no.block_lead = lead;
-    no.block_perm = perm;
-    no.lu = &bl;
-    no.polish = 1; /* each point converged to rounding; the tangent reuses the polishing LU */
-    while (*n_points < o->max_points) {
-        memcpy(u0, u, n1 * sizeof *u);
-        for (size_t j = 0; j < n1; j++) a.zp[j] = zscale(&a, j) * u0[j] + ds * a.tau[j];
-        const double lam_pred = a.zp[n] * a.lambda_scale;
-        int past_end = (lam_pred - o->to) * dir >= 0;
-        newton_stats ns = {.fnorm = NAN};
-        gs_status cst;
-        int fresh_lu = 0;
-        a.param_fail = 0;
-        if (past_end) {
-            /* the last point lies on `to` exactly: Newton at fixed parameter from the
-             * predictor cut back to `to` */
-            const double shrink = (o->to - u0[n]) / (lam_pred - u0[n]);
-            for (size_t j = 0; j < n; j++) u[j] = u0[j] + shrink * ds * a.tau[j] / zscale(&a, j);
-            u[n] = o->to;
-            cst = arc_set_lambda(&a, o->to) != 0 ? GS_ERR_INPUT : hbm_solve(hp, u, &info, msg, sizeof msg);
-            ns.iters = info.iters;
-            ns.fnorm = info.residual;
-        } else {
-            for (size_t j = 0; j < n1; j++) u[j] = a.zp[j] / zscale(&a, j);
-            const long f0 = bl.factorizations;
-            cst = newton_solve(n1, u, arc_res, arc_jac, &a, &no, &ns, msg, sizeof msg);
-            fresh_lu = cst == GS_OK && bl.factorizations > f0;
-            info.iters = ns.iters;
-            info.residual = ns.fnorm;
-            if (cst == GS_OK && (u[n] - o->to) * dir > 0) {
-                /* the corrector slid past `to`: finish there at fixed parameter */
-                past_end = 1;
-                u[n] = o->to;
-                cst = arc_set_lambda(&a, o->to) != 0 ? GS_ERR_INPUT : hbm_solve(hp, u, &info, msg, sizeof msg);
-                ns.fnorm = info.residual;
-            }
-        }
-        if (cst == GS_OK) {
-            /* accept a converged point only near its predictor and without a jump in
-             * stability that a smaller step could resolve (hbm.h) */
-            arc_set_lambda(&a, u[n]);
-            if ((st = hbm_floquet(hp, u, 0, info.mu_re, info.mu_im, &info.max_multiplier, err, errlen)) != GS_OK)
-                goto done;
-            double off = 0;
-            for (size_t j = 0; j <= n; j++)
-                if (!is_axial(hp, j)) off += pow(zscale(&a, j) * u[j] - a.zp[j], 2);
-            const int far = !past_end && sqrt(off) > 0.3 * ds;
-            const int jump = fabs(info.max_multiplier - m_prev) > HBM_MAX_MULTIPLIER_STEP;
-            if ((far || jump) && ds > ds_floor) {
-                memcpy(u, u0, n1 * sizeof *u);
-                arc_set_lambda(&a, u[n]);
-                ds = fmax(0.5 * ds, ds_floor);
-                continue;
-            }
-        }
-        if (cst != GS_OK) {
-            memcpy(u, u0, n1 * sizeof *u);
-            arc_set_lambda(&a, u[n]);
-            /* halve the step; below ds_min try jumping over the trouble instead (a grazing
-             * contact makes the branch non-smooth: small steps stall at the corner, a step
-             * of the initial size or more may land on the smooth part beyond it) */
-            if (jumps == 0) ds *= 0.5;
-            if (ds < ds_min && jumps < 3 && !a.param_fail) {
-                ds = ds_init * (double)(1 << jumps);
-                jumps++;
-                continue;
-            }
-            if (jumps > 0 && jumps < 3 && !a.param_fail) {
-                ds = ds_init * (double)(1 << jumps);
-                jumps++;
-                continue;
-            }
-            if (ds < ds_min || jumps > 0 || a.param_fail) {
-                if (failed_param) *failed_param = lam_pred;
-                if (failed_residual) *failed_residual = ns.fnorm;
-                st = GS_OK; /* the curve so far stands; the caller reports where it stopped */
-                snprintf(err, errlen, "hbm: continuation stopped near %s = %g (residual %.3g): %s",
-                         hp->param_key->name, lam_pred, ns.fnorm,
-                         a.param_fail ? "the corrector diverged (an iterate asked for the parameter outside its range)"
-                                      : msg);
-                goto done;
-            }
-            continue;
-        }
-        jumps = 0;
-        if (retraced(&a, &hist, u0, u)) {
-            if (failed_param) *failed_param = u0[n];
-            st = GS_OK; /* the curve so far stands; the caller reports where it stopped */
-            snprintf(err, errlen,
-                     "hbm: continuation stopped near %s = %g: the branch turned back onto the part already traced "
-                     "(a non-smooth corner where a contact grazes); a continuation started beyond it may go on",
-                     hp->param_key->name, u0[n]);
+    if (on_point(ctx, hp, c.u[hp->n], c.u, &info) != 0 || !have_range) goto done;
+    if ((st = cont_start(&c, info.max_multiplier, err, errlen)) != GS_OK) goto done;
+    for (int stop = 0; !stop && *n_points < o->max_points;) {
+        arc_step s;
+        arc_predict(&c, &s);
+        arc_correct(&c, &s, &info, msg, sizeof msg);
+        int refine = 0;
+        if (s.st == GS_OK && (st = cont_refine(&c, &s, &info, &refine, err, errlen)) != GS_OK) goto done;
+        if (s.st != GS_OK) stop = cont_step_failed(&c, &s, msg, err, errlen);
+        else if (!refine && (st = cont_accept(&c, &s, &info, on_point, ctx, n_points, &stop, err, errlen)) != GS_OK)
             goto done;
-        }
-        if (trace_push(&a, &hist, u) != 0) {
-            st = gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (continuation history)");
-            goto done;
-        }
-        (*n_points)++;
-        if (on_point(ctx, hp, u[n], u, &info) != 0 || past_end) break;
-        /* step adaptation on the corrector's effort */
-        if (ns.iters <= 3) ds = fmin(ds * 1.5, ds_max);
-        else if (ns.iters > 6) ds *= 0.7;
-        ds = stability_step(&a, u0, u, m_prev, info.max_multiplier, ds, ds_floor);
-        m_prev = info.max_multiplier;
-        if (arc_tangent(&a, u, A, &bl, w, fresh_lu) != 0) {
-            st = gs_fail(err, errlen, GS_ERR_SOLVER, "hbm: singular tangent at %s = %g", hp->param_key->name, u[n]);
-            goto done;
-        }
-        /* left the range on the far side of `from` (the branch turned back past it) */
-        if ((u[n] - o->from) * dir < 0) break;
     }
     st = GS_OK;
 done:
-    free(hist.z);
-    free(u);
-    free(u0);
-    free(A);
-    free(w);
-    if (bl_ok) newton_blocklu_free(&bl);
-    free(perm);
-    free(a.tau);
-    free(a.row);
-    free(a.zp);
-    free(a.J);
-    free(a.Rl);
-    free(us);
-    free(fs);
+    cont_free(&c);
     return st;
 }
