@@ -130,12 +130,17 @@ def axial_row(study, axis, value, pub_axial, static_p2p, dynamic_p2p, static_rad
 
 def dynamic_spec_text(text):
     """A sweep spec's text with the cone-angle thrust switched to the dynamic tooth force
-    (MODEL.md §3): a [model] section holding only axial_force = dynamic, appended (INI
-    sections may repeat; the last value of a key wins, and the figure specs do not set it)."""
+    (MODEL.md §3): axial_force = dynamic goes into the spec's [model] section, or into a
+    [model] section appended when it has none (the spec reader takes each section once,
+    and the figure specs do not set the key)."""
     if "axial_force" in text:
         raise ReportError("spec already sets axial_force: cannot derive its dynamic variant")
-    return text.rstrip("\n") + "\n\n; added by scripts/paper_report.py: the dynamic cone-angle thrust (MODEL.md §3)\n" \
-        "[model]\naxial_force = dynamic\n"
+    added = "; added by scripts/paper_report.py: the dynamic cone-angle thrust (MODEL.md §3)\naxial_force = dynamic"
+    lines = text.rstrip("\n").split("\n")
+    for i, line in enumerate(lines):
+        if line.split(";")[0].strip().replace(" ", "") == "[model]":
+            return "\n".join(lines[:i + 1] + [added] + lines[i + 1:]) + "\n"
+    return "\n".join(lines) + "\n\n[model]\n" + added + "\n"
 
 
 def line_energies(y, dt, f_mesh, half_width=LINE_HALF_WIDTH):
