@@ -545,17 +545,15 @@ def plot_figures(build, out, plt, speed_rows, damp_rows, hbm, n_primary, band):
     return figs
 
 
-def report(binary, build, out, times, jobs, t_start=None, fresh=True):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def run_dir(build, spec):
+    """The result directory of one spec's run."""
+    return os.path.join(build, spec)
 
-    os.makedirs(out, exist_ok=True)
-    d = lambda spec: os.path.join(build, spec)  # noqa: E731
-    sums = {spec: read_summary(d(spec)) for spec in RUN_SPECS}
-    sums_dyn = {spec: read_summary(d(spec + DYNAMIC_SUFFIX)) for spec in AXIAL_SPECS}
 
-    # ---- ours vs the paper ------------------------------------------------------------
+# ---- ours beside the paper -----------------------------------------------------------------
+
+def amplitude_table(sums, out):
+    """Our p2p beside the paper's amplitude for every published case; writes amplitudes.csv."""
     table = []
     for study, spec, axis, cases, changes in PUBLISHED:
         for value, pr, pa in cases:
@@ -569,8 +567,12 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
             "ours_axial_half_um", "ratio_axial_p2p", "ratio_axial_half", "period", "regime",
             "y_p_mean_um", "z_p_mean_um"]
     write_csv(os.path.join(out, "amplitudes.csv"), table, cols)
+    return table
 
-    # ---- the axial question: both forms of the cone-angle thrust (MODEL.md §3) ----------
+
+def axial_table(sums, sums_dyn, out):
+    """Both forms of the cone-angle thrust (MODEL.md §3) for every published case; writes
+    axial_force.csv."""
     axial = []
     for study, spec, axis, cases, changes in PUBLISHED:
         for value, pr, pa in cases:
@@ -583,136 +585,11 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
               ["study", "axis", "value", "paper_axial_um", "static_p2p_um", "dynamic_p2p_um", "ratio_static",
                "ratio_dynamic", "dynamic_over_static", "radial_dynamic_over_static", "period_static",
                "period_dynamic"])
-    # The same operating point appears in two studies (T_at = 10 N m, τ = 0 of Figs. 6–7 and
-    # 2b = 10 μm of Figs. 8–9; τ = 0 of Figs. 4–5 and n = 1000 of Figs. 10–11): ours must agree
-    # exactly (deterministic runs), the paper's may not.
-    dup = []
-    for (sa, va), (sb, vb) in (((2, 10), (3, 10)), ((1, 0), (4, 1000))):
-        ra = next(t for t in table if t["study"] == PUBLISHED[sa][0] and t["value"] == va)
-        rb = next(t for t in table if t["study"] == PUBLISHED[sb][0] and t["value"] == vb)
-        dup.append((ra, rb))
+    return axial
 
-    # ---- (i) periodicity and harmonic content -----------------------------------------
-    hc_rows = []
-    pairs = []
-    base = sums["fig02_03_base"]
-    per = sums["check_periodicity"]
-    def pair(label, window, d_with, r_with, d_without, r_without, speed):
-        sw = spectrum_split(d_with, r_with["job"], speed)
-        so = spectrum_split(d_without, r_without["job"], speed)
-        zw = spectrum_split(d_with, r_with["job"], speed, col=2)
-        zo = spectrum_split(d_without, r_without["job"], speed, col=2)
-        for bb, r, s, z in ((20, r_with, sw, zw), (0, r_without, so, zo)):
-            hc_rows.append({"case": label, "window": window, "b_b_um": bb, "period": r["period"],
-                            "y_p_low": s["low"], "y_p_fundamental": s["fundamental"], "y_p_super": s["super"],
-                            "y_p_off": s["off"], "y_p_harmonic_content": s["harmonic_content"],
-                            "y_p_super_ratio": s["super_ratio"], "z_p_off": z["off"],
-                            "z_p_super_ratio": z["super_ratio"], "z_p_harmonic_content": z["harmonic_content"],
-                            "regime": r["regime"]})
-        pairs.append({"label": label, "window": window, "period_with": r_with["period"],
-                      "period_without": r_without["period"], "off_with": sw["off"], "off_without": so["off"],
-                      "sup_with": sw["super_ratio"], "sup_without": so["super_ratio"]})
-    pair("base case (τ = 0.05)", "2.95–3.00 s (paper)", d("fig02_03_base"), find_row(base, bearing_clearance_um=20),
-         d("fig02_03_base"), find_row(base, bearing_clearance_um=0), 1000.0)
-    pair("base case (τ = 0.05)", "32 shaft periods after 3 s", d("check_periodicity"),
-         find_row(per, bearing_clearance_um=20), d("check_periodicity"), find_row(per, bearing_clearance_um=0), 1000.0)
-    pair("τ = 0 (Figs. 6–7 vs 10–11 at 1000 r/min)", "2.95–3.00 s (paper)", d("fig06_07_torque"),
-         find_row(sums["fig06_07_torque"], torque_Nm=10), d("fig10_11_speed"),
-         find_row(sums["fig10_11_speed"], speed_rpm=1000), 1000.0)
-    crit_i = criterion_periodic(pairs)
-    write_csv(os.path.join(out, "harmonic_content.csv"), hc_rows,
-              ["case", "window", "b_b_um", "period", "regime", "y_p_low", "y_p_fundamental", "y_p_super", "y_p_off",
-               "y_p_harmonic_content", "y_p_super_ratio", "z_p_off", "z_p_super_ratio", "z_p_harmonic_content"])
 
-    # ---- (ii) equilibrium shift -------------------------------------------------------
-    speed = sums["check_speed"]
-    shift_rows = []
-    for label, rw, ro in (("base case, 1000 r/min", find_row(base, bearing_clearance_um=20),
-                           find_row(base, bearing_clearance_um=0)),
-                          ("400 r/min (no impacts)", find_row(speed, speed_rpm=400, bearing_clearance_um=20),
-                           find_row(speed, speed_rpm=400, bearing_clearance_um=0)),
-                          ("4000 r/min", find_row(speed, speed_rpm=4000, bearing_clearance_um=20),
-                           find_row(speed, speed_rpm=4000, bearing_clearance_um=0))):
-        for coord in ("y_p", "y_g"):
-            c = criterion_shift(fnum(rw, coord + "_mean_um"), fnum(ro, coord + "_mean_um"), 20.0)
-            shift_rows.append({"case": label, "coord": coord, "mean_with_um": fnum(rw, coord + "_mean_um"),
-                               "mean_without_um": fnum(ro, coord + "_mean_um"), "shift_um": c["shift"],
-                               "shift_over_b_b": c["ratio"], "holds": c["holds"]})
-    write_csv(os.path.join(out, "equilibrium_shift.csv"), shift_rows,
-              ["case", "coord", "mean_with_um", "mean_without_um", "shift_um", "shift_over_b_b", "holds"])
-    crit_ii_base = shift_rows[0]["holds"]
-
-    # ---- (iii) torque fluctuation -----------------------------------------------------
-    tf = sums["fig04_05_torque_fluct"]
-    r0, r2 = find_row(tf, torque_fluct=0), find_row(tf, torque_fluct=0.2)
-    crit_iii = criterion_fluct(fnum(r0, "y_p_p2p_um"), fnum(r2, "y_p_p2p_um"), fnum(r0, "z_p_p2p_um"), fnum(r2, "z_p_p2p_um"))
-    pub_iii = criterion_fluct(8.053, 8.475, 0.960, 1.419)
-    tfd = sums_dyn["fig04_05_torque_fluct"]
-    r0d, r2d = find_row(tfd, torque_fluct=0), find_row(tfd, torque_fluct=0.2)
-    crit_iii_dyn = criterion_fluct(fnum(r0d, "y_p_p2p_um"), fnum(r2d, "y_p_p2p_um"), fnum(r0d, "z_p_p2p_um"),
-                                   fnum(r2d, "z_p_p2p_um"))
-
-    # ---- (iv) speed ---------------------------------------------------------------------
-    crit_iv = {}
-    speed_csv = []
-    for bb in (20.0, 0.0):
-        rr = [r for r in speed if float(r["bearing_clearance_um"]) == bb]
-        for coord in ("y_p", "z_p"):
-            crit_iv[(bb, coord)] = criterion_speed([fnum(r, "speed_rpm") for r in rr], [fnum(r, coord + "_p2p_um") for r in rr])
-    for r in speed:
-        speed_csv.append({k: r[k] for k in ("speed_rpm", "bearing_clearance_um", "y_p_p2p_um", "z_p_p2p_um",
-                                              "y_p_mean_um", "regime", "f_dom_order")})
-    write_csv(os.path.join(out, "speed_sweep.csv"), speed_csv, list(speed_csv[0].keys()))
-
-    # ---- (v) damping --------------------------------------------------------------------
-    n_primary = mesh_resonances(binary)
-    n_primary = [v for v in n_primary if v <= 2600]
-    band = (400.0, 0.95 * min(n_primary))
-    damp = sums["check_damping"]
-    curves_run = {}
-    for fac in MESH_C_FACTORS:
-        rr = sorted([r for r in damp if abs(float(r["mesh_c"]) - MESH_C * fac) < 1e-6], key=lambda r: float(r["speed_rpm"]))
-        curves_run[fac] = ([float(r["speed_rpm"]) for r in rr], [float(r["y_p_p2p_um"]) for r in rr])
-    crit_v_run = criterion_damping(curves_run, *band)
-    hbm = {}
-    for fac in MESH_C_FACTORS:
-        path = os.path.join(build, "hbm_c%g" % fac, "frf.csv")
-        if not os.path.isfile(path):
-            raise ReportError("%s: no such file" % path)
-        with open(path, newline="") as f:
-            rr = list(csv.DictReader(f))
-        hbm[fac] = ([float(r["speed_rpm"]) for r in rr], [float(r["delta_y_h2_um"]) for r in rr],
-                    [float(r["delta_y_h3_um"]) for r in rr])
-    crit_v_h2 = criterion_damping({f: (hbm[f][0], hbm[f][1]) for f in MESH_C_FACTORS}, *band)
-    crit_v_h3 = criterion_damping({f: (hbm[f][0], hbm[f][2]) for f in MESH_C_FACTORS}, *band)
-    prim_run = {f: max(curves_run[f][1]) for f in MESH_C_FACTORS}
-    zetas = {f: linear_modes(binary, ["mesh_c=%g" % (MESH_C * f)]) for f in MESH_C_FACTORS}
-    damp_csv = []
-    for name, cr in (("run: y_p p2p (τ = 0, b_b = 0, 2b = 10 μm)", crit_v_run),
-                     ("hbm: δ_y 2nd harmonic (HBM case)", crit_v_h2), ("hbm: δ_y 3rd harmonic (HBM case)", crit_v_h3)):
-        for fac in MESH_C_FACTORS:
-            x, y, pr = cr["peaks"][fac]
-            damp_csv.append({"measure": name, "mesh_c_factor": fac, "peak_speed_rpm": x, "peak_um": y,
-                             "prominence_um": pr})
-    write_csv(os.path.join(out, "damping_peaks.csv"), damp_csv,
-              ["measure", "mesh_c_factor", "peak_speed_rpm", "peak_um", "prominence_um"])
-
-    # ---- figures ---------------------------------------------------------------------
-    figs = []
-    plot = [sys.executable, os.path.join(ROOT, "scripts", "plot.py")]
-    for job, tag in ((0, "bb20"), (1, "bb0")):
-        for kind in ("time", "spectrum"):
-            p = os.path.join(out, "fig02_03_%s_%s.png" % (kind, tag))
-            subprocess.run(plot + [kind, d("fig02_03_base"), "--job", str(job), "-o", p, "--dpi", "80"],
-                           check=True, capture_output=True)
-            figs.append(p)
-    figs += plot_figures(build, out, plt, speed, damp, hbm, n_primary, band)
-
-    # ---- REPORT.md ---------------------------------------------------------------------
-    total = sum(times.values()) if times else math.nan
-    analysis = time.monotonic() - t_start if t_start is not None else math.nan
-    L = []
-    A = L.append
+def section_runs(A, build, out, sums, sums_dyn):
+    """REPORT.md's opening: how it is made, the specs run, the parameters."""
     A("# Reproducing the seed paper's study (MODEL.md §10)")
     A("")
     A("*Generated by `make paper` (scripts/paper_report.py); do not edit by hand.*")
@@ -726,12 +603,6 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
     A("")
     A("| spec | what | jobs |")
     A("|---|---|---|")
-    T = ["# Run times of `make paper`", "",
-         "Machine: %d cores (`os.cpu_count()`), %s; runs with `-j %d`. Simulations: **%.1f s** wall "
-         "in all; this run of the report itself (spectra, criteria, figures) %.1f s%s." % (
-             os.cpu_count() or 0, platform.machine(), jobs, total, analysis,
-             "" if fresh else " (with --skip-runs: the run times are those recorded)"),
-         "", "| spec | jobs | wall [s] |", "|---|---|---|"]
     what = {"fig02_03_base": "Figs. 2–3: base case, b_b = 20 and 0 μm",
             "fig04_05_torque_fluct": "Figs. 4–5: τ = 0, 0.05, 0.2 (b_b = 0)",
             "fig06_07_torque": "Figs. 6–7: T_at = 10, 15, 20 N m (τ = 0)",
@@ -744,16 +615,9 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
     for spec in RUN_SPECS + [HBM_SPEC]:
         nj = len(sums[spec]) if spec in sums else 3
         A("| `sweeps/paper/%s.ini` | %s | %d |" % (spec, what[spec], nj))
-        T.append("| `sweeps/paper/%s.ini` | %d | %s |" % (spec, nj, f3(times.get(spec, math.nan), 1)))
     for spec in AXIAL_SPECS:
         A("| `%s/%s%s.ini` | the same as `%s.ini` with `axial_force = dynamic` | %d |" % (
             build, spec, DYNAMIC_SUFFIX, spec, len(sums_dyn[spec])))
-        T.append("| `%s/%s%s.ini` | %d | %s |" % (build, spec, DYNAMIC_SUFFIX, len(sums_dyn[spec]),
-                                                f3(times.get(spec + DYNAMIC_SUFFIX, math.nan), 1)))
-    with open(os.path.join(build, "TIMING.md"), "w") as f:
-        f.write("\n".join(T) + "\n")
-    for line in T[2:3]:
-        print("paper_report: " + line.replace("**", ""), file=sys.stderr)
     A("")
     A("Parameters: MODEL.md §7 defaults (`gearsweep params`) except where a study changes them: "
       "n = 1000 r/min, T_at = 10 N m, τ = 0.05, e_r = 20 μm, 2b = 10 μm, b_b = 20 μm, "
@@ -762,6 +626,9 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
       "defaults, written out in each spec); solver: adaptive Cash–Karp 5(4), rtol 1e-8 with "
       "the absolute tolerance of each coordinate scaled from the problem (README, Integration).")
     A("")
+
+
+def section_caveats(A):
     A("## Caveats (MODEL.md)")
     A("")
     A("- The paper's mesh stiffness is not published; k̄_m = 3.69e8 N/m and ε_k = 0.15 are "
@@ -779,6 +646,10 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
       "between runs that start differently; their p2p does not (MODEL.md §6).")
     A("- \"Amplitude\" in the paper is ambiguous: both p2p and half p2p are shown below.")
     A("")
+
+
+def section_amplitudes(A, table, axial):
+    """Ours beside the paper's: the amplitude table and what the ratios say."""
     A("## Ours beside the paper's")
     A("")
     A("Pinion radial (y_p) and axial (z_p) displacement, μm; ratio = ours / paper. "
@@ -798,7 +669,6 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
             f3(t["ratio_axial_half"], 3), t["period"] or "– (window < shaft period)", t["regime"]))
     A("")
     rr = [t["ratio_radial_p2p"] for t in table]
-    ra = [t["ratio_axial_p2p"] for t in table]
     ar_ours = [t["ours_axial_p2p_um"] / t["ours_radial_p2p_um"] for t in table]
     ar_pub = [t["paper_axial_um"] / t["paper_radial_um"] for t in table]
     xs = [a["ratio_static"] for a in axial]
@@ -817,6 +687,19 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
          min(ar_ours), max(ar_ours), min(ar_pub), max(ar_pub), min(xd), max(xd), 1 / max(xd), 1 / min(xd),
          min(ar_dyn), max(ar_dyn)))
     A("")
+
+
+def section_axial(A, build, table, axial):
+    """The axial question: the static and the dynamic cone-angle thrust side by side, and the
+    operating points that two studies share."""
+    # The same operating point appears in two studies (T_at = 10 N m, τ = 0 of Figs. 6–7 and
+    # 2b = 10 μm of Figs. 8–9; τ = 0 of Figs. 4–5 and n = 1000 of Figs. 10–11): ours must agree
+    # exactly (deterministic runs), the paper's may not.
+    dup = []
+    for (sa, va), (sb, vb) in (((2, 10), (3, 10)), ((1, 0), (4, 1000))):
+        ra = next(t for t in table if t["study"] == PUBLISHED[sa][0] and t["value"] == va)
+        rb = next(t for t in table if t["study"] == PUBLISHED[sb][0] and t["value"] == vb)
+        dup.append((ra, rb))
     A("### The axial question: the cone-angle thrust from the input torque or from the tooth force")
     A("")
     A("MODEL.md §3 gives two forms of the axial force of the cone angle: `static` (the default, "
@@ -880,10 +763,15 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
               f3(ra_["ours_axial_p2p_um"], 4), ra_["paper_radial_um"], ra_["paper_axial_um"],
               rb_["paper_radial_um"], rb_["paper_axial_um"]))
     A("")
+
+
+def section_window_spread(A, build, sums, table, out):
+    """How much the 50 ms window matters on the chaotic base case; writes window_spread.csv."""
+    per = sums["check_periodicity"]
     spread_rows = []
     for bb in (20, 0):
         r = find_row(per, bearing_clearance_um=bb)
-        ts = series(d("check_periodicity"), r["job"])
+        ts = series(run_dir(build, "check_periodicity"), r["job"])
         for col, coord in ((1, "y_p"), (2, "z_p")):
             w = window_p2p(ts[:, 0], ts[:, col] * 1e6, 0.05)
             spread_rows.append({"b_b_um": bb, "coord": coord, "windows": len(w), "min_um": min(w),
@@ -910,6 +798,9 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
                                                            spread_rows[0]["max_um"]),
                            spread_rows[0]["min_um"], spread_rows[0]["max_um"]))
     A("")
+
+
+def section_figs02_03(A):
     A("### Figs. 2–3: the base case with and without bearing clearance")
     A("")
     A("| b_b = 20 μm (the paper's Fig. 2 case) | b_b = 0 |")
@@ -918,11 +809,42 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
     A("| ![spectrum, b_b = 20](fig02_03_spectrum_bb20.png) | ![spectrum, b_b = 0](fig02_03_spectrum_bb0.png) |")
     A("")
 
-    # claims
-    A("## The paper's claims, checked")
-    A("")
+
+# ---- the paper's claims: each writes its CSV and its REPORT.md section and returns its summary line
+
+def claim_periodic(A, build, sums, out):
+    """(i) Without bearing clearance the response is more periodic, with weaker harmonics."""
+    hc_rows = []
+    pairs = []
+    base = sums["fig02_03_base"]
+    per = sums["check_periodicity"]
+    def pair(label, window, d_with, r_with, d_without, r_without, speed):
+        sw = spectrum_split(d_with, r_with["job"], speed)
+        so = spectrum_split(d_without, r_without["job"], speed)
+        zw = spectrum_split(d_with, r_with["job"], speed, col=2)
+        zo = spectrum_split(d_without, r_without["job"], speed, col=2)
+        for bb, r, s, z in ((20, r_with, sw, zw), (0, r_without, so, zo)):
+            hc_rows.append({"case": label, "window": window, "b_b_um": bb, "period": r["period"],
+                            "y_p_low": s["low"], "y_p_fundamental": s["fundamental"], "y_p_super": s["super"],
+                            "y_p_off": s["off"], "y_p_harmonic_content": s["harmonic_content"],
+                            "y_p_super_ratio": s["super_ratio"], "z_p_off": z["off"],
+                            "z_p_super_ratio": z["super_ratio"], "z_p_harmonic_content": z["harmonic_content"],
+                            "regime": r["regime"]})
+        pairs.append({"label": label, "window": window, "period_with": r_with["period"],
+                      "period_without": r_without["period"], "off_with": sw["off"], "off_without": so["off"],
+                      "sup_with": sw["super_ratio"], "sup_without": so["super_ratio"]})
+    pair("base case (τ = 0.05)", "2.95–3.00 s (paper)", run_dir(build, "fig02_03_base"), find_row(base, bearing_clearance_um=20),
+         run_dir(build, "fig02_03_base"), find_row(base, bearing_clearance_um=0), 1000.0)
+    pair("base case (τ = 0.05)", "32 shaft periods after 3 s", run_dir(build, "check_periodicity"),
+         find_row(per, bearing_clearance_um=20), run_dir(build, "check_periodicity"), find_row(per, bearing_clearance_um=0), 1000.0)
+    pair("τ = 0 (Figs. 6–7 vs 10–11 at 1000 r/min)", "2.95–3.00 s (paper)", run_dir(build, "fig06_07_torque"),
+         find_row(sums["fig06_07_torque"], torque_Nm=10), run_dir(build, "fig10_11_speed"),
+         find_row(sums["fig10_11_speed"], speed_rpm=1000), 1000.0)
+    crit_i = criterion_periodic(pairs)
+    write_csv(os.path.join(out, "harmonic_content.csv"), hc_rows,
+              ["case", "window", "b_b_um", "period", "regime", "y_p_low", "y_p_fundamental", "y_p_super", "y_p_off",
+               "y_p_harmonic_content", "y_p_super_ratio", "z_p_off", "z_p_super_ratio", "z_p_harmonic_content"])
     summary_lines = []
-    # (i)
     A("### (i) With b_b = 0 the response is more periodic and its spectrum has weaker harmonics — %s"
       % verdict(crit_i["holds"]))
     A("")
@@ -961,7 +883,29 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
         "; ".join("%s, %s: period %s → %s, off-line %.3f → %.3f, S %.3f → %.3f" % (
             p["label"], p["window"], p["period_with"] or "–", p["period_without"] or "–", p["off_with"], p["off_without"],
             p["sup_with"], p["sup_without"]) for p in pairs)))
-    # (ii)
+    return summary_lines[0]
+
+
+def claim_shift(A, sums, out):
+    """(ii) The bearing clearance shifts the equilibrium by about b_b."""
+    base = sums["fig02_03_base"]
+    speed = sums["check_speed"]
+    shift_rows = []
+    for label, rw, ro in (("base case, 1000 r/min", find_row(base, bearing_clearance_um=20),
+                           find_row(base, bearing_clearance_um=0)),
+                          ("400 r/min (no impacts)", find_row(speed, speed_rpm=400, bearing_clearance_um=20),
+                           find_row(speed, speed_rpm=400, bearing_clearance_um=0)),
+                          ("4000 r/min", find_row(speed, speed_rpm=4000, bearing_clearance_um=20),
+                           find_row(speed, speed_rpm=4000, bearing_clearance_um=0))):
+        for coord in ("y_p", "y_g"):
+            c = criterion_shift(fnum(rw, coord + "_mean_um"), fnum(ro, coord + "_mean_um"), 20.0)
+            shift_rows.append({"case": label, "coord": coord, "mean_with_um": fnum(rw, coord + "_mean_um"),
+                               "mean_without_um": fnum(ro, coord + "_mean_um"), "shift_um": c["shift"],
+                               "shift_over_b_b": c["ratio"], "holds": c["holds"]})
+    write_csv(os.path.join(out, "equilibrium_shift.csv"), shift_rows,
+              ["case", "coord", "mean_with_um", "mean_without_um", "shift_um", "shift_over_b_b", "holds"])
+    crit_ii_base = shift_rows[0]["holds"]
+    summary_lines = []
     A("### (ii) The bearing clearance shifts the equilibrium by about b_b — at the base case %s for the pinion y_p "
       "(%.2f b_b), %s for the ring y_g (%.2f b_b)" % (verdict(crit_ii_base), shift_rows[0]["shift_over_b_b"],
                                                      verdict(shift_rows[1]["holds"]), shift_rows[1]["shift_over_b_b"]))
@@ -986,7 +930,20 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
                              verdict(crit_ii_base), shift_rows[0]["shift_um"], shift_rows[0]["shift_over_b_b"],
                              verdict(shift_rows[1]["holds"]), shift_rows[1]["shift_over_b_b"],
                              shift_rows[2]["shift_over_b_b"], shift_rows[4]["shift_over_b_b"]))
-    # (iii)
+    return summary_lines[0]
+
+
+def claim_fluct(A, sums, sums_dyn):
+    """(iii) Torque fluctuation raises the axial amplitude more than the radial."""
+    tf = sums["fig04_05_torque_fluct"]
+    r0, r2 = find_row(tf, torque_fluct=0), find_row(tf, torque_fluct=0.2)
+    crit_iii = criterion_fluct(fnum(r0, "y_p_p2p_um"), fnum(r2, "y_p_p2p_um"), fnum(r0, "z_p_p2p_um"), fnum(r2, "z_p_p2p_um"))
+    pub_iii = criterion_fluct(8.053, 8.475, 0.960, 1.419)
+    tfd = sums_dyn["fig04_05_torque_fluct"]
+    r0d, r2d = find_row(tfd, torque_fluct=0), find_row(tfd, torque_fluct=0.2)
+    crit_iii_dyn = criterion_fluct(fnum(r0d, "y_p_p2p_um"), fnum(r2d, "y_p_p2p_um"), fnum(r0d, "z_p_p2p_um"),
+                                   fnum(r2d, "z_p_p2p_um"))
+    summary_lines = []
     A("### (iii) τ raises the axial amplitude more than the radial — %s" % verdict(crit_iii["holds"]))
     A("")
     A("Measure: relative increase of p2p from τ = 0 to τ = 0.2 (b_b = 0, Figs. 4–5 cases); "
@@ -1008,7 +965,23 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
         verdict(crit_iii["holds"]), pct(crit_iii["radial_increase"]), pct(crit_iii["axial_increase"]),
         pct(pub_iii["radial_increase"]), pct(pub_iii["axial_increase"]), verdict(crit_iii_dyn["holds"]),
         pct(crit_iii_dyn["axial_increase"])))
-    # (iv)
+    return summary_lines[0]
+
+
+def claim_speed(A, sums, out):
+    """(iv) The amplitude rises with speed over 400–1200 r/min and levels off over 3000–4000."""
+    speed = sums["check_speed"]
+    crit_iv = {}
+    speed_csv = []
+    for bb in (20.0, 0.0):
+        rr = [r for r in speed if float(r["bearing_clearance_um"]) == bb]
+        for coord in ("y_p", "z_p"):
+            crit_iv[(bb, coord)] = criterion_speed([fnum(r, "speed_rpm") for r in rr], [fnum(r, coord + "_p2p_um") for r in rr])
+    for r in speed:
+        speed_csv.append({k: r[k] for k in ("speed_rpm", "bearing_clearance_um", "y_p_p2p_um", "z_p_p2p_um",
+                                              "y_p_mean_um", "regime", "f_dom_order")})
+    write_csv(os.path.join(out, "speed_sweep.csv"), speed_csv, list(speed_csv[0].keys()))
+    summary_lines = []
     hold_iv = crit_iv[(20.0, "y_p")]["holds"]
     A("### (iv) Amplitude rises with speed from 400 to 1200 r/min and levels off between 3000 and 4000 r/min — %s at the base case"
       % verdict(hold_iv))
@@ -1032,7 +1005,44 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
         "b_b = %g %s: ratio %.1f, drop %.0f %%, spread %.0f %% → %s" % (bb, coord, c["rise_ratio"], 100 * c["worst_drop"],
                                                                     100 * c["plateau_spread"], verdict(c["holds"]))
         for (bb, coord), c in crit_iv.items()))
-    # (v)
+    return summary_lines[0]
+
+
+def claim_damping(A, binary, build, sums, out):
+    """(v) Mesh damping lowers the super-harmonic resonance peaks strongly.  Returns the summary
+    line and the curves plot_figures draws."""
+    n_primary = mesh_resonances(binary)
+    n_primary = [v for v in n_primary if v <= 2600]
+    band = (400.0, 0.95 * min(n_primary))
+    damp = sums["check_damping"]
+    curves_run = {}
+    for fac in MESH_C_FACTORS:
+        rr = sorted([r for r in damp if abs(float(r["mesh_c"]) - MESH_C * fac) < 1e-6], key=lambda r: float(r["speed_rpm"]))
+        curves_run[fac] = ([float(r["speed_rpm"]) for r in rr], [float(r["y_p_p2p_um"]) for r in rr])
+    crit_v_run = criterion_damping(curves_run, *band)
+    hbm = {}
+    for fac in MESH_C_FACTORS:
+        path = os.path.join(build, "hbm_c%g" % fac, "frf.csv")
+        if not os.path.isfile(path):
+            raise ReportError("%s: no such file" % path)
+        with open(path, newline="") as f:
+            rr = list(csv.DictReader(f))
+        hbm[fac] = ([float(r["speed_rpm"]) for r in rr], [float(r["delta_y_h2_um"]) for r in rr],
+                    [float(r["delta_y_h3_um"]) for r in rr])
+    crit_v_h2 = criterion_damping({f: (hbm[f][0], hbm[f][1]) for f in MESH_C_FACTORS}, *band)
+    crit_v_h3 = criterion_damping({f: (hbm[f][0], hbm[f][2]) for f in MESH_C_FACTORS}, *band)
+    prim_run = {f: max(curves_run[f][1]) for f in MESH_C_FACTORS}
+    zetas = {f: linear_modes(binary, ["mesh_c=%g" % (MESH_C * f)]) for f in MESH_C_FACTORS}
+    damp_csv = []
+    for name, cr in (("run: y_p p2p (τ = 0, b_b = 0, 2b = 10 μm)", crit_v_run),
+                     ("hbm: δ_y 2nd harmonic (HBM case)", crit_v_h2), ("hbm: δ_y 3rd harmonic (HBM case)", crit_v_h3)):
+        for fac in MESH_C_FACTORS:
+            x, y, pr = cr["peaks"][fac]
+            damp_csv.append({"measure": name, "mesh_c_factor": fac, "peak_speed_rpm": x, "peak_um": y,
+                             "prominence_um": pr})
+    write_csv(os.path.join(out, "damping_peaks.csv"), damp_csv,
+              ["measure", "mesh_c_factor", "peak_speed_rpm", "peak_um", "prominence_um"])
+    summary_lines = []
     A("### (v) Mesh damping strongly lowers the super-harmonic resonance peaks — see below")
     A("")
     A("Measure: frequency sweeps at c_m × 0.5, 1, 2; in the band %.0f–%.0f r/min (below 0.95 × "
@@ -1096,13 +1106,82 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
                              verdict(crit_v_run["holds"]), "%.0f %%" % (100 * crit_v_run["reduction"]),
                              verdict(crit_v_h2["holds"]), "%.0f %%" % (100 * crit_v_h2["reduction"]),
                              verdict(crit_v_h3["holds"]), "%.0f %%" % (100 * crit_v_h3["reduction"])))
+    return summary_lines[0], {"damp": damp, "hbm": hbm, "n_primary": n_primary, "band": band}
+
+
+def report_figures(build, out, plt, sums, curves):
+    """The PNGs of REPORT.md: plot.py's time histories and spectra of Figs. 2–3 and
+    plot_figures' speed and damping sweeps."""
+    figs = []
+    plot = [sys.executable, os.path.join(ROOT, "scripts", "plot.py")]
+    for job, tag in ((0, "bb20"), (1, "bb0")):
+        for kind in ("time", "spectrum"):
+            p = os.path.join(out, "fig02_03_%s_%s.png" % (kind, tag))
+            subprocess.run(plot + [kind, run_dir(build, "fig02_03_base"), "--job", str(job), "-o", p, "--dpi", "80"],
+                           check=True, capture_output=True)
+            figs.append(p)
+    figs += plot_figures(build, out, plt, sums["check_speed"], curves["damp"], curves["hbm"], curves["n_primary"],
+                         curves["band"])
+    return figs
+
+
+def write_timing(build, times, jobs, t_start, fresh, sums, sums_dyn):
+    """build/TIMING.md: the machine and the wall times, which change from run to run and so
+    stay out of REPORT.md; its summary line goes to stderr."""
+    total = sum(times.values()) if times else math.nan
+    analysis = time.monotonic() - t_start if t_start is not None else math.nan
+    T = ["# Run times of `make paper`", "",
+         "Machine: %d cores (`os.cpu_count()`), %s; runs with `-j %d`. Simulations: **%.1f s** wall "
+         "in all; this run of the report itself (spectra, criteria, figures) %.1f s%s." % (
+             os.cpu_count() or 0, platform.machine(), jobs, total, analysis,
+             "" if fresh else " (with --skip-runs: the run times are those recorded)"),
+         "", "| spec | jobs | wall [s] |", "|---|---|---|"]
+    for spec in RUN_SPECS + [HBM_SPEC]:
+        nj = len(sums[spec]) if spec in sums else 3
+        T.append("| `sweeps/paper/%s.ini` | %d | %s |" % (spec, nj, f3(times.get(spec, math.nan), 1)))
+    for spec in AXIAL_SPECS:
+        T.append("| `%s/%s%s.ini` | %d | %s |" % (build, spec, DYNAMIC_SUFFIX, len(sums_dyn[spec]),
+                                                f3(times.get(spec + DYNAMIC_SUFFIX, math.nan), 1)))
+    with open(os.path.join(build, "TIMING.md"), "w") as f:
+        f.write("\n".join(T) + "\n")
+    for line in T[2:3]:
+        print("paper_report: " + line.replace("**", ""), file=sys.stderr)
+
+
+def report(binary, build, out, times, jobs, t_start=None, fresh=True):
+    """REPORT.md with its CSVs and PNGs in out, from the runs in build; returns its path."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    os.makedirs(out, exist_ok=True)
+    sums = {spec: read_summary(run_dir(build, spec)) for spec in RUN_SPECS}
+    sums_dyn = {spec: read_summary(run_dir(build, spec + DYNAMIC_SUFFIX)) for spec in AXIAL_SPECS}
+    table = amplitude_table(sums, out)
+    axial = axial_table(sums, sums_dyn, out)
+    L = []
+    A = L.append
+    section_runs(A, build, out, sums, sums_dyn)
+    section_caveats(A)
+    section_amplitudes(A, table, axial)
+    section_axial(A, build, table, axial)
+    section_window_spread(A, build, sums, table, out)
+    section_figs02_03(A)
+    A("## The paper's claims, checked")
+    A("")
+    summary_lines = [claim_periodic(A, build, sums, out), claim_shift(A, sums, out), claim_fluct(A, sums, sums_dyn),
+                     claim_speed(A, sums, out)]
+    summary_v, curves = claim_damping(A, binary, build, sums, out)
+    summary_lines.append(summary_v)
     A("## Summary of the claims")
     A("")
     for s in summary_lines:
         A("- " + s)
     A("")
+    report_figures(build, out, plt, sums, curves)
     with open(os.path.join(out, "REPORT.md"), "w") as f:
         f.write("\n".join(L))
+    write_timing(build, times, jobs, t_start, fresh, sums, sums_dyn)
     for s in summary_lines:
         print("paper_report: " + s.replace("**", ""), file=sys.stderr)
     return os.path.join(out, "REPORT.md")
