@@ -7,6 +7,7 @@ must not, and the edge cases (undetermined periods, no peaks, unsorted speeds), 
 expected numbers computed from the synthetic inputs, not typed in.
 """
 
+import configparser
 import math
 import os
 import sys
@@ -56,12 +57,17 @@ class AxialTable(unittest.TestCase):
         self.assertAlmostEqual(r["radial_dynamic_over_static"], 8.2 / 8.0)
 
     def test_dynamic_spec_text(self):
-        text = "; a spec\n[model]\ntorque_fluct = 0\n\n[sweep]\nspeed_rpm = 900, 1000\n"
-        out = pr.dynamic_spec_text(text)
-        self.assertTrue(out.startswith(text.rstrip("\n")))
-        tail = [line.strip() for line in out[len(text.rstrip()):].splitlines()
-                if line.strip() and not line.strip().startswith(";")]
-        self.assertEqual(tail, ["[model]", "axial_force = dynamic"])
+        # the key joins the spec's own [model] section, or a [model] section of its own, so
+        # that every section appears once (the spec reader refuses a repeated one)
+        for text, model in (("; a spec\n[model]\ntorque_fluct = 0\n\n[sweep]\nspeed_rpm = 900, 1000\n",
+                             {"torque_fluct": "0", "axial_force": "dynamic"}),
+                            ("; a spec\n[sweep]\nspeed_rpm = 900, 1000\n", {"axial_force": "dynamic"})):
+            out = pr.dynamic_spec_text(text)
+            ini = configparser.ConfigParser(strict=True, comment_prefixes=(";",))
+            ini.read_string(out)
+            self.assertEqual(dict(ini["model"]), model)
+            self.assertEqual(dict(ini["sweep"]), {"speed_rpm": "900, 1000"})
+            self.assertEqual(ini.sections().count("model"), 1)
         with self.assertRaises(pr.ReportError):
             pr.dynamic_spec_text(text + "[model]\naxial_force = static\n")
 
