@@ -488,10 +488,8 @@ def pct(v):
     return "–" if v is None or not math.isfinite(v) else "%+.1f %%" % (100.0 * v)
 
 
-def plot_figures(build, out, plt, speed_rows, damp_rows, hbm, n_primary, band):
-    """Figures beyond scripts/plot.py's: the speed sweep and the two damping sweeps."""
-    figs = []
-    # (iv) amplitude vs speed
+def plot_speed_sweep(out, plt, speed_rows):
+    """speed_sweep.png: claim (iv), radial and axial p2p over speed at both bearing clearances."""
     fig, axs = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for bb, colr in ((20.0, "C0"), (0.0, "C1")):
         rr = sorted([r for r in speed_rows if float(r["bearing_clearance_um"]) == bb], key=lambda r: float(r["speed_rpm"]))
@@ -512,8 +510,11 @@ def plot_figures(build, out, plt, speed_rows, damp_rows, hbm, n_primary, band):
     p = os.path.join(out, "speed_sweep.png")
     fig.savefig(p, dpi=80)
     plt.close(fig)
-    figs.append(p)
-    # (v) damping
+    return p
+
+
+def plot_damping_sweep(out, plt, damp_rows, hbm, n_primary, band):
+    """damping_sweep.png: claim (v), the integrator's and the harmonic balance's damping sweeps."""
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.5))
     for fac, colr in zip(MESH_C_FACTORS, ("C0", "C1", "C2")):
         c = MESH_C * fac
@@ -541,8 +542,12 @@ def plot_figures(build, out, plt, speed_rows, damp_rows, hbm, n_primary, band):
     p = os.path.join(out, "damping_sweep.png")
     fig.savefig(p, dpi=80)
     plt.close(fig)
-    figs.append(p)
-    return figs
+    return p
+
+
+def plot_figures(out, plt, speed_rows, damp_rows, hbm, n_primary, band):
+    """Figures beyond scripts/plot.py's: the speed sweep and the two damping sweeps."""
+    return [plot_speed_sweep(out, plt, speed_rows), plot_damping_sweep(out, plt, damp_rows, hbm, n_primary, band)]
 
 
 def run_dir(build, spec):
@@ -689,17 +694,53 @@ def section_amplitudes(A, table, axial):
     A("")
 
 
-def section_axial(A, build, table, axial):
-    """The axial question: the static and the dynamic cone-angle thrust side by side, and the
-    operating points that two studies share."""
-    # The same operating point appears in two studies (T_at = 10 N m, τ = 0 of Figs. 6–7 and
-    # 2b = 10 μm of Figs. 8–9; τ = 0 of Figs. 4–5 and n = 1000 of Figs. 10–11): ours must agree
-    # exactly (deterministic runs), the paper's may not.
+def same_point_pairs(table):
+    """Rows of the amplitude table for the operating points that two studies share (T_at = 10 N m,
+    τ = 0 of Figs. 6–7 and 2b = 10 μm of Figs. 8–9; τ = 0 of Figs. 4–5 and n = 1000 of Figs. 10–11):
+    ours must agree exactly (deterministic runs), the paper's may not."""
     dup = []
     for (sa, va), (sb, vb) in (((2, 10), (3, 10)), ((1, 0), (4, 1000))):
         ra = next(t for t in table if t["study"] == PUBLISHED[sa][0] and t["value"] == va)
         rb = next(t for t in table if t["study"] == PUBLISHED[sb][0] and t["value"] == vb)
         dup.append((ra, rb))
+    return dup
+
+
+def rise_words(vals):
+    """How a sequence changes from step to step, in words."""
+    steps = [vals[i + 1] - vals[i] for i in range(len(vals) - 1)]
+    return "rises at every step" if all(v > 0 for v in steps) else (
+        "falls at every step" if all(v < 0 for v in steps) else "does not change monotonically")
+
+
+def section_axial_trends(A, axial):
+    """The axial p2p over speed (Figs. 10–11) and torque fluctuation (Figs. 4–5) in the
+    paper and in both forms of the thrust."""
+    sp = [a for a in axial if a["axis"] == "speed_rpm"]
+    tf = [a for a in axial if a["axis"] == "torque_fluct"]
+    trend = []
+    for name, key in (("paper", "paper_axial_um"), ("static", "static_p2p_um"), ("dynamic", "dynamic_p2p_um")):
+        v = [a[key] for a in sp]
+        trend.append("%s %s (%s, %s from %g to %g r/min)" % (
+            name, " / ".join("%.3g" % x for x in v), rise_words(v), pct(relative_increase(v[0], v[-1])),
+            sp[0]["value"], sp[-1]["value"]))
+    A("Speed (Figs. 10–11, τ = 0, b_b = 0), axial p2p at %s r/min: %s." % (
+        " / ".join("%g" % a["value"] for a in sp), "; ".join(trend)))
+    A("")
+    t0 = next(a for a in tf if a["value"] == 0)
+    t2 = next(a for a in tf if a["value"] == 0.2)
+    A("Torque fluctuation (Figs. 4–5, b_b = 0), relative increase of the axial p2p from τ = 0 to "
+      "0.2: paper %s, static %s, dynamic %s (claim (iii) below judges the static form)." % (
+          pct(relative_increase(t0["paper_axial_um"], t2["paper_axial_um"])),
+          pct(relative_increase(t0["static_p2p_um"], t2["static_p2p_um"])),
+          pct(relative_increase(t0["dynamic_p2p_um"], t2["dynamic_p2p_um"]))))
+    A("")
+
+
+def section_axial(A, build, table, axial):
+    """The axial question: the static and the dynamic cone-angle thrust side by side, and the
+    operating points that two studies share."""
+    dup = same_point_pairs(table)
     A("### The axial question: the cone-angle thrust from the input torque or from the tooth force")
     A("")
     A("MODEL.md §3 gives two forms of the axial force of the cone angle: `static` (the default, "
@@ -722,29 +763,7 @@ def section_axial(A, build, table, axial):
             f3(a["dynamic_p2p_um"], 4), f3(a["ratio_dynamic"], 3), f3(a["dynamic_over_static"], 1),
             f3(a["radial_dynamic_over_static"], 6), a["period_static"] or "–", a["period_dynamic"] or "–"))
     A("")
-    sp = [a for a in axial if a["axis"] == "speed_rpm"]
-    tf = [a for a in axial if a["axis"] == "torque_fluct"]
-    def rise_words(vals):
-        steps = [vals[i + 1] - vals[i] for i in range(len(vals) - 1)]
-        return "rises at every step" if all(v > 0 for v in steps) else (
-            "falls at every step" if all(v < 0 for v in steps) else "does not change monotonically")
-    trend = []
-    for name, key in (("paper", "paper_axial_um"), ("static", "static_p2p_um"), ("dynamic", "dynamic_p2p_um")):
-        v = [a[key] for a in sp]
-        trend.append("%s %s (%s, %s from %g to %g r/min)" % (
-            name, " / ".join("%.3g" % x for x in v), rise_words(v), pct(relative_increase(v[0], v[-1])),
-            sp[0]["value"], sp[-1]["value"]))
-    A("Speed (Figs. 10–11, τ = 0, b_b = 0), axial p2p at %s r/min: %s." % (
-        " / ".join("%g" % a["value"] for a in sp), "; ".join(trend)))
-    A("")
-    t0 = next(a for a in tf if a["value"] == 0)
-    t2 = next(a for a in tf if a["value"] == 0.2)
-    A("Torque fluctuation (Figs. 4–5, b_b = 0), relative increase of the axial p2p from τ = 0 to "
-      "0.2: paper %s, static %s, dynamic %s (claim (iii) below judges the static form)." % (
-          pct(relative_increase(t0["paper_axial_um"], t2["paper_axial_um"])),
-          pct(relative_increase(t0["static_p2p_um"], t2["static_p2p_um"])),
-          pct(relative_increase(t0["dynamic_p2p_um"], t2["dynamic_p2p_um"]))))
-    A("")
+    section_axial_trends(A, axial)
     rad = [abs(a["radial_dynamic_over_static"] - 1) for a in axial]
     rad_per = [abs(a["radial_dynamic_over_static"] - 1) for a in axial if period_rank(a["period_static"]) not in
                (None, math.inf)]
@@ -812,38 +831,52 @@ def section_figs02_03(A):
 
 # ---- the paper's claims: each writes its CSV and its REPORT.md section and returns its summary line
 
-def claim_periodic(A, build, sums, out):
-    """(i) Without bearing clearance the response is more periodic, with weaker harmonics."""
+def periodicity_pair(hc_rows, pairs, label, window, d_with, r_with, d_without, r_without, speed):
+    """One case with and without bearing clearance: the spectral split of y_p and z_p of both
+    runs into hc_rows (harmonic_content.csv) and their comparison into pairs (criterion_periodic)."""
+    sw = spectrum_split(d_with, r_with["job"], speed)
+    so = spectrum_split(d_without, r_without["job"], speed)
+    zw = spectrum_split(d_with, r_with["job"], speed, col=2)
+    zo = spectrum_split(d_without, r_without["job"], speed, col=2)
+    for bb, r, s, z in ((20, r_with, sw, zw), (0, r_without, so, zo)):
+        hc_rows.append({"case": label, "window": window, "b_b_um": bb, "period": r["period"],
+                        "y_p_low": s["low"], "y_p_fundamental": s["fundamental"], "y_p_super": s["super"],
+                        "y_p_off": s["off"], "y_p_harmonic_content": s["harmonic_content"],
+                        "y_p_super_ratio": s["super_ratio"], "z_p_off": z["off"],
+                        "z_p_super_ratio": z["super_ratio"], "z_p_harmonic_content": z["harmonic_content"],
+                        "regime": r["regime"]})
+    pairs.append({"label": label, "window": window, "period_with": r_with["period"],
+                  "period_without": r_without["period"], "off_with": sw["off"], "off_without": so["off"],
+                  "sup_with": sw["super_ratio"], "sup_without": so["super_ratio"]})
+
+
+def harmonic_content(build, sums, out):
+    """The three cases of claim (i) with and without clearance; writes harmonic_content.csv and
+    returns its rows, the pairs and the criterion."""
     hc_rows = []
     pairs = []
     base = sums["fig02_03_base"]
     per = sums["check_periodicity"]
-    def pair(label, window, d_with, r_with, d_without, r_without, speed):
-        sw = spectrum_split(d_with, r_with["job"], speed)
-        so = spectrum_split(d_without, r_without["job"], speed)
-        zw = spectrum_split(d_with, r_with["job"], speed, col=2)
-        zo = spectrum_split(d_without, r_without["job"], speed, col=2)
-        for bb, r, s, z in ((20, r_with, sw, zw), (0, r_without, so, zo)):
-            hc_rows.append({"case": label, "window": window, "b_b_um": bb, "period": r["period"],
-                            "y_p_low": s["low"], "y_p_fundamental": s["fundamental"], "y_p_super": s["super"],
-                            "y_p_off": s["off"], "y_p_harmonic_content": s["harmonic_content"],
-                            "y_p_super_ratio": s["super_ratio"], "z_p_off": z["off"],
-                            "z_p_super_ratio": z["super_ratio"], "z_p_harmonic_content": z["harmonic_content"],
-                            "regime": r["regime"]})
-        pairs.append({"label": label, "window": window, "period_with": r_with["period"],
-                      "period_without": r_without["period"], "off_with": sw["off"], "off_without": so["off"],
-                      "sup_with": sw["super_ratio"], "sup_without": so["super_ratio"]})
-    pair("base case (τ = 0.05)", "2.95–3.00 s (paper)", run_dir(build, "fig02_03_base"), find_row(base, bearing_clearance_um=20),
-         run_dir(build, "fig02_03_base"), find_row(base, bearing_clearance_um=0), 1000.0)
-    pair("base case (τ = 0.05)", "32 shaft periods after 3 s", run_dir(build, "check_periodicity"),
-         find_row(per, bearing_clearance_um=20), run_dir(build, "check_periodicity"), find_row(per, bearing_clearance_um=0), 1000.0)
-    pair("τ = 0 (Figs. 6–7 vs 10–11 at 1000 r/min)", "2.95–3.00 s (paper)", run_dir(build, "fig06_07_torque"),
-         find_row(sums["fig06_07_torque"], torque_Nm=10), run_dir(build, "fig10_11_speed"),
-         find_row(sums["fig10_11_speed"], speed_rpm=1000), 1000.0)
+    base_dir, per_dir = run_dir(build, "fig02_03_base"), run_dir(build, "check_periodicity")
+    periodicity_pair(hc_rows, pairs, "base case (τ = 0.05)", "2.95–3.00 s (paper)",
+                     base_dir, find_row(base, bearing_clearance_um=20), base_dir, find_row(base, bearing_clearance_um=0),
+                     1000.0)
+    periodicity_pair(hc_rows, pairs, "base case (τ = 0.05)", "32 shaft periods after 3 s",
+                     per_dir, find_row(per, bearing_clearance_um=20), per_dir, find_row(per, bearing_clearance_um=0),
+                     1000.0)
+    periodicity_pair(hc_rows, pairs, "τ = 0 (Figs. 6–7 vs 10–11 at 1000 r/min)", "2.95–3.00 s (paper)",
+                     run_dir(build, "fig06_07_torque"), find_row(sums["fig06_07_torque"], torque_Nm=10),
+                     run_dir(build, "fig10_11_speed"), find_row(sums["fig10_11_speed"], speed_rpm=1000), 1000.0)
     crit_i = criterion_periodic(pairs)
     write_csv(os.path.join(out, "harmonic_content.csv"), hc_rows,
               ["case", "window", "b_b_um", "period", "regime", "y_p_low", "y_p_fundamental", "y_p_super", "y_p_off",
                "y_p_harmonic_content", "y_p_super_ratio", "z_p_off", "z_p_super_ratio", "z_p_harmonic_content"])
+    return hc_rows, pairs, crit_i
+
+
+def claim_periodic(A, build, sums, out):
+    """(i) Without bearing clearance the response is more periodic, with weaker harmonics."""
+    hc_rows, pairs, crit_i = harmonic_content(build, sums, out)
     summary_lines = []
     A("### (i) With b_b = 0 the response is more periodic and its spectrum has weaker harmonics — %s"
       % verdict(crit_i["holds"]))
@@ -1008,18 +1041,9 @@ def claim_speed(A, sums, out):
     return summary_lines[0]
 
 
-def claim_damping(A, binary, build, sums, out):
-    """(v) Mesh damping lowers the super-harmonic resonance peaks strongly.  Returns the summary
-    line and the curves plot_figures draws."""
-    n_primary = mesh_resonances(binary)
-    n_primary = [v for v in n_primary if v <= 2600]
-    band = (400.0, 0.95 * min(n_primary))
-    damp = sums["check_damping"]
-    curves_run = {}
-    for fac in MESH_C_FACTORS:
-        rr = sorted([r for r in damp if abs(float(r["mesh_c"]) - MESH_C * fac) < 1e-6], key=lambda r: float(r["speed_rpm"]))
-        curves_run[fac] = ([float(r["speed_rpm"]) for r in rr], [float(r["y_p_p2p_um"]) for r in rr])
-    crit_v_run = criterion_damping(curves_run, *band)
+def hbm_curves(build):
+    """The harmonic-balance frequency responses at the three mesh dampings: speed and the
+    2nd and 3rd harmonic amplitudes of δ_y, per factor of c_m."""
     hbm = {}
     for fac in MESH_C_FACTORS:
         path = os.path.join(build, "hbm_c%g" % fac, "frf.csv")
@@ -1029,6 +1053,22 @@ def claim_damping(A, binary, build, sums, out):
             rr = list(csv.DictReader(f))
         hbm[fac] = ([float(r["speed_rpm"]) for r in rr], [float(r["delta_y_h2_um"]) for r in rr],
                     [float(r["delta_y_h3_um"]) for r in rr])
+    return hbm
+
+
+def damping_peaks(binary, build, sums, out):
+    """The super-harmonic peaks of the integrator's and the harmonic balance's damping sweeps
+    in the band below the lowest linear mesh resonance; writes damping_peaks.csv."""
+    n_primary = mesh_resonances(binary)
+    n_primary = [v for v in n_primary if v <= 2600]
+    band = (400.0, 0.95 * min(n_primary))
+    damp = sums["check_damping"]
+    curves_run = {}
+    for fac in MESH_C_FACTORS:
+        rr = sorted([r for r in damp if abs(float(r["mesh_c"]) - MESH_C * fac) < 1e-6], key=lambda r: float(r["speed_rpm"]))
+        curves_run[fac] = ([float(r["speed_rpm"]) for r in rr], [float(r["y_p_p2p_um"]) for r in rr])
+    crit_v_run = criterion_damping(curves_run, *band)
+    hbm = hbm_curves(build)
     crit_v_h2 = criterion_damping({f: (hbm[f][0], hbm[f][1]) for f in MESH_C_FACTORS}, *band)
     crit_v_h3 = criterion_damping({f: (hbm[f][0], hbm[f][2]) for f in MESH_C_FACTORS}, *band)
     prim_run = {f: max(curves_run[f][1]) for f in MESH_C_FACTORS}
@@ -1042,6 +1082,44 @@ def claim_damping(A, binary, build, sums, out):
                              "prominence_um": pr})
     write_csv(os.path.join(out, "damping_peaks.csv"), damp_csv,
               ["measure", "mesh_c_factor", "peak_speed_rpm", "peak_um", "prominence_um"])
+    return {"n_primary": n_primary, "band": band, "damp": damp, "hbm": hbm, "run": crit_v_run, "h2": crit_v_h2,
+            "h3": crit_v_h3, "prim_run": prim_run, "zetas": zetas}
+
+
+def section_damping_modes(A, zetas, crit_v_run, crit_v_h2):
+    """Why the linear peaks hardly move: the linearised modes' damping ratios at the three mesh
+    dampings, and the mode each super-harmonic peak belongs to."""
+    A("Why the linear peaks hardly move: the damping ratios of the linearised modes "
+      "(`gearsweep params --set mesh_c=…`) at c_m × 0.5 / 1 / 2 —")
+    A("")
+    A("| mode | f [Hz] | mesh resonance [r/min] | ζ at c_m × 0.5 | × 1 | × 2 |")
+    A("|---|---|---|---|---|---|")
+    for i, m in enumerate(zetas[1.0]):
+        A("| %d | %.1f | %.1f | %s |" % (i + 1, m[0], m[2], " | ".join("%.4f" % zetas[f][i][1] for f in MESH_C_FACTORS)))
+    A("")
+    def nearest(xp):
+        return min(((abs(xp - m[2] / k), i + 1, k, m[2] / k) for i, m in enumerate(zetas[1.0]) for k in (2, 3)))
+    for name, cr in (("integrator", crit_v_run), ("HBM", crit_v_h2)):
+        xp = cr["peaks"][1.0][0]
+        if math.isfinite(xp):
+            _, mi, k, nk = nearest(xp)
+            A("- The %s peak at %.0f r/min is nearest to 1/%d of mode %d's mesh resonance (%.0f r/min): "
+              "consistent with an order-%d super-harmonic resonance of mode %d (ζ %s at c_m × 0.5 / 1 / 2)." % (
+                  name, xp, k, mi, nk, k, mi, " / ".join("%.4f" % zetas[f][mi - 1][1] for f in MESH_C_FACTORS)))
+    A("")
+    A("Mode 1's damping ratio changes by only %.1f %% over the 4× range of c_m: its damping "
+      "comes almost entirely from the bearing dampers. Mesh damping mainly damps the high "
+      "mode %d (ζ %.3f → %.3f)." % (100 * (zetas[2.0][0][1] / zetas[0.5][0][1] - 1), len(zetas[1.0]),
+                                      zetas[0.5][-1][1], zetas[2.0][-1][1]))
+    A("")
+
+
+def claim_damping(A, binary, build, sums, out):
+    """(v) Mesh damping lowers the super-harmonic resonance peaks strongly.  Returns the summary
+    line and the curves plot_figures draws."""
+    dv = damping_peaks(binary, build, sums, out)
+    n_primary, band, prim_run = dv["n_primary"], dv["band"], dv["prim_run"]
+    crit_v_run, crit_v_h2, crit_v_h3 = dv["run"], dv["h2"], dv["h3"]
     summary_lines = []
     A("### (v) Mesh damping strongly lowers the super-harmonic resonance peaks — see below")
     A("")
@@ -1073,29 +1151,7 @@ def claim_damping(A, binary, build, sums, out):
     A("For scale, the primary resonance peak of y_p p2p (integrator): %s μm at c_m × 0.5, 1, 2."
       % " / ".join("%.1f" % prim_run[f] for f in MESH_C_FACTORS))
     A("")
-    A("Why the linear peaks hardly move: the damping ratios of the linearised modes "
-      "(`gearsweep params --set mesh_c=…`) at c_m × 0.5 / 1 / 2 —")
-    A("")
-    A("| mode | f [Hz] | mesh resonance [r/min] | ζ at c_m × 0.5 | × 1 | × 2 |")
-    A("|---|---|---|---|---|---|")
-    for i, m in enumerate(zetas[1.0]):
-        A("| %d | %.1f | %.1f | %s |" % (i + 1, m[0], m[2], " | ".join("%.4f" % zetas[f][i][1] for f in MESH_C_FACTORS)))
-    A("")
-    def nearest(xp):
-        return min(((abs(xp - m[2] / k), i + 1, k, m[2] / k) for i, m in enumerate(zetas[1.0]) for k in (2, 3)))
-    for name, cr in (("integrator", crit_v_run), ("HBM", crit_v_h2)):
-        xp = cr["peaks"][1.0][0]
-        if math.isfinite(xp):
-            _, mi, k, nk = nearest(xp)
-            A("- The %s peak at %.0f r/min is nearest to 1/%d of mode %d's mesh resonance (%.0f r/min): "
-              "consistent with an order-%d super-harmonic resonance of mode %d (ζ %s at c_m × 0.5 / 1 / 2)." % (
-                  name, xp, k, mi, nk, k, mi, " / ".join("%.4f" % zetas[f][mi - 1][1] for f in MESH_C_FACTORS)))
-    A("")
-    A("Mode 1's damping ratio changes by only %.1f %% over the 4× range of c_m: its damping "
-      "comes almost entirely from the bearing dampers. Mesh damping mainly damps the high "
-      "mode %d (ζ %.3f → %.3f)." % (100 * (zetas[2.0][0][1] / zetas[0.5][0][1] - 1), len(zetas[1.0]),
-                                      zetas[0.5][-1][1], zetas[2.0][-1][1]))
-    A("")
+    section_damping_modes(A, dv["zetas"], crit_v_run, crit_v_h2)
     A("Verdict: with backlash (integrator) %s; in the HBM case %s (2nd harmonic) and %s (3rd)."
       % (verdict(crit_v_run["holds"]), verdict(crit_v_h2["holds"]), verdict(crit_v_h3["holds"])))
     A("")
@@ -1106,7 +1162,7 @@ def claim_damping(A, binary, build, sums, out):
                              verdict(crit_v_run["holds"]), "%.0f %%" % (100 * crit_v_run["reduction"]),
                              verdict(crit_v_h2["holds"]), "%.0f %%" % (100 * crit_v_h2["reduction"]),
                              verdict(crit_v_h3["holds"]), "%.0f %%" % (100 * crit_v_h3["reduction"])))
-    return summary_lines[0], {"damp": damp, "hbm": hbm, "n_primary": n_primary, "band": band}
+    return summary_lines[0], dv
 
 
 def report_figures(build, out, plt, sums, curves):
@@ -1120,7 +1176,7 @@ def report_figures(build, out, plt, sums, curves):
             subprocess.run(plot + [kind, run_dir(build, "fig02_03_base"), "--job", str(job), "-o", p, "--dpi", "80"],
                            check=True, capture_output=True)
             figs.append(p)
-    figs += plot_figures(build, out, plt, sums["check_speed"], curves["damp"], curves["hbm"], curves["n_primary"],
+    figs += plot_figures(out, plt, sums["check_speed"], curves["damp"], curves["hbm"], curves["n_primary"],
                          curves["band"])
     return figs
 
