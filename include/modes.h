@@ -12,6 +12,11 @@ typedef struct {
     double zeta[10];    /* −Re λ / |λ| */
 } linear_modes;
 
+/* LAPACK's eigenvalues (and eigenvectors) of a general real matrix, Fortran calling
+ * convention; modes_linear and the Floquet multipliers of hbm.h use it. */
+void dgeev_(const char *jobvl, const char *jobvr, const int *n, double *a, const int *lda, double *wr, double *wi,
+            double *vl, const int *ldvl, double *vr, const int *ldvr, double *work, const int *lwork, int *info);
+
 gs_status modes_linear(const gear_model *m, linear_modes *out, char *err, size_t errlen);
 
 #endif

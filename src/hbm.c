@@ -22,6 +22,7 @@
 #include <fftw3.h>
 
 #include "job.h"
+#include "modes.h"
 #include "newton.h"
 
 #define UM 1e-6
@@ -931,9 +932,6 @@ void hbm_observe(const hbm_problem *hp, const double *X, hbm_observables *o)
 }
 
 /* ---------------------------------------------------------------- Floquet */
-
-void dgeev_(const char *jobvl, const char *jobvr, const int *n, double *a, const int *lda, double *wr, double *wi,
-            double *vl, const int *ldvl, double *vr, const int *ldvr, double *work, const int *lwork, int *info);
 
 /* ṡ-Jacobian A(t) (10×10 row-major) of MODEL.md §6 about the HB solution at t:
  * [0 I; −M⁻¹K(t) −M⁻¹C(t)] with K, C the local stiffness and damping of local_jacobian. */

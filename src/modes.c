@@ -4,11 +4,6 @@
 #include <math.h>
 #include <string.h>
 
-/* LAPACK (Fortran calling convention) */
-void dgeev_(const char *jobvl, const char *jobvr, const int *n, double *a, const int *lda,
-            double *wr, double *wi, double *vl, const int *ldvl, double *vr, const int *ldvr,
-            double *work, const int *lwork, int *info);
-
 gs_status modes_linear(const gear_model *m, linear_modes *out, char *err, size_t errlen)
 {
     double M[25], C[25], K[25];

@@ -21,18 +21,12 @@
 #include "hbm.h"
 #include "integ.h"
 #include "job.h"
+#include "modes.h"
 #include "newton.h"
 #include "params.h"
 #include "spectrum.h"
 
 #include "linear_exact.h"
-
-static void set(gs_config *c, const char *key, const char *value)
-{
-    char err[512];
-    gs_status st = config_set(c, NULL, key, value, err, sizeof err);
-    if (st != GS_OK) fail_msg("config_set %s=%s: %s", key, value, err);
-}
 
 /* Complex 5×5 solve by Gaussian elimination with partial pivoting (A is destroyed). */
 static void csolve5(double complex A[5][5], double complex b[5])
@@ -388,9 +382,6 @@ static void test_linear_observables(void **state)
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     assert_int_equal(system(cmd), 0);
 }
-
-void dgeev_(const char *jobvl, const char *jobvr, const int *n, double *a, const int *lda, double *wr, double *wi,
-            double *vl, const int *ldvl, double *vr, const int *ldvr, double *work, const int *lwork, int *info);
 
 static int cmp_double(const void *a, const void *b)
 {
