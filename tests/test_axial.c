@@ -23,13 +23,6 @@
 
 #include "job.h"
 
-static void set(gs_config *c, const char *key, const char *value)
-{
-    char err[512];
-    gs_status st = config_set(c, NULL, key, value, err, sizeof err);
-    if (st != GS_OK) fail_msg("config_set %s=%s: %s", key, value, err);
-}
-
 static void run(const gs_config *base, const char *axial_force, job_output *out)
 {
     gs_config cfg = *base;

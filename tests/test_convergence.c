@@ -20,12 +20,6 @@
 
 #include "job.h"
 
-static void set(gs_config *cfg, const char *key, const char *value)
-{
-    char err[256];
-    if (config_set(cfg, NULL, key, value, err, sizeof err) != GS_OK) fail_msg("%s", err);
-}
-
 /* switch_roots: −1 keeps the default */
 static double base_case_p2p(const char *rtol, const char *atol_um, int switch_roots, long *steps)
 {

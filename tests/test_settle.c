@@ -32,12 +32,6 @@ static int sanitized(void)
     return s && s[0] && strcmp(s, "0") != 0;
 }
 
-static void set(gs_config *cfg, const char *key, const char *value)
-{
-    char err[256];
-    if (config_set(cfg, NULL, key, value, err, sizeof err) != GS_OK) fail_msg("%s", err);
-}
-
 /* b_b = 0, τ = 0 at `rpm`: the periodic family of issue 3. */
 static void periodic_config(gs_config *cfg, const char *rpm)
 {

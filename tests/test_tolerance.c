@@ -41,12 +41,6 @@ typedef struct {
 /* computed once for the whole program: the references and the rtol ladder */
 static case_result ref_override, ref_scaled, ladder[NRTOL];
 
-static void set(gs_config *cfg, const char *key, const char *value)
-{
-    char err[256];
-    if (config_set(cfg, NULL, key, value, err, sizeof err) != GS_OK) fail_msg("%s", err);
-}
-
 static void case_config(gs_config *cfg, const char *rtol, const char *atol_um)
 {
     config_defaults(cfg);

@@ -12,6 +12,7 @@
 #include <cmocka.h>
 
 #include "integ.h"
+#include "params.h"
 
 /* |a − b| ≤ max(rel·|b|, abs), with a message naming what was compared. */
 #define assert_close(a, b, rel, abs_tol, what)                                                   \
@@ -22,6 +23,15 @@
             fail_msg("%s: got %.12g, expected %.12g (|diff| %.3g > tol %.3g)", (what), a_, b_,   \
                      fabs(a_ - b_), tol_);                                                       \
     } while (0)
+
+/* Set one configuration key as a spec line or --set would (any section); fails the test,
+ * naming the key, value and message, if config_set refuses it. */
+static inline void set(gs_config *c, const char *key, const char *value)
+{
+    char err[512];
+    gs_status st = config_set(c, NULL, key, value, err, sizeof err);
+    if (st != GS_OK) fail_msg("config_set %s=%s: %s", key, value, err);
+}
 
 /* Integrate m from rest at t = 0 to t_end on a workspace of its own; fails the test on any
  * error and checks the integration ended at t_end.  s receives the final state. */
