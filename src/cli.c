@@ -20,6 +20,7 @@
 #include "store.h"
 #include "jobs.h"
 #include "sweep.h"
+#include "wallclock.h"
 
 #define GEARSWEEP_VERSION "0.1.0"
 
@@ -288,13 +289,6 @@ static gs_status write_sim_outputs(const cli_args *a, const job_output *job, cha
     return GS_OK;
 }
 
-static double wall_seconds(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
 static int cmd_sim(const cli_args *a)
 {
     char err[1024];
@@ -312,10 +306,10 @@ static int cmd_sim(const cli_args *a)
         return gs_status_exit_code(st);
     }
     job_output job;
-    double t0 = wall_seconds();
+    double t0 = wallclock_seconds();
     const job_options jopt = {.samples_per_period = cfg.run.samples_per_period};
     job_run(ws, &cfg, NULL, &jopt, &job);
-    double wall = wall_seconds() - t0;
+    double wall = wallclock_seconds() - t0;
     integ_workspace_free(ws);
 
     size_t dom_line = 0;

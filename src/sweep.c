@@ -33,19 +33,13 @@
 #include "observe.h"
 #include "spec.h"
 #include "store.h"
+#include "wallclock.h"
 
 /* the journal stores the observer's Poincaré rows as they are */
 _Static_assert((int)OBS_PC_COLS == (int)JOURNAL_PC_COLS, "journal and observer Poincaré rows differ");
 
 static const char *const pc_state_names[MODEL_NSTATE + 1] = {"y_p",   "z_p",   "y_g",   "z_g", "x",      "v_y_p",
                                                               "v_z_p", "v_y_g", "v_z_g", "v_x", "delta_y"};
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static void path_join(char *out, size_t n, const char *dir, const char *name)
 {
@@ -369,7 +363,7 @@ static void run_unit(run_state *R, size_t unit, const double *s0, integ_workspac
     gs_config cfg;
     gear_derived d;
     job_options jo = {0};
-    double t0 = now_s();
+    double t0 = wallclock_seconds();
     gs_status st = jobs_config(s, job, &cfg, msg, sizeof msg);
     if (st == GS_OK) st = params_derive(&cfg.model, &d, msg, sizeof msg);
     if (st == GS_OK) {
@@ -385,7 +379,7 @@ static void run_unit(run_state *R, size_t unit, const double *s0, integ_workspac
         out.transient_s = NAN;
         snprintf(out.message, sizeof out.message, "%s", msg);
     }
-    const double wall = now_s() - t0;
+    const double wall = wallclock_seconds() - t0;
     *ok = out.status == GS_OK;
     if (*ok && R->cont) memcpy(s_out, out.s_final, sizeof out.s_final);
 
@@ -527,7 +521,7 @@ static void snapshot(run_state *R, double t0, int final, sweep_progress *p)
     p->failed = R->n_failed;
     p->ran = R->n_ran;
     omp_unset_lock(&R->lock);
-    p->elapsed_s = now_s() - t0;
+    p->elapsed_s = wallclock_seconds() - t0;
     p->final = final;
 }
 
@@ -703,7 +697,7 @@ gs_status sweep_run(const sweep_spec *s, const sweep_options *o, sweep_result *r
         if (todo) R->pending[R->n_pending++] = c;
     }
 
-    const double t0 = now_s();
+    const double t0 = wallclock_seconds();
     pthread_t team;
     if (pthread_create(&team, NULL, team_main, R) != 0) {
         st = gs_fail(err, errlen, GS_ERR_INTERNAL, "cannot start the worker threads");
@@ -728,7 +722,7 @@ gs_status sweep_run(const sweep_spec *s, const sweep_options *o, sweep_result *r
             res->p.total = R->total;
             res->p.failed = R->n_failed;
             res->p.ran = R->n_ran;
-            res->p.elapsed_s = now_s() - t0;
+            res->p.elapsed_s = wallclock_seconds() - t0;
             res->p.final = 1;
             fflush(R->j.fp);
             gs_status fst = finalize(o->out_dir, s, err, errlen);
