@@ -53,8 +53,9 @@ static gs_status derive_model(hbm_problem *hp, char *err, size_t errlen)
 {
     gear_params p = hp->cfg.model;
     if (hp->cfg.hbm.linearize) {
-        /* the study's Section 4 variant: each dead zone f(u; h) replaced by its slope
-         * outside the clearance (f ≈ u, the closed clearance) and k_m(t) by its mean k̄_m */
+        /* the paper's linear curve: each dead zone f(u; h) replaced by its slope outside the
+         * clearance (f ≈ u, the closed clearance, MODEL.md §4) and k_m(t) by its mean k̄_m
+         * (MODEL.md §3) — the linear system of MODEL.md §9 */
         p.backlash = 0;
         p.bearing_clearance = 0;
         p.mesh_k_var = 0;
@@ -85,9 +86,10 @@ static int default_samples(int H)
     return N;
 }
 
-gs_status hbm_create(hbm_problem **out, const gs_config *cfg, char *err, size_t errlen)
+/* The [hbm] options against each other and the model: the base frequency must carry the
+ * excitation, the AFT must not alias, a range needs both ends.  *N: the AFT samples. */
+static gs_status check_options(const gs_config *cfg, int *N, char *err, size_t errlen)
 {
-    *out = NULL;
     const hbm_options *o = &cfg->hbm;
     if (o->harmonics < 1)
         return gs_fail(err, errlen, GS_ERR_INPUT, "harmonics: %d must be at least 1", o->harmonics);
@@ -106,10 +108,10 @@ gs_status hbm_create(hbm_problem **out, const gs_config *cfg, char *err, size_t 
         return gs_fail(err, errlen, GS_ERR_INPUT,
                        "harmonics: %d is below %d, the harmonic of the base frequency at which the mesh excites",
                        o->harmonics, mesh_h);
-    const int N = o->samples > 0 ? o->samples : default_samples(o->harmonics);
-    if (N < 2 * o->harmonics + 1)
+    *N = o->samples > 0 ? o->samples : default_samples(o->harmonics);
+    if (*N < 2 * o->harmonics + 1)
         return gs_fail(err, errlen, GS_ERR_INPUT,
-                       "samples: %d is below 2·harmonics + 1 = %d (the AFT would alias)", N, 2 * o->harmonics + 1);
+                       "samples: %d is below 2·harmonics + 1 = %d (the AFT would alias)", *N, 2 * o->harmonics + 1);
     const int have_range = isfinite(o->from) || isfinite(o->to);
     if (have_range && !(isfinite(o->from) && isfinite(o->to)))
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: a range needs both from and to",
@@ -118,21 +120,14 @@ gs_status hbm_create(hbm_problem **out, const gs_config *cfg, char *err, size_t 
         return gs_fail(err, errlen, GS_ERR_INPUT, "to: the range %g to %g has zero length", o->from, o->to);
     if (o->param < 0 || !hbm_param_names[o->param])
         return gs_fail(err, errlen, GS_ERR_INPUT, "param: invalid index %d", o->param);
+    return GS_OK;
+}
 
-    hbm_problem *hp = calloc(1, sizeof *hp);
-    if (!hp) return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
-    hp->cfg = *cfg;
-    hp->param_key = config_find("model", hbm_param_names[o->param]);
-    hp->H = o->harmonics;
-    hp->N = N;
-    hp->nc = 2 * hp->H + 1;
-    hp->n = MODEL_DOF * hp->nc;
-    gs_status st = derive_model(hp, err, errlen);
-    if (st != GS_OK || !hp->param_key) {
-        if (st == GS_OK) st = gs_fail(err, errlen, GS_ERR_INTERNAL, "param: %s is not a [model] key", hbm_param_names[o->param]);
-        hbm_free(hp);
-        return st;
-    }
+/* The AFT buffers, the per-sample Jacobian work, the cosine and sine tables and the FFTW
+ * plans of hp (hbm_free releases what was made). */
+static gs_status alloc_work(hbm_problem *hp, char *err, size_t errlen)
+{
+    const int N = hp->N;
     const size_t Nn = (size_t)N, H1 = (size_t)hp->H + 1;
     hp->tbuf = fftw_malloc(Nn * sizeof *hp->tbuf);
     hp->fbuf = fftw_malloc((Nn / 2 + 1) * sizeof *hp->fbuf);
@@ -140,10 +135,8 @@ gs_status hbm_create(hbm_problem **out, const gs_config *cfg, char *err, size_t 
     hp->Kloc = malloc(2 * 25 * Nn * sizeof *hp->Kloc);
     hp->cosT = malloc(2 * Nn * H1 * sizeof *hp->cosT);
     hp->Rp = malloc(2 * (size_t)hp->n * sizeof *hp->Rp);
-    if (!hp->tbuf || !hp->fbuf || !hp->q || !hp->Kloc || !hp->cosT || !hp->Rp) {
-        hbm_free(hp);
-        return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (H = %d, N = %d)", o->harmonics, N);
-    }
+    if (!hp->tbuf || !hp->fbuf || !hp->q || !hp->Kloc || !hp->cosT || !hp->Rp)
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory (H = %d, N = %d)", hp->H, N);
     hp->qd = hp->q + MODEL_DOF * Nn;
     hp->qdd = hp->qd + MODEL_DOF * Nn;
     hp->r = hp->qdd + MODEL_DOF * Nn;
@@ -159,9 +152,34 @@ gs_status hbm_create(hbm_problem **out, const gs_config *cfg, char *err, size_t 
         }
     hp->r2c = fftw_plan_dft_r2c_1d(N, hp->tbuf, hp->fbuf, FFTW_ESTIMATE);
     hp->c2r = fftw_plan_dft_c2r_1d(N, hp->fbuf, hp->tbuf, FFTW_ESTIMATE);
-    if (!hp->r2c || !hp->c2r) {
+    if (!hp->r2c || !hp->c2r) return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: FFTW plans of size %d failed", N);
+    return GS_OK;
+}
+
+gs_status hbm_create(hbm_problem **out, const gs_config *cfg, char *err, size_t errlen)
+{
+    *out = NULL;
+    const hbm_options *o = &cfg->hbm;
+    int N = 0;
+    gs_status st = check_options(cfg, &N, err, errlen);
+    if (st != GS_OK) return st;
+    hbm_problem *hp = calloc(1, sizeof *hp);
+    if (!hp) return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
+    hp->cfg = *cfg;
+    hp->param_key = config_find("model", hbm_param_names[o->param]);
+    hp->H = o->harmonics;
+    hp->N = N;
+    hp->nc = 2 * hp->H + 1;
+    hp->n = MODEL_DOF * hp->nc;
+    st = derive_model(hp, err, errlen);
+    if (st != GS_OK || !hp->param_key) {
+        if (st == GS_OK) st = gs_fail(err, errlen, GS_ERR_INTERNAL, "param: %s is not a [model] key", hbm_param_names[o->param]);
         hbm_free(hp);
-        return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: FFTW plans of size %d failed", N);
+        return st;
+    }
+    if ((st = alloc_work(hp, err, errlen)) != GS_OK) {
+        hbm_free(hp);
+        return st;
     }
     *out = hp;
     return GS_OK;
@@ -1030,20 +1048,20 @@ static int neutral_axial_shift(const double *P)
     return dmax <= 1e-10 * pmax;
 }
 
-gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double *mu_re, double *mu_im,
-                      double *max_abs, char *err, size_t errlen)
+/* The times in [0, T) at which the variational equation's coefficient jumps, sorted, 0
+ * first (*times from malloc).  The dead-zone forces are continuous in the state, so the
+ * variational equation needs no saltation at contact switches, but its coefficient jumps
+ * there (the dead zone's slope, MODEL.md §4) and at the rectangular stiffness's jumps.  The
+ * switches are sign changes of the orbit's switching functions on the grid of T / steps,
+ * refined by bisection; the RK4 steps end on all of these times, which keeps the method's
+ * fourth order.  Returns −1 when out of memory. */
+static int coefficient_jumps(const hbm_problem *hp, const double *X, int steps, double **times, size_t *count)
 {
-    if (steps < 1) steps = 200 * hp->mesh_harmonic;
-    /* The dead-zone forces are continuous in the state, so the variational equation needs
-     * no saltation at contact switches; but its coefficient jumps there (the dead zone's
-     * slope) and at the rectangular stiffness's jumps.  Those times are located first —
-     * sign changes of the orbit's switching functions on the step grid, refined by
-     * bisection — and the RK4 steps end on them, keeping the method's fourth order. */
     const double T = hp->T, h = T / steps;
     const int nsw = model_switch_count(&hp->m);
     size_t nb = 0, cap = 64;
     double *bp = malloc(cap * sizeof *bp);
-    if (!bp) return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
+    if (!bp) return -1;
     bp[nb++] = 0.0;
     double gprev[MODEL_MAX_SWITCHES], gcur[MODEL_MAX_SWITCHES];
     {
@@ -1065,18 +1083,29 @@ gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double 
                     if ((gm < 0) == (glo < 0)) lo = mid, glo = gm;
                     else hi = mid;
                 }
-                if (push_time(&bp, &nb, &cap, 0.5 * (lo + hi)) != 0)
-                    return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
+                if (push_time(&bp, &nb, &cap, 0.5 * (lo + hi)) != 0) goto fail;
             }
         }
         memcpy(gprev, gcur, sizeof gprev);
     }
     for (double tj = model_next_stiffness_jump(&hp->m, 0.0); tj < T; tj = model_next_stiffness_jump(&hp->m, tj)) {
-        if (push_time(&bp, &nb, &cap, tj) != 0) return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
+        if (push_time(&bp, &nb, &cap, tj) != 0) goto fail;
     }
     qsort(bp, nb, sizeof *bp, cmp_time);
-    double P[100];
-    memset(P, 0, sizeof P);
+    *times = bp;
+    *count = nb;
+    return 0;
+fail:
+    free(bp);
+    return -1;
+}
+
+/* The monodromy matrix P (10×10 row-major) by RK4 on the step grid of h, each stretch
+ * between two coefficient jumps bp[b], bp[b + 1] in whole steps of its own. */
+static void monodromy(const hbm_problem *hp, const double *X, const double *bp, size_t nb, double h, double *P)
+{
+    const double T = hp->T;
+    memset(P, 0, 100 * sizeof *P);
     for (int i = 0; i < 10; i++) P[i * 11] = 1.0;
     for (size_t b = 0; b < nb; b++) {
         const double lo = bp[b], hi = b + 1 < nb ? bp[b + 1] : T;
@@ -1085,7 +1114,12 @@ gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double 
         const double hs = (hi - lo) / m;
         for (int n = 0; n < m; n++) rk4_step(hp, X, lo + n * hs, hs, lo, hi, P);
     }
-    free(bp);
+}
+
+/* The Floquet multipliers: the eigenvalues of P, and the largest modulus. */
+static gs_status multipliers(const double *P, double *mu_re, double *mu_im, double *max_abs, char *err,
+                             size_t errlen)
+{
     /* the floating axial pair's neutral shift: its multiplier is 1 by symmetry; the other
      * nine are P's eigenvalues on the quotient by u (neutral_axial_shift) */
     const int neutral = neutral_axial_shift(P);
@@ -1100,12 +1134,26 @@ gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double 
     const int one = 1, lwork = 400;
     int info = 0;
     dgeev_("N", "N", &nk, a, &nk, mu_re, mu_im, dummy, &one, dummy, &one, work, &lwork, &info);
-    if (info != 0) return gs_fail(err, errlen, GS_ERR_INTERNAL, "hbm: dgeev of the monodromy matrix failed (info %d)", info);
+    if (info != 0)
+        return gs_fail(err, errlen, GS_ERR_INTERNAL, "hbm: dgeev of the monodromy matrix failed (info %d)", info);
     if (neutral) mu_re[9] = 1.0, mu_im[9] = 0.0;
     double m = 0;
     for (int i = 0; i < nk; i++) m = fmax(m, hypot(mu_re[i], mu_im[i]));
     *max_abs = m;
     return GS_OK;
+}
+
+gs_status hbm_floquet(const hbm_problem *hp, const double *X, int steps, double *mu_re, double *mu_im,
+                      double *max_abs, char *err, size_t errlen)
+{
+    if (steps < 1) steps = 200 * hp->mesh_harmonic;
+    double *bp = NULL, P[100];
+    size_t nb = 0;
+    if (coefficient_jumps(hp, X, steps, &bp, &nb) != 0)
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "hbm: out of memory");
+    monodromy(hp, X, bp, nb, hp->T / steps, P);
+    free(bp);
+    return multipliers(P, mu_re, mu_im, max_abs, err, errlen);
 }
 
 const char *hbm_classify(const double *mr0, const double *mi0, const double *mr1, const double *mi1)
@@ -1179,7 +1227,7 @@ typedef struct {
     double *zp;           /* predictor in z (n + 1) */
     double *J;            /* n × n scratch */
     double *Rl;           /* ∂R/∂λ (n) */
-    int param_fail;       /* a λ outside the key's range was asked for */
+    int param_fail;       /* an iterate asks for a λ outside the key's range */
 } arc_ctx;
 
 static double zscale(const arc_ctx *a, size_t j) { return j < a->n ? 1.0 / UM : 1.0 / a->lambda_scale; }
