@@ -34,25 +34,32 @@ typedef struct {
     double mr[10], mi[10];  /* multipliers of the previous point */
 } frf_rows;
 
+/* Room for one more row (doubling); −1 when out of memory. */
+static int frf_reserve(frf_rows *f)
+{
+    if (f->rows < f->cap) return 0;
+    size_t cap = f->cap ? 2 * f->cap : 64;
+    double *c = realloc(f->coeffs, cap * (2 + f->n) * sizeof *c);
+    if (!c) return -1;
+    f->coeffs = c;
+    double *t = realloc(f->table, cap * f->cols * sizeof *t);
+    if (!t) return -1;
+    f->table = t;
+    char(*b)[8] = realloc(f->bif, cap * sizeof *b);
+    if (!b) return -1;
+    f->bif = b;
+    double *ba = realloc(f->bif_at, cap * sizeof *ba);
+    if (!ba) return -1;
+    f->bif_at = ba;
+    f->cap = cap;
+    return 0;
+}
+
+/* hbm_continue's callback: one row of coeffs.npy and of frf.csv per point. */
 static int on_point(void *ctx, const hbm_problem *hp, double lambda, const double *X, const hbm_solve_info *info)
 {
     frf_rows *f = ctx;
-    if (f->rows == f->cap) {
-        size_t cap = f->cap ? 2 * f->cap : 64;
-        double *c = realloc(f->coeffs, cap * (2 + f->n) * sizeof *c);
-        if (!c) return -1;
-        f->coeffs = c;
-        double *t = realloc(f->table, cap * f->cols * sizeof *t);
-        if (!t) return -1;
-        f->table = t;
-        char(*b)[8] = realloc(f->bif, cap * sizeof *b);
-        if (!b) return -1;
-        f->bif = b;
-        double *ba = realloc(f->bif_at, cap * sizeof *ba);
-        if (!ba) return -1;
-        f->bif_at = ba;
-        f->cap = cap;
-    }
+    if (frf_reserve(f) != 0) return -1;
     const double omega_m = hbm_model(hp)->d.omega_m;
     double *c = f->coeffs + f->rows * (2 + f->n);
     c[0] = lambda;
@@ -157,56 +164,118 @@ static gs_status write_orbit(const char *dir, const hbm_problem *hp, const frf_r
     return st;
 }
 
-int cli_hbm(int argc, char **argv)
-{
-    /* Every Newton solve of the continuation allocates and frees Jacobians of a few
-     * hundred kB; above glibc's mmap threshold each one is a fresh mapping whose first
-     * touch page-faults (a tenth of the run).  Keep them in the heap instead. */
-    mallopt(M_MMAP_THRESHOLD, 64 << 20);
-    mallopt(M_TRIM_THRESHOLD, 128 << 20);
-    const char *spec = NULL, *out_dir = NULL;
+/* The command line of `gearsweep hbm [SPEC] [--set KEY=VALUE]… -o DIR [--force]`. */
+typedef struct {
+    const char *spec, *out_dir;
     const char *sets[256];
-    int n_sets = 0, force = 0;
+    int n_sets, force;
+} hbm_args;
+
+/* Returns 0, or the exit code 2 after a message on stderr. */
+static int parse_args(int argc, char **argv, hbm_args *a)
+{
+    memset(a, 0, sizeof *a);
     for (int i = 2; i < argc; i++) {
         const char *s = argv[i];
         if (!strcmp(s, "--set") || !strncmp(s, "--set=", 6)) {
             const char *v = s[5] == '=' ? s + 6 : (i + 1 < argc ? argv[++i] : NULL);
-            if (!v || n_sets >= 256) {
+            if (!v || a->n_sets >= 256) {
                 fprintf(stderr, "gearsweep hbm: %s\n", v ? "too many --set options" : "--set needs KEY=VALUE");
                 return 2;
             }
-            sets[n_sets++] = v;
+            a->sets[a->n_sets++] = v;
         } else if (!strcmp(s, "-o") || !strcmp(s, "--output")) {
             if (i + 1 >= argc) {
                 fprintf(stderr, "gearsweep hbm: %s needs a directory\n", s);
                 return 2;
             }
-            out_dir = argv[++i];
+            a->out_dir = argv[++i];
         } else if (!strcmp(s, "--force")) {
-            force = 1;
+            a->force = 1;
         } else if (s[0] == '-' && s[1] != '\0') {
             fprintf(stderr, "gearsweep hbm: unknown option '%s'\n", s);
             return 2;
-        } else if (!spec) {
-            spec = s;
+        } else if (!a->spec) {
+            a->spec = s;
         } else {
             fprintf(stderr, "gearsweep hbm: unexpected argument '%s' (one SPEC file at most)\n", s);
             return 2;
         }
     }
-    char err[1024], msg[1024];
-    gs_config cfg;
+    return 0;
+}
+
+/* The configuration from SPEC and --set, checked; the problem made from it; the output
+ * directory prepared.  A message naming the spec's file and line goes to err. */
+static gs_status prepare(const hbm_args *a, gs_config *cfg, hbm_problem **hp, char *err, size_t errlen)
+{
+    char msg[1024];
     spec_origin origin;
     memset(&origin, 0, sizeof origin);
-    config_defaults(&cfg);
+    config_defaults(cfg);
     gs_status st = GS_OK;
-    if (spec) st = spec_load(spec, &cfg, &origin, NULL, NULL, err, sizeof err);
-    for (int i = 0; st == GS_OK && i < n_sets; i++) st = spec_apply_set(&cfg, &origin, sets[i], err, sizeof err);
-    if (st == GS_OK && (st = config_validate(&cfg, msg, sizeof msg)) != GS_OK) spec_locate(&origin, msg, err, sizeof err);
-    if (st == GS_OK && !out_dir) st = gs_fail(err, sizeof err, GS_ERR_INPUT, "hbm: -o DIR is required");
+    if (a->spec) st = spec_load(a->spec, cfg, &origin, NULL, NULL, err, errlen);
+    for (int i = 0; st == GS_OK && i < a->n_sets; i++) st = spec_apply_set(cfg, &origin, a->sets[i], err, errlen);
+    if (st == GS_OK && (st = config_validate(cfg, msg, sizeof msg)) != GS_OK) spec_locate(&origin, msg, err, errlen);
+    if (st == GS_OK && !a->out_dir) st = gs_fail(err, errlen, GS_ERR_INPUT, "hbm: -o DIR is required");
+    if (st == GS_OK && (st = hbm_create(hp, cfg, msg, sizeof msg)) != GS_OK) spec_locate(&origin, msg, err, errlen);
+    if (st == GS_OK) st = store_prepare_dir(a->out_dir, a->force, err, errlen);
+    return st;
+}
+
+/* The exit code of the continuation: its own on an error, 1 when the curve stops short
+ * of `to` (the points so far are still written), 0 otherwise; says why on stderr. */
+static int continuation_exit(gs_status st, const char *err, const char *param, double failed_param,
+                             double failed_residual)
+{
+    if (st != GS_OK) {
+        fprintf(stderr, "gearsweep hbm: %s\n", err);
+        return gs_status_exit_code(st);
+    }
+    if (!isfinite(failed_param)) return 0;
+    if (isfinite(failed_residual))
+        fprintf(stderr, "gearsweep hbm: Newton failed near %s = %g (residual %.3g); the curve stops there: %s\n",
+                param, failed_param, failed_residual, err);
+    else
+        fprintf(stderr, "gearsweep hbm: the curve stops near %s = %g: %s\n", param, failed_param, err);
+    return 1;
+}
+
+/* frf.csv and coeffs.npy, and for a single point orbit.npy; returns a non-zero exit code
+ * on a write error. */
+static int write_outputs(const char *out_dir, const hbm_problem *hp, const gs_config *cfg, const char *param,
+                         const frf_rows *f)
+{
+    char werr[1024];
+    gs_status wst = write_frf(out_dir, param, f, werr, sizeof werr);
+    const int single = !isfinite(cfg->hbm.from);
+    if (wst == GS_OK && single) wst = write_orbit(out_dir, hp, f, werr, sizeof werr);
+    if (wst != GS_OK) {
+        fprintf(stderr, "gearsweep: %s\n", werr);
+        return gs_status_exit_code(wst);
+    }
+    printf("gearsweep hbm: H = %d, N = %d, %zu points of %s", hbm_harmonics(hp), hbm_samples(hp), f->rows, param);
+    if (f->rows > 1)
+        printf(" from %g to %g", f->table[0], f->table[(f->rows - 1) * f->cols]);
+    printf("\n  wrote %s/frf.csv, coeffs.npy (%zu × %zu)%s\n", out_dir, f->rows, 2 + f->n,
+           single ? ", orbit.npy (t, q, q', q'', delta_y over one period)" : "");
+    return 0;
+}
+
+int cli_hbm(int argc, char **argv)
+{
+    /* Every Newton solve of the continuation allocates and frees Jacobians of a few
+     * hundred kB; above glibc's mmap threshold each one would be a fresh mapping that
+     * page-faults on first touch, so they stay in the heap instead. */
+    mallopt(M_MMAP_THRESHOLD, 64 << 20);
+    mallopt(M_TRIM_THRESHOLD, 128 << 20);
+    hbm_args a;
+    int rc = parse_args(argc, argv, &a);
+    if (rc != 0) return rc;
+    char err[1024];
+    gs_config cfg;
     hbm_problem *hp = NULL;
-    if (st == GS_OK && (st = hbm_create(&hp, &cfg, msg, sizeof msg)) != GS_OK) spec_locate(&origin, msg, err, sizeof err);
-    if (st == GS_OK) st = store_prepare_dir(out_dir, force, err, sizeof err);
+    gs_status st = prepare(&a, &cfg, &hp, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
         hbm_free(hp);
@@ -221,33 +290,11 @@ int cli_hbm(int argc, char **argv)
     double failed_param = NAN, failed_residual = NAN;
     err[0] = '\0';
     st = hbm_continue(hp, on_point, &f, &n_points, &failed_param, &failed_residual, err, sizeof err);
-    int rc = gs_status_exit_code(st);
-    if (st != GS_OK) {
-        fprintf(stderr, "gearsweep hbm: %s\n", err);
-    } else if (isfinite(failed_param)) {
-        if (isfinite(failed_residual))
-            fprintf(stderr, "gearsweep hbm: Newton failed near %s = %g (residual %.3g); the curve stops there: %s\n",
-                    param, failed_param, failed_residual, err);
-        else
-            fprintf(stderr, "gearsweep hbm: the curve stops near %s = %g: %s\n", param, failed_param, err);
-        rc = 1;
-    }
+    rc = continuation_exit(st, err, param, failed_param, failed_residual);
     locate_bifurcations(hp, &f);
     if (f.rows > 0) {
-        char werr[1024];
-        gs_status wst = write_frf(out_dir, param, &f, werr, sizeof werr);
-        const int single = !isfinite(cfg.hbm.from);
-        if (wst == GS_OK && single) wst = write_orbit(out_dir, hp, &f, werr, sizeof werr);
-        if (wst != GS_OK) {
-            fprintf(stderr, "gearsweep: %s\n", werr);
-            rc = gs_status_exit_code(wst);
-        } else {
-            printf("gearsweep hbm: H = %d, N = %d, %zu points of %s", hbm_harmonics(hp), hbm_samples(hp), f.rows, param);
-            if (f.rows > 1)
-                printf(" from %g to %g", f.table[0], f.table[(f.rows - 1) * f.cols]);
-            printf("\n  wrote %s/frf.csv, coeffs.npy (%zu × %zu)%s\n", out_dir, f.rows, 2 + f.n,
-                   single ? ", orbit.npy (t, q, q', q'', delta_y over one period)" : "");
-        }
+        const int wrc = write_outputs(a.out_dir, hp, &cfg, param, &f);
+        if (wrc != 0) rc = wrc;
     }
     free(f.coeffs);
     free(f.table);
