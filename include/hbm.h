@@ -31,8 +31,8 @@
  * Stability: Floquet multipliers of the monodromy matrix (hbm_floquet), bifurcations
  * between neighbouring points from them (hbm_classify), located by bisection (hbm_locate).
  *
- * Limits (measured, see tests/test_hbm.c): with impacts a few harmonics may admit no
- * balanced solution (1400 r/min: none for H ≤ 4); a cold Newton start can stall where
+ * Limits (tests/test_hbm.c meets them): with impacts a few harmonics may admit no
+ * balanced solution; a cold Newton start can stall where
  * contact is just being lost (hbm_solve_cold then falls back to an e_r homotopy and to
  * the integrator); the continuation can stall at such a grazing corner (it then tries
  * larger steps, else stops and says where).

@@ -22,12 +22,12 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 /* ---- a dense direct linear solver on LAPACK ----
- * Debian's SUNDIALS 6.4.1 is built without optimisation and without its LAPACK solver, and
- * its own dense LU (SUNDlsMat_denseGETRF) took three quarters of a harmonic-balance
- * continuation; this SUNLinearSolver does the same LU through LAPACK dgetf2/dgetrs. */
+ * Debian's SUNDIALS 6.4.1 is built without optimisation and without its LAPACK solver, so
+ * its own dense LU (SUNDlsMat_denseGETRF) would dominate a harmonic-balance continuation;
+ * this SUNLinearSolver does the same LU through LAPACK dgetf2/dgetrs. */
 /* dgetf2 is LAPACK's unblocked LU (same partial pivoting as dgetrf): at the orders met here
- * (≤ a few hundred) with the reference BLAS it is 1.2–1.6× faster than the blocked
- * dgetrf, whose recursive panels cost more calls than they save */
+ * (≤ a few hundred) with the reference BLAS it beats the blocked dgetrf, whose recursive
+ * panels cost more calls than they save */
 void dgetf2_(const int *m, const int *n, double *a, const int *lda, int *ipiv, int *info);
 void dgetrs_(const char *trans, const int *n, const int *nrhs, const double *a, const int *lda, const int *ipiv,
              double *b, const int *ldb, int *info);
