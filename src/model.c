@@ -39,12 +39,18 @@ static double mesh_phase(const gear_model *m, double t)
     return u - floor(u);
 }
 
+/* The harmonic mesh stiffness k_m(t) = k̄_m [1 + ε_k cos ω_m t] of MODEL.md §3, from cos ω_m t. */
+static inline double harmonic_stiffness(const gear_model *m, double cos_wt)
+{
+    return m->p.mesh_k * (1.0 + m->p.mesh_k_var * cos_wt);
+}
+
 double model_mesh_stiffness(const gear_model *m, double t)
 {
     if (m->p.mesh_k_shape == MESH_K_RECTANGULAR)
         /* two pairs in contact during the first (ε_α − 1) of each mesh period (MODEL.md §3) */
         return mesh_phase(m, t) < m->double_fraction ? 2.0 * m->k_single : m->k_single;
-    return m->p.mesh_k * (1.0 + m->p.mesh_k_var * cos(m->d.omega_m * t));
+    return harmonic_stiffness(m, cos(m->d.omega_m * t));
 }
 
 double model_next_stiffness_jump(const gear_model *m, double t)
@@ -63,6 +69,17 @@ double model_next_stiffness_jump(const gear_model *m, double t)
     return (j + 1.0) * T;
 }
 
+/* δ_y and δ̇_y of MODEL.md §5 from sin ω_m t and cos ω_m t (e(t) = e_r sin ω_m t). */
+static inline double deflection(const gear_model *m, const double *s, double sin_wt)
+{
+    return s[Q_YP] - s[Q_YG] + s[Q_X] - m->e_y * sin_wt;
+}
+
+static inline double deflection_rate(const gear_model *m, const double *s, double cos_wt)
+{
+    return s[5 + Q_YP] - s[5 + Q_YG] + s[5 + Q_X] - m->e_y * m->d.omega_m * cos_wt;
+}
+
 /* The right-hand side given the excitation phases: sin ω_m t, cos ω_m t (MODEL.md §3,
  * e(t) and ė(t)) and sin Ω t (torque fluctuation).  Split out so that the harmonic
  * stiffness can share cos ω_m t instead of computing it a second time. */
@@ -72,8 +89,7 @@ static inline void rhs_core(const gear_model *m, double k_m, double sin_wt, doub
     const gear_params *p = &m->p;
 
     /* MODEL.md §5: transverse and axial mesh deflections and forces */
-    const double delta_y = s[Q_YP] - s[Q_YG] + s[Q_X] - m->e_y * sin_wt;
-    const double delta_y_rate = s[5 + Q_YP] - s[5 + Q_YG] + s[5 + Q_X] - m->e_y * m->d.omega_m * cos_wt;
+    const double delta_y = deflection(m, s, sin_wt), delta_y_rate = deflection_rate(m, s, cos_wt);
     const double delta_z = (s[Q_ZP] - s[Q_ZG]) - delta_y * m->tan_beta;
     const double delta_z_rate = (s[5 + Q_ZP] - s[5 + Q_ZG]) - delta_y_rate * m->tan_beta;
     const double F_y = k_m * m->cos_beta * model_dead_zone(delta_y, m->d.h_y) + m->cc * delta_y_rate;
@@ -103,22 +119,10 @@ void model_rhs(const gear_model *m, double t, const double *s, double *ds)
         model_rhs_k(m, t, model_mesh_stiffness(m, t), s, ds);
         return;
     }
-    /* harmonic k_m(t) = k̄_m [1 + ε_k cos ω_m t] (MODEL.md §3), the same expression as
-     * model_mesh_stiffness, from the cos ω_m t the mesh deflection needs anyway */
+    /* the harmonic k_m(t) from the cos ω_m t the mesh deflection needs anyway */
     const double wt = m->d.omega_m * t;
     const double sin_wt = sin(wt), cos_wt = cos(wt);
-    rhs_core(m, m->p.mesh_k * (1.0 + m->p.mesh_k_var * cos_wt), sin_wt, cos_wt, sin(m->d.Omega * t), s, ds);
-}
-
-/* δ_y and δ̇_y of MODEL.md §5 from sin ω_m t and cos ω_m t (e(t) = e_r sin ω_m t). */
-static inline double deflection(const gear_model *m, const double *s, double sin_wt)
-{
-    return s[Q_YP] - s[Q_YG] + s[Q_X] - m->e_y * sin_wt;
-}
-
-static inline double deflection_rate(const gear_model *m, const double *s, double cos_wt)
-{
-    return s[5 + Q_YP] - s[5 + Q_YG] + s[5 + Q_X] - m->e_y * m->d.omega_m * cos_wt;
+    rhs_core(m, harmonic_stiffness(m, cos_wt), sin_wt, cos_wt, sin(m->d.Omega * t), s, ds);
 }
 
 void model_mesh_deflection(const gear_model *m, double t, const double *s, double *delta_y,
@@ -135,8 +139,8 @@ double model_mesh_force_trig(const gear_model *m, double t, double sin_wt, doubl
     /* from one given sin/cos pair of ω_m t (observers evaluate this several times per
      * step); k_m(t) as model_mesh_stiffness */
     const double dy = deflection(m, s, sin_wt), dyr = deflection_rate(m, s, cos_wt);
-    const double k_m = m->p.mesh_k_shape == MESH_K_RECTANGULAR ? model_mesh_stiffness(m, t)
-                                                               : m->p.mesh_k * (1.0 + m->p.mesh_k_var * cos_wt);
+    const double k_m =
+        m->p.mesh_k_shape == MESH_K_RECTANGULAR ? model_mesh_stiffness(m, t) : harmonic_stiffness(m, cos_wt);
     if (delta_y) *delta_y = dy;
     if (delta_y_rate) *delta_y_rate = dyr;
     return k_m * m->cos_beta * model_dead_zone(dy, m->d.h_y) + m->cc * dyr;
