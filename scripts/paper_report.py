@@ -634,6 +634,7 @@ def section_runs(A, build, out, sums, sums_dyn):
 
 
 def section_caveats(A):
+    """What keeps our numbers from meeting the paper's exactly (MODEL.md §7, §8)."""
     A("## Caveats (MODEL.md)")
     A("")
     A("- The paper's mesh stiffness is not published; k̄_m = 3.69e8 N/m and ε_k = 0.15 are "
@@ -653,6 +654,14 @@ def section_caveats(A):
     A("")
 
 
+def case_label(row):
+    """A published case as REPORT.md's tables name it: "base", or the varied key's symbol and value."""
+    if row["study"] == "Fig. 2":
+        return "base"
+    unit = AXIS_UNIT[row["axis"]]
+    return "%s = %g%s" % (AXIS_SYMBOL[row["axis"]], row["value"], (" " + unit) if unit else "")
+
+
 def section_amplitudes(A, table, axial):
     """Ours beside the paper's: the amplitude table and what the ratios say."""
     A("## Ours beside the paper's")
@@ -663,10 +672,7 @@ def section_amplitudes(A, table, axial):
     A("| study | case | paper radial | ours p2p | ours ½p2p | ratio p2p | ratio ½p2p | paper axial | ours p2p | ours ½p2p | ratio p2p | ratio ½p2p | our period | regime |")
     A("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for t in table:
-        unit = AXIS_UNIT[t["axis"]]
-        case = "%s = %g%s" % (AXIS_SYMBOL[t["axis"]], t["value"], (" " + unit) if unit else "")
-        if t["study"] == "Fig. 2":
-            case = "base"
+        case = case_label(t)
         A("| %s | %s | %g | %s | %s | %s | %s | %g | %s | %s | %s | %s | %s | %s |" % (
             t["study"], case, t["paper_radial_um"], f3(t["ours_radial_p2p_um"]), f3(t["ours_radial_half_um"]),
             f3(t["ratio_radial_p2p"], 2), f3(t["ratio_radial_half"], 2), t["paper_axial_um"],
@@ -754,10 +760,7 @@ def section_axial(A, build, table, axial):
     A("| study | case | paper axial | static p2p | static / paper | dynamic p2p | dynamic / paper | dynamic / static | y_p p2p dynamic / static | period static, dynamic |")
     A("|---|---|---|---|---|---|---|---|---|---|")
     for a in axial:
-        unit = AXIS_UNIT[a["axis"]]
-        case = "%s = %g%s" % (AXIS_SYMBOL[a["axis"]], a["value"], (" " + unit) if unit else "")
-        if a["study"] == "Fig. 2":
-            case = "base"
+        case = case_label(a)
         A("| %s | %s | %g | %s | %s | %s | %s | %s | %s | %s, %s |" % (
             a["study"], case, a["paper_axial_um"], f3(a["static_p2p_um"], 4), f3(a["ratio_static"], 3),
             f3(a["dynamic_p2p_um"], 4), f3(a["ratio_dynamic"], 3), f3(a["dynamic_over_static"], 1),
@@ -820,6 +823,7 @@ def section_window_spread(A, build, sums, table, out):
 
 
 def section_figs02_03(A):
+    """plot.py's time histories and spectra of the base case with and without clearance."""
     A("### Figs. 2–3: the base case with and without bearing clearance")
     A("")
     A("| b_b = 20 μm (the paper's Fig. 2 case) | b_b = 0 |")
