@@ -21,6 +21,7 @@
 #include "store.h"
 #include "jobs.h"
 #include "sweep.h"
+#include "wallclock.h"
 
 #define GEARSWEEP_VERSION "0.1.0"
 
@@ -311,13 +312,6 @@ static gs_status write_sim_outputs(const cli_args *a, const job_output *job, cha
     return GS_OK;
 }
 
-static double wall_seconds(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
 /* `lyapunov = k`: the k largest exponents continued from where the job ended (its final
  * state and time), averaged over lyapunov_periods stroboscopic periods (MODEL.md §11). */
 static int print_lyapunov(const gs_config *cfg, const job_output *job)
@@ -325,9 +319,9 @@ static int print_lyapunov(const gs_config *cfg, const job_output *job)
     char err[1024];
     const lyap_gear_options g = {.k = cfg->run.lyapunov, .periods = cfg->run.lyapunov_periods};
     lyap_result r;
-    const double t0 = wall_seconds();
+    const double t0 = wallclock_seconds();
     gs_status st = lyapunov_gear(cfg, &g, job->t_final, job->s_final, NULL, &r, err, sizeof err);
-    const double wall = wall_seconds() - t0;
+    const double wall = wallclock_seconds() - t0;
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: sim: lyapunov: %s\n", err);
         return gs_status_exit_code(st);
@@ -363,10 +357,10 @@ static int cmd_sim(const cli_args *a)
         return gs_status_exit_code(st);
     }
     job_output job;
-    double t0 = wall_seconds();
+    double t0 = wallclock_seconds();
     const job_options jopt = {.samples_per_period = cfg.run.samples_per_period};
     job_run(ws, &cfg, NULL, &jopt, &job);
-    double wall = wall_seconds() - t0;
+    double wall = wallclock_seconds() - t0;
     integ_workspace_free(ws);
 
     size_t dom_line = 0;
