@@ -30,13 +30,6 @@
 #include "params.h"
 #include "spectrum.h"
 
-static void set(gs_config *c, const char *key, const char *value)
-{
-    char err[512];
-    gs_status st = config_set(c, NULL, key, value, err, sizeof err);
-    if (st != GS_OK) fail_msg("config_set %s=%s: %s", key, value, err);
-}
-
 static int cmp_desc(const void *a, const void *b)
 {
     const double x = *(const double *)a, y = *(const double *)b;
