@@ -1,35 +1,27 @@
-/* job.c — one integration with its observer, and the stroboscopic analysis of issue 3.
+/* job.c — one operating point: integrate from t = 0 through a transient into a recording
+ * window, fold the window into an observer (observe.h) and derive the sweep's
+ * observables from it.
  *
- * Every job integrates from t = 0 (rest, MODEL.md §6, or a given state) through a
- * transient into a recording window and folds the window into an observer (observe.h).
- * Around the observer sits one segment callback (job_segment) that also
- *  - samples y_p uniformly over the window, only to find the dominant spectral line
- *    (f_dom_order; resolution 1/window, i.e. mesh_period/window in mesh orders);
- *  - with `transient = auto`, samples the state once per mesh period during the
- *    transient and ends it as soon as the orbit repeats: the last
- *    poincare_lag_samples_needed(p, n_sub) samples (n_sub = T/T_mesh mesh periods per
- *    stroboscopic period T = run_poincare_period) agree with the ones p·n_sub samples
- *    before, i.e. the whole orbit of the last p stroboscopic periods repeats the p before
- *    it, not one point per period, for some p ≤ 32, within settle_tol of the response's
- *    size and no longer converging (the test of poincare.h; sizes are the peak-to-peak
- *    of the displacements, and separately of the velocities, over the samples' time
- *    span, the floor 100 times the solver's absolute tolerance).  Meanwhile a candidate
- *    window follows the solution from the latest whole common period; when the test
- *    passes, the candidate becomes the window if it started inside the span the test
- *    has just found to repeat (otherwise the window starts at the next common period),
- *    so every excitation is at phase zero at the window's start and at the job's end
- *    (MODEL.md §6: continuation hands the final state on).  The window lasts
- *    record_periods common periods and never starts before settle_min_periods
- *    stroboscopic periods.  Without a repeat by t_end it starts at the first whole
- *    common period at or after t_end (the cap).
- * The window's own Poincaré samples give `period` with the stroboscopic test of
- * poincare.h and the same tolerance; a window too short to show the period the transient
- * settled on keeps that period if its samples go on repeating with it.  So a job that
- * settled is (to rounding) reported with the period it settled on, and one that hit the
- * cap is reported aperiodic unless it repeats in the window.
- *
- * `transient = fixed` integrates exactly as before (same solver calls, same window); the
- * callback only reads the dense solution, which does not change the integration.
+ * 1. Plan the window.  `transient = fixed`: run_window (params.h).  `transient = auto`:
+ *    the window lasts record_periods common periods; its start is found while
+ *    integrating, and is at the latest the cap, the first whole common period at or
+ *    after t_end.
+ * 2. Integrate from s0 (rest when none, MODEL.md §6), one segment callback per step:
+ *    a. auto, before the window: the settle detector (settle.h) samples the state every
+ *       mesh period.  A candidate window follows the solution from each common period
+ *       while the detector is near passing.  When it passes with period p at t_k, the
+ *       candidate becomes the window if it started inside [t_k − p·T, t_k], the span just
+ *       found to repeat (T: the stroboscopic period); otherwise the window starts at the
+ *       next common period.  Never settled by the cap: the window starts there.
+ *    b. the window (and the candidate) feeds the observer and, unless the observer keeps
+ *       a time history, uniform samples of y_p for the spectrum.
+ *    c. auto: the job ends exactly at the window's end, a whole common period, so every
+ *       excitation is at phase zero where a continuation hands the state on (MODEL.md §6).
+ * 3. Collect: the observer's statistics (MODEL.md §8), the window's period
+ *    (settle_window_period, with the detector's tolerances) and the dominant spectral line
+ *    of y_p in mesh orders (resolution mesh_period / window).
+ * The callback only reads the dense solution, so it never changes the integration: a
+ * fixed-transient job integrates as a plain observer run does.
  */
 #include "job.h"
 
@@ -37,16 +29,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "poincare.h"
+#include "settle.h"
 #include "spectrum.h"
 #include "tolerance.h"
-
-/* settle history: the last mesh-period samples, each with the range of the state since
- * the one before; enough for poincare_lag_samples_needed(p, n_sub) up to p = 11 with a
- * 45-tooth pinion's shaft period (n_sub = 45), up to 32 with the mesh period */
-enum { SETTLE_KEEP = 1024, SETTLE_COLS = 3 * MODEL_NSTATE };
-/* q-differences shrinking to below this fraction over the history: still collapsing */
-#define SETTLE_SHRINK 0.9
 
 typedef struct {
     const gear_model *m;
@@ -56,42 +41,26 @@ typedef struct {
     int recording;              /* the window has been placed (always, for fixed) */
     int candidate;              /* before that: a candidate window is following the solution */
     double win_from, win_to;
+    double t_stop;              /* the integration's end if the callback does not stop it */
+    double atol[MODEL_NSTATE];  /* the solver's absolute tolerances (tolerance.h) */
     /* y_p samples of the window for the spectrum */
     double yp_dt;
     size_t yp_cap, yp_n;
     double *yp;
     /* transient = auto */
     double T_s, T_c, T_m;       /* stroboscopic, common and mesh period */
-    int n_sub;                  /* mesh periods per stroboscopic period */
     long n_common;              /* mesh periods per common period */
     double win_len;             /* record_periods · T_c */
-    double cap_from;            /* window start if the map never repeats */
-    long k_next, k_min;         /* next mesh-period sample; first one tested */
-    double rel_tol, abs_floor[MODEL_NSTATE];
-    size_t n_hist;
-    double hist[2 * SETTLE_KEEP][SETTLE_COLS];
-    double cur_lo[MODEL_NSTATE], cur_hi[MODEL_NSTATE];
-    double hist_lo[MODEL_NSTATE], hist_hi[MODEL_NSTATE]; /* range of the state over the history */
+    double cap_from;            /* window start if the detector never passes */
+    settle_detector *settle;
     int settled_period;         /* 0 while not settled */
+    const integ_workspace *ws;  /* the current segment, for the detector's state callback */
+    double seg_t0;
     /* where the job ends (auto: the window's end, on the dense solution) */
     int have_end;
     double s_end[MODEL_NSTATE];
     char err[256];
 } job_ctx;
-
-/* Displacements (group 0) share one size, velocities (group 1) another. */
-static const int state_group[MODEL_NSTATE] = {0, 0, 0, 0, 0, 1, 1, 1, 1, 1};
-
-/* The absolute floor of the repeat tolerances: 100 times the solver's absolute
- * tolerance of each state (tolerance.h, the one the integrator uses).  Successive
- * stroboscopic samples of a periodic response differ by the solver's error of one period,
- * so differences below this are noise, not a longer period; it only matters for
- * responses smaller than 100·atol/settle_tol. */
-static void tolerance_floor(const gear_model *m, const run_options *r, double *floor_)
-{
-    tolerance_absolute(m, r, floor_);
-    for (int i = 0; i < MODEL_NSTATE; i++) floor_[i] *= 100.0;
-}
 
 /* The first whole common period at or after t (1e-9 periods of slack for rounding). */
 static double next_common(double t, double T_c)
@@ -99,81 +68,23 @@ static double next_common(double t, double T_c)
     return ceil(t / T_c - 1e-9) * T_c;
 }
 
-static void widen(double *lo, double *hi, const double *s)
+/* The dense solution at t, clipped to the segment's start t0 against rounding. */
+static int dense_at(job_ctx *c, const integ_workspace *ws, double t0, double t, double *s)
 {
-    for (int i = 0; i < MODEL_NSTATE; i++) {
-        if (s[i] < lo[i]) lo[i] = s[i];
-        if (s[i] > hi[i]) hi[i] = s[i];
-    }
+    if (integ_dense_state(ws, fmax(t, t0), s) == GS_OK) return 0;
+    snprintf(c->err, sizeof c->err, "dense output failed at t = %.9g s", t);
+    return -1;
 }
 
-/* Tolerances for the last n history rows: sizes from the state's range over their span
- * (the ranges stored with rows 1 … n−1 cover the time from the first to the last). */
-static void settle_tolerances(const job_ctx *c, size_t n, double *tol)
+/* settle_state_fn: the state at t on the current segment. */
+static int settle_state_at(void *ctx, double t, double *s)
 {
-    const double(*rows)[SETTLE_COLS] = c->hist + (c->n_hist - n);
-    double ext[MODEL_NSTATE];
-    for (int i = 0; i < MODEL_NSTATE; i++) {
-        double lo = INFINITY, hi = -INFINITY;
-        for (size_t k = 1; k < n; k++) {
-            const double a = rows[k][MODEL_NSTATE + i], b = rows[k][2 * MODEL_NSTATE + i];
-            lo = a < lo ? a : lo;
-            hi = b > hi ? b : hi;
-        }
-        ext[i] = hi - lo;
-    }
-    poincare_tolerances(&rows[0][0], n, SETTLE_COLS, 0, MODEL_NSTATE, ext, state_group, c->rel_tol,
-                        c->abs_floor, tol);
-}
-
-/* The smallest p ≤ 32 with which the newest samples repeat (0: none): the mesh-period
- * samples at lag L = p·n_sub, i.e. the whole orbit of the last p stroboscopic periods
- * against the one before, not one point per period (poincare.h).  *near: the newest
- * sample is within tolerance of the one L before for some p (or the history is still too
- * short to tell) — the test may pass soon, so a candidate window is worth keeping. */
-static int settle_test(const job_ctx *c, int *near)
-{
-    const size_t n_all = c->n_hist < SETTLE_KEEP ? c->n_hist : SETTLE_KEEP;
-    *near = 1;
-    if (n_all < poincare_lag_samples_needed(1, c->n_sub)) return 0;
-    *near = 0;
-    double tol_all[MODEL_NSTATE], tol[MODEL_NSTATE];
-    /* the whole history's tolerances are the loosest (its range, kept as it grows): a
-     * cheap necessary test on the newest pair first, the full test only for the p that
-     * pass it */
-    double ext[MODEL_NSTATE];
-    for (int i = 0; i < MODEL_NSTATE; i++) ext[i] = c->hist_hi[i] - c->hist_lo[i];
-    poincare_tolerances(c->hist[0], 0, SETTLE_COLS, 0, MODEL_NSTATE, ext, state_group, c->rel_tol, c->abs_floor,
-                        tol_all);
-    const double *last = c->hist[c->n_hist - 1];
-    for (int p = 1; p <= POINCARE_MAX_PERIOD; p++) {
-        const size_t need = poincare_lag_samples_needed(p, c->n_sub);
-        const int L = p * c->n_sub;
-        if ((size_t)L >= n_all) break;
-        const double *back = c->hist[c->n_hist - 1 - (size_t)L];
-        int ok = 1;
-        for (int i = 0; i < MODEL_NSTATE && ok; i++) ok = fabs(last[i] - back[i]) <= tol_all[i];
-        if (!ok) continue;
-        *near = 1;
-        if (need > n_all) continue;
-        settle_tolerances(c, need, tol);
-        if (!poincare_settled(c->hist[c->n_hist - need], need, SETTLE_COLS, 0, MODEL_NSTATE, tol, L)) continue;
-        /* an orbit still collapsing onto a shorter period q | p (e.g. the slowly dying
-         * alternation next to a flip bifurcation) repeats with p before it does with q:
-         * over the samples just tested, the q-differences must have stopped shrinking
-         * (over the whole history they always shrink: it starts in the transient) */
-        int collapsing = 0;
-        for (int q = 1; q < p && !collapsing; q++)
-            if (p % q == 0)
-                collapsing = poincare_shrink_ratio(c->hist[c->n_hist - need], need, SETTLE_COLS, 0, MODEL_NSTATE, tol,
-                                                   q * c->n_sub) < SETTLE_SHRINK;
-        if (!collapsing) return p;
-    }
-    return 0;
+    job_ctx *c = ctx;
+    return dense_at(c, c->ws, c->seg_t0, t, s);
 }
 
 /* Follow the solution from t_from with a fresh observer and fresh spectrum samples: the
- * window's candidate start, until the settle test accepts it (see settle_segment). */
+ * window's candidate start, until the detector accepts it (settle_segment). */
 static int start_candidate(job_ctx *c, double t_from)
 {
     c->win_from = t_from;
@@ -195,88 +106,56 @@ static int start_window(job_ctx *c, double t_from)
     return 0;
 }
 
-/* Append the sample s to the settle history with the state's range since the last one
- * (and keep the range of the whole history). */
-static void history_push(job_ctx *c, const double *s)
+/* The detector passed at x: keep the candidate if it started inside the span just found
+ * to repeat and has not ended yet (a window shorter than the span may have), else start
+ * the window at the next common period. */
+static int place_settled(job_ctx *c, const settle_sample *x)
 {
-    widen(c->cur_lo, c->cur_hi, s);
-    if (c->n_hist == 2 * SETTLE_KEEP) {
-        /* slide: keep the newest SETTLE_KEEP rows (amortised, one copy per SETTLE_KEEP
-         * samples), and their range */
-        memmove(c->hist, c->hist + SETTLE_KEEP, SETTLE_KEEP * sizeof c->hist[0]);
-        c->n_hist = SETTLE_KEEP;
-        for (int i = 0; i < MODEL_NSTATE; i++) c->hist_lo[i] = INFINITY, c->hist_hi[i] = -INFINITY;
-        for (size_t r = 0; r < c->n_hist; r++) {
-            widen(c->hist_lo, c->hist_hi, c->hist[r] + MODEL_NSTATE);
-            widen(c->hist_lo, c->hist_hi, c->hist[r] + 2 * MODEL_NSTATE);
-        }
+    c->settled_period = x->period;
+    const double verified_from = x->t - x->period * c->T_s;
+    if (c->candidate && c->win_from >= verified_from - 1e-9 * c->T_m && c->win_to >= x->t) {
+        c->recording = 1;
+        return 0;
     }
-    double *row = c->hist[c->n_hist++];
-    memcpy(row, s, MODEL_NSTATE * sizeof *s);
-    memcpy(row + MODEL_NSTATE, c->cur_lo, sizeof c->cur_lo);
-    memcpy(row + 2 * MODEL_NSTATE, c->cur_hi, sizeof c->cur_hi);
-    widen(c->hist_lo, c->hist_hi, c->cur_lo);
-    widen(c->hist_lo, c->hist_hi, c->cur_hi);
-    memcpy(c->cur_lo, s, sizeof c->cur_lo);
-    memcpy(c->cur_hi, s, sizeof c->cur_hi);
+    return start_window(c, next_common(x->t, c->T_c));
 }
 
-/* transient = auto, before the window: mesh-period samples on [t0, t1], the settle test
- * on each, and a candidate window restarted at every common period.  When the test passes
- * with period p at t_k, the last p stroboscopic periods [t_k − p·T, t_k] have just been
- * found to repeat the p before them: the candidate started at the last common period
- * boundary inside that span becomes the window (it has observed the solution since);
- * a boundary outside it (a common period longer than p·T) waits for the next one. */
+/* transient = auto, before the window: the detector's samples on the segment up to t1,
+ * and a new candidate at each common period while the detector is near passing (none
+ * through a long aperiodic transient: the observer costs a third more). */
 static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, double t1, const double *s1)
 {
-    double s[MODEL_NSTATE];
-    for (;;) {
-        const long k = c->k_next;
-        const double tk = (double)k * c->T_m;
-        if (tk > t1 || tk > c->cap_from) break;
-        if (integ_dense_state(ws, fmax(tk, t0), s) != GS_OK) {
-            snprintf(c->err, sizeof c->err, "dense output failed at t = %.9g s", tk);
-            return -1;
-        }
-        history_push(c, s);
-        c->k_next++;
-        int near = 1;
-        if (k >= c->k_min && (c->settled_period = settle_test(c, &near)) > 0) {
-            const double verified_from = tk - c->settled_period * c->T_s;
-            /* (a window shorter than the span may have ended already: then the next) */
-            if (c->candidate && c->win_from >= verified_from - 1e-9 * c->T_m && c->win_to >= tk) {
-                c->recording = 1;
-                return 0;
-            }
-            return start_window(c, next_common(tk, c->T_c));
-        }
-        /* a new candidate at each common period while the test is near passing (none
-         * through a long aperiodic transient: the observer would cost a third more) */
-        if (k > 0 && k % c->n_common == 0) {
+    c->ws = ws;
+    c->seg_t0 = t0;
+    settle_sample x;
+    int rc;
+    while ((rc = settle_step(c->settle, t1, settle_state_at, c, &x)) > 0) {
+        if (x.period > 0) return place_settled(c, &x);
+        if (x.k > 0 && x.k % c->n_common == 0) {
             c->candidate = 0;
-            if (near && start_candidate(c, (double)(k / c->n_common) * c->T_c)) return -1;
+            if (x.near && start_candidate(c, (double)(x.k / c->n_common) * c->T_c)) return -1;
         }
     }
-    widen(c->cur_lo, c->cur_hi, s1);
+    if (rc < 0) return -1;
+    settle_note(c->settle, s1);
     if (t1 >= c->cap_from) return start_window(c, c->cap_from);
     return 0;
 }
 
+/* The window's uniform y_p samples that fall on [t0, t1]. */
 static int take_yp(job_ctx *c, const integ_workspace *ws, double t0, double t1)
 {
     double s[MODEL_NSTATE];
     while (c->yp_n < c->yp_cap) {
         const double ts = c->win_from + (double)c->yp_n * c->yp_dt;
         if (ts > t1) break;
-        if (integ_dense_state(ws, fmax(ts, t0), s) != GS_OK) {
-            snprintf(c->err, sizeof c->err, "dense output failed at t = %.9g s", ts);
-            return -1;
-        }
+        if (dense_at(c, ws, t0, ts, s)) return -1;
         c->yp[c->yp_n++] = s[Q_YP];
     }
     return 0;
 }
 
+/* integ_segment_fn of the job (step 2 of the algorithm above). */
 static int job_segment(void *ctx, const integ_workspace *ws, double t0, double t1, const double *s1)
 {
     job_ctx *c = ctx;
@@ -301,6 +180,102 @@ static int job_segment(void *ctx, const integ_workspace *ws, double t0, double t
     return 0;
 }
 
+/* transient = auto: the periods, the cap, the detector, and the first candidate window
+ * at t = 0 (the window's start is not known yet). */
+static gs_status plan_auto(job_ctx *c, const run_options *r, const gear_derived *d, const double *s0,
+                           char *err, size_t errlen)
+{
+    if (!(r->record_periods > 0))
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "record_periods: transient = auto needs the window in common periods (record_periods > 0)");
+    settle_params sp = {.T_m = d->mesh_period, .rel_tol = r->settle_tol};
+    c->T_s = run_poincare_period(r, d);
+    c->T_c = d->common_period;
+    c->T_m = d->mesh_period;
+    /* every stroboscopic period is a whole number of mesh periods (MODEL.md §2) */
+    sp.n_sub = (int)lround(c->T_s / c->T_m);
+    if (sp.n_sub < 1) sp.n_sub = 1;
+    c->n_common = lround(c->T_c / c->T_m);
+    if (c->n_common < 1) c->n_common = 1;
+    c->win_len = r->record_periods * c->T_c;
+    c->cap_from = next_common(r->t_end, c->T_c);
+    sp.t_last = c->cap_from;
+    /* no test before the first common period at or after settle_min_periods
+     * stroboscopic periods: every candidate the detector can accept starts there or later */
+    sp.k_min = lround(next_common(r->settle_min_periods * c->T_s, c->T_c) / c->T_m);
+    memcpy(sp.atol, c->atol, sizeof sp.atol);
+    c->settle = settle_create(&sp, s0 ? s0 : (const double[MODEL_NSTATE]){0});
+    if (!c->settle) return gs_fail(err, errlen, GS_ERR_NOMEM, "job: out of memory");
+    c->win_from = 0.0;
+    c->win_to = c->win_len;
+    c->t_stop = c->cap_from + c->win_len;
+    c->candidate = 1;
+    return GS_OK;
+}
+
+/* transient = fixed: the window of run_window, recorded from the start. */
+static void plan_fixed(job_ctx *c, const run_options *r, const gear_derived *d)
+{
+    run_window(r, d, &c->win_from, &c->win_to);
+    c->t_stop = c->win_to;
+    c->recording = 1;
+}
+
+/* y_p at the run's samples_per_period per mesh period, for f_dom_order only, unless the
+ * observer keeps a time history anyway (then its samples serve); the window's end is
+ * left out so that a window of whole periods is exactly periodic. */
+static gs_status plan_yp(job_ctx *c, const run_options *r, const gear_derived *d, char *err, size_t errlen)
+{
+    c->yp_dt = d->mesh_period / (r->samples_per_period > 0 ? r->samples_per_period : 64);
+    const double span = c->win_to - c->win_from;
+    double n_yp = floor(span / c->yp_dt + 1e-9);
+    /* keep it cheap: at most 2^20 samples (coarser sampling on very long windows) */
+    if (n_yp > 1048576.0) {
+        c->yp_dt *= ceil(n_yp / 1048576.0);
+        n_yp = floor(span / c->yp_dt + 1e-9);
+    }
+    c->yp_cap = (n_yp > 0 && c->opt->samples_per_period <= 0) ? (size_t)n_yp : 0;
+    if (c->yp_cap > 0 && !(c->yp = malloc(c->yp_cap * sizeof *c->yp)))
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "y_p samples: out of memory");
+    return GS_OK;
+}
+
+/* Step 1: the window, the observer on it, the spectrum's samples. */
+static gs_status plan(job_ctx *c, const run_options *r, const double *s0, job_output *out)
+{
+    const gear_derived *d = &out->model.d;
+    tolerance_absolute(c->m, r, c->atol);
+    gs_status st = GS_OK;
+    if (c->auto_mode)
+        st = plan_auto(c, r, d, s0, out->message, sizeof out->message);
+    else
+        plan_fixed(c, r, d);
+    if (st != GS_OK) return st;
+    out->transient_s = c->win_from;
+    st = observe_init(&out->observer, &out->model, c->win_from, c->win_to, c->opt->samples_per_period,
+                      c->opt->poincare_period, out->message, sizeof out->message);
+    if (st != GS_OK) return st;
+    return plan_yp(c, r, d, out->message, sizeof out->message);
+}
+
+/* Step 2: integrate from s0 until the callback ends the job or t_stop. */
+static gs_status integrate(job_ctx *c, integ_workspace *ws, const run_options *r, const double *s0, job_output *out)
+{
+    const double rest[MODEL_NSTATE] = {0};
+    gs_status st = integ_run(ws, &out->model, r, 0.0, s0 ? s0 : rest, c->t_stop, job_segment, c, out->s_final,
+                             &out->t_final, &out->stats, out->message, sizeof out->message);
+    if (st != GS_OK && c->err[0]) {
+        /* the callback's own reason is more useful than "observer failed" */
+        size_t len = strlen(out->message);
+        snprintf(out->message + len, sizeof out->message - len, " (%s)", c->err);
+    }
+    if (c->have_end) {
+        memcpy(out->s_final, c->s_end, sizeof c->s_end);
+        out->t_final = c->win_to;
+    }
+    return st;
+}
+
 /* Dominant line of y_p over the window, in mesh orders (NaN without samples): from the
  * observer's time history when it keeps one, else from job_segment's own y_p samples. */
 static gs_status dominant_order(const job_ctx *c, double *order, char *err, size_t errlen)
@@ -321,29 +296,29 @@ static gs_status dominant_order(const job_ctx *c, double *order, char *err, size
     return GS_OK;
 }
 
-/* Period of the window's Poincaré samples, judged as the settle test judges (−1 without).
- * A window too short to show the period the transient settled on (fewer than
- * max(3p, p+7) samples, e.g. p = 20 in a window of 40) keeps that period as long as the
- * window's samples go on repeating with it: the settle test saw its 3p samples just
- * before, with the same stroboscopic period.  floor_: the absolute floor of the repeat
- * tolerances (tolerance_floor). */
-static int window_period(const gs_config *cfg, const double *floor_, const observer *o, int settled, double T_s)
+/* Period of the window's Poincaré samples (−1 without), judged as the detector judges,
+ * keeping the period the transient settled on where the window is too short to show it. */
+static int window_period(const job_ctx *c, const observer *o, double rel_tol)
 {
-    if (o->n_poincare == 0) return -1;
-    double ext[MODEL_NSTATE], tol[MODEL_NSTATE];
+    double ext[MODEL_NSTATE];
     for (int i = 0; i < MODEL_DOF; i++) {
         ext[i] = o->max[OBS_YP + i] - o->min[OBS_YP + i];
         ext[MODEL_DOF + i] = o->max[OBS_V_YP + i] - o->min[OBS_V_YP + i];
     }
-    poincare_tolerances(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE, ext, state_group,
-                        cfg->run.settle_tol, floor_, tol);
-    const int p = poincare_period(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE, tol, POINCARE_MAX_PERIOD);
-    if (p <= 0 && settled > 0 && o->n_poincare < poincare_samples_needed(settled) &&
-        fabs(o->poincare_period - T_s) <= 1e-12 * T_s &&
-        (o->n_poincare <= (size_t)settled ||
-         poincare_repeats(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE, tol, settled)))
-        return settled;
-    return p;
+    const int same_strobe = fabs(o->poincare_period - c->T_s) <= 1e-12 * c->T_s;
+    return settle_window_period(o->poincare, o->n_poincare, OBS_PC_COLS, 1, ext, rel_tol, c->atol,
+                                c->settled_period, same_strobe);
+}
+
+/* Step 3: the window's statistics, period and dominant order (the last two only after a
+ * successful integration). */
+static gs_status collect(const job_ctx *c, const gs_config *cfg, gs_status st, job_output *out)
+{
+    out->transient_s = c->win_from;
+    observe_result(&out->observer, &out->obs);
+    if (st != GS_OK) return st;
+    out->period = window_period(c, &out->observer, cfg->run.settle_tol);
+    return dominant_order(c, &out->f_dom_order, out->message, sizeof out->message);
 }
 
 gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
@@ -354,99 +329,15 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
     out->f_dom_order = NAN;
     gs_status st = model_init(&out->model, &cfg->model, out->message, sizeof out->message);
     if (st != GS_OK) return out->status = st;
-    const gear_derived *d = &out->model.d;
-    const run_options *r = &cfg->run;
-    job_ctx *c = calloc(1, sizeof *c);
-    if (!c) return out->status = gs_fail(out->message, sizeof out->message, GS_ERR_NOMEM, "job: out of memory");
-    c->m = &out->model;
-    c->opt = opt;
-    c->obs = &out->observer;
-    c->auto_mode = r->transient == TRANSIENT_AUTO;
-    tolerance_floor(c->m, r, c->abs_floor);
-
-    double t_from, t_to, t_stop;
-    if (c->auto_mode) {
-        if (!(r->record_periods > 0)) {
-            st = gs_fail(out->message, sizeof out->message, GS_ERR_INPUT,
-                         "record_periods: transient = auto needs the window in common periods (record_periods > 0)");
-            goto done;
-        }
-        c->T_s = run_poincare_period(r, d);
-        c->T_c = d->common_period;
-        c->T_m = d->mesh_period;
-        /* every stroboscopic period is a whole number of mesh periods (MODEL.md §2) */
-        c->n_sub = (int)lround(c->T_s / c->T_m);
-        if (c->n_sub < 1) c->n_sub = 1;
-        c->n_common = lround(c->T_c / c->T_m);
-        if (c->n_common < 1) c->n_common = 1;
-        c->win_len = r->record_periods * c->T_c;
-        c->cap_from = next_common(r->t_end, c->T_c);
-        /* no test before the first common period at or after settle_min_periods
-         * stroboscopic periods: then every candidate the test can accept starts there or
-         * later */
-        c->k_min = lround(next_common(r->settle_min_periods * c->T_s, c->T_c) / c->T_m);
-        c->rel_tol = r->settle_tol;
-        const double *start = s0 ? s0 : (const double[MODEL_NSTATE]){0};
-        memcpy(c->cur_lo, start, sizeof c->cur_lo);
-        memcpy(c->cur_hi, start, sizeof c->cur_hi);
-        for (int i = 0; i < MODEL_NSTATE; i++) c->hist_lo[i] = INFINITY, c->hist_hi[i] = -INFINITY;
-        /* the window's start is not known yet: the first candidate starts at t = 0 */
-        t_from = 0.0;
-        t_to = c->win_len;
-        t_stop = c->cap_from + c->win_len;
-        c->win_from = t_from;
-        c->win_to = t_to;
-        c->candidate = 1;
-    } else {
-        run_window(r, d, &t_from, &t_to);
-        t_stop = t_to;
-        c->recording = 1;
-        c->win_from = t_from;
-        c->win_to = t_to;
-    }
-    out->transient_s = t_from;
-    st = observe_init(&out->observer, &out->model, t_from, t_to, opt->samples_per_period, opt->poincare_period,
-                      out->message, sizeof out->message);
-    if (st != GS_OK) goto done;
-
-    /* y_p at the run's samples_per_period per mesh period, for f_dom_order only, unless
-     * the observer keeps a time history anyway (then its samples serve); the window's
-     * end is left out so that a window of whole periods is exactly periodic */
-    c->yp_dt = d->mesh_period / (r->samples_per_period > 0 ? r->samples_per_period : 64);
-    const double span = t_to - t_from;
-    double n_yp = floor(span / c->yp_dt + 1e-9);
-    /* keep it cheap: at most 2^20 samples (coarser sampling on very long windows) */
-    if (n_yp > 1048576.0) {
-        c->yp_dt *= ceil(n_yp / 1048576.0);
-        n_yp = floor(span / c->yp_dt + 1e-9);
-    }
-    c->yp_cap = (n_yp > 0 && opt->samples_per_period <= 0) ? (size_t)n_yp : 0;
-    if (c->yp_cap > 0 && !(c->yp = malloc(c->yp_cap * sizeof *c->yp))) {
-        st = gs_fail(out->message, sizeof out->message, GS_ERR_NOMEM, "y_p samples: out of memory");
-        goto done;
-    }
-
-    const double rest[MODEL_NSTATE] = {0};
-    st = integ_run(ws, &out->model, r, 0.0, s0 ? s0 : rest, t_stop, job_segment, c, out->s_final, &out->t_final,
-                   &out->stats, out->message, sizeof out->message);
-    if (st != GS_OK && c->err[0]) {
-        /* the callback's own reason is more useful than "observer failed" */
-        size_t len = strlen(out->message);
-        snprintf(out->message + len, sizeof out->message - len, " (%s)", c->err);
-    }
-    if (c->have_end) {
-        memcpy(out->s_final, c->s_end, sizeof c->s_end);
-        out->t_final = c->win_to;
-    }
-    out->transient_s = c->win_from;
-    observe_result(&out->observer, &out->obs);
+    job_ctx c = {.m = &out->model, .opt = opt, .obs = &out->observer,
+                 .auto_mode = cfg->run.transient == TRANSIENT_AUTO};
+    st = plan(&c, &cfg->run, s0, out);
     if (st == GS_OK) {
-        out->period = window_period(cfg, c->abs_floor, &out->observer, c->settled_period, c->T_s);
-        st = dominant_order(c, &out->f_dom_order, out->message, sizeof out->message);
+        st = integrate(&c, ws, &cfg->run, s0, out);
+        st = collect(&c, cfg, st, out);
     }
-done:
-    free(c->yp);
-    free(c);
+    settle_free(c.settle);
+    free(c.yp);
     return out->status = st;
 }
 

@@ -1,0 +1,79 @@
+/* settle.h — the settle detector of `transient = auto`: when has the solution become
+ * periodic, and with which period?  Pure: it reads the state through a callback ("the
+ * state at t"), knows nothing of the integrator, does no I/O (used by job.c;
+ * unit-tested on synthetic signals in tests/test_settle_unit.c).
+ *
+ * The detector samples the state once per mesh period, t_k = k·T_m, and keeps the newest
+ * samples with the range of the state between each and the one before.  A stroboscopic
+ * period T holds n_sub = T/T_m whole mesh periods (MODEL.md §2), so the samples at lag
+ * L = p·n_sub compare the whole orbit of the last p stroboscopic periods with the p before
+ * it, not one point per period.  Sample k passes with period p (the smallest p ≤
+ * POINCARE_MAX_PERIOD that does) when
+ *  - the last poincare_lag_samples_needed(p, n_sub) samples repeat at lag L and are no
+ *    longer converging (poincare_settled), within tolerances scaled to the response's
+ *    size: rel_tol times the peak-to-peak of the displacements, and separately of the
+ *    velocities, over the samples' time span, never below an absolute floor of 100 times
+ *    the solver's absolute tolerance (differences below it are the solver's error of one
+ *    period, not a longer period); and
+ *  - the orbit is not still collapsing onto a shorter period q | p: the q-differences over
+ *    the same samples have stopped shrinking (the slowly dying alternation next to a flip
+ *    bifurcation repeats with p = 2q before it repeats with q).
+ * Samples before k_min are kept but not tested.
+ */
+#ifndef GS_SETTLE_H
+#define GS_SETTLE_H
+
+#include <stddef.h>
+
+#include "model.h"
+
+/* The state at time t into s[MODEL_NSTATE]; 0 on success, non-zero to stop. */
+typedef int (*settle_state_fn)(void *ctx, double t, double *s);
+
+typedef struct {
+    double T_m;                 /* sampling interval: the mesh period, s */
+    int n_sub;                  /* samples per stroboscopic period (≥ 1) */
+    long k_min;                 /* first sample tested */
+    double t_last;              /* no samples after this time */
+    double rel_tol;             /* repeat tolerance relative to the response's size */
+    double atol[MODEL_NSTATE];  /* the solver's absolute tolerance of each state */
+} settle_params;
+
+/* What one sample found. */
+typedef struct {
+    long k;                     /* sample index: t = k·T_m */
+    double t;
+    int period;                 /* > 0: the samples up to this one repeat with this period */
+    int near;                   /* the newest sample is within tolerance of the one L before
+                                 * for some p, or the history is still too short to tell:
+                                 * the test may pass soon */
+} settle_sample;
+
+typedef struct settle_detector settle_detector;
+
+/* A detector with no samples yet; s0 is the state at t = 0 (the start of the first range).
+ * NULL when out of memory. */
+settle_detector *settle_create(const settle_params *p, const double *s0);
+void settle_free(settle_detector *d);
+
+/* Take the next sample if its time is at most t1 (the solution is known up to t1) and
+ * at most t_last: state(ctx, t_k, s) gives it.  1: a sample was taken and *out says what
+ * it found; 0: the next sample lies after t1 or t_last; −1: state() failed. */
+int settle_step(settle_detector *d, double t1, settle_state_fn state, void *ctx, settle_sample *out);
+
+/* A state the solution passes through between samples (e.g. the end of each solver step):
+ * it widens the range of the state since the last sample. */
+void settle_note(settle_detector *d, const double *s);
+
+/* Period of a recording window's stroboscopic samples, judged as the detector judges:
+ * rows of `stride` doubles holding the state in columns col0 … col0 + MODEL_NSTATE − 1;
+ * extent[MODEL_NSTATE]: the peak-to-peak of each state over the window's continuous
+ * solution.  −1 without samples, 0 aperiodic.  A window too short to show the period
+ * `settled` the transient settled on (fewer than poincare_samples_needed(settled)
+ * samples) keeps that period as long as its samples go on repeating with it, provided
+ * the window's stroboscopic period is the detector's (same_strobe): the detector saw the
+ * samples that prove it just before the window. */
+int settle_window_period(const double *rows, size_t n, size_t stride, size_t col0, const double *extent,
+                         double rel_tol, const double *atol, int settled, int same_strobe);
+
+#endif
