@@ -23,7 +23,7 @@ typedef struct {
     double s_final[MODEL_NSTATE];
     double t_final;
     observer observer;      /* owns the time history and Poincaré samples */
-    /* sweep observables (issue 3) */
+    /* the sweep's observables of the window (job.c, step 3) */
     int period;             /* distinct Poincaré points, 1–32; 0 = aperiodic; −1 = not determined */
     double f_dom_order;     /* dominant spectral line of y_p in mesh orders (NaN if not computed) */
     double transient_s;     /* time integrated before the window */

@@ -66,13 +66,14 @@ typedef struct {
     int rk4_steps_per_period;  /* fixed RK4 steps per mesh period */
     double max_steps;          /* integrator step limit per job */
     int switch_roots;          /* locate clearance switches and restart there (0/1) */
-    /* sweep engine (issue 3) */
+    /* the sweep engine: where the window starts (job.h, settle.h), the stroboscope, and
+     * continuation, which hands each job's final state on (MODEL.md §6) */
     int transient;             /* transient_mode */
     int poincare;              /* poincare_mode: stroboscopic period */
     int continuation;          /* continuation_mode along the first sweep axis */
     double settle_min_periods; /* transient = auto: earliest window start, in stroboscopic periods */
     double settle_tol;         /* transient = auto: repeat tolerance, relative to the response size */
-    int erk_table;             /* erk_table: Butcher table of method = erk (issue 2) */
+    int erk_table;             /* erk_table: Butcher table of method = erk (integ.h) */
 } run_options;
 
 /* Keys of the [hbm] section (harmonic balance, include/hbm.h). */

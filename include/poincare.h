@@ -1,6 +1,7 @@
 /* poincare.h — the period of a stroboscopic (Poincaré) sequence, and the tolerances it
- * is judged by.  Pure functions: no solver, no I/O (used by job.c for `transient = auto`
- * and for the `period` column of issue 3; unit-tested on synthetic sequences).
+ * is judged by.  Pure functions: no solver, no I/O (used by the settle detector of
+ * `transient = auto`, settle.h, and for a job's `period`; unit-tested on synthetic
+ * sequences).
  *
  * A sequence x_0 … x_{n−1} of state vectors (rows of a matrix; the coordinates are a
  * contiguous block of columns) has period p when every sample agrees with the one p

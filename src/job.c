@@ -122,7 +122,7 @@ static int place_settled(job_ctx *c, const settle_sample *x)
 
 /* transient = auto, before the window: the detector's samples on the segment up to t1,
  * and a new candidate at each common period while the detector is near passing (none
- * through a long aperiodic transient: the observer costs a third more). */
+ * through a long aperiodic transient, where observing would be work for nothing). */
 static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, double t1, const double *s1)
 {
     c->ws = ws;

@@ -2,7 +2,7 @@
  *
  * Sequences are built from p random points in R^10 (a fixed-seed generator), repeated
  * cyclically, with optional noise; the detector must return p, and 0 for random points.
- * Tolerances come from poincare_tolerances with an explicit response size, as job.c
+ * Tolerances come from poincare_tolerances with an explicit response size, as settle.c
  * uses them.  Also: the sample-count rule, a period-3 orbit whose points are closer than
  * a coarse tolerance (period 1 there, 3 at a fine one), NaN, grouping and the floor, and
  * the settle test's refusal of a slow geometric convergence.
@@ -43,7 +43,7 @@ static double *make_sequence(size_t n, int p, double noise, unsigned long long s
 
 static const int groups[NC] = {0, 0, 0, 0, 0, 1, 1, 1, 1, 1};
 
-/* the response's size, as job.c takes it from the continuous solution (the spread of
+/* the response's size, as settle.c takes it from the continuous solution (the spread of
  * the samples alone is zero for period 1) */
 static const double extent[NC] = {2e-5, 2e-5, 2e-5, 2e-5, 2e-5, 0.2, 0.2, 0.2, 0.2, 0.2};
 
@@ -215,7 +215,7 @@ static void test_settled_refuses_slow_convergence(void **state)
         assert_int_equal(expect, i == 1);
     }
     /* a dying alternation x_k = L + a (−0.95)^k: p = 2 differences are small, and the
-     * p = 1 differences shrink — what job.c reads as "collapsing onto period 1" */
+     * p = 1 differences shrink — what settle.c reads as "collapsing onto period 1" */
     const size_t m = 40;
     double alt[40][NC];
     for (size_t k = 0; k < m; k++)

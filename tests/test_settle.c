@@ -1,5 +1,6 @@
-/* test_settle.c — job_run's stroboscopic analysis (issue 3): `transient = auto`, the
- * window's period and the dominant spectral order.
+/* test_settle.c — job_run's stroboscopic analysis on the integrated model: `transient =
+ * auto`, the window's period and the dominant spectral order (the detector alone, on
+ * synthetic signals: test_settle_unit.c).
  *
  * 1. transient = fixed integrates exactly as a plain observer run does (same numbers).
  * 2. A periodic case (b_b = 0, τ = 0, 1000 r/min: period 1) settles in far fewer periods
@@ -38,7 +39,7 @@ static void set(gs_config *cfg, const char *key, const char *value)
     if (config_set(cfg, NULL, key, value, err, sizeof err) != GS_OK) fail_msg("%s", err);
 }
 
-/* b_b = 0, τ = 0 at `rpm`: the periodic family of issue 3. */
+/* b_b = 0, τ = 0 at `rpm`: periodic responses (period 1 at 1000 r/min, 2 at 2600). */
 static void periodic_config(gs_config *cfg, const char *rpm)
 {
     config_defaults(cfg);
