@@ -1,27 +1,21 @@
-/* job.c — one operating point: integrate from t = 0 through a transient into a recording
- * window, fold the window into an observer (observe.h) and derive the sweep's
- * observables from it.
+/* job.c — one operating point: integrate through a transient into a recording window,
+ * fold the window into an observer (observe.h) and derive the sweep's observables.
  *
- * 1. Plan the window.  `transient = fixed`: run_window (params.h).  `transient = auto`:
- *    the window lasts record_periods common periods; its start is found while
- *    integrating, and is at the latest the cap, the first whole common period at or
- *    after t_end.
- * 2. Integrate from s0 (rest when none, MODEL.md §6), one segment callback per step:
- *    a. auto, before the window: the settle detector (settle.h) samples the state every
- *       mesh period.  A candidate window follows the solution from each common period
- *       while the detector is near passing.  When it passes with period p at t_k, the
- *       candidate becomes the window if it started inside [t_k − p·T, t_k], the span just
- *       found to repeat (T: the stroboscopic period); otherwise the window starts at the
- *       next common period.  Never settled by the cap: the window starts there.
- *    b. the window (and the candidate) feeds the observer and, unless the observer keeps
- *       a time history, uniform samples of y_p for the spectrum.
- *    c. auto: the job ends exactly at the window's end, a whole common period, so every
- *       excitation is at phase zero where a continuation hands the state on (MODEL.md §6).
- * 3. Collect: the observer's statistics (MODEL.md §8), the window's period
- *    (settle_window_period, with the detector's tolerances) and the dominant spectral line
- *    of y_p in mesh orders (resolution mesh_period / window).
- * The callback only reads the dense solution, so it never changes the integration: a
- * fixed-transient job integrates as a plain observer run does.
+ * 1. Plan.  fixed: the window of run_window.  auto: a window of record_periods common
+ *    periods whose start is found while integrating, at the latest at the cap (the first
+ *    whole common period at or after t_end).
+ * 2. Integrate from s0 (rest when none, MODEL.md §6), one callback per step:
+ *    a. auto, until the window is placed: the settle detector (settle.h) samples the
+ *       state every mesh period, and a candidate window follows the solution from each
+ *       common period while the detector is near passing.  On a pass with period p at
+ *       t_k the candidate becomes the window if it started within [t_k − p·T, t_k] (the
+ *       span just found to repeat), else the window starts at the next common period.
+ *    b. the window (or the candidate) feeds the observer and the spectrum's y_p samples.
+ *    c. auto: the job ends exactly at the window's end, a whole common period, so a
+ *       continuation hands its state on at excitation phase zero (MODEL.md §6).
+ * 3. Collect: the statistics (MODEL.md §8), the window's period (settle_window_period)
+ *    and the dominant line of y_p in mesh orders (resolution mesh_period / window).
+ * The callback only reads the dense solution: it never changes the integration.
  */
 #include "job.h"
 
