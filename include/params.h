@@ -57,7 +57,7 @@ typedef struct {
 typedef struct {
     int method;                /* integ_method */
     double rtol;
-    double atol;               /* metres (velocities use atol·ω_m) */
+    double atol;               /* m; > 0: every displacement's (velocities atol·ω_m), 0: per state (tolerance.h) */
     double t_end;              /* s */
     double record_from;        /* s */
     double transient_periods;  /* common periods before the window (used if record_periods > 0) */

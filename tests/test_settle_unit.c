@@ -15,6 +15,7 @@
  *     when the state callback fails;
  *  5. hold tiny responses to the absolute floor (100 × the solver's atol): noise below
  *     it is not a longer period;
+ *  6. take the response's size from the noted states between samples as well;
  * and settle_window_period must keep a settled period in a window too short to show it
  * only while the window repeats with it and the stroboscopic period is the same.
  */
@@ -26,7 +27,7 @@
 #include "poincare.h"
 #include "settle.h"
 
-enum { NS = MODEL_NSTATE, MAX_ORBIT = 40 * 64 };
+enum { NS = MODEL_NSTATE, MAX_ORBIT = 128 };
 
 static unsigned long long rng_state;
 static double uniform(void) /* [0, 1), 53 bits of a 64-bit LCG */
