@@ -82,6 +82,15 @@ static void make_signal(signal *g, int p, int n_sub, unsigned long long seed)
     g->t_max_asked = -INFINITY;
 }
 
+/* make_signal on a signal of its own (free it). */
+static signal *new_signal(int p, int n_sub, unsigned long long seed)
+{
+    signal *g = malloc(sizeof *g);
+    assert_non_null(g);
+    make_signal(g, p, n_sub, seed);
+    return g;
+}
+
 static long sample_index(const signal *g, double t)
 {
     return lround(t / g->T_m);
@@ -155,9 +164,7 @@ static void test_periods_found(void **state)
     for (size_t a = 0; a < sizeof n_subs / sizeof n_subs[0]; a++)
         for (size_t b = 0; b < sizeof periods / sizeof periods[0]; b++) {
             const int n_sub = n_subs[a], p = periods[b];
-            signal *g = malloc(sizeof *g);
-            assert_non_null(g);
-            make_signal(g, p, n_sub, 100 + 7 * (unsigned long long)(n_sub * 40 + p));
+            signal *g = new_signal(p, n_sub, 100 + 7 * (unsigned long long)(n_sub * 40 + p));
             g->transient = 0.5;
             g->lambda = 0.97;
             g->swing = 1.0;
@@ -187,9 +194,7 @@ static void test_periods_found(void **state)
 static void test_aperiodic_never_settles(void **state)
 {
     (void)state;
-    signal *g = malloc(sizeof *g);
-    assert_non_null(g);
-    make_signal(g, 40, 1, 5); /* repeats only after 40 > POINCARE_MAX_PERIOD samples */
+    signal *g = new_signal(40, 1, 5); /* repeats only after 40 > POINCARE_MAX_PERIOD samples */
     settle_params sp = params(g, 1, 0, 1e-3);
     double s0[NS] = {0};
     settle_detector *d = settle_create(&sp, s0);
@@ -204,9 +209,7 @@ static void test_aperiodic_never_settles(void **state)
     d = settle_create(&sp, s0);
     assert_non_null(d);
     assert_int_equal(run_until_settled(d, g, 0, 3000, &found, NULL, 1), -1);
-    signal *h = malloc(sizeof *h);
-    assert_non_null(h);
-    make_signal(h, 7, 1, 6);
+    signal *h = new_signal(7, 1, 6);
     assert_true(run_until_settled(d, h, 3000, 4000, &found, NULL, 1) >= 3000);
     assert_int_equal(found, 7);
     settle_free(d);
@@ -221,9 +224,7 @@ static void test_aperiodic_never_settles(void **state)
 static void test_collapsing_alternation(void **state)
 {
     (void)state;
-    signal *g = malloc(sizeof *g);
-    assert_non_null(g);
-    make_signal(g, 1, 1, 9);
+    signal *g = new_signal(1, 1, 9);
     g->transient = 2e-3;
     g->lambda = 0.9;
     g->sign = -1.0;
@@ -271,9 +272,7 @@ static void test_collapsing_alternation(void **state)
 static void test_limits_and_failure(void **state)
 {
     (void)state;
-    signal *g = malloc(sizeof *g);
-    assert_non_null(g);
-    make_signal(g, 1, 1, 11);
+    signal *g = new_signal(1, 1, 11);
     settle_params sp = params(g, 1, 0, 1e-3);
     sp.t_last = 10.5 * g->T_m;
     double s0[NS] = {0};
@@ -310,9 +309,7 @@ static void test_limits_and_failure(void **state)
 static void test_absolute_floor(void **state)
 {
     (void)state;
-    signal *g = malloc(sizeof *g);
-    assert_non_null(g);
-    make_signal(g, 1, 1, 13);
+    signal *g = new_signal(1, 1, 13);
     g->noise = 2e-11;
     double s0[NS] = {0};
     for (int fine = 0; fine < 2; fine++) {
@@ -334,9 +331,7 @@ static void test_absolute_floor(void **state)
 static void test_noted_states_widen_the_size(void **state)
 {
     (void)state;
-    signal *g = malloc(sizeof *g);
-    assert_non_null(g);
-    make_signal(g, 1, 1, 17);
+    signal *g = new_signal(1, 1, 17);
     g->noise = 1e-3; /* noise of 1e-3 of the size; rel_tol 1e-4 of the samples' spread fails */
     double s0[NS] = {0};
     for (int noted = 0; noted < 2; noted++) {
@@ -365,9 +360,7 @@ static void test_window_period(void **state)
 {
     (void)state;
     enum { STRIDE = NS + 2, COL0 = 1, N = 40, P = 20 };
-    signal *g = malloc(sizeof *g);
-    assert_non_null(g);
-    make_signal(g, P, 1, 19);
+    signal *g = new_signal(P, 1, 19);
     double rows[N][STRIDE], ext[NS], atol[NS];
     for (int c = 0; c < NS; c++) ext[c] = 2.0 * coord_size(c), atol[c] = 1e-12 * coord_size(c);
     for (int k = 0; k < N; k++) {
