@@ -1,5 +1,6 @@
-/* test_settle.c — job_run's stroboscopic analysis (issue 3): `transient = auto`, the
- * window's period and the dominant spectral order.
+/* test_settle.c — job_run's stroboscopic analysis on the integrated model: `transient =
+ * auto`, the window's period and the dominant spectral order (the detector alone, on
+ * synthetic signals: test_settle_unit.c).
  *
  * 1. transient = fixed integrates exactly as a plain observer run does (same numbers).
  * 2. A periodic case (b_b = 0, τ = 0, 1000 r/min: period 1) settles in far fewer periods
@@ -32,7 +33,7 @@ static int sanitized(void)
     return s && s[0] && strcmp(s, "0") != 0;
 }
 
-/* b_b = 0, τ = 0 at `rpm`: the periodic family of issue 3. */
+/* b_b = 0, τ = 0 at `rpm`: periodic responses (period 1 at 1000 r/min, 2 at 2600). */
 static void periodic_config(gs_config *cfg, const char *rpm)
 {
     config_defaults(cfg);
