@@ -173,7 +173,7 @@ log "2. B.ini (24 jobs, $per_shard a shard) as 4 shards; task 2 requeued once it
 submit B.ini B 4 1
 task=${array}_2
 running_with_record() { [ "$(field "$task" JobState)" = RUNNING ] && [ "$(records B/shard_2)" -ge 1 ]; }
-wait_for 60 running_with_record || fail "task $task never ran with a journaled job ($(field "$task" JobState))"
+wait_for 60 running_with_record || fail "task $task never ran with a journaled job ($(field "$task" JobState); B/shard_2: $(/usr/bin/python3 "$repo/tests/slurm/journal_units.py" B/shard_2 2>&1 | tail -1))"
 log "  task $task RUNNING with $(records B/shard_2) of $per_shard jobs journaled: scontrol requeue $task"
 scontrol requeue "$task" || fail "scontrol requeue $task"
 left_running() { [ "$(field "$task" JobState)" = PENDING ]; }
@@ -239,7 +239,7 @@ scancel "${array}_1" || fail "scancel ${array}_1"
 scontrol update NodeName="$node" State=RESUME || fail "resume $node"
 task=${array}_4
 running_with_record() { [ "$(field "$task" JobState)" = RUNNING ] && [ "$(records D/shard_4)" -ge 1 ]; }
-wait_for 60 running_with_record || fail "task $task never ran with a journaled job ($(field "$task" JobState))"
+wait_for 60 running_with_record || fail "task $task never ran with a journaled job ($(field "$task" JobState); D/shard_4: $(/usr/bin/python3 "$repo/tests/slurm/journal_units.py" D/shard_4 2>&1 | tail -1))"
 scancel "$task" || fail "scancel $task"
 log "  scancel $task with $(records D/shard_4) of $per_shard jobs journaled"
 wait_jobs 120 "$array" "$merge"
