@@ -14,8 +14,9 @@ all: $(BUILD)/gearsweep
 TEST_SRC := $(wildcard tests/test_*.c)
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 
-$(BUILD)/obj/%.o: src/%.c $(wildcard include/*.h) | $(BUILD)/obj
-	$(CC) $(CFLAGS) -c $< -o $@
+# Each object depends on the headers it includes: -MMD -MP writes them to a .d file beside it.
+$(BUILD)/obj/%.o: src/%.c | $(BUILD)/obj
+	$(CC) $(CFLAGS) -MMD -MP -c $< -o $@
 
 $(BUILD)/obj:
 	mkdir -p $@
@@ -26,17 +27,17 @@ $(BUILD)/libgearsweep.a: $(LIB_OBJ)
 $(BUILD)/gearsweep: $(BUILD)/obj/main.o $(BUILD)/libgearsweep.a
 	$(CC) $(CFLAGS) $^ $(LDLIBS) -o $@
 
-$(BUILD)/tests/%: tests/%.c $(wildcard tests/*.h) $(BUILD)/libgearsweep.a | $(BUILD)/tests
-	$(CC) $(CFLAGS) -Itests $< $(BUILD)/libgearsweep.a $(LDLIBS) -lcmocka -o $@
+$(BUILD)/tests/%: tests/%.c $(BUILD)/libgearsweep.a | $(BUILD)/tests
+	$(CC) $(CFLAGS) -MMD -MP -Itests $< $(BUILD)/libgearsweep.a $(LDLIBS) -lcmocka -o $@
 
 $(BUILD)/tests:
 	mkdir -p $@
 
-# Single-job benchmark of the integrator (issue 2); scripts/bench.sh runs it.
+# Single-job benchmark of the integrator; scripts/bench.sh runs it.
 bench: $(BUILD)/bench_sim
 
 $(BUILD)/bench_sim: scripts/bench_sim.c $(BUILD)/libgearsweep.a
-	$(CC) $(CFLAGS) $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
+	$(CC) $(CFLAGS) -MMD -MP $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
 
 # Fuzz targets (tests/fuzz/): libFuzzer through clang, with ASan + UBSan.  Their objects are
 # clang's own, in $(BUILD)/fuzz/obj; the rest of the build stays with $(CC) and $(CFLAGS).
@@ -51,8 +52,8 @@ FUZZ_SRC_journal := journal status
 FUZZ_SRC_spec    := jobs spec params status
 FUZZ_REPLAY := $(FUZZ_TARGETS:%=$(BUILD)/fuzz/replay_%)
 
-$(BUILD)/fuzz/obj/%.o: src/%.c $(wildcard include/*.h) | $(BUILD)/fuzz/obj
-	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+$(BUILD)/fuzz/obj/%.o: src/%.c | $(BUILD)/fuzz/obj
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -MMD -MP -fsanitize=fuzzer-no-link -c $< -o $@
 
 $(BUILD)/fuzz $(BUILD)/fuzz/obj:
 	mkdir -p $@
@@ -64,7 +65,7 @@ $(BUILD)/fuzz/fuzz_spec: tests/fuzz/fuzz_spec.c $(FUZZ_SRC_spec:%=$(BUILD)/fuzz/
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $^ -linih -lm -o $@
 
 $(BUILD)/fuzz/replay_%: tests/fuzz/replay.c tests/fuzz/fuzz_%.c $(BUILD)/libgearsweep.a | $(BUILD)/fuzz
-	$(CC) $(CFLAGS) tests/fuzz/replay.c tests/fuzz/fuzz_$*.c $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
+	$(CC) $(CFLAGS) -MMD -MP tests/fuzz/replay.c tests/fuzz/fuzz_$*.c $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
 
 # Each target for FUZZ_SECONDS from the kept seed corpus and regression inputs (new inputs go to
 # $(BUILD)/fuzz/corpus/TARGET, crashes to $(BUILD)/fuzz/crash-TARGET-*; an allocation over 64 MB,
@@ -133,7 +134,7 @@ plot:
 	@$(PLOT_PYTHON_OK) || scripts/install_deps.sh plot
 	/usr/bin/python3 scripts/plot.py $(PLOT_KIND) $(RUN) $(PLOT_ARGS)
 
-# The reproduction report of the paper's study (MODEL.md §10, issue 4): runs sweeps/paper/*.ini
+# The reproduction report of the paper's study (MODEL.md §10): runs sweeps/paper/*.ini
 # into $(BUILD)/paper, writes results/paper/REPORT.md with its CSVs and PNGs (about 1 min on 2 cores).
 paper: $(BUILD)/gearsweep
 	@$(PLOT_PYTHON_OK) || scripts/install_deps.sh plot
@@ -151,5 +152,8 @@ uninstall:
 
 clean:
 	rm -rf build
+
+# The header dependencies that -MMD recorded (none before the first build).
+-include $(wildcard $(BUILD)/obj/*.d $(BUILD)/tests/*.d $(BUILD)/fuzz/*.d $(BUILD)/fuzz/obj/*.d $(BUILD)/*.d)
 
 .PHONY: all clean install uninstall readme demo deps test-deps test test-slurm check check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc

@@ -47,12 +47,8 @@ typedef struct {
     const double *poincare;     /* n_poincare × JOURNAL_PC_COLS */
 } journal_record;
 
-typedef struct {
-    FILE *fp;
-    char path[4096];
-    gs_status sticky;           /* first write failure, GS_OK until then */
-    char err[512];
-} journal;
+/* An open journal being appended to; its stream and sticky error stay inside journal.c. */
+typedef struct journal journal;
 
 /* A record in memory, ready to append (so that workers encode and one writer writes). */
 typedef struct {
@@ -63,8 +59,8 @@ typedef struct {
 gs_status journal_encode(const journal_record *r, journal_blob *b, char *err, size_t errlen);
 void journal_blob_free(journal_blob *b);
 
-/* A new journal (refuses an existing file). */
-gs_status journal_create(journal *j, const char *path, const journal_header *h, char *err, size_t errlen);
+/* A new journal (refuses an existing file) in *j.  On failure *j is NULL: nothing to close. */
+gs_status journal_create(journal **j, const char *path, const journal_header *h, char *err, size_t errlen);
 
 /* Called for every valid record, in file order; offset is where the record starts.
  * r's pointers are valid during the call only. Return GS_OK to go on. */
@@ -83,13 +79,30 @@ gs_status journal_scan_stream(FILE *fp, const char *name, journal_header *h, jou
  * with what it expects before any record is handed over. */
 gs_status journal_read_header(const char *path, journal_header *h, char *err, size_t errlen);
 
-/* Open an existing journal for appending after journal_scan: the torn tail past good_end is cut off. */
-gs_status journal_reopen(journal *j, const char *path, long good_end, char *err, size_t errlen);
+/* Open an existing journal for appending after journal_scan: the torn tail past good_end is cut
+ * off and the cut made durable.  On failure *j is NULL. */
+gs_status journal_reopen(journal **j, const char *path, long good_end, char *err, size_t errlen);
 
 /* Append one record and make it durable (fflush + fsync).  Not thread-safe: the caller
  * holds the one writer lock. */
 gs_status journal_append(journal *j, const journal_blob *b, char *err, size_t errlen);
 
+/* Append one record without making it durable: for a copy (merge) that syncs once at its end
+ * with journal_sync.  A write error is sticky as in journal_append. */
+gs_status journal_append_unsynced(journal *j, const journal_blob *b, char *err, size_t errlen);
+
+/* Make every record appended so far durable (fflush + fsync); fails with a sticky error. */
+gs_status journal_sync(journal *j, char *err, size_t errlen);
+
+/* Hand buffered records to the system (fflush, no fsync), so that a reader of the file sees
+ * them: for writing the final files while the journal stays open. */
+void journal_flush(journal *j);
+
+/* Open path for appending at its end as it is (no header check, no cut, no sync): the
+ * lower half of journal_reopen.  On failure *j is NULL. */
+gs_status journal_open_append(journal **j, const char *path, char *err, size_t errlen);
+
+/* Close and free the handle (NULL: nothing to do); reports the first write error, if any. */
 gs_status journal_close(journal *j, char *err, size_t errlen);
 
 /* Read the record at offset of an open file (for writing the final outputs).  The record's

@@ -27,6 +27,8 @@ extern const char *const observe_channel_names[OBS_COUNT];
 enum { OBS_TS_COLS = 1 + MODEL_NSTATE + 2 };
 /* Poincaré columns: t, the 10 states, δ_y. */
 enum { OBS_PC_COLS = 1 + MODEL_NSTATE + 1 };
+/* The names of the time-history columns; a Poincaré row's are the first OBS_PC_COLS of them. */
+extern const char *const observe_ts_names[OBS_TS_COLS];
 
 typedef struct { double mean, min, max, p2p, rms; } obs_stat;
 

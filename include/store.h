@@ -7,8 +7,6 @@
 
 #include <stdio.h>
 
-#include "integ.h"
-#include "observe.h"
 #include "status.h"
 
 /* A file being written under a temporary name; it appears under its real name only
@@ -31,12 +29,6 @@ gs_status store_npy_write(const char *path, const double *data, size_t rows, siz
 /* The same matrix as CSV with a header line of comma-separated names (crash-safe). */
 gs_status store_csv_matrix(const char *path, const char *header, const double *data,
                            size_t rows, size_t cols, char *err, size_t errlen);
-
-/* The summary block shared by `sim` and the sweep engine: <obs>_<stat>_um for obs in
- * y_p z_p y_g z_g x delta_y and stat in mean min max p2p rms, force_ratio, regime,
- * steps, rhs_evals.  Header and values both start with a comma. */
-void store_summary_columns(FILE *fp);
-void store_summary_values(FILE *fp, const obs_result *r, const integ_stats *s, int have_result);
 
 /* Refuse a result directory whose path leaves no room, within the 4096-byte paths the
  * writers build, for the longest file name written into it (with its temporary suffix). */

@@ -62,9 +62,4 @@ typedef struct {
  * write error (the run stops cleanly; what was journaled stays). */
 gs_status sweep_run(const sweep_spec *s, const sweep_options *o, sweep_result *r, char *err, size_t errlen);
 
-/* Join shard directories into out_dir as one run would have written it; refuses shards of
- * different specs, overlapping shards and gaps. */
-gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, size_t max_jobs,
-                      const char *version, const char *command_line, sweep_result *r, char *err, size_t errlen);
-
 #endif

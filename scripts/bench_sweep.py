@@ -12,14 +12,12 @@ import statistics
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import gsresult  # noqa: E402  (scripts/gsresult.py: the shared reader of result directories)
+
 FULL_JOBS = 3601          # sweeps/speed.ini: 400:4000:1
 T_END_FIXED = 3.0         # the paper protocol integrates 0–3 s (MODEL.md §7, run protocol) ...
 RECORD_FROM_FIXED = 2.95  # ... and records from 2.95 s: its transient is 2.95 s
-
-
-def read_csv(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
 
 
 def med(xs):
@@ -28,7 +26,7 @@ def med(xs):
 
 def main():
     rundir, out = sys.argv[1], sys.argv[2]
-    runs = read_csv(os.path.join(rundir, "runs.csv"))
+    runs = gsresult.read_csv(os.path.join(rundir, "runs.csv"))
     by = {}
     for r in runs:
         by.setdefault((r["config"], int(r["threads"])), []).append(r)
@@ -55,7 +53,7 @@ def main():
         if len(sums) != 1:
             problems.append("%s: summary.csv differs between runs (%d versions)" % (config, len(sums)))
 
-    njobs = len(read_csv(os.path.join(rundirs("overnight", 1)[0], "summary.csv")))
+    njobs = len(gsresult.read_summary(rundirs("overnight", 1)[0]))
 
     # wall time, CPU time and jobs/s of every run configuration
     for (config, threads), v in sorted(by.items()):
@@ -89,7 +87,7 @@ def main():
     bal = []
     for d in rundirs("overnight", 2):
         busy = {}
-        for r in read_csv(os.path.join(d, "timing.csv")):
+        for r in gsresult.read_timing(d):
             busy[r["thread"]] = busy.get(r["thread"], 0.0) + float(r["wall_s"])
         bal.append(sum(busy.values()) / (2 * max(busy.values())) if len(busy) == 2 else 0.5)
     add("schedule_balance", "overnight", 2, njobs, "%.3f" % med(bal), "",
@@ -100,20 +98,19 @@ def main():
     def job_walls(config, threads):
         per = {}
         for d in rundirs(config, threads):
-            for r in read_csv(os.path.join(d, "timing.csv")):
+            for r in gsresult.read_timing(d):
                 per.setdefault(int(r["job"]), []).append(float(r["wall_s"]))
         return {j: med(v) for j, v in per.items()}
 
     def summary(config, threads):
-        return {int(r["job"]): r for r in read_csv(os.path.join(rundirs(config, threads)[0], "summary.csv"))}
+        return {int(r["job"]): r for r in gsresult.read_summary(rundirs(config, threads)[0])}
 
     def window_end(config, threads):
         """last stroboscopic time of each job = the simulated time it integrated (numpy needed)"""
         try:
-            import numpy as np
+            p = gsresult.load_poincare(rundirs(config, threads)[0])
         except ImportError:
             return {}
-        p = np.load(os.path.join(rundirs(config, threads)[0], "poincare.npy"))
         ends = {}
         for row in p:
             ends[int(row[0])] = max(ends.get(int(row[0]), 0.0), float(row[2]))

@@ -38,6 +38,9 @@ try:
 except ImportError:  # reported in main(); the criteria on plain lists still import
     np = None
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import gsresult  # noqa: E402  (scripts/gsresult.py: the shared reader of result directories)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SPEC_DIR = os.path.join("sweeps", "paper")
 
@@ -337,11 +340,10 @@ def verdict(h):
 # =========================================================================================
 
 def read_summary(run_dir):
-    path = os.path.join(run_dir, "summary.csv")
+    path = gsresult.summary_path(run_dir)
     if not os.path.isfile(path):
         raise ReportError("%s: no such file (run the sweeps: make paper)" % path)
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = gsresult.read_summary(run_dir)
     for r in rows:
         if r.get("status") != "ok":
             raise ReportError("%s: job %s status %s: %s" % (path, r.get("job"), r.get("status"), r.get("message")))
@@ -363,10 +365,10 @@ def find_row(rows, **axes):
 
 
 def series(run_dir, job):
-    path = os.path.join(run_dir, "timeseries_%d.npy" % int(job))
+    path = gsresult.timeseries_path(run_dir, job)
     if not os.path.isfile(path):
         raise ReportError("%s: no such file (keep_timeseries in the spec)" % path)
-    return np.load(path)
+    return gsresult.load_npy(path)
 
 
 def f_mesh_of(speed_rpm, teeth=45):

@@ -62,16 +62,18 @@ try:
 except ImportError:  # reported in main(), where the user sees a message instead of a traceback
     np = None
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import gsresult  # noqa: E402  (scripts/gsresult.py: the shared reader of result directories)
+
 PROG = "plot.py"
 
 # State layout shared by poincare.npy (after job, k, t) and the time series (after t):
 # MODEL.md §1, q = (y_p, z_p, y_g, z_g, x), then the velocities, then δ_y (§5).
-COORDS = ["y_p", "z_p", "y_g", "z_g", "x",
-          "v_y_p", "v_z_p", "v_y_g", "v_z_g", "v_x", "delta_y"]
-TS_COLS = ["t"] + COORDS + ["F_y"]
-PC_COLS = ["job", "k", "t"] + COORDS
-OBS = ["y_p", "z_p", "y_g", "z_g", "x", "delta_y"]
-STATS = ["mean", "min", "max", "p2p", "rms"]
+COORDS = gsresult.COORDS
+TS_COLS = gsresult.TS_COLS
+PC_COLS = gsresult.PC_COLS
+OBS = gsresult.OBS
+STATS = gsresult.STATS
 
 # Human-readable names of observables and axes; units come from unit_of().
 NAMES = {
@@ -190,8 +192,7 @@ class Summary:
     def __init__(self, path):
         need_file(path, "the summary every gearsweep result directory has")
         try:
-            with open(path, newline="") as f:
-                rows = list(csv.reader(f))
+            rows = gsresult.read_csv_table(path)
         except (OSError, UnicodeDecodeError, csv.Error) as e:
             raise UserError("%s: cannot read: %s" % (path, e))
         if not rows:
@@ -266,7 +267,7 @@ def axis_positions(values):
 def load_npy(path, what, ncols):
     need_file(path, what)
     try:
-        a = np.load(path, allow_pickle=False)
+        a = gsresult.load_npy(path)
     except (OSError, ValueError) as e:
         raise UserError("%s: not a readable .npy file: %s" % (path, e))
     if a.ndim == 1 and a.size == 0:
@@ -278,36 +279,23 @@ def load_npy(path, what, ncols):
 
 
 def read_manifest(run_dir):
-    path = os.path.join(run_dir, "manifest.json")
-    try:
-        with open(path) as f:
-            m = json.load(f)
-    except (OSError, ValueError, UnicodeDecodeError):
-        return None
-    return m if isinstance(m, dict) else None
+    return gsresult.read_manifest(run_dir)
 
 
 def load_poincare(run_dir, summ):
     """poincare.npy as (samples in PC_COLS order, summary row of each sample or -1).
-    Columns: named by the manifest's poincare_columns when it has them, else issue 3's
-    job, k, t, 10 states, delta_y, with a 15th column direction (+1 up, -1 down) as the
-    sweep engine writes for continuation = both."""
+    Columns: named by the manifest's poincare_columns when it has them, else job, k, t,
+    10 states, delta_y, with a 15th column direction (+1 up, -1 down) as the sweep engine
+    writes for continuation = both (gsresult.poincare_names)."""
     path = os.path.join(run_dir, "poincare.npy")
     need_file(path, "the Poincaré samples `gearsweep run` writes")
     try:
-        a = np.load(path, allow_pickle=False)
+        a = gsresult.load_poincare(run_dir)
     except (OSError, ValueError) as e:
         raise UserError("%s: not a readable .npy file: %s" % (path, e))
     if a.ndim == 1 and a.size == 0:
         a = a.reshape(0, len(PC_COLS))
-    names = None
-    m = read_manifest(run_dir)
-    if m and isinstance(m.get("poincare_columns"), list) and a.ndim == 2 and len(m["poincare_columns"]) == a.shape[1]:
-        names = [str(n) for n in m["poincare_columns"]]
-    elif a.ndim == 2 and a.shape[1] == len(PC_COLS):
-        names = list(PC_COLS)
-    elif a.ndim == 2 and a.shape[1] == len(PC_COLS) + 1:
-        names = PC_COLS + ["direction"]
+    names = gsresult.poincare_names(run_dir, a.shape[1]) if a.ndim == 2 else None
     if names is None or any(n not in names for n in PC_COLS):
         raise UserError("%s: expected a 2-D array of %d columns (job, k, t, 10 states, delta_y[, direction]), "
                         "found shape %s" % (path, len(PC_COLS), a.shape))

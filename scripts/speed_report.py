@@ -11,11 +11,13 @@ show, computed from the summaries: the speed ranges of each detected period per 
 the up and down branches differ (hysteresis), and where a branch jumps between neighbouring
 speeds.  Needs /usr/bin/python3 with numpy + matplotlib for the figures only.
 """
-import csv
 import os
 import shutil
 import subprocess
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import gsresult  # noqa: E402  (scripts/gsresult.py: the shared reader of result directories)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 # up and down differ "visibly" when their p2p(y_p) differ by more than this (relative)
@@ -25,8 +27,7 @@ JUMP_TOL = 0.2
 
 
 def read_summary(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = gsresult.read_csv(path)
     out = {"up": {}, "down": {}}
     for r in rows:
         if r["status"] != "ok":

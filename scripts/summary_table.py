@@ -3,16 +3,18 @@
 
 Usage: summary_table.py DIR/summary.csv   (standard library only)
 """
-import csv
+import os
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import gsresult  # noqa: E402  (scripts/gsresult.py: the shared reader of result directories)
 
 WANT = ["status", "y_p_p2p_um", "z_p_p2p_um", "delta_y_p2p_um", "force_ratio", "regime", "period", "f_dom_order"]
 
 
 def main(path):
     try:
-        with open(path, newline="") as f:
-            rows = list(csv.DictReader(f))
+        rows = gsresult.read_csv(path)
     except OSError as e:
         sys.exit(f"summary_table.py: {path}: {e.strerror}")
     if not rows:

@@ -18,8 +18,10 @@
 #include "spectrum.h"
 #include "status.h"
 #include "store.h"
+#include "summary.h"
 #include "jobs.h"
 #include "sweep.h"
+#include "merge.h"
 
 #define GEARSWEEP_VERSION "0.1.0"
 
@@ -240,18 +242,26 @@ static gs_status write_sim_outputs(const cli_args *a, const job_output *job, cha
     store_file f;
     snprintf(path, sizeof path, "%s/summary.csv", a->out_dir);
     if ((st = store_open(&f, path, err, errlen)) != GS_OK) return st;
-    fputs("job,status", f.fp);
-    store_summary_columns(f.fp);
-    fprintf(f.fp, "\n0,%s", gs_status_name(job->status));
-    store_summary_values(f.fp, &job->obs, &job->stats, job->status == GS_OK);
-    fputc('\n', f.fp);
+    size_t row_len;
+    char *row = summary_row(job, SUMMARY_SIM, &row_len);
+    if (!row) {
+        store_abort(&f);
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "summary row: out of memory");
+    }
+    fputs("job,", f.fp);
+    summary_header(f.fp, SUMMARY_SIM);
+    fprintf(f.fp, "\n0,%s\n", row);
+    free(row);
     if ((st = store_commit(&f, err, errlen)) != GS_OK) return st;
 
     const observer *o = &job->observer;
     snprintf(path, sizeof path, "%s/timeseries.npy", a->out_dir);
     if ((st = store_npy_write(path, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK) return st;
-    static const char ts_header[] = "t,y_p,z_p,y_g,z_g,x,v_y_p,v_z_p,v_y_g,v_z_g,v_x,delta_y,F_y";
     if (a->csv) {
+        char ts_header[256];
+        size_t at = 0;
+        for (int c = 0; c < OBS_TS_COLS; c++)
+            at += (size_t)snprintf(ts_header + at, sizeof ts_header - at, "%s%s", c ? "," : "", observe_ts_names[c]);
         snprintf(path, sizeof path, "%s/timeseries.csv", a->out_dir);
         if ((st = store_csv_matrix(path, ts_header, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK)
             return st;
@@ -574,7 +584,7 @@ static int cmd_merge(int argc, char **argv)
     char cmdline[8192];
     command_line(argc, argv, cmdline, sizeof cmdline);
     sweep_result r;
-    gs_status st = sweep_merge(a.dirs, a.n_dirs, a.out_dir, a.max_jobs, GEARSWEEP_VERSION, cmdline, &r, err, sizeof err);
+    gs_status st = merge_shards(a.dirs, a.n_dirs, a.out_dir, a.max_jobs, GEARSWEEP_VERSION, cmdline, &r, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep merge: %s\n", err);
         return gs_status_exit_code(st);

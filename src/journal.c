@@ -113,6 +113,13 @@ static gs_status decode_header(const unsigned char hb[JOURNAL_HEADER_BYTES], con
     return GS_OK;
 }
 
+struct journal {
+    FILE *fp;
+    char path[4096];
+    gs_status sticky;           /* first write failure, GS_OK until then */
+    char err[512];
+};
+
 static gs_status sync_file(journal *j, char *err, size_t errlen)
 {
     if (fflush(j->fp) != 0 || fsync(fileno(j->fp)) != 0) {
@@ -122,21 +129,40 @@ static gs_status sync_file(journal *j, char *err, size_t errlen)
     return GS_OK;
 }
 
-gs_status journal_create(journal *j, const char *path, const journal_header *h, char *err, size_t errlen)
+/* A handle for path, or NULL when out of memory. */
+static journal *journal_new(const char *path)
 {
-    memset(j, 0, sizeof *j);
-    snprintf(j->path, sizeof j->path, "%s", path);
+    journal *j = calloc(1, sizeof *j);
+    if (j) snprintf(j->path, sizeof j->path, "%s", path);
+    return j;
+}
+
+/* On failure the handle is closed and freed: the caller never holds a half-opened journal. */
+static gs_status journal_give_up(journal **jp, gs_status st)
+{
+    journal_close(*jp, NULL, 0);
+    *jp = NULL;
+    return st;
+}
+
+gs_status journal_create(journal **jp, const char *path, const journal_header *h, char *err, size_t errlen)
+{
     struct stat sb;
+    *jp = NULL;
     if (stat(path, &sb) == 0) return gs_fail(err, errlen, GS_ERR_EXISTS, "%s: exists already", path);
+    journal *j = *jp = journal_new(path);
+    if (!j) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", path);
     j->fp = fopen(path, "wb");
-    if (!j->fp) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
+    if (!j->fp)
+        return journal_give_up(jp, gs_fail(err, errlen, GS_ERR_IO, "%s: cannot create: %s", path, strerror(errno)));
     unsigned char hb[JOURNAL_HEADER_BYTES];
     encode_header(h, hb);
     if (fwrite(hb, 1, sizeof hb, j->fp) != sizeof hb) {
         j->sticky = gs_fail(j->err, sizeof j->err, GS_ERR_IO, "%s: write failed: %s", path, strerror(errno));
-        return gs_fail(err, errlen, GS_ERR_IO, "%s", j->err);
+        return journal_give_up(jp, gs_fail(err, errlen, GS_ERR_IO, "%s", j->err));
     }
-    return sync_file(j, err, errlen);
+    gs_status st = sync_file(j, err, errlen);
+    return st == GS_OK ? GS_OK : journal_give_up(jp, st);
 }
 
 /* Read exactly n bytes; 1 on success, 0 on a short read (end of file or error). */
@@ -243,36 +269,66 @@ gs_status journal_scan(const char *path, journal_header *h, journal_record_fn fn
     return st;
 }
 
-gs_status journal_reopen(journal *j, const char *path, long good_end, char *err, size_t errlen)
+gs_status journal_open_append(journal **jp, const char *path, char *err, size_t errlen)
 {
-    memset(j, 0, sizeof *j);
-    snprintf(j->path, sizeof j->path, "%s", path);
-    /* cut the torn tail (if any) so that new records follow the last complete one */
-    if (truncate(path, good_end) != 0) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot truncate: %s", path, strerror(errno));
+    journal *j = *jp = journal_new(path);
+    if (!j) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", path);
     j->fp = fopen(path, "r+b");
-    if (!j->fp) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
-    if (fseek(j->fp, 0, SEEK_END) != 0) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot seek: %s", path, strerror(errno));
-    return sync_file(j, err, errlen);
+    if (!j->fp) return journal_give_up(jp, gs_fail(err, errlen, GS_ERR_IO, "%s: cannot open: %s", path, strerror(errno)));
+    if (fseek(j->fp, 0, SEEK_END) != 0)
+        return journal_give_up(jp, gs_fail(err, errlen, GS_ERR_IO, "%s: cannot seek: %s", path, strerror(errno)));
+    return GS_OK;
 }
 
-gs_status journal_append(journal *j, const journal_blob *b, char *err, size_t errlen)
+gs_status journal_reopen(journal **jp, const char *path, long good_end, char *err, size_t errlen)
+{
+    *jp = NULL;
+    /* cut the torn tail (if any) so that new records follow the last complete one */
+    if (truncate(path, good_end) != 0) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot truncate: %s", path, strerror(errno));
+    gs_status st = journal_open_append(jp, path, err, errlen);
+    if (st == GS_OK && (st = sync_file(*jp, err, errlen)) != GS_OK) journal_give_up(jp, st);
+    return st;
+}
+
+gs_status journal_append_unsynced(journal *j, const journal_blob *b, char *err, size_t errlen)
 {
     if (j->sticky != GS_OK) return gs_fail(err, errlen, j->sticky, "%s", j->err);
     if (fwrite(b->bytes, 1, b->len, j->fp) != b->len) {
         j->sticky = gs_fail(j->err, sizeof j->err, GS_ERR_IO, "%s: write failed: %s", j->path, strerror(errno));
         return gs_fail(err, errlen, GS_ERR_IO, "%s", j->err);
     }
+    return GS_OK;
+}
+
+gs_status journal_append(journal *j, const journal_blob *b, char *err, size_t errlen)
+{
+    gs_status st = journal_append_unsynced(j, b, err, errlen);
+    return st == GS_OK ? sync_file(j, err, errlen) : st;
+}
+
+gs_status journal_sync(journal *j, char *err, size_t errlen)
+{
+    if (j->sticky != GS_OK) return gs_fail(err, errlen, j->sticky, "%s", j->err);
     return sync_file(j, err, errlen);
+}
+
+void journal_flush(journal *j)
+{
+    if (j && j->fp) fflush(j->fp);
 }
 
 gs_status journal_close(journal *j, char *err, size_t errlen)
 {
-    if (!j->fp) return GS_OK;
-    int bad = fclose(j->fp) != 0;
-    j->fp = NULL;
-    if (j->sticky != GS_OK) return gs_fail(err, errlen, j->sticky, "%s", j->err);
-    if (bad) return gs_fail(err, errlen, GS_ERR_IO, "%s: close failed: %s", j->path, strerror(errno));
-    return GS_OK;
+    if (!j) return GS_OK;
+    const int bad = j->fp && fclose(j->fp) != 0;
+    const int close_errno = errno;
+    gs_status st = GS_OK;
+    if (j->sticky != GS_OK)
+        st = gs_fail(err, errlen, j->sticky, "%s", j->err);
+    else if (bad)
+        st = gs_fail(err, errlen, GS_ERR_IO, "%s: close failed: %s", j->path, strerror(close_errno));
+    free(j);
+    return st;
 }
 
 gs_status journal_read_at(FILE *fp, long offset, journal_record *r, unsigned char **buf, size_t *cap,

@@ -5,10 +5,13 @@
 #include <stdlib.h>
 #include <string.h>
 
-const char *const observe_channel_names[OBS_COUNT] = {
-    "y_p", "z_p", "y_g", "z_g", "x", "delta_y",
-    "v_y_p", "v_z_p", "v_y_g", "v_z_g", "v_x", "v_delta_y",
-};
+/* The names of the five coordinates and of their velocities in state order (MODEL.md §2):
+ * the one list that every column header, the manifest and the plots take their names from. */
+#define POSITION_NAMES "y_p", "z_p", "y_g", "z_g", "x"
+#define VELOCITY_NAMES "v_y_p", "v_z_p", "v_y_g", "v_z_g", "v_x"
+
+const char *const observe_channel_names[OBS_COUNT] = {POSITION_NAMES, "delta_y", VELOCITY_NAMES, "v_delta_y"};
+const char *const observe_ts_names[OBS_TS_COLS] = {"t", POSITION_NAMES, VELOCITY_NAMES, "delta_y", "F_y"};
 
 static const char *const regime_names[] = {"no_backlash", "no_impact", "single_sided", "double_sided"};
 

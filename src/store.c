@@ -5,7 +5,6 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <libgen.h>
-#include <math.h>
 #include <stdint.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -98,33 +97,6 @@ gs_status store_csv_matrix(const char *path, const char *header, const double *d
         for (size_t c = 0; c < cols; c++)
             fprintf(f.fp, "%.10g%c", data[r * cols + c], c + 1 < cols ? ',' : '\n');
     return store_commit(&f, err, errlen);
-}
-
-static const char *const stat_names[5] = {"mean", "min", "max", "p2p", "rms"};
-
-void store_summary_columns(FILE *fp)
-{
-    for (int c = 0; c < OBS_DISPLACEMENTS; c++)
-        for (int k = 0; k < 5; k++) fprintf(fp, ",%s_%s_um", observe_channel_names[c], stat_names[k]);
-    fputs(",force_ratio,regime,steps,rhs_evals", fp);
-}
-
-void store_summary_values(FILE *fp, const obs_result *r, const integ_stats *s, int have_result)
-{
-    for (int c = 0; c < OBS_DISPLACEMENTS; c++) {
-        const obs_stat *st = &r->stat[c];
-        const double v[5] = {st->mean, st->min, st->max, st->p2p, st->rms};
-        for (int k = 0; k < 5; k++)
-            if (have_result && isfinite(v[k]))
-                fprintf(fp, ",%.10g", v[k] * 1e6);
-            else
-                fputs(",", fp);
-    }
-    if (have_result && isfinite(r->force_ratio))
-        fprintf(fp, ",%.10g", r->force_ratio);
-    else
-        fputs(",", fp);
-    fprintf(fp, ",%s,%ld,%ld", have_result ? observe_regime_name(r->regime) : "", s->steps, s->rhs_evals);
 }
 
 gs_status store_check_dir(const char *dir, char *err, size_t errlen)

@@ -2,6 +2,7 @@
  * corrupted tail ends the journal at the last complete record, a write error is sticky. */
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "testutil.h"
@@ -62,7 +63,7 @@ static void write_journal(size_t n, long *ends)
     assert_true(fd >= 0);
     close(fd);
     unlink(path);
-    journal j;
+    journal *j;
     char err[512];
     assert_int_equal(journal_create(&j, path, &header, err, sizeof err), GS_OK);
     for (size_t u = 0; u < n; u++) {
@@ -72,11 +73,14 @@ static void write_journal(size_t n, long *ends)
         make_record(&r, u, pc, row, sizeof row);
         journal_blob b;
         assert_int_equal(journal_encode(&r, &b, err, sizeof err), GS_OK);
-        assert_int_equal(journal_append(&j, &b, err, sizeof err), GS_OK);
+        assert_int_equal(journal_append(j, &b, err, sizeof err), GS_OK);
         journal_blob_free(&b);
-        ends[u] = ftell(j.fp);
+        /* journal_append has made the record durable: the file ends after it */
+        struct stat sb;
+        assert_int_equal(stat(path, &sb), 0);
+        ends[u] = (long)sb.st_size;
     }
-    assert_int_equal(journal_close(&j, err, sizeof err), GS_OK);
+    assert_int_equal(journal_close(j, err, sizeof err), GS_OK);
 }
 
 static void test_round_trip(void **state)
@@ -126,7 +130,7 @@ static void test_torn_tail(void **state)
         assert_int_equal(good, ends[4]);
         assert_int_equal(torn, cut - ends[4]);
         /* reopening cuts the tail; a record appended then follows the last good one */
-        journal j;
+        journal *j;
         assert_int_equal(journal_reopen(&j, path, good, err, sizeof err), GS_OK);
         journal_record r;
         double pc[4 * JOURNAL_PC_COLS];
@@ -134,9 +138,9 @@ static void test_torn_tail(void **state)
         make_record(&r, 5, pc, row, sizeof row);
         journal_blob b;
         assert_int_equal(journal_encode(&r, &b, err, sizeof err), GS_OK);
-        assert_int_equal(journal_append(&j, &b, err, sizeof err), GS_OK);
+        assert_int_equal(journal_append(j, &b, err, sizeof err), GS_OK);
         journal_blob_free(&b);
-        assert_int_equal(journal_close(&j, err, sizeof err), GS_OK);
+        assert_int_equal(journal_close(j, err, sizeof err), GS_OK);
         c.n = 0;
         assert_int_equal(journal_scan(path, &h, check_record, &c, &good, &torn, err, sizeof err), GS_OK);
         assert_int_equal(c.n, 6);
@@ -216,27 +220,48 @@ static void test_write_error_is_sticky(void **state)
 {
     (void)state;
     /* /dev/full: every flush fails with ENOSPC, as on a full disk */
-    journal j;
-    memset(&j, 0, sizeof j);
-    snprintf(j.path, sizeof j.path, "/dev/full");
-    j.fp = fopen("/dev/full", "wb");
-    if (!j.fp) skip();
+    journal *j;
     char err[512];
+    if (journal_open_append(&j, "/dev/full", err, sizeof err) != GS_OK) skip();
     journal_record r;
     double pc[4 * JOURNAL_PC_COLS];
     char row[64];
     make_record(&r, 3, pc, row, sizeof row);
     journal_blob b;
     assert_int_equal(journal_encode(&r, &b, err, sizeof err), GS_OK);
-    assert_int_equal(journal_append(&j, &b, err, sizeof err), GS_ERR_IO);
+    assert_int_equal(journal_append(j, &b, err, sizeof err), GS_ERR_IO);
     char first[512];
     snprintf(first, sizeof first, "%s", err);
     assert_non_null(strstr(first, "/dev/full"));
     /* later appends fail with the first error, without writing */
-    assert_int_equal(journal_append(&j, &b, err, sizeof err), GS_ERR_IO);
+    assert_int_equal(journal_append(j, &b, err, sizeof err), GS_ERR_IO);
     assert_string_equal(err, first);
     journal_blob_free(&b);
-    assert_int_equal(journal_close(&j, err, sizeof err), GS_ERR_IO);
+    assert_int_equal(journal_close(j, err, sizeof err), GS_ERR_IO);
+}
+
+static void test_unsynced_append_fails_at_sync(void **state)
+{
+    (void)state;
+    /* an unsynced append only buffers: the full disk shows at journal_sync, and stays */
+    journal *j;
+    char err[512];
+    if (journal_open_append(&j, "/dev/full", err, sizeof err) != GS_OK) skip();
+    journal_record r;
+    double pc[4 * JOURNAL_PC_COLS];
+    char row[64];
+    make_record(&r, 4, pc, row, sizeof row);
+    journal_blob b;
+    assert_int_equal(journal_encode(&r, &b, err, sizeof err), GS_OK);
+    assert_int_equal(journal_append_unsynced(j, &b, err, sizeof err), GS_OK);
+    assert_int_equal(journal_sync(j, err, sizeof err), GS_ERR_IO);
+    char first[512];
+    snprintf(first, sizeof first, "%s", err);
+    assert_non_null(strstr(first, "/dev/full"));
+    assert_int_equal(journal_append_unsynced(j, &b, err, sizeof err), GS_ERR_IO);
+    assert_string_equal(err, first);
+    journal_blob_free(&b);
+    assert_int_equal(journal_close(j, err, sizeof err), GS_ERR_IO);
 }
 
 static void test_crc32_known_value(void **state)
@@ -251,6 +276,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_round_trip),          cmocka_unit_test(test_torn_tail),
         cmocka_unit_test(test_corrupt_record),      cmocka_unit_test(test_write_error_is_sticky),
+        cmocka_unit_test(test_unsynced_append_fails_at_sync),
         cmocka_unit_test(test_crc32_known_value),   cmocka_unit_test(test_corrupt_header),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -1,0 +1,30 @@
+/* sweepdir.h — the files of a sweep's result directory (layout in sweep.h) that the runner
+ * and the shard merge (merge.h) both write: their paths, the spec copy, and the final files
+ * summary.csv, poincare.npy and timing.csv, written from DIR/journal.bin ordered by unit, so
+ * that every schedule, a resumed run and merged shards write the same bytes.
+ */
+#ifndef GS_SWEEPDIR_H
+#define GS_SWEEPDIR_H
+
+#include <stddef.h>
+
+#include "jobs.h"
+#include "status.h"
+
+/* DIR/NAME into out (n bytes). */
+void sweepdir_path(char *out, size_t n, const char *dir, const char *name);
+
+/* "up" or "down" for a unit of a continuation = both sweep, else NULL. */
+const char *sweepdir_direction(const sweep_spec *s, size_t unit);
+
+/* DIR/timeseries_<job>[_up|_down].npy of a unit. */
+void sweepdir_timeseries_path(char *out, size_t n, const char *dir, const sweep_spec *s, size_t unit);
+
+/* DIR/spec.ini: the spec's bytes as read (what `merge` and `--resume` compare; crash-safe). */
+gs_status sweepdir_write_spec(const char *dir, const sweep_spec *s, char *err, size_t errlen);
+
+/* summary.csv, poincare.npy and timing.csv of every unit in DIR/journal.bin (which must be
+ * of this spec); units not in the journal are left out. */
+gs_status sweepdir_finalize(const char *dir, const sweep_spec *s, char *err, size_t errlen);
+
+#endif

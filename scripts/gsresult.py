@@ -1,0 +1,92 @@
+"""Reading a gearsweep result directory: the one reader that the scripts share.
+
+A directory of `gearsweep run` holds summary.csv, poincare.npy, timing.csv, manifest.json
+and timeseries_<job>[_up|_down].npy; one of `gearsweep sim` holds summary.csv and
+timeseries.npy (README "Outputs").  The column names below are the ones the program writes
+(src/observe.c holds the C list, MODEL.md §2 the state order): a run's manifest.json names
+the Poincaré columns itself, and readers prefer its names.
+
+Standard library only at import; numpy is imported by the functions that return arrays.
+"""
+import csv
+import json
+import os
+
+# the five coordinates and their velocities in state order, then the derived δ_y (MODEL.md §2, §8)
+STATES = ["y_p", "z_p", "y_g", "z_g", "x", "v_y_p", "v_z_p", "v_y_g", "v_z_g", "v_x"]
+COORDS = STATES + ["delta_y"]
+# a time-history row (timeseries*.npy) and a Poincaré row (poincare.npy, before direction)
+TS_COLS = ["t"] + COORDS + ["F_y"]
+PC_COLS = ["job", "k", "t"] + COORDS
+# the displacement channels and the statistics of summary.csv (<obs>_<stat>_um)
+OBS = ["y_p", "z_p", "y_g", "z_g", "x", "delta_y"]
+STATS = ["mean", "min", "max", "p2p", "rms"]
+
+
+def read_csv(path):
+    """A CSV file with a header line as a list of dicts (OSError when unreadable)."""
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def read_csv_table(path):
+    """A CSV file as a list of lists of fields, header included (OSError, csv.Error,
+    UnicodeDecodeError when unreadable)."""
+    with open(path, newline="") as f:
+        return list(csv.reader(f))
+
+
+def summary_path(run_dir):
+    return os.path.join(run_dir, "summary.csv")
+
+
+def read_summary(run_dir):
+    """DIR/summary.csv as a list of dicts, one per row."""
+    return read_csv(summary_path(run_dir))
+
+
+def read_timing(run_dir):
+    """DIR/timing.csv as a list of dicts (job, [direction,] thread, wall_s)."""
+    return read_csv(os.path.join(run_dir, "timing.csv"))
+
+
+def read_manifest(run_dir):
+    """DIR/manifest.json as a dict, or None when it is missing or not a JSON object."""
+    try:
+        with open(os.path.join(run_dir, "manifest.json")) as f:
+            m = json.load(f)
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    return m if isinstance(m, dict) else None
+
+
+def poincare_names(run_dir, ncols):
+    """The names of poincare.npy's ncols columns: the manifest's when it names that many,
+    else PC_COLS (with direction as a 15th column: continuation = both); None otherwise."""
+    m = read_manifest(run_dir)
+    names = m.get("poincare_columns") if m else None
+    if isinstance(names, list) and len(names) == ncols:
+        return [str(n) for n in names]
+    if ncols == len(PC_COLS):
+        return list(PC_COLS)
+    if ncols == len(PC_COLS) + 1:
+        return PC_COLS + ["direction"]
+    return None
+
+
+def load_npy(path):
+    """A .npy file as an array, without pickles (OSError, ValueError when unreadable)."""
+    import numpy as np
+    return np.load(path, allow_pickle=False)
+
+
+def load_poincare(run_dir):
+    """DIR/poincare.npy as an array (rows: job, k, t, states, delta_y[, direction])."""
+    return load_npy(os.path.join(run_dir, "poincare.npy"))
+
+
+def timeseries_path(run_dir, job=None, direction=None):
+    """DIR/timeseries.npy of a sim (job None), else DIR/timeseries_<job>[_<direction>].npy."""
+    if job is None:
+        return os.path.join(run_dir, "timeseries.npy")
+    return os.path.join(run_dir, "timeseries_%d%s.npy" % (int(job), "_" + direction if direction else ""))

@@ -1,0 +1,191 @@
+/* sweepdir.c — the shared files of a sweep directory (sweepdir.h). */
+#include "sweepdir.h"
+
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "journal.h"
+#include "observe.h"
+#include "store.h"
+#include "summary.h"
+
+/* the journal stores the observer's Poincaré rows as they are */
+_Static_assert((int)OBS_PC_COLS == (int)JOURNAL_PC_COLS, "journal and observer Poincaré rows differ");
+
+void sweepdir_path(char *out, size_t n, const char *dir, const char *name) { snprintf(out, n, "%s/%s", dir, name); }
+
+const char *sweepdir_direction(const sweep_spec *s, size_t unit)
+{
+    if (s->n_dir != 2) return NULL;
+    return unit % 2 ? "down" : "up";
+}
+
+void sweepdir_timeseries_path(char *out, size_t n, const char *dir, const sweep_spec *s, size_t unit)
+{
+    const char *d = sweepdir_direction(s, unit);
+    char name[128];
+    if (d)
+        snprintf(name, sizeof name, "timeseries_%zu_%s.npy", unit / 2, d);
+    else
+        snprintf(name, sizeof name, "timeseries_%zu.npy", unit);
+    sweepdir_path(out, n, dir, name);
+}
+
+gs_status sweepdir_write_spec(const char *dir, const sweep_spec *s, char *err, size_t errlen)
+{
+    char path[4096];
+    sweepdir_path(path, sizeof path, dir, "spec.ini");
+    store_file f;
+    gs_status st = store_open(&f, path, err, errlen);
+    if (st != GS_OK) return st;
+    if (s->text_len) fwrite(s->text, 1, s->text_len, f.fp);
+    return store_commit(&f, err, errlen);
+}
+
+/* Where each unit's record starts in the journal, and how many Poincaré rows they hold. */
+typedef struct {
+    long *offset;       /* by unit; −1: not in the journal */
+    size_t rows;        /* Poincaré rows of the units found */
+    size_t found;
+    size_t n_units;     /* the spec's */
+    char *err;
+    size_t errlen;
+} journal_index;
+
+static gs_status index_record(void *ctx, const journal_record *r, long offset)
+{
+    journal_index *ix = ctx;
+    if (r->unit >= ix->n_units)
+        return gs_fail(ix->err, ix->errlen, GS_ERR_INPUT, "journal: unit %llu beyond the spec's %zu",
+                       (unsigned long long)r->unit, ix->n_units);
+    if (ix->offset[r->unit] >= 0) return GS_OK; /* a duplicate (cannot happen by design): first wins */
+    ix->offset[r->unit] = offset;
+    ix->rows += r->n_poincare;
+    ix->found++;
+    return GS_OK;
+}
+
+/* The index of jpath, after checking that its header is this spec's. */
+static gs_status index_journal(const char *jpath, const sweep_spec *s, journal_index *ix, char *err, size_t errlen)
+{
+    *ix = (journal_index){.offset = malloc(s->n_units * sizeof(long)), .n_units = s->n_units, .err = err,
+                          .errlen = errlen};
+    if (!ix->offset) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
+    for (size_t u = 0; u < s->n_units; u++) ix->offset[u] = -1;
+    journal_header h;
+    gs_status st = journal_read_header(jpath, &h, err, errlen);
+    if (st == GS_OK && (h.hash != s->hash || h.n_units != s->n_units))
+        st = gs_fail(err, errlen, GS_ERR_INPUT, "%s: journal belongs to another spec", jpath);
+    if (st == GS_OK) st = journal_scan(jpath, &h, index_record, ix, NULL, NULL, err, errlen);
+    return st;
+}
+
+static void csv_key_columns(FILE *fp, const sweep_spec *s, size_t unit)
+{
+    size_t idx[JOBS_MAX_AXES];
+    const size_t job = unit / (size_t)s->n_dir;
+    jobs_indices(s, job, idx);
+    fprintf(fp, "%zu", job);
+    for (int a = 0; a < s->n_axes; a++) fprintf(fp, ",%s", s->axes[a].values[idx[a]]);
+    if (s->n_dir == 2) fprintf(fp, ",%s", sweepdir_direction(s, unit));
+}
+
+static void csv_key_header(FILE *fp, const sweep_spec *s)
+{
+    fputs("job", fp);
+    for (int a = 0; a < s->n_axes; a++) fprintf(fp, ",%s", s->axes[a].key->name);
+    if (s->n_dir == 2) fputs(",direction", fp);
+}
+
+/* The three final files being written. */
+typedef struct {
+    store_file summary, poincare, timing;
+    size_t pc_cols;     /* job, k, JOURNAL_PC_COLS [, direction] */
+} final_files;
+
+static void final_abort(final_files *F)
+{
+    if (F->summary.fp) store_abort(&F->summary);
+    if (F->poincare.fp) store_abort(&F->poincare);
+    if (F->timing.fp) store_abort(&F->timing);
+}
+
+/* Open the three files under temporary names and write their headers. */
+static gs_status final_open(final_files *F, const char *dir, const sweep_spec *s, size_t pc_rows, char *err,
+                            size_t errlen)
+{
+    char p1[4096], p2[4096], p3[4096];
+    sweepdir_path(p1, sizeof p1, dir, "summary.csv");
+    sweepdir_path(p2, sizeof p2, dir, "poincare.npy");
+    sweepdir_path(p3, sizeof p3, dir, "timing.csv");
+    gs_status st;
+    if ((st = store_open(&F->summary, p1, err, errlen)) != GS_OK ||
+        (st = store_open(&F->poincare, p2, err, errlen)) != GS_OK ||
+        (st = store_open(&F->timing, p3, err, errlen)) != GS_OK)
+        return st;
+    csv_key_header(F->summary.fp, s);
+    fputc(',', F->summary.fp);
+    summary_header(F->summary.fp, SUMMARY_SWEEP);
+    fputc('\n', F->summary.fp);
+    csv_key_header(F->timing.fp, s);
+    fputs(",thread,wall_s\n", F->timing.fp);
+    F->pc_cols = 2 + JOURNAL_PC_COLS + (s->n_dir == 2 ? 1 : 0);
+    store_npy_header(F->poincare.fp, pc_rows, F->pc_cols);
+    return GS_OK;
+}
+
+/* One unit's summary row, timing row and Poincaré rows. */
+static void final_unit(final_files *F, const sweep_spec *s, size_t u, const journal_record *r)
+{
+    csv_key_columns(F->summary.fp, s, u);
+    fputc(',', F->summary.fp);
+    fwrite(r->row, 1, r->row_len, F->summary.fp);
+    fputc('\n', F->summary.fp);
+    csv_key_columns(F->timing.fp, s, u);
+    fprintf(F->timing.fp, ",%d,%.6f\n", r->thread, r->wall_s);
+    double row[2 + JOURNAL_PC_COLS + 1];
+    for (uint32_t k = 0; k < r->n_poincare; k++) {
+        row[0] = (double)(u / (size_t)s->n_dir);
+        row[1] = (double)k;
+        memcpy(row + 2, r->poincare + (size_t)k * JOURNAL_PC_COLS, JOURNAL_PC_COLS * sizeof(double));
+        row[2 + JOURNAL_PC_COLS] = u % 2 ? -1.0 : 1.0;
+        fwrite(row, sizeof(double), F->pc_cols, F->poincare.fp);
+    }
+}
+
+/* Commit all three, or none past the first failure. */
+static gs_status final_commit(final_files *F, char *err, size_t errlen)
+{
+    gs_status s1 = store_commit(&F->summary, err, errlen);
+    gs_status s2 = s1 == GS_OK ? store_commit(&F->poincare, err, errlen) : (store_abort(&F->poincare), s1);
+    return s2 == GS_OK ? store_commit(&F->timing, err, errlen) : (store_abort(&F->timing), s2);
+}
+
+gs_status sweepdir_finalize(const char *dir, const sweep_spec *s, char *err, size_t errlen)
+{
+    char path[4096];
+    sweepdir_path(path, sizeof path, dir, "journal.bin");
+    journal_index ix;
+    final_files F = {0};
+    FILE *jf = NULL;
+    unsigned char *buf = NULL;
+    size_t cap = 0;
+    gs_status st = index_journal(path, s, &ix, err, errlen);
+    if (st == GS_OK && !(jf = fopen(path, "rb")))
+        st = gs_fail(err, errlen, GS_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    if (st == GS_OK) st = final_open(&F, dir, s, ix.rows, err, errlen);
+    for (size_t u = 0; u < s->n_units && st == GS_OK; u++) {
+        if (ix.offset[u] < 0) continue;
+        journal_record r;
+        if ((st = journal_read_at(jf, ix.offset[u], &r, &buf, &cap, err, errlen)) == GS_OK) final_unit(&F, s, u, &r);
+    }
+    if (jf) fclose(jf);
+    free(buf);
+    free(ix.offset);
+    if (st != GS_OK) {
+        final_abort(&F);
+        return st;
+    }
+    return final_commit(&F, err, errlen);
+}
