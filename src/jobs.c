@@ -94,67 +94,76 @@ static int ends_with_comma(const text_buf *t)
     return n > 0 && s[n - 1] == ',';
 }
 
+/* [sweep] mode = grid | zip. */
+static gs_status on_mode(loader *L, const char *value, int line, char *err, size_t errlen)
+{
+    sweep_spec *s = L->s;
+    L->last_axis = -1;
+    if (s->mode_line > 0) return gs_fail(err, errlen, GS_ERR_INPUT, "mode: given twice (first at line %d)", s->mode_line);
+    char w[32];
+    trim_copy(value, strlen(value), w, sizeof w);
+    if (!strcmp(w, "grid"))
+        s->mode = SWEEP_GRID;
+    else if (!strcmp(w, "zip"))
+        s->mode = SWEEP_ZIP;
+    else
+        return gs_fail(err, errlen, GS_ERR_INPUT, "mode: '%s' is not one of grid, zip", value);
+    s->mode_line = line;
+    return GS_OK;
+}
+
+/* [sweep] KEY = values: a new axis, or the continuation line of the axis just read. */
+static gs_status on_axis(loader *L, const char *key, const char *value, int line, char *err, size_t errlen)
+{
+    sweep_spec *s = L->s;
+    const config_key *k = config_find(NULL, key);
+    if (!k)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown parameter (an axis must be a [model] or [run] key)", key);
+    if (!strcmp(k->name, "continuation") || !strcmp(k->name, "transient") || !strcmp(k->name, "poincare"))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: is a protocol choice of the whole sweep, not an axis", key);
+    for (int a = 0; a < s->n_axes; a++) {
+        if (s->axes[a].key != k) continue;
+        /* inih hands an indented continuation line over as the same key again */
+        if (a == L->last_axis && ends_with_comma(&L->raw[a])) {
+            if (text_append(&L->raw[a], ' ', value) != 0)
+                return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
+            return GS_OK;
+        }
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: axis given twice (first at line %d)", key, s->axes[a].line);
+    }
+    if (s->n_axes >= JOBS_MAX_AXES)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: more than %d axes", key, JOBS_MAX_AXES);
+    sweep_axis *ax = &s->axes[s->n_axes];
+    ax->key = k;
+    ax->line = line;
+    if (text_append(&L->raw[s->n_axes], 0, value) != 0)
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
+    L->last_axis = s->n_axes++;
+    return GS_OK;
+}
+
+/* [output] keep_timeseries, kept as text until the job count is known. */
+static gs_status on_output(loader *L, const char *key, const char *value, int line, char *err, size_t errlen)
+{
+    if (strcmp(key, "keep_timeseries"))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown key of [output] (known: keep_timeseries)", key);
+    if (L->keep_raw)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "keep_timeseries: given twice (first at line %d)", L->keep_line);
+    if (!(L->keep_raw = dup_str(value))) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
+    L->keep_line = line;
+    return GS_OK;
+}
+
+/* spec_parse's handler of the sections it does not know itself. */
 static gs_status on_section(void *user, const char *section, const char *key, const char *value, int line,
                             char *err, size_t errlen)
 {
     loader *L = user;
-    sweep_spec *s = L->s;
-    if (!strcmp(section, "sweep")) {
-        if (!strcmp(key, "mode")) {
-            L->last_axis = -1;
-            if (s->mode_line > 0)
-                return gs_fail(err, errlen, GS_ERR_INPUT, "mode: given twice (first at line %d)", s->mode_line);
-            char w[32];
-            trim_copy(value, strlen(value), w, sizeof w);
-            if (!strcmp(w, "grid"))
-                s->mode = SWEEP_GRID;
-            else if (!strcmp(w, "zip"))
-                s->mode = SWEEP_ZIP;
-            else
-                return gs_fail(err, errlen, GS_ERR_INPUT, "mode: '%s' is not one of grid, zip", value);
-            s->mode_line = line;
-            return GS_OK;
-        }
-        const config_key *k = config_find(NULL, key);
-        if (!k)
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown parameter (an axis must be a [model] or [run] key)",
-                           key);
-        if (!strcmp(k->name, "continuation") || !strcmp(k->name, "transient") || !strcmp(k->name, "poincare"))
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: is a protocol choice of the whole sweep, not an axis", key);
-        for (int a = 0; a < s->n_axes; a++) {
-            if (s->axes[a].key != k) continue;
-            /* inih hands an indented continuation line over as the same key again */
-            if (a == L->last_axis && ends_with_comma(&L->raw[a])) {
-                if (text_append(&L->raw[a], ' ', value) != 0)
-                    return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
-                return GS_OK;
-            }
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: axis given twice (first at line %d)", key, s->axes[a].line);
-        }
-        if (s->n_axes >= JOBS_MAX_AXES)
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: more than %d axes", key, JOBS_MAX_AXES);
-        sweep_axis *ax = &s->axes[s->n_axes];
-        ax->key = k;
-        ax->line = line;
-        if (text_append(&L->raw[s->n_axes], 0, value) != 0)
-            return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
-        L->last_axis = s->n_axes++;
-        return GS_OK;
-    }
+    if (!strcmp(section, "sweep"))
+        return !strcmp(key, "mode") ? on_mode(L, value, line, err, errlen) : on_axis(L, key, value, line, err, errlen);
     L->last_axis = -1;
-    if (!strcmp(section, "output")) {
-        if (!strcmp(key, "keep_timeseries")) {
-            if (L->keep_raw)
-                return gs_fail(err, errlen, GS_ERR_INPUT, "keep_timeseries: given twice (first at line %d)",
-                               L->keep_line);
-            if (!(L->keep_raw = dup_str(value))) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
-            L->keep_line = line;
-            return GS_OK;
-        }
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown key of [output] (known: keep_timeseries)", key);
-    }
-    if (section[0] == '\0')
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: key outside any section", key);
+    if (!strcmp(section, "output")) return on_output(L, key, value, line, err, errlen);
+    if (section[0] == '\0') return gs_fail(err, errlen, GS_ERR_INPUT, "%s: key outside any section", key);
     return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown section [%s] (known: model, run, sweep, output)", key,
                    section);
 }
@@ -204,80 +213,89 @@ static gs_status alloc_values(sweep_axis *ax, size_t n, size_t max_jobs, char *e
     return GS_OK;
 }
 
-/* Expand one axis's text into its values ("KEY: what is wrong" on failure). */
-static gs_status expand_axis(sweep_axis *ax, const char *raw, size_t max_jobs, char *err, size_t errlen)
+/* lin(a, b, n) or log(a, b, n) after its name: n values from a to b, the ends exactly as
+ * written. */
+static gs_status expand_spaced(sweep_axis *ax, const char *raw, const char *s, int is_log, size_t max_jobs, char *err,
+                               size_t errlen)
 {
     const char *name = ax->key->name;
-    const char *s = trim_left(raw);
+    const char *close = strrchr(s, ')');
+    char inner[256], tok[4][128], num[32];
+    gs_status st;
+    if (!close || *trim_left(close + 1) != '\0')
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected %s(a, b, n)", name, raw, is_log ? "log" : "lin");
+    trim_copy(s + 4, (size_t)(close - s - 4), inner, sizeof inner);
+    double a, b, nr;
+    if (split_commas(inner, tok, 4) != 3 || parse_real(tok[0], &a) || parse_real(tok[1], &b) || parse_real(tok[2], &nr))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected %s(a, b, n) with three numbers", name, raw,
+                       is_log ? "log" : "lin");
+    if (nr < 1 || nr != floor(nr))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': n must be a whole number ≥ 1", name, raw);
+    if (is_log && !(a > 0 && b > 0))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': log needs a > 0 and b > 0", name, raw);
+    if (nr > (double)max_jobs)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %.0f values, more than --max-jobs = %zu", name, nr, max_jobs);
+    size_t n = (size_t)nr;
+    if ((st = alloc_values(ax, n, max_jobs, err, errlen)) != GS_OK) return st;
+    for (size_t i = 0; i < n; i++) {
+        double f = n > 1 ? (double)i / (double)(n - 1) : 0.0, v;
+        if (i == 0)
+            v = a;
+        else if (i == n - 1)
+            v = b; /* the end points exactly as written */
+        else
+            v = is_log ? exp(log(a) + (log(b) - log(a)) * f) : a + (b - a) * f;
+        snprintf(num, sizeof num, "%.12g", v);
+        if ((st = add_value(ax, i, num, err, errlen)) != GS_OK) return st;
+    }
+    return GS_OK;
+}
+
+/* start:stop:step, inclusive (jobs.h). */
+static gs_status expand_range(sweep_axis *ax, const char *raw, const char *s, size_t max_jobs, char *err,
+                              size_t errlen)
+{
+    const char *name = ax->key->name;
+    char tok[3][128], num[32];
+    gs_status st;
+    int nt = 0;
+    for (const char *p = s;;) {
+        const char *c = strchr(p, ':');
+        size_t len = c ? (size_t)(c - p) : strlen(p);
+        if (nt == 3) { nt = 4; break; }
+        trim_copy(p, len, tok[nt++], 128);
+        if (!c) break;
+        p = c + 1;
+    }
+    double a, b, h;
+    if (nt != 3 || parse_real(tok[0], &a) || parse_real(tok[1], &b) || parse_real(tok[2], &h))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected start:stop:step with three numbers", name, raw);
+    if (h == 0) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': the step is zero", name, raw);
+    /* the count of steps, forgiving the rounding of decimal steps (0.1:0.3:0.1 is 2 steps) */
+    double q = (b - a) / h;
+    if (q < -1e-9)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': empty range (the step goes away from stop)", name, raw);
+    if (q + 1 > (double)max_jobs)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': %.0f values, more than --max-jobs = %zu", name, raw,
+                       floor(q + 1e-9) + 1, max_jobs);
+    size_t n = (size_t)floor(q + 1e-9) + 1;
+    if ((st = alloc_values(ax, n, max_jobs, err, errlen)) != GS_OK) return st;
+    for (size_t i = 0; i < n; i++) {
+        double v = a + (double)i * h; /* by multiplication: no accumulated rounding */
+        if (fabs(v) < 1e-12 * fabs(h)) v = 0.0; /* −1:1:0.1 passes 0, not 1e-17 */
+        snprintf(num, sizeof num, "%.12g", v);
+        if ((st = add_value(ax, i, num, err, errlen)) != GS_OK) return st;
+    }
+    return GS_OK;
+}
+
+/* v1, v2, …: numbers for numeric keys (normalised to %.12g), words for enum keys. */
+static gs_status expand_list(sweep_axis *ax, const char *raw, const char *s, size_t max_jobs, char *err,
+                             size_t errlen)
+{
+    const char *name = ax->key->name;
     char num[32];
     gs_status st;
-    int is_lin = !strncmp(s, "lin(", 4), is_log = !strncmp(s, "log(", 4);
-    if (is_lin || is_log) {
-        const char *close = strrchr(s, ')');
-        char inner[256], tok[4][128];
-        if (!close || *trim_left(close + 1) != '\0')
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected %s(a, b, n)", name, raw, is_lin ? "lin" : "log");
-        trim_copy(s + 4, (size_t)(close - s - 4), inner, sizeof inner);
-        double a, b, nr;
-        if (split_commas(inner, tok, 4) != 3 || parse_real(tok[0], &a) || parse_real(tok[1], &b) ||
-            parse_real(tok[2], &nr))
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected %s(a, b, n) with three numbers", name, raw,
-                           is_lin ? "lin" : "log");
-        if (nr < 1 || nr != floor(nr))
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': n must be a whole number ≥ 1", name, raw);
-        if (is_log && !(a > 0 && b > 0))
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': log needs a > 0 and b > 0", name, raw);
-        if (nr > (double)max_jobs)
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %.0f values, more than --max-jobs = %zu", name, nr, max_jobs);
-        size_t n = (size_t)nr;
-        if ((st = alloc_values(ax, n, max_jobs, err, errlen)) != GS_OK) return st;
-        for (size_t i = 0; i < n; i++) {
-            double f = n > 1 ? (double)i / (double)(n - 1) : 0.0, v;
-            if (i == 0)
-                v = a;
-            else if (i == n - 1)
-                v = b; /* the end points exactly as written */
-            else
-                v = is_lin ? a + (b - a) * f : exp(log(a) + (log(b) - log(a)) * f);
-            snprintf(num, sizeof num, "%.12g", v);
-            if ((st = add_value(ax, i, num, err, errlen)) != GS_OK) return st;
-        }
-        return GS_OK;
-    }
-    if (strchr(s, ':')) {
-        char tok[3][128];
-        int nt = 0;
-        const char *p = s;
-        for (;;) {
-            const char *c = strchr(p, ':');
-            size_t len = c ? (size_t)(c - p) : strlen(p);
-            if (nt == 3) { nt = 4; break; }
-            trim_copy(p, len, tok[nt++], 128);
-            if (!c) break;
-            p = c + 1;
-        }
-        double a, b, h;
-        if (nt != 3 || parse_real(tok[0], &a) || parse_real(tok[1], &b) || parse_real(tok[2], &h))
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected start:stop:step with three numbers", name, raw);
-        if (h == 0) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': the step is zero", name, raw);
-        /* the count of steps, forgiving the rounding of decimal steps (0.1:0.3:0.1 is 2 steps) */
-        double q = (b - a) / h;
-        if (q < -1e-9)
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': empty range (the step goes away from stop)", name, raw);
-        if (q + 1 > (double)max_jobs)
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': %.0f values, more than --max-jobs = %zu", name, raw,
-                           floor(q + 1e-9) + 1, max_jobs);
-        size_t n = (size_t)floor(q + 1e-9) + 1;
-        if ((st = alloc_values(ax, n, max_jobs, err, errlen)) != GS_OK) return st;
-        for (size_t i = 0; i < n; i++) {
-            double v = a + (double)i * h; /* by multiplication: no accumulated rounding */
-            if (fabs(v) < 1e-12 * fabs(h)) v = 0.0; /* −1:1:0.1 passes 0, not 1e-17 */
-            snprintf(num, sizeof num, "%.12g", v);
-            if ((st = add_value(ax, i, num, err, errlen)) != GS_OK) return st;
-        }
-        return GS_OK;
-    }
-    /* a list */
     size_t n = 1;
     for (const char *c = s; *c; c++) n += *c == ',';
     if ((st = alloc_values(ax, n, max_jobs, err, errlen)) != GS_OK) return st;
@@ -300,6 +318,16 @@ static gs_status expand_axis(sweep_axis *ax, const char *raw, size_t max_jobs, c
         p = c ? c + 1 : p + len;
     }
     return GS_OK;
+}
+
+/* Expand one axis's text into its values ("KEY: what is wrong" on failure). */
+static gs_status expand_axis(sweep_axis *ax, const char *raw, size_t max_jobs, char *err, size_t errlen)
+{
+    const char *s = trim_left(raw);
+    const int is_lin = !strncmp(s, "lin(", 4), is_log = !strncmp(s, "log(", 4);
+    if (is_lin || is_log) return expand_spaced(ax, raw, s, is_log, max_jobs, err, errlen);
+    if (strchr(s, ':')) return expand_range(ax, raw, s, max_jobs, err, errlen);
+    return expand_list(ax, raw, s, max_jobs, err, errlen);
 }
 
 static int cmp_size(const void *a, const void *b)
@@ -370,127 +398,131 @@ gs_status jobs_parse(const char *path, const char *text, size_t len, size_t max_
     return expand(path, copy, len, max_jobs, s, err, errlen);
 }
 
-/* Parse and expand text (len bytes, owned by s from here on). */
-static gs_status expand(const char *path, char *text, size_t len, size_t max_jobs, sweep_spec *s, char *err,
-                        size_t errlen)
+/* The axes' values, each checked alone through config_set; a cross-key error about an axis
+ * key then points at its axis line. */
+static gs_status expand_axes(loader *L, const char *path, size_t max_jobs, char *err, size_t errlen)
 {
-    loader L = {.s = s, .last_axis = -1, .max_jobs = max_jobs};
-    gs_status st;
+    sweep_spec *s = L->s;
     char msg[512];
-    /* the bytes parsed are the bytes hashed and copied into the manifest and spec.ini */
-    s->text = text;
-    s->text_len = len;
-    s->hash = jobs_hash(text, len);
-    if (!(s->path = dup_str(path))) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
-    config_defaults(&s->base);
-    /* s->path, not path: s->origin keeps the pointer, and a caller's buffer may be reused */
-    if ((st = spec_parse(s->path, text, len, &s->base, &s->origin, on_section, &L, err, errlen)) != GS_OK) goto done;
-
-    /* axes: values, each checked alone through config_set */
+    gs_status st;
     for (int a = 0; a < s->n_axes; a++) {
         sweep_axis *ax = &s->axes[a];
-        if ((st = expand_axis(ax, L.raw[a].p, max_jobs, msg, sizeof msg)) != GS_OK) {
-            gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
-            goto done;
-        }
+        if ((st = expand_axis(ax, L->raw[a].p, max_jobs, msg, sizeof msg)) != GS_OK)
+            return gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
         for (size_t i = 0; i < ax->n; i++) {
             gs_config c = s->base;
-            if ((st = config_set(&c, ax->key->section, ax->key->name, ax->values[i], msg, sizeof msg)) != GS_OK) {
-                gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
-                goto done;
-            }
+            if ((st = config_set(&c, ax->key->section, ax->key->name, ax->values[i], msg, sizeof msg)) != GS_OK)
+                return gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
         }
-        /* a cross-key error about an axis key points at its axis line */
         size_t ki = key_index(ax->key);
         if (ki < SPEC_MAX_KEYS) {
             s->origin.line[ki] = ax->line;
             s->origin.option[ki] = NULL;
         }
     }
+    return GS_OK;
+}
 
-    /* the job count, refused before anything is allocated per job */
+/* The job count, refused before anything is allocated per job. */
+static gs_status count_jobs(sweep_spec *s, const char *path, size_t max_jobs, char *err, size_t errlen)
+{
     if (s->mode == SWEEP_ZIP) {
         for (int a = 1; a < s->n_axes; a++)
-            if (s->axes[a].n != s->axes[0].n) {
-                st = gs_fail(err, errlen, GS_ERR_INPUT,
-                             "%s:%d: %s: %zu values, but mode = zip needs every axis as long as %s (%zu values, line %d)",
-                             path, s->axes[a].line, s->axes[a].key->name, s->axes[a].n, s->axes[0].key->name,
-                             s->axes[0].n, s->axes[0].line);
-                goto done;
-            }
+            if (s->axes[a].n != s->axes[0].n)
+                return gs_fail(err, errlen, GS_ERR_INPUT,
+                               "%s:%d: %s: %zu values, but mode = zip needs every axis as long as %s (%zu values, line %d)",
+                               path, s->axes[a].line, s->axes[a].key->name, s->axes[a].n, s->axes[0].key->name,
+                               s->axes[0].n, s->axes[0].line);
         s->n_jobs = s->n_axes ? s->axes[0].n : 1;
     } else {
         double count = 1;
         for (int a = 0; a < s->n_axes; a++) {
             count *= (double)s->axes[a].n;
-            if (count > (double)max_jobs) {
-                st = gs_fail(err, errlen, GS_ERR_INPUT, "%s:%d: %s: the sweep expands to %.0f jobs or more, more than --max-jobs = %zu",
-                             path, s->axes[a].line, s->axes[a].key->name, count, max_jobs);
-                goto done;
-            }
+            if (count > (double)max_jobs)
+                return gs_fail(err, errlen, GS_ERR_INPUT,
+                               "%s:%d: %s: the sweep expands to %.0f jobs or more, more than --max-jobs = %zu", path,
+                               s->axes[a].line, s->axes[a].key->name, count, max_jobs);
         }
         s->n_jobs = (size_t)count;
     }
-    if (s->n_jobs == 0) {
-        st = gs_fail(err, errlen, GS_ERR_INPUT, "%s: the sweep expands to no jobs", path);
-        goto done;
-    }
+    if (s->n_jobs == 0) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: the sweep expands to no jobs", path);
+    return GS_OK;
+}
 
+/* Work units and chains (jobs.h); continuation needs an axis to continue along. */
+static gs_status units_and_chains(sweep_spec *s, char *err, size_t errlen)
+{
     const int cont = s->base.run.continuation;
     s->n_dir = cont == CONTINUATION_BOTH ? 2 : 1;
     s->n_units = s->n_jobs * (size_t)s->n_dir;
     if (cont != CONTINUATION_NONE && s->n_axes == 0) {
         spec_locate(&s->origin, "continuation: needs a [sweep] axis to continue along", err, errlen);
-        st = GS_ERR_INPUT;
-        goto done;
+        return GS_ERR_INPUT;
     }
     if (cont == CONTINUATION_NONE)
         s->n_chains = s->n_units;
     else
         s->n_chains = (s->n_jobs / jobs_chain_length(s)) * (size_t)s->n_dir;
+    return GS_OK;
+}
 
-    /* every job whole: cross-key checks, and the stroboscopic samples its window holds */
+/* Job j whole: its configuration, cross-key checks, and with continuation a window of whole
+ * periods, so that the state handed on is at excitation phase zero (MODEL.md §6). */
+static gs_status check_job(const sweep_spec *s, size_t j, gs_config *c, char *msg, size_t msglen)
+{
+    const int cont = s->base.run.continuation;
+    gs_status st = jobs_config(s, j, c, msg, msglen);
+    if (st == GS_OK) st = config_validate(c, msg, msglen);
+    if (st == GS_OK && cont != CONTINUATION_NONE && !(c->run.record_periods > 0))
+        st = gs_fail(msg, msglen, GS_ERR_INPUT,
+                     "continuation: needs record_periods > 0 so that every job ends on a whole number of periods "
+                     "(MODEL.md §6)");
+    if (st == GS_OK && cont != CONTINUATION_NONE && c->run.record_periods != floor(c->run.record_periods))
+        st = gs_fail(msg, msglen, GS_ERR_INPUT,
+                     "record_periods: %.10g is not a whole number; continuation hands each job's final state on "
+                     "and needs it at excitation phase zero (MODEL.md §6)", c->run.record_periods);
+    if (st == GS_OK && cont != CONTINUATION_NONE && c->run.transient == TRANSIENT_FIXED &&
+        c->run.transient_periods != floor(c->run.transient_periods))
+        st = gs_fail(msg, msglen, GS_ERR_INPUT,
+                     "transient_periods: %.10g is not a whole number; continuation hands each job's final state "
+                     "on and needs it at excitation phase zero (MODEL.md §6)", c->run.transient_periods);
+    return st;
+}
+
+/* A job's error located in the spec ("FILE:LINE: KEY: …") and followed by the job's axis
+ * values. */
+static gs_status job_error(const sweep_spec *s, size_t j, gs_status st, const char *msg, char *err, size_t errlen)
+{
+    char located[600];
+    spec_locate(&s->origin, msg, located, sizeof located);
+    gs_fail(err, errlen, st, "%s", located);
+    if (s->n_axes) {
+        size_t idx[JOBS_MAX_AXES];
+        jobs_indices(s, j, idx);
+        size_t at = strlen(err);
+        snprintf(err + at, errlen - at, " (job %zu:", j);
+        for (int a = 0; a < s->n_axes; a++) {
+            at = strlen(err);
+            snprintf(err + at, errlen - at, " %s = %s", s->axes[a].key->name, s->axes[a].values[idx[a]]);
+        }
+        at = strlen(err);
+        snprintf(err + at, errlen - at, ")");
+    }
+    return st;
+}
+
+/* Every job checked, and the fewest stroboscopic samples any job's window holds. */
+static gs_status check_jobs(sweep_spec *s, const char *path, char *err, size_t errlen)
+{
+    char msg[512];
+    gs_status st;
     s->min_poincare_samples = (size_t)-1;
     for (size_t j = 0; j < s->n_jobs; j++) {
         gs_config c;
-        if ((st = jobs_config(s, j, &c, msg, sizeof msg)) == GS_OK) st = config_validate(&c, msg, sizeof msg);
-        if (st == GS_OK && cont != CONTINUATION_NONE && !(c.run.record_periods > 0))
-            st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
-                         "continuation: needs record_periods > 0 so that every job ends on a whole number of periods "
-                         "(MODEL.md §6)");
-        /* the state handed on must be at excitation phase zero: whole periods only */
-        if (st == GS_OK && cont != CONTINUATION_NONE && c.run.record_periods != floor(c.run.record_periods))
-            st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
-                         "record_periods: %.10g is not a whole number; continuation hands each job's final state on "
-                         "and needs it at excitation phase zero (MODEL.md §6)", c.run.record_periods);
-        if (st == GS_OK && cont != CONTINUATION_NONE && c.run.transient == TRANSIENT_FIXED &&
-            c.run.transient_periods != floor(c.run.transient_periods))
-            st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
-                         "transient_periods: %.10g is not a whole number; continuation hands each job's final state "
-                         "on and needs it at excitation phase zero (MODEL.md §6)", c.run.transient_periods);
-        if (st != GS_OK) {
-            char located[600];
-            spec_locate(&s->origin, msg, located, sizeof located);
-            gs_fail(err, errlen, st, "%s", located);
-            if (s->n_axes) {
-                size_t idx[JOBS_MAX_AXES];
-                jobs_indices(s, j, idx);
-                size_t at = strlen(err);
-                snprintf(err + at, errlen - at, " (job %zu:", j);
-                for (int a = 0; a < s->n_axes; a++) {
-                    at = strlen(err);
-                    snprintf(err + at, errlen - at, " %s = %s", s->axes[a].key->name, s->axes[a].values[idx[a]]);
-                }
-                at = strlen(err);
-                snprintf(err + at, errlen - at, ")");
-            }
-            goto done;
-        }
+        if ((st = check_job(s, j, &c, msg, sizeof msg)) != GS_OK) return job_error(s, j, st, msg, err, errlen);
         gear_derived d;
-        if ((st = params_derive(&c.model, &d, msg, sizeof msg)) != GS_OK) {
-            gs_fail(err, errlen, st, "%s: job %zu: %s", path, j, msg);
-            goto done;
-        }
+        if ((st = params_derive(&c.model, &d, msg, sizeof msg)) != GS_OK)
+            return gs_fail(err, errlen, st, "%s: job %zu: %s", path, j, msg);
         double t_from, t_to;
         run_window(&c.run, &d, &t_from, &t_to);
         /* the observer's count: both ends of a window of whole periods (observe.c) */
@@ -500,9 +532,27 @@ static gs_status expand(const char *path, char *text, size_t len, size_t max_job
             s->min_poincare_job = j;
         }
     }
-    if (L.keep_raw && (st = parse_keep(&L, err, errlen)) != GS_OK) goto done;
-    st = GS_OK;
-done:
+    return GS_OK;
+}
+
+/* Parse and expand text (len bytes, owned by s from here on). */
+static gs_status expand(const char *path, char *text, size_t len, size_t max_jobs, sweep_spec *s, char *err,
+                        size_t errlen)
+{
+    loader L = {.s = s, .last_axis = -1, .max_jobs = max_jobs};
+    gs_status st;
+    /* the bytes parsed are the bytes hashed and copied into the manifest and spec.ini */
+    s->text = text;
+    s->text_len = len;
+    s->hash = jobs_hash(text, len);
+    if (!(s->path = dup_str(path))) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
+    config_defaults(&s->base);
+    /* s->path, not path: s->origin keeps the pointer, and a caller's buffer may be reused */
+    if ((st = spec_parse(s->path, text, len, &s->base, &s->origin, on_section, &L, err, errlen)) == GS_OK &&
+        (st = expand_axes(&L, path, max_jobs, err, errlen)) == GS_OK &&
+        (st = count_jobs(s, path, max_jobs, err, errlen)) == GS_OK && (st = units_and_chains(s, err, errlen)) == GS_OK &&
+        (st = check_jobs(s, path, err, errlen)) == GS_OK && L.keep_raw)
+        st = parse_keep(&L, err, errlen);
     for (int a = 0; a < JOBS_MAX_AXES; a++) free(L.raw[a].p);
     free(L.keep_raw);
     return st;
