@@ -21,7 +21,9 @@ $(BUILD)/obj/%.o: src/%.c | $(BUILD)/obj
 $(BUILD)/obj:
 	mkdir -p $@
 
+# Made afresh, so that a renamed or removed module leaves no stale member behind.
 $(BUILD)/libgearsweep.a: $(LIB_OBJ)
+	rm -f $@
 	ar rcs $@ $^
 
 $(BUILD)/gearsweep: $(BUILD)/obj/main.o $(BUILD)/libgearsweep.a
@@ -49,7 +51,7 @@ FUZZ_CFLAGS  := -std=c11 -D_GNU_SOURCE -Wall -Wextra -Iinclude -g -O1 -fno-omit-
                 -fsanitize=address,undefined -fno-sanitize-recover=undefined
 FUZZ_TARGETS := journal spec
 FUZZ_SRC_journal := journal status
-FUZZ_SRC_spec    := jobs spec params status
+FUZZ_SRC_spec    := plan spec params status
 FUZZ_REPLAY := $(FUZZ_TARGETS:%=$(BUILD)/fuzz/replay_%)
 
 $(BUILD)/fuzz/obj/%.o: src/%.c | $(BUILD)/fuzz/obj

@@ -6,11 +6,11 @@
 #ifndef GS_MANIFEST_H
 #define GS_MANIFEST_H
 
-#include "jobs.h"
+#include "plan.h"
 #include "status.h"
 
 /* DIR/manifest.json for shard k of n of s (crash-safe, store.h). */
-gs_status manifest_write(const char *dir, const sweep_spec *s, int shard_k, int shard_n, const char *version,
+gs_status manifest_write(const char *dir, const sweep_plan *s, int shard_k, int shard_n, const char *version,
                          const char *command_line, char *err, size_t errlen);
 
 /* The spec hash recorded in DIR/manifest.json into *hash; 0 on success, −1 when the file is

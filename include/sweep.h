@@ -1,4 +1,4 @@
-/* sweep.h — the sweep runner: every job of a sweep_spec (jobs.h) on all cores, results
+/* sweep.h — the sweep runner: every job of a sweep_plan (plan.h) on all cores, results
  * journaled as they finish (journal.h), final files written from the journal.
  *
  * Output directory:
@@ -25,7 +25,7 @@
 #include <signal.h>
 #include <stddef.h>
 
-#include "jobs.h"
+#include "plan.h"
 #include "status.h"
 
 typedef struct {
@@ -60,6 +60,6 @@ typedef struct {
 /* Run (or resume) the sweep into o->out_dir.  GS_OK when every unit of the shard is done
  * (failed jobs included: they are results), GS_INTERRUPTED after a signal, GS_ERR_IO on a
  * write error (the run stops cleanly; what was journaled stays). */
-gs_status sweep_run(const sweep_spec *s, const sweep_options *o, sweep_result *r, char *err, size_t errlen);
+gs_status sweep_run(const sweep_plan *s, const sweep_options *o, sweep_result *r, char *err, size_t errlen);
 
 #endif

@@ -8,23 +8,23 @@
 
 #include <stddef.h>
 
-#include "jobs.h"
+#include "plan.h"
 #include "status.h"
 
 /* DIR/NAME into out (n bytes). */
 void sweepdir_path(char *out, size_t n, const char *dir, const char *name);
 
 /* "up" or "down" for a unit of a continuation = both sweep, else NULL. */
-const char *sweepdir_direction(const sweep_spec *s, size_t unit);
+const char *sweepdir_direction(const sweep_plan *s, size_t unit);
 
 /* DIR/timeseries_<job>[_up|_down].npy of a unit. */
-void sweepdir_timeseries_path(char *out, size_t n, const char *dir, const sweep_spec *s, size_t unit);
+void sweepdir_timeseries_path(char *out, size_t n, const char *dir, const sweep_plan *s, size_t unit);
 
 /* DIR/spec.ini: the spec's bytes as read (what `merge` and `--resume` compare; crash-safe). */
-gs_status sweepdir_write_spec(const char *dir, const sweep_spec *s, char *err, size_t errlen);
+gs_status sweepdir_write_spec(const char *dir, const sweep_plan *s, char *err, size_t errlen);
 
 /* summary.csv, poincare.npy and timing.csv of every unit in DIR/journal.bin (which must be
  * of this spec); units not in the journal are left out. */
-gs_status sweepdir_finalize(const char *dir, const sweep_spec *s, char *err, size_t errlen);
+gs_status sweepdir_finalize(const char *dir, const sweep_plan *s, char *err, size_t errlen);
 
 #endif

@@ -19,7 +19,7 @@
 #include "status.h"
 #include "store.h"
 #include "summary.h"
-#include "jobs.h"
+#include "plan.h"
 #include "sweep.h"
 #include "merge.h"
 
@@ -436,17 +436,17 @@ static void command_line(int argc, char **argv, char *out, size_t n)
 
 /* The arguments and the expanded spec of `expand` and `run`: 0 when both are good,
  * else the exit code (the message is printed). */
-static int load_sweep(int argc, char **argv, sweep_args *a, sweep_spec *s)
+static int load_sweep(int argc, char **argv, sweep_args *a, sweep_plan *s)
 {
     char err[1024];
     if (parse_sweep_args(argc, argv, a, err, sizeof err) != 0) {
         fprintf(stderr, "gearsweep %s: %s\n", argv[1], err);
         return 2;
     }
-    gs_status st = jobs_load(a->spec, a->max_jobs, s, err, sizeof err);
+    gs_status st = plan_load(a->spec, a->max_jobs, s, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
-        jobs_free(s);
+        plan_free(s);
         return gs_status_exit_code(st);
     }
     return 0;
@@ -455,22 +455,22 @@ static int load_sweep(int argc, char **argv, sweep_args *a, sweep_spec *s)
 static int cmd_expand(int argc, char **argv)
 {
     sweep_args a;
-    sweep_spec s;
+    sweep_plan s;
     int rc = load_sweep(argc, argv, &a, &s);
     if (rc != 0) return rc;
     fputs("job", stdout);
     for (int i = 0; i < s.n_axes; i++) printf(",%s", s.axes[i].key->name);
     putchar('\n');
-    size_t idx[JOBS_MAX_AXES];
+    size_t idx[PLAN_MAX_AXES];
     for (size_t j = 0; j < s.n_jobs; j++) {
-        jobs_indices(&s, j, idx);
+        plan_indices(&s, j, idx);
         printf("%zu", j);
         for (int i = 0; i < s.n_axes; i++) printf(",%s", s.axes[i].values[idx[i]]);
         putchar('\n');
     }
-    fprintf(stderr, "gearsweep expand: %zu jobs (%s of %d axes)%s\n", s.n_jobs, s.mode == SWEEP_ZIP ? "zip" : "grid",
+    fprintf(stderr, "gearsweep expand: %zu jobs (%s of %d axes)%s\n", s.n_jobs, s.mode == PLAN_ZIP ? "zip" : "grid",
             s.n_axes, s.n_dir == 2 ? ", each run up and down (continuation = both)" : "");
-    jobs_free(&s);
+    plan_free(&s);
     return 0;
 }
 
@@ -520,7 +520,7 @@ static void print_progress(void *ctx, const sweep_progress *p)
 static int cmd_run(int argc, char **argv)
 {
     sweep_args a;
-    sweep_spec s;
+    sweep_plan s;
     char err[1024];
     int rc = load_sweep(argc, argv, &a, &s);
     if (rc != 0) return rc;
@@ -569,7 +569,7 @@ static int cmd_run(int argc, char **argv)
                 r.p.total);
         rc = EXIT_JOBS_FAILED;
     }
-    jobs_free(&s);
+    plan_free(&s);
     return rc;
 }
 

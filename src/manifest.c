@@ -31,10 +31,10 @@ static void json_string(FILE *fp, const char *s, size_t n)
 static void json_cstr(FILE *fp, const char *s) { json_string(fp, s ? s : "", s ? strlen(s) : 0); }
 
 /* The expanded axes: name, section, unit, line and values (numbers bare, words quoted). */
-static void write_axes(FILE *fp, const sweep_spec *s)
+static void write_axes(FILE *fp, const sweep_plan *s)
 {
     for (int a = 0; a < s->n_axes; a++) {
-        const sweep_axis *ax = &s->axes[a];
+        const plan_axis *ax = &s->axes[a];
         const int numeric = ax->key->type == KEY_REAL || ax->key->type == KEY_INT;
         fprintf(fp, "%s\n    {\"name\": \"%s\", \"section\": \"%s\", \"unit\": ", a ? "," : "", ax->key->name,
                 ax->key->section);
@@ -51,7 +51,7 @@ static void write_axes(FILE *fp, const sweep_spec *s)
     }
 }
 
-gs_status manifest_write(const char *dir, const sweep_spec *s, int shard_k, int shard_n, const char *version,
+gs_status manifest_write(const char *dir, const sweep_plan *s, int shard_k, int shard_n, const char *version,
                          const char *command_line, char *err, size_t errlen)
 {
     char path[4096];
@@ -69,7 +69,7 @@ gs_status manifest_write(const char *dir, const sweep_spec *s, int shard_k, int 
     json_cstr(fp, s->path);
     fprintf(fp, ",\n  \"spec_hash\": \"fnv1a64:%016llx\",\n  \"spec\": ", (unsigned long long)s->hash);
     json_string(fp, s->text, s->text_len);
-    fprintf(fp, ",\n  \"mode\": \"%s\",\n  \"continuation\": \"%s\",\n", s->mode == SWEEP_ZIP ? "zip" : "grid",
+    fprintf(fp, ",\n  \"mode\": \"%s\",\n  \"continuation\": \"%s\",\n", s->mode == PLAN_ZIP ? "zip" : "grid",
             cont_names[s->base.run.continuation]);
     fprintf(fp, "  \"n_jobs\": %zu,\n  \"n_units\": %zu,\n  \"shard\": \"%d/%d\",\n  \"axes\": [", s->n_jobs,
             s->n_units, shard_k, shard_n);

@@ -71,7 +71,7 @@ static gs_status copy_file(const char *from, const char *to, char *err, size_t e
 /* A failed merge leaves nothing half-made: every file it writes into the (empty or new)
  * output directory is removed again, and the directory too when merge made it, so that
  * the same merge can simply be run again. */
-static void remove_merge_output(const char *out_dir, const sweep_spec *s, int remove_dir)
+static void remove_merge_output(const char *out_dir, const sweep_plan *s, int remove_dir)
 {
     static const char *const names[] = {"spec.ini", "manifest.json", "journal.bin", "summary.csv", "poincare.npy",
                                         "timing.csv"};
@@ -111,7 +111,7 @@ static gs_status check_shards(const char *const *dirs, int n_dirs, const char *o
 
 /* Every unit's shard and record offset (overlaps refused), each shard's journal open for
  * reading in in[], and no unit missing. */
-static gs_status index_shards(merge_ctx *M, const sweep_spec *s, int n_dirs, FILE **in, char *err, size_t errlen)
+static gs_status index_shards(merge_ctx *M, const sweep_plan *s, int n_dirs, FILE **in, char *err, size_t errlen)
 {
     char path[4096];
     journal_header h;
@@ -137,7 +137,7 @@ static gs_status index_shards(merge_ctx *M, const sweep_spec *s, int n_dirs, FIL
 
 /* One journal holding every unit in order, so that the merged directory is a finished run;
  * one write per record, made durable once at the end (enough for a copy). */
-static gs_status write_journal(const char *out_dir, const sweep_spec *s, const merge_ctx *M, FILE **in,
+static gs_status write_journal(const char *out_dir, const sweep_plan *s, const merge_ctx *M, FILE **in,
                                sweep_result *res, char *err, size_t errlen)
 {
     char path[4096];
@@ -165,7 +165,7 @@ static gs_status write_journal(const char *out_dir, const sweep_spec *s, const m
 }
 
 /* The kept time histories, each from the shard that ran its unit. */
-static gs_status copy_timeseries(const char *out_dir, const sweep_spec *s, const merge_ctx *M, char *err,
+static gs_status copy_timeseries(const char *out_dir, const sweep_plan *s, const merge_ctx *M, char *err,
                                  size_t errlen)
 {
     char from[4096], to[4096];
@@ -194,7 +194,7 @@ static gs_status prepare_output(const char *out_dir, int *made, char *err, size_
 }
 
 /* The merged directory's files, in the order a run writes them. */
-static gs_status write_output(const char *out_dir, const sweep_spec *s, const merge_ctx *M, FILE **in,
+static gs_status write_output(const char *out_dir, const sweep_plan *s, const merge_ctx *M, FILE **in,
                               const char *version, const char *command_line, sweep_result *res, char *err,
                               size_t errlen)
 {
@@ -217,10 +217,10 @@ gs_status merge_shards(const char *const *dirs, int n_dirs, const char *out_dir,
     gs_status st = check_shards(dirs, n_dirs, out_dir, &h0, err, errlen);
     if (st != GS_OK) return st;
     char path[4096];
-    sweep_spec s;
+    sweep_plan s;
     sweepdir_path(path, sizeof path, dirs[0], "spec.ini");
-    if ((st = jobs_load(path, max_jobs, &s, err, errlen)) != GS_OK) {
-        jobs_free(&s);
+    if ((st = plan_load(path, max_jobs, &s, err, errlen)) != GS_OK) {
+        plan_free(&s);
         return st;
     }
     merge_ctx M = {.dirs = dirs, .err = err, .errlen = errlen, .units = (size_t)s.n_dir, .n_units = s.n_units};
@@ -241,6 +241,6 @@ gs_status merge_shards(const char *const *dirs, int n_dirs, const char *out_dir,
     free(in);
     free(M.src);
     free(M.offset);
-    jobs_free(&s);
+    plan_free(&s);
     return st;
 }

@@ -1,6 +1,6 @@
 /* sweep.c — the sweep runner (sweep.h); the shard merge is merge.c, the shared files sweepdir.c.
  *
- * Flow of a run: expand (jobs.c) → directory, spec copy, manifest, journal (or, resuming,
+ * Flow of a run: expand (plan.c) → directory, spec copy, manifest, journal (or, resuming,
  * read the journal back and cut its torn tail) → pending chains → an OpenMP team on a
  * helper thread runs them (dynamic schedule, one integ_workspace per thread) while the
  * calling thread supervises → final files written from the journal, ordered by unit.
@@ -47,7 +47,7 @@ static double now_s(void)
 /* ---- the run ---- */
 
 typedef struct {
-    const sweep_spec *s;
+    const sweep_plan *s;
     const sweep_options *o;
     int threads;
     int cont;                   /* continuation: start states are carried */
@@ -80,17 +80,17 @@ static void fatal(run_state *R, gs_status st, const char *msg)
 static gs_status compute_unit(const run_state *R, size_t unit, const double *s0, integ_workspace *ws,
                               job_output *out)
 {
-    const sweep_spec *s = R->s;
+    const sweep_plan *s = R->s;
     const size_t job = unit / (size_t)s->n_dir;
     char msg[512];
     memset(out, 0, sizeof *out);
     gs_config cfg;
     gear_derived d;
     job_options jo = {0};
-    gs_status st = jobs_config(s, job, &cfg, msg, sizeof msg);
+    gs_status st = plan_config(s, job, &cfg, msg, sizeof msg);
     if (st == GS_OK) st = params_derive(&cfg.model, &d, msg, sizeof msg);
     if (st == GS_OK) {
-        const int keep = jobs_keep_timeseries(s, job);
+        const int keep = plan_keep_timeseries(s, job);
         jo.samples_per_period = keep ? cfg.run.samples_per_period : 0;
         jo.poincare_period = run_poincare_period(&cfg.run, &d);
         job_run(ws, &cfg, s0, &jo, out);
@@ -110,9 +110,9 @@ static gs_status compute_unit(const run_state *R, size_t unit, const double *s0,
 static gs_status encode_unit(const run_state *R, size_t unit, int tid, double wall, const job_output *out,
                              int job_ran, journal_blob *blob, char *wmsg, size_t wlen)
 {
-    const sweep_spec *s = R->s;
+    const sweep_plan *s = R->s;
     gs_status wst = GS_OK;
-    if (job_ran && jobs_keep_timeseries(s, unit / (size_t)s->n_dir)) {
+    if (job_ran && plan_keep_timeseries(s, unit / (size_t)s->n_dir)) {
         char path[4096];
         sweepdir_timeseries_path(path, sizeof path, R->o->out_dir, s, unit);
         wst = store_npy_write(path, out->observer.samples, out->observer.n_samples, OBS_TS_COLS, wmsg, wlen);
@@ -179,12 +179,12 @@ static void run_unit(run_state *R, size_t unit, const double *s0, integ_workspac
 /* A chain in its running order; a failed step hands on the last good state (or rest). */
 static void run_chain(run_state *R, size_t c, integ_workspace *ws, int tid)
 {
-    const sweep_spec *s = R->s;
-    const size_t len = jobs_chain_length(s);
+    const sweep_plan *s = R->s;
+    const size_t len = plan_chain_length(s);
     double cur[MODEL_NSTATE], next[MODEL_NSTATE];
     int have = 0;
     for (size_t pos = 0; pos < len; pos++) {
-        const size_t u = jobs_chain_unit(s, c, pos);
+        const size_t u = plan_chain_unit(s, c, pos);
         if (R->done[u]) {
             /* finished before a resume: its journaled final state carries the chain on */
             if (R->cont && R->done[u] == 1) {
@@ -246,10 +246,10 @@ static gs_status resume_record(void *ctx, const journal_record *r, long offset)
     (void)offset;
     resume_ctx *C = ctx;
     run_state *R = C->R;
-    const sweep_spec *s = R->s;
+    const sweep_plan *s = R->s;
     const size_t u = (size_t)r->unit;
     if (u >= s->n_units) return gs_fail(C->err, C->errlen, GS_ERR_INPUT, "journal: unit %zu beyond the spec's %zu", u, s->n_units);
-    if (!jobs_chain_in_shard(jobs_unit_chain(s, u), R->o->shard_k, R->o->shard_n)) {
+    if (!plan_chain_in_shard(plan_unit_chain(s, u), R->o->shard_k, R->o->shard_n)) {
         C->foreign++;
         return GS_OK;
     }
@@ -287,7 +287,7 @@ static gs_status lock_dir(const char *dir, run_state *R, char *err, size_t errle
 }
 
 /* spec.ini, manifest.json and an empty journal in a prepared, locked directory. */
-static gs_status start_fresh(const sweep_spec *s, const sweep_options *o, run_state *R, const char *jpath,
+static gs_status start_fresh(const sweep_plan *s, const sweep_options *o, run_state *R, const char *jpath,
                              const journal_header *want, char *err, size_t errlen)
 {
     gs_status st;
@@ -300,7 +300,7 @@ static gs_status start_fresh(const sweep_spec *s, const sweep_options *o, run_st
 /* 1 when DIR holds nothing but what a run that stopped before its manifest leaves behind:
  * run.lock, this spec's spec.ini, and temporary files of the two; else 0 and the first
  * other entry's name in *other. */
-static int holds_only_start_of(const char *dir, const sweep_spec *s, char *other, size_t n)
+static int holds_only_start_of(const char *dir, const sweep_plan *s, char *other, size_t n)
 {
     DIR *d = opendir(dir);
     if (!d) {
@@ -336,7 +336,7 @@ static int holds_only_start_of(const char *dir, const sweep_spec *s, char *other
 }
 
 /* A fresh run: a new or empty directory, locked, with spec, manifest and an empty journal. */
-static gs_status open_fresh(const sweep_spec *s, const sweep_options *o, run_state *R, const char *jpath,
+static gs_status open_fresh(const sweep_plan *s, const sweep_options *o, run_state *R, const char *jpath,
                             const journal_header *want, char *err, size_t errlen)
 {
     gs_status st = store_prepare_dir(o->out_dir, 0, err, errlen);
@@ -353,7 +353,7 @@ static gs_status open_fresh(const sweep_spec *s, const sweep_options *o, run_sta
  * so nothing of this sweep ran yet — unless the directory holds something else (a sim's
  * results, another sweep's files), which resuming must not overwrite; checked before the
  * lock file is made, and again after. */
-static gs_status resume_unstarted(const sweep_spec *s, const sweep_options *o, run_state *R, const char *jpath,
+static gs_status resume_unstarted(const sweep_plan *s, const sweep_options *o, run_state *R, const char *jpath,
                                   const journal_header *want, char *err, size_t errlen)
 {
     struct stat sb;
@@ -375,7 +375,7 @@ static gs_status resume_unstarted(const sweep_spec *s, const sweep_options *o, r
 
 /* The journal of a started sweep read back (its units counted as done, the final states of
  * continuation kept) and reopened for appending past its last complete record. */
-static gs_status resume_journal(const sweep_spec *s, const sweep_options *o, run_state *R, const char *jpath,
+static gs_status resume_journal(const sweep_plan *s, const sweep_options *o, run_state *R, const char *jpath,
                                 char *err, size_t errlen)
 {
     journal_header h;
@@ -396,7 +396,7 @@ static gs_status resume_journal(const sweep_spec *s, const sweep_options *o, run
 }
 
 /* --resume on a directory with a manifest: the same spec, locked, then its journal. */
-static gs_status resume_started(const sweep_spec *s, const sweep_options *o, run_state *R, const char *jpath,
+static gs_status resume_started(const sweep_plan *s, const sweep_options *o, run_state *R, const char *jpath,
                                 const journal_header *want, char *err, size_t errlen)
 {
     char mpath[4096];
@@ -423,7 +423,7 @@ static gs_status resume_started(const sweep_spec *s, const sweep_options *o, run
 /* A fresh run needs an empty (or new) directory.  --resume continues the sweep found there
  * — or starts it when there is none yet (no directory, or one a crash left before its
  * manifest was written), so that a batch script can always pass --resume. */
-static gs_status open_output(const sweep_spec *s, const sweep_options *o, run_state *R, char *err, size_t errlen)
+static gs_status open_output(const sweep_plan *s, const sweep_options *o, run_state *R, char *err, size_t errlen)
 {
     char jpath[4096], mpath[4096];
     sweepdir_path(jpath, sizeof jpath, o->out_dir, "journal.bin");
@@ -450,7 +450,7 @@ static void run_state_free(run_state *R)
 }
 
 /* The state of a run of s with o: nothing done yet, no directory touched. */
-static gs_status run_state_new(run_state **Rp, const sweep_spec *s, const sweep_options *o, char *err, size_t errlen)
+static gs_status run_state_new(run_state **Rp, const sweep_plan *s, const sweep_options *o, char *err, size_t errlen)
 {
     run_state *R = *Rp = calloc(1, sizeof *R);
     if (!R) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
@@ -477,13 +477,13 @@ static gs_status run_state_new(run_state **Rp, const sweep_spec *s, const sweep_
 /* The shard's units, and the chains with work left. */
 static void find_pending(run_state *R)
 {
-    const sweep_spec *s = R->s;
-    const size_t len = jobs_chain_length(s);
+    const sweep_plan *s = R->s;
+    const size_t len = plan_chain_length(s);
     for (size_t c = 0; c < s->n_chains; c++) {
-        if (!jobs_chain_in_shard(c, R->o->shard_k, R->o->shard_n)) continue;
+        if (!plan_chain_in_shard(c, R->o->shard_k, R->o->shard_n)) continue;
         R->total += len;
         int todo = 0;
-        for (size_t pos = 0; pos < len && !todo; pos++) todo = !R->done[jobs_chain_unit(s, c, pos)];
+        for (size_t pos = 0; pos < len && !todo; pos++) todo = !R->done[plan_chain_unit(s, c, pos)];
         if (todo) R->pending[R->n_pending++] = c;
     }
 }
@@ -546,7 +546,7 @@ static gs_status finish_run(run_state *R, double t0, sweep_result *res, char *er
     return GS_OK;
 }
 
-gs_status sweep_run(const sweep_spec *s, const sweep_options *o, sweep_result *res, char *err, size_t errlen)
+gs_status sweep_run(const sweep_plan *s, const sweep_options *o, sweep_result *res, char *err, size_t errlen)
 {
     memset(res, 0, sizeof *res);
     if (o->shard_n < 1 || o->shard_k < 1 || o->shard_k > o->shard_n)

@@ -15,13 +15,13 @@ _Static_assert((int)OBS_PC_COLS == (int)JOURNAL_PC_COLS, "journal and observer P
 
 void sweepdir_path(char *out, size_t n, const char *dir, const char *name) { snprintf(out, n, "%s/%s", dir, name); }
 
-const char *sweepdir_direction(const sweep_spec *s, size_t unit)
+const char *sweepdir_direction(const sweep_plan *s, size_t unit)
 {
     if (s->n_dir != 2) return NULL;
     return unit % 2 ? "down" : "up";
 }
 
-void sweepdir_timeseries_path(char *out, size_t n, const char *dir, const sweep_spec *s, size_t unit)
+void sweepdir_timeseries_path(char *out, size_t n, const char *dir, const sweep_plan *s, size_t unit)
 {
     const char *d = sweepdir_direction(s, unit);
     char name[128];
@@ -32,7 +32,7 @@ void sweepdir_timeseries_path(char *out, size_t n, const char *dir, const sweep_
     sweepdir_path(out, n, dir, name);
 }
 
-gs_status sweepdir_write_spec(const char *dir, const sweep_spec *s, char *err, size_t errlen)
+gs_status sweepdir_write_spec(const char *dir, const sweep_plan *s, char *err, size_t errlen)
 {
     char path[4096];
     sweepdir_path(path, sizeof path, dir, "spec.ini");
@@ -67,7 +67,7 @@ static gs_status index_record(void *ctx, const journal_record *r, long offset)
 }
 
 /* The index of jpath, after checking that its header is this spec's. */
-static gs_status index_journal(const char *jpath, const sweep_spec *s, journal_index *ix, char *err, size_t errlen)
+static gs_status index_journal(const char *jpath, const sweep_plan *s, journal_index *ix, char *err, size_t errlen)
 {
     *ix = (journal_index){.offset = malloc(s->n_units * sizeof(long)), .n_units = s->n_units, .err = err,
                           .errlen = errlen};
@@ -81,17 +81,17 @@ static gs_status index_journal(const char *jpath, const sweep_spec *s, journal_i
     return st;
 }
 
-static void csv_key_columns(FILE *fp, const sweep_spec *s, size_t unit)
+static void csv_key_columns(FILE *fp, const sweep_plan *s, size_t unit)
 {
-    size_t idx[JOBS_MAX_AXES];
+    size_t idx[PLAN_MAX_AXES];
     const size_t job = unit / (size_t)s->n_dir;
-    jobs_indices(s, job, idx);
+    plan_indices(s, job, idx);
     fprintf(fp, "%zu", job);
     for (int a = 0; a < s->n_axes; a++) fprintf(fp, ",%s", s->axes[a].values[idx[a]]);
     if (s->n_dir == 2) fprintf(fp, ",%s", sweepdir_direction(s, unit));
 }
 
-static void csv_key_header(FILE *fp, const sweep_spec *s)
+static void csv_key_header(FILE *fp, const sweep_plan *s)
 {
     fputs("job", fp);
     for (int a = 0; a < s->n_axes; a++) fprintf(fp, ",%s", s->axes[a].key->name);
@@ -112,7 +112,7 @@ static void final_abort(final_files *F)
 }
 
 /* Open the three files under temporary names and write their headers. */
-static gs_status final_open(final_files *F, const char *dir, const sweep_spec *s, size_t pc_rows, char *err,
+static gs_status final_open(final_files *F, const char *dir, const sweep_plan *s, size_t pc_rows, char *err,
                             size_t errlen)
 {
     char p1[4096], p2[4096], p3[4096];
@@ -136,7 +136,7 @@ static gs_status final_open(final_files *F, const char *dir, const sweep_spec *s
 }
 
 /* One unit's summary row, timing row and Poincaré rows. */
-static void final_unit(final_files *F, const sweep_spec *s, size_t u, const journal_record *r)
+static void final_unit(final_files *F, const sweep_plan *s, size_t u, const journal_record *r)
 {
     csv_key_columns(F->summary.fp, s, u);
     fputc(',', F->summary.fp);
@@ -162,7 +162,7 @@ static gs_status final_commit(final_files *F, char *err, size_t errlen)
     return s2 == GS_OK ? store_commit(&F->timing, err, errlen) : (store_abort(&F->timing), s2);
 }
 
-gs_status sweepdir_finalize(const char *dir, const sweep_spec *s, char *err, size_t errlen)
+gs_status sweepdir_finalize(const char *dir, const sweep_plan *s, char *err, size_t errlen)
 {
     char path[4096];
     sweepdir_path(path, sizeof path, dir, "journal.bin");

@@ -1,4 +1,4 @@
-/* fuzz_spec.c — fuzz target of the spec reader: any bytes as a sweep spec (jobs_parse, which
+/* fuzz_spec.c — fuzz target of the spec reader: any bytes as a sweep spec (plan_parse, which
  * reads [model], [run], [sweep] and [output] through spec_parse).
  *
  * The result is either a clean refusal — GS_ERR_INPUT with a message that names the file —
@@ -11,7 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "jobs.h"
+#include "plan.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
@@ -26,30 +26,30 @@ enum { FUZZ_MAX_JOBS = 64 };
         }                                                                                                            \
     } while (0)
 
-static void check_expansion(const sweep_spec *s, const uint8_t *data, size_t size)
+static void check_expansion(const sweep_plan *s, const uint8_t *data, size_t size)
 {
-    CHECK(s->text_len == size && !memcmp(s->text, data, size) && s->hash == jobs_hash(data, size));
+    CHECK(s->text_len == size && !memcmp(s->text, data, size) && s->hash == plan_hash(data, size));
     CHECK(s->n_jobs >= 1 && s->n_jobs <= FUZZ_MAX_JOBS);
     CHECK(s->n_dir == 1 || s->n_dir == 2);
     CHECK(s->n_units == s->n_jobs * (size_t)s->n_dir);
     for (size_t j = 0; j < s->n_jobs; j++) {
         gs_config c;
         char err[512];
-        CHECK(jobs_config(s, j, &c, err, sizeof err) == GS_OK);
-        size_t idx[JOBS_MAX_AXES];
-        jobs_indices(s, j, idx);
+        CHECK(plan_config(s, j, &c, err, sizeof err) == GS_OK);
+        size_t idx[PLAN_MAX_AXES];
+        plan_indices(s, j, idx);
         for (int a = 0; a < s->n_axes; a++) CHECK(idx[a] < s->axes[a].n);
     }
-    /* every unit in exactly one chain, at the chain jobs_unit_chain names */
+    /* every unit in exactly one chain, at the chain plan_unit_chain names */
     unsigned char *seen = calloc(s->n_units, 1);
     CHECK(seen != NULL);
-    const size_t len = jobs_chain_length(s);
+    const size_t len = plan_chain_length(s);
     CHECK(len >= 1 && s->n_chains * len == s->n_units);
     for (size_t c = 0; c < s->n_chains; c++)
         for (size_t pos = 0; pos < len; pos++) {
-            const size_t u = jobs_chain_unit(s, c, pos);
+            const size_t u = plan_chain_unit(s, c, pos);
             CHECK(u < s->n_units && !seen[u]);
-            CHECK(jobs_unit_chain(s, u) == c);
+            CHECK(plan_unit_chain(s, u) == c);
             seen[u] = 1;
         }
     free(seen);
@@ -58,13 +58,13 @@ static void check_expansion(const sweep_spec *s, const uint8_t *data, size_t siz
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    sweep_spec s;
+    sweep_plan s;
     char err[1024] = "";
-    gs_status st = jobs_parse("fuzz.ini", (const char *)data, size, FUZZ_MAX_JOBS, &s, err, sizeof err);
+    gs_status st = plan_parse("fuzz.ini", (const char *)data, size, FUZZ_MAX_JOBS, &s, err, sizeof err);
     if (st == GS_OK)
         check_expansion(&s, data, size);
     else
         CHECK(st == GS_ERR_INPUT && strstr(err, "fuzz.ini") != NULL);
-    jobs_free(&s);
+    plan_free(&s);
     return 0;
 }

@@ -1,11 +1,11 @@
-/* jobs.c — sweep specs: [sweep] axes and [output], expanded into numbered jobs (jobs.h).
+/* plan.c — the plan of a sweep: [sweep] axes and [output], expanded into numbered jobs (plan.h).
  *
  * The spec file is read once into memory (its bytes are the manifest's spec and hash) and
  * that text is parsed by spec_parse, which hands us the [sweep] and [output] lines.  Axis values are kept
  * as the text config_set receives, so `expand`, the summary's axis columns and the run all
  * see exactly the same value.
  */
-#include "jobs.h"
+#include "plan.h"
 
 #include <errno.h>
 #include <math.h>
@@ -15,7 +15,7 @@
 
 #include "params.h"
 
-uint64_t jobs_hash(const void *data, size_t n)
+uint64_t plan_hash(const void *data, size_t n)
 {
     const unsigned char *p = data;
     uint64_t h = 1469598103934665603ULL;
@@ -36,8 +36,8 @@ typedef struct {
 } text_buf;
 
 typedef struct {
-    sweep_spec *s;
-    text_buf raw[JOBS_MAX_AXES];
+    sweep_plan *s;
+    text_buf raw[PLAN_MAX_AXES];
     char *keep_raw;
     int keep_line;
     int last_axis;          /* index of the axis read last, −1 if the last line was not one */
@@ -97,15 +97,15 @@ static int ends_with_comma(const text_buf *t)
 /* [sweep] mode = grid | zip. */
 static gs_status on_mode(loader *L, const char *value, int line, char *err, size_t errlen)
 {
-    sweep_spec *s = L->s;
+    sweep_plan *s = L->s;
     L->last_axis = -1;
     if (s->mode_line > 0) return gs_fail(err, errlen, GS_ERR_INPUT, "mode: given twice (first at line %d)", s->mode_line);
     char w[32];
     trim_copy(value, strlen(value), w, sizeof w);
     if (!strcmp(w, "grid"))
-        s->mode = SWEEP_GRID;
+        s->mode = PLAN_GRID;
     else if (!strcmp(w, "zip"))
-        s->mode = SWEEP_ZIP;
+        s->mode = PLAN_ZIP;
     else
         return gs_fail(err, errlen, GS_ERR_INPUT, "mode: '%s' is not one of grid, zip", value);
     s->mode_line = line;
@@ -115,7 +115,7 @@ static gs_status on_mode(loader *L, const char *value, int line, char *err, size
 /* [sweep] KEY = values: a new axis, or the continuation line of the axis just read. */
 static gs_status on_axis(loader *L, const char *key, const char *value, int line, char *err, size_t errlen)
 {
-    sweep_spec *s = L->s;
+    sweep_plan *s = L->s;
     const config_key *k = config_find(NULL, key);
     if (!k)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown parameter (an axis must be a [model] or [run] key)", key);
@@ -131,9 +131,9 @@ static gs_status on_axis(loader *L, const char *key, const char *value, int line
         }
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: axis given twice (first at line %d)", key, s->axes[a].line);
     }
-    if (s->n_axes >= JOBS_MAX_AXES)
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: more than %d axes", key, JOBS_MAX_AXES);
-    sweep_axis *ax = &s->axes[s->n_axes];
+    if (s->n_axes >= PLAN_MAX_AXES)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: more than %d axes", key, PLAN_MAX_AXES);
+    plan_axis *ax = &s->axes[s->n_axes];
     ax->key = k;
     ax->line = line;
     if (text_append(&L->raw[s->n_axes], 0, value) != 0)
@@ -195,13 +195,13 @@ static int split_commas(const char *s, char tok[][128], int max)
     }
 }
 
-static gs_status add_value(sweep_axis *ax, size_t i, const char *text, char *err, size_t errlen)
+static gs_status add_value(plan_axis *ax, size_t i, const char *text, char *err, size_t errlen)
 {
     if (!(ax->values[i] = dup_str(text))) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", ax->key->name);
     return GS_OK;
 }
 
-static gs_status alloc_values(sweep_axis *ax, size_t n, size_t max_jobs, char *err, size_t errlen)
+static gs_status alloc_values(plan_axis *ax, size_t n, size_t max_jobs, char *err, size_t errlen)
 {
     if (n == 0) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: empty range", ax->key->name);
     if (n > max_jobs)
@@ -215,7 +215,7 @@ static gs_status alloc_values(sweep_axis *ax, size_t n, size_t max_jobs, char *e
 
 /* lin(a, b, n) or log(a, b, n) after its name: n values from a to b, the ends exactly as
  * written. */
-static gs_status expand_spaced(sweep_axis *ax, const char *raw, const char *s, int is_log, size_t max_jobs, char *err,
+static gs_status expand_spaced(plan_axis *ax, const char *raw, const char *s, int is_log, size_t max_jobs, char *err,
                                size_t errlen)
 {
     const char *name = ax->key->name;
@@ -251,8 +251,8 @@ static gs_status expand_spaced(sweep_axis *ax, const char *raw, const char *s, i
     return GS_OK;
 }
 
-/* start:stop:step, inclusive (jobs.h). */
-static gs_status expand_range(sweep_axis *ax, const char *raw, const char *s, size_t max_jobs, char *err,
+/* start:stop:step, inclusive (plan.h). */
+static gs_status expand_range(plan_axis *ax, const char *raw, const char *s, size_t max_jobs, char *err,
                               size_t errlen)
 {
     const char *name = ax->key->name;
@@ -290,7 +290,7 @@ static gs_status expand_range(sweep_axis *ax, const char *raw, const char *s, si
 }
 
 /* v1, v2, …: numbers for numeric keys (normalised to %.12g), words for enum keys. */
-static gs_status expand_list(sweep_axis *ax, const char *raw, const char *s, size_t max_jobs, char *err,
+static gs_status expand_list(plan_axis *ax, const char *raw, const char *s, size_t max_jobs, char *err,
                              size_t errlen)
 {
     const char *name = ax->key->name;
@@ -321,7 +321,7 @@ static gs_status expand_list(sweep_axis *ax, const char *raw, const char *s, siz
 }
 
 /* Expand one axis's text into its values ("KEY: what is wrong" on failure). */
-static gs_status expand_axis(sweep_axis *ax, const char *raw, size_t max_jobs, char *err, size_t errlen)
+static gs_status expand_axis(plan_axis *ax, const char *raw, size_t max_jobs, char *err, size_t errlen)
 {
     const char *s = trim_left(raw);
     const int is_lin = !strncmp(s, "lin(", 4), is_log = !strncmp(s, "log(", 4);
@@ -338,7 +338,7 @@ static int cmp_size(const void *a, const void *b)
 
 static gs_status parse_keep(loader *L, char *err, size_t errlen)
 {
-    sweep_spec *s = L->s;
+    sweep_plan *s = L->s;
     const char *p = L->keep_raw;
     size_t n = 1;
     for (const char *c = p; *c; c++) n += *c == ',';
@@ -367,7 +367,7 @@ static gs_status parse_keep(loader *L, char *err, size_t errlen)
     return GS_OK;
 }
 
-static gs_status expand(const char *path, char *text, size_t len, size_t max_jobs, sweep_spec *s, char *err,
+static gs_status expand(const char *path, char *text, size_t len, size_t max_jobs, sweep_plan *s, char *err,
                         size_t errlen);
 
 static size_t key_index(const config_key *k)
@@ -377,7 +377,7 @@ static size_t key_index(const config_key *k)
     return 0;
 }
 
-gs_status jobs_load(const char *path, size_t max_jobs, sweep_spec *s, char *err, size_t errlen)
+gs_status plan_load(const char *path, size_t max_jobs, sweep_plan *s, char *err, size_t errlen)
 {
     memset(s, 0, sizeof *s);
     char *text;
@@ -387,7 +387,7 @@ gs_status jobs_load(const char *path, size_t max_jobs, sweep_spec *s, char *err,
     return expand(path, text, len, max_jobs, s, err, errlen);
 }
 
-gs_status jobs_parse(const char *path, const char *text, size_t len, size_t max_jobs, sweep_spec *s, char *err,
+gs_status plan_parse(const char *path, const char *text, size_t len, size_t max_jobs, sweep_plan *s, char *err,
                      size_t errlen)
 {
     memset(s, 0, sizeof *s);
@@ -402,11 +402,11 @@ gs_status jobs_parse(const char *path, const char *text, size_t len, size_t max_
  * key then points at its axis line. */
 static gs_status expand_axes(loader *L, const char *path, size_t max_jobs, char *err, size_t errlen)
 {
-    sweep_spec *s = L->s;
+    sweep_plan *s = L->s;
     char msg[512];
     gs_status st;
     for (int a = 0; a < s->n_axes; a++) {
-        sweep_axis *ax = &s->axes[a];
+        plan_axis *ax = &s->axes[a];
         if ((st = expand_axis(ax, L->raw[a].p, max_jobs, msg, sizeof msg)) != GS_OK)
             return gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
         for (size_t i = 0; i < ax->n; i++) {
@@ -424,9 +424,9 @@ static gs_status expand_axes(loader *L, const char *path, size_t max_jobs, char 
 }
 
 /* The job count, refused before anything is allocated per job. */
-static gs_status count_jobs(sweep_spec *s, const char *path, size_t max_jobs, char *err, size_t errlen)
+static gs_status count_jobs(sweep_plan *s, const char *path, size_t max_jobs, char *err, size_t errlen)
 {
-    if (s->mode == SWEEP_ZIP) {
+    if (s->mode == PLAN_ZIP) {
         for (int a = 1; a < s->n_axes; a++)
             if (s->axes[a].n != s->axes[0].n)
                 return gs_fail(err, errlen, GS_ERR_INPUT,
@@ -449,8 +449,8 @@ static gs_status count_jobs(sweep_spec *s, const char *path, size_t max_jobs, ch
     return GS_OK;
 }
 
-/* Work units and chains (jobs.h); continuation needs an axis to continue along. */
-static gs_status units_and_chains(sweep_spec *s, char *err, size_t errlen)
+/* Work units and chains (plan.h); continuation needs an axis to continue along. */
+static gs_status units_and_chains(sweep_plan *s, char *err, size_t errlen)
 {
     const int cont = s->base.run.continuation;
     s->n_dir = cont == CONTINUATION_BOTH ? 2 : 1;
@@ -462,16 +462,16 @@ static gs_status units_and_chains(sweep_spec *s, char *err, size_t errlen)
     if (cont == CONTINUATION_NONE)
         s->n_chains = s->n_units;
     else
-        s->n_chains = (s->n_jobs / jobs_chain_length(s)) * (size_t)s->n_dir;
+        s->n_chains = (s->n_jobs / plan_chain_length(s)) * (size_t)s->n_dir;
     return GS_OK;
 }
 
 /* Job j whole: its configuration, cross-key checks, and with continuation a window of whole
  * periods, so that the state handed on is at excitation phase zero (MODEL.md §6). */
-static gs_status check_job(const sweep_spec *s, size_t j, gs_config *c, char *msg, size_t msglen)
+static gs_status check_job(const sweep_plan *s, size_t j, gs_config *c, char *msg, size_t msglen)
 {
     const int cont = s->base.run.continuation;
-    gs_status st = jobs_config(s, j, c, msg, msglen);
+    gs_status st = plan_config(s, j, c, msg, msglen);
     if (st == GS_OK) st = config_validate(c, msg, msglen);
     if (st == GS_OK && cont != CONTINUATION_NONE && !(c->run.record_periods > 0))
         st = gs_fail(msg, msglen, GS_ERR_INPUT,
@@ -491,14 +491,14 @@ static gs_status check_job(const sweep_spec *s, size_t j, gs_config *c, char *ms
 
 /* A job's error located in the spec ("FILE:LINE: KEY: …") and followed by the job's axis
  * values. */
-static gs_status job_error(const sweep_spec *s, size_t j, gs_status st, const char *msg, char *err, size_t errlen)
+static gs_status job_error(const sweep_plan *s, size_t j, gs_status st, const char *msg, char *err, size_t errlen)
 {
     char located[600];
     spec_locate(&s->origin, msg, located, sizeof located);
     gs_fail(err, errlen, st, "%s", located);
     if (s->n_axes) {
-        size_t idx[JOBS_MAX_AXES];
-        jobs_indices(s, j, idx);
+        size_t idx[PLAN_MAX_AXES];
+        plan_indices(s, j, idx);
         size_t at = strlen(err);
         snprintf(err + at, errlen - at, " (job %zu:", j);
         for (int a = 0; a < s->n_axes; a++) {
@@ -512,7 +512,7 @@ static gs_status job_error(const sweep_spec *s, size_t j, gs_status st, const ch
 }
 
 /* Every job checked, and the fewest stroboscopic samples any job's window holds. */
-static gs_status check_jobs(sweep_spec *s, const char *path, char *err, size_t errlen)
+static gs_status check_jobs(sweep_plan *s, const char *path, char *err, size_t errlen)
 {
     char msg[512];
     gs_status st;
@@ -536,7 +536,7 @@ static gs_status check_jobs(sweep_spec *s, const char *path, char *err, size_t e
 }
 
 /* Parse and expand text (len bytes, owned by s from here on). */
-static gs_status expand(const char *path, char *text, size_t len, size_t max_jobs, sweep_spec *s, char *err,
+static gs_status expand(const char *path, char *text, size_t len, size_t max_jobs, sweep_plan *s, char *err,
                         size_t errlen)
 {
     loader L = {.s = s, .last_axis = -1, .max_jobs = max_jobs};
@@ -544,7 +544,7 @@ static gs_status expand(const char *path, char *text, size_t len, size_t max_job
     /* the bytes parsed are the bytes hashed and copied into the manifest and spec.ini */
     s->text = text;
     s->text_len = len;
-    s->hash = jobs_hash(text, len);
+    s->hash = plan_hash(text, len);
     if (!(s->path = dup_str(path))) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
     config_defaults(&s->base);
     /* s->path, not path: s->origin keeps the pointer, and a caller's buffer may be reused */
@@ -553,12 +553,12 @@ static gs_status expand(const char *path, char *text, size_t len, size_t max_job
         (st = count_jobs(s, path, max_jobs, err, errlen)) == GS_OK && (st = units_and_chains(s, err, errlen)) == GS_OK &&
         (st = check_jobs(s, path, err, errlen)) == GS_OK && L.keep_raw)
         st = parse_keep(&L, err, errlen);
-    for (int a = 0; a < JOBS_MAX_AXES; a++) free(L.raw[a].p);
+    for (int a = 0; a < PLAN_MAX_AXES; a++) free(L.raw[a].p);
     free(L.keep_raw);
     return st;
 }
 
-void jobs_free(sweep_spec *s)
+void plan_free(sweep_plan *s)
 {
     for (int a = 0; a < s->n_axes; a++) {
         for (size_t i = 0; s->axes[a].values && i < s->axes[a].n; i++) free(s->axes[a].values[i]);
@@ -570,9 +570,9 @@ void jobs_free(sweep_spec *s)
     memset(s, 0, sizeof *s);
 }
 
-void jobs_indices(const sweep_spec *s, size_t job, size_t *idx)
+void plan_indices(const sweep_plan *s, size_t job, size_t *idx)
 {
-    if (s->mode == SWEEP_ZIP) {
+    if (s->mode == PLAN_ZIP) {
         for (int a = 0; a < s->n_axes; a++) idx[a] = job;
         return;
     }
@@ -582,51 +582,51 @@ void jobs_indices(const sweep_spec *s, size_t job, size_t *idx)
     }
 }
 
-gs_status jobs_config(const sweep_spec *s, size_t job, gs_config *cfg, char *err, size_t errlen)
+gs_status plan_config(const sweep_plan *s, size_t job, gs_config *cfg, char *err, size_t errlen)
 {
-    size_t idx[JOBS_MAX_AXES];
+    size_t idx[PLAN_MAX_AXES];
     *cfg = s->base;
-    jobs_indices(s, job, idx);
+    plan_indices(s, job, idx);
     for (int a = 0; a < s->n_axes; a++) {
-        const sweep_axis *ax = &s->axes[a];
+        const plan_axis *ax = &s->axes[a];
         gs_status st = config_set(cfg, ax->key->section, ax->key->name, ax->values[idx[a]], err, errlen);
         if (st != GS_OK) return st;
     }
     return GS_OK;
 }
 
-size_t jobs_chain_length(const sweep_spec *s)
+size_t plan_chain_length(const sweep_plan *s)
 {
     if (s->base.run.continuation == CONTINUATION_NONE || s->n_axes == 0) return 1;
-    return s->mode == SWEEP_ZIP ? s->n_jobs : s->axes[0].n;
+    return s->mode == PLAN_ZIP ? s->n_jobs : s->axes[0].n;
 }
 
 /* Direction of a chain: 1 when it runs down the first axis. */
-static int chain_down(const sweep_spec *s, size_t c)
+static int chain_down(const sweep_plan *s, size_t c)
 {
     int cont = s->base.run.continuation;
     return cont == CONTINUATION_DOWN || (cont == CONTINUATION_BOTH && c % 2 == 1);
 }
 
-size_t jobs_chain_unit(const sweep_spec *s, size_t c, size_t pos)
+size_t plan_chain_unit(const sweep_plan *s, size_t c, size_t pos)
 {
     if (s->base.run.continuation == CONTINUATION_NONE) return c;
-    const size_t len = jobs_chain_length(s), groups = s->n_jobs / len;
+    const size_t len = plan_chain_length(s), groups = s->n_jobs / len;
     const size_t dir = c % (size_t)s->n_dir, g = c / (size_t)s->n_dir;
     const size_t i0 = chain_down(s, c) ? len - 1 - pos : pos;
     const size_t job = i0 * groups + g; /* first axis slowest: its index is the leading digit */
     return job * (size_t)s->n_dir + dir;
 }
 
-size_t jobs_unit_chain(const sweep_spec *s, size_t unit)
+size_t plan_unit_chain(const sweep_plan *s, size_t unit)
 {
     if (s->base.run.continuation == CONTINUATION_NONE) return unit;
-    const size_t groups = s->n_jobs / jobs_chain_length(s);
+    const size_t groups = s->n_jobs / plan_chain_length(s);
     const size_t job = unit / (size_t)s->n_dir, dir = unit % (size_t)s->n_dir;
     return (job % groups) * (size_t)s->n_dir + dir;
 }
 
-int jobs_keep_timeseries(const sweep_spec *s, size_t job)
+int plan_keep_timeseries(const sweep_plan *s, size_t job)
 {
     size_t lo = 0, hi = s->n_keep;
     while (lo < hi) {

@@ -1,4 +1,4 @@
-/* test_jobs.c — sweep spec expansion (jobs.h): counts, float ranges, list/lin/log, grid
+/* test_plan.c — sweep plans (plan.h): counts, float ranges, list/lin/log, grid
  * order, zip, FILE:LINE refusals, continuation chains and shards. */
 #include <stdlib.h>
 #include <string.h>
@@ -6,20 +6,20 @@
 
 #include "testutil.h"
 
-#include "jobs.h"
+#include "plan.h"
 
 static char spec_path[64];
 
 /* Write text as a spec file and load it. */
-static gs_status load_text(const char *text, size_t max_jobs, sweep_spec *s, char *err, size_t errlen)
+static gs_status load_text(const char *text, size_t max_jobs, sweep_plan *s, char *err, size_t errlen)
 {
-    snprintf(spec_path, sizeof spec_path, "/tmp/gs_test_jobs_XXXXXX");
+    snprintf(spec_path, sizeof spec_path, "/tmp/gs_test_plan_XXXXXX");
     int fd = mkstemp(spec_path);
     assert_true(fd >= 0);
     size_t n = strlen(text);
     assert_int_equal(write(fd, text, n), (ssize_t)n);
     close(fd);
-    gs_status st = jobs_load(spec_path, max_jobs, s, err, errlen);
+    gs_status st = plan_load(spec_path, max_jobs, s, err, errlen);
     unlink(spec_path);
     return st;
 }
@@ -27,29 +27,29 @@ static gs_status load_text(const char *text, size_t max_jobs, sweep_spec *s, cha
 /* Expect a refusal that names the file and line, and the key (if given). */
 static void expect_refused(const char *text, size_t max_jobs, int line, const char *key)
 {
-    sweep_spec s;
+    sweep_plan s;
     char err[1024] = "", where[96];
     gs_status st = load_text(text, max_jobs, &s, err, sizeof err);
-    jobs_free(&s);
+    plan_free(&s);
     if (st != GS_ERR_INPUT) fail_msg("expected a refusal, got %d (%s) for:\n%s", st, err, text);
     snprintf(where, sizeof where, "%s:%d: ", spec_path, line);
     if (!strstr(err, where)) fail_msg("message '%s' does not start with '%s'", err, where);
     if (key && !strstr(err, key)) fail_msg("message '%s' does not name %s", err, key);
 }
 
-static void load_ok(const char *text, sweep_spec *s)
+static void load_ok(const char *text, sweep_plan *s)
 {
     char err[1024] = "";
     gs_status st = load_text(text, 1000000, s, err, sizeof err);
     if (st != GS_OK) fail_msg("load failed: %s", err);
 }
 
-static double value(const sweep_spec *s, int axis, size_t i) { return atof(s->axes[axis].values[i]); }
+static double value(const sweep_plan *s, int axis, size_t i) { return atof(s->axes[axis].values[i]); }
 
 static void test_grid_counts_and_order(void **state)
 {
     (void)state;
-    sweep_spec s;
+    sweep_plan s;
     load_ok("[model]\ntorque_Nm = 12\n[sweep]\nspeed_rpm = 400:800:100\nbacklash_um = 0, 10\n"
             "torque_fluct = lin(0, 0.2, 3)\n",
             &s);
@@ -58,17 +58,17 @@ static void test_grid_counts_and_order(void **state)
     assert_int_equal(s.n_units, s.n_jobs);
     /* first axis slowest: job = ((i0 · n1) + i1) · n2 + i2, and the config carries the values */
     for (size_t j = 0; j < s.n_jobs; j++) {
-        size_t idx[JOBS_MAX_AXES];
-        jobs_indices(&s, j, idx);
+        size_t idx[PLAN_MAX_AXES];
+        plan_indices(&s, j, idx);
         assert_int_equal((idx[0] * s.axes[1].n + idx[1]) * s.axes[2].n + idx[2], j);
         gs_config c;
         char err[256];
-        assert_int_equal(jobs_config(&s, j, &c, err, sizeof err), GS_OK);
+        assert_int_equal(plan_config(&s, j, &c, err, sizeof err), GS_OK);
         for (int a = 0; a < 3; a++)
             assert_close(config_get_user(&c, s.axes[a].key), value(&s, a, idx[a]), 1e-12, 1e-15, "axis value");
         assert_close(c.model.torque, 12.0, 0, 0, "base [model] value kept");
     }
-    jobs_free(&s);
+    plan_free(&s);
 }
 
 static void test_float_ranges(void **state)
@@ -85,7 +85,7 @@ static void test_float_ranges(void **state)
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
         char text[256];
         snprintf(text, sizeof text, "[sweep]\ntorque_fluct = %s\n", cases[c].range);
-        sweep_spec s;
+        sweep_plan s;
         load_ok(text, &s);
         if (s.n_jobs != cases[c].n) fail_msg("%s: %zu values, expected %zu", cases[c].range, s.n_jobs, cases[c].n);
         assert_close(value(&s, 0, s.n_jobs - 1), cases[c].last, 1e-12, 1e-14, cases[c].range);
@@ -93,28 +93,28 @@ static void test_float_ranges(void **state)
         double a, b, h;
         assert_int_equal(sscanf(cases[c].range, "%lf:%lf:%lf", &a, &b, &h), 3);
         for (size_t i = 0; i < s.n_jobs; i++) assert_close(value(&s, 0, i), a + (double)i * h, 1e-11, 1e-14, "range value");
-        jobs_free(&s);
+        plan_free(&s);
     }
 }
 
 static void test_lin_log_list(void **state)
 {
     (void)state;
-    sweep_spec s;
+    sweep_plan s;
     load_ok("[sweep]\nspeed_rpm = lin(500, 1500, 5)\n", &s);
     assert_int_equal(s.n_jobs, 5);
     for (size_t i = 0; i < 5; i++) assert_close(value(&s, 0, i), 500 + 250.0 * (double)i, 1e-12, 0, "lin value");
-    jobs_free(&s);
+    plan_free(&s);
 
     load_ok("[sweep]\nmesh_k = log(1e7, 1e10, 4)\n", &s);
     assert_int_equal(s.n_jobs, 4);
     for (size_t i = 0; i < 4; i++) assert_close(value(&s, 0, i), 1e7 * pow(10.0, (double)i), 1e-11, 0, "log value");
-    jobs_free(&s);
+    plan_free(&s);
 
     load_ok("[sweep]\nspeed_rpm = lin(700, 900, 1)\n", &s);
     assert_int_equal(s.n_jobs, 1);
     assert_close(value(&s, 0, 0), 700, 0, 0, "lin with n = 1 is a");
-    jobs_free(&s);
+    plan_free(&s);
 
     load_ok("[sweep]\nte_um = 5, 20,  12.5 ,40\nmesh_k_shape = harmonic, rectangular\n", &s);
     assert_int_equal(s.axes[0].n, 4);
@@ -124,36 +124,36 @@ static void test_lin_log_list(void **state)
     assert_int_equal(s.n_jobs, 8);
     gs_config c;
     char err[256];
-    assert_int_equal(jobs_config(&s, 7, &c, err, sizeof err), GS_OK);
+    assert_int_equal(plan_config(&s, 7, &c, err, sizeof err), GS_OK);
     assert_int_equal(c.model.mesh_k_shape, MESH_K_RECTANGULAR);
     assert_close(c.model.te, 40e-6, 1e-12, 0, "list value in SI");
-    jobs_free(&s);
+    plan_free(&s);
 
     /* a long list continues on indented lines after a trailing comma */
     load_ok("[sweep]\nspeed_rpm = 400, 500,\n  600, 700,\n  800\n", &s);
     assert_int_equal(s.n_jobs, 5);
     assert_close(value(&s, 0, 4), 800, 0, 0, "continued list");
-    jobs_free(&s);
+    plan_free(&s);
 
     /* [run] keys are axes too */
     load_ok("[sweep]\nmax_steps = 1e8, 10\n", &s);
-    assert_int_equal(jobs_config(&s, 1, &c, err, sizeof err), GS_OK);
+    assert_int_equal(plan_config(&s, 1, &c, err, sizeof err), GS_OK);
     assert_close(c.run.max_steps, 10, 0, 0, "run key axis");
-    jobs_free(&s);
+    plan_free(&s);
 }
 
 static void test_zip(void **state)
 {
     (void)state;
-    sweep_spec s;
+    sweep_plan s;
     load_ok("[sweep]\nmode = zip\nspeed_rpm = 400, 500, 600\ntorque_Nm = 5:15:5\n", &s);
     assert_int_equal(s.n_jobs, 3);
     gs_config c;
     char err[256];
-    assert_int_equal(jobs_config(&s, 2, &c, err, sizeof err), GS_OK);
+    assert_int_equal(plan_config(&s, 2, &c, err, sizeof err), GS_OK);
     assert_close(config_get_user(&c, config_find(NULL, "speed_rpm")), 600, 1e-12, 0, "zip speed");
     assert_close(c.model.torque, 15, 0, 0, "zip torque");
-    jobs_free(&s);
+    plan_free(&s);
     /* unequal lengths: refused at the line of the axis that differs */
     expect_refused("[sweep]\nmode = zip\nspeed_rpm = 400, 500, 600\ntorque_Nm = 5:20:5\n", 1000000, 4, "torque_Nm");
 }
@@ -193,42 +193,42 @@ static void test_refusals(void **state)
 static void test_keep_and_poincare_count(void **state)
 {
     (void)state;
-    sweep_spec s;
+    sweep_plan s;
     load_ok("[run]\ntransient_periods = 3\nrecord_periods = 5\n[sweep]\nspeed_rpm = 1:4:1\n"
             "[output]\nkeep_timeseries = 3, 1, 3\n",
             &s);
     assert_int_equal(s.n_keep, 2);
-    assert_true(jobs_keep_timeseries(&s, 1) && jobs_keep_timeseries(&s, 3));
-    assert_false(jobs_keep_timeseries(&s, 0) || jobs_keep_timeseries(&s, 2));
+    assert_true(plan_keep_timeseries(&s, 1) && plan_keep_timeseries(&s, 3));
+    assert_false(plan_keep_timeseries(&s, 0) || plan_keep_timeseries(&s, 2));
     /* a window of 5 common periods holds 6 stroboscopic samples (both ends) */
     assert_int_equal(s.min_poincare_samples, 6);
-    jobs_free(&s);
+    plan_free(&s);
     /* the paper's 50 ms window at 400 r/min (shaft period 150 ms): one sample */
     load_ok("[sweep]\nspeed_rpm = 400, 4000\n", &s);
     assert_int_equal(s.min_poincare_samples, 1);
     assert_int_equal(s.min_poincare_job, 0);
-    jobs_free(&s);
+    plan_free(&s);
 }
 
 /* Every unit in exactly one chain, in order along the first axis, and every chain in
  * exactly one shard. */
 static void check_chains(const char *text, int down_first_dir)
 {
-    sweep_spec s;
+    sweep_plan s;
     load_ok(text, &s);
-    const size_t len = jobs_chain_length(&s);
+    const size_t len = plan_chain_length(&s);
     assert_int_equal(s.n_chains * len, s.n_units);
     int *seen = calloc(s.n_units, sizeof *seen);
     for (size_t c = 0; c < s.n_chains; c++) {
         size_t prev_i0 = 0;
         for (size_t pos = 0; pos < len; pos++) {
-            size_t u = jobs_chain_unit(&s, c, pos), idx[JOBS_MAX_AXES], idx0[JOBS_MAX_AXES];
+            size_t u = plan_chain_unit(&s, c, pos), idx[PLAN_MAX_AXES], idx0[PLAN_MAX_AXES];
             assert_true(u < s.n_units);
             seen[u]++;
-            assert_int_equal(jobs_unit_chain(&s, u), c);
-            jobs_indices(&s, u / (size_t)s.n_dir, idx);
-            jobs_indices(&s, jobs_chain_unit(&s, c, 0) / (size_t)s.n_dir, idx0);
-            for (int a = 1; a < s.n_axes && s.mode == SWEEP_GRID; a++) assert_int_equal(idx[a], idx0[a]); /* others fixed */
+            assert_int_equal(plan_unit_chain(&s, u), c);
+            plan_indices(&s, u / (size_t)s.n_dir, idx);
+            plan_indices(&s, plan_chain_unit(&s, c, 0) / (size_t)s.n_dir, idx0);
+            for (int a = 1; a < s.n_axes && s.mode == PLAN_GRID; a++) assert_int_equal(idx[a], idx0[a]); /* others fixed */
             const int down = s.n_dir == 2 ? (int)(u % 2) : down_first_dir;
             if (pos > 0) assert_int_equal(idx[0], down ? prev_i0 - 1 : prev_i0 + 1);
             prev_i0 = idx[0];
@@ -238,11 +238,11 @@ static void check_chains(const char *text, int down_first_dir)
     for (int n = 1; n <= 4; n++)
         for (size_t c = 0; c < s.n_chains; c++) {
             int owners = 0;
-            for (int k = 1; k <= n; k++) owners += jobs_chain_in_shard(c, k, n);
+            for (int k = 1; k <= n; k++) owners += plan_chain_in_shard(c, k, n);
             assert_int_equal(owners, 1);
         }
     free(seen);
-    jobs_free(&s);
+    plan_free(&s);
 }
 
 static void test_chains_and_shards(void **state)
@@ -254,16 +254,16 @@ static void test_chains_and_shards(void **state)
     check_chains("[run]\nrecord_periods = 4\ncontinuation = up\n[sweep]\nmode = zip\nspeed_rpm = 500:900:100\n"
                  "torque_Nm = 1:5:1\n", 0);
     check_chains("[sweep]\nspeed_rpm = 500:900:100\nbacklash_um = 0, 5\n", 0); /* no continuation */
-    sweep_spec s;
+    sweep_plan s;
     load_ok("[run]\nrecord_periods = 4\ncontinuation = both\n[sweep]\nspeed_rpm = 500:900:100\nbacklash_um = 0, 5, 10\n", &s);
     assert_int_equal(s.n_dir, 2);
     assert_int_equal(s.n_units, 30);
     assert_int_equal(s.n_chains, 6);
     /* chain 1 runs down: it starts at the last speed */
-    size_t idx[JOBS_MAX_AXES];
-    jobs_indices(&s, jobs_chain_unit(&s, 1, 0) / 2, idx);
+    size_t idx[PLAN_MAX_AXES];
+    plan_indices(&s, plan_chain_unit(&s, 1, 0) / 2, idx);
     assert_int_equal(idx[0], 4);
-    jobs_free(&s);
+    plan_free(&s);
 }
 
 /* Repeated keys, sections and `mode` are refused like a repeated axis, naming both lines;
@@ -273,10 +273,10 @@ static void expect_twice(const char *text, int line, int first, const char *key)
 {
     char first_at[64];
     snprintf(first_at, sizeof first_at, "first at line %d", first);
-    sweep_spec s;
+    sweep_plan s;
     char err[1024] = "";
     gs_status st = load_text(text, 1000000, &s, err, sizeof err);
-    jobs_free(&s);
+    plan_free(&s);
     if (st != GS_ERR_INPUT || !strstr(err, first_at)) fail_msg("expected '%s' in a refusal, got %d: %s", first_at, st, err);
     expect_refused(text, 1000000, line, key);
 }
@@ -296,11 +296,11 @@ static void test_syntax_refusals(void **state)
     /* a NUL byte: not a text file */
     {
         static const char text[] = "[model]\nmass_pinion = 1\0\n";
-        sweep_spec s;
+        sweep_plan s;
         char err[1024] = "";
-        assert_int_equal(jobs_parse("nul.ini", text, sizeof text - 1, 10, &s, err, sizeof err), GS_ERR_INPUT);
+        assert_int_equal(plan_parse("nul.ini", text, sizeof text - 1, 10, &s, err, sizeof err), GS_ERR_INPUT);
         assert_non_null(strstr(err, "nul.ini:2: "));
-        jobs_free(&s);
+        plan_free(&s);
     }
     /* line length: 199 characters are read (with or without CR LF), 200 refused on their line */
     char line199[256], text[512];
@@ -309,9 +309,9 @@ static void test_syntax_refusals(void **state)
         snprintf(line199, sizeof line199, "; %0197d", 0);
         assert_int_equal(strlen(line199), 199);
         snprintf(text, sizeof text, "[model]%s%s%smass_pinion = 1%s", eol, line199, eol, eol);
-        sweep_spec s;
+        sweep_plan s;
         load_ok(text, &s);
-        jobs_free(&s);
+        plan_free(&s);
         snprintf(text, sizeof text, "[model]%s%s0%smass_pinion = 1%s", eol, line199, eol, eol);
         expect_refused(text, 1000000, 2, "longer than 199 characters");
     }
@@ -331,27 +331,27 @@ static void test_long_continued_list(void **state)
     n += (size_t)snprintf(text + n, cap - n, "[sweep]\nspeed_rpm = ");
     for (int i = 0; i < N; i++)
         n += (size_t)snprintf(text + n, cap - n, "%d%s", 100 + i, i + 1 < N ? ",\n  " : "\n");
-    sweep_spec s;
+    sweep_plan s;
     char err[1024] = "";
-    gs_status st = jobs_parse("long.ini", text, n, 1000000, &s, err, sizeof err);
+    gs_status st = plan_parse("long.ini", text, n, 1000000, &s, err, sizeof err);
     if (st != GS_OK) fail_msg("%s", err);
     assert_int_equal(s.n_axes, 1);
     assert_int_equal(s.axes[0].n, N);
     for (int i = 0; i < N; i++) assert_int_equal(atoi(s.axes[0].values[i]), 100 + i);
-    jobs_free(&s);
+    plan_free(&s);
     free(text);
 }
 
 static void test_hash_is_of_the_text(void **state)
 {
     (void)state;
-    sweep_spec a, b;
+    sweep_plan a, b;
     load_ok("[sweep]\nspeed_rpm = 500, 600\n", &a);
     load_ok("[sweep]\nspeed_rpm = 500, 600\n; a comment changes the spec as given\n", &b);
     assert_true(a.hash != b.hash);
-    assert_true(a.hash == jobs_hash(a.text, a.text_len));
-    jobs_free(&a);
-    jobs_free(&b);
+    assert_true(a.hash == plan_hash(a.text, a.text_len));
+    plan_free(&a);
+    plan_free(&b);
 }
 
 int main(void)

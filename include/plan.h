@@ -1,5 +1,7 @@
-/* jobs.h — a sweep spec: the base configuration ([model], [run]), the axes of [sweep], the
- * [output] section, and the expansion of all of it into numbered jobs.
+/* plan.h — the plan of a sweep: a spec file (read by spec.h) with its base configuration
+ * ([model], [run]), the axes of [sweep] and the [output] section, expanded into numbered
+ * jobs, work units and chains.  The runner (sweep.h) executes a plan; one job of it is
+ * job.h's.
  *
  * Axis syntax (one line per axis in [sweep], any key of the params.h table, user units):
  *   name = start:stop:step     inclusive; the count is round((stop − start)/step) + 1 when
@@ -27,8 +29,8 @@
  * down: the reverse.  In zip mode all jobs form one chain.  Chain c has direction c % n_dir
  * and group c / n_dir (the combination of the other axes).
  */
-#ifndef GS_JOBS_H
-#define GS_JOBS_H
+#ifndef GS_PLAN_H
+#define GS_PLAN_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -37,15 +39,15 @@
 #include "spec.h"
 #include "status.h"
 
-enum { JOBS_MAX_AXES = 16 };
-typedef enum { SWEEP_GRID = 0, SWEEP_ZIP = 1 } sweep_mode;
+enum { PLAN_MAX_AXES = 16 };
+typedef enum { PLAN_GRID = 0, PLAN_ZIP = 1 } plan_mode;
 
 typedef struct {
     const config_key *key;  /* the parameter varied */
     int line;               /* its line in the spec */
     size_t n;               /* number of values */
     char **values;          /* each as handed to config_set: "%.12g" for numbers, the word for enums */
-} sweep_axis;
+} plan_axis;
 
 typedef struct {
     char *path;             /* spec file as given */
@@ -55,8 +57,8 @@ typedef struct {
     gs_config base;         /* defaults + [model] + [run] */
     spec_origin origin;
     int n_axes;
-    sweep_axis axes[JOBS_MAX_AXES];
-    int mode;               /* sweep_mode */
+    plan_axis axes[PLAN_MAX_AXES];
+    int mode;               /* plan_mode */
     int mode_line;
     size_t n_jobs;
     int n_dir;              /* 2 with continuation = both, else 1 */
@@ -67,33 +69,33 @@ typedef struct {
     /* the fewest stroboscopic samples any job's window holds, and that job */
     size_t min_poincare_samples;
     size_t min_poincare_job;
-} sweep_spec;
+} sweep_plan;
 
 /* Read and expand the spec at path; refuse (GS_ERR_INPUT, "FILE:LINE: ...") a bad value,
- * zero jobs or more than max_jobs.  s must be freed with jobs_free even on failure. */
-gs_status jobs_load(const char *path, size_t max_jobs, sweep_spec *s, char *err, size_t errlen);
+ * zero jobs or more than max_jobs.  s must be freed with plan_free even on failure. */
+gs_status plan_load(const char *path, size_t max_jobs, sweep_plan *s, char *err, size_t errlen);
 /* The same from spec text in memory (len bytes, copied; path names it in messages). */
-gs_status jobs_parse(const char *path, const char *text, size_t len, size_t max_jobs, sweep_spec *s, char *err,
+gs_status plan_parse(const char *path, const char *text, size_t len, size_t max_jobs, sweep_plan *s, char *err,
                      size_t errlen);
-void jobs_free(sweep_spec *s);
+void plan_free(sweep_plan *s);
 
 /* The value index of every axis for a job (first axis slowest in grid mode). */
-void jobs_indices(const sweep_spec *s, size_t job, size_t *idx);
+void plan_indices(const sweep_plan *s, size_t job, size_t *idx);
 /* The job's configuration: base plus its axis values. */
-gs_status jobs_config(const sweep_spec *s, size_t job, gs_config *cfg, char *err, size_t errlen);
+gs_status plan_config(const sweep_plan *s, size_t job, gs_config *cfg, char *err, size_t errlen);
 
-size_t jobs_chain_length(const sweep_spec *s);
-/* The unit at position pos (0 … jobs_chain_length − 1, in running order) of chain c. */
-size_t jobs_chain_unit(const sweep_spec *s, size_t c, size_t pos);
+size_t plan_chain_length(const sweep_plan *s);
+/* The unit at position pos (0 … plan_chain_length − 1, in running order) of chain c. */
+size_t plan_chain_unit(const sweep_plan *s, size_t c, size_t pos);
 /* Shard k of n (1 ≤ k ≤ n) owns chain c when c % n == k − 1. */
-static inline int jobs_chain_in_shard(size_t c, int k, int n) { return (int)(c % (size_t)n) == k - 1; }
+static inline int plan_chain_in_shard(size_t c, int k, int n) { return (int)(c % (size_t)n) == k - 1; }
 /* The chain a unit belongs to. */
-size_t jobs_unit_chain(const sweep_spec *s, size_t unit);
+size_t plan_unit_chain(const sweep_plan *s, size_t unit);
 
 /* 1 if job is listed in keep_timeseries. */
-int jobs_keep_timeseries(const sweep_spec *s, size_t job);
+int plan_keep_timeseries(const sweep_plan *s, size_t job);
 
 /* FNV-1a 64. */
-uint64_t jobs_hash(const void *data, size_t n);
+uint64_t plan_hash(const void *data, size_t n);
 
 #endif
