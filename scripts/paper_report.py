@@ -133,12 +133,16 @@ def axial_row(study, axis, value, pub_axial, static_p2p, dynamic_p2p, static_rad
 
 def dynamic_spec_text(text):
     """A sweep spec's text with the cone-angle thrust switched to the dynamic tooth force
-    (MODEL.md §3): a [model] section holding only axial_force = dynamic, appended (INI
-    sections may repeat; the last value of a key wins, and the figure specs do not set it)."""
+    (MODEL.md §3): axial_force = dynamic as the first key of its [model] section, or in a
+    [model] section appended when it has none (a spec names each section once)."""
     if "axial_force" in text:
         raise ReportError("spec already sets axial_force: cannot derive its dynamic variant")
-    return text.rstrip("\n") + "\n\n; added by scripts/paper_report.py: the dynamic cone-angle thrust (MODEL.md §3)\n" \
-        "[model]\naxial_force = dynamic\n"
+    line = "; added by scripts/paper_report.py: the dynamic cone-angle thrust (MODEL.md §3)\naxial_force = dynamic\n"
+    lines = text.splitlines(keepends=True)
+    for i, l in enumerate(lines):
+        if l.strip() == "[model]":
+            return "".join(lines[:i + 1] + [line] + lines[i + 1:])
+    return text.rstrip("\n") + "\n\n[model]\n" + line
 
 
 def line_energies(y, dt, f_mesh, half_width=LINE_HALF_WIDTH):
