@@ -57,11 +57,16 @@ class AxialTable(unittest.TestCase):
 
     def test_dynamic_spec_text(self):
         text = "; a spec\n[model]\ntorque_fluct = 0\n\n[sweep]\nspeed_rpm = 900, 1000\n"
+        def keys(t):
+            return [line.strip() for line in t.splitlines() if line.strip() and not line.strip().startswith(";")]
         out = pr.dynamic_spec_text(text)
-        self.assertTrue(out.startswith(text.rstrip("\n")))
-        tail = [line.strip() for line in out[len(text.rstrip()):].splitlines()
-                if line.strip() and not line.strip().startswith(";")]
-        self.assertEqual(tail, ["[model]", "axial_force = dynamic"])
+        # the spec's own [model] section (named once) gains the key; every other line stays
+        self.assertEqual(keys(out), ["[model]", "axial_force = dynamic", "torque_fluct = 0", "[sweep]",
+                                     "speed_rpm = 900, 1000"])
+        # without a [model] section, one is appended
+        bare = "[sweep]\nspeed_rpm = 900\n"
+        self.assertEqual(keys(pr.dynamic_spec_text(bare)), ["[sweep]", "speed_rpm = 900", "[model]",
+                                                             "axial_force = dynamic"])
         with self.assertRaises(pr.ReportError):
             pr.dynamic_spec_text(text + "[model]\naxial_force = static\n")
 
