@@ -1,4 +1,4 @@
-/* bench_sim.c — single-job benchmark of the integrator (issue 2).
+/* bench_sim.c — single-job benchmark of the integrator.
  *
  * For the paper's protocol job (MODEL.md §7: defaults, 1000 r/min, 0–3 s from rest,
  * window 2.95–3.00 s) and the same job with bearing_clearance_um = 0, it measures

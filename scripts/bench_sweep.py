@@ -1,4 +1,4 @@
-"""bench_sweep.py RUNDIR CSV — the analysis half of scripts/bench_sweep.sh (issue 3 benchmark).
+"""bench_sweep.py RUNDIR CSV — the analysis half of scripts/bench_sweep.sh (the sweep benchmark).
 
 RUNDIR holds runs.csv (one line per `gearsweep run`: config, threads, rep, wall_s, cpu_s,
 load averages, md5 of summary.csv) and the run directories CONFIG_jJ_rR.  Writes CSV (one
@@ -47,7 +47,7 @@ def main():
     def load(config, threads):
         return "%.2f" % med([float(r["load1"]) for r in by[(config, threads)]])
 
-    # the summaries must not depend on -j or on the repeat (issue 3: determinism)
+    # the summaries must not depend on -j or on the repeat (the runner is deterministic, sweep.c)
     for config in sorted({c for c, _ in by}):
         sums = {r["summary_md5"] for (c, _), v in by.items() if c == config for r in v}
         if len(sums) != 1:
@@ -77,8 +77,7 @@ def main():
 
     # The machine is shared and the noise only ever slows a run down, so the fastest repeat
     # is the better estimate of the unloaded time: the same ratio from the minima.  (CPU
-    # time is no way out: under contention it grows too, a -j 1 run was seen to take more
-    # CPU seconds than the -j 2 run of the same jobs.)  The schedule itself: busy time of the
+    # time is no way out: under contention it grows too.)  The schedule itself: busy time of the
     # two threads from timing.csv / (2 x the busier one) = the idle tail of dynamic scheduling.
     m1 = min(float(r["wall_s"]) for r in by[("overnight", 1)])
     m2 = min(float(r["wall_s"]) for r in by[("overnight", 2)])

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench_sweep.sh — sweep benchmark of issue 3: writes results/bench/sweep.csv and prints it.
+# bench_sweep.sh — the sweep benchmark (threads, scheduling, determinism): writes results/bench/sweep.csv and prints it.
 #
 # sweeps/speed.ini thinned to 73 speeds (400–4000 r/min step 50), its specs generated from
 # speed.ini in a temporary directory (so the bench follows whatever speed.ini says), run as

@@ -186,8 +186,8 @@ def to_float(s):
 
 class Summary:
     """summary.csv as columns; axes = the columns between `job` and `status` other than
-    `direction` (which the sweep engine puts there with continuation = both; issue 3 also
-    allows it at the end).  Up and down rows may share a job id: a row is (job, direction)."""
+    `direction` (which the sweep engine puts there with continuation = both, and which may
+    also come last).  Up and down rows may share a job id: a row is (job, direction)."""
 
     def __init__(self, path):
         need_file(path, "the summary every gearsweep result directory has")
@@ -1141,7 +1141,7 @@ def cell_edges(v):
 
 
 def period_categories(summ, idx):
-    """The colour classes of the period map (issue 3: `period` is 1–32 or `aperiodic`, empty
+    """The colour classes of the period map (`period` is 1–32 or `aperiodic`, empty
     when not determined): (the distinct periods found, ascending; a code per row: i < P for
     the i-th period, P aperiodic, P+1 not determined, P+2 failed job)."""
     per_raw = summ.raw["period"]

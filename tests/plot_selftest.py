@@ -13,7 +13,7 @@ Checks:
 - the cubic Hermite interpolation used for a sim directory's Poincaré points is accurate on a
   sine sampled as coarsely as the engine samples (64 per period), far better than linear;
 - Poincaré samples are matched to their (job, branch) row in the engine's layout and in
-  issue 3's (distinct ids per branch), and the period map's classes are the known ones;
+  the one with distinct ids per branch, and the period map's classes are the known ones;
 - the titles' fixed values come from the manifest's spec and leave out the swept axes.
 Prints PASS/FAIL lines; exit 1 if any check failed.
 """
@@ -117,7 +117,7 @@ def main(sim_dir, s1, s2, s1b=None):
         key = lambda sm, r: (sm.raw["speed_rpm"][r], sm.dirs[r])
         a = sorted((key(summ1, r), tuple(p[3:])) for r, p in zip(rows, pc))
         b = sorted((key(summ1b, r), tuple(p[3:])) for r, p in zip(rowsb, pcb))
-        check(np.all(rowsb >= 0) and a == b, "issue-3 layout: the same samples on the same (speed, branch)")
+        check(np.all(rowsb >= 0) and a == b, "distinct-id layout: the same samples on the same (speed, branch)")
 
     # 7. the period map's classes on sweep 2 (plot_synth: period 1 + job % 4, job 5 aperiodic,
     # job 9 not determined, job 14 failed).

@@ -10,13 +10,13 @@ SWEEP1: one axis (speed_rpm 400–1000 step 50), continuation = both: an up and 
         sits before `status`, poincare.npy has a 15th column direction (+1 up, −1 down) named
         by the manifest's poincare_columns, time series timeseries_<job>_<direction>.npy
         (kept: job 3 up and down, job 10 up).
-SWEEP1B: the same sweep laid out as issue 3's text reads: distinct job ids per branch (0–12
+SWEEP1B: the same sweep in the other layout the plots read: distinct job ids per branch (0–12
         up, 13–25 down), `direction` as the last column, 14-column poincare.npy,
         timeseries_<job>.npy (kept: 3 and 20).
 SWEEP2: two axes on a grid (speed_rpm × bearing_clearance_um, 6 × 4), periods 1, 2, 3, 4,
         aperiodic, one not determined (empty) and one failed job.
 
-Files follow issue 3: summary.csv (job, axes, status, the sim columns, period, f_dom_order,
+Files follow the README's "Outputs": summary.csv (job, axes, status, the sim columns, period, f_dom_order,
 transient_s[, direction]), poincare.npy (job, k, t, 10 states, delta_y), manifest.json,
 timeseries_<job>.npy (t, 10 states, delta_y, F_y).  The time series are sums of sines at
 known mesh orders so that the spectrum check in plot_selftest.py knows the answer.

@@ -178,7 +178,7 @@ static void test_rk4_order(void **state)
     if (!(r1 >= 12 && r1 <= 20 && r2 >= 12 && r2 <= 20))
         fail_msg("method = rk4 is not of order 4 (error ratios %.3g, %.3g; 16 expected, 8 would be order 3). With SUNDIALS 6.4.1 a table "
                  "with c_s = 1 is taken as FSAL (llnl/sundials#311): classical RK4 then starts each step from "
-                 "f(t+h, y+h k3) instead of f(t+h, y_n+1). See the report of issue 2.",
+                 "f(t+h, y+h k3) instead of f(t+h, y_n+1).",
                  r1, r2);
 }
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The computed criteria of scripts/paper_report.py (the `make paper` report, issue 4) on
+# The computed criteria of scripts/paper_report.py (the `make paper` report, MODEL.md §10) on
 # synthetic data with known answers: tests/paper_criteria_test.py (a few seconds, no
 # simulation).  Also checks that every spec of sweeps/paper/ expands (`gearsweep expand`)
 # and that the report refuses a missing run directory with exit 2.

@@ -6,7 +6,7 @@
 # limits, legends) is read back from the figures themselves (tests/plot_inspect.py).  Fails
 # where /usr/bin/python3 (or $GS_PLOT_PYTHON) lacks numpy or matplotlib: `make test` installs
 # them (scripts/install_deps.sh).
-# Data: tests/plot_synth.py (a 1-axis up/down sweep in the engine's layout and in issue 3's,
+# Data: tests/plot_synth.py (a 1-axis up/down sweep in the engine's layout and with distinct ids per branch,
 # a 2-axis sweep with periods), a short `gearsweep sim`, and — once `gearsweep run` exists —
 # a tiny continuation-both sweep, sweeps/smoke.ini and a `gearsweep hbm` response curve.  The figure cases run in one Python
 # process (tests/plot_batch.py); a few run as real processes to check the command line.
@@ -53,7 +53,7 @@ run_queue() {
 
 # --- synthetic run directories -----------------------------------------------------------
 # sweep1: the sweep engine's layout (shared job ids, direction column, 15-column poincare.npy,
-# timeseries_<job>_<dir>.npy); sweep1b: the same in issue 3's wording (distinct ids per branch).
+# timeseries_<job>_<dir>.npy); sweep1b: the same with distinct ids per branch.
 s1="$tmp/sweep1" s2="$tmp/sweep2" s1b="$tmp/sweep1b"
 "$py" tests/plot_synth.py "$s1" "$s2" "$s1b" || { echo "FAIL: plot_synth.py"; exit 1; }
 
@@ -67,8 +67,8 @@ draw "time history job 3 (up by default)" "$tmp/out/time_job3_up_y_p_z_p.png" 8 
 draw "time history job 3 down" "$tmp/out/time_job3_down_y_p_z_p.png" 8 5 100 -- time "$s1" --job 3 --direction down --out-dir "$tmp/out"
 draw "spectrum job 10" "$tmp/sp.png" 10 4 72 -- spectrum "$s1" --job 10 --obs y_p,x,delta_y -o "$tmp/sp.png" --size 10x4 --dpi 72
 draw "phase job 3 down" "$tmp/ph.png" 5 5 120 -- phase "$s1" --job 3 --direction down -o "$tmp/ph.png" --size 5x5 --dpi 120
-draw "issue-3 layout: bifurcation" "$s1b/bifurcation_y_p.png" 8 5 100 -- bifurcation "$s1b"
-draw "issue-3 layout: phase job 20 (a down row)" "$s1b/phase_job20_down_y_p.png" 8 5 100 -- phase "$s1b" --job 20
+draw "distinct-id layout: bifurcation" "$s1b/bifurcation_y_p.png" 8 5 100 -- bifurcation "$s1b"
+draw "distinct-id layout: phase job 20 (a down row)" "$s1b/phase_job20_down_y_p.png" 8 5 100 -- phase "$s1b" --job 20
 draw "map period + p2p" "$s2/map_speed_rpm_bearing_clearance_um.png" 8 5 100 -- map "$s2"
 draw "map with swapped axes, rms of x" "$tmp/m.png" 9 4 100 -- map "$s2" --axis bearing_clearance_um --coord x --stat rms -o "$tmp/m.png" --size 9x4
 draw "bifurcation of a 2-axis sweep (one panel per clearance)" "$tmp/b2.png" 8 10 60 -- bifurcation "$s2" -o "$tmp/b2.png" --size 8x10 --dpi 60
@@ -79,7 +79,7 @@ all_figs "all, sweep 1" 8 5 100 bifurcation_y_p,bifurcation_z_p,amplitude_p2p_y_
   -- all "$s1" --out-dir "$tmp/all1"
 all_figs "all, sweep 2 at 50 dpi" 8 5 50 map_speed_rpm_bearing_clearance_um,bifurcation_y_p,bifurcation_z_p,amplitude_p2p_y_p_z_p,time_job0_y_p_z_p,spectrum_job0_y_p_z_p,phase_job0_y_p \
   -- all "$s2" --out-dir "$tmp/all2" --dpi 50
-all_figs "all, issue-3 layout" 8 5 100 bifurcation_y_p,amplitude_p2p_y_p_z_p,time_job3_up_y_p_z_p,phase_job20_down_y_p \
+all_figs "all, distinct-id layout" 8 5 100 bifurcation_y_p,amplitude_p2p_y_p_z_p,time_job3_up_y_p_z_p,phase_job20_down_y_p \
   -- all "$s1b" --out-dir "$tmp/all1b"
 
 # Vector formats.
@@ -134,7 +134,7 @@ refuse "--where with a value no job has" "no job has that value" amplitude "$s1"
 refuse "--where on a non-axis" "not a swept axis" amplitude "$s1" --where torque_Nm=10
 refuse "job without a kept time series" "timeseries_4.npy: no such file.*kept: 3 up, 3 down, 10 up" time "$s1" --job 4
 refuse "branch without a kept time series" "timeseries_10_down.npy: no such file" time "$s1" --job 10 --direction down
-refuse "issue-3 layout: job without a kept time series" "timeseries_4.npy: no such file.*kept: 3, 20" time "$s1b" --job 4
+refuse "distinct-id layout: job without a kept time series" "timeseries_4.npy: no such file.*kept: 3, 20" time "$s1b" --job 4
 refuse "job that does not exist" "--job 999: no such job" spectrum "$s1" --job 999
 refuse "run dir without --job" "choose the job with --job" phase "$s1"
 refuse "map of a 1-axis sweep" "a map needs a two-parameter sweep" map "$s1"
