@@ -9,8 +9,8 @@
  *   body:              u64 unit | i32 status | i32 thread | f64 wall_s | f64 s_final[10]
  *                      | u32 row length R | u32 Poincaré rows P | R bytes of summary row
  *                      | 0–7 zero bytes (to a multiple of 8 in the body) | P × 12 f64 (t, state[10], δ_y)
- * The summary row is the CSV text of the row after its key columns (job, axes, direction):
- * "status,<summary values>,period,f_dom_order,transient_s,message".
+ * The summary row is the CSV text of the row after its key columns (job, axes, direction),
+ * as summary.h formats it for a sweep: "status,<observables>,period,f_dom_order,transient_s,message".
  *
  * A header that fails its checksum, or holds fields no writer produces (no units, a shard k
  * outside 1…n, another column count), makes the whole journal unreadable: it is refused.

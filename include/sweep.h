@@ -6,13 +6,16 @@
  *   manifest.json   spec text and hash, expanded axes, program version, command line, shard
  *   journal.bin     the append-only record of finished units (journal.h)
  *   summary.csv     one row per finished unit, by unit (job, then up before down):
- *                   job, <axes>, [direction,] status, <store_summary_columns>, period,
- *                   f_dom_order, transient_s, message
+ *                   job, <axes>, [direction,] then the summary row (summary.h: status,
+ *                   the observables, period, f_dom_order, transient_s, message)
  *   poincare.npy    float64 rows job, k, t, state[10], δ_y [, direction (+1 up, −1 down:
  *                   continuation = both only)], by unit then k; failed jobs add none
  *   timing.csv      job, [direction,] thread, wall_s — apart, because only it depends on
  *                   the schedule
  *   timeseries_<job>[_up|_down].npy   for [output] keep_timeseries (sim's column layout)
+ *
+ * The files that the shard merge (merge.h) writes as well come from sweepdir.h, the
+ * manifest from manifest.h.
  *
  * Threads: one OpenMP team over the pending chains (dynamic scheduling), each thread with
  * one integ_workspace for all its jobs; one writer lock around the journal; the calling
