@@ -1,4 +1,4 @@
-/* sweep.h — the sweep runner: every job of a sweep_spec (jobs.h) on all cores, results
+/* sweep.h — the sweep runner: every job of a sweep_plan (plan.h) on all cores, results
  * journaled as they finish (journal.h), final files written from the journal.
  *
  * Output directory:
@@ -6,13 +6,16 @@
  *   manifest.json   spec text and hash, expanded axes, program version, command line, shard
  *   journal.bin     the append-only record of finished units (journal.h)
  *   summary.csv     one row per finished unit, by unit (job, then up before down):
- *                   job, <axes>, [direction,] status, <store_summary_columns>, period,
- *                   f_dom_order, transient_s, message
+ *                   job, <axes>, [direction,] then the summary row (summary.h: status,
+ *                   the observables, period, f_dom_order, transient_s, message)
  *   poincare.npy    float64 rows job, k, t, state[10], δ_y [, direction (+1 up, −1 down:
  *                   continuation = both only)], by unit then k; failed jobs add none
  *   timing.csv      job, [direction,] thread, wall_s — apart, because only it depends on
  *                   the schedule
  *   timeseries_<job>[_up|_down].npy   for [output] keep_timeseries (sim's column layout)
+ *
+ * The files that the shard merge (merge.h) writes as well come from sweepdir.h, the
+ * manifest from manifest.h.
  *
  * Threads: one OpenMP team over the pending chains (dynamic scheduling), each thread with
  * one integ_workspace for all its jobs; one writer lock around the journal; the calling
@@ -25,7 +28,7 @@
 #include <signal.h>
 #include <stddef.h>
 
-#include "jobs.h"
+#include "plan.h"
 #include "status.h"
 
 typedef struct {
@@ -60,11 +63,6 @@ typedef struct {
 /* Run (or resume) the sweep into o->out_dir.  GS_OK when every unit of the shard is done
  * (failed jobs included: they are results), GS_INTERRUPTED after a signal, GS_ERR_IO on a
  * write error (the run stops cleanly; what was journaled stays). */
-gs_status sweep_run(const sweep_spec *s, const sweep_options *o, sweep_result *r, char *err, size_t errlen);
-
-/* Join shard directories into out_dir as one run would have written it; refuses shards of
- * different specs, overlapping shards and gaps. */
-gs_status sweep_merge(const char *const *dirs, int n_dirs, const char *out_dir, size_t max_jobs,
-                      const char *version, const char *command_line, sweep_result *r, char *err, size_t errlen);
+gs_status sweep_run(const sweep_plan *s, const sweep_options *o, sweep_result *r, char *err, size_t errlen);
 
 #endif

@@ -19,9 +19,11 @@
 #include "spectrum.h"
 #include "status.h"
 #include "store.h"
-#include "jobs.h"
+#include "summary.h"
+#include "plan.h"
 #include "sweep.h"
 #include "wallclock.h"
+#include "merge.h"
 
 #define GEARSWEEP_VERSION "0.1.0"
 
@@ -264,18 +266,26 @@ static gs_status write_sim_outputs(const cli_args *a, const job_output *job, cha
     store_file f;
     snprintf(path, sizeof path, "%s/summary.csv", a->out_dir);
     if ((st = store_open(&f, path, err, errlen)) != GS_OK) return st;
-    fputs("job,status", f.fp);
-    store_summary_columns(f.fp);
-    fprintf(f.fp, "\n0,%s", gs_status_name(job->status));
-    store_summary_values(f.fp, &job->obs, &job->stats, job->status == GS_OK);
-    fputc('\n', f.fp);
+    size_t row_len;
+    char *row = summary_row(job, SUMMARY_SIM, &row_len);
+    if (!row) {
+        store_abort(&f);
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "summary row: out of memory");
+    }
+    fputs("job,", f.fp);
+    summary_header(f.fp, SUMMARY_SIM);
+    fprintf(f.fp, "\n0,%s\n", row);
+    free(row);
     if ((st = store_commit(&f, err, errlen)) != GS_OK) return st;
 
     const observer *o = &job->observer;
     snprintf(path, sizeof path, "%s/timeseries.npy", a->out_dir);
     if ((st = store_npy_write(path, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK) return st;
-    static const char ts_header[] = "t,y_p,z_p,y_g,z_g,x,v_y_p,v_z_p,v_y_g,v_z_g,v_x,delta_y,F_y";
     if (a->csv) {
+        char ts_header[256];
+        size_t at = 0;
+        for (int c = 0; c < OBS_TS_COLS; c++)
+            at += (size_t)snprintf(ts_header + at, sizeof ts_header - at, "%s%s", c ? "," : "", observe_ts_names[c]);
         snprintf(path, sizeof path, "%s/timeseries.csv", a->out_dir);
         if ((st = store_csv_matrix(path, ts_header, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK)
             return st;
@@ -473,17 +483,17 @@ static void command_line(int argc, char **argv, char *out, size_t n)
 
 /* The arguments and the expanded spec of `expand` and `run`: 0 when both are good,
  * else the exit code (the message is printed). */
-static int load_sweep(int argc, char **argv, sweep_args *a, sweep_spec *s)
+static int load_sweep(int argc, char **argv, sweep_args *a, sweep_plan *s)
 {
     char err[1024];
     if (parse_sweep_args(argc, argv, a, err, sizeof err) != 0) {
         fprintf(stderr, "gearsweep %s: %s\n", argv[1], err);
         return 2;
     }
-    gs_status st = jobs_load(a->spec, a->max_jobs, s, err, sizeof err);
+    gs_status st = plan_load(a->spec, a->max_jobs, s, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
-        jobs_free(s);
+        plan_free(s);
         return gs_status_exit_code(st);
     }
     return 0;
@@ -492,22 +502,22 @@ static int load_sweep(int argc, char **argv, sweep_args *a, sweep_spec *s)
 static int cmd_expand(int argc, char **argv)
 {
     sweep_args a;
-    sweep_spec s;
+    sweep_plan s;
     int rc = load_sweep(argc, argv, &a, &s);
     if (rc != 0) return rc;
     fputs("job", stdout);
     for (int i = 0; i < s.n_axes; i++) printf(",%s", s.axes[i].key->name);
     putchar('\n');
-    size_t idx[JOBS_MAX_AXES];
+    size_t idx[PLAN_MAX_AXES];
     for (size_t j = 0; j < s.n_jobs; j++) {
-        jobs_indices(&s, j, idx);
+        plan_indices(&s, j, idx);
         printf("%zu", j);
         for (int i = 0; i < s.n_axes; i++) printf(",%s", s.axes[i].values[idx[i]]);
         putchar('\n');
     }
-    fprintf(stderr, "gearsweep expand: %zu jobs (%s of %d axes)%s\n", s.n_jobs, s.mode == SWEEP_ZIP ? "zip" : "grid",
+    fprintf(stderr, "gearsweep expand: %zu jobs (%s of %d axes)%s\n", s.n_jobs, s.mode == PLAN_ZIP ? "zip" : "grid",
             s.n_axes, s.n_dir == 2 ? ", each run up and down (continuation = both)" : "");
-    jobs_free(&s);
+    plan_free(&s);
     return 0;
 }
 
@@ -557,7 +567,7 @@ static void print_progress(void *ctx, const sweep_progress *p)
 static int cmd_run(int argc, char **argv)
 {
     sweep_args a;
-    sweep_spec s;
+    sweep_plan s;
     char err[1024];
     int rc = load_sweep(argc, argv, &a, &s);
     if (rc != 0) return rc;
@@ -606,7 +616,7 @@ static int cmd_run(int argc, char **argv)
                 r.p.total);
         rc = EXIT_JOBS_FAILED;
     }
-    jobs_free(&s);
+    plan_free(&s);
     return rc;
 }
 
@@ -621,7 +631,7 @@ static int cmd_merge(int argc, char **argv)
     char cmdline[8192];
     command_line(argc, argv, cmdline, sizeof cmdline);
     sweep_result r;
-    gs_status st = sweep_merge(a.dirs, a.n_dirs, a.out_dir, a.max_jobs, GEARSWEEP_VERSION, cmdline, &r, err, sizeof err);
+    gs_status st = merge_shards(a.dirs, a.n_dirs, a.out_dir, a.max_jobs, GEARSWEEP_VERSION, cmdline, &r, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep merge: %s\n", err);
         return gs_status_exit_code(st);
