@@ -7,12 +7,10 @@
  *    across a kink loses the method's order and tends to be rejected; with
  *    switch_roots = true the switch is located by SUNDIALS' rootfinding on u ∓ h and the
  *    integrator is restarted there (ERKStepReset / CVodeReInit), keeping the last step
- *    size as the first guess.  Measured (scripts/bench.sh, issue 2) this costs more than
- *    it saves: each restart evaluates f again, and the located state carries the
- *    interpolant's error into the restart (with ARKODE's degree-5 interpolant, as
- *    measured then, rootfinding also cost 1.4 extra RHS evaluations per step; the
- *    interpolant is now the cubic, see "dense output"), so the default is false and the
- *    error control simply steps across the kinks.
+ *    size as the first guess.  Each restart evaluates f again and carries the dense
+ *    output's error at the located switch into the new start, so stepping across the
+ *    kinks under error control is the default (switch_roots = false); scripts/bench.sh
+ *    compares the two.
  *  - method = erk uses the Cash–Karp 5(4) table by default: at this problem's tight
  *    tolerances it takes fewer RHS evaluations than Dormand–Prince 5(4) (6 stages
  *    against 7: ERKStep does not reuse the last stage) at the same accuracy;
