@@ -184,7 +184,19 @@ def to_float(s):
         return math.nan
 
 
-class Summary:
+class Columns:
+    """A CSV file read as named columns of text (self.raw), with its path and header."""
+
+    def has(self, col):
+        return col in self.raw
+
+    def num(self, col):
+        if col not in self.raw:
+            raise UserError("%s: no column '%s' (columns: %s)" % (self.path, col, ", ".join(self.header)))
+        return np.array([to_float(v) for v in self.raw[col]])
+
+
+class Summary(Columns):
     """summary.csv as columns; axes = the columns between `job` and `status` other than
     `direction` (which the sweep engine puts there with continuation = both, and which may
     also come last).  Up and down rows may share a job id: a row is (job, direction)."""
@@ -236,14 +248,6 @@ class Summary:
             if (job, d) in self.row_of:
                 return self.row_of[(job, d)]
         return -1
-
-    def has(self, col):
-        return col in self.raw
-
-    def num(self, col):
-        if col not in self.raw:
-            raise UserError("%s: no column '%s' (columns: %s)" % (self.path, col, ", ".join(self.header)))
-        return np.array([to_float(v) for v in self.raw[col]])
 
     def directions(self):
         if "direction" in self.raw:
@@ -980,7 +984,7 @@ FRF_BIFURCATIONS = {"fold": ("s", "fold (turning point)"), "pd": ("o", "pd: peri
                     "ns": ("D", "ns: Neimark–Sacker")}
 
 
-class FRF:
+class FRF(Columns):
     """frf.csv of `gearsweep hbm -o DIR`: one row per continuation point, in the order of
     the curve (which may turn back at a fold).  Columns are read by name: the continuation
     parameter (the first column, or the manifest's hbm param), `<obs>_p2p_um`,
@@ -1007,14 +1011,6 @@ class FRF:
         self.param = next((p for p in named if p in self.raw), self.header[0])
         if not np.all(np.isfinite(self.num(self.param))):
             raise UserError("%s: column '%s' (the continuation parameter) is not numeric" % (self.path, self.param))
-
-    def has(self, col):
-        return col in self.raw
-
-    def num(self, col):
-        if col not in self.raw:
-            raise UserError("%s: no column '%s' (columns: %s)" % (self.path, col, ", ".join(self.header)))
-        return np.array([to_float(v) for v in self.raw[col]])
 
     def stability(self):
         """Per point: 'stable', 'unstable' or 'unknown' (no `stable` column, or empty)."""
