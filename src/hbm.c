@@ -551,7 +551,12 @@ static size_t transverse_first(const hbm_problem *hp, int bordered, size_t *perm
  * spring holds over the whole period (MODEL.md §4, §6) — the teeth inside the backlash
  * leave x free, a radial bearing inside its clearance leaves that gear's y free.  The axial
  * pair inside its bearings is no such case (axial_centre fixes its position). */
-static void explain_singular(hbm_problem *hp, const double *X, char *err, size_t errlen)
+/* Where a coordinate is held by no spring over the whole period of X — the teeth inside the
+ * backlash, or a gear inside its radial bearing clearance — its mean is undetermined and the
+ * balance has no unique solution, whichever way Newton then fails (a singular Jacobian, or
+ * no convergence on a nearly singular one).  Returns 1 and says so in the user's terms
+ * (which parameter) when that is the case, else 0. */
+static int explain_floating(hbm_problem *hp, const double *X, char *err, size_t errlen)
 {
     const size_t N = (size_t)hp->N;
     synthesize_all(hp, X);
@@ -564,20 +569,23 @@ static void explain_singular(hbm_problem *hp, const double *X, char *err, size_t
         yp |= model_dead_zone_slope(s[Q_YP], hp->m.d.b_b) != 0;
         yg |= model_dead_zone_slope(s[Q_YG], hp->m.d.b_b) != 0;
     }
-    if (!mesh)
+    if (!mesh) {
         snprintf(err, errlen,
                  "the teeth stay inside the backlash (backlash_um = %g) over the whole period, so nothing fixes the "
                  "mean of x and harmonic balance has no unique solution; raise torque_Nm or lower backlash_um, or use "
                  "`gearsweep run`",
                  hp->cfg.model.backlash * 1e6);
-    else if (!yp || !yg)
+        return 1;
+    }
+    if (!yp || !yg) {
         snprintf(err, errlen,
                  "the %s stays inside its radial bearing clearance (bearing_clearance_um = %g) over the whole "
                  "period, so nothing fixes its mean position and harmonic balance has no unique solution; raise "
                  "torque_Nm or lower bearing_clearance_um, or use `gearsweep run`",
                  !yp ? "pinion" : "ring", hp->m.d.b_b * 1e6);
-    else
-        snprintf(err, errlen, "the balance's Jacobian is singular (no isolated periodic solution here)");
+        return 1;
+    }
+    return 0;
 }
 
 gs_status hbm_solve(hbm_problem *hp, double *X, hbm_solve_info *info, char *err, size_t errlen)
@@ -604,14 +612,19 @@ gs_status hbm_solve(hbm_problem *hp, double *X, hbm_solve_info *info, char *err,
     o.block_perm = perm;
     newton_stats ns;
     gs_status st = newton_solve(n, X, newton_res, newton_jac, hp, &o, &ns, err, errlen);
-    if (st == GS_ERR_SOLVER && ns.singular)
-        explain_singular(hp, X, err, errlen);
-    else if (st == GS_ERR_SOLVER)
-        snprintf(err, errlen, "Newton did not converge (residual %.3g of k̄_m·1 μm after %ld iterations)", ns.fnorm,
-                 ns.iters);
+    int floating = 0;
+    if (st == GS_ERR_SOLVER) {
+        floating = explain_floating(hp, X, err, errlen);
+        if (!floating && ns.singular)
+            snprintf(err, errlen, "the balance's Jacobian is singular (no isolated periodic solution here)");
+        else if (!floating)
+            snprintf(err, errlen, "Newton did not converge (residual %.3g of k̄_m·1 μm after %ld iterations)",
+                     ns.fnorm, ns.iters);
+    }
     info->iters = ns.iters;
     info->residual = ns.fnorm;
-    info->singular = ns.singular;
+    /* a floating coordinate is reported as the singular case: the sentence stands alone */
+    info->singular = ns.singular || floating;
     free(perm);
     free(us);
     free(fs);
