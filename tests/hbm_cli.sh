@@ -150,7 +150,10 @@ if "$bin" hbm --set torque_fluct=0 --set harmonics=16 -o "$tmp/def_1000" >"$tmp/
 else
   echo "FAIL: defaults at 1000 r/min: $(cat "$tmp/err")"; fails=$((fails + 1))
 fi
-expect_plain floating_pinion "pinion stays inside its radial bearing clearance (bearing_clearance_um = 20)" \
+# with no torque both gears float; which of them the last Newton iterate leaves untouched
+# depends on the path Newton takes (a fresh Debian 12 root and this machine disagree), so either
+# name is right as long as the sentence names the clearance
+expect_plain floating_gear "stays inside its radial bearing clearance (bearing_clearance_um = 20)" \
   --set torque_fluct=0 --set harmonics=8 --set torque_Nm=0
 
 [ $fails -eq 0 ]
