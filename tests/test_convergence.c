@@ -32,13 +32,9 @@ static double base_case_p2p(const char *rtol, const char *atol_um, int switch_ro
     assert_int_equal(config_validate(&cfg, err, sizeof err), GS_OK);
     assert_close(cfg.run.t_end, 3.0, 0, 0, "protocol t_end");
     assert_close(cfg.run.record_from, 2.95, 0, 0, "protocol record_from");
-    integ_workspace *ws = NULL;
-    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
-    job_options jopt = {0};
+    const job_options jopt = {0};
     job_output out;
-    gs_status st = job_run(ws, &cfg, NULL, &jopt, &out);
-    integ_workspace_free(ws);
-    if (st != GS_OK) fail_msg("job_run: %s", out.message);
+    run_job_alone(&cfg, &jopt, &out);
     const double p2p = out.obs.stat[OBS_YP].p2p;
     *steps = out.stats.steps;
     printf("  rtol %-6s atol %-5s um, switch_roots %d: p2p(y_p) = %.12g um  (%ld steps, %ld switch restarts, "

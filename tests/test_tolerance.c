@@ -59,14 +59,9 @@ static void run_case(const char *rtol, const char *atol_um, case_result *r)
 {
     gs_config cfg;
     case_config(&cfg, rtol, atol_um);
-    char err[512];
-    integ_workspace *ws = NULL;
-    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
-    job_options jopt = {0};
+    const job_options jopt = {0};
     job_output out;
-    gs_status st = job_run(ws, &cfg, NULL, &jopt, &out);
-    integ_workspace_free(ws);
-    if (st != GS_OK) fail_msg("job_run: %s", out.message);
+    run_job_alone(&cfg, &jopt, &out);
     for (int o = 0; o < NOBS; o++) {
         r->v[2 * o] = out.obs.stat[o].p2p;
         r->v[2 * o + 1] = out.obs.stat[o].mean;

@@ -12,6 +12,7 @@
 #include <cmocka.h>
 
 #include "integ.h"
+#include "job.h"
 #include "params.h"
 
 /* |a − b| ≤ max(rel·|b|, abs), with a message naming what was compared. */
@@ -31,6 +32,18 @@ static inline void set(gs_config *c, const char *key, const char *value)
     char err[512];
     gs_status st = config_set(c, NULL, key, value, err, sizeof err);
     if (st != GS_OK) fail_msg("config_set %s=%s: %s", key, value, err);
+}
+
+/* Run one job of cfg with options jopt on a workspace of its own; fails the test, with the
+ * job's message, if it does not succeed.  out is the caller's (job_output_free). */
+static inline void run_job_alone(const gs_config *cfg, const job_options *jopt, job_output *out)
+{
+    char err[512];
+    integ_workspace *ws = NULL;
+    if (integ_workspace_create(&ws, err, sizeof err) != GS_OK) fail_msg("integ_workspace_create: %s", err);
+    const gs_status st = job_run(ws, cfg, NULL, jopt, out);
+    integ_workspace_free(ws);
+    if (st != GS_OK) fail_msg("job_run: %s", out->message);
 }
 
 /* Integrate m from rest at t = 0 to t_end on a workspace of its own; fails the test on any
