@@ -128,6 +128,11 @@ const config_key *config_key_at(size_t i);
 /* Find a key; section may be NULL (any section). NULL if unknown. */
 const config_key *config_find(const char *section, const char *name);
 
+/* The known word nearest to `name` in edit distance (transpositions count as one edit), if
+ * it is close enough to be a misspelling of it (at most 2 edits, or a third of the word):
+ * the key of any section (words NULL), or one of the NULL-terminated words; else NULL. */
+const char *config_suggest(const char *name, const char *const *words);
+
 void config_defaults(gs_config *c);
 
 /* Parse `value` for key `name` (in `section`, or any if NULL) and store it.

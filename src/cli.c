@@ -27,27 +27,46 @@
 
 #define GEARSWEEP_VERSION "0.1.0"
 
-static const char usage_text[] =
-    "usage: gearsweep COMMAND [options]\n"
-    "\n"
-    "commands:\n"
-    "  params [SPEC] [--set KEY=VALUE ...] [--markdown]\n"
-    "      print every parameter (inputs and derived) and the linearised modes\n"
-    "  sim [SPEC] [--set KEY=VALUE ...] -o DIR [--force] [--csv]\n"
-    "      integrate one operating point; write DIR/summary.csv, timeseries.npy, spectrum.csv\n"
-    "  hbm [SPEC] [--set KEY=VALUE ...] -o DIR [--force]\n"
-    "      harmonic balance ([hbm] keys): periodic solution, continued over hbm.from..to in\n"
-    "      hbm.param; write DIR/frf.csv (one row per point) and coeffs.npy\n"
-    "  expand SPEC [--max-jobs N]\n"
-    "      print the sweep's job table (CSV: job + one column per axis); the count on stderr\n"
-    "  run SPEC -o DIR [-j N] [--resume] [--shard K/N] [--quiet] [--max-jobs N]\n"
-    "      run every job of the sweep; write DIR/summary.csv, poincare.npy, manifest.json, timing.csv\n"
-    "  merge DIR... -o DIR [--max-jobs N]\n"
-    "      join the shard directories of one sweep into what a single run would have written\n"
+/* One entry per command: its synopsis and what it does (the usage text and `CMD --help`). */
+static const struct {
+    const char *name, *synopsis, *what;
+} commands[] = {
+    {"params", "params [SPEC] [--set KEY=VALUE ...] [--markdown]",
+     "print every parameter (inputs and derived) and the linearised modes\n"},
+    {"sim", "sim [SPEC] [--set KEY=VALUE ...] -o DIR [--force] [--csv]",
+     "integrate one operating point; write DIR/summary.csv, timeseries.npy, spectrum.csv\n"},
+    {"hbm", "hbm [SPEC] [--set KEY=VALUE ...] -o DIR [--force]",
+     "harmonic balance ([hbm] keys): periodic solution, continued over hbm.from..to in\n"
+     "      hbm.param; write DIR/frf.csv (one row per point) and coeffs.npy\n"},
+    {"expand", "expand SPEC [--max-jobs N]",
+     "print the sweep's job table (CSV: job + one column per axis); the count on stderr\n"},
+    {"run", "run SPEC -o DIR [-j N] [--resume] [--shard K/N] [--quiet] [--max-jobs N]",
+     "run every job of the sweep; write DIR/summary.csv, poincare.npy, manifest.json, timing.csv\n"},
+    {"merge", "merge DIR... -o DIR [--max-jobs N]",
+     "join the shard directories of one sweep into what a single run would have written\n"},
+};
+enum { N_COMMANDS = sizeof commands / sizeof commands[0] };
+
+static const char usage_tail[] =
     "\n"
     "SPEC is an INI file with [model] and [run] sections; --set KEY=VALUE (or\n"
     "SECTION.KEY=VALUE) overrides it.  Exit codes: 0 ok, 1 run failed, 2 bad input,\n"
     "3 a sweep finished but some of its jobs failed (see summary.csv), 130 interrupted.\n";
+
+static void print_usage(FILE *fp)
+{
+    fputs("usage: gearsweep COMMAND [options]\n\ncommands:\n", fp);
+    for (int i = 0; i < N_COMMANDS; i++) fprintf(fp, "  %s\n      %s", commands[i].synopsis, commands[i].what);
+    fputs(usage_tail, fp);
+}
+
+/* `gearsweep CMD --help`: that command's synopsis and description on stdout. */
+static int print_command_usage(int c)
+{
+    printf("usage: gearsweep %s\n\n  %s", commands[c].synopsis, commands[c].what);
+    fputs(usage_tail, stdout);
+    return 0;
+}
 
 /* `run` and `merge` when every job ran but some failed: the files are complete, yet a
  * batch script should notice (a failure of the run itself is 1). */
@@ -350,6 +369,27 @@ static int print_lyapunov(const gs_config *cfg, const job_output *job)
     return 0;
 }
 
+/* transient = auto: whether the stroboscopic map repeated before t_end (the window then
+ * starts before the cap, the first common period at or after t_end), where the window
+ * starts, and the period of its Poincaré points. */
+static void print_settling(const gs_config *cfg, const job_output *job)
+{
+    const gear_derived *d = &job->model.d;
+    const double T_s = run_poincare_period(&cfg->run, d), T_c = d->common_period;
+    const double cap = ceil(cfg->run.t_end / T_c - 1e-9) * T_c;
+    char period[64];
+    if (job->period > 0)
+        snprintf(period, sizeof period, "period %d", job->period);
+    else
+        snprintf(period, sizeof period, "%s", job->period == 0 ? "aperiodic" : "period not determined");
+    if (job->transient_s < cap - 1e-9 * T_c)
+        printf("  transient = auto     settled: window from t = %.6g s (%.6g common periods); %s at the %.6g s "
+               "stroboscope\n", job->transient_s, job->transient_s / T_c, period, T_s);
+    else
+        printf("  transient = auto     not settled before t_end = %.6g s: window from t = %.6g s; %s at the %.6g s "
+               "stroboscope\n", cfg->run.t_end, job->transient_s, period, T_s);
+}
+
 static int cmd_sim(const cli_args *a)
 {
     char err[1024];
@@ -368,7 +408,10 @@ static int cmd_sim(const cli_args *a)
     }
     job_output job;
     double t0 = wallclock_seconds();
-    const job_options jopt = {.samples_per_period = cfg.run.samples_per_period};
+    gear_derived dv;
+    const job_options jopt = {.samples_per_period = cfg.run.samples_per_period,
+                              .poincare_period = params_derive(&cfg.model, &dv, err, sizeof err) == GS_OK
+                                                     ? run_poincare_period(&cfg.run, &dv) : 0};
     job_run(ws, &cfg, NULL, &jopt, &job);
     double wall = wallclock_seconds() - t0;
     integ_workspace_free(ws);
@@ -385,6 +428,7 @@ static int cmd_sim(const cli_args *a)
         printf("gearsweep sim: n = %g r/min, T_at = %g N m, window %.6g–%.6g s (%.4g mesh periods)\n",
                cfg.model.speed * 60 / (2 * M_PI), cfg.model.torque, r->t_from, r->t_to,
                (r->t_to - r->t_from) / d->mesh_period);
+        if (cfg.run.transient == TRANSIENT_AUTO) print_settling(&cfg, &job);
         printf("  contact regime       %s\n", observe_regime_name(r->regime));
         printf("  y_p  p2p %9.4f um   mean %9.4f um\n", r->stat[OBS_YP].p2p * 1e6, r->stat[OBS_YP].mean * 1e6);
         printf("  z_p  p2p %9.4f um   mean %9.4f um (axial means depend on the start: README, the model §6)\n",
@@ -414,6 +458,9 @@ typedef struct {
     int threads, resume, quiet, shard_k, shard_n;
     size_t max_jobs;
 } sweep_args;
+
+/* The word for n things: "1 job", "2 jobs". */
+static const char *plural(size_t n, const char *one, const char *many) { return n == 1 ? one : many; }
 
 static int parse_count(const char *s, double lo, double hi, double *v)
 {
@@ -454,6 +501,12 @@ static int parse_sweep_args(int argc, char **argv, sweep_args *a, char *err, siz
                 return snprintf(err, errlen, "--max-jobs needs a whole number ≥ 1"), -1;
             a->max_jobs = (size_t)v;
             i++;
+        } else if (!strcmp(s, "--set") || !strncmp(s, "--set=", 6)) {
+            /* the spec's bytes are what the manifest hashes and --resume and merge compare */
+            return snprintf(err, errlen,
+                            "takes no --set: the manifest's spec hash must cover everything a sweep runs, so "
+                            "that --resume and merge can check it; put the key into the spec's [model] or "
+                            "[run] section (a copy of the spec, if it is shared)"), -1;
         } else if (s[0] == '-' && s[1] != '\0') {
             return snprintf(err, errlen, "unknown option '%s'", s), -1;
         } else if (is_merge) {
@@ -515,8 +568,12 @@ static int cmd_expand(int argc, char **argv)
         for (int i = 0; i < s.n_axes; i++) printf(",%s", s.axes[i].values[idx[i]]);
         putchar('\n');
     }
-    fprintf(stderr, "gearsweep expand: %zu jobs (%s of %d axes)%s\n", s.n_jobs, s.mode == PLAN_ZIP ? "zip" : "grid",
-            s.n_axes, s.n_dir == 2 ? ", each run up and down (continuation = both)" : "");
+    if (s.n_axes == 0)
+        fprintf(stderr, "gearsweep expand: 1 job (no [sweep] axis: the spec's configuration alone)\n");
+    else
+        fprintf(stderr, "gearsweep expand: %zu %s (%s of %d %s)%s\n", s.n_jobs, plural(s.n_jobs, "job", "jobs"),
+                s.mode == PLAN_ZIP ? "zip" : "grid", s.n_axes, plural((size_t)s.n_axes, "axis", "axes"),
+                s.n_dir == 2 ? ", each run up and down (continuation = both)" : "");
     plan_free(&s);
     return 0;
 }
@@ -609,11 +666,12 @@ static int cmd_run(int argc, char **argv)
     else if (st != GS_OK)
         fprintf(stderr, "gearsweep run: %s\n", err);
     else if (!a.quiet)
-        fprintf(stderr, "gearsweep run: %zu jobs done (%zu run now) in %.3g s; wrote %s/summary.csv, poincare.npy, "
-                        "manifest.json, timing.csv\n", r.p.total, r.p.ran, r.p.elapsed_s, a.out_dir);
+        fprintf(stderr, "gearsweep run: %zu %s done (%zu run now) in %.3g s; wrote %s/summary.csv, poincare.npy, "
+                        "manifest.json, timing.csv\n", r.p.total, plural(r.p.total, "job", "jobs"), r.p.ran,
+                r.p.elapsed_s, a.out_dir);
     if (st == GS_OK && r.p.failed) {
-        fprintf(stderr, "gearsweep run: %zu of %zu jobs failed (status and message in summary.csv)\n", r.p.failed,
-                r.p.total);
+        fprintf(stderr, "gearsweep run: %zu of %zu %s failed (status and message in summary.csv)\n", r.p.failed,
+                r.p.total, plural(r.p.total, "job", "jobs"));
         rc = EXIT_JOBS_FAILED;
     }
     plan_free(&s);
@@ -636,7 +694,8 @@ static int cmd_merge(int argc, char **argv)
         fprintf(stderr, "gearsweep merge: %s\n", err);
         return gs_status_exit_code(st);
     }
-    fprintf(stderr, "gearsweep merge: %d shards, %zu jobs (%zu failed) → %s\n", a.n_dirs, r.p.done, r.p.failed,
+    fprintf(stderr, "gearsweep merge: %d %s, %zu %s (%zu failed) → %s\n", a.n_dirs,
+            plural((size_t)a.n_dirs, "shard", "shards"), r.p.done, plural(r.p.done, "job", "jobs"), r.p.failed,
             a.out_dir);
     return r.p.failed ? EXIT_JOBS_FAILED : 0;
 }
@@ -644,13 +703,23 @@ static int cmd_merge(int argc, char **argv)
 int cli_main(int argc, char **argv)
 {
     if (argc < 2 || !strcmp(argv[1], "-h") || !strcmp(argv[1], "--help") || !strcmp(argv[1], "help")) {
-        fputs(usage_text, argc < 2 ? stderr : stdout);
+        print_usage(argc < 2 ? stderr : stdout);
         return argc < 2 ? 2 : 0;
     }
     if (!strcmp(argv[1], "--version")) {
         printf("gearsweep %s\n", GEARSWEEP_VERSION);
         return 0;
     }
+    int command = -1;
+    for (int c = 0; c < N_COMMANDS; c++)
+        if (!strcmp(argv[1], commands[c].name)) command = c;
+    if (command < 0) {
+        fprintf(stderr, "gearsweep: unknown command '%s'\n", argv[1]);
+        print_usage(stderr);
+        return 2;
+    }
+    for (int i = 2; i < argc; i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) return print_command_usage(command);
     if (!strcmp(argv[1], "hbm")) return cli_hbm(argc, argv);
     if (!strcmp(argv[1], "expand")) return cmd_expand(argc, argv);
     if (!strcmp(argv[1], "run")) return cmd_run(argc, argv);
@@ -662,7 +731,5 @@ int cli_main(int argc, char **argv)
         return 2;
     }
     if (!strcmp(argv[1], "params")) return cmd_params(&a);
-    if (!strcmp(argv[1], "sim")) return cmd_sim(&a);
-    fprintf(stderr, "gearsweep: unknown command '%s'\n%s", argv[1], usage_text);
-    return 2;
+    return cmd_sim(&a);
 }

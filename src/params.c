@@ -5,6 +5,7 @@
  */
 #include "params.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -145,6 +146,42 @@ const config_key *config_find(const char *section, const char *name)
     return NULL;
 }
 
+/* Optimal-string-alignment distance of a and b (case-insensitive), capped at 99. */
+static int edit_distance(const char *a, const char *b)
+{
+    const size_t na = strlen(a), nb = strlen(b);
+    if (na > 62 || nb > 62) return 99;
+    int d[64][64];
+    for (size_t i = 0; i <= na; i++) d[i][0] = (int)i;
+    for (size_t j = 0; j <= nb; j++) d[0][j] = (int)j;
+    for (size_t i = 1; i <= na; i++)
+        for (size_t j = 1; j <= nb; j++) {
+            const int same = tolower((unsigned char)a[i - 1]) == tolower((unsigned char)b[j - 1]);
+            int v = d[i - 1][j - 1] + !same;
+            if (d[i - 1][j] + 1 < v) v = d[i - 1][j] + 1;
+            if (d[i][j - 1] + 1 < v) v = d[i][j - 1] + 1;
+            if (i > 1 && j > 1 && tolower((unsigned char)a[i - 1]) == tolower((unsigned char)b[j - 2]) &&
+                tolower((unsigned char)a[i - 2]) == tolower((unsigned char)b[j - 1]) && d[i - 2][j - 2] + 1 < v)
+                v = d[i - 2][j - 2] + 1;
+            d[i][j] = v;
+        }
+    return d[na][nb];
+}
+
+const char *config_suggest(const char *name, const char *const *words)
+{
+    const char *best = NULL;
+    int best_d = 99;
+    const size_t n = words ? 0 : config_key_count();
+    for (size_t i = 0; words ? words[i] != NULL : i < n; i++) {
+        const char *w = words ? words[i] : keys[i].name;
+        const int dist = edit_distance(name, w);
+        if (dist < best_d) best_d = dist, best = w;
+    }
+    const int limit = (int)strlen(name) / 3 > 2 ? (int)strlen(name) / 3 : 2;
+    return best && best_d > 0 && best_d <= limit ? best : NULL;
+}
+
 static void *field_ptr(gs_config *c, const config_key *k) { return (char *)c + k->offset; }
 static const void *field_cptr(const gs_config *c, const config_key *k) { return (const char *)c + k->offset; }
 
@@ -214,7 +251,11 @@ gs_status config_set(gs_config *c, const char *section, const char *name,
         if (section && config_find(NULL, name))
             return gs_fail(err, errlen, GS_ERR_INPUT, "%s: belongs to section [%s], not [%s]",
                            name, config_find(NULL, name)->section, section);
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown parameter", name);
+    {
+        const char *near = config_suggest(name, NULL);
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown parameter%s%s%s", name, near ? "; did you mean " : "",
+                       near ? near : "", near ? "?" : "");
+    }
     }
     if (k->type == KEY_ENUM || k->type == KEY_BOOL) {
         char word[64];

@@ -94,6 +94,15 @@ static int ends_with_comma(const text_buf *t)
     return n > 0 && s[n - 1] == ',';
 }
 
+/* 1 when line `line` (from 1) of text starts with a blank: inih's continuation line. */
+static int line_indented(const char *text, size_t len, int line)
+{
+    size_t at = 0;
+    for (int l = 1; l < line && at < len; at++)
+        if (text[at] == '\n') l++;
+    return at < len && (text[at] == ' ' || text[at] == '\t');
+}
+
 /* [sweep] mode = grid | zip. */
 static gs_status on_mode(loader *L, const char *value, int line, char *err, size_t errlen)
 {
@@ -117,8 +126,11 @@ static gs_status on_axis(loader *L, const char *key, const char *value, int line
 {
     sweep_plan *s = L->s;
     const config_key *k = config_find(NULL, key);
-    if (!k)
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown parameter (an axis must be a [model] or [run] key)", key);
+    if (!k) {
+        const char *near = config_suggest(key, NULL);
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown parameter (an axis must be a [model] or [run] key)%s%s%s",
+                       key, near ? "; did you mean " : "", near ? near : "", near ? "?" : "");
+    }
     if (!strcmp(k->name, "continuation") || !strcmp(k->name, "transient") || !strcmp(k->name, "poincare"))
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: is a protocol choice of the whole sweep, not an axis", key);
     for (int a = 0; a < s->n_axes; a++) {
@@ -129,6 +141,11 @@ static gs_status on_axis(loader *L, const char *key, const char *value, int line
                 return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", key);
             return GS_OK;
         }
+        if (a == L->last_axis && line_indented(s->text, s->text_len, line))
+            return gs_fail(err, errlen, GS_ERR_INPUT,
+                           "%s: this indented line ('%s') reads as more values of the list begun at line %d, but "
+                           "the line before it does not end with a comma: a list goes on over lines only after "
+                           "a trailing comma", key, value, s->axes[a].line);
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: axis given twice (first at line %d)", key, s->axes[a].line);
     }
     if (s->n_axes >= PLAN_MAX_AXES)
@@ -164,8 +181,10 @@ static gs_status on_section(void *user, const char *section, const char *key, co
     L->last_axis = -1;
     if (!strcmp(section, "output")) return on_output(L, key, value, line, err, errlen);
     if (section[0] == '\0') return gs_fail(err, errlen, GS_ERR_INPUT, "%s: key outside any section", key);
-    return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown section [%s] (known: model, run, sweep, output)", key,
-                   section);
+    static const char *const known[] = {"model", "run", "hbm", "sweep", "output", NULL};
+    const char *near = config_suggest(section, known);
+    return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown section [%s] (known: model, run, hbm, sweep, output)%s%s%s",
+                   key, section, near ? "; did you mean [" : "", near ? near : "", near ? "]?" : "");
 }
 
 /* One finite number, the whole token. */
@@ -415,6 +434,12 @@ static gs_status expand_axes(loader *L, const char *path, size_t max_jobs, char 
                 return gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
         }
         size_t ki = key_index(ax->key);
+        /* a key of [model] or [run] that is also an axis: the axis would win unseen */
+        if (ki < SPEC_MAX_KEYS && s->origin.line[ki] > 0)
+            return gs_fail(err, errlen, GS_ERR_INPUT,
+                           "%s:%d: %s: set in [%s] at line %d and swept here in [sweep]; the axis would override "
+                           "line %d: keep one of the two", path, ax->line, ax->key->name, ax->key->section,
+                           s->origin.line[ki], s->origin.line[ki]);
         if (ki < SPEC_MAX_KEYS) {
             s->origin.line[ki] = ax->line;
             s->origin.option[ki] = NULL;

@@ -196,7 +196,14 @@ static int on_key(void *user, const char *section, const char *name, const char 
     r->have_prev_name = 1;
     const int model_run = !strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm");
     const int ki = model_run && !continuation ? key_index(config_find(section, name)) : -1;
-    if (continuation && (!strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm")))
+    /* inih ends a value at a blank followed by ';'; any other comment mark stays in the value */
+    if (strchr(value, '#') || strchr(value, ';'))
+    {
+        st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
+                     "%s: '%s' holds a comment mark; a comment after a value needs a blank before its ';' "
+                     "(\"0.5  ; note\"), and '#' starts a comment only at the beginning of a line", name, value);
+    }
+    else if (continuation && (!strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm")))
     {
         st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
                      "%s: this indented line ('%s') would continue the value of %s on the line above; "
@@ -217,8 +224,16 @@ static int on_key(void *user, const char *section, const char *name, const char 
         st = r->extra(r->user, section, name, value, r->line, msg, sizeof msg);
     else if (section[0] == '\0')
         st = gs_fail(msg, sizeof msg, GS_ERR_INPUT, "%s: key outside any section ([model] or [run])", name);
-    else
-        st = gs_fail(msg, sizeof msg, GS_ERR_INPUT, "%s: unknown section [%s]", name, section);
+    else if (!strcmp(section, "sweep") || !strcmp(section, "output"))
+        st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
+                     "%s: section [%s] belongs to a sweep spec; this command runs one configuration "
+                     "(gearsweep sim SPEC --job N runs job N of a sweep, as expand lists them)", name, section);
+    else {
+        static const char *const known[] = {"model", "run", "hbm", NULL};
+        const char *near = config_suggest(section, known);
+        st = gs_fail(msg, sizeof msg, GS_ERR_INPUT, "%s: unknown section [%s]%s%s%s", name, section,
+                     near ? "; did you mean [" : "", near ? near : "", near ? "]?" : "");
+    }
     if (st != GS_OK) {
         r->status = st;
         snprintf(r->err, sizeof r->err, "%s:%d: %s", r->path, r->line, msg);
