@@ -552,6 +552,30 @@ static int load_sweep(int argc, char **argv, sweep_args *a, sweep_plan *s)
     return 0;
 }
 
+/* With continuation, the first job of each chain starts from rest (MODEL.md §6); with
+ * transient = fixed and transient_periods = 0 its window starts there too, so it records
+ * the start-up and hands an unsettled state down the chain.  A warning rather than a
+ * refusal: the spec is consistent, and short chains from rest are how the runner's own
+ * mechanics are checked.  Returns 1 when it warned. */
+static int warn_window_at_rest(const char *command, const sweep_plan *s)
+{
+    if (s->base.run.continuation == CONTINUATION_NONE) return 0;
+    for (size_t c = 0; c < s->n_chains; c++) {
+        const size_t job = plan_chain_unit(s, c, 0) / (size_t)s->n_dir;
+        gs_config cfg;
+        char msg[512];
+        if (plan_config(s, job, &cfg, msg, sizeof msg) != GS_OK) continue;
+        if (cfg.run.transient != TRANSIENT_FIXED || cfg.run.transient_periods > 0) continue;
+        fprintf(stderr,
+                "gearsweep %s: warning: job %zu starts its continuation chain from rest and, with transient = fixed "
+                "and transient_periods = 0, records from t = 0: its window holds the start-up transient and the "
+                "state it hands on is unsettled; give the chain a transient (transient = auto, or "
+                "transient_periods > 0 in [run])\n", command, job);
+        return 1;
+    }
+    return 0;
+}
+
 static int cmd_expand(int argc, char **argv)
 {
     sweep_args a;
@@ -574,6 +598,7 @@ static int cmd_expand(int argc, char **argv)
         fprintf(stderr, "gearsweep expand: %zu %s (%s of %d %s)%s\n", s.n_jobs, plural(s.n_jobs, "job", "jobs"),
                 s.mode == PLAN_ZIP ? "zip" : "grid", s.n_axes, plural((size_t)s.n_axes, "axis", "axes"),
                 s.n_dir == 2 ? ", each run up and down (continuation = both)" : "");
+    warn_window_at_rest("expand", &s);
     plan_free(&s);
     return 0;
 }
@@ -634,6 +659,7 @@ static int cmd_run(int argc, char **argv)
                 "gearsweep run: warning: the recording window of job %zu holds only %zu stroboscopic sample%s "
                 "(fewer than 8); raise record_periods (or the window) to see the response's period\n",
                 s.min_poincare_job, s.min_poincare_samples, s.min_poincare_samples == 1 ? "" : "s");
+    warn_window_at_rest("run", &s);
     char cmdline[8192];
     command_line(argc, argv, cmdline, sizeof cmdline);
     progress_state ps = {.tty = isatty(STDERR_FILENO), .last = -1e9};

@@ -81,4 +81,23 @@ grep -qE "transient = auto +settled: window from t = [0-9.e-]+ s .*period 1 at t
 "$G" sim --set transient=auto --set record_periods=2 --set t_end=0.05 -o "$T/auto2" > "$T/out" || fail "sim auto 2"
 grep -qF "not settled before t_end = 0.05 s" "$T/out" || fail "sim auto, not settled: $(cat "$T/out")"
 ok "sim transient = auto reports settling: $(grep -h 'transient = auto' "$T/out")"
+# continuation whose first job records from rest: warned before anything runs (run, expand)
+printf '[model]\ntorque_fluct = 0\n[run]\ncontinuation = both\nrecord_periods = 4\n[sweep]\nspeed_rpm = 900, 1000\n' > "$T/rest.ini"
+"$G" run "$T/rest.ini" -o "$T/rest" --quiet 2> "$T/err" || fail "run rest.ini: $(cat "$T/err")"
+grep -qF "warning: job 0 starts its continuation chain from rest" "$T/err" || fail "no warning of a window at rest: $(cat "$T/err")"
+"$G" expand "$T/rest.ini" 2> "$T/err" > /dev/null
+grep -qF "starts its continuation chain from rest" "$T/err" || fail "expand: no warning of a window at rest"
+# continuation = down: the chain starts at the last value
+sed 's/both/down/' "$T/rest.ini" > "$T/rest_down.ini"
+"$G" expand "$T/rest_down.ini" 2> "$T/err" > /dev/null
+grep -qF "warning: job 1 starts" "$T/err" || fail "continuation = down: the warning names another job: $(cat "$T/err")"
+for fix in "transient = auto" "transient_periods = 50"; do
+  sed "s/^record_periods = 4/record_periods = 4\n$fix/" "$T/rest.ini" > "$T/fixed.ini"
+  "$G" expand "$T/fixed.ini" 2> "$T/err" > /dev/null || fail "expand with $fix"
+  grep -q "warning" "$T/err" && fail "a warning with $fix: $(cat "$T/err")"
+done
+sed 's/both/none/' "$T/rest.ini" > "$T/rest_none.ini"
+"$G" expand "$T/rest_none.ini" 2> "$T/err" > /dev/null
+grep -q "warning" "$T/err" && fail "a warning without continuation: $(cat "$T/err")"
+ok "a continuation chain recorded from rest is warned of (run, expand), not with a transient or without continuation"
 echo "PASS: spec pitfalls"
