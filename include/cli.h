@@ -3,6 +3,9 @@
 #ifndef GS_CLI_H
 #define GS_CLI_H
 
+/* The program's version, as `--version` prints it and the manifests record it. */
+#define GEARSWEEP_VERSION "0.1.0"
+
 int cli_main(int argc, char **argv);
 
 #endif

@@ -6,12 +6,46 @@
 #ifndef GS_MANIFEST_H
 #define GS_MANIFEST_H
 
+#include "params.h"
 #include "plan.h"
 #include "status.h"
 
 /* DIR/manifest.json for shard k of n of s (crash-safe, store.h). */
 gs_status manifest_write(const char *dir, const sweep_plan *s, int shard_k, int shard_n, const char *version,
                          const char *command_line, char *err, size_t errlen);
+
+/* What made the directory of a single-configuration command (`sim`, `hbm`): its name,
+ * version and command line, the spec's path and text (NULL: none) and the --set options;
+ * for `sim --job`, the job, its direction (NULL: none) and the run directory its start
+ * state came from (NULL: rest). */
+typedef struct {
+    const char *command, *version, *command_line;
+    const char *spec_path, *spec_text;
+    size_t spec_len;
+    const char *const *sets;
+    int n_sets;
+    long job;               /* −1: not a sweep's job */
+    const char *direction, *from;
+} manifest_info;
+
+/* DIR/manifest.json of `sim` or `hbm` (crash-safe): the fields of *mi, "parameters" — every
+ * key of [model], [run] and [hbm] as run — and "given": the keys the spec, an axis or
+ * --set gave (given[i] ≠ 0 for key i of params.h), the ones a plot title names. */
+gs_status manifest_write_config(const char *dir, const manifest_info *mi, const gs_config *cfg, const int *given,
+                                char *err, size_t errlen);
+
+/* The command whose results DIR holds, into name (n bytes): "sim" or "hbm" (their
+ * manifest's "command"), "run" (a sweep's manifest, journal.bin, spec.ini, poincare.npy or
+ * run.lock; merge writes the same), "hbm" (frf.csv or coeffs.npy), "sim" (timeseries.npy or
+ * spectrum.csv); "" when DIR is missing, empty, or holds none of these. */
+void manifest_dir_owner(const char *dir, char *name, size_t n);
+
+/* The output directory of `sim` or `hbm` (command): refused when it holds another command's
+ * results (manifest_dir_owner), whatever force says; else store_prepare_dir. */
+gs_status manifest_prepare_dir(const char *dir, const char *command, int force, char *err, size_t errlen);
+
+/* argv as one line for a manifest (arguments with blanks or quotes in single quotes). */
+void manifest_command_line(int argc, char **argv, char *out, size_t n);
 
 /* The spec hash recorded in DIR/manifest.json into *hash; 0 on success, −1 when the file is
  * missing or holds no hash. */

@@ -7,6 +7,7 @@
 #define GS_SWEEPDIR_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "plan.h"
 #include "status.h"
@@ -19,6 +20,19 @@ const char *sweepdir_direction(const sweep_plan *s, size_t unit);
 
 /* DIR/timeseries_<job>[_up|_down].npy of a unit. */
 void sweepdir_timeseries_path(char *out, size_t n, const char *dir, const sweep_plan *s, size_t unit);
+
+/* The key columns of summary.csv and timing.csv: their header (job, the axes, [direction])
+ * and a unit's values, without a trailing comma or line end. */
+void sweepdir_key_header(FILE *fp, const sweep_plan *s);
+void sweepdir_key_columns(FILE *fp, const sweep_plan *s, size_t unit);
+
+/* The state the sweep in DIR (its journal.bin, of spec s) handed to `unit` along its
+ * continuation chain: the final state of the last unit before it that ran well, into s0
+ * (MODEL_NSTATE values) with that unit in *from_unit; *from_unit = −1 for rest (no
+ * continuation, the chain's first unit, or no good unit before it).  Refused when the
+ * journal is another spec's or lacks a unit before this one. */
+gs_status sweepdir_start_state(const char *dir, const sweep_plan *s, size_t unit, double *s0, long *from_unit,
+                               char *err, size_t errlen);
 
 /* DIR/spec.ini: the spec's bytes as read (what `merge` and `--resume` compare; crash-safe). */
 gs_status sweepdir_write_spec(const char *dir, const sweep_plan *s, char *err, size_t errlen);

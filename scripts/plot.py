@@ -326,6 +326,12 @@ def read_manifest_spec(run_dir):
     m = read_manifest(run_dir)
     if m is None:
         return None
+    # sim and hbm record every key as run ("parameters") and the ones given ("given"):
+    # the title names the given [model] keys
+    given, params = m.get("given"), m.get("parameters")
+    if m.get("command") in ("sim", "hbm") and isinstance(given, dict) and isinstance(params, dict) \
+            and isinstance(params.get("model"), dict):
+        return {k: str(v) for k, v in given.items() if k in params["model"]}
     texts, dicts = [], []
 
     def walk(o, key=None):
@@ -678,7 +684,7 @@ class JobData:
                                     % (run_dir, series_list(have)))
                 need_file(sim_ts, "the time history `gearsweep sim` writes")
             self.job, self.direction, path = int(summ.job[0]), None, sim_ts
-            self.label = "gearsweep sim %s" % os.path.basename(os.path.normpath(run_dir))
+            self.label, self.sim_fixed = sim_label(run_dir)
             self.from_run = False
         else:
             self.job = job
@@ -812,12 +818,26 @@ def hermite(t, y, v, tq):
     return h00 * y[i] + h10 * h * v[i] + h01 * y[i + 1] + h11 * h * v[i + 1]
 
 
+def sim_label(run_dir):
+    """(label, fixed values) of a sim directory, from its manifest.json (the job of a sweep
+    it re-ran, the [model] keys it was given); without a manifest the directory's name."""
+    m = read_manifest(run_dir)
+    if not m or m.get("command") != "sim":
+        return "gearsweep sim %s" % os.path.basename(os.path.normpath(run_dir)), ""
+    label = "gearsweep sim"
+    if isinstance(m.get("job"), int):
+        label += " of job %d%s" % (m["job"], " " + m["direction"] if isinstance(m.get("direction"), str) else "")
+        if isinstance(m.get("spec_path"), str):
+            label += " of " + m["spec_path"]
+    return label, fixed_text(run_dir, [], [])
+
+
 def job_title(jd, what, run_dir, args, note=""):
     """What, which job (its axis values), an optional line `note`, the fixed values."""
     head = "%s — %s" % (what, jd.label)
     if jd.axis_desc:
         head += ": " + jd.axis_desc
-    fixed = fixed_text(run_dir, jd.summ.axes, []) if jd.from_run else ""
+    fixed = fixed_text(run_dir, jd.summ.axes, []) if jd.from_run else getattr(jd, "sim_fixed", "")
     return head + "".join("\n" + x for x in (note, fixed) if x)
 
 

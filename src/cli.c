@@ -24,8 +24,9 @@
 #include "sweep.h"
 #include "wallclock.h"
 #include "merge.h"
-
-#define GEARSWEEP_VERSION "0.1.0"
+#include "manifest.h"
+#include "sweepdir.h"
+#include <sys/stat.h>
 
 /* One entry per command: its synopsis and what it does (the usage text and `CMD --help`). */
 static const struct {
@@ -33,11 +34,13 @@ static const struct {
 } commands[] = {
     {"params", "params [SPEC] [--set KEY=VALUE ...] [--markdown]",
      "print every parameter (inputs and derived) and the linearised modes\n"},
-    {"sim", "sim [SPEC] [--set KEY=VALUE ...] -o DIR [--force] [--csv]",
-     "integrate one operating point; write DIR/summary.csv, timeseries.npy, spectrum.csv\n"},
+    {"sim", "sim [SPEC|RUNDIR] [--set KEY=VALUE ...] -o DIR [--force] [--csv] [--job N [--direction up|down] [--from RUNDIR]]",
+     "integrate one operating point; write DIR/summary.csv, timeseries.npy, spectrum.csv, manifest.json;\n"
+     "      --job N: job N of the sweep SPEC (of RUNDIR/spec.ini), from the state its chain handed it\n"
+     "      in RUNDIR's journal (continuation)\n"},
     {"hbm", "hbm [SPEC] [--set KEY=VALUE ...] -o DIR [--force]",
      "harmonic balance ([hbm] keys): periodic solution, continued over hbm.from..to in\n"
-     "      hbm.param; write DIR/frf.csv (one row per point) and coeffs.npy\n"},
+     "      hbm.param; write DIR/frf.csv (one row per point), coeffs.npy, manifest.json\n"},
     {"expand", "expand SPEC [--max-jobs N]",
      "print the sweep's job table (CSV: job + one column per axis); the count on stderr\n"},
     {"run", "run SPEC -o DIR [-j N] [--resume] [--shard K/N] [--quiet] [--max-jobs N]",
@@ -79,14 +82,36 @@ typedef struct {
     int markdown, force, csv;
     const char *sets[256];
     int n_sets;
+    long job;                   /* sim --job N; −1: none */
+    const char *direction;      /* sim --direction up|down */
+    const char *from;           /* sim --from RUNDIR */
+    int argc;
+    char **argv;
 } cli_args;
 
 static int parse_args(int argc, char **argv, cli_args *a, char *err, size_t errlen)
 {
     memset(a, 0, sizeof *a);
+    a->job = -1;
+    a->argc = argc;
+    a->argv = argv;
+    const int is_sim = !strcmp(argv[1], "sim");
     for (int i = 2; i < argc; i++) {
         const char *s = argv[i];
-        if (!strcmp(s, "--set")) {
+        if (is_sim && !strcmp(s, "--job")) {
+            char *end;
+            const char *v = i + 1 < argc ? argv[++i] : "";
+            const long n = strtol(v, &end, 10);
+            if (!*v || *end || n < 0) return snprintf(err, errlen, "--job needs a job id (0, 1, …: expand lists them)"), -1;
+            a->job = n;
+        } else if (is_sim && !strcmp(s, "--direction")) {
+            a->direction = i + 1 < argc ? argv[++i] : "";
+            if (strcmp(a->direction, "up") && strcmp(a->direction, "down"))
+                return snprintf(err, errlen, "--direction needs up or down"), -1;
+        } else if (is_sim && !strcmp(s, "--from")) {
+            if (i + 1 >= argc) return snprintf(err, errlen, "--from needs a run directory"), -1;
+            a->from = argv[++i];
+        } else if (!strcmp(s, "--set")) {
             if (i + 1 >= argc) return snprintf(err, errlen, "--set needs KEY=VALUE"), -1;
             if (a->n_sets >= 256) return snprintf(err, errlen, "too many --set options"), -1;
             a->sets[a->n_sets++] = argv[++i];
@@ -110,25 +135,92 @@ static int parse_args(int argc, char **argv, cli_args *a, char *err, size_t errl
             return snprintf(err, errlen, "unexpected argument '%s' (one SPEC file at most)", s), -1;
         }
     }
+    if ((a->direction || a->from) && a->job < 0)
+        return snprintf(err, errlen, "%s needs --job N", a->direction ? "--direction" : "--from"), -1;
     return 0;
 }
 
-/* Defaults, then the spec file, then --set; then the cross-key checks. */
-static gs_status load_config(const cli_args *a, gs_config *cfg, char *err, size_t errlen)
-{
+/* A configuration as loaded: the spec's text (NULL: none; owned), where each key came from,
+ * and for `sim --job` the sweep's plan and the job's unit. */
+typedef struct {
+    char *text;
+    size_t len;
     spec_origin origin;
-    memset(&origin, 0, sizeof origin);
-    config_defaults(cfg);
+    sweep_plan plan;
+    int have_plan;
+    size_t unit;
+    char spec_path[4096];
+} loaded_config;
+
+static void loaded_free(loaded_config *l)
+{
+    free(l->text);
+    if (l->have_plan) plan_free(&l->plan);
+    memset(l, 0, sizeof *l);
+}
+
+/* --set on top, then the cross-key checks, located in the spec. */
+static gs_status apply_sets(const cli_args *a, gs_config *cfg, loaded_config *l, char *err, size_t errlen)
+{
     gs_status st;
-    if (a->spec && (st = spec_load(a->spec, cfg, &origin, NULL, NULL, err, errlen)) != GS_OK) return st;
     for (int i = 0; i < a->n_sets; i++)
-        if ((st = spec_apply_set(cfg, &origin, a->sets[i], err, errlen)) != GS_OK) return st;
+        if ((st = spec_apply_set(cfg, &l->origin, a->sets[i], err, errlen)) != GS_OK) return st;
     char msg[512];
     if ((st = config_validate(cfg, msg, sizeof msg)) != GS_OK) {
-        spec_locate(&origin, msg, err, errlen);
+        spec_locate(&l->origin, msg, err, errlen);
         return st;
     }
     return GS_OK;
+}
+
+/* Defaults, then the spec file (read once: its bytes go into the manifest), then --set;
+ * then the cross-key checks. */
+static gs_status load_config(const cli_args *a, gs_config *cfg, loaded_config *l, char *err, size_t errlen)
+{
+    memset(l, 0, sizeof *l);
+    config_defaults(cfg);
+    gs_status st;
+    if (a->spec) {
+        snprintf(l->spec_path, sizeof l->spec_path, "%s", a->spec);
+        if ((st = spec_read_file(a->spec, &l->text, &l->len, err, errlen)) != GS_OK) return st;
+        if ((st = spec_parse(l->spec_path, l->text, l->len, cfg, &l->origin, NULL, NULL, err, errlen)) != GS_OK)
+            return st;
+    }
+    return apply_sets(a, cfg, l, err, errlen);
+}
+
+/* `sim SPEC --job N`: job N of the sweep SPEC (or of RUNDIR/spec.ini when SPEC is a run
+ * directory, which is then also --from), with --set on top. */
+static gs_status load_job_config(const cli_args *a, gs_config *cfg, loaded_config *l, const char **from, char *err,
+                                 size_t errlen)
+{
+    memset(l, 0, sizeof *l);
+    *from = a->from;
+    if (!a->spec) return gs_fail(err, errlen, GS_ERR_INPUT, "sim --job: needs the sweep's SPEC (or its run directory)");
+    struct stat sb;
+    if (stat(a->spec, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        snprintf(l->spec_path, sizeof l->spec_path, "%s/spec.ini", a->spec);
+        if (!*from) *from = a->spec;
+    } else {
+        snprintf(l->spec_path, sizeof l->spec_path, "%s", a->spec);
+    }
+    gs_status st = plan_load(l->spec_path, 1000000, &l->plan, err, errlen);
+    l->have_plan = 1;
+    if (st != GS_OK) return st;
+    const sweep_plan *s = &l->plan;
+    if ((size_t)a->job >= s->n_jobs)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "--job %ld: %s has job%s 0%s%zu", a->job, l->spec_path,
+                       s->n_jobs == 1 ? "" : "s", s->n_jobs == 1 ? " only" : "–", s->n_jobs == 1 ? (size_t)0 : s->n_jobs - 1);
+    if (s->n_dir == 2 && !a->direction)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "--job %ld: continuation = both runs every job twice: say --direction up or --direction down",
+                       a->job);
+    if (s->n_dir == 1 && a->direction)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "--direction: only for a sweep with continuation = both");
+    l->unit = (size_t)a->job * (size_t)s->n_dir + (a->direction && !strcmp(a->direction, "down") ? 1 : 0);
+    l->origin = s->origin;
+    if ((st = plan_config(s, (size_t)a->job, cfg, err, errlen)) != GS_OK) return st;
+    return apply_sets(a, cfg, l, err, errlen);
 }
 
 /* ---- params ---- */
@@ -182,7 +274,9 @@ static int cmd_params(const cli_args *a)
 {
     char err[1024];
     gs_config cfg;
-    gs_status st = load_config(a, &cfg, err, sizeof err);
+    loaded_config l;
+    gs_status st = load_config(a, &cfg, &l, err, sizeof err);
+    loaded_free(&l);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
         return gs_status_exit_code(st);
@@ -276,26 +370,39 @@ static int cmd_params(const cli_args *a)
 
 /* ---- sim ---- */
 
-static gs_status write_sim_outputs(const cli_args *a, const job_output *job, char *err, size_t errlen,
-                                   size_t *dominant_line, double *dominant_order)
+/* summary.csv: one row, job 0 with sim's columns; for `sim --job`, the sweep's key
+ * columns and summary columns (a row of the sweep's summary.csv). */
+static gs_status write_sim_summary(const cli_args *a, const loaded_config *l, const job_output *job, char *err,
+                                   size_t errlen)
 {
     char path[4096];
     gs_status st;
-    /* summary.csv */
     store_file f;
     snprintf(path, sizeof path, "%s/summary.csv", a->out_dir);
     if ((st = store_open(&f, path, err, errlen)) != GS_OK) return st;
+    const summary_kind kind = l->have_plan ? SUMMARY_SWEEP : SUMMARY_SIM;
     size_t row_len;
-    char *row = summary_row(job, SUMMARY_SIM, &row_len);
+    char *row = summary_row(job, kind, &row_len);
     if (!row) {
         store_abort(&f);
         return gs_fail(err, errlen, GS_ERR_NOMEM, "summary row: out of memory");
     }
-    fputs("job,", f.fp);
-    summary_header(f.fp, SUMMARY_SIM);
-    fprintf(f.fp, "\n0,%s\n", row);
+    if (l->have_plan) sweepdir_key_header(f.fp, &l->plan); else fputs("job", f.fp);
+    fputc(',', f.fp);
+    summary_header(f.fp, kind);
+    fputc('\n', f.fp);
+    if (l->have_plan) sweepdir_key_columns(f.fp, &l->plan, l->unit); else fputc('0', f.fp);
+    fprintf(f.fp, ",%s\n", row);
     free(row);
-    if ((st = store_commit(&f, err, errlen)) != GS_OK) return st;
+    return store_commit(&f, err, errlen);
+}
+
+static gs_status write_sim_outputs(const cli_args *a, const loaded_config *l, const job_output *job, char *err,
+                                   size_t errlen, size_t *dominant_line, double *dominant_order)
+{
+    char path[4096];
+    gs_status st;
+    if ((st = write_sim_summary(a, l, job, err, errlen)) != GS_OK) return st;
 
     const observer *o = &job->observer;
     snprintf(path, sizeof path, "%s/timeseries.npy", a->out_dir);
@@ -390,20 +497,79 @@ static void print_settling(const gs_config *cfg, const job_output *job)
                "stroboscope\n", cfg->run.t_end, job->transient_s, period, T_s);
 }
 
+/* The manifest of a sim directory: what ran (every key), what the spec, an axis or --set
+ * gave, and for a sweep's job which one and where its start state came from. */
+static gs_status write_sim_manifest(const cli_args *a, const loaded_config *l, const gs_config *cfg,
+                                    const char *from, char *err, size_t errlen)
+{
+    char cmdline[8192];
+    manifest_command_line(a->argc, a->argv, cmdline, sizeof cmdline);
+    int given[SPEC_MAX_KEYS] = {0};
+    for (size_t i = 0; i < config_key_count() && i < SPEC_MAX_KEYS; i++)
+        given[i] = l->origin.line[i] > 0 || l->origin.option[i] != NULL;
+    const manifest_info mi = {
+        .command = "sim", .version = GEARSWEEP_VERSION, .command_line = cmdline,
+        .spec_path = a->spec ? l->spec_path : NULL,
+        .spec_text = l->have_plan ? l->plan.text : l->text, .spec_len = l->have_plan ? l->plan.text_len : l->len,
+        .sets = a->sets, .n_sets = a->n_sets, .job = a->job,
+        .direction = a->direction, .from = from,
+    };
+    return manifest_write_config(a->out_dir, &mi, cfg, given, err, errlen);
+}
+
+/* The configuration of `sim` (or of `sim --job`) and its start state: s0 stays NULL for
+ * rest; *from is the run directory whose journal gave it. */
+static gs_status sim_setup(const cli_args *a, gs_config *cfg, loaded_config *l, double *s0_buf, const double **s0,
+                           const char **from, char *err, size_t errlen)
+{
+    *s0 = NULL;
+    *from = NULL;
+    if (a->job < 0) return load_config(a, cfg, l, err, errlen);
+    gs_status st = load_job_config(a, cfg, l, from, err, errlen);
+    if (st != GS_OK) return st;
+    if (l->plan.base.run.continuation == CONTINUATION_NONE) return GS_OK;
+    if (!*from) {
+        const size_t c = plan_unit_chain(&l->plan, l->unit);
+        if (plan_chain_unit(&l->plan, c, 0) != l->unit)
+            fprintf(stderr,
+                    "gearsweep sim: warning: job %ld runs from rest, not from the state its continuation chain "
+                    "handed it in the sweep; --from RUNDIR (or RUNDIR as SPEC) takes that state from the sweep's "
+                    "journal\n", a->job);
+        return GS_OK;
+    }
+    long v;
+    if ((st = sweepdir_start_state(*from, &l->plan, l->unit, s0_buf, &v, err, errlen)) != GS_OK) return st;
+    if (v >= 0) {
+        *s0 = s0_buf;
+        const char *d = sweepdir_direction(&l->plan, (size_t)v);
+        printf("gearsweep sim: job %ld starts from the final state of job %ld%s%s in %s/journal.bin\n", a->job,
+               v / l->plan.n_dir, d ? " " : "", d ? d : "", *from);
+    } else {
+        printf("gearsweep sim: job %ld starts from rest, as in the sweep (the first good job of its chain)\n", a->job);
+    }
+    return GS_OK;
+}
+
 static int cmd_sim(const cli_args *a)
 {
     char err[1024];
     gs_config cfg;
-    gs_status st = load_config(a, &cfg, err, sizeof err);
+    loaded_config l;
+    double s0_buf[MODEL_NSTATE];
+    const double *s0;
+    const char *from;
+    gs_status st = sim_setup(a, &cfg, &l, s0_buf, &s0, &from, err, sizeof err);
     if (st == GS_OK && !a->out_dir) st = gs_fail(err, sizeof err, GS_ERR_INPUT, "sim: -o DIR is required");
-    if (st == GS_OK) st = store_prepare_dir(a->out_dir, a->force, err, sizeof err);
+    if (st == GS_OK) st = manifest_prepare_dir(a->out_dir, "sim", a->force, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
+        loaded_free(&l);
         return gs_status_exit_code(st);
     }
     integ_workspace *ws = NULL;
     if ((st = integ_workspace_create(&ws, err, sizeof err)) != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
+        loaded_free(&l);
         return gs_status_exit_code(st);
     }
     job_output job;
@@ -412,13 +578,15 @@ static int cmd_sim(const cli_args *a)
     const job_options jopt = {.samples_per_period = cfg.run.samples_per_period,
                               .poincare_period = params_derive(&cfg.model, &dv, err, sizeof err) == GS_OK
                                                      ? run_poincare_period(&cfg.run, &dv) : 0};
-    job_run(ws, &cfg, NULL, &jopt, &job);
+    job_run(ws, &cfg, s0, &jopt, &job);
     double wall = wallclock_seconds() - t0;
     integ_workspace_free(ws);
 
     size_t dom_line = 0;
     double dom_order = NAN;
-    gs_status wst = write_sim_outputs(a, &job, err, sizeof err, &dom_line, &dom_order);
+    gs_status wst = write_sim_outputs(a, &l, &job, err, sizeof err, &dom_line, &dom_order);
+    if (wst == GS_OK) wst = write_sim_manifest(a, &l, &cfg, from, err, sizeof err);
+    loaded_free(&l);
     const gear_derived *d = &job.model.d;
     const int rc = job.status != GS_OK ? gs_status_exit_code(job.status) : gs_status_exit_code(wst);
     if (job.status != GS_OK) fprintf(stderr, "gearsweep: sim: %s: %s\n", gs_status_text(job.status), job.message);
@@ -439,7 +607,7 @@ static int cmd_sim(const cli_args *a)
         printf("  cost                 %ld steps (%ld rejected), %ld RHS evaluations, %ld switch restarts, %.3f s\n",
                job.stats.steps, job.stats.rejected, job.stats.rhs_evals, job.stats.switch_restarts, wall);
         if (wst == GS_OK)
-            printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s\n", a->out_dir,
+            printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s, manifest.json\n", a->out_dir,
                    job.observer.n_samples, a->csv ? ", timeseries.csv" : "");
     }
     int lrc = 0;
@@ -522,16 +690,6 @@ static int parse_sweep_args(int argc, char **argv, sweep_args *a, char *err, siz
     if ((is_run || is_merge) && !a->out_dir) return snprintf(err, errlen, "-o DIR is required"), -1;
     if (is_merge && a->n_dirs == 0) return snprintf(err, errlen, "no shard directories given"), -1;
     return 0;
-}
-
-static void command_line(int argc, char **argv, char *out, size_t n)
-{
-    out[0] = '\0';
-    for (int i = 0; i < argc; i++) {
-        size_t len = strlen(out);
-        const int quote = strpbrk(argv[i], " \t'\"") != NULL;
-        snprintf(out + len, n - len, "%s%s%s%s", i ? " " : "", quote ? "'" : "", argv[i], quote ? "'" : "");
-    }
 }
 
 /* The arguments and the expanded spec of `expand` and `run`: 0 when both are good,
@@ -661,7 +819,7 @@ static int cmd_run(int argc, char **argv)
                 s.min_poincare_job, s.min_poincare_samples, s.min_poincare_samples == 1 ? "" : "s");
     warn_window_at_rest("run", &s);
     char cmdline[8192];
-    command_line(argc, argv, cmdline, sizeof cmdline);
+    manifest_command_line(argc, argv, cmdline, sizeof cmdline);
     progress_state ps = {.tty = isatty(STDERR_FILENO), .last = -1e9};
     sweep_options o = {
         .out_dir = a.out_dir, .threads = a.threads, .resume = a.resume, .shard_k = a.shard_k,
@@ -713,7 +871,7 @@ static int cmd_merge(int argc, char **argv)
         return 2;
     }
     char cmdline[8192];
-    command_line(argc, argv, cmdline, sizeof cmdline);
+    manifest_command_line(argc, argv, cmdline, sizeof cmdline);
     sweep_result r;
     gs_status st = merge_shards(a.dirs, a.n_dirs, a.out_dir, a.max_jobs, GEARSWEEP_VERSION, cmdline, &r, err, sizeof err);
     if (st != GS_OK) {

@@ -14,7 +14,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cli.h"
 #include "hbm.h"
+#include "manifest.h"
 #include "params.h"
 #include "spec.h"
 #include "status.h"
@@ -205,22 +207,39 @@ static int parse_args(int argc, char **argv, hbm_args *a)
     return 0;
 }
 
-/* The configuration from SPEC and --set, checked; the problem made from it; the output
- * directory prepared.  A message naming the spec's file and line goes to err. */
-static gs_status prepare(const hbm_args *a, gs_config *cfg, hbm_problem **hp, char *err, size_t errlen)
+/* The configuration from SPEC (read once: its bytes go into the manifest, *text) and
+ * --set, checked; the problem made from it; the output directory prepared.  A message
+ * naming the spec's file and line goes to err. */
+static gs_status prepare(const hbm_args *a, gs_config *cfg, spec_origin *origin, char **text, size_t *len,
+                         hbm_problem **hp, char *err, size_t errlen)
 {
     char msg[1024];
-    spec_origin origin;
-    memset(&origin, 0, sizeof origin);
+    memset(origin, 0, sizeof *origin);
     config_defaults(cfg);
     gs_status st = GS_OK;
-    if (a->spec) st = spec_load(a->spec, cfg, &origin, NULL, NULL, err, errlen);
-    for (int i = 0; st == GS_OK && i < a->n_sets; i++) st = spec_apply_set(cfg, &origin, a->sets[i], err, errlen);
-    if (st == GS_OK && (st = config_validate(cfg, msg, sizeof msg)) != GS_OK) spec_locate(&origin, msg, err, errlen);
+    if (a->spec && (st = spec_read_file(a->spec, text, len, err, errlen)) == GS_OK)
+        st = spec_parse(a->spec, *text, *len, cfg, origin, NULL, NULL, err, errlen);
+    for (int i = 0; st == GS_OK && i < a->n_sets; i++) st = spec_apply_set(cfg, origin, a->sets[i], err, errlen);
+    if (st == GS_OK && (st = config_validate(cfg, msg, sizeof msg)) != GS_OK) spec_locate(origin, msg, err, errlen);
     if (st == GS_OK && !a->out_dir) st = gs_fail(err, errlen, GS_ERR_INPUT, "hbm: -o DIR is required");
-    if (st == GS_OK && (st = hbm_create(hp, cfg, msg, sizeof msg)) != GS_OK) spec_locate(&origin, msg, err, errlen);
-    if (st == GS_OK) st = store_prepare_dir(a->out_dir, a->force, err, errlen);
+    if (st == GS_OK && (st = hbm_create(hp, cfg, msg, sizeof msg)) != GS_OK) spec_locate(origin, msg, err, errlen);
+    if (st == GS_OK) st = manifest_prepare_dir(a->out_dir, "hbm", a->force, err, errlen);
     return st;
+}
+
+/* DIR/manifest.json: every key as run, the ones the spec or --set gave, the command line. */
+static gs_status write_manifest(int argc, char **argv, const hbm_args *a, const gs_config *cfg,
+                                const spec_origin *origin, const char *text, size_t len, char *err, size_t errlen)
+{
+    char cmdline[8192];
+    manifest_command_line(argc, argv, cmdline, sizeof cmdline);
+    int given[SPEC_MAX_KEYS] = {0};
+    for (size_t i = 0; i < config_key_count() && i < SPEC_MAX_KEYS; i++)
+        given[i] = origin->line[i] > 0 || origin->option[i] != NULL;
+    const manifest_info mi = {.command = "hbm", .version = GEARSWEEP_VERSION, .command_line = cmdline,
+                              .spec_path = a->spec, .spec_text = text, .spec_len = len, .sets = a->sets,
+                              .n_sets = a->n_sets, .job = -1};
+    return manifest_write_config(a->out_dir, &mi, cfg, given, err, errlen);
 }
 
 /* The exit code of the continuation: its own on an error, 1 when the curve stops short
@@ -257,7 +276,7 @@ static int write_outputs(const char *out_dir, const hbm_problem *hp, const gs_co
     printf("gearsweep hbm: H = %d, N = %d, %zu points of %s", hbm_harmonics(hp), hbm_samples(hp), f->rows, param);
     if (f->rows > 1)
         printf(" from %g to %g", f->table[0], f->table[(f->rows - 1) * f->cols]);
-    printf("\n  wrote %s/frf.csv, coeffs.npy (%zu × %zu)%s\n", out_dir, f->rows, 2 + f->n,
+    printf("\n  wrote %s/frf.csv, coeffs.npy (%zu × %zu)%s, manifest.json\n", out_dir, f->rows, 2 + f->n,
            single ? ", orbit.npy (t, q, q', q'', delta_y over one period)" : "");
     return 0;
 }
@@ -275,10 +294,14 @@ int cli_hbm(int argc, char **argv)
     char err[1024];
     gs_config cfg;
     hbm_problem *hp = NULL;
-    gs_status st = prepare(&a, &cfg, &hp, err, sizeof err);
+    spec_origin origin;
+    char *text = NULL;
+    size_t text_len = 0;
+    gs_status st = prepare(&a, &cfg, &origin, &text, &text_len, &hp, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
         hbm_free(hp);
+        free(text);
         return gs_status_exit_code(st);
     }
 
@@ -295,7 +318,13 @@ int cli_hbm(int argc, char **argv)
     if (f.rows > 0) {
         const int wrc = write_outputs(a.out_dir, hp, &cfg, param, &f);
         if (wrc != 0) rc = wrc;
+        char merr[1024];
+        if (wrc == 0 && (st = write_manifest(argc, argv, &a, &cfg, &origin, text, text_len, merr, sizeof merr)) != GS_OK) {
+            fprintf(stderr, "gearsweep: %s\n", merr);
+            rc = gs_status_exit_code(st);
+        }
     }
+    free(text);
     free(f.coeffs);
     free(f.table);
     free(f.bif);

@@ -1,8 +1,10 @@
 /* manifest.c — DIR/manifest.json (manifest.h): JSON written by hand, the few strings escaped. */
 #include "manifest.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "observe.h"
 #include "store.h"
@@ -95,4 +97,152 @@ int manifest_spec_hash(const char *dir, unsigned long long *hash)
     const char *p = strstr(buf, key);
     if (!p) return -1;
     return sscanf(p + strlen(key), "%16llx", hash) == 1 ? 0 : -1;
+}
+
+/* One key's value as JSON: numbers bare (null when not finite), words quoted. */
+static void json_value(FILE *fp, const gs_config *cfg, const config_key *k)
+{
+    char val[64];
+    config_format(cfg, k, val, sizeof val);
+    if (k->type == KEY_ENUM)
+        json_cstr(fp, val);
+    else if (k->type == KEY_BOOL)
+        fputs(val, fp); /* true or false */
+    else if (!isfinite(config_get_user(cfg, k)))
+        fputs("null", fp);
+    else
+        fputs(val, fp);
+}
+
+/* "parameters": {"model": {…}, "run": {…}, "hbm": {…}}, every key in table order. */
+static void write_parameters(FILE *fp, const gs_config *cfg)
+{
+    static const char *const sections[] = {"model", "run", "hbm"};
+    fputs("  \"parameters\": {", fp);
+    for (int sec = 0; sec < 3; sec++) {
+        fprintf(fp, "%s\n    \"%s\": {", sec ? "," : "", sections[sec]);
+        int first = 1;
+        for (size_t i = 0; i < config_key_count(); i++) {
+            const config_key *k = config_key_at(i);
+            if (strcmp(k->section, sections[sec])) continue;
+            fprintf(fp, "%s\"%s\": ", first ? "" : ", ", k->name);
+            json_value(fp, cfg, k);
+            first = 0;
+        }
+        fputs("}", fp);
+    }
+    fputs("\n  }\n", fp);
+}
+
+gs_status manifest_write_config(const char *dir, const manifest_info *mi, const gs_config *cfg, const int *given,
+                                char *err, size_t errlen)
+{
+    char path[4096];
+    snprintf(path, sizeof path, "%s/manifest.json", dir);
+    store_file f;
+    gs_status st = store_open(&f, path, err, errlen);
+    if (st != GS_OK) return st;
+    FILE *fp = f.fp;
+    fputs("{\n  \"program\": \"gearsweep\",\n  \"version\": ", fp);
+    json_cstr(fp, mi->version);
+    fputs(",\n  \"command\": ", fp);
+    json_cstr(fp, mi->command);
+    fputs(",\n  \"command_line\": ", fp);
+    json_cstr(fp, mi->command_line);
+    fputs(",\n  \"spec_path\": ", fp);
+    if (mi->spec_path) json_cstr(fp, mi->spec_path); else fputs("null", fp);
+    if (mi->spec_text) {
+        fprintf(fp, ",\n  \"spec_hash\": \"fnv1a64:%016llx\",\n  \"spec\": ",
+                (unsigned long long)plan_hash(mi->spec_text, mi->spec_len));
+        json_string(fp, mi->spec_text, mi->spec_len);
+    }
+    fputs(",\n  \"set\": [", fp);
+    for (int i = 0; i < mi->n_sets; i++) {
+        if (i) fputs(", ", fp);
+        json_cstr(fp, mi->sets[i]);
+    }
+    fputs("],\n", fp);
+    if (mi->job >= 0) {
+        fprintf(fp, "  \"job\": %ld,\n  \"direction\": ", mi->job);
+        if (mi->direction) json_cstr(fp, mi->direction); else fputs("null", fp);
+        fputs(",\n  \"start_from\": ", fp);
+        if (mi->from) json_cstr(fp, mi->from); else fputs("null", fp);
+        fputs(",\n", fp);
+    }
+    fputs("  \"given\": {", fp);
+    int first = 1;
+    for (size_t i = 0; given && i < config_key_count(); i++) {
+        if (!given[i]) continue;
+        const config_key *k = config_key_at(i);
+        fprintf(fp, "%s\"%s\": ", first ? "" : ", ", k->name);
+        json_value(fp, cfg, k);
+        first = 0;
+    }
+    fputs("},\n", fp);
+    write_parameters(fp, cfg);
+    fputs("}\n", fp);
+    return store_commit(&f, err, errlen);
+}
+
+static int dir_has(const char *dir, const char *name)
+{
+    char path[4096];
+    struct stat sb;
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    return stat(path, &sb) == 0;
+}
+
+void manifest_dir_owner(const char *dir, char *name, size_t n)
+{
+    name[0] = '\0';
+    char path[4096], buf[65536];
+    snprintf(path, sizeof path, "%s/manifest.json", dir);
+    FILE *fp = fopen(path, "rb");
+    if (fp) {
+        size_t got = fread(buf, 1, sizeof buf - 1, fp);
+        fclose(fp);
+        buf[got] = '\0';
+        const char *key = "\"command\": \"";
+        const char *p = strstr(buf, key);
+        if (p) {
+            p += strlen(key);
+            const size_t len = strcspn(p, "\"");
+            snprintf(name, n, "%.*s", (int)(len < 32 ? len : 32), p);
+            return;
+        }
+        snprintf(name, n, "run");
+        return;
+    }
+    if (dir_has(dir, "journal.bin") || dir_has(dir, "spec.ini") || dir_has(dir, "poincare.npy") ||
+        dir_has(dir, "run.lock"))
+        snprintf(name, n, "run");
+    else if (dir_has(dir, "frf.csv") || dir_has(dir, "coeffs.npy"))
+        snprintf(name, n, "hbm");
+    else if (dir_has(dir, "timeseries.npy") || dir_has(dir, "spectrum.csv"))
+        snprintf(name, n, "sim");
+}
+
+gs_status manifest_prepare_dir(const char *dir, const char *command, int force, char *err, size_t errlen)
+{
+    char owner[64];
+    manifest_dir_owner(dir, owner, sizeof owner);
+    if (owner[0] && strcmp(owner, command))
+        return gs_fail(err, errlen, GS_ERR_EXISTS,
+                       "%s: holds the results of `gearsweep %s`; %s writes only into a new or empty directory "
+                       "or one of its own results (--force or not): choose another directory", dir, owner, command);
+    gs_status st = store_prepare_dir(dir, force, err, errlen);
+    if (st == GS_ERR_EXISTS && owner[0])
+        return gs_fail(err, errlen, GS_ERR_EXISTS, "%s: holds results of `gearsweep %s` already; --force overwrites them",
+                       dir, command);
+    return st;
+}
+
+void manifest_command_line(int argc, char **argv, char *out, size_t n)
+{
+    out[0] = '\0';
+    for (int i = 0; i < argc; i++) {
+        size_t len = strlen(out);
+        const int quote = strpbrk(argv[i], " \t'\"") != NULL;
+        snprintf(out + len, n - len, "%s%s%s%s", i ? " " : "", quote ? "'" : "", argv[i], quote ? "'" : "");
+    }
 }

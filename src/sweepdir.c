@@ -81,7 +81,7 @@ static gs_status index_journal(const char *jpath, const sweep_plan *s, journal_i
     return st;
 }
 
-static void csv_key_columns(FILE *fp, const sweep_plan *s, size_t unit)
+void sweepdir_key_columns(FILE *fp, const sweep_plan *s, size_t unit)
 {
     size_t idx[PLAN_MAX_AXES];
     const size_t job = unit / (size_t)s->n_dir;
@@ -91,7 +91,7 @@ static void csv_key_columns(FILE *fp, const sweep_plan *s, size_t unit)
     if (s->n_dir == 2) fprintf(fp, ",%s", sweepdir_direction(s, unit));
 }
 
-static void csv_key_header(FILE *fp, const sweep_plan *s)
+void sweepdir_key_header(FILE *fp, const sweep_plan *s)
 {
     fputs("job", fp);
     for (int a = 0; a < s->n_axes; a++) fprintf(fp, ",%s", s->axes[a].key->name);
@@ -124,11 +124,11 @@ static gs_status final_open(final_files *F, const char *dir, const sweep_plan *s
         (st = store_open(&F->poincare, p2, err, errlen)) != GS_OK ||
         (st = store_open(&F->timing, p3, err, errlen)) != GS_OK)
         return st;
-    csv_key_header(F->summary.fp, s);
+    sweepdir_key_header(F->summary.fp, s);
     fputc(',', F->summary.fp);
     summary_header(F->summary.fp, SUMMARY_SWEEP);
     fputc('\n', F->summary.fp);
-    csv_key_header(F->timing.fp, s);
+    sweepdir_key_header(F->timing.fp, s);
     fputs(",thread,wall_s\n", F->timing.fp);
     F->pc_cols = 2 + JOURNAL_PC_COLS + (s->n_dir == 2 ? 1 : 0);
     store_npy_header(F->poincare.fp, pc_rows, F->pc_cols);
@@ -138,11 +138,11 @@ static gs_status final_open(final_files *F, const char *dir, const sweep_plan *s
 /* One unit's summary row, timing row and Poincaré rows. */
 static void final_unit(final_files *F, const sweep_plan *s, size_t u, const journal_record *r)
 {
-    csv_key_columns(F->summary.fp, s, u);
+    sweepdir_key_columns(F->summary.fp, s, u);
     fputc(',', F->summary.fp);
     fwrite(r->row, 1, r->row_len, F->summary.fp);
     fputc('\n', F->summary.fp);
-    csv_key_columns(F->timing.fp, s, u);
+    sweepdir_key_columns(F->timing.fp, s, u);
     fprintf(F->timing.fp, ",%d,%.6f\n", r->thread, r->wall_s);
     double row[2 + JOURNAL_PC_COLS + 1];
     for (uint32_t k = 0; k < r->n_poincare; k++) {
@@ -188,4 +188,65 @@ gs_status sweepdir_finalize(const char *dir, const sweep_plan *s, char *err, siz
         return st;
     }
     return final_commit(&F, err, errlen);
+}
+
+/* The units of a chain that sweepdir_start_state looks back over: status and final state. */
+typedef struct {
+    const sweep_plan *s;
+    size_t chain;
+    signed char *status;    /* by unit: −1 not in the journal, 0 ok, 1 failed */
+    double *s_final;        /* by unit, MODEL_NSTATE each */
+} chain_states;
+
+static gs_status chain_record(void *ctx, const journal_record *r, long offset)
+{
+    (void)offset;
+    chain_states *C = ctx;
+    if (r->unit >= C->s->n_units || plan_unit_chain(C->s, (size_t)r->unit) != C->chain || C->status[r->unit] >= 0)
+        return GS_OK;
+    C->status[r->unit] = r->status == GS_OK ? 0 : 1;
+    memcpy(C->s_final + r->unit * MODEL_NSTATE, r->s_final, sizeof r->s_final);
+    return GS_OK;
+}
+
+gs_status sweepdir_start_state(const char *dir, const sweep_plan *s, size_t unit, double *s0, long *from_unit,
+                               char *err, size_t errlen)
+{
+    *from_unit = -1;
+    if (s->base.run.continuation == CONTINUATION_NONE) return GS_OK;
+    const size_t c = plan_unit_chain(s, unit), len = plan_chain_length(s);
+    size_t pos = 0;
+    while (pos < len && plan_chain_unit(s, c, pos) != unit) pos++;
+    if (pos == 0 || pos >= len) return GS_OK; /* the chain's first unit starts from rest */
+    char jpath[4096];
+    sweepdir_path(jpath, 4096, dir, "journal.bin");
+    journal_header h;
+    gs_status st = journal_read_header(jpath, &h, err, errlen);
+    if (st != GS_OK) return st;
+    if (h.hash != s->hash || h.n_units != s->n_units)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: the journal of another spec (not this sweep's)", jpath);
+    chain_states C = {.s = s, .chain = c, .status = malloc(s->n_units), .s_final = malloc(s->n_units * MODEL_NSTATE * sizeof(double))};
+    if (!C.status || !C.s_final) st = gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
+    if (st == GS_OK) {
+        memset(C.status, -1, s->n_units);
+        st = journal_scan(jpath, &h, chain_record, &C, NULL, NULL, err, errlen);
+    }
+    /* as the runner does: the last good state before the unit in its chain, else rest */
+    for (size_t p = pos; st == GS_OK && p-- > 0;) {
+        const size_t v = plan_chain_unit(s, c, p);
+        if (C.status[v] < 0) {
+            const char *d = sweepdir_direction(s, v);
+            st = gs_fail(err, errlen, GS_ERR_INPUT,
+                         "%s: job %zu%s%s, before this one in its continuation chain, is not in the journal (the "
+                         "sweep has not run it, or it ran in another shard's directory): its start state is unknown",
+                         dir, v / (size_t)s->n_dir, d ? " " : "", d ? d : "");
+        } else if (C.status[v] == 0) {
+            memcpy(s0, C.s_final + v * MODEL_NSTATE, MODEL_NSTATE * sizeof *s0);
+            *from_unit = (long)v;
+            break;
+        }
+    }
+    free(C.status);
+    free(C.s_final);
+    return st;
 }

@@ -20,6 +20,8 @@ Prints PASS/FAIL lines; exit 1 if any check failed.
 import importlib.util
 import math
 import os
+import shutil
+import tempfile
 import sys
 
 import numpy as np
@@ -138,7 +140,12 @@ def main(sim_dir, s1, s2, s1b=None):
     ft = plot.fixed_text(s2, summ2.axes, [("bearing_clearance_um", "10")])
     check(ft.startswith("b_b = 10 μm") and "T_at = 15 N m" in ft and "n = " not in ft,
           "sweep 2 title with --where: '%s'" % ft)
-    empty = plot.fixed_text(sim_dir, [], [])
+    # the sim's manifest.json gives only [run] keys (t_end, record_from): no [model] value is named
+    sim_fixed = plot.fixed_text(sim_dir, [], [])
+    check(sim_fixed == "all other parameters at defaults", "sim manifest without [model] keys: '%s'" % sim_fixed)
+    with tempfile.TemporaryDirectory() as bare:
+        shutil.copy(os.path.join(sim_dir, "summary.csv"), bare)
+        empty = plot.fixed_text(bare, [], [])
     check(empty == "", "no manifest: no fixed values claimed ('%s')" % empty)
     return 1 if failed else 0
 

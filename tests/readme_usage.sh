@@ -4,7 +4,8 @@
 set -u
 bin=${GEARSWEEP:-build/gearsweep}
 usage=$("$bin" --help | sed -n 's/^  \([a-z][a-z]*\) /\1 /p' | tr -s ' ' | sort)
-readme=$(sed -n '/^## Commands/,/^## /p' README.md | sed -n '/^```$/,/^```$/p' |
+# the synopsis is the section's first code block (the lines before its closing fence)
+readme=$(sed -n '/^## Commands/,/^## /p' README.md | awk '/^```/ { n++; next } n == 1' |
          sed -n 's/^gearsweep  *//p' | tr -s ' ' | sort)
 if [ -z "$usage" ] || [ -z "$readme" ]; then
   echo "FAIL: no synopsis found (usage: ${#usage} chars, README: ${#readme} chars)"; exit 1
