@@ -31,4 +31,12 @@ void spectrum_thread_release(void);
 /* The line (≥ 1) of largest amplitude of series k; 0 if there is none. */
 size_t spectrum_dominant(const spectrum *sp, size_t k);
 
+/* The spectra of n_series columns as a table of n_freq rows × (2 + n_series): the line's
+ * frequency (Hz), its order f / f_ref, then each series' amplitude times `scale`; malloc'd
+ * into *table (freed by the caller) with its row count in *rows.  *dominant_order is the
+ * order of series 0's dominant line (spectrum_dominant; 0 when there is none). */
+gs_status spectrum_table(const double *data, size_t n, size_t stride, const int *cols, size_t n_series, double dt,
+                         double f_ref, double scale, double **table, size_t *rows, double *dominant_order, char *err,
+                         size_t errlen);
+
 #endif

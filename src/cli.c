@@ -270,29 +270,9 @@ static int range_column_width(const char *section)
     return width;
 }
 
-static int cmd_params(const cli_args *a)
+/* The inputs, section by section: key, value, unit, range and meaning. */
+static void print_keys(const gs_config *cfg, int md)
 {
-    char err[1024];
-    gs_config cfg;
-    loaded_config l;
-    gs_status st = load_config(a, &cfg, &l, err, sizeof err);
-    loaded_free(&l);
-    if (st != GS_OK) {
-        fprintf(stderr, "gearsweep: %s\n", err);
-        return gs_status_exit_code(st);
-    }
-    gear_model m;
-    if ((st = model_init(&m, &cfg.model, err, sizeof err)) != GS_OK) {
-        fprintf(stderr, "gearsweep: %s\n", err);
-        return gs_status_exit_code(st);
-    }
-    linear_modes modes;
-    if ((st = modes_linear(&m, &modes, err, sizeof err)) != GS_OK) {
-        fprintf(stderr, "gearsweep: %s\n", err);
-        return gs_status_exit_code(st);
-    }
-    const gear_derived *d = &m.d;
-    const int md = a->markdown;
     static const char *const sections[] = {"model", "run", "hbm"};
     static const char *const titles[] = {"**[model]** — the model's parameters (§7)\n\n", "\n**[run]** — protocol and solver\n\n",
                                          "\n**[hbm]** — harmonic balance (`gearsweep hbm`)\n\n"};
@@ -307,7 +287,7 @@ static int cmd_params(const cli_args *a)
             const config_key *k = config_key_at(i);
             if (strcmp(k->section, section)) continue;
             char val[64], range[256];
-            config_format(&cfg, k, val, sizeof val);
+            config_format(cfg, k, val, sizeof val);
             print_range(k, md ? " \\| " : " | ", range, sizeof range);
             if (md) {
                 printf("| `%s` | %s | %s | %s | %s | %s |\n", k->name, k->symbol, k->unit, val, range, k->help);
@@ -320,6 +300,11 @@ static int cmd_params(const cli_args *a)
             }
         }
     }
+}
+
+/* The derived quantities of MODEL.md §2 at the values above. */
+static void print_derived(const gear_derived *d, int md)
+{
     struct { const char *name, *sym, *unit; double v; } derived[] = {
         {"alpha_t", "α_t", "deg", d->alpha_t * 180 / M_PI},
         {"beta", "β", "deg", d->beta * 180 / M_PI},
@@ -352,19 +337,46 @@ static int cmd_params(const cli_args *a)
             put_column(derived[i].unit, 7);
             printf("%s\n", derived[i].sym);
         }
+}
+
+/* The linearised modes, each with the speed at which the mesh frequency meets it. */
+static void print_modes(const linear_modes *modes, int teeth_pinion, int md)
+{
     if (md)
         printf("\n**Linearised modes** (clearances closed, mean stiffness)\n\n| mode | frequency (Hz) | damping ratio | resonance speed, mesh order 1 (r/min) |\n|---|---|---|---|\n");
     else
         printf("\n[modes]  (clearances closed, mean stiffness)\n");
-    for (int i = 0; i < modes.n; i++) {
+    for (int i = 0; i < modes->n; i++) {
         /* ω_m = z_p 2π n/60 equals the mode's frequency at n = 60 f / z_p */
-        double n_res = 60.0 * modes.freq_hz[i] / cfg.model.teeth_pinion;
+        double n_res = 60.0 * modes->freq_hz[i] / teeth_pinion;
         if (md)
-            printf("| %d | %.6g | %.4f | %.1f |\n", i + 1, modes.freq_hz[i], modes.zeta[i], n_res);
+            printf("| %d | %.6g | %.4f | %.1f |\n", i + 1, modes->freq_hz[i], modes->zeta[i], n_res);
         else
-            printf("  mode %d: %10.6g Hz  zeta = %.4f  (mesh resonance at %.1f r/min)\n", i + 1, modes.freq_hz[i],
-                   modes.zeta[i], n_res);
+            printf("  mode %d: %10.6g Hz  zeta = %.4f  (mesh resonance at %.1f r/min)\n", i + 1, modes->freq_hz[i],
+                   modes->zeta[i], n_res);
     }
+}
+
+/* `params`: the configuration, the model made from it and its modes, then the three
+ * listings. */
+static int cmd_params(const cli_args *a)
+{
+    char err[1024];
+    gs_config cfg;
+    loaded_config l;
+    gs_status st = load_config(a, &cfg, &l, err, sizeof err);
+    loaded_free(&l);
+    gear_model m;
+    linear_modes modes;
+    if (st == GS_OK) st = model_init(&m, &cfg.model, err, sizeof err);
+    if (st == GS_OK) st = modes_linear(&m, &modes, err, sizeof err);
+    if (st != GS_OK) {
+        fprintf(stderr, "gearsweep: %s\n", err);
+        return gs_status_exit_code(st);
+    }
+    print_keys(&cfg, a->markdown);
+    print_derived(&m.d, a->markdown);
+    print_modes(&modes, cfg.model.teeth_pinion, a->markdown);
     return 0;
 }
 
@@ -398,7 +410,7 @@ static gs_status write_sim_summary(const cli_args *a, const loaded_config *l, co
 }
 
 static gs_status write_sim_outputs(const cli_args *a, const loaded_config *l, const job_output *job, char *err,
-                                   size_t errlen, size_t *dominant_line, double *dominant_order)
+                                   size_t errlen, double *dominant_order)
 {
     char path[4096];
     gs_status st;
@@ -417,32 +429,20 @@ static gs_status write_sim_outputs(const cli_args *a, const loaded_config *l, co
             return st;
     }
 
-    /* spectrum.csv: y_p z_p y_g z_g x delta_y in μm */
-    *dominant_line = 0;
+    /* spectrum.csv: y_p z_p y_g z_g x delta_y in μm, orders of the mesh frequency */
     *dominant_order = NAN;
     if (o->n_samples >= 2) {
         static const int cols[6] = {1 + Q_YP, 1 + Q_ZP, 1 + Q_YG, 1 + Q_ZG, 1 + Q_X, 1 + MODEL_NSTATE};
-        spectrum sp;
-        if ((st = spectrum_compute(o->samples, o->n_samples, OBS_TS_COLS, cols, 6, o->sample_dt, &sp, err, errlen)) != GS_OK)
-            return st;
+        double *table;
+        size_t rows;
         const double f_mesh = job->model.d.omega_m / (2 * M_PI);
-        double *table = malloc(sp.n_freq * 8 * sizeof *table);
-        if (!table) {
-            spectrum_free(&sp);
-            return gs_fail(err, errlen, GS_ERR_NOMEM, "spectrum table: out of memory");
-        }
-        for (size_t j = 0; j < sp.n_freq; j++) {
-            table[j * 8 + 0] = j * sp.df;
-            table[j * 8 + 1] = j * sp.df / f_mesh;
-            for (int k = 0; k < 6; k++) table[j * 8 + 2 + k] = sp.amp[j * 6 + (size_t)k] * 1e6;
-        }
-        *dominant_line = spectrum_dominant(&sp, 0);
-        *dominant_order = *dominant_line * sp.df / f_mesh;
+        if ((st = spectrum_table(o->samples, o->n_samples, OBS_TS_COLS, cols, 6, o->sample_dt, f_mesh, 1e6, &table,
+                                 &rows, dominant_order, err, errlen)) != GS_OK)
+            return st;
         snprintf(path, sizeof path, "%s/spectrum.csv", a->out_dir);
-        st = store_csv_matrix(path, "freq_hz,order,y_p_um,z_p_um,y_g_um,z_g_um,x_um,delta_y_um", table, sp.n_freq, 8,
-                              err, errlen);
+        st = store_csv_matrix(path, "freq_hz,order,y_p_um,z_p_um,y_g_um,z_g_um,x_um,delta_y_um", table, rows, 8, err,
+                              errlen);
         free(table);
-        spectrum_free(&sp);
         if (st != GS_OK) return st;
     }
     return GS_OK;
@@ -582,9 +582,8 @@ static int cmd_sim(const cli_args *a)
     double wall = wallclock_seconds() - t0;
     integ_workspace_free(ws);
 
-    size_t dom_line = 0;
     double dom_order = NAN;
-    gs_status wst = write_sim_outputs(a, &l, &job, err, sizeof err, &dom_line, &dom_order);
+    gs_status wst = write_sim_outputs(a, &l, &job, err, sizeof err, &dom_order);
     if (wst == GS_OK) wst = write_sim_manifest(a, &l, &cfg, from, err, sizeof err);
     loaded_free(&l);
     const gear_derived *d = &job.model.d;

@@ -93,3 +93,30 @@ size_t spectrum_dominant(const spectrum *sp, size_t k)
         }
     return best;
 }
+
+gs_status spectrum_table(const double *data, size_t n, size_t stride, const int *cols, size_t n_series, double dt,
+                         double f_ref, double scale, double **table, size_t *rows, double *dominant_order, char *err,
+                         size_t errlen)
+{
+    *table = NULL;
+    *rows = 0;
+    spectrum sp;
+    gs_status st = spectrum_compute(data, n, stride, cols, n_series, dt, &sp, err, errlen);
+    if (st != GS_OK) return st;
+    const size_t w = 2 + n_series;
+    double *t = malloc(sp.n_freq * w * sizeof *t);
+    if (!t) {
+        spectrum_free(&sp);
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "spectrum table: out of memory");
+    }
+    for (size_t j = 0; j < sp.n_freq; j++) {
+        t[j * w + 0] = j * sp.df;
+        t[j * w + 1] = j * sp.df / f_ref;
+        for (size_t k = 0; k < n_series; k++) t[j * w + 2 + k] = sp.amp[j * n_series + k] * scale;
+    }
+    *dominant_order = spectrum_dominant(&sp, 0) * sp.df / f_ref;
+    *table = t;
+    *rows = sp.n_freq;
+    spectrum_free(&sp);
+    return GS_OK;
+}
