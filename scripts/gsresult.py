@@ -1,10 +1,11 @@
 """Reading a gearsweep result directory: the one reader that the scripts share.
 
 A directory of `gearsweep run` holds summary.csv, poincare.npy, timing.csv, manifest.json
-and timeseries_<job>[_up|_down].npy; one of `gearsweep sim` holds summary.csv and
-timeseries.npy (README "Outputs").  The column names below are the ones the program writes
-(src/observe.c holds the C list, MODEL.md §2 the state order): a run's manifest.json names
-the Poincaré columns itself, and readers prefer its names.
+and timeseries_<job>[_up|_down].npy; one of `gearsweep sim` holds summary.csv,
+timeseries.npy, spectrum.csv and manifest.json (README "Outputs").  The column names
+below are the ones the program writes (src/observe.c holds the C list, MODEL.md §2 the
+state order): a run's manifest.json names the Poincaré columns itself, and readers prefer
+its names.
 
 Standard library only at import; numpy is imported by the functions that return arrays.
 """

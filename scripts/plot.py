@@ -14,8 +14,9 @@ Reads what `gearsweep sim -o DIR`, `gearsweep run SPEC -o DIR` and `gearsweep hb
                    5 velocities, delta_y, F_y (SI: s, m, m/s, N)
   spectrum.csv     (sim) freq_hz, order, <obs>_um amplitudes (a run's spectra are computed
                    here from the kept time series, the same way)
-  manifest.json    (run) only for the fixed values named in titles (its spec text); a
-                   missing or unreadable manifest just leaves them out
+  manifest.json    only for the fixed values named in titles: a run's spec text, or the
+                   "given" [model] keys of a sim's or hbm's (and the job a `sim --job` re-ran);
+                   a missing or unreadable manifest just leaves them out
   frf.csv          (hbm; a directory without summary.csv) one row per continuation point,
                    read by column name: the parameter (first column), <obs>_p2p_um,
                    <obs>_mean_um, stable, bifurcation, bifurcation_at
@@ -684,7 +685,7 @@ class JobData:
                                     % (run_dir, series_list(have)))
                 need_file(sim_ts, "the time history `gearsweep sim` writes")
             self.job, self.direction, path = int(summ.job[0]), None, sim_ts
-            self.label, self.sim_fixed = sim_label(run_dir)
+            self.label, self.sim_fixed = sim_label(run_dir, summ.axes)
             self.from_run = False
         else:
             self.job = job
@@ -818,9 +819,10 @@ def hermite(t, y, v, tq):
     return h00 * y[i] + h10 * h * v[i] + h01 * y[i + 1] + h11 * h * v[i + 1]
 
 
-def sim_label(run_dir):
+def sim_label(run_dir, axes=()):
     """(label, fixed values) of a sim directory, from its manifest.json (the job of a sweep
-    it re-ran, the [model] keys it was given); without a manifest the directory's name."""
+    it re-ran, the [model] keys it was given other than the sweep's axes, which the title
+    names with the job); without a manifest the directory's name."""
     m = read_manifest(run_dir)
     if not m or m.get("command") != "sim":
         return "gearsweep sim %s" % os.path.basename(os.path.normpath(run_dir)), ""
@@ -829,7 +831,7 @@ def sim_label(run_dir):
         label += " of job %d%s" % (m["job"], " " + m["direction"] if isinstance(m.get("direction"), str) else "")
         if isinstance(m.get("spec_path"), str):
             label += " of " + m["spec_path"]
-    return label, fixed_text(run_dir, [], [])
+    return label, fixed_text(run_dir, list(axes), [])
 
 
 def job_title(jd, what, run_dir, args, note=""):

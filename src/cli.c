@@ -8,6 +8,7 @@
 #include <string.h>
 #include <time.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "integ.h"
@@ -26,7 +27,6 @@
 #include "merge.h"
 #include "manifest.h"
 #include "sweepdir.h"
-#include <sys/stat.h>
 
 /* One entry per command: its synopsis and what it does (the usage text and `CMD --help`). */
 static const struct {
