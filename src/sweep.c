@@ -427,6 +427,13 @@ static gs_status open_output(const sweep_plan *s, const sweep_options *o, run_st
     gs_status st;
     struct stat sb;
     if ((st = store_check_dir(o->out_dir, err, errlen)) != GS_OK) return st;
+    char owner[64];
+    manifest_dir_owner(o->out_dir, owner, sizeof owner);
+    if (!strcmp(owner, "sim") || !strcmp(owner, "hbm"))
+        return gs_fail(err, errlen, GS_ERR_EXISTS,
+                       "%s: holds the results of `gearsweep %s`, not a sweep; %s is refused and nothing was "
+                       "changed: run into a new or empty directory", o->out_dir, owner,
+                       o->resume ? "resuming" : "running there");
     if (!o->resume || stat(o->out_dir, &sb) != 0) return open_fresh(s, o, R, jpath, &want, err, errlen);
     if (!S_ISDIR(sb.st_mode)) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: not a directory", o->out_dir);
     if (stat(mpath, &sb) != 0) return resume_unstarted(s, o, R, jpath, &want, err, errlen);

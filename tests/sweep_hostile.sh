@@ -77,8 +77,13 @@ rm "$T/OTHER/manifest.json" "$T/OTHER/journal.bin"
 mkdir "$T/SPEC_ONLY"; cp "$T/b_none.ini" "$T/SPEC_ONLY/spec.ini"   # another spec's start
 for d in SIM OTHER SPEC_ONLY; do
   (cd "$T/$d" && find . -type f -exec sha256sum {} + | sort) > "$T/$d.before"
-  expect_refused "--resume into $d" "no manifest.json: not a directory of this sweep" \
+  # a sim's directory is known by its manifest; the others hold no manifest
+  pat="no manifest.json: not a directory of this sweep"
+  [ $d = SIM ] && pat="holds the results of \`gearsweep sim\`, not a sweep; resuming is refused"
+  expect_refused "--resume into $d" "$pat" \
     "$G" run "$T/r.ini" -o "$T/$d" --resume --quiet
+  [ $d = SIM ] && expect_refused "run into $d" "holds the results of \`gearsweep sim\`" \
+    "$G" run "$T/r.ini" -o "$T/$d" --quiet
   (cd "$T/$d" && find . -type f -exec sha256sum {} + | sort) > "$T/$d.after"
   cmp -s "$T/$d.before" "$T/$d.after" || fail "--resume into $d changed it: $(diff "$T/$d.before" "$T/$d.after")"
 done
