@@ -181,6 +181,11 @@ static gs_status load_config(const cli_args *a, gs_config *cfg, loaded_config *l
     config_defaults(cfg);
     gs_status st;
     if (a->spec) {
+        struct stat sb;
+        if (stat(a->spec, &sb) == 0 && S_ISDIR(sb.st_mode))
+            return gs_fail(err, errlen, GS_ERR_INPUT,
+                           "%s: a directory, not a spec file (sim RUNDIR --job N re-runs job N of the sweep there)",
+                           a->spec);
         snprintf(l->spec_path, sizeof l->spec_path, "%s", a->spec);
         if ((st = spec_read_file(a->spec, &l->text, &l->len, err, errlen)) != GS_OK) return st;
         if ((st = spec_parse(l->spec_path, l->text, l->len, cfg, &l->origin, NULL, NULL, err, errlen)) != GS_OK)

@@ -71,6 +71,7 @@ expect_refused "--from of another sweep" "journal of another spec" \
   "$G" sim "$T/both.ini" --job 3 --direction up --from "$T/plain" -o "$T/x4"
 expect_refused "--direction without --job" "needs --job N" "$G" sim --direction up -o "$T/x5"
 expect_refused "a sweep spec without --job" "--job N" "$G" sim "$T/plain.ini" -o "$T/x6"
+expect_refused "a run directory without --job" "sim RUNDIR --job N" "$G" sim "$T/plain" -o "$T/x6"
 # a journal that lacks the job before this one: its start state is unknown
 cp -r "$T/both" "$T/cut" && truncate -s 40 "$T/cut/journal.bin"
 expect_refused "journal without the predecessor" "is not in the journal" "$G" sim "$T/cut" --job 3 --direction up -o "$T/x7"
