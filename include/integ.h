@@ -1,6 +1,7 @@
 /* integ.h — the integrator wrapper: the model of model.h integrated through SUNDIALS.
  *
- * The only module that includes SUNDIALS headers.  Methods (MODEL.md run keys):
+ * With newton and nvector_kernels, the only modules that include SUNDIALS headers.
+ * Methods (MODEL.md run keys):
  *   erk — ARKODE ERKStep, adaptive, 5(4) pair: Cash–Karp (default) or Dormand–Prince (erk_table);
  *   bdf — CVODE BDF with a dense direct linear solver, for stiff parameter sets;
  *   rk4 — ERKStep held at a fixed step with the classical RK4 table (the paper's method).

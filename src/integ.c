@@ -17,7 +17,8 @@
  *    erk_table = dormand_prince selects the latter.
  *  - The error weights are SUNDIALS' own, w_i = 1/(rtol |y_i| + atol_i), with one absolute
  *    tolerance per state from tolerance.h (scaled from the problem, or the user's atol_um).
- *  - The serial vector kernels are replaced by optimised ones (see "vector kernels").
+ *  - Every vector carries the kernels of nvector_kernels.h (the library's own are built
+ *    without optimisation).
  *  - The rectangular mesh stiffness jumps at known times: the integration stops there
  *    (stop time) and restarts, and the right-hand side holds the stiffness of the current
  *    piece fixed, so no step ever straddles a jump.
@@ -36,6 +37,7 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include "nvector_kernels.h"
 #include "tolerance.h"
 
 struct integ_workspace {
@@ -64,224 +66,7 @@ struct integ_workspace {
     double seg_c[MODEL_DOF][6]; /* quintic of each coordinate in s = (t − t0)/h */
 };
 
-/* ---- vector kernels ----
- *
- * Debian 12's SUNDIALS 6.4.1 libraries are compiled without optimisation (-O0: every
- * loop index and operand goes through the stack — see `objdump -d` of
- * N_VLinearCombination_Serial).  With a 10-element state the solver's time was ~60 %
- * in these serial vector kernels (callgrind: N_VLinearCombination_Serial alone 40 % of
- * all instructions of a job).  SUNDIALS lets a vector carry its own operations, so the
- * hot ones are replaced here by the same arithmetic in the same order — results are
- * bit for bit those of nvector_serial.c, including its special cases of LinearSum
- * (a = b → a(x + y), a = −b → a(x − y)) — compiled with our flags.  Every vector the
- * solvers use is cloned from ws->y and inherits these operations. */
-
 #define VDATA(v) NV_DATA_S(v)
-#define VLEN(v) NV_LENGTH_S(v)
-
-#if defined(__GNUC__) && MODEL_NSTATE % 2 == 0
-/* Two-lane vectors (SSE2, the x86-64 baseline) for the engine's own length: the
- * arithmetic per lane is the scalar IEEE arithmetic, so the results do not change. */
-#define VK_LANES 1
-typedef double v2d __attribute__((vector_size(16)));
-enum { NPAIR = MODEL_NSTATE / 2 };
-static inline v2d ld2(const double *p)
-{
-    v2d v;
-    memcpy(&v, p, sizeof v);
-    return v;
-}
-static inline void st2(double *p, v2d v) { memcpy(p, &v, sizeof v); }
-#endif
-
-static void vk_linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z)
-{
-    const realtype *xd = VDATA(x), *yd = VDATA(y);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    if (a == b)
-        for (sunindextype i = 0; i < n; i++) zd[i] = a * (xd[i] + yd[i]);
-    else if (a == -b)
-        for (sunindextype i = 0; i < n; i++) zd[i] = a * (xd[i] - yd[i]);
-    else
-        for (sunindextype i = 0; i < n; i++) zd[i] = a * xd[i] + b * yd[i];
-}
-
-static void vk_scale(realtype c, N_Vector x, N_Vector z)
-{
-    const realtype *xd = VDATA(x);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-#ifdef VK_LANES
-    if (n == MODEL_NSTATE) {
-        const v2d cc = {c, c};
-        for (int j = 0; j < NPAIR; j++) st2(zd + 2 * j, cc * ld2(xd + 2 * j));
-        return;
-    }
-#endif
-    for (sunindextype i = 0; i < n; i++) zd[i] = c * xd[i];
-}
-
-static void vk_const(realtype c, N_Vector z)
-{
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    for (sunindextype i = 0; i < n; i++) zd[i] = c;
-}
-
-static void vk_abs(N_Vector x, N_Vector z)
-{
-    const realtype *xd = VDATA(x);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    for (sunindextype i = 0; i < n; i++) zd[i] = fabs(xd[i]);
-}
-
-static void vk_inv(N_Vector x, N_Vector z)
-{
-    const realtype *xd = VDATA(x);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    for (sunindextype i = 0; i < n; i++) zd[i] = 1.0 / xd[i];
-}
-
-static void vk_add_const(N_Vector x, realtype b, N_Vector z)
-{
-    const realtype *xd = VDATA(x);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] + b;
-}
-
-static void vk_prod(N_Vector x, N_Vector y, N_Vector z)
-{
-    const realtype *xd = VDATA(x), *yd = VDATA(y);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] * yd[i];
-}
-
-static realtype vk_wsqrsum(N_Vector x, N_Vector w)
-{
-    const realtype *xd = VDATA(x), *wd = VDATA(w);
-    const sunindextype n = VLEN(x);
-    realtype sum = 0.0;
-    for (sunindextype i = 0; i < n; i++) {
-        const realtype p = xd[i] * wd[i];
-        sum += p * p;
-    }
-    return sum;
-}
-
-static realtype vk_wrms_norm(N_Vector x, N_Vector w)
-{
-    const realtype q = vk_wsqrsum(x, w) / (realtype)VLEN(x);
-    return q <= 0.0 ? 0.0 : sqrt(q);
-}
-
-static realtype vk_max_norm(N_Vector x)
-{
-    const realtype *xd = VDATA(x);
-    const sunindextype n = VLEN(x);
-    realtype m = 0.0;
-    for (sunindextype i = 0; i < n; i++)
-        if (fabs(xd[i]) > m) m = fabs(xd[i]);
-    return m;
-}
-
-/* z = Σ c_i X_i, summed in the order i = 0, 1, … as nvector_serial does; element by
- * element, so z may alias any X_i */
-static int vk_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
-{
-    if (nvec < 1) return -1;
-    if (nvec == 1) {
-        vk_scale(c[0], X[0], z);
-        return 0;
-    }
-    if (nvec == 2) {
-        vk_linear_sum(c[0], X[0], c[1], X[1], z);
-        return 0;
-    }
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-#ifdef VK_LANES
-    if (n == MODEL_NSTATE) {
-        /* the engine's own length: five accumulators held in registers */
-        _Static_assert(NPAIR == 5, "the unrolled kernel is written for 10 states");
-        const v2d c0 = {c[0], c[0]};
-        const realtype *x0 = VDATA(X[0]);
-        v2d a0 = c0 * ld2(x0), a1 = c0 * ld2(x0 + 2), a2 = c0 * ld2(x0 + 4), a3 = c0 * ld2(x0 + 6),
-            a4 = c0 * ld2(x0 + 8);
-        for (int k = 1; k < nvec; k++) {
-            const v2d ck = {c[k], c[k]};
-            const realtype *xk = VDATA(X[k]);
-            a0 += ck * ld2(xk);
-            a1 += ck * ld2(xk + 2);
-            a2 += ck * ld2(xk + 4);
-            a3 += ck * ld2(xk + 6);
-            a4 += ck * ld2(xk + 8);
-        }
-        st2(zd, a0);
-        st2(zd + 2, a1);
-        st2(zd + 4, a2);
-        st2(zd + 6, a3);
-        st2(zd + 8, a4);
-        return 0;
-    }
-#endif
-    enum { MAXV = 32 };
-    if (nvec > MAXV) return -1;
-    const realtype *xd[MAXV];
-    for (int k = 0; k < nvec; k++) xd[k] = VDATA(X[k]);
-    enum { MAXN = 16 };
-    if (n <= MAXN) {
-        /* vector by vector into a local accumulator: the inner loop vectorises */
-        realtype acc[MAXN];
-        for (sunindextype i = 0; i < n; i++) acc[i] = c[0] * xd[0][i];
-        for (int k = 1; k < nvec; k++) {
-            const realtype ck = c[k], *xk = xd[k];
-            for (sunindextype i = 0; i < n; i++) acc[i] += ck * xk[i];
-        }
-        for (sunindextype i = 0; i < n; i++) zd[i] = acc[i];
-        return 0;
-    }
-    for (sunindextype i = 0; i < n; i++) {
-        realtype sum = c[0] * xd[0][i];
-        for (int k = 1; k < nvec; k++) sum += c[k] * xd[k][i];
-        zd[i] = sum;
-    }
-    return 0;
-}
-
-/* Z_k = a_k x + Y_k */
-static int vk_scale_add_multi(int nvec, realtype *a, N_Vector x, N_Vector *Y, N_Vector *Z)
-{
-    if (nvec < 1) return -1;
-    const realtype *xd = VDATA(x);
-    const sunindextype n = VLEN(x);
-    for (int k = 0; k < nvec; k++) {
-        const realtype *yd = VDATA(Y[k]);
-        realtype *zd = VDATA(Z[k]);
-        for (sunindextype i = 0; i < n; i++) zd[i] = a[k] * xd[i] + yd[i];
-    }
-    return 0;
-}
-
-static void use_fast_kernels(N_Vector v)
-{
-    v->ops->nvlinearsum = vk_linear_sum;
-    v->ops->nvscale = vk_scale;
-    v->ops->nvconst = vk_const;
-    v->ops->nvabs = vk_abs;
-    v->ops->nvinv = vk_inv;
-    v->ops->nvaddconst = vk_add_const;
-    v->ops->nvprod = vk_prod;
-    v->ops->nvwsqrsumlocal = vk_wsqrsum;
-    v->ops->nvwrmsnorm = vk_wrms_norm;
-    v->ops->nvmaxnorm = vk_max_norm;
-    v->ops->nvlinearcombination = vk_linear_combination;
-    v->ops->nvscaleaddmulti = vk_scale_add_multi;
-}
 
 /* ---- right-hand side and switching functions, as SUNDIALS wants them ---- */
 
@@ -350,9 +135,9 @@ gs_status integ_workspace_create(integ_workspace **out, char *err, size_t errlen
     /* fused vector operations cut the per-stage overhead of the 10-element state; the
      * solvers' vectors are cloned from y and inherit its operations */
     if (N_VEnableFusedOps_Serial(ws->y, SUNTRUE) != 0) goto fail;
-    use_fast_kernels(ws->y);
-    use_fast_kernels(ws->atol);
-    use_fast_kernels(ws->dky);
+    nvector_kernels_install(ws->y);
+    nvector_kernels_install(ws->atol);
+    nvector_kernels_install(ws->dky);
     N_VConst(0.0, ws->y);
 
     if (erk_create(ws) != 0) goto fail;
@@ -771,57 +556,6 @@ struct ode_integrator {
     char solver_msg[256];
 };
 
-/* z = Σ c_i X_i for any length, in the summation order of nvector_serial (i = 0, 1, …
- * per element), ten elements at a time with their sums held in registers (as
- * vk_linear_combination does for the engine's own length; the extended systems of the
- * Lyapunov module are multiples of it), the rest through a local accumulator.  Each block
- * is read whole before it is written, so z may alias any X_i. */
-static int ode_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
-{
-    if (nvec < 3) return vk_linear_combination(nvec, c, X, z);
-    enum { MAXV = 32 };
-    if (nvec > MAXV) return -1;
-    const realtype *xd[MAXV];
-    for (int k = 0; k < nvec; k++) xd[k] = VDATA(X[k]);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    sunindextype i0 = 0;
-#ifdef VK_LANES
-    for (; i0 + 10 <= n; i0 += 10) {
-        const v2d c0 = {c[0], c[0]};
-        const realtype *x0 = xd[0] + i0;
-        v2d a0 = c0 * ld2(x0), a1 = c0 * ld2(x0 + 2), a2 = c0 * ld2(x0 + 4), a3 = c0 * ld2(x0 + 6),
-            a4 = c0 * ld2(x0 + 8);
-        for (int k = 1; k < nvec; k++) {
-            const v2d ck = {c[k], c[k]};
-            const realtype *xk = xd[k] + i0;
-            a0 += ck * ld2(xk);
-            a1 += ck * ld2(xk + 2);
-            a2 += ck * ld2(xk + 4);
-            a3 += ck * ld2(xk + 6);
-            a4 += ck * ld2(xk + 8);
-        }
-        st2(zd + i0, a0);
-        st2(zd + i0 + 2, a1);
-        st2(zd + i0 + 4, a2);
-        st2(zd + i0 + 6, a3);
-        st2(zd + i0 + 8, a4);
-    }
-#endif
-    enum { BLOCK = 16 };
-    for (; i0 < n; i0 += BLOCK) {
-        const sunindextype m = n - i0 < BLOCK ? n - i0 : BLOCK;
-        realtype acc[BLOCK];
-        for (sunindextype i = 0; i < m; i++) acc[i] = c[0] * xd[0][i0 + i];
-        for (int k = 1; k < nvec; k++) {
-            const realtype ck = c[k], *xk = xd[k] + i0;
-            for (sunindextype i = 0; i < m; i++) acc[i] += ck * xk[i];
-        }
-        for (sunindextype i = 0; i < m; i++) zd[i0 + i] = acc[i];
-    }
-    return 0;
-}
-
 static int ode_rhs(realtype t, N_Vector y, N_Vector ydot, void *user_data)
 {
     ode_integrator *o = user_data;
@@ -891,9 +625,8 @@ gs_status ode_create(ode_integrator **out, int n, char *err, size_t errlen)
     o->atol = N_VNew_Serial(n, o->ctx);
     if (!o->y || !o->atol) goto fail;
     if (N_VEnableFusedOps_Serial(o->y, SUNTRUE) != 0) goto fail;
-    use_fast_kernels(o->y);
-    use_fast_kernels(o->atol);
-    o->y->ops->nvlinearcombination = ode_linear_combination;
+    nvector_kernels_install(o->y);
+    nvector_kernels_install(o->atol);
     N_VConst(0.0, o->y);
     o->tables[ERK_TABLE_CASH_KARP] = ARKodeButcherTable_LoadERK(ARKODE_CASH_KARP_6_4_5);
     o->tables[ERK_TABLE_DORMAND_PRINCE] = ARKodeButcherTable_LoadERK(ARKODE_DORMAND_PRINCE_7_4_5);

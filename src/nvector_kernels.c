@@ -1,0 +1,224 @@
+/* nvector_kernels.c — nvector_kernels.h: serial vector operations with nvector_serial's
+ * arithmetic, compiled with the project's flags.
+ *
+ * Each kernel computes what its nvector_serial.c counterpart computes, element by element
+ * in the same order, including the special cases of LinearSum (a = b → a(x + y),
+ * a = −b → a(x − y)); a linear combination sums its terms in the order i = 0, 1, … as
+ * nvector_serial does.  Where two elements are taken at a time the arithmetic per lane is
+ * the scalar IEEE arithmetic, so the results do not change. */
+#include "nvector_kernels.h"
+
+#include <math.h>
+#include <string.h>
+
+#include <nvector/nvector_serial.h>
+
+#include "model.h"
+
+#define VDATA(v) NV_DATA_S(v)
+#define VLEN(v) NV_LENGTH_S(v)
+
+#if defined(__GNUC__)
+/* Two-lane vectors (SSE2, the x86-64 baseline); the gear state's length MODEL_NSTATE has
+ * loops of its own, unrolled, as the hot case. */
+#define VK_LANES 1
+typedef double v2d __attribute__((vector_size(16)));
+static inline v2d ld2(const double *p)
+{
+    v2d v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+static inline void st2(double *p, v2d v) { memcpy(p, &v, sizeof v); }
+#endif
+
+static void vk_linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z)
+{
+    const realtype *xd = VDATA(x), *yd = VDATA(y);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    if (a == b)
+        for (sunindextype i = 0; i < n; i++) zd[i] = a * (xd[i] + yd[i]);
+    else if (a == -b)
+        for (sunindextype i = 0; i < n; i++) zd[i] = a * (xd[i] - yd[i]);
+    else
+        for (sunindextype i = 0; i < n; i++) zd[i] = a * xd[i] + b * yd[i];
+}
+
+static void vk_scale(realtype c, N_Vector x, N_Vector z)
+{
+    const realtype *xd = VDATA(x);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+#ifdef VK_LANES
+    if (n == MODEL_NSTATE) {
+        const v2d cc = {c, c};
+        for (int j = 0; j < MODEL_NSTATE; j += 2) st2(zd + j, cc * ld2(xd + j));
+        return;
+    }
+#endif
+    for (sunindextype i = 0; i < n; i++) zd[i] = c * xd[i];
+}
+
+static void vk_const(realtype c, N_Vector z)
+{
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    for (sunindextype i = 0; i < n; i++) zd[i] = c;
+}
+
+static void vk_abs(N_Vector x, N_Vector z)
+{
+    const realtype *xd = VDATA(x);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    for (sunindextype i = 0; i < n; i++) zd[i] = fabs(xd[i]);
+}
+
+static void vk_inv(N_Vector x, N_Vector z)
+{
+    const realtype *xd = VDATA(x);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    for (sunindextype i = 0; i < n; i++) zd[i] = 1.0 / xd[i];
+}
+
+static void vk_add_const(N_Vector x, realtype b, N_Vector z)
+{
+    const realtype *xd = VDATA(x);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] + b;
+}
+
+static void vk_prod(N_Vector x, N_Vector y, N_Vector z)
+{
+    const realtype *xd = VDATA(x), *yd = VDATA(y);
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] * yd[i];
+}
+
+static realtype vk_wsqrsum(N_Vector x, N_Vector w)
+{
+    const realtype *xd = VDATA(x), *wd = VDATA(w);
+    const sunindextype n = VLEN(x);
+    realtype sum = 0.0;
+    for (sunindextype i = 0; i < n; i++) {
+        const realtype p = xd[i] * wd[i];
+        sum += p * p;
+    }
+    return sum;
+}
+
+static realtype vk_wrms_norm(N_Vector x, N_Vector w)
+{
+    const realtype q = vk_wsqrsum(x, w) / (realtype)VLEN(x);
+    return q <= 0.0 ? 0.0 : sqrt(q);
+}
+
+static realtype vk_max_norm(N_Vector x)
+{
+    const realtype *xd = VDATA(x);
+    const sunindextype n = VLEN(x);
+    realtype m = 0.0;
+    for (sunindextype i = 0; i < n; i++)
+        if (fabs(xd[i]) > m) m = fabs(xd[i]);
+    return m;
+}
+
+#ifdef VK_LANES
+/* z[i0 … i0+9] = Σ c_k X_k over the same elements, the ten sums held in registers: the
+ * gear state's length, and the extended systems of the Lyapunov module are multiples of
+ * it.  The block is read whole before it is written, so z may alias any X_k. */
+_Static_assert(MODEL_NSTATE == 10, "the unrolled linear combination is written for 10 states");
+static inline __attribute__((always_inline)) void combine_block_of_10(int nvec, const realtype *c, N_Vector *X, realtype *zd, sunindextype i0)
+{
+    const v2d c0 = {c[0], c[0]};
+    const realtype *x0 = VDATA(X[0]) + i0;
+    v2d a0 = c0 * ld2(x0), a1 = c0 * ld2(x0 + 2), a2 = c0 * ld2(x0 + 4), a3 = c0 * ld2(x0 + 6), a4 = c0 * ld2(x0 + 8);
+    for (int k = 1; k < nvec; k++) {
+        const v2d ck = {c[k], c[k]};
+        const realtype *xk = VDATA(X[k]) + i0;
+        a0 += ck * ld2(xk);
+        a1 += ck * ld2(xk + 2);
+        a2 += ck * ld2(xk + 4);
+        a3 += ck * ld2(xk + 6);
+        a4 += ck * ld2(xk + 8);
+    }
+    st2(zd + i0, a0);
+    st2(zd + i0 + 2, a1);
+    st2(zd + i0 + 4, a2);
+    st2(zd + i0 + 6, a3);
+    st2(zd + i0 + 8, a4);
+}
+#endif
+
+/* z = Σ c_k X_k for any length: blocks of ten in registers, the rest vector by vector
+ * into a local accumulator (the inner loop vectorises).  Element by element, so z may
+ * alias any X_k. */
+static int vk_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
+{
+    if (nvec < 1) return -1;
+    if (nvec == 1) {
+        vk_scale(c[0], X[0], z);
+        return 0;
+    }
+    if (nvec == 2) {
+        vk_linear_sum(c[0], X[0], c[1], X[1], z);
+        return 0;
+    }
+    realtype *zd = VDATA(z);
+    const sunindextype n = VLEN(z);
+    sunindextype i0 = 0;
+#ifdef VK_LANES
+    if (n == MODEL_NSTATE) {
+        combine_block_of_10(nvec, c, X, zd, 0);
+        return 0;
+    }
+    for (; i0 + 10 <= n; i0 += 10) combine_block_of_10(nvec, c, X, zd, i0);
+#endif
+    enum { BLOCK = 16 };
+    for (; i0 < n; i0 += BLOCK) {
+        const sunindextype m = n - i0 < BLOCK ? n - i0 : BLOCK;
+        realtype acc[BLOCK];
+        const realtype *x0 = VDATA(X[0]) + i0;
+        for (sunindextype i = 0; i < m; i++) acc[i] = c[0] * x0[i];
+        for (int k = 1; k < nvec; k++) {
+            const realtype ck = c[k], *xk = VDATA(X[k]) + i0;
+            for (sunindextype i = 0; i < m; i++) acc[i] += ck * xk[i];
+        }
+        for (sunindextype i = 0; i < m; i++) zd[i0 + i] = acc[i];
+    }
+    return 0;
+}
+
+/* Z_k = a_k x + Y_k */
+static int vk_scale_add_multi(int nvec, realtype *a, N_Vector x, N_Vector *Y, N_Vector *Z)
+{
+    if (nvec < 1) return -1;
+    const realtype *xd = VDATA(x);
+    const sunindextype n = VLEN(x);
+    for (int k = 0; k < nvec; k++) {
+        const realtype *yd = VDATA(Y[k]);
+        realtype *zd = VDATA(Z[k]);
+        for (sunindextype i = 0; i < n; i++) zd[i] = a[k] * xd[i] + yd[i];
+    }
+    return 0;
+}
+
+void nvector_kernels_install(N_Vector v)
+{
+    v->ops->nvlinearsum = vk_linear_sum;
+    v->ops->nvscale = vk_scale;
+    v->ops->nvconst = vk_const;
+    v->ops->nvabs = vk_abs;
+    v->ops->nvinv = vk_inv;
+    v->ops->nvaddconst = vk_add_const;
+    v->ops->nvprod = vk_prod;
+    v->ops->nvwsqrsumlocal = vk_wsqrsum;
+    v->ops->nvwrmsnorm = vk_wrms_norm;
+    v->ops->nvmaxnorm = vk_max_norm;
+    v->ops->nvlinearcombination = vk_linear_combination;
+    v->ops->nvscaleaddmulti = vk_scale_add_multi;
+}
