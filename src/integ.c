@@ -389,39 +389,7 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
     return GS_OK;
 }
 
-/* Restart the solver at (t, y): after a located switch or a stiffness jump. */
-static gs_status restart(integ_workspace *ws, double t, double tstop, char *err, size_t errlen, integ_stats *acc)
-{
-    if (ws->active_method == METHOD_BDF) {
-        /* CVodeReInit clears the counters: bank them first */
-        long nst = 0, nfe = 0, netf = 0, nfeLS = 0;
-        CHECK(CVodeGetNumSteps(ws->cvode_mem, &nst));
-        CHECK(CVodeGetNumRhsEvals(ws->cvode_mem, &nfe));
-        CHECK(CVodeGetNumErrTestFails(ws->cvode_mem, &netf));
-        CHECK(CVodeGetNumLinRhsEvals(ws->cvode_mem, &nfeLS));
-        acc->steps += nst;
-        acc->rhs_evals += nfe + nfeLS;
-        acc->rejected += netf;
-        realtype h = 0;
-        CHECK(CVodeGetLastStep(ws->cvode_mem, &h));
-        start_segment(ws, t);
-        CHECK(CVodeReInit(ws->cvode_mem, t, ws->y));
-        CHECK(CVodeSetInitStep(ws->cvode_mem, h));
-        CHECK(CVodeSetStopTime(ws->cvode_mem, tstop));
-        return GS_OK;
-    }
-    if (ws->active_method != METHOD_RK4) {
-        realtype h = 0;
-        CHECK(ERKStepGetLastStep(ws->erk_mem, &h));
-        CHECK(ERKStepSetInitStep(ws->erk_mem, h));
-    }
-    start_segment(ws, t); /* the restart state, not the fitted end */
-    CHECK(ERKStepReset(ws->erk_mem, t, ws->y));
-    /* a reset forgets the stop time: arm it again */
-    CHECK(ERKStepSetStopTime(ws->erk_mem, tstop));
-    return GS_OK;
-}
-
+/* Add the solver's counters since its last (re)initialisation to acc. */
 static gs_status read_counters(integ_workspace *ws, integ_stats *acc, char *err, size_t errlen)
 {
     long nst = 0, nfe = 0, netf = 0;
@@ -443,60 +411,132 @@ static gs_status read_counters(integ_workspace *ws, integ_stats *acc, char *err,
     return GS_OK;
 }
 
+/* What ended a step: nothing (an ordinary step), the stop time (a stiffness jump or
+ * t_end) or a located switch. */
+typedef enum { STEP_ON, STEP_AT_STOP, STEP_AT_SWITCH } step_end;
+
+/* Restart the solver at (t, y) after a stiffness jump (the next piece: its stiffness and
+ * stop time, *tstop) or a located switch, keeping the last step size as the first guess. */
+static gs_status restart(integ_workspace *ws, step_end end, double t, double t_end, double *tstop, integ_stats *acc,
+                         char *err, size_t errlen)
+{
+    if (end == STEP_AT_STOP) {
+        acc->jump_restarts++;
+        *tstop = fmin(enter_stiffness_piece(ws, t), t_end);
+    } else {
+        acc->switch_restarts++;
+    }
+    if (ws->active_method == METHOD_BDF) {
+        /* CVodeReInit clears the counters: bank them first */
+        gs_status st = read_counters(ws, acc, err, errlen);
+        if (st != GS_OK) return st;
+        realtype h = 0;
+        CHECK(CVodeGetLastStep(ws->cvode_mem, &h));
+        start_segment(ws, t);
+        CHECK(CVodeReInit(ws->cvode_mem, t, ws->y));
+        CHECK(CVodeSetInitStep(ws->cvode_mem, h));
+        CHECK(CVodeSetStopTime(ws->cvode_mem, *tstop));
+        return GS_OK;
+    }
+    if (ws->active_method != METHOD_RK4) {
+        realtype h = 0;
+        CHECK(ERKStepGetLastStep(ws->erk_mem, &h));
+        CHECK(ERKStepSetInitStep(ws->erk_mem, h));
+    }
+    start_segment(ws, t); /* the restart state, not the fitted end */
+    CHECK(ERKStepReset(ws->erk_mem, t, ws->y));
+    /* a reset forgets the stop time: arm it again */
+    CHECK(ERKStepSetStopTime(ws->erk_mem, *tstop));
+    return GS_OK;
+}
+
+/* Set the workspace up for the job (model m, options opt) and start the solver at
+ * (t0, s0), with its stop time *tstop at the end of the first stiffness piece or t_end. */
+static gs_status start_job(integ_workspace *ws, const gear_model *m, const run_options *opt, double t0,
+                           const double *s0, double t_end, double *tstop, char *err, size_t errlen)
+{
+    ws->model = m;
+    ws->active_method = opt->method;
+    ws->hold_stiffness = m->p.mesh_k_shape == MESH_K_RECTANGULAR;
+    ws->solver_msg[0] = '\0';
+    memcpy(NV_DATA_S(ws->y), s0, MODEL_NSTATE * sizeof *s0);
+
+    if (!(t_end > t0)) return gs_fail(err, errlen, GS_ERR_INPUT, "t_end: %.10g is not after the start %.10g", t_end, t0);
+    /* the paper's fixed-step method crosses kinks as they come; the adaptive ones may locate them */
+    const int nswitch = (opt->switch_roots && opt->method != METHOD_RK4) ? model_switch_count(m) : 0;
+    gs_status st = setup_job(ws, opt, t0, nswitch, err, errlen);
+    if (st != GS_OK) return st;
+
+    *tstop = fmin(enter_stiffness_piece(ws, t0), t_end);
+    start_segment(ws, t0); /* after the piece is entered: its stiffness is the start's */
+    if (ws->active_method == METHOD_BDF) {
+        int flag = CVodeSetStopTime(ws->cvode_mem, *tstop);
+        if (flag < 0) return solver_error(ws, "CVodeSetStopTime", flag, err, errlen);
+    } else {
+        int flag = ERKStepSetStopTime(ws->erk_mem, *tstop);
+        if (flag < 0) return solver_error(ws, "ERKStepSetStopTime", flag, err, errlen);
+    }
+    return GS_OK;
+}
+
+/* One step of the solver from t toward tstop: *tret where it ended, *end what ended it.
+ * A state that is not finite is a failure (GS_ERR_NAN). */
+static gs_status take_step(integ_workspace *ws, double t, double tstop, double *tret, step_end *end, char *err,
+                           size_t errlen)
+{
+    const int bdf = ws->active_method == METHOD_BDF;
+    realtype tr = t;
+    const int flag = bdf ? CVode(ws->cvode_mem, tstop, ws->y, &tr, CV_ONE_STEP)
+                         : ERKStepEvolve(ws->erk_mem, tstop, ws->y, &tr, ARK_ONE_STEP);
+    if (flag < 0) return solver_error(ws, bdf ? "CVode" : "ERKStepEvolve", flag, err, errlen);
+    const double *y = NV_DATA_S(ws->y);
+    for (int i = 0; i < MODEL_NSTATE; i++)
+        if (!isfinite(y[i])) return gs_fail(err, errlen, GS_ERR_NAN, "state %d is not finite at t = %.9g s", i, tr);
+    *tret = tr;
+    if (flag == (bdf ? CV_TSTOP_RETURN : ARK_TSTOP_RETURN))
+        *end = STEP_AT_STOP;
+    else if (flag == (bdf ? CV_ROOT_RETURN : ARK_ROOT_RETURN))
+        *end = STEP_AT_SWITCH;
+    else
+        *end = STEP_ON;
+    return GS_OK;
+}
+
+/* Fit the step [t, tret] and hand it to the segment callback; *stop = 1 if the callback
+ * ends the integration there. */
+static gs_status observe_step(integ_workspace *ws, integ_segment_fn on_segment, void *ctx, double t, double tret,
+                              int *stop, char *err, size_t errlen)
+{
+    const double *y = NV_DATA_S(ws->y);
+    gs_status st = fit_step(ws, t, tret, y, err, errlen);
+    if (st != GS_OK) return st;
+    const int rc = on_segment(ctx, ws, t, tret, y);
+    if (rc < 0) return gs_fail(err, errlen, GS_ERR_INTERNAL, "observer failed at t = %.9g s", tret);
+    *stop = rc > 0;
+    return GS_OK;
+}
+
 gs_status integ_run(integ_workspace *ws, const gear_model *m, const run_options *opt,
                     double t0, const double *s0, double t_end,
                     integ_segment_fn on_segment, void *ctx,
                     double *s_final, double *t_final, integ_stats *stats,
                     char *err, size_t errlen)
 {
+    double tstop = t_end;
+    gs_status st = start_job(ws, m, opt, t0, s0, t_end, &tstop, err, errlen);
+    if (st != GS_OK) return st;
+
+    /* step by step until t_end, the callback's stop or a failure; t is the last step's end */
     integ_stats acc = {0};
-    gs_status st = GS_OK;
-    ws->model = m;
-    ws->active_method = opt->method;
-    ws->hold_stiffness = m->p.mesh_k_shape == MESH_K_RECTANGULAR;
-    ws->solver_msg[0] = '\0';
-    double *y = N_VGetArrayPointer(ws->y);
-    memcpy(y, s0, MODEL_NSTATE * sizeof *y);
-
-    if (!(t_end > t0)) return gs_fail(err, errlen, GS_ERR_INPUT, "t_end: %.10g is not after the start %.10g", t_end, t0);
-    /* the paper's fixed-step method crosses kinks as they come; the adaptive ones may locate them */
-    const int nswitch = (opt->switch_roots && opt->method != METHOD_RK4) ? model_switch_count(m) : 0;
-    if ((st = setup_job(ws, opt, t0, nswitch, err, errlen)) != GS_OK) return st;
-
     double t = t0;
-    double piece_end = enter_stiffness_piece(ws, t);
-    start_segment(ws, t);
-    double tstop = fmin(piece_end, t_end);
-    if (ws->active_method == METHOD_BDF) {
-        int flag = CVodeSetStopTime(ws->cvode_mem, tstop);
-        if (flag < 0) return solver_error(ws, "CVodeSetStopTime", flag, err, errlen);
-    } else {
-        int flag = ERKStepSetStopTime(ws->erk_mem, tstop);
-        if (flag < 0) return solver_error(ws, "ERKStepSetStopTime", flag, err, errlen);
-    }
-
-    long steps_taken = 0;
-    for (;;) {
-        realtype tret = t;
-        int flag = ws->active_method == METHOD_BDF ? CVode(ws->cvode_mem, tstop, ws->y, &tret, CV_ONE_STEP)
-                                                   : ERKStepEvolve(ws->erk_mem, tstop, ws->y, &tret, ARK_ONE_STEP);
-        if (flag < 0) {
-            st = solver_error(ws, ws->active_method == METHOD_BDF ? "CVode" : "ERKStepEvolve", flag, err, errlen);
-            break;
-        }
-        for (int i = 0; i < MODEL_NSTATE; i++)
-            if (!isfinite(y[i])) {
-                st = gs_fail(err, errlen, GS_ERR_NAN, "state %d is not finite at t = %.9g s", i, tret);
-                goto done;
-            }
+    for (long steps_taken = 0;;) {
+        double tret = t;
+        step_end end = STEP_ON;
+        if ((st = take_step(ws, t, tstop, &tret, &end, err, errlen)) != GS_OK) break;
         if (on_segment) {
-            if ((st = fit_step(ws, t, tret, y, err, errlen)) != GS_OK) break;
-            int rc = on_segment(ctx, ws, t, tret, y);
-            if (rc < 0) {
-                st = gs_fail(err, errlen, GS_ERR_INTERNAL, "observer failed at t = %.9g s", tret);
-                break;
-            }
-            if (rc > 0) {
+            int stop = 0;
+            if ((st = observe_step(ws, on_segment, ctx, t, tret, &stop, err, errlen)) != GS_OK) break;
+            if (stop) {
                 t = tret;
                 break;
             }
@@ -506,28 +546,15 @@ gs_status integ_run(integ_workspace *ws, const gear_model *m, const run_options 
             st = gs_fail(err, errlen, GS_ERR_STEPS, "max_steps = %.0f reached at t = %.9g s", opt->max_steps, t);
             break;
         }
-        const int at_stop = (ws->active_method == METHOD_BDF) ? flag == CV_TSTOP_RETURN : flag == ARK_TSTOP_RETURN;
-        const int at_root = (ws->active_method == METHOD_BDF) ? flag == CV_ROOT_RETURN : flag == ARK_ROOT_RETURN;
-        if (at_stop && tstop >= t_end) break;
-        if (at_stop) {
-            /* a stiffness jump: next piece, new stop time, fresh start */
-            acc.jump_restarts++;
-            piece_end = enter_stiffness_piece(ws, t);
-            tstop = fmin(piece_end, t_end);
-            if ((st = restart(ws, t, tstop, err, errlen, &acc)) != GS_OK) break;
-        } else if (at_root) {
-            acc.switch_restarts++;
-            if ((st = restart(ws, t, tstop, err, errlen, &acc)) != GS_OK) break;
-        }
+        if (end == STEP_AT_STOP && tstop >= t_end) break;
+        if (end != STEP_ON && (st = restart(ws, end, t, t_end, &tstop, &acc, err, errlen)) != GS_OK) break;
     }
-done:
-    {
-        char cerr[64];
-        gs_status cst = read_counters(ws, &acc, cerr, sizeof cerr);
-        if (st == GS_OK && cst != GS_OK) st = gs_fail(err, errlen, cst, "%s", cerr);
-    }
+
+    char cerr[64];
+    gs_status cst = read_counters(ws, &acc, cerr, sizeof cerr);
+    if (st == GS_OK && cst != GS_OK) st = gs_fail(err, errlen, cst, "%s", cerr);
     if (stats) *stats = acc;
-    if (s_final) memcpy(s_final, y, MODEL_NSTATE * sizeof *y);
+    if (s_final) memcpy(s_final, NV_DATA_S(ws->y), MODEL_NSTATE * sizeof *s_final);
     if (t_final) *t_final = t;
     return st;
 }
