@@ -272,110 +272,155 @@ static int polish_step(size_t n, double *u, newton_fn f, newton_jac_fn jac, void
     return rc;
 }
 
-gs_status newton_solve(size_t n, double *u, newton_fn f, newton_jac_fn jac, void *ctx,
-                       const newton_options *opt, newton_stats *stats, char *err, size_t errlen)
-{
-    newton_call call = {.f = f, .jac = jac, .ctx = ctx, .n = n};
-    memset(stats, 0, sizeof *stats);
-    stats->fnorm = NAN;
-    SUNContext sctx = NULL;
-    N_Vector uu = NULL, us = NULL, fs = NULL;
-    SUNMatrix J = NULL;
-    SUNLinearSolver LS = NULL;
-    void *kin = NULL;
-    gs_status st = GS_OK;
-    const char *what = NULL;
-    int flag = 0;
+/* The SUNDIALS objects of one newton_solve, and where setting them up failed. */
+typedef struct {
+    newton_call call; /* KINSOL's user data */
+    SUNContext sctx;
+    N_Vector uu, us, fs; /* the iterate (the caller's array), the scalings of u and F */
+    SUNMatrix J;
+    SUNLinearSolver LS;
+    void *kin;
+    const char *what; /* the call that failed */
+    int flag;         /* its return flag (0: none) */
+} newton_solver;
 
-    if (n == 0) return gs_fail(err, errlen, GS_ERR_INTERNAL, "newton: empty system");
-    if (SUNContext_Create(NULL, &sctx) != 0) {
-        sctx = NULL;
-        what = "SUNContext_Create";
-        goto fail;
+static gs_status setup_failure(const newton_solver *s, gs_status st, char *err, size_t errlen)
+{
+    return gs_fail(err, errlen, st, "newton: %s failed (flag %d)%s%s", s->what, s->flag,
+                   s->call.kin_msg[0] ? ": " : "", s->call.kin_msg);
+}
+
+/* The context, vectors, matrix, linear solver and KINSOL memory of a solve on u (wrapped:
+ * the solution lands in u), with the scalings of opt. */
+static gs_status solver_create(newton_solver *s, size_t n, double *u, const newton_options *opt, char *err,
+                               size_t errlen)
+{
+    if (SUNContext_Create(NULL, &s->sctx) != 0) {
+        s->sctx = NULL;
+        s->what = "SUNContext_Create";
+        return setup_failure(s, GS_ERR_SOLVER, err, errlen);
     }
     const sunindextype N = (sunindextype)n;
-    uu = N_VMake_Serial(N, u, sctx); /* wraps the caller's array: the solution lands in u */
-    us = N_VNew_Serial(N, sctx);
-    fs = N_VNew_Serial(N, sctx);
-    J = SUNDenseMatrix(N, N, sctx);
-    if (!uu || !us || !fs || !J) {
-        st = GS_ERR_NOMEM;
-        what = "vectors";
-        goto fail;
+    s->uu = N_VMake_Serial(N, u, s->sctx);
+    s->us = N_VNew_Serial(N, s->sctx);
+    s->fs = N_VNew_Serial(N, s->sctx);
+    s->J = SUNDenseMatrix(N, N, s->sctx);
+    if (!s->uu || !s->us || !s->fs || !s->J) {
+        s->what = "vectors";
+        return setup_failure(s, GS_ERR_NOMEM, err, errlen);
     }
-    LS = lapack_dense(n, opt->block_perm ? opt->block_lead : 0, opt->block_perm, opt->lu, sctx);
-    kin = KINCreate(sctx);
-    if (!LS || !kin) {
-        st = GS_ERR_NOMEM;
-        what = "KINCreate";
-        goto fail;
+    s->LS = lapack_dense(n, opt->block_perm ? opt->block_lead : 0, opt->block_perm, opt->lu, s->sctx);
+    s->kin = KINCreate(s->sctx);
+    if (!s->LS || !s->kin) {
+        s->what = "KINCreate";
+        return setup_failure(s, GS_ERR_NOMEM, err, errlen);
     }
-    double *usd = N_VGetArrayPointer(us), *fsd = N_VGetArrayPointer(fs);
+    double *usd = N_VGetArrayPointer(s->us), *fsd = N_VGetArrayPointer(s->fs);
     for (size_t i = 0; i < n; i++) {
         usd[i] = opt->u_scale ? opt->u_scale[i] : 1.0;
         fsd[i] = opt->f_scale ? opt->f_scale[i] : 1.0;
     }
-    if ((flag = KINInit(kin, sys_fn, uu)) != KIN_SUCCESS) { what = "KINInit"; goto fail; }
-    if ((flag = KINSetErrHandlerFn(kin, err_handler, &call)) != KIN_SUCCESS) { what = "KINSetErrHandlerFn"; goto fail; }
-    if ((flag = KINSetUserData(kin, &call)) != KIN_SUCCESS) { what = "KINSetUserData"; goto fail; }
-    if ((flag = KINSetLinearSolver(kin, LS, J)) != KIN_SUCCESS) { what = "KINSetLinearSolver"; goto fail; }
-    if (jac && (flag = KINSetJacFn(kin, jac_fn)) != KIN_SUCCESS) { what = "KINSetJacFn"; goto fail; }
-    if ((flag = KINSetMaxSetupCalls(kin, 1)) != KIN_SUCCESS) { what = "KINSetMaxSetupCalls"; goto fail; }
-    if ((flag = KINSetFuncNormTol(kin, opt->fnorm_tol)) != KIN_SUCCESS) { what = "KINSetFuncNormTol"; goto fail; }
-    if ((flag = KINSetScaledStepTol(kin, opt->step_tol)) != KIN_SUCCESS) { what = "KINSetScaledStepTol"; goto fail; }
-    if ((flag = KINSetNumMaxIters(kin, opt->max_iters)) != KIN_SUCCESS) { what = "KINSetNumMaxIters"; goto fail; }
-    if (opt->max_step > 0 && (flag = KINSetMaxNewtonStep(kin, opt->max_step)) != KIN_SUCCESS) {
-        what = "KINSetMaxNewtonStep";
-        goto fail;
-    }
+    return GS_OK;
+}
 
-    flag = KINSol(kin, uu, opt->line_search ? KIN_LINESEARCH : KIN_NONE, us, fs);
+/* A KINSOL call that must return KIN_SUCCESS: else the solve fails, naming it. */
+#define KIN_SET(fn, ...)                                                              \
+    do {                                                                              \
+        if ((s->flag = fn(__VA_ARGS__)) != KIN_SUCCESS) {                             \
+            s->what = #fn;                                                            \
+            return setup_failure(s, GS_ERR_SOLVER, err, errlen);                      \
+        }                                                                             \
+    } while (0)
+
+/* KINSOL's settings: the system, its Jacobian (or KINSOL's difference quotients), a fresh
+ * Jacobian every iteration (see the top of the file) and the tolerances of opt. */
+static gs_status solver_configure(newton_solver *s, const newton_options *opt, char *err, size_t errlen)
+{
+    void *kin = s->kin;
+    KIN_SET(KINInit, kin, sys_fn, s->uu);
+    KIN_SET(KINSetErrHandlerFn, kin, err_handler, &s->call);
+    KIN_SET(KINSetUserData, kin, &s->call);
+    KIN_SET(KINSetLinearSolver, kin, s->LS, s->J);
+    if (s->call.jac) KIN_SET(KINSetJacFn, kin, jac_fn);
+    KIN_SET(KINSetMaxSetupCalls, kin, 1);
+    KIN_SET(KINSetFuncNormTol, kin, opt->fnorm_tol);
+    KIN_SET(KINSetScaledStepTol, kin, opt->step_tol);
+    KIN_SET(KINSetNumMaxIters, kin, opt->max_iters);
+    if (opt->max_step > 0) KIN_SET(KINSetMaxNewtonStep, kin, opt->max_step);
+    return GS_OK;
+}
+
+/* max |f_scale·F(u)|, for an initial guess that KINSOL accepted without reporting its
+ * norm; NAN if F cannot be evaluated there. */
+static double initial_guess_norm(const newton_solver *s, size_t n, const double *u)
+{
+    double fnorm = NAN;
+    const double *fv = N_VGetArrayPointer(s->fs);
+    N_Vector fu = N_VNew_Serial((sunindextype)n, s->sctx);
+    if (fu && s->call.f(s->call.ctx, u, N_VGetArrayPointer(fu)) == 0) {
+        fnorm = 0;
+        const double *fd = N_VGetArrayPointer(fu);
+        for (size_t i = 0; i < n; i++) fnorm = fmax(fnorm, fabs(fd[i] * fv[i]));
+    }
+    if (fu) N_VDestroy(fu);
+    return fnorm;
+}
+
+/* KINSol from u, the polishing step if asked, the statistics and the verdict. */
+static gs_status solver_run(newton_solver *s, size_t n, double *u, const newton_options *opt, newton_stats *stats,
+                            char *err, size_t errlen)
+{
+    const newton_call *c = &s->call;
+    const int flag = KINSol(s->kin, s->uu, opt->line_search ? KIN_LINESEARCH : KIN_NONE, s->us, s->fs);
     long iters = 0;
     double fnorm = NAN;
-    KINGetNumNonlinSolvIters(kin, &iters);
-    KINGetFuncNorm(kin, &fnorm);
+    KIN_SET(KINGetNumNonlinSolvIters, s->kin, &iters);
+    KIN_SET(KINGetFuncNorm, s->kin, &fnorm);
     stats->iters = iters;
-    stats->f_evals = call.f_evals;
+    stats->f_evals = c->f_evals;
     if (flag == KIN_INITIAL_GUESS_OK || iters == 0) {
         /* KINSOL does not report the norm of an accepted initial guess: measure it */
-        const double *fv = N_VGetArrayPointer(fs);
-        N_Vector fu = N_VNew_Serial(N, sctx);
-        if (fu && f(ctx, u, N_VGetArrayPointer(fu)) == 0) {
-            fnorm = 0;
-            const double *fd = N_VGetArrayPointer(fu);
-            for (size_t i = 0; i < n; i++) fnorm = fmax(fnorm, fabs(fd[i] * fv[i]));
-        }
-        if (fu) N_VDestroy(fu);
+        const double measured = initial_guess_norm(s, n, u);
+        if (!isnan(measured)) fnorm = measured;
     }
-    if (flag >= 0 && fnorm <= opt->fnorm_tol && opt->polish && jac) {
-        const int rc = polish_step(n, u, f, jac, ctx, ((lapack_ls *)LS->content)->bl, SUNDenseMatrix_Data(J),
-                                   N_VGetArrayPointer(fs), &fnorm);
-        if (rc < 0) {
-            st = gs_fail(err, errlen, GS_ERR_NOMEM, "newton: the polishing step failed");
-            goto done;
-        }
+    if (flag >= 0 && fnorm <= opt->fnorm_tol && opt->polish && c->jac) {
+        const int rc = polish_step(n, u, c->f, c->jac, c->ctx, ((lapack_ls *)s->LS->content)->bl,
+                                   SUNDenseMatrix_Data(s->J), N_VGetArrayPointer(s->fs), &fnorm);
+        if (rc < 0) return gs_fail(err, errlen, GS_ERR_NOMEM, "newton: the polishing step failed");
     }
     stats->fnorm = fnorm;
     stats->converged = fnorm <= opt->fnorm_tol;
     stats->singular = flag == KIN_LSETUP_FAIL;
-    if (flag < 0 || !stats->converged) {
-        char *name = KINGetReturnFlagName(flag); /* malloc'd by KINSOL */
-        st = gs_fail(err, errlen, GS_ERR_SOLVER, "newton: KINSol returned %s after %ld iterations, residual %.3g (tolerance %.3g)%s%s",
-                     name ? name : "?", iters, fnorm, opt->fnorm_tol, call.kin_msg[0] ? ": " : "", call.kin_msg);
-        free(name);
-    }
-    goto done;
+    if (flag >= 0 && stats->converged) return GS_OK;
+    char *name = KINGetReturnFlagName(flag); /* malloc'd by KINSOL */
+    gs_status st = gs_fail(err, errlen, GS_ERR_SOLVER,
+                           "newton: KINSol returned %s after %ld iterations, residual %.3g (tolerance %.3g)%s%s",
+                           name ? name : "?", iters, fnorm, opt->fnorm_tol, c->kin_msg[0] ? ": " : "", c->kin_msg);
+    free(name);
+    return st;
+}
 
-fail:
-    if (st == GS_OK) st = GS_ERR_SOLVER;
-    gs_fail(err, errlen, st, "newton: %s failed (flag %d)%s%s", what, flag, call.kin_msg[0] ? ": " : "", call.kin_msg);
-done:
-    if (kin) KINFree(&kin);
-    if (LS) SUNLinSolFree(LS);
-    if (J) SUNMatDestroy(J);
-    if (fs) N_VDestroy(fs);
-    if (us) N_VDestroy(us);
-    if (uu) N_VDestroy(uu);
-    if (sctx) SUNContext_Free(&sctx);
+static void solver_free(newton_solver *s)
+{
+    if (s->kin) KINFree(&s->kin);
+    if (s->LS) SUNLinSolFree(s->LS);
+    if (s->J) SUNMatDestroy(s->J);
+    if (s->fs) N_VDestroy(s->fs);
+    if (s->us) N_VDestroy(s->us);
+    if (s->uu) N_VDestroy(s->uu);
+    if (s->sctx) SUNContext_Free(&s->sctx);
+}
+
+gs_status newton_solve(size_t n, double *u, newton_fn f, newton_jac_fn jac, void *ctx,
+                       const newton_options *opt, newton_stats *stats, char *err, size_t errlen)
+{
+    memset(stats, 0, sizeof *stats);
+    stats->fnorm = NAN;
+    if (n == 0) return gs_fail(err, errlen, GS_ERR_INTERNAL, "newton: empty system");
+    newton_solver s = {.call = {.f = f, .jac = jac, .ctx = ctx, .n = n}};
+    gs_status st = solver_create(&s, n, u, opt, err, errlen);
+    if (st == GS_OK) st = solver_configure(&s, opt, err, errlen);
+    if (st == GS_OK) st = solver_run(&s, n, u, opt, stats, err, errlen);
+    solver_free(&s);
     return st;
 }
