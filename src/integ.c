@@ -149,8 +149,8 @@ gs_status integ_workspace_create(integ_workspace **out, char *err, size_t errlen
      * first-same-as-last form with a fifth stage f(t + h, y_n+1) (row 5 of A = b, b_5 = 0).
      * Why: SUNDIALS 6.4.1 takes any table with c_s = 1 for FSAL and reuses its last stage
      * as f(t_n+1, y_n+1) (llnl/sundials#311).  For the plain 4-stage table that stage is
-     * f(t + h, y_n + h k_3), so every step started from a wrong slope and the method
-     * was of order 3 (tests/test_convergence.c, test_rk4_order).  In this form the reuse
+     * f(t + h, y_n + h k_3), so every step would start from a wrong slope and the method
+     * would be of order 3 (tests/test_convergence.c, test_rk4_order).  In this form the reuse
      * is right, y_n+1 is unchanged (b_5 = 0) and a step still costs four evaluations. */
     const realtype c[5] = {0.0, 0.5, 0.5, 1.0, 1.0};
     const realtype A[25] = {0, 0, 0, 0, 0,
@@ -190,8 +190,8 @@ void integ_workspace_free(integ_workspace *ws)
  * Observers evaluate the solution inside every step (means, extrema, samples), many
  * times per step.  SUNDIALS' own dense output is costly here: ARKODE's default degree-5
  * Hermite interpolant bootstraps itself through two extra right-hand-side evaluations
- * on every call (four, counting the quartic it builds on), so a recording window cost
- * 2.5 times plain integration.  Instead, each step is fitted once: for every coordinate
+ * on every call (four, counting the quartic it builds on), several times per step.
+ * Instead, each step is fitted once: for every coordinate
  * q the quintic Hermite polynomial through q, q̇ and q̈ at both ends of the step — q̇ is
  * a velocity state and q̈ the right-hand side of that velocity, all known exactly at the
  * ends — and the velocities are its derivative.  The coordinates are then of order 6 in
@@ -228,8 +228,8 @@ static void fit_segment(integ_workspace *ws, double t0, double t1, const double 
 /* Fit the step just taken, [t0, t1], from the solver's end values: its start is the
  * previous step's end, or the state the solver was (re)started from (start_segment), so
  * one interpolant call per step, and the dense solution is continuous with two
- * derivatives across steps.  (The interpolant read back at t0 after the step is not
- * exactly the previous end: up to 1e-7 relative in the accelerations with ERKStep.) */
+ * derivatives across steps.  (ERKStep's interpolant read back at t0 after the step is
+ * not exactly the previous end in the accelerations.) */
 static gs_status fit_step(integ_workspace *ws, double t0, double t1, const double *y1, char *err, size_t errlen)
 {
     if (ws->seg_t1 != t0)
@@ -355,9 +355,9 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
          * allocates the stage vectors (and its fused-op arrays) once, at the first step
          * after ERKStepCreate, for the table set then, and never grows them: a later
          * table with more stages would write past them.  And ERKStepReInit does not
-         * clear everything a previous job of another kind left (erk after rk4 differed
-         * in the last digits; the RHS count after a rootfinding job by a few): the
-         * results must not depend on which jobs a thread ran before. */
+         * clear everything a previous job of another kind leaves (an erk job after an
+         * rk4 one would differ in the last digits, the RHS count after a rootfinding job
+         * by a few): the results must not depend on which jobs a thread ran before. */
         erk_free(ws);
         if (erk_create(ws) != 0) return gs_fail(err, errlen, GS_ERR_SOLVER, "ERKStepCreate failed");
     }
@@ -377,11 +377,9 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
     } else {
         CHECK(ERKStepSetFixedStep(ws->erk_mem, 0.0)); /* back to adaptive */
         CHECK(ERKStepSVtolerances(ws->erk_mem, opt->rtol, ws->atol));
-        /* the step controller stays 6.4.1's default PI: the plain I controller (method
-         * 2) saves 9 % of the instructions on the protocol job, but where the step is
-         * held by stability (a damped state at rest) it jitters more, beyond what
+        /* the step controller is 6.4.1's default PI: where the step is held by
+         * stability (a damped state at rest) the plain I controller jitters more than
          * tests/test_static.c allows */
-
         CHECK(ERKStepSetInitStep(ws->erk_mem, 0.0));
     }
     CHECK(ERKStepRootInit(ws->erk_mem, nswitch, nswitch ? switches : NULL));

@@ -12,10 +12,9 @@ void spectrum_global_init(void)
     fftw_make_planner_thread_safe();
 }
 
-/* Making an FFTW plan costs far more than using it, even with FFTW_ESTIMATE (20 160
- * points: 35 M instructions to plan, 0.5 M to transform), and the jobs of a sweep with
- * transient = auto all transform the same length: each thread keeps its last plan, with
- * the arrays it was made for, until a call with another length or
+/* Making an FFTW plan costs far more than using it, even with FFTW_ESTIMATE, and the
+ * jobs of a sweep with transient = auto all transform the same length: each thread keeps
+ * its last plan, with the arrays it was made for, until a call with another length or
  * spectrum_thread_release. */
 static _Thread_local struct {
     size_t n;

@@ -215,8 +215,8 @@ static void test_auto_matches_long_fixed_period2(void **state)
 }
 
 /* With torque fluctuation the stroboscope is the shaft period (45 mesh periods): the
- * whole-orbit test settles within a few shaft periods (the old one-point-per-period test
- * needed 20), on the long run's Poincaré point and peak-to-peak. */
+ * whole-orbit test settles within a few shaft periods, on the long run's Poincaré point
+ * and peak-to-peak. */
 static void test_auto_shaft_period(void **state)
 {
     (void)state;
