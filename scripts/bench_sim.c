@@ -333,6 +333,20 @@ static int engine_job(integ_workspace *ws, const gs_config *cfg, int reps, bench
     return 0;
 }
 
+/* A lever row: the engine on a variant v of the case's configuration, reps runs (the
+ * median kept), with the right-hand side's cost ns_rhs of the case; 0, or −1 if a run
+ * failed. */
+static int lever_row(integ_workspace *ws, const gs_config *v, int reps, const char *case_name, const char *solver,
+                     double ns_rhs, bench_row *row)
+{
+    memset(row, 0, sizeof *row);
+    snprintf(row->case_name, sizeof row->case_name, "%s", case_name);
+    snprintf(row->solver, sizeof row->solver, "%s", solver);
+    if (engine_job(ws, v, reps, row, NULL, NULL)) return -1;
+    row->ns_rhs = ns_rhs;
+    return 0;
+}
+
 static int set_all(gs_config *cfg, int nsets, char **sets)
 {
     char err[512];
@@ -507,85 +521,58 @@ int main(int argc, char **argv)
             rr->p2p_zp_um = rk.p2p_z * 1e6;
             rr->note = ladder[use];
 
+            char solver[sizeof rows[0].solver];
             /* lever: the engine without switch location */
             gs_config alt = cfg;
             alt.run.switch_roots = !cfg.run.switch_roots;
-            bench_row *sw = &rows[nrows++];
-            memset(sw, 0, sizeof *sw);
-            snprintf(sw->case_name, sizeof sw->case_name, "%s", case_names[c]);
-            snprintf(sw->solver, sizeof sw->solver, "engine, switch_roots=%s", alt.run.switch_roots ? "true" : "false");
-            if (engine_job(ws, &alt, reps, sw, NULL, NULL)) {
+            snprintf(solver, sizeof solver, "engine, switch_roots=%s", alt.run.switch_roots ? "true" : "false");
+            if (lever_row(ws, &alt, reps, case_names[c], solver, ns, &rows[nrows++])) {
                 rc = 1;
                 break;
             }
-            sw->ns_rhs = ns;
 
             /* lever: the other Butcher table */
             gs_config tab = cfg;
             tab.run.erk_table = cfg.run.erk_table == ERK_TABLE_CASH_KARP ? ERK_TABLE_DORMAND_PRINCE : ERK_TABLE_CASH_KARP;
-            bench_row *tb = &rows[nrows++];
-            memset(tb, 0, sizeof *tb);
-            snprintf(tb->case_name, sizeof tb->case_name, "%s", case_names[c]);
-            snprintf(tb->solver, sizeof tb->solver, "engine, erk_table=%s",
+            snprintf(solver, sizeof solver, "engine, erk_table=%s",
                      tab.run.erk_table == ERK_TABLE_CASH_KARP ? "cash_karp" : "dormand_prince");
-            if (engine_job(ws, &tab, reps, tb, NULL, NULL)) {
+            if (lever_row(ws, &tab, reps, case_names[c], solver, ns, &rows[nrows++])) {
                 rc = 1;
                 break;
             }
-            tb->ns_rhs = ns;
 
             /* cost of the scaled absolute tolerance: the uniform atol_um = 1e-6 */
             gs_config uni = cfg;
             uni.run.atol = 1e-12;
-            bench_row *ua = &rows[nrows++];
-            memset(ua, 0, sizeof *ua);
-            snprintf(ua->case_name, sizeof ua->case_name, "%s", case_names[c]);
-            snprintf(ua->solver, sizeof ua->solver, "engine, atol_um 1e-6");
-            if (engine_job(ws, &uni, reps, ua, NULL, NULL)) {
+            if (lever_row(ws, &uni, reps, case_names[c], "engine, atol_um 1e-6", ns, &rows[nrows++])) {
                 rc = 1;
                 break;
             }
-            ua->ns_rhs = ns;
 
             /* a looser sweep: rtol 1e-6 */
             gs_config r6 = cfg;
             r6.run.rtol = 1e-6;
-            bench_row *rs = &rows[nrows++];
-            memset(rs, 0, sizeof *rs);
-            snprintf(rs->case_name, sizeof rs->case_name, "%s", case_names[c]);
-            snprintf(rs->solver, sizeof rs->solver, "engine, rtol 1e-6");
-            if (engine_job(ws, &r6, reps, rs, NULL, NULL)) {
+            if (lever_row(ws, &r6, reps, case_names[c], "engine, rtol 1e-6", ns, &rows[nrows++])) {
                 rc = 1;
                 break;
             }
-            rs->ns_rhs = ns;
 
             /* convergence: rtol 1e-10 (the absolute tolerance scales with it by default) */
             gs_config r10 = cfg;
             r10.run.rtol = 1e-10;
-            bench_row *ra = &rows[nrows++];
-            memset(ra, 0, sizeof *ra);
-            snprintf(ra->case_name, sizeof ra->case_name, "%s", case_names[c]);
-            snprintf(ra->solver, sizeof ra->solver, "engine, rtol 1e-10");
-            if (engine_job(ws, &r10, 1, ra, NULL, NULL)) {
+            if (lever_row(ws, &r10, 1, case_names[c], "engine, rtol 1e-10", ns, &rows[nrows++])) {
                 rc = 1;
                 break;
             }
-            ra->ns_rhs = ns;
 
             /* convergence reference: much tighter tolerances, one run */
             gs_config tight = cfg;
             tight.run.rtol = cfg.run.rtol * 1e-2;
             tight.run.atol = cfg.run.atol * 1e-2; /* 0 (scaled) stays 0 */
-            bench_row *tr = &rows[nrows++];
-            memset(tr, 0, sizeof *tr);
-            snprintf(tr->case_name, sizeof tr->case_name, "%s", case_names[c]);
-            snprintf(tr->solver, sizeof tr->solver, "engine, rtol/100 atol/100");
-            if (engine_job(ws, &tight, 1, tr, NULL, NULL)) {
+            if (lever_row(ws, &tight, 1, case_names[c], "engine, rtol/100 atol/100", ns, &rows[nrows++])) {
                 rc = 1;
                 break;
             }
-            tr->ns_rhs = ns;
         }
     print:
         for (int i = 0; i < nrows; i++)

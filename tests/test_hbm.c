@@ -151,6 +151,30 @@ static void linear_case(gs_config *cfg)
     set(cfg, "torque_fluct", "0");
 }
 
+/* The defaults with the bearings closed (b_b = 0) and a steady torque (τ = 0): the
+ * backlash is the one clearance. */
+static void closed_bearings_case(gs_config *cfg)
+{
+    config_defaults(cfg);
+    set(cfg, "bearing_clearance_um", "0");
+    set(cfg, "torque_fluct", "0");
+}
+
+/* The linear case at 3 harmonics solved from zero: *hp and *X (hbm_size entries) are the
+ * caller's to free. */
+static void solve_linear_case(gs_config *cfg, hbm_problem **hp, double **X)
+{
+    char err[512];
+    linear_case(cfg);
+    cfg->hbm.harmonics = 3;
+    *hp = NULL;
+    assert_int_equal(hbm_create(hp, cfg, err, sizeof err), GS_OK);
+    *X = calloc(hbm_size(*hp), sizeof **X);
+    assert_non_null(*X);
+    hbm_solve_info info;
+    assert_int_equal(hbm_solve(*hp, *X, &info, err, sizeof err), GS_OK);
+}
+
 /* HB on cfg vs the exact solution: returns the error relative to the largest coefficient. */
 static double linear_error(const gs_config *cfg)
 {
@@ -395,15 +419,10 @@ static void test_floquet_linear(void **state)
 {
     (void)state;
     gs_config cfg;
-    linear_case(&cfg);
-    cfg.hbm.harmonics = 3;
+    hbm_problem *hp;
+    double *X;
+    solve_linear_case(&cfg, &hp, &X);
     char err[512];
-    hbm_problem *hp = NULL;
-    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
-    double *X = calloc(hbm_size(hp), sizeof *X);
-    assert_non_null(X);
-    hbm_solve_info info;
-    assert_int_equal(hbm_solve(hp, X, &info, err, sizeof err), GS_OK);
     double mr[10], mi[10], mmax;
     assert_int_equal(hbm_floquet(hp, X, 0, mr, mi, &mmax, err, sizeof err), GS_OK);
     linear_system L;
@@ -450,15 +469,9 @@ static void test_orbit_linear(void **state)
 {
     (void)state;
     gs_config cfg;
-    linear_case(&cfg);
-    cfg.hbm.harmonics = 3;
-    char err[512];
-    hbm_problem *hp = NULL;
-    assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
-    double *X = calloc(hbm_size(hp), sizeof *X);
-    assert_non_null(X);
-    hbm_solve_info info;
-    assert_int_equal(hbm_solve(hp, X, &info, err, sizeof err), GS_OK);
+    hbm_problem *hp;
+    double *X;
+    solve_linear_case(&cfg, &hp, &X);
     enum { ROWS = 50 };
     double o[ROWS * HBM_ORBIT_COLS];
     hbm_orbit(hp, X, ROWS, o);
@@ -625,9 +638,7 @@ static reference integrate_reference(const gs_config *base)
 static void convergence_case(const char *rpm)
 {
     gs_config cfg;
-    config_defaults(&cfg);
-    set(&cfg, "bearing_clearance_um", "0");
-    set(&cfg, "torque_fluct", "0");
+    closed_bearings_case(&cfg);
     set(&cfg, "speed_rpm", rpm);
     const reference ref = integrate_reference(&cfg);
     printf("  n = %s r/min: integration (rtol 1e-10, 1500 + 20 mesh periods) p2p y_p = %.6f um, delta_y = %.6f um\n",
@@ -731,9 +742,7 @@ static void test_period_doubling(void **state)
 {
     (void)state;
     gs_config cfg;
-    config_defaults(&cfg);
-    set(&cfg, "bearing_clearance_um", "0");
-    set(&cfg, "torque_fluct", "0");
+    closed_bearings_case(&cfg);
     set(&cfg, "speed_rpm", "2600");
     char err[512];
 
@@ -862,9 +871,7 @@ static void test_locate_period_doubling(void **state)
 {
     (void)state;
     gs_config cfg;
-    config_defaults(&cfg);
-    set(&cfg, "bearing_clearance_um", "0");
-    set(&cfg, "torque_fluct", "0");
+    closed_bearings_case(&cfg);
     set(&cfg, "speed_rpm", "2340");
     cfg.hbm.harmonics = 16;
     char err[512];
@@ -949,9 +956,7 @@ static void test_continuation_speed(void **state)
 {
     (void)state;
     gs_config cfg;
-    config_defaults(&cfg);
-    set(&cfg, "bearing_clearance_um", "0");
-    set(&cfg, "torque_fluct", "0");
+    closed_bearings_case(&cfg);
     cfg.hbm.harmonics = 16;
     cfg.hbm.from = 1300;
     cfg.hbm.to = 1700;
@@ -1013,9 +1018,7 @@ static void test_folds(void **state)
 {
     (void)state;
     gs_config cfg;
-    config_defaults(&cfg);
-    set(&cfg, "bearing_clearance_um", "0");
-    set(&cfg, "torque_fluct", "0");
+    closed_bearings_case(&cfg);
     set(&cfg, "mesh_c", "519");
     set(&cfg, "bearing_c_radial", "541");
     set(&cfg, "bearing_c_axial", "392");

@@ -216,19 +216,27 @@ static void test_corrupt_header(void **state)
     unlink(path);
 }
 
-static void test_write_error_is_sticky(void **state)
+/* A journal on /dev/full (every flush fails with ENOSPC, as on a full disk), and in *b the
+ * encoded record `index` to append to it. */
+static journal *open_on_full_disk(int index, journal_blob *b)
 {
-    (void)state;
-    /* /dev/full: every flush fails with ENOSPC, as on a full disk */
     journal *j;
     char err[512];
     assert_int_equal(journal_open_append(&j, "/dev/full", err, sizeof err), GS_OK);
     journal_record r;
     double pc[4 * JOURNAL_PC_COLS];
     char row[64];
-    make_record(&r, 3, pc, row, sizeof row);
+    make_record(&r, index, pc, row, sizeof row);
+    assert_int_equal(journal_encode(&r, b, err, sizeof err), GS_OK);
+    return j;
+}
+
+static void test_write_error_is_sticky(void **state)
+{
+    (void)state;
     journal_blob b;
-    assert_int_equal(journal_encode(&r, &b, err, sizeof err), GS_OK);
+    journal *j = open_on_full_disk(3, &b);
+    char err[512];
     assert_int_equal(journal_append(j, &b, err, sizeof err), GS_ERR_IO);
     char first[512];
     snprintf(first, sizeof first, "%s", err);
@@ -244,15 +252,9 @@ static void test_unsynced_append_fails_at_sync(void **state)
 {
     (void)state;
     /* an unsynced append only buffers: the full disk shows at journal_sync, and stays */
-    journal *j;
-    char err[512];
-    assert_int_equal(journal_open_append(&j, "/dev/full", err, sizeof err), GS_OK);
-    journal_record r;
-    double pc[4 * JOURNAL_PC_COLS];
-    char row[64];
-    make_record(&r, 4, pc, row, sizeof row);
     journal_blob b;
-    assert_int_equal(journal_encode(&r, &b, err, sizeof err), GS_OK);
+    journal *j = open_on_full_disk(4, &b);
+    char err[512];
     assert_int_equal(journal_append_unsynced(j, &b, err, sizeof err), GS_OK);
     assert_int_equal(journal_sync(j, err, sizeof err), GS_ERR_IO);
     char first[512];
