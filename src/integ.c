@@ -321,32 +321,36 @@ static double enter_stiffness_piece(integ_workspace *ws, double t)
     return next;
 }
 
-static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t0, int nswitch,
-                           char *err, size_t errlen)
+/* CVODE for a method = bdf job from (t0, ws->y): created with its dense linear solver at
+ * the first such job, re-initialised at the next. */
+static gs_status setup_bdf(integ_workspace *ws, const run_options *opt, double t0, int nswitch, char *err,
+                           size_t errlen)
+{
+    if (!ws->cvode_mem) {
+        ws->cvode_mem = CVodeCreate(CV_BDF, ws->ctx);
+        if (!ws->cvode_mem) return gs_fail(err, errlen, GS_ERR_SOLVER, "CVodeCreate failed");
+        CHECK(CVodeSetErrHandlerFn(ws->cvode_mem, keep_cvode_message, ws));
+        CHECK(CVodeInit(ws->cvode_mem, rhs, t0, ws->y));
+        CHECK(CVodeSetUserData(ws->cvode_mem, ws));
+        ws->A = SUNDenseMatrix(MODEL_NSTATE, MODEL_NSTATE, ws->ctx);
+        ws->LS = ws->A ? SUNLinSol_Dense(ws->y, ws->A, ws->ctx) : NULL;
+        if (!ws->LS) return gs_fail(err, errlen, GS_ERR_SOLVER, "dense linear solver: creation failed");
+        CHECK(CVodeSetLinearSolver(ws->cvode_mem, ws->LS, ws->A));
+    } else {
+        CHECK(CVodeReInit(ws->cvode_mem, t0, ws->y));
+    }
+    CHECK(CVodeSVtolerances(ws->cvode_mem, opt->rtol, ws->atol));
+    CHECK(CVodeSetInitStep(ws->cvode_mem, 0.0));
+    CHECK(CVodeRootInit(ws->cvode_mem, nswitch, nswitch ? switches : NULL));
+    if (nswitch) CHECK(CVodeSetNoInactiveRootWarn(ws->cvode_mem));
+    return GS_OK;
+}
+
+/* ERKStep for a method = erk or rk4 job from (t0, ws->y). */
+static gs_status setup_erk(integ_workspace *ws, const run_options *opt, double t0, int nswitch, char *err,
+                           size_t errlen)
 {
     const gear_model *m = ws->model;
-    /* one absolute tolerance per state (tolerance.h: scaled from the problem, or the user's atol_um) */
-    tolerance_absolute(m, opt, NV_DATA_S(ws->atol));
-    if (ws->active_method == METHOD_BDF) {
-        if (!ws->cvode_mem) {
-            ws->cvode_mem = CVodeCreate(CV_BDF, ws->ctx);
-            if (!ws->cvode_mem) return gs_fail(err, errlen, GS_ERR_SOLVER, "CVodeCreate failed");
-            CHECK(CVodeSetErrHandlerFn(ws->cvode_mem, keep_cvode_message, ws));
-            CHECK(CVodeInit(ws->cvode_mem, rhs, t0, ws->y));
-            CHECK(CVodeSetUserData(ws->cvode_mem, ws));
-            ws->A = SUNDenseMatrix(MODEL_NSTATE, MODEL_NSTATE, ws->ctx);
-            ws->LS = ws->A ? SUNLinSol_Dense(ws->y, ws->A, ws->ctx) : NULL;
-            if (!ws->LS) return gs_fail(err, errlen, GS_ERR_SOLVER, "dense linear solver: creation failed");
-            CHECK(CVodeSetLinearSolver(ws->cvode_mem, ws->LS, ws->A));
-        } else {
-            CHECK(CVodeReInit(ws->cvode_mem, t0, ws->y));
-        }
-        CHECK(CVodeSVtolerances(ws->cvode_mem, opt->rtol, ws->atol));
-        CHECK(CVodeSetInitStep(ws->cvode_mem, 0.0));
-        CHECK(CVodeRootInit(ws->cvode_mem, nswitch, nswitch ? switches : NULL));
-        if (nswitch) CHECK(CVodeSetNoInactiveRootWarn(ws->cvode_mem));
-        return GS_OK;
-    }
     const ARKodeButcherTable table = ws->active_method == METHOD_RK4 ? ws->rk4_table
                                      : ws->erk_tables[opt->erk_table == ERK_TABLE_DORMAND_PRINCE];
     if (ws->erk_stages > 0 && (table != ws->erk_last_table || nswitch != ws->erk_last_nswitch)) {
@@ -385,6 +389,16 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
     CHECK(ERKStepRootInit(ws->erk_mem, nswitch, nswitch ? switches : NULL));
     if (nswitch) CHECK(ERKStepSetNoInactiveRootWarn(ws->erk_mem));
     return GS_OK;
+}
+
+
+static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t0, int nswitch,
+                           char *err, size_t errlen)
+{
+    /* one absolute tolerance per state (tolerance.h: scaled from the problem, or the user's atol_um) */
+    tolerance_absolute(ws->model, opt, NV_DATA_S(ws->atol));
+    return ws->active_method == METHOD_BDF ? setup_bdf(ws, opt, t0, nswitch, err, errlen)
+                                           : setup_erk(ws, opt, t0, nswitch, err, errlen);
 }
 
 /* Add the solver's counters since its last (re)initialisation to acc. */
