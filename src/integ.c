@@ -607,7 +607,8 @@ static int ode_roots(realtype t, N_Vector y, realtype *g, void *user_data)
     return o->g(o->user, t, VDATA(y), g) ? -1 : 0;
 }
 
-/* the job's error weights (erk_weights) with this integrator's rtol and atol */
+/* the gear job's error weights, w_i = 1/(rtol |y_i| + atol_i), with this integrator's rtol
+ * and atol */
 static int ode_weights(N_Vector y, N_Vector ewt, void *user_data)
 {
     const ode_integrator *o = user_data;
