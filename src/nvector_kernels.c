@@ -154,28 +154,15 @@ static inline __attribute__((always_inline)) void combine_block_of_10(int nvec, 
 }
 #endif
 
-/* z = Σ c_k X_k for any length: blocks of ten in registers, the rest vector by vector
- * into a local accumulator (the inner loop vectorises).  Element by element, so z may
- * alias any X_k. */
-static int vk_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
+/* z = Σ c_k X_k (k ≥ 3 terms) for any length: blocks of ten in registers, the rest vector
+ * by vector into a local accumulator (the inner loop vectorises).  Apart from the hot
+ * case of the gear state's length, so that its call stays lean. */
+static __attribute__((noinline)) void combine_any_length(int nvec, const realtype *c, N_Vector *X, N_Vector z)
 {
-    if (nvec < 1) return -1;
-    if (nvec == 1) {
-        vk_scale(c[0], X[0], z);
-        return 0;
-    }
-    if (nvec == 2) {
-        vk_linear_sum(c[0], X[0], c[1], X[1], z);
-        return 0;
-    }
     realtype *zd = VDATA(z);
     const sunindextype n = VLEN(z);
     sunindextype i0 = 0;
 #ifdef VK_LANES
-    if (n == MODEL_NSTATE) {
-        combine_block_of_10(nvec, c, X, zd, 0);
-        return 0;
-    }
     for (; i0 + 10 <= n; i0 += 10) combine_block_of_10(nvec, c, X, zd, i0);
 #endif
     enum { BLOCK = 16 };
@@ -190,6 +177,27 @@ static int vk_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
         }
         for (sunindextype i = 0; i < m; i++) zd[i0 + i] = acc[i];
     }
+}
+
+/* z = Σ c_k X_k, element by element, so z may alias any X_k. */
+static int vk_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
+{
+    if (nvec < 1) return -1;
+    if (nvec == 1) {
+        vk_scale(c[0], X[0], z);
+        return 0;
+    }
+    if (nvec == 2) {
+        vk_linear_sum(c[0], X[0], c[1], X[1], z);
+        return 0;
+    }
+#ifdef VK_LANES
+    if (VLEN(z) == MODEL_NSTATE) {
+        combine_block_of_10(nvec, c, X, VDATA(z), 0);
+        return 0;
+    }
+#endif
+    combine_any_length(nvec, c, X, z);
     return 0;
 }
 
