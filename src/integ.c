@@ -17,7 +17,8 @@
  *    erk_table = dormand_prince selects the latter.
  *  - The error weights are SUNDIALS' own, w_i = 1/(rtol |y_i| + atol_i), with one absolute
  *    tolerance per state from tolerance.h (scaled from the problem, or the user's atol_um).
- *  - The serial vector kernels are replaced by optimised ones (see "vector kernels").
+ *  - Every vector carries the kernels of nvector_kernels.h (the library's own are built
+ *    without optimisation).
  *  - The rectangular mesh stiffness jumps at known times: the integration stops there
  *    (stop time) and restarts, and the right-hand side holds the stiffness of the current
  *    piece fixed, so no step ever straddles a jump.
@@ -36,6 +37,7 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include "nvector_kernels.h"
 #include "tolerance.h"
 
 struct integ_workspace {
@@ -64,224 +66,7 @@ struct integ_workspace {
     double seg_c[MODEL_DOF][6]; /* quintic of each coordinate in s = (t − t0)/h */
 };
 
-/* ---- vector kernels ----
- *
- * Debian 12's SUNDIALS 6.4.1 libraries are compiled without optimisation (-O0: every
- * loop index and operand goes through the stack — see `objdump -d` of
- * N_VLinearCombination_Serial).  With a 10-element state the solver's time was ~60 %
- * in these serial vector kernels (callgrind: N_VLinearCombination_Serial alone 40 % of
- * all instructions of a job).  SUNDIALS lets a vector carry its own operations, so the
- * hot ones are replaced here by the same arithmetic in the same order — results are
- * bit for bit those of nvector_serial.c, including its special cases of LinearSum
- * (a = b → a(x + y), a = −b → a(x − y)) — compiled with our flags.  Every vector the
- * solvers use is cloned from ws->y and inherits these operations. */
-
 #define VDATA(v) NV_DATA_S(v)
-#define VLEN(v) NV_LENGTH_S(v)
-
-#if defined(__GNUC__) && MODEL_NSTATE % 2 == 0
-/* Two-lane vectors (SSE2, the x86-64 baseline) for the engine's own length: the
- * arithmetic per lane is the scalar IEEE arithmetic, so the results do not change. */
-#define VK_LANES 1
-typedef double v2d __attribute__((vector_size(16)));
-enum { NPAIR = MODEL_NSTATE / 2 };
-static inline v2d ld2(const double *p)
-{
-    v2d v;
-    memcpy(&v, p, sizeof v);
-    return v;
-}
-static inline void st2(double *p, v2d v) { memcpy(p, &v, sizeof v); }
-#endif
-
-static void vk_linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z)
-{
-    const realtype *xd = VDATA(x), *yd = VDATA(y);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    if (a == b)
-        for (sunindextype i = 0; i < n; i++) zd[i] = a * (xd[i] + yd[i]);
-    else if (a == -b)
-        for (sunindextype i = 0; i < n; i++) zd[i] = a * (xd[i] - yd[i]);
-    else
-        for (sunindextype i = 0; i < n; i++) zd[i] = a * xd[i] + b * yd[i];
-}
-
-static void vk_scale(realtype c, N_Vector x, N_Vector z)
-{
-    const realtype *xd = VDATA(x);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-#ifdef VK_LANES
-    if (n == MODEL_NSTATE) {
-        const v2d cc = {c, c};
-        for (int j = 0; j < NPAIR; j++) st2(zd + 2 * j, cc * ld2(xd + 2 * j));
-        return;
-    }
-#endif
-    for (sunindextype i = 0; i < n; i++) zd[i] = c * xd[i];
-}
-
-static void vk_const(realtype c, N_Vector z)
-{
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    for (sunindextype i = 0; i < n; i++) zd[i] = c;
-}
-
-static void vk_abs(N_Vector x, N_Vector z)
-{
-    const realtype *xd = VDATA(x);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    for (sunindextype i = 0; i < n; i++) zd[i] = fabs(xd[i]);
-}
-
-static void vk_inv(N_Vector x, N_Vector z)
-{
-    const realtype *xd = VDATA(x);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    for (sunindextype i = 0; i < n; i++) zd[i] = 1.0 / xd[i];
-}
-
-static void vk_add_const(N_Vector x, realtype b, N_Vector z)
-{
-    const realtype *xd = VDATA(x);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] + b;
-}
-
-static void vk_prod(N_Vector x, N_Vector y, N_Vector z)
-{
-    const realtype *xd = VDATA(x), *yd = VDATA(y);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] * yd[i];
-}
-
-static realtype vk_wsqrsum(N_Vector x, N_Vector w)
-{
-    const realtype *xd = VDATA(x), *wd = VDATA(w);
-    const sunindextype n = VLEN(x);
-    realtype sum = 0.0;
-    for (sunindextype i = 0; i < n; i++) {
-        const realtype p = xd[i] * wd[i];
-        sum += p * p;
-    }
-    return sum;
-}
-
-static realtype vk_wrms_norm(N_Vector x, N_Vector w)
-{
-    const realtype q = vk_wsqrsum(x, w) / (realtype)VLEN(x);
-    return q <= 0.0 ? 0.0 : sqrt(q);
-}
-
-static realtype vk_max_norm(N_Vector x)
-{
-    const realtype *xd = VDATA(x);
-    const sunindextype n = VLEN(x);
-    realtype m = 0.0;
-    for (sunindextype i = 0; i < n; i++)
-        if (fabs(xd[i]) > m) m = fabs(xd[i]);
-    return m;
-}
-
-/* z = Σ c_i X_i, summed in the order i = 0, 1, … as nvector_serial does; element by
- * element, so z may alias any X_i */
-static int vk_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
-{
-    if (nvec < 1) return -1;
-    if (nvec == 1) {
-        vk_scale(c[0], X[0], z);
-        return 0;
-    }
-    if (nvec == 2) {
-        vk_linear_sum(c[0], X[0], c[1], X[1], z);
-        return 0;
-    }
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-#ifdef VK_LANES
-    if (n == MODEL_NSTATE) {
-        /* the engine's own length: five accumulators held in registers */
-        _Static_assert(NPAIR == 5, "the unrolled kernel is written for 10 states");
-        const v2d c0 = {c[0], c[0]};
-        const realtype *x0 = VDATA(X[0]);
-        v2d a0 = c0 * ld2(x0), a1 = c0 * ld2(x0 + 2), a2 = c0 * ld2(x0 + 4), a3 = c0 * ld2(x0 + 6),
-            a4 = c0 * ld2(x0 + 8);
-        for (int k = 1; k < nvec; k++) {
-            const v2d ck = {c[k], c[k]};
-            const realtype *xk = VDATA(X[k]);
-            a0 += ck * ld2(xk);
-            a1 += ck * ld2(xk + 2);
-            a2 += ck * ld2(xk + 4);
-            a3 += ck * ld2(xk + 6);
-            a4 += ck * ld2(xk + 8);
-        }
-        st2(zd, a0);
-        st2(zd + 2, a1);
-        st2(zd + 4, a2);
-        st2(zd + 6, a3);
-        st2(zd + 8, a4);
-        return 0;
-    }
-#endif
-    enum { MAXV = 32 };
-    if (nvec > MAXV) return -1;
-    const realtype *xd[MAXV];
-    for (int k = 0; k < nvec; k++) xd[k] = VDATA(X[k]);
-    enum { MAXN = 16 };
-    if (n <= MAXN) {
-        /* vector by vector into a local accumulator: the inner loop vectorises */
-        realtype acc[MAXN];
-        for (sunindextype i = 0; i < n; i++) acc[i] = c[0] * xd[0][i];
-        for (int k = 1; k < nvec; k++) {
-            const realtype ck = c[k], *xk = xd[k];
-            for (sunindextype i = 0; i < n; i++) acc[i] += ck * xk[i];
-        }
-        for (sunindextype i = 0; i < n; i++) zd[i] = acc[i];
-        return 0;
-    }
-    for (sunindextype i = 0; i < n; i++) {
-        realtype sum = c[0] * xd[0][i];
-        for (int k = 1; k < nvec; k++) sum += c[k] * xd[k][i];
-        zd[i] = sum;
-    }
-    return 0;
-}
-
-/* Z_k = a_k x + Y_k */
-static int vk_scale_add_multi(int nvec, realtype *a, N_Vector x, N_Vector *Y, N_Vector *Z)
-{
-    if (nvec < 1) return -1;
-    const realtype *xd = VDATA(x);
-    const sunindextype n = VLEN(x);
-    for (int k = 0; k < nvec; k++) {
-        const realtype *yd = VDATA(Y[k]);
-        realtype *zd = VDATA(Z[k]);
-        for (sunindextype i = 0; i < n; i++) zd[i] = a[k] * xd[i] + yd[i];
-    }
-    return 0;
-}
-
-static void use_fast_kernels(N_Vector v)
-{
-    v->ops->nvlinearsum = vk_linear_sum;
-    v->ops->nvscale = vk_scale;
-    v->ops->nvconst = vk_const;
-    v->ops->nvabs = vk_abs;
-    v->ops->nvinv = vk_inv;
-    v->ops->nvaddconst = vk_add_const;
-    v->ops->nvprod = vk_prod;
-    v->ops->nvwsqrsumlocal = vk_wsqrsum;
-    v->ops->nvwrmsnorm = vk_wrms_norm;
-    v->ops->nvmaxnorm = vk_max_norm;
-    v->ops->nvlinearcombination = vk_linear_combination;
-    v->ops->nvscaleaddmulti = vk_scale_add_multi;
-}
 
 /* ---- right-hand side and switching functions, as SUNDIALS wants them ---- */
 
@@ -350,9 +135,9 @@ gs_status integ_workspace_create(integ_workspace **out, char *err, size_t errlen
     /* fused vector operations cut the per-stage overhead of the 10-element state; the
      * solvers' vectors are cloned from y and inherit its operations */
     if (N_VEnableFusedOps_Serial(ws->y, SUNTRUE) != 0) goto fail;
-    use_fast_kernels(ws->y);
-    use_fast_kernels(ws->atol);
-    use_fast_kernels(ws->dky);
+    nvector_kernels_install(ws->y);
+    nvector_kernels_install(ws->atol);
+    nvector_kernels_install(ws->dky);
     N_VConst(0.0, ws->y);
 
     if (erk_create(ws) != 0) goto fail;
@@ -364,8 +149,8 @@ gs_status integ_workspace_create(integ_workspace **out, char *err, size_t errlen
      * first-same-as-last form with a fifth stage f(t + h, y_n+1) (row 5 of A = b, b_5 = 0).
      * Why: SUNDIALS 6.4.1 takes any table with c_s = 1 for FSAL and reuses its last stage
      * as f(t_n+1, y_n+1) (llnl/sundials#311).  For the plain 4-stage table that stage is
-     * f(t + h, y_n + h k_3), so every step started from a wrong slope and the method
-     * was of order 3 (tests/test_convergence.c, test_rk4_order).  In this form the reuse
+     * f(t + h, y_n + h k_3), so every step would start from a wrong slope and the method
+     * would be of order 3 (tests/test_convergence.c, test_rk4_order).  In this form the reuse
      * is right, y_n+1 is unchanged (b_5 = 0) and a step still costs four evaluations. */
     const realtype c[5] = {0.0, 0.5, 0.5, 1.0, 1.0};
     const realtype A[25] = {0, 0, 0, 0, 0,
@@ -405,8 +190,8 @@ void integ_workspace_free(integ_workspace *ws)
  * Observers evaluate the solution inside every step (means, extrema, samples), many
  * times per step.  SUNDIALS' own dense output is costly here: ARKODE's default degree-5
  * Hermite interpolant bootstraps itself through two extra right-hand-side evaluations
- * on every call (four, counting the quartic it builds on), so a recording window cost
- * 2.5 times plain integration.  Instead, each step is fitted once: for every coordinate
+ * on every call (four, counting the quartic it builds on), several times per step.
+ * Instead, each step is fitted once: for every coordinate
  * q the quintic Hermite polynomial through q, q̇ and q̈ at both ends of the step — q̇ is
  * a velocity state and q̈ the right-hand side of that velocity, all known exactly at the
  * ends — and the velocities are its derivative.  The coordinates are then of order 6 in
@@ -443,8 +228,8 @@ static void fit_segment(integ_workspace *ws, double t0, double t1, const double 
 /* Fit the step just taken, [t0, t1], from the solver's end values: its start is the
  * previous step's end, or the state the solver was (re)started from (start_segment), so
  * one interpolant call per step, and the dense solution is continuous with two
- * derivatives across steps.  (The interpolant read back at t0 after the step is not
- * exactly the previous end: up to 1e-7 relative in the accelerations with ERKStep.) */
+ * derivatives across steps.  (ERKStep's interpolant read back at t0 after the step is
+ * not exactly the previous end in the accelerations.) */
 static gs_status fit_step(integ_workspace *ws, double t0, double t1, const double *y1, char *err, size_t errlen)
 {
     if (ws->seg_t1 != t0)
@@ -536,32 +321,36 @@ static double enter_stiffness_piece(integ_workspace *ws, double t)
     return next;
 }
 
-static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t0, int nswitch,
-                           char *err, size_t errlen)
+/* CVODE for a method = bdf job from (t0, ws->y): created with its dense linear solver at
+ * the first such job, re-initialised at the next. */
+static gs_status setup_bdf(integ_workspace *ws, const run_options *opt, double t0, int nswitch, char *err,
+                           size_t errlen)
+{
+    if (!ws->cvode_mem) {
+        ws->cvode_mem = CVodeCreate(CV_BDF, ws->ctx);
+        if (!ws->cvode_mem) return gs_fail(err, errlen, GS_ERR_SOLVER, "CVodeCreate failed");
+        CHECK(CVodeSetErrHandlerFn(ws->cvode_mem, keep_cvode_message, ws));
+        CHECK(CVodeInit(ws->cvode_mem, rhs, t0, ws->y));
+        CHECK(CVodeSetUserData(ws->cvode_mem, ws));
+        ws->A = SUNDenseMatrix(MODEL_NSTATE, MODEL_NSTATE, ws->ctx);
+        ws->LS = ws->A ? SUNLinSol_Dense(ws->y, ws->A, ws->ctx) : NULL;
+        if (!ws->LS) return gs_fail(err, errlen, GS_ERR_SOLVER, "dense linear solver: creation failed");
+        CHECK(CVodeSetLinearSolver(ws->cvode_mem, ws->LS, ws->A));
+    } else {
+        CHECK(CVodeReInit(ws->cvode_mem, t0, ws->y));
+    }
+    CHECK(CVodeSVtolerances(ws->cvode_mem, opt->rtol, ws->atol));
+    CHECK(CVodeSetInitStep(ws->cvode_mem, 0.0));
+    CHECK(CVodeRootInit(ws->cvode_mem, nswitch, nswitch ? switches : NULL));
+    if (nswitch) CHECK(CVodeSetNoInactiveRootWarn(ws->cvode_mem));
+    return GS_OK;
+}
+
+/* ERKStep for a method = erk or rk4 job from (t0, ws->y). */
+static gs_status setup_erk(integ_workspace *ws, const run_options *opt, double t0, int nswitch, char *err,
+                           size_t errlen)
 {
     const gear_model *m = ws->model;
-    /* one absolute tolerance per state (tolerance.h: scaled from the problem, or the user's atol_um) */
-    tolerance_absolute(m, opt, NV_DATA_S(ws->atol));
-    if (ws->active_method == METHOD_BDF) {
-        if (!ws->cvode_mem) {
-            ws->cvode_mem = CVodeCreate(CV_BDF, ws->ctx);
-            if (!ws->cvode_mem) return gs_fail(err, errlen, GS_ERR_SOLVER, "CVodeCreate failed");
-            CHECK(CVodeSetErrHandlerFn(ws->cvode_mem, keep_cvode_message, ws));
-            CHECK(CVodeInit(ws->cvode_mem, rhs, t0, ws->y));
-            CHECK(CVodeSetUserData(ws->cvode_mem, ws));
-            ws->A = SUNDenseMatrix(MODEL_NSTATE, MODEL_NSTATE, ws->ctx);
-            ws->LS = ws->A ? SUNLinSol_Dense(ws->y, ws->A, ws->ctx) : NULL;
-            if (!ws->LS) return gs_fail(err, errlen, GS_ERR_SOLVER, "dense linear solver: creation failed");
-            CHECK(CVodeSetLinearSolver(ws->cvode_mem, ws->LS, ws->A));
-        } else {
-            CHECK(CVodeReInit(ws->cvode_mem, t0, ws->y));
-        }
-        CHECK(CVodeSVtolerances(ws->cvode_mem, opt->rtol, ws->atol));
-        CHECK(CVodeSetInitStep(ws->cvode_mem, 0.0));
-        CHECK(CVodeRootInit(ws->cvode_mem, nswitch, nswitch ? switches : NULL));
-        if (nswitch) CHECK(CVodeSetNoInactiveRootWarn(ws->cvode_mem));
-        return GS_OK;
-    }
     const ARKodeButcherTable table = ws->active_method == METHOD_RK4 ? ws->rk4_table
                                      : ws->erk_tables[opt->erk_table == ERK_TABLE_DORMAND_PRINCE];
     if (ws->erk_stages > 0 && (table != ws->erk_last_table || nswitch != ws->erk_last_nswitch)) {
@@ -570,9 +359,9 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
          * allocates the stage vectors (and its fused-op arrays) once, at the first step
          * after ERKStepCreate, for the table set then, and never grows them: a later
          * table with more stages would write past them.  And ERKStepReInit does not
-         * clear everything a previous job of another kind left (erk after rk4 differed
-         * in the last digits; the RHS count after a rootfinding job by a few): the
-         * results must not depend on which jobs a thread ran before. */
+         * clear everything a previous job of another kind leaves (an erk job after an
+         * rk4 one would differ in the last digits, the RHS count after a rootfinding job
+         * by a few): the results must not depend on which jobs a thread ran before. */
         erk_free(ws);
         if (erk_create(ws) != 0) return gs_fail(err, errlen, GS_ERR_SOLVER, "ERKStepCreate failed");
     }
@@ -592,11 +381,9 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
     } else {
         CHECK(ERKStepSetFixedStep(ws->erk_mem, 0.0)); /* back to adaptive */
         CHECK(ERKStepSVtolerances(ws->erk_mem, opt->rtol, ws->atol));
-        /* the step controller stays 6.4.1's default PI: the plain I controller (method
-         * 2) saves 9 % of the instructions on the protocol job, but where the step is
-         * held by stability (a damped state at rest) it jitters more, beyond what
+        /* the step controller is 6.4.1's default PI: where the step is held by
+         * stability (a damped state at rest) the plain I controller jitters more than
          * tests/test_static.c allows */
-
         CHECK(ERKStepSetInitStep(ws->erk_mem, 0.0));
     }
     CHECK(ERKStepRootInit(ws->erk_mem, nswitch, nswitch ? switches : NULL));
@@ -604,39 +391,17 @@ static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t
     return GS_OK;
 }
 
-/* Restart the solver at (t, y): after a located switch or a stiffness jump. */
-static gs_status restart(integ_workspace *ws, double t, double tstop, char *err, size_t errlen, integ_stats *acc)
+
+static gs_status setup_job(integ_workspace *ws, const run_options *opt, double t0, int nswitch,
+                           char *err, size_t errlen)
 {
-    if (ws->active_method == METHOD_BDF) {
-        /* CVodeReInit clears the counters: bank them first */
-        long nst = 0, nfe = 0, netf = 0, nfeLS = 0;
-        CHECK(CVodeGetNumSteps(ws->cvode_mem, &nst));
-        CHECK(CVodeGetNumRhsEvals(ws->cvode_mem, &nfe));
-        CHECK(CVodeGetNumErrTestFails(ws->cvode_mem, &netf));
-        CHECK(CVodeGetNumLinRhsEvals(ws->cvode_mem, &nfeLS));
-        acc->steps += nst;
-        acc->rhs_evals += nfe + nfeLS;
-        acc->rejected += netf;
-        realtype h = 0;
-        CHECK(CVodeGetLastStep(ws->cvode_mem, &h));
-        start_segment(ws, t);
-        CHECK(CVodeReInit(ws->cvode_mem, t, ws->y));
-        CHECK(CVodeSetInitStep(ws->cvode_mem, h));
-        CHECK(CVodeSetStopTime(ws->cvode_mem, tstop));
-        return GS_OK;
-    }
-    if (ws->active_method != METHOD_RK4) {
-        realtype h = 0;
-        CHECK(ERKStepGetLastStep(ws->erk_mem, &h));
-        CHECK(ERKStepSetInitStep(ws->erk_mem, h));
-    }
-    start_segment(ws, t); /* the restart state, not the fitted end */
-    CHECK(ERKStepReset(ws->erk_mem, t, ws->y));
-    /* a reset forgets the stop time: arm it again */
-    CHECK(ERKStepSetStopTime(ws->erk_mem, tstop));
-    return GS_OK;
+    /* one absolute tolerance per state (tolerance.h: scaled from the problem, or the user's atol_um) */
+    tolerance_absolute(ws->model, opt, NV_DATA_S(ws->atol));
+    return ws->active_method == METHOD_BDF ? setup_bdf(ws, opt, t0, nswitch, err, errlen)
+                                           : setup_erk(ws, opt, t0, nswitch, err, errlen);
 }
 
+/* Add the solver's counters since its last (re)initialisation to acc. */
 static gs_status read_counters(integ_workspace *ws, integ_stats *acc, char *err, size_t errlen)
 {
     long nst = 0, nfe = 0, netf = 0;
@@ -658,60 +423,132 @@ static gs_status read_counters(integ_workspace *ws, integ_stats *acc, char *err,
     return GS_OK;
 }
 
+/* What ended a step: nothing (an ordinary step), the stop time (a stiffness jump or
+ * t_end) or a located switch. */
+typedef enum { STEP_ON, STEP_AT_STOP, STEP_AT_SWITCH } step_end;
+
+/* Restart the solver at (t, y) after a stiffness jump (the next piece: its stiffness and
+ * stop time, *tstop) or a located switch, keeping the last step size as the first guess. */
+static gs_status restart(integ_workspace *ws, step_end end, double t, double t_end, double *tstop, integ_stats *acc,
+                         char *err, size_t errlen)
+{
+    if (end == STEP_AT_STOP) {
+        acc->jump_restarts++;
+        *tstop = fmin(enter_stiffness_piece(ws, t), t_end);
+    } else {
+        acc->switch_restarts++;
+    }
+    if (ws->active_method == METHOD_BDF) {
+        /* CVodeReInit clears the counters: bank them first */
+        gs_status st = read_counters(ws, acc, err, errlen);
+        if (st != GS_OK) return st;
+        realtype h = 0;
+        CHECK(CVodeGetLastStep(ws->cvode_mem, &h));
+        start_segment(ws, t);
+        CHECK(CVodeReInit(ws->cvode_mem, t, ws->y));
+        CHECK(CVodeSetInitStep(ws->cvode_mem, h));
+        CHECK(CVodeSetStopTime(ws->cvode_mem, *tstop));
+        return GS_OK;
+    }
+    if (ws->active_method != METHOD_RK4) {
+        realtype h = 0;
+        CHECK(ERKStepGetLastStep(ws->erk_mem, &h));
+        CHECK(ERKStepSetInitStep(ws->erk_mem, h));
+    }
+    start_segment(ws, t); /* the restart state, not the fitted end */
+    CHECK(ERKStepReset(ws->erk_mem, t, ws->y));
+    /* a reset forgets the stop time: arm it again */
+    CHECK(ERKStepSetStopTime(ws->erk_mem, *tstop));
+    return GS_OK;
+}
+
+/* Set the workspace up for the job (model m, options opt) and start the solver at
+ * (t0, s0), with its stop time *tstop at the end of the first stiffness piece or t_end. */
+static gs_status start_job(integ_workspace *ws, const gear_model *m, const run_options *opt, double t0,
+                           const double *s0, double t_end, double *tstop, char *err, size_t errlen)
+{
+    ws->model = m;
+    ws->active_method = opt->method;
+    ws->hold_stiffness = m->p.mesh_k_shape == MESH_K_RECTANGULAR;
+    ws->solver_msg[0] = '\0';
+    memcpy(NV_DATA_S(ws->y), s0, MODEL_NSTATE * sizeof *s0);
+
+    if (!(t_end > t0)) return gs_fail(err, errlen, GS_ERR_INPUT, "t_end: %.10g is not after the start %.10g", t_end, t0);
+    /* the paper's fixed-step method crosses kinks as they come; the adaptive ones may locate them */
+    const int nswitch = (opt->switch_roots && opt->method != METHOD_RK4) ? model_switch_count(m) : 0;
+    gs_status st = setup_job(ws, opt, t0, nswitch, err, errlen);
+    if (st != GS_OK) return st;
+
+    *tstop = fmin(enter_stiffness_piece(ws, t0), t_end);
+    start_segment(ws, t0); /* after the piece is entered: its stiffness is the start's */
+    if (ws->active_method == METHOD_BDF) {
+        int flag = CVodeSetStopTime(ws->cvode_mem, *tstop);
+        if (flag < 0) return solver_error(ws, "CVodeSetStopTime", flag, err, errlen);
+    } else {
+        int flag = ERKStepSetStopTime(ws->erk_mem, *tstop);
+        if (flag < 0) return solver_error(ws, "ERKStepSetStopTime", flag, err, errlen);
+    }
+    return GS_OK;
+}
+
+/* One step of the solver from t toward tstop: *tret where it ended, *end what ended it.
+ * A state that is not finite is a failure (GS_ERR_NAN). */
+static gs_status take_step(integ_workspace *ws, double t, double tstop, double *tret, step_end *end, char *err,
+                           size_t errlen)
+{
+    const int bdf = ws->active_method == METHOD_BDF;
+    realtype tr = t;
+    const int flag = bdf ? CVode(ws->cvode_mem, tstop, ws->y, &tr, CV_ONE_STEP)
+                         : ERKStepEvolve(ws->erk_mem, tstop, ws->y, &tr, ARK_ONE_STEP);
+    if (flag < 0) return solver_error(ws, bdf ? "CVode" : "ERKStepEvolve", flag, err, errlen);
+    const double *y = NV_DATA_S(ws->y);
+    for (int i = 0; i < MODEL_NSTATE; i++)
+        if (!isfinite(y[i])) return gs_fail(err, errlen, GS_ERR_NAN, "state %d is not finite at t = %.9g s", i, tr);
+    *tret = tr;
+    if (flag == (bdf ? CV_TSTOP_RETURN : ARK_TSTOP_RETURN))
+        *end = STEP_AT_STOP;
+    else if (flag == (bdf ? CV_ROOT_RETURN : ARK_ROOT_RETURN))
+        *end = STEP_AT_SWITCH;
+    else
+        *end = STEP_ON;
+    return GS_OK;
+}
+
+/* Fit the step [t, tret] and hand it to the segment callback; *stop = 1 if the callback
+ * ends the integration there. */
+static gs_status observe_step(integ_workspace *ws, integ_segment_fn on_segment, void *ctx, double t, double tret,
+                              int *stop, char *err, size_t errlen)
+{
+    const double *y = NV_DATA_S(ws->y);
+    gs_status st = fit_step(ws, t, tret, y, err, errlen);
+    if (st != GS_OK) return st;
+    const int rc = on_segment(ctx, ws, t, tret, y);
+    if (rc < 0) return gs_fail(err, errlen, GS_ERR_INTERNAL, "observer failed at t = %.9g s", tret);
+    *stop = rc > 0;
+    return GS_OK;
+}
+
 gs_status integ_run(integ_workspace *ws, const gear_model *m, const run_options *opt,
                     double t0, const double *s0, double t_end,
                     integ_segment_fn on_segment, void *ctx,
                     double *s_final, double *t_final, integ_stats *stats,
                     char *err, size_t errlen)
 {
+    double tstop = t_end;
+    gs_status st = start_job(ws, m, opt, t0, s0, t_end, &tstop, err, errlen);
+    if (st != GS_OK) return st;
+
+    /* step by step until t_end, the callback's stop or a failure; t is the last step's end */
     integ_stats acc = {0};
-    gs_status st = GS_OK;
-    ws->model = m;
-    ws->active_method = opt->method;
-    ws->hold_stiffness = m->p.mesh_k_shape == MESH_K_RECTANGULAR;
-    ws->solver_msg[0] = '\0';
-    double *y = N_VGetArrayPointer(ws->y);
-    memcpy(y, s0, MODEL_NSTATE * sizeof *y);
-
-    if (!(t_end > t0)) return gs_fail(err, errlen, GS_ERR_INPUT, "t_end: %.10g is not after the start %.10g", t_end, t0);
-    /* the paper's fixed-step method crosses kinks as they come; the adaptive ones may locate them */
-    const int nswitch = (opt->switch_roots && opt->method != METHOD_RK4) ? model_switch_count(m) : 0;
-    if ((st = setup_job(ws, opt, t0, nswitch, err, errlen)) != GS_OK) return st;
-
     double t = t0;
-    double piece_end = enter_stiffness_piece(ws, t);
-    start_segment(ws, t);
-    double tstop = fmin(piece_end, t_end);
-    if (ws->active_method == METHOD_BDF) {
-        int flag = CVodeSetStopTime(ws->cvode_mem, tstop);
-        if (flag < 0) return solver_error(ws, "CVodeSetStopTime", flag, err, errlen);
-    } else {
-        int flag = ERKStepSetStopTime(ws->erk_mem, tstop);
-        if (flag < 0) return solver_error(ws, "ERKStepSetStopTime", flag, err, errlen);
-    }
-
-    long steps_taken = 0;
-    for (;;) {
-        realtype tret = t;
-        int flag = ws->active_method == METHOD_BDF ? CVode(ws->cvode_mem, tstop, ws->y, &tret, CV_ONE_STEP)
-                                                   : ERKStepEvolve(ws->erk_mem, tstop, ws->y, &tret, ARK_ONE_STEP);
-        if (flag < 0) {
-            st = solver_error(ws, ws->active_method == METHOD_BDF ? "CVode" : "ERKStepEvolve", flag, err, errlen);
-            break;
-        }
-        for (int i = 0; i < MODEL_NSTATE; i++)
-            if (!isfinite(y[i])) {
-                st = gs_fail(err, errlen, GS_ERR_NAN, "state %d is not finite at t = %.9g s", i, tret);
-                goto done;
-            }
+    for (long steps_taken = 0;;) {
+        double tret = t;
+        step_end end = STEP_ON;
+        if ((st = take_step(ws, t, tstop, &tret, &end, err, errlen)) != GS_OK) break;
         if (on_segment) {
-            if ((st = fit_step(ws, t, tret, y, err, errlen)) != GS_OK) break;
-            int rc = on_segment(ctx, ws, t, tret, y);
-            if (rc < 0) {
-                st = gs_fail(err, errlen, GS_ERR_INTERNAL, "observer failed at t = %.9g s", tret);
-                break;
-            }
-            if (rc > 0) {
+            int stop = 0;
+            if ((st = observe_step(ws, on_segment, ctx, t, tret, &stop, err, errlen)) != GS_OK) break;
+            if (stop) {
                 t = tret;
                 break;
             }
@@ -721,28 +558,15 @@ gs_status integ_run(integ_workspace *ws, const gear_model *m, const run_options 
             st = gs_fail(err, errlen, GS_ERR_STEPS, "max_steps = %.0f reached at t = %.9g s", opt->max_steps, t);
             break;
         }
-        const int at_stop = (ws->active_method == METHOD_BDF) ? flag == CV_TSTOP_RETURN : flag == ARK_TSTOP_RETURN;
-        const int at_root = (ws->active_method == METHOD_BDF) ? flag == CV_ROOT_RETURN : flag == ARK_ROOT_RETURN;
-        if (at_stop && tstop >= t_end) break;
-        if (at_stop) {
-            /* a stiffness jump: next piece, new stop time, fresh start */
-            acc.jump_restarts++;
-            piece_end = enter_stiffness_piece(ws, t);
-            tstop = fmin(piece_end, t_end);
-            if ((st = restart(ws, t, tstop, err, errlen, &acc)) != GS_OK) break;
-        } else if (at_root) {
-            acc.switch_restarts++;
-            if ((st = restart(ws, t, tstop, err, errlen, &acc)) != GS_OK) break;
-        }
+        if (end == STEP_AT_STOP && tstop >= t_end) break;
+        if (end != STEP_ON && (st = restart(ws, end, t, t_end, &tstop, &acc, err, errlen)) != GS_OK) break;
     }
-done:
-    {
-        char cerr[64];
-        gs_status cst = read_counters(ws, &acc, cerr, sizeof cerr);
-        if (st == GS_OK && cst != GS_OK) st = gs_fail(err, errlen, cst, "%s", cerr);
-    }
+
+    char cerr[64];
+    gs_status cst = read_counters(ws, &acc, cerr, sizeof cerr);
+    if (st == GS_OK && cst != GS_OK) st = gs_fail(err, errlen, cst, "%s", cerr);
     if (stats) *stats = acc;
-    if (s_final) memcpy(s_final, y, MODEL_NSTATE * sizeof *y);
+    if (s_final) memcpy(s_final, NV_DATA_S(ws->y), MODEL_NSTATE * sizeof *s_final);
     if (t_final) *t_final = t;
     return st;
 }
@@ -771,57 +595,6 @@ struct ode_integrator {
     char solver_msg[256];
 };
 
-/* z = Σ c_i X_i for any length, in the summation order of nvector_serial (i = 0, 1, …
- * per element), ten elements at a time with their sums held in registers (as
- * vk_linear_combination does for the engine's own length; the extended systems of the
- * Lyapunov module are multiples of it), the rest through a local accumulator.  Each block
- * is read whole before it is written, so z may alias any X_i. */
-static int ode_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
-{
-    if (nvec < 3) return vk_linear_combination(nvec, c, X, z);
-    enum { MAXV = 32 };
-    if (nvec > MAXV) return -1;
-    const realtype *xd[MAXV];
-    for (int k = 0; k < nvec; k++) xd[k] = VDATA(X[k]);
-    realtype *zd = VDATA(z);
-    const sunindextype n = VLEN(z);
-    sunindextype i0 = 0;
-#ifdef VK_LANES
-    for (; i0 + 10 <= n; i0 += 10) {
-        const v2d c0 = {c[0], c[0]};
-        const realtype *x0 = xd[0] + i0;
-        v2d a0 = c0 * ld2(x0), a1 = c0 * ld2(x0 + 2), a2 = c0 * ld2(x0 + 4), a3 = c0 * ld2(x0 + 6),
-            a4 = c0 * ld2(x0 + 8);
-        for (int k = 1; k < nvec; k++) {
-            const v2d ck = {c[k], c[k]};
-            const realtype *xk = xd[k] + i0;
-            a0 += ck * ld2(xk);
-            a1 += ck * ld2(xk + 2);
-            a2 += ck * ld2(xk + 4);
-            a3 += ck * ld2(xk + 6);
-            a4 += ck * ld2(xk + 8);
-        }
-        st2(zd + i0, a0);
-        st2(zd + i0 + 2, a1);
-        st2(zd + i0 + 4, a2);
-        st2(zd + i0 + 6, a3);
-        st2(zd + i0 + 8, a4);
-    }
-#endif
-    enum { BLOCK = 16 };
-    for (; i0 < n; i0 += BLOCK) {
-        const sunindextype m = n - i0 < BLOCK ? n - i0 : BLOCK;
-        realtype acc[BLOCK];
-        for (sunindextype i = 0; i < m; i++) acc[i] = c[0] * xd[0][i0 + i];
-        for (int k = 1; k < nvec; k++) {
-            const realtype ck = c[k], *xk = xd[k] + i0;
-            for (sunindextype i = 0; i < m; i++) acc[i] += ck * xk[i];
-        }
-        for (sunindextype i = 0; i < m; i++) zd[i0 + i] = acc[i];
-    }
-    return 0;
-}
-
 static int ode_rhs(realtype t, N_Vector y, N_Vector ydot, void *user_data)
 {
     ode_integrator *o = user_data;
@@ -834,7 +607,8 @@ static int ode_roots(realtype t, N_Vector y, realtype *g, void *user_data)
     return o->g(o->user, t, VDATA(y), g) ? -1 : 0;
 }
 
-/* the job's error weights (erk_weights) with this integrator's rtol and atol */
+/* the gear job's error weights, w_i = 1/(rtol |y_i| + atol_i), with this integrator's rtol
+ * and atol */
 static int ode_weights(N_Vector y, N_Vector ewt, void *user_data)
 {
     const ode_integrator *o = user_data;
@@ -891,9 +665,8 @@ gs_status ode_create(ode_integrator **out, int n, char *err, size_t errlen)
     o->atol = N_VNew_Serial(n, o->ctx);
     if (!o->y || !o->atol) goto fail;
     if (N_VEnableFusedOps_Serial(o->y, SUNTRUE) != 0) goto fail;
-    use_fast_kernels(o->y);
-    use_fast_kernels(o->atol);
-    o->y->ops->nvlinearcombination = ode_linear_combination;
+    nvector_kernels_install(o->y);
+    nvector_kernels_install(o->atol);
     N_VConst(0.0, o->y);
     o->tables[ERK_TABLE_CASH_KARP] = ARKodeButcherTable_LoadERK(ARKODE_CASH_KARP_6_4_5);
     o->tables[ERK_TABLE_DORMAND_PRINCE] = ARKodeButcherTable_LoadERK(ARKODE_DORMAND_PRINCE_7_4_5);
