@@ -19,6 +19,18 @@
  *    the same samples have stopped shrinking (the slowly dying alternation next to a flip
  *    bifurcation repeats with p = 2q before it repeats with q).
  * Samples before k_min are kept but not tested.
+ *
+ * The aperiodic verdict (settle_sample.stalled) says when a solution that does not repeat
+ * is past its transient.  The settle distance of a sample is its smallest lag difference
+ * over the periods p ≤ POINCARE_MAX_PERIOD, in units of the tolerances (≤ 1: near).  The
+ * samples from t_life on (the start transient's life: past it a linear transient has
+ * decayed below the tolerance) are cut into blocks of stall_block samples; at the end of
+ * a block the solution has stalled when
+ *  - no sample of the block was near (a slowly converging orbit stays near: go on), and
+ *  - the block's smallest distance is not below SETTLE_STALL_SHRINK times the smallest of
+ *    all earlier blocks since t_life (the distance has stopped shrinking),
+ * with at least one earlier block to compare with.  The detector only reports it; the
+ * caller decides to stop the transient.
  */
 #ifndef GS_SETTLE_H
 #define GS_SETTLE_H
@@ -37,6 +49,8 @@ typedef struct {
     double t_last;              /* no samples after this time */
     double rel_tol;             /* repeat tolerance relative to the response's size */
     double atol[MODEL_NSTATE];  /* the solver's absolute tolerance of each state */
+    double t_life;              /* the aperiodic verdict: no block before this time */
+    long stall_block;           /* samples per block of the verdict (0: no verdict) */
 } settle_params;
 
 /* What one sample found. */
@@ -47,7 +61,19 @@ typedef struct {
     int near;                   /* the newest sample is within tolerance of the one L before
                                  * for some p, or the history is still too short to tell:
                                  * the test may pass soon */
+    double distance;            /* the settle distance (tolerance units; INFINITY while
+                                 * the history is too short; 0 before k_min) */
+    int stalled;                /* the aperiodic verdict at this sample (see above) */
 } settle_sample;
+
+/* What fraction of the earlier blocks' smallest distance a block must reach to count as
+ * still shrinking. */
+#define SETTLE_STALL_SHRINK 0.9
+
+/* The start transient's life for settle_params.t_life: the time a linear transient of the
+ * response's own size takes to decay below rel_tol of it, e^(−σ t) = rel_tol, at σ, the
+ * slowest decay rate of the linearised modes (1/s, MODEL.md §9). */
+double settle_transient_life(double sigma_slowest, double rel_tol);
 
 typedef struct settle_detector settle_detector;
 

@@ -31,6 +31,12 @@ struct settle_detector {
     size_t n_hist;
     double cur_lo[MODEL_NSTATE], cur_hi[MODEL_NSTATE];          /* range since the last sample */
     double hist_lo[MODEL_NSTATE], hist_hi[MODEL_NSTATE];        /* range over the whole history */
+    /* the aperiodic verdict */
+    long block_n;                                               /* samples in the current block */
+    int block_near;                                             /* one of them was near */
+    double block_min;                                           /* their smallest distance */
+    double earlier_min;                                         /* of all earlier blocks */
+    long blocks;                                                /* blocks completed */
     double hist[2 * SETTLE_KEEP][SETTLE_COLS];
 };
 
@@ -58,7 +64,18 @@ settle_detector *settle_create(const settle_params *p, const double *s0)
     memcpy(d->cur_lo, s0, sizeof d->cur_lo);
     memcpy(d->cur_hi, s0, sizeof d->cur_hi);
     for (int i = 0; i < MODEL_NSTATE; i++) d->hist_lo[i] = INFINITY, d->hist_hi[i] = -INFINITY;
+    d->block_n = 0;
+    d->block_near = 0;
+    d->block_min = INFINITY;
+    d->earlier_min = INFINITY;
+    d->blocks = 0;
     return d;
+}
+
+double settle_transient_life(double sigma_slowest, double rel_tol)
+{
+    if (!(sigma_slowest > 0.0) || !(rel_tol > 0.0) || rel_tol >= 1.0) return INFINITY;
+    return log(1.0 / rel_tol) / sigma_slowest;
 }
 
 void settle_free(settle_detector *d)
@@ -140,13 +157,14 @@ static int collapsing(const settle_detector *d, size_t need, const double *tol, 
 }
 
 /* The smallest p ≤ POINCARE_MAX_PERIOD with which the newest samples repeat (0: none),
- * and *near (settle.h).  A cheap necessary test on the newest pair at the history's
- * tolerances comes first; the full test runs only for the p that pass it. */
-static int settle_test(const settle_detector *d, int *near)
+ * *near and *distance (settle.h).  A cheap necessary test on the newest pair at the
+ * history's tolerances comes first; the full test runs only for the p that pass it. */
+static int settle_test(const settle_detector *d, int *near, double *distance)
 {
     const int n_sub = d->p.n_sub;
     const size_t n_all = d->n_hist < SETTLE_KEEP ? d->n_hist : SETTLE_KEEP;
     *near = 1;
+    *distance = INFINITY;
     if (n_all < poincare_lag_samples_needed(1, n_sub)) return 0;
     *near = 0;
     double tol_all[MODEL_NSTATE], tol[MODEL_NSTATE];
@@ -157,9 +175,14 @@ static int settle_test(const settle_detector *d, int *near)
         const int L = p * n_sub;
         if ((size_t)L >= n_all) break;
         const double *back = d->hist[d->n_hist - 1 - (size_t)L];
-        int ok = 1;
-        for (int i = 0; i < MODEL_NSTATE && ok; i++) ok = fabs(last[i] - back[i]) <= tol_all[i];
-        if (!ok) continue;
+        double dist = 0.0;
+        for (int i = 0; i < MODEL_NSTATE; i++) {
+            const double diff = fabs(last[i] - back[i]);
+            const double r = tol_all[i] > 0.0 ? diff / tol_all[i] : (diff > 0.0 ? INFINITY : 0.0);
+            dist = r > dist ? r : dist;
+        }
+        if (dist < *distance) *distance = dist;
+        if (!(dist <= 1.0)) continue;
         *near = 1;
         if (need > n_all) continue;
         span_tolerances(d, need, tol);
@@ -167,6 +190,23 @@ static int settle_test(const settle_detector *d, int *near)
         if (!collapsing(d, need, tol, p)) return p;
     }
     return 0;
+}
+
+/* Fold one tested sample into the aperiodic verdict's blocks (settle.h); 1 at the end of
+ * a block that has stalled. */
+static int stall_verdict(settle_detector *d, double t, int near, double distance)
+{
+    if (d->p.stall_block <= 0 || t < d->p.t_life) return 0;
+    if (near) d->block_near = 1;
+    if (distance < d->block_min) d->block_min = distance;
+    if (++d->block_n < d->p.stall_block) return 0;
+    const int stalled = d->blocks > 0 && !d->block_near && !(d->block_min < SETTLE_STALL_SHRINK * d->earlier_min);
+    if (d->block_min < d->earlier_min) d->earlier_min = d->block_min;
+    d->blocks++;
+    d->block_n = 0;
+    d->block_near = 0;
+    d->block_min = INFINITY;
+    return stalled;
 }
 
 int settle_step(settle_detector *d, double t1, settle_state_fn state, void *ctx, settle_sample *out)
@@ -181,7 +221,9 @@ int settle_step(settle_detector *d, double t1, settle_state_fn state, void *ctx,
     out->k = k;
     out->t = tk;
     out->near = 1;
-    out->period = k >= d->p.k_min ? settle_test(d, &out->near) : 0;
+    out->distance = 0.0;
+    out->period = k >= d->p.k_min ? settle_test(d, &out->near, &out->distance) : 0;
+    out->stalled = k >= d->p.k_min && out->period == 0 && stall_verdict(d, tk, out->near, out->distance);
     return 1;
 }
 

@@ -16,6 +16,11 @@
  *  5. hold tiny responses to the absolute floor (100 × the solver's atol): noise below
  *     it is not a longer period;
  *  6. take the response's size from the noted states between samples as well;
+ *  7. give the aperiodic verdict to a sequence that never repeats at the end of its second
+ *     block after t_life and not before, but never to an orbit whose settle distance
+ *     still shrinks (a transient dying slowly onto period 7, far outside the tolerance)
+ *     nor to one that converges within the tolerance without settling (near), and stay
+ *     silent without blocks (stall_block = 0);
  * and settle_window_period must keep a settled period in a window too short to show it
  * only while the window repeats with it and the stroboscopic period is the same.
  */
@@ -356,6 +361,80 @@ static void test_noted_states_widen_the_size(void **state)
 }
 
 /* settle_window_period: a period-20 orbit in a window of 40 samples (period 20 needs 60). */
+/* Feed samples 0 … n − 1; the first with the aperiodic verdict (−1: none), and *period the
+ * first period reported (0: none) — a period ends the run, as it ends a transient. */
+static long run_until_stalled(settle_detector *d, signal *g, long n, int *period)
+{
+    *period = 0;
+    for (long k = 0; k < n; k++) {
+        settle_sample x;
+        assert_int_equal(settle_step(d, (double)n * g->T_m, signal_state, g, &x), 1);
+        if (x.period > 0) {
+            *period = x.period;
+            return -1;
+        }
+        if (x.stalled) return k;
+    }
+    return -1;
+}
+
+static void test_aperiodic_verdict(void **state)
+{
+    (void)state;
+    const long block = 50, life = 100;
+    double s0[NS] = {0};
+    int found;
+    /* never repeats within POINCARE_MAX_PERIOD: its distances repeat every 40 samples, so
+     * the second block after t_life shrinks by nothing */
+    signal *g = new_signal(40, 1, 11);
+    settle_params sp = params(g, 1, 0, 1e-3);
+    sp.t_life = (double)life * g->T_m;
+    sp.stall_block = block;
+    settle_detector *d = settle_create(&sp, s0);
+    assert_non_null(d);
+    assert_int_equal(run_until_stalled(d, g, 5000, &found), life + 2 * block - 1);
+    assert_int_equal(found, 0);
+    settle_free(d);
+    /* without blocks: no verdict */
+    sp.stall_block = 0;
+    d = settle_create(&sp, s0);
+    assert_int_equal(run_until_stalled(d, g, 2000, &found), -1);
+    settle_free(d);
+    free(g);
+
+    /* a transient dying onto period 7 by 0.99 per sample (0.61 per block) from 100 times
+     * the orbit's size: it shrinks through every block and is found as period 7 */
+    g = new_signal(7, 1, 12);
+    g->transient = 100.0;
+    g->lambda = 0.99;
+    sp = params(g, 1, 0, 1e-3);
+    sp.t_life = (double)life * g->T_m;
+    sp.stall_block = block;
+    d = settle_create(&sp, s0);
+    assert_int_equal(run_until_stalled(d, g, 20000, &found), -1);
+    assert_int_equal(found, 7);
+    settle_free(d);
+
+    /* converging within the tolerance so slowly (0.99995 per sample: it shrinks by less
+     * than SETTLE_STALL_SHRINK per block) that the repeat test never accepts it within
+     * the run: near, so no verdict */
+    g->transient = 2.0; /* lag-7 differences 7e-4 of the size: near */
+    g->lambda = 0.99995;
+    d = settle_create(&sp, s0);
+    assert_int_equal(run_until_stalled(d, g, 3000, &found), -1);
+    assert_int_equal(found, 0);
+    settle_free(d);
+    /* the same far outside the tolerance has stopped shrinking by the rule: the verdict,
+     * once the history's range (the tolerances' size) has slid past the start */
+    g->transient = 100.0;
+    d = settle_create(&sp, s0);
+    const long k = run_until_stalled(d, g, 3000, &found);
+    assert_true(k >= life + 2 * block - 1);
+    assert_int_equal(found, 0);
+    settle_free(d);
+    free(g);
+}
+
 static void test_window_period(void **state)
 {
     (void)state;
@@ -391,6 +470,7 @@ int main(void)
         cmocka_unit_test(test_limits_and_failure),
         cmocka_unit_test(test_absolute_floor),
         cmocka_unit_test(test_noted_states_widen_the_size),
+        cmocka_unit_test(test_aperiodic_verdict),
         cmocka_unit_test(test_window_period),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
