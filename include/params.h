@@ -74,6 +74,7 @@ typedef struct {
     double settle_min_periods; /* transient = auto: earliest window start, in stroboscopic periods */
     double settle_tol;         /* transient = auto: repeat tolerance, relative to the response size */
     int erk_table;             /* erk_table: Butcher table of method = erk (integ.h) */
+    double aperiodic_periods;  /* transient = auto: window of a job that does not repeat, common periods */
     int lyapunov;              /* sim: k largest Lyapunov exponents after the job (0: none) */
     double lyapunov_periods;   /* their averaging length, stroboscopic periods */
 } run_options;

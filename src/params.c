@@ -106,6 +106,9 @@ static const config_key keys[] = {
              "transient = auto: the window starts no earlier than this many stroboscopic periods"),
     RUN_REAL("settle_tol", "", settle_tol, 1.0, 1e-3, 0, 1, 1, 0,
              "repeat tolerance of the stroboscopic map relative to the response size (transient = auto, period)"),
+    RUN_REAL("aperiodic_periods", "periods", aperiodic_periods, 1.0, 32, 0, 0, 1e9, 0,
+             "transient = auto: window of a job that does not repeat (the aperiodic verdict or t_end), in common "
+             "periods, at least record_periods (0: record_periods)"),
     RUN_INT("lyapunov", lyapunov, 0, 0, 10,
             "sim: the k largest Lyapunov exponents after the job (0: none; MODEL.md §11)"),
     RUN_REAL("lyapunov_periods", "periods", lyapunov_periods, 1.0, 50, 2, 0, 1e9, 0,
@@ -276,6 +279,9 @@ gs_status config_validate(const gs_config *c, char *err, size_t errlen)
     if (r->transient == TRANSIENT_AUTO && !(r->record_periods > 0))
         return gs_fail(err, errlen, GS_ERR_INPUT,
                        "record_periods: transient = auto needs the window in common periods (record_periods > 0)");
+    if (r->aperiodic_periods != floor(r->aperiodic_periods))
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "aperiodic_periods: %.10g is not a whole number of common periods", r->aperiodic_periods);
     if (r->record_periods > 0) {
         /* the window is given in periods; t_end and record_from are ignored */
     } else if (r->record_from >= r->t_end) {
