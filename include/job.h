@@ -3,7 +3,9 @@
 #ifndef GS_JOB_H
 #define GS_JOB_H
 
+#include "dynamics.h"
 #include "integ.h"
+#include "lyapunov.h"
 #include "model.h"
 #include "observe.h"
 #include "params.h"
@@ -13,6 +15,14 @@ typedef struct {
     int samples_per_period;     /* > 0: keep a time history of the window (observer.samples) */
     double poincare_period;     /* > 0: keep stroboscopic samples of the window (observer.poincare) */
 } job_options;
+
+/* How the transient ended (transient = auto). */
+typedef enum {
+    JOB_END_FIXED,          /* transient = fixed: the window given */
+    JOB_END_SETTLED,        /* the settle detector found the period */
+    JOB_END_VERDICT,        /* the aperiodic verdict (settle.h) */
+    JOB_END_CAP             /* neither before t_end */
+} job_transient_end;
 
 typedef struct {
     gs_status status;
@@ -27,6 +37,11 @@ typedef struct {
     int period;             /* distinct Poincaré points, 1–32; 0 = aperiodic; −1 = not determined */
     double f_dom_order;     /* dominant spectral line of y_p in mesh orders (NaN if not computed) */
     double transient_s;     /* time integrated before the window */
+    job_transient_end transient_end;
+    /* lyapunov = k > 0 (job.c, step 4) */
+    int have_lyap;
+    lyap_result lyap;       /* the k largest exponents (1/s) and their uncertainties */
+    dynamics_kind dynamics; /* the verdict (dynamics.h); undetermined without exponents */
 } job_output;
 
 /* Run cfg from s0 (NULL: rest at q = 0, MODEL.md §6).  The status is returned and also

@@ -4,7 +4,8 @@
  * Columns, in order:
  *   status, <obs>_<stat>_um for obs in y_p z_p y_g z_g x delta_y and stat in mean min max
  *   p2p rms (MODEL.md §8, in μm), force_ratio, regime, steps, rhs_evals
- *   and for a sweep also: period, f_dom_order, transient_s, message
+ *   and for a sweep also: period, f_dom_order, transient_s, then with lyapunov = k > 0
+ *   lyap_1 … lyap_k (1/s), lyap_1_err and dynamics (dynamics.h), then message
  * A value that is not defined for the job (a failed job's statistics, an undetected period)
  * is an empty field; a failed job's message is quoted, with line breaks turned to spaces.
  */
@@ -21,11 +22,12 @@ typedef enum {
     SUMMARY_SWEEP   /* the same, then period, f_dom_order, transient_s, message */
 } summary_kind;
 
-/* The header of the columns above, without a leading comma or a line end. */
-void summary_header(FILE *fp, summary_kind kind);
+/* The header of the columns above for lyap_k exponents (the sweep's lyapunov: one for
+ * all its jobs), without a leading comma or a line end. */
+void summary_header(FILE *fp, summary_kind kind, int lyap_k);
 
-/* The values of out in those columns, without a leading comma or a line end; a malloc'd
+/* The values of out in those columns (lyap_k as in the header), without a leading comma or a line end; a malloc'd
  * string of *len bytes (terminated), or NULL when out of memory. */
-char *summary_row(const job_output *out, summary_kind kind, size_t *len);
+char *summary_row(const job_output *out, summary_kind kind, int lyap_k, size_t *len);
 
 #endif

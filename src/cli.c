@@ -267,13 +267,13 @@ static gs_status write_sim_outputs(const cli_args *a, const job_output *job, cha
     snprintf(path, sizeof path, "%s/summary.csv", a->out_dir);
     if ((st = store_open(&f, path, err, errlen)) != GS_OK) return st;
     size_t row_len;
-    char *row = summary_row(job, SUMMARY_SIM, &row_len);
+    char *row = summary_row(job, SUMMARY_SIM, 0, &row_len);
     if (!row) {
         store_abort(&f);
         return gs_fail(err, errlen, GS_ERR_NOMEM, "summary row: out of memory");
     }
     fputs("job,", f.fp);
-    summary_header(f.fp, SUMMARY_SIM);
+    summary_header(f.fp, SUMMARY_SIM, 0);
     fprintf(f.fp, "\n0,%s\n", row);
     free(row);
     if ((st = store_commit(&f, err, errlen)) != GS_OK) return st;
@@ -322,32 +322,24 @@ static gs_status write_sim_outputs(const cli_args *a, const job_output *job, cha
     return GS_OK;
 }
 
-/* `lyapunov = k`: the k largest exponents continued from where the job ended (its final
- * state and time), averaged over lyapunov_periods stroboscopic periods (MODEL.md §11). */
-static int print_lyapunov(const gs_config *cfg, const job_output *job)
+/* `lyapunov = k`: the job's k largest exponents, continued from where it ended (its final
+ * state and time) over lyapunov_periods stroboscopic periods (MODEL.md §11), and its
+ * dynamics verdict (dynamics.h). */
+static void print_lyapunov(const gs_config *cfg, const job_output *job)
 {
-    char err[1024];
-    const lyap_gear_options g = {.k = cfg->run.lyapunov, .periods = cfg->run.lyapunov_periods};
-    lyap_result r;
-    const double t0 = wallclock_seconds();
-    gs_status st = lyapunov_gear(cfg, &g, job->t_final, job->s_final, NULL, &r, err, sizeof err);
-    const double wall = wallclock_seconds() - t0;
-    if (st != GS_OK) {
-        fprintf(stderr, "gearsweep: sim: lyapunov: %s\n", err);
-        return gs_status_exit_code(st);
-    }
+    const lyap_result *r = &job->lyap;
     printf("  Lyapunov exponents   continued from the job's end, averaged over %.6g–%.6g s (%g stroboscopic "
            "periods after one to align), renormalised every mesh period, method erk\n",
-           r.t_start, r.t_end, cfg->run.lyapunov_periods);
-    for (int j = 0; j < r.k; j++)
-        printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages)\n", j + 1, r.lambda[j],
-               r.error[j], r.blocks);
-    if (r.k == MODEL_NSTATE)
-        printf("    sum        %+12.3f /s  (-tr M^-1 C = %+.3f /s, MODEL.md §11)\n", r.sum,
+           r->t_start, r->t_end, cfg->run.lyapunov_periods);
+    for (int j = 0; j < r->k; j++)
+        printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages)\n", j + 1, r->lambda[j],
+               r->error[j], r->blocks);
+    if (r->k == MODEL_NSTATE)
+        printf("    sum        %+12.3f /s  (-tr M^-1 C = %+.3f /s, MODEL.md §11)\n", r->sum,
                -model_damping_trace(&job->model));
-    printf("    cost       %ld steps (%ld rejected), %ld RHS evaluations, %.3f s\n", r.stats.steps, r.stats.rejected,
-           r.stats.rhs_evals, wall);
-    return 0;
+    printf("    cost       %ld steps (%ld rejected), %ld RHS evaluations\n", r->stats.steps, r->stats.rejected,
+           r->stats.rhs_evals);
+    printf("  dynamics             %s (%zu Poincare points)\n", dynamics_name(job->dynamics), job->observer.n_poincare);
 }
 
 static int cmd_sim(const cli_args *a)
@@ -368,7 +360,11 @@ static int cmd_sim(const cli_args *a)
     }
     job_output job;
     double t0 = wallclock_seconds();
-    const job_options jopt = {.samples_per_period = cfg.run.samples_per_period};
+    /* the dynamics verdict needs the window's Poincaré points */
+    gear_derived dd = {0};
+    if (cfg.run.lyapunov > 0 && params_derive(&cfg.model, &dd, err, sizeof err) != GS_OK) dd.common_period = 0;
+    const job_options jopt = {.samples_per_period = cfg.run.samples_per_period,
+                              .poincare_period = cfg.run.lyapunov > 0 ? run_poincare_period(&cfg.run, &dd) : 0};
     job_run(ws, &cfg, NULL, &jopt, &job);
     double wall = wallclock_seconds() - t0;
     integ_workspace_free(ws);
@@ -398,10 +394,9 @@ static int cmd_sim(const cli_args *a)
             printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s\n", a->out_dir,
                    job.observer.n_samples, a->csv ? ", timeseries.csv" : "");
     }
-    int lrc = 0;
-    if (job.status == GS_OK && cfg.run.lyapunov > 0) lrc = print_lyapunov(&cfg, &job);
+    if (job.status == GS_OK && job.have_lyap) print_lyapunov(&cfg, &job);
     job_output_free(&job);
-    return rc ? rc : lrc;
+    return rc;
 }
 
 /* ---- sweeps: expand, run, merge ---- */

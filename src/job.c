@@ -2,8 +2,12 @@
  * fold the window into an observer (observe.h) and derive the sweep's observables.
  *
  * 1. Plan.  fixed: the window of run_window.  auto: a window of record_periods common
- *    periods whose start is found while integrating, at the latest at the cap (the first
- *    whole common period at or after t_end).
+ *    periods whose start is found while integrating, or, for a job that does not repeat,
+ *    of aperiodic_periods (at least record_periods) from the next common period after the
+ *    detector's aperiodic verdict (settle.h: past the start transient's life, from the
+ *    slowest decay rate of the linearised modes, the settle distance has stopped
+ *    shrinking), at the latest at the cap (the first whole common period at or after
+ *    t_end).
  * 2. Integrate from s0 (rest when none, MODEL.md §6), one callback per step:
  *    a. auto, until the window is placed: the settle detector (settle.h) samples the
  *       state every mesh period, and a candidate window follows the solution from each
@@ -15,6 +19,9 @@
  *       continuation hands its state on at excitation phase zero (MODEL.md §6).
  * 3. Collect: the statistics (MODEL.md §8), the window's period (settle_window_period)
  *    and the dominant line of y_p in mesh orders (resolution mesh_period / window).
+ * 4. lyapunov = k > 0: the k largest exponents continued from the job's end over
+ *    lyapunov_periods stroboscopic periods (lyapunov_gear, MODEL.md §11), and the
+ *    dynamics verdict (dynamics.h) from the period, λ₁ and the window's Poincaré points.
  * The callback only reads the dense solution: it never changes the integration.
  */
 #include "job.h"
@@ -23,9 +30,15 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "dynamics.h"
+#include "lyapunov.h"
+#include "modes.h"
 #include "settle.h"
 #include "spectrum.h"
 #include "tolerance.h"
+
+/* Blocks of the aperiodic verdict, in stroboscopic periods (settle.h) */
+#define JOB_STALL_PERIODS 8
 
 typedef struct {
     const gear_model *m;
@@ -45,9 +58,11 @@ typedef struct {
     double T_s, T_c, T_m;       /* stroboscopic, common and mesh period */
     long n_common;              /* mesh periods per common period */
     double win_len;             /* record_periods · T_c */
+    double win_len_aperiodic;   /* max(record_periods, aperiodic_periods) · T_c */
     double cap_from;            /* window start if the detector never passes */
     settle_detector *settle;
     int settled_period;         /* 0 while not settled */
+    job_transient_end transient_end;
     const integ_workspace *ws;  /* the current segment, for the detector's state callback */
     double seg_t0;
     /* where the job ends (auto: the window's end, on the dense solution) */
@@ -106,6 +121,7 @@ static int start_window(job_ctx *c, double t_from)
 static int place_settled(job_ctx *c, const settle_sample *x)
 {
     c->settled_period = x->period;
+    c->transient_end = JOB_END_SETTLED;
     const double verified_from = x->t - x->period * c->T_s;
     if (c->candidate && c->win_from >= verified_from - 1e-9 * c->T_m && c->win_to >= x->t) {
         c->recording = 1;
@@ -125,6 +141,11 @@ static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, doub
     int rc;
     while ((rc = settle_step(c->settle, t1, settle_state_at, c, &x)) > 0) {
         if (x.period > 0) return place_settled(c, &x);
+        if (x.stalled) {
+            c->win_len = c->win_len_aperiodic;
+            c->transient_end = JOB_END_VERDICT;
+            return start_window(c, next_common(x.t, c->T_c));
+        }
         if (x.k > 0 && x.k % c->n_common == 0) {
             c->candidate = 0;
             if (x.near && start_candidate(c, (double)(x.k / c->n_common) * c->T_c)) return -1;
@@ -132,7 +153,11 @@ static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, doub
     }
     if (rc < 0) return -1;
     settle_note(c->settle, s1);
-    if (t1 >= c->cap_from) return start_window(c, c->cap_from);
+    if (t1 >= c->cap_from) {
+        c->win_len = c->win_len_aperiodic;
+        c->transient_end = JOB_END_CAP;
+        return start_window(c, c->cap_from);
+    }
     return 0;
 }
 
@@ -192,8 +217,18 @@ static gs_status plan_auto(job_ctx *c, const run_options *r, const gear_derived 
     c->n_common = lround(c->T_c / c->T_m);
     if (c->n_common < 1) c->n_common = 1;
     c->win_len = r->record_periods * c->T_c;
+    c->win_len_aperiodic = fmax(r->record_periods, r->aperiodic_periods) * c->T_c;
     c->cap_from = next_common(r->t_end, c->T_c);
     sp.t_last = c->cap_from;
+    /* the aperiodic verdict: blocks of JOB_STALL_PERIODS stroboscopic periods after the
+     * life of a start transient at the slowest linear decay rate (MODEL.md §9) */
+    linear_modes lm;
+    gs_status st = modes_linear(c->m, &lm, err, errlen);
+    if (st != GS_OK) return st;
+    double sigma = INFINITY;
+    for (int i = 0; i < lm.n; i++) sigma = fmin(sigma, lm.zeta[i] * 2.0 * M_PI * lm.freq_hz[i]);
+    sp.t_life = settle_transient_life(sigma, r->settle_tol);
+    sp.stall_block = JOB_STALL_PERIODS * (long)sp.n_sub;
     /* no test before the first common period at or after settle_min_periods
      * stroboscopic periods: every candidate the detector can accept starts there or later */
     sp.k_min = lround(next_common(r->settle_min_periods * c->T_s, c->T_c) / c->T_m);
@@ -202,7 +237,7 @@ static gs_status plan_auto(job_ctx *c, const run_options *r, const gear_derived 
     if (!c->settle) return gs_fail(err, errlen, GS_ERR_NOMEM, "job: out of memory");
     c->win_from = 0.0;
     c->win_to = c->win_len;
-    c->t_stop = c->cap_from + c->win_len;
+    c->t_stop = c->cap_from + c->win_len_aperiodic;
     c->candidate = 1;
     return GS_OK;
 }
@@ -221,7 +256,8 @@ static void plan_fixed(job_ctx *c, const run_options *r, const gear_derived *d)
 static gs_status plan_yp(job_ctx *c, const run_options *r, const gear_derived *d, char *err, size_t errlen)
 {
     c->yp_dt = d->mesh_period / (r->samples_per_period > 0 ? r->samples_per_period : 64);
-    const double span = c->win_to - c->win_from;
+    /* auto: room for the longest window the job may place */
+    const double span = c->auto_mode ? fmax(c->win_len, c->win_len_aperiodic) : c->win_to - c->win_from;
     double n_yp = floor(span / c->yp_dt + 1e-9);
     /* keep it cheap: at most 2^20 samples (coarser sampling on very long windows) */
     if (n_yp > 1048576.0) {
@@ -309,10 +345,29 @@ static int window_period(const job_ctx *c, const observer *o, double rel_tol)
 static gs_status collect(const job_ctx *c, const gs_config *cfg, gs_status st, job_output *out)
 {
     out->transient_s = c->win_from;
+    out->transient_end = c->auto_mode ? c->transient_end : JOB_END_FIXED;
     observe_result(&out->observer, &out->obs);
     if (st != GS_OK) return st;
     out->period = window_period(c, &out->observer, cfg->run.settle_tol);
     return dominant_order(c, &out->f_dom_order, out->message, sizeof out->message);
+}
+
+/* Step 4: the exponents from the job's end, and the dynamics verdict. */
+static gs_status exponents(const gs_config *cfg, job_output *out)
+{
+    const lyap_gear_options g = {.k = cfg->run.lyapunov, .periods = cfg->run.lyapunov_periods};
+    char err[256];
+    gs_status st = lyapunov_gear(cfg, &g, out->t_final, out->s_final, NULL, &out->lyap, err, sizeof err);
+    if (st != GS_OK) {
+        snprintf(out->message, sizeof out->message, "lyapunov: %s", err);
+        return st;
+    }
+    out->have_lyap = 1;
+    const observer *o = &out->observer;
+    const int curve = dynamics_closed_curve(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE);
+    out->dynamics = dynamics_classify(out->period, 1, out->lyap.lambda[0], out->lyap.error[0], o->poincare_period,
+                                      o->n_poincare, curve);
+    return GS_OK;
 }
 
 gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
@@ -321,6 +376,7 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
     memset(out, 0, sizeof *out);
     out->period = -1;
     out->f_dom_order = NAN;
+    out->dynamics = DYN_UNDETERMINED;
     gs_status st = model_init(&out->model, &cfg->model, out->message, sizeof out->message);
     if (st != GS_OK) return out->status = st;
     job_ctx c = {.m = &out->model, .opt = opt, .obs = &out->observer,
@@ -329,6 +385,7 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
     if (st == GS_OK) {
         st = integrate(&c, ws, &cfg->run, s0, out);
         st = collect(&c, cfg, st, out);
+        if (st == GS_OK && cfg->run.lyapunov > 0) st = exponents(cfg, out);
     }
     settle_free(c.settle);
     free(c.yp);

@@ -119,7 +119,8 @@ static gs_status on_axis(loader *L, const char *key, const char *value, int line
     const config_key *k = config_find(NULL, key);
     if (!k)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown parameter (an axis must be a [model] or [run] key)", key);
-    if (!strcmp(k->name, "continuation") || !strcmp(k->name, "transient") || !strcmp(k->name, "poincare"))
+    if (!strcmp(k->name, "continuation") || !strcmp(k->name, "transient") || !strcmp(k->name, "poincare") ||
+        !strcmp(k->name, "lyapunov"))
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: is a protocol choice of the whole sweep, not an axis", key);
     for (int a = 0; a < s->n_axes; a++) {
         if (s->axes[a].key != k) continue;

@@ -112,7 +112,7 @@ static gs_status encode_unit(const run_state *R, size_t unit, int tid, double wa
         wst = store_npy_write(path, out->observer.samples, out->observer.n_samples, OBS_TS_COLS, wmsg, wlen);
     }
     size_t row_len = 0;
-    char *row = summary_row(out, SUMMARY_SWEEP, &row_len);
+    char *row = summary_row(out, SUMMARY_SWEEP, s->base.run.lyapunov, &row_len);
     journal_record rec = {
         .unit = unit,
         .status = (int32_t)out->status,

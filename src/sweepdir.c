@@ -126,7 +126,7 @@ static gs_status final_open(final_files *F, const char *dir, const sweep_plan *s
         return st;
     csv_key_header(F->summary.fp, s);
     fputc(',', F->summary.fp);
-    summary_header(F->summary.fp, SUMMARY_SWEEP);
+    summary_header(F->summary.fp, SUMMARY_SWEEP, s->base.run.lyapunov);
     fputc('\n', F->summary.fp);
     csv_key_header(F->timing.fp, s);
     fputs(",thread,wall_s\n", F->timing.fp);
