@@ -132,11 +132,10 @@ static gs_status advance_to(ode_integrator *ode, extended *e, double t_to, doubl
     }
 }
 
-gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t0, double *y, lyap_result *res,
-                       char *err, size_t errlen)
+/* The options and the system checked before anything is allocated. */
+static gs_status check_run(const lyap_system *sys, const lyap_options *opt, char *err, size_t errlen)
 {
     const int n = sys->n, k = opt->k;
-    memset(res, 0, sizeof *res);
     if (n < 1 || n > LYAP_MAX_DIM)
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: dimension %d is not in 1 … %d", n, LYAP_MAX_DIM);
     if (k < 0 || k > n) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: %d exponents of a %d-dimensional system", k, n);
@@ -153,100 +152,150 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
     if (sys->nswitch < 0 || sys->nswitch > LYAP_MAX_SWITCHES || (sys->nswitch > 0 && !sys->switches))
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: %d switching functions (0 … %d, with a function)",
                        sys->nswitch, LYAP_MAX_SWITCHES);
+    for (int i = 0; i < n; i++)
+        if (sys->scale && !(sys->scale[i] > 0.0))
+            return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: scale %d is not positive", i);
+    if (k > 0 && !(opt->tangent_atol > 0.0))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: tangent_atol %g is not positive", opt->tangent_atol);
+    return GS_OK;
+}
 
-    extended e = {.sys = sys, .n = n, .k = k};
+/* The extended system's scales, repeated for the k vectors. */
+static void extended_init(extended *e, const lyap_system *sys, int k)
+{
+    const int n = sys->n;
+    *e = (extended){.sys = sys, .n = n, .k = k};
     for (int i = 0; i < n; i++) {
-        e.scale[i] = sys->scale ? sys->scale[i] : 1.0;
-        if (!(e.scale[i] > 0.0)) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: scale %d is not positive", i);
-        e.inv_scale[i] = 1.0 / e.scale[i];
+        e->scale[i] = sys->scale ? sys->scale[i] : 1.0;
+        e->inv_scale[i] = 1.0 / e->scale[i];
     }
     for (int j = 0; j < k; j++)
         for (int i = 0; i < n; i++) {
-            e.scale_k[j * n + i] = e.scale[i];
-            e.inv_scale_k[j * n + i] = e.inv_scale[i];
+            e->scale_k[j * n + i] = e->scale[i];
+            e->inv_scale_k[j * n + i] = e->inv_scale[i];
         }
+}
+
+/* The sides of the nswitch switching functions at the start (a function exactly at zero
+ * counts as positive), handed to the system. */
+static gs_status start_sides(extended *e, int nswitch, double t0, const double *y, char *err, size_t errlen)
+{
+    const lyap_system *sys = e->sys;
+    if (nswitch == 0) return GS_OK;
+    double g[LYAP_MAX_SWITCHES];
+    if (sys->switches(sys->user, t0, y, g))
+        return gs_fail(err, errlen, GS_ERR_INTERNAL, "lyapunov: the switching functions failed at t = %.9g", t0);
+    for (int i = 0; i < nswitch; i++) e->side[i] = g[i] >= 0 ? 1 : -1;
+    e->sides = e->side;
+    if (sys->sides_changed) sys->sides_changed(sys->user, e->side);
+    return GS_OK;
+}
+
+/* Block sums of the logarithms of R's diagonal over the averaged intervals. */
+typedef struct {
+    int k, blocks;
+    long intervals;
+    double total[LYAP_MAX_DIM];
+    double *block_sum;        /* block_sum[b * k + j] */
+    long *block_count;
+} lyap_accumulator;
+
+static void accumulate(lyap_accumulator *acc, long a, const double *r)
+{
+    const long b = a * acc->blocks / acc->intervals;
+    acc->block_count[b]++;
+    for (int j = 0; j < acc->k; j++) {
+        const double g = log(r[j]);
+        acc->total[j] += g;
+        acc->block_sum[b * acc->k + j] += g;
+    }
+}
+
+/* The exponents (time averages) and their standard errors from the spread of the block
+ * means. */
+static void finish(const lyap_accumulator *acc, const lyap_options *opt, double t0, lyap_result *res)
+{
+    const int k = acc->k;
+    res->k = k;
+    res->blocks = opt->blocks;
+    res->t_start = t0 + (double)opt->discard * opt->interval;
+    res->t_end = t0 + (double)(opt->discard + opt->intervals) * opt->interval;
+    const double span = (double)opt->intervals * opt->interval;
+    for (int j = 0; j < k; j++) {
+        res->lambda[j] = acc->total[j] / span;
+        res->sum += res->lambda[j];
+        double mean = 0.0, ss = 0.0;
+        for (int b = 0; b < opt->blocks; b++)
+            mean += acc->block_sum[b * k + j] / ((double)acc->block_count[b] * opt->interval);
+        mean /= opt->blocks;
+        for (int b = 0; b < opt->blocks; b++) {
+            const double d = acc->block_sum[b * k + j] / ((double)acc->block_count[b] * opt->interval) - mean;
+            ss += d * d;
+        }
+        res->error[j] = sqrt(ss / (opt->blocks - 1) / opt->blocks);
+    }
+}
+
+/* The renormalisation intervals: advance, orthonormalise, restart, and average the growth
+ * of those after the discarded ones. */
+static gs_status integrate_intervals(ode_integrator *ode, extended *e, const lyap_options *opt, double t0, double *Y,
+                                     lyap_accumulator *acc, char *err, size_t errlen)
+{
+    const int n = e->n, k = e->k;
+    const long n_all = opt->discard + opt->intervals;
+    for (long i = 1; i <= n_all; i++) {
+        /* interval ends from their index: no drift of the renormalisation times */
+        const double t_i = t0 + (double)i * opt->interval;
+        gs_status st = advance_to(ode, e, t_i, Y, err, errlen);
+        if (st != GS_OK) return st;
+        if (k == 0) continue;
+        double r[LYAP_MAX_DIM];
+        const int lost = orthonormalise(n, k, Y + n, r);
+        if (lost >= 0)
+            return gs_fail(err, errlen, GS_ERR_NAN, "lyapunov: tangent vector %d collapsed at t = %.9g", lost + 1, t_i);
+        if ((st = ode_reset(ode, Y, err, errlen)) != GS_OK) return st;
+        if (i > opt->discard) accumulate(acc, i - opt->discard - 1, r);
+    }
+    return GS_OK;
+}
+
+gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t0, double *y, lyap_result *res,
+                       char *err, size_t errlen)
+{
+    memset(res, 0, sizeof *res);
+    gs_status st = check_run(sys, opt, err, errlen);
+    if (st != GS_OK) return st;
+    const int n = sys->n, k = opt->k;
+    extended e;
+    extended_init(&e, sys, k);
     const int N = n * (k + 1);
     double *Y = calloc((size_t)N * 2 + (size_t)opt->blocks * (size_t)(k + 1), sizeof *Y);
-    if (!Y) return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
-    double *atol = Y + N, *block_sum = atol + N; /* block_sum[b * k + j]; one spare row */
     long *block_count = calloc((size_t)opt->blocks, sizeof *block_count);
-    if (!block_count) {
+    if (!Y || !block_count) {
         free(Y);
+        free(block_count);
         return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
     }
+    double *atol = Y + N; /* then the block sums, with one spare row */
+    lyap_accumulator acc = {.k = k, .blocks = opt->blocks, .intervals = opt->intervals, .block_sum = atol + N,
+                            .block_count = block_count};
     memcpy(Y, y, (size_t)n * sizeof *y);
     start_vectors(n, k, Y + n);
     memcpy(atol, sys->atol, (size_t)n * sizeof *atol);
     for (int i = n; i < N; i++) atol[i] = opt->tangent_atol;
 
-    gs_status st = GS_OK;
     ode_integrator *ode = NULL;
-    if (k > 0 && !(opt->tangent_atol > 0.0)) {
-        st = gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: tangent_atol %g is not positive", opt->tangent_atol);
-        goto done;
-    }
     /* the switches matter to the tangent vectors only: the state alone (k = 0) steps across */
     const int nswitch = k > 0 ? sys->nswitch : 0;
-    if (nswitch > 0) {
-        /* the sides at the start; a function exactly at zero counts as positive */
-        double g[LYAP_MAX_SWITCHES];
-        if (sys->switches(sys->user, t0, Y, g)) {
-            st = gs_fail(err, errlen, GS_ERR_INTERNAL, "lyapunov: the switching functions failed at t = %.9g", t0);
-            goto done;
-        }
-        for (int i = 0; i < nswitch; i++) e.side[i] = g[i] >= 0 ? 1 : -1;
-        e.sides = e.side;
-        if (sys->sides_changed) sys->sides_changed(sys->user, e.side);
-    }
+    if ((st = start_sides(&e, nswitch, t0, Y, err, errlen)) != GS_OK) goto done;
     if ((st = ode_create(&ode, N, err, errlen)) != GS_OK) goto done;
     if ((st = ode_start(ode, extended_rhs, &e, opt->erk_table, opt->rtol, atol, opt->max_steps, nswitch,
                         nswitch ? switch_functions : NULL, t0, Y, err, errlen)) != GS_OK)
         goto done;
     if (sys->enter_piece)
         sys->enter_piece(sys->user, t0, sys->next_break ? sys->next_break(sys->user, t0) : INFINITY);
-
-    double total[LYAP_MAX_DIM] = {0};
-    const long n_all = opt->discard + opt->intervals;
-    for (long i = 1; i <= n_all; i++) {
-        /* interval ends from their index: no drift of the renormalisation times */
-        const double t_i = t0 + (double)i * opt->interval;
-        if ((st = advance_to(ode, &e, t_i, Y, err, errlen)) != GS_OK) goto done;
-        if (k == 0) continue;
-        double r[LYAP_MAX_DIM];
-        const int lost = orthonormalise(n, k, Y + n, r);
-        if (lost >= 0) {
-            st = gs_fail(err, errlen, GS_ERR_NAN, "lyapunov: tangent vector %d collapsed at t = %.9g", lost + 1, t_i);
-            goto done;
-        }
-        if ((st = ode_reset(ode, Y, err, errlen)) != GS_OK) goto done;
-        if (i <= opt->discard) continue;
-        const long a = i - opt->discard - 1; /* 0 … intervals − 1 */
-        const long b = a * opt->blocks / opt->intervals;
-        block_count[b]++;
-        for (int j = 0; j < k; j++) {
-            const double g = log(r[j]);
-            total[j] += g;
-            block_sum[b * k + j] += g;
-        }
-    }
-    res->k = k;
-    res->blocks = opt->blocks;
-    res->t_start = t0 + (double)opt->discard * opt->interval;
-    res->t_end = t0 + (double)n_all * opt->interval;
-    const double span = (double)opt->intervals * opt->interval;
-    for (int j = 0; j < k; j++) {
-        res->lambda[j] = total[j] / span;
-        res->sum += res->lambda[j];
-        /* standard error of the mean from the spread of the block means */
-        double mean = 0.0, ss = 0.0;
-        for (int b = 0; b < opt->blocks; b++) mean += block_sum[b * k + j] / ((double)block_count[b] * opt->interval);
-        mean /= opt->blocks;
-        for (int b = 0; b < opt->blocks; b++) {
-            const double d = block_sum[b * k + j] / ((double)block_count[b] * opt->interval) - mean;
-            ss += d * d;
-        }
-        res->error[j] = sqrt(ss / (opt->blocks - 1) / opt->blocks);
-    }
+    if ((st = integrate_intervals(ode, &e, opt, t0, Y, &acc, err, errlen)) != GS_OK) goto done;
+    finish(&acc, opt, t0, res);
     memcpy(y, Y, (size_t)n * sizeof *y);
 done:
     if (ode) ode_get_stats(ode, &res->stats);
