@@ -100,7 +100,9 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
 typedef struct {
     int k;
     double periods;           /* stroboscopic periods averaged */
-    int blocks;               /* 0: min(10, periods) */
+    int blocks;               /* 0: min(5, periods): fewer, longer blocks, whose averages are
+                               * nearly independent (short ones are correlated, and their
+                               * spread understates the uncertainty) */
     double tangent_atol;      /* 0: the default (see lyapunov_gear) */
 } lyap_gear_options;
 

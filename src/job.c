@@ -20,7 +20,8 @@
  * 3. Collect: the statistics (MODEL.md §8), the window's period (settle_window_period)
  *    and the dominant line of y_p in mesh orders (resolution mesh_period / window).
  * 4. lyapunov = k > 0: the k largest exponents continued from the job's end over
- *    lyapunov_periods stroboscopic periods (lyapunov_gear, MODEL.md §11), and the
+ *    lyapunov_periods stroboscopic periods at lyapunov_rtol (lyapunov_gear, MODEL.md §11;
+ *    the job's state is not changed by it), and the
  *    dynamics verdict (dynamics.h) from the period, λ₁ and the window's Poincaré points.
  * The callback only reads the dense solution: it never changes the integration.
  */
@@ -356,8 +357,12 @@ static gs_status collect(const job_ctx *c, const gs_config *cfg, gs_status st, j
 static gs_status exponents(const gs_config *cfg, job_output *out)
 {
     const lyap_gear_options g = {.k = cfg->run.lyapunov, .periods = cfg->run.lyapunov_periods};
+    /* the exponents' own tolerance: their uncertainty is the spread of block averages,
+     * far above the integration error of a looser tolerance than the job's */
+    gs_config lc = *cfg;
+    lc.run.rtol = fmax(cfg->run.rtol, cfg->run.lyapunov_rtol);
     char err[256];
-    gs_status st = lyapunov_gear(cfg, &g, out->t_final, out->s_final, NULL, &out->lyap, err, sizeof err);
+    gs_status st = lyapunov_gear(&lc, &g, out->t_final, out->s_final, NULL, &out->lyap, err, sizeof err);
     if (st != GS_OK) {
         snprintf(out->message, sizeof out->message, "lyapunov: %s", err);
         return st;

@@ -420,7 +420,7 @@ gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, dou
         .interval = d->mesh_period,
         .discard = per,
         .intervals = periods * per,
-        .blocks = gopt->blocks > 0 ? gopt->blocks : (periods < 10 ? (int)periods : 10),
+        .blocks = gopt->blocks > 0 ? gopt->blocks : (periods < 5 ? (int)periods : 5),
         .rtol = cfg->run.rtol,
         .tangent_atol = gopt->tangent_atol > 0 ? gopt->tangent_atol : cfg->run.rtol,
         .erk_table = cfg->run.erk_table,

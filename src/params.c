@@ -110,9 +110,11 @@ static const config_key keys[] = {
              "transient = auto: window of a job that does not repeat (the aperiodic verdict or t_end), in common "
              "periods, at least record_periods (0: record_periods)"),
     RUN_INT("lyapunov", lyapunov, 0, 0, 10,
-            "sim: the k largest Lyapunov exponents after the job (0: none; MODEL.md §11)"),
-    RUN_REAL("lyapunov_periods", "periods", lyapunov_periods, 1.0, 50, 2, 0, 1e9, 0,
-             "sim: stroboscopic periods the exponents are averaged over (lyapunov > 0)"),
+            "the k largest Lyapunov exponents, continued from the job's end, and the dynamics verdict (0: none; MODEL.md §11)"),
+    RUN_REAL("lyapunov_periods", "periods", lyapunov_periods, 1.0, 10, 2, 0, 1e9, 0,
+             "stroboscopic periods the exponents are averaged over (lyapunov > 0)"),
+    RUN_REAL("lyapunov_rtol", "", lyapunov_rtol, 1.0, 1e-6, 0, 0, 1e-2, 0,
+             "relative tolerance of the exponents' integration, at least rtol (0: rtol)"),
 
     /* [hbm]: harmonic balance (include/hbm.h) */
     HBM_INT("harmonics", harmonics, 16, 1, 10000,

@@ -28,8 +28,9 @@ else
   fail "lyapunov=2: exit $?: $(cat "$tmp/l2.err")"
 fi
 
-# the full spectrum: the sum is printed beside −tr(M⁻¹C) and agrees with it
-if "$G" sim "${short[@]}" --set lyapunov=10 --set lyapunov_periods=2 -o "$tmp/l10" >"$tmp/l10.out" 2>&1; then
+# the full spectrum: the sum is printed beside −tr(M⁻¹C) and agrees with it (at the job's
+# rtol: lyapunov_rtol = 0)
+if "$G" sim "${short[@]}" --set lyapunov=10 --set lyapunov_periods=2 --set lyapunov_rtol=0 -o "$tmp/l10" >"$tmp/l10.out" 2>&1; then
   line=$(grep '^    sum ' "$tmp/l10.out")
   sum=$(echo "$line" | awk '{print $2}')
   tr=$(echo "$line" | sed 's/.*-tr M^-1 C = \([-+0-9.]*\) .*/\1/')

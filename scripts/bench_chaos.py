@@ -1,0 +1,99 @@
+"""bench_chaos.py RUNDIR CSV — the analysis of `scripts/bench_sweep.sh --chaos`.
+
+RUNDIR holds runs.csv (config, rep, wall_s, cpu_s, load1) and the run directories
+CONFIG_rR of the 73-speed thinning of sweeps/speed.ini:
+  l0, l1, l10   transient = auto with lyapunov = 0, 1, 10
+  reference     transient = fixed, 40 common periods of transient, a 64-period window,
+                lyapunov = 1 (run once)
+Writes CSV (metric, value, unit, target, met, detail) and prints it:
+  - the CPU-time ratios l1 / l0 and l10 / l0 (medians over the repeats; target l1 ≤ 1.6);
+  - the -j 2 wall time of l1 and its projection to the 3601 jobs of speed.ini (wall × 3601 / 73;
+    target ≤ 300 s);
+  - label agreement with the reference: `period` and `dynamics` both equal (target ≥ 97 %),
+    the speeds that differ listed;
+  - on the speeds both call chaotic, the 5–95 % spread of the Poincaré samples of y_p
+    against the reference's: the ratio at the median speed (target within 10 %).
+"""
+import csv
+import os
+import statistics
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import gsresult  # noqa: E402
+
+FULL_JOBS = 3601
+
+
+def spreads(run_dir):
+    import numpy as np
+    pc = gsresult.load_poincare(run_dir)
+    names = gsresult.poincare_names(run_dir, pc.shape[1])
+    jcol, ycol = names.index("job"), names.index("y_p")
+    out = {}
+    for j in np.unique(pc[:, jcol]).astype(int):
+        y = pc[pc[:, jcol] == j, ycol]
+        out[j] = (float(np.quantile(y, 0.95) - np.quantile(y, 0.05)), len(y))
+    return out
+
+
+def main():
+    rundir, out = sys.argv[1], sys.argv[2]
+    runs = gsresult.read_csv(os.path.join(rundir, "runs.csv"))
+    by = {}
+    for r in runs:
+        by.setdefault(r["config"], []).append(r)
+    med = lambda c, key: statistics.median(float(r[key]) for r in by[c])
+    rows = []
+
+    def add(metric, value, unit, target="", met="", detail=""):
+        rows.append(dict(metric=metric, value=value, unit=unit, target=target, met=met, detail=detail))
+
+    cpu0 = med("l0", "cpu_s")
+    for c, target in (("l1", 1.6), ("l10", None)):
+        if c in by:
+            ratio = med(c, "cpu_s") / cpu0
+            add("cpu_ratio_%s_over_l0" % c, "%.3f" % ratio, "", target or "", "" if target is None else
+                str(ratio <= target).lower(), "CPU %.1f s against %.1f s (medians of %d)" % (med(c, "cpu_s"), cpu0,
+                                                                                           len(by[c])))
+    for c in ("l0", "l1"):
+        w = med(c, "wall_s")
+        proj = w * FULL_JOBS / 73
+        add("wall_j2_%s" % c, "%.2f" % w, "s", "", "", "load1 %.2f" % med(c, "load1"))
+        add("projected_3601_%s" % c, "%.0f" % proj, "s", 300 if c == "l1" else "",
+            str(proj <= 300).lower() if c == "l1" else "", "wall × 3601 / 73 on 2 cores")
+    ref_dir = os.path.join(rundir, "reference_r0")
+    l1_dir = os.path.join(rundir, "l1_r0")
+    ref = {r["job"]: r for r in gsresult.read_summary(ref_dir)}
+    new = {r["job"]: r for r in gsresult.read_summary(l1_dir)}
+    same, differ = 0, []
+    for j, r in new.items():
+        a, b = (r["period"], r["dynamics"]), (ref[j]["period"], ref[j]["dynamics"])
+        if a == b:
+            same += 1
+        else:
+            differ.append("%s r/min %s/%s vs %s/%s" % (r["speed_rpm"], a[0], a[1], b[0], b[1]))
+    frac = same / len(new)
+    add("labels_equal", "%.3f" % frac, "", 0.97, str(frac >= 0.97).lower(),
+        "%d of %d; differ: %s" % (same, len(new), "; ".join(differ) or "none"))
+    s_new, s_ref = spreads(l1_dir), spreads(ref_dir)
+    chaotic = sorted(int(j) for j, r in new.items() if r["dynamics"] == "chaotic" and ref[j]["dynamics"] == "chaotic")
+    if chaotic:
+        ratios = sorted((s_new[j][0] / s_ref[j][0], j) for j in chaotic if s_ref[j][0] > 0)
+        mid = chaotic[len(chaotic) // 2]
+        r_mid = s_new[mid][0] / s_ref[mid][0]
+        add("spread_ratio_median_speed", "%.3f" % r_mid, "", "0.9–1.1", str(abs(r_mid - 1) <= 0.1).lower(),
+            "speed %s r/min (median of %d chaotic speeds); %d vs %d points; median ratio over them %.3f, "
+            "range %.3f–%.3f" % (new[str(mid)]["speed_rpm"], len(chaotic), s_new[mid][1], s_ref[mid][1],
+                                  statistics.median(x for x, _ in ratios), ratios[0][0], ratios[-1][0]))
+    with open(out, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    for r in rows:
+        print("%-28s %10s %-2s target %-8s met %-5s %s" % (r["metric"], r["value"], r["unit"], r["target"], r["met"],
+                                                           r["detail"]))
+
+
+if __name__ == "__main__":
+    main()
