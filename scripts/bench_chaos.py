@@ -5,14 +5,17 @@ CONFIG_rR of the 73-speed thinning of sweeps/speed.ini:
   l0, l1, l10   transient = auto with lyapunov = 0, 1, 10
   reference     transient = fixed, 40 common periods of transient, a 64-period window,
                 lyapunov = 1 (run once)
+  baseline      (optional) speed.ini with lyapunov = 0 run by another build (--baseline)
 Writes CSV (metric, value, unit, target, met, detail) and prints it:
   - the CPU-time ratios l1 / l0 and l10 / l0 (medians over the repeats; target l1 ≤ 1.6);
   - the -j 2 wall time of l1 and its projection to the 3601 jobs of speed.ini (wall × 3601 / 73;
-    target ≤ 300 s);
+    target ≤ 300 s); with a baseline, the wall-time ratios l0 / baseline and l1 / baseline and
+    the projection scaled to the baseline's 12.2 s on idle cores (FIXED_BASELINE_S);
   - label agreement with the reference: `period` and `dynamics` both equal (target ≥ 97 %),
     the speeds that differ listed;
   - on the speeds both call chaotic, the 5–95 % spread of the Poincaré samples of y_p
-    against the reference's: the ratio at the median speed (target within 10 %).
+    against the reference's: the median of the ratios over those speeds (target within
+    10 %), and the ratio at the median speed itself.
 """
 import csv
 import os
@@ -23,6 +26,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import gsresult  # noqa: E402
 
 FULL_JOBS = 3601
+FIXED_BASELINE_S = 12.2   # speed.ini's 73-speed thinning before the verdict, 2 idle cores (issue text)
 
 
 def spreads(run_dir):
@@ -62,6 +66,17 @@ def main():
         add("wall_j2_%s" % c, "%.2f" % w, "s", "", "", "load1 %.2f" % med(c, "load1"))
         add("projected_3601_%s" % c, "%.0f" % proj, "s", 300 if c == "l1" else "",
             str(proj <= 300).lower() if c == "l1" else "", "wall × 3601 / 73 on 2 cores")
+    if "baseline" in by:
+        wb = med("baseline", "wall_s")
+        for c in ("l0", "l1"):
+            ratio = med(c, "wall_s") / wb
+            proj = ratio * FIXED_BASELINE_S * FULL_JOBS / 73
+            add("wall_ratio_%s_over_baseline" % c, "%.3f" % ratio, "", "", "",
+                "wall %.2f s against %.2f s (medians); CPU ratio %.3f" % (med(c, "wall_s"), wb,
+                                                                         med(c, "cpu_s") / med("baseline", "cpu_s")))
+            add("projected_3601_idle_%s" % c, "%.0f" % proj, "s", 300 if c == "l1" else "",
+                str(proj <= 300).lower() if c == "l1" else "",
+                "ratio × %.1f s × 3601 / 73 (the baseline's 10.1 min on 2 idle cores)" % FIXED_BASELINE_S)
     ref_dir = os.path.join(rundir, "reference_r0")
     l1_dir = os.path.join(rundir, "l1_r0")
     ref = {r["job"]: r for r in gsresult.read_summary(ref_dir)}
@@ -82,10 +97,12 @@ def main():
         ratios = sorted((s_new[j][0] / s_ref[j][0], j) for j in chaotic if s_ref[j][0] > 0)
         mid = chaotic[len(chaotic) // 2]
         r_mid = s_new[mid][0] / s_ref[mid][0]
-        add("spread_ratio_median_speed", "%.3f" % r_mid, "", "0.9–1.1", str(abs(r_mid - 1) <= 0.1).lower(),
-            "speed %s r/min (median of %d chaotic speeds); %d vs %d points; median ratio over them %.3f, "
-            "range %.3f–%.3f" % (new[str(mid)]["speed_rpm"], len(chaotic), s_new[mid][1], s_ref[mid][1],
-                                  statistics.median(x for x, _ in ratios), ratios[0][0], ratios[-1][0]))
+        r_med = statistics.median(x for x, _ in ratios)
+        add("spread_ratio_median", "%.3f" % r_med, "", "0.9–1.1", str(abs(r_med - 1) <= 0.1).lower(),
+            "median over %d speeds both call chaotic; %d vs %d points; range %.3f–%.3f"
+            % (len(chaotic), s_new[mid][1], s_ref[mid][1], ratios[0][0], ratios[-1][0]))
+        add("spread_ratio_at_median_speed", "%.3f" % r_mid, "", "", "",
+            "at %s r/min, the median of those speeds" % new[str(mid)]["speed_rpm"])
     with open(out, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()

@@ -17,21 +17,30 @@
 #   jobs/s, and the projected time of the 3601-job speed.ini on 2 cores from the -j 2 jobs/s
 # The 1-, 5-, 15-minute load averages before every run go into the CSV.
 #
-# Usage: scripts/bench_sweep.sh [--reps N] [--csv FILE] [--keep] [--speeds A:B:S]
+# --chaos runs instead the benchmark of the Lyapunov exponents and the aperiodic verdict
+# (scripts/bench_chaos.py; writes results/bench/chaos.csv unless --csv): on the same 73
+# speeds, speed.ini as is with lyapunov = 0, 1 and 10 (-j 2, --reps repeats, rotated), a
+# reference with a long fixed transient (transient = fixed, transient_periods = 40,
+# record_periods = 64, lyapunov = 1, once), and with --baseline BIN the same speed.ini run
+# by another build's gearsweep BIN (e.g. main's, before the verdict) beside l0 and l1.
+#
+# Usage: scripts/bench_sweep.sh [--reps N] [--csv FILE] [--keep] [--speeds A:B:S] [--chaos [--baseline BIN]]
 #   --reps N   repeats of each configuration (default 3, ~3 min each on 2 idle cores)
 #   --keep     keep the run directories (their path is printed)
 #   --speeds   another speed axis (default 400:4000:50), e.g. a quick check of the script
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-reps=3 csv=results/bench/sweep.csv keep=0 speeds=400:4000:50
+reps=3 csv=results/bench/sweep.csv keep=0 speeds=400:4000:50 chaos=0 baseline=
 while [ $# -gt 0 ]; do
   case $1 in
+    --chaos) chaos=1; [ "$csv" != results/bench/sweep.csv ] || csv=results/bench/chaos.csv; shift ;;
+    --baseline) baseline=$2; shift 2 ;;
     --reps) reps=$2; shift 2 ;;
     --csv) csv=$2; shift 2 ;;
     --keep) keep=1; shift ;;
     --speeds) speeds=$2; shift 2 ;;
-    *) echo "usage: scripts/bench_sweep.sh [--reps N] [--csv FILE] [--keep] [--speeds A:B:S]" >&2; exit 2 ;;
+    *) echo "usage: scripts/bench_sweep.sh [--reps N] [--csv FILE] [--keep] [--speeds A:B:S] [--chaos [--baseline BIN]]" >&2; exit 2 ;;
   esac
 done
 case $reps in ''|*[!0-9]*|0) echo "bench_sweep: --reps needs a positive integer" >&2; exit 2 ;; esac
@@ -69,6 +78,47 @@ mkspec() {  # mkspec NAME transient record_periods [bearing_clearance_um [torque
     || { echo "bench_sweep: $f expands to '${n}' jobs, expected 73" >&2; exit 1; }
   [ -n "$n" ] || { echo "bench_sweep: gearsweep expand $f failed" >&2; exit 1; }
 }
+# timed_run NAME SPEC REP BIN: one -j 2 run into $tmp/NAME_rREP, a line of runs.csv
+timed_run() {
+  local dir=$tmp/$1_r$3 l1 l5 l15 t0 t1
+  read -r l1 l5 l15 _ < /proc/loadavg
+  t0=$(date +%s.%N)
+  /usr/bin/time -f "%U %S" -o "$dir.cpu" "$4" run "$2" -o "$dir" -j 2 --quiet 2>"$dir.err" \
+    || { cat "$dir.err" >&2; echo "bench_sweep: run $1 failed" >&2; exit 1; }
+  t1=$(date +%s.%N)
+  echo "$1,$3,$(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.3f", b - a }'),$(awk '{ printf "%.3f", $1 + $2 }' "$dir.cpu"),$l1" >> "$tmp/runs.csv"
+  printf 'bench_sweep: rep %d  %-10s %7.2f s wall  (load %s)\n' "$(($3 + 1))" "$1" "$(tail -1 "$tmp/runs.csv" | cut -d, -f3)" "$l1" >&2
+}
+
+if [ "$chaos" = 1 ]; then
+  for k in 0 1 10; do
+    cp sweeps/speed.ini "$tmp/l$k.ini"
+    set_key "$tmp/l$k.ini" sweep speed_rpm "$speeds"
+    set_key "$tmp/l$k.ini" run lyapunov "$k"
+  done
+  cp "$tmp/l1.ini" "$tmp/reference.ini"
+  set_key "$tmp/reference.ini" run transient fixed
+  set_key "$tmp/reference.ini" run transient_periods 40
+  set_key "$tmp/reference.ini" run record_periods 64
+  cp "$tmp/l0.ini" "$tmp/baseline.ini"
+  echo "config,rep,wall_s,cpu_s,load1" > "$tmp/runs.csv"
+  names=(l0 l1 l10)
+  [ -z "$baseline" ] || names+=(baseline)
+  for ((r = 0; r < reps; r++)); do
+    for ((i = 0; i < ${#names[@]}; i++)); do
+      name=${names[$(((i + r) % ${#names[@]}))]}
+      bin=$gs
+      [ "$name" != baseline ] || bin=$baseline
+      timed_run "$name" "$tmp/$name.ini" "$r" "$bin"
+    done
+  done
+  timed_run reference "$tmp/reference.ini" 0 "$gs"
+  mkdir -p "$(dirname "$csv")"
+  "$py" scripts/bench_chaos.py "$tmp" "$csv"
+  [ "$keep" = 1 ] && echo "bench_sweep: run directories kept in $tmp" >&2
+  exit 0
+fi
+
 # the overnight spec keeps speed.ini's own protocol (read back from it, not assumed)
 auto_tr=$(awk -F= '/^\[/{s=$0} s=="[run]" && $1 ~ /^[ \t]*transient[ \t]*$/ {gsub(/[ \t]/,"",$2); print $2}' sweeps/speed.ini)
 auto_rp=$(awk -F= '/^\[/{s=$0} s=="[run]" && $1 ~ /^[ \t]*record_periods[ \t]*$/ {gsub(/[ \t]/,"",$2); print $2}' sweeps/speed.ini)

@@ -22,7 +22,10 @@ Reads what `gearsweep sim -o DIR`, `gearsweep run SPEC -o DIR` and `gearsweep hb
 
 Kinds of figure (one subcommand each; `all` draws every kind the directory supports):
   bifurcation  swept parameter vs the Poincaré samples of one coordinate; the up and down
-               continuation branches in two colours
+               continuation branches in two colours; --lyapunov adds under each diagram a
+               panel of λ₁ ± lyap_1_err on the same axis, the backgrounds of both shaded by
+               `dynamics` (needs a run with lyapunov ≥ 1; with both branches the upper half
+               of the background is the up branch's, the lower half the down branch's)
   amplitude    p2p (or another statistic) of observables vs the swept parameter
   time         time history of one job: the last 40 mesh periods of its window (--whole:
                all of it; --t-range: any part)
@@ -514,6 +517,51 @@ def set_axis_ticks(ax, cats, which="x"):
 MAX_PANELS = 12
 
 
+LYAP_COLUMNS = ("lyap_1", "lyap_1_err", "dynamics")
+# background of each `dynamics` verdict (periodic: none)
+DYNAMICS_SHADE = {"quasiperiodic": ("#7fbf7f", "quasi-periodic"), "chaotic": ("#f4a582", "chaotic"),
+                  "undetermined": ("#bdbdbd", "undetermined")}
+
+
+def shade_dynamics(axes, summ, rows, pos, half):
+    """Shade each job's cell (halfway to its neighbours on the x axis) of every axes in
+    `axes` by its `dynamics`; half: (ymin, ymax) in axes fraction (the branch's band)."""
+    order = rows[np.argsort(pos[rows])]
+    x = pos[order]
+    edges = np.concatenate([[x[0]], (x[1:] + x[:-1]) / 2, [x[-1]]]) if len(x) > 1 else np.array([x[0] - .5, x[0] + .5])
+    for k, i in enumerate(order):
+        shade = DYNAMICS_SHADE.get(summ.raw["dynamics"][i])
+        if shade is None:
+            continue
+        for ax in axes:
+            ax.axvspan(edges[k], edges[k + 1], ymin=half[0], ymax=half[1], color=shade[0], alpha=0.45, lw=0,
+                       zorder=0, gid="dynamics_" + summ.raw["dynamics"][i])
+
+
+def draw_lyapunov(ax_diagram, ax, summ, gmask, pos, dirs):
+    """The λ₁ panel under a diagram: λ₁ ± lyap_1_err of each branch, the zero line, and
+    both panels' backgrounds shaded by `dynamics`."""
+    lam, err = summ.num("lyap_1"), summ.num("lyap_1_err")
+    branches = [d for d in ("up", "down", "none") if (gmask & (dirs == d)).any()]
+    for d in branches:
+        rows = np.nonzero(gmask & (dirs == d))[0]
+        half = (0.5, 1.0) if d == "up" and len(branches) > 1 else (0.0, 0.5) if d == "down" and len(branches) > 1 \
+            else (0.0, 1.0)
+        shade_dynamics((ax_diagram, ax), summ, rows, pos, half)
+        colour, name = BRANCH_STYLE[d]
+        ok = rows[np.isfinite(lam[rows])]
+        ax.errorbar(pos[ok], lam[ok], yerr=np.where(np.isfinite(err[ok]), err[ok], 0), fmt="o", ms=2, lw=0.6,
+                    color=colour, label=name, gid="lyap_1_" + d)
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_ylabel("λ₁ (1/s)")
+    ax.grid(True, lw=0.3, alpha=0.5)
+    from matplotlib.patches import Patch
+    present = [k for k in DYNAMICS_SHADE if any(summ.raw["dynamics"][i] == k for i in np.nonzero(gmask)[0])]
+    if present:
+        ax.legend(handles=[Patch(color=DYNAMICS_SHADE[k][0], alpha=0.45, label=DYNAMICS_SHADE[k][1]) for k in present],
+                  loc="upper left", fontsize=7, ncol=len(present), title="dynamics (background)", title_fontsize=7)
+
+
 def plot_bifurcation(run_dir, summ, args, out):
     axis = pick_axis(summ, args)
     coord = args.coord
@@ -531,10 +579,21 @@ def plot_bifurcation(run_dir, summ, args, out):
     scale, _ = coord_scale(coord)
     yv = pc[:, PC_COLS.index(coord)] * scale
     dirs = summ.directions()
-    fig, axs = out.figure(len(groups), 1, sharex=True)
+    lyap = getattr(args, "lyapunov", False)
+    if lyap:
+        missing = [c for c in LYAP_COLUMNS if not summ.has(c)]
+        if missing:
+            raise UserError("%s: --lyapunov needs the columns %s (run the sweep with lyapunov = 1 or more)"
+                            % (summ.path, ", ".join(missing)))
+        fig, axs2 = out.figure(2 * len(groups), 1, sharex=True, gridspec_kw={"height_ratios": [3, 1] * len(groups)})
+        axs = axs2[0::2]
+    else:
+        fig, axs = out.figure(len(groups), 1, sharex=True)
     drawn = 0
     for gi, (desc, gmask) in enumerate(groups):
         ax = axs[gi][0]
+        if lyap:
+            draw_lyapunov(ax, axs2[2 * gi + 1][0], summ, gmask, pos, dirs)
         inside = (rows >= 0) & gmask[np.maximum(rows, 0)]
         for d in ("up", "down", "none"):
             sel = inside & (dirs[np.maximum(rows, 0)] == d)
@@ -556,9 +615,10 @@ def plot_bifurcation(run_dir, summ, args, out):
     if drawn == 0:
         pyplot().close(fig)
         raise UserError("%s: no Poincaré sample belongs to the selected jobs" % os.path.join(run_dir, "poincare.npy"))
-    axs[-1][0].set_xlabel(label(axis))
-    set_axis_ticks(axs[-1][0], cats)
-    fig.align_ylabels([a[0] for a in axs])
+    bottom = axs2 if lyap else axs
+    bottom[-1][0].set_xlabel(label(axis))
+    set_axis_ticks(bottom[-1][0], cats)
+    fig.align_ylabels([a[0] for a in bottom])
     fixed = fixed_text(run_dir, summ.axes, args.where)
     if coord in ("z_p", "z_g"):
         fixed = (fixed + "\n" if fixed else "") + ("with bearing clearance the axial pair floats: its position "
@@ -1334,6 +1394,9 @@ def build_parser():
     s.add_argument("--coord", default="y_p", help="state coordinate (default y_p; %s)" % " ".join(COORDS))
     s.add_argument("--axis", help="swept axis on x (default: the first)")
     s.add_argument("--dot-size", type=positive, default=4.0, help="marker area in points² (default 4)")
+    s.add_argument("--lyapunov", action="store_true",
+                   help="λ₁ ± its uncertainty in a panel under the diagram, backgrounds shaded by dynamics "
+                   "(a run with lyapunov ≥ 1)")
 
     s = sub.add_parser("amplitude", help="a statistic of observables vs the swept parameter")
     common(s)

@@ -6,6 +6,7 @@
 # limits, legends) is read back from the figures themselves (tests/plot_inspect.py).  Fails
 # where /usr/bin/python3 (or $GS_PLOT_PYTHON) lacks numpy or matplotlib: `make test` installs
 # them (scripts/install_deps.sh).
+# bifurcation --lyapunov is checked by tests/plot_lyapunov.py on a copy of the synthetic sweep.
 # Data: tests/plot_synth.py (a 1-axis up/down sweep in the engine's layout and with distinct ids per branch,
 # a 2-axis sweep with periods), a short `gearsweep sim`, and — once `gearsweep run` exists —
 # a tiny continuation-both sweep, sweeps/smoke.ini and a `gearsweep hbm` response curve.  The figure cases run in one Python
@@ -142,6 +143,11 @@ refuse "bad --size" "expected WIDTHxHEIGHT" bifurcation "$s1" --size 8by5
 refuse "unknown format" "invalid choice" bifurcation "$s1" --format gif
 refuse "unknown kind" "invalid choice" histogram "$s1"
 run_queue
+
+# bifurcation --lyapunov: the λ₁ panel and the dynamics shading, read back from the figure
+if "$py" tests/plot_lyapunov.py "$tmp" "$s1" >"$tmp/lyap.log" 2>&1; then
+  pass "plot_lyapunov.py ($(grep -c '^PASS' "$tmp/lyap.log") checks)"
+else fail "plot_lyapunov.py:"; sed 's/^/    /' "$tmp/lyap.log"; fi
 
 # The command line itself (the cases above ran in-process): a real process's output and
 # exit status, and the message for a Python that lacks numpy.
