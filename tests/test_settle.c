@@ -12,7 +12,8 @@
  * 3b. With torque fluctuation (shaft-period stroboscope, 3000 r/min) auto settles within
  *    four shaft periods on the long run's point and peak-to-peak.
  * 4. The chaotic case (defaults with τ = 0 at 1000 r/min, MODEL.md §8) is aperiodic over
- *    100 mesh periods, and transient = auto runs to its cap and reports it aperiodic.
+ *    100 mesh periods, and transient = auto ends its transient by the aperiodic verdict
+ *    (settle.h) before the cap t_end, on a whole common period, and reports it aperiodic.
  * 5. f_dom_order on linear cases whose spectrum is known: mesh order 1 for the
  *    transmission error alone, 1/z_p for the torque fluctuation alone.
  * 6. transient = auto without record_periods is refused ("record_periods: …").
@@ -274,14 +275,17 @@ static void test_chaotic_is_aperiodic(void **state)
     assert_int_equal(fx.period, 0);
     job_output_free(&fx);
 
-    /* auto: no repeat, so the transient runs to its cap t_end and the window follows */
+    /* auto: no repeat; the verdict ends the transient before the cap t_end and the window
+     * (record_periods, above aperiodic_periods) follows at the next common period */
     set(&cfg, "transient", "auto");
     set(&cfg, "t_end", "0.1");
     set(&cfg, "record_periods", "40");
     job_output au;
     run(&cfg, &au);
     const double Tc = au.model.d.common_period;
-    assert_close(au.transient_s, ceil(0.1 / Tc - 1e-9) * Tc, 1e-12, 0, "capped window start");
+    assert_int_equal(au.transient_end, JOB_END_VERDICT);
+    assert_true(au.transient_s < ceil(0.1 / Tc - 1e-9) * Tc);
+    assert_close(au.transient_s, round(au.transient_s / Tc) * Tc, 1e-9, 0, "window start on a common period");
     assert_int_equal(au.period, 0);
     assert_close(au.t_final, au.transient_s + 40 * Tc, 1e-12, 0, "capped job's end");
     job_output_free(&au);

@@ -1,0 +1,109 @@
+/* test_verdict.c — the dynamics verdict (dynamics.h) and the aperiodic verdict (settle.h)
+ * on the gear model: jobs of speed.ini's protocol (transient = auto, record_periods = 7,
+ * aperiodic_periods at its default) with lyapunov = 1.
+ *  1. periodic: b_b = 0, τ = 0 at 800 r/min settles with a period, λ₁ < 0 beyond its
+ *     uncertainty, `periodic`;
+ *  2. chaotic: the defaults at 1500 r/min end their transient by the aperiodic verdict
+ *     well before the cap t_end, record aperiodic_periods common periods, and λ₁ > 0
+ *     beyond its uncertainty: `chaotic`;
+ *  3. quasi-periodic: the defaults at 3300 r/min do not repeat, λ₁ is within its
+ *     uncertainty of 0 and the Poincaré points lie on a closed curve: `quasiperiodic`;
+ *  4. the slow edge: the defaults at 750 r/min converge slowly to period 8 — the job is
+ *     never `chaotic` and never the cap's `aperiodic`: period 8 (or quasi-periodic with λ₁
+ *     within its uncertainty of 0).
+ */
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+#include "job.h"
+
+static void run_at(const char *rpm, int bb0, job_output *out)
+{
+    gs_config cfg;
+    config_defaults(&cfg);
+    if (bb0) {
+        set(&cfg, "bearing_clearance_um", "0");
+        set(&cfg, "torque_fluct", "0");
+    }
+    set(&cfg, "speed_rpm", rpm);
+    set(&cfg, "transient", "auto");
+    set(&cfg, "record_periods", "7");
+    set(&cfg, "lyapunov", "1");
+    char err[512];
+    if (config_validate(&cfg, err, sizeof err) != GS_OK) fail_msg("config: %s", err);
+    gear_model m;
+    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
+    const job_options opt = {.poincare_period = run_poincare_period(&cfg.run, &m.d)};
+    run_job_alone(&cfg, &opt, out);
+    assert_true(out->have_lyap);
+    printf("  %s r/min%s: period %d, transient %.4g s (end %d), lambda_1 = %.3f +- %.3f /s, %zu points: %s\n", rpm,
+           bb0 ? " (b_b = 0, tau = 0)" : "", out->period, out->transient_s, (int)out->transient_end,
+           out->lyap.lambda[0], out->lyap.error[0], out->observer.n_poincare, dynamics_name(out->dynamics));
+}
+
+static void test_periodic(void **state)
+{
+    (void)state;
+    job_output o;
+    run_at("800", 1, &o);
+    assert_true(o.period > 0);
+    assert_int_equal(o.transient_end, JOB_END_SETTLED);
+    assert_true(o.lyap.lambda[0] < -DYN_ERR_FACTOR * o.lyap.error[0]);
+    assert_int_equal(o.dynamics, DYN_PERIODIC);
+    job_output_free(&o);
+}
+
+static void test_chaotic(void **state)
+{
+    (void)state;
+    job_output o;
+    run_at("1500", 0, &o);
+    const double Tc = o.model.d.common_period;
+    assert_int_equal(o.period, 0);
+    assert_int_equal(o.transient_end, JOB_END_VERDICT);
+    assert_true(o.transient_s < 0.5 * 3.0); /* well before the cap t_end = 3 s */
+    gs_config d;
+    config_defaults(&d);
+    assert_close(o.t_final - o.transient_s, d.run.aperiodic_periods * Tc, 1e-9, 0, "aperiodic window");
+    assert_true(o.lyap.lambda[0] > DYN_ERR_FACTOR * o.lyap.error[0]);
+    assert_int_equal(o.dynamics, DYN_CHAOTIC);
+    job_output_free(&o);
+}
+
+static void test_quasiperiodic(void **state)
+{
+    (void)state;
+    job_output o;
+    run_at("3300", 0, &o);
+    assert_int_equal(o.period, 0);
+    assert_true(dynamics_closed_curve(o.observer.poincare, o.observer.n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE));
+    assert_int_equal(o.dynamics, DYN_QUASIPERIODIC);
+    job_output_free(&o);
+}
+
+static void test_slow_edge_750(void **state)
+{
+    (void)state;
+    job_output o;
+    run_at("750", 0, &o);
+    assert_int_not_equal(o.dynamics, DYN_CHAOTIC);
+    assert_true(o.period > 0 || o.transient_end != JOB_END_CAP);
+    if (o.period > 0)
+        assert_int_equal(o.period, 8);
+    else
+        assert_int_equal(o.dynamics, DYN_QUASIPERIODIC);
+    job_output_free(&o);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_periodic),
+        cmocka_unit_test(test_chaotic),
+        cmocka_unit_test(test_quasiperiodic),
+        cmocka_unit_test(test_slow_edge_750),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
