@@ -41,11 +41,20 @@ def period_class(r):
     return "aperiodic" if p == "aperiodic" else ("undetermined" if p == "" else f"period {p}")
 
 
-def ranges(branch):
-    """[(class, first speed, last speed, count)] over the ascending speeds of a branch."""
+def dynamics_class(r):
+    return r.get("dynamics") or "undetermined"
+
+
+def has_dynamics(runs):
+    return any("dynamics" in r for b in runs.values() for r in b.values())
+
+
+def ranges(branch, classify=period_class):
+    """[(class, first speed, last speed, count)] over the ascending speeds of a branch, by
+    classify(row): the detected period (default) or dynamics_class."""
     out = []
     for n in sorted(branch):
-        c = period_class(branch[n])
+        c = classify(branch[n])
         if out and out[-1][0] == c:
             out[-1][2] = n
             out[-1][3] += 1
@@ -62,9 +71,11 @@ def hysteresis(runs):
         a, b = float(up[n]["y_p_p2p_um"]), float(down[n]["y_p_p2p_um"])
         if abs(a - b) > BRANCH_TOL * max(abs(a), abs(b), 1e-12):
             bad.append(n)
+    ns = sorted(set(up) & set(down))
+    step = min((b - a for a, b in zip(ns, ns[1:])), default=1.0)
     out = []
     for n in bad:
-        if out and n - out[-1][1] <= 1.0 + 1e-9:
+        if out and n - out[-1][1] <= step + 1e-9:
             out[-1][1] = n
             out[-1][2] += 1
         else:
@@ -83,12 +94,13 @@ def jumps(branch):
     return out
 
 
-def figures(name, run_dir, out_dir):
+def figures(name, run_dir, out_dir, lyapunov):
+    """The diagrams of y_p and z_p; with the exponents, λ₁ under each (plot.py --lyapunov)."""
     made = []
     for coord in ("y_p", "z_p"):
         png = os.path.join(out_dir, f"bifurcation_{coord}_{name}.png")
         cmd = ["/usr/bin/python3", os.path.join(HERE, "plot.py"), "bifurcation", run_dir, "--coord", coord,
-               "--size", "12x5", "--dot-size", "1", "-o", png]
+               "--size", "12x7" if lyapunov else "12x5", "--dot-size", "1", "-o", png] + (["--lyapunov"] if lyapunov else [])
         if subprocess.call(cmd) != 0:
             sys.exit(f"speed_report.py: plot.py failed for {run_dir} ({coord})")
         made.append(png)
@@ -101,28 +113,37 @@ def main(argv):
     out_dir = argv[1]
     os.makedirs(out_dir, exist_ok=True)
     md = ["# The overnight speed sweeps", "",
-          "400–4000 r/min in 1 r/min steps, continuation up and down (`sweeps/speed_both.ini`: model "
+          "Continuation up and down (`sweeps/speed_both.ini`: model "
           "defaults; `sweeps/speed_both_bb0.ini`: bearing_clearance_um = 0), written by "
           "`scripts/speed_report.py` from the runs' summaries. Period = distinct Poincaré points "
-          "(stroboscopic period = the shaft period, τ = 0.05) over a 16-shaft-period window. "
-          "Axial means float inside the bearing clearance (MODEL.md §6): read z_p's diagram for its "
-          "spread, not its level.", ""]
+          "(stroboscopic period = the shaft period, τ = 0.05) over a 16-shaft-period window (32 for a "
+          "response that does not repeat); dynamics = the verdict of README \"Dynamics\" where the runs "
+          "computed λ₁. Axial means float inside the bearing clearance (MODEL.md §6): read z_p's diagram "
+          "for its spread, not its level.", ""]
     for arg in argv[2:]:
         name, _, rest = arg.partition("=")
         run_dir, _, wall = rest.partition(":")
         runs = read_summary(os.path.join(run_dir, "summary.csv"))
         shutil.copyfile(os.path.join(run_dir, "summary.csv"), os.path.join(out_dir, f"summary_{name}.csv"))
-        pngs = figures(name, run_dir, out_dir)
+        lyap = has_dynamics(runs)
+        pngs = figures(name, run_dir, out_dir, lyap)
         n_jobs = sum(len(b) for b in runs.values())
+        speeds = sorted(set(runs["up"]) | set(runs["down"]))
+        step = min((b - a for a, b in zip(speeds, speeds[1:])), default=0)
         md += [f"## {name}", "",
-               f"{n_jobs} jobs ok" + (f", {float(wall) / 60:.1f} min wall on {os.cpu_count()} cores" if wall else ""),
-               ""]
+               f"{speeds[0]:g}–{speeds[-1]:g} r/min in {step:g} r/min steps: {n_jobs} jobs ok" +
+               (f", {float(wall) / 60:.1f} min wall on {os.cpu_count()} cores" if wall else ""), ""]
         md += [f"![{os.path.basename(p)}]({os.path.basename(p)})" for p in pngs] + [""]
         for d in ("up", "down"):
             md += [f"**{d}** branch — speed ranges by detected period:", "", "| period | from r/min | to r/min | speeds |",
                    "|---|---|---|---|"]
             md += [f"| {c} | {a:g} | {b:g} | {k} |" for c, a, b, k in ranges(runs[d]) if k >= 1]
             md += [""]
+            if lyap:
+                md += [f"**{d}** branch — speed ranges by dynamics:", "", "| dynamics | from r/min | to r/min | speeds |",
+                       "|---|---|---|---|"]
+                md += [f"| {c} | {a:g} | {b:g} | {k} |" for c, a, b, k in ranges(runs[d], dynamics_class)]
+                md += [""]
             js = jumps(runs[d])
             md += [f"{d}: {len(js)} jumps of p2p(y_p) by more than {JUMP_TOL:.0%} between neighbouring speeds" +
                    (": " + "; ".join(f"{a:g}→{b:g} r/min ({pa:.3g}→{pb:.3g} μm)" for a, b, pa, pb in js[:12]) if js else "") +

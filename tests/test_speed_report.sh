@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# scripts/speed_report.py: the period ranges, jumps and up/down differences it reports are
-# computed right on a synthetic summary whose answer is known (standard library only).
+# scripts/speed_report.py: the period and dynamics ranges, jumps and up/down differences it
+# reports are computed right on a synthetic summary whose answer is known (standard library only).
 set -u
 /usr/bin/python3 - <<'PY'
 import importlib.util, sys
@@ -25,6 +25,16 @@ check("hysteresis band", sr.hysteresis({"up": up, "down": down}), [[402.0, 402.0
 down[403.0] = row(25, "2")
 check("hysteresis band of two speeds", sr.hysteresis({"up": up, "down": down}), [[402.0, 403.0, 2]])
 check("undetermined period", sr.period_class(row(1, "")), "undetermined")
+for n, dyn in zip(sorted(up), ("periodic", "periodic", "periodic", "chaotic", "chaotic", "quasiperiodic")):
+    up[n] = dict(up[n], dynamics=dyn)
+check("dynamics ranges", sr.ranges(up, sr.dynamics_class),
+      [["periodic", 400.0, 402.0, 3], ["chaotic", 403.0, 404.0, 2], ["quasiperiodic", 405.0, 405.0, 1]])
+check("runs with dynamics", (sr.has_dynamics({"up": up, "down": {}}), sr.has_dynamics({"up": down, "down": {}})), (True, False))
+# a thinned sweep (10 r/min steps): neighbouring speeds of one band still join
+th = lambda p2p: row(p2p, "1")
+tu = {400.0: th(10), 410.0: th(10), 420.0: th(10)}
+td = {400.0: th(10), 410.0: th(20), 420.0: th(20)}
+check("hysteresis on 10 r/min steps", sr.hysteresis({"up": tu, "down": td}), [[410.0, 420.0, 2]])
 print(f"speed_report: {total - fails} passed, {fails} failed")
 sys.exit(1 if fails else 0)
 PY
