@@ -130,6 +130,9 @@ const config_key *config_key_at(size_t i);
 /* Find a key; section may be NULL (any section). NULL if unknown. */
 const config_key *config_find(const char *section, const char *name);
 
+/* The defaults of a sweep (`run`): config_defaults with lyapunov = 1 (λ₁ and the
+ * dynamics verdict of every job). */
+void config_defaults_sweep(gs_config *c);
 void config_defaults(gs_config *c);
 
 /* Parse `value` for key `name` (in `section`, or any if NULL) and store it.

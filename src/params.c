@@ -110,7 +110,8 @@ static const config_key keys[] = {
              "transient = auto: window of a job that does not repeat (the aperiodic verdict or t_end), in common "
              "periods, at least record_periods (0: record_periods)"),
     RUN_INT("lyapunov", lyapunov, 0, 0, 10,
-            "the k largest Lyapunov exponents, continued from the job's end, and the dynamics verdict (0: none; MODEL.md §11)"),
+            "the k largest Lyapunov exponents, continued from the job's end, and the dynamics verdict (0: none; "
+            "run's default is 1, sim's 0; MODEL.md §11)"),
     RUN_REAL("lyapunov_periods", "periods", lyapunov_periods, 1.0, 10, 2, 0, 1e9, 0,
              "stroboscopic periods the exponents are averaged over (lyapunov > 0)"),
     RUN_REAL("lyapunov_rtol", "", lyapunov_rtol, 1.0, 1e-6, 0, 0, 1e-2, 0,
@@ -159,6 +160,12 @@ static void store_user_value(gs_config *c, const config_key *k, double v)
         *(double *)field_ptr(c, k) = v * k->scale;
     else
         *(int *)field_ptr(c, k) = (int)v;
+}
+
+void config_defaults_sweep(gs_config *c)
+{
+    config_defaults(c);
+    c->run.lyapunov = 1;
 }
 
 void config_defaults(gs_config *c)

@@ -547,7 +547,7 @@ static gs_status expand(const char *path, char *text, size_t len, size_t max_job
     s->text_len = len;
     s->hash = plan_hash(text, len);
     if (!(s->path = dup_str(path))) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
-    config_defaults(&s->base);
+    config_defaults_sweep(&s->base);
     /* s->path, not path: s->origin keeps the pointer, and a caller's buffer may be reused */
     if ((st = spec_parse(s->path, text, len, &s->base, &s->origin, on_section, &L, err, errlen)) == GS_OK &&
         (st = expand_axes(&L, path, max_jobs, err, errlen)) == GS_OK &&

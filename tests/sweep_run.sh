@@ -15,7 +15,7 @@ ok "-j 1 and -j 2 byte-identical"
 # summary.csv: a header and one row per job, by job id, every job ok
 [ "$(head -1 "$T/j1/summary.csv" | cut -d, -f1-4)" = "job,speed_rpm,bearing_clearance_um,status" ] ||
   fail "summary header: $(head -1 "$T/j1/summary.csv")"
-head -1 "$T/j1/summary.csv" | grep -q ',y_p_p2p_um,.*,period,f_dom_order,transient_s,message$' ||
+head -1 "$T/j1/summary.csv" | grep -q ',y_p_p2p_um,.*,period,f_dom_order,transient_s,lyap_1,lyap_1_err,dynamics,message$' ||
   fail "summary header lacks the shared/sweep columns"
 [ "$(tail -n +2 "$T/j1/summary.csv" | cut -d, -f1 | tr '\n' ' ')" = "0 1 2 3 4 5 6 7 8 9 10 11 " ] ||
   fail "rows not one per job in order"
