@@ -9,8 +9,10 @@ CONFIG_rR of the 73-speed thinning of sweeps/speed.ini:
 Writes CSV (metric, value, unit, target, met, detail) and prints it:
   - the CPU-time ratios l1 / l0 and l10 / l0 (medians over the repeats; target l1 ≤ 1.6);
   - the -j 2 wall time of l1 and its projection to the 3601 jobs of speed.ini (wall × 3601 / 73;
-    target ≤ 300 s); with a baseline, the wall-time ratios l0 / baseline and l1 / baseline and
-    the projection scaled to the baseline's 12.2 s on idle cores (FIXED_BASELINE_S);
+    target ≤ 300 s; on a shared machine the wall time follows the load more than the code);
+    with a baseline, the CPU-time ratios l0 / baseline and l1 / baseline (the wall-time ones
+    beside them) and the projection scaled by the CPU ratio from the baseline's 12.2 s on 2
+    idle cores (FIXED_BASELINE_S; target ≤ 300 s);
   - label agreement with the reference: `period` and `dynamics` both equal (target ≥ 97 %),
     the speeds that differ listed;
   - on the speeds both call chaotic, the 5–95 % spread of the Poincaré samples of y_p
@@ -68,15 +70,16 @@ def main():
             str(proj <= 300).lower() if c == "l1" else "", "wall × 3601 / 73 on 2 cores")
     if "baseline" in by:
         wb = med("baseline", "wall_s")
+        cb = med("baseline", "cpu_s")
         for c in ("l0", "l1"):
-            ratio = med(c, "wall_s") / wb
+            ratio = med(c, "cpu_s") / cb
             proj = ratio * FIXED_BASELINE_S * FULL_JOBS / 73
-            add("wall_ratio_%s_over_baseline" % c, "%.3f" % ratio, "", "", "",
-                "wall %.2f s against %.2f s (medians); CPU ratio %.3f" % (med(c, "wall_s"), wb,
-                                                                         med(c, "cpu_s") / med("baseline", "cpu_s")))
+            add("cpu_ratio_%s_over_baseline" % c, "%.3f" % ratio, "", "", "",
+                "CPU %.1f s against %.1f s (medians); wall ratio %.3f (%.1f s against %.1f s)"
+                % (med(c, "cpu_s"), cb, med(c, "wall_s") / wb, med(c, "wall_s"), wb))
             add("projected_3601_idle_%s" % c, "%.0f" % proj, "s", 300 if c == "l1" else "",
                 str(proj <= 300).lower() if c == "l1" else "",
-                "ratio × %.1f s × 3601 / 73 (the baseline's 10.1 min on 2 idle cores)" % FIXED_BASELINE_S)
+                "CPU ratio × %.1f s × 3601 / 73 (the baseline's 10.1 min on 2 idle cores)" % FIXED_BASELINE_S)
     ref_dir = os.path.join(rundir, "reference_r0")
     l1_dir = os.path.join(rundir, "l1_r0")
     ref = {r["job"]: r for r in gsresult.read_summary(ref_dir)}
