@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # sim_lyapunov.sh — `gearsweep sim --set lyapunov=K`: the exponents follow the job's own
-# output (which they leave unchanged), one line per exponent with its error; k = 10 also
+# output (which they leave unchanged), one line per exponent with its error and the dynamics
+# verdict; k = 10 also
 # prints the sum beside −tr(M⁻¹C); a bad lyapunov or lyapunov_periods exits 2 naming the
 # key (and the spec file's line).
 set -u
@@ -16,8 +17,9 @@ short=(--set t_end=0.2 --set record_from=0.19 --set speed_rpm=1500)
 "$G" sim "${short[@]}" -o "$tmp/plain" >"$tmp/plain.out" 2>&1 || fail "plain sim failed: $(cat "$tmp/plain.out")"
 if "$G" sim "${short[@]}" --set lyapunov=2 --set lyapunov_periods=3 -o "$tmp/l2" >"$tmp/l2.out" 2>"$tmp/l2.err"; then
   n=$(grep -cE '^    lambda_[12] +[-+][0-9.]+ /s  ± [0-9.]+ ' "$tmp/l2.out")
-  if [ "$n" -eq 2 ] && grep -q 'Lyapunov exponents' "$tmp/l2.out" && ! grep -q 'lambda_3' "$tmp/l2.out"; then
-    pass "lyapunov=2 prints lambda_1 and lambda_2 with errors"
+  if [ "$n" -eq 2 ] && grep -q 'Lyapunov exponents' "$tmp/l2.out" && ! grep -q 'lambda_3' "$tmp/l2.out" &&
+     grep -qE '^  dynamics +(periodic|quasiperiodic|chaotic|undetermined) ' "$tmp/l2.out"; then
+    pass "lyapunov=2 prints lambda_1 and lambda_2 with errors, and the dynamics verdict"
   else
     fail "lyapunov=2 output: $(cat "$tmp/l2.out")"
   fi
