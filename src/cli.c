@@ -360,11 +360,12 @@ static int cmd_sim(const cli_args *a)
     }
     job_output job;
     double t0 = wallclock_seconds();
-    /* the dynamics verdict needs the window's Poincaré points */
-    gear_derived dd = {0};
-    if (cfg.run.lyapunov > 0 && params_derive(&cfg.model, &dd, err, sizeof err) != GS_OK) dd.common_period = 0;
-    const job_options jopt = {.samples_per_period = cfg.run.samples_per_period,
-                              .poincare_period = cfg.run.lyapunov > 0 ? run_poincare_period(&cfg.run, &dd) : 0};
+    /* the dynamics verdict needs the window's Poincaré points (cfg is valid: derive succeeds) */
+    gear_derived dd;
+    double strobe = 0.0;
+    if (cfg.run.lyapunov > 0 && params_derive(&cfg.model, &dd, err, sizeof err) == GS_OK)
+        strobe = run_poincare_period(&cfg.run, &dd);
+    const job_options jopt = {.samples_per_period = cfg.run.samples_per_period, .poincare_period = strobe};
     job_run(ws, &cfg, NULL, &jopt, &job);
     double wall = wallclock_seconds() - t0;
     integ_workspace_free(ws);
