@@ -74,8 +74,10 @@ typedef struct {
     double settle_min_periods; /* transient = auto: earliest window start, in stroboscopic periods */
     double settle_tol;         /* transient = auto: repeat tolerance, relative to the response size */
     int erk_table;             /* erk_table: Butcher table of method = erk (integ.h) */
-    int lyapunov;              /* sim: k largest Lyapunov exponents after the job (0: none) */
+    double aperiodic_periods;  /* transient = auto: window of a job that does not repeat, common periods */
+    int lyapunov;              /* k largest Lyapunov exponents after the job (0: none) */
     double lyapunov_periods;   /* their averaging length, stroboscopic periods */
+    double lyapunov_rtol;      /* their integration's relative tolerance (at least rtol; 0: rtol) */
 } run_options;
 
 /* Keys of the [hbm] section (harmonic balance, include/hbm.h). */
@@ -133,6 +135,9 @@ const config_key *config_find(const char *section, const char *name);
  * the key of any section (words NULL), or one of the NULL-terminated words; else NULL. */
 const char *config_suggest(const char *name, const char *const *words);
 
+/* The defaults of a sweep (`run`): config_defaults with lyapunov = 1 (λ₁ and the
+ * dynamics verdict of every job). */
+void config_defaults_sweep(gs_config *c);
 void config_defaults(gs_config *c);
 
 /* Parse `value` for key `name` (in `section`, or any if NULL) and store it.

@@ -399,14 +399,15 @@ static gs_status write_sim_summary(const cli_args *a, const loaded_config *l, co
     if ((st = store_open(&f, path, err, errlen)) != GS_OK) return st;
     const summary_kind kind = l->have_plan ? SUMMARY_SWEEP : SUMMARY_SIM;
     size_t row_len;
-    char *row = summary_row(job, kind, &row_len);
+    const int lyap_k = l->have_plan ? l->plan.base.run.lyapunov : 0;
+    char *row = summary_row(job, kind, lyap_k, &row_len);
     if (!row) {
         store_abort(&f);
         return gs_fail(err, errlen, GS_ERR_NOMEM, "summary row: out of memory");
     }
     if (l->have_plan) sweepdir_key_header(f.fp, &l->plan); else fputs("job", f.fp);
     fputc(',', f.fp);
-    summary_header(f.fp, kind);
+    summary_header(f.fp, kind, lyap_k);
     fputc('\n', f.fp);
     if (l->have_plan) sweepdir_key_columns(f.fp, &l->plan, l->unit); else fputc('0', f.fp);
     fprintf(f.fp, ",%s\n", row);
@@ -453,32 +454,24 @@ static gs_status write_sim_outputs(const cli_args *a, const loaded_config *l, co
     return GS_OK;
 }
 
-/* `lyapunov = k`: the k largest exponents continued from where the job ended (its final
- * state and time), averaged over lyapunov_periods stroboscopic periods (MODEL.md §11). */
-static int print_lyapunov(const gs_config *cfg, const job_output *job)
+/* `lyapunov = k`: the job's k largest exponents, continued from where it ended (its final
+ * state and time) over lyapunov_periods stroboscopic periods (MODEL.md §11), and its
+ * dynamics verdict (dynamics.h). */
+static void print_lyapunov(const gs_config *cfg, const job_output *job)
 {
-    char err[1024];
-    const lyap_gear_options g = {.k = cfg->run.lyapunov, .periods = cfg->run.lyapunov_periods};
-    lyap_result r;
-    const double t0 = wallclock_seconds();
-    gs_status st = lyapunov_gear(cfg, &g, job->t_final, job->s_final, NULL, &r, err, sizeof err);
-    const double wall = wallclock_seconds() - t0;
-    if (st != GS_OK) {
-        fprintf(stderr, "gearsweep: sim: lyapunov: %s\n", err);
-        return gs_status_exit_code(st);
-    }
+    const lyap_result *r = &job->lyap;
     printf("  Lyapunov exponents   continued from the job's end, averaged over %.6g–%.6g s (%g stroboscopic "
            "periods after one to align), renormalised every mesh period, method erk\n",
-           r.t_start, r.t_end, cfg->run.lyapunov_periods);
-    for (int j = 0; j < r.k; j++)
-        printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages)\n", j + 1, r.lambda[j],
-               r.error[j], r.blocks);
-    if (r.k == MODEL_NSTATE)
-        printf("    sum        %+12.3f /s  (-tr M^-1 C = %+.3f /s, MODEL.md §11)\n", r.sum,
+           r->t_start, r->t_end, cfg->run.lyapunov_periods);
+    for (int j = 0; j < r->k; j++)
+        printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages)\n", j + 1, r->lambda[j],
+               r->error[j], r->blocks);
+    if (r->k == MODEL_NSTATE)
+        printf("    sum        %+12.3f /s  (-tr M^-1 C = %+.3f /s, MODEL.md §11)\n", r->sum,
                -model_damping_trace(&job->model));
-    printf("    cost       %ld steps (%ld rejected), %ld RHS evaluations, %.3f s\n", r.stats.steps, r.stats.rejected,
-           r.stats.rhs_evals, wall);
-    return 0;
+    printf("    cost       %ld steps (%ld rejected), %ld RHS evaluations\n", r->stats.steps, r->stats.rejected,
+           r->stats.rhs_evals);
+    printf("  dynamics             %s (%zu Poincare points)\n", dynamics_name(job->dynamics), job->observer.n_poincare);
 }
 
 /* transient = auto: whether the stroboscopic map repeated before t_end (the window then
@@ -614,10 +607,9 @@ static int cmd_sim(const cli_args *a)
             printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s, manifest.json\n", a->out_dir,
                    job.observer.n_samples, a->csv ? ", timeseries.csv" : "");
     }
-    int lrc = 0;
-    if (job.status == GS_OK && cfg.run.lyapunov > 0) lrc = print_lyapunov(&cfg, &job);
+    if (job.status == GS_OK && job.have_lyap) print_lyapunov(&cfg, &job);
     job_output_free(&job);
-    return rc ? rc : lrc;
+    return rc;
 }
 
 /* ---- sweeps: expand, run, merge ---- */

@@ -131,7 +131,8 @@ static gs_status on_axis(loader *L, const char *key, const char *value, int line
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown parameter (an axis must be a [model] or [run] key)%s%s%s",
                        key, near ? "; did you mean " : "", near ? near : "", near ? "?" : "");
     }
-    if (!strcmp(k->name, "continuation") || !strcmp(k->name, "transient") || !strcmp(k->name, "poincare"))
+    if (!strcmp(k->name, "continuation") || !strcmp(k->name, "transient") || !strcmp(k->name, "poincare") ||
+        !strcmp(k->name, "lyapunov"))
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: is a protocol choice of the whole sweep, not an axis", key);
     for (int a = 0; a < s->n_axes; a++) {
         if (s->axes[a].key != k) continue;
@@ -571,7 +572,7 @@ static gs_status expand(const char *path, char *text, size_t len, size_t max_job
     s->text_len = len;
     s->hash = plan_hash(text, len);
     if (!(s->path = dup_str(path))) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
-    config_defaults(&s->base);
+    config_defaults_sweep(&s->base);
     /* s->path, not path: s->origin keeps the pointer, and a caller's buffer may be reused */
     if ((st = spec_parse(s->path, text, len, &s->base, &s->origin, on_section, &L, err, errlen)) == GS_OK &&
         (st = expand_axes(&L, path, max_jobs, err, errlen)) == GS_OK &&
