@@ -218,6 +218,111 @@ static int take_samples(observer *o, const integ_workspace *ws, double t0, doubl
     return 0;
 }
 
+/* The five evaluation points of a segment [a, b]: both ends and the 3-point Gauss–Legendre
+ * nodes.  A segment's start is the last one's end: those values (folded in then) are kept
+ * (*have_start), and sin/cos ω_m t come from the library at the ends and are rotated from
+ * the start inside, so the observer's trigonometry is one pair per step. */
+typedef struct {
+    double t[5];
+    double ch[5][OBS_COUNT];
+    double F[5];
+    double half;      /* (b − a)/2 */
+    int have_start;   /* point 0 is the previous segment's end */
+} segment_points;
+
+static const double gauss_x[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
+static const double gauss_w[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
+
+static int evaluate_points(observer *o, const integ_workspace *ws, double a, double b, segment_points *p)
+{
+    const double half = 0.5 * (b - a), mid = 0.5 * (a + b);
+    p->half = half;
+    p->t[0] = a, p->t[1] = mid + half * gauss_x[0], p->t[2] = mid, p->t[3] = mid + half * gauss_x[2], p->t[4] = b;
+    double s[MODEL_NSTATE];
+    const double w = o->m->d.omega_m;
+    double sin_a, cos_a;
+    p->have_start = o->have_end && o->end_t == a;
+    if (p->have_start) {
+        memcpy(p->ch[0], o->end_ch, sizeof p->ch[0]);
+        p->F[0] = o->end_F_y;
+        sin_a = o->end_sin;
+        cos_a = o->end_cos;
+    } else {
+        sin_a = sin(w * a);
+        cos_a = cos(w * a);
+    }
+    for (int k = p->have_start; k < 5; k++) {
+        double sin_t, cos_t;
+        if (k == 0) {
+            sin_t = sin_a, cos_t = cos_a;
+        } else if (k == 4) {
+            sin_t = sin(w * b), cos_t = cos(w * b);
+        } else {
+            double sd, cd;
+            small_angle(w * (p->t[k] - a), &sd, &cd);
+            sin_t = sin_a * cd + cos_a * sd;
+            cos_t = cos_a * cd - sin_a * sd;
+        }
+        if (integ_dense_state(ws, p->t[k], s) != GS_OK) return -1;
+        channels_trig(o->m, p->t[k], sin_t, cos_t, s, p->ch[k], &p->F[k]);
+        if (k == 4) o->end_sin = sin_t, o->end_cos = cos_t;
+    }
+    return 0;
+}
+
+/* The force's maximum: the largest sample, refined around it when it beats the window's
+ * so far (the maximum of F_y is not at an extremum of δ_y: k_m(t) and the damping term
+ * move it). */
+static int fold_force_max(observer *o, const integ_workspace *ws, const segment_points *p)
+{
+    int k_max = 0;
+    for (int k = 1; k < 5; k++)
+        if (p->F[k] > p->F[k_max]) k_max = k;
+    const int pending = p->have_start && o->force_max_at_end;
+    o->force_max_at_end = 0;
+    if (p->F[k_max] > o->F_y_max || (pending && k_max == 0)) {
+        /* a largest sample at the segment's end may sit beside a maximum in the next
+         * segment: that one searches its own side too */
+        if (p->F[k_max] > o->F_y_max) o->F_y_max = p->F[k_max];
+        o->force_max_at_end = k_max == 4;
+        if (refine_force_max(o, ws, p->t[k_max > 0 ? k_max - 1 : 0], p->t[k_max < 4 ? k_max + 1 : 4])) return -1;
+    }
+    return 0;
+}
+
+/* One pass over the channels: the new points' extrema, and the quadrature of the mean and
+ * the mean square. */
+static void fold_channels(observer *o, const segment_points *p)
+{
+    const double half = p->half;
+    for (int c = 0; c < OBS_COUNT; c++) {
+        double lo = o->min[c], hi = o->max[c];
+        for (int k = p->have_start; k < 5; k++) {
+            const double v = p->ch[k][c];
+            lo = v < lo ? v : lo;
+            hi = v > hi ? v : hi;
+        }
+        o->min[c] = lo;
+        o->max[c] = hi;
+        const double y1 = p->ch[1][c], y2 = p->ch[2][c], y3 = p->ch[3][c];
+        o->sum[c] += half * (gauss_w[0] * y1 + gauss_w[1] * y2 + gauss_w[2] * y3);
+        o->sumsq[c] += half * (gauss_w[0] * y1 * y1 + gauss_w[1] * y2 * y2 + gauss_w[2] * y3 * y3);
+    }
+}
+
+/* Extrema of the displacements between the evaluation points: where a velocity changes
+ * sign (an end at exactly 0 is an extremum there, folded in already). */
+static int fold_inner_extrema(observer *o, const integ_workspace *ws, const segment_points *p)
+{
+    for (int k = 0; k < 4; k++)
+        for (int c = 0; c < OBS_DISPLACEMENTS; c++) {
+            const double va = p->ch[k][c + OBS_V_YP], vb = p->ch[k + 1][c + OBS_V_YP];
+            if (va * vb < 0.0)
+                if (refine_extremum(o, ws, c, p->t[k], va, p->t[k + 1], vb)) return -1;
+        }
+    return 0;
+}
+
 int observe_segment(void *ctx, const integ_workspace *ws, double t0, double t1, const double *s1)
 {
     observer *o = ctx;
@@ -227,85 +332,15 @@ int observe_segment(void *ctx, const integ_workspace *ws, double t0, double t1, 
     const double a = fmax(t0, o->t_from), b = fmin(t1, o->t_to);
     if (!(b > a)) return 0;
 
-    /* 3-point Gauss–Legendre on [a, b], plus both ends for the extrema */
-    static const double gx[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
-    static const double gw[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
-    const double half = 0.5 * (b - a), mid = 0.5 * (a + b);
-    double tp[5] = {a, mid + half * gx[0], mid, mid + half * gx[2], b};
-    double ch[5][OBS_COUNT], F[5], s[MODEL_NSTATE];
-    /* a segment's start is the last one's end: those values (folded in then) are kept;
-     * sin/cos ω_m t by the library at the ends, rotated from the start inside: the
-     * observer's trigonometry is then one pair per step */
-    const double w = o->m->d.omega_m;
-    double sin_a, cos_a;
-    const int have_start = o->have_end && o->end_t == a;
-    if (have_start) {
-        memcpy(ch[0], o->end_ch, sizeof ch[0]);
-        F[0] = o->end_F_y;
-        sin_a = o->end_sin;
-        cos_a = o->end_cos;
-    } else {
-        sin_a = sin(w * a);
-        cos_a = cos(w * a);
-    }
-    for (int k = have_start; k < 5; k++) {
-        double sin_t, cos_t;
-        if (k == 0) {
-            sin_t = sin_a, cos_t = cos_a;
-        } else if (k == 4) {
-            sin_t = sin(w * b), cos_t = cos(w * b);
-        } else {
-            double sd, cd;
-            small_angle(w * (tp[k] - a), &sd, &cd);
-            sin_t = sin_a * cd + cos_a * sd;
-            cos_t = cos_a * cd - sin_a * sd;
-        }
-        if (integ_dense_state(ws, tp[k], s) != GS_OK) return -1;
-        channels_trig(o->m, tp[k], sin_t, cos_t, s, ch[k], &F[k]);
-        if (k == 4) o->end_sin = sin_t, o->end_cos = cos_t;
-    }
-    /* the force's maximum: the largest sample, refined around it when it beats the
-     * window's so far (the maximum of F_y is not at an extremum of δ_y: k_m(t) and the
-     * damping term move it) */
-    int k_max = 0;
-    for (int k = 1; k < 5; k++)
-        if (F[k] > F[k_max]) k_max = k;
-    const int pending = have_start && o->force_max_at_end;
-    o->force_max_at_end = 0;
-    if (F[k_max] > o->F_y_max || (pending && k_max == 0)) {
-        /* a largest sample at the segment's end may sit beside a maximum in the next
-         * segment: that one searches its own side too */
-        if (F[k_max] > o->F_y_max) o->F_y_max = F[k_max];
-        o->force_max_at_end = k_max == 4;
-        if (refine_force_max(o, ws, tp[k_max > 0 ? k_max - 1 : 0], tp[k_max < 4 ? k_max + 1 : 4])) return -1;
-    }
+    segment_points p;
+    if (evaluate_points(o, ws, a, b, &p) || fold_force_max(o, ws, &p)) return -1;
     o->have_end = 1;
     o->end_t = b;
-    memcpy(o->end_ch, ch[4], sizeof o->end_ch);
-    o->end_F_y = F[4];
-    /* one pass over the channels: the new points' extrema, and the quadrature */
-    for (int c = 0; c < OBS_COUNT; c++) {
-        double lo = o->min[c], hi = o->max[c];
-        for (int k = have_start; k < 5; k++) {
-            const double v = ch[k][c];
-            lo = v < lo ? v : lo;
-            hi = v > hi ? v : hi;
-        }
-        o->min[c] = lo;
-        o->max[c] = hi;
-        const double y1 = ch[1][c], y2 = ch[2][c], y3 = ch[3][c];
-        o->sum[c] += half * (gw[0] * y1 + gw[1] * y2 + gw[2] * y3);
-        o->sumsq[c] += half * (gw[0] * y1 * y1 + gw[1] * y2 * y2 + gw[2] * y3 * y3);
-    }
+    memcpy(o->end_ch, p.ch[4], sizeof o->end_ch);
+    o->end_F_y = p.F[4];
+    fold_channels(o, &p);
     o->covered += b - a;
-    /* extrema of the displacements between the evaluation points */
-    for (int k = 0; k < 4; k++)
-        for (int c = 0; c < OBS_DISPLACEMENTS; c++) {
-            const double va = ch[k][c + OBS_V_YP], vb = ch[k + 1][c + OBS_V_YP];
-            if (va * vb < 0.0) /* a sign change (an end at exactly 0 is an extremum there, folded in already) */
-                if (refine_extremum(o, ws, c, tp[k], va, tp[k + 1], vb)) return -1;
-        }
-    return 0;
+    return fold_inner_extrema(o, ws, &p);
 }
 
 void observe_result(const observer *o, obs_result *r)
