@@ -367,27 +367,59 @@ static void gear_enter_piece(void *user, double t0, double t1)
     g->k_piece = model_mesh_stiffness(&g->m, 0.5 * (t0 + t1));
 }
 
+/* The job's tolerances (tolerance.h: scaled per state, or the user's atol_um); the tangent
+ * space in the units of the state, so that unit tangent vectors weigh displacements and
+ * velocities alike. */
+static void gear_tolerances(const gear_system *g, const gs_config *cfg, double *atol, double *scale)
+{
+    tolerance_absolute(&g->m, &cfg->run, atol);
+    for (int i = 0; i < MODEL_DOF; i++) {
+        scale[i] = 1.0;
+        scale[MODEL_DOF + i] = g->m.d.omega_m;
+    }
+}
+
+/* The schedule: renormalised every mesh period (the spread of the exponents times the
+ * interval stays a few units, far from what Gram–Schmidt would lose to rounding), one
+ * stroboscopic period discarded to align, then lyapunov_periods of them averaged. */
+static gs_status gear_schedule(const gs_config *cfg, const gear_derived *d, const lyap_gear_options *gopt,
+                               lyap_options *opt, char *err, size_t errlen)
+{
+    const double P = run_poincare_period(&cfg->run, d);
+    const long per = lround(P / d->mesh_period);
+    if (per < 1 || fabs((double)per * d->mesh_period - P) > 1e-9 * P)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: the stroboscopic period %.9g s is not a whole number of mesh periods", P);
+    const long periods = lround(gopt->periods);
+    if (periods < 2) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov_periods: %g is below 2", gopt->periods);
+    *opt = (lyap_options){
+        .k = gopt->k,
+        .interval = d->mesh_period,
+        .discard = per,
+        .intervals = periods * per,
+        .blocks = gopt->blocks > 0 ? gopt->blocks : (periods < 5 ? (int)periods : 5),
+        .rtol = cfg->run.rtol,
+        .tangent_atol = gopt->tangent_atol > 0 ? gopt->tangent_atol : cfg->run.rtol,
+        .erk_table = cfg->run.erk_table,
+        .max_steps = cfg->run.max_steps,
+    };
+    return GS_OK;
+}
+
 gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, double t0, const double *s0,
                         double *s_final, lyap_result *res, char *err, size_t errlen)
 {
     gear_system *g = calloc(1, sizeof *g);
     if (!g) return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
     gs_status st = model_init(&g->m, &cfg->model, err, errlen);
+    lyap_options opt;
+    if (st == GS_OK) st = gear_schedule(cfg, &g->m.d, gopt, &opt, err, errlen);
     if (st != GS_OK) {
         free(g);
         return st;
     }
     g->hold = cfg->model.mesh_k_shape == MESH_K_RECTANGULAR;
-    const gear_derived *d = &g->m.d;
     double atol[MODEL_NSTATE], scale[MODEL_NSTATE];
-    /* the job's tolerances (tolerance.h: scaled per state, or the user's atol_um); the
-     * tangent space in the units of the state, so that unit tangent vectors weigh
-     * displacements and velocities alike */
-    tolerance_absolute(&g->m, &cfg->run, atol);
-    for (int i = 0; i < MODEL_DOF; i++) {
-        scale[i] = 1.0;
-        scale[MODEL_DOF + i] = d->omega_m;
-    }
+    gear_tolerances(g, cfg, atol, scale);
     const lyap_system sys = {
         .n = MODEL_NSTATE,
         .nswitch = model_switch_count(&g->m),
@@ -401,30 +433,6 @@ gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, dou
         .user = g,
         .atol = atol,
         .scale = scale,
-    };
-    /* renormalised every mesh period: the spread of the exponents times the interval
-     * stays a few units, far from what Gram–Schmidt would lose to rounding */
-    const double P = run_poincare_period(&cfg->run, d);
-    const long per = lround(P / d->mesh_period);
-    if (per < 1 || fabs((double)per * d->mesh_period - P) > 1e-9 * P) {
-        free(g);
-        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: the stroboscopic period %.9g s is not a whole number of mesh periods", P);
-    }
-    const long periods = lround(gopt->periods);
-    if (periods < 2) {
-        free(g);
-        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov_periods: %g is below 2", gopt->periods);
-    }
-    const lyap_options opt = {
-        .k = gopt->k,
-        .interval = d->mesh_period,
-        .discard = per,
-        .intervals = periods * per,
-        .blocks = gopt->blocks > 0 ? gopt->blocks : (periods < 5 ? (int)periods : 5),
-        .rtol = cfg->run.rtol,
-        .tangent_atol = gopt->tangent_atol > 0 ? gopt->tangent_atol : cfg->run.rtol,
-        .erk_table = cfg->run.erk_table,
-        .max_steps = cfg->run.max_steps,
     };
     double y[MODEL_NSTATE];
     if (s0)
