@@ -15,6 +15,10 @@
  *                              zip: the axes advance together and must have equal lengths.
  * [output]
  *   keep_timeseries = 0, 17    job ids whose time histories are stored as well.
+ * [basins]                     starting states (basins.h): every sweep point becomes
+ *                              n_starts jobs, job = point · n_starts + start, so the jobs of
+ *                              one point are consecutive; not with continuation ≠ none
+ *                              (each start is its own state, not the previous job's).
  *
  * Every axis value is checked through config_set (range, unit, type) and every job through
  * config_validate before anything runs; errors read "FILE:LINE: KEY: what is wrong".
@@ -35,6 +39,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "basins.h"
 #include "params.h"
 #include "spec.h"
 #include "status.h"
@@ -60,7 +65,9 @@ typedef struct {
     plan_axis axes[PLAN_MAX_AXES];
     int mode;               /* plan_mode */
     int mode_line;
-    size_t n_jobs;
+    size_t n_jobs;          /* n_points · basins.n_starts */
+    size_t n_points;        /* combinations of the axes */
+    basins_spec basins;     /* [basins]; kind BASINS_NONE: one start per point, from rest */
     int n_dir;              /* 2 with continuation = both, else 1 */
     size_t n_units;         /* n_jobs · n_dir */
     size_t n_chains;
@@ -78,6 +85,13 @@ gs_status plan_load(const char *path, size_t max_jobs, sweep_plan *s, char *err,
 gs_status plan_parse(const char *path, const char *text, size_t len, size_t max_jobs, sweep_plan *s, char *err,
                      size_t errlen);
 void plan_free(sweep_plan *s);
+
+/* The sweep point of a job and its start index there (0 without [basins]). */
+static inline size_t plan_point(const sweep_plan *s, size_t job) { return job / s->basins.n_starts; }
+static inline size_t plan_start(const sweep_plan *s, size_t job) { return job % s->basins.n_starts; }
+/* The job's own starting state in SI (basins.h) into s0 and 1; 0 when it has none (rest, or
+ * the state a continuation hands on). */
+int plan_start_state(const sweep_plan *s, size_t job, double *s0);
 
 /* The value index of every axis for a job (first axis slowest in grid mode). */
 void plan_indices(const sweep_plan *s, size_t job, size_t *idx);

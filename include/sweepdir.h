@@ -7,6 +7,7 @@
 #define GS_SWEEPDIR_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "plan.h"
 #include "status.h"
@@ -16,6 +17,12 @@ void sweepdir_path(char *out, size_t n, const char *dir, const char *name);
 
 /* "up" or "down" for a unit of a continuation = both sweep, else NULL. */
 const char *sweepdir_direction(const sweep_plan *s, size_t unit);
+
+/* With [basins]: ",start,start_<coord>_<unit>…" (the header) and the job's values (the start
+ * index and its varied coordinates in user units), after the axis columns of summary.csv,
+ * timing.csv and `expand`; nothing without [basins]. */
+void sweepdir_start_header(FILE *fp, const sweep_plan *s);
+void sweepdir_start_columns(FILE *fp, const sweep_plan *s, size_t job);
 
 /* DIR/timeseries_<job>[_up|_down].npy of a unit. */
 void sweepdir_timeseries_path(char *out, size_t n, const char *dir, const sweep_plan *s, size_t unit);

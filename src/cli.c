@@ -24,6 +24,7 @@
 #include "sweep.h"
 #include "wallclock.h"
 #include "merge.h"
+#include "sweepdir.h"
 
 #define GEARSWEEP_VERSION "0.1.0"
 
@@ -507,16 +508,21 @@ static int cmd_expand(int argc, char **argv)
     if (rc != 0) return rc;
     fputs("job", stdout);
     for (int i = 0; i < s.n_axes; i++) printf(",%s", s.axes[i].key->name);
+    sweepdir_start_header(stdout, &s);
     putchar('\n');
     size_t idx[PLAN_MAX_AXES];
     for (size_t j = 0; j < s.n_jobs; j++) {
         plan_indices(&s, j, idx);
         printf("%zu", j);
         for (int i = 0; i < s.n_axes; i++) printf(",%s", s.axes[i].values[idx[i]]);
+        sweepdir_start_columns(stdout, &s, j);
         putchar('\n');
     }
     fprintf(stderr, "gearsweep expand: %zu jobs (%s of %d axes)%s\n", s.n_jobs, s.mode == PLAN_ZIP ? "zip" : "grid",
             s.n_axes, s.n_dir == 2 ? ", each run up and down (continuation = both)" : "");
+    if (s.basins.kind != BASINS_NONE)
+        fprintf(stderr, "gearsweep expand: %zu sweep points × %zu starts ([basins] %s)\n", s.n_points,
+                s.basins.n_starts, s.basins.kind == BASINS_GRID ? "grid" : "random");
     plan_free(&s);
     return 0;
 }

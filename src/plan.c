@@ -163,9 +163,10 @@ static gs_status on_section(void *user, const char *section, const char *key, co
         return !strcmp(key, "mode") ? on_mode(L, value, line, err, errlen) : on_axis(L, key, value, line, err, errlen);
     L->last_axis = -1;
     if (!strcmp(section, "output")) return on_output(L, key, value, line, err, errlen);
+    if (!strcmp(section, "basins")) return basins_key(&L->s->basins, key, value, line, err, errlen);
     if (section[0] == '\0') return gs_fail(err, errlen, GS_ERR_INPUT, "%s: key outside any section", key);
-    return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown section [%s] (known: model, run, sweep, output)", key,
-                   section);
+    return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unknown section [%s] (known: model, run, sweep, output, basins)",
+                   key, section);
 }
 
 /* One finite number, the whole token. */
@@ -423,6 +424,31 @@ static gs_status expand_axes(loader *L, const char *path, size_t max_jobs, char 
     return GS_OK;
 }
 
+/* [basins]: every point becomes n_starts jobs (plan.h). */
+static gs_status count_starts(sweep_plan *s, const char *path, size_t max_jobs, char *err, size_t errlen)
+{
+    gs_status st = basins_finish(&s->basins, path, max_jobs, err, errlen);
+    if (st != GS_OK) return st;
+    s->n_points = s->n_jobs;
+    const basins_spec *b = &s->basins;
+    if ((double)s->n_points * (double)b->n_starts > (double)max_jobs)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "%s:%d: [basins]: %zu sweep points × %zu starts = %.0f jobs, more than --max-jobs = %zu", path,
+                       b->grid_line ? b->grid_line : b->random_line, s->n_points, b->n_starts,
+                       (double)s->n_points * (double)b->n_starts, max_jobs);
+    s->n_jobs = s->n_points * b->n_starts;
+    if (b->kind != BASINS_NONE && s->base.run.continuation != CONTINUATION_NONE) {
+        char msg[400], located[600];
+        snprintf(msg, sizeof msg,
+                 "continuation: [basins] (line %d) starts every job from a state of its own, while continuation "
+                 "starts it from the previous job's final state; use continuation = none with [basins]",
+                 b->first_line);
+        spec_locate(&s->origin, msg, located, sizeof located);
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s", located);
+    }
+    return GS_OK;
+}
+
 /* The job count, refused before anything is allocated per job. */
 static gs_status count_jobs(sweep_plan *s, const char *path, size_t max_jobs, char *err, size_t errlen)
 {
@@ -446,7 +472,7 @@ static gs_status count_jobs(sweep_plan *s, const char *path, size_t max_jobs, ch
         s->n_jobs = (size_t)count;
     }
     if (s->n_jobs == 0) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: the sweep expands to no jobs", path);
-    return GS_OK;
+    return count_starts(s, path, max_jobs, err, errlen);
 }
 
 /* Work units and chains (plan.h); continuation needs an axis to continue along. */
@@ -547,6 +573,7 @@ static gs_status expand(const char *path, char *text, size_t len, size_t max_job
     s->hash = plan_hash(text, len);
     if (!(s->path = dup_str(path))) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
     config_defaults(&s->base);
+    basins_init(&s->basins);
     /* s->path, not path: s->origin keeps the pointer, and a caller's buffer may be reused */
     if ((st = spec_parse(s->path, text, len, &s->base, &s->origin, on_section, &L, err, errlen)) == GS_OK &&
         (st = expand_axes(&L, path, max_jobs, err, errlen)) == GS_OK &&
@@ -570,8 +597,16 @@ void plan_free(sweep_plan *s)
     memset(s, 0, sizeof *s);
 }
 
+int plan_start_state(const sweep_plan *s, size_t job, double *s0)
+{
+    if (s->basins.kind == BASINS_NONE) return 0;
+    basins_start_state(&s->basins, plan_point(s, job), plan_start(s, job), s0);
+    return 1;
+}
+
 void plan_indices(const sweep_plan *s, size_t job, size_t *idx)
 {
+    job = plan_point(s, job);
     if (s->mode == PLAN_ZIP) {
         for (int a = 0; a < s->n_axes; a++) idx[a] = job;
         return;

@@ -7,8 +7,9 @@
  *
  * Determinism: a unit's result depends on its configuration and start state only; the start
  * state of a continuation step is the previous step's final state, taken from memory or,
- * after a resume, from the journal's exact bits — so every schedule, a resumed run and
- * merged shards write the same summary.csv and poincare.npy.
+ * after a resume, from the journal's exact bits; a start of [basins] is a function of the
+ * job alone (basins.h) — so every schedule, a resumed run and merged shards write the same
+ * summary.csv and poincare.npy.
  */
 #include "sweep.h"
 
@@ -69,13 +70,16 @@ static void fatal(run_state *R, gs_status st, const char *msg)
     atomic_store(&R->stop, 1);
 }
 
-/* Run one unit's job from s0 (NULL: rest) into *out; returns the status of its
- * configuration (GS_OK when the job itself ran, whatever its own status). */
+/* Run one unit's job from s0 (NULL: the job's own start of [basins], else rest) into *out;
+ * returns the status of its configuration (GS_OK when the job itself ran, whatever its own
+ * status). */
 static gs_status compute_unit(const run_state *R, size_t unit, const double *s0, integ_workspace *ws,
                               job_output *out)
 {
     const sweep_plan *s = R->s;
     const size_t job = unit / (size_t)s->n_dir;
+    double start[MODEL_NSTATE];
+    if (!s0 && plan_start_state(s, job, start)) s0 = start;
     char msg[512];
     memset(out, 0, sizeof *out);
     gs_config cfg;

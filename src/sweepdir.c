@@ -81,6 +81,25 @@ static gs_status index_journal(const char *jpath, const sweep_plan *s, journal_i
     return st;
 }
 
+void sweepdir_start_header(FILE *fp, const sweep_plan *s)
+{
+    const basins_spec *b = &s->basins;
+    if (b->kind == BASINS_NONE) return;
+    fputs(",start", fp);
+    for (int i = 0; i < b->n_coords; i++)
+        fprintf(fp, ",start_%s_%s", basins_coord_name(b->coord[i]), basins_coord_unit(b->coord[i]));
+}
+
+void sweepdir_start_columns(FILE *fp, const sweep_plan *s, size_t job)
+{
+    const basins_spec *b = &s->basins;
+    if (b->kind == BASINS_NONE) return;
+    double v[BASINS_STATE];
+    basins_start_values(b, plan_point(s, job), plan_start(s, job), v);
+    fprintf(fp, ",%zu", plan_start(s, job));
+    for (int i = 0; i < b->n_coords; i++) fprintf(fp, ",%.12g", v[i]);
+}
+
 static void csv_key_columns(FILE *fp, const sweep_plan *s, size_t unit)
 {
     size_t idx[PLAN_MAX_AXES];
@@ -88,6 +107,7 @@ static void csv_key_columns(FILE *fp, const sweep_plan *s, size_t unit)
     plan_indices(s, job, idx);
     fprintf(fp, "%zu", job);
     for (int a = 0; a < s->n_axes; a++) fprintf(fp, ",%s", s->axes[a].values[idx[a]]);
+    sweepdir_start_columns(fp, s, job);
     if (s->n_dir == 2) fprintf(fp, ",%s", sweepdir_direction(s, unit));
 }
 
@@ -95,6 +115,7 @@ static void csv_key_header(FILE *fp, const sweep_plan *s)
 {
     fputs("job", fp);
     for (int a = 0; a < s->n_axes; a++) fprintf(fp, ",%s", s->axes[a].key->name);
+    sweepdir_start_header(fp, s);
     if (s->n_dir == 2) fputs(",direction", fp);
 }
 
