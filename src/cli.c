@@ -1,6 +1,7 @@
 /* cli.c — subcommands `params` and `sim` (and the dispatch for the others). */
 #include "cli.h"
 #include "cli_hbm.h"
+#include "cli_attractors.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -658,6 +659,7 @@ int cli_main(int argc, char **argv)
         return 0;
     }
     if (!strcmp(argv[1], "hbm")) return cli_hbm(argc, argv);
+    if (!strcmp(argv[1], "attractors")) return cli_attractors(argc, argv);
     if (!strcmp(argv[1], "expand")) return cmd_expand(argc, argv);
     if (!strcmp(argv[1], "run")) return cmd_run(argc, argv);
     if (!strcmp(argv[1], "merge")) return cmd_merge(argc, argv);
