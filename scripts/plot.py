@@ -31,6 +31,11 @@ Kinds of figure (one subcommand each; `all` draws every kind the directory suppo
   map          two-parameter sweep: one map coloured by detected period, one by p2p
   frf          harmonic balance: the response curve, stable solid, unstable dashed, each
                change of stability (fold, pd, ns) marked and labelled with its parameter
+  basins       a [basins] grid run after `gearsweep attractors DIR`: the starting plane
+               coloured by the attractor each start ends on, the attractors' own Poincaré
+               points marked (one panel per sweep point, --where picks one)
+  fractions    a [basins] run after `gearsweep attractors DIR`: each attractor's share of
+               the starts against the swept parameter, stacked
 
 Examples:
   plot.py all out/speed                               every figure, into out/speed/
@@ -215,7 +220,9 @@ class Summary(Columns):
         if not header or header[0] != "job" or "status" not in header:
             raise UserError("%s: not a gearsweep summary: the header must start with 'job' and "
                             "hold 'status' (it starts %s)" % (path, ",".join(header[:4])))
-        self.axes = [h for h in header[1:header.index("status")] if h != "direction"]
+        # [basins] runs put the start index and coordinates (start, start_<coord>_<unit>) there too
+        self.axes = [h for h in header[1:header.index("status")]
+                     if h != "direction" and h != "start" and not h.startswith("start_")]
         body = [r for r in rows[1:] if r and any(c.strip() for c in r)]
         for i, r in enumerate(body):
             if len(r) != len(header):
@@ -1247,6 +1254,152 @@ def plot_map(run_dir, summ, args, out):
 
 
 # ---------------------------------------------------------------------------------------
+# Basins of attraction: attractors.csv and basins.npy of `gearsweep attractors DIR`
+# ---------------------------------------------------------------------------------------
+
+class Attractors(Columns):
+    """DIR/attractors.csv (one row per sweep point and attractor, id −1: unsettled) with
+    DIR/basins.npy (rows job, point, start, attractor [, direction])."""
+
+    def __init__(self, run_dir):
+        path = os.path.join(run_dir, "attractors.csv")
+        need_file(path, "the attractors of a [basins] run (run `gearsweep attractors %s` first)" % run_dir)
+        rows = gsresult.read_csv_table(path)
+        if not rows or not rows[0] or rows[0][0] != "point" or "attractor" not in rows[0]:
+            raise UserError("%s: not written by `gearsweep attractors`" % path)
+        self.path = path
+        self.header = rows[0]
+        body = [r for r in rows[1:] if r]
+        self.raw = {h: [r[j] for r in body] for j, h in enumerate(self.header)}
+        self.id = np.array([int(v) for v in self.raw["attractor"]])
+        self.point = np.array([int(v) for v in self.raw["point"]])
+        bpath = os.path.join(run_dir, "basins.npy")
+        need_file(bpath, "the attractor of every job (`gearsweep attractors %s`)" % run_dir)
+        try:
+            self.basins = gsresult.load_npy(bpath).astype(float)
+        except (OSError, ValueError) as e:
+            raise UserError("%s: not a readable .npy file: %s" % (bpath, e))
+        if self.basins.ndim != 2 or self.basins.shape[1] not in (4, 5):
+            raise UserError("%s: expected rows job, point, start, attractor [, direction], found shape %s"
+                            % (bpath, self.basins.shape))
+
+    def describe(self, i):
+        """A legend text for row i: id, period, y_p p2p."""
+        a = self.id[i]
+        if a < 0:
+            return "unsettled"
+        per = self.raw["period"][i]
+        per = "period " + per if per != "aperiodic" else "aperiodic"
+        return "attractor %d: %s, y_p p2p %.3g μm" % (a, per, float(self.raw["y_p_p2p_um"][i]))
+
+
+def attractor_colours(ids):
+    """A fixed colour per attractor id (tab10 by id), grey for unsettled (−1)."""
+    plt = pyplot()
+    return {a: ("0.6" if a < 0 else plt.get_cmap("tab10")(a % 10)) for a in ids}
+
+
+def start_columns(summ):
+    return [h for h in summ.header if h.startswith("start_")]
+
+
+def plot_basins(run_dir, summ, args, out):
+    att = Attractors(run_dir)
+    cols = start_columns(summ)
+    if len(cols) != 2:
+        raise UserError("%s: a basin image needs starts on a grid of two coordinates ([basins] grid = N, M); "
+                        "this run varies %d" % (summ.path, len(cols)))
+    mask = select_rows(summ, args.where)
+    b = att.basins
+    if b.shape[0] != summ.n:
+        raise UserError("%s: %d rows, summary.csv %d: not of this run" % (os.path.join(run_dir, "basins.npy"),
+                                                                          b.shape[0], summ.n))
+    points = sorted(set(b[mask, 1].astype(int).tolist()))
+    if not points:
+        raise UserError("--where leaves no job")
+    from matplotlib.colors import ListedColormap, BoundaryNorm
+    from matplotlib.patches import Patch
+    ids = sorted(set(att.id.tolist()) | set(b[:, 3].astype(int).tolist()) - {-2})
+    colours = attractor_colours(ids)
+    cmap = ListedColormap([colours[a] for a in ids])
+    norm = BoundaryNorm(np.arange(len(ids) + 1) - 0.5, len(ids))
+    code = {a: k for k, a in enumerate(ids)}
+    coord = [c[len("start_"):].rsplit("_", 1)[0] for c in cols]
+    coord = [c[:-2] if c.endswith("_m") else c for c in coord]  # start_v_x_m_s → v_x
+    # the starts in the units the figures show (μm as given; m/s as mm/s)
+    xs_all, ys_all = (summ.num(c) * (1e3 if k.startswith("v_") else 1.0) for c, k in zip(cols, coord))
+    pc = None
+    if all(c in COORDS for c in coord) and os.path.isfile(os.path.join(run_dir, "poincare.npy")):
+        pc, _ = load_poincare(run_dir, summ)
+    fig, axs = out.figure(1, len(points))
+    for ax, p in zip(axs[0], points):
+        sel = mask & (b[:, 1].astype(int) == p)
+        xs, ys = np.unique(xs_all[sel]), np.unique(ys_all[sel])
+        if len(xs) * len(ys) != int(sel.sum()) or len(xs) < 2 or len(ys) < 2:
+            raise UserError("%s: a basin image needs starts on a grid of two coordinates ([basins] grid = N, M); "
+                            "these %d starts are not one" % (summ.path, int(sel.sum())))
+        Z = np.full((len(ys), len(xs)), np.nan)
+        ix, iy = np.searchsorted(xs, xs_all[sel]), np.searchsorted(ys, ys_all[sel])
+        Z[iy, ix] = [code.get(int(a), np.nan) for a in b[sel, 3]]
+        xe, _ = cell_edges(xs)
+        ye, _ = cell_edges(ys)
+        ax.pcolormesh(xe, ye, np.ma.masked_invalid(Z), shading="flat", cmap=cmap, norm=norm)
+        rows = [i for i in range(len(att.id)) if att.point[i] == p]
+        handles = []
+        for i in rows:
+            a = att.id[i]
+            frac = float(att.raw["fraction"][i])
+            handles.append(Patch(color=colours[a], label="%s (%.0f %%)" % (att.describe(i), 100 * frac)))
+            if pc is not None and a >= 0:
+                rep = int(att.raw["representative"][i])
+                pts = pc[pc[:, 0] == rep]
+                px = pts[:, 3 + COORDS.index(coord[0])] * coord_scale(coord[0])[0]
+                py = pts[:, 3 + COORDS.index(coord[1])] * coord_scale(coord[1])[0]
+                ax.plot(px, py, "o", ms=4, mfc=colours[a], mec="k", mew=0.8)
+        ax.set_xlim(xe[0], xe[-1])
+        ax.set_ylim(ye[0], ye[-1])
+        ax.set_xlabel("start %s" % coord_label(coord[0]))
+        ax.set_ylabel("start %s" % coord_label(coord[1]))
+        where = ", ".join("%s = %s" % (a, summ.raw[a][int(np.nonzero(sel)[0][0])]) for a in summ.axes)
+        ax.set_title(where or "basins")
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1), borderaxespad=0, fontsize=7)
+    fig.suptitle("Basins of attraction: the attractor each start ends on (circles: its Poincaré points)")
+    out.save(fig, "basins_%s_%s" % tuple(coord))
+
+
+def plot_fractions(run_dir, summ, args, out):
+    att = Attractors(run_dir)
+    axis = args.axis or (summ.axes[0] if summ.axes else None)
+    if axis is None or axis not in att.raw:
+        raise UserError("%s: basin fractions need a swept axis (%s)" % (att.path, axis or "none"))
+    x_of_point = {}
+    for p, v in zip(att.point, att.raw[axis]):
+        x_of_point[int(p)] = float(v)
+    points = sorted(x_of_point, key=lambda p: x_of_point[p])
+    x = np.array([x_of_point[p] for p in points])
+    ids = sorted(set(att.id.tolist()), key=lambda a: (a < 0, a))
+    F = np.zeros((len(ids), len(points)))
+    for i in range(len(att.id)):
+        F[ids.index(att.id[i]), points.index(int(att.point[i]))] = float(att.raw["fraction"][i])
+    colours = attractor_colours(ids)
+    desc = {}
+    for i in range(len(att.id)):
+        desc.setdefault(att.id[i], "attractor %d" % att.id[i] if att.id[i] >= 0 else "unsettled")
+    fig, axs = out.figure()
+    ax = axs[0][0]
+    ax.stackplot(x, F, colors=[colours[a] for a in ids], labels=[desc[a] for a in ids], step=None)
+    n = [int(v) for v in att.raw["jobs"]]
+    N = max(round(n[i] / float(att.raw["fraction"][i])) for i in range(len(n)) if float(att.raw["fraction"][i]) > 0)
+    ax.set_xlim(x[0], x[-1])
+    ax.set_ylim(0, 1)
+    ax.set_xlabel(label(axis))
+    ax.set_ylabel("fraction of starting states")
+    ax.set_title("Basin fractions (stacked; %d starts per point, standard error ≤ %.2f)" % (N, 0.5 / math.sqrt(N)))
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1), borderaxespad=0, fontsize=7)
+    out.save(fig, "fractions_%s" % axis)
+
+
+# ---------------------------------------------------------------------------------------
 # Command line
 # ---------------------------------------------------------------------------------------
 
@@ -1297,6 +1450,7 @@ def comma_list(s):
 KINDS = {
     "bifurcation": plot_bifurcation, "amplitude": plot_amplitude, "time": plot_time,
     "spectrum": plot_spectrum, "phase": plot_phase, "map": plot_map,
+    "basins": plot_basins, "fractions": plot_fractions,
 }
 
 
@@ -1382,6 +1536,15 @@ def build_parser():
                    help="comma-separated observables (%s) or frf.csv columns (e.g. delta_y_h2_um); "
                    "default y_p,z_p" % " ".join(OBS))
     s.add_argument("--stat", choices=["p2p", "mean"], default="p2p", help="default p2p")
+
+    s = sub.add_parser("basins", help="[basins] grid after `gearsweep attractors`: the starting plane "
+                       "coloured by attractor")
+    common(s)
+
+    s = sub.add_parser("fractions", help="[basins] run after `gearsweep attractors`: basin fractions vs "
+                       "the swept parameter, stacked")
+    common(s)
+    s.add_argument("--axis", help="swept axis on x (default: the first)")
 
     s = sub.add_parser("all", help="every kind of figure DIR supports")
     common(s, single=False)

@@ -188,6 +188,24 @@ else
   # job 3's time history is kept over 8 shaft periods (360 mesh periods).
   run_and_plot smoke sweeps/smoke.ini bifurcation_y_p amplitude_p2p_y_p_z_p map_speed_rpm_bearing_clearance_um \
     time_job3_y_p_z_p phase_job3_y_p
+  # [basins]: a 3 × 3 grid of starts in y_p and x at two speeds, and 4 random starts, grouped
+  # by `gearsweep attractors`: the basin image of each speed and the stacked fractions.
+  bas="$tmp/run_basins" basr="$tmp/run_basins_r"
+  printf '%s\n' '[model]' 'torque_fluct = 0' '[run]' 'transient_periods = 60' 'record_periods = 10' '[sweep]' \
+    'speed_rpm = 800, 900' '[basins]' 'y_p = -30, 20' 'x = 0, 80' 'grid = 3, 3' >"$tmp/tiny_basins.ini"
+  sed 's/grid = 3, 3/random = 4/' "$tmp/tiny_basins.ini" >"$tmp/tiny_basins_r.ini"
+  if "$bin" run "$tmp/tiny_basins.ini" -o "$bas" -j 2 --quiet >"$tmp/bas.log" 2>&1 &&
+     "$bin" attractors "$bas" >>"$tmp/bas.log" 2>&1 && "$bin" run "$tmp/tiny_basins_r.ini" -o "$basr" -j 2 --quiet \
+     >>"$tmp/bas.log" 2>&1 && "$bin" attractors "$basr" >>"$tmp/bas.log" 2>&1; then
+    draw "basins: a grid at two speeds" "$bas/basins_y_p_x.png" 8 5 100 -- basins "$bas"
+    draw "basins: one speed, 6x6" "$tmp/bas1.png" 6 6 100 -- basins "$bas" --where speed_rpm=900 -o "$tmp/bas1.png" --size 6x6
+    draw "fractions of a grid run" "$bas/fractions_speed_rpm.png" 8 5 100 -- fractions "$bas"
+    draw "fractions of a random run" "$basr/fractions_speed_rpm.png" 8 5 100 -- fractions "$basr"
+    refuse "basins of random starts" "needs starts on a grid of two coordinates" basins "$basr"
+    refuse "fractions before gearsweep attractors" "gearsweep attractors" fractions "$tmp/run_smoke"
+  else
+    fail "gearsweep run/attractors of a [basins] spec:"; sed 's/^/    /' "$tmp/bas.log" | head -20
+  fi
   # Harmonic balance: a response curve with period doublings (b_b = 0, τ = 0).
   hbm="$tmp/hbm"
   if "$bin" hbm --set torque_fluct=0 --set bearing_clearance_um=0 --set harmonics=8 --set from=400 --set to=4000 \
