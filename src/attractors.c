@@ -105,7 +105,7 @@ int attractors_match(const double *known_feat, const double *known_size, const i
                 const double size = fmax(known_size[k], cur_size[j]);
                 double d = 0.0;
                 for (int f = 0; f < n_feat; f++)
-                    d = fmax(d, fabs(known_feat[k * (size_t)n_feat + f] - cur_feat[j * (size_t)n_feat + f]) / size);
+                    d = fmax(d, fabs(known_feat[k * (size_t)n_feat + (size_t)f] - cur_feat[j * (size_t)n_feat + (size_t)f]) / size);
                 if (d <= max_dist) pairs[np++] = (match_pair){d, k, j};
             }
         qsort(pairs, np, sizeof *pairs, cmp_pair);
