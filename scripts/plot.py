@@ -1294,9 +1294,11 @@ class Attractors(Columns):
 
 
 def attractor_colours(ids):
-    """A fixed colour per attractor id (tab10 by id), grey for unsettled (−1)."""
+    """A fixed colour per attractor id (tab10 without its grey, then Dark2), grey for unsettled (−1)."""
     plt = pyplot()
-    return {a: ("0.6" if a < 0 else plt.get_cmap("tab10")(a % 10)) for a in ids}
+    palette = [plt.get_cmap("tab10")(k) for k in (0, 1, 2, 3, 4, 5, 6, 8, 9)] + \
+        [plt.get_cmap("Dark2")(k) for k in range(8)]
+    return {a: ("0.6" if a < 0 else palette[a % len(palette)]) for a in ids}
 
 
 def start_columns(summ):
@@ -1382,12 +1384,19 @@ def plot_fractions(run_dir, summ, args, out):
     for i in range(len(att.id)):
         F[ids.index(att.id[i]), points.index(int(att.point[i]))] = float(att.raw["fraction"][i])
     colours = attractor_colours(ids)
-    desc = {}
+    # each id with the range of y_p p2p it spans along the axis
+    p2p = {}
     for i in range(len(att.id)):
-        desc.setdefault(att.id[i], "attractor %d" % att.id[i] if att.id[i] >= 0 else "unsettled")
+        if att.id[i] >= 0:
+            p2p.setdefault(att.id[i], []).append(float(att.raw["y_p_p2p_um"][i]))
+    desc = {a: "unsettled" if a < 0 else "attractor %d: y_p p2p %s μm" % (
+        a, "%.3g" % min(p2p[a]) if min(p2p[a]) == max(p2p[a]) else "%.3g–%.3g" % (min(p2p[a]), max(p2p[a])))
+        for a in ids}
     fig, axs = out.figure()
     ax = axs[0][0]
     ax.stackplot(x, F, colors=[colours[a] for a in ids], labels=[desc[a] for a in ids], step=None)
+    for v in x:  # where the fractions were computed
+        ax.axvline(v, color="w", lw=0.5, alpha=0.6)
     n = [int(v) for v in att.raw["jobs"]]
     N = max(round(n[i] / float(att.raw["fraction"][i])) for i in range(len(n)) if float(att.raw["fraction"][i]) > 0)
     ax.set_xlim(x[0], x[-1])
