@@ -4,27 +4,30 @@
 #
 # At 900 r/min (model defaults, the protocol of sweeps/basin_fractions.ini, its box of
 # starting states) two independent samples of random starts — N1 with seed 1 and N2 with
-# seed 2 — are run with -j 2 and grouped by `gearsweep attractors`.  For every attractor
-# (matched by id; the two runs name them alike when they find the same ones in the same
-# order, checked by y_p p2p within 1 %) the fractions must agree within 3 combined standard
-# errors, |f1 − f2| ≤ 3 √(se1² + se2²).  Too slow for the test suite (N2 = 800 is about
+# seed 2 — are run with -j 2 and grouped by `gearsweep attractors`.  The attractors of the
+# two runs are paired by y_p p2p (within 1 %; ids are numbered by first appearance, which
+# differs between samples), and the fractions of each pair must agree within 3 combined
+# standard errors, |f1 − f2| ≤ 3 √(se1² + se2²); an attractor found by one run only counts
+# with fraction 0 in the other.  Too slow for the test suite (N2 = 800 is about
 # 800 × 0.8 s of CPU), hence a benchmark.  The CSV holds per attractor and run: starts,
 # fraction, standard error, and per run the wall time and jobs/s (1-minute load average
 # before each run beside them: the machine is shared).
 #
-# Usage: scripts/bench_basins.sh [--n1 N] [--n2 N] [--csv FILE] [--keep]
+# Usage: scripts/bench_basins.sh [--n1 N] [--n2 N] [--csv FILE] [--keep] [--from DIR]
 #   defaults: --n1 200 --n2 800 --csv results/bench/basins.csv
+#   --from DIR: analyse the runs a --keep run left in DIR again, without running them
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-n1=200 n2=800 csv=results/bench/basins.csv keep=0
+n1=200 n2=800 csv=results/bench/basins.csv keep=0 from=
 while [ $# -gt 0 ]; do
   case $1 in
     --n1) n1=$2; shift 2 ;;
     --n2) n2=$2; shift 2 ;;
     --csv) csv=$2; shift 2 ;;
     --keep) keep=1; shift ;;
-    *) echo "usage: scripts/bench_basins.sh [--n1 N] [--n2 N] [--csv FILE] [--keep]" >&2; exit 2 ;;
+    --from) from=$2; shift 2 ;;
+    *) echo "usage: scripts/bench_basins.sh [--n1 N] [--n2 N] [--csv FILE] [--keep] [--from DIR]" >&2; exit 2 ;;
   esac
 done
 for n in "$n1" "$n2"; do
@@ -34,10 +37,15 @@ py=/usr/bin/python3
 [ -x "$py" ] || py=python3
 make -s -j2 build/gearsweep
 G=$PWD/build/gearsweep
-T=$(mktemp -d /tmp/gs_bench_basins.XXXXXX)
-[ $keep = 1 ] && echo "bench_basins: runs kept in $T" || trap 'rm -rf "$T"' EXIT
+if [ -n "$from" ]; then
+  T=$from
+else
+  T=$(mktemp -d /tmp/gs_bench_basins.XXXXXX)
+  [ $keep = 1 ] && echo "bench_basins: runs kept in $T" || trap 'rm -rf "$T"' EXIT
+fi
 
 for k in 1 2; do
+  [ -n "$from" ] && break
   n=$([ $k = 1 ] && echo "$n1" || echo "$n2")
   sed -e "s/^speed_rpm = .*/speed_rpm = 900/" -e "s/^random = .*/random = $n/" -e "s/^seed = .*/seed = $k/" \
     sweeps/basin_fractions.ini > "$T/s$k.ini"
@@ -66,18 +74,27 @@ for r in runs:
         lines.append(["n%d" % r["k"], r["k"], r["n"], a["attractor"], a["period"], a["y_p_p2p_um"], a["jobs"],
                       a["fraction"], a["fraction_se"], "%.1f" % r["wall"], "%.3f" % (r["n"] / r["wall"]), r["load"]])
 ok = True
-by_id = [{a["attractor"]: a for a in r["rows"]} for r in runs]
-for aid in sorted(set(by_id[0]) | set(by_id[1]), key=int):
-    a, b = by_id[0].get(aid), by_id[1].get(aid)
+# pairs by y_p p2p (unsettled rows, attractor -1, pair with each other)
+def key(a):
+    return "unsettled" if int(a["attractor"]) < 0 else float(a["y_p_p2p_um"])
+pairs, left = [], list(runs[1]["rows"])
+for a in runs[0]["rows"]:
+    m = next((b for b in left if (key(a) == key(b) == "unsettled") or (key(a) != "unsettled" and key(b) != "unsettled"
+              and abs(key(a) - key(b)) <= 0.01 * max(key(a), key(b)))), None)
+    if m is not None:
+        left.remove(m)
+    pairs.append((a, m))
+pairs += [(None, b) for b in left]
+for a, b in pairs:
     f1, s1 = (float(a["fraction"]), float(a["fraction_se"])) if a else (0.0, 0.0)
     f2, s2 = (float(b["fraction"]), float(b["fraction_se"])) if b else (0.0, 0.0)
-    same = not (a and b and int(aid) >= 0) or abs(float(a["y_p_p2p_um"]) - float(b["y_p_p2p_um"])) <= \
-        0.01 * float(b["y_p_p2p_um"])
     lim = 3 * math.sqrt(s1 * s1 + s2 * s2)
-    agree = abs(f1 - f2) <= lim and same
+    agree = abs(f1 - f2) <= lim and a is not None and b is not None
     ok &= agree
-    print("attractor %s: %.4f ± %.4f (N = %d) vs %.4f ± %.4f (N = %d): |Δ| = %.4f, 3σ = %.4f: %s"
-          % (aid, f1, s1, runs[0]["n"], f2, s2, runs[1]["n"], abs(f1 - f2), lim, "agree" if agree else "DISAGREE"))
+    name = key(a or b)
+    print("%s: %.4f ± %.4f (N = %d) vs %.4f ± %.4f (N = %d): |Δ| = %.4f, 3σ = %.4f: %s"
+          % ("unsettled" if name == "unsettled" else "y_p p2p %.2f um" % name, f1, s1, runs[0]["n"], f2, s2,
+             runs[1]["n"], abs(f1 - f2), lim, "agree" if agree else "DISAGREE"))
 for r in runs:
     print("run N = %d: %.1f s wall, %.2f jobs/s on -j 2 (load %s before)" % (r["n"], r["wall"], r["n"] / r["wall"],
                                                                             r["load"]))
