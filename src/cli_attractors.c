@@ -139,7 +139,11 @@ static gs_status read_header(reader *R)
     R->col_status = find_name(R, "status");
     R->col_period = find_name(R, "period");
     R->col_regime = find_name(R, "regime");
+    /* the largest Lyapunov exponent where the summary has it: lambda_1, or a name that
+     * begins so (a unit suffix) */
     R->col_lambda1 = find_name(R, "lambda_1");
+    for (int i = 0; i < R->n_names && R->col_lambda1 < 0; i++)
+        if (!strncmp(R->names[i], "lambda_1_", 9)) R->col_lambda1 = i;
     int missing = R->col_status < 0 || R->col_period < 0 || R->col_regime < 0;
     for (int c = 0; c < N_CH; c++)
         for (int k = 0; k < 4; k++) {
