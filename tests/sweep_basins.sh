@@ -3,7 +3,8 @@
 # `expand` shows and the jobs really start from (the first Poincaré row of a window at t = 0
 # is the start); the states are a function of (seed, point, start) alone, so -j 1, -j 2, a
 # resume and 3 merged shards write the same summary.csv, poincare.npy, attractors.csv and
-# basins.npy; bad keys and values are refused with FILE:LINE: KEY and exit 2.
+# basins.npy; bad keys and values are refused with FILE:LINE: KEY and exit 2, and so are bad
+# arguments to `gearsweep attractors` (another spec's journal leaves attractors.csv alone).
 . "$(dirname "$0")/sweep_common.inc"
 have_numpy || fail "needs $NUMPY with numpy (make test-deps)"
 
@@ -119,4 +120,10 @@ expect_refused "continuation" "h.ini:4: continuation: \[basins\] (line 10) start
   "$G" run "$T/h.ini" -o "$T/H" --quiet
 [ ! -e "$T/H" ] || fail "a refused spec created its output directory"
 expect_refused "attractors of no run" "spec.ini" "$G" attractors "$T/nothing"
-ok "hostile [basins] keys and values: refused with FILE:LINE: KEY, exit 2"
+expect_refused "attractors: unknown option" "unknown option '--foo'" "$G" attractors "$T/D1" --foo
+expect_refused "attractors: no directory" "usage: gearsweep attractors DIR" "$G" attractors
+expect_refused "attractors: two directories" "unexpected argument" "$G" attractors "$T/D1" "$T/D2"
+cp -r "$T/D1" "$T/DX" && cp "$T/g.ini" "$T/DX/spec.ini"
+expect_refused "attractors: another spec's journal" "journal belongs to another spec" "$G" attractors "$T/DX"
+cmp -s "$T/D1/attractors.csv" "$T/DX/attractors.csv" || fail "a refused attractors run changed attractors.csv"
+ok "hostile [basins] keys and values, and bad `attractors` arguments: refused (FILE:LINE: KEY), exit 2"
