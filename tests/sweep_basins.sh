@@ -126,4 +126,4 @@ expect_refused "attractors: two directories" "unexpected argument" "$G" attracto
 cp -r "$T/D1" "$T/DX" && cp "$T/g.ini" "$T/DX/spec.ini"
 expect_refused "attractors: another spec's journal" "journal belongs to another spec" "$G" attractors "$T/DX"
 cmp -s "$T/D1/attractors.csv" "$T/DX/attractors.csv" || fail "a refused attractors run changed attractors.csv"
-ok "hostile [basins] keys and values, and bad `attractors` arguments: refused (FILE:LINE: KEY), exit 2"
+ok "hostile [basins] keys and values, and bad arguments to attractors: refused (FILE:LINE: KEY), exit 2"
