@@ -6,7 +6,8 @@
  *   manifest.json   spec text and hash, expanded axes, program version, command line, shard
  *   journal.bin     the append-only record of finished units (journal.h)
  *   summary.csv     one row per finished unit, by unit (job, then up before down):
- *                   job, <axes>, [direction,] then the summary row (summary.h: status,
+ *                   job, <axes>, [start, start_<coord>_<unit>… ([basins], sweepdir.h),]
+ *                   [direction,] then the summary row (summary.h: status,
  *                   the observables, period, f_dom_order, transient_s, message)
  *   poincare.npy    float64 rows job, k, t, state[10], δ_y [, direction (+1 up, −1 down:
  *                   continuation = both only)], by unit then k; failed jobs add none
