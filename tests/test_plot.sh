@@ -8,7 +8,9 @@
 # them (scripts/install_deps.sh).
 # Data: tests/plot_synth.py (a 1-axis up/down sweep in the engine's layout and with distinct ids per branch,
 # a 2-axis sweep with periods), a short `gearsweep sim`, and — once `gearsweep run` exists —
-# a tiny continuation-both sweep, sweeps/smoke.ini and a `gearsweep hbm` response curve.  The figure cases run in one Python
+# a tiny continuation-both sweep, sweeps/smoke.ini, a [basins] grid and a random [basins] run
+# grouped by `gearsweep attractors` (the basin image's cells checked against basins.npy) and a
+# `gearsweep hbm` response curve.  The figure cases run in one Python
 # process (tests/plot_batch.py); a few run as real processes to check the command line.
 set -u
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -202,6 +204,33 @@ else
     draw "fractions of a grid run" "$bas/fractions_speed_rpm.png" 8 5 100 -- fractions "$bas"
     draw "fractions of a random run" "$basr/fractions_speed_rpm.png" 8 5 100 -- fractions "$basr"
     refuse "basins of random starts" "needs starts on a grid of two coordinates" basins "$basr"
+    # what the basin image shows is basins.npy: each cell's colour is its start's attractor
+    if "$py" - "$bas" "$tmp/bas_check.png" <<'EOF' >"$tmp/bas_check.log" 2>&1; then
+import csv, os, sys
+import numpy as np
+sys.path.insert(0, "scripts")
+import plot
+d, png = sys.argv[1], sys.argv[2]
+shown = []
+plot.Out.inspect = lambda fig, path: shown.extend(
+    np.ma.filled(ax.collections[0].get_array().astype(float), np.nan) for ax in fig.axes if ax.collections)
+assert plot.main(["basins", d, "-o", png]) == 0
+b = np.load(os.path.join(d, "basins.npy"))
+rows = list(csv.DictReader(open(os.path.join(d, "summary.csv"))))
+att = [int(r["attractor"]) for r in csv.DictReader(open(os.path.join(d, "attractors.csv")))]
+ids = sorted(set(att) | set(b[:, 3].astype(int).tolist()) - {-2})
+assert len(shown) == 2, len(shown)
+for p, img in enumerate(shown):
+    sel = b[:, 1] == p
+    y = np.array([float(r["start_y_p_um"]) for r in rows])[sel]
+    x = np.array([float(r["start_x_um"]) for r in rows])[sel]
+    order = np.lexsort((y, x))          # the image is row (x) by column (y_p)
+    want = np.array([ids.index(int(a)) for a in b[sel, 3]])[order]
+    assert np.array_equal(np.ravel(img), want), (p, img, want)
+print("basin image = basins.npy at %d points" % len(shown))
+EOF
+      pass "basins: the image's cells are basins.npy's attractors ($(tail -1 "$tmp/bas_check.log"))"
+    else fail "basins image check:"; sed 's/^/    /' "$tmp/bas_check.log"; fi
     refuse "fractions before gearsweep attractors" "gearsweep attractors" fractions "$tmp/run_smoke"
   else
     fail "gearsweep run/attractors of a [basins] spec:"; sed 's/^/    /' "$tmp/bas.log" | head -20
