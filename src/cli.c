@@ -1,6 +1,7 @@
 /* cli.c — subcommands `params` and `sim` (and the dispatch for the others). */
 #include "cli.h"
 #include "cli_hbm.h"
+#include "cli_attractors.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -47,6 +48,9 @@ static const struct {
      "run every job of the sweep; write DIR/summary.csv, poincare.npy, manifest.json, timing.csv\n"},
     {"merge", "merge DIR... -o DIR [--max-jobs N]",
      "join the shard directories of one sweep into what a single run would have written\n"},
+    {"attractors", "attractors DIR [--max-jobs N]",
+     "group a [basins] run's jobs (DIR: a run or merged shards) by the attractor they end on;\n"
+     "      write DIR/attractors.csv and basins.npy\n"},
 };
 enum { N_COMMANDS = sizeof commands / sizeof commands[0] };
 
@@ -738,12 +742,14 @@ static int cmd_expand(int argc, char **argv)
     if (rc != 0) return rc;
     fputs("job", stdout);
     for (int i = 0; i < s.n_axes; i++) printf(",%s", s.axes[i].key->name);
+    sweepdir_start_header(stdout, &s);
     putchar('\n');
     size_t idx[PLAN_MAX_AXES];
     for (size_t j = 0; j < s.n_jobs; j++) {
         plan_indices(&s, j, idx);
         printf("%zu", j);
         for (int i = 0; i < s.n_axes; i++) printf(",%s", s.axes[i].values[idx[i]]);
+        sweepdir_start_columns(stdout, &s, j);
         putchar('\n');
     }
     if (s.n_axes == 0)
@@ -752,6 +758,9 @@ static int cmd_expand(int argc, char **argv)
         fprintf(stderr, "gearsweep expand: %zu %s (%s of %d %s)%s\n", s.n_jobs, plural(s.n_jobs, "job", "jobs"),
                 s.mode == PLAN_ZIP ? "zip" : "grid", s.n_axes, plural((size_t)s.n_axes, "axis", "axes"),
                 s.n_dir == 2 ? ", each run up and down (continuation = both)" : "");
+    if (s.basins.kind != BASINS_NONE)
+        fprintf(stderr, "gearsweep expand: %zu sweep points × %zu starts ([basins] %s)\n", s.n_points,
+                s.basins.n_starts, s.basins.kind == BASINS_GRID ? "grid" : "random");
     warn_window_at_rest("expand", &s);
     plan_free(&s);
     return 0;
@@ -901,6 +910,7 @@ int cli_main(int argc, char **argv)
     for (int i = 2; i < argc; i++)
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) return print_command_usage(command);
     if (!strcmp(argv[1], "hbm")) return cli_hbm(argc, argv);
+    if (!strcmp(argv[1], "attractors")) return cli_attractors(argc, argv);
     if (!strcmp(argv[1], "expand")) return cmd_expand(argc, argv);
     if (!strcmp(argv[1], "run")) return cmd_run(argc, argv);
     if (!strcmp(argv[1], "merge")) return cmd_merge(argc, argv);

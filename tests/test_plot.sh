@@ -9,7 +9,9 @@
 # bifurcation --lyapunov is checked by tests/plot_lyapunov.py on a copy of the synthetic sweep.
 # Data: tests/plot_synth.py (a 1-axis up/down sweep in the engine's layout and with distinct ids per branch,
 # a 2-axis sweep with periods), a short `gearsweep sim`, and — once `gearsweep run` exists —
-# a tiny continuation-both sweep, sweeps/smoke.ini and a `gearsweep hbm` response curve.  The figure cases run in one Python
+# a tiny continuation-both sweep, sweeps/smoke.ini, a [basins] grid and a random [basins] run
+# grouped by `gearsweep attractors` (the basin image's cells checked against basins.npy) and a
+# `gearsweep hbm` response curve.  The figure cases run in one Python
 # process (tests/plot_batch.py); a few run as real processes to check the command line.
 set -u
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -194,6 +196,51 @@ else
   # job 3's time history is kept over 8 shaft periods (360 mesh periods).
   run_and_plot smoke sweeps/smoke.ini bifurcation_y_p amplitude_p2p_y_p_z_p map_speed_rpm_bearing_clearance_um \
     time_job3_y_p_z_p phase_job3_y_p
+  # [basins]: a 3 × 3 grid of starts in y_p and x at two speeds, and 4 random starts, grouped
+  # by `gearsweep attractors`: the basin image of each speed and the stacked fractions.
+  bas="$tmp/run_basins" basr="$tmp/run_basins_r"
+  printf '%s\n' '[model]' 'torque_fluct = 0' '[run]' 'transient_periods = 60' 'record_periods = 10' '[sweep]' \
+    'speed_rpm = 800, 900' '[basins]' 'y_p = -30, 20' 'x = 0, 80' 'grid = 3, 3' >"$tmp/tiny_basins.ini"
+  sed 's/grid = 3, 3/random = 4/' "$tmp/tiny_basins.ini" >"$tmp/tiny_basins_r.ini"
+  if "$bin" run "$tmp/tiny_basins.ini" -o "$bas" -j 2 --quiet >"$tmp/bas.log" 2>&1 &&
+     "$bin" attractors "$bas" >>"$tmp/bas.log" 2>&1 && "$bin" run "$tmp/tiny_basins_r.ini" -o "$basr" -j 2 --quiet \
+     >>"$tmp/bas.log" 2>&1 && "$bin" attractors "$basr" >>"$tmp/bas.log" 2>&1; then
+    draw "basins: a grid at two speeds" "$bas/basins_y_p_x.png" 8 5 100 -- basins "$bas"
+    draw "basins: one speed, 6x6" "$tmp/bas1.png" 6 6 100 -- basins "$bas" --where speed_rpm=900 -o "$tmp/bas1.png" --size 6x6
+    draw "fractions of a grid run" "$bas/fractions_speed_rpm.png" 8 5 100 -- fractions "$bas"
+    draw "fractions of a random run" "$basr/fractions_speed_rpm.png" 8 5 100 -- fractions "$basr"
+    refuse "basins of random starts" "needs starts on a grid of two coordinates" basins "$basr"
+    # what the basin image shows is basins.npy: each cell's colour is its start's attractor
+    if "$py" - "$bas" "$tmp/bas_check.png" <<'EOF' >"$tmp/bas_check.log" 2>&1; then
+import csv, os, sys
+import numpy as np
+sys.path.insert(0, "scripts")
+import plot
+d, png = sys.argv[1], sys.argv[2]
+shown = []
+plot.Out.inspect = lambda fig, path: shown.extend(
+    np.ma.filled(ax.collections[0].get_array().astype(float), np.nan) for ax in fig.axes if ax.collections)
+assert plot.main(["basins", d, "-o", png]) == 0
+b = np.load(os.path.join(d, "basins.npy"))
+rows = list(csv.DictReader(open(os.path.join(d, "summary.csv"))))
+att = [int(r["attractor"]) for r in csv.DictReader(open(os.path.join(d, "attractors.csv")))]
+ids = sorted(set(att) | set(b[:, 3].astype(int).tolist()) - {-2})
+assert len(shown) == 2, len(shown)
+for p, img in enumerate(shown):
+    sel = b[:, 1] == p
+    y = np.array([float(r["start_y_p_um"]) for r in rows])[sel]
+    x = np.array([float(r["start_x_um"]) for r in rows])[sel]
+    order = np.lexsort((y, x))          # the image is row (x) by column (y_p)
+    want = np.array([ids.index(int(a)) for a in b[sel, 3]])[order]
+    assert np.array_equal(np.ravel(img), want), (p, img, want)
+print("basin image = basins.npy at %d points" % len(shown))
+EOF
+      pass "basins: the image's cells are basins.npy's attractors ($(tail -1 "$tmp/bas_check.log"))"
+    else fail "basins image check:"; sed 's/^/    /' "$tmp/bas_check.log"; fi
+    refuse "fractions before gearsweep attractors" "gearsweep attractors" fractions "$tmp/run_smoke"
+  else
+    fail "gearsweep run/attractors of a [basins] spec:"; sed 's/^/    /' "$tmp/bas.log" | head -20
+  fi
   # Harmonic balance: a response curve with period doublings (b_b = 0, τ = 0).
   hbm="$tmp/hbm"
   if "$bin" hbm --set torque_fluct=0 --set bearing_clearance_um=0 --set harmonics=8 --set from=400 --set to=4000 \
