@@ -8,8 +8,8 @@
 # two runs are paired by y_p p2p (within 1 %; ids are numbered by first appearance, which
 # differs between samples), and the fractions of each pair must agree within 3 combined
 # standard errors, |f1 − f2| ≤ 3 √(se1² + se2²); an attractor found by one run only counts
-# with fraction 0 in the other.  Too slow for the test suite (N2 = 800 is about
-# 800 × 0.8 s of CPU), hence a benchmark.  The CSV holds per attractor and run: starts,
+# with fraction 0 in the other; the exit status is 1 when a pair disagrees
+# (tests/basins_convergence.sh runs it so).  The CSV holds per attractor and run: starts,
 # fraction, standard error, and per run the wall time and jobs/s (1-minute load average
 # before each run beside them: the machine is shared).
 #
@@ -35,8 +35,14 @@ for n in "$n1" "$n2"; do
 done
 py=/usr/bin/python3
 [ -x "$py" ] || py=python3
-make -s -j2 build/gearsweep
-G=$PWD/build/gearsweep
+# GEARSWEEP: another build of the program (the test suite's sanitizer pass); else this tree's
+if [ -n "${GEARSWEEP:-}" ]; then
+  G=$GEARSWEEP
+  case "$G" in /*) ;; *) G="$PWD/$G" ;; esac
+else
+  make -s -j2 build/gearsweep
+  G=$PWD/build/gearsweep
+fi
 if [ -n "$from" ]; then
   T=$from
 else
