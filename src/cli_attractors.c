@@ -475,10 +475,11 @@ static void print_table(const sweep_plan *s, const unit_data *units, const attr_
     }
 }
 
-int cli_attractors(int argc, char **argv)
+/* DIR and --max-jobs; 0, or the exit code 2 after saying what is wrong. */
+static int parse_attractors_args(int argc, char **argv, const char **dir, size_t *max_jobs)
 {
-    const char *dir = NULL;
-    size_t max_jobs = 1000000;
+    *dir = NULL;
+    *max_jobs = 1000000;
     for (int i = 2; i < argc; i++) {
         if (!strcmp(argv[i], "--max-jobs") && i + 1 < argc) {
             char *end;
@@ -487,21 +488,57 @@ int cli_attractors(int argc, char **argv)
                 fprintf(stderr, "gearsweep attractors: --max-jobs needs a whole number ≥ 1\n");
                 return 2;
             }
-            max_jobs = (size_t)v;
+            *max_jobs = (size_t)v;
         } else if (argv[i][0] == '-' && argv[i][1]) {
             fprintf(stderr, "gearsweep attractors: unknown option '%s'\n", argv[i]);
             return 2;
-        } else if (!dir) {
-            dir = argv[i];
+        } else if (!*dir) {
+            *dir = argv[i];
         } else {
             fprintf(stderr, "gearsweep attractors: unexpected argument '%s' (one run directory)\n", argv[i]);
             return 2;
         }
     }
-    if (!dir) {
+    if (!*dir) {
         fprintf(stderr, "usage: gearsweep attractors DIR [--max-jobs N]\n");
         return 2;
     }
+    return 0;
+}
+
+/* Every finished unit of DIR's journal into R->u, after checking that the journal is
+ * the one of DIR/spec.ini. */
+static gs_status read_journal(const char *dir, const sweep_plan *s, reader *R, char *err, size_t errlen)
+{
+    char path[4096];
+    journal_header h;
+    sweepdir_path(path, sizeof path, dir, "journal.bin");
+    gs_status st = journal_read_header(path, &h, err, errlen);
+    if (st == GS_OK && (h.hash != s->hash || h.n_units != s->n_units))
+        st = gs_fail(err, errlen, GS_ERR_INPUT, "%s: journal belongs to another spec than %s/spec.ini", path, dir);
+    if (st == GS_OK) st = journal_scan(path, &h, on_record, R, NULL, NULL, err, errlen);
+    return st;
+}
+
+static void free_attractors(const sweep_plan *s, unit_data *units, reader *R, attr_table *T)
+{
+    for (size_t u = 0; units && u < s->n_units; u++) free(units[u].pc);
+    free(units);
+    if (R->names) free(R->names[0]);
+    free(R->names);
+    free(T->rows);
+    free(T->unit_id);
+    free(T->known_feat);
+    free(T->known_size);
+    free(T->known_id);
+}
+
+int cli_attractors(int argc, char **argv)
+{
+    const char *dir;
+    size_t max_jobs;
+    const int bad = parse_attractors_args(argc, argv, &dir, &max_jobs);
+    if (bad) return bad;
     char err[1024], path[4096];
     sweep_plan s;
     sweepdir_path(path, sizeof path, dir, "spec.ini");
@@ -515,15 +552,7 @@ int cli_attractors(int argc, char **argv)
         st = gs_fail(err, sizeof err, GS_ERR_NOMEM, "out of memory");
     R.u = units;
     if (st == GS_OK) st = read_header(&R);
-    if (st == GS_OK) {
-        journal_header h;
-        sweepdir_path(path, sizeof path, dir, "journal.bin");
-        st = journal_read_header(path, &h, err, sizeof err);
-        if (st == GS_OK && (h.hash != s.hash || h.n_units != s.n_units))
-            st = gs_fail(err, sizeof err, GS_ERR_INPUT, "%s: journal belongs to another spec than %s/spec.ini", path,
-                         dir);
-        if (st == GS_OK) st = journal_scan(path, &h, on_record, &R, NULL, NULL, err, sizeof err);
-    }
+    if (st == GS_OK) st = read_journal(dir, &s, &R, err, sizeof err);
     if (st == GS_OK) st = group_points(&s, units, &T, err, sizeof err);
     if (st == GS_OK) st = write_csv(dir, &s, units, &T, R.col_lambda1 >= 0, err, sizeof err);
     if (st == GS_OK) st = write_npy(dir, &s, &T, err, sizeof err);
@@ -535,15 +564,7 @@ int cli_attractors(int argc, char **argv)
         fprintf(stderr, "gearsweep attractors: %zu points, %d attractors; wrote %s/attractors.csv, basins.npy\n",
                 s.n_points, T.next_id, dir);
     }
-    for (size_t u = 0; units && u < s.n_units; u++) free(units[u].pc);
-    free(units);
-    if (R.names) free(R.names[0]);
-    free(R.names);
-    free(T.rows);
-    free(T.unit_id);
-    free(T.known_feat);
-    free(T.known_size);
-    free(T.known_id);
+    free_attractors(&s, units, &R, &T);
     plan_free(&s);
     return rc;
 }
