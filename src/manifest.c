@@ -53,13 +53,19 @@ static void write_axes(FILE *fp, const sweep_plan *s)
     }
 }
 
-gs_status manifest_write(const char *dir, const sweep_plan *s, int shard_k, int shard_n, const char *version,
-                         const char *command_line, char *err, size_t errlen)
+/* DIR/manifest.json, opened crash-safe (store.h): it appears whole or not at all. */
+static gs_status open_manifest(const char *dir, store_file *f, char *err, size_t errlen)
 {
     char path[4096];
     snprintf(path, sizeof path, "%s/manifest.json", dir);
+    return store_open(f, path, err, errlen);
+}
+
+gs_status manifest_write(const char *dir, const sweep_plan *s, int shard_k, int shard_n, const char *version,
+                         const char *command_line, char *err, size_t errlen)
+{
     store_file f;
-    gs_status st = store_open(&f, path, err, errlen);
+    gs_status st = open_manifest(dir, &f, err, errlen);
     if (st != GS_OK) return st;
     FILE *fp = f.fp;
     static const char *const cont_names[] = {"none", "up", "down", "both"};
@@ -137,10 +143,8 @@ static void write_parameters(FILE *fp, const gs_config *cfg)
 gs_status manifest_write_config(const char *dir, const manifest_info *mi, const gs_config *cfg, const int *given,
                                 char *err, size_t errlen)
 {
-    char path[4096];
-    snprintf(path, sizeof path, "%s/manifest.json", dir);
     store_file f;
-    gs_status st = store_open(&f, path, err, errlen);
+    gs_status st = open_manifest(dir, &f, err, errlen);
     if (st != GS_OK) return st;
     FILE *fp = f.fp;
     fputs("{\n  \"program\": \"gearsweep\",\n  \"version\": ", fp);
