@@ -221,7 +221,7 @@ report "$array" 4
 log "  merge job $merge: $(field "$merge" JobState), exit $(field "$merge" ExitCode)"
 for k in 1 2 4; do [ "$(field "${array}_$k" ExitCode)" = 0:0 ] || fail "task ${array}_$k: $(cat C/logs/shard_$k.out)"; done
 [ "$(field "${array}_3" ExitCode)" = 3:0 ] || fail "task ${array}_3: exit $(field "${array}_3" ExitCode), expected 3"
-grep -q "1 of 1 jobs failed" C/logs/shard_3.out || fail "task ${array}_3 log: $(cat C/logs/shard_3.out)"
+grep -q "1 of 1 job failed" C/logs/shard_3.out || fail "task ${array}_3 log: $(cat C/logs/shard_3.out)"
 [ "$(field "$merge" ExitCode)" = 3:0 ] || fail "merge exit $(field "$merge" ExitCode), expected 3: $(cat C/logs/merge.out)"
 grep -q "gearsweep merge: 4 shards, 4 jobs (1 failed)" C/logs/merge.out || fail "merge log: $(cat C/logs/merge.out)"
 sed 's/^/  | /' C/logs/shard_3.out C/logs/merge.out
