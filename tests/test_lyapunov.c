@@ -304,9 +304,11 @@ static int pair_rhs(void *user, double t, const double *y, double *dy)
 
 /* λ₁ from the separation of two trajectories, renormalised to d0 (in the tangent space's
  * units of lyapunov_gear: displacements, velocities / ω_m) every mesh period; `discard`
- * periods first, then `intervals` averaged — the same span as lyapunov_gear's. */
+ * periods first, then `intervals` averaged — the same span as lyapunov_gear's — and *se,
+ * the standard error of its 5 block averages (as lyapunov_gear's). */
+enum { TWO_BLOCKS = 5 };
 static double two_trajectory(const gs_config *cfg, double t0, const double *s0, long discard, long intervals,
-                             double d0)
+                             double d0, double *se)
 {
     char err[512];
     pair_system p;
@@ -325,18 +327,25 @@ static double two_trajectory(const gs_config *cfg, double t0, const double *s0, 
     if (ode_start(ode, pair_rhs, &p, cfg->run.erk_table, cfg->run.rtol, atol, 1e8, 0, NULL, t0, y, err, sizeof err) !=
         GS_OK)
         fail_msg("ode_start: %s", err);
-    double sum = 0;
+    double sum = 0, block[TWO_BLOCKS] = {0};
     for (long i = 1; i <= discard + intervals; i++) {
         if (ode_advance(ode, t0 + (double)i * T, y, NULL, err, sizeof err) != GS_OK) fail_msg("ode_advance: %s", err);
         double d2 = 0;
         for (int j = 0; j < 10; j++) d2 += pow((y[10 + j] - y[j]) / scale[j], 2);
         const double d = sqrt(d2);
-        if (i > discard) sum += log(d / d0);
+        if (i > discard) {
+            sum += log(d / d0);
+            block[(i - discard - 1) * TWO_BLOCKS / intervals] += log(d / d0);
+        }
         for (int j = 0; j < 10; j++) y[10 + j] = y[j] + (y[10 + j] - y[j]) * (d0 / d);
         if (ode_reset(ode, y, err, sizeof err) != GS_OK) fail_msg("ode_reset: %s", err);
     }
     ode_free(ode);
-    return sum / ((double)intervals * T);
+    const double mean = sum / ((double)intervals * T), block_t = (double)intervals * T / TWO_BLOCKS;
+    double ss = 0;
+    for (int b = 0; b < TWO_BLOCKS; b++) ss += pow(block[b] / block_t - mean, 2);
+    *se = sqrt(ss / (TWO_BLOCKS - 1) / TWO_BLOCKS);
+    return mean;
 }
 
 static void test_two_trajectory(void **state)
@@ -349,17 +358,23 @@ static void test_two_trajectory(void **state)
     settle(&cfg, 8, s, &t0);
     char err[512];
     lyap_result r;
-    const double periods = 10;
+    const double periods = 40;
     const lyap_gear_options g = {.k = 1, .periods = periods};
     if (lyapunov_gear(&cfg, &g, t0, s, NULL, &r, err, sizeof err) != GS_OK) fail_msg("lyapunov_gear: %s", err);
     gear_model m;
     assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
     const long per = lround(run_poincare_period(&cfg.run, &m.d) / m.d.mesh_period);
-    const double two = two_trajectory(&cfg, t0, s, per, (long)periods * per, 1e-10);
-    printf("  1500 r/min: tangent lambda_1 = %.2f ± %.2f /s, two trajectories (d0 = 1e-10) %.2f /s\n", r.lambda[0],
-           r.error[0], two);
+    double two_se;
+    const double two = two_trajectory(&cfg, t0, s, per, (long)periods * per, 1e-10, &two_se);
+    printf("  1500 r/min: tangent lambda_1 = %.2f ± %.2f /s, two trajectories (d0 = 1e-10) %.2f ± %.2f /s\n",
+           r.lambda[0], r.error[0], two, two_se);
     assert_true(r.lambda[0] > 3 * r.error[0]); /* chaotic: positive beyond its uncertainty */
-    assert_close(two, r.lambda[0], 0, r.error[0], "two-trajectory lambda_1 vs the tangent estimate");
+    /* the two integrations take different steps, so on a chaotic orbit their trajectories
+     * part within a few periods: two samples of the attractor, each with its standard
+     * error; they agree when their difference is within 3 combined standard errors */
+    const double combined = sqrt(r.error[0] * r.error[0] + two_se * two_se);
+    assert_close(two, r.lambda[0], 0, 3 * combined, "two-trajectory lambda_1 vs the tangent estimate");
+    assert_true(combined < 0.15 * r.lambda[0]); /* the comparison is tight enough to mean something */
 }
 
 /* ---- 7. bad options ---- */
