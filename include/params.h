@@ -75,6 +75,7 @@ typedef struct {
     double settle_tol;         /* transient = auto: repeat tolerance, relative to the response size */
     int erk_table;             /* erk_table: Butcher table of method = erk (integ.h) */
     double aperiodic_periods;  /* transient = auto: window of a job that does not repeat, common periods */
+    double aperiodic_rtol;     /* its relative tolerance (at least rtol; 0: rtol) */
     int lyapunov;              /* k largest Lyapunov exponents after the job (0: none) */
     double lyapunov_periods;   /* their averaging length, stroboscopic periods */
     double lyapunov_rtol;      /* their integration's relative tolerance (at least rtol; 0: rtol) */

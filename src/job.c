@@ -7,7 +7,8 @@
  *    detector's aperiodic verdict (settle.h: past the start transient's life, from the
  *    slowest decay rate of the linearised modes, the settle distance has stopped
  *    shrinking), at the latest at the cap (the first whole common period at or after
- *    t_end).
+ *    t_end).  That aperiodic window is integrated apart, from its start, at aperiodic_rtol
+ *    (step 2d: its statistics are the result, not one chaotic trajectory).
  * 2. Integrate from s0 (rest when none, MODEL.md §6), one callback per step:
  *    a. auto, until the window is placed: the settle detector (settle.h) samples the
  *       state every mesh period, and a candidate window follows the solution from each
@@ -17,6 +18,8 @@
  *    b. the window (or the candidate) feeds the observer and the spectrum's y_p samples.
  *    c. auto: the job ends exactly at the window's end, a whole common period, so a
  *       continuation hands its state on at excitation phase zero (MODEL.md §6).
+ *    d. an aperiodic window placed apart: the transient's integration stops at the
+ *       window's start, and a second one from there at aperiodic_rtol records it.
  * 3. Collect: the statistics (MODEL.md §8), the window's period (settle_window_period)
  *    and the dominant line of y_p in mesh orders (resolution mesh_period / window).
  * 4. lyapunov = k > 0: the k largest exponents continued from the job's end over
@@ -39,7 +42,7 @@
 #include "tolerance.h"
 
 /* Blocks of the aperiodic verdict, in stroboscopic periods (settle.h) */
-#define JOB_STALL_PERIODS 8
+#define JOB_STALL_PERIODS 4
 
 typedef struct {
     const gear_model *m;
@@ -62,6 +65,10 @@ typedef struct {
     double win_len_aperiodic;   /* max(record_periods, aperiodic_periods) · T_c */
     double cap_from;            /* window start if the detector never passes */
     settle_detector *settle;
+    double apart_rtol;          /* > 0: the window of a job that does not repeat is integrated
+                                 * apart at this looser rtol (place_aperiodic) */
+    int apart;                  /* that window is placed: the transient stops at win_from */
+    double s_apart[MODEL_NSTATE]; /* the state there */
     int settled_period;         /* 0 while not settled */
     job_transient_end transient_end;
     const integ_workspace *ws;  /* the current segment, for the detector's state callback */
@@ -131,6 +138,22 @@ static int place_settled(job_ctx *c, const settle_sample *x)
     return start_window(c, next_common(x->t, c->T_c));
 }
 
+/* The window of a job that does not repeat, from t_from: aperiodic_periods long, and
+ * integrated apart at aperiodic_rtol when that is looser than rtol (the transient stops at
+ * t_from and job_run goes on from there) — a chaotic orbit's statistics, not its one
+ * trajectory, are the result, and any integration error grows along it anyway. */
+static int place_aperiodic(job_ctx *c, double t_from, job_transient_end why)
+{
+    c->win_len = c->win_len_aperiodic;
+    c->transient_end = why;
+    if (!(c->apart_rtol > 0)) return start_window(c, t_from);
+    c->apart = 1;
+    c->candidate = 0;
+    c->win_from = t_from;
+    c->win_to = t_from + c->win_len;
+    return 0;
+}
+
 /* transient = auto, before the window: the detector's samples on the segment up to t1,
  * and a new candidate at each common period while the detector is near passing (none
  * through a long aperiodic transient, where observing would be work for nothing). */
@@ -142,11 +165,7 @@ static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, doub
     int rc;
     while ((rc = settle_step(c->settle, t1, settle_state_at, c, &x)) > 0) {
         if (x.period > 0) return place_settled(c, &x);
-        if (x.stalled) {
-            c->win_len = c->win_len_aperiodic;
-            c->transient_end = JOB_END_VERDICT;
-            return start_window(c, next_common(x.t, c->T_c));
-        }
+        if (x.stalled) return place_aperiodic(c, next_common(x.t, c->T_c), JOB_END_VERDICT);
         if (x.k > 0 && x.k % c->n_common == 0) {
             c->candidate = 0;
             if (x.near && start_candidate(c, (double)(x.k / c->n_common) * c->T_c)) return -1;
@@ -154,11 +173,7 @@ static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, doub
     }
     if (rc < 0) return -1;
     settle_note(c->settle, s1);
-    if (t1 >= c->cap_from) {
-        c->win_len = c->win_len_aperiodic;
-        c->transient_end = JOB_END_CAP;
-        return start_window(c, c->cap_from);
-    }
+    if (t1 >= c->cap_from) return place_aperiodic(c, c->cap_from, JOB_END_CAP);
     return 0;
 }
 
@@ -175,11 +190,21 @@ static int take_yp(job_ctx *c, const integ_workspace *ws, double t0, double t1)
     return 0;
 }
 
+/* An aperiodic window placed to be integrated apart: stop the transient at its start, with
+ * the state there. */
+static int stop_at_apart(job_ctx *c, const integ_workspace *ws, double t0, double t1)
+{
+    if (t1 < c->win_from) return 0;
+    return dense_at(c, ws, t0, c->win_from, c->s_apart) ? -1 : 1;
+}
+
 /* integ_segment_fn of the job (step 2 of the algorithm above). */
 static int job_segment(void *ctx, const integ_workspace *ws, double t0, double t1, const double *s1)
 {
     job_ctx *c = ctx;
+    if (c->apart) return stop_at_apart(c, ws, t0, t1);
     if (!c->recording && settle_segment(c, ws, t0, t1, s1)) return -1;
+    if (c->apart) return stop_at_apart(c, ws, t0, t1);
     /* the window, or before it is placed the candidate (clipped to its own start) */
     if (!c->recording && !c->candidate) return 0;
     int rc = observe_segment(c->obs, ws, t0, t1, s1);
@@ -221,6 +246,8 @@ static gs_status plan_auto(job_ctx *c, const run_options *r, const gear_derived 
     c->win_len_aperiodic = fmax(r->record_periods, r->aperiodic_periods) * c->T_c;
     c->cap_from = next_common(r->t_end, c->T_c);
     sp.t_last = c->cap_from;
+    const double apart_rtol = r->aperiodic_rtol > 0 ? fmax(r->rtol, r->aperiodic_rtol) : r->rtol;
+    if (apart_rtol > r->rtol && r->method != METHOD_RK4) c->apart_rtol = apart_rtol;
     /* the aperiodic verdict: blocks of JOB_STALL_PERIODS stroboscopic periods after the
      * life of a start transient at the slowest linear decay rate (MODEL.md §9) */
     linear_modes lm;
@@ -289,12 +316,38 @@ static gs_status plan(job_ctx *c, const run_options *r, const double *s0, job_ou
     return plan_yp(c, r, d, out->message, sizeof out->message);
 }
 
+static void add_stats(integ_stats *sum, const integ_stats *s)
+{
+    sum->steps += s->steps;
+    sum->rejected += s->rejected;
+    sum->rhs_evals += s->rhs_evals;
+    sum->switch_restarts += s->switch_restarts;
+    sum->jump_restarts += s->jump_restarts;
+}
+
+/* Step 2d: the aperiodic window placed apart, integrated from its start at apart_rtol (and
+ * the absolute tolerances that go with it); the counters add to the transient's. */
+static gs_status integrate_apart(job_ctx *c, integ_workspace *ws, const run_options *r, job_output *out)
+{
+    run_options wr = *r;
+    wr.rtol = c->apart_rtol;
+    tolerance_absolute(c->m, &wr, c->atol);
+    c->apart = 0;
+    if (start_window(c, c->win_from)) return gs_fail(out->message, sizeof out->message, GS_ERR_INTERNAL, "%s", c->err);
+    const integ_stats transient = out->stats;
+    gs_status st = integ_run(ws, &out->model, &wr, c->win_from, c->s_apart, c->win_to, job_segment, c, out->s_final,
+                             &out->t_final, &out->stats, out->message, sizeof out->message);
+    add_stats(&out->stats, &transient);
+    return st;
+}
+
 /* Step 2: integrate from s0 until the callback ends the job or t_stop. */
 static gs_status integrate(job_ctx *c, integ_workspace *ws, const run_options *r, const double *s0, job_output *out)
 {
     const double rest[MODEL_NSTATE] = {0};
     gs_status st = integ_run(ws, &out->model, r, 0.0, s0 ? s0 : rest, c->t_stop, job_segment, c, out->s_final,
                              &out->t_final, &out->stats, out->message, sizeof out->message);
+    if (st == GS_OK && c->apart) st = integrate_apart(c, ws, r, out);
     if (st != GS_OK && c->err[0]) {
         /* the callback's own reason is more useful than "observer failed" */
         size_t len = strlen(out->message);

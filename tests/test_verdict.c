@@ -11,6 +11,11 @@
  *  4. the slow edge: the defaults at 750 r/min converge slowly to period 8 — the job is
  *     never `chaotic` and never the cap's `aperiodic`: period 8 (or quasi-periodic with λ₁
  *     within its uncertainty of 0).
+ *  5. aperiodic_rtol: the window of a job that does not repeat is integrated apart at it —
+ *     at 1500 r/min the transient is the same as with aperiodic_rtol = 0 (the job's rtol
+ *     throughout), the window as long, costs fewer right-hand-side evaluations and draws
+ *     the chaotic band with a p2p of y_p within 10 %; a periodic job (800 r/min, b_b = 0,
+ *     τ = 0) is not touched by it, bit for bit.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -19,7 +24,9 @@
 
 #include "job.h"
 
-static void run_at(const char *rpm, int bb0, job_output *out)
+/* A job of speed.ini's protocol at rpm (b_b = 0 and τ = 0 with bb0), aperiodic_rtol given
+ * (NULL: the default). */
+static void run_with(const char *rpm, int bb0, const char *aperiodic_rtol, job_output *out)
 {
     gs_config cfg;
     config_defaults(&cfg);
@@ -31,6 +38,7 @@ static void run_at(const char *rpm, int bb0, job_output *out)
     set(&cfg, "transient", "auto");
     set(&cfg, "record_periods", "7");
     set(&cfg, "lyapunov", "1");
+    if (aperiodic_rtol) set(&cfg, "aperiodic_rtol", aperiodic_rtol);
     char err[512];
     if (config_validate(&cfg, err, sizeof err) != GS_OK) fail_msg("config: %s", err);
     gear_model m;
@@ -41,6 +49,11 @@ static void run_at(const char *rpm, int bb0, job_output *out)
     printf("  %s r/min%s: period %d, transient %.4g s (end %d), lambda_1 = %.3f +- %.3f /s, %zu points: %s\n", rpm,
            bb0 ? " (b_b = 0, tau = 0)" : "", out->period, out->transient_s, (int)out->transient_end,
            out->lyap.lambda[0], out->lyap.error[0], out->observer.n_poincare, dynamics_name(out->dynamics));
+}
+
+static void run_at(const char *rpm, int bb0, job_output *out)
+{
+    run_with(rpm, bb0, NULL, out);
 }
 
 static void test_periodic(void **state)
@@ -97,6 +110,35 @@ static void test_slow_edge_750(void **state)
     job_output_free(&o);
 }
 
+static void test_aperiodic_rtol(void **state)
+{
+    (void)state;
+    job_output loose, tight;
+    run_with("1500", 0, NULL, &loose);
+    run_with("1500", 0, "0", &tight);
+    assert_int_equal(loose.transient_end, JOB_END_VERDICT);
+    assert_int_equal(tight.transient_end, JOB_END_VERDICT);
+    assert_true(loose.transient_s == tight.transient_s);
+    assert_close(loose.t_final - loose.transient_s, tight.t_final - tight.transient_s, 1e-12, 0, "window length");
+    printf("  1500 r/min: %ld RHS evaluations with the default aperiodic_rtol, %ld at rtol; p2p(y_p) %.4f / %.4f um\n",
+           loose.stats.rhs_evals, tight.stats.rhs_evals, loose.obs.stat[OBS_YP].p2p * 1e6,
+           tight.obs.stat[OBS_YP].p2p * 1e6);
+    assert_true(loose.stats.rhs_evals < tight.stats.rhs_evals);
+    assert_close(loose.obs.stat[OBS_YP].p2p, tight.obs.stat[OBS_YP].p2p, 0.1, 0, "p2p(y_p) of the chaotic band");
+    job_output_free(&loose);
+    job_output_free(&tight);
+
+    job_output a, b;
+    run_with("800", 1, "1e-3", &a);
+    run_with("800", 1, "0", &b);
+    assert_true(a.period > 0);
+    assert_memory_equal(&a.obs, &b.obs, sizeof a.obs);
+    assert_memory_equal(a.s_final, b.s_final, sizeof a.s_final);
+    assert_memory_equal(&a.stats, &b.stats, sizeof a.stats);
+    job_output_free(&a);
+    job_output_free(&b);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -104,6 +146,7 @@ int main(void)
         cmocka_unit_test(test_chaotic),
         cmocka_unit_test(test_quasiperiodic),
         cmocka_unit_test(test_slow_edge_750),
+        cmocka_unit_test(test_aperiodic_rtol),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
