@@ -45,6 +45,9 @@ const char *dynamics_name(dynamics_kind k);
  * A cloud that fills an area fails the third, a segment or an arc the second or fourth. */
 int dynamics_closed_curve(const double *rows, size_t n, size_t stride, size_t col0, int dim);
 
+/* Λ of rule 3 for λ₁'s uncertainty err1 at the stroboscopic period T (s). */
+double dynamics_lambda_bound(double err1, double T);
+
 /* The verdict by the rules above.  period: the window's (> 0 periodic, ≤ 0 not);
  * have_lambda: λ₁ and err were computed; T: the stroboscopic period (s); closed_curve:
  * dynamics_closed_curve of the window's points (ignored unless needed); n_points: how many. */

@@ -21,6 +21,7 @@ typedef enum {
     JOB_END_FIXED,          /* transient = fixed: the window given */
     JOB_END_SETTLED,        /* the settle detector found the period */
     JOB_END_VERDICT,        /* the aperiodic verdict (settle.h) */
+    JOB_END_LYAPUNOV,       /* the λ₁ test of a long transient: positive beyond its uncertainty */
     JOB_END_CAP             /* neither before t_end */
 } job_transient_end;
 
@@ -40,7 +41,9 @@ typedef struct {
     job_transient_end transient_end;
     /* lyapunov = k > 0 (job.c, step 4) */
     int have_lyap;
-    lyap_result lyap;       /* the k largest exponents (1/s) and their uncertainties */
+    lyap_result lyap;       /* the k largest exponents (1/s) and their uncertainties: from the
+                             * job's end, or (JOB_END_LYAPUNOV) those of the λ₁ test */
+    int lyap_tested;        /* the λ₁ test of a long transient ran (job.c, step 2e) */
     dynamics_kind dynamics; /* the verdict (dynamics.h); undetermined without exponents */
 } job_output;
 

@@ -458,14 +458,16 @@ static gs_status write_sim_outputs(const cli_args *a, const loaded_config *l, co
     return GS_OK;
 }
 
-/* `lyapunov = k`: the job's k largest exponents, continued from where it ended (its final
- * state and time) over lyapunov_periods stroboscopic periods (MODEL.md §11), and its
+/* `lyapunov = k`: the job's k largest exponents over lyapunov_periods stroboscopic
+ * periods (MODEL.md §11) — continued from where it ended (its final state and time), or
+ * those of the λ₁ test that ended its transient, just before its window — and its
  * dynamics verdict (dynamics.h). */
 static void print_lyapunov(const gs_config *cfg, const job_output *job)
 {
     const lyap_result *r = &job->lyap;
-    printf("  Lyapunov exponents   continued from the job's end, averaged over %.6g–%.6g s (%g stroboscopic "
+    printf("  Lyapunov exponents   %s, averaged over %.6g–%.6g s (%g stroboscopic "
            "periods after one to align), renormalised every mesh period, method erk\n",
+           job->transient_end == JOB_END_LYAPUNOV ? "the test that ended the transient" : "continued from the job's end",
            r->t_start, r->t_end, cfg->run.lyapunov_periods);
     for (int j = 0; j < r->k; j++)
         printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages)\n", j + 1, r->lambda[j],
@@ -491,9 +493,12 @@ static void print_settling(const gs_config *cfg, const job_output *job)
         snprintf(period, sizeof period, "period %d", job->period);
     else
         snprintf(period, sizeof period, "%s", job->period == 0 ? "aperiodic" : "period not determined");
-    if (job->transient_s < cap - 1e-9 * T_c)
-        printf("  transient = auto     settled: window from t = %.6g s (%.6g common periods); %s at the %.6g s "
-               "stroboscope\n", job->transient_s, job->transient_s / T_c, period, T_s);
+    static const char *const ended_by[] = {
+        [JOB_END_SETTLED] = "settled", [JOB_END_VERDICT] = "the aperiodic verdict",
+        [JOB_END_LYAPUNOV] = "lambda_1 > 0 beyond its uncertainty"};
+    if (job->transient_s < cap - 1e-9 * T_c && job->transient_end != JOB_END_CAP && job->transient_end != JOB_END_FIXED)
+        printf("  transient = auto     %s: window from t = %.6g s (%.6g common periods); %s at the %.6g s "
+               "stroboscope\n", ended_by[job->transient_end], job->transient_s, job->transient_s / T_c, period, T_s);
     else
         printf("  transient = auto     not settled before t_end = %.6g s: window from t = %.6g s; %s at the %.6g s "
                "stroboscope\n", cfg->run.t_end, job->transient_s, period, T_s);

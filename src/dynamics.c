@@ -116,12 +116,17 @@ done:
     return ok;
 }
 
+double dynamics_lambda_bound(double err1, double T)
+{
+    return fmax(DYN_ERR_FACTOR * (isfinite(err1) ? err1 : INFINITY), DYN_LAMBDA_FLOOR / T);
+}
+
 dynamics_kind dynamics_classify(int period, int have_lambda, double lambda1, double err1, double T,
                                 size_t n_points, int closed_curve)
 {
     if (period > 0) return DYN_PERIODIC;
     if (!have_lambda || !isfinite(lambda1) || n_points == 0) return DYN_UNDETERMINED;
-    const double bound = fmax(DYN_ERR_FACTOR * (isfinite(err1) ? err1 : INFINITY), DYN_LAMBDA_FLOOR / T);
+    const double bound = dynamics_lambda_bound(err1, T);
     if (lambda1 > bound) return DYN_CHAOTIC;
     if (fabs(lambda1) <= bound && closed_curve) return DYN_QUASIPERIODIC;
     return DYN_UNDETERMINED;

@@ -6,8 +6,8 @@
  *    of aperiodic_periods (at least record_periods) from the next common period after the
  *    detector's aperiodic verdict (settle.h: past the start transient's life, from the
  *    slowest decay rate of the linearised modes, the settle distance has stopped
- *    shrinking), at the latest at the cap (the first whole common period at or after
- *    t_end).  That aperiodic window is integrated apart, from its start, at aperiodic_rtol
+ *    shrinking) or after the λ₁ test of a long transient (step 2e), at the latest at the
+ *    cap (the first whole common period at or after t_end).  That aperiodic window is integrated apart, from its start, at aperiodic_rtol
  *    (step 2d: its statistics are the result, not one chaotic trajectory).
  * 2. Integrate from s0 (rest when none, MODEL.md §6), one callback per step:
  *    a. auto, until the window is placed: the settle detector (settle.h) samples the
@@ -20,9 +20,16 @@
  *       continuation hands its state on at excitation phase zero (MODEL.md §6).
  *    d. an aperiodic window placed apart: the transient's integration stops at the
  *       window's start, and a second one from there at aperiodic_rtol records it.
+ *    e. lyapunov > 0: a transient that has neither repeated nor stalled
+ *       JOB_LYAP_TEST_BLOCKS verdict blocks past t_life stops at the next common period
+ *       for one λ₁ test (lyapunov_gear from there).  λ₁ positive beyond its uncertainty
+ *       ends the transient (those exponents are the job's; the window, placed apart,
+ *       starts at the first common period after them); else the transient goes on from
+ *       the test's start.
  * 3. Collect: the statistics (MODEL.md §8), the window's period (settle_window_period)
  *    and the dominant line of y_p in mesh orders (resolution mesh_period / window).
- * 4. lyapunov = k > 0: the k largest exponents continued from the job's end over
+ * 4. lyapunov = k > 0: the k largest exponents (unless the λ₁ test gave them) continued
+ *    from the job's end over
  *    lyapunov_periods stroboscopic periods at lyapunov_rtol (lyapunov_gear, MODEL.md §11;
  *    the job's state is not changed by it), and the
  *    dynamics verdict (dynamics.h) from the period, λ₁ and the window's Poincaré points.
@@ -43,6 +50,8 @@
 
 /* Blocks of the aperiodic verdict, in stroboscopic periods (settle.h) */
 #define JOB_STALL_PERIODS 4
+/* The λ₁ test of a long transient comes after this many of those blocks past t_life */
+#define JOB_LYAP_TEST_BLOCKS 4
 
 typedef struct {
     const gear_model *m;
@@ -65,10 +74,16 @@ typedef struct {
     double win_len_aperiodic;   /* max(record_periods, aperiodic_periods) · T_c */
     double cap_from;            /* window start if the detector never passes */
     settle_detector *settle;
-    double apart_rtol;          /* > 0: the window of a job that does not repeat is integrated
-                                 * apart at this looser rtol (place_aperiodic) */
-    int apart;                  /* that window is placed: the transient stops at win_from */
+    double aperiodic_rtol;      /* rtol of the window of a job that does not repeat */
+    int apart_in_flight;        /* it is looser than rtol: that window is integrated apart */
+    int apart;                  /* such a window is placed: integrate it from apart_t0 */
+    double apart_t0;            /* win_from, or after the λ₁ test the end of its integration */
     double s_apart[MODEL_NSTATE]; /* the state there */
+    /* the λ₁ test of a long transient (lyapunov > 0): at sample lyap_test_k, a common
+     * period JOB_LYAP_TEST_BLOCKS blocks past t_life, if neither test has passed by then */
+    long lyap_test_k;           /* −1: none (or done) */
+    int lyap_test_due;          /* the transient stopped there for the test */
+    double t_test, s_test[MODEL_NSTATE];
     int settled_period;         /* 0 while not settled */
     job_transient_end transient_end;
     const integ_workspace *ws;  /* the current segment, for the detector's state callback */
@@ -146,12 +161,23 @@ static int place_aperiodic(job_ctx *c, double t_from, job_transient_end why)
 {
     c->win_len = c->win_len_aperiodic;
     c->transient_end = why;
-    if (!(c->apart_rtol > 0)) return start_window(c, t_from);
+    if (!c->apart_in_flight) return start_window(c, t_from);
     c->apart = 1;
+    c->apart_t0 = t_from;
     c->candidate = 0;
     c->win_from = t_from;
     c->win_to = t_from + c->win_len;
     return 0;
+}
+
+/* The λ₁ test's sample: keep the state there and stop the transient (job_segment), so that
+ * the test integrates from it; a candidate window that starts here was just made. */
+static int stop_for_lyap_test(job_ctx *c, const settle_sample *x)
+{
+    c->lyap_test_due = 1;
+    c->lyap_test_k = -1;
+    c->t_test = x->t;
+    return dense_at(c, c->ws, c->seg_t0, x->t, c->s_test);
 }
 
 /* transient = auto, before the window: the detector's samples on the segment up to t1,
@@ -170,6 +196,7 @@ static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, doub
             c->candidate = 0;
             if (x.near && start_candidate(c, (double)(x.k / c->n_common) * c->T_c)) return -1;
         }
+        if (x.k == c->lyap_test_k) return stop_for_lyap_test(c, &x);
     }
     if (rc < 0) return -1;
     settle_note(c->settle, s1);
@@ -204,6 +231,7 @@ static int job_segment(void *ctx, const integ_workspace *ws, double t0, double t
     job_ctx *c = ctx;
     if (c->apart) return stop_at_apart(c, ws, t0, t1);
     if (!c->recording && settle_segment(c, ws, t0, t1, s1)) return -1;
+    if (c->lyap_test_due) return 1;
     if (c->apart) return stop_at_apart(c, ws, t0, t1);
     /* the window, or before it is placed the candidate (clipped to its own start) */
     if (!c->recording && !c->candidate) return 0;
@@ -246,8 +274,8 @@ static gs_status plan_auto(job_ctx *c, const run_options *r, const gear_derived 
     c->win_len_aperiodic = fmax(r->record_periods, r->aperiodic_periods) * c->T_c;
     c->cap_from = next_common(r->t_end, c->T_c);
     sp.t_last = c->cap_from;
-    const double apart_rtol = r->aperiodic_rtol > 0 ? fmax(r->rtol, r->aperiodic_rtol) : r->rtol;
-    if (apart_rtol > r->rtol && r->method != METHOD_RK4) c->apart_rtol = apart_rtol;
+    c->aperiodic_rtol = r->aperiodic_rtol > 0 ? fmax(r->rtol, r->aperiodic_rtol) : r->rtol;
+    c->apart_in_flight = c->aperiodic_rtol > r->rtol && r->method != METHOD_RK4;
     /* the aperiodic verdict: blocks of JOB_STALL_PERIODS stroboscopic periods after the
      * life of a start transient at the slowest linear decay rate (MODEL.md §9) */
     linear_modes lm;
@@ -257,6 +285,11 @@ static gs_status plan_auto(job_ctx *c, const run_options *r, const gear_derived 
     for (int i = 0; i < lm.n; i++) sigma = fmin(sigma, lm.zeta[i] * 2.0 * M_PI * lm.freq_hz[i]);
     sp.t_life = settle_transient_life(sigma, r->settle_tol);
     sp.stall_block = JOB_STALL_PERIODS * (long)sp.n_sub;
+    c->lyap_test_k = -1;
+    if (r->lyapunov > 0 && isfinite(sp.t_life)) {
+        const double t_test = next_common(sp.t_life + JOB_LYAP_TEST_BLOCKS * JOB_STALL_PERIODS * c->T_s, c->T_c);
+        if (t_test < c->cap_from) c->lyap_test_k = lround(t_test / c->T_m);
+    }
     /* no test before the first common period at or after settle_min_periods
      * stroboscopic periods: every candidate the detector can accept starts there or later */
     sp.k_min = lround(next_common(r->settle_min_periods * c->T_s, c->T_c) / c->T_m);
@@ -325,29 +358,77 @@ static void add_stats(integ_stats *sum, const integ_stats *s)
     sum->jump_restarts += s->jump_restarts;
 }
 
-/* Step 2d: the aperiodic window placed apart, integrated from its start at apart_rtol (and
- * the absolute tolerances that go with it); the counters add to the transient's. */
-static gs_status integrate_apart(job_ctx *c, integ_workspace *ws, const run_options *r, job_output *out)
+/* integ_run from (t0, s0) to t_end at the options r with job_segment; the counters add
+ * to those of the integrations before. */
+static gs_status integrate_from(job_ctx *c, integ_workspace *ws, const run_options *r, double t0, const double *s0,
+                                double t_end, job_output *out)
 {
-    run_options wr = *r;
-    wr.rtol = c->apart_rtol;
-    tolerance_absolute(c->m, &wr, c->atol);
-    c->apart = 0;
-    if (start_window(c, c->win_from)) return gs_fail(out->message, sizeof out->message, GS_ERR_INTERNAL, "%s", c->err);
-    const integ_stats transient = out->stats;
-    gs_status st = integ_run(ws, &out->model, &wr, c->win_from, c->s_apart, c->win_to, job_segment, c, out->s_final,
-                             &out->t_final, &out->stats, out->message, sizeof out->message);
-    add_stats(&out->stats, &transient);
+    const integ_stats before = out->stats;
+    gs_status st = integ_run(ws, &out->model, r, t0, s0, t_end, job_segment, c, out->s_final, &out->t_final,
+                             &out->stats, out->message, sizeof out->message);
+    add_stats(&out->stats, &before);
     return st;
 }
 
-/* Step 2: integrate from s0 until the callback ends the job or t_stop. */
-static gs_status integrate(job_ctx *c, integ_workspace *ws, const run_options *r, const double *s0, job_output *out)
+/* The k largest exponents from (t0, s0) over lyapunov_periods stroboscopic periods at
+ * their own tolerance (their uncertainty is the spread of block averages, far above the
+ * integration error of a looser tolerance than the job's); s_final may be NULL. */
+static gs_status job_exponents(const gs_config *cfg, double t0, const double *s0, double *s_final,
+                               lyap_result *res, job_output *out)
+{
+    const lyap_gear_options g = {.k = cfg->run.lyapunov, .periods = cfg->run.lyapunov_periods};
+    gs_config lc = *cfg;
+    lc.run.rtol = fmax(cfg->run.rtol, cfg->run.lyapunov_rtol);
+    char err[256];
+    gs_status st = lyapunov_gear(&lc, &g, t0, s0, s_final, res, err, sizeof err);
+    if (st != GS_OK) snprintf(out->message, sizeof out->message, "lyapunov: %s", err);
+    return st;
+}
+
+/* Step 2e: the λ₁ test of a long transient, from the state where it stopped.  λ₁ positive
+ * beyond its uncertainty (the dynamics verdict's bound, dynamics.h): the transient is over
+ * — the exponents are the job's, and its aperiodic window starts at the first common
+ * period after their integration, integrated apart from its end.  Else the transient
+ * goes on from the test's start at rtol, the test's integration discarded. */
+static gs_status lyap_test(job_ctx *c, integ_workspace *ws, const gs_config *cfg, job_output *out)
+{
+    c->lyap_test_due = 0;
+    out->lyap_tested = 1;
+    double s_l[MODEL_NSTATE];
+    lyap_result res;
+    gs_status st = job_exponents(cfg, c->t_test, c->s_test, s_l, &res, out);
+    if (st != GS_OK) return st;
+    if (!(res.lambda[0] > dynamics_lambda_bound(res.error[0], c->T_s)))
+        return integrate_from(c, ws, &cfg->run, c->t_test, c->s_test, c->t_stop, out);
+    out->lyap = res;
+    out->have_lyap = 1;
+    c->apart_in_flight = 1;
+    place_aperiodic(c, next_common(res.t_end, c->T_c), JOB_END_LYAPUNOV);
+    c->apart_t0 = fmin(res.t_end, c->win_from); /* equal but for rounding */
+    memcpy(c->s_apart, s_l, sizeof s_l);
+    return GS_OK;
+}
+
+/* Step 2d: the aperiodic window placed apart, integrated from apart_t0 at aperiodic_rtol
+ * (and the absolute tolerances that go with it). */
+static gs_status integrate_apart(job_ctx *c, integ_workspace *ws, const run_options *r, job_output *out)
+{
+    run_options wr = *r;
+    wr.rtol = c->aperiodic_rtol;
+    tolerance_absolute(c->m, &wr, c->atol);
+    c->apart = 0;
+    if (start_window(c, c->win_from)) return gs_fail(out->message, sizeof out->message, GS_ERR_INTERNAL, "%s", c->err);
+    return integrate_from(c, ws, &wr, c->apart_t0, c->s_apart, c->win_to, out);
+}
+
+/* Step 2: integrate from s0 until the callback ends the job or t_stop, with the λ₁ test
+ * and an aperiodic window placed apart where they came up. */
+static gs_status integrate(job_ctx *c, integ_workspace *ws, const gs_config *cfg, const double *s0, job_output *out)
 {
     const double rest[MODEL_NSTATE] = {0};
-    gs_status st = integ_run(ws, &out->model, r, 0.0, s0 ? s0 : rest, c->t_stop, job_segment, c, out->s_final,
-                             &out->t_final, &out->stats, out->message, sizeof out->message);
-    if (st == GS_OK && c->apart) st = integrate_apart(c, ws, r, out);
+    gs_status st = integrate_from(c, ws, &cfg->run, 0.0, s0 ? s0 : rest, c->t_stop, out);
+    if (st == GS_OK && c->lyap_test_due) st = lyap_test(c, ws, cfg, out);
+    if (st == GS_OK && c->apart) st = integrate_apart(c, ws, &cfg->run, out);
     if (st != GS_OK && c->err[0]) {
         /* the callback's own reason is more useful than "observer failed" */
         size_t len = strlen(out->message);
@@ -409,18 +490,11 @@ static gs_status collect(const job_ctx *c, const gs_config *cfg, gs_status st, j
 /* Step 4: the exponents from the job's end, and the dynamics verdict. */
 static gs_status exponents(const gs_config *cfg, job_output *out)
 {
-    const lyap_gear_options g = {.k = cfg->run.lyapunov, .periods = cfg->run.lyapunov_periods};
-    /* the exponents' own tolerance: their uncertainty is the spread of block averages,
-     * far above the integration error of a looser tolerance than the job's */
-    gs_config lc = *cfg;
-    lc.run.rtol = fmax(cfg->run.rtol, cfg->run.lyapunov_rtol);
-    char err[256];
-    gs_status st = lyapunov_gear(&lc, &g, out->t_final, out->s_final, NULL, &out->lyap, err, sizeof err);
-    if (st != GS_OK) {
-        snprintf(out->message, sizeof out->message, "lyapunov: %s", err);
-        return st;
+    if (!out->have_lyap) {
+        gs_status st = job_exponents(cfg, out->t_final, out->s_final, NULL, &out->lyap, out);
+        if (st != GS_OK) return st;
+        out->have_lyap = 1;
     }
-    out->have_lyap = 1;
     const observer *o = &out->observer;
     const int curve = dynamics_closed_curve(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE);
     out->dynamics = dynamics_classify(out->period, 1, out->lyap.lambda[0], out->lyap.error[0], o->poincare_period,
@@ -441,7 +515,7 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
                  .auto_mode = cfg->run.transient == TRANSIENT_AUTO};
     st = plan(&c, &cfg->run, s0, out);
     if (st == GS_OK) {
-        st = integrate(&c, ws, &cfg->run, s0, out);
+        st = integrate(&c, ws, cfg, s0, out);
         st = collect(&c, cfg, st, out);
         if (st == GS_OK && cfg->run.lyapunov > 0) st = exponents(cfg, out);
     }

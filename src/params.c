@@ -114,8 +114,8 @@ static const config_key keys[] = {
              "transient = auto: relative tolerance of that window, at least rtol (0: rtol): its statistics, not "
              "one trajectory, are the result"),
     RUN_INT("lyapunov", lyapunov, 0, 0, 10,
-            "the k largest Lyapunov exponents, continued from the job's end, and the dynamics verdict (0: none; "
-            "run's default is 1, sim's 0; MODEL.md §11)"),
+            "the k largest Lyapunov exponents, continued from the job's end (or ending a long transient), and the "
+            "dynamics verdict (0: none; run's default is 1, sim's 0; MODEL.md §11)"),
     RUN_REAL("lyapunov_periods", "periods", lyapunov_periods, 1.0, 10, 2, 0, 1e9, 0,
              "stroboscopic periods the exponents are averaged over (lyapunov > 0)"),
     RUN_REAL("lyapunov_rtol", "", lyapunov_rtol, 1.0, 1e-6, 0, 0, 1e-2, 0,

@@ -10,7 +10,12 @@
  *     uncertainty of 0 and the Poincaré points lie on a closed curve: `quasiperiodic`;
  *  4. the slow edge: the defaults at 750 r/min converge slowly to period 8 — the job is
  *     never `chaotic` and never the cap's `aperiodic`: period 8 (or quasi-periodic with λ₁
- *     within its uncertainty of 0).
+ *     within its uncertainty of 0).  It settles after the λ₁ test of a long transient,
+ *     which finds λ₁ ≈ 0 and lets the transient go on.
+ *  6. the λ₁ test ends a long chaotic transient: at 900 r/min (defaults) the settle
+ *     distance goes on shrinking past the aperiodic verdict's blocks (with lyapunov = 0
+ *     the job reaches the cap), and λ₁ > 0 beyond its uncertainty ends the transient
+ *     at the test, well before the cap: `chaotic`, with an aperiodic window.
  *  5. aperiodic_rtol: the window of a job that does not repeat is integrated apart at it —
  *     at 1500 r/min the transient is the same as with aperiodic_rtol = 0 (the job's rtol
  *     throughout), the window as long, costs fewer right-hand-side evaluations and draws
@@ -24,9 +29,9 @@
 
 #include "job.h"
 
-/* A job of speed.ini's protocol at rpm (b_b = 0 and τ = 0 with bb0), aperiodic_rtol given
- * (NULL: the default). */
-static void run_with(const char *rpm, int bb0, const char *aperiodic_rtol, job_output *out)
+/* A job of speed.ini's protocol at rpm (b_b = 0 and τ = 0 with bb0), with one more key
+ * set (NULL: none). */
+static void run_with(const char *rpm, int bb0, const char *key, const char *value, job_output *out)
 {
     gs_config cfg;
     config_defaults(&cfg);
@@ -38,22 +43,23 @@ static void run_with(const char *rpm, int bb0, const char *aperiodic_rtol, job_o
     set(&cfg, "transient", "auto");
     set(&cfg, "record_periods", "7");
     set(&cfg, "lyapunov", "1");
-    if (aperiodic_rtol) set(&cfg, "aperiodic_rtol", aperiodic_rtol);
+    if (key) set(&cfg, key, value);
     char err[512];
     if (config_validate(&cfg, err, sizeof err) != GS_OK) fail_msg("config: %s", err);
     gear_model m;
     assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
     const job_options opt = {.poincare_period = run_poincare_period(&cfg.run, &m.d)};
     run_job_alone(&cfg, &opt, out);
-    assert_true(out->have_lyap);
-    printf("  %s r/min%s: period %d, transient %.4g s (end %d), lambda_1 = %.3f +- %.3f /s, %zu points: %s\n", rpm,
-           bb0 ? " (b_b = 0, tau = 0)" : "", out->period, out->transient_s, (int)out->transient_end,
-           out->lyap.lambda[0], out->lyap.error[0], out->observer.n_poincare, dynamics_name(out->dynamics));
+    printf("  %s r/min%s%s%s%s%s: period %d, transient %.4g s (end %d%s), lambda_1 = %.3f +- %.3f /s, %zu points: %s\n",
+           rpm, bb0 ? " (b_b = 0, tau = 0)" : "", key ? ", " : "", key ? key : "", key ? "=" : "", key ? value : "", out->period,
+           out->transient_s, (int)out->transient_end, out->lyap_tested ? ", lambda_1 tested" : "", out->lyap.lambda[0],
+           out->lyap.error[0], out->observer.n_poincare, dynamics_name(out->dynamics));
 }
 
 static void run_at(const char *rpm, int bb0, job_output *out)
 {
-    run_with(rpm, bb0, NULL, out);
+    run_with(rpm, bb0, NULL, NULL, out);
+    assert_true(out->have_lyap);
 }
 
 static void test_periodic(void **state)
@@ -102,6 +108,7 @@ static void test_slow_edge_750(void **state)
     job_output o;
     run_at("750", 0, &o);
     assert_int_not_equal(o.dynamics, DYN_CHAOTIC);
+    assert_true(o.lyap_tested);
     assert_true(o.period > 0 || o.transient_end != JOB_END_CAP);
     if (o.period > 0)
         assert_int_equal(o.period, 8);
@@ -114,8 +121,8 @@ static void test_aperiodic_rtol(void **state)
 {
     (void)state;
     job_output loose, tight;
-    run_with("1500", 0, NULL, &loose);
-    run_with("1500", 0, "0", &tight);
+    run_with("1500", 0, NULL, NULL, &loose);
+    run_with("1500", 0, "aperiodic_rtol", "0", &tight);
     assert_int_equal(loose.transient_end, JOB_END_VERDICT);
     assert_int_equal(tight.transient_end, JOB_END_VERDICT);
     assert_true(loose.transient_s == tight.transient_s);
@@ -129,14 +136,41 @@ static void test_aperiodic_rtol(void **state)
     job_output_free(&tight);
 
     job_output a, b;
-    run_with("800", 1, "1e-3", &a);
-    run_with("800", 1, "0", &b);
+    run_with("800", 1, "aperiodic_rtol", "1e-3", &a);
+    run_with("800", 1, "aperiodic_rtol", "0", &b);
     assert_true(a.period > 0);
     assert_memory_equal(&a.obs, &b.obs, sizeof a.obs);
     assert_memory_equal(a.s_final, b.s_final, sizeof a.s_final);
     assert_memory_equal(&a.stats, &b.stats, sizeof a.stats);
     job_output_free(&a);
     job_output_free(&b);
+}
+
+static void test_lyapunov_ends_transient(void **state)
+{
+    (void)state;
+    job_output blind, o;
+    run_with("900", 0, "lyapunov", "0", &blind);
+    assert_int_equal(blind.transient_end, JOB_END_CAP);
+    assert_false(blind.lyap_tested);
+    job_output_free(&blind);
+
+    run_at("900", 0, &o);
+    const double Tc = o.model.d.common_period;
+    assert_true(o.lyap_tested);
+    assert_int_equal(o.transient_end, JOB_END_LYAPUNOV);
+    assert_int_equal(o.period, 0);
+    /* the test at about 17 shaft periods (1.13 s) and its own 11 (0.73 s): well before the
+     * cap t_end = 3 s */
+    assert_true(o.transient_s < 2.0);
+    /* the window starts at the first common period after the test's integration */
+    assert_true(o.transient_s >= o.lyap.t_end - 1e-9 * Tc && o.transient_s < o.lyap.t_end + Tc);
+    gs_config d;
+    config_defaults(&d);
+    assert_close(o.t_final - o.transient_s, d.run.aperiodic_periods * Tc, 1e-9, 0, "aperiodic window");
+    assert_true(o.lyap.lambda[0] > dynamics_lambda_bound(o.lyap.error[0], o.observer.poincare_period));
+    assert_int_equal(o.dynamics, DYN_CHAOTIC);
+    job_output_free(&o);
 }
 
 int main(void)
@@ -147,6 +181,7 @@ int main(void)
         cmocka_unit_test(test_quasiperiodic),
         cmocka_unit_test(test_slow_edge_750),
         cmocka_unit_test(test_aperiodic_rtol),
+        cmocka_unit_test(test_lyapunov_ends_transient),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
