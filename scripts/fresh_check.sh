@@ -9,9 +9,9 @@
 # line of either output reports a skipped test.  Every mount is undone and the root deleted
 # on exit, whatever the exit.
 #
-# Needs root, mmdebstrap, git and a reachable Debian mirror.  The root (about 2.3 GB once
-# everything is installed) lives on a tmpfs when 8 GiB of memory are available, else on
-# disk under FRESH_CHECK_DIR.  A host without them is told so with exit 2: nothing is
+# Needs root, git and a reachable Debian mirror; mmdebstrap is installed with apt-get when
+# missing.  The root (about 2.3 GB once everything is installed) lives on a tmpfs when
+# 8 GiB of memory are available, else on disk under FRESH_CHECK_DIR.  A host without them is told so with exit 2: nothing is
 # reported as passing that did not run.
 #
 # Usage: scripts/fresh_check.sh
@@ -27,6 +27,12 @@ say() { echo "fresh_check: $*"; }
 cannot() { say "cannot run here: $*" >&2; exit 2; }
 
 [ "$(id -u)" -eq 0 ] || cannot "it must run as root (it creates a chroot and mounts into it)"
+# a new machine has no mmdebstrap: install it as the README's commands install their packages
+if ! command -v mmdebstrap >/dev/null && command -v apt-get >/dev/null; then
+  say "installing mmdebstrap"
+  { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends mmdebstrap; } \
+    >/dev/null 2>&1 || cannot "mmdebstrap is not installed and apt-get could not install it"
+fi
 for c in mmdebstrap git chroot mount umount timeout realpath; do
   command -v "$c" >/dev/null || cannot "$c is not installed$([ "$c" = mmdebstrap ] && echo ' (apt-get install mmdebstrap)')"
 done
