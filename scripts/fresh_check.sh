@@ -11,8 +11,8 @@
 #
 # Needs root, git and a reachable Debian mirror; mmdebstrap is installed with apt-get when
 # missing.  The root (about 2.3 GB once everything is installed) lives on a tmpfs when
-# 8 GiB of memory are available, else on disk under FRESH_CHECK_DIR.  A host without them is told so with exit 2: nothing is
-# reported as passing that did not run.
+# 8 GiB of memory are available, else on disk under FRESH_CHECK_DIR.  A host without them
+# is told so with exit 2: nothing is reported as passing that did not run.
 #
 # Usage: scripts/fresh_check.sh
 #   FRESH_CHECK_DIR=DIR      where the root is made (default /var/tmp)
