@@ -4,8 +4,10 @@
  *  1. periodic: b_b = 0, τ = 0 at 800 r/min settles with a period, λ₁ < 0 beyond its
  *     uncertainty, `periodic`;
  *  2. chaotic: the defaults at 1500 r/min end their transient by the aperiodic verdict
- *     well before the cap t_end, record aperiodic_periods common periods, and λ₁ > 0
- *     beyond its uncertainty: `chaotic`;
+ *     (or, on a chaotic orbit whose distance happens to shrink a block longer, by the λ₁
+ *     test: which of the two comes first depends on rounding, and a fresh Debian root's
+ *     libraries gave the test) well before the cap t_end, record aperiodic_periods common
+ *     periods, and λ₁ > 0 beyond its uncertainty: `chaotic`;
  *  3. quasi-periodic: the defaults at 3300 r/min do not repeat, λ₁ is within its
  *     uncertainty of 0 and the Poincaré points lie on a closed curve: `quasiperiodic`;
  *  4. the slow edge: the defaults at 750 r/min converge slowly to period 8 — the job is
@@ -17,8 +19,8 @@
  *     the job reaches the cap), and λ₁ > 0 beyond its uncertainty ends the transient
  *     at the test, well before the cap: `chaotic`, with an aperiodic window.
  *  5. aperiodic_rtol: the window of a job that does not repeat is integrated apart at it —
- *     at 1500 r/min the transient is the same as with aperiodic_rtol = 0 (the job's rtol
- *     throughout), the window as long, costs fewer right-hand-side evaluations and draws
+ *     at 1500 r/min the transient is the same (and ends the same way) as with
+ *     aperiodic_rtol = 0 (the job's rtol throughout), the window as long, costs fewer right-hand-side evaluations and draws
  *     the chaotic band with a p2p of y_p within 10 %; a periodic job (800 r/min, b_b = 0,
  *     τ = 0) is not touched by it, bit for bit.
  */
@@ -81,7 +83,7 @@ static void test_chaotic(void **state)
     run_at("1500", 0, &o);
     const double Tc = o.model.d.common_period;
     assert_int_equal(o.period, 0);
-    assert_int_equal(o.transient_end, JOB_END_VERDICT);
+    assert_true(o.transient_end == JOB_END_VERDICT || o.transient_end == JOB_END_LYAPUNOV);
     assert_true(o.transient_s < 0.5 * 3.0); /* well before the cap t_end = 3 s */
     gs_config d;
     config_defaults(&d);
@@ -123,8 +125,8 @@ static void test_aperiodic_rtol(void **state)
     job_output loose, tight;
     run_with("1500", 0, NULL, NULL, &loose);
     run_with("1500", 0, "aperiodic_rtol", "0", &tight);
-    assert_int_equal(loose.transient_end, JOB_END_VERDICT);
-    assert_int_equal(tight.transient_end, JOB_END_VERDICT);
+    assert_true(loose.transient_end == JOB_END_VERDICT || loose.transient_end == JOB_END_LYAPUNOV);
+    assert_int_equal(tight.transient_end, loose.transient_end);
     assert_true(loose.transient_s == tight.transient_s);
     assert_close(loose.t_final - loose.transient_s, tight.t_final - tight.transient_s, 1e-12, 0, "window length");
     printf("  1500 r/min: %ld RHS evaluations with the default aperiodic_rtol, %ld at rtol; p2p(y_p) %.4f / %.4f um\n",
