@@ -154,14 +154,17 @@ static int place_settled(job_ctx *c, const settle_sample *x)
 }
 
 /* The window of a job that does not repeat, from t_from: aperiodic_periods long, and
- * integrated apart at aperiodic_rtol when that is looser than rtol (the transient stops at
- * t_from and job_run goes on from there) — a chaotic orbit's statistics, not its one
- * trajectory, are the result, and any integration error grows along it anyway. */
+ * after the verdict or the λ₁ test integrated apart at aperiodic_rtol when that is looser
+ * than rtol (the transient stops at t_from and job_run goes on from there) — a chaotic
+ * orbit's statistics, not its one trajectory, are the result, and any integration error
+ * grows along it anyway.  The cap's window keeps rtol: a job that reached it was judged
+ * neither way, and a slowly converging orbit may still show its period there (at 750
+ * r/min with t_end = 1 s, period 8 at rtol, no period at 3e-6). */
 static int place_aperiodic(job_ctx *c, double t_from, job_transient_end why)
 {
     c->win_len = c->win_len_aperiodic;
     c->transient_end = why;
-    if (!c->apart_in_flight) return start_window(c, t_from);
+    if (!c->apart_in_flight || why == JOB_END_CAP) return start_window(c, t_from);
     c->apart = 1;
     c->apart_t0 = t_from;
     c->candidate = 0;

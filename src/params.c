@@ -111,8 +111,8 @@ static const config_key keys[] = {
              "transient = auto: window of a job that does not repeat (the aperiodic verdict or t_end), in common "
              "periods, at least record_periods (0: record_periods)"),
     RUN_REAL("aperiodic_rtol", "", aperiodic_rtol, 1.0, 3e-6, 0, 0, 1e-2, 0,
-             "transient = auto: relative tolerance of that window, at least rtol (0: rtol): its statistics, not "
-             "one trajectory, are the result"),
+             "transient = auto: relative tolerance of that window after the aperiodic verdict or the λ₁ test (not "
+             "the cap's), at least rtol (0: rtol): its statistics, not one trajectory, are the result"),
     RUN_INT("lyapunov", lyapunov, 0, 0, 10,
             "the k largest Lyapunov exponents, continued from the job's end (or ending a long transient), and the "
             "dynamics verdict (0: none; run's default is 1, sim's 0; MODEL.md §11)"),

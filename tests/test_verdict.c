@@ -31,9 +31,10 @@
 
 #include "job.h"
 
-/* A job of speed.ini's protocol at rpm (b_b = 0 and τ = 0 with bb0), with one more key
- * set (NULL: none). */
-static void run_with(const char *rpm, int bb0, const char *key, const char *value, job_output *out)
+/* A job of speed.ini's protocol at rpm (b_b = 0 and τ = 0 with bb0), with up to two more
+ * keys set (NULL: none). */
+static void run_kv(const char *rpm, int bb0, const char *key, const char *value, const char *key2,
+                   const char *value2, job_output *out)
 {
     gs_config cfg;
     config_defaults(&cfg);
@@ -46,6 +47,7 @@ static void run_with(const char *rpm, int bb0, const char *key, const char *valu
     set(&cfg, "record_periods", "7");
     set(&cfg, "lyapunov", "1");
     if (key) set(&cfg, key, value);
+    if (key2) set(&cfg, key2, value2);
     char err[512];
     if (config_validate(&cfg, err, sizeof err) != GS_OK) fail_msg("config: %s", err);
     gear_model m;
@@ -56,6 +58,11 @@ static void run_with(const char *rpm, int bb0, const char *key, const char *valu
            rpm, bb0 ? " (b_b = 0, tau = 0)" : "", key ? ", " : "", key ? key : "", key ? "=" : "", key ? value : "", out->period,
            out->transient_s, (int)out->transient_end, out->lyap_tested ? ", lambda_1 tested" : "", out->lyap.lambda[0],
            out->lyap.error[0], out->observer.n_poincare, dynamics_name(out->dynamics));
+}
+
+static void run_with(const char *rpm, int bb0, const char *key, const char *value, job_output *out)
+{
+    run_kv(rpm, bb0, key, value, NULL, NULL, out);
 }
 
 static void run_at(const char *rpm, int bb0, job_output *out)
@@ -151,11 +158,16 @@ static void test_aperiodic_rtol(void **state)
 static void test_lyapunov_ends_transient(void **state)
 {
     (void)state;
-    job_output blind, o;
+    job_output blind, blind_rtol, o;
     run_with("900", 0, "lyapunov", "0", &blind);
     assert_int_equal(blind.transient_end, JOB_END_CAP);
     assert_false(blind.lyap_tested);
+    /* the cap's window keeps rtol: aperiodic_rtol changes nothing there */
+    run_kv("900", 0, "lyapunov", "0", "aperiodic_rtol", "0", &blind_rtol);
+    assert_memory_equal(&blind.obs, &blind_rtol.obs, sizeof blind.obs);
+    assert_memory_equal(blind.s_final, blind_rtol.s_final, sizeof blind.s_final);
     job_output_free(&blind);
+    job_output_free(&blind_rtol);
 
     run_at("900", 0, &o);
     const double Tc = o.model.d.common_period;
