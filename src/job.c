@@ -7,8 +7,9 @@
  *    detector's aperiodic verdict (settle.h: past the start transient's life, from the
  *    slowest decay rate of the linearised modes, the settle distance has stopped
  *    shrinking) or after the λ₁ test of a long transient (step 2e), at the latest at the
- *    cap (the first whole common period at or after t_end).  That aperiodic window is integrated apart, from its start, at aperiodic_rtol
- *    (step 2d: its statistics are the result, not one chaotic trajectory).
+ *    cap (the first whole common period at or after t_end).  After the verdict or the
+ *    test that window is integrated apart, from its start, at aperiodic_rtol (step 2d: its
+ *    statistics are the result, not one chaotic trajectory); the cap's keeps rtol.
  * 2. Integrate from s0 (rest when none, MODEL.md §6), one callback per step:
  *    a. auto, until the window is placed: the settle detector (settle.h) samples the
  *       state every mesh period, and a candidate window follows the solution from each
@@ -405,7 +406,7 @@ static gs_status lyap_test(job_ctx *c, integ_workspace *ws, const gs_config *cfg
         return integrate_from(c, ws, &cfg->run, c->t_test, c->s_test, c->t_stop, out);
     out->lyap = res;
     out->have_lyap = 1;
-    c->apart_in_flight = 1;
+    c->apart_in_flight = 1; /* the transient's integration has stopped: the window runs apart */
     place_aperiodic(c, next_common(res.t_end, c->T_c), JOB_END_LYAPUNOV);
     c->apart_t0 = fmin(res.t_end, c->win_from); /* equal but for rounding */
     memcpy(c->s_apart, s_l, sizeof s_l);
