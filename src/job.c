@@ -76,7 +76,7 @@ typedef struct {
     double cap_from;            /* window start if the detector never passes */
     settle_detector *settle;
     double aperiodic_rtol;      /* rtol of the window of a job that does not repeat */
-    int apart_in_flight;        /* it is looser than rtol: that window is integrated apart */
+    int loose_window;           /* it is looser than rtol (and the method has a tolerance) */
     int apart;                  /* such a window is placed: integrate it from apart_t0 */
     double apart_t0;            /* win_from, or after the λ₁ test the end of its integration */
     double s_apart[MODEL_NSTATE]; /* the state there */
@@ -165,7 +165,9 @@ static int place_aperiodic(job_ctx *c, double t_from, job_transient_end why)
 {
     c->win_len = c->win_len_aperiodic;
     c->transient_end = why;
-    if (!c->apart_in_flight || why == JOB_END_CAP) return start_window(c, t_from);
+    /* after the λ₁ test the transient's integration has stopped: its window always runs apart */
+    const int apart = why == JOB_END_LYAPUNOV || (why == JOB_END_VERDICT && c->loose_window);
+    if (!apart) return start_window(c, t_from);
     c->apart = 1;
     c->apart_t0 = t_from;
     c->candidate = 0;
@@ -233,8 +235,7 @@ static int stop_at_apart(job_ctx *c, const integ_workspace *ws, double t0, doubl
 static int job_segment(void *ctx, const integ_workspace *ws, double t0, double t1, const double *s1)
 {
     job_ctx *c = ctx;
-    if (c->apart) return stop_at_apart(c, ws, t0, t1);
-    if (!c->recording && settle_segment(c, ws, t0, t1, s1)) return -1;
+    if (!c->apart && !c->recording && settle_segment(c, ws, t0, t1, s1)) return -1;
     if (c->lyap_test_due) return 1;
     if (c->apart) return stop_at_apart(c, ws, t0, t1);
     /* the window, or before it is placed the candidate (clipped to its own start) */
@@ -279,7 +280,7 @@ static gs_status plan_auto(job_ctx *c, const run_options *r, const gear_derived 
     c->cap_from = next_common(r->t_end, c->T_c);
     sp.t_last = c->cap_from;
     c->aperiodic_rtol = r->aperiodic_rtol > 0 ? fmax(r->rtol, r->aperiodic_rtol) : r->rtol;
-    c->apart_in_flight = c->aperiodic_rtol > r->rtol && r->method != METHOD_RK4;
+    c->loose_window = c->aperiodic_rtol > r->rtol && r->method != METHOD_RK4;
     /* the aperiodic verdict: blocks of JOB_STALL_PERIODS stroboscopic periods after the
      * life of a start transient at the slowest linear decay rate (MODEL.md §9) */
     linear_modes lm;
@@ -406,7 +407,6 @@ static gs_status lyap_test(job_ctx *c, integ_workspace *ws, const gs_config *cfg
         return integrate_from(c, ws, &cfg->run, c->t_test, c->s_test, c->t_stop, out);
     out->lyap = res;
     out->have_lyap = 1;
-    c->apart_in_flight = 1; /* the transient's integration has stopped: the window runs apart */
     place_aperiodic(c, next_common(res.t_end, c->T_c), JOB_END_LYAPUNOV);
     c->apart_t0 = fmin(res.t_end, c->win_from); /* equal but for rounding */
     memcpy(c->s_apart, s_l, sizeof s_l);
