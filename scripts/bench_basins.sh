@@ -9,7 +9,7 @@
 # differs between samples), and the fractions of each pair must agree within 3 combined
 # standard errors, |f1 − f2| ≤ 3 √(se1² + se2²); an attractor found by one run only counts
 # with fraction 0 in the other; the exit status is 1 when a pair disagrees
-# (tests/basins_convergence.sh runs it so).  The CSV holds per attractor and run: starts,
+# (tests/test_basins_convergence.sh runs it so).  The CSV holds per attractor and run: starts,
 # fraction, standard error, and per run the wall time and jobs/s (1-minute load average
 # before each run beside them: the machine is shared).
 #

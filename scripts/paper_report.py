@@ -15,7 +15,7 @@ kept in BUILD/runtimes.json).  The run times go to BUILD/TIMING.md, not into REP
 that a rerun leaves the tracked report unchanged.
 
 Every qualitative claim of MODEL.md §10 is decided by one function below (criterion_*),
-on plain numbers, so that tests/paper_criteria_test.py can check each on synthetic data
+on plain numbers, so that tests/test_paper_criteria.py can check each on synthetic data
 where the answer is known.  The thresholds are module constants and are printed in the
 report beside the numbers they judge.
 
@@ -89,7 +89,7 @@ class ReportError(Exception):
 
 
 # =========================================================================================
-# Criteria: pure functions on numbers (tested by tests/paper_criteria_test.py)
+# Criteria: pure functions on numbers (tested by tests/test_paper_criteria.py)
 # =========================================================================================
 
 def ratio(a, b):

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Run every test program in BUILD/tests and every tests/*.sh; print one closing line
+# Run every test program in BUILD/tests and every tests/test_*.sh; print one closing line
 # "N passed, N failed" (CI reads it) and exit non-zero if anything failed.
 # A test that reports a skip (a line starting "SKIP", or cmocka's "[  SKIPPED ]") counts as
 # failed: on a machine `make test` set up, every test runs.
@@ -10,7 +10,7 @@ export GEARSWEEP="$build/gearsweep"
 passed=0 failed=0 failures=()
 out=$(mktemp)
 trap 'rm -f "$out"' EXIT
-for t in "$build"/tests/test_* tests/*.sh; do
+for t in "$build"/tests/test_* tests/test_*.sh; do
   [ -x "$t" ] || [ "${t%.sh}" != "$t" ] || continue
   [ -e "$t" ] || continue
   echo "=== $t"

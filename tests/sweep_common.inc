@@ -1,4 +1,4 @@
-# sweep_common.inc — shared set-up of the tests/sweep_*.sh CLI tests (sourced, not run).
+# sweep_common.inc — shared set-up of the tests/test_sweep_*.sh CLI tests (sourced, not run).
 set -u
 G=${GEARSWEEP:-build/gearsweep}
 case "$G" in /*) ;; *) G="$PWD/$G" ;; esac

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The computed criteria of scripts/paper_report.py (the `make paper` report, MODEL.md §10) on
-# synthetic data with known answers: tests/paper_criteria_test.py (a few seconds, no
+# synthetic data with known answers: tests/test_paper_criteria.py (a few seconds, no
 # simulation).  Also checks that every spec of sweeps/paper/ expands (`gearsweep expand`)
 # and that the report refuses a missing run directory with exit 2.
 # Fails where /usr/bin/python3 (or $GS_PLOT_PYTHON) lacks numpy or matplotlib (the report
@@ -16,8 +16,8 @@ if ! [ -x "$py" ] || ! "$py" -c 'import numpy, matplotlib' 2>/dev/null; then
   exit 1
 fi
 fails=0
-if "$py" tests/paper_criteria_test.py; then echo "PASS: paper_criteria_test.py"
-else echo "FAIL: paper_criteria_test.py"; fails=$((fails + 1)); fi
+if "$py" tests/test_paper_criteria.py; then echo "PASS: test_paper_criteria.py"
+else echo "FAIL: test_paper_criteria.py"; fails=$((fails + 1)); fi
 
 if [ ! -x "$bin" ]; then
   echo "FAIL: $bin not built (make): sweeps/paper specs not expanded"; fails=$((fails + 1))

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# sim_lyapunov.sh — `gearsweep sim --set lyapunov=K`: the exponents follow the job's own
+# test_sim_lyapunov.sh — `gearsweep sim --set lyapunov=K`: the exponents follow the job's own
 # output (which they leave unchanged), one line per exponent with its error and the dynamics
 # verdict; k = 10 also
 # prints the sum beside −tr(M⁻¹C); a bad lyapunov or lyapunov_periods exits 2 naming the

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# basins_convergence.sh — basin fractions converge: two independent samples of random starts
+# test_basins_convergence.sh — basin fractions converge: two independent samples of random starts
 # at 900 r/min (200 with seed 1, 800 with seed 2; the box and protocol of
 # sweeps/basin_fractions.ini) give fractions that agree within 3 combined standard errors for
 # every attractor, and every attractor one sample finds the other finds too

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# sweep_write_error.sh — a write error (here: the file-size limit, standing in for a full
+# test_sweep_write_error.sh — a write error (here: the file-size limit, standing in for a full
 # disk) is sticky: the run stops cleanly with exit 1 and the error, keeps what it journaled,
 # and a --resume once there is room completes it exactly as an uninterrupted run.
 . "$(dirname "$0")/sweep_common.inc"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# sweep_shard.sh — `run --shard K/N` and `merge`: 3 shards merged are byte-identical to one
+# test_sweep_shard.sh — `run --shard K/N` and `merge`: 3 shards merged are byte-identical to one
 # run (without and with continuation chains); gaps, overlaps and different specs refused.
 . "$(dirname "$0")/sweep_common.inc"
 

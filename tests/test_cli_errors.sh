@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# cli_errors.sh — `gearsweep sim` on bad input: every case must exit 2 and print a
+# test_cli_errors.sh — `gearsweep sim` on bad input: every case must exit 2 and print a
 # message naming where the problem is (FILE:LINE: KEY for a spec file, the --set
 # option for an override), and must not create the output directory.  An existing
 # non-empty output directory is refused without --force and left untouched.
 #
 # Prints one line per check; exits non-zero if any check fails.
-# Usage: GEARSWEEP=build/gearsweep bash tests/cli_errors.sh
+# Usage: GEARSWEEP=build/gearsweep bash tests/test_cli_errors.sh
 set -u
 G=${GEARSWEEP:-build/gearsweep}
 if [ ! -x "$G" ]; then

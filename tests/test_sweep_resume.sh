@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# sweep_resume.sh — nothing lost: a run killed with SIGKILL midway and --resume'd equals an
+# test_sweep_resume.sh — nothing lost: a run killed with SIGKILL midway and --resume'd equals an
 # uninterrupted run (also along continuation chains); a torn journal tail is discarded;
 # SIGINT stops cleanly with exit 130 and resumes; a changed spec or a used directory is refused.
 . "$(dirname "$0")/sweep_common.inc"

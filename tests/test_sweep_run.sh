@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# sweep_run.sh — `gearsweep run`: -j 1 and -j 2 write byte-identical summary.csv and
+# test_sweep_run.sh — `gearsweep run`: -j 1 and -j 2 write byte-identical summary.csv and
 # poincare.npy (also with continuation = both); a failing job does not stop the others;
 # the output formats (summary rows, poincare.npy rows, manifest, timing, time histories).
 . "$(dirname "$0")/sweep_common.inc"
