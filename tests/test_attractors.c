@@ -3,6 +3,7 @@
  * (two), two samples of one chaotic set (the Hénon map from two starts: one) against a
  * chaotic set of another size (two), periodic against chaotic (never one), a sequence
  * still converging (unsettled, not grouped), and ids matched along an axis.
+ * tier: fast
  */
 #include <math.h>
 #include <stdlib.h>

@@ -15,6 +15,7 @@
  *  - with the defaults' bearing clearance (b_b = 20 μm, aperiodic at 1000 r/min, τ = 0.05)
  *    and rk4: the same to 1e-9, the axial dead zones in play.
  * In each case the axial p2p must differ between the two forms by more than 10 %.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>

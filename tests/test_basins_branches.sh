@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_basins_branches.sh — the attractors that random starts find are the continuation branches'.
 # The branches are computed here: continuation up and down over 700–1100 r/min (model
 # defaults, the protocol of sweeps/speed_both.ini), grouped by `gearsweep attractors`, which

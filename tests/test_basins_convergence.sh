@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_basins_convergence.sh — basin fractions converge: two independent samples of random starts
 # at 900 r/min (200 with seed 1, 800 with seed 2; the box and protocol of
 # sweeps/basin_fractions.ini) give fractions that agree within 3 combined standard errors for

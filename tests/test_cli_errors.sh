@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # test_cli_errors.sh — `gearsweep sim` on bad input: every case must exit 2 and print a
 # message naming where the problem is (FILE:LINE: KEY for a spec file, the --set
 # option for an override), and must not create the output directory.  An existing

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # test_cli_help.sh — `gearsweep CMD --help` and `CMD -h` for every command that `gearsweep --help`
 # lists: exit 0, the command's own synopsis (the same line as in the full usage) on stdout,
 # nothing on stderr, even among other (bad) arguments.

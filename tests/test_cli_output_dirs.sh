@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # -o DIR: missing parents are made (like mkdir -p); a path through a file is refused with
 # a message naming it and exit 1, and nothing else is written.
 set -u

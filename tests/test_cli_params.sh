@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # Plain `gearsweep params` (what a terminal shows): every [model] and [run] key's line holds
 # its range exactly as `params --markdown` gives it, and the columns (value, unit, range,
 # meaning) start at the same character column on every line — counted in characters, so

@@ -11,6 +11,7 @@
  *    linear_exact.h: periodic part plus e^{At} transient) falls by ≈ 16 per halving of
  *    the step (asserted within 12–20).  The transient matters: in the damped steady
  *    state RK4's h^4 term is so small that h^5 dominates at any practical N.
+ * tier: fast
  */
 #include <stdlib.h>
 

@@ -6,6 +6,7 @@
  *     curve) — and refuses a cloud that fills a volume, points on a segment, points on a
  *     half circle, too few points, and points that do not move;
  *  2. dynamics_classify gives each rule's label, on either side of each bound.
+ * tier: fast
  */
 #include <stdlib.h>
 

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # test_fuzz_replay.sh — every kept fuzz input through the fuzz targets' own entry functions, built
 # by the ordinary compiler (BUILD/fuzz/replay_TARGET, no clang needed): the regression
 # inputs of tests/fuzz/regress/TARGET/ (crashes and broken properties, once fixed) and the

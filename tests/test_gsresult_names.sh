@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # scripts/gsresult.py names the columns as the program writes them: its TS_COLS are the
 # header of a sim's timeseries.csv, its PC_COLS the manifest's poincare_columns, and every
 # <obs>_<stat>_um of its OBS × STATS is a column of summary.csv (src/observe.c holds the C list).

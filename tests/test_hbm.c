@@ -10,6 +10,7 @@
  *    F_a; the dynamic one adds entries only in the axial rows' transverse columns).
  * 3. Nonlinear periodic cases (b_b = 0, τ = 0 at 800 and 1400 r/min): p2p of y_p and δ_y
  *    converge with H toward a long, tight time integration (job_run); the table is printed.
+ * tier: fast
  */
 #include <complex.h>
 #include <stdlib.h>

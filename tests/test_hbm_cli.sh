@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # `gearsweep hbm`: bad input exits 2 with a message naming the key; a good
 # single point and a short continuation write frf.csv and coeffs.npy.
 set -u

@@ -10,6 +10,7 @@
  * and without switch location; every job's final state, steps and rejected steps are
  * compared bit for bit with the same job on a workspace of its own, RHS count included
  * (the summary reports it). A sequence erk → rk4 → erk once differed in the last digits.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>

@@ -1,5 +1,6 @@
 /* test_journal.c — the sweep journal (journal.h): records round-trip bit for bit, a torn or
- * corrupted tail ends the journal at the last complete record, a write error is sticky. */
+ * corrupted tail ends the journal at the last complete record, a write error is sticky.
+ * tier: fast */
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>

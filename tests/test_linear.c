@@ -15,6 +15,7 @@
  * checked below against the modes), 3000 r/min; each with τ = 0 and τ = 0.2; method erk
  * (the default), and method bdf once at 1520 r/min; and the same six cases with
  * axial_force = dynamic (MODEL.md §3) against linear_exact.h's solution of that system.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>

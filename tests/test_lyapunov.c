@@ -16,6 +16,7 @@
  *    uncertainty with a two-trajectory (finite separation, renormalised) estimate made
  *    here with the generic integrator on the same span, and is positive beyond it.
  * 7. Bad options are refused with a message.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>

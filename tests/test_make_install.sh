@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, serial
 # `make install` puts the built program at $(DESTDIR)$(PREFIX)/bin/gearsweep (executable,
 # the same bytes as the build's), and `make uninstall` removes it again.
 set -u

@@ -9,6 +9,7 @@
  *      F_a of §3 (axial_force = static and dynamic);
  *   §9 the dynamic F_a's static limit: at the static mesh force F_y = T_at/r_p it is the
  *      static F_a of the mean torque.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>

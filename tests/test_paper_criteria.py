@@ -1,10 +1,10 @@
 #!/usr/bin/python3
+# tier: fast
 """The computed criteria of scripts/paper_report.py on synthetic data whose answer is known.
 
-Run by tests/test_paper_report.sh (which skips where numpy is missing).  Each claim of
-MODEL.md §10 is decided by one function; here each is fed a case that must hold, one that
-must not, and the edge cases (undetermined periods, no peaks, unsorted speeds), with the
-expected numbers computed from the synthetic inputs, not typed in.
+Each claim of MODEL.md §10 is decided by one function; here each is fed a case that must
+hold, one that must not, and the edge cases (undetermined periods, no peaks, unsorted
+speeds), with the expected numbers computed from the synthetic inputs, not typed in.
 """
 
 import configparser

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# The computed criteria of scripts/paper_report.py (the `make paper` report, MODEL.md §10) on
-# synthetic data with known answers: tests/test_paper_criteria.py (a few seconds, no
-# simulation).  Also checks that every spec of sweeps/paper/ expands (`gearsweep expand`)
-# and that the report refuses a missing run directory with exit 2.
+# tier: fast
+# scripts/paper_report.py (the `make paper` report, MODEL.md §10) around its criteria (those
+# are tests/test_paper_criteria.py's): every spec of sweeps/paper/ expands (`gearsweep
+# expand`), so do the dynamic-thrust variants the report writes, and the report refuses a
+# missing run directory with exit 2.
 # Fails where /usr/bin/python3 (or $GS_PLOT_PYTHON) lacks numpy or matplotlib (the report
 # draws its figures with it): `make test` installs both.
 set -u
@@ -16,8 +17,6 @@ if ! [ -x "$py" ] || ! "$py" -c 'import numpy, matplotlib' 2>/dev/null; then
   exit 1
 fi
 fails=0
-if "$py" tests/test_paper_criteria.py; then echo "PASS: test_paper_criteria.py"
-else echo "FAIL: test_paper_criteria.py"; fails=$((fails + 1)); fi
 
 if [ ! -x "$bin" ]; then
   echo "FAIL: $bin not built (make): sweeps/paper specs not expanded"; fails=$((fails + 1))

@@ -1,5 +1,6 @@
 /* test_plan.c — sweep plans (plan.h): counts, float ranges, list/lin/log, grid
- * order, zip, FILE:LINE refusals, continuation chains and shards. */
+ * order, zip, FILE:LINE refusals, continuation chains and shards.
+ * tier: fast */
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # scripts/plot.py draws every kind of figure from real and synthetic result directories:
 # each PNG has the pixel size its --size × --dpi promise and is not blank; the numbers behind
 # the figures are checked against known answers (tests/plot_selftest.py); bad input gives a
@@ -176,7 +177,7 @@ run_and_plot() {
   local name=$1 spec=$2
   shift 2
   local dir="$tmp/run_$name"
-  if ! "$bin" run "$spec" -o "$dir" -j 2 --quiet >"$dir.log" 2>&1; then
+  if ! "$bin" run "$spec" -o "$dir" -j 1 --quiet >"$dir.log" 2>&1; then
     fail "gearsweep run $spec:"; sed 's/^/    /' "$dir.log" | head -20; return
   fi
   local stems
@@ -202,8 +203,8 @@ else
   printf '%s\n' '[model]' 'torque_fluct = 0' '[run]' 'transient_periods = 60' 'record_periods = 10' '[sweep]' \
     'speed_rpm = 800, 900' '[basins]' 'y_p = -30, 20' 'x = 0, 80' 'grid = 3, 3' >"$tmp/tiny_basins.ini"
   sed 's/grid = 3, 3/random = 4/' "$tmp/tiny_basins.ini" >"$tmp/tiny_basins_r.ini"
-  if "$bin" run "$tmp/tiny_basins.ini" -o "$bas" -j 2 --quiet >"$tmp/bas.log" 2>&1 &&
-     "$bin" attractors "$bas" >>"$tmp/bas.log" 2>&1 && "$bin" run "$tmp/tiny_basins_r.ini" -o "$basr" -j 2 --quiet \
+  if "$bin" run "$tmp/tiny_basins.ini" -o "$bas" -j 1 --quiet >"$tmp/bas.log" 2>&1 &&
+     "$bin" attractors "$bas" >>"$tmp/bas.log" 2>&1 && "$bin" run "$tmp/tiny_basins_r.ini" -o "$basr" -j 1 --quiet \
      >>"$tmp/bas.log" 2>&1 && "$bin" attractors "$basr" >>"$tmp/bas.log" 2>&1; then
     draw "basins: a grid at two speeds" "$bas/basins_y_p_x.png" 8 5 100 -- basins "$bas"
     draw "basins: one speed, 6x6" "$tmp/bas1.png" 6 6 100 -- basins "$bas" --where speed_rpm=900 -o "$tmp/bas1.png" --size 6x6

@@ -6,6 +6,7 @@
  * uses them.  Also: the sample-count rule, a period-3 orbit whose points are closer than
  * a coarse tolerance (period 1 there, 3 at a fine one), NaN, grouping and the floor, and
  * the settle test's refusal of a slow geometric convergence.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>

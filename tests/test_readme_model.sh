@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # The model is stated in the README (## The model, one "### §N" heading per section), so a
 # clone stands alone: every section that the code, scripts, specs, tests or the README cite —
 # as "MODEL.md §N" in comments, "§N" in user-facing text — must be one of its headings.

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # The README's generated parts must be what they are generated from (regenerate them with
 # `make readme`): the parameter table is `gearsweep params --markdown`, the harmonic-balance
 # bifurcation paragraph is results/hbm/bifurcations.md (scripts/hbm_figures.py).

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # test_readme_slurm.sh — every file the README shows between <!-- file:PATH --> and <!-- file:end -->
 # (the scripts/slurm/ files) is shown exactly as it is in the repository (`make readme`
 # copies them in), and the README shows all of scripts/slurm/.

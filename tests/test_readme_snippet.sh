@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_readme_snippet.sh — the README's Python snippet that draws a bifurcation diagram from a
 # run directory, run as written on a plain grid sweep and on a continuation = both sweep:
 # the speed it puts under every Poincaré point must be that point's job's speed as

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # The README's command synopsis (the code block under "## Commands") and the program's
 # usage text (`gearsweep --help`) list the same commands with the same options.
 set -u

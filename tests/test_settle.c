@@ -17,6 +17,7 @@
  * 5. f_dom_order on linear cases whose spectrum is known: mesh order 1 for the
  *    transmission error alone, 1/z_p for the torque fluctuation alone.
  * 6. transient = auto without record_periods is refused ("record_periods: …").
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>

@@ -23,6 +23,7 @@
  *     silent without blocks (stall_block = 0);
  * and settle_window_period must keep a settled period in a window too short to show it
  * only while the window repeats with it and the stroboscopic period is the same.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_sim_job.sh — `gearsweep sim SPEC --job N` re-runs job N of a sweep: its summary row equals
 # the sweep's row for that job byte for byte (found by its key columns in the sweep's
 # summary.csv), its time history equals the one the sweep kept; with continuation the start

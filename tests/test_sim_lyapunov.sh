@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # test_sim_lyapunov.sh — `gearsweep sim --set lyapunov=K`: the exponents follow the job's own
 # output (which they leave unchanged), one line per exponent with its error and the dynamics
 # verdict; k = 10 also

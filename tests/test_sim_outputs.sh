@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_sim_outputs.sh — output directories that protect themselves: `sim` and `hbm` refuse a
 # directory that holds another command's results even with --force (and leave it as it
 # was), overwrite their own only with --force; `merge` into a used directory names no

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # test_spec_pitfalls.sh — the mistakes a new user makes in a spec get a message that names the
 # likely cause: a key both set in [model] and swept, a list continued without its comma,
 # an inline comment with '#', a misspelt key or section ("did you mean"), `run --set`;

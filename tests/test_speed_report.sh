@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # scripts/speed_report.py: the period and dynamics ranges, jumps and up/down differences it
 # reports are computed right on a synthetic summary whose answer is known (standard library only).
 set -u

@@ -22,6 +22,7 @@
  * F_a = F_y cos α_t tan α_n sin δ / cos β is then F_a0 (r_p = R_p cos α_t), so the same
  * deflections hold for axial_force = dynamic; the two final states are also compared
  * with each other, to 1e-9.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_sweep_basins.sh — [basins]: every sweep point becomes n_starts jobs whose starting states
 # `expand` shows and the jobs really start from (the first Poincaré row of a window at t = 0
 # is the start); the states are a function of (seed, point, start) alone, so -j 1, -j 2, a

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # test_sweep_expand.sh — `gearsweep expand`: the job table and count; refusals with FILE:LINE
 # before anything runs (zip mismatch, empty range, more than --max-jobs).
 . "$(dirname "$0")/sweep_common.inc"

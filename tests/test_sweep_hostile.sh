@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # test_sweep_hostile.sh — hostile inputs to `run`, `merge` and the spec reader are refused with a
 # clear message and exit 2, and nothing already written is damaged: another sweep's journal,
 # a corrupt journal header, a directory that holds no sweep, a spec on a pipe, repeated keys

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_sweep_resume.sh — nothing lost: a run killed with SIGKILL midway and --resume'd equals an
 # uninterrupted run (also along continuation chains); a torn journal tail is discarded;
 # SIGINT stops cleanly with exit 130 and resumes; a changed spec or a used directory is refused.

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_sweep_run.sh — `gearsweep run`: -j 1 and -j 2 write byte-identical summary.csv and
 # poincare.npy (also with continuation = both); a failing job does not stop the others;
 # the output formats (summary rows, poincare.npy rows, manifest, timing, time histories).

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_sweep_shard.sh — `run --shard K/N` and `merge`: 3 shards merged are byte-identical to one
 # run (without and with continuation chains); gaps, overlaps and different specs refused.
 . "$(dirname "$0")/sweep_common.inc"

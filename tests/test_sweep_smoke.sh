@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_sweep_smoke.sh — CI's smoke sweep: sweeps/smoke.ini with -j 2, every job ok, under 60 s
 # (the time limit is not checked in the sanitizer pass, GS_SANITIZE=1, which is slower).
 . "$(dirname "$0")/sweep_common.inc"

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_sweep_write_error.sh — a write error (here: the file-size limit, standing in for a full
 # disk) is sticky: the run stops cleanly with exit 1 and the error, keeps what it journaled,
 # and a --resume once there is room completes it exactly as an uninterrupted run.

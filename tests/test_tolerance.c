@@ -18,6 +18,7 @@
  *    and mean of y_p z_p y_g z_g x δ_y against a converged run (rtol 1e-12, default
  *    absolute tolerance) falls with every tenfold tightening, stays below 1000 × rtol,
  *    and at the default rtol is below 1e-5; the test prints the table.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>

@@ -23,6 +23,7 @@
  *     aperiodic_rtol = 0 (the job's rtol throughout), the window as long, costs fewer right-hand-side evaluations and draws
  *     the chaotic band with a p2p of y_p within 10 %; a periodic job (800 r/min, b_b = 0,
  *     τ = 0) is not touched by it, bit for bit.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>
