@@ -100,13 +100,23 @@ deps:
 test-deps:
 	scripts/install_deps.sh build test
 
-# The README's test command: every unit and CLI test, then the same under ASan + UBSan.
+# Tests in two tiers (tests/README.md), run JOBS at once (default: one per CPU).
+# check: the fast tier.  check-slow: the slow tier (the statistical tests at full size).
+# test, the README's command: both tiers in one plain pass (each test once, a test of both
+# tiers at its slow size), then the fast tier under ASan + UBSan.
 test: test-deps
-	$(MAKE) check
+	$(MAKE) check-all
 	$(MAKE) check-sanitize
 
-check: $(BUILD)/gearsweep $(TEST_BIN) $(FUZZ_REPLAY)
-	scripts/run_tests.sh $(BUILD)
+TEST_PROGRAMS := $(BUILD)/gearsweep $(TEST_BIN) $(FUZZ_REPLAY)
+check: $(TEST_PROGRAMS)
+	scripts/run_tests.sh -t fast $(BUILD)
+
+check-slow: $(TEST_PROGRAMS)
+	scripts/run_tests.sh -t slow $(BUILD)
+
+check-all: $(TEST_PROGRAMS)
+	scripts/run_tests.sh -t all $(BUILD)
 
 # The scripts/slurm/ files on a one-node SLURM cluster that the test starts on this host, as
 # root, under a temporary directory (installs slurm-wlm and munge if missing); not part of test.
@@ -168,4 +178,4 @@ clean:
 # The header dependencies that -MMD recorded (none before the first build).
 -include $(wildcard $(BUILD)/obj/*.d $(BUILD)/tests/*.d $(BUILD)/fuzz/*.d $(BUILD)/fuzz/obj/*.d $(BUILD)/*.d)
 
-.PHONY: all clean install uninstall readme demo deps test-deps test test-slurm check check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc
+.PHONY: all clean install uninstall readme demo deps test-deps test test-slurm check check-slow check-all check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc

@@ -1,18 +1,21 @@
 #!/usr/bin/env bash
-# tier: fast, threads=2
+# tier: fast, slow, threads=2
 # test_basins_branches.sh — the attractors that random starts find are the continuation branches'.
 # The branches are computed here: continuation up and down over 700–1100 r/min (model
 # defaults, the protocol of sweeps/speed_both.ini), grouped by `gearsweep attractors`, which
 # must put up and down into two attractors at 800 and 900 r/min (inside the hysteresis band)
-# and into one at 700.  Then 200 random starts at 800 and at 900 r/min: among their
-# attractors are both branches', with y_p p2p within 1 % of the branch values; and at
-# 500 r/min, where the branches agree, every start ends on one attractor (fraction 1).
-# In the sanitizer pass (GS_SANITIZE=1, several times slower) 60 starts per speed.
+# and into one at 700.  Then random starts in the band: among their attractors are both
+# branches', with y_p p2p within 1 % of the branch values; and at 500 r/min, where the
+# branches agree, every start ends on one attractor (fraction 1).
+# Slow tier (GS_TIER=slow): 200 starts at 800 and at 900 r/min, 50 at 500.  Fast tier: the
+# same 18 continuation jobs, 24 starts at 900 r/min only (both branches' attractors hold
+# about 0.4 and 0.6 of the starts there; at 800 the up branch's holds about 0.05, which a
+# sample of a few dozen can miss) and 10 at 500.
 . "$(dirname "$0")/sweep_common.inc"
 have_numpy || fail "needs $NUMPY with numpy (make test-deps)"
 
-N=200
-[ "${GS_SANITIZE:-0}" = 1 ] && N=60
+N=24 band=900 n_low=10
+[ "${GS_TIER:-fast}" = slow ] && N=200 band='800, 900' n_low=50
 protocol='[run]
 transient = auto
 t_end = 1
@@ -21,15 +24,15 @@ box='y_p = -40, 20
 x = 0, 100
 v_x = -0.2, 0.2'
 printf '%s\ncontinuation = both\n[sweep]\nspeed_rpm = 700:1100:50\n' "$protocol" > "$T/branches.ini"
-printf '%s\n[sweep]\nspeed_rpm = 800, 900\n[basins]\n%s\nrandom = %d\nseed = 1\n' "$protocol" "$box" $N > "$T/band.ini"
-printf '%s\n[sweep]\nspeed_rpm = 500\n[basins]\n%s\nrandom = 50\nseed = 1\n' "$protocol" "$box" > "$T/low.ini"
+printf '%s\n[sweep]\nspeed_rpm = %s\n[basins]\n%s\nrandom = %d\nseed = 1\n' "$protocol" "$band" "$box" $N > "$T/band.ini"
+printf '%s\n[sweep]\nspeed_rpm = 500\n[basins]\n%s\nrandom = %d\nseed = 1\n' "$protocol" "$box" $n_low > "$T/low.ini"
 for s in branches band low; do
   "$G" run "$T/$s.ini" -o "$T/$s" -j 2 --quiet || fail "run $s"
   "$G" attractors "$T/$s" > "$T/$s.txt" 2> "$T/$s.err" || fail "attractors $s: $(cat "$T/$s.err")"
 done
-"$NUMPY" - "$T" <<'EOF' || fail "the attractors of random starts are not the branches'"
+"$NUMPY" - "$T" "$band" $n_low <<'EOF' || fail "the attractors of random starts are not the branches'"
 import csv, math, os, sys
-T = sys.argv[1]
+T, band, n_low = sys.argv[1], sys.argv[2].split(', '), int(sys.argv[3])
 rows = lambda d, f: list(csv.DictReader(open(os.path.join(T, d, f))))
 # the branch values, by speed and direction
 branch = {(r['speed_rpm'], r['direction']): float(r['y_p_p2p_um']) for r in rows('branches', 'summary.csv')}
@@ -39,7 +42,7 @@ for sp, n in (('700', 1), ('800', 2), ('900', 2)):
     assert len(here) == n, (sp, [(r['attractor'], r['branch']) for r in here])
     if n == 2:
         assert sorted(r['branch'] for r in here) == ['down', 'up'], here
-for sp in ('800', '900'):
+for sp in band:
     up, down = branch[(sp, 'up')], branch[(sp, 'down')]
     assert abs(up - down) > 0.05 * max(up, down), (sp, up, down)
     here = [r for r in rows('band', 'attractors.csv') if r['speed_rpm'] == sp]
@@ -58,7 +61,7 @@ for sp in ('800', '900'):
                                           int(hits[0]['jobs']), n, f, se))
 low = rows('low', 'attractors.csv')
 assert len(low) == 1 and int(low[0]['attractor']) >= 0, low
-assert int(low[0]['jobs']) == 50 and float(low[0]['fraction']) == 1.0 and float(low[0]['fraction_se']) == 0.0, low
-print('500 r/min: one attractor, %s of 50 starts, y_p p2p %s um' % (low[0]['jobs'], low[0]['y_p_p2p_um']))
+assert int(low[0]['jobs']) == n_low and float(low[0]['fraction']) == 1.0 and float(low[0]['fraction_se']) == 0.0, low
+print('500 r/min: one attractor, %s of %d starts, y_p p2p %s um' % (low[0]['jobs'], n_low, low[0]['y_p_p2p_um']))
 EOF
-ok "random starts at 800 and 900 r/min find both branches' attractors (y_p p2p within 1 %); 500 r/min: one, fraction 1"
+ok "random starts at $band r/min ($N each) find both branches' attractors (y_p p2p within 1 %); $n_low at 500 r/min: one, fraction 1"
