@@ -123,7 +123,7 @@ fi
 # ---- running them ----
 logs=$(mktemp -d "${TMPDIR:-/tmp}/gs_run_tests.XXXXXX")
 running=()       # index of test -> its process group, while it runs
-declare -A pid_of slot_cpus start_of
+declare -A pid_of=() slot_cpus=() start_of=()
 free=()          # free slots: CPU ids when pinned, else slot numbers
 if [ $pin = 1 ]; then free=("${cpus[@]:0:$jobs}"); else for ((s = 0; s < jobs; s++)); do free+=("$s"); done; fi
 passed=0 failed=0 failures=() t0=$EPOCHREALTIME

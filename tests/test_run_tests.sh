@@ -95,6 +95,11 @@ check "a serial test runs alone" 'apart test_alone test_a && apart test_alone te
 check "a one-slot test sees 1 CPU, a threads=2 test 2" '[ "$(cat "$T/out/a.cpus")" = 1 ] && [ "$(cat "$T/out/wide.cpus")" = 2 ]'
 check "each log is printed whole when its test ends" '[ "$(grep -c "^=== tests/test_" "$T/log")" -eq 4 ]'
 
+new_tree d
+fake test_alone 'fast, serial' 'echo alone'
+run -j 2 build
+check "a serial test alone in its tier runs (exit $rc)" '[ $rc -eq 0 ] && [ "$(tail -n 1 "$T/log")" = "test programs: 1 passed, 0 failed" ]'
+
 # ---- SIGINT and SIGTERM: the runner stops the tests it started, at once ----
 # (env --default-signal: a background job of a shell without job control starts with SIGINT
 # ignored, and a shell cannot trap a signal ignored on entry; from a terminal it is not)
