@@ -118,6 +118,10 @@ check-slow: $(TEST_PROGRAMS)
 check-all: $(TEST_PROGRAMS)
 	scripts/run_tests.sh -t all $(BUILD)
 
+# The tests that need root, the network and minutes (scripts/fresh_check.sh interrupted); CI runs them.
+check-ci:
+	scripts/run_tests.sh -t ci $(BUILD)
+
 # The scripts/slurm/ files on a one-node SLURM cluster that the test starts on this host, as
 # root, under a temporary directory (installs slurm-wlm and munge if missing); not part of test.
 test-slurm: $(BUILD)/gearsweep
@@ -178,4 +182,4 @@ clean:
 # The header dependencies that -MMD recorded (none before the first build).
 -include $(wildcard $(BUILD)/obj/*.d $(BUILD)/tests/*.d $(BUILD)/fuzz/*.d $(BUILD)/fuzz/obj/*.d $(BUILD)/*.d)
 
-.PHONY: all clean install uninstall readme demo deps test-deps test test-slurm check check-slow check-all check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc
+.PHONY: all clean install uninstall readme demo deps test-deps test test-slurm check check-slow check-all check-ci check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc

@@ -3,11 +3,18 @@
 #
 # Creates a Debian 12 root with mmdebstrap (--variant=apt: the Essential packages and apt),
 # mounts /proc, /sys, /dev, /dev/pts and a /dev/shm into it, installs git and make there and
-# nothing else, clones this checkout's committed HEAD into /root/gearsweep, and runs
-# `make demo` and then `make test` there exactly as the README writes them.  It passes only
-# when both exit 0, the demo printed its table and two PNG paths that are PNG files, and no
-# line of either output reports a skipped test.  Every mount is undone and the root deleted
-# on exit, whatever the exit.
+# nothing else, clones this checkout's committed HEAD into /root/gearsweep, and runs there
+# (FRESH_CHECK_FORM):
+#   light (the default)  `make demo`, then `make test-deps check`: both README commands'
+#                        installs from nothing, the demo and the fast tier.  CI uses it: its
+#                        `make test` on the host has just run the sanitizer pass and the slow
+#                        tier, which need no package more.
+#   full                 `make demo`, then `make test`, exactly as the README writes them.
+#   check                `make test-deps check` only (tests/test_fresh_check_interrupt.sh).
+# It passes only when each command exits 0, the demo printed its table and two PNG paths that
+# are PNG files, and no line of any output reports a skipped test.  Every mount is undone and
+# the root deleted on exit, whatever the exit.  Interrupted (SIGINT, SIGTERM, SIGHUP), it
+# kills every process inside the root at once, then undoes the mounts and deletes the root.
 #
 # Needs root, git and a reachable Debian mirror; mmdebstrap is installed with apt-get when
 # missing.  The root (about 2.3 GB once everything is installed) lives on a tmpfs when
@@ -20,11 +27,25 @@
 #   FRESH_CHECK_KEEP=1       keep the root (unmounted, on disk) for inspection
 #   FRESH_CHECK_MIRROR='M…'  mirror arguments for mmdebstrap (default: its own, deb.debian.org)
 #   FRESH_CHECK_TIMEOUT=S    limit of each command in the root, in seconds (default 2400)
+#   FRESH_CHECK_FORM=F       light (default), full or check: the commands above
 # Exit: 0 pass, 1 fail, 2 this host cannot run the check, 130 interrupted.
 set -euo pipefail
 
+# A background job of a shell without job control starts with SIGINT ignored, and bash can
+# neither trap nor reset a signal ignored on entry: start again with SIGINT at its default,
+# so that an interrupt cleans up however the script was started.
+if [ -z "${FRESH_CHECK_SIGINT:-}" ] && (( 0x$(awk '/^SigIgn:/ { print $2 }' /proc/$$/status) & 2 )); then
+  FRESH_CHECK_SIGINT=default exec env --default-signal=INT "$BASH" "$0" "$@"
+fi
+
 say() { echo "fresh_check: $*"; }
 cannot() { say "cannot run here: $*" >&2; exit 2; }
+case ${FRESH_CHECK_FORM:=light} in
+  light) commands=("make demo" "make test-deps check") ;;
+  full) commands=("make demo" "make test") ;;
+  check) commands=("make test-deps check") ;;
+  *) echo "fresh_check: FRESH_CHECK_FORM=$FRESH_CHECK_FORM: light, full or check" >&2; exit 2 ;;
+esac
 
 [ "$(id -u)" -eq 0 ] || cannot "it must run as root (it creates a chroot and mounts into it)"
 # a new machine has no mmdebstrap: install it as the README's commands install their packages
@@ -47,24 +68,25 @@ limit=${FRESH_CHECK_TIMEOUT:-2400}
 mounts=()
 child=
 
-# Ends what still runs (mmdebstrap, or anything inside the root), undoes the mounts (ours
-# last first, then any other left below the root, deepest first), then deletes the root —
-# only when nothing is mounted under it any more, and never across a file system boundary.
+# Ends what still runs — first every process inside the root (SIGKILL, again until none is
+# left: make starts new ones meanwhile), then mmdebstrap or the command's pipeline outside
+# it — undoes the mounts (ours last first, then any other left below the root, deepest
+# first), then deletes the root — only when nothing is mounted under it any more, and never
+# across a file system boundary.
 cleanup() {
-  local rc=$? p m i left
+  local rc=$? i m t_clean=$SECONDS
   trap - EXIT INT TERM HUP
+  set +e   # a step that fails here (a process already gone) must not end the clean-up
+  for ((i = 0; i < 50; i++)); do kill_in_root || break; sleep 0.1; done
   if [ -n "$child" ]; then
     kill -TERM "$child" 2>/dev/null
-    for ((i = 0; i < 60; i++)); do kill -0 "$child" 2>/dev/null || break; sleep 0.5; done
-  fi
-  for ((i = 0; i < 10; i++)); do
-    left=0
-    for p in /proc/[0-9]*; do
-      [ "$p/root" -ef "$root" ] && { kill -KILL "${p#/proc/}" 2>/dev/null; left=1; }
+    # alive and not a zombie (this shell reaps it only when it waits)
+    for ((i = 0; i < 60; i++)); do
+      [ "$(sed 's/.*) //; s/ .*//' "/proc/$child/stat" 2>/dev/null || echo Z)" != Z ] || break
+      sleep 0.5
     done
-    [ "$left" -eq 0 ] && break
-    sleep 0.5
-  done
+  fi
+  for ((i = 0; i < 50; i++)); do kill_in_root || break; sleep 0.1; done
   for ((i = ${#mounts[@]} - 1; i >= 0; i--)); do
     m=${mounts[i]}
     umount "$m" 2>/dev/null || umount -l "$m" || say "could not unmount $m" >&2
@@ -79,7 +101,15 @@ cleanup() {
   else
     rm -rf --one-file-system "$work"
   fi
+  [ "$rc" -eq 0 ] || say "cleaned up in $((SECONDS - t_clean)) s"
   exit "$rc"
+}
+kill_in_root() { # SIGKILL to every process whose root is the new root; false when there was none
+  local p found=1
+  for p in /proc/[0-9]*; do
+    [ "$p/root" -ef "$root" ] && [ "${p#/proc/}" != $$ ] && { kill -KILL "${p#/proc/}" 2>/dev/null; found=0; }
+  done
+  return $found
 }
 trap cleanup EXIT
 trap 'say "interrupted: cleaning up" >&2; exit 130' INT TERM HUP
@@ -153,31 +183,33 @@ in_root "$work/setup.log" 'set -e
   { say "FAIL: installing git and make or cloning in the root failed"; exit 1; }
 phase "git, make and the clone"
 
-fails=()
-t_phase=$SECONDS
-in_root "$work/demo.log" 'cd /root/gearsweep && make demo' || fails+=("make demo exited $?")
-phase "make demo"
-pngs=$(grep -E '^build/demo/.+\.png$' "$work/demo.log" || true)
-[ "$(grep -c . <<<"$pngs")" -eq 2 ] || fails+=("make demo printed $(grep -c . <<<"$pngs") PNG paths, not 2")
-for f in $pngs; do
-  [ "$(head -c 8 "$root/root/gearsweep/$f" 2>/dev/null | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] ||
-    fails+=("make demo's $f is not a PNG file")
+fails=() logs=() pngs=
+for ((k = 0; k < ${#commands[@]}; k++)); do
+  cmd=${commands[k]} log=$work/command$k.log
+  logs+=("$log")
+  say "in the root: $cmd"
+  t_phase=$SECONDS
+  in_root "$log" "cd /root/gearsweep && $cmd" || fails+=("$cmd exited $?")
+  phase "$cmd"
+  [ "$cmd" = "make demo" ] || continue
+  pngs=$(grep -E '^build/demo/.+\.png$' "$log" || true)
+  [ "$(grep -c . <<<"$pngs")" -eq 2 ] || fails+=("make demo printed $(grep -c . <<<"$pngs") PNG paths, not 2")
+  for f in $pngs; do
+    [ "$(head -c 8 "$root/root/gearsweep/$f" 2>/dev/null | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] ||
+      fails+=("make demo's $f is not a PNG file")
+  done
+  grep -q '^== build/demo/summary.csv' "$log" || fails+=("make demo printed no summary table")
 done
-grep -q '^== build/demo/summary.csv' "$work/demo.log" || fails+=("make demo printed no summary table")
-
-t_phase=$SECONDS
-in_root "$work/test.log" 'cd /root/gearsweep && make test' || fails+=("make test exited $?")
-phase "make test"
 
 # A skip report in any wording and case (SKIP:, [  SKIPPED ], "skipped …"), but not an
 # option name such as --skip-runs.
 skip_re='(^|[^[:alnum:]_-])skip(ped|ping|s)?([^[:alnum:]_-]|$)'
-skips=$(cat "$work/demo.log" "$work/test.log" | grep -iE "$skip_re" || true)
+skips=$(cat "${logs[@]}" | grep -iE "$skip_re" || true)
 [ -z "$skips" ] || fails+=("$(grep -c . <<<"$skips") line(s) report a skip")
-summary=$(grep -E '^test programs: ' "$work/test.log" || true)
+summary=$(grep -hE '^test programs: ' "${logs[@]}" || true)
 
 echo
-say "== summary: ${head:0:12} on a fresh Debian 12 root (mmdebstrap --variant=apt bookworm)"
+say "== summary: ${head:0:12} on a fresh Debian 12 root (mmdebstrap --variant=apt bookworm), form $FRESH_CHECK_FORM"
 for t in "${times[@]}"; do say "  $t"; done
 say "  total $((SECONDS - t0)) s"
 [ -n "$summary" ] && while read -r l; do say "  $l"; done <<<"$summary"
@@ -192,4 +224,4 @@ if [ ${#fails[@]} -gt 0 ]; then
   for f in "${fails[@]}"; do say "FAIL: $f"; done
   exit 1
 fi
-say "PASS: make demo and make test on a fresh Debian 12 root, nothing skipped"
+say "PASS: $(printf '%s, ' "${commands[@]}" | sed 's/, $//') on a fresh Debian 12 root, nothing skipped"
