@@ -21,10 +21,11 @@
 # to its slots' CPUs (taskset), so no test can use more than its share: `gearsweep run`
 # without -j then uses as many threads as the test has CPUs (omp_get_num_procs).
 #
-# Usage: scripts/run_tests.sh [-j N] [-t fast|slow|all|ci] [BUILD_DIR] [TEST...]
+# Usage: scripts/run_tests.sh [-j N] [-t fast|slow|all|ci] [-l] [BUILD_DIR] [TEST...]
 #   -j N     tests at once (default: $JOBS, else the CPUs this process may use)
 #   -t TIER  fast (default), slow, all (fast and slow, each test once: one in both tiers at its
 #            slow size) or ci
+#   -l       list the tests it would run, with their tier lines, and run none
 #   TEST     run only these, whatever their tier (a name such as test_hbm, or a path);
 #            a test in both tiers runs at the size of -t's tier (fast without -t)
 # Exported to each test: GEARSWEEP=BUILD_DIR/gearsweep and GS_TIER (the size it runs at).
@@ -32,12 +33,14 @@
 set -u
 { # read whole before it runs, so that editing this file meanwhile cannot break a run
 
-usage() { echo "usage: scripts/run_tests.sh [-j N] [-t fast|slow|all|ci] [BUILD_DIR] [TEST...]" >&2; exit 2; }
+usage() { echo "usage: scripts/run_tests.sh [-j N] [-t fast|slow|all|ci] [-l] [BUILD_DIR] [TEST...]" >&2; exit 2; }
 jobs=${JOBS:-} tier=fast
-while getopts 'j:t:h' o; do
+listing=0
+while getopts 'j:t:lh' o; do
   case $o in
     j) jobs=$OPTARG ;;
     t) tier=$OPTARG ;;
+    l) listing=1 ;;
     *) usage ;;
   esac
 done
@@ -63,7 +66,7 @@ pin=0
 [ "$jobs" -le ${#cpus[@]} ] && command -v taskset >/dev/null && pin=1
 
 # ---- the tests and their tier lines ----
-names=() cmds=() srcs=() threads=() serial=() sizes=() bad=()
+names=() cmds=() srcs=() threads=() serial=() sizes=() bad=() lines=()
 tier_line() { # the text after "tier:" in the first 40 lines of FILE, without a closing */
   head -n 40 "$1" | sed -n -E 's/^[[:space:]]*(#|\/\/|\/\*|\*)[[:space:]]*tier:[[:space:]]*//p' | head -n 1 | sed 's|[[:space:]]*\*/.*||'
 }
@@ -106,6 +109,7 @@ add() { # add NAME SOURCE COMMAND...
     [ -n "$size" ] || return 0
   fi
   names+=("$name") srcs+=("$src") sizes+=("$size") threads+=("$nthreads") serial+=("$alone") bad+=("$err")
+  lines+=("${line:-(none)}")
   cmds+=("$(printf '%q ' "$@")")
 }
 for src in tests/test_*.c; do
@@ -118,6 +122,11 @@ for src in tests/test_*.py; do [ -e "$src" ] && add "$(basename "$src" .py)" "$s
 if [ ${#wanted[@]} -gt 0 ] && [ ${#names[@]} -ne ${#wanted[@]} ]; then
   echo "run_tests: of ${wanted[*]}, found ${names[*]:-none} (tests/test_*.{c,sh,py})" >&2
   exit 2
+fi
+
+if [ $listing = 1 ]; then
+  for i in "${!names[@]}"; do printf '%-42s tier: %s\n' "${srcs[$i]}" "${lines[$i]}"; done
+  exit 0
 fi
 
 # ---- running them ----

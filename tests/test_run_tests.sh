@@ -86,6 +86,10 @@ fake test_a fast "nproc > \"\$OUT/a.cpus\"; $span"
 fake test_b fast "$span"
 fake test_wide 'fast, threads=2' "nproc > \"\$OUT/wide.cpus\"; $span"
 fake test_alone 'fast, serial' "$span"
+run -l build
+check "-l lists the tests with their tier lines and runs none (exit $rc)" \
+  '[ $rc -eq 0 ] && grep -qx "tests/test_wide.sh *tier: fast, threads=2" "$T/log" && [ "$(wc -l < "$T/log")" -eq 4 ] &&
+   [ -z "$(ls "$T/out")" ]'
 run -j 2 build
 check "the scheduling run passes (exit $rc)" '[ $rc -eq 0 ] && [ "$(tail -n 1 "$T/log")" = "test programs: 4 passed, 0 failed" ]'
 check "two one-slot tests run at once" 'overlap test_a test_b'
