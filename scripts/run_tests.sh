@@ -86,6 +86,7 @@ add() { # add NAME SOURCE COMMAND...
     esac
   done
   [ -n "$err" ] || [ $((in_fast + in_slow + in_ci)) -gt 0 ] || err="$src: tier line '$line' names no tier (fast, slow, ci)"
+  [ -n "$err" ] || [ "$1" = bash ] || [ "$1" = "$py" ] || [ -x "$1" ] || err="$1 is not built (make check builds it)"
   # which tier it runs in here, if any
   local size=
   if [ ${#wanted[@]} -gt 0 ]; then
@@ -131,8 +132,7 @@ fi
 
 # ---- running them ----
 logs=$(mktemp -d "${TMPDIR:-/tmp}/gs_run_tests.XXXXXX")
-running=()       # index of test -> its process group, while it runs
-declare -A pid_of=() slot_cpus=() start_of=()
+declare -A pid_of=() slot_cpus=() start_of=()   # by test: its process group, CPUs, start
 free=()          # free slots: CPU ids when pinned, else slot numbers
 if [ $pin = 1 ]; then free=("${cpus[@]:0:$jobs}"); else for ((s = 0; s < jobs; s++)); do free+=("$s"); done; fi
 passed=0 failed=0 failures=() t0=$EPOCHREALTIME

@@ -47,6 +47,7 @@ fake test_cionly ci 'touch "$OUT/ci ran"'
 printf '/* test_cm.c — a cmocka test\n * tier: fast */\n' > "$tree/tests/test_cm.c"
 printf '#!/bin/sh\necho "[ RUN      ] t"\necho "[  SKIPPED ] t"\n' > "$tree/build/tests/test_cm"
 chmod +x "$tree/build/tests/test_cm"
+printf '/* test_nobin.c — never built\n * tier: fast */\n' > "$tree/tests/test_nobin.c"
 run -j 2 build
 check "a failing test fails the run (exit $rc)" '[ $rc -eq 1 ]'
 check "the failing test's log is shown whole, in order, under its name" \
@@ -56,12 +57,13 @@ check "cmocka's skipped-marker counts as failed" 'grep -q "^FAIL: tests/test_cm.
 check "a test without a tier line fails, and is not run" \
   'grep -q "tests/test_untagged.sh has no .tier:. line" "$T/log" && ! grep -q "untagged ran" "$T/log"'
 check "an unknown word in the tier line fails" 'grep -q "unknown word .fastest." "$T/log" && ! grep -q "badword ran" "$T/log"'
-check "the closing line: 2 passed, 5 failed" '[ "$(tail -n 1 "$T/log")" = "test programs: 2 passed, 5 failed" ]'
-check "the failures are listed" '[ "$(grep -c "^failed: " "$T/log")" -eq 5 ]'
+check "a C test that is not built fails" 'grep -q "^FAIL: build/tests/test_nobin is not built" "$T/log"'
+check "the closing line: 2 passed, 6 failed" '[ "$(tail -n 1 "$T/log")" = "test programs: 2 passed, 6 failed" ]'
+check "the failures are listed" '[ "$(grep -c "^failed: " "$T/log")" -eq 6 ]'
 check "the fast tier leaves the slow and the ci test out" \
   '[ ! -e "$T/out/slow ran" ] && [ ! -e "$T/out/ci ran" ] && ! grep -q "test_slowonly\|test_cionly" "$T/log"'
 check "a test of both tiers runs with GS_TIER=fast in the fast tier" '[ "$(cat "$T/out/tier" 2>/dev/null)" = fast ]'
-rm -f "$tree"/tests/test_{fail,skip,untagged,badword,cm}.* "$tree/build/tests/test_cm"
+rm -f "$tree"/tests/test_{fail,skip,untagged,badword,cm,nobin}.* "$tree/build/tests/test_cm"
 run -j 2 -t slow build
 check "-t slow: only the slow tier, and GS_TIER=slow (exit $rc)" \
   '[ $rc -eq 0 ] && [ -e "$T/out/slow ran" ] && [ "$(cat "$T/out/tier")" = slow ] && ! grep -q test_pass "$T/log" &&
