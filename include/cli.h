@@ -8,4 +8,8 @@
 
 int cli_main(int argc, char **argv);
 
+/* The synopsis of a command as `gearsweep --help` lists it ("run SPEC -o DIR …"), for the
+ * messages of cli_options.h; the name itself for a command it does not know. */
+const char *cli_synopsis(const char *command);
+
 #endif

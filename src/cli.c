@@ -2,6 +2,7 @@
 #include "cli.h"
 #include "cli_hbm.h"
 #include "cli_attractors.h"
+#include "cli_options.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -75,17 +76,23 @@ static int print_command_usage(int c)
     return 0;
 }
 
+const char *cli_synopsis(const char *command)
+{
+    for (int c = 0; c < N_COMMANDS; c++)
+        if (!strcmp(command, commands[c].name)) return commands[c].synopsis;
+    return command;
+}
+
 /* `run` and `merge` when every job ran but some failed: the files are complete, yet a
  * batch script should notice (a failure of the run itself is 1). */
 enum { EXIT_JOBS_FAILED = 3 };
 
-/* Options shared by the commands that read a configuration. */
+/* The arguments of `params` and `sim`. */
 typedef struct {
     const char *spec;
     const char *out_dir;
     int markdown, force, csv;
-    const char *sets[256];
-    int n_sets;
+    cli_list sets;
     long job;                   /* sim --job N; −1: none */
     const char *direction;      /* sim --direction up|down */
     const char *from;           /* sim --from RUNDIR */
@@ -93,55 +100,43 @@ typedef struct {
     char **argv;
 } cli_args;
 
-static int parse_args(int argc, char **argv, cli_args *a, char *err, size_t errlen)
+static const char *const directions[] = {"up", "down", NULL};
+
+static gs_status parse_args(int argc, char **argv, cli_args *a, char *err, size_t errlen)
 {
     memset(a, 0, sizeof *a);
     a->job = -1;
     a->argc = argc;
     a->argv = argv;
+    const cli_option sim_options[] = {
+        {.name = "--set", .kind = CLI_LIST, .to = &a->sets, .needs = "KEY=VALUE"},
+        {.name = "-o", .alias = "--output", .kind = CLI_TEXT, .to = &a->out_dir, .value = "DIR",
+         .needs = "a directory", .required = 1},
+        {.name = "--force", .kind = CLI_FLAG, .to = &a->force},
+        {.name = "--csv", .kind = CLI_FLAG, .to = &a->csv},
+        {.name = "--job", .kind = CLI_COUNT, .to = &a->job, .needs = "a job id (0, 1, …: expand lists them)",
+         .lo = 0, .hi = 1e15},
+        {.name = "--direction", .kind = CLI_TEXT, .to = &a->direction, .needs = "up or down", .choices = directions},
+        {.name = "--from", .kind = CLI_TEXT, .to = &a->from, .needs = "a run directory"},
+    };
+    const cli_option params_options[] = {
+        {.name = "--set", .kind = CLI_LIST, .to = &a->sets, .needs = "KEY=VALUE"},
+        {.name = "--markdown", .kind = CLI_FLAG, .to = &a->markdown},
+    };
     const int is_sim = !strcmp(argv[1], "sim");
-    for (int i = 2; i < argc; i++) {
-        const char *s = argv[i];
-        if (is_sim && !strcmp(s, "--job")) {
-            char *end;
-            const char *v = i + 1 < argc ? argv[++i] : "";
-            const long n = strtol(v, &end, 10);
-            if (!*v || *end || n < 0) return snprintf(err, errlen, "--job needs a job id (0, 1, …: expand lists them)"), -1;
-            a->job = n;
-        } else if (is_sim && !strcmp(s, "--direction")) {
-            a->direction = i + 1 < argc ? argv[++i] : "";
-            if (strcmp(a->direction, "up") && strcmp(a->direction, "down"))
-                return snprintf(err, errlen, "--direction needs up or down"), -1;
-        } else if (is_sim && !strcmp(s, "--from")) {
-            if (i + 1 >= argc) return snprintf(err, errlen, "--from needs a run directory"), -1;
-            a->from = argv[++i];
-        } else if (!strcmp(s, "--set")) {
-            if (i + 1 >= argc) return snprintf(err, errlen, "--set needs KEY=VALUE"), -1;
-            if (a->n_sets >= 256) return snprintf(err, errlen, "too many --set options"), -1;
-            a->sets[a->n_sets++] = argv[++i];
-        } else if (!strncmp(s, "--set=", 6)) {
-            if (a->n_sets >= 256) return snprintf(err, errlen, "too many --set options"), -1;
-            a->sets[a->n_sets++] = s + 6;
-        } else if (!strcmp(s, "-o") || !strcmp(s, "--output")) {
-            if (i + 1 >= argc) return snprintf(err, errlen, "%s needs a directory", s), -1;
-            a->out_dir = argv[++i];
-        } else if (!strcmp(s, "--markdown")) {
-            a->markdown = 1;
-        } else if (!strcmp(s, "--force")) {
-            a->force = 1;
-        } else if (!strcmp(s, "--csv")) {
-            a->csv = 1;
-        } else if (s[0] == '-' && s[1] != '\0') {
-            return snprintf(err, errlen, "unknown option '%s'", s), -1;
-        } else if (!a->spec) {
-            a->spec = s;
-        } else {
-            return snprintf(err, errlen, "unexpected argument '%s' (one SPEC file at most)", s), -1;
-        }
-    }
+    cli_list spec = {.n = 0};
+    const cli_command c = {
+        .synopsis = cli_synopsis(argv[1]), .options = is_sim ? sim_options : params_options,
+        .n_options = is_sim ? (int)(sizeof sim_options / sizeof *sim_options)
+                            : (int)(sizeof params_options / sizeof *params_options),
+        .operand = "SPEC file", .min_operands = 0, .max_operands = 1, .operands = &spec,
+    };
+    gs_status st = cli_options_parse(&c, argc, argv, 2, err, errlen);
+    if (st != GS_OK) return st;
+    a->spec = spec.n ? spec.item[0] : NULL;
     if ((a->direction || a->from) && a->job < 0)
-        return snprintf(err, errlen, "%s needs --job N", a->direction ? "--direction" : "--from"), -1;
-    return 0;
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s needs --job N", a->direction ? "--direction" : "--from");
+    return GS_OK;
 }
 
 /* A configuration as loaded: the spec's text (NULL: none; owned), where each key came from,
@@ -167,8 +162,8 @@ static void loaded_free(loaded_config *l)
 static gs_status apply_sets(const cli_args *a, gs_config *cfg, loaded_config *l, char *err, size_t errlen)
 {
     gs_status st;
-    for (int i = 0; i < a->n_sets; i++)
-        if ((st = spec_apply_set(cfg, &l->origin, a->sets[i], err, errlen)) != GS_OK) return st;
+    for (int i = 0; i < a->sets.n; i++)
+        if ((st = spec_apply_set(cfg, &l->origin, a->sets.item[i], err, errlen)) != GS_OK) return st;
     char msg[512];
     if ((st = config_validate(cfg, msg, sizeof msg)) != GS_OK) {
         spec_locate(&l->origin, msg, err, errlen);
@@ -518,7 +513,7 @@ static gs_status write_sim_manifest(const cli_args *a, const loaded_config *l, c
         .command = "sim", .version = GEARSWEEP_VERSION, .command_line = cmdline,
         .spec_path = a->spec ? l->spec_path : NULL,
         .spec_text = l->have_plan ? l->plan.text : l->text, .spec_len = l->have_plan ? l->plan.text_len : l->len,
-        .sets = a->sets, .n_sets = a->n_sets, .job = a->job,
+        .sets = a->sets.item, .n_sets = a->sets.n, .job = a->job,
         .direction = a->direction, .from = from,
     };
     return manifest_write_config(a->out_dir, &mi, cfg, given, err, errlen);
@@ -566,7 +561,6 @@ static int cmd_sim(const cli_args *a)
     const double *s0;
     const char *from;
     gs_status st = sim_setup(a, &cfg, &l, s0_buf, &s0, &from, err, sizeof err);
-    if (st == GS_OK && !a->out_dir) st = gs_fail(err, sizeof err, GS_ERR_INPUT, "sim: -o DIR is required");
     if (st == GS_OK) st = manifest_prepare_dir(a->out_dir, "sim", a->force, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
@@ -623,78 +617,61 @@ static int cmd_sim(const cli_args *a)
 
 /* ---- sweeps: expand, run, merge ---- */
 
+/* The arguments of `expand`, `run` and `merge`. */
 typedef struct {
     const char *spec;
     const char *out_dir;
-    const char *dirs[256];  /* merge: the shard directories */
-    int n_dirs;
-    int threads, resume, quiet, shard_k, shard_n;
-    size_t max_jobs;
+    cli_list dirs;              /* the operands: run, expand: the SPEC; merge: the shard directories */
+    long threads, max_jobs;
+    int resume, quiet;
+    int shard[2];               /* K, N */
 } sweep_args;
 
 /* The word for n things: "1 job", "2 jobs". */
 static const char *plural(size_t n, const char *one, const char *many) { return n == 1 ? one : many; }
 
-static int parse_count(const char *s, double lo, double hi, double *v)
+/* --shard K/N into shard[0], shard[1]. */
+static int parse_shard(const char *v, void *to)
 {
-    char *end;
-    *v = strtod(s, &end);
-    return end != s && *end == '\0' && *v >= lo && *v <= hi && *v == floor(*v) ? 0 : -1;
+    int k, n, used = 0;
+    if (sscanf(v, "%d/%d%n", &k, &n, &used) != 2 || v[used] != '\0' || n < 1 || k < 1 || k > n) return -1;
+    int *shard = to;
+    shard[0] = k, shard[1] = n;
+    return 0;
 }
 
-static int parse_sweep_args(int argc, char **argv, sweep_args *a, char *err, size_t errlen)
+/* the spec's bytes are what the manifest hashes and --resume and merge compare */
+static const char no_set[] =
+    "the manifest's spec hash must cover everything a sweep runs, so that --resume and merge can check it; put "
+    "the key into the spec's [model] or [run] section (a copy of the spec, if it is shared)";
+
+static gs_status parse_sweep_args(int argc, char **argv, sweep_args *a, char *err, size_t errlen)
 {
     memset(a, 0, sizeof *a);
-    a->shard_k = a->shard_n = 1;
+    a->shard[0] = a->shard[1] = 1;
     a->max_jobs = 1000000;
     const int is_run = !strcmp(argv[1], "run"), is_merge = !strcmp(argv[1], "merge");
-    for (int i = 2; i < argc; i++) {
-        const char *s = argv[i];
-        double v;
-        if ((!strcmp(s, "-o") || !strcmp(s, "--output")) && strcmp(argv[1], "expand")) {
-            if (i + 1 >= argc) return snprintf(err, errlen, "%s needs a directory", s), -1;
-            a->out_dir = argv[++i];
-        } else if (is_run && (!strcmp(s, "-j") || !strncmp(s, "-j", 2))) {
-            const char *n = s[2] ? s + 2 : (i + 1 < argc ? argv[++i] : "");
-            if (parse_count(n, 1, 4096, &v)) return snprintf(err, errlen, "-j '%s': need a thread count ≥ 1", n), -1;
-            a->threads = (int)v;
-        } else if (is_run && !strcmp(s, "--resume")) {
-            a->resume = 1;
-        } else if (is_run && !strcmp(s, "--quiet")) {
-            a->quiet = 1;
-        } else if (is_run && !strcmp(s, "--shard")) {
-            int k, n, used = 0;
-            if (i + 1 >= argc || sscanf(argv[i + 1], "%d/%d%n", &k, &n, &used) != 2 || argv[i + 1][used] != '\0' ||
-                n < 1 || k < 1 || k > n)
-                return snprintf(err, errlen, "--shard needs K/N with 1 ≤ K ≤ N"), -1;
-            a->shard_k = k, a->shard_n = n;
-            i++;
-        } else if (!strcmp(s, "--max-jobs")) {
-            if (i + 1 >= argc || parse_count(argv[i + 1], 1, 1e12, &v))
-                return snprintf(err, errlen, "--max-jobs needs a whole number ≥ 1"), -1;
-            a->max_jobs = (size_t)v;
-            i++;
-        } else if (!strcmp(s, "--set") || !strncmp(s, "--set=", 6)) {
-            /* the spec's bytes are what the manifest hashes and --resume and merge compare */
-            return snprintf(err, errlen,
-                            "takes no --set: the manifest's spec hash must cover everything a sweep runs, so "
-                            "that --resume and merge can check it; put the key into the spec's [model] or "
-                            "[run] section (a copy of the spec, if it is shared)"), -1;
-        } else if (s[0] == '-' && s[1] != '\0') {
-            return snprintf(err, errlen, "unknown option '%s'", s), -1;
-        } else if (is_merge) {
-            if (a->n_dirs >= 256) return snprintf(err, errlen, "too many shard directories"), -1;
-            a->dirs[a->n_dirs++] = s;
-        } else if (!a->spec) {
-            a->spec = s;
-        } else {
-            return snprintf(err, errlen, "unexpected argument '%s' (one SPEC file)", s), -1;
-        }
-    }
-    if (!is_merge && !a->spec) return snprintf(err, errlen, "a SPEC file is required"), -1;
-    if ((is_run || is_merge) && !a->out_dir) return snprintf(err, errlen, "-o DIR is required"), -1;
-    if (is_merge && a->n_dirs == 0) return snprintf(err, errlen, "no shard directories given"), -1;
-    return 0;
+    const cli_option options[] = {
+        {.name = "--max-jobs", .kind = CLI_COUNT, .to = &a->max_jobs, .needs = "a whole number ≥ 1", .lo = 1,
+         .hi = 1e12},
+        {.name = "--set", .kind = CLI_REFUSED, .needs = no_set},
+        {.name = "-o", .alias = "--output", .kind = CLI_TEXT, .to = &a->out_dir, .value = "DIR",
+         .needs = "a directory", .required = 1},
+        {.name = "-j", .kind = CLI_COUNT, .to = &a->threads, .needs = "a thread count from 1 to 4096", .lo = 1,
+         .hi = 4096},
+        {.name = "--resume", .kind = CLI_FLAG, .to = &a->resume},
+        {.name = "--quiet", .kind = CLI_FLAG, .to = &a->quiet},
+        {.name = "--shard", .kind = CLI_CHECKED, .to = a->shard, .needs = "K/N with 1 ≤ K ≤ N", .check = parse_shard},
+    };
+    /* expand: the first two; merge: the first three; run: all */
+    const cli_command c = {
+        .synopsis = cli_synopsis(argv[1]), .options = options, .n_options = is_run ? 7 : is_merge ? 3 : 2,
+        .operand = is_merge ? "shard directory" : "SPEC file", .min_operands = 1,
+        .max_operands = is_merge ? CLI_LIST_MAX : 1, .operands = &a->dirs,
+    };
+    gs_status st = cli_options_parse(&c, argc, argv, 2, err, errlen);
+    if (st == GS_OK && !is_merge) a->spec = a->dirs.item[0];
+    return st;
 }
 
 /* The arguments and the expanded spec of `expand` and `run`: 0 when both are good,
@@ -706,7 +683,7 @@ static int load_sweep(int argc, char **argv, sweep_args *a, sweep_plan *s)
         fprintf(stderr, "gearsweep %s: %s\n", argv[1], err);
         return 2;
     }
-    gs_status st = plan_load(a->spec, a->max_jobs, s, err, sizeof err);
+    gs_status st = plan_load(a->spec, (size_t)a->max_jobs, s, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
         plan_free(s);
@@ -832,8 +809,8 @@ static int cmd_run(int argc, char **argv)
     manifest_command_line(argc, argv, cmdline, sizeof cmdline);
     progress_state ps = {.tty = isatty(STDERR_FILENO), .last = -1e9};
     sweep_options o = {
-        .out_dir = a.out_dir, .threads = a.threads, .resume = a.resume, .shard_k = a.shard_k,
-        .shard_n = a.shard_n, .version = GEARSWEEP_VERSION, .command_line = cmdline, .signals = &sweep_signals,
+        .out_dir = a.out_dir, .threads = (int)a.threads, .resume = a.resume, .shard_k = a.shard[0],
+        .shard_n = a.shard[1], .version = GEARSWEEP_VERSION, .command_line = cmdline, .signals = &sweep_signals,
         .progress = a.quiet ? NULL : print_progress, .progress_ctx = &ps,
     };
     struct sigaction sa, old_int, old_term;
@@ -883,13 +860,14 @@ static int cmd_merge(int argc, char **argv)
     char cmdline[8192];
     manifest_command_line(argc, argv, cmdline, sizeof cmdline);
     sweep_result r;
-    gs_status st = merge_shards(a.dirs, a.n_dirs, a.out_dir, a.max_jobs, GEARSWEEP_VERSION, cmdline, &r, err, sizeof err);
+    gs_status st = merge_shards(a.dirs.item, a.dirs.n, a.out_dir, (size_t)a.max_jobs, GEARSWEEP_VERSION, cmdline, &r,
+                                err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep merge: %s\n", err);
         return gs_status_exit_code(st);
     }
-    fprintf(stderr, "gearsweep merge: %d %s, %zu %s (%zu failed) → %s\n", a.n_dirs,
-            plural((size_t)a.n_dirs, "shard", "shards"), r.p.done, plural(r.p.done, "job", "jobs"), r.p.failed,
+    fprintf(stderr, "gearsweep merge: %d %s, %zu %s (%zu failed) → %s\n", a.dirs.n,
+            plural((size_t)a.dirs.n, "shard", "shards"), r.p.done, plural(r.p.done, "job", "jobs"), r.p.failed,
             a.out_dir);
     return r.p.failed ? EXIT_JOBS_FAILED : 0;
 }

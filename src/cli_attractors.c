@@ -36,6 +36,8 @@
 #include <string.h>
 
 #include "attractors.h"
+#include "cli.h"
+#include "cli_options.h"
 #include "journal.h"
 #include "params.h"
 #include "plan.h"
@@ -478,31 +480,20 @@ static void print_table(const sweep_plan *s, const unit_data *units, const attr_
 /* DIR and --max-jobs; 0, or the exit code 2 after saying what is wrong. */
 static int parse_attractors_args(int argc, char **argv, const char **dir, size_t *max_jobs)
 {
-    *dir = NULL;
-    *max_jobs = 1000000;
-    for (int i = 2; i < argc; i++) {
-        if (!strcmp(argv[i], "--max-jobs") && i + 1 < argc) {
-            char *end;
-            const double v = strtod(argv[++i], &end);
-            if (*end || !(v >= 1) || v != floor(v)) {
-                fprintf(stderr, "gearsweep attractors: --max-jobs needs a whole number ≥ 1\n");
-                return 2;
-            }
-            *max_jobs = (size_t)v;
-        } else if (argv[i][0] == '-' && argv[i][1]) {
-            fprintf(stderr, "gearsweep attractors: unknown option '%s'\n", argv[i]);
-            return 2;
-        } else if (!*dir) {
-            *dir = argv[i];
-        } else {
-            fprintf(stderr, "gearsweep attractors: unexpected argument '%s' (one run directory)\n", argv[i]);
-            return 2;
-        }
-    }
-    if (!*dir) {
-        fprintf(stderr, "usage: gearsweep attractors DIR [--max-jobs N]\n");
+    long n = 1000000;
+    const cli_option options[] = {
+        {.name = "--max-jobs", .kind = CLI_COUNT, .to = &n, .needs = "a whole number ≥ 1", .lo = 1, .hi = 1e12},
+    };
+    cli_list dirs = {.n = 0};
+    const cli_command c = {.synopsis = cli_synopsis("attractors"), .options = options, .n_options = 1,
+                           .operand = "run directory", .min_operands = 1, .max_operands = 1, .operands = &dirs};
+    char err[1024];
+    if (cli_options_parse(&c, argc, argv, 2, err, sizeof err) != GS_OK) {
+        fprintf(stderr, "gearsweep attractors: %s\n", err);
         return 2;
     }
+    *dir = dirs.item[0];
+    *max_jobs = (size_t)n;
     return 0;
 }
 

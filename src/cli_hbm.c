@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "cli_options.h"
 #include "hbm.h"
 #include "manifest.h"
 #include "params.h"
@@ -169,41 +170,30 @@ static gs_status write_orbit(const char *dir, const hbm_problem *hp, const frf_r
 /* The command line of `gearsweep hbm [SPEC] [--set KEY=VALUE]… -o DIR [--force]`. */
 typedef struct {
     const char *spec, *out_dir;
-    const char *sets[256];
-    int n_sets, force;
+    cli_list sets;
+    int force;
 } hbm_args;
 
 /* Returns 0, or the exit code 2 after a message on stderr. */
 static int parse_args(int argc, char **argv, hbm_args *a)
 {
     memset(a, 0, sizeof *a);
-    for (int i = 2; i < argc; i++) {
-        const char *s = argv[i];
-        if (!strcmp(s, "--set") || !strncmp(s, "--set=", 6)) {
-            const char *v = s[5] == '=' ? s + 6 : (i + 1 < argc ? argv[++i] : NULL);
-            if (!v || a->n_sets >= 256) {
-                fprintf(stderr, "gearsweep hbm: %s\n", v ? "too many --set options" : "--set needs KEY=VALUE");
-                return 2;
-            }
-            a->sets[a->n_sets++] = v;
-        } else if (!strcmp(s, "-o") || !strcmp(s, "--output")) {
-            if (i + 1 >= argc) {
-                fprintf(stderr, "gearsweep hbm: %s needs a directory\n", s);
-                return 2;
-            }
-            a->out_dir = argv[++i];
-        } else if (!strcmp(s, "--force")) {
-            a->force = 1;
-        } else if (s[0] == '-' && s[1] != '\0') {
-            fprintf(stderr, "gearsweep hbm: unknown option '%s'\n", s);
-            return 2;
-        } else if (!a->spec) {
-            a->spec = s;
-        } else {
-            fprintf(stderr, "gearsweep hbm: unexpected argument '%s' (one SPEC file at most)\n", s);
-            return 2;
-        }
+    const cli_option options[] = {
+        {.name = "--set", .kind = CLI_LIST, .to = &a->sets, .needs = "KEY=VALUE"},
+        {.name = "-o", .alias = "--output", .kind = CLI_TEXT, .to = &a->out_dir, .value = "DIR",
+         .needs = "a directory", .required = 1},
+        {.name = "--force", .kind = CLI_FLAG, .to = &a->force},
+    };
+    cli_list spec = {.n = 0};
+    const cli_command c = {.synopsis = cli_synopsis("hbm"), .options = options,
+                           .n_options = sizeof options / sizeof *options, .operand = "SPEC file",
+                           .min_operands = 0, .max_operands = 1, .operands = &spec};
+    char err[1024];
+    if (cli_options_parse(&c, argc, argv, 2, err, sizeof err) != GS_OK) {
+        fprintf(stderr, "gearsweep hbm: %s\n", err);
+        return 2;
     }
+    a->spec = spec.n ? spec.item[0] : NULL;
     return 0;
 }
 
@@ -219,9 +209,9 @@ static gs_status prepare(const hbm_args *a, gs_config *cfg, spec_origin *origin,
     gs_status st = GS_OK;
     if (a->spec && (st = spec_read_file(a->spec, text, len, err, errlen)) == GS_OK)
         st = spec_parse(a->spec, *text, *len, cfg, origin, NULL, NULL, err, errlen);
-    for (int i = 0; st == GS_OK && i < a->n_sets; i++) st = spec_apply_set(cfg, origin, a->sets[i], err, errlen);
+    for (int i = 0; st == GS_OK && i < a->sets.n; i++)
+        st = spec_apply_set(cfg, origin, a->sets.item[i], err, errlen);
     if (st == GS_OK && (st = config_validate(cfg, msg, sizeof msg)) != GS_OK) spec_locate(origin, msg, err, errlen);
-    if (st == GS_OK && !a->out_dir) st = gs_fail(err, errlen, GS_ERR_INPUT, "hbm: -o DIR is required");
     if (st == GS_OK && (st = hbm_create(hp, cfg, msg, sizeof msg)) != GS_OK) spec_locate(origin, msg, err, errlen);
     if (st == GS_OK) st = manifest_prepare_dir(a->out_dir, "hbm", a->force, err, errlen);
     return st;
@@ -237,8 +227,8 @@ static gs_status write_manifest(int argc, char **argv, const hbm_args *a, const 
     for (size_t i = 0; i < config_key_count() && i < SPEC_MAX_KEYS; i++)
         given[i] = origin->line[i] > 0 || origin->option[i] != NULL;
     const manifest_info mi = {.command = "hbm", .version = GEARSWEEP_VERSION, .command_line = cmdline,
-                              .spec_path = a->spec, .spec_text = text, .spec_len = len, .sets = a->sets,
-                              .n_sets = a->n_sets, .job = -1};
+                              .spec_path = a->spec, .spec_text = text, .spec_len = len, .sets = a->sets.item,
+                              .n_sets = a->sets.n, .job = -1};
     return manifest_write_config(a->out_dir, &mi, cfg, given, err, errlen);
 }
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # cli_errors.sh — `gearsweep sim` on bad input: every case must exit 2 and print a
 # message naming where the problem is (FILE:LINE: KEY for a spec file, the --set
-# option for an override), and must not create the output directory.  An existing
+# option for an override), and must not create the output directory.  Bad arguments get
+# the same message from every command.  An existing
 # non-empty output directory is refused without --force and left untouched.
 #
 # Prints one line per check; exits non-zero if any check fails.
@@ -89,6 +90,22 @@ run set_nan                  2 "--set rtol=nan: rtol" "$tmp/out_set5" -- sim --s
 run set_wrong_section        2 "--set model.rtol=1e-9: rtol" "$tmp/out_set6" -- sim --set model.rtol=1e-9 -o "$tmp/out_set6"
 run set_cross_key            2 "--set teeth_pinion=70: " "$tmp/out_set7" -- sim --set teeth_pinion=70 -o "$tmp/out_set7"
 run sim_without_output       2 "-o DIR is required" "" -- sim
+
+# One parser for every command (cli_options.h): the same mistake gets the same words.
+for c in params sim hbm expand run merge attractors; do
+  run "unknown_option_$c" 2 "gearsweep $c: unknown option '--bogus'" "" -- $c --bogus
+done
+for c in expand run merge attractors; do
+  run "max_jobs_without_value_$c" 2 "gearsweep $c: --max-jobs needs a whole number ≥ 1" "" -- $c x --max-jobs
+  run "max_jobs_zero_$c" 2 "gearsweep $c: --max-jobs needs a whole number ≥ 1, not '0'" "" -- $c x --max-jobs 0
+done
+for c in sim hbm run merge; do
+  run "output_without_value_$c" 2 "gearsweep $c: -o needs a directory" "" -- $c x -o
+  run "output_missing_$c" 2 "gearsweep $c: -o DIR is required; usage: gearsweep $c " "" -- $c x
+done
+for c in params sim hbm; do
+  run "set_without_value_$c" 2 "gearsweep $c: --set needs KEY=VALUE" "" -- $c --set
+done
 
 # An existing, non-empty output directory: refused without --force, contents untouched.
 keep="$tmp/results"
