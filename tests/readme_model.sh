@@ -1,19 +1,38 @@
 #!/usr/bin/env bash
-# The model is stated in the README (## The model, one "### §N" heading per section), so a
-# clone stands alone: every section that the code, scripts, specs, tests or the README cite —
-# as "MODEL.md §N" in comments, "§N" in user-facing text — must be one of its headings.
+# readme_model.sh — the model is stated in src/MODEL.md, one "## N. Title" heading per
+# section, and every section the repository cites exists there.  Comments cite it as
+# "MODEL.md §N" (the one MODEL.md of the repository), the READMEs, `params`, plot titles and
+# specs as "§N"; ranges read "§2–4" or "§3–§6".  A "§N.M" is a section of the paper (src/MODEL.md's
+# table of sources cites the paper's §3.1), not of the model, and is left alone.
+# Usage: tests/readme_model.sh [ROOT]   (ROOT: the tree to check, by default this repository)
 set -u
-root=$(cd "$(dirname "$0")/.." && pwd)
+root=${1:-$(cd "$(dirname "$0")/.." && pwd)}
 cd "$root" || exit 1
-have=$(sed -n '/^## The model/,/^## [^T]/p' README.md | sed -n 's/^### §\([0-9][0-9]*\) .*/\1/p' | sort -n | uniq)
-if [ -z "$have" ]; then echo "FAIL: README.md has no '## The model' part with '### §N' headings"; exit 1; fi
-cited=$( { grep -rhoE 'MODEL\.md §[0-9]+(–§?[0-9]+)?' src include scripts tests sweeps Makefile
-           grep -hoE '§[0-9]+(–§?[0-9]+)?' README.md scripts/plot.py; } |
-         grep -oE '[0-9]+(–§?[0-9]+)?' | tr -d '§' |
-         awk -F'–' '{ if (NF == 2) for (i = $1; i <= $2; i++) print i; else print $1 }' | sort -n | uniq)
-missing=$(comm -13 <(echo "$have") <(echo "$cited"))
-if [ -n "$missing" ]; then
-  echo "FAIL: sections cited but not in README's model part: §$(echo $missing | sed 's/ /, §/g')"
+fail() { echo "FAIL: $*"; exit 1; }
+model=src/MODEL.md
+[ -f "$model" ] || fail "$model is missing"
+others=$(find . -name MODEL.md -not -path ./$model -not -path './build/*' -not -path './.git/*')
+[ -z "$others" ] || fail "more than one MODEL.md: $others (citations say \"MODEL.md\": there must be one)"
+have=$(sed -n 's/^## \([0-9][0-9]*\)\. .*/\1/p' "$model" | sort -n | uniq)
+[ -n "$have" ] || fail "$model has no '## N. Title' section headings"
+# every text file of the tree: the repository's files, and new ones not yet committed
+if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
+  files=$(git ls-files -co --exclude-standard)
+else
+  files=$(find . -type f -not -path './build/*' -not -path './.git/*' | sed 's|^\./||')
+fi
+# FILE:LINE:§N or §N–M or §N–§M, each expanded to FILE:LINE N, one line per section
+cited=$(tr '\n' '\0' <<< "$files" | xargs -0 grep -nIoE '§[0-9]+(\.[0-9]|(–§?[0-9]+))?' -- 2>/dev/null |
+        awk -F: '{ s = $NF; if (s ~ /\.[0-9]$/) next
+                   sub(/^§/, "", s); gsub(/§/, "", s); n = split(s, r, "–")
+                   for (i = r[1]; i <= r[n]; i++) print $1 ":" $2, i }')
+[ -n "$cited" ] || fail "no § citation found anywhere (the search is broken)"
+bad=$(awk 'NR == FNR { ok[$1] = 1; next } !($2 in ok) { print "  " $1 ": §" $2 }' <(echo "$have") <(echo "$cited"))
+if [ -n "$bad" ]; then
+  echo "FAIL: cited sections that are no heading of $model (it has §$(echo $have | sed 's/ /, §/g')):"
+  echo "$bad"
   exit 1
 fi
-echo "PASS: README states the model in §$(echo $have | sed 's/ /, §/g'); every cited section ($(echo $cited | wc -w)) is there"
+n=$(wc -l <<< "$cited")
+secs=$(awk '{ print $2 }' <<< "$cited" | sort -n | uniq | tr '\n' ' ')
+echo "PASS: $model states §$(echo $have | sed 's/ /, §/g'); all $n citations (of sections ${secs% }) are among them"
