@@ -3,7 +3,7 @@
  * uncertainty (lyapunov.h) and the shape of the window's Poincaré points.  Pure: no
  * solver, no I/O (used by job.c; tested on synthetic data in tests/test_dynamics.c).
  *
- * The rules, in this order (README "Dynamics"):
+ * The rules, in this order (sweeps/README.md, "Dynamics"):
  *  1. periodic: the window repeats (period p > 0).
  *  2. undetermined: no λ₁, or no Poincaré points.
  *  3. chaotic: λ₁ > Λ, where Λ = max(DYN_ERR_FACTOR · err(λ₁), DYN_LAMBDA_FLOOR / T) with

@@ -4,7 +4,7 @@
  * Every user-facing key lives in one table (name, section, unit, default, range, help).
  * Values are held in SI inside gs_config; the table's `scale` converts the user's unit
  * (μm, mm, deg, r/min) to SI.  The table drives INI parsing, --set, validation, the
- * `params` listing and the README's parameter table, so none of them can drift.
+ * `params` listing and sweeps/README.md's parameter table, so none of them can drift.
  */
 #ifndef GS_PARAMS_H
 #define GS_PARAMS_H

@@ -1,5 +1,5 @@
 /* tolerance.h — the integrator's absolute tolerance of each state, scaled from the problem
- * (README, "Integration").
+ * (sweeps/README.md, "Integration").
  *
  * A tolerance means what it says when the error weights are relative to each coordinate's
  * own size: w_i = 1 / (rtol |y_i| + atol_i) with atol_i = rtol · scale_i, where scale_i is

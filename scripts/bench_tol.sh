@@ -4,7 +4,7 @@
 #
 # sweeps/speed.ini (the overnight configuration: transient = auto, defaults) thinned to 73
 # speeds (400–4000 r/min step 50), run with -j 2 at
-#   default      rtol 1e-8, atol_um = 0 (the scaled absolute tolerance, README "Integration")
+#   default      rtol 1e-8, atol_um = 0 (the scaled absolute tolerance, sweeps/README.md, "Integration")
 #   rtol_1e-6    rtol 1e-6, atol_um = 0
 #   uniform      rtol 1e-8, atol_um = 1e-6 (one absolute tolerance of 1e-12 m for every coordinate)
 # each --reps times in an order rotated from repeat to repeat (medians of wall and CPU time),

@@ -2,7 +2,7 @@
 
 A directory of `gearsweep run` holds summary.csv, poincare.npy, timing.csv, manifest.json
 and timeseries_<job>[_up|_down].npy; one of `gearsweep sim` holds summary.csv,
-timeseries.npy, spectrum.csv and manifest.json (README "Outputs").  The column names
+timeseries.npy, spectrum.csv and manifest.json (sweeps/README.md: "What `sim` writes", "What a run writes").  The column names
 below are the ones the program writes (src/observe.c holds the C list, MODEL.md §2 the
 state order): a run's manifest.json names the Poincaré columns itself, and readers prefer
 its names.

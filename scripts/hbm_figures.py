@@ -14,9 +14,9 @@ results/hbm/ (or --out):
   damping.png        mesh damping x 0.5 / 1 / 2, with the super-harmonic peaks found on each
                      curve and the criterion below;
   README-section.md  the numbers behind the pictures, computed here;
-  bifurcations.md    the one paragraph on the bifurcations of the README's `hbm` command (its
+  bifurcations.md    the one paragraph on the bifurcations of the README's `hbm` example (its
                      very run: the FRF curve above), which scripts/update_readme.sh copies
-                     into the README and README-section.md quotes.
+                     into results/hbm/README.md and README-section.md quotes.
 
 Criterion for the study's claim "mesh damping strongly lowers the super-harmonic peaks": the
 super-harmonic peaks are the local maxima of y_p p2p on the HB curve below 0.8 x the speed of

@@ -107,7 +107,7 @@ UNITS = {
     "F_y": "N", "t": "s",
 }
 SUFFIX_UNITS = [("_rpm", "r/min"), ("_um", "μm"), ("_mm", "mm"), ("_deg", "deg"), ("_Nm", "N m")]
-# The model's symbols for its parameters (the table of `gearsweep params`, README §7), so
+# The model's symbols for its parameters (the table of `gearsweep params`, MODEL.md §7), so
 # that legends and titles say "b_b = 20 μm" where the axes say "bearing clearance b_b [μm]".
 SYMBOLS = {
     "teeth_pinion": "z_p", "teeth_gear": "z_g", "module_mm": "m", "pressure_angle_deg": "α_n",

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""speed_report.py — results/speed/ from the overnight bifurcation runs (README "Results").
+"""speed_report.py — results/speed/ from the overnight bifurcation runs (results/speed/README.md).
 
 Usage: speed_report.py OUT_DIR NAME=RUN_DIR[:WALL_S] ...
   e.g. speed_report.py results/speed defaults=build/speed/def:1500 bb0=build/speed/bb0:1400

@@ -1,25 +1,23 @@
 #!/usr/bin/env bash
-# Replace the README's generated parts with their sources: the parameter table (between the
-# params markers) with the program's own; the harmonic-balance bifurcation paragraph
-# (between the hbm-bifurcations markers) with results/hbm/bifurcations.md, which
-# scripts/hbm_figures.py computes from the run of the README's `hbm` command; and each
-# shipped file shown between <!-- file:PATH --> and <!-- file:end --> with PATH.
+# Replace the generated parts of the docs with their sources: the parameter table of
+# sweeps/README.md (between the params markers) with the program's own, and the
+# harmonic-balance bifurcation paragraph of results/hbm/README.md (between the
+# hbm-bifurcations markers) with results/hbm/bifurcations.md, which scripts/hbm_figures.py
+# computes from the run of the `hbm` example.  tests/readme_params.sh checks both.
 set -euo pipefail
 bin=${1:-build/gearsweep}
 table=$(mktemp)
 trap 'rm -f "$table"' EXIT
 "$bin" params --markdown > "$table"
-/usr/bin/env awk -v table="$table" -v bif="results/hbm/bifurcations.md" '
-  /<!-- params:begin -->/ { print; while ((getline line < table) > 0) print line; skip = 1; next }
-  /<!-- params:end -->/ { skip = 0 }
-  /<!-- hbm-bifurcations:begin -->/ { print; while ((getline line < bif) > 0) print line; skip = 1; next }
-  /<!-- hbm-bifurcations:end -->/ { skip = 0 }
-  !skip { print }' README.md |
-/usr/bin/env awk '
-  skip && /^<!-- file:end -->$/ { skip = 0 }
-  !skip && /^<!-- file:.* -->$/ && $0 != "<!-- file:end -->" {
-    print; f = $0; sub(/^<!-- file:/, "", f); sub(/ -->$/, "", f)
-    print "```bash"; while ((getline line < f) > 0) print line; close(f); print "```"
-    skip = 1; next }
-  !skip { print }' > README.md.new
-mv README.md.new README.md
+# replace FILE's block between <!-- NAME:begin --> and <!-- NAME:end --> with SOURCE's text
+fill() {
+  local file=$1 name=$2 source=$3
+  grep -q "^<!-- $name:begin -->\$" "$file" || { echo "update_readme.sh: $file has no <!-- $name:begin --> marker" >&2; exit 1; }
+  awk -v src="$source" -v b="<!-- $name:begin -->" -v e="<!-- $name:end -->" '
+    $0 == b { print; while ((getline line < src) > 0) print line; skip = 1; next }
+    $0 == e { skip = 0 }
+    !skip { print }' "$file" > "$file.new"
+  mv "$file.new" "$file"
+}
+fill sweeps/README.md params "$table"
+fill results/hbm/README.md hbm-bifurcations results/hbm/bifurcations.md

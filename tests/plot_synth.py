@@ -16,7 +16,7 @@ SWEEP1B: the same sweep in the other layout the plots read: distinct job ids per
 SWEEP2: two axes on a grid (speed_rpm × bearing_clearance_um, 6 × 4), periods 1, 2, 3, 4,
         aperiodic, one not determined (empty) and one failed job.
 
-Files follow the README's "Outputs": summary.csv (job, axes, status, the sim columns, period, f_dom_order,
+Files follow sweeps/README.md ("What a run writes"): summary.csv (job, axes, status, the sim columns, period, f_dom_order,
 transient_s[, direction]), poincare.npy (job, k, t, 10 states, delta_y), manifest.json,
 timeseries_<job>.npy (t, 10 states, delta_y, F_y).  The time series are sums of sines at
 known mesh orders so that the spectrum check in plot_selftest.py knows the answer.

@@ -1,22 +1,33 @@
 #!/usr/bin/env bash
-# readme_slurm.sh — every file the README shows between <!-- file:PATH --> and <!-- file:end -->
-# (the scripts/slurm/ files) is shown exactly as it is in the repository (`make readme`
-# copies them in), and the README shows all of scripts/slurm/.
+# readme_slurm.sh — scripts/slurm/README.md explains the scripts beside it without copying
+# them: it names every file of scripts/slurm/, quotes each script's usage line exactly as the
+# script's header states it (the "#   USAGE" line under its title), names no scripts/slurm/
+# file that does not exist, and holds no three consecutive lines of any script.
+# Usage: tests/readme_slurm.sh [ROOT]   (ROOT: the tree to check, by default this repository)
 set -u
-readme=README.md
+root=${1:-$(cd "$(dirname "$0")/.." && pwd)}
+cd "$root" || exit 1
+readme=scripts/slurm/README.md
 fail() { echo "FAIL: $*"; exit 1; }
-shown=$(sed -n 's/^<!-- file:\(.*\) -->$/\1/p' "$readme" | grep -vx end)
+[ -f "$readme" ] || fail "$readme is missing"
+n=0
 for f in scripts/slurm/*; do
-  grep -qx "$f" <<< "$shown" || fail "README.md does not show $f (add <!-- file:$f --> <!-- file:end -->, make readme)"
+  [ "$f" = "$readme" ] && continue
+  name=${f#scripts/slurm/}
+  grep -qF "\`$name\`" "$readme" || fail "$readme does not name $name"
+  # the usage line: the first "#   ..." line of the header, without a trailing "  (…)" note
+  usage=$(sed -n '2,6{/^#   [^ ]/{s/^#   //;s/  *(.*$//;p;q}}' "$f")
+  [ -n "$usage" ] || fail "$f has no usage line (#   USAGE) in its header"
+  grep -qF "\`$usage\`" "$readme" || fail "$readme does not quote $name's usage exactly: \`$usage\`"
+  # no three consecutive non-blank lines of the script in the README
+  copied=$(awk 'BEGIN { r = "\n" } NR == FNR { r = r $0 "\n"; next }
+                NF { w[++k] = $0 }
+                END { for (i = 1; i + 2 <= k; i++)
+                        if (index(r, "\n" w[i] "\n" w[i+1] "\n" w[i+2] "\n")) { print i ": " w[i]; exit } }' "$readme" "$f")
+  [ -z "$copied" ] || fail "$readme copies lines of $name (from its non-blank line $copied)"
+  n=$((n + 1))
 done
-for f in $shown; do
-  [ -f "$f" ] || fail "README.md shows $f, which does not exist"
-  block=$(sed -n "\\|^<!-- file:$f -->\$|,\\|^<!-- file:end -->\$|p" "$readme" | sed '1,2d' | head -n -2)
-  [ "$(sed -n "\\|^<!-- file:$f -->\$|{n;p}" "$readme")" = '```bash' ] || fail "README.md: $f is not in a bash block"
-  if [ "$block" != "$(cat "$f")" ]; then
-    echo "FAIL: README.md shows another text than $f; run 'make readme'. Differences:"
-    diff <(echo "$block") "$f" | head -20
-    exit 1
-  fi
+for p in $(grep -oE 'scripts/slurm/[A-Za-z0-9_.]+' "$readme" | sort -u); do
+  [ -e "$p" ] || fail "$readme names $p, which does not exist"
 done
-echo "PASS: README.md shows $(wc -w <<< "$shown") files exactly as they are: $(echo $shown)"
+echo "PASS: $readme names and quotes the usage of all $n scripts of scripts/slurm/ and copies none"

@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
-# readme_snippet.sh — the README's Python snippet that draws a bifurcation diagram from a
+# readme_snippet.sh — the Python snippet of sweeps/README.md that draws a bifurcation diagram from a
 # run directory, run as written on a plain grid sweep and on a continuation = both sweep:
 # the speed it puts under every Poincaré point must be that point's job's speed as
 # `gearsweep expand` lists it (not the speed of the summary row with the job's number).
 . "$(dirname "$0")/sweep_common.inc"
 have_numpy || fail "$NUMPY cannot import numpy (make test installs python3-numpy)"
 "$NUMPY" -c 'import matplotlib' 2>/dev/null || fail "$NUMPY cannot import matplotlib (make test installs it)"
-sed -n '/^In Python (numpy + matplotlib):/,/^```$/p' README.md | sed -n '/^```python$/,/^```$/p' | sed '1d;$d' > "$T/snippet.py"
-grep -q "out/smoke/summary.csv" "$T/snippet.py" || fail "README's snippet not found (or it reads no out/smoke/summary.csv)"
+sed -n '/^In Python (numpy + matplotlib):/,/^```$/p' sweeps/README.md | sed -n '/^```python$/,/^```$/p' | sed '1d;$d' > "$T/snippet.py"
+grep -q "out/smoke/summary.csv" "$T/snippet.py" || fail "sweeps/README.md's snippet not found (or it reads no out/smoke/summary.csv)"
 tiny_spec "$T/plain.ini"
 tiny_spec "$T/both.ini" "continuation = both"
 for shape in plain both; do
@@ -37,4 +37,4 @@ if got != want:
 print("ok: %d Poincaré points under their job's speed (%d columns)" % (len(got), p.shape[1]))
 PY
 done
-echo "PASS: the README's snippet draws every point at its job's speed, plain and continuation = both"
+echo "PASS: sweeps/README.md's snippet draws every point at its job's speed, plain and continuation = both"

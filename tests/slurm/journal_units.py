@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """journal_units.py DIR: the unit of every record in DIR/journal.bin, one a line, in file order.
 
-Reads the layout the README states (a 40-byte header "GSJOURN2" whose last 4 bytes are the
+Reads the layout include/journal.h states (a 40-byte header "GSJOURN2" whose last 4 bytes are the
 CRC-32 of the 36 before them; records "GJCR" | u32 body length | body | u32 CRC-32 of the
 body, the body starting with the u64 unit) and checks every CRC; exit 1 on a malformed file."""
 import struct

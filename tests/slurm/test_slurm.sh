@@ -7,7 +7,7 @@
 #      from its journal; the merge is still byte-identical and the shard's journal holds
 #      every one of its jobs exactly once;
 #   3. a shard with a job that hits max_steps: that task exits 3, the merge writes complete
-#      files and exits 3 with the failed count (README "What a run writes");
+#      files and exits 3 with the failed count (sweeps/README.md, "What a run writes");
 #   4. a task cancelled before it ran, another cancelled mid-shard: the merge refuses
 #      (exit 2, writes nothing) until both are submitted again, then is byte-identical.
 # On exit, also on failure: the jobs left are cancelled, the daemons stopped by pid, and it
