@@ -6,6 +6,8 @@
 #ifndef GS_MANIFEST_H
 #define GS_MANIFEST_H
 
+#include <stdio.h>
+
 #include "params.h"
 #include "plan.h"
 #include "status.h"
@@ -43,6 +45,12 @@ void manifest_dir_owner(const char *dir, char *name, size_t n);
 /* The output directory of `sim` or `hbm` (command): refused when it holds another command's
  * results (manifest_dir_owner), whatever force says; else store_prepare_dir. */
 gs_status manifest_prepare_dir(const char *dir, const char *command, int force, char *err, size_t errlen);
+
+/* JSON pieces, also for `params --json`: s as a JSON string (quotes and control characters
+ * escaped); key k's value in cfg as JSON (numbers bare, null when not finite; words quoted;
+ * true or false). */
+void manifest_json_string(FILE *fp, const char *s);
+void manifest_json_value(FILE *fp, const gs_config *cfg, const config_key *k);
 
 /* argv as one line for a manifest (arguments with blanks or quotes in single quotes). */
 void manifest_command_line(int argc, char **argv, char *out, size_t n);

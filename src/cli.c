@@ -34,8 +34,9 @@
 static const struct {
     const char *name, *synopsis, *what;
 } commands[] = {
-    {"params", "params [SPEC] [--set KEY=VALUE ...] [--markdown]",
-     "print every parameter (inputs and derived) and the linearised modes\n"},
+    {"params", "params [SPEC] [--set KEY=VALUE ...] [--markdown | --json]",
+     "print every parameter (inputs and derived) and the linearised modes;\n"
+     "      --json: every key and derived quantity with its symbol, unit and value, as JSON\n"},
     {"sim", "sim [SPEC|RUNDIR] [--set KEY=VALUE ...] -o DIR [--force] [--csv] [--job N [--direction up|down] [--from RUNDIR]]",
      "integrate one operating point; write DIR/summary.csv, timeseries.npy, spectrum.csv, manifest.json;\n"
      "      --job N: job N of the sweep SPEC (of RUNDIR/spec.ini), from the state its chain handed it\n"
@@ -91,7 +92,7 @@ enum { EXIT_JOBS_FAILED = 3 };
 typedef struct {
     const char *spec;
     const char *out_dir;
-    int markdown, force, csv;
+    int markdown, json, force, csv;
     cli_list sets;
     long job;                   /* sim --job N; −1: none */
     const char *direction;      /* sim --direction up|down */
@@ -122,6 +123,7 @@ static gs_status parse_args(int argc, char **argv, cli_args *a, char *err, size_
     const cli_option params_options[] = {
         {.name = "--set", .kind = CLI_LIST, .to = &a->sets, .needs = "KEY=VALUE"},
         {.name = "--markdown", .kind = CLI_FLAG, .to = &a->markdown},
+        {.name = "--json", .kind = CLI_FLAG, .to = &a->json},
     };
     const int is_sim = !strcmp(argv[1], "sim");
     cli_list spec = {.n = 0};
@@ -306,10 +308,13 @@ static void print_keys(const gs_config *cfg, int md)
     }
 }
 
-/* The derived quantities of MODEL.md §2 at the values above. */
-static void print_derived(const gear_derived *d, int md)
+/* The derived quantities of MODEL.md §2 at the configured values, in user units. */
+typedef struct { const char *name, *sym, *unit; double v; } derived_row;
+enum { N_DERIVED = 14 };
+
+static void derived_rows(const gear_derived *d, derived_row derived[N_DERIVED])
 {
-    struct { const char *name, *sym, *unit; double v; } derived[] = {
+    const derived_row rows[N_DERIVED] = {
         {"alpha_t", "α_t", "deg", d->alpha_t * 180 / M_PI},
         {"beta", "β", "deg", d->beta * 180 / M_PI},
         {"R_p", "R_p", "mm", d->R_p * 1e3},
@@ -325,11 +330,18 @@ static void print_derived(const gear_derived *d, int md)
         {"h_z", "h_z", "μm", d->h_z * 1e6},
         {"F0", "T_at/r_p", "N", d->F0},
     };
+    memcpy(derived, rows, sizeof rows);
+}
+
+static void print_derived(const gear_derived *d, int md)
+{
+    derived_row derived[N_DERIVED];
+    derived_rows(d, derived);
     if (md)
         printf("\n**Derived** (§2, at the values above)\n\n| quantity | symbol | unit | value |\n|---|---|---|---|\n");
     else
         printf("\n[derived]\n");
-    for (size_t i = 0; i < sizeof derived / sizeof derived[0]; i++)
+    for (int i = 0; i < N_DERIVED; i++)
         if (md)
             printf("| %s | %s | %s | %.6g |\n", derived[i].name, derived[i].sym, derived[i].unit, derived[i].v);
         else
@@ -361,10 +373,61 @@ static void print_modes(const linear_modes *modes, int teeth_pinion, int md)
     }
 }
 
+/* One "name": {"symbol": …, "unit": …, "value": …} member of params --json (value: the
+ * key's, or the number v when k is NULL). */
+static void json_member(const char *name, const char *symbol, const char *unit, const gs_config *cfg,
+                        const config_key *k, double v, int last)
+{
+    printf("      ");
+    manifest_json_string(stdout, name);
+    printf(": {\"symbol\": ");
+    manifest_json_string(stdout, symbol);
+    printf(", \"unit\": ");
+    manifest_json_string(stdout, unit);
+    printf(", \"value\": ");
+    if (k)
+        manifest_json_value(stdout, cfg, k);
+    else if (isfinite(v))
+        printf("%.17g", v);
+    else
+        printf("null");
+    printf("}%s\n", last ? "" : ",");
+}
+
+/* `params --json`: {"parameters": {"model": {KEY: {symbol, unit, value}, …}, "run": …,
+ * "hbm": …}, "derived": {NAME: {symbol, unit, value}, …}}, values in user units — the key
+ * table the scripts read (scripts/gsresult.py) instead of keeping their own. */
+static void print_params_json(const gs_config *cfg, const gear_derived *d)
+{
+    static const char *const sections[] = {"model", "run", "hbm"};
+    printf("{\n  \"parameters\": {\n");
+    for (int sec = 0; sec < 3; sec++) {
+        printf("    \"%s\": {\n", sections[sec]);
+        size_t last = 0;
+        for (size_t i = 0; i < config_key_count(); i++)
+            if (!strcmp(config_key_at(i)->section, sections[sec])) last = i;
+        for (size_t i = 0; i < config_key_count(); i++) {
+            const config_key *k = config_key_at(i);
+            if (!strcmp(k->section, sections[sec])) json_member(k->name, k->symbol, k->unit, cfg, k, 0, i == last);
+        }
+        printf("    }%s\n", sec < 2 ? "," : "");
+    }
+    printf("  },\n  \"derived\": {\n");
+    derived_row derived[N_DERIVED];
+    derived_rows(d, derived);
+    for (int i = 0; i < N_DERIVED; i++)
+        json_member(derived[i].name, derived[i].sym, derived[i].unit, cfg, NULL, derived[i].v, i == N_DERIVED - 1);
+    printf("  }\n}\n");
+}
+
 /* `params`: the configuration, the model made from it and its modes, then the three
- * listings. */
+ * listings (or, with --json, the keys and derived quantities). */
 static int cmd_params(const cli_args *a)
 {
+    if (a->markdown && a->json) {
+        fprintf(stderr, "gearsweep params: --markdown and --json exclude each other\n");
+        return 2;
+    }
     char err[1024];
     gs_config cfg;
     loaded_config l;
@@ -373,10 +436,14 @@ static int cmd_params(const cli_args *a)
     gear_model m;
     linear_modes modes;
     if (st == GS_OK) st = model_init(&m, &cfg.model, err, sizeof err);
-    if (st == GS_OK) st = modes_linear(&m, &modes, err, sizeof err);
+    if (st == GS_OK && !a->json) st = modes_linear(&m, &modes, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
         return gs_status_exit_code(st);
+    }
+    if (a->json) {
+        print_params_json(&cfg, &m.d);
+        return 0;
     }
     print_keys(&cfg, a->markdown);
     print_derived(&m.d, a->markdown);

@@ -32,6 +32,8 @@ static void json_string(FILE *fp, const char *s, size_t n)
 
 static void json_cstr(FILE *fp, const char *s) { json_string(fp, s ? s : "", s ? strlen(s) : 0); }
 
+void manifest_json_string(FILE *fp, const char *s) { json_cstr(fp, s); }
+
 /* The expanded axes: name, section, unit, line and values (numbers bare, words quoted). */
 static void write_axes(FILE *fp, const sweep_plan *s)
 {
@@ -106,7 +108,7 @@ int manifest_spec_hash(const char *dir, unsigned long long *hash)
 }
 
 /* One key's value as JSON: numbers bare (null when not finite), words quoted. */
-static void json_value(FILE *fp, const gs_config *cfg, const config_key *k)
+void manifest_json_value(FILE *fp, const gs_config *cfg, const config_key *k)
 {
     char val[64];
     config_format(cfg, k, val, sizeof val);
@@ -132,7 +134,7 @@ static void write_parameters(FILE *fp, const gs_config *cfg)
             const config_key *k = config_key_at(i);
             if (strcmp(k->section, sections[sec])) continue;
             fprintf(fp, "%s\"%s\": ", first ? "" : ", ", k->name);
-            json_value(fp, cfg, k);
+            manifest_json_value(fp, cfg, k);
             first = 0;
         }
         fputs("}", fp);
@@ -179,7 +181,7 @@ gs_status manifest_write_config(const char *dir, const manifest_info *mi, const 
         if (!given[i]) continue;
         const config_key *k = config_key_at(i);
         fprintf(fp, "%s\"%s\": ", first ? "" : ", ", k->name);
-        json_value(fp, cfg, k);
+        manifest_json_value(fp, cfg, k);
         first = 0;
     }
     fputs("},\n", fp);

@@ -72,3 +72,70 @@ for line in plain:
 check(len(at) == 1, "[derived]: the symbol column starts at one character column (%s)" % sorted(at))
 sys.exit(1 if fails else 0)
 PY
+rc_plain=$?
+# `params --json` (the key table scripts/gsresult.py reads): the same keys, symbols, units and
+# values as --markdown, in its three sections; --set shows in it; the derived quantities match
+# the Markdown's; --markdown with --json is refused with exit 2.
+json=$(mktemp) json_set=$(mktemp)
+trap 'rm -f "$plain" "$md" "$json" "$json_set"' EXIT
+"$bin" params --json >"$json" || { echo "FAIL: gearsweep params --json failed"; exit 1; }
+"$bin" params --json --set speed_rpm=1500 --set method=bdf --set switch_roots=true >"$json_set" ||
+  { echo "FAIL: gearsweep params --json --set … failed"; exit 1; }
+"$py" - "$md" "$json" "$json_set" <<'PY'
+import json, math, sys
+md = open(sys.argv[1], encoding="utf-8").read().split("\n")
+d, ds = (json.load(open(p, encoding="utf-8")) for p in sys.argv[2:4])
+fails = 0
+def check(ok, msg):
+    global fails
+    print(("PASS: " if ok else "FAIL: ") + msg)
+    fails += not ok
+def same(md_value, v, rel=1e-9):
+    if isinstance(v, bool):
+        return md_value == ("true" if v else "false")
+    if isinstance(v, str):
+        return md_value == v
+    if v is None:
+        return md_value == "nan"
+    return math.isclose(float(md_value), v, rel_tol=rel, abs_tol=0.0)
+sections = {"**[model]**": "model", "**[run]**": "run", "**[hbm]**": "hbm", "**Derived**": "derived",
+            "**Linearised": None}
+section, bad, n = None, [], 0
+for row in md:
+    head = row.split(" ")[0]
+    if head in sections:
+        section = sections[head]
+        continue
+    cells = [c.strip() for c in row.strip("|").split(" | ")]
+    if section in ("model", "run", "hbm") and row.startswith("| `"):
+        key, sym, unit, value = cells[0].strip("`"), cells[1], cells[2], cells[3]
+        got = d["parameters"][section].get(key)
+    elif section == "derived" and len(cells) == 4 and not row.startswith("|---") and cells[0] != "quantity":
+        key, sym, unit, value = cells
+        got = d["derived"].get(key)
+    else:
+        continue
+    n += 1
+    # the Markdown prints derived quantities to 6 digits (%.6g), keys as they were given
+    rel = 5e-6 if section == "derived" else 1e-9
+    if got is None or got["symbol"] != sym or got["unit"] != unit or not same(value, got["value"], rel):
+        bad.append("%s.%s: --markdown %r, --json %r" % (section, key, (sym, unit, value), got))
+count = sum(len(v) for v in d["parameters"].values()) + len(d["derived"])
+check(n > 70 and not bad and n == count,
+      "--json holds the %d keys and derived quantities of --markdown (%d) with their symbols, units and values%s"
+      % (count, n, ": " + "; ".join(bad[:3]) if bad else ""))
+check(ds["parameters"]["model"]["speed_rpm"]["value"] == 1500 and ds["parameters"]["run"]["method"]["value"] == "bdf"
+      and ds["parameters"]["run"]["switch_roots"]["value"] is True
+      and math.isclose(ds["derived"]["omega_m"]["value"], 45 * 2 * math.pi * 1500 / 60, rel_tol=1e-12),
+      "--set shows in --json (speed_rpm 1500, method bdf, switch_roots true, ω_m = z_p 2π n / 60)")
+sys.exit(1 if fails else 0)
+PY
+rc_json=$?
+"$bin" params --json --markdown >/dev/null 2>"$json"
+rc=$?
+if [ $rc -eq 2 ] && grep -q -- '--markdown and --json' "$json"; then
+  echo "PASS: params --json --markdown is refused (exit 2)"
+else
+  echo "FAIL: params --json --markdown: exit $rc, $(cat "$json")"; rc_json=1
+fi
+[ $rc_plain -eq 0 ] && [ $rc_json -eq 0 ]
