@@ -174,11 +174,12 @@ def main():
         rf = float(sf[per[0]]["transient_s"]) if sf[per[0]]["transient_s"] else RECORD_FROM_FIXED
         tr = sum(rf for j in per) / sum(float(sa[j]["transient_s"]) for j in per)
         # the auto transients in stroboscopic periods (shaft periods 60/n s with torque
-        # fluctuation, mesh periods 60/(z_p n) s without; z_p = 45 as in speed.ini)
+        # fluctuation, mesh periods 60/(z_p n) s without; z_p the default, as in speed.ini)
         tau0 = "tau0" in auto
+        z_p = float(gsresult.param_default("teeth_pinion"))
         hist = {}
         for j in per:
-            T = 60.0 / float(sa[j]["speed_rpm"]) / (45.0 if tau0 else 1.0)
+            T = 60.0 / float(sa[j]["speed_rpm"]) / (z_p if tau0 else 1.0)
             k = int(round(float(sa[j]["transient_s"]) / T))
             hist[k] = hist.get(k, 0) + 1
         add("auto_transient_ratio_periodic", auto, "", len(per), "%.2f" % tr, "x",

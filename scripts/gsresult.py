@@ -2,14 +2,17 @@
 
 A directory of `gearsweep run` holds summary.csv, poincare.npy, timing.csv, manifest.json
 and timeseries_<job>[_up|_down].npy; one of `gearsweep sim` holds summary.csv,
-timeseries.npy, spectrum.csv and manifest.json (sweeps/README.md: "What `sim` writes", "What a run writes").  The column names
-below are the ones the program writes (src/observe.c holds the C list, MODEL.md §2 the
-state order): a run's manifest.json names the Poincaré columns itself, and readers prefer
-its names.
+timeseries.npy, spectrum.csv and manifest.json; one of `gearsweep hbm` frf.csv, coeffs.npy,
+manifest.json and, for a single point, orbit.npy (sweeps/README.md says what each holds).
+The column names below are the ones the program writes (src/observe.c holds the C list,
+MODEL.md §2 the state order): a run's manifest.json names the Poincaré columns itself, and
+readers prefer its names.  The parameters' symbols, units and defaults are the program's own key table
+(`gearsweep params --json`, kept beside this file as params.json by `make readme`).
 
 Standard library only at import; numpy is imported by the functions that return arrays.
 """
 import csv
+import functools
 import json
 import os
 
@@ -22,6 +25,28 @@ PC_COLS = ["job", "k", "t"] + COORDS
 # the displacement channels and the statistics of summary.csv (<obs>_<stat>_um)
 OBS = ["y_p", "z_p", "y_g", "z_g", "x", "delta_y"]
 STATS = ["mean", "min", "max", "p2p", "rms"]
+
+# `gearsweep params --json` at the defaults: every key's section, symbol, unit and default
+PARAMS_JSON = os.path.join(os.path.dirname(os.path.abspath(__file__)), "params.json")
+
+
+@functools.lru_cache(maxsize=None)
+def param_keys():
+    """Every key of [model], [run] and [hbm] (the names are unique across the sections):
+    {key: {"section", "symbol" ("" if none), "unit" ("" if dimensionless), "value" (the
+    default, in the user unit)}}, from params.json (OSError, ValueError when unreadable)."""
+    with open(PARAMS_JSON, encoding="utf-8") as f:
+        table = json.load(f)
+    keys = {}
+    for section, entries in table["parameters"].items():
+        for key, entry in entries.items():
+            keys[key] = dict(entry, section=section)
+    return keys
+
+
+def param_default(key):
+    """The default of a key, in its user unit (KeyError for an unknown key)."""
+    return param_keys()[key]["value"]
 
 
 def read_csv(path):

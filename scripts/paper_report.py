@@ -57,10 +57,9 @@ PUBLISHED = [
     ("Figs. 10–11", "fig10_11_speed", "speed_rpm",
      [(900, 5.578, 0.8007), (1000, 8.059, 0.9603), (1100, 10.729, 1.2034)], "τ = 0, b_b = 0"),
 ]
-AXIS_SYMBOL = {"bearing_clearance_um": "b_b", "torque_fluct": "τ", "torque_Nm": "T_at",
-               "backlash_um": "2b", "speed_rpm": "n", "mesh_c": "c_m"}
-AXIS_UNIT = {"bearing_clearance_um": "μm", "torque_fluct": "", "torque_Nm": "N m",
-             "backlash_um": "μm", "speed_rpm": "r/min", "mesh_c": "N s/m"}
+# the swept axes' symbols and units: the program's key table (gsresult.param_keys)
+AXIS_SYMBOL = {k: e["symbol"] for k, e in gsresult.param_keys().items()}
+AXIS_UNIT = {k: e["unit"] for k, e in gsresult.param_keys().items()}
 
 RUN_SPECS = ["fig02_03_base", "fig04_05_torque_fluct", "fig06_07_torque", "fig08_09_backlash",
              "fig10_11_speed", "check_periodicity", "check_speed", "check_damping"]
@@ -376,8 +375,10 @@ def series(run_dir, job):
     return gsresult.load_npy(path)
 
 
-def f_mesh_of(speed_rpm, teeth=45):
-    """MODEL.md §2: ω_m = z_p · 2π n / 60, in Hz."""
+def f_mesh_of(speed_rpm, teeth=None):
+    """MODEL.md §2: ω_m = z_p · 2π n / 60, in Hz (z_p: the default tooth count unless given)."""
+    if teeth is None:
+        teeth = gsresult.param_default("teeth_pinion")
     return teeth * speed_rpm / 60.0
 
 

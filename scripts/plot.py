@@ -100,28 +100,20 @@ NAMES = {
 SHORT_NAMES = {"force_ratio": "max F_y r_p / T_at", "f_dom_order": "dominant order",
                "transient_s": "transient [s]"}
 STAT_NAMES = {"mean": "mean", "min": "min", "max": "max", "p2p": "peak-to-peak", "rms": "RMS"}
-UNITS = {
-    "mesh_k": "N/m", "bearing_k_radial": "N/m", "bearing_k_axial": "N/m",
-    "bearing_c_radial": "N s/m", "bearing_c_axial": "N s/m", "mesh_c": "N s/m",
-    "mass_pinion": "kg", "mass_gear": "kg", "inertia_pinion": "kg m²", "inertia_gear": "kg m²",
-    "F_y": "N", "t": "s",
-}
+# Units of what is not a parameter (a parameter's is the key table's, PARAM_UNITS); the rest
+# by the column's suffix (summary.csv's <obs>_<stat>_um).
+UNITS = {"F_y": "N", "t": "s"}
 SUFFIX_UNITS = [("_rpm", "r/min"), ("_um", "μm"), ("_mm", "mm"), ("_deg", "deg"), ("_Nm", "N m")]
-# The model's symbols for its parameters (the table of `gearsweep params`, MODEL.md §7), so
-# that legends and titles say "b_b = 20 μm" where the axes say "bearing clearance b_b [μm]".
-SYMBOLS = {
-    "teeth_pinion": "z_p", "teeth_gear": "z_g", "module_mm": "m", "pressure_angle_deg": "α_n",
-    "cone_angle_deg": "δ", "addendum_coef": "h_a*", "face_width_mm": "b_w", "mass_pinion": "m_p",
-    "mass_gear": "m_g", "inertia_pinion": "I_p", "inertia_gear": "I_g", "bearing_k_radial": "k_y",
-    "bearing_k_axial": "k_z", "bearing_c_radial": "c_y", "bearing_c_axial": "c_z",
-    "bearing_clearance_um": "b_b", "mesh_k": "k̄_m", "mesh_k_var": "ε_k", "mesh_c": "c_m",
-    "backlash_um": "2b", "te_um": "e_r", "speed_rpm": "n", "torque_Nm": "T_at", "torque_fluct": "τ",
-}
+# The parameters' symbols and units (MODEL.md §7) from the program's key table
+# (`gearsweep params --json`, gsresult.param_keys), so that legends and titles say
+# "b_b = 20 μm" where the axes say "bearing clearance b_b [μm]".
+SYMBOLS = {k: e["symbol"] for k, e in gsresult.param_keys().items() if e["symbol"]}
+PARAM_UNITS = {k: e["unit"] for k, e in gsresult.param_keys().items()}
 
 # MODEL.md §7 defaults, used only to place mesh orders when neither the axes nor the
 # manifest give the speed or the tooth count.
-DEFAULT_SPEED_RPM = 1000.0
-DEFAULT_TEETH_PINION = 45.0
+DEFAULT_SPEED_RPM = float(gsresult.param_default("speed_rpm"))
+DEFAULT_TEETH_PINION = float(gsresult.param_default("teeth_pinion"))
 
 
 class UserError(Exception):
@@ -129,6 +121,8 @@ class UserError(Exception):
 
 
 def unit_of(name):
+    if name in PARAM_UNITS:
+        return PARAM_UNITS[name]
     if name in UNITS:
         return UNITS[name]
     for suf, unit in SUFFIX_UNITS:

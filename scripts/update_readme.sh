@@ -3,7 +3,8 @@
 # sweeps/README.md (between the params markers) with the program's own, and the
 # harmonic-balance bifurcation paragraph of results/hbm/README.md (between the
 # hbm-bifurcations markers) with results/hbm/bifurcations.md, which scripts/hbm_figures.py
-# computes from the run of the `hbm` example.  tests/readme_params.sh checks both.
+# computes from the run of the `hbm` example; and write scripts/params.json, the key table
+# (`params --json`) that scripts/gsresult.py reads.  tests/readme_params.sh checks all three.
 set -euo pipefail
 bin=${1:-build/gearsweep}
 table=$(mktemp)
@@ -21,3 +22,5 @@ fill() {
 }
 fill sweeps/README.md params "$table"
 fill results/hbm/README.md hbm-bifurcations results/hbm/bifurcations.md
+"$bin" params --json > scripts/params.json.new
+mv scripts/params.json.new scripts/params.json

@@ -28,10 +28,13 @@ import sys
 
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+import gsresult  # noqa: E402  (the key table: the default tooth count plot.py falls back to)
+
 OBS = ["y_p", "z_p", "y_g", "z_g", "x", "delta_y"]
 STATS = ["mean", "min", "max", "p2p", "rms"]
 SIM_COLS = ["%s_%s_um" % (o, s) for o in OBS for s in STATS] + ["force_ratio", "regime", "steps", "rhs_evals"]
-TEETH = 45
+TEETH = gsresult.param_default("teeth_pinion")  # the default z_p: the runs give no tooth count
 
 # Known lines of the synthetic time series: (mesh order, amplitude in μm) of y_p.
 LINES_Y_P = [(1.0, 6.0), (2.0, 1.5), (0.5, 0.75)]
