@@ -6,8 +6,9 @@ timeseries.npy, spectrum.csv and manifest.json; one of `gearsweep hbm` frf.csv, 
 manifest.json and, for a single point, orbit.npy (sweeps/README.md says what each holds).
 The column names below are the ones the program writes (src/observe.c holds the C list,
 MODEL.md §2 the state order): a run's manifest.json names the Poincaré columns itself, and
-readers prefer its names.  The parameters' symbols, units and defaults are the program's own key table
-(`gearsweep params --json`, kept beside this file as params.json by `make readme`).
+readers prefer its names.  The parameters' symbols, units and defaults are the program's
+own key table (`gearsweep params --json`, kept beside this file as params.json by
+`make readme`).
 
 Standard library only at import; numpy is imported by the functions that return arrays.
 """
@@ -109,6 +110,16 @@ def load_npy(path):
 def load_poincare(run_dir):
     """DIR/poincare.npy as an array (rows: job, k, t, states, delta_y[, direction])."""
     return load_npy(os.path.join(run_dir, "poincare.npy"))
+
+
+def read_frf(run_dir):
+    """DIR/frf.csv of `hbm` as a list of dicts, one per point of the curve."""
+    return read_csv(os.path.join(run_dir, "frf.csv"))
+
+
+def load_orbit(run_dir):
+    """DIR/orbit.npy of a single-point `hbm`: one base period, rows t, q, q', q'' (5 each), δ_y."""
+    return load_npy(os.path.join(run_dir, "orbit.npy"))
 
 
 def timeseries_path(run_dir, job=None, direction=None):

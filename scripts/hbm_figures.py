@@ -18,19 +18,14 @@ results/hbm/ (or --out):
                      very run: the FRF curve above), which scripts/update_readme.sh copies
                      into results/hbm/README.md and README-section.md quotes.
 
-Criterion for the study's claim "mesh damping strongly lowers the super-harmonic peaks": the
-super-harmonic peaks are the local maxima of y_p p2p on the HB curve below 0.8 x the speed of
-the primary peak (the largest); a peak of the nominal curve is matched to the nearest peak of
-each other curve within 15 % in speed; the claim holds for a peak when its height falls
-strictly as c_m goes 0.5 -> 1 -> 2 x and the 2 x peak is at least 10 % below the 0.5 x one.
-Second check, on the super-harmonic resonances proper: the maximum of the amplitude of harmonic
-k = 2, 3 of delta_y within +-12 % of 1/k of the primary speed, same test; a maximum on the edge of
-that window is not a peak and is not counted.
+The study's claim "mesh damping strongly lowers the super-harmonic peaks" is decided on the HB
+curves (y_p p2p, and the 2nd and 3rd harmonics of delta_y) by the criterion the paper report
+decides it by: paper_report.criterion_damping, in its band below the lowest linear mesh
+resonance.  The result directories are read through gsresult.py.
 
 Usage: /usr/bin/python3 scripts/hbm_figures.py [--out DIR] [--step RPM]
 """
 import argparse
-import csv
 import os
 import subprocess
 import sys
@@ -42,10 +37,17 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import gsresult  # noqa: E402  (the shared reader of result directories)
+import paper_report as pr  # noqa: E402  (the damping criterion, its band and table)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 GS = os.path.join(ROOT, "build", "gearsweep")
 UM = 1e-6
 BASE = {"torque_fluct": "0", "bearing_clearance_um": "0"}  # the benchmark's case
+# the curves the damping criterion judges: frf.csv column, name in the table
+DAMPING_MEASURES = (("y_p_p2p_um", "HB: y_p p2p"), ("delta_y_h2_um", "HB: δ_y 2nd harmonic"),
+                    ("delta_y_h3_um", "HB: δ_y 3rd harmonic"))
 
 
 def sets(d):
@@ -76,7 +78,7 @@ def hbm(tmp, name, extra, lo=400.0, hi=4000.0, step=None, restart=25.0, pieces=8
             d["step"] = str(step)
         out = os.path.join(tmp, f"{name}_{len(segs)}")
         r = run([GS, "hbm", *sets(d), "-o", out, "--force"], ok=(0, 1))
-        rs = rows(os.path.join(out, "frf.csv")) if os.path.exists(os.path.join(out, "frf.csv")) else []
+        rs = gsresult.read_frf(out) if os.path.exists(os.path.join(out, "frf.csv")) else []
         if rs:
             segs.append(rs)
         if r.returncode == 0:
@@ -89,11 +91,6 @@ def hbm(tmp, name, extra, lo=400.0, hi=4000.0, step=None, restart=25.0, pieces=8
 
 def flat(segs):
     return [r for s_ in segs for r in s_]
-
-
-def rows(path):
-    with open(path) as f:
-        return list(csv.DictReader(f))
 
 
 def col(rs, key):
@@ -158,11 +155,6 @@ def bifurcation_paragraph(segs, marks):
             f"from 400 to 4000 r/min{gaps}; its stability changes (`bifurcation_at`, r/min): {found}.")
 
 
-def local_peaks(x, y):
-    """Interior local maxima of y along the curve order."""
-    return [i for i in range(1, len(y) - 1) if y[i] > y[i - 1] and y[i] >= y[i + 1]]
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=os.path.join(ROOT, "results", "hbm"))
@@ -183,7 +175,7 @@ def main():
                     "[run]\ntransient = auto\nrecord_periods = 32\ncontinuation = both\n"
                     "[sweep]\nspeed_rpm = 400:4000:40\n")
         run([GS, "run", spec, "-o", os.path.join(tmp, "sweep"), "--quiet"])
-        sw = rows(os.path.join(tmp, "sweep", "summary.csv"))
+        sw = gsresult.read_summary(os.path.join(tmp, "sweep"))
         fig, ax = plt.subplots(figsize=(9, 5))
         marks = draw_branch(ax, nl, "C0", "harmonic balance, H = 16")
         for dirn, mk, c in (("up", "^", "C3"), ("down", "v", "C2")):
@@ -226,11 +218,11 @@ def main():
                 "backlash_um": "0", "te_um": "10"}
         d12 = os.path.join(tmp, "f12")
         run([GS, "hbm", *sets({**case, "harmonics": "16"}), "-o", d12, "--force"])
-        orb = np.load(os.path.join(d12, "orbit.npy"))
+        orb = gsresult.load_orbit(d12)
         ds = os.path.join(tmp, "s12")
         run([GS, "sim", *sets({**case, "transient_periods": "3000", "record_periods": "4",
                                "samples_per_period": "64"}), "-o", ds, "--force"])
-        ts = np.load(os.path.join(ds, "timeseries.npy"))
+        ts = gsresult.load_npy(gsresult.timeseries_path(ds))
         T = orb[-1, 0] + (orb[1, 0] - orb[0, 0])  # one base (= mesh) period
         t_hb = np.concatenate([orb[:, 0], orb[:, 0] + T, [2 * T]])
         v_hb = np.concatenate([orb[:, 8], orb[:, 8], orb[:1, 8]])     # q' of y_g
@@ -292,42 +284,34 @@ def main():
                f"{at(xn, yn, 3000):.2f} at 3000, {at(xn, yn, 4000):.2f} μm at 4000 r/min.", ""]
 
         # ---------------------------------------------------------------- mesh damping
-        c0 = 2595.6
+        # The study's claim "mesh damping strongly lowers the super-harmonic peaks", decided by
+        # the paper report's criterion (paper_report.criterion_damping, tested by
+        # tests/paper_criteria_test.py) in its band: below 0.95 x the lowest linearised mesh
+        # resonance, where a peak can only be a super-harmonic one.
         curves = {}
-        for f_ in (0.5, 1.0, 2.0):
-            curves[f_] = nl if f_ == 1.0 else hbm(tmp, f"mesh_c_x{f_:g}", {"mesh_c": repr(c0 * f_)}, step=a.step)
+        for f_ in pr.MESH_C_FACTORS:
+            curves[f_] = nl if f_ == 1.0 else hbm(tmp, f"mesh_c_x{f_:g}", {"mesh_c": repr(pr.MESH_C * f_)}, step=a.step)
+        n_primary = [v for v in pr.mesh_resonances(GS) if v <= 2600]
+        band = (400.0, 0.95 * min(n_primary))
+        crit = {key: pr.criterion_damping({f_: (col(flat(segs), "speed_rpm"), col(flat(segs), key))
+                                           for f_, segs in curves.items()}, *band)
+                for key, _ in DAMPING_MEASURES}
         fig, (ax, axh) = plt.subplots(2, 1, figsize=(9, 8), sharex=True)
-        peaks = {}
-        for (f_, segs), c in zip(curves.items(), ("C3", "C0", "C2")):
-            draw_branch(ax, segs, c, f"mesh_c × {f_:g}")
-            xa, ya = col(flat(segs), "speed_rpm"), col(flat(segs), "y_p_p2p_um")
-            xprim = xa[int(np.argmax(ya))]
-            peaks[f_] = []
-            for rs in segs:  # a peak must be interior to one segment
-                x, y = col(rs, "speed_rpm"), col(rs, "y_p_p2p_um")
-                peaks[f_] += [(x[i], y[i]) for i in local_peaks(x, y) if x[i] < 0.8 * xprim]
-            for xi, yi in peaks[f_]:
-                ax.plot([xi], [yi], "o", color=c, ms=5)
+        for axis in (ax, axh):
+            axis.axvspan(*band, color="0.9", lw=0, label=("band of the criterion" if axis is ax else None))
+        for f_, c in zip(pr.MESH_C_FACTORS, ("C3", "C0", "C2")):
+            draw_branch(ax, curves[f_], c, f"mesh_c × {f_:g}")
+            for key, ls in (("delta_y_h2_um", "-"), ("delta_y_h3_um", ":")):
+                for rs in curves[f_]:
+                    axh.plot(col(rs, "speed_rpm"), col(rs, key), ls, color=c,
+                             label=(f"× {f_:g}, harmonic {key[9]}" if rs is curves[f_][0] else None))
+            for key, axis in (("y_p_p2p_um", ax), ("delta_y_h2_um", axh), ("delta_y_h3_um", axh)):
+                xp, yp, _ = crit[key]["peaks"][f_]
+                if np.isfinite(xp):
+                    axis.plot([xp], [yp], "o", color=c, ms=5)
         ax.set_ylabel("y_p peak-to-peak (μm)")
-        ax.set_title("mesh damping × 0.5 / 1 / 2 (b_b = 0, τ = 0, H = 16); dots: maxima used by the criterion")
+        ax.set_title("mesh damping × 0.5 / 1 / 2 (b_b = 0, τ = 0, H = 16); dots: the peaks the criterion compares")
         ax.legend(fontsize=8)
-        # the super-harmonic resonances proper: harmonic k of δ_y near 1/k of the primary speed
-        sh = {}
-        for (f_, segs), c in zip(curves.items(), ("C3", "C0", "C2")):
-            fl = flat(segs)
-            xa, ya = col(fl, "speed_rpm"), col(fl, "y_p_p2p_um")
-            xprim = xa[int(np.argmax(ya))]
-            for kk, ls in ((2, "-"), (3, ":")):
-                hk = col(fl, f"delta_y_h{kk}_um")
-                w = (xa > 0.88 * xprim / kk) & (xa < 1.12 * xprim / kk)
-                for rs in segs:
-                    axh.plot(col(rs, "speed_rpm"), col(rs, f"delta_y_h{kk}_um"), ls, color=c,
-                             label=(f"× {f_:g}, harmonic {kk}" if rs is segs[0] else None))
-                if np.any(w):
-                    j = int(np.argmax(np.where(w, hk, -np.inf)))
-                    idx = np.flatnonzero(w)
-                    sh[(f_, kk)] = (xa[j], hk[j], j in (idx[0], idx[-1]))
-                    axh.plot([xa[j]], [hk[j]], "o", color=c, ms=5)
         axh.set_yscale("log")
         axh.set_xlabel("speed (r/min)")
         axh.set_ylabel("δ_y harmonic amplitude (μm)")
@@ -336,61 +320,22 @@ def main():
         fig.savefig(os.path.join(a.out, "damping.png"), dpi=130)
         plt.close(fig)
         md += ["### Mesh damping (`damping.png`)", "",
-               "Super-harmonic peaks: local maxima of y_p p2p below 0.8 × the primary peak's speed; "
-               "a nominal peak is matched to the nearest peak within 15 % in speed on the other curves. "
-               "The claim holds for a peak if its height falls strictly from 0.5× to 1× to 2× and the 2× "
-               "peak is ≥ 10 % below the 0.5× one.", ""]
-        if peaks[1.0]:
-            md += ["| nominal peak (r/min) | × 0.5: r/min, μm | × 1 | × 2 | claim holds |", "|---|---|---|---|---|"]
-        else:
-            md += ["The nominal curve has no such local maximum of y_p p2p (none is counted as a check).", ""]
-        verdicts = []
-        for xp, yp in peaks[1.0]:
-            row = {}
-            for f_ in (0.5, 2.0):
-                cand = [(abs(x - xp), x, y) for x, y in peaks[f_] if abs(x - xp) <= 0.15 * xp]
-                row[f_] = min(cand)[1:] if cand else None
-            row[1.0] = (xp, yp)
-            if row[0.5] and row[2.0]:
-                h = [row[0.5][1], yp, row[2.0][1]]
-                ok = h[0] > h[1] > h[2] and h[2] <= 0.9 * h[0]
-                verdicts.append(ok)
-                v = "yes" if ok else "no"
-            else:
-                v = "no match (peak absent on a curve)"
-                verdicts.append(False)
-            cells = [f"{row[f_][0]:.0f}, {row[f_][1]:.2f}" if row[f_] else "—" for f_ in (0.5, 1.0, 2.0)]
-            md.append(f"| {xp:.0f} | " + " | ".join(cells) + f" | {v} |")
-        md.append("")
-        md += ["Super-harmonic resonance proper: the amplitude of harmonic k of δ_y (k ω_m) is largest "
-               "near 1/k of the primary-peak speed; its maximum within ±12 % of that speed, per damping "
-               "(lower panel). The claim holds for k if the maximum falls strictly 0.5× → 1× → 2× and the "
-               "2× one is ≥ 10 % below the 0.5× one.", "",
-               "| k | × 0.5: r/min, μm | × 1 | × 2 | claim holds |", "|---|---|---|---|---|"]
-        for kk in (2, 3):
-            got = [sh.get((f_, kk)) for f_ in (0.5, 1.0, 2.0)]
-            if all(got):
-                h = [g[1] for g in got]
-                cells = [f"{g[0]:.0f}, {g[1]:.4f}" + (" (window edge)" if g[2] else "") for g in got]
-                if any(g[2] for g in got):
-                    # a maximum on the window's edge is the slope of something else (for k = 2 the
-                    # contact-loss jump), not a resonance peak: not counted
-                    v = "not counted: no interior peak"
-                else:
-                    ok = h[0] > h[1] > h[2] and h[2] <= 0.9 * h[0]
-                    verdicts.append(ok)
-                    v = "yes" if ok else "no"
-                md.append(f"| {kk} | " + " | ".join(cells) + f" | {v} |")
+               "The study's claim that mesh damping strongly lowers the super-harmonic resonance peaks, "
+               "decided by the criterion of the paper's reproduction (`criterion_damping` in "
+               "scripts/paper_report.py, tested by tests/paper_criteria_test.py): in the band "
+               f"{band[0]:.0f}–{band[1]:.0f} r/min (below 0.95 × the lowest linearised mesh resonance, "
+               f"{min(n_primary):.0f} r/min, where a peak can only be a super-harmonic one) the most "
+               "prominent local maximum of each curve and its prominence (height above the higher of the "
+               "two valleys that separate it from higher ground, within the band). *Lowers*: the prominence "
+               f"falls as c_m grows; *strongly*: at 2 c_m it is ≤ {pr.STRONG_FACTOR:g} × that at 0.5 c_m. "
+               "Curves: harmonic balance at c_m × 0.5, 1, 2 (b_b = 0, τ = 0, H = 16), y_p p2p and the "
+               "amplitudes of the 2nd and 3rd harmonics of δ_y.", ""]
+        md += pr.damping_table([(name, crit[key]) for key, name in DAMPING_MEASURES])
         md.append("")
         prim = {f_: float(np.max(col(flat(segs), "y_p_p2p_um"))) for f_, segs in curves.items()}
         md += ["Primary peak height: " + ", ".join(f"× {f_:g}: {v:.2f} μm" for f_, v in prim.items()) + ".", ""]
-        if verdicts:
-            n_ok = sum(verdicts)
-            md += [f"Verdict: the claim holds for {n_ok} of {len(verdicts)} super-harmonic checks above"
-                   + (" — it holds here." if n_ok == len(verdicts) else " — not for all of them here."), ""]
-        else:
-            md += ["Verdict: no super-harmonic peak found on the nominal curve below 0.8 × the primary "
-                   "speed, so the claim cannot be checked with this curve.", ""]
+        md += ["Verdict: " + "; ".join(f"{name} {pr.verdict(crit[key]['holds'])}" for key, name in DAMPING_MEASURES)
+               + ".", ""]
     if NOTES:
         md += ["### Where a continuation stopped", "",
                "With impacts the branch has grazing corners where Newton can stall (hbm.h, Limits); "

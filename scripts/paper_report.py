@@ -1053,11 +1053,10 @@ def hbm_curves(build):
     2nd and 3rd harmonic amplitudes of δ_y, per factor of c_m."""
     hbm = {}
     for fac in MESH_C_FACTORS:
-        path = os.path.join(build, "hbm_c%g" % fac, "frf.csv")
-        if not os.path.isfile(path):
-            raise ReportError("%s: no such file" % path)
-        with open(path, newline="") as f:
-            rr = list(csv.DictReader(f))
+        d = os.path.join(build, "hbm_c%g" % fac)
+        if not os.path.isfile(os.path.join(d, "frf.csv")):
+            raise ReportError("%s: no such file" % os.path.join(d, "frf.csv"))
+        rr = gsresult.read_frf(d)
         hbm[fac] = ([float(r["speed_rpm"]) for r in rr], [float(r["delta_y_h2_um"]) for r in rr],
                     [float(r["delta_y_h3_um"]) for r in rr])
     return hbm
@@ -1121,6 +1120,23 @@ def section_damping_modes(A, zetas, crit_v_run, crit_v_h2):
     A("")
 
 
+def damping_table(measures, factors=MESH_C_FACTORS):
+    """The Markdown table of criterion_damping's results: one row per (name, result) of
+    measures, the most prominent peak at each factor of c_m, the prominences, the verdicts."""
+    lines = ["| measure | peak at c_m × 0.5 | × 1 | × 2 | prominence × 0.5 → × 1 → × 2 | reduction | lowers | strongly |",
+             "|---|---|---|---|---|---|---|---|"]
+    for name, cr in measures:
+        pk = cr["peaks"]
+        loc = ["%s μm at %s r/min" % (g4(pk[f][1]), "%.0f" % pk[f][0] if math.isfinite(pk[f][0]) else "–")
+               if math.isfinite(pk[f][0]) else "no peak" for f in factors]
+        lines.append("| %s | %s | %s | %s | %s | %s | %s | %s |" % (
+            name, loc[0], loc[1], loc[2], " → ".join(g4(pk[f][2]) for f in factors),
+            "%.0f %%" % (100 * cr["reduction"]) if math.isfinite(cr["reduction"]) else "–",
+            "–" if cr["lowers"] is None else ("yes" if cr["lowers"] else "no"),
+            "–" if cr["strongly"] is None else ("yes" if cr["strongly"] else "no")))
+    return lines
+
+
 def claim_damping(A, binary, build, sums, out):
     """(v) Mesh damping lowers the super-harmonic resonance peaks strongly.  Returns the summary
     line and the curves plot_figures draws."""
@@ -1142,18 +1158,9 @@ def claim_damping(A, binary, build, sums, out):
       "CSV: [damping_peaks.csv](damping_peaks.csv)."
       % (band[0], band[1], min(n_primary), STRONG_FACTOR))
     A("")
-    A("| measure | peak at c_m × 0.5 | × 1 | × 2 | prominence × 0.5 → × 1 → × 2 | reduction | lowers | strongly |")
-    A("|---|---|---|---|---|---|---|---|")
-    for name, cr in (("integrator: y_p p2p", crit_v_run), ("HBM: δ_y 2nd harmonic", crit_v_h2),
-                     ("HBM: δ_y 3rd harmonic", crit_v_h3)):
-        pk = cr["peaks"]
-        loc = ["%s μm at %s r/min" % (g4(pk[f][1]), "%.0f" % pk[f][0] if math.isfinite(pk[f][0]) else "–")
-               if math.isfinite(pk[f][0]) else "no peak" for f in MESH_C_FACTORS]
-        A("| %s | %s | %s | %s | %s | %s | %s | %s |" % (
-            name, loc[0], loc[1], loc[2], " → ".join(g4(pk[f][2]) for f in MESH_C_FACTORS),
-            "%.0f %%" % (100 * cr["reduction"]) if math.isfinite(cr["reduction"]) else "–",
-            "–" if cr["lowers"] is None else ("yes" if cr["lowers"] else "no"),
-            "–" if cr["strongly"] is None else ("yes" if cr["strongly"] else "no")))
+    for line in damping_table((("integrator: y_p p2p", crit_v_run), ("HBM: δ_y 2nd harmonic", crit_v_h2),
+                               ("HBM: δ_y 3rd harmonic", crit_v_h3))):
+        A(line)
     A("")
     A("For scale, the primary resonance peak of y_p p2p (integrator): %s μm at c_m × 0.5, 1, 2."
       % " / ".join("%.1f" % prim_run[f] for f in MESH_C_FACTORS))

@@ -281,6 +281,18 @@ class Damping(unittest.TestCase):
     def test_no_peak_at_all(self):
         self.assertIsNone(self.run_with([0.0, 0.0, 0.0])["holds"])
 
+    def test_table(self):
+        # the table paper_report and hbm_figures print: one row per measure, the peaks (none
+        # at 2 c_m here), the prominences, the reduction and both verdicts
+        lines = pr.damping_table([("gone", self.run_with([0.5, 0.2, 0.0])), ("none", self.run_with([0, 0, 0]))])
+        self.assertEqual(len(lines), 4)
+        gone = [c.strip() for c in lines[2].strip("|").split("|")]
+        self.assertEqual(gone[0], "gone")
+        self.assertTrue(gone[1] == "1.5 μm at 900 r/min" and gone[3] == "no peak", gone)
+        self.assertEqual((gone[5], gone[6], gone[7]), ("100 %", "yes", "yes"))
+        none = [c.strip() for c in lines[3].strip("|").split("|")]
+        self.assertEqual(none[1:4] + none[5:], ["no peak"] * 3 + ["–", "–", "–"])
+
 
 class Windows(unittest.TestCase):
     def test_window_p2p_of_a_growing_sine(self):
