@@ -809,12 +809,10 @@ class JobData:
         spec_csv = os.path.join(self.run_dir, "spectrum.csv")
         if not self.from_run and os.path.isfile(spec_csv):
             try:
-                with open(spec_csv, newline="") as f:
-                    r = csv.DictReader(f)
-                    for row in r:
-                        fr, od = to_float(row.get("freq_hz")), to_float(row.get("order"))
-                        if od > 0 and fr > 0:
-                            return fr / od
+                for row in gsresult.read_csv(spec_csv):
+                    fr, od = to_float(row.get("freq_hz")), to_float(row.get("order"))
+                    if od > 0 and fr > 0:
+                        return fr / od
             except (OSError, csv.Error, UnicodeDecodeError):
                 pass
         n, _ = self._param("speed_rpm", DEFAULT_SPEED_RPM)
@@ -971,8 +969,7 @@ def job_spectrum(jd, coords):
     else the same one-sided amplitude spectrum (|X_0|/N, 2|X_j|/N, no window) as the engine's
     spectrum module, computed here from the time history."""
     if jd.spectrum_csv and os.path.isfile(jd.spectrum_csv) and all(c in OBS for c in coords):
-        with open(jd.spectrum_csv, newline="") as f:
-            rows = list(csv.reader(f))
+        rows = gsresult.read_csv_table(jd.spectrum_csv)
         if not rows:
             raise UserError("%s: empty file" % jd.spectrum_csv)
         head = [h.strip() for h in rows[0]]
@@ -1077,8 +1074,7 @@ class FRF(Columns):
     def __init__(self, run_dir):
         self.path = need_file(os.path.join(run_dir, "frf.csv"), "the response curve `gearsweep hbm` writes")
         try:
-            with open(self.path, newline="") as f:
-                rows = [r for r in csv.reader(f) if r and any(c.strip() for c in r)]
+            rows = [r for r in gsresult.read_csv_table(self.path) if r and any(c.strip() for c in r)]
         except (OSError, UnicodeDecodeError, csv.Error) as e:
             raise UserError("%s: cannot read: %s" % (self.path, e))
         if len(rows) < 2:
