@@ -119,7 +119,8 @@ check-sanitize:
 	$(MAKE) BUILD=build/sanitize CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
 	    GS_SANITIZE=1 check
 
-# Regenerate the docs' generated parts: sweeps/README.md's parameter table from the program,
+# Regenerate the generated parts of the docs from their sources: sweeps/README.md's parameter
+# table and scripts/params.json (the key table the scripts read) from the program,
 # results/hbm/README.md's bifurcation paragraph from results/hbm/bifurcations.md.
 readme: $(BUILD)/gearsweep
 	scripts/update_readme.sh $(BUILD)/gearsweep
