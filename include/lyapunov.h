@@ -1,7 +1,7 @@
 /* lyapunov.h — Lyapunov exponents of a flow ẏ = f(t, y) (MODEL.md §11).
  *
  * The tangent (variational) equations u̇ = J(t, y(t)) u of k vectors are integrated with
- * the state as one system (integ.h's generic integrator, error-controlled as a whole) and
+ * the state as one system (ode.h's generic integrator, error-controlled as a whole) and
  * kept orthonormal by a QR factorisation (modified Gram–Schmidt) at the end of every
  * renormalisation interval: the logarithms of R's diagonal are the growth of the volumes
  * the vectors span (Benettin; Shimada–Nagashima), and their time averages the k largest
@@ -23,7 +23,7 @@
 
 #include <stddef.h>
 
-#include "integ.h"
+#include "ode.h"
 #include "params.h"
 #include "status.h"
 

@@ -24,6 +24,7 @@
 
 #include "hbm.h"
 #include "integ.h"
+#include "ode.h"
 #include "lyapunov.h"
 #include "model.h"
 #include "modes.h"
