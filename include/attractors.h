@@ -1,7 +1,7 @@
 /* attractors.h — which attractor each job of a sweep point ends on, and which attractors of
  * neighbouring points are the same one.  Pure: no files, no solver (unit-tested on
  * synthetic sets in tests/test_attractors.c; `gearsweep attractors` feeds it a run's
- * jobs, src/cli_attractors.c).
+ * jobs, src/basinmap.c).
  *
  * What a job brings (attr_job): its Poincaré points over the recording window (rows of dim
  * coordinates), its period (settle.h's verdict on the window: p ≥ 1, or 0 aperiodic), a
