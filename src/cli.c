@@ -661,7 +661,8 @@ static gs_status parse_sweep_args(int argc, char **argv, sweep_args *a, char *er
          .hi = 4096},
         {.name = "--resume", .kind = CLI_FLAG, .to = &a->resume},
         {.name = "--quiet", .kind = CLI_FLAG, .to = &a->quiet},
-        {.name = "--shard", .kind = CLI_CHECKED, .to = a->shard, .needs = "K/N with 1 ≤ K ≤ N", .check = parse_shard},
+        {.name = "--shard", .kind = CLI_CHECKED, .to = a->shard, .needs = "K/N with 1 ≤ K ≤ N",
+         .check = parse_shard},
     };
     /* expand: the first two; merge: the first three; run: all */
     const cli_command c = {

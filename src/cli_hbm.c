@@ -3,8 +3,8 @@
  * Kept apart from cli.c so the sweep commands and this one can grow independently; it is
  * part of the CLI layer (it prints).  Reads [model], [run] and [hbm] from SPEC and --set,
  * continues the periodic solution in hbm.param over [from, to] (one point without a
- * range) and writes DIR/frf.csv (one row per point) and DIR/coeffs.npy (parameter, ω_m,
- * then the 5 (2H+1) Fourier coefficients in metres, hbm.h's layout).
+ * range) into the table of frf.h and writes DIR/frf.csv (one row per point),
+ * DIR/coeffs.npy and for a single point DIR/orbit.npy.
  */
 #include "cli_hbm.h"
 
@@ -16,156 +16,12 @@
 
 #include "cli.h"
 #include "cli_options.h"
+#include "frf.h"
 #include "hbm.h"
 #include "manifest.h"
 #include "params.h"
 #include "spec.h"
 #include "status.h"
-#include "store.h"
-
-static const char *const obs_names[HBM_OBS] = {"y_p", "z_p", "y_g", "z_g", "x", "delta_y"};
-
-typedef struct {
-    size_t n;               /* coefficients per point */
-    int n_harm;             /* δ_y harmonic columns */
-    size_t rows, cap;
-    double *coeffs;         /* rows × (2 + n) */
-    double *table;          /* rows × cols of frf.csv */
-    size_t cols;
-    char (*bif)[8];         /* rows: bifurcation label between the previous point and this one */
-    double *bif_at;         /* rows: where (parameter); NaN if not located */
-    double mr[10], mi[10];  /* multipliers of the previous point */
-} frf_rows;
-
-/* Room for one more row (doubling); −1 when out of memory. */
-static int frf_reserve(frf_rows *f)
-{
-    if (f->rows < f->cap) return 0;
-    size_t cap = f->cap ? 2 * f->cap : 64;
-    double *c = realloc(f->coeffs, cap * (2 + f->n) * sizeof *c);
-    if (!c) return -1;
-    f->coeffs = c;
-    double *t = realloc(f->table, cap * f->cols * sizeof *t);
-    if (!t) return -1;
-    f->table = t;
-    char(*b)[8] = realloc(f->bif, cap * sizeof *b);
-    if (!b) return -1;
-    f->bif = b;
-    double *ba = realloc(f->bif_at, cap * sizeof *ba);
-    if (!ba) return -1;
-    f->bif_at = ba;
-    f->cap = cap;
-    return 0;
-}
-
-/* hbm_continue's callback: one row of coeffs.npy and of frf.csv per point. */
-static int on_point(void *ctx, const hbm_problem *hp, double lambda, const double *X, const hbm_solve_info *info)
-{
-    frf_rows *f = ctx;
-    if (frf_reserve(f) != 0) return -1;
-    const double omega_m = hbm_model(hp)->d.omega_m;
-    double *c = f->coeffs + f->rows * (2 + f->n);
-    c[0] = lambda;
-    c[1] = omega_m;
-    memcpy(c + 2, X, f->n * sizeof *X);
-    hbm_observables o;
-    hbm_observe(hp, X, &o);
-    double *r = f->table + f->rows * f->cols;
-    size_t k = 0;
-    r[k++] = lambda;
-    r[k++] = omega_m;
-    for (int i = 0; i < HBM_OBS; i++) {
-        r[k++] = o.p2p[i] * 1e6;
-        r[k++] = o.mean[i] * 1e6;
-    }
-    for (int h = 0; h < f->n_harm; h++) r[k++] = o.delta_y_amp[h] * 1e6;
-    /* stability from the Floquet multipliers (hbm_continue's); the label compares with the
-     * previous point */
-    const double *mr = info->mu_re, *mi = info->mu_im, mmax = info->max_multiplier;
-    r[k++] = mmax < 1.0;
-    r[k++] = mmax;
-    snprintf(f->bif[f->rows], sizeof f->bif[f->rows], "%s", f->rows ? hbm_classify(f->mr, f->mi, mr, mi) : "");
-    memcpy(f->mr, mr, sizeof f->mr);
-    memcpy(f->mi, mi, sizeof f->mi);
-    f->bif_at[f->rows] = NAN;
-    r[k++] = (double)info->iters;
-    r[k++] = info->residual;
-    f->rows++;
-    return 0;
-}
-
-/* bifurcation_at: a fold is the turning point of the parameter — the extreme, in the
- * direction the curve travelled into the labelled stretch, of the parameter at that
- * stretch's ends and the next point; pd and ns are located by bisection between the two
- * points whose stability differs (hbm_locate, 12 halvings).  A failed bisection leaves
- * the column empty. */
-static void locate_bifurcations(hbm_problem *hp, frf_rows *f)
-{
-    const size_t w = 2 + f->n;
-    for (size_t r = 1; r < f->rows; r++) {
-        if (!f->bif[r][0]) continue;
-        const double *ca = f->coeffs + (r - 1) * w, *cb = f->coeffs + r * w;
-        if (!strcmp(f->bif[r], "fold")) {
-            const double dir = r >= 2 ? ca[0] - f->coeffs[(r - 2) * w] : cb[0] - ca[0];
-            double best = ca[0];
-            for (size_t q = r; q <= r + 1 && q < f->rows; q++) {
-                const double l = f->coeffs[q * w];
-                if ((dir > 0 && l > best) || (dir < 0 && l < best)) best = l;
-            }
-            f->bif_at[r] = best;
-            continue;
-        }
-        if (ca[0] == cb[0]) continue;
-        double at;
-        char err[256];
-        if (hbm_locate(hp, ca + 2, ca[0], cb + 2, cb[0], 12, &at, err, sizeof err) == GS_OK) f->bif_at[r] = at;
-    }
-}
-
-static gs_status write_frf(const char *dir, const char *param, const frf_rows *f, char *err, size_t errlen)
-{
-    char path[4096];
-    snprintf(path, sizeof path, "%s/frf.csv", dir);
-    store_file sf;
-    gs_status st = store_open(&sf, path, err, errlen);
-    if (st != GS_OK) return st;
-    fprintf(sf.fp, "%s,omega_m", param);
-    for (int i = 0; i < HBM_OBS; i++) fprintf(sf.fp, ",%s_p2p_um,%s_mean_um", obs_names[i], obs_names[i]);
-    for (int h = 1; h <= f->n_harm; h++) fprintf(sf.fp, ",delta_y_h%d_um", h);
-    fputs(",stable,max_multiplier,bifurcation,bifurcation_at,newton_iters,residual\n", sf.fp);
-    for (size_t r = 0; r < f->rows; r++) {
-        const double *v = f->table + r * f->cols;
-        for (size_t k = 0; k < f->cols; k++) {
-            /* the label sits between max_multiplier and newton_iters */
-            if (k == f->cols - 2) {
-                fprintf(sf.fp, ",%s,", f->bif[r]);
-                if (isfinite(f->bif_at[r])) fprintf(sf.fp, "%.17g", f->bif_at[r]);
-            }
-            if (k == f->cols - 4)
-                fprintf(sf.fp, ",%d", (int)v[k]);
-            else
-                fprintf(sf.fp, k ? ",%.17g" : "%.17g", v[k]);
-        }
-        fputc('\n', sf.fp);
-    }
-    if ((st = store_commit(&sf, err, errlen)) != GS_OK) return st;
-    snprintf(path, sizeof path, "%s/coeffs.npy", dir);
-    return store_npy_write(path, f->coeffs, f->rows, 2 + f->n, err, errlen);
-}
-
-/* A single point also gets its orbit: one base period, 64 samples per mesh period. */
-static gs_status write_orbit(const char *dir, const hbm_problem *hp, const frf_rows *f, char *err, size_t errlen)
-{
-    const size_t rows = 64 * (size_t)llround(hbm_model(hp)->d.omega_m / hbm_base_omega(hp));
-    double *o = malloc(rows * HBM_ORBIT_COLS * sizeof *o);
-    if (!o) return gs_fail(err, errlen, GS_ERR_NOMEM, "orbit: out of memory");
-    hbm_orbit(hp, f->coeffs + 2, rows, o);
-    char path[4096];
-    snprintf(path, sizeof path, "%s/orbit.npy", dir);
-    gs_status st = store_npy_write(path, o, rows, HBM_ORBIT_COLS, err, errlen);
-    free(o);
-    return st;
-}
 
 /* The command line of `gearsweep hbm [SPEC] [--set KEY=VALUE]… -o DIR [--force]`. */
 typedef struct {
@@ -253,12 +109,12 @@ static int continuation_exit(gs_status st, const char *err, const char *param, d
 /* frf.csv and coeffs.npy, and for a single point orbit.npy; returns a non-zero exit code
  * on a write error. */
 static int write_outputs(const char *out_dir, const hbm_problem *hp, const gs_config *cfg, const char *param,
-                         const frf_rows *f)
+                         const frf_table *f)
 {
     char werr[1024];
-    gs_status wst = write_frf(out_dir, param, f, werr, sizeof werr);
+    gs_status wst = frf_write(out_dir, param, f, werr, sizeof werr);
     const int single = !isfinite(cfg->hbm.from);
-    if (wst == GS_OK && single) wst = write_orbit(out_dir, hp, f, werr, sizeof werr);
+    if (wst == GS_OK && single) wst = frf_write_orbit(out_dir, hp, f, werr, sizeof werr);
     if (wst != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", werr);
         return gs_status_exit_code(wst);
@@ -296,15 +152,14 @@ int cli_hbm(int argc, char **argv)
     }
 
     const char *param = hbm_param_names[cfg.hbm.param];
-    frf_rows f = {.n = hbm_size(hp)};
-    f.n_harm = hbm_harmonics(hp) < HBM_MAX_REPORT_HARMONICS ? hbm_harmonics(hp) : HBM_MAX_REPORT_HARMONICS;
-    f.cols = 2 + 2 * HBM_OBS + (size_t)f.n_harm + 4;
+    frf_table f;
+    frf_init(&f, hp);
     long n_points = 0;
     double failed_param = NAN, failed_residual = NAN;
     err[0] = '\0';
-    st = hbm_continue(hp, on_point, &f, &n_points, &failed_param, &failed_residual, err, sizeof err);
+    st = hbm_continue(hp, frf_add_point, &f, &n_points, &failed_param, &failed_residual, err, sizeof err);
     rc = continuation_exit(st, err, param, failed_param, failed_residual);
-    locate_bifurcations(hp, &f);
+    frf_locate(hp, &f);
     if (f.rows > 0) {
         const int wrc = write_outputs(a.out_dir, hp, &cfg, param, &f);
         if (wrc != 0) rc = wrc;
@@ -315,10 +170,7 @@ int cli_hbm(int argc, char **argv)
         }
     }
     free(text);
-    free(f.coeffs);
-    free(f.table);
-    free(f.bif);
-    free(f.bif_at);
+    frf_free(&f);
     hbm_free(hp);
     return rc;
 }

@@ -18,6 +18,7 @@
 #include "testutil.h"
 
 #include "cli_hbm.h"
+#include "frf.h"
 #include "hbm.h"
 #include "integ.h"
 #include "job.h"
@@ -990,30 +991,8 @@ static void test_continuation_speed(void **state)
 /* Folds: with light damping (mesh_c and bearing damping × 0.2) and e_r = 5 μm the primary
  * resonance bends over at contact loss; the arc-length continuation must pass both turning
  * points of the resulting S (speed reverses twice), with the stability flipping there and
- * labelled a fold (a real multiplier through +1). */
-typedef struct {
-    long n;
-    double lambda[256];
-    double mmax[256];
-    char bif[256][8];
-    double mr[10], mi[10];
-} fold_curve;
-
-static int collect_fold(void *ctx, const hbm_problem *hp, double lambda, const double *X, const hbm_solve_info *info)
-{
-    (void)hp;
-    (void)X;
-    fold_curve *c = ctx;
-    if (c->n >= 256) return 1;
-    /* the multipliers hbm_continue computed for its step control */
-    c->mmax[c->n] = info->max_multiplier;
-    snprintf(c->bif[c->n], sizeof c->bif[c->n], "%s", c->n ? hbm_classify(c->mr, c->mi, info->mu_re, info->mu_im) : "");
-    memcpy(c->mr, info->mu_re, sizeof c->mr);
-    memcpy(c->mi, info->mu_im, sizeof c->mi);
-    c->lambda[c->n++] = lambda;
-    return 0;
-}
-
+ * frf.h's table labelling it a fold (a real multiplier through +1) located at the turning
+ * point. */
 static void test_folds(void **state)
 {
     (void)state;
@@ -1030,12 +1009,23 @@ static void test_folds(void **state)
     char err[512];
     hbm_problem *hp = NULL;
     assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
-    static fold_curve c;
-    memset(&c, 0, sizeof c);
+    frf_table f;
+    frf_init(&f, hp);
     long np = 0;
     double fp = 0, fr = 0;
-    assert_int_equal(hbm_continue(hp, collect_fold, &c, &np, &fp, &fr, err, sizeof err), GS_OK);
+    assert_int_equal(hbm_continue(hp, frf_add_point, &f, &np, &fp, &fr, err, sizeof err), GS_OK);
+    frf_locate(hp, &f);
     hbm_free(hp);
+    static struct {
+        long n;
+        double lambda[256], mmax[256];
+    } c;
+    c.n = (long)f.rows;
+    assert_true(c.n <= 256);
+    for (long k = 0; k < c.n; k++) {
+        c.lambda[k] = frf_param(&f, (size_t)k);
+        c.mmax[k] = frf_max_multiplier(&f, (size_t)k);
+    }
     int turns = 0;
     double first_fold = NAN;
     /* turning points of the parameter: reversals by more than 0.5 r/min (near a fold the
@@ -1058,15 +1048,19 @@ static void test_folds(void **state)
         const long i = iext;
         dirn = -dirn, ext = l, iext = k;
         turns++;
-        /* the fold label sits on the turning point or near it */
-        int labelled = 0;
-        for (long j = i - 3; j <= i + 3; j++) labelled |= j >= 0 && j < c.n && !strcmp(c.bif[j], "fold");
-        printf("  turning point %d at %.3f r/min (max |mu| %.3f, %.3f, %.3f around it), fold label %s\n", turns,
-               c.lambda[i], c.mmax[i - 1], c.mmax[i], c.mmax[i + 1], labelled ? "yes" : "no");
-        assert_true(labelled);
+        /* the fold label sits on the turning point or near it, and is located there */
+        long labelled = -1;
+        for (long j = i - 3; j <= i + 3; j++)
+            if (j >= 0 && j < c.n && !strcmp(f.bif[j], "fold")) labelled = j;
+        printf("  turning point %d at %.3f r/min (max |mu| %.3f, %.3f, %.3f around it), fold label %s, at %.3f\n",
+               turns, c.lambda[i], c.mmax[i - 1], c.mmax[i], c.mmax[i + 1], labelled >= 0 ? "yes" : "no",
+               labelled >= 0 ? f.bif_at[labelled] : NAN);
+        assert_true(labelled >= 0);
+        assert_close(f.bif_at[labelled], c.lambda[i], 0, reversal, "fold's bifurcation_at vs the turning point");
         if (turns == 1) first_fold = c.lambda[i];
     }
     assert_int_equal(turns, 2);
+    frf_free(&f);
 
     /* the integrator's up-sweep (each job from the previous one's final state) must jump off
      * the lower branch at the first fold: lower-branch p2p just below it, a jump just above */
