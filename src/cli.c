@@ -19,15 +19,13 @@
 #include "modes.h"
 #include "params.h"
 #include "spec.h"
-#include "spectrum.h"
 #include "status.h"
-#include "store.h"
-#include "summary.h"
 #include "plan.h"
 #include "sweep.h"
 #include "wallclock.h"
 #include "merge.h"
 #include "manifest.h"
+#include "simdir.h"
 #include "sweepdir.h"
 
 /* One entry per command: its synopsis and what it does (the usage text and `CMD --help`). */
@@ -386,73 +384,6 @@ static int cmd_params(const cli_args *a)
 
 /* ---- sim ---- */
 
-/* summary.csv: one row, job 0 with sim's columns; for `sim --job`, the sweep's key
- * columns and summary columns (a row of the sweep's summary.csv). */
-static gs_status write_sim_summary(const cli_args *a, const loaded_config *l, const job_output *job, char *err,
-                                   size_t errlen)
-{
-    char path[4096];
-    gs_status st;
-    store_file f;
-    snprintf(path, sizeof path, "%s/summary.csv", a->out_dir);
-    if ((st = store_open(&f, path, err, errlen)) != GS_OK) return st;
-    const summary_kind kind = l->have_plan ? SUMMARY_SWEEP : SUMMARY_SIM;
-    size_t row_len;
-    const int lyap_k = l->have_plan ? l->plan.base.run.lyapunov : 0;
-    char *row = summary_row(job, kind, lyap_k, &row_len);
-    if (!row) {
-        store_abort(&f);
-        return gs_fail(err, errlen, GS_ERR_NOMEM, "summary row: out of memory");
-    }
-    if (l->have_plan) sweepdir_key_header(f.fp, &l->plan); else fputs("job", f.fp);
-    fputc(',', f.fp);
-    summary_header(f.fp, kind, lyap_k);
-    fputc('\n', f.fp);
-    if (l->have_plan) sweepdir_key_columns(f.fp, &l->plan, l->unit); else fputc('0', f.fp);
-    fprintf(f.fp, ",%s\n", row);
-    free(row);
-    return store_commit(&f, err, errlen);
-}
-
-static gs_status write_sim_outputs(const cli_args *a, const loaded_config *l, const job_output *job, char *err,
-                                   size_t errlen, double *dominant_order)
-{
-    char path[4096];
-    gs_status st;
-    if ((st = write_sim_summary(a, l, job, err, errlen)) != GS_OK) return st;
-
-    const observer *o = &job->observer;
-    snprintf(path, sizeof path, "%s/timeseries.npy", a->out_dir);
-    if ((st = store_npy_write(path, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK) return st;
-    if (a->csv) {
-        char ts_header[256];
-        size_t at = 0;
-        for (int c = 0; c < OBS_TS_COLS; c++)
-            at += (size_t)snprintf(ts_header + at, sizeof ts_header - at, "%s%s", c ? "," : "", observe_ts_names[c]);
-        snprintf(path, sizeof path, "%s/timeseries.csv", a->out_dir);
-        if ((st = store_csv_matrix(path, ts_header, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK)
-            return st;
-    }
-
-    /* spectrum.csv: y_p z_p y_g z_g x delta_y in μm, orders of the mesh frequency */
-    *dominant_order = NAN;
-    if (o->n_samples >= 2) {
-        static const int cols[6] = {1 + Q_YP, 1 + Q_ZP, 1 + Q_YG, 1 + Q_ZG, 1 + Q_X, 1 + MODEL_NSTATE};
-        double *table;
-        size_t rows;
-        const double f_mesh = job->model.d.omega_m / (2 * M_PI);
-        if ((st = spectrum_table(o->samples, o->n_samples, OBS_TS_COLS, cols, 6, o->sample_dt, f_mesh, 1e6, &table,
-                                 &rows, dominant_order, err, errlen)) != GS_OK)
-            return st;
-        snprintf(path, sizeof path, "%s/spectrum.csv", a->out_dir);
-        st = store_csv_matrix(path, "freq_hz,order,y_p_um,z_p_um,y_g_um,z_g_um,x_um,delta_y_um", table, rows, 8, err,
-                              errlen);
-        free(table);
-        if (st != GS_OK) return st;
-    }
-    return GS_OK;
-}
-
 /* `lyapunov = k`: the job's k largest exponents over lyapunov_periods stroboscopic
  * periods (MODEL.md §11) — continued from where it ended (its final state and time), or
  * those of the λ₁ test that ended its transient, just before its window — and its
@@ -584,7 +515,8 @@ static int cmd_sim(const cli_args *a)
     integ_workspace_free(ws);
 
     double dom_order = NAN;
-    gs_status wst = write_sim_outputs(a, &l, &job, err, sizeof err, &dom_order);
+    gs_status wst = simdir_write(a->out_dir, &job, l.have_plan ? &l.plan : NULL, l.unit, a->csv, &dom_order, err,
+                                 sizeof err);
     if (wst == GS_OK) wst = write_sim_manifest(a, &l, &cfg, from, err, sizeof err);
     loaded_free(&l);
     const gear_derived *d = &job.model.d;
