@@ -30,9 +30,9 @@ typedef struct {
 
 /* DIR/manifest.json of `sim` or `hbm` (crash-safe): the fields of *mi, "parameters" — every
  * key of [model], [run] and [hbm] as run — and "given": the keys the spec, an axis or
- * --set gave (given[i] ≠ 0 for key i of params.h), the ones a plot title names. */
-gs_status manifest_write_config(const char *dir, const manifest_info *mi, const gs_config *cfg, const int *given,
-                                char *err, size_t errlen);
+ * --set gave (a line or an option in origin), the ones a plot title names. */
+gs_status manifest_write_config(const char *dir, const manifest_info *mi, const gs_config *cfg,
+                                const spec_origin *origin, char *err, size_t errlen);
 
 /* The command whose results DIR holds, into name (n bytes): "sim" or "hbm" (their
  * manifest's "command"), "run" (a sweep's manifest, journal.bin, spec.ini, poincare.npy or

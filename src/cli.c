@@ -437,9 +437,6 @@ static gs_status write_sim_manifest(const cli_args *a, const loaded_config *l, c
 {
     char cmdline[8192];
     manifest_command_line(a->argc, a->argv, cmdline, sizeof cmdline);
-    int given[SPEC_MAX_KEYS] = {0};
-    for (size_t i = 0; i < config_key_count() && i < SPEC_MAX_KEYS; i++)
-        given[i] = l->origin.line[i] > 0 || l->origin.option[i] != NULL;
     const manifest_info mi = {
         .command = "sim", .version = GEARSWEEP_VERSION, .command_line = cmdline,
         .spec_path = a->spec ? l->spec_path : NULL,
@@ -447,7 +444,7 @@ static gs_status write_sim_manifest(const cli_args *a, const loaded_config *l, c
         .sets = a->sets.item, .n_sets = a->sets.n, .job = a->job,
         .direction = a->direction, .from = from,
     };
-    return manifest_write_config(a->out_dir, &mi, cfg, given, err, errlen);
+    return manifest_write_config(a->out_dir, &mi, cfg, &l->origin, err, errlen);
 }
 
 /* The configuration of `sim` (or of `sim --job`) and its start state: s0 stays NULL for

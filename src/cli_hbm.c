@@ -79,13 +79,10 @@ static gs_status write_manifest(int argc, char **argv, const hbm_args *a, const 
 {
     char cmdline[8192];
     manifest_command_line(argc, argv, cmdline, sizeof cmdline);
-    int given[SPEC_MAX_KEYS] = {0};
-    for (size_t i = 0; i < config_key_count() && i < SPEC_MAX_KEYS; i++)
-        given[i] = origin->line[i] > 0 || origin->option[i] != NULL;
     const manifest_info mi = {.command = "hbm", .version = GEARSWEEP_VERSION, .command_line = cmdline,
                               .spec_path = a->spec, .spec_text = text, .spec_len = len, .sets = a->sets.item,
                               .n_sets = a->sets.n, .job = -1};
-    return manifest_write_config(a->out_dir, &mi, cfg, given, err, errlen);
+    return manifest_write_config(a->out_dir, &mi, cfg, origin, err, errlen);
 }
 
 /* The exit code of the continuation: its own on an error, 1 when the curve stops short

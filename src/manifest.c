@@ -140,8 +140,8 @@ static void write_parameters(FILE *fp, const gs_config *cfg)
     fputs("\n  }\n", fp);
 }
 
-gs_status manifest_write_config(const char *dir, const manifest_info *mi, const gs_config *cfg, const int *given,
-                                char *err, size_t errlen)
+gs_status manifest_write_config(const char *dir, const manifest_info *mi, const gs_config *cfg,
+                                const spec_origin *origin, char *err, size_t errlen)
 {
     store_file f;
     gs_status st = open_manifest(dir, &f, err, errlen);
@@ -175,8 +175,8 @@ gs_status manifest_write_config(const char *dir, const manifest_info *mi, const 
     }
     fputs("  \"given\": {", fp);
     int first = 1;
-    for (size_t i = 0; given && i < config_key_count(); i++) {
-        if (!given[i]) continue;
+    for (size_t i = 0; i < config_key_count() && i < SPEC_MAX_KEYS; i++) {
+        if (!(origin->line[i] > 0 || origin->option[i] != NULL)) continue;
         const config_key *k = config_key_at(i);
         fprintf(fp, "%s\"%s\": ", first ? "" : ", ", k->name);
         json_value(fp, cfg, k);
