@@ -1,40 +1,19 @@
 /* job.c — one operating point: integrate through a transient into a recording window,
  * fold the window into an observer (observe.h) and derive the sweep's observables.
  *
- * 1. Plan.  fixed: the window of run_window.  auto: a window of record_periods common
- *    periods whose start is found while integrating, or, for a job that does not repeat,
- *    of aperiodic_periods (at least record_periods) from the next common period after the
- *    detector's aperiodic verdict (settle.h: past the start transient's life, from the
- *    slowest decay rate of the linearised modes, the settle distance has stopped
- *    shrinking) or after the λ₁ test of a long transient (step 2e), at the latest at the
- *    cap (the first whole common period at or after t_end).  After the verdict or the
- *    test that window is integrated apart, from its start, at aperiodic_rtol (step 2d: its
- *    statistics are the result, not one chaotic trajectory); the cap's keeps rtol.
- * 2. Integrate from s0 (rest when none, MODEL.md §6), one callback per step:
- *    a. auto, until the window is placed: the settle detector (settle.h) samples the
- *       state every mesh period, and a candidate window follows the solution from each
- *       common period while the detector is near passing.  On a pass with period p at
- *       t_k the candidate becomes the window if it started within [t_k − p·T, t_k] (the
- *       span just found to repeat), else the window starts at the next common period.
- *    b. the window (or the candidate) feeds the observer and the spectrum's y_p samples.
- *    c. auto: the job ends exactly at the window's end, a whole common period, so a
- *       continuation hands its state on at excitation phase zero (MODEL.md §6).
- *    d. an aperiodic window placed apart: the transient's integration stops at the
- *       window's start, and a second one from there at aperiodic_rtol records it.
- *    e. lyapunov > 0: a transient that has neither repeated nor stalled
- *       JOB_LYAP_TEST_BLOCKS verdict blocks past t_life stops at the next common period
- *       for one λ₁ test (lyapunov_gear from there).  λ₁ positive beyond its uncertainty
- *       ends the transient (those exponents are the job's; the window, placed apart,
- *       starts at the first common period after them); else the transient goes on from
- *       the test's start.
- * 3. Collect: the statistics (MODEL.md §8), the window's period (settle_window_period)
- *    and the dominant line of y_p in mesh orders (resolution mesh_period / window).
- * 4. lyapunov = k > 0: the k largest exponents (unless the λ₁ test gave them) continued
- *    from the job's end over
- *    lyapunov_periods stroboscopic periods at lyapunov_rtol (lyapunov_gear, MODEL.md §11;
- *    the job's state is not changed by it), and the
- *    dynamics verdict (dynamics.h) from the period, λ₁ and the window's Poincaré points.
- * The callback only reads the dense solution: it never changes the integration.
+ *  1. fixed: the window of run_window, recorded from the start (rest, or s0: MODEL.md §6).
+ *  2. auto: the settle detector (settle.h) samples the state once a mesh period.
+ *  3. While it is near passing, a candidate window follows from each common period.
+ *  4. A pass: the window is the candidate if it began in the span found to repeat, else the next.
+ *  5. The aperiodic verdict places an aperiodic window at the next common period.
+ *  6. lyapunov > 0: a long transient stops at a common period for one λ₁ test.
+ *  7. λ₁ > 0 beyond its uncertainty: the aperiodic window after the test; else the transient goes on.
+ *  8. Neither by the cap (t_end, up to a common period): the aperiodic window starts there.
+ *  9. A window placed apart (window_place_aperiodic) is integrated alone, at aperiodic_rtol.
+ * 10. auto: the job ends at the window's end, a whole common period (MODEL.md §6).
+ * 11. The window's statistics (MODEL.md §8), period and dominant line of y_p (mesh orders).
+ * 12. lyapunov = k: the k largest exponents from the job's end (MODEL.md §11), the verdict.
+ * The segment callback only reads the dense solution: it never changes the integration.
  */
 #include "job.h"
 
@@ -54,13 +33,22 @@
 /* The λ₁ test of a long transient comes after this many of those blocks past t_life */
 #define JOB_LYAP_TEST_BLOCKS 4
 
+/* Where the job stands in placing its window; job_segment does what the phase asks. */
+typedef enum {
+    PHASE_TRANSIENT,            /* auto, before the window: no candidate following */
+    PHASE_CANDIDATE,            /* auto, before the window: a candidate follows the solution */
+    PHASE_WINDOW,               /* the window is placed and recorded (fixed: from the start) */
+    PHASE_APART,                /* an aperiodic window placed apart: stop the transient at its start */
+    PHASE_LYAP_TEST,            /* the transient stopped for the λ₁ test */
+    PHASE_DONE                  /* auto: the window's end reached, its state kept */
+} job_phase;
+
 typedef struct {
     const gear_model *m;
     const job_options *opt;
     observer *obs;
     int auto_mode;
-    int recording;              /* the window has been placed (always, for fixed) */
-    int candidate;              /* before that: a candidate window is following the solution */
+    job_phase phase;
     double win_from, win_to;
     double t_stop;              /* the integration's end if the callback does not stop it */
     double atol[MODEL_NSTATE];  /* the solver's absolute tolerances (tolerance.h) */
@@ -77,21 +65,19 @@ typedef struct {
     settle_detector *settle;
     double aperiodic_rtol;      /* rtol of the window of a job that does not repeat */
     int loose_window;           /* it is looser than rtol (and the method has a tolerance) */
-    int apart;                  /* such a window is placed: integrate it from apart_t0 */
-    double apart_t0;            /* win_from, or after the λ₁ test the end of its integration */
+    double apart_t0;            /* where a window placed apart starts: win_from, or after the λ₁ test
+                                 * the end of the test's integration */
     double s_apart[MODEL_NSTATE]; /* the state there */
     /* the λ₁ test of a long transient (lyapunov > 0): at sample lyap_test_k, a common
      * period JOB_LYAP_TEST_BLOCKS blocks past t_life, if neither test has passed by then */
     long lyap_test_k;           /* −1: none (or done) */
-    int lyap_test_due;          /* the transient stopped there for the test */
+    job_phase after_test;       /* the phase a transient the test does not end goes on in */
     double t_test, s_test[MODEL_NSTATE];
     int settled_period;         /* 0 while not settled */
     job_transient_end transient_end;
     const integ_workspace *ws;  /* the current segment, for the detector's state callback */
     double seg_t0;
-    /* where the job ends (auto: the window's end, on the dense solution) */
-    int have_end;
-    double s_end[MODEL_NSTATE];
+    double s_end[MODEL_NSTATE]; /* PHASE_DONE: the state at the window's end (dense solution) */
     char err[256];
 } job_ctx;
 
@@ -116,14 +102,14 @@ static int settle_state_at(void *ctx, double t, double *s)
     return dense_at(c, c->ws, c->seg_t0, t, s);
 }
 
-/* Follow the solution from t_from with a fresh observer and fresh spectrum samples: the
- * window's candidate start, until the detector accepts it (settle_segment). */
-static int start_candidate(job_ctx *c, double t_from)
+/* A candidate window follows the solution from t_from with a fresh observer and fresh
+ * spectrum samples, until the detector accepts it (window_search). */
+static int window_follow(job_ctx *c, double t_from)
 {
     c->win_from = t_from;
     c->win_to = t_from + c->win_len;
     c->yp_n = 0;
-    c->candidate = 1;
+    c->phase = PHASE_CANDIDATE;
     observe_free(c->obs);
     if (observe_init(c->obs, c->m, c->win_from, c->win_to, c->opt->samples_per_period, c->opt->poincare_period,
                      c->err, sizeof c->err) != GS_OK)
@@ -132,26 +118,26 @@ static int start_candidate(job_ctx *c, double t_from)
 }
 
 /* Place the window at t_from for good. */
-static int start_window(job_ctx *c, double t_from)
+static int window_place(job_ctx *c, double t_from)
 {
-    if (start_candidate(c, t_from)) return -1;
-    c->recording = 1;
+    if (window_follow(c, t_from)) return -1;
+    c->phase = PHASE_WINDOW;
     return 0;
 }
 
 /* The detector passed at x: keep the candidate if it started inside the span just found
  * to repeat and has not ended yet (a window shorter than the span may have), else start
  * the window at the next common period. */
-static int place_settled(job_ctx *c, const settle_sample *x)
+static int window_place_settled(job_ctx *c, const settle_sample *x)
 {
     c->settled_period = x->period;
     c->transient_end = JOB_END_SETTLED;
     const double verified_from = x->t - x->period * c->T_s;
-    if (c->candidate && c->win_from >= verified_from - 1e-9 * c->T_m && c->win_to >= x->t) {
-        c->recording = 1;
+    if (c->phase == PHASE_CANDIDATE && c->win_from >= verified_from - 1e-9 * c->T_m && c->win_to >= x->t) {
+        c->phase = PHASE_WINDOW;
         return 0;
     }
-    return start_window(c, next_common(x->t, c->T_c));
+    return window_place(c, next_common(x->t, c->T_c));
 }
 
 /* The window of a job that does not repeat, from t_from: aperiodic_periods long, and
@@ -161,26 +147,27 @@ static int place_settled(job_ctx *c, const settle_sample *x)
  * grows along it anyway.  The cap's window keeps rtol: a job that reached it was judged
  * neither way, and a slowly converging orbit may still show its period there (at 750
  * r/min with t_end = 1 s, period 8 at rtol, no period at 3e-6). */
-static int place_aperiodic(job_ctx *c, double t_from, job_transient_end why)
+static int window_place_aperiodic(job_ctx *c, double t_from, job_transient_end why)
 {
     c->win_len = c->win_len_aperiodic;
     c->transient_end = why;
     /* after the λ₁ test the transient's integration has stopped: its window always runs apart */
     const int apart = why == JOB_END_LYAPUNOV || (why == JOB_END_VERDICT && c->loose_window);
-    if (!apart) return start_window(c, t_from);
-    c->apart = 1;
+    if (!apart) return window_place(c, t_from);
+    c->phase = PHASE_APART;
     c->apart_t0 = t_from;
-    c->candidate = 0;
     c->win_from = t_from;
     c->win_to = t_from + c->win_len;
     return 0;
 }
 
 /* The λ₁ test's sample: keep the state there and stop the transient (job_segment), so that
- * the test integrates from it; a candidate window that starts here was just made. */
-static int stop_for_lyap_test(job_ctx *c, const settle_sample *x)
+ * the test integrates from it; a candidate window that starts here was just made, and
+ * follows on if the transient goes on. */
+static int lyap_test_stop(job_ctx *c, const settle_sample *x)
 {
-    c->lyap_test_due = 1;
+    c->after_test = c->phase;
+    c->phase = PHASE_LYAP_TEST;
     c->lyap_test_k = -1;
     c->t_test = x->t;
     return dense_at(c, c->ws, c->seg_t0, x->t, c->s_test);
@@ -189,24 +176,24 @@ static int stop_for_lyap_test(job_ctx *c, const settle_sample *x)
 /* transient = auto, before the window: the detector's samples on the segment up to t1,
  * and a new candidate at each common period while the detector is near passing (none
  * through a long aperiodic transient, where observing would be work for nothing). */
-static int settle_segment(job_ctx *c, const integ_workspace *ws, double t0, double t1, const double *s1)
+static int window_search(job_ctx *c, const integ_workspace *ws, double t0, double t1, const double *s1)
 {
     c->ws = ws;
     c->seg_t0 = t0;
     settle_sample x;
     int rc;
     while ((rc = settle_step(c->settle, t1, settle_state_at, c, &x)) > 0) {
-        if (x.period > 0) return place_settled(c, &x);
-        if (x.stalled) return place_aperiodic(c, next_common(x.t, c->T_c), JOB_END_VERDICT);
+        if (x.period > 0) return window_place_settled(c, &x);
+        if (x.stalled) return window_place_aperiodic(c, next_common(x.t, c->T_c), JOB_END_VERDICT);
         if (x.k > 0 && x.k % c->n_common == 0) {
-            c->candidate = 0;
-            if (x.near && start_candidate(c, (double)(x.k / c->n_common) * c->T_c)) return -1;
+            c->phase = PHASE_TRANSIENT;
+            if (x.near && window_follow(c, (double)(x.k / c->n_common) * c->T_c)) return -1;
         }
-        if (x.k == c->lyap_test_k) return stop_for_lyap_test(c, &x);
+        if (x.k == c->lyap_test_k) return lyap_test_stop(c, &x);
     }
     if (rc < 0) return -1;
     settle_note(c->settle, s1);
-    if (t1 >= c->cap_from) return place_aperiodic(c, c->cap_from, JOB_END_CAP);
+    if (t1 >= c->cap_from) return window_place_aperiodic(c, c->cap_from, JOB_END_CAP);
     return 0;
 }
 
@@ -225,42 +212,56 @@ static int take_yp(job_ctx *c, const integ_workspace *ws, double t0, double t1)
 
 /* An aperiodic window placed to be integrated apart: stop the transient at its start, with
  * the state there. */
-static int stop_at_apart(job_ctx *c, const integ_workspace *ws, double t0, double t1)
+static int window_stop_apart(job_ctx *c, const integ_workspace *ws, double t0, double t1)
 {
     if (t1 < c->win_from) return 0;
     return dense_at(c, ws, t0, c->win_from, c->s_apart) ? -1 : 1;
 }
 
-/* integ_segment_fn of the job (step 2 of the algorithm above). */
-static int job_segment(void *ctx, const integ_workspace *ws, double t0, double t1, const double *s1)
+/* The window, or before it is placed the candidate (clipped to its own start): the
+ * observer and the spectrum's samples; auto: the job ends exactly at the window's end (a
+ * whole common period), not at the step's. */
+static int window_record(job_ctx *c, const integ_workspace *ws, double t0, double t1, const double *s1)
 {
-    job_ctx *c = ctx;
-    if (!c->apart && !c->recording && settle_segment(c, ws, t0, t1, s1)) return -1;
-    if (c->lyap_test_due) return 1;
-    if (c->apart) return stop_at_apart(c, ws, t0, t1);
-    /* the window, or before it is placed the candidate (clipped to its own start) */
-    if (!c->recording && !c->candidate) return 0;
     int rc = observe_segment(c->obs, ws, t0, t1, s1);
     if (rc) {
         if (!c->err[0]) snprintf(c->err, sizeof c->err, "observer failed on [%.9g, %.9g] s", t0, t1);
         return rc;
     }
     if (c->yp && t1 >= c->win_from && take_yp(c, ws, t0, t1)) return -1;
-    if (c->auto_mode && c->recording && t1 >= c->win_to) {
-        /* end exactly at the window's end (a whole common period), not at the step's */
-        if (integ_dense_state(ws, c->win_to, c->s_end) != GS_OK) {
-            snprintf(c->err, sizeof c->err, "dense output failed at t = %.9g s", c->win_to);
-            return -1;
-        }
-        c->have_end = 1;
+    if (!c->auto_mode || c->phase != PHASE_WINDOW || t1 < c->win_to) return 0;
+    if (integ_dense_state(ws, c->win_to, c->s_end) != GS_OK) {
+        snprintf(c->err, sizeof c->err, "dense output failed at t = %.9g s", c->win_to);
+        return -1;
+    }
+    c->phase = PHASE_DONE;
+    return 1;
+}
+
+/* integ_segment_fn of the job: before the window is placed the detector may place it (or
+ * stop the transient for the λ₁ test); then the segment does what the phase asks. */
+static int job_segment(void *ctx, const integ_workspace *ws, double t0, double t1, const double *s1)
+{
+    job_ctx *c = ctx;
+    if ((c->phase == PHASE_TRANSIENT || c->phase == PHASE_CANDIDATE) && window_search(c, ws, t0, t1, s1)) return -1;
+    switch (c->phase) {
+    case PHASE_TRANSIENT:
+        return 0;
+    case PHASE_CANDIDATE:
+    case PHASE_WINDOW:
+        return window_record(c, ws, t0, t1, s1);
+    case PHASE_APART:
+        return window_stop_apart(c, ws, t0, t1);
+    case PHASE_LYAP_TEST:
+    case PHASE_DONE:
         return 1;
     }
-    return 0;
+    return -1;
 }
 
 /* transient = auto: the periods, the cap, the detector, and the first candidate window
  * at t = 0 (the window's start is not known yet). */
-static gs_status plan_auto(job_ctx *c, const run_options *r, const gear_derived *d, const double *s0,
+static gs_status window_setup_auto(job_ctx *c, const run_options *r, const gear_derived *d, const double *s0,
                            char *err, size_t errlen)
 {
     if (!(r->record_periods > 0))
@@ -304,22 +305,22 @@ static gs_status plan_auto(job_ctx *c, const run_options *r, const gear_derived 
     c->win_from = 0.0;
     c->win_to = c->win_len;
     c->t_stop = c->cap_from + c->win_len_aperiodic;
-    c->candidate = 1;
+    c->phase = PHASE_CANDIDATE;
     return GS_OK;
 }
 
 /* transient = fixed: the window of run_window, recorded from the start. */
-static void plan_fixed(job_ctx *c, const run_options *r, const gear_derived *d)
+static void window_setup_fixed(job_ctx *c, const run_options *r, const gear_derived *d)
 {
     run_window(r, d, &c->win_from, &c->win_to);
     c->t_stop = c->win_to;
-    c->recording = 1;
+    c->phase = PHASE_WINDOW;
 }
 
 /* y_p at the run's samples_per_period per mesh period, for f_dom_order only, unless the
  * observer keeps a time history anyway (then its samples serve); the window's end is
  * left out so that a window of whole periods is exactly periodic. */
-static gs_status plan_yp(job_ctx *c, const run_options *r, const gear_derived *d, char *err, size_t errlen)
+static gs_status window_setup_yp(job_ctx *c, const run_options *r, const gear_derived *d, char *err, size_t errlen)
 {
     c->yp_dt = d->mesh_period / (r->samples_per_period > 0 ? r->samples_per_period : 64);
     /* auto: room for the longest window the job may place */
@@ -336,22 +337,22 @@ static gs_status plan_yp(job_ctx *c, const run_options *r, const gear_derived *d
     return GS_OK;
 }
 
-/* Step 1: the window, the observer on it, the spectrum's samples. */
-static gs_status plan(job_ctx *c, const run_options *r, const double *s0, job_output *out)
+/* The window (or the first candidate), the observer on it, the spectrum's samples. */
+static gs_status window_setup(job_ctx *c, const run_options *r, const double *s0, job_output *out)
 {
     const gear_derived *d = &out->model.d;
     tolerance_absolute(c->m, r, c->atol);
     gs_status st = GS_OK;
     if (c->auto_mode)
-        st = plan_auto(c, r, d, s0, out->message, sizeof out->message);
+        st = window_setup_auto(c, r, d, s0, out->message, sizeof out->message);
     else
-        plan_fixed(c, r, d);
+        window_setup_fixed(c, r, d);
     if (st != GS_OK) return st;
     out->transient_s = c->win_from;
     st = observe_init(&out->observer, &out->model, c->win_from, c->win_to, c->opt->samples_per_period,
                       c->opt->poincare_period, out->message, sizeof out->message);
     if (st != GS_OK) return st;
-    return plan_yp(c, r, d, out->message, sizeof out->message);
+    return window_setup_yp(c, r, d, out->message, sizeof out->message);
 }
 
 static void add_stats(integ_stats *sum, const integ_stats *s)
@@ -390,14 +391,14 @@ static gs_status job_exponents(const gs_config *cfg, double t0, const double *s0
     return st;
 }
 
-/* Step 2e: the λ₁ test of a long transient, from the state where it stopped.  λ₁ positive
- * beyond its uncertainty (the dynamics verdict's bound, dynamics.h): the transient is over
- * — the exponents are the job's, and its aperiodic window starts at the first common
- * period after their integration, integrated apart from its end.  Else the transient
- * goes on from the test's start at rtol, the test's integration discarded. */
-static gs_status lyap_test(job_ctx *c, integ_workspace *ws, const gs_config *cfg, job_output *out)
+/* Steps 6–7: the λ₁ test of a long transient, from the state where it stopped.  λ₁
+ * positive beyond its uncertainty (the dynamics verdict's bound, dynamics.h): the transient
+ * is over — the exponents are the job's, and its aperiodic window starts at the first
+ * common period after their integration, integrated apart from its end.  Else the
+ * transient goes on from the test's start at rtol, the test's integration discarded. */
+static gs_status lyap_test_run(job_ctx *c, integ_workspace *ws, const gs_config *cfg, job_output *out)
 {
-    c->lyap_test_due = 0;
+    c->phase = c->after_test;
     out->lyap_tested = 1;
     double s_l[MODEL_NSTATE];
     lyap_result res;
@@ -407,38 +408,37 @@ static gs_status lyap_test(job_ctx *c, integ_workspace *ws, const gs_config *cfg
         return integrate_from(c, ws, &cfg->run, c->t_test, c->s_test, c->t_stop, out);
     out->lyap = res;
     out->have_lyap = 1;
-    place_aperiodic(c, next_common(res.t_end, c->T_c), JOB_END_LYAPUNOV);
+    window_place_aperiodic(c, next_common(res.t_end, c->T_c), JOB_END_LYAPUNOV);
     c->apart_t0 = fmin(res.t_end, c->win_from); /* equal but for rounding */
     memcpy(c->s_apart, s_l, sizeof s_l);
     return GS_OK;
 }
 
-/* Step 2d: the aperiodic window placed apart, integrated from apart_t0 at aperiodic_rtol
+/* Step 9: the aperiodic window placed apart, integrated from apart_t0 at aperiodic_rtol
  * (and the absolute tolerances that go with it). */
-static gs_status integrate_apart(job_ctx *c, integ_workspace *ws, const run_options *r, job_output *out)
+static gs_status window_integrate_apart(job_ctx *c, integ_workspace *ws, const run_options *r, job_output *out)
 {
     run_options wr = *r;
     wr.rtol = c->aperiodic_rtol;
     tolerance_absolute(c->m, &wr, c->atol);
-    c->apart = 0;
-    if (start_window(c, c->win_from)) return gs_fail(out->message, sizeof out->message, GS_ERR_INTERNAL, "%s", c->err);
+    if (window_place(c, c->win_from)) return gs_fail(out->message, sizeof out->message, GS_ERR_INTERNAL, "%s", c->err);
     return integrate_from(c, ws, &wr, c->apart_t0, c->s_apart, c->win_to, out);
 }
 
-/* Step 2: integrate from s0 until the callback ends the job or t_stop, with the λ₁ test
- * and an aperiodic window placed apart where they came up. */
+/* Steps 2–10: integrate from s0 until the callback ends the job or t_stop, with the λ₁
+ * test and an aperiodic window placed apart where they came up. */
 static gs_status integrate(job_ctx *c, integ_workspace *ws, const gs_config *cfg, const double *s0, job_output *out)
 {
     const double rest[MODEL_NSTATE] = {0};
     gs_status st = integrate_from(c, ws, &cfg->run, 0.0, s0 ? s0 : rest, c->t_stop, out);
-    if (st == GS_OK && c->lyap_test_due) st = lyap_test(c, ws, cfg, out);
-    if (st == GS_OK && c->apart) st = integrate_apart(c, ws, &cfg->run, out);
+    if (st == GS_OK && c->phase == PHASE_LYAP_TEST) st = lyap_test_run(c, ws, cfg, out);
+    if (st == GS_OK && c->phase == PHASE_APART) st = window_integrate_apart(c, ws, &cfg->run, out);
     if (st != GS_OK && c->err[0]) {
         /* the callback's own reason is more useful than "observer failed" */
         size_t len = strlen(out->message);
         snprintf(out->message + len, sizeof out->message - len, " (%s)", c->err);
     }
-    if (c->have_end) {
+    if (c->phase == PHASE_DONE) {
         memcpy(out->s_final, c->s_end, sizeof c->s_end);
         out->t_final = c->win_to;
     }
@@ -479,7 +479,7 @@ static int window_period(const job_ctx *c, const observer *o, double rel_tol)
                                 c->settled_period, same_strobe);
 }
 
-/* Step 3: the window's statistics, period and dominant order (the last two only after a
+/* Step 11: the window's statistics, period and dominant order (the last two only after a
  * successful integration). */
 static gs_status collect(const job_ctx *c, const gs_config *cfg, gs_status st, job_output *out)
 {
@@ -491,7 +491,7 @@ static gs_status collect(const job_ctx *c, const gs_config *cfg, gs_status st, j
     return dominant_order(c, &out->f_dom_order, out->message, sizeof out->message);
 }
 
-/* Step 4: the exponents from the job's end, and the dynamics verdict. */
+/* Step 12: the exponents from the job's end, and the dynamics verdict. */
 static gs_status exponents(const gs_config *cfg, job_output *out)
 {
     if (!out->have_lyap) {
@@ -517,7 +517,7 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
     if (st != GS_OK) return out->status = st;
     job_ctx c = {.m = &out->model, .opt = opt, .obs = &out->observer,
                  .auto_mode = cfg->run.transient == TRANSIENT_AUTO};
-    st = plan(&c, &cfg->run, s0, out);
+    st = window_setup(&c, &cfg->run, s0, out);
     if (st == GS_OK) {
         st = integrate(&c, ws, cfg, s0, out);
         st = collect(&c, cfg, st, out);
