@@ -145,8 +145,8 @@ static int window_place_settled(job_ctx *c, const settle_sample *x)
  * than rtol (the transient stops at t_from and job_run goes on from there) — a chaotic
  * orbit's statistics, not its one trajectory, are the result, and any integration error
  * grows along it anyway.  The cap's window keeps rtol: a job that reached it was judged
- * neither way, and a slowly converging orbit may still show its period there (at 750
- * r/min with t_end = 1 s, period 8 at rtol, no period at 3e-6). */
+ * neither way, and a slowly converging orbit may still show its period there
+ * (tests/test_verdict.c, the slow edge at 750 r/min). */
 static int window_place_aperiodic(job_ctx *c, double t_from, job_transient_end why)
 {
     c->win_len = c->win_len_aperiodic;

@@ -23,13 +23,19 @@
  *     aperiodic_rtol = 0 (the job's rtol throughout), the window as long, costs fewer right-hand-side evaluations and draws
  *     the chaotic band with a p2p of y_p within 10 %; a periodic job (800 r/min, b_b = 0,
  *     τ = 0) is not touched by it, bit for bit.
+ *  7. the cap's window keeps rtol: at 750 r/min, on starts of basin_fractions.ini's box with
+ *     t_end = 1 s, a job that reaches the cap unjudged shows the slow edge's period 8 in its
+ *     window at rtol, while the same window integrated on its own from the same state at
+ *     aperiodic_rtol shows none — why job.c runs only judged windows apart.
  */
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "testutil.h"
 
 #include "job.h"
+#include "plan.h"
 
 /* A job of speed.ini's protocol at rpm (b_b = 0 and τ = 0 with bb0), with up to two more
  * keys set (NULL: none). */
@@ -187,6 +193,94 @@ static void test_lyapunov_ends_transient(void **state)
     job_output_free(&o);
 }
 
+/* The [basins] protocol of sweeps/basin_fractions.ini at one speed: its jobs are the
+ * random starts (seed 1) of the box there. */
+static const char basin_spec[] = "[run]\ntransient = auto\nt_end = 1\nrecord_periods = 16\n"
+                                 "[sweep]\nspeed_rpm = 750\n"
+                                 "[basins]\ny_p = -40, 20\nx = 0, 100\nv_x = -0.2, 0.2\nrandom = 80\nseed = 1\n";
+
+/* Job j of plan s, from its own start; opt keeps the window's Poincaré points. */
+static void run_start(const sweep_plan *s, size_t j, gs_config *cfg, double *s0, job_output *out)
+{
+    char err[512];
+    if (plan_config(s, j, cfg, err, sizeof err) != GS_OK) fail_msg("plan_config: %s", err);
+    assert_int_equal(plan_start_state(s, j, s0), 1);
+    gear_model m;
+    assert_int_equal(model_init(&m, &cfg->model, err, sizeof err), GS_OK);
+    const job_options opt = {.poincare_period = run_poincare_period(&cfg->run, &m.d)};
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    if (job_run(ws, cfg, s0, &opt, out) != GS_OK) fail_msg("job_run: %s", out->message);
+    integ_workspace_free(ws);
+}
+
+/* The window of job o (of cfg, from s0), which reached the cap, integrated again on its own
+ * from the state the transient reached there at rtol: the same common periods at relative
+ * tolerance rtol.  Returns its period. */
+static int cap_window_again(const gs_config *cfg, const double *s0, const job_output *o, double rtol)
+{
+    const double Tc = o->model.d.common_period;
+    gs_config tc = *cfg;
+    /* the transient: fixed, its last common period as the window, ending at the cap */
+    tc.run.transient = TRANSIENT_FIXED;
+    tc.run.transient_periods = (double)(lround(o->transient_s / Tc) - 1);
+    tc.run.record_periods = 1;
+    const job_options none = {0};
+    job_output tr, w;
+    char err[512];
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    if (job_run(ws, &tc, s0, &none, &tr) != GS_OK) fail_msg("transient: %s", tr.message);
+    assert_close(tr.t_final, o->transient_s, 1e-12, 0, "the transient's end");
+    /* the window from there: the cap is a whole common period, so every excitation is at the
+     * phase it has at t = 0 (MODEL.md §6) */
+    tc.run.transient_periods = 0;
+    tc.run.record_periods = (o->t_final - o->transient_s) / Tc;
+    tc.run.rtol = rtol;
+    const job_options opt = {.poincare_period = o->observer.poincare_period};
+    if (job_run(ws, &tc, tr.s_final, &opt, &w) != GS_OK) fail_msg("window: %s", w.message);
+    integ_workspace_free(ws);
+    const int period = w.period;
+    job_output_free(&tr);
+    job_output_free(&w);
+    return period;
+}
+
+static void test_cap_window_keeps_rtol(void **state)
+{
+    (void)state;
+    char path[] = "/tmp/test_verdict_XXXXXX", err[1024];
+    const int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    assert_int_equal(write(fd, basin_spec, sizeof basin_spec - 1), (ssize_t)(sizeof basin_spec - 1));
+    close(fd);
+    sweep_plan s;
+    if (plan_load(path, 1000, &s, err, sizeof err) != GS_OK) fail_msg("plan: %s", err);
+    unlink(path);
+    /* starts where the window at aperiodic_rtol lost the period (found over the 80 starts:
+     * 12 of the 37 that end on the cap with period 8); one of them must show it */
+    static const size_t starts[] = {24, 33, 35};
+    int shown = 0;
+    for (size_t i = 0; i < sizeof starts / sizeof starts[0]; i++) {
+        gs_config cfg;
+        double s0[MODEL_NSTATE];
+        job_output o;
+        run_start(&s, starts[i], &cfg, s0, &o);
+        const int capped = o.transient_end == JOB_END_CAP && !o.lyap_tested;
+        const int loose = capped ? cap_window_again(&cfg, s0, &o, cfg.run.aperiodic_rtol) : -1;
+        printf("  750 r/min, start %zu: %s, period %d at rtol; its window at aperiodic_rtol: period %d\n", starts[i],
+               capped ? "the cap" : "judged", o.period, loose);
+        if (capped && o.period == 8) {
+            /* the re-run is the job's window: at rtol it shows the period again */
+            assert_int_equal(cap_window_again(&cfg, s0, &o, cfg.run.rtol), 8);
+            shown |= loose <= 0;
+        }
+        job_output_free(&o);
+    }
+    plan_free(&s);
+    assert_true(shown);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -196,6 +290,7 @@ int main(void)
         cmocka_unit_test(test_slow_edge_750),
         cmocka_unit_test(test_aperiodic_rtol),
         cmocka_unit_test(test_lyapunov_ends_transient),
+        cmocka_unit_test(test_cap_window_keeps_rtol),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
