@@ -32,7 +32,7 @@ typedef struct {
     size_t cols;
     char (*bif)[8];         /* rows: bifurcation label between the previous point and this one */
     double *bif_at;         /* rows: where (parameter); NaN if not located */
-    double mr[10], mi[10];  /* multipliers of the previous point */
+    double mr[MODEL_NSTATE], mi[MODEL_NSTATE]; /* multipliers of the previous point */
 } frf_table;
 
 /* An empty table for the points of hp. */

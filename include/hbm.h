@@ -71,7 +71,7 @@ typedef struct {
     double residual;    /* final max |R| / F_ref, F_ref = k̄_m · 1 μm */
     int singular;       /* Newton stopped on a singular Jacobian (the message says which coordinate is free) */
     /* hbm_continue's points: the Floquet multipliers (hbm_floquet) and their largest |μ| */
-    double mu_re[10], mu_im[10], max_multiplier;
+    double mu_re[MODEL_NSTATE], mu_im[MODEL_NSTATE], max_multiplier;
 } hbm_solve_info;
 
 /* Check cfg->hbm against cfg->model and build the problem (model, FFT plans, work
