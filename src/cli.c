@@ -480,6 +480,32 @@ static gs_status sim_setup(const cli_args *a, gs_config *cfg, loaded_config *l, 
     return GS_OK;
 }
 
+/* What a finished sim reports on stdout: the window, its observables and cost (wall: the
+ * job's seconds), the files when they were written (written), then the exponents. */
+static void print_sim_report(const cli_args *a, const gs_config *cfg, const job_output *job, double dom_order,
+                             double wall, int written)
+{
+    const gear_derived *d = &job->model.d;
+    const obs_result *r = &job->obs;
+    printf("gearsweep sim: n = %g r/min, T_at = %g N m, window %.6g–%.6g s (%.4g mesh periods)\n",
+           cfg->model.speed * 60 / (2 * M_PI), cfg->model.torque, r->t_from, r->t_to,
+           (r->t_to - r->t_from) / d->mesh_period);
+    if (cfg->run.transient == TRANSIENT_AUTO) print_settling(cfg, job);
+    printf("  contact regime       %s\n", observe_regime_name(r->regime));
+    printf("  y_p  p2p %9.4f um   mean %9.4f um\n", r->stat[OBS_YP].p2p * 1e6, r->stat[OBS_YP].mean * 1e6);
+    printf("  z_p  p2p %9.4f um   mean %9.4f um (axial means depend on the start: README, the model §6)\n",
+           r->stat[OBS_ZP].p2p * 1e6, r->stat[OBS_ZP].mean * 1e6);
+    printf("  dynamic mesh force   max F_y / (T_at/r_p) = %.4g\n", r->force_ratio);
+    printf("  dominant line of y_p order %.4g of the mesh frequency (%.6g Hz)\n", dom_order,
+           dom_order * d->omega_m / (2 * M_PI));
+    printf("  cost                 %ld steps (%ld rejected), %ld RHS evaluations, %ld switch restarts, %.3f s\n",
+           job->stats.steps, job->stats.rejected, job->stats.rhs_evals, job->stats.switch_restarts, wall);
+    if (written)
+        printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s, manifest.json\n", a->out_dir,
+               job->observer.n_samples, a->csv ? ", timeseries.csv" : "");
+    if (job->have_lyap) print_lyapunov(cfg, job);
+}
+
 static int cmd_sim(const cli_args *a)
 {
     char err[1024];
@@ -490,13 +516,9 @@ static int cmd_sim(const cli_args *a)
     const char *from;
     gs_status st = sim_setup(a, &cfg, &l, s0_buf, &s0, &from, err, sizeof err);
     if (st == GS_OK) st = manifest_prepare_dir(a->out_dir, "sim", a->force, err, sizeof err);
-    if (st != GS_OK) {
-        fprintf(stderr, "gearsweep: %s\n", err);
-        loaded_free(&l);
-        return gs_status_exit_code(st);
-    }
     integ_workspace *ws = NULL;
-    if ((st = integ_workspace_create(&ws, err, sizeof err)) != GS_OK) {
+    if (st == GS_OK) st = integ_workspace_create(&ws, err, sizeof err);
+    if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
         loaded_free(&l);
         return gs_status_exit_code(st);
@@ -516,30 +538,10 @@ static int cmd_sim(const cli_args *a)
                                  sizeof err);
     if (wst == GS_OK) wst = write_sim_manifest(a, &l, &cfg, from, err, sizeof err);
     loaded_free(&l);
-    const gear_derived *d = &job.model.d;
     const int rc = job.status != GS_OK ? gs_status_exit_code(job.status) : gs_status_exit_code(wst);
     if (job.status != GS_OK) fprintf(stderr, "gearsweep: sim: %s: %s\n", gs_status_text(job.status), job.message);
     if (wst != GS_OK) fprintf(stderr, "gearsweep: %s\n", err);
-    if (job.status == GS_OK) {
-        const obs_result *r = &job.obs;
-        printf("gearsweep sim: n = %g r/min, T_at = %g N m, window %.6g–%.6g s (%.4g mesh periods)\n",
-               cfg.model.speed * 60 / (2 * M_PI), cfg.model.torque, r->t_from, r->t_to,
-               (r->t_to - r->t_from) / d->mesh_period);
-        if (cfg.run.transient == TRANSIENT_AUTO) print_settling(&cfg, &job);
-        printf("  contact regime       %s\n", observe_regime_name(r->regime));
-        printf("  y_p  p2p %9.4f um   mean %9.4f um\n", r->stat[OBS_YP].p2p * 1e6, r->stat[OBS_YP].mean * 1e6);
-        printf("  z_p  p2p %9.4f um   mean %9.4f um (axial means depend on the start: README, the model §6)\n",
-               r->stat[OBS_ZP].p2p * 1e6, r->stat[OBS_ZP].mean * 1e6);
-        printf("  dynamic mesh force   max F_y / (T_at/r_p) = %.4g\n", r->force_ratio);
-        printf("  dominant line of y_p order %.4g of the mesh frequency (%.6g Hz)\n", dom_order,
-               dom_order * d->omega_m / (2 * M_PI));
-        printf("  cost                 %ld steps (%ld rejected), %ld RHS evaluations, %ld switch restarts, %.3f s\n",
-               job.stats.steps, job.stats.rejected, job.stats.rhs_evals, job.stats.switch_restarts, wall);
-        if (wst == GS_OK)
-            printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s, manifest.json\n", a->out_dir,
-                   job.observer.n_samples, a->csv ? ", timeseries.csv" : "");
-    }
-    if (job.status == GS_OK && job.have_lyap) print_lyapunov(&cfg, &job);
+    if (job.status == GS_OK) print_sim_report(a, &cfg, &job, dom_order, wall, wst == GS_OK);
     job_output_free(&job);
     return rc;
 }

@@ -988,6 +988,65 @@ static void test_continuation_speed(void **state)
     }
 }
 
+/* The integrator's up-sweep of cfg (each job from the previous one's final state) over a
+ * few speeds below and above 1222 r/min: the two speeds between which y_p's p2p more than
+ * doubles (NaN: no such jump) — where the lower branch ends. */
+static void up_sweep_jump(const gs_config *cfg, double *jump_lo, double *jump_hi)
+{
+    gs_config ic = *cfg;
+    ic.run.rtol = 1e-9;
+    set(&ic, "atol_um", "1e-8");
+    ic.run.transient_periods = 1500;
+    ic.run.record_periods = 20;
+    char err[512];
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    static const double speeds[] = {1200, 1210, 1215, 1219, 1221, 1222, 1222.5, 1223, 1224};
+    double s_prev[MODEL_NSTATE], p2p_prev = NAN;
+    *jump_lo = *jump_hi = NAN;
+    for (size_t k = 0; k < sizeof speeds / sizeof speeds[0]; k++) {
+        char v[32];
+        snprintf(v, sizeof v, "%g", speeds[k]);
+        set(&ic, "speed_rpm", v);
+        job_output out;
+        const job_options jopt = {0};
+        if (job_run(ws, &ic, k ? s_prev : NULL, &jopt, &out) != GS_OK) fail_msg("job_run: %s", out.message);
+        memcpy(s_prev, out.s_final, sizeof s_prev);
+        const double p2p = out.obs.stat[OBS_YP].p2p;
+        job_output_free(&out);
+        if (k > 0 && isnan(*jump_hi) && p2p > 2 * p2p_prev) *jump_lo = speeds[k - 1], *jump_hi = speeds[k];
+        p2p_prev = p2p;
+    }
+    integ_workspace_free(ws);
+}
+
+/* The rows of f where the parameter turns back by more than `reversal` (at most max of
+ * them, into at); their count. */
+static int turning_points(const frf_table *f, double reversal, long *at, int max)
+{
+    int turns = 0;
+    const double l0 = frf_param(f, 0);
+    double ext = l0;
+    long iext = 0;
+    int dirn = 0;
+    for (size_t k = 1; k < f->rows; k++) {
+        const double l = frf_param(f, k);
+        if (dirn == 0) {
+            if (fabs(l - l0) > reversal) dirn = l > l0 ? 1 : -1, ext = l, iext = (long)k;
+            continue;
+        }
+        if (dirn * (l - ext) > 0) {
+            ext = l, iext = (long)k;
+            continue;
+        }
+        if (dirn * (ext - l) <= reversal) continue;
+        if (turns < max) at[turns] = iext;
+        turns++;
+        dirn = -dirn, ext = l, iext = (long)k;
+    }
+    return turns;
+}
+
 /* Folds: with light damping (mesh_c and bearing damping × 0.2) and e_r = 5 μm the primary
  * resonance bends over at contact loss; the arc-length continuation must pass both turning
  * points of the resulting S (speed reverses twice), with the stability flipping there and
@@ -1016,77 +1075,31 @@ static void test_folds(void **state)
     assert_int_equal(hbm_continue(hp, frf_add_point, &f, &np, &fp, &fr, err, sizeof err), GS_OK);
     frf_locate(hp, &f);
     hbm_free(hp);
-    static struct {
-        long n;
-        double lambda[256], mmax[256];
-    } c;
-    c.n = (long)f.rows;
-    assert_true(c.n <= 256);
-    for (long k = 0; k < c.n; k++) {
-        c.lambda[k] = frf_param(&f, (size_t)k);
-        c.mmax[k] = frf_max_multiplier(&f, (size_t)k);
-    }
-    int turns = 0;
-    double first_fold = NAN;
     /* turning points of the parameter: reversals by more than 0.5 r/min (near a fold the
      * AFT's sampled contact makes the nearly vertical curve wiggle by less) */
     const double reversal = 0.5;
-    double ext = c.lambda[0];
-    long iext = 0;
-    int dirn = 0;
-    for (long k = 1; k < c.n; k++) {
-        const double l = c.lambda[k];
-        if (dirn == 0) {
-            if (fabs(l - c.lambda[0]) > reversal) dirn = l > c.lambda[0] ? 1 : -1, ext = l, iext = k;
-            continue;
-        }
-        if (dirn * (l - ext) > 0) {
-            ext = l, iext = k;
-            continue;
-        }
-        if (dirn * (ext - l) <= reversal) continue;
-        const long i = iext;
-        dirn = -dirn, ext = l, iext = k;
-        turns++;
+    long at[8];
+    const int turns = turning_points(&f, reversal, at, 8);
+    double first_fold = NAN;
+    for (int t = 0; t < turns && t < 8; t++) {
+        const size_t i = (size_t)at[t];
         /* the fold label sits on the turning point or near it, and is located there */
         long labelled = -1;
-        for (long j = i - 3; j <= i + 3; j++)
-            if (j >= 0 && j < c.n && !strcmp(f.bif[j], "fold")) labelled = j;
+        for (long j = at[t] - 3; j <= at[t] + 3; j++)
+            if (j >= 0 && j < (long)f.rows && !strcmp(f.bif[j], "fold")) labelled = j;
         printf("  turning point %d at %.3f r/min (max |mu| %.3f, %.3f, %.3f around it), fold label %s, at %.3f\n",
-               turns, c.lambda[i], c.mmax[i - 1], c.mmax[i], c.mmax[i + 1], labelled >= 0 ? "yes" : "no",
-               labelled >= 0 ? f.bif_at[labelled] : NAN);
+               t + 1, frf_param(&f, i), frf_max_multiplier(&f, i - 1), frf_max_multiplier(&f, i),
+               frf_max_multiplier(&f, i + 1), labelled >= 0 ? "yes" : "no", labelled >= 0 ? f.bif_at[labelled] : NAN);
         assert_true(labelled >= 0);
-        assert_close(f.bif_at[labelled], c.lambda[i], 0, reversal, "fold's bifurcation_at vs the turning point");
-        if (turns == 1) first_fold = c.lambda[i];
+        assert_close(f.bif_at[labelled], frf_param(&f, i), 0, reversal, "fold's bifurcation_at vs the turning point");
+        if (t == 0) first_fold = frf_param(&f, i);
     }
     assert_int_equal(turns, 2);
     frf_free(&f);
 
-    /* the integrator's up-sweep (each job from the previous one's final state) must jump off
-     * the lower branch at the first fold: lower-branch p2p just below it, a jump just above */
-    gs_config ic = cfg;
-    ic.run.rtol = 1e-9;
-    set(&ic, "atol_um", "1e-8");
-    ic.run.transient_periods = 1500;
-    ic.run.record_periods = 20;
-    integ_workspace *ws = NULL;
-    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
-    static const double speeds[] = {1200, 1210, 1215, 1219, 1221, 1222, 1222.5, 1223, 1224};
-    double s_prev[MODEL_NSTATE], jump_lo = NAN, jump_hi = NAN, p2p_prev = NAN;
-    for (size_t k = 0; k < sizeof speeds / sizeof speeds[0]; k++) {
-        char v[32];
-        snprintf(v, sizeof v, "%g", speeds[k]);
-        set(&ic, "speed_rpm", v);
-        job_output out;
-        const job_options jopt = {0};
-        if (job_run(ws, &ic, k ? s_prev : NULL, &jopt, &out) != GS_OK) fail_msg("job_run: %s", out.message);
-        memcpy(s_prev, out.s_final, sizeof s_prev);
-        const double p2p = out.obs.stat[OBS_YP].p2p;
-        job_output_free(&out);
-        if (k > 0 && isnan(jump_hi) && p2p > 2 * p2p_prev) jump_lo = speeds[k - 1], jump_hi = speeds[k];
-        p2p_prev = p2p;
-    }
-    integ_workspace_free(ws);
+    /* the integrator's up-sweep must jump off the lower branch at the first fold */
+    double jump_lo, jump_hi;
+    up_sweep_jump(&cfg, &jump_lo, &jump_hi);
     printf("  integrator up-sweep jumps between %g and %g r/min; HB fold at %.3f r/min\n", jump_lo, jump_hi, first_fold);
     assert_true(isfinite(jump_lo));
     assert_true(first_fold >= jump_lo && first_fold <= jump_hi);
