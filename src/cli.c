@@ -19,15 +19,13 @@
 #include "modes.h"
 #include "params.h"
 #include "spec.h"
-#include "spectrum.h"
 #include "status.h"
-#include "store.h"
-#include "summary.h"
 #include "plan.h"
 #include "sweep.h"
 #include "wallclock.h"
 #include "merge.h"
 #include "manifest.h"
+#include "simdir.h"
 #include "sweepdir.h"
 
 /* One entry per command: its synopsis and what it does (the usage text and `CMD --help`). */
@@ -453,73 +451,6 @@ static int cmd_params(const cli_args *a)
 
 /* ---- sim ---- */
 
-/* summary.csv: one row, job 0 with sim's columns; for `sim --job`, the sweep's key
- * columns and summary columns (a row of the sweep's summary.csv). */
-static gs_status write_sim_summary(const cli_args *a, const loaded_config *l, const job_output *job, char *err,
-                                   size_t errlen)
-{
-    char path[4096];
-    gs_status st;
-    store_file f;
-    snprintf(path, sizeof path, "%s/summary.csv", a->out_dir);
-    if ((st = store_open(&f, path, err, errlen)) != GS_OK) return st;
-    const summary_kind kind = l->have_plan ? SUMMARY_SWEEP : SUMMARY_SIM;
-    size_t row_len;
-    const int lyap_k = l->have_plan ? l->plan.base.run.lyapunov : 0;
-    char *row = summary_row(job, kind, lyap_k, &row_len);
-    if (!row) {
-        store_abort(&f);
-        return gs_fail(err, errlen, GS_ERR_NOMEM, "summary row: out of memory");
-    }
-    if (l->have_plan) sweepdir_key_header(f.fp, &l->plan); else fputs("job", f.fp);
-    fputc(',', f.fp);
-    summary_header(f.fp, kind, lyap_k);
-    fputc('\n', f.fp);
-    if (l->have_plan) sweepdir_key_columns(f.fp, &l->plan, l->unit); else fputc('0', f.fp);
-    fprintf(f.fp, ",%s\n", row);
-    free(row);
-    return store_commit(&f, err, errlen);
-}
-
-static gs_status write_sim_outputs(const cli_args *a, const loaded_config *l, const job_output *job, char *err,
-                                   size_t errlen, double *dominant_order)
-{
-    char path[4096];
-    gs_status st;
-    if ((st = write_sim_summary(a, l, job, err, errlen)) != GS_OK) return st;
-
-    const observer *o = &job->observer;
-    snprintf(path, sizeof path, "%s/timeseries.npy", a->out_dir);
-    if ((st = store_npy_write(path, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK) return st;
-    if (a->csv) {
-        char ts_header[256];
-        size_t at = 0;
-        for (int c = 0; c < OBS_TS_COLS; c++)
-            at += (size_t)snprintf(ts_header + at, sizeof ts_header - at, "%s%s", c ? "," : "", observe_ts_names[c]);
-        snprintf(path, sizeof path, "%s/timeseries.csv", a->out_dir);
-        if ((st = store_csv_matrix(path, ts_header, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK)
-            return st;
-    }
-
-    /* spectrum.csv: y_p z_p y_g z_g x delta_y in μm, orders of the mesh frequency */
-    *dominant_order = NAN;
-    if (o->n_samples >= 2) {
-        static const int cols[6] = {1 + Q_YP, 1 + Q_ZP, 1 + Q_YG, 1 + Q_ZG, 1 + Q_X, 1 + MODEL_NSTATE};
-        double *table;
-        size_t rows;
-        const double f_mesh = job->model.d.omega_m / (2 * M_PI);
-        if ((st = spectrum_table(o->samples, o->n_samples, OBS_TS_COLS, cols, 6, o->sample_dt, f_mesh, 1e6, &table,
-                                 &rows, dominant_order, err, errlen)) != GS_OK)
-            return st;
-        snprintf(path, sizeof path, "%s/spectrum.csv", a->out_dir);
-        st = store_csv_matrix(path, "freq_hz,order,y_p_um,z_p_um,y_g_um,z_g_um,x_um,delta_y_um", table, rows, 8, err,
-                              errlen);
-        free(table);
-        if (st != GS_OK) return st;
-    }
-    return GS_OK;
-}
-
 /* `lyapunov = k`: the job's k largest exponents over lyapunov_periods stroboscopic
  * periods (MODEL.md §11) — continued from where it ended (its final state and time), or
  * those of the λ₁ test that ended its transient, just before its window — and its
@@ -573,9 +504,6 @@ static gs_status write_sim_manifest(const cli_args *a, const loaded_config *l, c
 {
     char cmdline[8192];
     manifest_command_line(a->argc, a->argv, cmdline, sizeof cmdline);
-    int given[SPEC_MAX_KEYS] = {0};
-    for (size_t i = 0; i < config_key_count() && i < SPEC_MAX_KEYS; i++)
-        given[i] = l->origin.line[i] > 0 || l->origin.option[i] != NULL;
     const manifest_info mi = {
         .command = "sim", .version = GEARSWEEP_VERSION, .command_line = cmdline,
         .spec_path = a->spec ? l->spec_path : NULL,
@@ -583,7 +511,7 @@ static gs_status write_sim_manifest(const cli_args *a, const loaded_config *l, c
         .sets = a->sets.item, .n_sets = a->sets.n, .job = a->job,
         .direction = a->direction, .from = from,
     };
-    return manifest_write_config(a->out_dir, &mi, cfg, given, err, errlen);
+    return manifest_write_config(a->out_dir, &mi, cfg, &l->origin, err, errlen);
 }
 
 /* The configuration of `sim` (or of `sim --job`) and its start state: s0 stays NULL for
@@ -619,6 +547,32 @@ static gs_status sim_setup(const cli_args *a, gs_config *cfg, loaded_config *l, 
     return GS_OK;
 }
 
+/* What a finished sim reports on stdout: the window, its observables and cost (wall: the
+ * job's seconds), the files when they were written (written), then the exponents. */
+static void print_sim_report(const cli_args *a, const gs_config *cfg, const job_output *job, double dom_order,
+                             double wall, int written)
+{
+    const gear_derived *d = &job->model.d;
+    const obs_result *r = &job->obs;
+    printf("gearsweep sim: n = %g r/min, T_at = %g N m, window %.6g–%.6g s (%.4g mesh periods)\n",
+           cfg->model.speed * 60 / (2 * M_PI), cfg->model.torque, r->t_from, r->t_to,
+           (r->t_to - r->t_from) / d->mesh_period);
+    if (cfg->run.transient == TRANSIENT_AUTO) print_settling(cfg, job);
+    printf("  contact regime       %s\n", observe_regime_name(r->regime));
+    printf("  y_p  p2p %9.4f um   mean %9.4f um\n", r->stat[OBS_YP].p2p * 1e6, r->stat[OBS_YP].mean * 1e6);
+    printf("  z_p  p2p %9.4f um   mean %9.4f um (axial means depend on the start: README, the model §6)\n",
+           r->stat[OBS_ZP].p2p * 1e6, r->stat[OBS_ZP].mean * 1e6);
+    printf("  dynamic mesh force   max F_y / (T_at/r_p) = %.4g\n", r->force_ratio);
+    printf("  dominant line of y_p order %.4g of the mesh frequency (%.6g Hz)\n", dom_order,
+           dom_order * d->omega_m / (2 * M_PI));
+    printf("  cost                 %ld steps (%ld rejected), %ld RHS evaluations, %ld switch restarts, %.3f s\n",
+           job->stats.steps, job->stats.rejected, job->stats.rhs_evals, job->stats.switch_restarts, wall);
+    if (written)
+        printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s, manifest.json\n", a->out_dir,
+               job->observer.n_samples, a->csv ? ", timeseries.csv" : "");
+    if (job->have_lyap) print_lyapunov(cfg, job);
+}
+
 static int cmd_sim(const cli_args *a)
 {
     char err[1024];
@@ -629,13 +583,9 @@ static int cmd_sim(const cli_args *a)
     const char *from;
     gs_status st = sim_setup(a, &cfg, &l, s0_buf, &s0, &from, err, sizeof err);
     if (st == GS_OK) st = manifest_prepare_dir(a->out_dir, "sim", a->force, err, sizeof err);
-    if (st != GS_OK) {
-        fprintf(stderr, "gearsweep: %s\n", err);
-        loaded_free(&l);
-        return gs_status_exit_code(st);
-    }
     integ_workspace *ws = NULL;
-    if ((st = integ_workspace_create(&ws, err, sizeof err)) != GS_OK) {
+    if (st == GS_OK) st = integ_workspace_create(&ws, err, sizeof err);
+    if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
         loaded_free(&l);
         return gs_status_exit_code(st);
@@ -651,33 +601,14 @@ static int cmd_sim(const cli_args *a)
     integ_workspace_free(ws);
 
     double dom_order = NAN;
-    gs_status wst = write_sim_outputs(a, &l, &job, err, sizeof err, &dom_order);
+    gs_status wst = simdir_write(a->out_dir, &job, l.have_plan ? &l.plan : NULL, l.unit, a->csv, &dom_order, err,
+                                 sizeof err);
     if (wst == GS_OK) wst = write_sim_manifest(a, &l, &cfg, from, err, sizeof err);
     loaded_free(&l);
-    const gear_derived *d = &job.model.d;
     const int rc = job.status != GS_OK ? gs_status_exit_code(job.status) : gs_status_exit_code(wst);
     if (job.status != GS_OK) fprintf(stderr, "gearsweep: sim: %s: %s\n", gs_status_text(job.status), job.message);
     if (wst != GS_OK) fprintf(stderr, "gearsweep: %s\n", err);
-    if (job.status == GS_OK) {
-        const obs_result *r = &job.obs;
-        printf("gearsweep sim: n = %g r/min, T_at = %g N m, window %.6g–%.6g s (%.4g mesh periods)\n",
-               cfg.model.speed * 60 / (2 * M_PI), cfg.model.torque, r->t_from, r->t_to,
-               (r->t_to - r->t_from) / d->mesh_period);
-        if (cfg.run.transient == TRANSIENT_AUTO) print_settling(&cfg, &job);
-        printf("  contact regime       %s\n", observe_regime_name(r->regime));
-        printf("  y_p  p2p %9.4f um   mean %9.4f um\n", r->stat[OBS_YP].p2p * 1e6, r->stat[OBS_YP].mean * 1e6);
-        printf("  z_p  p2p %9.4f um   mean %9.4f um (axial means depend on the start: README, the model §6)\n",
-               r->stat[OBS_ZP].p2p * 1e6, r->stat[OBS_ZP].mean * 1e6);
-        printf("  dynamic mesh force   max F_y / (T_at/r_p) = %.4g\n", r->force_ratio);
-        printf("  dominant line of y_p order %.4g of the mesh frequency (%.6g Hz)\n", dom_order,
-               dom_order * d->omega_m / (2 * M_PI));
-        printf("  cost                 %ld steps (%ld rejected), %ld RHS evaluations, %ld switch restarts, %.3f s\n",
-               job.stats.steps, job.stats.rejected, job.stats.rhs_evals, job.stats.switch_restarts, wall);
-        if (wst == GS_OK)
-            printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s, manifest.json\n", a->out_dir,
-                   job.observer.n_samples, a->csv ? ", timeseries.csv" : "");
-    }
-    if (job.status == GS_OK && job.have_lyap) print_lyapunov(&cfg, &job);
+    if (job.status == GS_OK) print_sim_report(a, &cfg, &job, dom_order, wall, wst == GS_OK);
     job_output_free(&job);
     return rc;
 }
@@ -728,7 +659,8 @@ static gs_status parse_sweep_args(int argc, char **argv, sweep_args *a, char *er
          .hi = 4096},
         {.name = "--resume", .kind = CLI_FLAG, .to = &a->resume},
         {.name = "--quiet", .kind = CLI_FLAG, .to = &a->quiet},
-        {.name = "--shard", .kind = CLI_CHECKED, .to = a->shard, .needs = "K/N with 1 ≤ K ≤ N", .check = parse_shard},
+        {.name = "--shard", .kind = CLI_CHECKED, .to = a->shard, .needs = "K/N with 1 ≤ K ≤ N",
+         .check = parse_shard},
     };
     /* expand: the first two; merge: the first three; run: all */
     const cli_command c = {
