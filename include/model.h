@@ -25,6 +25,7 @@ typedef struct {
     double kc, ks;          /* k̄_m cos β, k̄_m sin β */
     double cc, cs;          /* c_m cos β, c_m sin β */
     double e_y;             /* e_r cos β: amplitude of the transverse transmission error */
+    double e_z;             /* e_r sin β: amplitude of the axial one (MODEL.md §3, §5) */
     double F_a0;            /* axial force per unit (1 + τ sin Ωt): 2 T_at/d_p tan α_n sin δ / cos β */
     double c_a;             /* axial_force = dynamic: F_a = c_a F_y, c_a = cos α_t tan α_n sin δ / cos β */
     int axial_dynamic;      /* axial_force = dynamic (MODEL.md §3) */

@@ -19,6 +19,7 @@ gs_status model_init(gear_model *m, const gear_params *p, char *err, size_t errl
     m->cc = p->mesh_c * m->cos_beta;
     m->cs = p->mesh_c * m->sin_beta;
     m->e_y = p->te * m->cos_beta;
+    m->e_z = p->te * m->sin_beta;
     /* MODEL.md §3: F_a = (2 T_p / d_p) tan α_n sin δ / cos β */
     m->F_a0 = 2.0 * p->torque / d->d_p * tan(p->pressure_angle) * sin(p->cone_angle) / m->cos_beta;
     /* MODEL.md §3, axial_force = dynamic: F_a = F_y cos α_t tan α_n sin δ / cos β */
@@ -80,6 +81,19 @@ static inline double deflection_rate(const gear_model *m, const double *s, doubl
     return s[5 + Q_YP] - s[5 + Q_YG] + s[5 + Q_X] - m->e_y * m->d.omega_m * cos_wt;
 }
 
+/* δ_z and δ̇_z of MODEL.md §5: δ_z = (z_p − z_g) − (y_p − y_g + x) tan β − e_z(t), each
+ * deflection with its own projection of e(t) subtracted (e_z = e_r sin β sin ω_m t). */
+static inline double axial_deflection(const gear_model *m, const double *s, double sin_wt)
+{
+    return (s[Q_ZP] - s[Q_ZG]) - (s[Q_YP] - s[Q_YG] + s[Q_X]) * m->tan_beta - m->e_z * sin_wt;
+}
+
+static inline double axial_deflection_rate(const gear_model *m, const double *s, double cos_wt)
+{
+    return (s[5 + Q_ZP] - s[5 + Q_ZG]) - (s[5 + Q_YP] - s[5 + Q_YG] + s[5 + Q_X]) * m->tan_beta -
+           m->e_z * m->d.omega_m * cos_wt;
+}
+
 /* The right-hand side given the excitation phases: sin ω_m t, cos ω_m t (MODEL.md §3,
  * e(t) and ė(t)) and sin Ω t (torque fluctuation).  Split out so that the harmonic
  * stiffness can share cos ω_m t instead of computing it a second time. */
@@ -90,8 +104,7 @@ static inline void rhs_core(const gear_model *m, double k_m, double sin_wt, doub
 
     /* MODEL.md §5: transverse and axial mesh deflections and forces */
     const double delta_y = deflection(m, s, sin_wt), delta_y_rate = deflection_rate(m, s, cos_wt);
-    const double delta_z = (s[Q_ZP] - s[Q_ZG]) - delta_y * m->tan_beta;
-    const double delta_z_rate = (s[5 + Q_ZP] - s[5 + Q_ZG]) - delta_y_rate * m->tan_beta;
+    const double delta_z = axial_deflection(m, s, sin_wt), delta_z_rate = axial_deflection_rate(m, s, cos_wt);
     const double F_y = k_m * m->cos_beta * model_dead_zone(delta_y, m->d.h_y) + m->cc * delta_y_rate;
     const double F_z = k_m * m->sin_beta * model_dead_zone(delta_z, m->d.h_z) + m->cs * delta_z_rate;
     /* MODEL.md §3: axial force of the cone angle, +F_a on the pinion, −F_a on the ring */
@@ -189,14 +202,14 @@ void model_switch_functions(const gear_model *m, double t, const double *s, doub
         }
     }
     if (m->d.h_y > 0 || m->d.h_z > 0) {
-        double dy;
-        model_mesh_deflection(m, t, s, &dy, NULL);
+        const double sin_wt = sin(m->d.omega_m * t);
         if (m->d.h_y > 0) {
+            const double dy = deflection(m, s, sin_wt);
             g[n++] = dy - m->d.h_y;
             g[n++] = dy + m->d.h_y;
         }
         if (m->d.h_z > 0) {
-            const double dz = (s[Q_ZP] - s[Q_ZG]) - dy * m->tan_beta;
+            const double dz = axial_deflection(m, s, sin_wt);
             g[n++] = dz - m->d.h_z;
             g[n++] = dz + m->d.h_z;
         }
@@ -253,6 +266,7 @@ static void jacobian_core(const gear_model *m, double k_m, const double a[MODEL_
     const gear_params *p = &m->p;
     const double ky = k_m * m->cos_beta * a[MODEL_BRANCH_Y];
     const double kz = k_m * m->sin_beta * a[MODEL_BRANCH_Z];
+    /* e_y(t) and e_z(t) do not depend on the state: they leave no trace in K or C */
     static const double ddy[5] = {1, 0, -1, 0, 1};   /* ∂δ_y/∂q = g_y */
     static const double sy[5] = {1, 0, -1, 0, 1};    /* sign of F_y on each left side */
     static const double sz[5] = {0, 1, 0, -1, 0};    /* sign of F_z */
@@ -288,9 +302,8 @@ static void jacobian_core(const gear_model *m, double k_m, const double a[MODEL_
 /* The slopes of the dead zones at the state s. */
 static void slopes_at(const gear_model *m, double t, const double *s, double a[MODEL_BRANCHES])
 {
-    double dy_val;
-    model_mesh_deflection(m, t, s, &dy_val, NULL);
-    const double dz_val = (s[Q_ZP] - s[Q_ZG]) - dy_val * m->tan_beta;
+    const double sin_wt = sin(m->d.omega_m * t);
+    const double dy_val = deflection(m, s, sin_wt), dz_val = axial_deflection(m, s, sin_wt);
     const double b_b = m->d.b_b;
     a[MODEL_BRANCH_Y] = model_dead_zone_slope(dy_val, m->d.h_y);
     a[MODEL_BRANCH_Z] = model_dead_zone_slope(dz_val, m->d.h_z);

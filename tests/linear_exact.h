@@ -108,7 +108,7 @@ LX_FN int lx_build(lx_system *L, const gear_params *p)
     const double cc = p->mesh_c * cb, cs = p->mesh_c * sb;
     const double ky = p->bearing_k_radial, kz = p->bearing_k_axial;
     const double cy = p->bearing_c_radial, cz = p->bearing_c_axial;
-    const double ey = p->te * cb;                         /* MODEL.md §3 */
+    const double ey = p->te * cb, ez = p->te * sb;        /* MODEL.md §3 */
     const double w = L->omega_m;
     /* MODEL.md §3: F_a = (2 T_p / d_p) tan α_n sin δ / cos β, T_p = T_at (1 + τ sin Ωt) */
     const double Fa0 = 2.0 * p->torque / L->d_p * tan(p->pressure_angle) * sin(p->cone_angle) / cb;
@@ -116,9 +116,9 @@ LX_FN int lx_build(lx_system *L, const gear_params *p)
     const double xfl = L->m_e * (L->r_p / p->inertia_pinion) * p->torque * p->torque_fluct;
 
     /* Rows written out from MODEL.md §5–6 with δ_y = y_p − y_g + x − e_y sin ω_m t and
-     * δ_z = z_p − z_g − tan β (y_p − y_g + x) + tan β e_y sin ω_m t:
+     * δ_z = z_p − z_g − tan β (y_p − y_g + x) − e_z sin ω_m t, e_z = e_r sin β:
      *   F_y = kc (y_p − y_g + x) + cc (ẏ_p − ẏ_g + ẋ) − kc e_y sin − cc e_y ω cos
-     *   F_z = ks (z_p − z_g − tb (y_p − y_g + x)) + cs (…)˙ + ks tb e_y sin + cs tb e_y ω cos */
+     *   F_z = ks (z_p − z_g − tb (y_p − y_g + x)) + cs (…)˙ − ks e_z sin − cs e_z ω cos */
     const double Krows[25] = {
         ky + kc,  0,       -kc,      0,       kc,       /* m_p ÿ_p + c_y ẏ_p + k_y y_p + F_y = 0 */
         -ks * tb, kz + ks, ks * tb,  -ks,     -ks * tb, /* m_p z̈_p + … + k_z z_p + F_z = F_a */
@@ -160,11 +160,11 @@ LX_FN int lx_build(lx_system *L, const gear_params *p)
     const double f0[LX_N] = {0, Fa_torque, 0, -Fa_torque, F0};
     memcpy(L->f0, f0, sizeof f0);
     /* mesh-frequency forcing: the e(t) terms moved to the right side (sin → real, cos → imag) */
-    const double complex gy = ey * (kc + I * w * cc);      /* from −F_y's e terms */
-    const double complex gz = tb * ey * (ks + I * w * cs); /* from F_z's e terms */
+    const double complex gy = ey * (kc + I * w * cc); /* from −F_y's e terms */
+    const double complex gz = ez * (ks + I * w * cs); /* from −F_z's e terms */
     /* dynamic F_a: the e terms of +c_a F_y on the z_p row's right side, i.e. −c_a gy */
     const double complex ga = dynamic ? c_a * gy : 0.0;
-    const double complex Fm[LX_N] = {gy, -gz - ga, -gy, gz + ga, gy};
+    const double complex Fm[LX_N] = {gy, gz - ga, -gy, -gz + ga, gy};
     memcpy(L->Fm, Fm, sizeof Fm);
     /* shaft-frequency forcing: torque fluctuation on x and (static F_a) on z_p, z_g */
     const double complex FO[LX_N] = {0, Fa_torque * p->torque_fluct, 0, -Fa_torque * p->torque_fluct, xfl};

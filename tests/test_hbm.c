@@ -75,7 +75,7 @@ static void build_linear(const gear_params *p, linear_system *L)
     L->M[0][0] = L->M[1][1] = p->mass_pinion;
     L->M[2][2] = L->M[3][3] = p->mass_gear;
     L->M[4][4] = d.m_e;
-    /* δ_y = y_p − y_g + x − e_y;  δ_z = z_p − z_g − tan β δ_y  (MODEL.md §5) */
+    /* δ_y = y_p − y_g + x − e_y;  δ_z = z_p − z_g − tan β (y_p − y_g + x) − e_z  (MODEL.md §5) */
     const double gy[5] = {1, 0, -1, 0, 1};
     const double gz[5] = {-tb, 1, tb, -1, -tb};
     /* F_y enters rows y_p (+), y_g (−), x (+); F_z rows z_p (+), z_g (−)  (MODEL.md §6, left side) */
@@ -97,12 +97,11 @@ static void build_linear(const gear_params *p, linear_system *L)
     const double e_y = p->te * cb;
     L->omega_m = d.omega_m;
     L->Omega = d.Omega;
-    /* the −e_y sin ω_m t inside δ_y (and −tan β times it inside δ_z) moved to the right */
+    /* the −e_y sin ω_m t inside δ_y and the −e_z sin ω_m t inside δ_z moved to the right */
+    const double e_z = p->te * sb;
     for (int i = 0; i < 5; i++) {
-        const double dirn = ry[i] * km * cb - rz[i] * km * sb * tb;
-        const double dirc = ry[i] * cm * cb - rz[i] * cm * sb * tb;
-        L->Fm_sin[i] = e_y * dirn;
-        L->Fm_cos[i] = e_y * d.omega_m * dirc;
+        L->Fm_sin[i] = ry[i] * km * cb * e_y + rz[i] * km * sb * e_z;
+        L->Fm_cos[i] = d.omega_m * (ry[i] * cm * cb * e_y + rz[i] * cm * sb * e_z);
     }
     /* F_a of MODEL.md §3: from the input torque (static), or c_a F_y (dynamic), whose δ_y and
      * δ̇_y terms join the axial rows (−c_a on z_p, +c_a on z_g, moved left) and whose e(t)
@@ -1113,7 +1112,10 @@ static double row_mismatch(const double *Ja, const double *Jf, size_t n, size_t 
 /* MODEL.md §6 at the defaults' clearances (b_b = 20 μm; τ = 0): the axial pair floats.
  * The balance is regular with the axial centre condition (mean of z_p + z_g zero), and the
  * solution is the one a start from rest settles on: same axial means, same p2p; the
- * common axial shift's multiplier is 1 and is not what decides stability. */
+ * common axial shift's multiplier is 1 and is not what decides stability.  H = 64: the
+ * axial mesh deflection, driven by e_z (MODEL.md §5), crosses its dead zone ±h_z every mesh
+ * period (inside it 8 % of the time here), and the series of those kinks converges slowly:
+ * z_p's mean is 2.3e-5 from the integration's at H = 16, 1.4e-5 at H = 32, 6e-7 at H = 64. */
 static void test_default_clearances(void **state)
 {
     (void)state;
@@ -1121,7 +1123,7 @@ static void test_default_clearances(void **state)
     config_defaults(&cfg);
     set(&cfg, "torque_fluct", "0");
     set(&cfg, "speed_rpm", "600");
-    cfg.hbm.harmonics = 16;
+    cfg.hbm.harmonics = 64;
     char err[512];
     hbm_problem *hp = NULL;
     assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
@@ -1131,8 +1133,8 @@ static void test_default_clearances(void **state)
     hbm_solve_info info;
     if (hbm_solve_cold(hp, X, &info, err, sizeof err) != GS_OK) fail_msg("default clearances, 600 r/min: %s", err);
     const double zp0 = X[1 * nc], zg0 = X[3 * nc];
-    printf("  b_b = 20 um, 600 r/min, H = 16: %ld Newton iterations; axial means %.10f, %.10f um\n", info.iters,
-           zp0 * 1e6, zg0 * 1e6);
+    printf("  b_b = 20 um, 600 r/min, H = %d: %ld Newton iterations; axial means %.10f, %.10f um\n", cfg.hbm.harmonics,
+           info.iters, zp0 * 1e6, zg0 * 1e6);
     assert_true(fabs(zp0 + zg0) <= 1e-12 * fabs(zp0));
 
     /* the integrator from rest at q = 0 */

@@ -200,7 +200,9 @@ static void reference_rhs(const gs_config *cfg, double t, double k_m, const doub
     const double yp = s[0], zp = s[1], yg = s[2], zg = s[3], x = s[4];
     const double vyp = s[5], vzp = s[6], vyg = s[7], vzg = s[8], vx = s[9];
     const double dy = yp - yg + x - e * cos(be), dyd = vyp - vyg + vx - edot * cos(be);
-    const double dz = (zp - zg) - dy * tan(be), dzd = (vzp - vzg) - dyd * tan(be);
+    /* each deflection with its own projection of e(t): −e cos β in δ_y, −e sin β in δ_z */
+    const double dz = (zp - zg) - (yp - yg + x) * tan(be) - e * sin(be);
+    const double dzd = (vzp - vzg) - (vyp - vyg + vx) * tan(be) - edot * sin(be);
     const double Fy = k_m * cos(be) * model_dead_zone(dy, hy) + p->mesh_c * cos(be) * dyd;
     const double Fz = k_m * sin(be) * model_dead_zone(dz, hz) + p->mesh_c * sin(be) * dzd;
     const double Tp = p->torque * (1 + p->torque_fluct * sin(W * t));

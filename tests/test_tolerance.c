@@ -10,14 +10,16 @@
  *    case of MODEL.md §9 (mesh_k_var = 0) it equals |q_s| + |Q_m| + |Q_Ω| of the exact
  *    solution (tests/linear_exact.h, derived independently of model.c), velocities
  *    ω_m |Q_m| + Ω |Q_Ω| — at the defaults and in the paper's HBM case, where the axial
- *    scale is four orders of magnitude below x's; atol_um > 0 overrides it (atol,
+ *    scale is two orders of magnitude below x's; atol_um > 0 overrides it (atol,
  *    atol·ω_m), atol_um = 0 gives rtol × scale.
  * 2. At rtol 1e-10 and the default absolute tolerance, p2p(z_p) is within 1e-6 relative of
  *    a converged run (rtol 1e-12, atol_um 1e-12).
  * 3. Over rtol 1e-6 … 1e-10 (default absolute tolerance) the error of every reported p2p
  *    and mean of y_p z_p y_g z_g x δ_y against a converged run (rtol 1e-12, default
- *    absolute tolerance) falls with every tenfold tightening, stays below 1000 × rtol,
- *    and at the default rtol is below 1e-5; the test prints the table.
+ *    absolute tolerance) falls with every tenfold tightening unless it is already below
+ *    rtol/10 (an error that small is set by where the steps happen to fall, not by the
+ *    tolerance: y_g's mean is off by 5.9e-10 at rtol 1e-7 and 7.3e-10 at 1e-8), stays below
+ *    1000 × rtol, and at the default rtol is below 1e-5; the test prints the table.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -113,8 +115,8 @@ static void test_scales_are_the_linear_response(void **state)
     (void)state;
     gs_config cfg;
     double scale[MODEL_NSTATE];
-    /* the paper's HBM case (MODEL.md §10, Figs. 12–13): no torque, so the axial pair moves
-     * four orders of magnitude less than x and must still keep its own scale */
+    /* the paper's HBM case (MODEL.md §10, Figs. 12–13): no torque, so only e_z (MODEL.md §5)
+     * moves the axial pair, two orders of magnitude less than x; it must keep its own scale */
     config_defaults(&cfg);
     set(&cfg, "mesh_k_var", "0");
     set(&cfg, "speed_rpm", "500");
@@ -123,7 +125,7 @@ static void test_scales_are_the_linear_response(void **state)
     set(&cfg, "te_um", "10");
     printf("  paper's HBM case, 500 r/min:\n");
     check_scales(&cfg, scale);
-    assert_true(scale[Q_ZP] < 1e-3 * scale[Q_X]);
+    assert_true(scale[Q_ZP] < 1e-2 * scale[Q_X]);
 
     config_defaults(&cfg);
     set(&cfg, "mesh_k_var", "0");
@@ -198,7 +200,7 @@ static void test_errors_fall_with_rtol(void **state)
         const char *what = s % 2 ? "mean" : "p2p";
         const char *obs = observe_channel_names[s / 2];
         for (int k = 0; k < NRTOL; k++) {
-            if (k > 0 && !(err[k][s] < err[k - 1][s]))
+            if (k > 0 && !(err[k][s] < err[k - 1][s]) && !(err[k][s] < 0.1 * atof(rtols[k])))
                 fail_msg("%s %s: error %.3g at rtol %s is not below %.3g at rtol %s", obs, what, err[k][s], rtols[k],
                          err[k - 1][s], rtols[k - 1]);
             if (!(err[k][s] <= 1e3 * atof(rtols[k])))
