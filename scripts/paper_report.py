@@ -82,6 +82,8 @@ RISE_DROP_TOL = 0.10       # ... and no step down by more than 10 % (the chaotic
                            # p2p scatter, 31.4–34.0 μm at the base case, MODEL.md §8, is ±4 %)
 LEVEL_SPREAD_TOL = 0.10    # (iv) "levels off": (max − min)/mean over 3000–4000 r/min ≤ 10 %
 STRONG_FACTOR = 0.5        # (v) "strongly": the peak's prominence at 2 c_m ≤ 0.5 × at 0.5 c_m
+AXIAL_MATCH_FACTOR = 1.25  # an axial case is reproduced when ours is within this factor of the
+                           # paper's value (the report prints the radial ratios beside it)
 
 
 class ReportError(Exception):
@@ -129,6 +131,27 @@ def axial_row(study, axis, value, pub_axial, static_p2p, dynamic_p2p, static_rad
         "dynamic_over_static": ratio(dynamic_p2p, static_p2p),
         "radial_dynamic_over_static": ratio(dynamic_radial, static_radial),
     }
+
+
+def axial_reproduced(ratio_ours_paper, factor=AXIAL_MATCH_FACTOR):
+    """Is an axial case reproduced: ours / paper within [1/factor, factor]?"""
+    return math.isfinite(ratio_ours_paper) and 1.0 / factor <= ratio_ours_paper <= factor
+
+
+def has_bearing_clearance(row):
+    """Does a published case (an axial_row with its "changes") run with the base case's bearing
+    clearance?  The PUBLISHED studies say "b_b = 0" where they remove it; Fig. 2 varies it."""
+    if row["axis"] == "bearing_clearance_um":
+        return row["value"] > 0
+    return "b_b = 0" not in row["changes"]
+
+
+def clearance_gain(rows, key):
+    """The base case's axial p2p (b_b = 20 μm, τ = 0.05) over the same without bearing
+    clearance (Figs. 4–5, τ = 0.05) in column key of the axial rows."""
+    base = next(r for r in rows if r["axis"] == "bearing_clearance_um")
+    bb0 = next(r for r in rows if r["axis"] == "torque_fluct" and r["value"] == 0.05)
+    return ratio(base[key], bb0[key])
 
 
 def dynamic_spec_text(text):
@@ -688,16 +711,16 @@ def section_amplitudes(A, table, axial):
     xd = [a["ratio_dynamic"] for a in axial]
     ar_dyn = [a["dynamic_p2p_um"] / t["ours_radial_p2p_um"] for a, t in zip(axial, table)]
     A("Radial: our p2p is %.2f–%.2f × the paper's value (half p2p: %.2f–%.2f ×), so the paper's "
-      "radial \"amplitude\" reads as p2p and is reproduced to the right order. Axial, with "
-      "MODEL.md's default thrust (`axial_force = static`, the paper's F_a from the input torque): "
-      "our p2p is only %.3f–%.3f × the paper's (%.0f–%.0f × smaller); our axial/radial p2p ratio "
-      "is %.4f–%.4f, the paper's %.3f–%.3f. With the thrust from the dynamic tooth force "
-      "(`axial_force = dynamic`, MODEL.md §3) it is %.2f–%.2f × the paper's (%.1f–%.1f × smaller; "
-      "axial/radial %.3f–%.3f): the larger part of the gap is the form of F_a, but neither form "
-      "reaches the paper's axial values, so its axial model must differ in a way it does not state. "
-      "Both forms side by side in the next table. Reported, not tuned."
+      "radial \"amplitude\" reads as p2p and is reproduced to the right order. Axial, with the "
+      "axial mesh deflection as the paper writes it (MODEL.md §5: δ_z subtracts the transmission "
+      "error's axial part e_z) and MODEL.md's default thrust (`axial_force = static`, the paper's "
+      "F_a from the input torque): our p2p is %.2f–%.2f × the paper's (%.1f–%.1f × smaller); our "
+      "axial/radial p2p ratio is %.3f–%.3f, the paper's %.3f–%.3f. With the thrust from the "
+      "dynamic tooth force (`axial_force = dynamic`, MODEL.md §3) it is %.2f–%.2f × the paper's "
+      "(axial/radial %.3f–%.3f). Both forms side by side, and which cases they reproduce, in the "
+      "next section. Reported, not tuned."
       % (min(rr), max(rr), min(rr) / 2, max(rr) / 2, min(xs), max(xs), 1 / max(xs), 1 / min(xs),
-         min(ar_ours), max(ar_ours), min(ar_pub), max(ar_pub), min(xd), max(xd), 1 / max(xd), 1 / min(xd),
+         min(ar_ours), max(ar_ours), min(ar_pub), max(ar_pub), min(xd), max(xd),
          min(ar_dyn), max(ar_dyn)))
     A("")
 
@@ -745,6 +768,69 @@ def section_axial_trends(A, axial):
     A("")
 
 
+def span(vals):
+    """min–max of a list as "a–b" (one value: "a"), or "–" for none."""
+    if not vals:
+        return "–"
+    lo, hi = min(vals), max(vals)
+    return "%.2f" % lo if "%.2f" % lo == "%.2f" % hi else "%.2f–%.2f" % (lo, hi)
+
+
+def axial_summary(axial):
+    """One line for the summary: which axial cases each form reproduces, and the base case."""
+    parts = []
+    for form in ("static", "dynamic"):
+        hit = [a for a in axial if axial_reproduced(a["ratio_" + form])]
+        parts.append("`%s` %d of %d cases (ours / paper %s)" % (
+            form, len(hit), len(axial), span([a["ratio_" + form] for a in axial])))
+    base = next(a for a in axial if a["axis"] == "bearing_clearance_um")
+    return ("axial amplitude within × %g of the paper's: %s; the base case %.2f × (static), %.2f × (dynamic) — "
+            "**not reproduced**" % (AXIAL_MATCH_FACTOR, "; ".join(parts), base["ratio_static"], base["ratio_dynamic"]))
+
+
+def section_axial_reproduced(A, table, axial):
+    """What the two thrust forms reproduce of the paper's axial values, and what they leave
+    unexplained: the cases with bearing clearance (the base case among them) and the torque
+    fluctuation's effect."""
+    A("**What is reproduced.** A case counts as reproduced when our z_p p2p is within a factor "
+      "%g of the paper's value (the radial p2p above is %s × the paper's)." % (
+          AXIAL_MATCH_FACTOR, span([t["ratio_radial_p2p"] for t in table])))
+    A("")
+    A("| group | cases | static / paper | dynamic / paper | reproduced (static, dynamic) |")
+    A("|---|---|---|---|---|")
+    groups = [("b_b = 0, τ = 0", lambda a: not has_bearing_clearance(a) and
+               not (a["axis"] == "torque_fluct" and a["value"] > 0)),
+              ("b_b = 0, τ > 0", lambda a: a["axis"] == "torque_fluct" and a["value"] > 0),
+              ("b_b = 20 μm (the base case and Figs. 6–9)", has_bearing_clearance)]
+    for name, member in groups:
+        rows = [a for a in axial if member(a)]
+        A("| %s | %s | %s | %s | %d, %d of %d |" % (
+            name, ", ".join("%s %s" % (r["study"], case_label(r)) for r in rows),
+            span([r["ratio_static"] for r in rows]), span([r["ratio_dynamic"] for r in rows]),
+            sum(axial_reproduced(r["ratio_static"]) for r in rows),
+            sum(axial_reproduced(r["ratio_dynamic"]) for r in rows), len(rows)))
+    A("")
+    base = next(a for a in axial if a["axis"] == "bearing_clearance_um")
+    tf = [a for a in axial if a["axis"] == "torque_fluct"]
+    t0 = next(a for a in tf if a["value"] == 0)
+    t2 = next(a for a in tf if a["value"] == 0.2)
+    A("**What is not.** The base case (Fig. 2) is %.2f × the paper's with the static thrust and "
+      "%.2f × with the dynamic one: short with either. The gap sits where the paper's axial values "
+      "grow and ours grow less: (1) the bearing clearance — the paper's z_p \"amplitude\" at the "
+      "base case is %.2f × its value without bearing clearance (Figs. 4–5, τ = 0.05), ours %.2f × "
+      "(static) and %.2f × (dynamic); (2) the torque fluctuation — from τ = 0 to 0.2 (b_b = 0) the "
+      "paper's rises %s, ours %s (static) and %s (dynamic). Neither larger effect follows from "
+      "the model as the paper states it (MODEL.md §3–6); the one input the paper leaves out, "
+      "its mesh stiffness (MODEL.md §7 estimates it), sets the axial mesh spring k_m sin β as "
+      "well as the transverse one, and is not tuned here." % (
+          base["ratio_static"], base["ratio_dynamic"], clearance_gain(axial, "paper_axial_um"),
+          clearance_gain(axial, "static_p2p_um"), clearance_gain(axial, "dynamic_p2p_um"),
+          pct(relative_increase(t0["paper_axial_um"], t2["paper_axial_um"])),
+          pct(relative_increase(t0["static_p2p_um"], t2["static_p2p_um"])),
+          pct(relative_increase(t0["dynamic_p2p_um"], t2["dynamic_p2p_um"]))))
+    A("")
+
+
 def section_axial(A, build, table, axial):
     """The axial question: the static and the dynamic cone-angle thrust side by side, and the
     operating points that two studies share."""
@@ -769,6 +855,7 @@ def section_axial(A, build, table, axial):
             f3(a["radial_dynamic_over_static"], 6), a["period_static"] or "–", a["period_dynamic"] or "–"))
     A("")
     section_axial_trends(A, axial)
+    section_axial_reproduced(A, table, axial)
     rad = [abs(a["radial_dynamic_over_static"] - 1) for a in axial]
     rad_per = [abs(a["radial_dynamic_over_static"] - 1) for a in axial if period_rank(a["period_static"]) not in
                (None, math.inf)]
@@ -1235,6 +1322,7 @@ def report(binary, build, out, times, jobs, t_start=None, fresh=True):
                      claim_speed(A, sums, out)]
     summary_v, curves = claim_damping(A, binary, build, sums, out)
     summary_lines.append(summary_v)
+    summary_lines.append(axial_summary(axial))
     A("## Summary of the claims")
     A("")
     for s in summary_lines:

@@ -72,6 +72,33 @@ class AxialTable(unittest.TestCase):
             pr.dynamic_spec_text(text + "axial_force = static\n")
 
 
+class AxialReproduction(unittest.TestCase):
+    def test_within_the_factor_either_way(self):
+        f = pr.AXIAL_MATCH_FACTOR
+        for r, want in ((1.0, True), (f, True), (1.0 / f, True), (f * 1.01, False), (1.0 / f / 1.01, False),
+                        (math.nan, False)):
+            self.assertEqual(pr.axial_reproduced(r), want, r)
+
+    def test_bearing_clearance_of_a_case(self):
+        # against the specs the cases run: a [model] bearing_clearance_um of 0 removes it, a
+        # study that does not set it keeps the default (20 μm), Fig. 2 sweeps it
+        root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+        for study, spec, axis, cases, changes in pr.PUBLISHED:
+            ini = configparser.ConfigParser(strict=True, comment_prefixes=(";",))
+            ini.read(os.path.join(root, "sweeps", "paper", spec + ".ini"))
+            set_bb = ini["model"].get("bearing_clearance_um") if ini.has_section("model") else None
+            for value, _, _ in cases:
+                row = {"axis": axis, "value": value, "changes": changes}
+                want = value > 0 if axis == "bearing_clearance_um" else (set_bb is None or float(set_bb) > 0)
+                self.assertEqual(pr.has_bearing_clearance(row), want, (study, value))
+
+    def test_clearance_gain(self):
+        rows = [{"axis": "bearing_clearance_um", "value": 20, "k": 6.0},
+                {"axis": "torque_fluct", "value": 0, "k": 9.0},
+                {"axis": "torque_fluct", "value": 0.05, "k": 1.5}]
+        self.assertAlmostEqual(pr.clearance_gain(rows, "k"), 6.0 / 1.5)
+
+
 class LineEnergies(unittest.TestCase):
     def test_pure_mesh_tone(self):
         e = pr.line_energies(*mesh_signal([(1.0, 2.0)]))
