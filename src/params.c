@@ -71,7 +71,7 @@ static const config_key keys[] = {
     {"model", "mesh_k_shape", "", "", KEY_ENUM, offsetof(gs_config, model.mesh_k_shape), 1.0, 0, 0, 0, 0, 0,
      shape_choices, "mesh stiffness shape: harmonic or rectangular (1↔2 tooth pairs)"},
     {"model", "axial_force", "", "", KEY_ENUM, offsetof(gs_config, model.axial_force), 1.0, 0, 0, 0, 0, 0,
-     axial_force_choices, "cone-angle thrust F_a: static (from the input torque) or dynamic (from the tooth force F_y)"},
+     axial_force_choices, "cone-angle thrust F_a: static (the paper's formula, from the input torque) or dynamic (from the tooth force F_y)"},
     MODEL_REAL("mesh_c", "c_m", "N s/m", mesh_c, 1.0, 2595.6, 0, 0, 1e12, 0, "mesh damping"),
     MODEL_REAL("backlash_um", "2b", "μm", backlash, UM, 10, 0, 0, 1e5, 0, "total tooth backlash (half is used)"),
     MODEL_REAL("te_um", "e_r", "μm", te, UM, 20, 0, 0, 1e5, 0, "transmission error amplitude"),
