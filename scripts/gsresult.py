@@ -91,3 +91,40 @@ def timeseries_path(run_dir, job=None, direction=None):
     if job is None:
         return os.path.join(run_dir, "timeseries.npy")
     return os.path.join(run_dir, "timeseries_%d%s.npy" % (int(job), "_" + direction if direction else ""))
+
+
+# --- a sweep along one axis, by continuation branch ----------------------------------------
+
+def read_branches(path, axis="speed_rpm"):
+    """A summary.csv of a sweep along `axis` as {"up": {value: row}, "down": {value: row}}, the
+    successful rows only (a run without continuation = both files its rows under "up")."""
+    out = {"up": {}, "down": {}}
+    for r in read_csv(path):
+        if r["status"] == "ok":
+            out[r.get("direction") or "up"][float(r[axis])] = r
+    return out
+
+
+def period_class(row):
+    """The detected period of a summary row in words: "period N", "aperiodic" or "undetermined"."""
+    p = row["period"]
+    return "aperiodic" if p == "aperiodic" else ("undetermined" if p == "" else f"period {p}")
+
+
+def dynamics_class(row):
+    """The row's dynamics verdict (README "Dynamics"); "undetermined" where there is none."""
+    return row.get("dynamics") or "undetermined"
+
+
+def ranges(branch, classify=period_class):
+    """[[class, first value, last value, count]] over the ascending values of a branch
+    ({value: row}), consecutive values of one class, by classify(row)."""
+    out = []
+    for n in sorted(branch):
+        c = classify(branch[n])
+        if out and out[-1][0] == c:
+            out[-1][2] = n
+            out[-1][3] += 1
+        else:
+            out.append([c, n, n, 1])
+    return out

@@ -26,41 +26,15 @@ BRANCH_TOL = 0.05
 JUMP_TOL = 0.2
 
 
-def read_summary(path):
-    rows = gsresult.read_csv(path)
-    out = {"up": {}, "down": {}}
-    for r in rows:
-        if r["status"] != "ok":
-            continue
-        out[r.get("direction", "up")][float(r["speed_rpm"])] = r
-    return out
-
-
-def period_class(r):
-    p = r["period"]
-    return "aperiodic" if p == "aperiodic" else ("undetermined" if p == "" else f"period {p}")
-
-
-def dynamics_class(r):
-    return r.get("dynamics") or "undetermined"
+# the shared readers: a summary by branch, its rows' period and verdict, their speed ranges
+read_summary = gsresult.read_branches
+period_class = gsresult.period_class
+dynamics_class = gsresult.dynamics_class
+ranges = gsresult.ranges
 
 
 def has_dynamics(runs):
     return any("dynamics" in r for b in runs.values() for r in b.values())
-
-
-def ranges(branch, classify=period_class):
-    """[(class, first speed, last speed, count)] over the ascending speeds of a branch, by
-    classify(row): the detected period (default) or dynamics_class."""
-    out = []
-    for n in sorted(branch):
-        c = classify(branch[n])
-        if out and out[-1][0] == c:
-            out[-1][2] = n
-            out[-1][3] += 1
-        else:
-            out.append([c, n, n, 1])
-    return out
 
 
 def hysteresis(runs):
