@@ -567,13 +567,21 @@ def draw_lyapunov(ax_diagram, ax, summ, gmask, pos, dirs):
         ax.errorbar(pos[ok], lam[ok], yerr=np.where(np.isfinite(err[ok]), err[ok], 0), fmt="o", ms=2, lw=0.6,
                     color=colour, label=name, gid="lyap_1_" + d)
     ax.axhline(0.0, color="k", lw=0.6)
-    ax.set_ylabel("λ₁ (1/s)")
+    ax.set_ylabel("λ₁ [1/s]")
     ax.grid(True, lw=0.3, alpha=0.5)
     from matplotlib.patches import Patch
-    present = [k for k in DYNAMICS_SHADE if any(summ.raw["dynamics"][i] == k for i in np.nonzero(gmask)[0])]
+    verdicts = [summ.raw["dynamics"][i] for i in np.nonzero(gmask)[0]]
+    present = [k for k in DYNAMICS_SHADE if k in verdicts]
     if present:
-        ax.legend(handles=[Patch(color=DYNAMICS_SHADE[k][0], alpha=0.45, label=DYNAMICS_SHADE[k][1]) for k in present],
-                  loc="upper left", fontsize=7, ncol=len(present), title="dynamics (background)", title_fontsize=7)
+        # periodic jobs are the unshaded background; with both branches each has its half
+        handles = ([Patch(facecolor="white", edgecolor="0.6", lw=0.6, label="periodic")] if "periodic" in verdicts
+                   else []) + [Patch(color=DYNAMICS_SHADE[k][0], alpha=0.45, label=DYNAMICS_SHADE[k][1]) for k in present]
+        halves = "; upper half: up branch, lower half: down branch" if len(branches) > 1 else ""
+        # headroom above the exponents, so that the legend's band hides none of them
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, hi + 0.6 * (hi - lo))
+        ax.legend(handles=handles, loc="upper left", fontsize=7, ncol=len(handles),
+                  title="dynamics (background%s)" % halves, title_fontsize=7)
 
 
 def plot_bifurcation(run_dir, summ, args, out):
