@@ -123,18 +123,16 @@ check-sanitize:
 readme: $(BUILD)/gearsweep
 	scripts/update_readme.sh $(BUILD)/gearsweep
 
-# The README's first command: set up (with the plotting packages), build, run the smoke sweep
-# and show its table and the paths of its bifurcation diagram and amplitude curve.
+# The README's first command: set up (with the plotting packages), build, then
+# scripts/demo.sh: run sweeps/demo.ini (400–4000 r/min, up and down, λ₁) with its progress,
+# show its speed ranges by dynamics and period and the paths of its bifurcation diagram
+# (λ₁ under it) and amplitude curves.
 demo:
-	scripts/install_deps.sh build plot
-	$(MAKE) $(BUILD)/gearsweep
-	rm -rf $(BUILD)/demo
-	$(BUILD)/gearsweep run sweeps/smoke.ini -o $(BUILD)/demo
-	@echo; echo "== $(BUILD)/demo/summary.csv: sweeps/smoke.ini (speed x bearing clearance)"
-	@scripts/summary_table.py $(BUILD)/demo/summary.csv
-	@echo; echo "== figures of the same sweep (scripts/plot.py; make plot RUN=$(BUILD)/demo draws them all)"
-	@/usr/bin/python3 scripts/plot.py bifurcation $(BUILD)/demo
-	@/usr/bin/python3 scripts/plot.py amplitude $(BUILD)/demo
+	@echo "== demo: installing the Debian packages that are missing (scripts/install_deps.sh build plot)"
+	@scripts/install_deps.sh build plot
+	@echo "== demo: building $(BUILD)/gearsweep"
+	@$(MAKE) --no-print-directory $(BUILD)/gearsweep
+	@scripts/demo.sh $(BUILD)/gearsweep $(BUILD)/demo
 
 # Figures of a result directory (sim, run or hbm): make plot RUN=DIR [PLOT_KIND=bifurcation]
 # [PLOT_ARGS='--coord z_p'].  Installs python3-numpy and python3-matplotlib if missing.

@@ -5,7 +5,8 @@
 # mounts /proc, /sys, /dev, /dev/pts and a /dev/shm into it, installs git and make there and
 # nothing else, clones this checkout's committed HEAD into /root/gearsweep, and runs
 # `make demo` and then `make test` there exactly as the README writes them.  It passes only
-# when both exit 0, the demo printed its table and two PNG paths that are PNG files, and no
+# when both exit 0, the demo printed its table and two PNG paths that are PNG files, its
+# output passes tests/demo_check.py (the ranges it prints, its figures read back), and no
 # line of either output reports a skipped test.  Every mount is undone and the root deleted
 # on exit, whatever the exit.
 #
@@ -164,6 +165,9 @@ for f in $pngs; do
     fails+=("make demo's $f is not a PNG file")
 done
 grep -q '^== build/demo/summary.csv' "$work/demo.log" || fails+=("make demo printed no summary table")
+cp "$work/demo.log" "$root/root/demo.log"
+in_root "$work/demo_check.log" 'cd /root/gearsweep && /usr/bin/python3 tests/demo_check.py /root/demo.log build/demo /tmp' ||
+  fails+=("make demo's output fails tests/demo_check.py (its ranges table or figures; log above)")
 
 t_phase=$SECONDS
 in_root "$work/test.log" 'cd /root/gearsweep && make test' || fails+=("make test exited $?")
