@@ -38,14 +38,35 @@ if [ ! -e /usr/sbin/policy-rc.d ] && printf '%s\n' "${missing[@]}" | grep -qE '^
   $SUDO chmod 755 /usr/sbin/policy-rc.d
   trap '$SUDO rm -f /usr/sbin/policy-rc.d' EXIT
 fi
-$SUDO apt-get update -qq
+# Another apt or dpkg (unattended-upgrades, a second install) may hold the package locks:
+# wait up to lock_wait seconds for them instead of failing.  apt-get install waits by itself
+# (DPkg::Lock::Timeout); apt-get update's lock on the package lists does not heed that
+# option (apt 2.6), so an update that fails on a lock is tried again every 5 s.
+lock_wait=${GS_APT_LOCK_WAIT:-600}
+apt_opts=(-o "DPkg::Lock::Timeout=$lock_wait")
+apt_update() {
+  local waited=0 log
+  log=$(mktemp)
+  until $SUDO apt-get "${apt_opts[@]}" update -qq 2>"$log"; do
+    if ! grep -q 'Could not get lock' "$log" || [ "$waited" -ge "$lock_wait" ]; then
+      cat "$log" >&2
+      rm -f "$log"
+      return 1
+    fi
+    [ "$waited" -eq 0 ] && echo "install_deps.sh: waiting up to $lock_wait s for $(grep -m1 -o 'lock [^ ]*\. It is held by .*' "$log")" >&2
+    sleep 5
+    waited=$((waited + 5))
+  done
+  rm -f "$log"
+}
+apt_update
 if [ ${#missing[@]} -gt 0 ]; then
   echo "installing: ${missing[*]}" >&2
-  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  $SUDO apt-get "${apt_opts[@]}" install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 if [ ${#broken[@]} -gt 0 ]; then
   echo "reinstalling (installed, but $py cannot import them): ${broken[*]}" >&2
-  $SUDO apt-get install -y -qq --no-install-recommends --reinstall "${broken[@]}" >/dev/null
+  $SUDO apt-get "${apt_opts[@]}" install -y -qq --no-install-recommends --reinstall "${broken[@]}" >/dev/null
 fi
 for m in "${modules[@]}"; do
   imports "$m" || { echo "install_deps.sh: $py still cannot import $m: $("$py" -c "import $m" 2>&1 | tail -1)" >&2; exit 1; }
