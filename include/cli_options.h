@@ -4,7 +4,8 @@
  * cli_options_parse fills the targets and says, in the same words for every command:
  *   unknown option '--x'
  *   --set needs KEY=VALUE                               an option's value is missing
- *   -j needs a thread count from 1 to 4096, not '0'     the value is not one
+ *   -j needs a thread count from 1 to 4096, not '0'     the value is not one (a count is
+ *                                                       read by numtext.h: never wrapped)
  *   --force takes no value                              --force=…
  *   takes no --set: <why>                               an option the command refuses
  *   too many --set options (at most 256)
@@ -25,7 +26,8 @@ typedef enum {
     CLI_FLAG,       /* no value: *(int *)to = 1 */
     CLI_TEXT,       /* a value: *(const char **)to — one of `choices` when they are given */
     CLI_LIST,       /* a value each time the option is given, appended to *(cli_list *)to */
-    CLI_COUNT,      /* a whole number in [lo, hi]: *(long *)to */
+    CLI_COUNT,      /* a whole number in [lo, hi] (0 ≤ lo): *(long *)to; `needs` names it ("a
+                     * thread count"), the message adds "from lo to hi" */
     CLI_CHECKED,    /* a value that check() accepts (returns 0), which stores it in to */
     CLI_REFUSED     /* not taken by this command: `needs` says why */
 } cli_kind;
@@ -45,7 +47,7 @@ typedef struct {
     void *to;                       /* where the value goes (see cli_kind) */
     const char *value;              /* its placeholder, for "-o DIR is required" */
     const char *needs;              /* what the value must be ("a directory"); CLI_REFUSED: why */
-    double lo, hi;                  /* CLI_COUNT */
+    long lo, hi;                    /* CLI_COUNT */
     const char *const *choices;     /* CLI_TEXT: the admissible values (NULL-terminated), or NULL */
     int (*check)(const char *value, void *to);  /* CLI_CHECKED */
     int required;                   /* CLI_TEXT: the command cannot run without it */

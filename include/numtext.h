@@ -20,6 +20,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "status.h"
+
 typedef enum {
     NUMTEXT_OK = 0,
     NUMTEXT_NOT_NUMBER,     /* empty, or not a number at all */
@@ -33,6 +35,11 @@ typedef enum {
 
 /* The whole number in text, in [lo, hi], into *out (left alone unless NUMTEXT_OK). */
 numtext_result numtext_whole(const char *text, uint64_t lo, uint64_t hi, uint64_t *out);
+
+/* numtext_whole as a spec key's check: GS_ERR_INPUT with err = "KEY: 'TEXT' is not a whole
+ * number (WHAT: LO … HI)" or "KEY: 'TEXT' is out of range (WHAT: LO … HI)". */
+gs_status numtext_count(const char *key, const char *text, uint64_t lo, uint64_t hi, const char *what, uint64_t *out,
+                        char *err, size_t errlen);
 
 /* Room for every text below: "-1.2345678901234567e-308" and its terminator. */
 enum { NUMTEXT_MAX = 32 };

@@ -45,6 +45,9 @@
 #include "status.h"
 
 enum { PLAN_MAX_AXES = 16 };
+/* --max-jobs: 1 000 000 unless given; at most 10^9 (a plan checks every job before any
+ * runs).  --shard K/N: N ≤ 2^31 − 1 (shards past the chain count are empty). */
+enum { PLAN_MAX_JOBS_DEFAULT = 1000000, PLAN_MAX_JOBS_LIMIT = 1000000000, PLAN_MAX_SHARDS = 2147483647 };
 typedef enum { PLAN_GRID = 0, PLAN_ZIP = 1 } plan_mode;
 
 typedef struct {

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "model.h"
+#include "numtext.h"
 
 _Static_assert((int)BASINS_STATE == (int)MODEL_NSTATE, "basins and model state sizes differ");
 
@@ -82,13 +83,25 @@ static gs_status twice(const char *key, int first, char *err, size_t errlen)
     return gs_fail(err, errlen, GS_ERR_INPUT, "%s: given twice (first at line %d)", key, first);
 }
 
-/* A whole count 1 … 10^9 ("what" names it in the message). */
-static gs_status parse_count(const char *key, const char *tok, double v, size_t *n, char *err, size_t errlen)
+/* Counts of [basins]: at most 10^9 starts per sweep point (grid = one count per coordinate). */
+static const uint64_t max_count = 1000000000;
+
+/* "a, b, …" split into at most max trimmed items, each shorter than 128 bytes; the count, or
+ * −1 when there are more items or one is too long. */
+static int split_items(const char *value, char item[][128], int max)
 {
-    if (v < 1 || v > 1e9 || v != floor(v))
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s' is not a whole number of starts ≥ 1", key, tok);
-    *n = (size_t)v;
-    return GS_OK;
+    int n = 0;
+    for (const char *p = value;;) {
+        const char *c = strchr(p, ',');
+        const size_t len = c ? (size_t)(c - p) : strlen(p);
+        if (n == max || len >= 128) return -1;
+        memcpy(item[n], p, len);
+        item[n][len] = '\0';
+        trim(item[n], item[n], 128);
+        n++;
+        if (!c) return n;
+        p = c + 1;
+    }
 }
 
 static gs_status on_coord(basins_spec *b, int c, const char *key, const char *value, int line, char *err,
@@ -120,34 +133,40 @@ gs_status basins_key(basins_spec *b, const char *key, const char *value, int lin
     if (!b->first_line) b->first_line = line;
     const int c = find_coord(key);
     if (c >= 0) return on_coord(b, c, key, value, line, err, errlen);
-    double v[BASINS_GRID_MAX_COORDS + 1];
     char tok[128];
     trim(value, tok, sizeof tok);
     gs_status st;
+    uint64_t n;
     if (!strcmp(key, "grid")) {
         if (b->grid_line) return twice(key, b->grid_line, err, errlen);
-        const int n = parse_numbers(value, v, BASINS_GRID_MAX_COORDS + 1);
-        if (n < 1 || n > BASINS_GRID_MAX_COORDS)
-            return gs_fail(err, errlen, GS_ERR_INPUT, "grid: '%s': expected one or two whole numbers (points per "
-                           "varied coordinate)", tok);
-        for (int i = 0; i < n; i++)
-            if ((st = parse_count(key, tok, v[i], &b->grid_n[i], err, errlen)) != GS_OK) return st;
-        b->n_grid = n;
+        /* as many counts as there could be coordinates: whether they match the coordinates
+         * (one or two) is basins_finish's to say, once all of them are known */
+        char item[BASINS_STATE][128];
+        const int k = split_items(value, item, BASINS_STATE);
+        if (k < 0)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "grid: '%s': more counts than the %d state coordinates", tok,
+                           BASINS_STATE);
+        for (int i = 0; i < k; i++) {
+            if ((st = numtext_count(key, item[i], 1, max_count, "points per varied coordinate", &n, err, errlen)) != GS_OK)
+                return st;
+            if (i < BASINS_GRID_MAX_COORDS) b->grid_n[i] = (size_t)n;
+        }
+        b->n_grid = k;
         b->grid_line = line;
         return GS_OK;
     }
     if (!strcmp(key, "random")) {
         if (b->random_line) return twice(key, b->random_line, err, errlen);
-        if (parse_number(value, &v[0])) return gs_fail(err, errlen, GS_ERR_INPUT, "random: '%s' is not a number", tok);
-        if ((st = parse_count(key, tok, v[0], &b->n_random, err, errlen)) != GS_OK) return st;
+        if ((st = numtext_count(key, value, 1, max_count, "starts per sweep point", &n, err, errlen)) != GS_OK) return st;
+        b->n_random = (size_t)n;
         b->random_line = line;
         return GS_OK;
     }
     if (!strcmp(key, "seed")) {
         if (b->seed_line) return twice(key, b->seed_line, err, errlen);
-        if (parse_number(value, &v[0]) || v[0] < 0 || v[0] > 9007199254740992.0 || v[0] != floor(v[0]))
-            return gs_fail(err, errlen, GS_ERR_INPUT, "seed: '%s' is not a whole number 0 … 2^53", tok);
-        b->seed = (uint64_t)v[0];
+        if ((st = numtext_count(key, value, 0, NUMTEXT_EXACT_MAX, "the random states' seed", &n, err, errlen)) != GS_OK)
+            return st;
+        b->seed = n;
         b->seed_line = line;
         return GS_OK;
     }
@@ -172,8 +191,9 @@ gs_status basins_finish(basins_spec *b, const char *path, size_t max_starts, cha
     double n = 1;
     if (b->grid_line) {
         if (b->n_coords > BASINS_GRID_MAX_COORDS)
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s:%d: grid: a grid varies one or two coordinates, not %d",
-                           path, b->grid_line, b->n_coords);
+            return gs_fail(err, errlen, GS_ERR_INPUT,
+                           "%s:%d: grid: a grid varies one or two coordinates, not %d (random = N draws starts of "
+                           "more)", path, b->grid_line, b->n_coords);
         if (b->n_grid != b->n_coords)
             return gs_fail(err, errlen, GS_ERR_INPUT,
                            "%s:%d: grid: %d count%s for %d varied coordinate%s (one count per coordinate)", path,

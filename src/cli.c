@@ -17,6 +17,7 @@
 #include "job.h"
 #include "lyapunov.h"
 #include "modes.h"
+#include "numtext.h"
 #include "params.h"
 #include "spec.h"
 #include "status.h"
@@ -112,8 +113,8 @@ static gs_status parse_args(int argc, char **argv, cli_args *a, char *err, size_
          .needs = "a directory", .required = 1},
         {.name = "--force", .kind = CLI_FLAG, .to = &a->force},
         {.name = "--csv", .kind = CLI_FLAG, .to = &a->csv},
-        {.name = "--job", .kind = CLI_COUNT, .to = &a->job, .needs = "a job id (0, 1, …: expand lists them)",
-         .lo = 0, .hi = 1e15},
+        {.name = "--job", .kind = CLI_COUNT, .to = &a->job, .needs = "a job id", .lo = 0,
+         .hi = PLAN_MAX_JOBS_LIMIT - 1},
         {.name = "--direction", .kind = CLI_TEXT, .to = &a->direction, .needs = "up or down", .choices = directions},
         {.name = "--from", .kind = CLI_TEXT, .to = &a->from, .needs = "a run directory"},
     };
@@ -206,7 +207,7 @@ static gs_status load_job_config(const cli_args *a, gs_config *cfg, loaded_confi
     } else {
         snprintf(l->spec_path, sizeof l->spec_path, "%s", a->spec);
     }
-    gs_status st = plan_load(l->spec_path, 1000000, &l->plan, err, errlen);
+    gs_status st = plan_load(l->spec_path, PLAN_MAX_JOBS_DEFAULT, &l->plan, err, errlen);
     l->have_plan = 1;
     if (st != GS_OK) return st;
     const sweep_plan *s = &l->plan;
@@ -559,13 +560,20 @@ typedef struct {
 /* The word for n things: "1 job", "2 jobs". */
 static const char *plural(size_t n, const char *one, const char *many) { return n == 1 ? one : many; }
 
-/* --shard K/N into shard[0], shard[1]. */
+/* --shard K/N into shard[0], shard[1]: two whole numbers, 1 ≤ K ≤ N ≤ PLAN_MAX_SHARDS (the
+ * limit its option's message names). */
+_Static_assert(PLAN_MAX_SHARDS == 2147483647, "--shard's message names another limit");
 static int parse_shard(const char *v, void *to)
 {
-    int k, n, used = 0;
-    if (sscanf(v, "%d/%d%n", &k, &n, &used) != 2 || v[used] != '\0' || n < 1 || k < 1 || k > n) return -1;
+    const char *slash = strchr(v, '/');
+    char k_text[64];
+    uint64_t k, n;
+    if (!slash || (size_t)(slash - v) >= sizeof k_text) return -1;
+    snprintf(k_text, sizeof k_text, "%.*s", (int)(slash - v), v);
+    if (numtext_whole(slash + 1, 1, PLAN_MAX_SHARDS, &n) != NUMTEXT_OK || numtext_whole(k_text, 1, n, &k) != NUMTEXT_OK)
+        return -1;
     int *shard = to;
-    shard[0] = k, shard[1] = n;
+    shard[0] = (int)k, shard[1] = (int)n;
     return 0;
 }
 
@@ -578,19 +586,18 @@ static gs_status parse_sweep_args(int argc, char **argv, sweep_args *a, char *er
 {
     memset(a, 0, sizeof *a);
     a->shard[0] = a->shard[1] = 1;
-    a->max_jobs = 1000000;
+    a->max_jobs = PLAN_MAX_JOBS_DEFAULT;
     const int is_run = !strcmp(argv[1], "run"), is_merge = !strcmp(argv[1], "merge");
     const cli_option options[] = {
-        {.name = "--max-jobs", .kind = CLI_COUNT, .to = &a->max_jobs, .needs = "a whole number ≥ 1", .lo = 1,
-         .hi = 1e12},
+        {.name = "--max-jobs", .kind = CLI_COUNT, .to = &a->max_jobs, .needs = "a job count", .lo = 1,
+         .hi = PLAN_MAX_JOBS_LIMIT},
         {.name = "--set", .kind = CLI_REFUSED, .needs = no_set},
         {.name = "-o", .alias = "--output", .kind = CLI_TEXT, .to = &a->out_dir, .value = "DIR",
          .needs = "a directory", .required = 1},
-        {.name = "-j", .kind = CLI_COUNT, .to = &a->threads, .needs = "a thread count from 1 to 4096", .lo = 1,
-         .hi = 4096},
+        {.name = "-j", .kind = CLI_COUNT, .to = &a->threads, .needs = "a thread count", .lo = 1, .hi = 4096},
         {.name = "--resume", .kind = CLI_FLAG, .to = &a->resume},
         {.name = "--quiet", .kind = CLI_FLAG, .to = &a->quiet},
-        {.name = "--shard", .kind = CLI_CHECKED, .to = a->shard, .needs = "K/N with 1 ≤ K ≤ N",
+        {.name = "--shard", .kind = CLI_CHECKED, .to = a->shard, .needs = "K/N with 1 ≤ K ≤ N ≤ 2147483647",
          .check = parse_shard},
     };
     /* expand: the first two; merge: the first three; run: all */

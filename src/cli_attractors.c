@@ -43,9 +43,9 @@ static void print_table(const sweep_plan *s, const basinmap *T)
 /* DIR and --max-jobs; 0, or the exit code 2 after saying what is wrong. */
 static int parse_attractors_args(int argc, char **argv, const char **dir, size_t *max_jobs)
 {
-    long n = 1000000;
+    long n = PLAN_MAX_JOBS_DEFAULT;
     const cli_option options[] = {
-        {.name = "--max-jobs", .kind = CLI_COUNT, .to = &n, .needs = "a whole number ≥ 1", .lo = 1, .hi = 1e12},
+        {.name = "--max-jobs", .kind = CLI_COUNT, .to = &n, .needs = "a job count", .lo = 1, .hi = PLAN_MAX_JOBS_LIMIT},
     };
     cli_list dirs = {.n = 0};
     const cli_command c = {.synopsis = cli_synopsis("attractors"), .options = options, .n_options = 1,

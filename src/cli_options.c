@@ -1,10 +1,11 @@
 /* cli_options.c — the command-line parser of every command (include/cli_options.h). */
 #include "cli_options.h"
 
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "numtext.h"
 
 /* The option spelt by the len bytes at arg (its name or its alias), or NULL. */
 static const cli_option *find_option(const cli_command *c, const char *arg, size_t len)
@@ -46,10 +47,10 @@ static gs_status take_value(const cli_option *o, const char *as, const char *v, 
             return gs_fail(err, errlen, GS_ERR_INPUT, "too many %s options (at most %d)", as, CLI_LIST_MAX);
         return GS_OK;
     case CLI_COUNT: {
-        char *end;
-        const double x = strtod(v, &end);
-        if (end == v || *end || !(x >= o->lo && x <= o->hi) || x != floor(x))
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s needs %s, not '%s'", as, o->needs, v);
+        uint64_t x;
+        if (numtext_whole(v, (uint64_t)o->lo, (uint64_t)o->hi, &x) != NUMTEXT_OK)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s needs %s from %ld to %ld, not '%s'", as, o->needs, o->lo,
+                           o->hi, v);
         *(long *)o->to = (long)x;
         return GS_OK;
     }
@@ -90,6 +91,8 @@ static gs_status take_option(const cli_command *c, int argc, char **argv, int *i
         return GS_OK;
     }
     if (!v) {
+        if (*i + 1 >= argc && o->kind == CLI_COUNT)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s needs %s from %ld to %ld", as, o->needs, o->lo, o->hi);
         if (*i + 1 >= argc) return gs_fail(err, errlen, GS_ERR_INPUT, "%s needs %s", as, o->needs);
         v = argv[++*i];
     }

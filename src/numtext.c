@@ -61,6 +61,19 @@ numtext_result numtext_whole(const char *text, uint64_t lo, uint64_t hi, uint64_
     return NUMTEXT_OK;
 }
 
+gs_status numtext_count(const char *key, const char *text, uint64_t lo, uint64_t hi, const char *what, uint64_t *out,
+                        char *err, size_t errlen)
+{
+    const numtext_result r = numtext_whole(text, lo, hi, out);
+    if (r == NUMTEXT_OK) return GS_OK;
+    while (is_blank(*text)) text++;
+    int n = (int)strlen(text);
+    while (n > 0 && is_blank(text[n - 1])) n--;
+    return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%.*s' is %s (%s: %llu … %llu)", key, n > 60 ? 60 : n, text,
+                   r == NUMTEXT_BELOW || r == NUMTEXT_ABOVE ? "out of range" : "not a whole number", what,
+                   (unsigned long long)lo, (unsigned long long)hi);
+}
+
 /* The first of %.12g … %.17g of v within tol of it (tol 0: exactly v). */
 static void shortest_within(double v, double tol, char buf[NUMTEXT_MAX])
 {

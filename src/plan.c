@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "numtext.h"
 #include "params.h"
 
 uint64_t plan_hash(const void *data, size_t n)
@@ -246,17 +247,21 @@ static gs_status expand_spaced(plan_axis *ax, const char *raw, const char *s, in
     if (!close || *trim_left(close + 1) != '\0')
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected %s(a, b, n)", name, raw, is_log ? "log" : "lin");
     trim_copy(s + 4, (size_t)(close - s - 4), inner, sizeof inner);
-    double a, b, nr;
-    if (split_commas(inner, tok, 4) != 3 || parse_real(tok[0], &a) || parse_real(tok[1], &b) || parse_real(tok[2], &nr))
+    double a, b;
+    uint64_t nw = 0;
+    const int three = split_commas(inner, tok, 4) == 3;
+    const numtext_result nr = three ? numtext_whole(tok[2], 1, max_jobs, &nw) : NUMTEXT_NOT_NUMBER;
+    if (!three || parse_real(tok[0], &a) || parse_real(tok[1], &b) || nr == NUMTEXT_NOT_NUMBER)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected %s(a, b, n) with three numbers", name, raw,
                        is_log ? "log" : "lin");
-    if (nr < 1 || nr != floor(nr))
+    if (nr == NUMTEXT_NOT_WHOLE || nr == NUMTEXT_BELOW)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': n must be a whole number ≥ 1", name, raw);
     if (is_log && !(a > 0 && b > 0))
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': log needs a > 0 and b > 0", name, raw);
-    if (nr > (double)max_jobs)
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %.0f values, more than --max-jobs = %zu", name, nr, max_jobs);
-    size_t n = (size_t)nr;
+    if (nr == NUMTEXT_ABOVE)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': %s values, more than --max-jobs = %zu", name, raw, tok[2],
+                       max_jobs);
+    size_t n = (size_t)nw;
     if ((st = alloc_values(ax, n, max_jobs, err, errlen)) != GS_OK) return st;
     for (size_t i = 0; i < n; i++) {
         double f = n > 1 ? (double)i / (double)(n - 1) : 0.0, v;
@@ -370,13 +375,14 @@ static gs_status parse_keep(loader *L, char *err, size_t errlen)
         size_t len = c ? (size_t)(c - p) : strlen(p);
         char tok[128];
         trim_copy(p, len, tok, sizeof tok);
-        double v;
-        if (parse_real(tok, &v) || v < 0 || v != floor(v))
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s:%d: keep_timeseries: '%s' is not a job id", s->path,
-                           L->keep_line, tok);
-        if (v >= (double)s->n_jobs)
+        uint64_t v;
+        const numtext_result r = numtext_whole(tok, 0, s->n_jobs - 1, &v);
+        if (r == NUMTEXT_ABOVE)
             return gs_fail(err, errlen, GS_ERR_INPUT, "%s:%d: keep_timeseries: job %s does not exist (jobs 0–%zu)",
                            s->path, L->keep_line, tok, s->n_jobs - 1);
+        if (r != NUMTEXT_OK)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s:%d: keep_timeseries: '%s' is not a job id", s->path,
+                           L->keep_line, tok);
         s->keep[s->n_keep++] = (size_t)v;
         p = c ? c + 1 : p + len;
     }

@@ -96,8 +96,8 @@ for c in params sim hbm expand run merge attractors; do
   run "unknown_option_$c" 2 "gearsweep $c: unknown option '--bogus'" "" -- $c --bogus
 done
 for c in expand run merge attractors; do
-  run "max_jobs_without_value_$c" 2 "gearsweep $c: --max-jobs needs a whole number ≥ 1" "" -- $c x --max-jobs
-  run "max_jobs_zero_$c" 2 "gearsweep $c: --max-jobs needs a whole number ≥ 1, not '0'" "" -- $c x --max-jobs 0
+  run "max_jobs_without_value_$c" 2 "gearsweep $c: --max-jobs needs a job count from 1 to 1000000000" "" -- $c x --max-jobs
+  run "max_jobs_zero_$c" 2 "gearsweep $c: --max-jobs needs a job count from 1 to 1000000000, not '0'" "" -- $c x --max-jobs 0
 done
 for c in sim hbm run merge; do
   run "output_without_value_$c" 2 "gearsweep $c: -o needs a directory" "" -- $c x -o

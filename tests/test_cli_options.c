@@ -42,7 +42,7 @@ static gs_status parse(const char *line, parsed *p, char *err, size_t errlen)
          .required = 1},
         {.name = "--mode", .kind = CLI_TEXT, .to = &p->mode, .needs = "up or down", .choices = modes},
         {.name = "--set", .kind = CLI_LIST, .to = &p->sets, .needs = "KEY=VALUE"},
-        {.name = "-j", .kind = CLI_COUNT, .to = &p->count, .needs = "a count from 1 to 8", .lo = 1, .hi = 8},
+        {.name = "-j", .kind = CLI_COUNT, .to = &p->count, .needs = "a count", .lo = 1, .hi = 8},
         {.name = "--pair", .kind = CLI_CHECKED, .to = p->pair, .needs = "K/N", .check = parse_pair},
         {.name = "--no", .kind = CLI_REFUSED, .needs = "not here"},
     };
@@ -106,6 +106,10 @@ static void test_mistakes(void **state)
     expect("a -o d -j9", "-j needs a count from 1 to 8, not '9'");
     expect("a -o d -j 2.5", "-j needs a count from 1 to 8, not '2.5'");
     expect("a -o d -j x", "-j needs a count from 1 to 8, not 'x'");
+    /* past any integer type: refused as it is written, not wrapped into range */
+    expect("a -o d -j 4294967297", "-j needs a count from 1 to 8, not '4294967297'");
+    expect("a -o d -j 18446744073709551617", "-j needs a count from 1 to 8, not '18446744073709551617'");
+    expect("a -o d -j", "-j needs a count from 1 to 8");
     expect("a -o d --mode sideways", "--mode needs up or down, not 'sideways'");
     expect("a -o d --pair 2", "--pair needs K/N, not '2'");
     expect("a -o d --force=1", "--force takes no value");

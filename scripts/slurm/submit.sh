@@ -6,11 +6,16 @@
 # More sbatch options go in its variables, e.g. SBATCH_PARTITION=long SBATCH_TIMELIMIT=12:00:00.
 set -euo pipefail
 usage="usage: submit.sh SPEC OUTDIR [N [C [TASKS]]]"
-spec=$(realpath "${1:?$usage}")
-out=$(realpath -m "${2:?$usage}")
+[ $# -ge 2 ] && [ $# -le 5 ] || { echo "submit.sh: $usage" >&2; exit 2; }
+spec=$(realpath "$1")
+out=$(realpath -m "$2")
 n=${3:-16}
 cpus=${4:-8}
 tasks=${5:-1-$n}
+# N and C as written: decimal digits, at most 10 of them (no wrap in the shell's arithmetic)
+for v in "N=$n" "C=$cpus"; do
+  [[ ${v#*=} =~ ^[1-9][0-9]{0,9}$ ]] || { echo "submit.sh: ${v%%=*} = '${v#*=}' is not a whole number from 1; $usage" >&2; exit 2; }
+done
 here=$(dirname "$(realpath "$0")")
 
 mkdir -p "$out/logs"

@@ -14,15 +14,20 @@
 # starts a shard whose directory is new); --open-mode=append keeps every attempt in the log.
 set -euo pipefail
 usage="usage: sbatch --array=1-N sweep_array.sh SPEC OUTDIR N"
-spec=${1:?$usage}
-out=${2:?$usage}
-n=${3:?$usage}
+[ $# -eq 3 ] || { echo "sweep_array.sh: $usage" >&2; exit 2; }
+spec=$1 out=$2 n=$3
 gearsweep=${GEARSWEEP:-gearsweep}   # the program, if it is not on the PATH of the nodes
 
-k=${SLURM_ARRAY_TASK_ID:?$usage}
+# N and the task id as written: decimal digits, at most 10 of them, so that the shell
+# compares them without wrapping (gearsweep refuses a shard count above 2^31 - 1 itself)
+if ! [[ $n =~ ^[1-9][0-9]{0,9}$ ]]; then
+  echo "sweep_array.sh: N = '$n' is not a shard count (a whole number from 1)" >&2
+  exit 2
+fi
+k=${SLURM_ARRAY_TASK_ID:-}
 cpus=${SLURM_CPUS_PER_TASK:-1}
-if ! [ "$k" -ge 1 ] 2>/dev/null || [ "$k" -gt "$n" ]; then
-  echo "sweep_array.sh: array task $k outside 1-$n" >&2
+if ! [[ $k =~ ^[1-9][0-9]{0,9}$ ]] || [ "$k" -gt "$n" ]; then
+  echo "sweep_array.sh: array task '$k' outside 1-$n (SLURM_ARRAY_TASK_ID; $usage)" >&2
   exit 2
 fi
 echo "task ${SLURM_ARRAY_JOB_ID}_$k (job $SLURM_JOB_ID) attempt $((${SLURM_RESTART_COUNT:-0} + 1)) on $(hostname):" \

@@ -11,17 +11,26 @@
 #SBATCH --time=01:00:00
 set -euo pipefail
 usage="usage: sbatch sweep_merge.sh OUTDIR N"
-out=${1:?$usage}
-n=${2:?$usage}
+[ $# -eq 2 ] || { echo "sweep_merge.sh: $usage" >&2; exit 2; }
+out=$1 n=$2
 gearsweep=${GEARSWEEP:-gearsweep}
+# N as written: decimal digits, at most 10 of them (no wrap in the shell's arithmetic)
+if ! [[ $n =~ ^[1-9][0-9]{0,9}$ ]]; then
+  echo "sweep_merge.sh: N = '$n' is not a shard count (a whole number from 1)" >&2
+  exit 2
+fi
 
 shards=() missing=()
-for k in $(seq 1 "$n"); do
+for ((k = 1; k <= n; k++)); do
   shards+=("$out/shard_$k")
-  [ -e "$out/shard_$k/journal.bin" ] || missing+=("$k")
+  if ! [ -e "$out/shard_$k/journal.bin" ]; then
+    missing+=("$k")
+    [ ${#missing[@]} -lt 20 ] || break   # a huge N: the first 20 say enough
+  fi
 done
 if [ ${#missing[@]} -gt 0 ]; then
   list=$(IFS=,; echo "${missing[*]}")
+  [ ${#missing[@]} -lt 20 ] || list="$list,…"
   echo "sweep_merge.sh: $out: no journal of shard $list of $n (never ran): submit those tasks again (submit.sh SPEC $out $n C $list)" >&2
   exit 2
 fi
