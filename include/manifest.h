@@ -16,8 +16,9 @@ gs_status manifest_write(const char *dir, const sweep_plan *s, int shard_k, int 
 
 /* What made the directory of a single-configuration command (`sim`, `hbm`): its name,
  * version and command line, the spec's path and text (NULL: none) and the --set options;
- * for `sim --job`, the job, its direction (NULL: none) and the run directory its start
- * state came from (NULL: rest). */
+ * for `sim --job`, the job, its direction (NULL: none), the run directory given for its
+ * start (--from or RUNDIR; NULL: none) and the state it started from (NULL: rest) — its
+ * own of [basins], or the one its continuation chain handed it. */
 typedef struct {
     const char *command, *version, *command_line;
     const char *spec_path, *spec_text;
@@ -26,6 +27,7 @@ typedef struct {
     int n_sets;
     long job;               /* −1: not a sweep's job */
     const char *direction, *from;
+    const double *start_state;  /* MODEL_NSTATE values, SI */
 } manifest_info;
 
 /* DIR/manifest.json of `sim` or `hbm` (crash-safe): the fields of *mi, "parameters" — every

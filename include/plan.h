@@ -92,9 +92,11 @@ void plan_free(sweep_plan *s);
 /* The sweep point of a job and its start index there (0 without [basins]). */
 static inline size_t plan_point(const sweep_plan *s, size_t job) { return job / s->basins.n_starts; }
 static inline size_t plan_start(const sweep_plan *s, size_t job) { return job % s->basins.n_starts; }
-/* The job's own starting state in SI (basins.h) into s0 and 1; 0 when it has none (rest, or
- * the state a continuation hands on). */
-int plan_start_state(const sweep_plan *s, size_t job, double *s0);
+/* The state a unit starts from, the one rule that `run` and `sim --job` both follow: the
+ * job's own starting state of [basins] (basins.h, in SI, written into own), else the state
+ * its continuation chain handed it (handed; NULL: rest).  Returns own, handed, or NULL for
+ * rest. */
+const double *plan_unit_start(const sweep_plan *s, size_t unit, const double *handed, double own[BASINS_STATE]);
 
 /* The value index of every axis for a job (first axis slowest in grid mode). */
 void plan_indices(const sweep_plan *s, size_t job, size_t *idx);

@@ -36,7 +36,8 @@ void sweepdir_key_columns(FILE *fp, const sweep_plan *s, size_t unit);
  * continuation chain: the final state of the last unit before it that ran well, into s0
  * (MODEL_NSTATE values) with that unit in *from_unit; *from_unit = −1 for rest (no
  * continuation, the chain's first unit, or no good unit before it).  Refused when the
- * journal is another spec's or lacks a unit before this one. */
+ * journal is another spec's (with continuation or without) or lacks a unit before this
+ * one.  A job's own start of [basins] is the plan's (plan_unit_start), not the journal's. */
 gs_status sweepdir_start_state(const char *dir, const sweep_plan *s, size_t unit, double *s0, long *from_unit,
                                char *err, size_t errlen);
 

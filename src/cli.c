@@ -15,7 +15,9 @@
 
 #include "integ.h"
 #include "job.h"
+#include "basins.h"
 #include "lyapunov.h"
+#include "model.h"
 #include "modes.h"
 #include "numtext.h"
 #include "params.h"
@@ -434,7 +436,7 @@ static void print_settling(const gs_config *cfg, const job_output *job)
 /* The manifest of a sim directory: what ran (every key), what the spec, an axis or --set
  * gave, and for a sweep's job which one and where its start state came from. */
 static gs_status write_sim_manifest(const cli_args *a, const loaded_config *l, const gs_config *cfg,
-                                    const char *from, char *err, size_t errlen)
+                                    const char *from, const double *s0, char *err, size_t errlen)
 {
     char cmdline[8192];
     manifest_command_line(a->argc, a->argv, cmdline, sizeof cmdline);
@@ -443,13 +445,29 @@ static gs_status write_sim_manifest(const cli_args *a, const loaded_config *l, c
         .spec_path = a->spec ? l->spec_path : NULL,
         .spec_text = l->have_plan ? l->plan.text : l->text, .spec_len = l->have_plan ? l->plan.text_len : l->len,
         .sets = a->sets.item, .n_sets = a->sets.n, .job = a->job,
-        .direction = a->direction, .from = from,
+        .direction = a->direction, .from = from, .start_state = s0,
     };
     return manifest_write_config(a->out_dir, &mi, cfg, &l->origin, err, errlen);
 }
 
+/* "y_p = -30 um, x = 5 um": the varied coordinates of a job's own start of [basins]. */
+static void describe_start(const sweep_plan *s, size_t job, char *buf, size_t n)
+{
+    const basins_spec *b = &s->basins;
+    double v[BASINS_STATE];
+    basins_start_values(b, plan_point(s, job), plan_start(s, job), v);
+    buf[0] = '\0';
+    for (int i = 0; i < b->n_coords; i++) {
+        const size_t at = strlen(buf);
+        snprintf(buf + at, n - at, "%s%s = %.12g %s", i ? ", " : "", basins_coord_name(b->coord[i]), v[i],
+                 b->coord[i] < MODEL_DOF ? "um" : "m/s");
+    }
+}
+
 /* The configuration of `sim` (or of `sim --job`) and its start state: s0 stays NULL for
- * rest; *from is the run directory whose journal gave it. */
+ * rest; *from is the run directory given (--from, or RUNDIR as SPEC), whose journal must be
+ * the sweep's.  The start is the plan's rule (plan_unit_start) with what that journal's
+ * continuation chain handed the unit. */
 static gs_status sim_setup(const cli_args *a, gs_config *cfg, loaded_config *l, double *s0_buf, const double **s0,
                            const char **from, char *err, size_t errlen)
 {
@@ -458,23 +476,32 @@ static gs_status sim_setup(const cli_args *a, gs_config *cfg, loaded_config *l, 
     if (a->job < 0) return load_config(a, cfg, l, err, errlen);
     gs_status st = load_job_config(a, cfg, l, from, err, errlen);
     if (st != GS_OK) return st;
-    if (l->plan.base.run.continuation == CONTINUATION_NONE) return GS_OK;
+    const sweep_plan *s = &l->plan;
+    double handed[MODEL_NSTATE];
+    long v = -1;
+    if (*from && (st = sweepdir_start_state(*from, s, l->unit, handed, &v, err, errlen)) != GS_OK) return st;
+    const double *start = plan_unit_start(s, l->unit, v >= 0 ? handed : NULL, s0_buf);
+    if (start == handed) memcpy(s0_buf, handed, sizeof handed);
+    *s0 = start ? s0_buf : NULL;
+    if (s->basins.kind != BASINS_NONE) {
+        char values[256];
+        describe_start(s, (size_t)a->job, values, sizeof values);
+        printf("gearsweep sim: job %ld starts from start %zu of its [basins] (%s), as in the sweep\n", a->job,
+               plan_start(s, (size_t)a->job), values);
+        return GS_OK;
+    }
+    if (s->base.run.continuation == CONTINUATION_NONE) return GS_OK;
     if (!*from) {
-        const size_t c = plan_unit_chain(&l->plan, l->unit);
-        if (plan_chain_unit(&l->plan, c, 0) != l->unit)
+        const size_t c = plan_unit_chain(s, l->unit);
+        if (plan_chain_unit(s, c, 0) != l->unit)
             fprintf(stderr,
                     "gearsweep sim: warning: job %ld runs from rest, not from the state its continuation chain "
                     "handed it in the sweep; --from RUNDIR (or RUNDIR as SPEC) takes that state from the sweep's "
                     "journal\n", a->job);
-        return GS_OK;
-    }
-    long v;
-    if ((st = sweepdir_start_state(*from, &l->plan, l->unit, s0_buf, &v, err, errlen)) != GS_OK) return st;
-    if (v >= 0) {
-        *s0 = s0_buf;
-        const char *d = sweepdir_direction(&l->plan, (size_t)v);
+    } else if (v >= 0) {
+        const char *d = sweepdir_direction(s, (size_t)v);
         printf("gearsweep sim: job %ld starts from the final state of job %ld%s%s in %s/journal.bin\n", a->job,
-               v / l->plan.n_dir, d ? " " : "", d ? d : "", *from);
+               v / s->n_dir, d ? " " : "", d ? d : "", *from);
     } else {
         printf("gearsweep sim: job %ld starts from rest, as in the sweep (the first good job of its chain)\n", a->job);
     }
@@ -515,7 +542,7 @@ static int cmd_sim(const cli_args *a)
     double dom_order = NAN;
     gs_status wst = simdir_write(a->out_dir, &job, l.have_plan ? &l.plan : NULL, l.unit, a->csv, &dom_order, err,
                                  sizeof err);
-    if (wst == GS_OK) wst = write_sim_manifest(a, &l, &cfg, from, err, sizeof err);
+    if (wst == GS_OK) wst = write_sim_manifest(a, &l, &cfg, from, s0, err, sizeof err);
     loaded_free(&l);
     const gear_derived *d = &job.model.d;
     const int rc = job.status != GS_OK ? gs_status_exit_code(job.status) : gs_status_exit_code(wst);

@@ -6,6 +6,8 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "model.h"
+#include "numtext.h"
 #include "observe.h"
 #include "store.h"
 
@@ -171,6 +173,17 @@ gs_status manifest_write_config(const char *dir, const manifest_info *mi, const 
         if (mi->direction) json_cstr(fp, mi->direction); else fputs("null", fp);
         fputs(",\n  \"start_from\": ", fp);
         if (mi->from) json_cstr(fp, mi->from); else fputs("null", fp);
+        fputs(",\n  \"start_state\": ", fp);
+        if (mi->start_state) {
+            for (int i = 0; i < MODEL_NSTATE; i++) {
+                char v[NUMTEXT_MAX];
+                numtext_exact(mi->start_state[i], v);
+                fprintf(fp, "%s%s", i ? ", " : "[", v);
+            }
+            fputs("]", fp);
+        } else {
+            fputs("null", fp);
+        }
         fputs(",\n", fp);
     }
     fputs("  \"given\": {", fp);

@@ -629,11 +629,12 @@ void plan_free(sweep_plan *s)
     memset(s, 0, sizeof *s);
 }
 
-int plan_start_state(const sweep_plan *s, size_t job, double *s0)
+const double *plan_unit_start(const sweep_plan *s, size_t unit, const double *handed, double own[BASINS_STATE])
 {
-    if (s->basins.kind == BASINS_NONE) return 0;
-    basins_start_state(&s->basins, plan_point(s, job), plan_start(s, job), s0);
-    return 1;
+    if (s->basins.kind == BASINS_NONE) return handed;
+    const size_t job = unit / (size_t)s->n_dir;
+    basins_start_state(&s->basins, plan_point(s, job), plan_start(s, job), own);
+    return own;
 }
 
 void plan_indices(const sweep_plan *s, size_t job, size_t *idx)

@@ -70,16 +70,16 @@ static void fatal(run_state *R, gs_status st, const char *msg)
     atomic_store(&R->stop, 1);
 }
 
-/* Run one unit's job from s0 (NULL: the job's own start of [basins], else rest) into *out;
- * returns the status of its configuration (GS_OK when the job itself ran, whatever its own
- * status). */
-static gs_status compute_unit(const run_state *R, size_t unit, const double *s0, integ_workspace *ws,
+/* Run one unit's job into *out from the state plan_unit_start names (handed: what its
+ * continuation chain hands on, NULL: nothing); returns the status of its configuration
+ * (GS_OK when the job itself ran, whatever its own status). */
+static gs_status compute_unit(const run_state *R, size_t unit, const double *handed, integ_workspace *ws,
                               job_output *out)
 {
     const sweep_plan *s = R->s;
     const size_t job = unit / (size_t)s->n_dir;
-    double start[MODEL_NSTATE];
-    if (!s0 && plan_start_state(s, job, start)) s0 = start;
+    double own[MODEL_NSTATE];
+    const double *s0 = plan_unit_start(s, unit, handed, own);
     char msg[512];
     memset(out, 0, sizeof *out);
     gs_config cfg;

@@ -234,11 +234,7 @@ gs_status sweepdir_start_state(const char *dir, const sweep_plan *s, size_t unit
                                char *err, size_t errlen)
 {
     *from_unit = -1;
-    if (s->base.run.continuation == CONTINUATION_NONE) return GS_OK;
-    const size_t c = plan_unit_chain(s, unit), len = plan_chain_length(s);
-    size_t pos = 0;
-    while (pos < len && plan_chain_unit(s, c, pos) != unit) pos++;
-    if (pos == 0 || pos >= len) return GS_OK; /* the chain's first unit starts from rest */
+    /* whatever the spec, a directory named as the sweep's must hold this sweep's journal */
     char jpath[4096];
     sweepdir_path(jpath, 4096, dir, "journal.bin");
     journal_header h;
@@ -246,6 +242,11 @@ gs_status sweepdir_start_state(const char *dir, const sweep_plan *s, size_t unit
     if (st != GS_OK) return st;
     if (h.hash != s->hash || h.n_units != s->n_units)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: the journal of another spec (not this sweep's)", jpath);
+    if (s->base.run.continuation == CONTINUATION_NONE) return GS_OK;
+    const size_t c = plan_unit_chain(s, unit), len = plan_chain_length(s);
+    size_t pos = 0;
+    while (pos < len && plan_chain_unit(s, c, pos) != unit) pos++;
+    if (pos == 0 || pos >= len) return GS_OK; /* the chain's first unit starts from rest */
     chain_states C = {.s = s, .chain = c, .status = malloc(s->n_units), .s_final = malloc(s->n_units * MODEL_NSTATE * sizeof(double))};
     if (!C.status || !C.s_final) st = gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
     if (st == GS_OK) {
