@@ -72,12 +72,21 @@ typedef struct {
     double *known_feat, *known_size;
     int *known_id;
     size_t n_known;
+    /* the journal's torn tail, not read: its first byte, its length, the complete records in it */
+    long dropped_at, dropped_bytes;
+    size_t dropped_records;
 } basinmap;
 
-/* The map of the run in dir of spec s (DIR/spec.ini, plan_load): every finished unit of
- * DIR/journal.bin, refused when the journal is another spec's, grouped and matched.  m
- * must be freed with basinmap_free, also on failure. */
+/* The map of the finished run in dir of spec s (DIR/spec.ini, plan_load): every unit of
+ * DIR/journal.bin, grouped and matched.  Refused (GS_ERR_INPUT, naming what is missing): a
+ * journal of another spec, a lone shard, a run with units missing from its journal — an
+ * unfinished one, or one whose journal lost records past a damaged one (the message says
+ * how many).  m must be freed with basinmap_free, also on failure. */
 gs_status basinmap_build(basinmap *m, const char *dir, const sweep_plan *s, char *err, size_t errlen);
+
+/* What m->dropped_* say, as a sentence ("the journal's last N bytes, from byte X, were
+ * dropped: …"), for a journal with a torn tail (m->dropped_bytes > 0). */
+void basinmap_dropped_text(const basinmap *m, char *buf, size_t n);
 
 /* DIR/attractors.csv and DIR/basins.npy of m. */
 gs_status basinmap_write(const basinmap *m, const char *dir, char *err, size_t errlen);

@@ -75,6 +75,13 @@ gs_status journal_scan(const char *path, journal_header *h, journal_record_fn fn
 gs_status journal_scan_stream(FILE *fp, const char *name, journal_header *h, journal_record_fn fn, void *ctx,
                               long *good_end, long *torn, char *err, size_t errlen);
 
+/* The complete records that a torn tail holds (a byte damaged mid-journal ends the valid
+ * prefix there, and the records after it are dropped with it): from `from` (journal_scan's
+ * good_end) on, every record that passes its checksum and names a unit below n_units,
+ * found by its magic number, into *records. */
+gs_status journal_count_tail(const char *path, long from, uint64_t n_units, size_t *records, char *err,
+                             size_t errlen);
+
 /* The header alone (checked as journal_scan checks it), so that a caller can compare it
  * with what it expects before any record is handed over. */
 gs_status journal_read_header(const char *path, journal_header *h, char *err, size_t errlen);

@@ -59,6 +59,8 @@ typedef struct {
     sweep_progress p;
     int interrupted;    /* stopped by a signal: resumable */
     int abandoned;      /* a second signal: running jobs were abandoned */
+    long cut_at, cut_bytes;   /* --resume: the journal's torn tail cut off (bytes 0: none) */
+    size_t cut_records;       /* the complete records in it, whose jobs run again */
 } sweep_result;
 
 /* Run (or resume) the sweep into o->out_dir.  GS_OK when every unit of the shard is done

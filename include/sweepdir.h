@@ -41,6 +41,12 @@ void sweepdir_key_columns(FILE *fp, const sweep_plan *s, size_t unit);
 gs_status sweepdir_start_state(const char *dir, const sweep_plan *s, size_t unit, double *s0, long *from_unit,
                                char *err, size_t errlen);
 
+/* DIR/run.lock held exclusively (flock) in *fd, so that one gearsweep command at a time
+ * works in a sweep directory: a run (fresh or resumed) and `attractors`.  GS_ERR_INPUT when
+ * another one holds it.  must_create 0: a directory where the file can be neither created
+ * nor opened (read-only, never run in) leaves *fd = −1 with GS_OK — no run works there. */
+gs_status sweepdir_lock(const char *dir, int must_create, int *fd, char *err, size_t errlen);
+
 /* DIR/spec.ini: the spec's bytes as read (what `merge` and `--resume` compare; crash-safe). */
 gs_status sweepdir_write_spec(const char *dir, const sweep_plan *s, char *err, size_t errlen);
 

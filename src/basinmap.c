@@ -313,7 +313,7 @@ static gs_status group_points(basinmap *T, char *err, size_t errlen)
     free(jobs);
     free(label);
     free(rep);
-    if (st == GS_OK) qsort(T->rows, T->n_rows, sizeof *T->rows, cmp_row);
+    if (st == GS_OK && T->n_rows > 1) qsort(T->rows, T->n_rows, sizeof *T->rows, cmp_row);
     return st;
 }
 
@@ -399,17 +399,58 @@ static gs_status write_npy(const basinmap *T, const char *dir, char *err, size_t
 }
 
 /* Every finished unit of DIR's journal into R->u, after checking that the journal is
- * the one of DIR/spec.ini. */
-static gs_status read_journal(const char *dir, const sweep_plan *s, reader *R, char *err, size_t errlen)
+ * the one of DIR/spec.ini; its header into *h, and what of it was not read into m. */
+static gs_status read_journal(const char *dir, const sweep_plan *s, reader *R, journal_header *h, basinmap *m,
+                              char *err, size_t errlen)
 {
     char path[4096];
-    journal_header h;
+    long good_end = 0, torn = 0;
     sweepdir_path(path, sizeof path, dir, "journal.bin");
-    gs_status st = journal_read_header(path, &h, err, errlen);
-    if (st == GS_OK && (h.hash != s->hash || h.n_units != s->n_units))
+    gs_status st = journal_read_header(path, h, err, errlen);
+    if (st == GS_OK && (h->hash != s->hash || h->n_units != s->n_units))
         st = gs_fail(err, errlen, GS_ERR_INPUT, "%s: journal belongs to another spec than %s/spec.ini", path, dir);
-    if (st == GS_OK) st = journal_scan(path, &h, on_record, R, NULL, NULL, err, errlen);
+    if (st == GS_OK && h->shard_n > 1)
+        st = gs_fail(err, errlen, GS_ERR_INPUT,
+                     "%s: holds shard %u/%u of the sweep, not the whole run: merge the %u shards (gearsweep merge "
+                     "SHARD_DIR... -o ALL), then run attractors on ALL", dir, h->shard_k, h->shard_n, h->shard_n);
+    if (st == GS_OK) st = journal_scan(path, h, on_record, R, &good_end, &torn, err, errlen);
+    if (st == GS_OK && torn > 0) {
+        m->dropped_at = good_end;
+        m->dropped_bytes = torn;
+        st = journal_count_tail(path, good_end, h->n_units, &m->dropped_records, err, errlen);
+    }
     return st;
+}
+
+void basinmap_dropped_text(const basinmap *m, char *buf, size_t n)
+{
+    snprintf(buf, n,
+             "the journal's last %ld bytes, from byte %ld, were dropped: a record there is damaged or cut short, "
+             "and %zu complete record%s after it went with it", m->dropped_bytes, m->dropped_at, m->dropped_records,
+             m->dropped_records == 1 ? "" : "s");
+}
+
+/* A finished run, whole: every unit in the journal (which a lone shard is not either). */
+static gs_status check_finished(const basinmap *m, const char *dir, char *err, size_t errlen)
+{
+    const sweep_plan *s = m->s;
+    size_t found = 0, first_missing = 0;
+    for (size_t u = s->n_units; u-- > 0;)
+        if (m->units[u].have)
+            found++;
+        else
+            first_missing = u;
+    if (found == s->n_units) return GS_OK;
+    char dropped[300] = "";
+    if (m->dropped_bytes > 0) {
+        snprintf(dropped, sizeof dropped, "; ");
+        basinmap_dropped_text(m, dropped + 2, sizeof dropped - 2);
+    }
+    const char *what = s->n_dir == 2 ? "job runs (up and down)" : "jobs";
+    return gs_fail(err, errlen, GS_ERR_INPUT,
+                   "%s: the run is unfinished: %zu of its %zu %s are in journal.bin (job %zu is the first missing)%s; "
+                   "finish it (gearsweep run %s/spec.ini -o %s --resume), then run attractors", dir, found, s->n_units,
+                   what, first_missing / (size_t)s->n_dir, dropped, dir, dir);
 }
 
 gs_status basinmap_build(basinmap *m, const char *dir, const sweep_plan *s, char *err, size_t errlen)
@@ -417,12 +458,14 @@ gs_status basinmap_build(basinmap *m, const char *dir, const sweep_plan *s, char
     memset(m, 0, sizeof *m);
     m->s = s;
     reader R = {.s = s, .err = err, .errlen = errlen};
+    journal_header h;
     gs_status st = GS_OK;
     if (!(m->units = calloc(s->n_units, sizeof *m->units)) || !(m->unit_id = malloc(s->n_units * sizeof *m->unit_id)))
         st = gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
     R.u = m->units;
     if (st == GS_OK && (st = read_header(&R)) == GS_OK) m->have_lambda1 = R.col_lambda1 >= 0;
-    if (st == GS_OK) st = read_journal(dir, s, &R, err, errlen);
+    if (st == GS_OK) st = read_journal(dir, s, &R, &h, m, err, errlen);
+    if (st == GS_OK) st = check_finished(m, dir, err, errlen);
     if (st == GS_OK) st = group_points(m, err, errlen);
     if (R.names) free(R.names[0]);
     free(R.names);

@@ -786,6 +786,10 @@ static int cmd_run(int argc, char **argv)
     sigaction(SIGTERM, &sa, &old_term);
     sweep_result r;
     st = sweep_run(&s, &o, &r, err, sizeof err);
+    if (r.cut_bytes > 0)
+        fprintf(stderr, "gearsweep run: %s/journal.bin: its last %ld bytes, from byte %ld, were cut off (a damaged "
+                        "or torn record, and %zu complete record%s after it): their jobs are run again\n", a.out_dir,
+                r.cut_bytes, r.cut_at, r.cut_records, r.cut_records == 1 ? "" : "s");
     if (r.abandoned) {
         /* the running jobs still hold the spec: leave without freeing or waiting for them */
         fprintf(stderr, "gearsweep run: second signal: running jobs abandoned; %zu/%zu done and written to %s; "

@@ -7,6 +7,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <unistd.h>
 
 #include "basinmap.h"
 #include "cli.h"
@@ -67,16 +68,27 @@ int cli_attractors(int argc, char **argv)
     const int bad = parse_attractors_args(argc, argv, &dir, &max_jobs);
     if (bad) return bad;
     char err[1024], path[4096];
-    sweep_plan s;
-    sweepdir_path(path, sizeof path, dir, "spec.ini");
-    gs_status st = plan_load(path, max_jobs, &s, err, sizeof err);
+    sweep_plan s = {0};
     basinmap m = {0};
+    int lock_fd = -1;
+    /* held while it reads and writes: no run starts or resumes under it, and it reads no
+     * journal a run is still appending to */
+    gs_status st = sweepdir_lock(dir, 0, &lock_fd, err, sizeof err);
+    sweepdir_path(path, sizeof path, dir, "spec.ini");
+    if (st == GS_OK) st = plan_load(path, max_jobs, &s, err, sizeof err);
     if (st == GS_OK) st = basinmap_build(&m, dir, &s, err, sizeof err);
     if (st == GS_OK) st = basinmap_write(&m, dir, err, sizeof err);
+    if (lock_fd >= 0) close(lock_fd);
     int rc = gs_status_exit_code(st);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep attractors: %s\n", err);
     } else {
+        if (m.dropped_bytes > 0) {
+            char dropped[300];
+            basinmap_dropped_text(&m, dropped, sizeof dropped);
+            fprintf(stderr, "gearsweep attractors: warning: %s/journal.bin: %s (every job is in the records "
+                            "before it)\n", dir, dropped);
+        }
         print_table(&s, &m);
         fprintf(stderr, "gearsweep attractors: %zu points, %d attractors; wrote %s/attractors.csv, basins.npy\n",
                 s.n_points, m.n_attractors, dir);

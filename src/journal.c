@@ -247,6 +247,45 @@ done:
     return st;
 }
 
+gs_status journal_count_tail(const char *path, long from, uint64_t n_units, size_t *records, char *err,
+                             size_t errlen)
+{
+    *records = 0;
+    FILE *fp = fopen(path, "rb");
+    if (!fp) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    const uint32_t magic = RECORD_MAGIC;
+    unsigned char chunk[65536], *buf = NULL;
+    size_t cap = 0;
+    gs_status st = GS_OK;
+    /* the record at `from` is the damaged one: look for the next one after its first byte */
+    for (long pos = from + 1; fseek(fp, pos, SEEK_SET) == 0;) {
+        const size_t got = fread(chunk, 1, sizeof chunk, fp);
+        if (got < 4) break;
+        size_t i = 0;
+        while (i + 4 <= got && memcmp(chunk + i, &magic, 4) != 0) i++;
+        if (i + 4 > got) {
+            pos += (long)(got - 3);
+            continue;
+        }
+        const long at = pos + (long)i;
+        journal_record r;
+        int ok = fseek(fp, at, SEEK_SET) == 0 ? read_record(fp, &r, &buf, &cap) : 0;
+        if (ok < 0) {
+            st = gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", path);
+            break;
+        }
+        if (ok && r.unit < n_units) {
+            (*records)++;
+            pos = ftell(fp);
+        } else {
+            pos = at + 1;
+        }
+    }
+    free(buf);
+    fclose(fp);
+    return st;
+}
+
 gs_status journal_read_header(const char *path, journal_header *h, char *err, size_t errlen)
 {
     FILE *fp = fopen(path, "rb");

@@ -23,7 +23,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <fcntl.h>
-#include <sys/file.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -58,6 +57,8 @@ typedef struct {
     atomic_int stop;            /* stop dispatching: a signal or an error */
     atomic_int finished;        /* the team has returned */
     int lock_fd;                /* DIR/run.lock, held (flock) for the whole run */
+    long cut_at, cut_bytes;     /* --resume: the journal's torn tail that was cut off */
+    size_t cut_records;         /* the complete records in it */
 } run_state;
 
 static void fatal(run_state *R, gs_status st, const char *msg)
@@ -272,16 +273,10 @@ static void snapshot(run_state *R, double t0, int final, sweep_progress *p)
 }
 
 /* One run per directory at a time (a requeued batch task while the old one still runs
- * would otherwise journal every job twice): an exclusive flock on DIR/run.lock. */
+ * would otherwise journal every job twice): DIR/run.lock, held for the whole run. */
 static gs_status lock_dir(const char *dir, run_state *R, char *err, size_t errlen)
 {
-    char path[4096];
-    sweepdir_path(path, sizeof path, dir, "run.lock");
-    R->lock_fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0666);
-    if (R->lock_fd < 0) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
-    if (flock(R->lock_fd, LOCK_EX | LOCK_NB) != 0)
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: another gearsweep run is working in this directory", dir);
-    return GS_OK;
+    return sweepdir_lock(dir, 1, &R->lock_fd, err, errlen);
 }
 
 /* spec.ini, manifest.json and an empty journal in a prepared, locked directory. */
@@ -390,6 +385,12 @@ static gs_status resume_journal(const sweep_plan *s, const sweep_options *o, run
     if ((st = journal_scan(jpath, &h, resume_record, &C, &good_end, &torn, err, errlen)) != GS_OK) return st;
     if (h.hash != s->hash || h.n_units != s->n_units)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: journal belongs to another spec", jpath);
+    if (torn > 0) {
+        /* said, not silent: a crash tears one record, a damaged byte drops every one after it */
+        R->cut_at = good_end;
+        R->cut_bytes = torn;
+        if ((st = journal_count_tail(jpath, good_end, h.n_units, &R->cut_records, err, errlen)) != GS_OK) return st;
+    }
     return journal_reopen(&R->j, jpath, good_end, err, errlen);
 }
 
@@ -560,6 +561,9 @@ gs_status sweep_run(const sweep_plan *s, const sweep_options *o, sweep_result *r
     gs_status st = run_state_new(&R, s, o, err, errlen);
     if (st != GS_OK) return st;
     if ((st = open_output(s, o, R, err, errlen)) != GS_OK) goto out;
+    res->cut_at = R->cut_at;
+    res->cut_bytes = R->cut_bytes;
+    res->cut_records = R->cut_records;
     find_pending(R);
     const double t0 = wallclock_seconds();
     pthread_t team;

@@ -2,6 +2,9 @@
 #include "sweepdir.h"
 
 #include <errno.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -30,6 +33,24 @@ void sweepdir_timeseries_path(char *out, size_t n, const char *dir, const sweep_
     else
         snprintf(name, sizeof name, "timeseries_%zu.npy", unit);
     sweepdir_path(out, n, dir, name);
+}
+
+gs_status sweepdir_lock(const char *dir, int must_create, int *fd, char *err, size_t errlen)
+{
+    char path[4096];
+    sweepdir_path(path, sizeof path, dir, "run.lock");
+    *fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (*fd < 0 && !must_create && (errno == EACCES || errno == EROFS || errno == EPERM)) {
+        /* flock needs no write access: a lock file that exists is taken read-only */
+        *fd = open(path, O_RDONLY | O_CLOEXEC);
+        if (*fd < 0 && errno == ENOENT) return GS_OK;
+    }
+    if (*fd < 0) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
+    if (flock(*fd, LOCK_EX | LOCK_NB) != 0)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "%s: another gearsweep command (a run, or attractors) is working in this directory (%s is "
+                       "held)", dir, path);
+    return GS_OK;
 }
 
 gs_status sweepdir_write_spec(const char *dir, const sweep_plan *s, char *err, size_t errlen)
