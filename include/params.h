@@ -151,9 +151,20 @@ void config_format(const gs_config *c, const config_key *k, char *buf, size_t n)
 /* The key's current value in user units (ENUM/BOOL: index). */
 double config_get_user(const gs_config *c, const config_key *k);
 
+/* What one job may keep: stroboscopic points of its window (each a row of poincare.npy and
+ * of its journal record), and time-history samples (sim, keep_timeseries). */
+enum { RUN_MAX_POINCARE = 10000000, RUN_MAX_SAMPLES = 50000000 };
+
 /* Checks that involve more than one key (teeth, window, contact ratio for the
- * rectangular stiffness). err: "KEY: what is wrong". */
+ * rectangular stiffness), and every length against what it allocates or runs: the
+ * window's stroboscopic points (RUN_MAX_POINCARE), the integration's mesh periods and the
+ * Lyapunov exponents' intervals (at least one step each, against max_steps).
+ * err: "KEY: what is wrong". */
 gs_status config_validate(const gs_config *c, char *err, size_t errlen);
+
+/* The time history of a job's window (sim, a kept job of a sweep): at most RUN_MAX_SAMPLES
+ * samples at samples_per_period. */
+gs_status config_check_timeseries(const gs_config *c, char *err, size_t errlen);
 
 /* Derived quantities of MODEL.md §2 and §4. */
 typedef struct {

@@ -36,7 +36,10 @@ typedef gs_status (*spec_section_fn)(void *user, const char *section, const char
 gs_status spec_load(const char *path, gs_config *c, spec_origin *origin, spec_section_fn extra,
                     void *user, char *err, size_t errlen);
 
-/* The whole file (a pipe too) in one read: *text (NUL-terminated, freed by the caller) and *len. */
+/* The whole file (a pipe too) in one read: *text (NUL-terminated, freed by the caller) and
+ * *len.  Refused (GS_ERR_INPUT): a directory, and more than SPEC_MAX_BYTES (a spec is a few
+ * kB of text; /dev/zero or a data file given by mistake ends there, not in memory). */
+enum { SPEC_MAX_BYTES = 8 << 20 };
 gs_status spec_read_file(const char *path, char **text, size_t *len, char *err, size_t errlen);
 
 /* Apply spec text (len bytes; path names it in messages) on top of *c.  Refused: a line longer

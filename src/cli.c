@@ -517,6 +517,10 @@ static int cmd_sim(const cli_args *a)
     const double *s0;
     const char *from;
     gs_status st = sim_setup(a, &cfg, &l, s0_buf, &s0, &from, err, sizeof err);
+    char msg[512];
+    /* sim keeps the window's time history */
+    if (st == GS_OK && (st = config_check_timeseries(&cfg, msg, sizeof msg)) != GS_OK)
+        spec_locate(&l.origin, msg, err, sizeof err);
     if (st == GS_OK) st = manifest_prepare_dir(a->out_dir, "sim", a->force, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);

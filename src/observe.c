@@ -78,7 +78,7 @@ gs_status observe_init(observer *o, const gear_model *m, double t_from, double t
          * window of whole periods is exactly periodic for the spectrum */
         o->cap_samples = (size_t)floor(span / o->sample_dt + 1e-9);
         if (o->cap_samples == 0) o->cap_samples = 1;
-        if (o->cap_samples > 50000000)
+        if (o->cap_samples > RUN_MAX_SAMPLES)
             return gs_fail(err, errlen, GS_ERR_INPUT, "samples_per_period: the window would hold %zu samples", o->cap_samples);
         o->samples = malloc(o->cap_samples * OBS_TS_COLS * sizeof *o->samples);
         if (!o->samples) return gs_fail(err, errlen, GS_ERR_NOMEM, "time-history buffer: out of memory");
@@ -87,6 +87,11 @@ gs_status observe_init(observer *o, const gear_model *m, double t_from, double t
         o->poincare_period = poincare_period;
         /* both ends of a window of whole periods are stroboscopic points */
         o->cap_poincare = (size_t)floor(span / poincare_period + 1e-9) + 1;
+        if (o->cap_poincare > RUN_MAX_POINCARE) {
+            observe_free(o);
+            return gs_fail(err, errlen, GS_ERR_INPUT, "the window would hold %zu stroboscopic points (at most %d)",
+                           o->cap_poincare, RUN_MAX_POINCARE);
+        }
         o->poincare = malloc(o->cap_poincare * OBS_PC_COLS * sizeof *o->poincare);
         if (!o->poincare) {
             observe_free(o);

@@ -345,6 +345,8 @@ gs_status config_set(gs_config *c, const char *section, const char *name,
     return GS_OK;
 }
 
+static gs_status check_lengths(const run_options *r, const gear_derived *d, char *err, size_t errlen);
+
 gs_status config_validate(const gs_config *c, char *err, size_t errlen)
 {
     const gear_params *p = &c->model;
@@ -366,7 +368,92 @@ gs_status config_validate(const gs_config *c, char *err, size_t errlen)
                        "record_from: %.10g s must be before t_end = %.10g s", r->record_from, r->t_end);
     }
     gear_derived d;
-    return params_derive(p, &d, err, errlen);
+    gs_status st = params_derive(p, &d, err, errlen);
+    return st == GS_OK ? check_lengths(r, &d, err, errlen) : st;
+}
+
+/* The windows a job may record and the least it integrates (job.h's plan, MODEL.md §8):
+ * transient = fixed, the window of run_window; auto, a window of record_periods from the
+ * first common period after settle_min_periods stroboscopic periods at the earliest, or of
+ * aperiodic_periods after the verdict.  *key: the key that makes the longest window. */
+typedef struct {
+    double window;          /* s: the longest window */
+    const char *window_key;
+    double least_end;       /* s: the integration runs at least to here */
+    const char *end_key;
+} run_extent;
+
+static run_extent extent_of(const run_options *r, const gear_derived *d)
+{
+    run_extent e;
+    const double T_c = d->common_period;
+    if (r->transient == TRANSIENT_AUTO) {
+        const double W_rec = r->record_periods * T_c, W_ap = fmax(r->record_periods, r->aperiodic_periods) * T_c;
+        const double start = ceil(r->settle_min_periods * run_poincare_period(r, d) / T_c - 1e-9) * T_c;
+        e.window = fmax(W_rec, W_ap);
+        e.window_key = W_ap > W_rec ? "aperiodic_periods" : "record_periods";
+        e.least_end = start + W_rec;
+        e.end_key = start > W_rec ? "settle_min_periods" : "record_periods";
+        return e;
+    }
+    double t_from, t_to;
+    run_window(r, d, &t_from, &t_to);
+    e.window = t_to - t_from;
+    e.least_end = t_to;
+    if (r->record_periods > 0) {
+        e.window_key = "record_periods";
+        e.end_key = r->transient_periods > r->record_periods ? "transient_periods" : "record_periods";
+    } else {
+        e.window_key = e.end_key = "t_end"; /* the window is record_from … t_end */
+    }
+    return e;
+}
+
+/* What a job allocates and runs, against its limits, before anything runs: the window's
+ * stroboscopic points (kept in memory and in the journal record), the integration (one step
+ * per mesh period at the least, whatever the method, against max_steps) and the Lyapunov
+ * exponents' renormalisation intervals (one step each at the least). */
+static gs_status check_lengths(const run_options *r, const gear_derived *d, char *err, size_t errlen)
+{
+    const run_extent e = extent_of(r, d);
+    const double T_s = run_poincare_period(r, d), T_m = d->mesh_period;
+    const double points = floor(e.window / T_s + 1e-9) + 1;
+    if (points > RUN_MAX_POINCARE)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "%s: a window of %.6g s holds %.0f stroboscopic points (one per %.6g s), more than the %d a job "
+                       "keeps: shorten the window", e.window_key, e.window, points, T_s, RUN_MAX_POINCARE);
+    const double periods = e.least_end / T_m;
+    if (periods > r->max_steps)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "%s: the integration runs to t = %.6g s at least, %.0f mesh periods of at least one step each: "
+                       "more than max_steps = %.10g (shorten it, or raise max_steps)", e.end_key, e.least_end, periods,
+                       r->max_steps);
+    if (r->lyapunov > 0) {
+        /* lyapunov.c renormalises every mesh period, over one stroboscopic period to align
+         * and lyapunov_periods of them */
+        const double intervals = (r->lyapunov_periods + 1) * round(T_s / T_m);
+        if (intervals > r->max_steps)
+            return gs_fail(err, errlen, GS_ERR_INPUT,
+                           "lyapunov_periods: %.10g stroboscopic periods are %.0f mesh periods renormalised one by "
+                           "one, of at least one step each: more than max_steps = %.10g (shorten it, or raise "
+                           "max_steps)", r->lyapunov_periods, intervals, r->max_steps);
+    }
+    return GS_OK;
+}
+
+gs_status config_check_timeseries(const gs_config *c, char *err, size_t errlen)
+{
+    gear_derived d;
+    gs_status st = params_derive(&c->model, &d, err, errlen);
+    if (st != GS_OK) return st;
+    const run_extent e = extent_of(&c->run, &d);
+    const double samples = floor(e.window / (d.mesh_period / c->run.samples_per_period) + 1e-9);
+    if (samples > RUN_MAX_SAMPLES)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "%s: a window of %.6g s at samples_per_period = %d holds %.0f time-history samples, more than "
+                       "the %d a job keeps: shorten the window or lower samples_per_period", e.window_key, e.window,
+                       c->run.samples_per_period, samples, RUN_MAX_SAMPLES);
+    return GS_OK;
 }
 
 /* MODEL.md §2 (geometry), §3 (periods), §4 (clearances). */

@@ -577,7 +577,9 @@ static gs_status check_jobs(sweep_plan *s, const char *path, char *err, size_t e
     s->min_poincare_samples = (size_t)-1;
     for (size_t j = 0; j < s->n_jobs; j++) {
         gs_config c;
-        if ((st = check_job(s, j, &c, msg, sizeof msg)) != GS_OK) return job_error(s, j, st, msg, err, errlen);
+        if ((st = check_job(s, j, &c, msg, sizeof msg)) != GS_OK ||
+            (plan_keep_timeseries(s, j) && (st = config_check_timeseries(&c, msg, sizeof msg)) != GS_OK))
+            return job_error(s, j, st, msg, err, errlen);
         gear_derived d;
         if ((st = params_derive(&c.model, &d, msg, sizeof msg)) != GS_OK)
             return gs_fail(err, errlen, st, "%s: job %zu: %s", path, j, msg);
@@ -610,8 +612,8 @@ static gs_status expand(const char *path, char *text, size_t len, size_t max_job
     if ((st = spec_parse(s->path, text, len, &s->base, &s->origin, on_section, &L, err, errlen)) == GS_OK &&
         (st = expand_axes(&L, path, max_jobs, err, errlen)) == GS_OK &&
         (st = count_jobs(s, path, max_jobs, err, errlen)) == GS_OK && (st = units_and_chains(s, err, errlen)) == GS_OK &&
-        (st = check_jobs(s, path, err, errlen)) == GS_OK && L.keep_raw)
-        st = parse_keep(&L, err, errlen);
+        (!L.keep_raw || (st = parse_keep(&L, err, errlen)) == GS_OK))
+        st = check_jobs(s, path, err, errlen);
     for (int a = 0; a < PLAN_MAX_AXES; a++) free(L.raw[a].p);
     free(L.keep_raw);
     return st;

@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include <ini.h>
 
@@ -247,8 +248,14 @@ gs_status spec_read_file(const char *path, char **text, size_t *len, char *err, 
     *len = 0;
     FILE *fp = fopen(path, "rb");
     if (!fp) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: cannot open: %s", path, strerror(errno));
+    struct stat sb;
+    if (fstat(fileno(fp), &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        fclose(fp);
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: a directory, not a spec file", path);
+    }
     size_t cap = 4096, n = 0;
     char *buf = malloc(cap);
+    int too_big = 0;
     while (buf) {
         if (n + 1 >= cap) {
             char *p = realloc(buf, cap *= 2);
@@ -262,10 +269,20 @@ gs_status spec_read_file(const char *path, char **text, size_t *len, char *err, 
         size_t got = fread(buf + n, 1, cap - n - 1, fp);
         n += got;
         if (got == 0) break;
+        /* a stream that never ends (/dev/zero) or a file that is no spec ends here */
+        if (n > SPEC_MAX_BYTES) {
+            too_big = 1;
+            break;
+        }
     }
     int bad = ferror(fp);
     fclose(fp);
     if (!buf) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", path);
+    if (too_big) {
+        free(buf);
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: more than %d bytes (%d MiB), not a spec file", path,
+                       SPEC_MAX_BYTES, SPEC_MAX_BYTES >> 20);
+    }
     if (bad) {
         free(buf);
         return gs_fail(err, errlen, GS_ERR_IO, "%s: read error", path);

@@ -136,9 +136,9 @@ static void test_lin_log_list(void **state)
     plan_free(&s);
 
     /* [run] keys are axes too */
-    load_ok("[sweep]\nmax_steps = 1e8, 10\n", &s);
+    load_ok("[sweep]\nmax_steps = 1e8, 1e5\n", &s);
     assert_int_equal(plan_config(&s, 1, &c, err, sizeof err), GS_OK);
-    assert_close(c.run.max_steps, 10, 0, 0, "run key axis");
+    assert_close(c.run.max_steps, 1e5, 0, 0, "run key axis");
     plan_free(&s);
 }
 
