@@ -146,10 +146,15 @@ void config_defaults(gs_config *c);
 gs_status config_set(gs_config *c, const char *section, const char *name,
                      const char *value, char *err, size_t errlen);
 
-/* The key's current value in user units, formatted (%.10g, or the enum's name). */
+/* The key's current value in user units, formatted: the enum's name, or the shortest of
+ * %.10g … %.17g that config_set would turn into the value held (%.10g for any value given
+ * with at most 10 digits). */
 void config_format(const gs_config *c, const config_key *k, char *buf, size_t n);
 /* The key's current value in user units (ENUM/BOOL: index). */
 double config_get_user(const gs_config *c, const config_key *k);
+/* The key's value as held (SI; ENUM/BOOL: index): equal for two texts exactly when they
+ * configure the same. */
+double config_get_stored(const gs_config *c, const config_key *k);
 
 /* What one job may keep: stroboscopic points of its window (each a row of poincare.npy and
  * of its journal record), and time-history samples (sim, keep_timeseries). */

@@ -21,7 +21,11 @@
  *                              (each start is its own state, not the previous job's).
  *
  * Every axis value is checked through config_set (range, unit, type) and every job through
- * config_validate before anything runs; errors read "FILE:LINE: KEY: what is wrong".
+ * config_validate before anything runs; errors read "FILE:LINE: KEY: what is wrong".  Two
+ * values of one axis that configure the same (1000, 1e3) are refused.  A numeric value is
+ * kept as the shortest text that reads back as it (numtext_exact; a range's or lin/log's
+ * point: numtext_near, as meant to within the rounding of computing it), so expand, the
+ * summary's columns, the manifest and the job all see one exact value.
  *
  * Work units.  With continuation = both every job is run twice (up, down); a unit is one
  * (job, direction) pair, unit = job · n_dir + dir (dir 0 = up, 1 = down), so outputs ordered
@@ -54,7 +58,7 @@ typedef struct {
     const config_key *key;  /* the parameter varied */
     int line;               /* its line in the spec */
     size_t n;               /* number of values */
-    char **values;          /* each as handed to config_set: "%.12g" for numbers, the word for enums */
+    char **values;          /* each as handed to config_set: numbers by numtext.h (exact), words for enums */
 } plan_axis;
 
 typedef struct {

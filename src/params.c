@@ -216,6 +216,12 @@ void config_defaults(gs_config *c)
         store_user_value(c, &keys[i], keys[i].def);
 }
 
+double config_get_stored(const gs_config *c, const config_key *k)
+{
+    if (k->type == KEY_REAL) return *(const double *)field_cptr(c, k);
+    return *(const int *)field_cptr(c, k);
+}
+
 double config_get_user(const gs_config *c, const config_key *k)
 {
     if (k->type == KEY_REAL)
@@ -230,8 +236,15 @@ void config_format(const gs_config *c, const config_key *k, char *buf, size_t n)
         snprintf(buf, n, "%s", k->choices[(int)v]);
     else if (k->type == KEY_BOOL)
         snprintf(buf, n, "%s", v != 0 ? "true" : "false");
-    else
-        snprintf(buf, n, "%.10g", v);
+    else {
+        /* the shortest text from 10 digits on that configures the value held: a value given
+         * with more digits (an axis, --set) is shown as it runs */
+        const double held = config_get_stored(c, k);
+        for (int p = 10; p <= 17; p++) {
+            snprintf(buf, n, "%.*g", p, v);
+            if (k->type != KEY_REAL || strtod(buf, NULL) * k->scale == held) break;
+        }
+    }
 }
 
 /* Strict number parse: the whole string (modulo surrounding blanks) must be one finite number. */

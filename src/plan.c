@@ -2,12 +2,13 @@
  *
  * The spec file is read once into memory (its bytes are the manifest's spec and hash) and
  * that text is parsed by spec_parse, which hands us the [sweep] and [output] lines.  Axis values are kept
- * as the text config_set receives, so `expand`, the summary's axis columns and the run all
- * see exactly the same value.
+ * as the text config_set receives, which reads back exactly (numtext.h), so `expand`, the
+ * summary's axis columns, the manifest and the run all see exactly the same value.
  */
 #include "plan.h"
 
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -242,7 +243,7 @@ static gs_status expand_spaced(plan_axis *ax, const char *raw, const char *s, in
 {
     const char *name = ax->key->name;
     const char *close = strrchr(s, ')');
-    char inner[256], tok[4][128], num[32];
+    char inner[256], tok[4][128], num[NUMTEXT_MAX];
     gs_status st;
     if (!close || *trim_left(close + 1) != '\0')
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected %s(a, b, n)", name, raw, is_log ? "log" : "lin");
@@ -265,13 +266,14 @@ static gs_status expand_spaced(plan_axis *ax, const char *raw, const char *s, in
     if ((st = alloc_values(ax, n, max_jobs, err, errlen)) != GS_OK) return st;
     for (size_t i = 0; i < n; i++) {
         double f = n > 1 ? (double)i / (double)(n - 1) : 0.0, v;
-        if (i == 0)
-            v = a;
-        else if (i == n - 1)
-            v = b; /* the end points exactly as written */
-        else
+        if (i == 0 || i == n - 1) {
+            numtext_exact(i == 0 ? a : b, num); /* the end points exactly as written */
+        } else {
+            /* the point as meant, to within the rounding of computing it (numtext.h) */
             v = is_log ? exp(log(a) + (log(b) - log(a)) * f) : a + (b - a) * f;
-        snprintf(num, sizeof num, "%.12g", v);
+            numtext_near(v, is_log ? 4 * DBL_EPSILON * fabs(v) * (1 + fabs(log(a)) + fabs(log(b)))
+                                   : 3 * DBL_EPSILON * (fabs(a) + fabs(b)), num);
+        }
         if ((st = add_value(ax, i, num, err, errlen)) != GS_OK) return st;
     }
     return GS_OK;
@@ -282,7 +284,7 @@ static gs_status expand_range(plan_axis *ax, const char *raw, const char *s, siz
                               size_t errlen)
 {
     const char *name = ax->key->name;
-    char tok[3][128], num[32];
+    char tok[3][128], num[NUMTEXT_MAX];
     gs_status st;
     int nt = 0;
     for (const char *p = s;;) {
@@ -309,18 +311,20 @@ static gs_status expand_range(plan_axis *ax, const char *raw, const char *s, siz
     for (size_t i = 0; i < n; i++) {
         double v = a + (double)i * h; /* by multiplication: no accumulated rounding */
         if (fabs(v) < 1e-12 * fabs(h)) v = 0.0; /* −1:1:0.1 passes 0, not 1e-17 */
-        snprintf(num, sizeof num, "%.12g", v);
+        /* start + i·step as meant: within the rounding of a, h and the two operations */
+        numtext_near(v, 2 * DBL_EPSILON * (fabs(a) + (double)i * fabs(h)), num);
         if ((st = add_value(ax, i, num, err, errlen)) != GS_OK) return st;
     }
     return GS_OK;
 }
 
-/* v1, v2, …: numbers for numeric keys (normalised to %.12g), words for enum keys. */
+/* v1, v2, …: numbers for numeric keys (each the shortest text that reads back as it, so
+ * 1e3 is 1000), words for enum keys. */
 static gs_status expand_list(plan_axis *ax, const char *raw, const char *s, size_t max_jobs, char *err,
                              size_t errlen)
 {
     const char *name = ax->key->name;
-    char num[32];
+    char num[NUMTEXT_MAX];
     gs_status st;
     size_t n = 1;
     for (const char *c = s; *c; c++) n += *c == ',';
@@ -336,7 +340,7 @@ static gs_status expand_list(plan_axis *ax, const char *raw, const char *s, size
         if (ax->key->type == KEY_REAL || ax->key->type == KEY_INT) {
             if (parse_real(tok, &v))
                 return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s' is not a number", name, tok);
-            snprintf(num, sizeof num, "%.12g", v);
+            numtext_exact(v, num);
             if ((st = add_value(ax, i, num, err, errlen)) != GS_OK) return st;
         } else if ((st = add_value(ax, i, tok, err, errlen)) != GS_OK) {
             return st;
@@ -425,8 +429,62 @@ gs_status plan_parse(const char *path, const char *text, size_t len, size_t max_
     return expand(path, copy, len, max_jobs, s, err, errlen);
 }
 
-/* The axes' values, each checked alone through config_set; a cross-key error about an axis
- * key then points at its axis line. */
+/* An axis value as configured, with its position. */
+typedef struct {
+    double value;
+    size_t i;
+} axis_entry;
+
+static int cmp_entry(const void *x, const void *y)
+{
+    const axis_entry *a = x, *b = y;
+    if (a->value != b->value) return a->value < b->value ? -1 : 1;
+    return a->i < b->i ? -1 : a->i > b->i;
+}
+
+/* Item i of a list axis as written ("1e3"), or the axis's value i for a range. */
+static void written_value(const plan_axis *ax, const char *raw, size_t i, char *buf, size_t n)
+{
+    const char *p = trim_left(raw);
+    if (strncmp(p, "lin(", 4) && strncmp(p, "log(", 4) && !strchr(p, ':')) {
+        for (size_t k = 0; k < i && p; k++) p = strchr(p, ',') ? strchr(p, ',') + 1 : NULL;
+        if (p) {
+            trim_copy(p, strchr(p, ',') ? (size_t)(strchr(p, ',') - p) : strlen(p), buf, n);
+            return;
+        }
+    }
+    snprintf(buf, n, "%s", ax->values[i]);
+}
+
+/* Two values of an axis that configure the same job (1000, 1e3, 1000.0; true, 1): refused,
+ * each value is one job's. */
+static gs_status refuse_repeats(const plan_axis *ax, const char *raw, const gs_config *base, char *err,
+                                size_t errlen)
+{
+    axis_entry *e = malloc(ax->n * sizeof *e);
+    if (!e) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", ax->key->name);
+    for (size_t i = 0; i < ax->n; i++) {
+        gs_config c = *base;
+        config_set(&c, ax->key->section, ax->key->name, ax->values[i], NULL, 0); /* checked before */
+        e[i] = (axis_entry){config_get_stored(&c, ax->key), i};
+    }
+    qsort(e, ax->n, sizeof *e, cmp_entry);
+    gs_status st = GS_OK;
+    for (size_t k = 1; k < ax->n && st == GS_OK; k++) {
+        if (e[k].value != e[k - 1].value) continue;
+        char first[128], again[128];
+        written_value(ax, raw, e[k - 1].i, first, sizeof first);
+        written_value(ax, raw, e[k].i, again, sizeof again);
+        st = gs_fail(err, errlen, GS_ERR_INPUT,
+                     "%s: value %zu ('%s') is value %zu ('%s') again: an axis lists each value once", ax->key->name,
+                     e[k].i + 1, again, e[k - 1].i + 1, first);
+    }
+    free(e);
+    return st;
+}
+
+/* The axes' values, each checked alone through config_set, none twice; a cross-key error
+ * about an axis key then points at its axis line. */
 static gs_status expand_axes(loader *L, const char *path, size_t max_jobs, char *err, size_t errlen)
 {
     sweep_plan *s = L->s;
@@ -441,6 +499,8 @@ static gs_status expand_axes(loader *L, const char *path, size_t max_jobs, char 
             if ((st = config_set(&c, ax->key->section, ax->key->name, ax->values[i], msg, sizeof msg)) != GS_OK)
                 return gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
         }
+        if ((st = refuse_repeats(ax, L->raw[a].p, &s->base, msg, sizeof msg)) != GS_OK)
+            return gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
         size_t ki = key_index(ax->key);
         /* a key of [model] or [run] that is also an axis: the axis would win unseen */
         if (ki < SPEC_MAX_KEYS && s->origin.line[ki] > 0)
