@@ -115,6 +115,10 @@ static inline int plan_chain_in_shard(size_t c, int k, int n) { return (int)(c %
 /* The chain a unit belongs to. */
 size_t plan_unit_chain(const sweep_plan *s, size_t unit);
 
+/* The fewest stroboscopic samples the window of a job of shard k/n holds, that job in *job
+ * (the first such); (size_t)−1 when the shard holds no job (more shards than chains). */
+size_t plan_fewest_samples(const sweep_plan *s, int shard_k, int shard_n, size_t *job);
+
 /* 1 if job is listed in keep_timeseries. */
 int plan_keep_timeseries(const sweep_plan *s, size_t job);
 

@@ -18,6 +18,10 @@ typedef struct {
 } store_file;
 
 gs_status store_open(store_file *f, const char *path, char *err, size_t errlen);
+/* Remove DIR's temporaries that no one will commit: NAME.tmp.PID files whose process is
+ * gone (on this host: kill -9 or a crash between store_open and store_commit).  Called by
+ * a command before it writes into DIR; a temporary of a live process is left alone. */
+void store_remove_stale(const char *dir);
 gs_status store_commit(store_file *f, char *err, size_t errlen);
 void store_abort(store_file *f);
 

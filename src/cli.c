@@ -4,6 +4,7 @@
 #include "cli_attractors.h"
 #include "cli_options.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -60,7 +61,8 @@ static const char usage_tail[] =
     "\n"
     "SPEC is an INI file with [model] and [run] sections; --set KEY=VALUE (or\n"
     "SECTION.KEY=VALUE) overrides it.  Exit codes: 0 ok, 1 run failed, 2 bad input,\n"
-    "3 a sweep finished but some of its jobs failed (see summary.csv), 130 interrupted.\n";
+    "3 a sweep finished but some of its jobs failed (see summary.csv), 130 interrupted\n"
+    "(SIGINT, SIGTERM or SIGHUP: --resume continues).\n";
 
 static void print_usage(FILE *fp)
 {
@@ -665,10 +667,11 @@ static int load_sweep(int argc, char **argv, sweep_args *a, sweep_plan *s)
  * the start-up and hands an unsettled state down the chain.  A warning rather than a
  * refusal: the spec is consistent, and short chains from rest are how the runner's own
  * mechanics are checked.  Returns 1 when it warned. */
-static int warn_window_at_rest(const char *command, const sweep_plan *s)
+static int warn_window_at_rest(const char *command, const sweep_plan *s, int shard_k, int shard_n)
 {
     if (s->base.run.continuation == CONTINUATION_NONE) return 0;
     for (size_t c = 0; c < s->n_chains; c++) {
+        if (!plan_chain_in_shard(c, shard_k, shard_n)) continue;
         const size_t job = plan_chain_unit(s, c, 0) / (size_t)s->n_dir;
         gs_config cfg;
         char msg[512];
@@ -711,12 +714,13 @@ static int cmd_expand(int argc, char **argv)
     if (s.basins.kind != BASINS_NONE)
         fprintf(stderr, "gearsweep expand: %zu sweep points × %zu starts ([basins] %s)\n", s.n_points,
                 s.basins.n_starts, s.basins.kind == BASINS_GRID ? "grid" : "random");
-    warn_window_at_rest("expand", &s);
+    warn_window_at_rest("expand", &s, 1, 1);
     plan_free(&s);
     return 0;
 }
 
-/* SIGINT/SIGTERM while a sweep runs: counted, acted on by the runner's supervisor. */
+/* SIGINT, SIGTERM or SIGHUP (a closed terminal or ssh session) while a sweep runs: counted,
+ * acted on by the runner's supervisor. */
 static volatile sig_atomic_t sweep_signals;
 
 static void on_sweep_signal(int sig)
@@ -767,12 +771,18 @@ static int cmd_run(int argc, char **argv)
     int rc = load_sweep(argc, argv, &a, &s);
     if (rc != 0) return rc;
     gs_status st;
-    if (s.min_poincare_samples < 8)
+    /* about the jobs this run runs: a shard's own */
+    size_t few_job = 0;
+    const size_t few = plan_fewest_samples(&s, a.shard[0], a.shard[1], &few_job);
+    if (few == (size_t)-1)
+        fprintf(stderr, "gearsweep run: note: shard %d/%d holds no jobs (the sweep's %zu chain%s go to shards 1–%zu)\n",
+                a.shard[0], a.shard[1], s.n_chains, s.n_chains == 1 ? "" : "s", s.n_chains);
+    else if (few < 8)
         fprintf(stderr,
                 "gearsweep run: warning: the recording window of job %zu holds only %zu stroboscopic sample%s "
                 "(fewer than 8); raise record_periods (or the window) to see the response's period\n",
-                s.min_poincare_job, s.min_poincare_samples, s.min_poincare_samples == 1 ? "" : "s");
-    warn_window_at_rest("run", &s);
+                few_job, few, few == 1 ? "" : "s");
+    warn_window_at_rest("run", &s, a.shard[0], a.shard[1]);
     char cmdline[8192];
     manifest_command_line(argc, argv, cmdline, sizeof cmdline);
     progress_state ps = {.tty = isatty(STDERR_FILENO), .last = -1e9};
@@ -781,13 +791,14 @@ static int cmd_run(int argc, char **argv)
         .shard_n = a.shard[1], .version = GEARSWEEP_VERSION, .command_line = cmdline, .signals = &sweep_signals,
         .progress = a.quiet ? NULL : print_progress, .progress_ctx = &ps,
     };
-    struct sigaction sa, old_int, old_term;
+    struct sigaction sa, old_int, old_term, old_hup;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_sweep_signal;
     sa.sa_flags = SA_RESTART; /* a signal must not turn a write into an error */
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, &old_int);
     sigaction(SIGTERM, &sa, &old_term);
+    sigaction(SIGHUP, &sa, &old_hup);
     sweep_result r;
     st = sweep_run(&s, &o, &r, err, sizeof err);
     if (r.cut_bytes > 0)
@@ -803,6 +814,7 @@ static int cmd_run(int argc, char **argv)
     }
     sigaction(SIGINT, &old_int, NULL);
     sigaction(SIGTERM, &old_term, NULL);
+    sigaction(SIGHUP, &old_hup, NULL);
     rc = gs_status_exit_code(st);
     if (st == GS_INTERRUPTED)
         fprintf(stderr, "gearsweep run: %s (%s)\n", err, a.out_dir);
@@ -844,7 +856,7 @@ static int cmd_merge(int argc, char **argv)
     return r.p.failed ? EXIT_JOBS_FAILED : 0;
 }
 
-int cli_main(int argc, char **argv)
+static int dispatch(int argc, char **argv)
 {
     if (argc < 2 || !strcmp(argv[1], "-h") || !strcmp(argv[1], "--help") || !strcmp(argv[1], "help")) {
         print_usage(argc < 2 ? stderr : stdout);
@@ -877,4 +889,21 @@ int cli_main(int argc, char **argv)
     }
     if (!strcmp(argv[1], "params")) return cmd_params(&a);
     return cmd_sim(&a);
+}
+
+/* Everything a command printed has reached its destination, or the command fails: a table
+ * on a full disk (expand > /dev/full) is no table. */
+static int check_stdout(const char *command, int rc)
+{
+    errno = 0;
+    const int bad = fflush(stdout) != 0 || ferror(stdout);
+    if (!bad) return rc;
+    fprintf(stderr, "gearsweep%s%s: writing to standard output failed%s%s\n", command ? " " : "", command ? command : "",
+            errno ? ": " : "", errno ? strerror(errno) : "");
+    return rc ? rc : gs_status_exit_code(GS_ERR_IO);
+}
+
+int cli_main(int argc, char **argv)
+{
+    return check_stdout(argc >= 2 ? argv[1] : NULL, dispatch(argc, argv));
 }

@@ -14,6 +14,7 @@
 #include "cli_options.h"
 #include "plan.h"
 #include "status.h"
+#include "store.h"
 #include "sweepdir.h"
 
 /* A short table on stdout: per point, each attractor's fraction. */
@@ -74,6 +75,7 @@ int cli_attractors(int argc, char **argv)
     /* held while it reads and writes: no run starts or resumes under it, and it reads no
      * journal a run is still appending to */
     gs_status st = sweepdir_lock(dir, 0, &lock_fd, err, sizeof err);
+    if (st == GS_OK) store_remove_stale(dir); /* what a killed attractors (or run) left half written */
     sweepdir_path(path, sizeof path, dir, "spec.ini");
     if (st == GS_OK) st = plan_load(path, max_jobs, &s, err, sizeof err);
     if (st == GS_OK) st = basinmap_build(&m, dir, &s, err, sizeof err);

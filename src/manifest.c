@@ -251,6 +251,7 @@ gs_status manifest_prepare_dir(const char *dir, const char *command, int force, 
     if (st == GS_ERR_EXISTS && owner[0])
         return gs_fail(err, errlen, GS_ERR_EXISTS, "%s: holds results of `gearsweep %s` already; --force overwrites them",
                        dir, command);
+    if (st == GS_OK) store_remove_stale(dir);
     return st;
 }
 

@@ -629,6 +629,36 @@ static gs_status job_error(const sweep_plan *s, size_t j, gs_status st, const ch
     return st;
 }
 
+/* The stroboscopic samples of job c's window: both ends of a window of whole periods
+ * (observe.c); (size_t)−1 when its geometry is refused (check_job says why). */
+static size_t window_samples(const gs_config *c)
+{
+    gear_derived d;
+    char msg[256];
+    if (params_derive(&c->model, &d, msg, sizeof msg) != GS_OK) return (size_t)-1;
+    double t_from, t_to;
+    run_window(&c->run, &d, &t_from, &t_to);
+    return (size_t)floor((t_to - t_from) / run_poincare_period(&c->run, &d) + 1e-9) + 1;
+}
+
+size_t plan_fewest_samples(const sweep_plan *s, int shard_k, int shard_n, size_t *job)
+{
+    size_t fewest = (size_t)-1;
+    const size_t len = plan_chain_length(s);
+    for (size_t c = 0; c < s->n_chains; c++) {
+        if (!plan_chain_in_shard(c, shard_k, shard_n)) continue;
+        for (size_t pos = 0; pos < len; pos++) {
+            const size_t j = plan_chain_unit(s, c, pos) / (size_t)s->n_dir;
+            gs_config cfg;
+            char msg[256];
+            if (plan_config(s, j, &cfg, msg, sizeof msg) != GS_OK) continue;
+            const size_t n = window_samples(&cfg);
+            if (n < fewest || (n == fewest && j < *job)) fewest = n, *job = j;
+        }
+    }
+    return fewest;
+}
+
 /* Every job checked, and the fewest stroboscopic samples any job's window holds. */
 static gs_status check_jobs(sweep_plan *s, const char *path, char *err, size_t errlen)
 {
@@ -643,10 +673,7 @@ static gs_status check_jobs(sweep_plan *s, const char *path, char *err, size_t e
         gear_derived d;
         if ((st = params_derive(&c.model, &d, msg, sizeof msg)) != GS_OK)
             return gs_fail(err, errlen, st, "%s: job %zu: %s", path, j, msg);
-        double t_from, t_to;
-        run_window(&c.run, &d, &t_from, &t_to);
-        /* the observer's count: both ends of a window of whole periods (observe.c) */
-        size_t n = (size_t)floor((t_to - t_from) / run_poincare_period(&c.run, &d) + 1e-9) + 1;
+        const size_t n = window_samples(&c);
         if (n < s->min_poincare_samples) {
             s->min_poincare_samples = n;
             s->min_poincare_job = j;

@@ -5,7 +5,9 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <libgen.h>
+#include <signal.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -19,6 +21,34 @@ gs_status store_open(store_file *f, const char *path, char *err, size_t errlen)
     f->fp = fopen(f->tmp, "wb");
     if (!f->fp) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot create: %s", f->tmp, strerror(errno));
     return GS_OK;
+}
+
+/* The PID of a temporary's name NAME.tmp.PID, or 0 when the name is no temporary's. */
+static long temporary_pid(const char *name)
+{
+    const char *t = strstr(name, ".tmp.");
+    if (!t || t == name) return 0;
+    for (const char *later; (later = strstr(t + 1, ".tmp.")); ) t = later;
+    const char *digits = t + 5;
+    if (!*digits || strspn(digits, "0123456789") != strlen(digits) || strlen(digits) > 9) return 0;
+    return strtol(digits, NULL, 10);
+}
+
+void store_remove_stale(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d) return;
+    struct dirent *e;
+    char path[4096];
+    while ((e = readdir(d))) {
+        const long pid = temporary_pid(e->d_name);
+        if (pid <= 0 || pid == (long)getpid()) continue;
+        if (kill((pid_t)pid, 0) == 0 || errno != ESRCH) continue; /* alive (or not ours to ask) */
+        if (snprintf(path, sizeof path, "%s/%s", dir, e->d_name) >= (int)sizeof path) continue;
+        struct stat sb;
+        if (lstat(path, &sb) == 0 && S_ISREG(sb.st_mode)) unlink(path);
+    }
+    closedir(d);
 }
 
 void store_abort(store_file *f)

@@ -211,6 +211,7 @@ static void *team_main(void *arg)
     sigemptyset(&block);
     sigaddset(&block, SIGINT);
     sigaddset(&block, SIGTERM);
+    sigaddset(&block, SIGHUP);
     pthread_sigmask(SIG_BLOCK, &block, NULL);
 #pragma omp parallel num_threads(R->threads)
     {
@@ -404,6 +405,7 @@ static gs_status resume_started(const sweep_plan *s, const sweep_options *o, run
     struct stat sb;
     gs_status st;
     if ((st = lock_dir(o->out_dir, R, err, errlen)) != GS_OK) return st;
+    store_remove_stale(o->out_dir); /* a killed run's final files, half written */
     if (manifest_spec_hash(o->out_dir, &mh) != 0)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: unreadable, or not a gearsweep manifest", mpath);
     if (mh != (unsigned long long)s->hash)
