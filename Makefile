@@ -51,7 +51,7 @@ FUZZ_CFLAGS  := -std=c11 -D_GNU_SOURCE -Wall -Wextra -Iinclude -g -O1 -fno-omit-
                 -fsanitize=address,undefined -fno-sanitize-recover=undefined
 FUZZ_TARGETS := journal spec
 FUZZ_SRC_journal := journal status
-FUZZ_SRC_spec    := plan basins spec params status
+FUZZ_SRC_spec    := plan basins spec params numtext status
 FUZZ_REPLAY := $(FUZZ_TARGETS:%=$(BUILD)/fuzz/replay_%)
 
 $(BUILD)/fuzz/obj/%.o: src/%.c | $(BUILD)/fuzz/obj

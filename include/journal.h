@@ -81,6 +81,9 @@ gs_status journal_scan_stream(FILE *fp, const char *name, journal_header *h, jou
  * found by its magic number, into *records. */
 gs_status journal_count_tail(const char *path, long from, uint64_t n_units, size_t *records, char *err,
                              size_t errlen);
+/* The same on an open stream of the journal; name is used in messages. */
+gs_status journal_count_tail_stream(FILE *fp, const char *name, long from, uint64_t n_units, size_t *records,
+                                    char *err, size_t errlen);
 
 /* The header alone (checked as journal_scan checks it), so that a caller can compare it
  * with what it expects before any record is handed over. */

@@ -47,7 +47,8 @@ enum { NUMTEXT_MAX = 32 };
 /* The shortest of %.12g … %.17g of v that reads back as v. */
 void numtext_exact(double v, char buf[NUMTEXT_MAX]);
 
-/* The shortest of %.12g … %.17g of v whose value is within tol of v (tol ≥ 0). */
+/* The exact text (numtext_exact) of the value of the shortest of %.12g … %.17g of v that is
+ * within tol of v (tol ≥ 0). */
 void numtext_near(double v, double tol, char buf[NUMTEXT_MAX]);
 
 #endif

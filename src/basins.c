@@ -95,9 +95,10 @@ static int split_items(const char *value, char item[][128], int max)
         const char *c = strchr(p, ',');
         const size_t len = c ? (size_t)(c - p) : strlen(p);
         if (n == max || len >= 128) return -1;
-        memcpy(item[n], p, len);
-        item[n][len] = '\0';
-        trim(item[n], item[n], 128);
+        char raw[128];
+        memcpy(raw, p, len);
+        raw[len] = '\0';
+        trim(raw, item[n], 128);
         n++;
         if (!c) return n;
         p = c + 1;

@@ -247,18 +247,16 @@ done:
     return st;
 }
 
-gs_status journal_count_tail(const char *path, long from, uint64_t n_units, size_t *records, char *err,
-                             size_t errlen)
+gs_status journal_count_tail_stream(FILE *fp, const char *name, long from, uint64_t n_units, size_t *records,
+                                    char *err, size_t errlen)
 {
     *records = 0;
-    FILE *fp = fopen(path, "rb");
-    if (!fp) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
     const uint32_t magic = RECORD_MAGIC;
     unsigned char chunk[65536], *buf = NULL;
     size_t cap = 0;
     gs_status st = GS_OK;
     /* the record at `from` is the damaged one: look for the next one after its first byte */
-    for (long pos = from + 1; fseek(fp, pos, SEEK_SET) == 0;) {
+    for (long pos = from + 1; pos > 0 && fseek(fp, pos, SEEK_SET) == 0;) {
         const size_t got = fread(chunk, 1, sizeof chunk, fp);
         if (got < 4) break;
         size_t i = 0;
@@ -269,9 +267,9 @@ gs_status journal_count_tail(const char *path, long from, uint64_t n_units, size
         }
         const long at = pos + (long)i;
         journal_record r;
-        int ok = fseek(fp, at, SEEK_SET) == 0 ? read_record(fp, &r, &buf, &cap) : 0;
+        const int ok = fseek(fp, at, SEEK_SET) == 0 ? read_record(fp, &r, &buf, &cap) : 0;
         if (ok < 0) {
-            st = gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", path);
+            st = gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", name);
             break;
         }
         if (ok && r.unit < n_units) {
@@ -282,6 +280,16 @@ gs_status journal_count_tail(const char *path, long from, uint64_t n_units, size
         }
     }
     free(buf);
+    return st;
+}
+
+gs_status journal_count_tail(const char *path, long from, uint64_t n_units, size_t *records, char *err,
+                             size_t errlen)
+{
+    *records = 0;
+    FILE *fp = fopen(path, "rb");
+    if (!fp) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    gs_status st = journal_count_tail_stream(fp, path, from, n_units, records, err, errlen);
     fclose(fp);
     return st;
 }

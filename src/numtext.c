@@ -85,4 +85,10 @@ static void shortest_within(double v, double tol, char buf[NUMTEXT_MAX])
 
 void numtext_exact(double v, char buf[NUMTEXT_MAX]) { shortest_within(v, 0.0, buf); }
 
-void numtext_near(double v, double tol, char buf[NUMTEXT_MAX]) { shortest_within(v, tol > 0 ? tol : 0.0, buf); }
+void numtext_near(double v, double tol, char buf[NUMTEXT_MAX])
+{
+    shortest_within(v, tol > 0 ? tol : 0.0, buf);
+    /* the value chosen, in its own exact text (the same digits but where 16 or 17 of them
+     * read back as a double whose shortest text differs) */
+    numtext_exact(strtod(buf, NULL), buf);
+}

@@ -4,7 +4,8 @@
  * read past the input — and every record it accepts must be one journal_encode could have
  * written: its bytes start where the previous record ended, its CRC-32 holds, it
  * re-encodes to exactly its bytes, and journal_read_at reads the same record at its
- * offset.  A broken property aborts, which libFuzzer (or the replay driver) reports.
+ * offset; the records counted in the torn tail after the valid prefix fit inside it.  A
+ * broken property aborts, which libFuzzer (or the replay driver) reports.
  */
 #include <stdint.h>
 #include <stdio.h>
@@ -86,6 +87,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         CHECK(size >= JOURNAL_HEADER_BYTES);
         CHECK(good_end == c.next && torn >= 0 && (size_t)(good_end + torn) == size);
         CHECK(h.n_units > 0 && h.shard_k >= 1 && h.shard_k <= h.shard_n);
+        /* the complete records of the torn tail (what attractors and --resume say they
+         * drop): each at least a record's framing of 12 bytes, inside the tail */
+        size_t dropped = 0;
+        CHECK(journal_count_tail_stream(c.fp, "fuzz.bin", good_end, h.n_units, &dropped, err, sizeof err) == GS_OK);
+        CHECK(torn > 0 || dropped == 0);
+        CHECK(dropped * 12 <= (size_t)torn);
     } else {
         CHECK(st == GS_ERR_INPUT && c.n == 0 && err[0] != '\0');
     }

@@ -3,14 +3,18 @@
  *
  * The result is either a clean refusal — GS_ERR_INPUT with a message that names the file —
  * or an expansion that holds together: 1 … max_jobs jobs, each of which configures, the
- * hash of exactly the input bytes, and chains that cover every unit once.  A broken
+ * hash of exactly the input bytes, chains that cover every unit once, axis values that are
+ * the exact text of distinct values, and for every unit the start state of the plan's one
+ * rule (a [basins] job's own, inside its box, as run and sim --job take it).  A broken
  * property aborts, which libFuzzer (or the replay driver) reports.
  */
+#include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "numtext.h"
 #include "plan.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
@@ -25,6 +29,58 @@ enum { FUZZ_MAX_JOBS = 64 };
             abort();                                                                                                 \
         }                                                                                                            \
     } while (0)
+
+/* Every numeric axis value is the exact text of the value it configures, and no two values
+ * of an axis configure the same. */
+static void check_axes(const sweep_plan *s)
+{
+    for (int a = 0; a < s->n_axes; a++) {
+        const plan_axis *ax = &s->axes[a];
+        double *held = malloc(ax->n * sizeof *held);
+        CHECK(held != NULL);
+        for (size_t i = 0; i < ax->n; i++) {
+            gs_config c = s->base;
+            CHECK(config_set(&c, ax->key->section, ax->key->name, ax->values[i], NULL, 0) == GS_OK);
+            held[i] = config_get_stored(&c, ax->key);
+            if (ax->key->type == KEY_REAL || ax->key->type == KEY_INT) {
+                char text[NUMTEXT_MAX];
+                numtext_exact(strtod(ax->values[i], NULL), text);
+                CHECK(!strcmp(text, ax->values[i]));
+            }
+            for (size_t k = 0; k < i; k++) CHECK(held[k] != held[i]);
+        }
+        free(held);
+    }
+}
+
+/* The state every unit starts from, by the plan's one rule (what run and sim --job both
+ * use): a [basins] job's own, inside its box and at rest elsewhere; else what is handed on. */
+static void check_starts(const sweep_plan *s)
+{
+    const double handed[BASINS_STATE] = {1};
+    for (size_t u = 0; u < s->n_units; u++) {
+        double own[BASINS_STATE];
+        const double *st = plan_unit_start(s, u, handed, own);
+        if (s->basins.kind == BASINS_NONE) {
+            CHECK(st == handed);
+            continue;
+        }
+        CHECK(st == own);
+        const basins_spec *b = &s->basins;
+        for (int i = 0; i < BASINS_STATE; i++) {
+            int k = -1;
+            for (int c = 0; c < b->n_coords; c++)
+                if (b->coord[c] == i) k = c;
+            if (k < 0) {
+                CHECK(own[i] == 0.0);
+                continue;
+            }
+            const double unit = i < BASINS_STATE / 2 ? 1e-6 : 1.0; /* μm, m/s */
+            const double lo = b->lo[k] * unit, hi = b->hi[k] * unit, slack = 1e-12 * (fabs(lo) + fabs(hi));
+            CHECK(own[i] >= lo - slack && own[i] <= hi + slack);
+        }
+    }
+}
 
 static void check_expansion(const sweep_plan *s, const uint8_t *data, size_t size)
 {
@@ -54,6 +110,8 @@ static void check_expansion(const sweep_plan *s, const uint8_t *data, size_t siz
         }
     free(seen);
     for (size_t i = 0; i < s->n_keep; i++) CHECK(s->keep[i] < s->n_jobs && (i == 0 || s->keep[i - 1] < s->keep[i]));
+    check_axes(s);
+    check_starts(s);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
