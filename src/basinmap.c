@@ -5,6 +5,7 @@
  */
 #include "basinmap.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -12,6 +13,7 @@
 
 #include "attractors.h"
 #include "journal.h"
+#include "numtext.h"
 #include "params.h"
 #include "store.h"
 #include "summary.h"
@@ -148,8 +150,10 @@ static gs_status on_record(void *ctx, const journal_record *r, long offset)
     if (R->col_period < n) {
         if (!strcmp(f[R->col_period], "aperiodic"))
             u->period = 0;
-        else if (f[R->col_period][0])
-            u->period = atoi(f[R->col_period]);
+        else {
+            uint64_t p; /* a period the row holds, read as every count is (numtext.h) */
+            if (numtext_whole(f[R->col_period], 1, INT_MAX, &p) == NUMTEXT_OK) u->period = (int)p;
+        }
     }
     for (int c = 0; c < N_CH; c++) {
         u->min[c] = field_number(f, n, R->col_stat[c][0]);
@@ -424,10 +428,11 @@ static gs_status read_journal(const char *dir, const sweep_plan *s, reader *R, j
 
 void basinmap_dropped_text(const basinmap *m, char *buf, size_t n)
 {
-    snprintf(buf, n,
-             "the journal's last %ld bytes, from byte %ld, were dropped: a record there is damaged or cut short, "
-             "and %zu complete record%s after it went with it", m->dropped_bytes, m->dropped_at, m->dropped_records,
-             m->dropped_records == 1 ? "" : "s");
+    const int n_chars = snprintf(buf, n, "the journal's last %ld bytes, from byte %ld, were dropped: a record there "
+                                 "is damaged or cut short", m->dropped_bytes, m->dropped_at);
+    if (m->dropped_records > 0 && n_chars > 0 && (size_t)n_chars < n)
+        snprintf(buf + n_chars, n - (size_t)n_chars, ", and %zu complete record%s after it went with it",
+                 m->dropped_records, m->dropped_records == 1 ? "" : "s");
 }
 
 /* A finished run, whole: every unit in the journal (which a lone shard is not either). */

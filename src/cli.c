@@ -801,7 +801,10 @@ static int cmd_run(int argc, char **argv)
     sigaction(SIGHUP, &sa, &old_hup);
     sweep_result r;
     st = sweep_run(&s, &o, &r, err, sizeof err);
-    if (r.cut_bytes > 0)
+    if (r.cut_bytes > 0 && r.cut_records == 0)
+        fprintf(stderr, "gearsweep run: %s/journal.bin: its last %ld bytes, from byte %ld, were cut off (a torn or "
+                        "damaged record): its job is run again\n", a.out_dir, r.cut_bytes, r.cut_at);
+    else if (r.cut_bytes > 0)
         fprintf(stderr, "gearsweep run: %s/journal.bin: its last %ld bytes, from byte %ld, were cut off (a damaged "
                         "or torn record, and %zu complete record%s after it): their jobs are run again\n", a.out_dir,
                 r.cut_bytes, r.cut_at, r.cut_records, r.cut_records == 1 ? "" : "s");

@@ -45,10 +45,11 @@ gs_status sweepdir_lock(const char *dir, int must_create, int *fd, char *err, si
         *fd = open(path, O_RDONLY | O_CLOEXEC);
         if (*fd < 0 && errno == ENOENT) return GS_OK;
     }
+    if (*fd < 0 && !must_create && (errno == ENOENT || errno == ENOTDIR)) return GS_OK; /* no directory: no run */
     if (*fd < 0) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
     if (flock(*fd, LOCK_EX | LOCK_NB) != 0)
         return gs_fail(err, errlen, GS_ERR_INPUT,
-                       "%s: another gearsweep command (a run, or attractors) is working in this directory (%s is "
+                       "%s: another gearsweep run (or attractors) is working in this directory (%s is "
                        "held)", dir, path);
     return GS_OK;
 }

@@ -74,7 +74,7 @@ ok "a lone shard refused"
 basins_spec "$T/long.ini" "900, 1000" "y_p = -30, 30" "random = 40"
 "$G" run "$T/long.ini" -o "$T/live" -j 1 --quiet 2> /dev/null & run_pid=$!
 for _ in $(seq 300); do [ -s "$T/live/journal.bin" ] && [ "$(stat -c %s "$T/live/journal.bin")" -gt 40 ] && break; sleep 0.1; done
-expect_refused "a live run" "another gearsweep command (a run, or attractors) is working in this directory" \
+expect_refused "a live run" "another gearsweep run (or attractors) is working in this directory" \
   "$G" attractors "$T/live"
 kill -TERM "$run_pid"; wait "$run_pid"
 [ -e "$T/live/attractors.csv" ] && fail "attractors wrote into a live run's directory"
