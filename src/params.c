@@ -263,17 +263,6 @@ static int parse_number(const char *s, double *out)
     return 0;
 }
 
-/* s without surrounding blanks (at most n − 1 bytes of it). */
-static void trim_text(const char *s, char *buf, size_t n)
-{
-    while (*s == ' ' || *s == '\t') s++;
-    size_t len = strlen(s);
-    while (len > 0 && (s[len - 1] == ' ' || s[len - 1] == '\t' || s[len - 1] == '\r' || s[len - 1] == '\n')) len--;
-    if (len >= n) len = n - 1;
-    memcpy(buf, s, len);
-    buf[len] = '\0';
-}
-
 static void format_range(const config_key *k, char *buf, size_t n)
 {
     if (k->type == KEY_ENUM || k->type == KEY_BOOL) {
@@ -333,13 +322,12 @@ gs_status config_set(gs_config *c, const char *section, const char *name,
         /* a count: read by the one parser of whole numbers, refused as written past its range */
         uint64_t n;
         const numtext_result r = numtext_whole(value, (uint64_t)k->min, (uint64_t)k->max, &n);
-        char range[80], text[64];
+        char range[80];
         format_range(k, range, sizeof range);
-        trim_text(value, text, sizeof text);
         if (r == NUMTEXT_NOT_NUMBER)
             return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s' is not a number", name, value);
-        if (r == NUMTEXT_NOT_WHOLE) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %s is not a whole number", name, text);
-        if (r != NUMTEXT_OK) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %s is out of range %s", name, text, range);
+        if (r == NUMTEXT_NOT_WHOLE) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %s is not a whole number", name, value);
+        if (r != NUMTEXT_OK) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %s is out of range %s", name, value, range);
         store_user_value(c, k, (double)n);
         return GS_OK;
     }

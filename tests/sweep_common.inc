@@ -21,3 +21,19 @@ tiny_spec() { # tiny_spec FILE [extra [run] lines]
 }
 NUMPY=/usr/bin/python3   # the Debian Python that `make test` gives python3-numpy
 have_numpy() { [ -x "$NUMPY" ] && "$NUMPY" -c 'import numpy' 2>/dev/null; }
+# expect_refused NAME PATTERN CMD...: CMD exits 2 with PATTERN (fixed text) in its stderr
+# (kept in $T/err, its stdout in $T/out)
+expect_refused() {
+  local name=$1 pat=$2; shift 2
+  "$@" > "$T/out" 2> "$T/err"; local rc=$?
+  [ $rc -eq 2 ] || fail "$name: exit $rc, expected 2 ($(head -c 400 "$T/err"))"
+  grep -qF -- "$pat" "$T/err" || fail "$name: message lacks '$pat': $(head -c 400 "$T/err")"
+}
+# basins_spec FILE SPEEDS [basins]-LINES...: a tiny sweep over SPEEDS with a [basins] section
+basins_spec() {
+  {
+    printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 60\nrecord_periods = 10\n'
+    printf '[sweep]\nspeed_rpm = %s\n[basins]\n' "$2"
+    printf '%s\n' "${@:3}"
+  } > "$1"
+}

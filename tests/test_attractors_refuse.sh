@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_attractors_refuse.sh — `gearsweep attractors DIR` groups only a finished, whole run:
 # an unfinished run, a run whose journal lost records past a damaged byte, a lone shard and
 # a directory where a run is working (run.lock held) are refused with exit 2, naming what is
@@ -7,19 +8,6 @@
 # silent.  `run --resume` says what it cut off too.
 . "$(dirname "$0")/sweep_common.inc"
 
-basins_spec() { # basins_spec FILE SPEEDS [basins] lines...
-  {
-    printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 60\nrecord_periods = 10\n'
-    printf '[sweep]\nspeed_rpm = %s\n[basins]\n' "$2"
-    printf '%s\n' "${@:3}"
-  } > "$1"
-}
-expect_refused() { # expect_refused NAME PATTERN CMD...: exit 2 and PATTERN (fixed text) in stderr
-  local name=$1 pat=$2; shift 2
-  "$@" > "$T/out" 2> "$T/err"; local rc=$?
-  [ $rc -eq 2 ] || fail "$name: exit $rc, expected 2 ($(cat "$T/err"))"
-  grep -qF -- "$pat" "$T/err" || fail "$name: message lacks '$pat': $(cat "$T/err")"
-}
 offsets() { # offsets DIR: the byte offset of every record of DIR/journal.bin, one a line
   /usr/bin/python3 - "$1/journal.bin" << 'EOF'
 import struct, sys

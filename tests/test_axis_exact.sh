@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # test_axis_exact.sh — an axis value is kept exactly: the text in the plan (expand), in
 # summary.csv and in the manifests reads back as the value the job ran with, so values that
 # differ in the 13th–17th digit stay apart; two values that configure the same job (1000,
@@ -6,12 +7,6 @@
 # (%.12g), so the shipped sweeps' columns are unchanged.
 . "$(dirname "$0")/sweep_common.inc"
 
-expect_refused() { # expect_refused NAME PATTERN CMD...: exit 2, PATTERN (fixed text) in stderr
-  local name=$1 pat=$2; shift 2
-  "$@" > "$T/out" 2> "$T/err"; local rc=$?
-  [ $rc -eq 2 ] || fail "$name: exit $rc, expected 2 ($(cat "$T/err"))"
-  grep -qF -- "$pat" "$T/err" || fail "$name: message lacks '$pat': $(cat "$T/err")"
-}
 axis_spec() { # axis_spec FILE AXIS-LINES...
   { printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 60\nrecord_periods = 10\n[sweep]\n'
     printf '%s\n' "${@:2}"; } > "$1"

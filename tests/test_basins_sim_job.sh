@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_basins_sim_job.sh — `sim SPEC --job N` and `sim RUNDIR --job N` of a [basins] sweep
 # run the job from its own starting state, as the sweep did: for every job of a 2 × 2 grid
 # at two speeds and of a random-start sweep, sim's summary row is the sweep's row byte for
@@ -6,13 +7,6 @@
 # spec is refused (exit 2) for a spec without continuation too.
 . "$(dirname "$0")/sweep_common.inc"
 
-basins_spec() { # basins_spec FILE SPEEDS [basins] lines...
-  {
-    printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 60\nrecord_periods = 10\n'
-    printf '[sweep]\nspeed_rpm = %s\n[basins]\n' "$2"
-    printf '%s\n' "${@:3}"
-  } > "$1"
-}
 check_rows() { # check_rows NAME SPEC RUNDIR: every job by sim SPEC --job and sim RUNDIR --job
   local name=$1 spec=$2 dir=$3 n j want got
   n=$(($(wc -l < "$dir/summary.csv") - 1))

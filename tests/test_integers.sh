@@ -1,17 +1,11 @@
 #!/usr/bin/env bash
+# tier: fast
 # test_integers.sh — every whole number of a command line or a spec is read without wrapping:
 # a value past its limit is refused (exit 2) with a message that names the limit, and
 # nothing is written; the SLURM scripts check their N and task id and pass no wrapped
 # value on.  The values are those that wrapped a 32-bit or 64-bit parse.
 . "$(dirname "$0")/sweep_common.inc"
 
-# expect_refused NAME PATTERN CMD...: exit 2 and PATTERN (fixed text) in stderr
-expect_refused() {
-  local name=$1 pat=$2; shift 2
-  "$@" > "$T/out" 2> "$T/err"; local rc=$?
-  [ $rc -eq 2 ] || fail "$name: exit $rc, expected 2 ($(cat "$T/err"))"
-  grep -qF -- "$pat" "$T/err" || fail "$name: message lacks '$pat': $(cat "$T/err")"
-}
 
 tiny_spec "$T/s.ini"
 shard_limit="--shard needs K/N with 1 ≤ K ≤ N ≤ 2147483647"

@@ -1,6 +1,7 @@
 /* test_numtext.c — numtext.h: whole numbers read exactly and refused past their limit, never
  * wrapped (the values that wrapped a 32-bit or 64-bit parse among them), and doubles
  * written so that they read back as themselves.
+ * tier: fast
  */
 #include <float.h>
 #include <stdlib.h>

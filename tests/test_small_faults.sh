@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast, threads=2
 # test_small_faults.sh — the small ways a command could mislead: output that did not reach
 # stdout (a full disk) fails the command; SIGHUP stops a run as SIGINT and SIGTERM do (exit
 # 130, resumable); temporaries a killed command left (NAME.tmp.PID of a dead PID) are removed

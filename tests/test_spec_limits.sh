@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # test_spec_limits.sh — inputs are bounded before anything runs: a spec larger than 8 MiB
 # (/dev/zero, /dev/urandom, a data file) and a spec that is a directory are refused at once
 # (exit 2, a clear message), and every length key is checked against what it allocates
@@ -6,19 +7,13 @@
 # against max_steps) before any job starts: exit 2, the key named, nothing written.
 . "$(dirname "$0")/sweep_common.inc"
 
-# expect_refused NAME PATTERN CMD...: exit 2 within 20 s, PATTERN (fixed text) in stderr
-expect_refused() {
-  local name=$1 pat=$2; shift 2
-  timeout 20 "$@" > "$T/out" 2> "$T/err"; local rc=$?
-  [ $rc -eq 2 ] || fail "$name: exit $rc, expected 2 ($(head -c 300 "$T/err"))"
-  grep -qF -- "$pat" "$T/err" || fail "$name: message lacks '$pat': $(head -c 300 "$T/err")"
-}
-
+# (within 60 s: a reader without a bound never ends on them)
 for src in /dev/zero /dev/urandom; do
-  expect_refused "expand $src" "$src: more than 8388608 bytes (8 MiB), not a spec file" "$G" expand "$src"
-  expect_refused "run $src" "$src: more than 8388608 bytes (8 MiB), not a spec file" "$G" run "$src" -o "$T/o"
-  expect_refused "sim $src" "$src: more than 8388608 bytes (8 MiB), not a spec file" "$G" sim "$src" -o "$T/o"
-  expect_refused "hbm $src" "$src: more than 8388608 bytes (8 MiB), not a spec file" "$G" hbm "$src" -o "$T/o"
+  too_big="$src: more than 8388608 bytes (8 MiB), not a spec file"
+  expect_refused "expand $src" "$too_big" timeout 60 "$G" expand "$src"
+  expect_refused "run $src" "$too_big" timeout 60 "$G" run "$src" -o "$T/o"
+  expect_refused "sim $src" "$too_big" timeout 60 "$G" sim "$src" -o "$T/o"
+  expect_refused "hbm $src" "$too_big" timeout 60 "$G" hbm "$src" -o "$T/o"
 done
 # a spec of comments past the limit, and one below it
 tiny_spec "$T/base.ini"
