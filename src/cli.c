@@ -14,9 +14,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "basins.h"
 #include "integ.h"
 #include "job.h"
-#include "basins.h"
 #include "lyapunov.h"
 #include "model.h"
 #include "modes.h"

@@ -204,7 +204,7 @@ static void run_start(const sweep_plan *s, size_t j, gs_config *cfg, double *s0,
 {
     char err[512];
     if (plan_config(s, j, cfg, err, sizeof err) != GS_OK) fail_msg("plan_config: %s", err);
-    assert_int_equal(plan_start_state(s, j, s0), 1);
+    assert_true(plan_unit_start(s, j, NULL, s0) == s0); /* no continuation: unit = job */
     gear_model m;
     assert_int_equal(model_init(&m, &cfg->model, err, sizeof err), GS_OK);
     const job_options opt = {.poincare_period = run_poincare_period(&cfg->run, &m.d)};
