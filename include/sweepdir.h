@@ -36,9 +36,16 @@ void sweepdir_key_columns(FILE *fp, const sweep_plan *s, size_t unit);
  * continuation chain: the final state of the last unit before it that ran well, into s0
  * (MODEL_NSTATE values) with that unit in *from_unit; *from_unit = −1 for rest (no
  * continuation, the chain's first unit, or no good unit before it).  Refused when the
- * journal is another spec's or lacks a unit before this one. */
+ * journal is another spec's (with continuation or without) or lacks a unit before this
+ * one.  A job's own start of [basins] is the plan's (plan_unit_start), not the journal's. */
 gs_status sweepdir_start_state(const char *dir, const sweep_plan *s, size_t unit, double *s0, long *from_unit,
                                char *err, size_t errlen);
+
+/* DIR/run.lock held exclusively (flock) in *fd, so that one gearsweep command at a time
+ * works in a sweep directory: a run (fresh or resumed) and `attractors`.  GS_ERR_INPUT when
+ * another one holds it.  must_create 0: a directory where the file can be neither created
+ * nor opened (read-only, never run in) leaves *fd = −1 with GS_OK — no run works there. */
+gs_status sweepdir_lock(const char *dir, int must_create, int *fd, char *err, size_t errlen);
 
 /* DIR/spec.ini: the spec's bytes as read (what `merge` and `--resume` compare; crash-safe). */
 gs_status sweepdir_write_spec(const char *dir, const sweep_plan *s, char *err, size_t errlen);
