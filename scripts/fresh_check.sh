@@ -12,7 +12,8 @@
 #   full                 `make demo`, then `make test`, exactly as the README writes them.
 #   check                `make test-deps check` only (tests/test_fresh_check_interrupt.sh).
 # It passes only when each command exits 0, the demo printed its table and two PNG paths that
-# are PNG files, and no line of any output reports a skipped test.  Every mount is undone and
+# are PNG files, its output passes tests/demo_check.py (the ranges it prints, its figures
+# read back), and no line of any output reports a skipped test.  Every mount is undone and
 # the root deleted on exit, whatever the exit.  Interrupted (SIGINT, SIGTERM, SIGHUP), it
 # kills every process inside the root at once, then undoes the mounts and deletes the root.
 #
@@ -199,6 +200,9 @@ for ((k = 0; k < ${#commands[@]}; k++)); do
       fails+=("make demo's $f is not a PNG file")
   done
   grep -q '^== build/demo/summary.csv' "$log" || fails+=("make demo printed no summary table")
+  cp "$log" "$root/root/demo.log"
+  in_root "$work/demo_check.log" 'cd /root/gearsweep && /usr/bin/python3 tests/demo_check.py /root/demo.log build/demo /tmp' ||
+    fails+=("make demo's output fails tests/demo_check.py (its ranges table or figures; log above)")
 done
 
 # A skip report in any wording and case (SKIP:, [  SKIPPED ], "skipped …"), but not an

@@ -100,28 +100,20 @@ NAMES = {
 SHORT_NAMES = {"force_ratio": "max F_y r_p / T_at", "f_dom_order": "dominant order",
                "transient_s": "transient [s]"}
 STAT_NAMES = {"mean": "mean", "min": "min", "max": "max", "p2p": "peak-to-peak", "rms": "RMS"}
-UNITS = {
-    "mesh_k": "N/m", "bearing_k_radial": "N/m", "bearing_k_axial": "N/m",
-    "bearing_c_radial": "N s/m", "bearing_c_axial": "N s/m", "mesh_c": "N s/m",
-    "mass_pinion": "kg", "mass_gear": "kg", "inertia_pinion": "kg m²", "inertia_gear": "kg m²",
-    "F_y": "N", "t": "s",
-}
+# Units of what is not a parameter (a parameter's is the key table's, PARAM_UNITS); the rest
+# by the column's suffix (summary.csv's <obs>_<stat>_um).
+UNITS = {"F_y": "N", "t": "s"}
 SUFFIX_UNITS = [("_rpm", "r/min"), ("_um", "μm"), ("_mm", "mm"), ("_deg", "deg"), ("_Nm", "N m")]
-# The model's symbols for its parameters (the table of `gearsweep params`, README §7), so
-# that legends and titles say "b_b = 20 μm" where the axes say "bearing clearance b_b [μm]".
-SYMBOLS = {
-    "teeth_pinion": "z_p", "teeth_gear": "z_g", "module_mm": "m", "pressure_angle_deg": "α_n",
-    "cone_angle_deg": "δ", "addendum_coef": "h_a*", "face_width_mm": "b_w", "mass_pinion": "m_p",
-    "mass_gear": "m_g", "inertia_pinion": "I_p", "inertia_gear": "I_g", "bearing_k_radial": "k_y",
-    "bearing_k_axial": "k_z", "bearing_c_radial": "c_y", "bearing_c_axial": "c_z",
-    "bearing_clearance_um": "b_b", "mesh_k": "k̄_m", "mesh_k_var": "ε_k", "mesh_c": "c_m",
-    "backlash_um": "2b", "te_um": "e_r", "speed_rpm": "n", "torque_Nm": "T_at", "torque_fluct": "τ",
-}
+# The parameters' symbols and units (MODEL.md §7) from the program's key table
+# (`gearsweep params --json`, gsresult.param_keys), so that legends and titles say
+# "b_b = 20 μm" where the axes say "bearing clearance b_b [μm]".
+SYMBOLS = {k: e["symbol"] for k, e in gsresult.param_keys().items() if e["symbol"]}
+PARAM_UNITS = {k: e["unit"] for k, e in gsresult.param_keys().items()}
 
 # MODEL.md §7 defaults, used only to place mesh orders when neither the axes nor the
 # manifest give the speed or the tooth count.
-DEFAULT_SPEED_RPM = 1000.0
-DEFAULT_TEETH_PINION = 45.0
+DEFAULT_SPEED_RPM = float(gsresult.param_default("speed_rpm"))
+DEFAULT_TEETH_PINION = float(gsresult.param_default("teeth_pinion"))
 
 
 class UserError(Exception):
@@ -129,6 +121,8 @@ class UserError(Exception):
 
 
 def unit_of(name):
+    if name in PARAM_UNITS:
+        return PARAM_UNITS[name]
     if name in UNITS:
         return UNITS[name]
     for suf, unit in SUFFIX_UNITS:
@@ -567,13 +561,21 @@ def draw_lyapunov(ax_diagram, ax, summ, gmask, pos, dirs):
         ax.errorbar(pos[ok], lam[ok], yerr=np.where(np.isfinite(err[ok]), err[ok], 0), fmt="o", ms=2, lw=0.6,
                     color=colour, label=name, gid="lyap_1_" + d)
     ax.axhline(0.0, color="k", lw=0.6)
-    ax.set_ylabel("λ₁ (1/s)")
+    ax.set_ylabel("λ₁ [1/s]")
     ax.grid(True, lw=0.3, alpha=0.5)
     from matplotlib.patches import Patch
-    present = [k for k in DYNAMICS_SHADE if any(summ.raw["dynamics"][i] == k for i in np.nonzero(gmask)[0])]
+    verdicts = [summ.raw["dynamics"][i] for i in np.nonzero(gmask)[0]]
+    present = [k for k in DYNAMICS_SHADE if k in verdicts]
     if present:
-        ax.legend(handles=[Patch(color=DYNAMICS_SHADE[k][0], alpha=0.45, label=DYNAMICS_SHADE[k][1]) for k in present],
-                  loc="upper left", fontsize=7, ncol=len(present), title="dynamics (background)", title_fontsize=7)
+        # periodic jobs are the unshaded background; with both branches each has its half
+        handles = ([Patch(facecolor="white", edgecolor="0.6", lw=0.6, label="periodic")] if "periodic" in verdicts
+                   else []) + [Patch(color=DYNAMICS_SHADE[k][0], alpha=0.45, label=DYNAMICS_SHADE[k][1]) for k in present]
+        halves = "; upper half: up branch, lower half: down branch" if len(branches) > 1 else ""
+        # headroom above the exponents, so that the legend's band hides none of them
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, hi + 0.6 * (hi - lo))
+        ax.legend(handles=handles, loc="upper left", fontsize=7, ncol=len(handles),
+                  title="dynamics (background%s)" % halves, title_fontsize=7)
 
 
 def plot_bifurcation(run_dir, summ, args, out):
@@ -815,12 +817,10 @@ class JobData:
         spec_csv = os.path.join(self.run_dir, "spectrum.csv")
         if not self.from_run and os.path.isfile(spec_csv):
             try:
-                with open(spec_csv, newline="") as f:
-                    r = csv.DictReader(f)
-                    for row in r:
-                        fr, od = to_float(row.get("freq_hz")), to_float(row.get("order"))
-                        if od > 0 and fr > 0:
-                            return fr / od
+                for row in gsresult.read_csv(spec_csv):
+                    fr, od = to_float(row.get("freq_hz")), to_float(row.get("order"))
+                    if od > 0 and fr > 0:
+                        return fr / od
             except (OSError, csv.Error, UnicodeDecodeError):
                 pass
         n, _ = self._param("speed_rpm", DEFAULT_SPEED_RPM)
@@ -977,8 +977,7 @@ def job_spectrum(jd, coords):
     else the same one-sided amplitude spectrum (|X_0|/N, 2|X_j|/N, no window) as the engine's
     spectrum module, computed here from the time history."""
     if jd.spectrum_csv and os.path.isfile(jd.spectrum_csv) and all(c in OBS for c in coords):
-        with open(jd.spectrum_csv, newline="") as f:
-            rows = list(csv.reader(f))
+        rows = gsresult.read_csv_table(jd.spectrum_csv)
         if not rows:
             raise UserError("%s: empty file" % jd.spectrum_csv)
         head = [h.strip() for h in rows[0]]
@@ -1083,8 +1082,7 @@ class FRF(Columns):
     def __init__(self, run_dir):
         self.path = need_file(os.path.join(run_dir, "frf.csv"), "the response curve `gearsweep hbm` writes")
         try:
-            with open(self.path, newline="") as f:
-                rows = [r for r in csv.reader(f) if r and any(c.strip() for c in r)]
+            rows = [r for r in gsresult.read_csv_table(self.path) if r and any(c.strip() for c in r)]
         except (OSError, UnicodeDecodeError, csv.Error) as e:
             raise UserError("%s: cannot read: %s" % (self.path, e))
         if len(rows) < 2:

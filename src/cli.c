@@ -2,7 +2,9 @@
 #include "cli.h"
 #include "cli_hbm.h"
 #include "cli_attractors.h"
+#include "cli_options.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -12,29 +14,31 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "basins.h"
 #include "integ.h"
 #include "job.h"
 #include "lyapunov.h"
+#include "model.h"
 #include "modes.h"
+#include "numtext.h"
 #include "params.h"
 #include "spec.h"
-#include "spectrum.h"
 #include "status.h"
-#include "store.h"
-#include "summary.h"
 #include "plan.h"
 #include "sweep.h"
 #include "wallclock.h"
 #include "merge.h"
 #include "manifest.h"
+#include "simdir.h"
 #include "sweepdir.h"
 
 /* One entry per command: its synopsis and what it does (the usage text and `CMD --help`). */
 static const struct {
     const char *name, *synopsis, *what;
 } commands[] = {
-    {"params", "params [SPEC] [--set KEY=VALUE ...] [--markdown]",
-     "print every parameter (inputs and derived) and the linearised modes\n"},
+    {"params", "params [SPEC] [--set KEY=VALUE ...] [--markdown | --json]",
+     "print every parameter (inputs and derived) and the linearised modes;\n"
+     "      --json: every key and derived quantity with its symbol, unit and value, as JSON\n"},
     {"sim", "sim [SPEC|RUNDIR] [--set KEY=VALUE ...] -o DIR [--force] [--csv] [--job N [--direction up|down] [--from RUNDIR]]",
      "integrate one operating point; write DIR/summary.csv, timeseries.npy, spectrum.csv, manifest.json;\n"
      "      --job N: job N of the sweep SPEC (of RUNDIR/spec.ini), from the state its chain handed it\n"
@@ -58,7 +62,8 @@ static const char usage_tail[] =
     "\n"
     "SPEC is an INI file with [model] and [run] sections; --set KEY=VALUE (or\n"
     "SECTION.KEY=VALUE) overrides it.  Exit codes: 0 ok, 1 run failed, 2 bad input,\n"
-    "3 a sweep finished but some of its jobs failed (see summary.csv), 130 interrupted.\n";
+    "3 a sweep finished but some of its jobs failed (see summary.csv), 130 interrupted\n"
+    "(SIGINT, SIGTERM or SIGHUP: --resume continues).\n";
 
 static void print_usage(FILE *fp)
 {
@@ -75,17 +80,23 @@ static int print_command_usage(int c)
     return 0;
 }
 
+const char *cli_synopsis(const char *command)
+{
+    for (int c = 0; c < N_COMMANDS; c++)
+        if (!strcmp(command, commands[c].name)) return commands[c].synopsis;
+    return command;
+}
+
 /* `run` and `merge` when every job ran but some failed: the files are complete, yet a
  * batch script should notice (a failure of the run itself is 1). */
 enum { EXIT_JOBS_FAILED = 3 };
 
-/* Options shared by the commands that read a configuration. */
+/* The arguments of `params` and `sim`. */
 typedef struct {
     const char *spec;
     const char *out_dir;
-    int markdown, force, csv;
-    const char *sets[256];
-    int n_sets;
+    int markdown, json, force, csv;
+    cli_list sets;
     long job;                   /* sim --job N; −1: none */
     const char *direction;      /* sim --direction up|down */
     const char *from;           /* sim --from RUNDIR */
@@ -93,55 +104,44 @@ typedef struct {
     char **argv;
 } cli_args;
 
-static int parse_args(int argc, char **argv, cli_args *a, char *err, size_t errlen)
+static const char *const directions[] = {"up", "down", NULL};
+
+static gs_status parse_args(int argc, char **argv, cli_args *a, char *err, size_t errlen)
 {
     memset(a, 0, sizeof *a);
     a->job = -1;
     a->argc = argc;
     a->argv = argv;
+    const cli_option sim_options[] = {
+        {.name = "--set", .kind = CLI_LIST, .to = &a->sets, .needs = "KEY=VALUE"},
+        {.name = "-o", .alias = "--output", .kind = CLI_TEXT, .to = &a->out_dir, .value = "DIR",
+         .needs = "a directory", .required = 1},
+        {.name = "--force", .kind = CLI_FLAG, .to = &a->force},
+        {.name = "--csv", .kind = CLI_FLAG, .to = &a->csv},
+        {.name = "--job", .kind = CLI_COUNT, .to = &a->job, .needs = "a job id", .lo = 0,
+         .hi = PLAN_MAX_JOBS_LIMIT - 1},
+        {.name = "--direction", .kind = CLI_TEXT, .to = &a->direction, .needs = "up or down", .choices = directions},
+        {.name = "--from", .kind = CLI_TEXT, .to = &a->from, .needs = "a run directory"},
+    };
+    const cli_option params_options[] = {
+        {.name = "--set", .kind = CLI_LIST, .to = &a->sets, .needs = "KEY=VALUE"},
+        {.name = "--markdown", .kind = CLI_FLAG, .to = &a->markdown},
+        {.name = "--json", .kind = CLI_FLAG, .to = &a->json},
+    };
     const int is_sim = !strcmp(argv[1], "sim");
-    for (int i = 2; i < argc; i++) {
-        const char *s = argv[i];
-        if (is_sim && !strcmp(s, "--job")) {
-            char *end;
-            const char *v = i + 1 < argc ? argv[++i] : "";
-            const long n = strtol(v, &end, 10);
-            if (!*v || *end || n < 0) return snprintf(err, errlen, "--job needs a job id (0, 1, …: expand lists them)"), -1;
-            a->job = n;
-        } else if (is_sim && !strcmp(s, "--direction")) {
-            a->direction = i + 1 < argc ? argv[++i] : "";
-            if (strcmp(a->direction, "up") && strcmp(a->direction, "down"))
-                return snprintf(err, errlen, "--direction needs up or down"), -1;
-        } else if (is_sim && !strcmp(s, "--from")) {
-            if (i + 1 >= argc) return snprintf(err, errlen, "--from needs a run directory"), -1;
-            a->from = argv[++i];
-        } else if (!strcmp(s, "--set")) {
-            if (i + 1 >= argc) return snprintf(err, errlen, "--set needs KEY=VALUE"), -1;
-            if (a->n_sets >= 256) return snprintf(err, errlen, "too many --set options"), -1;
-            a->sets[a->n_sets++] = argv[++i];
-        } else if (!strncmp(s, "--set=", 6)) {
-            if (a->n_sets >= 256) return snprintf(err, errlen, "too many --set options"), -1;
-            a->sets[a->n_sets++] = s + 6;
-        } else if (!strcmp(s, "-o") || !strcmp(s, "--output")) {
-            if (i + 1 >= argc) return snprintf(err, errlen, "%s needs a directory", s), -1;
-            a->out_dir = argv[++i];
-        } else if (!strcmp(s, "--markdown")) {
-            a->markdown = 1;
-        } else if (!strcmp(s, "--force")) {
-            a->force = 1;
-        } else if (!strcmp(s, "--csv")) {
-            a->csv = 1;
-        } else if (s[0] == '-' && s[1] != '\0') {
-            return snprintf(err, errlen, "unknown option '%s'", s), -1;
-        } else if (!a->spec) {
-            a->spec = s;
-        } else {
-            return snprintf(err, errlen, "unexpected argument '%s' (one SPEC file at most)", s), -1;
-        }
-    }
+    cli_list spec = {.n = 0};
+    const cli_command c = {
+        .synopsis = cli_synopsis(argv[1]), .options = is_sim ? sim_options : params_options,
+        .n_options = is_sim ? (int)(sizeof sim_options / sizeof *sim_options)
+                            : (int)(sizeof params_options / sizeof *params_options),
+        .operand = "SPEC file", .min_operands = 0, .max_operands = 1, .operands = &spec,
+    };
+    gs_status st = cli_options_parse(&c, argc, argv, 2, err, errlen);
+    if (st != GS_OK) return st;
+    a->spec = spec.n ? spec.item[0] : NULL;
     if ((a->direction || a->from) && a->job < 0)
-        return snprintf(err, errlen, "%s needs --job N", a->direction ? "--direction" : "--from"), -1;
-    return 0;
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s needs --job N", a->direction ? "--direction" : "--from");
+    return GS_OK;
 }
 
 /* A configuration as loaded: the spec's text (NULL: none; owned), where each key came from,
@@ -167,8 +167,8 @@ static void loaded_free(loaded_config *l)
 static gs_status apply_sets(const cli_args *a, gs_config *cfg, loaded_config *l, char *err, size_t errlen)
 {
     gs_status st;
-    for (int i = 0; i < a->n_sets; i++)
-        if ((st = spec_apply_set(cfg, &l->origin, a->sets[i], err, errlen)) != GS_OK) return st;
+    for (int i = 0; i < a->sets.n; i++)
+        if ((st = spec_apply_set(cfg, &l->origin, a->sets.item[i], err, errlen)) != GS_OK) return st;
     char msg[512];
     if ((st = config_validate(cfg, msg, sizeof msg)) != GS_OK) {
         spec_locate(&l->origin, msg, err, errlen);
@@ -213,7 +213,7 @@ static gs_status load_job_config(const cli_args *a, gs_config *cfg, loaded_confi
     } else {
         snprintf(l->spec_path, sizeof l->spec_path, "%s", a->spec);
     }
-    gs_status st = plan_load(l->spec_path, 1000000, &l->plan, err, errlen);
+    gs_status st = plan_load(l->spec_path, PLAN_MAX_JOBS_DEFAULT, &l->plan, err, errlen);
     l->have_plan = 1;
     if (st != GS_OK) return st;
     const sweep_plan *s = &l->plan;
@@ -311,10 +311,13 @@ static void print_keys(const gs_config *cfg, int md)
     }
 }
 
-/* The derived quantities of MODEL.md §2 at the values above. */
-static void print_derived(const gear_derived *d, int md)
+/* The derived quantities of MODEL.md §2 at the configured values, in user units. */
+typedef struct { const char *name, *sym, *unit; double v; } derived_row;
+enum { N_DERIVED = 14 };
+
+static void derived_rows(const gear_derived *d, derived_row derived[N_DERIVED])
 {
-    struct { const char *name, *sym, *unit; double v; } derived[] = {
+    const derived_row rows[N_DERIVED] = {
         {"alpha_t", "α_t", "deg", d->alpha_t * 180 / M_PI},
         {"beta", "β", "deg", d->beta * 180 / M_PI},
         {"R_p", "R_p", "mm", d->R_p * 1e3},
@@ -330,11 +333,18 @@ static void print_derived(const gear_derived *d, int md)
         {"h_z", "h_z", "μm", d->h_z * 1e6},
         {"F0", "T_at/r_p", "N", d->F0},
     };
+    memcpy(derived, rows, sizeof rows);
+}
+
+static void print_derived(const gear_derived *d, int md)
+{
+    derived_row derived[N_DERIVED];
+    derived_rows(d, derived);
     if (md)
         printf("\n**Derived** (§2, at the values above)\n\n| quantity | symbol | unit | value |\n|---|---|---|---|\n");
     else
         printf("\n[derived]\n");
-    for (size_t i = 0; i < sizeof derived / sizeof derived[0]; i++)
+    for (int i = 0; i < N_DERIVED; i++)
         if (md)
             printf("| %s | %s | %s | %.6g |\n", derived[i].name, derived[i].sym, derived[i].unit, derived[i].v);
         else
@@ -366,10 +376,61 @@ static void print_modes(const linear_modes *modes, int teeth_pinion, int md)
     }
 }
 
+/* One "name": {"symbol": …, "unit": …, "value": …} member of params --json (value: the
+ * key's, or the number v when k is NULL). */
+static void json_member(const char *name, const char *symbol, const char *unit, const gs_config *cfg,
+                        const config_key *k, double v, int last)
+{
+    printf("      ");
+    manifest_json_string(stdout, name);
+    printf(": {\"symbol\": ");
+    manifest_json_string(stdout, symbol);
+    printf(", \"unit\": ");
+    manifest_json_string(stdout, unit);
+    printf(", \"value\": ");
+    if (k)
+        manifest_json_value(stdout, cfg, k);
+    else if (isfinite(v))
+        printf("%.17g", v);
+    else
+        printf("null");
+    printf("}%s\n", last ? "" : ",");
+}
+
+/* `params --json`: {"parameters": {"model": {KEY: {symbol, unit, value}, …}, "run": …,
+ * "hbm": …}, "derived": {NAME: {symbol, unit, value}, …}}, values in user units — the key
+ * table the scripts read (scripts/gsresult.py) instead of keeping their own. */
+static void print_params_json(const gs_config *cfg, const gear_derived *d)
+{
+    static const char *const sections[] = {"model", "run", "hbm"};
+    printf("{\n  \"parameters\": {\n");
+    for (int sec = 0; sec < 3; sec++) {
+        printf("    \"%s\": {\n", sections[sec]);
+        size_t last = 0;
+        for (size_t i = 0; i < config_key_count(); i++)
+            if (!strcmp(config_key_at(i)->section, sections[sec])) last = i;
+        for (size_t i = 0; i < config_key_count(); i++) {
+            const config_key *k = config_key_at(i);
+            if (!strcmp(k->section, sections[sec])) json_member(k->name, k->symbol, k->unit, cfg, k, 0, i == last);
+        }
+        printf("    }%s\n", sec < 2 ? "," : "");
+    }
+    printf("  },\n  \"derived\": {\n");
+    derived_row derived[N_DERIVED];
+    derived_rows(d, derived);
+    for (int i = 0; i < N_DERIVED; i++)
+        json_member(derived[i].name, derived[i].sym, derived[i].unit, cfg, NULL, derived[i].v, i == N_DERIVED - 1);
+    printf("  }\n}\n");
+}
+
 /* `params`: the configuration, the model made from it and its modes, then the three
- * listings. */
+ * listings (or, with --json, the keys and derived quantities). */
 static int cmd_params(const cli_args *a)
 {
+    if (a->markdown && a->json) {
+        fprintf(stderr, "gearsweep params: --markdown and --json exclude each other\n");
+        return 2;
+    }
     char err[1024];
     gs_config cfg;
     loaded_config l;
@@ -378,10 +439,14 @@ static int cmd_params(const cli_args *a)
     gear_model m;
     linear_modes modes;
     if (st == GS_OK) st = model_init(&m, &cfg.model, err, sizeof err);
-    if (st == GS_OK) st = modes_linear(&m, &modes, err, sizeof err);
+    if (st == GS_OK && !a->json) st = modes_linear(&m, &modes, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
         return gs_status_exit_code(st);
+    }
+    if (a->json) {
+        print_params_json(&cfg, &m.d);
+        return 0;
     }
     print_keys(&cfg, a->markdown);
     print_derived(&m.d, a->markdown);
@@ -390,73 +455,6 @@ static int cmd_params(const cli_args *a)
 }
 
 /* ---- sim ---- */
-
-/* summary.csv: one row, job 0 with sim's columns; for `sim --job`, the sweep's key
- * columns and summary columns (a row of the sweep's summary.csv). */
-static gs_status write_sim_summary(const cli_args *a, const loaded_config *l, const job_output *job, char *err,
-                                   size_t errlen)
-{
-    char path[4096];
-    gs_status st;
-    store_file f;
-    snprintf(path, sizeof path, "%s/summary.csv", a->out_dir);
-    if ((st = store_open(&f, path, err, errlen)) != GS_OK) return st;
-    const summary_kind kind = l->have_plan ? SUMMARY_SWEEP : SUMMARY_SIM;
-    size_t row_len;
-    const int lyap_k = l->have_plan ? l->plan.base.run.lyapunov : 0;
-    char *row = summary_row(job, kind, lyap_k, &row_len);
-    if (!row) {
-        store_abort(&f);
-        return gs_fail(err, errlen, GS_ERR_NOMEM, "summary row: out of memory");
-    }
-    if (l->have_plan) sweepdir_key_header(f.fp, &l->plan); else fputs("job", f.fp);
-    fputc(',', f.fp);
-    summary_header(f.fp, kind, lyap_k);
-    fputc('\n', f.fp);
-    if (l->have_plan) sweepdir_key_columns(f.fp, &l->plan, l->unit); else fputc('0', f.fp);
-    fprintf(f.fp, ",%s\n", row);
-    free(row);
-    return store_commit(&f, err, errlen);
-}
-
-static gs_status write_sim_outputs(const cli_args *a, const loaded_config *l, const job_output *job, char *err,
-                                   size_t errlen, double *dominant_order)
-{
-    char path[4096];
-    gs_status st;
-    if ((st = write_sim_summary(a, l, job, err, errlen)) != GS_OK) return st;
-
-    const observer *o = &job->observer;
-    snprintf(path, sizeof path, "%s/timeseries.npy", a->out_dir);
-    if ((st = store_npy_write(path, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK) return st;
-    if (a->csv) {
-        char ts_header[256];
-        size_t at = 0;
-        for (int c = 0; c < OBS_TS_COLS; c++)
-            at += (size_t)snprintf(ts_header + at, sizeof ts_header - at, "%s%s", c ? "," : "", observe_ts_names[c]);
-        snprintf(path, sizeof path, "%s/timeseries.csv", a->out_dir);
-        if ((st = store_csv_matrix(path, ts_header, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK)
-            return st;
-    }
-
-    /* spectrum.csv: y_p z_p y_g z_g x delta_y in μm, orders of the mesh frequency */
-    *dominant_order = NAN;
-    if (o->n_samples >= 2) {
-        static const int cols[6] = {1 + Q_YP, 1 + Q_ZP, 1 + Q_YG, 1 + Q_ZG, 1 + Q_X, 1 + MODEL_NSTATE};
-        double *table;
-        size_t rows;
-        const double f_mesh = job->model.d.omega_m / (2 * M_PI);
-        if ((st = spectrum_table(o->samples, o->n_samples, OBS_TS_COLS, cols, 6, o->sample_dt, f_mesh, 1e6, &table,
-                                 &rows, dominant_order, err, errlen)) != GS_OK)
-            return st;
-        snprintf(path, sizeof path, "%s/spectrum.csv", a->out_dir);
-        st = store_csv_matrix(path, "freq_hz,order,y_p_um,z_p_um,y_g_um,z_g_um,x_um,delta_y_um", table, rows, 8, err,
-                              errlen);
-        free(table);
-        if (st != GS_OK) return st;
-    }
-    return GS_OK;
-}
 
 /* `lyapunov = k`: the job's k largest exponents over lyapunov_periods stroboscopic
  * periods (MODEL.md §11) — continued from where it ended (its final state and time), or
@@ -507,25 +505,38 @@ static void print_settling(const gs_config *cfg, const job_output *job)
 /* The manifest of a sim directory: what ran (every key), what the spec, an axis or --set
  * gave, and for a sweep's job which one and where its start state came from. */
 static gs_status write_sim_manifest(const cli_args *a, const loaded_config *l, const gs_config *cfg,
-                                    const char *from, char *err, size_t errlen)
+                                    const char *from, const double *s0, char *err, size_t errlen)
 {
     char cmdline[8192];
     manifest_command_line(a->argc, a->argv, cmdline, sizeof cmdline);
-    int given[SPEC_MAX_KEYS] = {0};
-    for (size_t i = 0; i < config_key_count() && i < SPEC_MAX_KEYS; i++)
-        given[i] = l->origin.line[i] > 0 || l->origin.option[i] != NULL;
     const manifest_info mi = {
         .command = "sim", .version = GEARSWEEP_VERSION, .command_line = cmdline,
         .spec_path = a->spec ? l->spec_path : NULL,
         .spec_text = l->have_plan ? l->plan.text : l->text, .spec_len = l->have_plan ? l->plan.text_len : l->len,
-        .sets = a->sets, .n_sets = a->n_sets, .job = a->job,
-        .direction = a->direction, .from = from,
+        .sets = a->sets.item, .n_sets = a->sets.n, .job = a->job,
+        .direction = a->direction, .from = from, .start_state = s0,
     };
-    return manifest_write_config(a->out_dir, &mi, cfg, given, err, errlen);
+    return manifest_write_config(a->out_dir, &mi, cfg, &l->origin, err, errlen);
+}
+
+/* "y_p = -30 um, x = 5 um": the varied coordinates of a job's own start of [basins]. */
+static void describe_start(const sweep_plan *s, size_t job, char *buf, size_t n)
+{
+    const basins_spec *b = &s->basins;
+    double v[BASINS_STATE];
+    basins_start_values(b, plan_point(s, job), plan_start(s, job), v);
+    buf[0] = '\0';
+    for (int i = 0; i < b->n_coords; i++) {
+        const size_t at = strlen(buf);
+        snprintf(buf + at, n - at, "%s%s = %.12g %s", i ? ", " : "", basins_coord_name(b->coord[i]), v[i],
+                 b->coord[i] < MODEL_DOF ? "um" : "m/s");
+    }
 }
 
 /* The configuration of `sim` (or of `sim --job`) and its start state: s0 stays NULL for
- * rest; *from is the run directory whose journal gave it. */
+ * rest; *from is the run directory given (--from, or RUNDIR as SPEC), whose journal must be
+ * the sweep's.  The start is the plan's rule (plan_unit_start) with what that journal's
+ * continuation chain handed the unit. */
 static gs_status sim_setup(const cli_args *a, gs_config *cfg, loaded_config *l, double *s0_buf, const double **s0,
                            const char **from, char *err, size_t errlen)
 {
@@ -534,27 +545,62 @@ static gs_status sim_setup(const cli_args *a, gs_config *cfg, loaded_config *l, 
     if (a->job < 0) return load_config(a, cfg, l, err, errlen);
     gs_status st = load_job_config(a, cfg, l, from, err, errlen);
     if (st != GS_OK) return st;
-    if (l->plan.base.run.continuation == CONTINUATION_NONE) return GS_OK;
+    const sweep_plan *s = &l->plan;
+    double handed[MODEL_NSTATE];
+    long v = -1;
+    if (*from && (st = sweepdir_start_state(*from, s, l->unit, handed, &v, err, errlen)) != GS_OK) return st;
+    const double *start = plan_unit_start(s, l->unit, v >= 0 ? handed : NULL, s0_buf);
+    if (start == handed) memcpy(s0_buf, handed, sizeof handed);
+    *s0 = start ? s0_buf : NULL;
+    if (s->basins.kind != BASINS_NONE) {
+        char values[256];
+        describe_start(s, (size_t)a->job, values, sizeof values);
+        printf("gearsweep sim: job %ld starts from start %zu of its [basins] (%s), as in the sweep\n", a->job,
+               plan_start(s, (size_t)a->job), values);
+        return GS_OK;
+    }
+    if (s->base.run.continuation == CONTINUATION_NONE) return GS_OK;
     if (!*from) {
-        const size_t c = plan_unit_chain(&l->plan, l->unit);
-        if (plan_chain_unit(&l->plan, c, 0) != l->unit)
+        const size_t c = plan_unit_chain(s, l->unit);
+        if (plan_chain_unit(s, c, 0) != l->unit)
             fprintf(stderr,
                     "gearsweep sim: warning: job %ld runs from rest, not from the state its continuation chain "
                     "handed it in the sweep; --from RUNDIR (or RUNDIR as SPEC) takes that state from the sweep's "
                     "journal\n", a->job);
-        return GS_OK;
-    }
-    long v;
-    if ((st = sweepdir_start_state(*from, &l->plan, l->unit, s0_buf, &v, err, errlen)) != GS_OK) return st;
-    if (v >= 0) {
-        *s0 = s0_buf;
-        const char *d = sweepdir_direction(&l->plan, (size_t)v);
+    } else if (v >= 0) {
+        const char *d = sweepdir_direction(s, (size_t)v);
         printf("gearsweep sim: job %ld starts from the final state of job %ld%s%s in %s/journal.bin\n", a->job,
-               v / l->plan.n_dir, d ? " " : "", d ? d : "", *from);
+               v / s->n_dir, d ? " " : "", d ? d : "", *from);
     } else {
         printf("gearsweep sim: job %ld starts from rest, as in the sweep (the first good job of its chain)\n", a->job);
     }
     return GS_OK;
+}
+
+/* What a finished sim reports on stdout: the window, its observables and cost (wall: the
+ * job's seconds), the files when they were written (written), then the exponents. */
+static void print_sim_report(const cli_args *a, const gs_config *cfg, const job_output *job, double dom_order,
+                             double wall, int written)
+{
+    const gear_derived *d = &job->model.d;
+    const obs_result *r = &job->obs;
+    printf("gearsweep sim: n = %g r/min, T_at = %g N m, window %.6g–%.6g s (%.4g mesh periods)\n",
+           cfg->model.speed * 60 / (2 * M_PI), cfg->model.torque, r->t_from, r->t_to,
+           (r->t_to - r->t_from) / d->mesh_period);
+    if (cfg->run.transient == TRANSIENT_AUTO) print_settling(cfg, job);
+    printf("  contact regime       %s\n", observe_regime_name(r->regime));
+    printf("  y_p  p2p %9.4f um   mean %9.4f um\n", r->stat[OBS_YP].p2p * 1e6, r->stat[OBS_YP].mean * 1e6);
+    printf("  z_p  p2p %9.4f um   mean %9.4f um (axial means depend on the start: README, the model §6)\n",
+           r->stat[OBS_ZP].p2p * 1e6, r->stat[OBS_ZP].mean * 1e6);
+    printf("  dynamic mesh force   max F_y / (T_at/r_p) = %.4g\n", r->force_ratio);
+    printf("  dominant line of y_p order %.4g of the mesh frequency (%.6g Hz)\n", dom_order,
+           dom_order * d->omega_m / (2 * M_PI));
+    printf("  cost                 %ld steps (%ld rejected), %ld RHS evaluations, %ld switch restarts, %.3f s\n",
+           job->stats.steps, job->stats.rejected, job->stats.rhs_evals, job->stats.switch_restarts, wall);
+    if (written)
+        printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s, manifest.json\n", a->out_dir,
+               job->observer.n_samples, a->csv ? ", timeseries.csv" : "");
+    if (job->have_lyap) print_lyapunov(cfg, job);
 }
 
 static int cmd_sim(const cli_args *a)
@@ -566,15 +612,14 @@ static int cmd_sim(const cli_args *a)
     const double *s0;
     const char *from;
     gs_status st = sim_setup(a, &cfg, &l, s0_buf, &s0, &from, err, sizeof err);
-    if (st == GS_OK && !a->out_dir) st = gs_fail(err, sizeof err, GS_ERR_INPUT, "sim: -o DIR is required");
+    char msg[512];
+    /* sim keeps the window's time history */
+    if (st == GS_OK && (st = config_check_timeseries(&cfg, msg, sizeof msg)) != GS_OK)
+        spec_locate(&l.origin, msg, err, sizeof err);
     if (st == GS_OK) st = manifest_prepare_dir(a->out_dir, "sim", a->force, err, sizeof err);
-    if (st != GS_OK) {
-        fprintf(stderr, "gearsweep: %s\n", err);
-        loaded_free(&l);
-        return gs_status_exit_code(st);
-    }
     integ_workspace *ws = NULL;
-    if ((st = integ_workspace_create(&ws, err, sizeof err)) != GS_OK) {
+    if (st == GS_OK) st = integ_workspace_create(&ws, err, sizeof err);
+    if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
         loaded_free(&l);
         return gs_status_exit_code(st);
@@ -590,111 +635,82 @@ static int cmd_sim(const cli_args *a)
     integ_workspace_free(ws);
 
     double dom_order = NAN;
-    gs_status wst = write_sim_outputs(a, &l, &job, err, sizeof err, &dom_order);
-    if (wst == GS_OK) wst = write_sim_manifest(a, &l, &cfg, from, err, sizeof err);
+    gs_status wst = simdir_write(a->out_dir, &job, l.have_plan ? &l.plan : NULL, l.unit, a->csv, &dom_order, err,
+                                 sizeof err);
+    if (wst == GS_OK) wst = write_sim_manifest(a, &l, &cfg, from, s0, err, sizeof err);
     loaded_free(&l);
-    const gear_derived *d = &job.model.d;
     const int rc = job.status != GS_OK ? gs_status_exit_code(job.status) : gs_status_exit_code(wst);
     if (job.status != GS_OK) fprintf(stderr, "gearsweep: sim: %s: %s\n", gs_status_text(job.status), job.message);
     if (wst != GS_OK) fprintf(stderr, "gearsweep: %s\n", err);
-    if (job.status == GS_OK) {
-        const obs_result *r = &job.obs;
-        printf("gearsweep sim: n = %g r/min, T_at = %g N m, window %.6g–%.6g s (%.4g mesh periods)\n",
-               cfg.model.speed * 60 / (2 * M_PI), cfg.model.torque, r->t_from, r->t_to,
-               (r->t_to - r->t_from) / d->mesh_period);
-        if (cfg.run.transient == TRANSIENT_AUTO) print_settling(&cfg, &job);
-        printf("  contact regime       %s\n", observe_regime_name(r->regime));
-        printf("  y_p  p2p %9.4f um   mean %9.4f um\n", r->stat[OBS_YP].p2p * 1e6, r->stat[OBS_YP].mean * 1e6);
-        printf("  z_p  p2p %9.4f um   mean %9.4f um (axial means depend on the start: README, the model §6)\n",
-               r->stat[OBS_ZP].p2p * 1e6, r->stat[OBS_ZP].mean * 1e6);
-        printf("  dynamic mesh force   max F_y / (T_at/r_p) = %.4g\n", r->force_ratio);
-        printf("  dominant line of y_p order %.4g of the mesh frequency (%.6g Hz)\n", dom_order,
-               dom_order * d->omega_m / (2 * M_PI));
-        printf("  cost                 %ld steps (%ld rejected), %ld RHS evaluations, %ld switch restarts, %.3f s\n",
-               job.stats.steps, job.stats.rejected, job.stats.rhs_evals, job.stats.switch_restarts, wall);
-        if (wst == GS_OK)
-            printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s, manifest.json\n", a->out_dir,
-                   job.observer.n_samples, a->csv ? ", timeseries.csv" : "");
-    }
-    if (job.status == GS_OK && job.have_lyap) print_lyapunov(&cfg, &job);
+    if (job.status == GS_OK) print_sim_report(a, &cfg, &job, dom_order, wall, wst == GS_OK);
     job_output_free(&job);
     return rc;
 }
 
 /* ---- sweeps: expand, run, merge ---- */
 
+/* The arguments of `expand`, `run` and `merge`. */
 typedef struct {
     const char *spec;
     const char *out_dir;
-    const char *dirs[256];  /* merge: the shard directories */
-    int n_dirs;
-    int threads, resume, quiet, shard_k, shard_n;
-    size_t max_jobs;
+    cli_list dirs;              /* the operands: run, expand: the SPEC; merge: the shard directories */
+    long threads, max_jobs;
+    int resume, quiet;
+    int shard[2];               /* K, N */
 } sweep_args;
 
 /* The word for n things: "1 job", "2 jobs". */
 static const char *plural(size_t n, const char *one, const char *many) { return n == 1 ? one : many; }
 
-static int parse_count(const char *s, double lo, double hi, double *v)
+/* --shard K/N into shard[0], shard[1]: two whole numbers, 1 ≤ K ≤ N ≤ PLAN_MAX_SHARDS (the
+ * limit its option's message names). */
+_Static_assert(PLAN_MAX_SHARDS == 2147483647, "--shard's message names another limit");
+static int parse_shard(const char *v, void *to)
 {
-    char *end;
-    *v = strtod(s, &end);
-    return end != s && *end == '\0' && *v >= lo && *v <= hi && *v == floor(*v) ? 0 : -1;
+    const char *slash = strchr(v, '/');
+    char k_text[64];
+    uint64_t k, n;
+    if (!slash || (size_t)(slash - v) >= sizeof k_text) return -1;
+    snprintf(k_text, sizeof k_text, "%.*s", (int)(slash - v), v);
+    if (numtext_whole(slash + 1, 1, PLAN_MAX_SHARDS, &n) != NUMTEXT_OK || numtext_whole(k_text, 1, n, &k) != NUMTEXT_OK)
+        return -1;
+    int *shard = to;
+    shard[0] = (int)k, shard[1] = (int)n;
+    return 0;
 }
 
-static int parse_sweep_args(int argc, char **argv, sweep_args *a, char *err, size_t errlen)
+/* the spec's bytes are what the manifest hashes and --resume and merge compare */
+static const char no_set[] =
+    "the manifest's spec hash must cover everything a sweep runs, so that --resume and merge can check it; put "
+    "the key into the spec's [model] or [run] section (a copy of the spec, if it is shared)";
+
+static gs_status parse_sweep_args(int argc, char **argv, sweep_args *a, char *err, size_t errlen)
 {
     memset(a, 0, sizeof *a);
-    a->shard_k = a->shard_n = 1;
-    a->max_jobs = 1000000;
+    a->shard[0] = a->shard[1] = 1;
+    a->max_jobs = PLAN_MAX_JOBS_DEFAULT;
     const int is_run = !strcmp(argv[1], "run"), is_merge = !strcmp(argv[1], "merge");
-    for (int i = 2; i < argc; i++) {
-        const char *s = argv[i];
-        double v;
-        if ((!strcmp(s, "-o") || !strcmp(s, "--output")) && strcmp(argv[1], "expand")) {
-            if (i + 1 >= argc) return snprintf(err, errlen, "%s needs a directory", s), -1;
-            a->out_dir = argv[++i];
-        } else if (is_run && (!strcmp(s, "-j") || !strncmp(s, "-j", 2))) {
-            const char *n = s[2] ? s + 2 : (i + 1 < argc ? argv[++i] : "");
-            if (parse_count(n, 1, 4096, &v)) return snprintf(err, errlen, "-j '%s': need a thread count ≥ 1", n), -1;
-            a->threads = (int)v;
-        } else if (is_run && !strcmp(s, "--resume")) {
-            a->resume = 1;
-        } else if (is_run && !strcmp(s, "--quiet")) {
-            a->quiet = 1;
-        } else if (is_run && !strcmp(s, "--shard")) {
-            int k, n, used = 0;
-            if (i + 1 >= argc || sscanf(argv[i + 1], "%d/%d%n", &k, &n, &used) != 2 || argv[i + 1][used] != '\0' ||
-                n < 1 || k < 1 || k > n)
-                return snprintf(err, errlen, "--shard needs K/N with 1 ≤ K ≤ N"), -1;
-            a->shard_k = k, a->shard_n = n;
-            i++;
-        } else if (!strcmp(s, "--max-jobs")) {
-            if (i + 1 >= argc || parse_count(argv[i + 1], 1, 1e12, &v))
-                return snprintf(err, errlen, "--max-jobs needs a whole number ≥ 1"), -1;
-            a->max_jobs = (size_t)v;
-            i++;
-        } else if (!strcmp(s, "--set") || !strncmp(s, "--set=", 6)) {
-            /* the spec's bytes are what the manifest hashes and --resume and merge compare */
-            return snprintf(err, errlen,
-                            "takes no --set: the manifest's spec hash must cover everything a sweep runs, so "
-                            "that --resume and merge can check it; put the key into the spec's [model] or "
-                            "[run] section (a copy of the spec, if it is shared)"), -1;
-        } else if (s[0] == '-' && s[1] != '\0') {
-            return snprintf(err, errlen, "unknown option '%s'", s), -1;
-        } else if (is_merge) {
-            if (a->n_dirs >= 256) return snprintf(err, errlen, "too many shard directories"), -1;
-            a->dirs[a->n_dirs++] = s;
-        } else if (!a->spec) {
-            a->spec = s;
-        } else {
-            return snprintf(err, errlen, "unexpected argument '%s' (one SPEC file)", s), -1;
-        }
-    }
-    if (!is_merge && !a->spec) return snprintf(err, errlen, "a SPEC file is required"), -1;
-    if ((is_run || is_merge) && !a->out_dir) return snprintf(err, errlen, "-o DIR is required"), -1;
-    if (is_merge && a->n_dirs == 0) return snprintf(err, errlen, "no shard directories given"), -1;
-    return 0;
+    const cli_option options[] = {
+        {.name = "--max-jobs", .kind = CLI_COUNT, .to = &a->max_jobs, .needs = "a job count", .lo = 1,
+         .hi = PLAN_MAX_JOBS_LIMIT},
+        {.name = "--set", .kind = CLI_REFUSED, .needs = no_set},
+        {.name = "-o", .alias = "--output", .kind = CLI_TEXT, .to = &a->out_dir, .value = "DIR",
+         .needs = "a directory", .required = 1},
+        {.name = "-j", .kind = CLI_COUNT, .to = &a->threads, .needs = "a thread count", .lo = 1, .hi = 4096},
+        {.name = "--resume", .kind = CLI_FLAG, .to = &a->resume},
+        {.name = "--quiet", .kind = CLI_FLAG, .to = &a->quiet},
+        {.name = "--shard", .kind = CLI_CHECKED, .to = a->shard, .needs = "K/N with 1 ≤ K ≤ N ≤ 2147483647",
+         .check = parse_shard},
+    };
+    /* expand: the first two; merge: the first three; run: all */
+    const cli_command c = {
+        .synopsis = cli_synopsis(argv[1]), .options = options, .n_options = is_run ? 7 : is_merge ? 3 : 2,
+        .operand = is_merge ? "shard directory" : "SPEC file", .min_operands = 1,
+        .max_operands = is_merge ? CLI_LIST_MAX : 1, .operands = &a->dirs,
+    };
+    gs_status st = cli_options_parse(&c, argc, argv, 2, err, errlen);
+    if (st == GS_OK && !is_merge) a->spec = a->dirs.item[0];
+    return st;
 }
 
 /* The arguments and the expanded spec of `expand` and `run`: 0 when both are good,
@@ -706,7 +722,7 @@ static int load_sweep(int argc, char **argv, sweep_args *a, sweep_plan *s)
         fprintf(stderr, "gearsweep %s: %s\n", argv[1], err);
         return 2;
     }
-    gs_status st = plan_load(a->spec, a->max_jobs, s, err, sizeof err);
+    gs_status st = plan_load(a->spec, (size_t)a->max_jobs, s, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
         plan_free(s);
@@ -720,10 +736,11 @@ static int load_sweep(int argc, char **argv, sweep_args *a, sweep_plan *s)
  * the start-up and hands an unsettled state down the chain.  A warning rather than a
  * refusal: the spec is consistent, and short chains from rest are how the runner's own
  * mechanics are checked.  Returns 1 when it warned. */
-static int warn_window_at_rest(const char *command, const sweep_plan *s)
+static int warn_window_at_rest(const char *command, const sweep_plan *s, int shard_k, int shard_n)
 {
     if (s->base.run.continuation == CONTINUATION_NONE) return 0;
     for (size_t c = 0; c < s->n_chains; c++) {
+        if (!plan_chain_in_shard(c, shard_k, shard_n)) continue;
         const size_t job = plan_chain_unit(s, c, 0) / (size_t)s->n_dir;
         gs_config cfg;
         char msg[512];
@@ -766,12 +783,13 @@ static int cmd_expand(int argc, char **argv)
     if (s.basins.kind != BASINS_NONE)
         fprintf(stderr, "gearsweep expand: %zu sweep points × %zu starts ([basins] %s)\n", s.n_points,
                 s.basins.n_starts, s.basins.kind == BASINS_GRID ? "grid" : "random");
-    warn_window_at_rest("expand", &s);
+    warn_window_at_rest("expand", &s, 1, 1);
     plan_free(&s);
     return 0;
 }
 
-/* SIGINT/SIGTERM while a sweep runs: counted, acted on by the runner's supervisor. */
+/* SIGINT, SIGTERM or SIGHUP (a closed terminal or ssh session) while a sweep runs: counted,
+ * acted on by the runner's supervisor. */
 static volatile sig_atomic_t sweep_signals;
 
 static void on_sweep_signal(int sig)
@@ -822,29 +840,43 @@ static int cmd_run(int argc, char **argv)
     int rc = load_sweep(argc, argv, &a, &s);
     if (rc != 0) return rc;
     gs_status st;
-    if (s.min_poincare_samples < 8)
+    /* about the jobs this run runs: a shard's own */
+    size_t few_job = 0;
+    const size_t few = plan_fewest_samples(&s, a.shard[0], a.shard[1], &few_job);
+    if (few == (size_t)-1)
+        fprintf(stderr, "gearsweep run: note: shard %d/%d holds no jobs (the sweep's %zu chain%s go to shards 1–%zu)\n",
+                a.shard[0], a.shard[1], s.n_chains, s.n_chains == 1 ? "" : "s", s.n_chains);
+    else if (few < 8)
         fprintf(stderr,
                 "gearsweep run: warning: the recording window of job %zu holds only %zu stroboscopic sample%s "
                 "(fewer than 8); raise record_periods (or the window) to see the response's period\n",
-                s.min_poincare_job, s.min_poincare_samples, s.min_poincare_samples == 1 ? "" : "s");
-    warn_window_at_rest("run", &s);
+                few_job, few, few == 1 ? "" : "s");
+    warn_window_at_rest("run", &s, a.shard[0], a.shard[1]);
     char cmdline[8192];
     manifest_command_line(argc, argv, cmdline, sizeof cmdline);
     progress_state ps = {.tty = isatty(STDERR_FILENO), .last = -1e9};
     sweep_options o = {
-        .out_dir = a.out_dir, .threads = a.threads, .resume = a.resume, .shard_k = a.shard_k,
-        .shard_n = a.shard_n, .version = GEARSWEEP_VERSION, .command_line = cmdline, .signals = &sweep_signals,
+        .out_dir = a.out_dir, .threads = (int)a.threads, .resume = a.resume, .shard_k = a.shard[0],
+        .shard_n = a.shard[1], .version = GEARSWEEP_VERSION, .command_line = cmdline, .signals = &sweep_signals,
         .progress = a.quiet ? NULL : print_progress, .progress_ctx = &ps,
     };
-    struct sigaction sa, old_int, old_term;
+    struct sigaction sa, old_int, old_term, old_hup;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_sweep_signal;
     sa.sa_flags = SA_RESTART; /* a signal must not turn a write into an error */
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, &old_int);
     sigaction(SIGTERM, &sa, &old_term);
+    sigaction(SIGHUP, &sa, &old_hup);
     sweep_result r;
     st = sweep_run(&s, &o, &r, err, sizeof err);
+    if (r.cut_bytes > 0 && r.cut_records == 0)
+        fprintf(stderr, "gearsweep run: %s/journal.bin: its last %ld bytes, from byte %ld, were cut off (a torn or "
+                        "damaged record): its job is run again\n", a.out_dir, r.cut_bytes, r.cut_at);
+    else if (r.cut_bytes > 0)
+        fprintf(stderr, "gearsweep run: %s/journal.bin: its last %ld bytes, from byte %ld, were cut off (a damaged "
+                        "or torn record, and %zu complete record%s after it): their jobs are run again\n", a.out_dir,
+                r.cut_bytes, r.cut_at, r.cut_records, r.cut_records == 1 ? "" : "s");
     if (r.abandoned) {
         /* the running jobs still hold the spec: leave without freeing or waiting for them */
         fprintf(stderr, "gearsweep run: second signal: running jobs abandoned; %zu/%zu done and written to %s; "
@@ -854,6 +886,7 @@ static int cmd_run(int argc, char **argv)
     }
     sigaction(SIGINT, &old_int, NULL);
     sigaction(SIGTERM, &old_term, NULL);
+    sigaction(SIGHUP, &old_hup, NULL);
     rc = gs_status_exit_code(st);
     if (st == GS_INTERRUPTED)
         fprintf(stderr, "gearsweep run: %s (%s)\n", err, a.out_dir);
@@ -883,18 +916,19 @@ static int cmd_merge(int argc, char **argv)
     char cmdline[8192];
     manifest_command_line(argc, argv, cmdline, sizeof cmdline);
     sweep_result r;
-    gs_status st = merge_shards(a.dirs, a.n_dirs, a.out_dir, a.max_jobs, GEARSWEEP_VERSION, cmdline, &r, err, sizeof err);
+    gs_status st = merge_shards(a.dirs.item, a.dirs.n, a.out_dir, (size_t)a.max_jobs, GEARSWEEP_VERSION, cmdline, &r,
+                                err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep merge: %s\n", err);
         return gs_status_exit_code(st);
     }
-    fprintf(stderr, "gearsweep merge: %d %s, %zu %s (%zu failed) → %s\n", a.n_dirs,
-            plural((size_t)a.n_dirs, "shard", "shards"), r.p.done, plural(r.p.done, "job", "jobs"), r.p.failed,
+    fprintf(stderr, "gearsweep merge: %d %s, %zu %s (%zu failed) → %s\n", a.dirs.n,
+            plural((size_t)a.dirs.n, "shard", "shards"), r.p.done, plural(r.p.done, "job", "jobs"), r.p.failed,
             a.out_dir);
     return r.p.failed ? EXIT_JOBS_FAILED : 0;
 }
 
-int cli_main(int argc, char **argv)
+static int dispatch(int argc, char **argv)
 {
     if (argc < 2 || !strcmp(argv[1], "-h") || !strcmp(argv[1], "--help") || !strcmp(argv[1], "help")) {
         print_usage(argc < 2 ? stderr : stdout);
@@ -927,4 +961,21 @@ int cli_main(int argc, char **argv)
     }
     if (!strcmp(argv[1], "params")) return cmd_params(&a);
     return cmd_sim(&a);
+}
+
+/* Everything a command printed has reached its destination, or the command fails: a table
+ * on a full disk (expand > /dev/full) is no table. */
+static int check_stdout(const char *command, int rc)
+{
+    errno = 0;
+    const int bad = fflush(stdout) != 0 || ferror(stdout);
+    if (!bad) return rc;
+    fprintf(stderr, "gearsweep%s%s: writing to standard output failed%s%s\n", command ? " " : "", command ? command : "",
+            errno ? ": " : "", errno ? strerror(errno) : "");
+    return rc ? rc : gs_status_exit_code(GS_ERR_IO);
+}
+
+int cli_main(int argc, char **argv)
+{
+    return check_stdout(argc >= 2 ? argv[1] : NULL, dispatch(argc, argv));
 }

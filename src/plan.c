@@ -2,17 +2,19 @@
  *
  * The spec file is read once into memory (its bytes are the manifest's spec and hash) and
  * that text is parsed by spec_parse, which hands us the [sweep] and [output] lines.  Axis values are kept
- * as the text config_set receives, so `expand`, the summary's axis columns and the run all
- * see exactly the same value.
+ * as the text config_set receives, which reads back exactly (numtext.h), so `expand`, the
+ * summary's axis columns, the manifest and the run all see exactly the same value.
  */
 #include "plan.h"
 
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "numtext.h"
 #include "params.h"
 
 uint64_t plan_hash(const void *data, size_t n)
@@ -241,32 +243,37 @@ static gs_status expand_spaced(plan_axis *ax, const char *raw, const char *s, in
 {
     const char *name = ax->key->name;
     const char *close = strrchr(s, ')');
-    char inner[256], tok[4][128], num[32];
+    char inner[256], tok[4][128], num[NUMTEXT_MAX];
     gs_status st;
     if (!close || *trim_left(close + 1) != '\0')
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected %s(a, b, n)", name, raw, is_log ? "log" : "lin");
     trim_copy(s + 4, (size_t)(close - s - 4), inner, sizeof inner);
-    double a, b, nr;
-    if (split_commas(inner, tok, 4) != 3 || parse_real(tok[0], &a) || parse_real(tok[1], &b) || parse_real(tok[2], &nr))
+    double a, b;
+    uint64_t nw = 0;
+    const int three = split_commas(inner, tok, 4) == 3;
+    const numtext_result nr = three ? numtext_whole(tok[2], 1, max_jobs, &nw) : NUMTEXT_NOT_NUMBER;
+    if (!three || parse_real(tok[0], &a) || parse_real(tok[1], &b) || nr == NUMTEXT_NOT_NUMBER)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': expected %s(a, b, n) with three numbers", name, raw,
                        is_log ? "log" : "lin");
-    if (nr < 1 || nr != floor(nr))
+    if (nr == NUMTEXT_NOT_WHOLE || nr == NUMTEXT_BELOW)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': n must be a whole number ≥ 1", name, raw);
     if (is_log && !(a > 0 && b > 0))
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': log needs a > 0 and b > 0", name, raw);
-    if (nr > (double)max_jobs)
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %.0f values, more than --max-jobs = %zu", name, nr, max_jobs);
-    size_t n = (size_t)nr;
+    if (nr == NUMTEXT_ABOVE)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s': %s values, more than --max-jobs = %zu", name, raw, tok[2],
+                       max_jobs);
+    size_t n = (size_t)nw;
     if ((st = alloc_values(ax, n, max_jobs, err, errlen)) != GS_OK) return st;
     for (size_t i = 0; i < n; i++) {
         double f = n > 1 ? (double)i / (double)(n - 1) : 0.0, v;
-        if (i == 0)
-            v = a;
-        else if (i == n - 1)
-            v = b; /* the end points exactly as written */
-        else
+        if (i == 0 || i == n - 1) {
+            numtext_exact(i == 0 ? a : b, num); /* the end points exactly as written */
+        } else {
+            /* the point as meant, to within the rounding of computing it (numtext.h) */
             v = is_log ? exp(log(a) + (log(b) - log(a)) * f) : a + (b - a) * f;
-        snprintf(num, sizeof num, "%.12g", v);
+            numtext_near(v, is_log ? 4 * DBL_EPSILON * fabs(v) * (1 + fabs(log(a)) + fabs(log(b)))
+                                   : 3 * DBL_EPSILON * (fabs(a) + fabs(b)), num);
+        }
         if ((st = add_value(ax, i, num, err, errlen)) != GS_OK) return st;
     }
     return GS_OK;
@@ -277,7 +284,7 @@ static gs_status expand_range(plan_axis *ax, const char *raw, const char *s, siz
                               size_t errlen)
 {
     const char *name = ax->key->name;
-    char tok[3][128], num[32];
+    char tok[3][128], num[NUMTEXT_MAX];
     gs_status st;
     int nt = 0;
     for (const char *p = s;;) {
@@ -304,18 +311,20 @@ static gs_status expand_range(plan_axis *ax, const char *raw, const char *s, siz
     for (size_t i = 0; i < n; i++) {
         double v = a + (double)i * h; /* by multiplication: no accumulated rounding */
         if (fabs(v) < 1e-12 * fabs(h)) v = 0.0; /* −1:1:0.1 passes 0, not 1e-17 */
-        snprintf(num, sizeof num, "%.12g", v);
+        /* start + i·step as meant: within the rounding of a, h and the two operations */
+        numtext_near(v, 2 * DBL_EPSILON * (fabs(a) + (double)i * fabs(h)), num);
         if ((st = add_value(ax, i, num, err, errlen)) != GS_OK) return st;
     }
     return GS_OK;
 }
 
-/* v1, v2, …: numbers for numeric keys (normalised to %.12g), words for enum keys. */
+/* v1, v2, …: numbers for numeric keys (each the shortest text that reads back as it, so
+ * 1e3 is 1000), words for enum keys. */
 static gs_status expand_list(plan_axis *ax, const char *raw, const char *s, size_t max_jobs, char *err,
                              size_t errlen)
 {
     const char *name = ax->key->name;
-    char num[32];
+    char num[NUMTEXT_MAX];
     gs_status st;
     size_t n = 1;
     for (const char *c = s; *c; c++) n += *c == ',';
@@ -331,7 +340,7 @@ static gs_status expand_list(plan_axis *ax, const char *raw, const char *s, size
         if (ax->key->type == KEY_REAL || ax->key->type == KEY_INT) {
             if (parse_real(tok, &v))
                 return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s' is not a number", name, tok);
-            snprintf(num, sizeof num, "%.12g", v);
+            numtext_exact(v, num);
             if ((st = add_value(ax, i, num, err, errlen)) != GS_OK) return st;
         } else if ((st = add_value(ax, i, tok, err, errlen)) != GS_OK) {
             return st;
@@ -370,13 +379,14 @@ static gs_status parse_keep(loader *L, char *err, size_t errlen)
         size_t len = c ? (size_t)(c - p) : strlen(p);
         char tok[128];
         trim_copy(p, len, tok, sizeof tok);
-        double v;
-        if (parse_real(tok, &v) || v < 0 || v != floor(v))
-            return gs_fail(err, errlen, GS_ERR_INPUT, "%s:%d: keep_timeseries: '%s' is not a job id", s->path,
-                           L->keep_line, tok);
-        if (v >= (double)s->n_jobs)
+        uint64_t v;
+        const numtext_result r = numtext_whole(tok, 0, s->n_jobs - 1, &v);
+        if (r == NUMTEXT_ABOVE)
             return gs_fail(err, errlen, GS_ERR_INPUT, "%s:%d: keep_timeseries: job %s does not exist (jobs 0–%zu)",
                            s->path, L->keep_line, tok, s->n_jobs - 1);
+        if (r != NUMTEXT_OK)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s:%d: keep_timeseries: '%s' is not a job id", s->path,
+                           L->keep_line, tok);
         s->keep[s->n_keep++] = (size_t)v;
         p = c ? c + 1 : p + len;
     }
@@ -419,8 +429,62 @@ gs_status plan_parse(const char *path, const char *text, size_t len, size_t max_
     return expand(path, copy, len, max_jobs, s, err, errlen);
 }
 
-/* The axes' values, each checked alone through config_set; a cross-key error about an axis
- * key then points at its axis line. */
+/* An axis value as configured, with its position. */
+typedef struct {
+    double value;
+    size_t i;
+} axis_entry;
+
+static int cmp_entry(const void *x, const void *y)
+{
+    const axis_entry *a = x, *b = y;
+    if (a->value != b->value) return a->value < b->value ? -1 : 1;
+    return a->i < b->i ? -1 : a->i > b->i;
+}
+
+/* Item i of a list axis as written ("1e3"), or the axis's value i for a range. */
+static void written_value(const plan_axis *ax, const char *raw, size_t i, char *buf, size_t n)
+{
+    const char *p = trim_left(raw);
+    if (strncmp(p, "lin(", 4) && strncmp(p, "log(", 4) && !strchr(p, ':')) {
+        for (size_t k = 0; k < i && p; k++) p = strchr(p, ',') ? strchr(p, ',') + 1 : NULL;
+        if (p) {
+            trim_copy(p, strchr(p, ',') ? (size_t)(strchr(p, ',') - p) : strlen(p), buf, n);
+            return;
+        }
+    }
+    snprintf(buf, n, "%s", ax->values[i]);
+}
+
+/* Two values of an axis that configure the same job (1000, 1e3, 1000.0; true, 1): refused,
+ * each value is one job's. */
+static gs_status refuse_repeats(const plan_axis *ax, const char *raw, const gs_config *base, char *err,
+                                size_t errlen)
+{
+    axis_entry *e = malloc(ax->n * sizeof *e);
+    if (!e) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", ax->key->name);
+    for (size_t i = 0; i < ax->n; i++) {
+        gs_config c = *base;
+        config_set(&c, ax->key->section, ax->key->name, ax->values[i], NULL, 0); /* checked before */
+        e[i] = (axis_entry){config_get_stored(&c, ax->key), i};
+    }
+    qsort(e, ax->n, sizeof *e, cmp_entry);
+    gs_status st = GS_OK;
+    for (size_t k = 1; k < ax->n && st == GS_OK; k++) {
+        if (e[k].value != e[k - 1].value) continue;
+        char first[128], again[128];
+        written_value(ax, raw, e[k - 1].i, first, sizeof first);
+        written_value(ax, raw, e[k].i, again, sizeof again);
+        st = gs_fail(err, errlen, GS_ERR_INPUT,
+                     "%s: value %zu ('%s') is value %zu ('%s') again: an axis lists each value once", ax->key->name,
+                     e[k].i + 1, again, e[k - 1].i + 1, first);
+    }
+    free(e);
+    return st;
+}
+
+/* The axes' values, each checked alone through config_set, none twice; a cross-key error
+ * about an axis key then points at its axis line. */
 static gs_status expand_axes(loader *L, const char *path, size_t max_jobs, char *err, size_t errlen)
 {
     sweep_plan *s = L->s;
@@ -435,6 +499,8 @@ static gs_status expand_axes(loader *L, const char *path, size_t max_jobs, char 
             if ((st = config_set(&c, ax->key->section, ax->key->name, ax->values[i], msg, sizeof msg)) != GS_OK)
                 return gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
         }
+        if ((st = refuse_repeats(ax, L->raw[a].p, &s->base, msg, sizeof msg)) != GS_OK)
+            return gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
         size_t ki = key_index(ax->key);
         /* a key of [model] or [run] that is also an axis: the axis would win unseen */
         if (ki < SPEC_MAX_KEYS && s->origin.line[ki] > 0)
@@ -563,6 +629,36 @@ static gs_status job_error(const sweep_plan *s, size_t j, gs_status st, const ch
     return st;
 }
 
+/* The stroboscopic samples of job c's window: both ends of a window of whole periods
+ * (observe.c); (size_t)−1 when its geometry is refused (check_job says why). */
+static size_t window_samples(const gs_config *c)
+{
+    gear_derived d;
+    char msg[256];
+    if (params_derive(&c->model, &d, msg, sizeof msg) != GS_OK) return (size_t)-1;
+    double t_from, t_to;
+    run_window(&c->run, &d, &t_from, &t_to);
+    return (size_t)floor((t_to - t_from) / run_poincare_period(&c->run, &d) + 1e-9) + 1;
+}
+
+size_t plan_fewest_samples(const sweep_plan *s, int shard_k, int shard_n, size_t *job)
+{
+    size_t fewest = (size_t)-1;
+    const size_t len = plan_chain_length(s);
+    for (size_t c = 0; c < s->n_chains; c++) {
+        if (!plan_chain_in_shard(c, shard_k, shard_n)) continue;
+        for (size_t pos = 0; pos < len; pos++) {
+            const size_t j = plan_chain_unit(s, c, pos) / (size_t)s->n_dir;
+            gs_config cfg;
+            char msg[256];
+            if (plan_config(s, j, &cfg, msg, sizeof msg) != GS_OK) continue;
+            const size_t n = window_samples(&cfg);
+            if (n < fewest || (n == fewest && j < *job)) fewest = n, *job = j;
+        }
+    }
+    return fewest;
+}
+
 /* Every job checked, and the fewest stroboscopic samples any job's window holds. */
 static gs_status check_jobs(sweep_plan *s, const char *path, char *err, size_t errlen)
 {
@@ -571,14 +667,13 @@ static gs_status check_jobs(sweep_plan *s, const char *path, char *err, size_t e
     s->min_poincare_samples = (size_t)-1;
     for (size_t j = 0; j < s->n_jobs; j++) {
         gs_config c;
-        if ((st = check_job(s, j, &c, msg, sizeof msg)) != GS_OK) return job_error(s, j, st, msg, err, errlen);
+        if ((st = check_job(s, j, &c, msg, sizeof msg)) != GS_OK ||
+            (plan_keep_timeseries(s, j) && (st = config_check_timeseries(&c, msg, sizeof msg)) != GS_OK))
+            return job_error(s, j, st, msg, err, errlen);
         gear_derived d;
         if ((st = params_derive(&c.model, &d, msg, sizeof msg)) != GS_OK)
             return gs_fail(err, errlen, st, "%s: job %zu: %s", path, j, msg);
-        double t_from, t_to;
-        run_window(&c.run, &d, &t_from, &t_to);
-        /* the observer's count: both ends of a window of whole periods (observe.c) */
-        size_t n = (size_t)floor((t_to - t_from) / run_poincare_period(&c.run, &d) + 1e-9) + 1;
+        const size_t n = window_samples(&c);
         if (n < s->min_poincare_samples) {
             s->min_poincare_samples = n;
             s->min_poincare_job = j;
@@ -604,8 +699,8 @@ static gs_status expand(const char *path, char *text, size_t len, size_t max_job
     if ((st = spec_parse(s->path, text, len, &s->base, &s->origin, on_section, &L, err, errlen)) == GS_OK &&
         (st = expand_axes(&L, path, max_jobs, err, errlen)) == GS_OK &&
         (st = count_jobs(s, path, max_jobs, err, errlen)) == GS_OK && (st = units_and_chains(s, err, errlen)) == GS_OK &&
-        (st = check_jobs(s, path, err, errlen)) == GS_OK && L.keep_raw)
-        st = parse_keep(&L, err, errlen);
+        (!L.keep_raw || (st = parse_keep(&L, err, errlen)) == GS_OK))
+        st = check_jobs(s, path, err, errlen);
     for (int a = 0; a < PLAN_MAX_AXES; a++) free(L.raw[a].p);
     free(L.keep_raw);
     return st;
@@ -623,11 +718,12 @@ void plan_free(sweep_plan *s)
     memset(s, 0, sizeof *s);
 }
 
-int plan_start_state(const sweep_plan *s, size_t job, double *s0)
+const double *plan_unit_start(const sweep_plan *s, size_t unit, const double *handed, double own[BASINS_STATE])
 {
-    if (s->basins.kind == BASINS_NONE) return 0;
-    basins_start_state(&s->basins, plan_point(s, job), plan_start(s, job), s0);
-    return 1;
+    if (s->basins.kind == BASINS_NONE) return handed;
+    const size_t job = unit / (size_t)s->n_dir;
+    basins_start_state(&s->basins, plan_point(s, job), plan_start(s, job), own);
+    return own;
 }
 
 void plan_indices(const sweep_plan *s, size_t job, size_t *idx)

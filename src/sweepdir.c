@@ -2,6 +2,9 @@
 #include "sweepdir.h"
 
 #include <errno.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -30,6 +33,25 @@ void sweepdir_timeseries_path(char *out, size_t n, const char *dir, const sweep_
     else
         snprintf(name, sizeof name, "timeseries_%zu.npy", unit);
     sweepdir_path(out, n, dir, name);
+}
+
+gs_status sweepdir_lock(const char *dir, int must_create, int *fd, char *err, size_t errlen)
+{
+    char path[4096];
+    sweepdir_path(path, sizeof path, dir, "run.lock");
+    *fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (*fd < 0 && !must_create && (errno == EACCES || errno == EROFS || errno == EPERM)) {
+        /* flock needs no write access: a lock file that exists is taken read-only */
+        *fd = open(path, O_RDONLY | O_CLOEXEC);
+        if (*fd < 0 && errno == ENOENT) return GS_OK;
+    }
+    if (*fd < 0 && !must_create && (errno == ENOENT || errno == ENOTDIR)) return GS_OK; /* no directory: no run */
+    if (*fd < 0) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot create: %s", path, strerror(errno));
+    if (flock(*fd, LOCK_EX | LOCK_NB) != 0)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "%s: another gearsweep run (or attractors) is working in this directory (%s is "
+                       "held)", dir, path);
+    return GS_OK;
 }
 
 gs_status sweepdir_write_spec(const char *dir, const sweep_plan *s, char *err, size_t errlen)
@@ -234,11 +256,7 @@ gs_status sweepdir_start_state(const char *dir, const sweep_plan *s, size_t unit
                                char *err, size_t errlen)
 {
     *from_unit = -1;
-    if (s->base.run.continuation == CONTINUATION_NONE) return GS_OK;
-    const size_t c = plan_unit_chain(s, unit), len = plan_chain_length(s);
-    size_t pos = 0;
-    while (pos < len && plan_chain_unit(s, c, pos) != unit) pos++;
-    if (pos == 0 || pos >= len) return GS_OK; /* the chain's first unit starts from rest */
+    /* whatever the spec, a directory named as the sweep's must hold this sweep's journal */
     char jpath[4096];
     sweepdir_path(jpath, 4096, dir, "journal.bin");
     journal_header h;
@@ -246,6 +264,11 @@ gs_status sweepdir_start_state(const char *dir, const sweep_plan *s, size_t unit
     if (st != GS_OK) return st;
     if (h.hash != s->hash || h.n_units != s->n_units)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: the journal of another spec (not this sweep's)", jpath);
+    if (s->base.run.continuation == CONTINUATION_NONE) return GS_OK;
+    const size_t c = plan_unit_chain(s, unit), len = plan_chain_length(s);
+    size_t pos = 0;
+    while (pos < len && plan_chain_unit(s, c, pos) != unit) pos++;
+    if (pos == 0 || pos >= len) return GS_OK; /* the chain's first unit starts from rest */
     chain_states C = {.s = s, .chain = c, .status = malloc(s->n_units), .s_final = malloc(s->n_units * MODEL_NSTATE * sizeof(double))};
     if (!C.status || !C.s_final) st = gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
     if (st == GS_OK) {
