@@ -286,7 +286,7 @@ def main():
         # ---------------------------------------------------------------- mesh damping
         # The study's claim "mesh damping strongly lowers the super-harmonic peaks", decided by
         # the paper report's criterion (paper_report.criterion_damping, tested by
-        # tests/paper_criteria_test.py) in its band: below 0.95 x the lowest linearised mesh
+        # tests/test_paper_criteria.py) in its band: below 0.95 x the lowest linearised mesh
         # resonance, where a peak can only be a super-harmonic one.
         curves = {}
         for f_ in pr.MESH_C_FACTORS:
@@ -322,7 +322,7 @@ def main():
         md += ["### Mesh damping (`damping.png`)", "",
                "The study's claim that mesh damping strongly lowers the super-harmonic resonance peaks, "
                "decided by the criterion of the paper's reproduction (`criterion_damping` in "
-               "scripts/paper_report.py, tested by tests/paper_criteria_test.py): in the band "
+               "scripts/paper_report.py, tested by tests/test_paper_criteria.py): in the band "
                f"{band[0]:.0f}–{band[1]:.0f} r/min (below 0.95 × the lowest linearised mesh resonance, "
                f"{min(n_primary):.0f} r/min, where a peak can only be a super-harmonic one) the most "
                "prominent local maximum of each curve and its prominence (height above the higher of the "

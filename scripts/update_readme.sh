@@ -4,7 +4,7 @@
 # harmonic-balance bifurcation paragraph of results/hbm/README.md (between the
 # hbm-bifurcations markers) with results/hbm/bifurcations.md, which scripts/hbm_figures.py
 # computes from the run of the `hbm` example; and write scripts/params.json, the key table
-# (`params --json`) that scripts/gsresult.py reads.  tests/readme_params.sh checks all three.
+# (`params --json`) that scripts/gsresult.py reads.  tests/test_readme_params.sh checks all three.
 set -euo pipefail
 bin=${1:-build/gearsweep}
 table=$(mktemp)

@@ -1,6 +1,7 @@
 /* test_cli_options.c — the command-line parser of cli_options.h on a command with one option
  * of each kind: values in every spelling (next argument, --name=value, -jN), operands mixed
  * with options, defaults kept, and each mistake refused with its message.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>

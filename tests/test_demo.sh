@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: slow, threads=2
 # `make demo`'s run (scripts/demo.sh: sweeps/demo.ini, 290 jobs, about 80 s of CPU on 2 cores)
 # into a temporary directory, then tests/demo_check.py on what it printed and drew: the
 # ranges table (on the defaults a chaotic range covers 1500 r/min, a periodic one 500 r/min,

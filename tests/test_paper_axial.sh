@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# tier: fast
 # The paper's Figs. 10–11 cases (MODEL.md §10: n = 900, 1000, 1100 r/min, τ = 0, b_b = 0, the
 # paper's protocol 0–3 s from rest, window 2.95–3 s): the pinion's axial p2p rises with speed,
 # as in the paper, with both forms of the cone-angle thrust (MODEL.md §3, axial_force = static

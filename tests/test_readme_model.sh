@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # tier: fast
-# readme_model.sh — the model is stated in src/MODEL.md, one "## N. Title" heading per
+# test_readme_model.sh — the model is stated in src/MODEL.md, one "## N. Title" heading per
 # section, and every section the repository cites exists there.  Comments cite it as
 # "MODEL.md §N" (the one MODEL.md of the repository), the READMEs, `params`, plot titles and
 # specs as "§N"; ranges read "§2–4" or "§3–§6".  A "§N.M" is a section of the paper (src/MODEL.md's
 # table of sources cites the paper's §3.1), not of the model, and is left alone.
-# Usage: tests/readme_model.sh [ROOT]   (ROOT: the tree to check, by default this repository)
+# Usage: tests/test_readme_model.sh [ROOT]   (ROOT: the tree to check, by default this repository)
 set -u
 root=${1:-$(cd "$(dirname "$0")/.." && pwd)}
 cd "$root" || exit 1

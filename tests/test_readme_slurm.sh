@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # tier: fast
-# readme_slurm.sh — scripts/slurm/README.md explains the scripts beside it without copying
+# test_readme_slurm.sh — scripts/slurm/README.md explains the scripts beside it without copying
 # them: it names every file of scripts/slurm/, quotes each script's usage line exactly as the
 # script's header states it (the "#   USAGE" line under its title), names no scripts/slurm/
 # file that does not exist, and holds no three consecutive lines of any script.
-# Usage: tests/readme_slurm.sh [ROOT]   (ROOT: the tree to check, by default this repository)
+# Usage: tests/test_readme_slurm.sh [ROOT]   (ROOT: the tree to check, by default this repository)
 set -u
 root=${1:-$(cd "$(dirname "$0")/.." && pwd)}
 cd "$root" || exit 1

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # tier: fast, threads=2
-# readme_snippet.sh — the Python snippet of sweeps/README.md that draws a bifurcation diagram from a
+# test_readme_snippet.sh — the Python snippet of sweeps/README.md that draws a bifurcation diagram from a
 # run directory, run as written on a plain grid sweep and on a continuation = both sweep:
 # the speed it puts under every Poincaré point must be that point's job's speed as
 # `gearsweep expand` lists it (not the speed of the summary row with the job's number).

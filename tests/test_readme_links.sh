@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# readme_links.sh — every relative link and image of the repository's Markdown files points
+# tier: fast
+# test_readme_links.sh — every relative link and image of the repository's Markdown files points
 # at a file that exists, and every #anchor at a heading of its file (GitHub's anchors:
 # lower case, punctuation dropped, spaces as hyphens, a repeated heading's anchor suffixed -1,
 # -2, …).  Links to other sites (http:, https:, mailto:) are not followed.
-# Usage: tests/readme_links.sh [ROOT]   (ROOT: the tree to check, by default this repository)
+# Usage: tests/test_readme_links.sh [ROOT]   (ROOT: the tree to check, by default this repository)
 set -u
 root=${1:-$(cd "$(dirname "$0")/.." && pwd)}
 cd "$root" || exit 1
