@@ -25,6 +25,8 @@ finish() {
   if [ -n "$new_root" ] && [ -d "$new_root" ]; then
     for p in $(in_root); do kill -KILL "$p" 2>/dev/null; done
     for m in $(mounted | sort -r); do umount -l "$m"; done
+    w=$(dirname "$new_root")
+    case $w in */gearsweep-fresh.*) [ -z "$(mounted)" ] && rm -rf --one-file-system "$w" ;; esac
   fi
   rm -rf "$T"
 }
