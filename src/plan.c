@@ -499,7 +499,9 @@ static gs_status expand_axes(loader *L, const char *path, size_t max_jobs, char 
             if ((st = config_set(&c, ax->key->section, ax->key->name, ax->values[i], msg, sizeof msg)) != GS_OK)
                 return gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
         }
-        if ((st = refuse_repeats(ax, L->raw[a].p, &s->base, msg, sizeof msg)) != GS_OK)
+        /* with mode = zip an axis may repeat a value (800, 800 beside torques 50, 90): there
+         * the jobs, not the values, must differ, which refuse_zip_repeats checks */
+        if (s->mode != PLAN_ZIP && (st = refuse_repeats(ax, L->raw[a].p, &s->base, msg, sizeof msg)) != GS_OK)
             return gs_fail(err, errlen, st, "%s:%d: %s", path, ax->line, msg);
         size_t ki = key_index(ax->key);
         /* a key of [model] or [run] that is also an axis: the axis would win unseen */
@@ -541,6 +543,58 @@ static gs_status count_starts(sweep_plan *s, const char *path, size_t max_jobs, 
     return GS_OK;
 }
 
+/* mode = zip: job i sets value i of every axis; two jobs with every stored value alike would
+ * be one job run twice, and are refused. */
+typedef struct {
+    const double *v; /* n stored values, one per axis */
+    int n;
+    size_t i;
+} zip_entry;
+
+static int cmp_zip(const void *x, const void *y)
+{
+    const zip_entry *a = x, *b = y;
+    for (int k = 0; k < a->n; k++)
+        if (a->v[k] != b->v[k]) return a->v[k] < b->v[k] ? -1 : 1;
+    return a->i < b->i ? -1 : a->i > b->i;
+}
+
+static gs_status refuse_zip_repeats(const sweep_plan *s, const char *path, char *err, size_t errlen)
+{
+    const size_t n = s->n_jobs;
+    const int na = s->n_axes;
+    if (na == 0 || n < 2) return GS_OK;
+    double *v = malloc(n * (size_t)na * sizeof *v);
+    zip_entry *e = malloc(n * sizeof *e);
+    if (!v || !e) {
+        free(v);
+        free(e);
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", path);
+    }
+    for (size_t i = 0; i < n; i++) {
+        for (int a = 0; a < na; a++) {
+            gs_config c = s->base;
+            config_set(&c, s->axes[a].key->section, s->axes[a].key->name, s->axes[a].values[i], NULL, 0); /* checked */
+            v[i * (size_t)na + (size_t)a] = config_get_stored(&c, s->axes[a].key);
+        }
+        e[i] = (zip_entry){v + i * (size_t)na, na, i};
+    }
+    qsort(e, n, sizeof *e, cmp_zip);
+    gs_status st = GS_OK;
+    for (size_t k = 1; k < n && st == GS_OK; k++) {
+        int same = 1;
+        for (int a = 0; a < na && same; a++) same = e[k].v[a] == e[k - 1].v[a];
+        if (same)
+            st = gs_fail(err, errlen, GS_ERR_INPUT,
+                         "%s:%d: mode = zip: job %zu sets every axis as job %zu does (%s = %s, ...): each job is "
+                         "listed once",
+                         path, s->axes[0].line, e[k].i, e[k - 1].i, s->axes[0].key->name, s->axes[0].values[e[k].i]);
+    }
+    free(e);
+    free(v);
+    return st;
+}
+
 /* The job count, refused before anything is allocated per job. */
 static gs_status count_jobs(sweep_plan *s, const char *path, size_t max_jobs, char *err, size_t errlen)
 {
@@ -552,6 +606,8 @@ static gs_status count_jobs(sweep_plan *s, const char *path, size_t max_jobs, ch
                                path, s->axes[a].line, s->axes[a].key->name, s->axes[a].n, s->axes[0].key->name,
                                s->axes[0].n, s->axes[0].line);
         s->n_jobs = s->n_axes ? s->axes[0].n : 1;
+        gs_status st = refuse_zip_repeats(s, path, err, errlen);
+        if (st != GS_OK) return st;
     } else {
         double count = 1;
         for (int a = 0; a < s->n_axes; a++) {

@@ -48,6 +48,15 @@ axis_spec "$T/d.ini" "speed_rpm = 1000, 1e3, 1000.0"
 expect_refused "1000, 1e3" "speed_rpm: value 2 ('1e3') is value 1 ('1000') again" "$G" expand "$T/d.ini"
 ok "repeated values (1000, 1e3, 1000.0; lin(900, 900, 3); an enum or a bool twice) refused"
 
+# mode = zip: an axis may repeat a value beside another axis that differs; only a job listed
+# twice (every axis alike) is refused
+axis_spec "$T/z.ini" "speed_rpm = 800, 900, 1000, 1100" "max_steps = 1e8, 1e8, 2e8, 1e8" "mode = zip"
+[ "$("$G" expand "$T/z.ini" 2> /dev/null | tail -n +2 | cut -d, -f3 | tr '\n' ' ')" = \
+  "100000000 100000000 200000000 100000000 " ] || fail "zip with max_steps 1e8 thrice: $("$G" expand "$T/z.ini" 2>&1)"
+axis_spec "$T/z.ini" "speed_rpm = 800, 900, 800.0, 1100" "max_steps = 1e8, 1e8, 1e8, 50" "mode = zip"
+expect_refused "zip job twice" "mode = zip: job 2 sets every axis as job 0 does" "$G" expand "$T/z.ini"
+ok "mode = zip: a value repeated on one axis runs; a job repeated on every axis is refused"
+
 # short decimals: the text %.12g gave them, so the shipped sweeps' columns are what they were
 axis_spec "$T/f.ini" "te_um = 0.1:0.3:0.1" "torque_Nm = 0:2:0.1" "backlash_um = lin(0.1, 0.9, 9)"
 "$G" expand "$T/f.ini" 2> /dev/null | tail -n +2 | cut -d, -f2-4 > "$T/f.csv" || fail "expand decimal ranges"
