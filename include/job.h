@@ -36,6 +36,8 @@ typedef struct {
     observer observer;      /* owns the time history and Poincaré samples */
     /* the sweep's observables of the window (job.c, step 3) */
     int period;             /* distinct Poincaré points, 1–32; 0 = aperiodic; −1 = not determined */
+    int creeping;           /* > 0: the window repeats with this period but has not converged
+                             * (settle_window_period): period is −1 */
     double f_dom_order;     /* dominant spectral line of y_p in mesh orders (NaN if not computed) */
     double transient_s;     /* time integrated before the window */
     job_transient_end transient_end;

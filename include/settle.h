@@ -9,15 +9,23 @@
  * L = p·n_sub compare the whole orbit of the last p stroboscopic periods with the p before
  * it, not one point per period.  Sample k passes with period p (the smallest p ≤
  * POINCARE_MAX_PERIOD that does) when
- *  - the last poincare_lag_samples_needed(p, n_sub) samples repeat at lag L and are no
- *    longer converging (poincare_settled), within tolerances scaled to the response's
- *    size: rel_tol times the peak-to-peak of the displacements, and separately of the
- *    velocities, over the samples' time span, never below an absolute floor of 100 times
- *    the solver's absolute tolerance (differences below it are the solver's error of one
- *    period, not a longer period); and
+ *  - the last poincare_lag_samples_needed(p, n_sub) samples repeat at lag L (poincare_repeats)
+ *    within tolerances scaled to the response's size: rel_tol times the peak-to-peak of the
+ *    displacements, and separately of the velocities, over the samples' time span, never
+ *    below an absolute floor of 100 times the solver's absolute tolerance (differences below
+ *    it are the solver's error of one period, not a longer period);
  *  - the orbit is not still collapsing onto a shorter period q | p: the q-differences over
  *    the same samples have stopped shrinking (the slowly dying alternation next to a flip
- *    bifurcation repeats with p = 2q before it repeats with q).
+ *    bifurcation repeats with p = 2q before it repeats with q); and
+ *  - the samples have converged: their contraction per lag, measured from successive
+ *    differences (poincare_converged), puts the newest within the tolerance of their limit
+ *    — near a Floquet multiplier of modulus 1 successive periods differ little while the
+ *    orbit is still far from it, or drifts away (MODEL.md §12) — and, unless their
+ *    differences are negligible (POINCARE_NEGLIGIBLE), they have held that for a
+ *    stroboscopic period and POINCARE_GROUP samples more (a first pass can rest on a fast
+ *    transient's decay in the oldest samples compared, below which a slower one hides).
+ *    While such a run is under way the sample is `pending`; the pass reports where the span
+ *    tested at the run's first pass began (`from`).
  * Samples before k_min are kept but not tested.
  *
  * The aperiodic verdict (settle_sample.stalled) says when a solution that does not repeat
@@ -57,7 +65,11 @@ typedef struct {
 typedef struct {
     long k;                     /* sample index: t = k·T_m */
     double t;
-    int period;                 /* > 0: the samples up to this one repeat with this period */
+    int period;                 /* > 0: the samples up to this one repeat with this period, have
+                                 * converged and held it (see above) */
+    int pending;                /* a pass awaits the samples that must hold it */
+    double from;                /* period > 0: where the span tested at the first pass of the run
+                                 * began (s); else t */
     int near;                   /* the newest sample is within tolerance of the one L before
                                  * for some p, or the history is still too short to tell:
                                  * the test may pass soon */
@@ -98,8 +110,11 @@ void settle_note(settle_detector *d, const double *s);
  * `settled` the transient settled on (fewer than poincare_samples_needed(settled)
  * samples) keeps that period as long as its samples go on repeating with it, provided
  * the window's stroboscopic period is the detector's (same_strobe): the detector saw the
- * samples that prove it just before the window. */
+ * samples that prove it just before the window.  Otherwise a window that repeats with p
+ * and holds enough samples to tell (2p + POINCARE_GROUP) must also have
+ * converged (poincare_converged): one that has not — still creeping toward its limit or
+ * away from it — gives −1 (not determined) and *creeping = p (may be NULL; 0 otherwise). */
 int settle_window_period(const double *rows, size_t n, size_t stride, size_t col0, const double *extent,
-                         double rel_tol, const double *atol, int settled, int same_strobe);
+                         double rel_tol, const double *atol, int settled, int same_strobe, int *creeping);
 
 #endif

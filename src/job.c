@@ -3,7 +3,8 @@
  *
  *  1. fixed: the window of run_window, recorded from the start (rest, or s0: MODEL.md §6).
  *  2. auto: the settle detector (settle.h) samples the state once a mesh period.
- *  3. While it is near passing, a candidate window follows from each common period.
+ *  3. While it is near passing, a candidate window follows from each common period (kept
+ *     while a pass awaits confirmation, settle.h).
  *  4. A pass: the window is the candidate if it began in the span found to repeat, else the next.
  *  5. The aperiodic verdict places an aperiodic window at the next common period.
  *  6. lyapunov > 0: a long transient stops at a common period for one λ₁ test.
@@ -77,7 +78,9 @@ typedef struct {
     job_transient_end transient_end;
     const integ_workspace *ws;  /* the current segment, for the detector's state callback */
     double seg_t0;
-    double s_end[MODEL_NSTATE]; /* PHASE_DONE: the state at the window's end (dense solution) */
+    double s_end[MODEL_NSTATE]; /* PHASE_DONE: the state at the window's end (dense solution);
+                                 * also a candidate's, kept when it ends before a pass */
+    int candidate_ended;        /* the candidate window has ended, its end state in s_end */
     char err[256];
 } job_ctx;
 
@@ -109,6 +112,7 @@ static int window_follow(job_ctx *c, double t_from)
     c->win_from = t_from;
     c->win_to = t_from + c->win_len;
     c->yp_n = 0;
+    c->candidate_ended = 0;
     c->phase = PHASE_CANDIDATE;
     observe_free(c->obs);
     if (observe_init(c->obs, c->m, c->win_from, c->win_to, c->opt->samples_per_period, c->opt->poincare_period,
@@ -125,16 +129,16 @@ static int window_place(job_ctx *c, double t_from)
     return 0;
 }
 
-/* The detector passed at x: keep the candidate if it started inside the span just found
- * to repeat and has not ended yet (a window shorter than the span may have), else start
- * the window at the next common period. */
+/* The detector passed at x: keep the candidate if it started inside the span found to
+ * repeat (where the run of passes began, settle.h) — the job's window, ended already if the
+ * pass came after its end (its end state was kept: the job ends there) — else start the
+ * window at the next common period. */
 static int window_place_settled(job_ctx *c, const settle_sample *x)
 {
     c->settled_period = x->period;
     c->transient_end = JOB_END_SETTLED;
-    const double verified_from = x->t - x->period * c->T_s;
-    if (c->phase == PHASE_CANDIDATE && c->win_from >= verified_from - 1e-9 * c->T_m && c->win_to >= x->t) {
-        c->phase = PHASE_WINDOW;
+    if (c->phase == PHASE_CANDIDATE && c->win_from >= x->from - 1e-9 * c->T_m) {
+        c->phase = c->candidate_ended ? PHASE_DONE : PHASE_WINDOW;
         return 0;
     }
     return window_place(c, next_common(x->t, c->T_c));
@@ -185,7 +189,9 @@ static int window_search(job_ctx *c, const integ_workspace *ws, double t0, doubl
     while ((rc = settle_step(c->settle, t1, settle_state_at, c, &x)) > 0) {
         if (x.period > 0) return window_place_settled(c, &x);
         if (x.stalled) return window_place_aperiodic(c, next_common(x.t, c->T_c), JOB_END_VERDICT);
-        if (x.k > 0 && x.k % c->n_common == 0) {
+        /* a new candidate at each common period, but not while a pass awaits the samples
+         * that must hold it: the candidate that began in its span is the one it keeps */
+        if (x.k > 0 && x.k % c->n_common == 0 && !(x.pending && c->phase == PHASE_CANDIDATE)) {
             c->phase = PHASE_TRANSIENT;
             if (x.near && window_follow(c, (double)(x.k / c->n_common) * c->T_c)) return -1;
         }
@@ -203,7 +209,8 @@ static int take_yp(job_ctx *c, const integ_workspace *ws, double t0, double t1)
     double s[MODEL_NSTATE];
     while (c->yp_n < c->yp_cap) {
         const double ts = c->win_from + (double)c->yp_n * c->yp_dt;
-        if (ts > t1) break;
+        /* the window's end is left out (window_setup_yp); a candidate ends there too */
+        if (ts > t1 || ts > c->win_to - 0.5 * c->yp_dt) break;
         if (dense_at(c, ws, t0, ts, s)) return -1;
         c->yp[c->yp_n++] = s[Q_YP];
     }
@@ -220,7 +227,8 @@ static int window_stop_apart(job_ctx *c, const integ_workspace *ws, double t0, d
 
 /* The window, or before it is placed the candidate (clipped to its own start): the
  * observer and the spectrum's samples; auto: the job ends exactly at the window's end (a
- * whole common period), not at the step's. */
+ * whole common period), not at the step's — a candidate that ends before the detector
+ * passes keeps its end state for that. */
 static int window_record(job_ctx *c, const integ_workspace *ws, double t0, double t1, const double *s1)
 {
     int rc = observe_segment(c->obs, ws, t0, t1, s1);
@@ -229,10 +237,14 @@ static int window_record(job_ctx *c, const integ_workspace *ws, double t0, doubl
         return rc;
     }
     if (c->yp && t1 >= c->win_from && take_yp(c, ws, t0, t1)) return -1;
-    if (!c->auto_mode || c->phase != PHASE_WINDOW || t1 < c->win_to) return 0;
+    if (!c->auto_mode || t1 < c->win_to || (c->phase == PHASE_CANDIDATE && c->candidate_ended)) return 0;
     if (integ_dense_state(ws, c->win_to, c->s_end) != GS_OK) {
         snprintf(c->err, sizeof c->err, "dense output failed at t = %.9g s", c->win_to);
         return -1;
+    }
+    if (c->phase == PHASE_CANDIDATE) {
+        c->candidate_ended = 1;
+        return 0;
     }
     c->phase = PHASE_DONE;
     return 1;
@@ -467,7 +479,7 @@ static gs_status dominant_order(const job_ctx *c, double *order, char *err, size
 
 /* Period of the window's Poincaré samples (−1 without), judged as the detector judges,
  * keeping the period the transient settled on where the window is too short to show it. */
-static int window_period(const job_ctx *c, const observer *o, double rel_tol)
+static int window_period(const job_ctx *c, const observer *o, double rel_tol, int *creeping)
 {
     double ext[MODEL_NSTATE];
     for (int i = 0; i < MODEL_DOF; i++) {
@@ -476,7 +488,7 @@ static int window_period(const job_ctx *c, const observer *o, double rel_tol)
     }
     const int same_strobe = fabs(o->poincare_period - c->T_s) <= 1e-12 * c->T_s;
     return settle_window_period(o->poincare, o->n_poincare, OBS_PC_COLS, 1, ext, rel_tol, c->atol,
-                                c->settled_period, same_strobe);
+                                c->settled_period, same_strobe, creeping);
 }
 
 /* Step 11: the window's statistics, period and dominant order (the last two only after a
@@ -487,7 +499,7 @@ static gs_status collect(const job_ctx *c, const gs_config *cfg, gs_status st, j
     out->transient_end = c->auto_mode ? c->transient_end : JOB_END_FIXED;
     observe_result(&out->observer, &out->obs);
     if (st != GS_OK) return st;
-    out->period = window_period(c, &out->observer, cfg->run.settle_tol);
+    out->period = window_period(c, &out->observer, cfg->run.settle_tol, &out->creeping);
     return dominant_order(c, &out->f_dom_order, out->message, sizeof out->message);
 }
 

@@ -2,6 +2,7 @@
 #include "poincare.h"
 
 #include <math.h>
+#include <stdlib.h>
 
 size_t poincare_samples_needed(int p)
 {
@@ -63,17 +64,68 @@ double poincare_shrink_ratio(const double *rows, size_t n, size_t stride, size_t
     return A > 0 ? B / A : 1.0;
 }
 
-int poincare_settled(const double *rows, size_t n, size_t stride, size_t col0, size_t ncols,
-                     const double *tol, int p)
+/* max_c |b_c − a_c| / tol_c for two rows (a NaN gives INFINITY). */
+static double row_distance(const double *a, const double *b, size_t ncols, const double *tol)
 {
-    if (p < 1 || n < 2 * (size_t)p + 2 || !poincare_repeats(rows, n, stride, col0, ncols, tol, p)) return 0;
-    double A, B;
-    const size_t m = half_maxima(rows, n, stride, col0, ncols, tol, p, &A, &B);
-    if (!(B < A) || B == 0.0) return 1;
-    /* under a steady decay the two maxima are the first of each half, m/2 samples apart */
-    const double lambda = pow(B / A, 1.0 / (double)(m / 2));
-    const double lp = pow(lambda, (double)p);
-    return B * lp / (1.0 - lp) <= 1.0;
+    double D = 0.0;
+    for (size_t c = 0; c < ncols; c++) {
+        const double diff = fabs(b[c] - a[c]);
+        const double d = tol[c] > 0 ? diff / tol[c] : (diff > 0 ? INFINITY : 0.0);
+        if (!(d <= D)) D = isnan(d) ? INFINITY : d;
+    }
+    return D;
+}
+
+static int by_value(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+poincare_convergence poincare_converged(const double *rows, size_t n, size_t stride, size_t col0, size_t ncols,
+                                        const double *tol, int p, int group, double *distance)
+{
+    double dummy;
+    if (!distance) distance = &dummy;
+    *distance = INFINITY;
+    if (p < 1 || group < 1 || group > POINCARE_MAX_GROUP || n < 2 * (size_t)p + (size_t)group) return POINCARE_CREEPING;
+    const size_t P = (size_t)p, G = (size_t)group;
+    double ratio[POINCARE_MAX_GROUP], D = 0.0;
+    size_t m = 0;
+    for (size_t i = 0; i < G; i++) {
+        const size_t j = n - 2 * P - G + i; /* the newest starting samples */
+        const double *x0 = rows + j * stride + col0, *x1 = x0 + P * stride, *x2 = x1 + P * stride;
+        const double a = row_distance(x0, x1, ncols, tol), b = row_distance(x0, x2, ncols, tol);
+        if (!isfinite(a) || !isfinite(b)) return POINCARE_CREEPING;
+        if (a > 0.0) ratio[m++] = b / a;
+        const double *y0 = rows + (n - P - G + i) * stride + col0; /* the newest comparisons */
+        D = fmax(D, row_distance(y0, y0 + P * stride, ncols, tol));
+    }
+    if (!isfinite(D)) return POINCARE_CREEPING;
+    if (D <= POINCARE_NEGLIGIBLE || m == 0) {
+        *distance = D;
+        return POINCARE_NEGLIGIBLE_DIFFERENCES;
+    }
+    qsort(ratio, m, sizeof *ratio, by_value);
+    const double R = m % 2 ? ratio[m / 2] : 0.5 * (ratio[m / 2 - 1] + ratio[m / 2]);
+    const double rho = fmax(R - 1.0, 0.0);
+    if (!(rho < 1.0)) return POINCARE_CREEPING;
+    *distance = D * rho / (1.0 - rho);
+    return *distance <= 1.0 ? POINCARE_EXTRAPOLATED : POINCARE_CREEPING;
+}
+
+double poincare_phase_shrink(const double *rows, size_t n, size_t stride, size_t col0, size_t ncols,
+                             const double *tol, int q, int p, int group)
+{
+    if (q < 1 || p < 1 || group < 1 || n < (size_t)q + (size_t)p + (size_t)group) return 1.0;
+    double before = 0.0, now = 0.0;
+    for (size_t i = 0; i < (size_t)group; i++) {
+        const size_t j = n - (size_t)q - (size_t)group + i;
+        const double *x = rows + j * stride + col0, *w = x - (size_t)p * stride;
+        now = fmax(now, row_distance(x, x + (size_t)q * stride, ncols, tol));
+        before = fmax(before, row_distance(w, w + (size_t)q * stride, ncols, tol));
+    }
+    return before > 0.0 && isfinite(before) && isfinite(now) ? now / before : 1.0;
 }
 
 int poincare_period(const double *rows, size_t n, size_t stride, size_t col0, size_t ncols,

@@ -18,6 +18,10 @@
 enum { SETTLE_KEEP = 1024, SETTLE_COLS = 3 * MODEL_NSTATE };
 /* q-differences shrinking to below this fraction over the samples tested: still collapsing */
 #define SETTLE_SHRINK 0.9
+/* ... or, phase by phase over the last p periods, to below this one (a period-p orbit's
+ * q-differences are its own spread, constant to the solver's error: a shrink of 1 % is a
+ * collapse, even a slow one near a multiplier of −1) */
+#define SETTLE_PHASE_SHRINK 0.99
 /* the absolute floor of the tolerances, in units of the solver's absolute tolerance */
 #define SETTLE_FLOOR_ATOL 100.0
 
@@ -37,6 +41,10 @@ struct settle_detector {
     double block_min;                                           /* their smallest distance */
     double earlier_min;                                         /* of all earlier blocks */
     long blocks;                                                /* blocks completed */
+    /* per p, the current run of samples that passed (settle.h): its first and last sample,
+     * and the start of the span tested at the first (−1: none) */
+    long run_first[POINCARE_MAX_PERIOD + 1], run_last[POINCARE_MAX_PERIOD + 1];
+    double run_from[POINCARE_MAX_PERIOD + 1];
     double hist[2 * SETTLE_KEEP][SETTLE_COLS];
 };
 
@@ -69,6 +77,7 @@ settle_detector *settle_create(const settle_params *p, const double *s0)
     d->block_min = INFINITY;
     d->earlier_min = INFINITY;
     d->blocks = 0;
+    for (int q = 0; q <= POINCARE_MAX_PERIOD; q++) d->run_first[q] = d->run_last[q] = -1, d->run_from[q] = 0.0;
     return d;
 }
 
@@ -143,26 +152,75 @@ static void history_tolerances(const settle_detector *d, double *tol)
     poincare_tolerances(d->hist[0], 0, SETTLE_COLS, 0, MODEL_NSTATE, ext, state_group, d->p.rel_tol, d->floor_, tol);
 }
 
+/* The starting samples poincare_converged compares at lag L: a stroboscopic period's worth
+ * (every phase of it, at most L), at least POINCARE_GROUP. */
+static int converged_group(const settle_detector *d, int L)
+{
+    const int g = L < d->p.n_sub ? L : d->p.n_sub;
+    return g > POINCARE_GROUP ? g : POINCARE_GROUP;
+}
+
 /* Whether the last `need` samples, which repeat at lag p·n_sub, are still collapsing onto
- * a period q | p, q < p: their q-differences still shrink (over the whole history they
- * always do, as it starts in the transient). */
+ * a period q | p, q < p: their q-differences still shrink, from the first half of the
+ * samples to the second by SETTLE_SHRINK, or phase by phase over the last p periods by
+ * SETTLE_PHASE_SHRINK (poincare_phase_shrink, where the history holds the samples).  Over
+ * the whole history they always shrink, as it starts in the transient. */
 static int collapsing(const settle_detector *d, size_t need, const double *tol, int p)
 {
+    const int n_sub = d->p.n_sub, L = p * n_sub, group = converged_group(d, L);
     const double *rows = d->hist[d->n_hist - need];
-    for (int q = 1; q < p; q++)
-        if (p % q == 0 && poincare_shrink_ratio(rows, need, SETTLE_COLS, 0, MODEL_NSTATE, tol, q * d->p.n_sub) <
-                              SETTLE_SHRINK)
+    for (int q = 1; q < p; q++) {
+        if (p % q != 0) continue;
+        const int Lq = q * n_sub;
+        if (poincare_shrink_ratio(rows, need, SETTLE_COLS, 0, MODEL_NSTATE, tol, Lq) < SETTLE_SHRINK) return 1;
+        const size_t span = (size_t)(Lq + L + group);
+        if (span <= d->n_hist && span <= SETTLE_KEEP &&
+            poincare_phase_shrink(d->hist[d->n_hist - span], span, SETTLE_COLS, 0, MODEL_NSTATE, tol, Lq, L, group) <
+                SETTLE_PHASE_SHRINK)
             return 1;
+    }
     return 0;
 }
 
-/* The smallest p ≤ POINCARE_MAX_PERIOD with which the newest samples repeat (0: none),
- * *near and *distance (settle.h).  A cheap necessary test on the newest pair at the
- * history's tolerances comes first; the full test runs only for the p that pass it. */
-static int settle_test(const settle_detector *d, int *near, double *distance)
+/* Whether the newest samples, which repeat at lag L = p·n_sub, have converged
+ * (poincare_converged, on the newest 2L + group samples of the history), and whether that
+ * has held for a stroboscopic period (at most L samples) and POINCARE_GROUP samples more:
+ * the first pass after a transient may rest on the transient's own fast decay in the oldest
+ * samples compared, which hides a slower approach (or departure) below it; by then those
+ * samples are past it (tests/test_poincare.c: a fast decay over an alternation growing at
+ * −1.0015 passes for 6 windows in a row before the growth shows).  Differences below
+ * POINCARE_NEGLIGIBLE pass at once: whatever hides below them cannot reach the tolerance
+ * within a window.  The first pass of a run records where its tested span began. */
+static int converged(settle_detector *d, size_t need, const double *tol, int p, long k, int *pending)
+{
+    const int L = p * d->p.n_sub, group = converged_group(d, L);
+    const size_t span = 2 * (size_t)L + (size_t)group;
+    if (span > d->n_hist || span > SETTLE_KEEP) return 0;
+    const poincare_convergence conv =
+        poincare_converged(d->hist[d->n_hist - span], span, SETTLE_COLS, 0, MODEL_NSTATE, tol, L, group, NULL);
+    if (conv == POINCARE_CREEPING) return 0;
+    if (d->run_last[p] != k - 1) {
+        d->run_first[p] = k;
+        d->run_from[p] = (double)(k + 1 - (long)need) * d->p.T_m;
+    }
+    d->run_last[p] = k;
+    /* differences at the solver's error hide nothing that could grow into the tolerance */
+    if (conv == POINCARE_NEGLIGIBLE_DIFFERENCES) return 1;
+    const long persist = (L < d->p.n_sub ? L : d->p.n_sub) + POINCARE_GROUP;
+    if (k - d->run_first[p] >= persist) return 1;
+    *pending = 1;
+    return 0;
+}
+
+/* The smallest p ≤ POINCARE_MAX_PERIOD with which the newest samples repeat, have converged
+ * and have held it long enough (0: none), *near, *distance and *pending (settle.h).  A cheap
+ * necessary test on the newest pair at the history's tolerances comes first; the full test
+ * runs only for the p that pass it. */
+static int settle_test(settle_detector *d, int *near, double *distance, int *pending)
 {
     const int n_sub = d->p.n_sub;
     const size_t n_all = d->n_hist < SETTLE_KEEP ? d->n_hist : SETTLE_KEEP;
+    const long k = d->k_next - 1;
     *near = 1;
     *distance = INFINITY;
     if (n_all < poincare_lag_samples_needed(1, n_sub)) return 0;
@@ -186,8 +244,9 @@ static int settle_test(const settle_detector *d, int *near, double *distance)
         *near = 1;
         if (need > n_all) continue;
         span_tolerances(d, need, tol);
-        if (!poincare_settled(d->hist[d->n_hist - need], need, SETTLE_COLS, 0, MODEL_NSTATE, tol, L)) continue;
-        if (!collapsing(d, need, tol, p)) return p;
+        if (!poincare_repeats(d->hist[d->n_hist - need], need, SETTLE_COLS, 0, MODEL_NSTATE, tol, L)) continue;
+        if (collapsing(d, need, tol, p)) continue;
+        if (converged(d, need, tol, p, k, pending)) return p;
     }
     return 0;
 }
@@ -222,14 +281,17 @@ int settle_step(settle_detector *d, double t1, settle_state_fn state, void *ctx,
     out->t = tk;
     out->near = 1;
     out->distance = 0.0;
-    out->period = k >= d->p.k_min ? settle_test(d, &out->near, &out->distance) : 0;
+    out->pending = 0;
+    out->period = k >= d->p.k_min ? settle_test(d, &out->near, &out->distance, &out->pending) : 0;
+    out->from = out->period > 0 ? d->run_from[out->period] : tk;
     out->stalled = k >= d->p.k_min && out->period == 0 && stall_verdict(d, tk, out->near, out->distance);
     return 1;
 }
 
 int settle_window_period(const double *rows, size_t n, size_t stride, size_t col0, const double *extent,
-                         double rel_tol, const double *atol, int settled, int same_strobe)
+                         double rel_tol, const double *atol, int settled, int same_strobe, int *creeping)
 {
+    if (creeping) *creeping = 0;
     if (n == 0) return -1;
     double floor_[MODEL_NSTATE], tol[MODEL_NSTATE];
     absolute_floor(atol, floor_);
@@ -238,5 +300,10 @@ int settle_window_period(const double *rows, size_t n, size_t stride, size_t col
     if (p <= 0 && settled > 0 && n < poincare_samples_needed(settled) && same_strobe &&
         (n <= (size_t)settled || poincare_repeats(rows, n, stride, col0, MODEL_NSTATE, tol, settled)))
         return settled;
+    if (p > 0 && n >= 2 * (size_t)p + POINCARE_GROUP &&
+        poincare_converged(rows, n, stride, col0, MODEL_NSTATE, tol, p, POINCARE_GROUP, NULL) == POINCARE_CREEPING) {
+        if (creeping) *creeping = p;
+        return -1;
+    }
     return p;
 }

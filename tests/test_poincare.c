@@ -5,7 +5,11 @@
  * Tolerances come from poincare_tolerances with an explicit response size, as settle.c
  * uses them.  Also: the sample-count rule, a period-3 orbit whose points are closer than
  * a coarse tolerance (period 1 there, 3 at a fine one), NaN, grouping and the floor, and
- * the settle test's refusal of a slow geometric convergence.
+ * the convergence test's refusal of a slow geometric convergence; poincare_converged on
+ * sequences whose distance to their limit is known in closed form: a steady decay (its
+ * extrapolated distance), an alternation that grows by a multiplier just beyond −1, one
+ * that dies, a fast decay over a growing alternation, and noise.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>
@@ -194,12 +198,12 @@ static void test_tolerances(void **state)
 }
 
 /* x_k = L + a λ^k: with λ = 0.99 successive samples agree to tolerance long before the
- * sequence is near its limit; the settle test must wait, the repeat test does not. */
-static void test_settled_refuses_slow_convergence(void **state)
+ * sequence is near its limit; the convergence test must wait, the repeat test does not. */
+static void test_converged_refuses_slow_convergence(void **state)
 {
     (void)state;
-    const size_t n = 12;
-    double rows[12][NC], tol[NC];
+    const size_t n = 24;
+    double rows[24][NC], tol[NC];
     for (int c = 0; c < NC; c++) tol[c] = 1e-3;
     const double lambdas[2] = {0.99, 0.3};
     for (int i = 0; i < 2; i++) {
@@ -209,9 +213,9 @@ static void test_settled_refuses_slow_convergence(void **state)
         for (size_t k = 0; k < n; k++)
             for (int c = 0; c < NC; c++) rows[k][c] = 1.0 + a * pow(lambda, (double)k);
         assert_int_equal(poincare_repeats(&rows[0][0], n, NC, 0, NC, tol, 1), 1);
-        /* remainder of the last sample: a λ^(n−1) — 80 tolerances for 0.99, 1e-6 for 0.3 */
-        const int expect = a * pow(lambda, (double)(n - 1)) <= tol[0];
-        assert_int_equal(poincare_settled(&rows[0][0], n, NC, 0, NC, tol, 1), expect);
+        /* remainder of the newest samples: about a λ^(n−8) — 70 tolerances for 0.99, 1e-6 for 0.3 */
+        const int expect = a * pow(lambda, (double)(n - 8)) <= tol[0];
+        assert_int_equal(poincare_converged(&rows[0][0], n, NC, 0, NC, tol, 1, 8, NULL) != POINCARE_CREEPING, expect);
         assert_int_equal(expect, i == 1);
     }
     /* a dying alternation x_k = L + a (−0.95)^k: p = 2 differences are small, and the
@@ -221,12 +225,108 @@ static void test_settled_refuses_slow_convergence(void **state)
     for (size_t k = 0; k < m; k++)
         for (int c = 0; c < NC; c++) alt[k][c] = 1.0 + 1e-2 * pow(-0.95, (double)k);
     assert_true(poincare_shrink_ratio(&alt[0][0], m, NC, 0, NC, tol, 1) < 0.9);
-    /* a steady period-2 orbit does not shrink */
+    /* a steady period-2 orbit does not shrink, and has converged at lag 2, not at lag 1 */
     for (size_t k = 0; k < m; k++)
         for (int c = 0; c < NC; c++) alt[k][c] = 1.0 + 1e-2 * ((k % 2) ? 1.0 : -1.0);
     assert_close(poincare_shrink_ratio(&alt[0][0], m, NC, 0, NC, tol, 1), 1.0, 1e-12, 0, "steady orbit");
-    assert_int_equal(poincare_settled(&alt[0][0], m, NC, 0, NC, tol, 2), 1);
-    assert_int_equal(poincare_settled(&alt[0][0], m, NC, 0, NC, tol, 1), 0);
+    assert_int_equal(poincare_converged(&alt[0][0], m, NC, 0, NC, tol, 2, 8, NULL), POINCARE_NEGLIGIBLE_DIFFERENCES);
+    assert_int_equal(poincare_repeats(&alt[0][0], m, NC, 0, NC, tol, 1), 0);
+}
+
+/* x_k = 1 + Σ a_i μ_i^k in every coordinate (tolerance 1e-3, floor fl), n samples. */
+static void modes(double (*rows)[NC], size_t n, const double *a, const double *mu, int nmodes)
+{
+    for (size_t k = 0; k < n; k++)
+        for (int c = 0; c < NC; c++) {
+            double v = 1.0;
+            for (int i = 0; i < nmodes; i++) v += a[i] * pow(mu[i], (double)k);
+            rows[k][c] = v;
+        }
+}
+
+static void test_converged(void **state)
+{
+    (void)state;
+    enum { N = 40, G = 8 };
+    double rows[N][NC], tol[NC], dist;
+    for (int c = 0; c < NC; c++) tol[c] = 1e-3;
+    /* a steady decay μ = 0.8 at lag 1 over 20 samples: R = 1 + μ, and the distance is, for a
+     * pure geometric sequence exactly, the remainder a μ^(j+1) (in tolerances) of the sample
+     * that closes the oldest of the newest G comparisons, j = 20 − 1 − G; over 40 samples its
+     * differences have fallen below POINCARE_NEGLIGIBLE, and the distance is them */
+    const double a1[1] = {2e-4}, mu1[1] = {0.8};
+    modes(rows, 20, a1, mu1, 1);
+    assert_int_equal(poincare_converged(&rows[0][0], 20, NC, 0, NC, tol, 1, G, &dist), POINCARE_EXTRAPOLATED);
+    assert_close(dist, a1[0] * pow(0.8, 20 - G) / tol[0], 1e-6, 0, "distance of a steady decay");
+    modes(rows, N, a1, mu1, 1);
+    assert_int_equal(poincare_converged(&rows[0][0], N, NC, 0, NC, tol, 1, G, &dist), POINCARE_NEGLIGIBLE_DIFFERENCES);
+    assert_close(dist, a1[0] * pow(0.8, N - 1 - G) * 0.2 / tol[0], 1e-6, 0, "negligible differences");
+    assert_true(dist <= POINCARE_NEGLIGIBLE);
+    /* the same at μ = 0.999 from a larger start: its differences are within tolerance
+     * (repeats) long before its remainder is: not converged, the remainder as distance */
+    const double a2[1] = {0.9e-3 / 0.001 * 1e-2}, mu2[1] = {0.999};
+    modes(rows, N, a2, mu2, 1);
+    assert_int_equal(poincare_repeats(&rows[0][0], N, NC, 0, NC, tol, 1), 1);
+    assert_int_equal(poincare_converged(&rows[0][0], N, NC, 0, NC, tol, 1, G, &dist), POINCARE_CREEPING);
+    assert_close(dist, a2[0] * pow(0.999, N - G) / tol[0], 1e-6, 0, "distance of a slow decay");
+    /* an alternation growing by a multiplier −1.0015 (a period-1 orbit just past its period
+     * doubling): the lag-2 differences are a few thousandths of a tolerance and repeat,
+     * but R = 1 + μ² > 2: never converged */
+    const double a3[1] = {5e-3}, mu3[1] = {-1.0015};
+    modes(rows, N, a3, mu3, 1);
+    assert_int_equal(poincare_repeats(&rows[0][0], N, NC, 0, NC, tol, 2), 1);
+    assert_int_equal(poincare_converged(&rows[0][0], N, NC, 0, NC, tol, 2, G, &dist), POINCARE_CREEPING);
+    assert_true(isinf(dist));
+    /* the same alternation dying (−0.9) at lag 1: it alternates within the differences
+     * (R < 1), so the remainder is within them: converged once they repeat */
+    const double a4[1] = {4e-4}, mu4[1] = {-0.9};
+    modes(rows, N, a4, mu4, 1);
+    assert_int_equal(poincare_repeats(&rows[0][0], N, NC, 0, NC, tol, 1), 1);
+    assert_int_equal(poincare_converged(&rows[0][0], N, NC, 0, NC, tol, 1, G, NULL), POINCARE_EXTRAPOLATED);
+    /* a fast decay (0.3) on top of the growing alternation, seen as settle.c sees it,
+     * through the newest 2p + G samples: while the decay fills the oldest samples compared
+     * it passes for the sequence's (the trap settle.c waits out), and once it has died the
+     * test refuses every window */
+    const double a5[2] = {0.05, 5e-3}, mu5[2] = {0.3, -1.0015};
+    double seq[80][NC];
+    modes(seq, 80, a5, mu5, 2);
+    int passes = 0;
+    long last_pass = -1;
+    for (size_t e = 2 * 2 + G; e <= 80; e++)
+        if (poincare_converged(&seq[e - (2 * 2 + G)][0], 2 * 2 + G, NC, 0, NC, tol, 2, G, NULL) != POINCARE_CREEPING) {
+            passes++;
+            last_pass = (long)e;
+        }
+    printf("  fast decay over a growing alternation: %d windows pass, the last ending at sample %ld\n", passes,
+           last_pass);
+    assert_true(passes > 0);
+    assert_true(last_pass < 40);
+    /* noise (uncorrelated from sample to sample) of a thousandth of a tolerance and more,
+     * on a constant: R ≈ 1, converged whatever its size below the tolerance */
+    const double noise[3] = {1e-9, 1e-7, 3e-4};
+    for (int i = 0; i < 3; i++) {
+        unsigned long long h = 12345;
+        for (size_t k = 0; k < N; k++)
+            for (int c = 0; c < NC; c++) {
+                h = h * 6364136223846793005ULL + 1442695040888963407ULL;
+                rows[k][c] = 1.0 + noise[i] * ((double)(h >> 11) / 9007199254740992.0 - 0.5);
+            }
+        assert_int_equal(poincare_repeats(&rows[0][0], N, NC, 0, NC, tol, 1), 1);
+        assert_int_equal(poincare_converged(&rows[0][0], N, NC, 0, NC, tol, 1, G, NULL),
+                         i < 2 ? POINCARE_NEGLIGIBLE_DIFFERENCES : POINCARE_EXTRAPOLATED);
+    }
+    /* the q-differences phase by phase: a steady period-2 orbit keeps them (1), an
+     * alternation dying onto period 1 at −0.99 shrinks them by μ² per 2 samples */
+    double alt2[N][NC];
+    for (size_t k = 0; k < N; k++)
+        for (int c = 0; c < NC; c++) alt2[k][c] = 1.0 + 1e-2 * ((k % 2) ? 1.0 : -1.0);
+    assert_close(poincare_phase_shrink(&alt2[0][0], N, NC, 0, NC, tol, 1, 2, G), 1.0, 1e-12, 0, "steady period 2");
+    const double a6[1] = {1e-2}, mu6[1] = {-0.99};
+    modes(alt2, N, a6, mu6, 1);
+    assert_close(poincare_phase_shrink(&alt2[0][0], N, NC, 0, NC, tol, 1, 2, G), 0.99 * 0.99, 1e-9, 0, "dying alternation");
+    assert_close(poincare_phase_shrink(&alt2[0][0], 1 + 2 + G - 1, NC, 0, NC, tol, 1, 2, G), 1.0, 0, 0, "too few");
+    /* too few samples */
+    assert_int_equal(poincare_converged(&rows[0][0], 2 + G - 1, NC, 0, NC, tol, 1, G, NULL), POINCARE_CREEPING);
 }
 
 int main(void)
@@ -240,7 +340,8 @@ int main(void)
         cmocka_unit_test(test_period3_hidden_at_coarse_tolerance),
         cmocka_unit_test(test_nan_never_repeats),
         cmocka_unit_test(test_tolerances),
-        cmocka_unit_test(test_settled_refuses_slow_convergence),
+        cmocka_unit_test(test_converged_refuses_slow_convergence),
+        cmocka_unit_test(test_converged),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -172,12 +172,15 @@ static void test_auto_matches_long_fixed_period1(void **state)
     const job_options opt = {.poincare_period = run_poincare_period(&autoc.run, &m.d)};
     assert_int_equal(job_run(ws, &autoc, au.s_final, &opt, &next), GS_OK);
     assert_int_equal(next.period, 1);
-    /* it settles as early as the test can decide: the whole-orbit test first passes at
-     * mesh sample need − 1, with the candidate window of the common period before */
+    /* it settles as early as the test can decide: the whole-orbit test and the convergence
+     * test (2L + POINCARE_GROUP samples at lag L = n_sub) first pass at mesh sample
+     * max(need, 2L + POINCARE_GROUP) − 1, differences at the solver's error passing at once,
+     * with the candidate window of the common period before */
     const double T_m = m.d.mesh_period;
     const long n_sub = lround(opt.poincare_period / T_m), n_common = lround(Tc / T_m);
     const long need = (long)poincare_lag_samples_needed(1, (int)n_sub);
-    const double earliest = fmax((double)((need - 2) / n_common) * Tc, ceil(autoc.run.settle_min_periods) * Tc);
+    const long first = need > 2 * n_sub + POINCARE_GROUP ? need : 2 * n_sub + POINCARE_GROUP;
+    const double earliest = fmax((double)((first - 2) / n_common) * Tc, ceil(autoc.run.settle_min_periods) * Tc);
     assert_close(next.transient_s, earliest, 1e-12, 0, "continued job's transient");
     assert_true(distance(next.observer.poincare + 1, lf.observer.poincare + 1, tol) <= 1.0);
     job_output_free(&next);

@@ -9,7 +9,7 @@
  *  2. report nothing for a sequence that never repeats (also after the history slides)
  *     and say it is near passing while its history is too short to tell;
  *  3. refuse period 2 for an alternation that is still dying onto period 1, although
- *     poincare_settled at lag 2 on the same samples accepts it, and report period 1 once
+ *     poincare_repeats at lag 2 on the same samples accepts it, and report period 1 once
  *     the alternation has died;
  *  4. take no sample after t_last or after the time the solution is known to, and stop
  *     when the state callback fails;
@@ -21,8 +21,13 @@
  *     still shrinks (a transient dying slowly onto period 7, far outside the tolerance)
  *     nor to one that converges within the tolerance without settling (near), and stay
  *     silent without blocks (stall_block = 0);
+ *  8. report no period for an alternation that grows by a multiplier just beyond −1 below a
+ *     fast decay (its lag-2 differences repeat within a hundredth of the tolerance), nor
+ *     settle_window_period for a window of it (−1, creeping with period 2), and period 1
+ *     for the same alternation dying, once it is within tolerance;
  * and settle_window_period must keep a settled period in a window too short to show it
  * only while the window repeats with it and the stroboscopic period is the same.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>
@@ -63,6 +68,7 @@ typedef struct {
     size_t len;                 /* samples per orbit: p · n_sub */
     double orbit[MAX_ORBIT][NS];
     double transient, lambda, sign;
+    double transient2, lambda2, sign2; /* a second mode along the same direction (0: none) */
     double dir[NS];
     double noise;
     double swing;               /* > 0: between samples the solution swings ±swing × the size */
@@ -104,7 +110,9 @@ static long sample_index(const signal *g, double t)
 /* The transient's part of coordinate c at sample k. */
 static double transient_at(const signal *g, long k, int c)
 {
-    return g->transient * pow(g->sign * g->lambda, (double)k) * g->dir[c];
+    double v = g->transient * pow(g->sign * g->lambda, (double)k);
+    if (g->transient2 != 0) v += g->transient2 * pow(g->sign2 * g->lambda2, (double)k);
+    return v * g->dir[c];
 }
 
 static int signal_state(void *ctx, double t, double *s)
@@ -224,7 +232,7 @@ static void test_aperiodic_never_settles(void **state)
 
 /* An alternation dying onto period 1: x_k = orbit + a (−λ)^k + noise, n_sub = 1.  While
  * a λ^k is about one tolerance, the lag-2 differences a λ^k (1 − λ²) are small enough for
- * poincare_settled(…, 2) and the lag-1 ones 2 a λ^k too large: period 2 by the repeat
+ * poincare_repeats(…, 2) and the lag-1 ones 2 a λ^k too large: period 2 by the repeat
  * test, but the q = 1 differences still shrink (by λ per sample), so not period 2. */
 static void test_collapsing_alternation(void **state)
 {
@@ -264,12 +272,59 @@ static void test_collapsing_alternation(void **state)
         double ext[NS];
         for (int c = 0; c < NS; c++) ext[c] = hi[c >= MODEL_DOF] - lo[c >= MODEL_DOF];
         poincare_tolerances(&rows[0][0], need, NS, 0, NS, ext, NULL, rel_tol, NULL, tol);
-        lag2_accepts = poincare_settled(&rows[0][0], need, NS, 0, NS, tol, 2) &&
+        lag2_accepts = poincare_repeats(&rows[0][0], need, NS, 0, NS, tol, 2) &&
                        !poincare_repeats(&rows[0][0], need, NS, 0, NS, tol, 1);
     }
     assert_true(lag2_accepts);
     settle_free(d);
     free(g);
+}
+
+/* A period-1 orbit just past its period doubling (multiplier −1.0015) with a fast decay on
+ * top, n_sub = 1: the alternation grows so slowly that its lag-2 differences stay a few
+ * hundredths of a tolerance for a thousand samples, while the lag-1 ones are tolerances
+ * apart — a "period 2" by the repeat test alone, and a transient (the orbit leaves for
+ * wherever the alternation ends).  The detector reports no period; the same signal with the
+ * alternation dying (multiplier −0.99, still within tolerance at lag 2) settles with
+ * period 1 once it is within tolerance of the orbit, not before. */
+static void test_growing_alternation(void **state)
+{
+    (void)state;
+    const double multipliers[2] = {1.0015, 0.99};
+    for (int i = 0; i < 2; i++) {
+        signal *g = new_signal(1, 1, 21);
+        g->transient = 0.05;
+        g->lambda = 0.3;
+        g->transient2 = 5e-3;
+        g->lambda2 = multipliers[i];
+        g->sign2 = -1.0;
+        g->swing = 1.0;
+        const double rel_tol = 1e-3;
+        settle_params sp = params(g, 1, 2, rel_tol);
+        /* the start transient's life as job.c takes it, from the fast decay's rate */
+        sp.t_life = settle_transient_life(-log(g->lambda) / g->T_m, rel_tol);
+        double s0[NS] = {0};
+        settle_detector *d = settle_create(&sp, s0);
+        assert_non_null(d);
+        int found = 0;
+        const long k = run_until_settled(d, g, 0, 1000, &found, NULL, 1);
+        printf("  alternation multiplier -%g: period %d at sample %ld\n", multipliers[i], found, k);
+        if (i == 0) {
+            assert_int_equal(k, -1);
+            /* a window of its last 40 samples: repeats with period 2, has not converged */
+            double rows[40][NS], ext[NS];
+            for (int r = 0; r < 40; r++) signal_state(g, (double)(960 + r) * g->T_m, rows[r]);
+            for (int c = 0; c < NS; c++) ext[c] = 2.0 * coord_size(c);
+            int creeping = -5;
+            assert_int_equal(settle_window_period(&rows[0][0], 40, NS, 0, ext, rel_tol, sp.atol, 0, 1, &creeping), -1);
+            assert_int_equal(creeping, 2);
+        } else {
+            assert_int_equal(found, 1);
+            for (int c = 0; c < NS; c++) assert_true(fabs(transient_at(g, k, c)) <= rel_tol * 4.0 * coord_size(c));
+        }
+        settle_free(d);
+        free(g);
+    }
 }
 
 /* Samples stop at t_last and at the time the solution is known to; a failing state
@@ -447,17 +502,17 @@ static void test_window_period(void **state)
         signal_state(g, (double)k * g->T_m, &rows[k][COL0]);
         rows[k][COL0 + NS] = 1e9;
     }
-    assert_int_equal(settle_window_period(&rows[0][0], N, STRIDE, COL0, ext, 1e-4, atol, 0, 1), 0);
-    assert_int_equal(settle_window_period(&rows[0][0], N, STRIDE, COL0, ext, 1e-4, atol, P, 1), P);
-    assert_int_equal(settle_window_period(&rows[0][0], N, STRIDE, COL0, ext, 1e-4, atol, P, 0), 0);
-    assert_int_equal(settle_window_period(&rows[0][0], 0, STRIDE, COL0, ext, 1e-4, atol, P, 1), -1);
+    assert_int_equal(settle_window_period(&rows[0][0], N, STRIDE, COL0, ext, 1e-4, atol, 0, 1, NULL), 0);
+    assert_int_equal(settle_window_period(&rows[0][0], N, STRIDE, COL0, ext, 1e-4, atol, P, 1, NULL), P);
+    assert_int_equal(settle_window_period(&rows[0][0], N, STRIDE, COL0, ext, 1e-4, atol, P, 0, NULL), 0);
+    assert_int_equal(settle_window_period(&rows[0][0], 0, STRIDE, COL0, ext, 1e-4, atol, P, 1, NULL), -1);
     /* one sample of the second round off: no longer repeating with 20 */
     rows[N - 3][COL0 + 2] += 1e-3 * coord_size(2);
-    assert_int_equal(settle_window_period(&rows[0][0], N, STRIDE, COL0, ext, 1e-4, atol, P, 1), 0);
+    assert_int_equal(settle_window_period(&rows[0][0], N, STRIDE, COL0, ext, 1e-4, atol, P, 1, NULL), 0);
     /* a period the window shows by itself wins over the settled one */
     make_signal(g, 2, 1, 21);
     for (int k = 0; k < N; k++) signal_state(g, (double)k * g->T_m, &rows[k][COL0]);
-    assert_int_equal(settle_window_period(&rows[0][0], N, STRIDE, COL0, ext, 1e-4, atol, P, 1), 2);
+    assert_int_equal(settle_window_period(&rows[0][0], N, STRIDE, COL0, ext, 1e-4, atol, P, 1, NULL), 2);
     free(g);
 }
 
@@ -467,6 +522,7 @@ int main(void)
         cmocka_unit_test(test_periods_found),
         cmocka_unit_test(test_aperiodic_never_settles),
         cmocka_unit_test(test_collapsing_alternation),
+        cmocka_unit_test(test_growing_alternation),
         cmocka_unit_test(test_limits_and_failure),
         cmocka_unit_test(test_absolute_floor),
         cmocka_unit_test(test_noted_states_widen_the_size),

@@ -25,8 +25,9 @@
  *     τ = 0) is not touched by it, bit for bit.
  *  7. the cap's window keeps rtol: at 750 r/min, on starts of basin_fractions.ini's box with
  *     t_end = 1 s, a job that reaches the cap unjudged shows the slow edge's period 8 in its
- *     window at rtol, while the same window integrated on its own from the same state at
- *     aperiodic_rtol shows none — why job.c runs only judged windows apart.
+ *     window at rtol (repeating with it, converged or still creeping toward it), while the
+ *     same window integrated on its own from the same state at aperiodic_rtol shows none —
+ *     why job.c runs only judged windows apart.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -216,7 +217,9 @@ static void run_start(const sweep_plan *s, size_t j, gs_config *cfg, double *s0,
 
 /* The window of job o (of cfg, from s0), which reached the cap, integrated again on its own
  * from the state the transient reached there at rtol: the same common periods at relative
- * tolerance rtol.  Returns its period. */
+ * tolerance rtol.  Returns the period its samples repeat with: its period, or the one it
+ * creeps with (job.h: repeats, not converged yet — the slow edge at the cap is still
+ * converging). */
 static int cap_window_again(const gs_config *cfg, const double *s0, const job_output *o, double rtol)
 {
     const double Tc = o->model.d.common_period;
@@ -240,7 +243,7 @@ static int cap_window_again(const gs_config *cfg, const double *s0, const job_ou
     const job_options opt = {.poincare_period = o->observer.poincare_period};
     if (job_run(ws, &tc, tr.s_final, &opt, &w) != GS_OK) fail_msg("window: %s", w.message);
     integ_workspace_free(ws);
-    const int period = w.period;
+    const int period = w.period > 0 ? w.period : w.creeping > 0 ? w.creeping : w.period;
     job_output_free(&tr);
     job_output_free(&w);
     return period;
@@ -268,9 +271,10 @@ static void test_cap_window_keeps_rtol(void **state)
         run_start(&s, starts[i], &cfg, s0, &o);
         const int capped = o.transient_end == JOB_END_CAP && !o.lyap_tested;
         const int loose = capped ? cap_window_again(&cfg, s0, &o, cfg.run.aperiodic_rtol) : -1;
-        printf("  750 r/min, start %zu: %s, period %d at rtol; its window at aperiodic_rtol: period %d\n", starts[i],
-               capped ? "the cap" : "judged", o.period, loose);
-        if (capped && o.period == 8) {
+        const int shows = o.period > 0 ? o.period : o.creeping;
+        printf("  750 r/min, start %zu: %s, period %d (creeping %d) at rtol; its window at aperiodic_rtol: period %d\n",
+               starts[i], capped ? "the cap" : "judged", o.period, o.creeping, loose);
+        if (capped && shows == 8) {
             /* the re-run is the job's window: at rtol it shows the period again */
             assert_int_equal(cap_window_again(&cfg, s0, &o, cfg.run.rtol), 8);
             shown |= loose <= 0;
