@@ -247,6 +247,53 @@ done:
     return st;
 }
 
+gs_status journal_count_tail_stream(FILE *fp, const char *name, long from, uint64_t n_units, size_t *records,
+                                    char *err, size_t errlen)
+{
+    *records = 0;
+    const uint32_t magic = RECORD_MAGIC;
+    unsigned char chunk[65536], *buf = NULL;
+    size_t cap = 0;
+    gs_status st = GS_OK;
+    /* the record at `from` is the damaged one: look for the next one after its first byte */
+    for (long pos = from + 1; pos > 0 && fseek(fp, pos, SEEK_SET) == 0;) {
+        const size_t got = fread(chunk, 1, sizeof chunk, fp);
+        if (got < 4) break;
+        size_t i = 0;
+        while (i + 4 <= got && memcmp(chunk + i, &magic, 4) != 0) i++;
+        if (i + 4 > got) {
+            pos += (long)(got - 3);
+            continue;
+        }
+        const long at = pos + (long)i;
+        journal_record r;
+        const int ok = fseek(fp, at, SEEK_SET) == 0 ? read_record(fp, &r, &buf, &cap) : 0;
+        if (ok < 0) {
+            st = gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", name);
+            break;
+        }
+        if (ok && r.unit < n_units) {
+            (*records)++;
+            pos = ftell(fp);
+        } else {
+            pos = at + 1;
+        }
+    }
+    free(buf);
+    return st;
+}
+
+gs_status journal_count_tail(const char *path, long from, uint64_t n_units, size_t *records, char *err,
+                             size_t errlen)
+{
+    *records = 0;
+    FILE *fp = fopen(path, "rb");
+    if (!fp) return gs_fail(err, errlen, GS_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    gs_status st = journal_count_tail_stream(fp, path, from, n_units, records, err, errlen);
+    fclose(fp);
+    return st;
+}
+
 gs_status journal_read_header(const char *path, journal_header *h, char *err, size_t errlen)
 {
     FILE *fp = fopen(path, "rb");

@@ -28,6 +28,7 @@
  *     window at rtol (repeating with it, converged or still creeping toward it), while the
  *     same window integrated on its own from the same state at aperiodic_rtol shows none —
  *     why job.c runs only judged windows apart.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>
@@ -205,7 +206,7 @@ static void run_start(const sweep_plan *s, size_t j, gs_config *cfg, double *s0,
 {
     char err[512];
     if (plan_config(s, j, cfg, err, sizeof err) != GS_OK) fail_msg("plan_config: %s", err);
-    assert_int_equal(plan_start_state(s, j, s0), 1);
+    assert_true(plan_unit_start(s, j, NULL, s0) == s0); /* no continuation: unit = job */
     gear_model m;
     assert_int_equal(model_init(&m, &cfg->model, err, sizeof err), GS_OK);
     const job_options opt = {.poincare_period = run_poincare_period(&cfg->run, &m.d)};
