@@ -1,18 +1,31 @@
 /* dynamics.h — what the motion of a job is: periodic, quasi-periodic, chaotic or
  * undetermined, from the period test (settle.h), the largest Lyapunov exponent with its
- * uncertainty (lyapunov.h) and the shape of the window's Poincaré points.  Pure: no
- * solver, no I/O (used by job.c; tested on synthetic data in tests/test_dynamics.c).
+ * uncertainty (lyapunov.h), the shape of the window's Poincaré points and a longer look:
+ * the stroboscopic samples of the exponents' integration, which follows the window.  Pure:
+ * no solver, no I/O (used by job.c; tested on synthetic data in tests/test_dynamics.c).
  *
- * The rules, in this order (sweeps/README.md, "Dynamics"):
- *  1. periodic: the window repeats (period p > 0).
- *  2. undetermined: no λ₁, or no Poincaré points.
- *  3. chaotic: λ₁ > Λ, where Λ = max(DYN_ERR_FACTOR · err(λ₁), DYN_LAMBDA_FLOOR / T) with
- *     T the stroboscopic period: positive beyond its uncertainty, and by more than a
- *     growth of DYN_LAMBDA_FLOOR per stroboscopic period.
- *  4. quasiperiodic: |λ₁| ≤ Λ and the Poincaré points lie on a closed curve
- *     (dynamics_closed_curve).
- *  5. undetermined otherwise (λ₁ < −Λ without a repeat: still converging, or a period
- *     above the test's longest; or λ₁ ≈ 0 on points that fill an area or a segment).
+ * The rules, in this order (sweeps/README.md, "Dynamics"), with Λ = max(DYN_ERR_FACTOR ·
+ * err(λ₁), DYN_LAMBDA_FLOOR / T) and T the stroboscopic period — λ₁ > Λ is positive beyond
+ * its uncertainty, and by more than a growth of DYN_LAMBDA_FLOOR per stroboscopic period:
+ *  1. no λ₁: periodic where the window repeats (period p > 0), else undetermined;
+ *  2. the window repeats (p > 0):
+ *     a. periodic where λ₁ ≤ Λ;
+ *     b. λ₁ > Λ — the two measurements disagree, and the longer look decides: chaotic where
+ *        the samples after the window repeat too (bands narrower than the repeat tolerance:
+ *        a banded chaotic attractor), undetermined where they do not (the window's repeat
+ *        was a passage near an unstable orbit);
+ *  3. undetermined: no Poincaré points;
+ *  4. chaotic: λ₁ > Λ (a window that repeats without converging, settle.h's creeping, too);
+ *  5. the window repeats but has not converged (creeping), λ₁ ≤ Λ: undetermined (not
+ *     settled: a slow transient near a multiplier of modulus 1);
+ *  6. quasiperiodic: |λ₁| ≤ Λ and the Poincaré points lie on a closed curve
+ *     (dynamics_closed_curve);
+ *  7. λ₁ < −Λ without a repeat — contracting, yet aperiodic: undetermined, also where the
+ *     samples after the window repeat (the orbit settles after the window: a longer t_end)
+ *     or neither does (not settled, or a period above the test's longest);
+ *  8. undetermined otherwise (λ₁ ≈ 0 on points that fill an area or a segment).
+ * Each label that resolves a disagreement or stays undetermined with λ₁ known comes with
+ * its reason (dynamics_why, dynamics_explain).
  */
 #ifndef GS_DYNAMICS_H
 #define GS_DYNAMICS_H
@@ -45,13 +58,39 @@ const char *dynamics_name(dynamics_kind k);
  * A cloud that fills an area fails the third, a segment or an arc the second or fourth. */
 int dynamics_closed_curve(const double *rows, size_t n, size_t stride, size_t col0, int dim);
 
-/* Λ of rule 3 for λ₁'s uncertainty err1 at the stroboscopic period T (s). */
+/* Λ of the rules for λ₁'s uncertainty err1 at the stroboscopic period T (s). */
 double dynamics_lambda_bound(double err1, double T);
 
-/* The verdict by the rules above.  period: the window's (> 0 periodic, ≤ 0 not);
- * have_lambda: λ₁ and err were computed; T: the stroboscopic period (s); closed_curve:
- * dynamics_closed_curve of the window's points (ignored unless needed); n_points: how many. */
-dynamics_kind dynamics_classify(int period, int have_lambda, double lambda1, double err1, double T,
-                                size_t n_points, int closed_curve);
+/* What the verdict is judged from. */
+typedef struct {
+    int period;           /* the window's: > 0 repeats, 0 aperiodic, −1 not determined */
+    int creeping;         /* > 0: the window repeats with this period but has not converged */
+    int have_lambda;      /* λ₁ and err1 were computed */
+    double lambda1, err1; /* 1/s */
+    double T;             /* the stroboscopic period, s */
+    size_t n_points;      /* the window's Poincaré points */
+    int closed_curve;     /* dynamics_closed_curve of them (ignored unless needed) */
+    int look_period;      /* the samples after the window: > 0 they repeat with it, 0 they do
+                           * not, −1 not looked at (too few) */
+    size_t look_points;   /* how many there were */
+} dynamics_inputs;
+
+/* Why the verdict is what it is, where the rules had to settle something. */
+typedef enum {
+    DYN_WHY_NONE,            /* a plain case of its rule */
+    DYN_WHY_BANDS,           /* 2b, chaotic: the window and the samples after it repeat */
+    DYN_WHY_PASSAGE,         /* 2b, undetermined: the samples after the window do not repeat */
+    DYN_WHY_CREEPING,        /* 5 */
+    DYN_WHY_SETTLES_LATER,   /* 7, the samples after the window repeat */
+    DYN_WHY_CONTRACTING,     /* 7, neither repeats */
+    DYN_WHY_FILLS            /* 8 */
+} dynamics_why;
+
+/* The verdict by the rules above; *why (may be NULL) receives its reason. */
+dynamics_kind dynamics_judge(const dynamics_inputs *in, dynamics_why *why);
+
+/* One sentence on the verdict for a job's message ("" for DYN_WHY_NONE): the reason with
+ * the numbers it rests on. */
+void dynamics_explain(dynamics_kind kind, dynamics_why why, const dynamics_inputs *in, char *buf, size_t len);
 
 #endif

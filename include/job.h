@@ -27,7 +27,8 @@ typedef enum {
 
 typedef struct {
     gs_status status;
-    char message[512];
+    char message[512];      /* why the job failed; on a job that is ok, empty or a notice (the
+                             * dynamics verdict's reason, dynamics_explain) */
     gear_model model;
     obs_result obs;
     integ_stats stats;

@@ -5,7 +5,18 @@
  * kept orthonormal by a QR factorisation (modified Gram–Schmidt) at the end of every
  * renormalisation interval: the logarithms of R's diagonal are the growth of the volumes
  * the vectors span (Benettin; Shimada–Nagashima), and their time averages the k largest
- * exponents.  Each exponent's uncertainty is the standard error of its block averages.
+ * exponents.  Each exponent's uncertainty is the standard error of its block averages; the
+ * averaging goes on, block by block, until that of the first is within a target or a cap is
+ * reached (lyap_options).
+ *
+ * A neutral direction (a tangent direction e the flow leaves exactly unchanged, J e = 0 on
+ * every piece: MODEL.md §12, the floating axial pair) has exponent 0 whatever the motion
+ * does, and would stand in for the largest exponent of a stable orbit.  Where the system
+ * names one (lyap_system.neutral), it is kept out by construction: e is the first column of
+ * every QR (it stays e, with R's entry 1), so the k vectors span the quotient by e and their
+ * exponents are the motion's; with k = n the last is e's own, exactly 0.  Should the
+ * direction stop being neutral on some piece (an axial bearing touches), the run drops the
+ * projection and starts its average again in the whole tangent space.
  *
  * Generic over the system (function pointers and user data) so that it can be checked on
  * other systems; lyapunov_gear is the gear model of model.h through it.  The forces of the
@@ -55,6 +66,10 @@ typedef struct {
     /* optional: a smooth piece [t0, t1] of f starts (t1 may be INFINITY); called before f
      * is evaluated on it */
     void (*enter_piece)(void *user, double t0, double t1);
+    /* optional: whether the piece of these sides (NULL without switches) has the system's
+     * neutral direction, J e = 0 (returns 1 and fills e, n entries in the units of the
+     * state; the same e on every piece that has it), or not (returns 0) */
+    int (*neutral)(void *user, const signed char *side, double *e);
     void *user;
     const double *atol;       /* n: absolute tolerance of the state */
     /* n, or NULL for ones: units of the tangent space, v = diag(scale) u.  The exponents do
@@ -62,12 +77,25 @@ typedef struct {
     const double *scale;
 } lyap_system;
 
+/* The averaging: at least `intervals` intervals, in `blocks` blocks of ⌊intervals/blocks⌋
+ * intervals; then block by block — merged pairwise into blocks twice as long whenever there
+ * are 2·blocks of them, so that they stay long and nearly independent — until the standard
+ * error of the first exponent is at most max(err_abs, err_rel·|λ₁|), or max_intervals are
+ * averaged.  Without a target (both 0) or a cap above `intervals` the length is fixed. */
 typedef struct {
     int k;                    /* exponents wanted, 0 … n (0: the state alone, a baseline) */
     double interval;          /* renormalisation interval (time unit of the system) */
     long discard;             /* intervals integrated before averaging: the vectors align */
-    long intervals;           /* intervals averaged */
+    long intervals;           /* intervals averaged at least */
     int blocks;               /* blocks for the uncertainty, 2 … intervals */
+    long max_intervals;       /* intervals averaged at most (≤ intervals: exactly intervals) */
+    double err_abs, err_rel;  /* the target of λ₁'s standard error (1/time unit, relative) */
+    /* optional: called at the end of every interval with the state (n entries) */
+    void (*on_interval)(void *ctx, double t, const double *y);
+    /* optional: past the minimum, at the end of each block, whether λ₁ and its standard
+     * error already say enough (1: stop there, whatever the target) */
+    int (*enough)(void *ctx, double lambda1, double err1);
+    void *ctx;
     double rtol;              /* relative tolerance of state and tangent vectors */
     double tangent_atol;      /* absolute tolerance of the (scaled, unit) tangent vectors */
     int erk_table;            /* erk_table of params.h */
@@ -76,10 +104,14 @@ typedef struct {
 
 typedef struct {
     int k;
-    double lambda[LYAP_MAX_DIM]; /* exponents in 1/(time unit), in the order of the vectors (largest first) */
+    double lambda[LYAP_MAX_DIM]; /* exponents in 1/(time unit), in the order of the vectors (largest first);
+                                  * with neutral, those of the motion, then (k = n) the neutral 0 */
     double error[LYAP_MAX_DIM];  /* standard error of each from its block averages */
     double sum;                  /* Σ of the k exponents (for k = n: the mean of tr J) */
     int blocks;                  /* block averages behind the errors */
+    long intervals;              /* intervals averaged */
+    int neutral;                 /* the neutral direction was kept out (the exponents are the motion's) */
+    int restarted;               /* the average started again when the neutral direction broke */
     double t_start, t_end;       /* the averaging span */
     ode_stats stats;             /* the whole integration's cost (discarded intervals included) */
     long switches;               /* located switches (restarts among stats.restarts) */
@@ -92,19 +124,37 @@ typedef struct {
 gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t0, double *y,
                        lyap_result *res, char *err, size_t errlen);
 
-/* Options of the gear model's exponents: k, and the averaging length in stroboscopic
- * periods (run_poincare_period); the renormalisation interval is the mesh period (a
- * whole fraction of every stroboscopic period), one stroboscopic period is discarded;
- * rtol, atol_um and erk_table from the run options (method = erk whatever `method` says);
- * the tangent vectors' absolute tolerance rtol unless tangent_atol is given. */
+/* Options of the gear model's exponents: k, and the averaging length — at least `periods`
+ * stroboscopic periods (run_poincare_period) and min_s seconds, then on to the error target
+ * (err_abs 1/s, err_rel) or to max_s seconds, in whole stroboscopic periods (lyap_options;
+ * max_s = 0 and no target: exactly the minimum); the renormalisation interval is the mesh
+ * period (a whole fraction of every stroboscopic period), one stroboscopic period is
+ * discarded; rtol, atol_um and erk_table from the run options (method = erk whatever
+ * `method` says); the tangent vectors' absolute tolerance rtol unless tangent_atol is given.
+ * With b_b > 0 the common axial shift of the floating pair, z_p = z_g = 1 (MODEL.md §12), is
+ * the neutral direction while both axial bearings are inside their clearance: kept out
+ * unless full_space. */
 typedef struct {
     int k;
-    double periods;           /* stroboscopic periods averaged */
-    int blocks;               /* 0: min(5, periods): fewer, longer blocks, whose averages are
-                               * nearly independent (short ones are correlated, and their
-                               * spread understates the uncertainty) */
+    double periods;           /* stroboscopic periods averaged at least */
+    int blocks;               /* 0: min(5, periods) for a fixed length (fewer, longer blocks,
+                               * whose averages are nearly independent: short ones are
+                               * correlated, and their spread understates the uncertainty),
+                               * LYAP_GEAR_BLOCKS when the length adapts */
     double tangent_atol;      /* 0: the default (see lyapunov_gear) */
+    double min_s, max_s;      /* averaged at least min_s, at most max(max_s, the minimum) seconds */
+    double err_abs, err_rel;  /* λ₁'s error target */
+    int full_space;           /* keep the neutral direction in (the whole tangent space) */
+    /* optional: the state at the end of every stroboscopic period of the integration, the
+     * discarded one included */
+    void (*strobe)(void *ctx, double t, const double *s);
+    void *strobe_ctx;
+    /* optional: lyap_options.enough (λ₁ in 1/s) */
+    int (*enough)(void *ctx, double lambda1, double err1);
+    void *enough_ctx;
 } lyap_gear_options;
+
+enum { LYAP_GEAR_BLOCKS = 8 };
 
 /* The k largest exponents (1/s) of the gear model of cfg continued from (t0, s0): s0 and
  * t0 are where a job ended (or rest at t = 0 for a cold start: the start transient is then

@@ -77,7 +77,9 @@ typedef struct {
     double aperiodic_periods;  /* transient = auto: window of a job that does not repeat, common periods */
     double aperiodic_rtol;     /* its relative tolerance (at least rtol; 0: rtol) */
     int lyapunov;              /* k largest Lyapunov exponents after the job (0: none) */
-    double lyapunov_periods;   /* their averaging length, stroboscopic periods */
+    double lyapunov_periods;   /* their averaging length at least, stroboscopic periods */
+    double lyapunov_min_s, lyapunov_max_s; /* ... at least, at most (s) */
+    double lyapunov_err_abs, lyapunov_err_rel; /* the target of λ₁'s standard error (1/s, relative) */
     double lyapunov_rtol;      /* their integration's relative tolerance (at least rtol; 0: rtol) */
 } run_options;
 

@@ -1,7 +1,9 @@
 /* dynamics.c — the dynamics verdict of a job (dynamics.h). */
 #include "dynamics.h"
+#include "poincare.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -121,13 +123,79 @@ double dynamics_lambda_bound(double err1, double T)
     return fmax(DYN_ERR_FACTOR * (isfinite(err1) ? err1 : INFINITY), DYN_LAMBDA_FLOOR / T);
 }
 
-dynamics_kind dynamics_classify(int period, int have_lambda, double lambda1, double err1, double T,
-                                size_t n_points, int closed_curve)
+dynamics_kind dynamics_judge(const dynamics_inputs *in, dynamics_why *why)
 {
-    if (period > 0) return DYN_PERIODIC;
-    if (!have_lambda || !isfinite(lambda1) || n_points == 0) return DYN_UNDETERMINED;
-    const double bound = dynamics_lambda_bound(err1, T);
-    if (lambda1 > bound) return DYN_CHAOTIC;
-    if (fabs(lambda1) <= bound && closed_curve) return DYN_QUASIPERIODIC;
+    dynamics_why dummy;
+    if (!why) why = &dummy;
+    *why = DYN_WHY_NONE;
+    const int have = in->have_lambda && isfinite(in->lambda1);
+    if (!have) return in->period > 0 ? DYN_PERIODIC : DYN_UNDETERMINED;
+    const double bound = dynamics_lambda_bound(in->err1, in->T);
+    if (in->period > 0) {
+        if (!(in->lambda1 > bound)) return DYN_PERIODIC;
+        *why = in->look_period > 0 ? DYN_WHY_BANDS : DYN_WHY_PASSAGE;
+        return in->look_period > 0 ? DYN_CHAOTIC : DYN_UNDETERMINED;
+    }
+    if (in->n_points == 0) return DYN_UNDETERMINED;
+    if (in->lambda1 > bound) return DYN_CHAOTIC;
+    if (in->creeping > 0) {
+        *why = DYN_WHY_CREEPING;
+        return DYN_UNDETERMINED;
+    }
+    if (fabs(in->lambda1) <= bound && in->closed_curve) return DYN_QUASIPERIODIC;
+    if (in->lambda1 < -bound) {
+        *why = in->look_period > 0 ? DYN_WHY_SETTLES_LATER : DYN_WHY_CONTRACTING;
+        return DYN_UNDETERMINED;
+    }
+    *why = DYN_WHY_FILLS;
     return DYN_UNDETERMINED;
+}
+
+void dynamics_explain(dynamics_kind kind, dynamics_why why, const dynamics_inputs *in, char *buf, size_t len)
+{
+    if (len == 0) return;
+    buf[0] = 0;
+    if (why == DYN_WHY_NONE) return;
+    const double bound = dynamics_lambda_bound(in->err1, in->T);
+    char lam[96];
+    snprintf(lam, sizeof lam, "lambda_1 = %+.4g +- %.2g /s %s Lambda = %.3g /s", in->lambda1, in->err1,
+             in->lambda1 > bound ? ">" : in->lambda1 < -bound ? "< -" : "within +-", bound);
+    switch (why) {
+    case DYN_WHY_BANDS:
+        snprintf(buf, len,
+                 "dynamics: %s: %s, the window repeats with period %d and the %zu stroboscopic samples after it with "
+                 "period %d, within settle_tol: bands narrower than the repeat tolerance",
+                 dynamics_name(kind), lam, in->period, in->look_points, in->look_period);
+        break;
+    case DYN_WHY_PASSAGE:
+        snprintf(buf, len,
+                 "dynamics: %s: %s, the window repeats with period %d but the %zu stroboscopic samples after it do not: "
+                 "a passage near an unstable orbit",
+                 dynamics_name(kind), lam, in->period, in->look_points);
+        break;
+    case DYN_WHY_CREEPING:
+        snprintf(buf, len,
+                 "dynamics: %s: not settled: the window repeats with period %d within settle_tol but has not "
+                 "converged (a slow transient near a multiplier of modulus 1); %s",
+                 dynamics_name(kind), in->creeping, lam);
+        break;
+    case DYN_WHY_SETTLES_LATER:
+        snprintf(buf, len,
+                 "dynamics: %s: %s (contracting) but the window does not repeat; the %zu stroboscopic samples after "
+                 "it repeat with period %d: it settles after the window (a longer t_end)",
+                 dynamics_name(kind), lam, in->look_points, in->look_period);
+        break;
+    case DYN_WHY_CONTRACTING:
+        snprintf(buf, len,
+                 "dynamics: %s: %s (contracting) but neither the window nor the %zu stroboscopic samples after it "
+                 "repeat: not settled, or a period above %d",
+                 dynamics_name(kind), lam, in->look_points, POINCARE_MAX_PERIOD);
+        break;
+    case DYN_WHY_FILLS:
+        snprintf(buf, len, "dynamics: %s: %s, on Poincare points that lie on no closed curve", dynamics_name(kind),
+                 lam);
+        break;
+    case DYN_WHY_NONE:
+        break;
+    }
 }

@@ -25,6 +25,7 @@
 #include "dynamics.h"
 #include "lyapunov.h"
 #include "modes.h"
+#include "poincare.h"
 #include "settle.h"
 #include "spectrum.h"
 #include "tolerance.h"
@@ -388,13 +389,44 @@ static gs_status integrate_from(job_ctx *c, integ_workspace *ws, const run_optio
     return st;
 }
 
-/* The k largest exponents from (t0, s0) over lyapunov_periods stroboscopic periods at
- * their own tolerance (their uncertainty is the spread of block averages, far above the
- * integration error of a looser tolerance than the job's); s_final may be NULL. */
-static gs_status job_exponents(const gs_config *cfg, double t0, const double *s0, double *s_final,
-                               lyap_result *res, job_output *out)
+/* The stroboscopic samples of the exponents' integration after the window (the verdict's
+ * longer look, dynamics.h): the newest JOB_LOOK_KEEP in a ring. */
+enum { JOB_LOOK_KEEP = 96 };
+typedef struct {
+    double s[JOB_LOOK_KEEP][MODEL_NSTATE];
+    size_t n;                 /* taken; the newest min(n, JOB_LOOK_KEEP) are kept */
+} job_look;
+
+static void look_take(void *ctx, double t, const double *s)
 {
-    const lyap_gear_options g = {.k = cfg->run.lyapunov, .periods = cfg->run.lyapunov_periods};
+    (void)t;
+    job_look *l = ctx;
+    memcpy(l->s[l->n++ % JOB_LOOK_KEEP], s, sizeof l->s[0]);
+}
+
+/* The λ₁ test of a long transient has said enough once λ₁ is not positive beyond Λ (the
+ * transient goes on, its exponents discarded); ctx: the stroboscopic period. */
+static int test_decided(void *ctx, double lambda1, double err1)
+{
+    const double *T = ctx;
+    return !(lambda1 > dynamics_lambda_bound(err1, *T));
+}
+
+/* The k largest exponents from (t0, s0), averaged over lyapunov_periods stroboscopic periods
+ * and lyapunov_min_s at least, on to λ₁'s error target or lyapunov_max_s (lyapunov.h), at
+ * their own tolerance (their uncertainty is the spread of block averages, far above the
+ * integration error of a looser tolerance than the job's); s_final may be NULL, and so may
+ * look (else it receives the integration's stroboscopic samples).  test: the λ₁ test of a
+ * long transient, which stops at the minimum unless λ₁ > Λ (test_decided). */
+static gs_status job_exponents(const gs_config *cfg, double t0, const double *s0, double *s_final,
+                               lyap_result *res, job_look *look, int test, job_output *out)
+{
+    const run_options *r = &cfg->run;
+    double T = run_poincare_period(r, &out->model.d);
+    const lyap_gear_options g = {.k = r->lyapunov, .periods = r->lyapunov_periods, .min_s = r->lyapunov_min_s,
+                                 .max_s = r->lyapunov_max_s, .err_abs = r->lyapunov_err_abs,
+                                 .err_rel = r->lyapunov_err_rel, .strobe = look ? look_take : NULL, .strobe_ctx = look,
+                                 .enough = test ? test_decided : NULL, .enough_ctx = &T};
     gs_config lc = *cfg;
     lc.run.rtol = fmax(cfg->run.rtol, cfg->run.lyapunov_rtol);
     char err[256];
@@ -414,7 +446,7 @@ static gs_status lyap_test_run(job_ctx *c, integ_workspace *ws, const gs_config 
     out->lyap_tested = 1;
     double s_l[MODEL_NSTATE];
     lyap_result res;
-    gs_status st = job_exponents(cfg, c->t_test, c->s_test, s_l, &res, out);
+    gs_status st = job_exponents(cfg, c->t_test, c->s_test, s_l, &res, NULL, 1, out);
     if (st != GS_OK) return st;
     if (!(res.lambda[0] > dynamics_lambda_bound(res.error[0], c->T_s)))
         return integrate_from(c, ws, &cfg->run, c->t_test, c->s_test, c->t_stop, out);
@@ -503,18 +535,68 @@ static gs_status collect(const job_ctx *c, const gs_config *cfg, gs_status st, j
     return dominant_order(c, &out->f_dom_order, out->message, sizeof out->message);
 }
 
-/* Step 12: the exponents from the job's end, and the dynamics verdict. */
-static gs_status exponents(const gs_config *cfg, job_output *out)
+/* The period of the look's samples, judged as the window's (settle_window_period, at the
+ * window's size and tolerances), or −1 when it holds too few or another stroboscope. */
+static int look_period(const job_look *l, const job_output *out, double rel_tol, const double *atol, double T)
 {
-    if (!out->have_lyap) {
-        gs_status st = job_exponents(cfg, out->t_final, out->s_final, NULL, &out->lyap, out);
-        if (st != GS_OK) return st;
+    const observer *o = &out->observer;
+    const size_t n = l->n < JOB_LOOK_KEEP ? l->n : JOB_LOOK_KEEP;
+    if (n < poincare_samples_needed(1) || fabs(o->poincare_period - T) > 1e-12 * T) return -1;
+    double rows[JOB_LOOK_KEEP][MODEL_NSTATE], ext[MODEL_NSTATE];
+    for (size_t i = 0; i < n; i++) memcpy(rows[i], l->s[(l->n - n + i) % JOB_LOOK_KEEP], sizeof rows[i]);
+    for (int i = 0; i < MODEL_DOF; i++) {
+        ext[i] = o->max[OBS_YP + i] - o->min[OBS_YP + i];
+        ext[MODEL_DOF + i] = o->max[OBS_V_YP + i] - o->min[OBS_V_YP + i];
+    }
+    const int p = settle_window_period(&rows[0][0], n, MODEL_NSTATE, 0, ext, rel_tol, atol, 0, 0, NULL);
+    return p > 0 ? p : 0;
+}
+
+/* Append a sentence to the job's message ("; " between sentences). */
+static void message_add(job_output *out, const char *text)
+{
+    if (!text[0]) return;
+    const size_t len = strlen(out->message);
+    snprintf(out->message + len, sizeof out->message - len, "%s%s", len ? "; " : "", text);
+}
+
+/* Step 12: the exponents from the job's end — also where the λ₁ test's came before a window
+ * that repeats: the test measured the transient, not the window — and the dynamics verdict,
+ * with the stroboscopic samples of the exponents' integration as its longer look and its
+ * reason in the message. */
+static gs_status exponents(const gs_config *cfg, const job_ctx *c, job_output *out)
+{
+    job_look *look = calloc(1, sizeof *look);
+    if (!look) return gs_fail(out->message, sizeof out->message, GS_ERR_NOMEM, "job: out of memory");
+    const observer *o = &out->observer;
+    if (!out->have_lyap || (out->transient_end == JOB_END_LYAPUNOV && out->period > 0)) {
+        gs_status st = job_exponents(cfg, out->t_final, out->s_final, NULL, &out->lyap, look, 0, out);
+        if (st != GS_OK) {
+            free(look);
+            return st;
+        }
         out->have_lyap = 1;
     }
-    const observer *o = &out->observer;
-    const int curve = dynamics_closed_curve(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE);
-    out->dynamics = dynamics_classify(out->period, 1, out->lyap.lambda[0], out->lyap.error[0], o->poincare_period,
-                                      o->n_poincare, curve);
+    const dynamics_inputs in = {
+        .period = out->period,
+        .creeping = out->creeping,
+        .have_lambda = 1,
+        .lambda1 = out->lyap.lambda[0],
+        .err1 = out->lyap.error[0],
+        .T = o->poincare_period,
+        .n_points = o->n_poincare,
+        .closed_curve = dynamics_closed_curve(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE),
+        .look_period = look->n ? look_period(look, out, cfg->run.settle_tol, c->atol,
+                                             run_poincare_period(&cfg->run, &out->model.d))
+                               : -1,
+        .look_points = look->n < JOB_LOOK_KEEP ? look->n : JOB_LOOK_KEEP,
+    };
+    free(look);
+    dynamics_why why;
+    out->dynamics = dynamics_judge(&in, &why);
+    char text[400];
+    dynamics_explain(out->dynamics, why, &in, text, sizeof text);
+    message_add(out, text);
     return GS_OK;
 }
 
@@ -533,7 +615,7 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
     if (st == GS_OK) {
         st = integrate(&c, ws, cfg, s0, out);
         st = collect(&c, cfg, st, out);
-        if (st == GS_OK && cfg->run.lyapunov > 0) st = exponents(cfg, out);
+        if (st == GS_OK && cfg->run.lyapunov > 0) st = exponents(cfg, &c, out);
     }
     settle_free(c.settle);
     free(c.yp);

@@ -22,6 +22,10 @@ typedef struct {
     signed char side[LYAP_MAX_SWITCHES]; /* sign of each switching function on this piece */
     const signed char *sides;            /* side, or NULL without switches */
     long located;                        /* switches located */
+    /* the neutral direction (lyap_system.neutral) */
+    int project;                         /* kept out of the vectors: they span the quotient */
+    int broken;                          /* a piece without it came since it was kept out */
+    double e_hat[LYAP_MAX_DIM];          /* its unit vector in the scaled units */
 } extended;
 
 static int extended_rhs(void *user, double t, const double *y, double *dy)
@@ -85,6 +89,28 @@ static int orthonormalise(int n, int k, double *U, double *r)
     return -1;
 }
 
+/* The renormalisation: the k columns U made orthonormal, r the growth of each.  Where the
+ * neutral direction ê is kept out (project), it is the first column of the QR: each of the
+ * first min(k, n − 1) columns loses its ê component first, and with k = n the last column
+ * is ê itself, its growth 1 (exponent 0) by construction. */
+static int renormalise(const extended *e, double *U, double *r)
+{
+    const int n = e->n, k = e->k;
+    if (!e->project) return orthonormalise(n, k, U, r);
+    const int km = k < n ? k : n - 1;
+    for (int j = 0; j < km; j++) {
+        double *u = U + (size_t)j * n, d = 0.0;
+        for (int l = 0; l < n; l++) d += e->e_hat[l] * u[l];
+        for (int l = 0; l < n; l++) u[l] -= d * e->e_hat[l];
+    }
+    const int lost = orthonormalise(n, km, U, r);
+    if (km < k) {
+        memcpy(U + (size_t)km * n, e->e_hat, (size_t)n * sizeof *U);
+        r[km] = 1.0;
+    }
+    return lost;
+}
+
 /* The tangent vectors' start: k orthonormal vectors of fixed pseudo-random entries
  * (xorshift64, a fixed seed: runs repeat).  Unit vectors e_1 … e_k would be a poor start:
  * a direction of the dominant subspace nearly orthogonal to all of them is reached only
@@ -100,6 +126,16 @@ static void start_vectors(int n, int k, double *U)
     }
     double r[LYAP_MAX_DIM];
     (void)orthonormalise(n, k, U, r); /* independent with probability one */
+}
+
+/* The sides changed: the system is told, and a piece without the neutral direction ends
+ * its projection (at the next renormalisation). */
+static void sides_now(extended *e)
+{
+    const lyap_system *sys = e->sys;
+    if (sys->sides_changed) sys->sides_changed(sys->user, e->side);
+    double dummy[LYAP_MAX_DIM];
+    if (e->project && !sys->neutral(sys->user, e->sides, dummy)) e->broken = 1;
 }
 
 /* Integrate the extended system from the current time to t_to, stopping at the system's
@@ -119,7 +155,7 @@ static gs_status advance_to(ode_integrator *ode, extended *e, double t_to, doubl
             for (int i = 0; i < LYAP_MAX_SWITCHES; i++)
                 if (dirs[i]) e->side[i] = dirs[i] > 0 ? 1 : -1;
             e->located++;
-            if (sys->sides_changed) sys->sides_changed(sys->user, e->side);
+            sides_now(e);
             if ((st = ode_reset(ode, y, err, errlen)) != GS_OK) return st;
             continue;
         }
@@ -147,6 +183,9 @@ static gs_status check_run(const lyap_system *sys, const lyap_options *opt, char
     if (opt->blocks < 2 || opt->blocks > opt->intervals)
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: %d blocks for %ld intervals (2 … intervals)", opt->blocks,
                        opt->intervals);
+    if (!(opt->err_abs >= 0.0) || !(opt->err_rel >= 0.0))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: error target %g + %g |lambda_1| is not positive",
+                       opt->err_abs, opt->err_rel);
     if (k > 0 && !sys->jacobian && !sys->tangent)
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: the system has no Jacobian");
     if (sys->nswitch < 0 || sys->nswitch > LYAP_MAX_SWITCHES || (sys->nswitch > 0 && !sys->switches))
@@ -177,86 +216,166 @@ static void extended_init(extended *e, const lyap_system *sys, int k)
 }
 
 /* The sides of the nswitch switching functions at the start (a function exactly at zero
- * counts as positive), handed to the system. */
+ * counts as positive), handed to the system; and whether the start's piece has the neutral
+ * direction — then it is kept out (e->project) with its unit vector in the scaled units. */
 static gs_status start_sides(extended *e, int nswitch, double t0, const double *y, char *err, size_t errlen)
 {
     const lyap_system *sys = e->sys;
-    if (nswitch == 0) return GS_OK;
-    double g[LYAP_MAX_SWITCHES];
-    if (sys->switches(sys->user, t0, y, g))
-        return gs_fail(err, errlen, GS_ERR_INTERNAL, "lyapunov: the switching functions failed at t = %.9g", t0);
-    for (int i = 0; i < nswitch; i++) e->side[i] = g[i] >= 0 ? 1 : -1;
-    e->sides = e->side;
-    if (sys->sides_changed) sys->sides_changed(sys->user, e->side);
+    if (nswitch > 0) {
+        double g[LYAP_MAX_SWITCHES];
+        if (sys->switches(sys->user, t0, y, g))
+            return gs_fail(err, errlen, GS_ERR_INTERNAL, "lyapunov: the switching functions failed at t = %.9g", t0);
+        for (int i = 0; i < nswitch; i++) e->side[i] = g[i] >= 0 ? 1 : -1;
+        e->sides = e->side;
+        if (sys->sides_changed) sys->sides_changed(sys->user, e->side);
+    }
+    double v[LYAP_MAX_DIM], len = 0.0;
+    if (e->k == 0 || !sys->neutral || !sys->neutral(sys->user, e->sides, v)) return GS_OK;
+    for (int i = 0; i < e->n; i++) {
+        e->e_hat[i] = v[i] * e->inv_scale[i];
+        len += e->e_hat[i] * e->e_hat[i];
+    }
+    len = sqrt(len);
+    if (!(len > 0.0) || !isfinite(len))
+        return gs_fail(err, errlen, GS_ERR_INTERNAL, "lyapunov: the neutral direction has no length");
+    for (int i = 0; i < e->n; i++) e->e_hat[i] /= len;
+    e->project = 1;
     return GS_OK;
 }
 
-/* Block sums of the logarithms of R's diagonal over the averaged intervals. */
+/* The growth of the averaged intervals in blocks of b intervals (lyap_options): the sums of
+ * the logarithms of R's diagonal per complete block, and of the block being filled. */
 typedef struct {
-    int k, blocks;
-    long intervals;
-    double total[LYAP_MAX_DIM];
-    double *block_sum;        /* block_sum[b * k + j] */
-    long *block_count;
+    int k, nb_min;
+    long b0, b;               /* intervals per block: at the start, now */
+    long filling;             /* intervals in the block being filled */
+    int nb;                   /* complete blocks, < 2 nb_min */
+    long averaged;            /* intervals in the complete blocks */
+    double cur[LYAP_MAX_DIM];
+    double *block_sum;        /* block_sum[b * k + j], 2 nb_min rows */
 } lyap_accumulator;
 
-static void accumulate(lyap_accumulator *acc, long a, const double *r)
+static void accumulator_reset(lyap_accumulator *acc)
 {
-    const long b = a * acc->blocks / acc->intervals;
-    acc->block_count[b]++;
-    for (int j = 0; j < acc->k; j++) {
-        const double g = log(r[j]);
-        acc->total[j] += g;
-        acc->block_sum[b * acc->k + j] += g;
+    acc->b = acc->b0;
+    acc->filling = 0;
+    acc->nb = 0;
+    acc->averaged = 0;
+    memset(acc->cur, 0, sizeof acc->cur);
+}
+
+/* One averaged interval; 1 when it completes a block. */
+static int accumulate(lyap_accumulator *acc, const double *r)
+{
+    const int k = acc->k;
+    for (int j = 0; j < k; j++) acc->cur[j] += log(r[j]);
+    if (++acc->filling < acc->b) return 0;
+    memcpy(acc->block_sum + (size_t)acc->nb * k, acc->cur, (size_t)k * sizeof *acc->cur);
+    memset(acc->cur, 0, sizeof acc->cur);
+    acc->filling = 0;
+    acc->averaged += acc->b;
+    if (++acc->nb == 2 * acc->nb_min) {
+        /* pairs into blocks twice as long: fewer, longer, nearly independent blocks */
+        for (int i = 0; i < acc->nb_min; i++)
+            for (int j = 0; j < k; j++)
+                acc->block_sum[(size_t)i * k + j] =
+                    acc->block_sum[(size_t)(2 * i) * k + j] + acc->block_sum[(size_t)(2 * i + 1) * k + j];
+        acc->nb = acc->nb_min;
+        acc->b *= 2;
     }
+    return 1;
+}
+
+/* Exponent j (the time average over the complete blocks) and the standard error of its
+ * block means. */
+static void exponent(const lyap_accumulator *acc, double interval, int j, double *lambda, double *error)
+{
+    const int k = acc->k, nb = acc->nb;
+    const double block_t = (double)acc->b * interval;
+    double mean = 0.0, ss = 0.0;
+    for (int i = 0; i < nb; i++) mean += acc->block_sum[(size_t)i * k + j] / block_t;
+    mean /= nb;
+    for (int i = 0; i < nb; i++) {
+        const double d = acc->block_sum[(size_t)i * k + j] / block_t - mean;
+        ss += d * d;
+    }
+    *lambda = mean;
+    *error = nb > 1 ? sqrt(ss / (nb - 1) / nb) : INFINITY;
+}
+
+/* Whether the averaging is done after a completed block (lyap_options): the minimum
+ * reached, and the first exponent's error within its target, or the cap. */
+static int averaged_enough(const lyap_accumulator *acc, const lyap_options *opt)
+{
+    if (acc->averaged < opt->intervals) return 0;
+    if (acc->averaged >= opt->max_intervals || (opt->err_abs <= 0.0 && opt->err_rel <= 0.0)) return 1;
+    if (acc->nb < 2) return 0;
+    double lambda, error;
+    exponent(acc, opt->interval, 0, &lambda, &error);
+    if (opt->enough && opt->enough(opt->ctx, lambda, error)) return 1;
+    return error <= fmax(opt->err_abs, opt->err_rel * fabs(lambda));
 }
 
 /* The exponents (time averages) and their standard errors from the spread of the block
  * means. */
-static void finish(const lyap_accumulator *acc, const lyap_options *opt, double t0, lyap_result *res)
+static void finish(const lyap_accumulator *acc, const lyap_options *opt, double t_start, double t_end,
+                   lyap_result *res)
 {
-    const int k = acc->k;
-    res->k = k;
-    res->blocks = opt->blocks;
-    res->t_start = t0 + (double)opt->discard * opt->interval;
-    res->t_end = t0 + (double)(opt->discard + opt->intervals) * opt->interval;
-    const double span = (double)opt->intervals * opt->interval;
-    for (int j = 0; j < k; j++) {
-        res->lambda[j] = acc->total[j] / span;
+    res->k = acc->k;
+    res->blocks = acc->nb;
+    res->intervals = acc->averaged;
+    res->t_start = t_start;
+    res->t_end = t_end;
+    for (int j = 0; j < acc->k; j++) {
+        exponent(acc, opt->interval, j, &res->lambda[j], &res->error[j]);
         res->sum += res->lambda[j];
-        double mean = 0.0, ss = 0.0;
-        for (int b = 0; b < opt->blocks; b++)
-            mean += acc->block_sum[b * k + j] / ((double)acc->block_count[b] * opt->interval);
-        mean /= opt->blocks;
-        for (int b = 0; b < opt->blocks; b++) {
-            const double d = acc->block_sum[b * k + j] / ((double)acc->block_count[b] * opt->interval) - mean;
-            ss += d * d;
-        }
-        res->error[j] = sqrt(ss / (opt->blocks - 1) / opt->blocks);
     }
 }
 
-/* The renormalisation intervals: advance, orthonormalise, restart, and average the growth
- * of those after the discarded ones. */
+/* The renormalisation intervals: advance, orthonormalise, restart; average the growth of
+ * those after the discarded ones, until averaged_enough.  Should the neutral direction
+ * break on a piece, its projection ends and the average starts again (with a discard: the
+ * vectors align in the whole space). */
 static gs_status integrate_intervals(ode_integrator *ode, extended *e, const lyap_options *opt, double t0, double *Y,
-                                     lyap_accumulator *acc, char *err, size_t errlen)
+                                     lyap_accumulator *acc, lyap_result *res, char *err, size_t errlen)
 {
     const int n = e->n, k = e->k;
-    const long n_all = opt->discard + opt->intervals;
-    for (long i = 1; i <= n_all; i++) {
+    long discard_left = opt->discard;
+    double t_start = t0 + (double)opt->discard * opt->interval;
+    for (long i = 1;; i++) {
         /* interval ends from their index: no drift of the renormalisation times */
         const double t_i = t0 + (double)i * opt->interval;
         gs_status st = advance_to(ode, e, t_i, Y, err, errlen);
         if (st != GS_OK) return st;
-        if (k == 0) continue;
+        if (opt->on_interval) opt->on_interval(opt->ctx, t_i, Y);
+        if (k == 0) {
+            if (i >= opt->discard + opt->intervals) {
+                finish(acc, opt, t_start, t_i, res);
+                return GS_OK;
+            }
+            continue;
+        }
+        if (e->project && e->broken) {
+            e->project = 0;
+            res->restarted = 1;
+            accumulator_reset(acc);
+            discard_left = opt->discard + 1; /* this interval too */
+            t_start = t_i + (double)opt->discard * opt->interval;
+        }
         double r[LYAP_MAX_DIM];
-        const int lost = orthonormalise(n, k, Y + n, r);
+        const int lost = renormalise(e, Y + n, r);
         if (lost >= 0)
             return gs_fail(err, errlen, GS_ERR_NAN, "lyapunov: tangent vector %d collapsed at t = %.9g", lost + 1, t_i);
         if ((st = ode_reset(ode, Y, err, errlen)) != GS_OK) return st;
-        if (i > opt->discard) accumulate(acc, i - opt->discard - 1, r);
+        if (discard_left > 0) {
+            discard_left--;
+            continue;
+        }
+        if (accumulate(acc, r) && averaged_enough(acc, opt)) {
+            finish(acc, opt, t_start, t_i, res);
+            return GS_OK;
+        }
     }
-    return GS_OK;
 }
 
 gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t0, double *y, lyap_result *res,
@@ -269,18 +388,13 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
     extended e;
     extended_init(&e, sys, k);
     const int N = n * (k + 1);
-    double *Y = calloc((size_t)N * 2 + (size_t)opt->blocks * (size_t)(k + 1), sizeof *Y);
-    long *block_count = calloc((size_t)opt->blocks, sizeof *block_count);
-    if (!Y || !block_count) {
-        free(Y);
-        free(block_count);
-        return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
-    }
-    double *atol = Y + N; /* then the block sums, with one spare row */
-    lyap_accumulator acc = {.k = k, .blocks = opt->blocks, .intervals = opt->intervals, .block_sum = atol + N,
-                            .block_count = block_count};
+    double *Y = calloc((size_t)N * 2 + (size_t)opt->blocks * 2 * (size_t)(k + 1), sizeof *Y);
+    if (!Y) return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
+    double *atol = Y + N; /* then the block sums */
+    const long b0 = opt->intervals / opt->blocks;
+    lyap_accumulator acc = {.k = k, .nb_min = opt->blocks, .b0 = b0 > 0 ? b0 : 1, .block_sum = atol + N};
+    accumulator_reset(&acc);
     memcpy(Y, y, (size_t)n * sizeof *y);
-    start_vectors(n, k, Y + n);
     memcpy(atol, sys->atol, (size_t)n * sizeof *atol);
     for (int i = n; i < N; i++) atol[i] = opt->tangent_atol;
 
@@ -288,20 +402,25 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
     /* the switches matter to the tangent vectors only: the state alone (k = 0) steps across */
     const int nswitch = k > 0 ? sys->nswitch : 0;
     if ((st = start_sides(&e, nswitch, t0, Y, err, errlen)) != GS_OK) goto done;
+    start_vectors(n, k, Y + n);
+    if (e.project) {
+        double r[LYAP_MAX_DIM];
+        (void)renormalise(&e, Y + n, r); /* the start in the quotient, independent with probability one */
+    }
+    res->neutral = e.project;
     if ((st = ode_create(&ode, N, err, errlen)) != GS_OK) goto done;
     if ((st = ode_start(ode, extended_rhs, &e, opt->erk_table, opt->rtol, atol, opt->max_steps, nswitch,
                         nswitch ? switch_functions : NULL, t0, Y, err, errlen)) != GS_OK)
         goto done;
     if (sys->enter_piece)
         sys->enter_piece(sys->user, t0, sys->next_break ? sys->next_break(sys->user, t0) : INFINITY);
-    if ((st = integrate_intervals(ode, &e, opt, t0, Y, &acc, err, errlen)) != GS_OK) goto done;
-    finish(&acc, opt, t0, res);
+    if ((st = integrate_intervals(ode, &e, opt, t0, Y, &acc, res, err, errlen)) != GS_OK) goto done;
+    res->neutral = e.project;
     memcpy(y, Y, (size_t)n * sizeof *y);
 done:
     if (ode) ode_get_stats(ode, &res->stats);
     res->switches = e.located;
     ode_free(ode);
-    free(block_count);
     free(Y);
     return st;
 }
@@ -313,6 +432,9 @@ typedef struct {
     int hold;        /* rectangular shape: k_m held per piece, as integ.c holds it */
     double k_piece;  /* the current piece's k_m */
     signed char br[MODEL_BRANCHES]; /* the dead zones' branches on the current piece */
+    /* the stroboscope of lyap_gear_options.strobe: every `per` intervals */
+    const lyap_gear_options *gopt;
+    long per, ends;
 } gear_system;
 
 static int gear_rhs(void *user, double t, const double *y, const signed char *side, double *dy)
@@ -345,6 +467,30 @@ static void gear_sides_changed(void *user, const signed char *side)
 {
     gear_system *g = user;
     model_branches_from_sides(&g->m, side, g->br);
+}
+
+/* MODEL.md §12: while both axial bearings are inside their clearance (b_b > 0, branch 0),
+ * no spring holds the pair's common axial position — shifting z_p and z_g alike changes no
+ * deflection and no force (δ_z holds z_p − z_g), so J (1 on z_p and z_g, 0 elsewhere) = 0. */
+static int gear_neutral(void *user, const signed char *side, double *e)
+{
+    const gear_system *g = user;
+    if (!side || !(g->m.p.bearing_clearance > 0.0) || g->br[Q_ZP] != 0 || g->br[Q_ZG] != 0) return 0;
+    for (int i = 0; i < MODEL_NSTATE; i++) e[i] = 0.0;
+    e[Q_ZP] = e[Q_ZG] = 1.0;
+    return 1;
+}
+
+static void gear_interval(void *ctx, double t, const double *y)
+{
+    gear_system *g = ctx;
+    if (++g->ends % g->per == 0) g->gopt->strobe(g->gopt->strobe_ctx, t, y);
+}
+
+static int gear_enough(void *ctx, double lambda1, double err1)
+{
+    const gear_system *g = ctx;
+    return g->gopt->enough(g->gopt->enough_ctx, lambda1, err1);
 }
 
 static int gear_switches(void *user, double t, const double *y, double *g)
@@ -381,22 +527,30 @@ static void gear_tolerances(const gear_system *g, const gs_config *cfg, double *
 
 /* The schedule: renormalised every mesh period (the spread of the exponents times the
  * interval stays a few units, far from what Gram–Schmidt would lose to rounding), one
- * stroboscopic period discarded to align, then lyapunov_periods of them averaged. */
+ * stroboscopic period discarded to align, then whole stroboscopic periods averaged: at least
+ * max(periods, min_s / P), on to the error target up to max(max_s / P, that). */
 static gs_status gear_schedule(const gs_config *cfg, const gear_derived *d, const lyap_gear_options *gopt,
-                               lyap_options *opt, char *err, size_t errlen)
+                               lyap_options *opt, long *per_out, char *err, size_t errlen)
 {
     const double P = run_poincare_period(&cfg->run, d);
     const long per = lround(P / d->mesh_period);
     if (per < 1 || fabs((double)per * d->mesh_period - P) > 1e-9 * P)
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: the stroboscopic period %.9g s is not a whole number of mesh periods", P);
-    const long periods = lround(gopt->periods);
-    if (periods < 2) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov_periods: %g is below 2", gopt->periods);
+    if (lround(gopt->periods) < 2) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov_periods: %g is below 2", gopt->periods);
+    const long periods = (long)fmax((double)lround(gopt->periods), ceil(gopt->min_s / P - 1e-9));
+    const long max_periods = (long)fmax((double)periods, ceil(gopt->max_s / P - 1e-9));
+    const int adapts = max_periods > periods && (gopt->err_abs > 0 || gopt->err_rel > 0);
+    const int blocks = gopt->blocks > 0 ? gopt->blocks : adapts ? LYAP_GEAR_BLOCKS : (periods < 5 ? (int)periods : 5);
+    *per_out = per;
     *opt = (lyap_options){
         .k = gopt->k,
         .interval = d->mesh_period,
         .discard = per,
         .intervals = periods * per,
-        .blocks = gopt->blocks > 0 ? gopt->blocks : (periods < 5 ? (int)periods : 5),
+        .blocks = blocks,
+        .max_intervals = max_periods * per,
+        .err_abs = gopt->err_abs,
+        .err_rel = gopt->err_rel,
         .rtol = cfg->run.rtol,
         .tangent_atol = gopt->tangent_atol > 0 ? gopt->tangent_atol : cfg->run.rtol,
         .erk_table = cfg->run.erk_table,
@@ -412,7 +566,7 @@ gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, dou
     if (!g) return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
     gs_status st = model_init(&g->m, &cfg->model, err, errlen);
     lyap_options opt;
-    if (st == GS_OK) st = gear_schedule(cfg, &g->m.d, gopt, &opt, err, errlen);
+    if (st == GS_OK) st = gear_schedule(cfg, &g->m.d, gopt, &opt, &g->per, err, errlen);
     if (st != GS_OK) {
         free(g);
         return st;
@@ -430,10 +584,15 @@ gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, dou
         .tangent = gear_tangent,
         .next_break = g->hold ? gear_next_break : NULL,
         .enter_piece = g->hold ? gear_enter_piece : NULL,
+        .neutral = gopt->full_space ? NULL : gear_neutral,
         .user = g,
         .atol = atol,
         .scale = scale,
     };
+    g->gopt = gopt;
+    opt.ctx = g;
+    if (gopt->strobe) opt.on_interval = gear_interval;
+    if (gopt->enough) opt.enough = gear_enough;
     double y[MODEL_NSTATE];
     if (s0)
         memcpy(y, s0, sizeof y);

@@ -118,7 +118,15 @@ static const config_key keys[] = {
             "the k largest Lyapunov exponents, continued from the job's end (or ending a long transient), and the "
             "dynamics verdict (0: none; run's default is 1, sim's 0; MODEL.md §11)"),
     RUN_REAL("lyapunov_periods", "periods", lyapunov_periods, 1.0, 10, 2, 0, 1e9, 0,
-             "stroboscopic periods the exponents are averaged over (lyapunov > 0)"),
+             "stroboscopic periods the exponents are averaged over at least (lyapunov > 0)"),
+    RUN_REAL("lyapunov_min_s", "s", lyapunov_min_s, 1.0, 0.1, 0, 0, 1e6, 0,
+             "the exponents' averaging lasts this long at least, in whole stroboscopic periods"),
+    RUN_REAL("lyapunov_max_s", "s", lyapunov_max_s, 1.0, 0.5, 0, 0, 1e6, 0,
+             "... and goes on until lambda_1's standard error is within its target, at most this long (or the minimum)"),
+    RUN_REAL("lyapunov_err_abs", "1/s", lyapunov_err_abs, 1.0, 1.0, 0, 0, 1e9, 0,
+             "the target of lambda_1's standard error: at most max(lyapunov_err_abs, lyapunov_err_rel |lambda_1|)"),
+    RUN_REAL("lyapunov_err_rel", "", lyapunov_err_rel, 1.0, 0.1, 0, 0, 1, 0,
+             "the relative part of that target (both 0: the minimum length only)"),
     RUN_REAL("lyapunov_rtol", "", lyapunov_rtol, 1.0, 1e-6, 0, 0, 1e-2, 0,
              "relative tolerance of the exponents' integration, at least rtol (0: rtol)"),
 
@@ -431,13 +439,15 @@ static gs_status check_lengths(const run_options *r, const gear_derived *d, char
                        r->max_steps);
     if (r->lyapunov > 0) {
         /* lyapunov.c renormalises every mesh period, over one stroboscopic period to align
-         * and lyapunov_periods of them */
-        const double intervals = (r->lyapunov_periods + 1) * round(T_s / T_m);
+         * and at most max(lyapunov_periods, lyapunov_min_s, lyapunov_max_s) of them */
+        const double longest = fmax(r->lyapunov_periods, ceil(fmax(r->lyapunov_min_s, r->lyapunov_max_s) / T_s - 1e-9));
+        const double intervals = (longest + 1) * round(T_s / T_m);
         if (intervals > r->max_steps)
             return gs_fail(err, errlen, GS_ERR_INPUT,
-                           "lyapunov_periods: %.10g stroboscopic periods are %.0f mesh periods renormalised one by "
-                           "one, of at least one step each: more than max_steps = %.10g (shorten it, or raise "
-                           "max_steps)", r->lyapunov_periods, intervals, r->max_steps);
+                           "lyapunov_periods: up to %.10g stroboscopic periods (lyapunov_periods, lyapunov_min_s, "
+                           "lyapunov_max_s) are %.0f mesh periods renormalised one by one, of at least one step each: "
+                           "more than max_steps = %.10g (shorten them, or raise max_steps)",
+                           longest, intervals, r->max_steps);
     }
     return GS_OK;
 }

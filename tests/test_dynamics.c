@@ -5,10 +5,14 @@
  *     irrational ρ, and the same near the resonance ρ ≈ 1/8 (eight clusters round the
  *     curve) — and refuses a cloud that fills a volume, points on a segment, points on a
  *     half circle, too few points, and points that do not move;
- *  2. dynamics_classify gives each rule's label, on either side of each bound.
+ *  2. dynamics_judge gives each rule's label, on either side of each bound, with its reason
+ *     where the rules settle a disagreement (a repeat with λ₁ > Λ: bands or a passage, by
+ *     the look after the window) or stay undetermined with λ₁ known — and dynamics_explain
+ *     a sentence for exactly those.
  * tier: fast
  */
 #include <stdlib.h>
+#include <string.h>
 
 #include "testutil.h"
 
@@ -74,39 +78,83 @@ static void test_closed_curve(void **state)
     assert_false(dynamics_closed_curve(rows, NPTS, STRIDE, COL0, DIM));
 }
 
-static void test_classify(void **state)
+/* The inputs of a job with the window's period p, λ₁ ± err, n points (closed curve or not)
+ * and the look's period. */
+static dynamics_inputs job(int p, int creeping, double lambda1, double err, size_t n, int curve, int look)
+{
+    return (dynamics_inputs){.period = p, .creeping = creeping, .have_lambda = isfinite(lambda1), .lambda1 = lambda1,
+                             .err1 = err, .T = 0.06, .n_points = n, .closed_curve = curve, .look_period = look,
+                             .look_points = 40};
+}
+
+static dynamics_kind judge(dynamics_inputs in, dynamics_why want_why)
+{
+    dynamics_why why;
+    const dynamics_kind k = dynamics_judge(&in, &why);
+    assert_int_equal(why, want_why);
+    char text[400];
+    dynamics_explain(k, why, &in, text, sizeof text);
+    /* a reason where there is one, none where the rules needed none */
+    assert_int_equal(text[0] != 0, want_why != DYN_WHY_NONE);
+    return k;
+}
+
+static void test_judge(void **state)
 {
     (void)state;
     const double T = 0.06; /* floor: DYN_LAMBDA_FLOOR / T ≈ 0.83 /s */
     const double floor_ = DYN_LAMBDA_FLOOR / T;
-    /* rule 1: a repeat wins whatever λ₁ says */
-    assert_int_equal(dynamics_classify(3, 1, 500.0, 1.0, T, NPTS, 0), DYN_PERIODIC);
-    assert_int_equal(dynamics_classify(1, 0, NAN, NAN, T, 0, 0), DYN_PERIODIC);
-    /* rule 2 */
-    assert_int_equal(dynamics_classify(0, 0, NAN, NAN, T, NPTS, 1), DYN_UNDETERMINED);
-    assert_int_equal(dynamics_classify(0, 1, 100.0, 1.0, T, 0, 1), DYN_UNDETERMINED);
-    /* rule 3 on either side of 3 err and of the floor */
-    const double err = 10.0;
-    assert_int_equal(dynamics_classify(0, 1, DYN_ERR_FACTOR * err * 1.01, err, T, NPTS, 0), DYN_CHAOTIC);
-    assert_int_equal(dynamics_classify(0, 1, DYN_ERR_FACTOR * err * 0.99, err, T, NPTS, 0), DYN_UNDETERMINED);
-    assert_int_equal(dynamics_classify(0, 1, DYN_ERR_FACTOR * err * 0.99, err, T, NPTS, 1), DYN_QUASIPERIODIC);
-    assert_int_equal(dynamics_classify(0, 1, floor_ * 1.01, 1e-3, T, NPTS, 1), DYN_CHAOTIC);
-    assert_int_equal(dynamics_classify(0, 1, floor_ * 0.99, 1e-3, T, NPTS, 1), DYN_QUASIPERIODIC);
-    /* rule 4's lower side, rule 5 */
-    assert_int_equal(dynamics_classify(0, 1, -DYN_ERR_FACTOR * err * 0.99, err, T, NPTS, 1), DYN_QUASIPERIODIC);
-    assert_int_equal(dynamics_classify(0, 1, -DYN_ERR_FACTOR * err * 1.01, err, T, NPTS, 1), DYN_UNDETERMINED);
-    assert_int_equal(dynamics_classify(0, 1, 0.0, NAN, T, NPTS, 0), DYN_UNDETERMINED);
+    const double err = 10.0, above = DYN_ERR_FACTOR * err * 1.01, below = DYN_ERR_FACTOR * err * 0.99;
+    /* rule 1: without λ₁ a repeat is periodic, else undetermined */
+    assert_int_equal(judge(job(1, 0, NAN, NAN, 0, 0, -1), DYN_WHY_NONE), DYN_PERIODIC);
+    assert_int_equal(judge(job(0, 0, NAN, NAN, NPTS, 1, -1), DYN_WHY_NONE), DYN_UNDETERMINED);
+    /* rule 2: a repeat is periodic while λ₁ ≤ Λ, whatever its sign ... */
+    assert_int_equal(judge(job(3, 0, below, err, NPTS, 0, -1), DYN_WHY_NONE), DYN_PERIODIC);
+    assert_int_equal(judge(job(3, 0, -500.0, 1.0, NPTS, 0, -1), DYN_WHY_NONE), DYN_PERIODIC);
+    /* ... and with λ₁ > Λ never periodic: chaotic bands when the look repeats too, else a passage */
+    assert_int_equal(judge(job(2, 0, above, err, NPTS, 0, 2), DYN_WHY_BANDS), DYN_CHAOTIC);
+    assert_int_equal(judge(job(2, 0, above, err, NPTS, 0, 4), DYN_WHY_BANDS), DYN_CHAOTIC);
+    assert_int_equal(judge(job(2, 0, above, err, NPTS, 0, 0), DYN_WHY_PASSAGE), DYN_UNDETERMINED);
+    assert_int_equal(judge(job(2, 0, above, err, NPTS, 0, -1), DYN_WHY_PASSAGE), DYN_UNDETERMINED);
+    assert_int_equal(judge(job(3, 0, 500.0, 1.0, NPTS, 0, 0), DYN_WHY_PASSAGE), DYN_UNDETERMINED);
+    /* rule 3 */
+    assert_int_equal(judge(job(0, 0, 100.0, 1.0, 0, 1, -1), DYN_WHY_NONE), DYN_UNDETERMINED);
+    /* rule 4 on either side of 3 err and of the floor; a creeping window too */
+    assert_int_equal(judge(job(0, 0, above, err, NPTS, 0, -1), DYN_WHY_NONE), DYN_CHAOTIC);
+    assert_int_equal(judge(job(-1, 2, above, err, NPTS, 0, -1), DYN_WHY_NONE), DYN_CHAOTIC);
+    assert_int_equal(judge(job(0, 0, below, err, NPTS, 0, -1), DYN_WHY_FILLS), DYN_UNDETERMINED);
+    assert_int_equal(judge(job(0, 0, floor_ * 1.01, 1e-3, NPTS, 1, -1), DYN_WHY_NONE), DYN_CHAOTIC);
+    /* rule 5: a creeping window is not settled, whatever the shape */
+    assert_int_equal(judge(job(-1, 2, 0.0, err, NPTS, 1, -1), DYN_WHY_CREEPING), DYN_UNDETERMINED);
+    assert_int_equal(judge(job(-1, 2, -above, err, NPTS, 0, 2), DYN_WHY_CREEPING), DYN_UNDETERMINED);
+    /* rule 6 */
+    assert_int_equal(judge(job(0, 0, below, err, NPTS, 1, -1), DYN_WHY_NONE), DYN_QUASIPERIODIC);
+    assert_int_equal(judge(job(0, 0, floor_ * 0.99, 1e-3, NPTS, 1, -1), DYN_WHY_NONE), DYN_QUASIPERIODIC);
+    assert_int_equal(judge(job(0, 0, -below, err, NPTS, 1, -1), DYN_WHY_NONE), DYN_QUASIPERIODIC);
+    /* rule 7: contracting without a repeat — the look tells whether it settles later */
+    assert_int_equal(judge(job(0, 0, -above, err, NPTS, 1, 3), DYN_WHY_SETTLES_LATER), DYN_UNDETERMINED);
+    assert_int_equal(judge(job(0, 0, -above, err, NPTS, 1, 0), DYN_WHY_CONTRACTING), DYN_UNDETERMINED);
+    assert_int_equal(judge(job(0, 0, -above, err, NPTS, 1, -1), DYN_WHY_CONTRACTING), DYN_UNDETERMINED);
+    /* rule 8, and an error that is not a number */
+    assert_int_equal(judge(job(0, 0, 0.0, NAN, NPTS, 0, -1), DYN_WHY_FILLS), DYN_UNDETERMINED);
+    /* the reasons name the numbers they rest on */
+    char text[400];
+    const dynamics_inputs bands = job(2, 0, 109.3, 10.3, NPTS, 0, 2);
+    dynamics_explain(DYN_CHAOTIC, DYN_WHY_BANDS, &bands, text, sizeof text);
+    assert_non_null(strstr(text, "+109.3"));
+    assert_non_null(strstr(text, "period 2"));
     assert_string_equal(dynamics_name(DYN_PERIODIC), "periodic");
     assert_string_equal(dynamics_name(DYN_QUASIPERIODIC), "quasiperiodic");
     assert_string_equal(dynamics_name(DYN_CHAOTIC), "chaotic");
     assert_string_equal(dynamics_name(DYN_UNDETERMINED), "undetermined");
+    (void)T;
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_closed_curve),
-        cmocka_unit_test(test_classify),
+        cmocka_unit_test(test_judge),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

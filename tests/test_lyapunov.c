@@ -12,6 +12,12 @@
  *    stiffness).
  * 5. A periodic orbit (b_b = 0, τ = 0, 800 r/min): λ₁ = ln|μ_max| / T from harmonic
  *    balance's Floquet multipliers, to 1 %.
+ * 5b. The defaults at 600 r/min, where the axial pair floats (MODEL.md §12): the common
+ *    axial shift is neutral (the finite-difference maps leave it unchanged), the motion's
+ *    λ₁ — the neutral direction kept out — is negative beyond its uncertainty and equals
+ *    ln|μ|/T of the largest other multiplier of the monodromy by central differences on
+ *    the quotient, to 3 %, while in the whole tangent space λ₁ is the neutral 0 and the
+ *    motion's comes second.
  * 6. A chaotic orbit (defaults, 1500 r/min): the tangent estimate of λ₁ agrees within its
  *    uncertainty with a two-trajectory (finite separation, renormalised) estimate made
  *    here with the generic integrator on the same span, and is positive beyond it.
@@ -31,6 +37,7 @@
 #include "modes.h"
 #include "params.h"
 #include "spectrum.h"
+#include "dynamics.h"
 
 static int cmp_desc(const void *a, const void *b)
 {
@@ -289,6 +296,162 @@ static void test_floquet(void **state)
     assert_close(r.lambda[0], want, 0.01, 0, "lambda_1 vs ln|mu_max|/T of harmonic balance");
 }
 
+/* ---- 5b. λ₁ of the motion where the axial pair floats: the defaults at 600 r/min ---- */
+
+typedef struct {
+    gear_model m;
+} one_system;
+
+static int one_rhs(void *user, double t, const double *y, double *dy)
+{
+    const one_system *o = user;
+    model_rhs(&o->m, t, y, dy);
+    return 0;
+}
+
+/* φ(t0 → t1, y) in place, at rtol 1e-12 from a fresh start. */
+static void flow(ode_integrator *ode, one_system *o, double t0, double t1, double *y, const double *atol)
+{
+    char err[512];
+    if (ode_start(ode, one_rhs, o, 0, 1e-12, atol, 1e8, 0, NULL, t0, y, err, sizeof err) != GS_OK)
+        fail_msg("ode_start: %s", err);
+    if (ode_advance(ode, t1, y, NULL, err, sizeof err) != GS_OK) fail_msg("ode_advance: %s", err);
+}
+
+/* The largest Floquet multiplier other than the neutral one of the shaft-periodic orbit
+ * through (t0, s0), independently of the tangent integration: the monodromy as the product
+ * of the 45 mesh-period maps' Jacobians, each by central differences of integrations from
+ * the orbit's state, taken in the scaled units of lyapunov_gear and on the quotient by the
+ * common axial shift ê (each map leaves ê unchanged: asserted), so that the product never
+ * mixes the multiplier 1 with ones of e^-50; eigenvalues by LAPACK.  *neutral_dev: the
+ * largest |Φ ê − ê| of the maps. */
+static double quotient_multiplier(const gs_config *cfg, double t0, const double *s0, double *neutral_dev)
+{
+    enum { N = 10, M = 9 };
+    char err[512];
+    one_system o;
+    assert_int_equal(model_init(&o.m, &cfg->model, err, sizeof err), GS_OK);
+    const double T_m = o.m.d.mesh_period, w = o.m.d.omega_m;
+    const long per = lround(run_poincare_period(&cfg->run, &o.m.d) / T_m);
+    double scale[N], atol[N];
+    for (int i = 0; i < N; i++) {
+        scale[i] = i < 5 ? 1.0 : w;
+        atol[i] = 1e-18 * scale[i];
+    }
+    /* ê and an orthonormal basis Q of its complement (scaled units) */
+    double e[N] = {0}, Q[M][N];
+    e[Q_ZP] = e[Q_ZG] = 1.0 / sqrt(2.0);
+    for (int j = 0, c = 0; c < N; c++) {
+        if (c == Q_ZG) continue;
+        double *q = Q[j];
+        for (int l = 0; l < N; l++) q[l] = l == c ? 1.0 : 0.0;
+        double d = 0;
+        for (int l = 0; l < N; l++) d += e[l] * q[l];
+        for (int l = 0; l < N; l++) q[l] -= d * e[l];
+        for (int i = 0; i < j; i++) {
+            d = 0;
+            for (int l = 0; l < N; l++) d += Q[i][l] * q[l];
+            for (int l = 0; l < N; l++) q[l] -= d * Q[i][l];
+        }
+        d = 0;
+        for (int l = 0; l < N; l++) d += q[l] * q[l];
+        for (int l = 0; l < N; l++) q[l] /= sqrt(d);
+        j++;
+    }
+    ode_integrator *ode = NULL;
+    assert_int_equal(ode_create(&ode, N, err, sizeof err), GS_OK);
+    double x[N], P[M * M], A[M * M], T[M * M];
+    memcpy(x, s0, sizeof x);
+    for (int i = 0; i < M * M; i++) P[i] = i % (M + 1) == 0 ? 1.0 : 0.0;
+    *neutral_dev = 0;
+    for (long j = 0; j < per; j++) {
+        const double ta = t0 + (double)j * T_m, tb = ta + T_m;
+        /* Φ (scaled) column by column: Φ_u[:, c] = S⁻¹ ∂φ/∂v_c S_c */
+        double Phi[N][N];
+        for (int c = 0; c < N; c++) {
+            const double h = 1e-10 * scale[c];
+            double yp[N], ym[N];
+            memcpy(yp, x, sizeof yp);
+            memcpy(ym, x, sizeof ym);
+            yp[c] += h;
+            ym[c] -= h;
+            flow(ode, &o, ta, tb, yp, atol);
+            flow(ode, &o, ta, tb, ym, atol);
+            for (int r = 0; r < N; r++) Phi[r][c] = (yp[r] - ym[r]) / (2 * h) * scale[c] / scale[r];
+        }
+        for (int r = 0; r < N; r++) {
+            double v = -e[r];
+            for (int c = 0; c < N; c++) v += Phi[r][c] * e[c];
+            *neutral_dev = fmax(*neutral_dev, fabs(v));
+        }
+        /* A = Qᵀ Φ Q, P ← A P */
+        for (int a = 0; a < M; a++)
+            for (int b = 0; b < M; b++) {
+                double v = 0;
+                for (int r = 0; r < N; r++)
+                    for (int c = 0; c < N; c++) v += Q[a][r] * Phi[r][c] * Q[b][c];
+                A[a * M + b] = v;
+            }
+        for (int a = 0; a < M; a++)
+            for (int b = 0; b < M; b++) {
+                double v = 0;
+                for (int c = 0; c < M; c++) v += A[a * M + c] * P[c * M + b];
+                T[a * M + b] = v;
+            }
+        memcpy(P, T, sizeof P);
+        flow(ode, &o, ta, tb, x, atol);
+    }
+    ode_free(ode);
+    /* LAPACK is column-major: the transpose has the same eigenvalues */
+    double wr[M], wi[M], work[8 * M];
+    const int n = M, lwork = 8 * M, one = 1;
+    int info = 0;
+    double dummy;
+    dgeev_("N", "N", &n, P, &n, wr, wi, &dummy, &one, &dummy, &one, work, &lwork, &info);
+    assert_int_equal(info, 0);
+    double mmax = 0;
+    for (int i = 0; i < M; i++) mmax = fmax(mmax, hypot(wr[i], wi[i]));
+    return mmax;
+}
+
+static void test_neutral_axial(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "speed_rpm", "600");
+    char err[512];
+    double s[10], t0;
+    settle(&cfg, 30, s, &t0);
+    /* the motion's exponents (the neutral direction kept out) and the whole tangent space's */
+    lyap_result r, full;
+    lyap_gear_options g = {.k = 2, .periods = 10};
+    if (lyapunov_gear(&cfg, &g, t0, s, NULL, &r, err, sizeof err) != GS_OK) fail_msg("lyapunov_gear: %s", err);
+    g.full_space = 1;
+    if (lyapunov_gear(&cfg, &g, t0, s, NULL, &full, err, sizeof err) != GS_OK) fail_msg("lyapunov_gear: %s", err);
+    double dev;
+    const double mu = quotient_multiplier(&cfg, t0, s, &dev);
+    gear_model m;
+    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
+    const double T = run_poincare_period(&cfg.run, &m.d); /* τ ≠ 0: the shaft period */
+    const double want = log(mu) / T;
+    printf("  600 r/min, defaults: the motion's lambda_1 = %.3f ± %.3f /s, lambda_2 = %.3f (neutral kept out: %d); "
+           "whole space: %.3g, %.3f /s; finite-difference monodromy on the quotient: max |mu| = %.4g per %.3g s, "
+           "ln|mu|/T = %.3f /s; |Phi e - e| <= %.2g\n",
+           r.lambda[0], r.error[0], r.lambda[1], r.neutral, full.lambda[0], full.lambda[1], mu, T, want, dev);
+    /* the axial pair floats along the orbit: ê is neutral, and kept out by construction */
+    assert_true(dev < 1e-3);
+    assert_int_equal(r.neutral, 1);
+    assert_int_equal(full.neutral, 0);
+    /* in the whole space λ₁ is that neutral direction's 0, and the motion's λ₁ comes second */
+    assert_true(fabs(full.lambda[0]) < 1e-3 * fabs(r.lambda[0]));
+    assert_close(full.lambda[1], r.lambda[0], 0.03, 0, "the whole space's lambda_2 vs the motion's lambda_1");
+    /* the motion's λ₁: negative beyond its uncertainty, and ln|μ|/T of the largest other
+     * multiplier to 3 % */
+    assert_true(r.lambda[0] < -DYN_ERR_FACTOR * r.error[0]);
+    assert_close(r.lambda[0], want, 0.03, 0, "lambda_1 vs ln|mu|/T of the finite-difference monodromy");
+}
+
 /* ---- 6. tangent against two trajectories at a chaotic speed ---- */
 
 typedef struct {
@@ -417,6 +580,7 @@ int main(void)
         cmocka_unit_test(test_linear_pairs),
         cmocka_unit_test(test_trace_sum),
         cmocka_unit_test(test_floquet),
+        cmocka_unit_test(test_neutral_axial),
         cmocka_unit_test(test_two_trajectory),
         cmocka_unit_test(test_bad_options),
     };

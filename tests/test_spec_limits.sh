@@ -47,7 +47,7 @@ refused_everywhere "aperiodic_periods = 1e9" "l.ini:6: aperiodic_periods: a wind
   "transient = auto" "record_periods = 10" "aperiodic_periods = 1e9"
 grep -qF "holds 1000000001 stroboscopic points (one per 0.00148148 s), more than the 10000000 a job keeps" "$T/err" ||
   fail "aperiodic_periods: the count and the limit: $(cat "$T/err")"
-refused_everywhere "lyapunov_periods = 1e9" "l.ini:5: lyapunov_periods: 1000000000 stroboscopic periods are 1000000001 mesh periods" \
+refused_everywhere "lyapunov_periods = 1e9" "l.ini:5: lyapunov_periods: up to 1000000000 stroboscopic periods (lyapunov_periods, lyapunov_min_s, lyapunov_max_s) are 1000000001 mesh periods" \
   "record_periods = 10" "lyapunov_periods = 1e9"
 refused_everywhere "record_periods = 1e8" "l.ini:4: record_periods: a window of" "record_periods = 1e8"
 refused_everywhere "transient_periods = 1e9" "l.ini:5: transient_periods: the integration runs to t = " \
