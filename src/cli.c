@@ -456,17 +456,26 @@ static int cmd_params(const cli_args *a)
 
 /* ---- sim ---- */
 
-/* `lyapunov = k`: the job's k largest exponents over lyapunov_periods stroboscopic
- * periods (MODEL.md §11) — continued from where it ended (its final state and time), or
- * those of the λ₁ test that ended its transient, just before its window — and its
- * dynamics verdict (dynamics.h). */
+/* `lyapunov = k`: the job's k largest exponents of the motion (MODEL.md §11, §12), averaged
+ * until λ₁'s standard error met its target or the cap — continued from where it ended (its
+ * final state and time), or those of the λ₁ test that ended its transient, just before its
+ * window — and its dynamics verdict (dynamics.h) with its reason. */
 static void print_lyapunov(const gs_config *cfg, const job_output *job)
 {
     const lyap_result *r = &job->lyap;
-    printf("  Lyapunov exponents   %s, averaged over %.6g–%.6g s (%g stroboscopic "
-           "periods after one to align), renormalised every mesh period, method erk\n",
+    const double T_s = run_poincare_period(&cfg->run, &job->model.d);
+    printf("  Lyapunov exponents   %s, averaged over %.6g–%.6g s (%.4g stroboscopic periods after one to align: at "
+           "least %g and %g s, on until lambda_1's error is within max(%g /s, %g |lambda_1|), at most %g s), "
+           "renormalised every mesh period, method erk\n",
            job->transient_end == JOB_END_LYAPUNOV ? "the test that ended the transient" : "continued from the job's end",
-           r->t_start, r->t_end, cfg->run.lyapunov_periods);
+           r->t_start, r->t_end, (r->t_end - r->t_start) / T_s, cfg->run.lyapunov_periods, cfg->run.lyapunov_min_s,
+           cfg->run.lyapunov_err_abs, cfg->run.lyapunov_err_rel, cfg->run.lyapunov_max_s);
+    if (r->neutral)
+        printf("    of the motion: the floating axial pair's neutral direction (z_p = z_g shifted alike, exponent 0, "
+               "MODEL.md §12) kept out%s\n", r->k == MODEL_NSTATE ? "; lambda_10 is its exact 0" : "");
+    else if (r->restarted)
+        printf("    of the whole tangent space: an axial bearing touched, so the common axial shift is not neutral "
+               "(the average started again without keeping it out)\n");
     for (int j = 0; j < r->k; j++)
         printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages)\n", j + 1, r->lambda[j],
                r->error[j], r->blocks);
@@ -476,30 +485,37 @@ static void print_lyapunov(const gs_config *cfg, const job_output *job)
     printf("    cost       %ld steps (%ld rejected), %ld RHS evaluations\n", r->stats.steps, r->stats.rejected,
            r->stats.rhs_evals);
     printf("  dynamics             %s (%zu Poincare points)\n", dynamics_name(job->dynamics), job->observer.n_poincare);
+    if (job->message[0]) printf("    %s\n", job->message);
 }
 
-/* transient = auto: whether the stroboscopic map repeated before t_end (the window then
- * starts before the cap, the first common period at or after t_end), where the window
- * starts, and the period of its Poincaré points. */
+/* transient = auto: how the transient ended — the settle test passed (with its period),
+ * the aperiodic verdict, the λ₁ test, or none of them before t_end — and where the window
+ * starts; then, on a line of its own, what the window's Poincaré points show. */
 static void print_settling(const gs_config *cfg, const job_output *job)
 {
     const gear_derived *d = &job->model.d;
     const double T_s = run_poincare_period(&cfg->run, d), T_c = d->common_period;
     const double cap = ceil(cfg->run.t_end / T_c - 1e-9) * T_c;
-    char period[64];
+    if (job->transient_s < cap - 1e-9 * T_c && job->transient_end == JOB_END_SETTLED)
+        printf("  transient = auto     settled: window from t = %.6g s (%.6g common periods)\n", job->transient_s,
+               job->transient_s / T_c);
+    else if (job->transient_s < cap - 1e-9 * T_c && job->transient_end == JOB_END_VERDICT)
+        printf("  transient = auto     over by the aperiodic verdict: window from t = %.6g s (%.6g common periods)\n",
+               job->transient_s, job->transient_s / T_c);
+    else if (job->transient_s < cap - 1e-9 * T_c && job->transient_end == JOB_END_LYAPUNOV)
+        printf("  transient = auto     over by lambda_1 > 0 beyond its uncertainty: window from t = %.6g s (%.6g "
+               "common periods)\n", job->transient_s, job->transient_s / T_c);
+    else
+        printf("  transient = auto     not settled before t_end = %.6g s: window from t = %.6g s\n", cfg->run.t_end,
+               job->transient_s);
     if (job->period > 0)
-        snprintf(period, sizeof period, "period %d", job->period);
+        printf("  window               period %d at the %.6g s stroboscope\n", job->period, T_s);
+    else if (job->creeping > 0)
+        printf("  window               repeats with period %d at the %.6g s stroboscope but has not converged: not "
+               "settled\n", job->creeping, T_s);
     else
-        snprintf(period, sizeof period, "%s", job->period == 0 ? "aperiodic" : "period not determined");
-    static const char *const ended_by[] = {
-        [JOB_END_SETTLED] = "settled", [JOB_END_VERDICT] = "the aperiodic verdict",
-        [JOB_END_LYAPUNOV] = "lambda_1 > 0 beyond its uncertainty"};
-    if (job->transient_s < cap - 1e-9 * T_c && job->transient_end != JOB_END_CAP && job->transient_end != JOB_END_FIXED)
-        printf("  transient = auto     %s: window from t = %.6g s (%.6g common periods); %s at the %.6g s "
-               "stroboscope\n", ended_by[job->transient_end], job->transient_s, job->transient_s / T_c, period, T_s);
-    else
-        printf("  transient = auto     not settled before t_end = %.6g s: window from t = %.6g s; %s at the %.6g s "
-               "stroboscope\n", cfg->run.t_end, job->transient_s, period, T_s);
+        printf("  window               %s at the %.6g s stroboscope\n",
+               job->period == 0 ? "aperiodic" : "period not determined", T_s);
 }
 
 /* The manifest of a sim directory: what ran (every key), what the spec, an axis or --set

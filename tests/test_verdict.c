@@ -28,6 +28,10 @@
  *     window at rtol (repeating with it, converged or still creeping toward it), while the
  *     same window integrated on its own from the same state at aperiodic_rtol shows none —
  *     why job.c runs only judged windows apart.
+ *  8. the edge of the first chaotic range (b_b = 0, τ = 0, 892–900 r/min in 0.2 r/min
+ *     steps): the chaotic speeds of 895–900 r/min have errors of at most 15 % of λ₁, and no
+ *     speed is `periodic` with λ₁ > Λ (a repeat beside a positive λ₁ is decided by the
+ *     samples after the window, with the reason in the message).
  * tier: fast
  */
 #include <stdlib.h>
@@ -286,6 +290,45 @@ static void test_cap_window_keeps_rtol(void **state)
     assert_true(shown);
 }
 
+/* 8. The edge of the first chaotic range at b_b = 0, τ = 0: every speed of 892–900 r/min in
+ * 0.2 r/min steps, each from rest (speed.ini's protocol).  Their exponents are averaged to
+ * their accuracy: the chaotic ones of 895–900 r/min have errors of at most 15 % of λ₁ (the
+ * rule's Λ is three of them); and no job is `periodic` with λ₁ > Λ — a window that repeats
+ * beside a positive λ₁ (893.6 r/min: a period-2 band narrower than settle_tol) is decided by
+ * the samples after it. */
+static void test_chaotic_edge(void **state)
+{
+    (void)state;
+    int chaotic = 0, in_range = 0, repeats_chaotic = 0;
+    for (int i = 0; i <= 40; i++) {
+        char rpm[16];
+        snprintf(rpm, sizeof rpm, "%.1f", 892.0 + 0.2 * i);
+        job_output o;
+        run_at(rpm, 1, &o);
+        const double n = atof(rpm), lam = o.lyap.lambda[0], err = o.lyap.error[0];
+        const double bound = dynamics_lambda_bound(err, o.observer.poincare_period);
+        if (o.dynamics == DYN_PERIODIC && lam > bound)
+            fail_msg("%s r/min: periodic (period %d) with lambda_1 = %.1f +- %.1f > %.1f", rpm, o.period, lam, err, bound);
+        if (o.period > 0 && lam > bound) {
+            repeats_chaotic++;
+            assert_non_null(strstr(o.message, "dynamics: "));
+        }
+        if (n >= 895.0 - 1e-9) {
+            in_range++;
+            if (o.dynamics == DYN_CHAOTIC) {
+                chaotic++;
+                if (!(err <= 0.15 * lam)) fail_msg("%s r/min: chaotic, lambda_1 = %.1f +- %.1f (over 15 %%)", rpm, lam, err);
+            }
+        }
+        job_output_free(&o);
+    }
+    printf("  892-900 r/min: %d of the %d speeds of 895-900 chaotic, %d windows that repeat with lambda_1 > Lambda\n",
+           chaotic, in_range, repeats_chaotic);
+    /* the range is chaotic (so the error bound was tested), and the disagreement occurred */
+    assert_true(chaotic >= in_range - 2);
+    assert_true(repeats_chaotic >= 1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -296,6 +339,7 @@ int main(void)
         cmocka_unit_test(test_aperiodic_rtol),
         cmocka_unit_test(test_lyapunov_ends_transient),
         cmocka_unit_test(test_cap_window_keeps_rtol),
+        cmocka_unit_test(test_chaotic_edge),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
