@@ -837,7 +837,8 @@ class JobData:
         # zero of e(t) and k_m(t), MODEL.md §3) by cubic Hermite interpolation between the
         # stored samples, which carry each displacement's velocity.
         period = 1.0 / self.f_mesh
-        if args.strobe == "shaft":
+        strobe = self.job_strobe() if args.strobe == "job" else args.strobe
+        if strobe == "shaft":
             z, _ = self._param("teeth_pinion", DEFAULT_TEETH_PINION)
             period *= z
         t = self.ts[:, 0]
@@ -852,7 +853,21 @@ class JobData:
             rows[:, 3 + ci] = hermite(t, self.ts[:, 1 + ci], self.ts[:, 6 + ci], tk)
             rows[:, 8 + ci] = np.interp(tk, t, self.ts[:, 6 + ci])
         rows[:, 13] = np.interp(tk, t, self.ts[:, 11])
-        return rows, "every %s period (interpolated)" % args.strobe
+        return rows, "every %s period (interpolated)" % strobe
+
+    def job_strobe(self):
+        """The job's stroboscope, as the engine takes it (run_poincare_period): the manifest's
+        `poincare` key, auto (the default) meaning the shaft period where torque_fluct ≠ 0 (the
+        excitations' common period) and the mesh period where it is 0."""
+        m = read_manifest(self.run_dir) or {}
+        params = m.get("parameters") if isinstance(m.get("parameters"), dict) else {}
+        run = params.get("run") if isinstance(params.get("run"), dict) else {}
+        model = params.get("model") if isinstance(params.get("model"), dict) else {}
+        choice = run.get("poincare", "auto")
+        if choice in ("mesh", "shaft"):
+            return choice
+        tau, _ = self._param("torque_fluct", to_float(model.get("torque_fluct", gsresult.param_default("torque_fluct"))))
+        return "shaft" if tau != 0 else "mesh"
 
 
 def kept_series(run_dir):
@@ -1210,16 +1225,17 @@ def is_hbm_dir(run_dir):
 
 def cell_edges(v):
     """Edges of the cells of the sorted distinct values v: halfway between neighbours
-    (geometric halfway when the axis is log-spaced), and the outer edges at the first and
-    last value, so that a map covers the swept range and nothing beyond it (no cell of
-    clearance below 0)."""
+    (geometric halfway when the axis is log-spaced), the edge cells as wide as their one
+    neighbour interval on both sides, so that every value sits in the middle of a full cell
+    however unevenly the values are spaced."""
     if len(v) == 1:
         w = 0.05 * abs(v[0]) if v[0] != 0 else 0.5
-        return (np.array([v[0], v[0] + 2 * w]) if v[0] == 0 else np.array([v[0] - w, v[0] + w])), False
+        return np.array([v[0] - w, v[0] + w]), False
     logsp = bool(np.all(v > 0) and len(v) > 2 and np.allclose(np.diff(np.log(v)), np.log(v[1] / v[0]), rtol=1e-6)
                  and not np.allclose(np.diff(v), v[1] - v[0], rtol=1e-6))
-    w = np.log(v) if logsp else v
-    e = np.concatenate([[w[0]], (w[1:] + w[:-1]) / 2, [w[-1]]])
+    w = np.log(v) if logsp else np.asarray(v, float)
+    mid = (w[1:] + w[:-1]) / 2
+    e = np.concatenate([[w[0] - (mid[0] - w[0])], mid, [w[-1] + (w[-1] - mid[-1])]])
     return (np.exp(e) if logsp else e), logsp
 
 
@@ -1245,7 +1261,112 @@ def period_categories(summ, idx):
     return numeric, codes
 
 
+# The dynamics map's classes after the periodic ones (by period), with their colours: the
+# periods in shades of blue, the rest apart from them and from each other.
+DYNAMICS_CLASSES = [("quasiperiodic", "#2ca02c"), ("chaotic", "#d62728"), ("undetermined", "0.8"),
+                    ("failed", "#ff00ff")]
+PERIOD_EXTRA = [("aperiodic", "k"), ("not determined", "0.85"), ("failed", "#ff00ff")]
+
+
+def periodic_colours(n):
+    """n shades of blue, dark to light (period 1 darkest), for the periodic classes."""
+    cm = pyplot().get_cmap("Blues")
+    return [cm(0.95 - 0.6 * j / max(n - 1, 1)) for j in range(n)]
+
+
+def dynamics_categories(summ, idx):
+    """The classes of the dynamics map: `periodic` by its period (a periodic row without a
+    numeric period is 'periodic'), then quasiperiodic, chaotic, undetermined and failed jobs:
+    (names, colours, a code per row)."""
+    dyn, per = summ.raw["dynamics"], summ.raw["period"]
+    periods = sorted(set(int(to_float(per[i])) for i in idx if summ.ok[i] and dyn[i] == "periodic"
+                         and math.isfinite(to_float(per[i]))))
+    loose = any(summ.ok[i] and dyn[i] == "periodic" and not math.isfinite(to_float(per[i])) for i in idx)
+    names = ["period %d" % p for p in periods] + (["periodic"] if loose else [])
+    colours = periodic_colours(len(names)) + [c for _, c in DYNAMICS_CLASSES]
+    names += [n for n, _ in DYNAMICS_CLASSES]
+    codes = np.full(summ.n, -1, dtype=int)
+    for i in idx:
+        if not summ.ok[i]:
+            codes[i] = names.index("failed")
+        elif dyn[i] == "periodic":
+            p = to_float(per[i])
+            codes[i] = names.index("period %d" % int(p)) if math.isfinite(p) else names.index("periodic")
+        elif dyn[i] in ("quasiperiodic", "chaotic"):
+            codes[i] = names.index(dyn[i])
+        else:
+            codes[i] = names.index("undetermined")
+    return names, colours, codes
+
+
+SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
+# summary.csv's columns other than <obs>_<stat>_um, the axes and λ: label and unit
+COLUMN_LABELS = {"force_ratio": ("mesh force ratio max F_y / (T_at/r_p)", ""),
+                 "f_dom_order": ("dominant line of y_p", "mesh orders"),
+                 "transient_s": ("transient integrated", "s"), "steps": ("solver steps", ""),
+                 "rhs_evals": ("right-hand-side evaluations", "")}
+# columns that hold text: mapped by class (dynamics, period) or not at all
+TEXT_COLUMNS = ("status", "regime", "direction", "message")
+
+
+def lambda_symbol(k):
+    return "λ" + str(k).translate(SUBSCRIPTS)
+
+
+def column_label(col):
+    """The label of a summary column with its own unit: '<obs> <stat> [μm]', 'λ₁ [1/s]', …"""
+    for o in OBS:
+        for st in STATS:
+            if col == "%s_%s_um" % (o, st):
+                return "%s %s [μm]" % (NAMES.get(o, o), STAT_NAMES[st])
+    if col.startswith("lyap_"):
+        rest = col[5:]
+        if rest.endswith("_err") and rest[:-4].isdigit():
+            return "standard error of %s [1/s]" % lambda_symbol(int(rest[:-4]))
+        if rest.isdigit():
+            return "%s [1/s]" % lambda_symbol(int(rest))
+    if col in COLUMN_LABELS:
+        text, unit = COLUMN_LABELS[col]
+        return "%s [%s]" % (text, unit) if unit else text
+    return label(col)
+
+
+def map_column(summ, args):
+    """The column --coord (with --stat for an observable) names: an observable's
+    <obs>_<stat>_um, or any column of summary.csv; a text column other than dynamics and
+    period, or one without a number among the mapped jobs, cannot be mapped."""
+    col = "%s_%s_um" % (args.coord, args.stat) if args.coord in OBS else args.coord
+    if not summ.has(col):
+        raise UserError("%s: no column '%s' (--coord/--stat: an observable of %s, or a column of summary.csv: %s)"
+                        % (summ.path, col, " ".join(OBS), ", ".join(summ.header)))
+    if col in TEXT_COLUMNS or col in summ.axes or col == "job":
+        raise UserError("--coord %s: %s cannot be mapped (a map shows a result of each job: an observable, "
+                        "lyap_1, force_ratio, …, or the classes of dynamics or period)"
+                        % (args.coord, "a swept axis" if col in summ.axes else "text"))
+    return col
+
+
+def draw_cells(ax, grid, xs, ys, xcats, ycats, ix, iy, xpos, ypos, z, kw):
+    """One panel of a map: the cells of a grid (bounded mid-way between values), or squares
+    at the points of a sweep that is not one."""
+    if grid:
+        Z = np.full((len(ys), len(xs)), np.nan)
+        Z[iy, ix] = z
+        xe, xlog = cell_edges(xs) if xcats is None else (np.arange(len(xs) + 1) - 0.5, False)
+        ye, ylog = cell_edges(ys) if ycats is None else (np.arange(len(ys) + 1) - 0.5, False)
+        m = ax.pcolormesh(xe, ye, np.ma.masked_invalid(Z), shading="flat", **kw)
+        ax.set_xlim(xe[0], xe[-1])
+        ax.set_ylim(ye[0], ye[-1])
+        if xlog:
+            ax.set_xscale("log")
+        if ylog:
+            ax.set_yscale("log")
+        return m
+    return ax.scatter(xpos, ypos, c=z, marker="s", s=30, **kw)
+
+
 MAP_FEW = 10
+MAP_NO_VALUE = "0.55"
 
 
 def plot_map(run_dir, summ, args, out):
@@ -1268,6 +1389,9 @@ def plot_map(run_dir, summ, args, out):
         raise UserError("axes %s also vary: fix them with --where NAME=VALUE" % ", ".join(rest))
     if not summ.has("period"):
         raise UserError("%s: no column 'period' (written by `gearsweep run`)" % summ.path)
+    col = map_column(summ, args)
+    if col == "dynamics" and not summ.has("dynamics"):
+        raise UserError("%s: no column 'dynamics' (written with lyapunov > 0)" % summ.path)
     idx = np.nonzero(mask)[0]
     xpos, xcats = axis_positions(summ.raw[xa])
     ypos, ycats = axis_positions(summ.raw[ya])
@@ -1275,42 +1399,58 @@ def plot_map(run_dir, summ, args, out):
     ix, iy = np.searchsorted(xs, xpos[idx]), np.searchsorted(ys, ypos[idx])
     cells = set(zip(ix.tolist(), iy.tolist()))
     grid = len(cells) == len(idx) == len(xs) * len(ys)
-
-    numeric, codes = period_categories(summ, idx)
-    extra = [("aperiodic", "k"), ("not determined", "0.85"), ("failed", "#ff00ff")]
-    cat_names = ["period %d" % p for p in numeric]
-    cmap_colours = [pyplot().get_cmap("tab20")(j % 20) for j in range(len(numeric))] + [c for _, c in extra]
-    names = cat_names + [n for n, _ in extra]
-    from matplotlib.colors import ListedColormap, BoundaryNorm
+    from matplotlib.colors import ListedColormap, BoundaryNorm, TwoSlopeNorm
     from matplotlib.patches import Patch
-    cmap = ListedColormap(cmap_colours)
-    norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, len(names))
 
-    col = "%s_%s_um" % (args.coord, args.stat) if args.coord in OBS else args.coord
-    if not summ.has(col):
-        raise UserError("%s: no column '%s' (--coord/--stat)" % (summ.path, col))
-    val = summ.num(col)
-    val[~summ.ok] = np.nan
+    def classes(kind):
+        """(names, colours, codes, title) of the dynamics or the period map."""
+        if kind == "dynamics":
+            names, colours, codes = dynamics_categories(summ, idx)
+            return names, colours, codes, "dynamics"
+        numeric, codes = period_categories(summ, idx)
+        names = ["period %d" % p for p in numeric] + [n for n, _ in PERIOD_EXTRA]
+        colours = periodic_colours(len(numeric)) + [c for _, c in PERIOD_EXTRA]
+        return names, colours, codes, "detected period of the Poincaré map"
 
+    # the panels: the motion (dynamics where summary.csv has it, else the period), then the
+    # column asked for — one panel when that is the motion's own classes
+    motion = "dynamics" if summ.has("dynamics") else "period"
+    panels = [col] if col in ("dynamics", "period") else [motion, col]
+    values = None
+    if col not in ("dynamics", "period"):
+        values = summ.num(col)
+        values[~summ.ok] = np.nan
+        if not np.any(np.isfinite(values[idx])):
+            raise UserError("--coord %s: column %s holds no number for the jobs mapped (a failed sweep, or a "
+                            "column of text)" % (args.coord, col))
     fixed = fixed_text(run_dir, summ.axes, where)
-    fig, axs = out.figure(1, 2)
+    fig, axs = out.figure(1, len(panels))
     for k, ax in enumerate(axs[0]):
-        if k == 0:
-            z, kw = codes.astype(float), dict(cmap=cmap, norm=norm)
+        what = panels[k]
+        if what in ("dynamics", "period"):
+            names, colours, codes, title = classes(what)
+            cmap = ListedColormap(colours)
+            norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, len(names))
+            draw_cells(ax, grid, xs, ys, xcats, ycats, ix, iy, xpos[idx], ypos[idx], codes[idx].astype(float),
+                       dict(cmap=cmap, norm=norm))
+            present = sorted(set(codes[idx].tolist()))
+            ax.legend(handles=[Patch(color=colours[j], label=names[j]) for j in present],
+                      loc="upper left", bbox_to_anchor=(1.02, 1), borderaxespad=0, fontsize=7)
+            ax.set_title(title)
         else:
-            z, kw = val, dict(cmap="viridis")
-        if grid:
-            Z = np.full((len(ys), len(xs)), np.nan)
-            Z[iy, ix] = z[idx]
-            xe, xlog = cell_edges(xs) if xcats is None else (np.arange(len(xs) + 1) - 0.5, False)
-            ye, ylog = cell_edges(ys) if ycats is None else (np.arange(len(ys) + 1) - 0.5, False)
-            m = ax.pcolormesh(xe, ye, np.ma.masked_invalid(Z), shading="flat", **kw)
-            if xlog:
-                ax.set_xscale("log")
-            if ylog:
-                ax.set_yscale("log")
-        else:
-            m = ax.scatter(xpos[idx], ypos[idx], c=z[idx], marker="s", s=30, **kw)
+            z = values[idx]
+            if what.startswith("lyap_") and not what.endswith("_err"):
+                # a diverging scale centred on 0: contraction blue, growth red
+                lim = float(np.nanmax(np.abs(z))) or 1.0
+                kw = dict(cmap="RdBu_r", norm=TwoSlopeNorm(vmin=-lim, vcenter=0.0, vmax=lim))
+            else:
+                kw = dict(cmap="viridis")
+            # a cell without a value (a failed job) shows the background: grey, off every scale
+            ax.set_facecolor(MAP_NO_VALUE)
+            m = draw_cells(ax, grid, xs, ys, xcats, ycats, ix, iy, xpos[idx], ypos[idx], z, kw)
+            cb = fig.colorbar(m, ax=ax)
+            cb.set_label(column_label(what))
+            ax.set_title(column_label(what).split(" [")[0])
         ax.set_xlabel(label(xa))
         ax.set_ylabel(label(ya))
         set_axis_ticks(ax, xcats, "x")
@@ -1320,17 +1460,8 @@ def plot_map(run_dir, summ, args, out):
             ax.set_xticks(xs)
         if ycats is None and len(ys) <= MAP_FEW:
             ax.set_yticks(ys)
-        if k == 0:
-            present = sorted(set(codes[idx].tolist()))
-            ax.legend(handles=[Patch(color=cmap_colours[j], label=names[j]) for j in present],
-                      loc="upper left", bbox_to_anchor=(1.02, 1), borderaxespad=0, fontsize=7)
-            ax.set_title("detected period of the Poincaré map")
-        else:
-            cb = fig.colorbar(m, ax=ax)
-            cb.set_label("%s %s [%s]" % (args.coord, STAT_NAMES.get(args.stat, args.stat), unit_of(col) or "μm"))
-            ax.set_title("%s %s" % (NAMES.get(args.coord, args.coord), STAT_NAMES.get(args.stat, args.stat)))
     fig.suptitle(title_for("Two-parameter map", "%s and %s" % (NAMES.get(xa, xa), NAMES.get(ya, ya)), fixed))
-    out.save(fig, "map_%s_%s" % (xa, ya))
+    out.save(fig, "map_%s_%s%s" % (xa, ya, "" if col == "%s_%s_um" % ("y_p", "p2p") else "_" + col))
 
 
 # ---------------------------------------------------------------------------------------
@@ -1437,12 +1568,15 @@ def plot_basins(run_dir, summ, args, out):
                 pts = pc[pc[:, 0] == rep]
                 px = pts[:, 3 + COORDS.index(coord[0])] * coord_scale(coord[0])[0]
                 py = pts[:, 3 + COORDS.index(coord[1])] * coord_scale(coord[1])[0]
-                ax.plot(px, py, "o", ms=4, mfc=colours[a], mec="k", mew=0.8)
+                # white discs ringed in the attractor's colour on a black halo: they stand out
+                # on every basin, their own included
+                ax.plot(px, py, "o", ms=6.5, mfc="none", mec="k", mew=2.2, zorder=3)
+                ax.plot(px, py, "o", ms=5, mfc="white", mec=colours[a], mew=1.5, zorder=4)
         ax.set_xlim(xe[0], xe[-1])
         ax.set_ylim(ye[0], ye[-1])
         ax.set_xlabel("start %s" % coord_label(coord[0]))
         ax.set_ylabel("start %s" % coord_label(coord[1]))
-        where = ", ".join("%s = %s" % (a, summ.raw[a][int(np.nonzero(sel)[0][0])]) for a in summ.axes)
+        where = ", ".join(value_text(a, summ.raw[a][int(np.nonzero(sel)[0][0])]) for a in summ.axes)
         ax.set_title(where or "basins")
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1), borderaxespad=0, fontsize=7)
     fig.suptitle("Basins of attraction: the attractor each start ends on (circles: its Poincaré points)")
@@ -1610,15 +1744,19 @@ def build_parser():
     s.add_argument("--coord", default="y_p", help="displacement (default y_p)")
     s.add_argument("--t-range", type=parse_range, metavar="T0:T1",
                    help="part of the window to show, in s (default: all of it)")
-    s.add_argument("--strobe", choices=["mesh", "shaft"], default="mesh",
-                   help="sim directories: sample every mesh or shaft period (default mesh); "
-                   "run directories use poincare.npy")
+    s.add_argument("--strobe", choices=["job", "mesh", "shaft"], default="job",
+                   help="sim directories: sample every stroboscopic period of the job (default: its `poincare`, "
+                   "auto = the shaft period when torque_fluct ≠ 0, else the mesh period), or every mesh or shaft "
+                   "period; run directories use poincare.npy")
 
-    s = sub.add_parser("map", help="two-parameter sweep: map of detected period and of a statistic")
+    s = sub.add_parser("map", help="two-parameter sweep: map of the dynamics (or the detected period) and of a "
+                       "result")
     common(s)
     s.add_argument("--axis", help="axis on x (default: the first)")
     s.add_argument("--axis2", help="axis on y (default: the next)")
-    s.add_argument("--coord", default="y_p", help="observable of the right-hand map (default y_p)")
+    s.add_argument("--coord", default="y_p",
+                   help="the right-hand map: an observable (%s, with --stat; default y_p) or a column of summary.csv "
+                        "(lyap_1, force_ratio, …); dynamics or period: that map alone" % " ".join(OBS))
     s.add_argument("--stat", choices=STATS, default="p2p", help="default p2p")
 
     s = sub.add_parser("frf", help="harmonic balance (`gearsweep hbm -o DIR`): response curve with "

@@ -103,6 +103,32 @@ static int continuation_exit(gs_status st, const char *err, const char *param, d
     return 1;
 }
 
+/* The changes of stability along the curve, one line each (frf.h: the kind, where it lies,
+ * and the stretch of points it was found between), or that there were none. */
+static void print_bifurcations(const char *param, const frf_table *f)
+{
+    static const struct {
+        const char *label, *text;
+    } kinds[] = {{"fold", "fold (a multiplier through +1)"},
+                 {"pd", "period doubling (a multiplier through -1)"},
+                 {"ns", "Neimark-Sacker (a complex pair through |mu| = 1)"}};
+    size_t found = 0;
+    for (size_t r = 1; r < f->rows; r++) {
+        if (!f->bif[r][0]) continue;
+        const char *text = f->bif[r];
+        for (size_t k = 0; k < sizeof kinds / sizeof kinds[0]; k++)
+            if (strcmp(f->bif[r], kinds[k].label) == 0) text = kinds[k].text;
+        if (found++ == 0) printf("  bifurcations (stability changes, frf.csv's bifurcation_at):\n");
+        if (isfinite(f->bif_at[r]))
+            printf("    %s = %-12.6g %s, %s between the points at %g and %g\n", param, f->bif_at[r], text,
+                   frf_max_multiplier(f, r) < 1 ? "stable after it" : "unstable after it", frf_param(f, r - 1),
+                   frf_param(f, r));
+        else
+            printf("    %s between %g and %g: %s (not located)\n", param, frf_param(f, r - 1), frf_param(f, r), text);
+    }
+    if (f->rows > 1 && found == 0) printf("  bifurcations: none (the stability does not change along the curve)\n");
+}
+
 /* frf.csv and coeffs.npy, and for a single point orbit.npy; returns a non-zero exit code
  * on a write error. */
 static int write_outputs(const char *out_dir, const hbm_problem *hp, const gs_config *cfg, const char *param,
@@ -121,6 +147,7 @@ static int write_outputs(const char *out_dir, const hbm_problem *hp, const gs_co
         printf(" from %g to %g", f->table[0], f->table[(f->rows - 1) * f->cols]);
     printf("\n  wrote %s/frf.csv, coeffs.npy (%zu × %zu)%s, manifest.json\n", out_dir, f->rows, 2 + f->n,
            single ? ", orbit.npy (t, q, q', q'', delta_y over one period)" : "");
+    print_bifurcations(param, f);
     return 0;
 }
 

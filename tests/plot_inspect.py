@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """plot_inspect.py — what plot.py's figures show, read from the laid-out figures themselves.
 
-Usage: plot_inspect.py TMP SWEEP1_DIR SWEEP2_DIR SMOKE_DIR HBM_DIR
+Usage: plot_inspect.py TMP SWEEP1_DIR SWEEP2_DIR SMOKE_DIR HBM_DIR SWEEP3_DIR
   TMP        scratch directory for the figures
   SWEEP*_DIR the synthetic run directories of plot_synth.py
   SMOKE_DIR  `gearsweep run sweeps/smoke.ini` (two axes, job 3's time history kept over a
@@ -18,7 +18,11 @@ captured after it was saved: its text, limits, lines and label boxes.  Checks:
 - the phase portrait's legend counts every Poincaré point poincare.npy holds for the job;
 - four panels (four --obs, or a bifurcation diagram per clearance): the y labels do not
   run into each other;
-- two-parameter maps do not extend an axis beyond the swept values (no clearance below 0);
+- two-parameter maps: the edge cells are full; on sweep 3 (uneven axes) the cells are
+  bounded mid-way between the values, every cell of the dynamics map has its job's class
+  (read from the cells' colours against the legend's), λ₁'s scale is diverging, centred on 0
+  and labelled λ₁ [1/s], an observable's colour bar has its own name and unit, and text
+  columns, axes, empty columns and absent ones are refused;
 - legends and titles name parameters by their symbols, as the axes do (no raw keys);
 - --where direction=down with --job draws the down branch; --where on an axis picks the
   kept job that has the value.
@@ -49,6 +53,17 @@ def check(ok, msg):
     failed += 0 if ok else 1
 
 
+def mesh_snapshot(m):
+    """A map panel's cells: their edges, values, and colour scale."""
+    xy = np.asarray(m.get_coordinates())
+    shape = (xy.shape[0] - 1, xy.shape[1] - 1)  # cells: rows of y, columns of x
+    a = np.ma.asarray(m.get_array(), float).reshape(shape)
+    norm = m.norm
+    return dict(x_edges=xy[0, :, 0], y_edges=xy[:, 0, 1], values=np.ma.filled(a, np.nan),
+                cmap=m.get_cmap().name, norm=type(norm).__name__, vmin=norm.vmin, vmax=norm.vmax,
+                vcenter=getattr(norm, "vcenter", None), rgba=m.to_rgba(a).reshape(shape + (4,)))
+
+
 def snapshot(fig, path):
     r = fig.canvas.get_renderer()
     axes = []
@@ -63,7 +78,11 @@ def snapshot(fig, path):
                     ln.get_label()) for ln in ax.get_lines()],
             legend=[t.get_text() for t in leg.get_texts()] if leg else [],
             marks=[t.get_text() for t in ax.texts if t.get_gid() == "bifurcation"],
-            title=ax.get_title(loc="left") + " " + ax.get_title()))
+            title=ax.get_title(loc="left") + " " + ax.get_title(),
+            meshes=[mesh_snapshot(c) for c in ax.collections if type(c).__name__ == "QuadMesh"],
+            handles=[(t.get_text(), tuple(h.get_facecolor())) for t, h in
+                     zip(leg.get_texts(), getattr(leg, "legend_handles", None) or leg.legendHandles)
+                     if hasattr(h, "get_facecolor")] if leg else []))
     sup = fig._suptitle.get_text() if fig._suptitle is not None else ""
     return dict(path=path, axes=axes, suptitle=sup)
 
@@ -97,7 +116,80 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
-def main(tmp, s1, s2, smoke, hbm):
+def maps(tmp, s3):
+    """The two-parameter maps of sweep 3 (uneven axes, every class of the dynamics, λ₁ of both
+    signs), read back from the figures: the classes of the cells, the colour scale of λ₁, the
+    cells' bounds, the refusals."""
+    rows = read_csv(os.path.join(s3, "summary.csv"))
+    speeds = sorted(set(float(r["speed_rpm"]) for r in rows))
+    backlash = sorted(set(float(r["backlash_um"]) for r in rows))
+
+    def edges(v):
+        mid = [(a + b) / 2 for a, b in zip(v, v[1:])]
+        return [v[0] - (mid[0] - v[0])] + mid + [v[-1] + (v[-1] - mid[-1])]
+
+    def cell_of(r):
+        return backlash.index(float(r["backlash_um"])), speeds.index(float(r["speed_rpm"]))
+
+    def want_class(r):
+        if r["status"] != "ok":
+            return "failed"
+        return "period %s" % r["period"] if r["dynamics"] == "periodic" else r["dynamics"]
+
+    f = one(["map", s3, "--coord", "dynamics", "-o", os.path.join(tmp, "dyn.png")], "map --coord dynamics")
+    if f:
+        ax = f["axes"][0]
+        mesh = ax["meshes"][0] if len(ax["meshes"]) == 1 else None
+        colour = dict(ax["handles"])
+        order = ["period 1", "period 2", "quasiperiodic", "chaotic", "undetermined", "failed"]
+        check(len(f["axes"]) == 1 and [t for t, _ in ax["handles"]] == order,
+              "dynamics map: one panel, the classes in order %s (legend %s)" % (order, [t for t, _ in ax["handles"]]))
+        wrong = []
+        if mesh is not None:
+            for r in rows:
+                iy, ix = cell_of(r)
+                got = [name for name, c in colour.items() if np.allclose(c, mesh["rgba"][iy, ix])]
+                if got != [want_class(r)]:
+                    wrong.append("%s/%s: %s, drawn as %s" % (r["speed_rpm"], r["backlash_um"], want_class(r), got))
+        check(mesh is not None and not wrong, "dynamics map: every cell in its job's class%s" %
+              (": " + "; ".join(wrong) if wrong else ""))
+        # uneven axes: cells bounded mid-way between the values, the edge cells full
+        check(mesh is not None and np.allclose(mesh["x_edges"], edges(speeds)) and
+              np.allclose(mesh["y_edges"], edges(backlash)),
+              "uneven axes: cell edges %s × %s (want %s × %s)" % (list(mesh["x_edges"]) if mesh else None,
+                                                                   list(mesh["y_edges"]) if mesh else None,
+                                                                   edges(speeds), edges(backlash)))
+    f = one(["map", s3, "--coord", "lyap_1", "-o", os.path.join(tmp, "lyap.png")], "map --coord lyap_1")
+    if f:
+        ax = f["axes"][1]
+        mesh = ax["meshes"][0] if ax["meshes"] else None
+        cbar = [a["ylabel"] for a in f["axes"][2:]]
+        lam = {cell_of(r): float(r["lyap_1"]) for r in rows if r["status"] == "ok"}
+        check(mesh is not None and mesh["cmap"] == "RdBu_r" and mesh["norm"] == "TwoSlopeNorm" and
+              mesh["vcenter"] == 0.0 and np.isclose(mesh["vmin"], -mesh["vmax"]) and
+              np.isclose(mesh["vmax"], max(abs(v) for v in lam.values())),
+              "lambda_1 map: a diverging scale centred on 0, symmetric to max |lambda_1| (%s)" %
+              ({k: mesh[k] for k in ("cmap", "norm", "vmin", "vcenter", "vmax")} if mesh else None))
+        check(cbar == ["λ₁ [1/s]"], "lambda_1 map: the colour bar is labelled %s" % cbar)
+        check(mesh is not None and all(np.isclose(mesh["values"][c], v) for c, v in lam.items()) and
+              np.isnan(mesh["values"][[cell_of(r) for r in rows if r["status"] != "ok"][0]]),
+              "lambda_1 map: each cell holds its job's lambda_1, the failed job's none")
+        check(ax["title"].strip() == "λ₁" and f["axes"][0]["title"].strip() == "dynamics",
+              "lambda_1 map: beside the dynamics (titles %s, %s)" % (f["axes"][0]["title"], ax["title"]))
+    f = one(["map", s3, "--coord", "x", "--stat", "rms", "-o", os.path.join(tmp, "xr.png")], "map --coord x")
+    if f:
+        cbar = [a["ylabel"] for a in f["axes"][2:]]
+        check(cbar == ["transmission error x RMS [μm]"], "an observable's colour bar: its name, statistic, unit %s"
+              % cbar)
+    for argv, want in ((["--coord", "regime"], "text cannot be mapped"),
+                       (["--coord", "speed_rpm"], "a swept axis cannot be mapped"),
+                       (["--coord", "f_dom_order"], "holds no number"),
+                       (["--coord", "lyap_3"], "no column 'lyap_3'")):
+        rc, err, figs = draw(["map", s3] + argv + ["-o", os.path.join(tmp, "r.png")])
+        check(rc == 2 and want in err and not figs, "map %s refused: exit %d, %s" % (" ".join(argv), rc, err.strip()))
+
+
+def main(tmp, s1, s2, smoke, hbm, s3):
     # --- FRF of a `gearsweep hbm` directory ------------------------------------------------
     rows = read_csv(os.path.join(hbm, "frf.csv"))
     want_bif = [r["bifurcation"] for r in rows if r["bifurcation"]]
@@ -179,16 +271,17 @@ def main(tmp, s1, s2, smoke, hbm):
             check(len(boxes) == 4 and not clash, "%s, four panels: y labels do not overlap (%s)"
                   % (kind, "; ".join(a["ylabel"] for a in t["axes"] if a["ylabel_box"] is not None)))
 
-    # --- maps stay inside the swept values --------------------------------------------------------
+    # --- maps: full cells bounded mid-way between the values ----------------------------------------
     m = one(["map", smoke, "-o", os.path.join(tmp, "map.png")], "map")
     if m:
-        sx = [float(v) for v in summ.raw["speed_rpm"]]
-        sy = [float(v) for v in summ.raw["bearing_clearance_um"]]
-        inside = all(min(a["xlim"]) >= min(sx) - 1e-9 and max(a["xlim"]) <= max(sx) + 1e-9 and
-                     min(a["ylim"]) >= min(sy) - 1e-9 and max(a["ylim"]) <= max(sy) + 1e-9
-                     for a in m["axes"][:2])
-        check(inside, "map axes within the swept values: x %s, y %s (b_b %g–%g μm)"
-              % (m["axes"][0]["xlim"], m["axes"][0]["ylim"], min(sy), max(sy)))
+        sx = sorted(set(float(v) for v in summ.raw["speed_rpm"]))
+        sy = sorted(set(float(v) for v in summ.raw["bearing_clearance_um"]))
+        want_x = (sx[0] - (sx[1] - sx[0]) / 2, sx[-1] + (sx[-1] - sx[-2]) / 2)
+        want_y = (sy[0] - (sy[1] - sy[0]) / 2, sy[-1] + (sy[-1] - sy[-2]) / 2)
+        full = all(np.allclose(a["xlim"], want_x) and np.allclose(a["ylim"], want_y) for a in m["axes"][:2])
+        check(full, "map: the edge cells are full (x %s, y %s; want %s, %s)" % (m["axes"][0]["xlim"],
+                                                                                m["axes"][0]["ylim"], want_x, want_y))
+    maps(tmp, s3)
 
     # --- symbols, not raw keys, in legends and titles ---------------------------------------------
     raw_keys = [k for k in plot.SYMBOLS if "_" in k]
@@ -230,6 +323,6 @@ def main(tmp, s1, s2, smoke, hbm):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 6:
-        sys.exit("usage: plot_inspect.py TMP SWEEP1_DIR SWEEP2_DIR SMOKE_DIR HBM_DIR")
+    if len(sys.argv) != 7:
+        sys.exit("usage: plot_inspect.py TMP SWEEP1_DIR SWEEP2_DIR SMOKE_DIR HBM_DIR SWEEP3_DIR")
     sys.exit(main(*sys.argv[1:]))

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """plot_synth.py — synthetic `gearsweep run` directories for tests/test_plot.sh.
 
-Usage: plot_synth.py SWEEP1_DIR SWEEP2_DIR [SWEEP1B_DIR]
+Usage: plot_synth.py SWEEP1_DIR SWEEP2_DIR [SWEEP1B_DIR [SWEEP3_DIR]]
 
 SWEEP1: one axis (speed_rpm 400–1000 step 50), continuation = both: an up and a down chain,
         period 1 below 700 r/min and 2 above on the up branch, 1 up to 750 on the down branch
@@ -15,6 +15,10 @@ SWEEP1B: the same sweep in the other layout the plots read: distinct job ids per
         timeseries_<job>.npy (kept: 3 and 20).
 SWEEP2: two axes on a grid (speed_rpm × bearing_clearance_um, 6 × 4), periods 1, 2, 3, 4,
         aperiodic, one not determined (empty) and one failed job.
+SWEEP3: two unevenly spaced axes on a grid (speed_rpm 500, 600, 800, 1200 × backlash_um 0,
+        5, 20), with lyapunov = 2's columns (lyap_1, lyap_2, lyap_1_err, dynamics): every
+        class of the dynamics map — periodic with periods 1 and 2, quasiperiodic, chaotic,
+        undetermined — and one failed job; λ₁ of both signs; f_dom_order empty throughout.
 
 Files follow sweeps/README.md ("What a run writes"): summary.csv (job, axes, status, the sim columns, period, f_dom_order,
 transient_s[, direction]), poincare.npy (job, k, t, 10 states, delta_y), manifest.json,
@@ -179,10 +183,54 @@ def sweep2(d):
     write_sweep(d, ["speed_rpm", "bearing_clearance_um"], rows, pc, manifest, {"0": time_series(500.0)})
 
 
+def sweep3(d):
+    speeds = [500, 600, 800, 1200]
+    backlash = [0, 5, 20]
+    # (dynamics, period, λ₁) per job, speed slowest
+    kinds = [("periodic", 1, -480.0), ("periodic", 1, -470.0), ("periodic", 2, -120.0),
+             ("periodic", 2, -60.0), ("quasiperiodic", "aperiodic", -1.5), ("undetermined", "", -310.0),
+             ("chaotic", "aperiodic", 240.0), ("chaotic", "aperiodic", 310.0), ("failed", "", 0.0),
+             ("chaotic", "aperiodic", 95.0), ("quasiperiodic", "aperiodic", 0.8), ("periodic", 1, -500.0)]
+    rng = np.random.default_rng(3)
+    rows, pc = [], []
+    job = 0
+    for n in speeds:
+        for b in backlash:
+            dyn, period, lam = kinds[job]
+            r = {"job": job, "speed_rpm": n, "backlash_um": b, "status": "ok", "period": period,
+                 "f_dom_order": "", "transient_s": "0.1", "lyap_1": "%.6g" % lam, "lyap_2": "%.6g" % (lam - 300),
+                 "lyap_1_err": "%.3g" % (0.05 * abs(lam) + 0.5), "dynamics": dyn, "message": ""}
+            vals = summary_row(rng, 4 + 0.01 * n + 0.1 * b)
+            if dyn == "failed":
+                r.update(status="solver_error", period="", lyap_1="", lyap_2="", lyap_1_err="", dynamics="",
+                         message="a solver error")
+                vals = [""] * len(vals)
+            r.update(dict(zip(SIM_COLS, vals)))
+            rows.append(r)
+            if r["status"] == "ok":
+                for k in range(12):
+                    pc.append(state_row(job, k, 1 + k / (TEETH * n / 60), -10 + (k % 2 if period == 2 else 0), 1.0))
+            job += 1
+    os.makedirs(d, exist_ok=True)
+    header = (["job", "speed_rpm", "backlash_um", "status"] + SIM_COLS +
+              ["period", "f_dom_order", "transient_s", "lyap_1", "lyap_2", "lyap_1_err", "dynamics", "message"])
+    with open(os.path.join(d, "summary.csv"), "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(header)
+        for r in rows:
+            w.writerow([r[h] for h in header])
+    np.save(os.path.join(d, "poincare.npy"), np.array(pc, dtype=np.float64).reshape(-1, 15)[:, :14])
+    with open(os.path.join(d, "manifest.json"), "w") as f:
+        json.dump({"spec": "[sweep]\nspeed_rpm = 500, 600, 800, 1200\nbacklash_um = 0, 5, 20\n[run]\nlyapunov = 2\n",
+                   "axes": {"speed_rpm": speeds, "backlash_um": backlash}}, f, indent=1)
+
+
 if __name__ == "__main__":
-    if len(sys.argv) not in (3, 4):
-        sys.exit("usage: plot_synth.py SWEEP1_DIR SWEEP2_DIR [SWEEP1B_DIR]")
+    if len(sys.argv) not in (3, 4, 5):
+        sys.exit("usage: plot_synth.py SWEEP1_DIR SWEEP2_DIR [SWEEP1B_DIR [SWEEP3_DIR]]")
     sweep1(sys.argv[1])
     sweep2(sys.argv[2])
-    if len(sys.argv) == 4:
+    if len(sys.argv) >= 4:
         sweep1(sys.argv[3], engine_layout=False)
+    if len(sys.argv) == 5:
+        sweep3(sys.argv[4])

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # tier: fast
 # `gearsweep hbm`: bad input exits 2 with a message naming the key; a good
-# single point and a short continuation write frf.csv and coeffs.npy.
+# single point and a short continuation write frf.csv and coeffs.npy; a continuation
+# prints each bifurcation frf.csv holds.
 set -u
 bin=${GEARSWEEP:-build/gearsweep}
 tmp=$(mktemp -d)
@@ -94,8 +95,20 @@ fi
 # kind, within 0.5 r/min
 bifs() { awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
                   $c["bifurcation"] != "" { print $c["bifurcation"], $c["bifurcation_at"] }' "$1"; }
-"$bin" hbm "${base[@]}" --set from=400 --set to=4000 -o "$tmp/readme" >"$tmp/out" 2>"$tmp/err"
+"$bin" hbm "${base[@]}" --set from=400 --set to=4000 -o "$tmp/readme" >"$tmp/readme.out" 2>"$tmp/err"
 rc_readme=$?
+# hbm prints what it found: one line per bifurcation of frf.csv, with its kind and where
+n_said=$(grep -c '^    speed_rpm = ' "$tmp/readme.out")
+unsaid=""
+while read -r kind at; do
+  case $kind in fold) word="fold" ;; pd) word="period doubling" ;; ns) word="Neimark-Sacker" ;; *) word=$kind ;; esac
+  grep -q "speed_rpm = $(printf '%-12.6g' "$at") $word" "$tmp/readme.out" || unsaid="$unsaid $kind@$at"
+done < <(bifs "$tmp/readme/frf.csv")
+if [ -z "$unsaid" ] && [ "$n_said" -eq "$(bifs "$tmp/readme/frf.csv" | wc -l)" ] && [ "$n_said" -gt 0 ]; then
+  echo "PASS: hbm prints its $n_said bifurcations: $(grep -A2 '^  bifurcations' "$tmp/readme.out" | tail -2 | tr -s ' ')"
+else
+  echo "FAIL: hbm's bifurcation lines ($n_said) miss$unsaid: $(cat "$tmp/readme.out")"; fails=$((fails + 1))
+fi
 missing=""
 for r in "850 1000" "1820 1960"; do
   set -- $r

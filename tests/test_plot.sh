@@ -58,8 +58,8 @@ run_queue() {
 # --- synthetic run directories -----------------------------------------------------------
 # sweep1: the sweep engine's layout (shared job ids, direction column, 15-column poincare.npy,
 # timeseries_<job>_<dir>.npy); sweep1b: the same with distinct ids per branch.
-s1="$tmp/sweep1" s2="$tmp/sweep2" s1b="$tmp/sweep1b"
-"$py" tests/plot_synth.py "$s1" "$s2" "$s1b" || { echo "FAIL: plot_synth.py"; exit 1; }
+s1="$tmp/sweep1" s2="$tmp/sweep2" s1b="$tmp/sweep1b" s3="$tmp/sweep3"
+"$py" tests/plot_synth.py "$s1" "$s2" "$s1b" "$s3" || { echo "FAIL: plot_synth.py"; exit 1; }
 
 # Default size (8x5 in at 100 dpi) and non-default ones, so that the size really follows.
 draw "bifurcation y_p (up/down)" "$s1/bifurcation_y_p.png" 8 5 100 -- bifurcation "$s1"
@@ -108,6 +108,23 @@ else
   refuse "--t-range outside the window" "--t-range 5:6: holds 0 samples" time "$sim" --t-range 5:6
   refuse "--t-range reversed" "T0 must be below T1" phase "$sim" --t-range 0.17:0.16
   draw "sim phase portrait of x, shaft strobe" "$tmp/sim_ph.png" 4 4 100 -- phase "$sim" --coord x --strobe shaft -o "$tmp/sim_ph.png" --size 4x4
+  # the phase portrait's points are the job's stroboscope: the shaft period at τ ≠ 0 (this
+  # sim's default), the mesh period where the manifest says τ = 0
+  cp -r "$sim" "$tmp/sim_tau0"
+  "$py" -c "import json,sys; p=sys.argv[1]; m=json.load(open(p)); m['parameters']['model']['torque_fluct']=0; json.dump(m,open(p,'w'))" "$tmp/sim_tau0/manifest.json"
+  if "$py" - "$sim" "$tmp/sim_tau0" "$tmp/sim_strobe.png" <<'EOF' >"$tmp/strobe.log" 2>&1; then
+import sys
+sys.path.insert(0, "scripts")
+import plot
+legends = []
+plot.Out.inspect = lambda fig, path: legends.append(" ".join(t.get_text() for t in fig.axes[0].get_legend().get_texts()))
+for d, want in ((sys.argv[1], "every shaft period"), (sys.argv[2], "every mesh period")):
+    assert plot.main(["phase", d, "-o", sys.argv[3]]) == 0
+    assert want in legends[-1], (d, legends[-1])
+print(" / ".join(legends))
+EOF
+    pass "sim phase portrait: the job's stroboscope ($(tail -1 "$tmp/strobe.log"))"
+  else fail "sim phase portrait's stroboscope:"; sed 's/^/    /' "$tmp/strobe.log"; fi
   all_figs "all, sim directory" 6.4 4.8 50 time_y_p_z_p,spectrum_y_p_z_p,phase_y_p -- all "$sim" --out-dir "$tmp/simall" --size 6.4x4.8 --dpi 50
   # The numbers behind the figures.
   if "$py" tests/plot_selftest.py "$sim" "$s1" "$s2" "$s1b" >"$tmp/self.log" 2>&1; then
@@ -257,7 +274,7 @@ EOF
   run_queue
   # What the figures show, read back from them.
   if [ -d "$tmp/run_smoke" ] && [ -f "$hbm/frf.csv" ]; then
-    if "$py" tests/plot_inspect.py "$tmp/inspect" "$s1" "$s2" "$tmp/run_smoke" "$hbm" >"$tmp/inspect.log" 2>&1; then
+    if "$py" tests/plot_inspect.py "$tmp/inspect" "$s1" "$s2" "$tmp/run_smoke" "$hbm" "$s3" >"$tmp/inspect.log" 2>&1; then
       pass "plot_inspect.py ($(grep -c '^PASS' "$tmp/inspect.log") checks)"
     else fail "plot_inspect.py:"; sed 's/^/    /' "$tmp/inspect.log"; fi
   else
