@@ -5,7 +5,8 @@ CONFIG_rR of the 73-speed thinning of sweeps/speed.ini:
   l0, l1, l10   transient = auto with lyapunov = 0, 1, 10
   reference     transient = fixed, 40 common periods of transient, a 64-period window,
                 lyapunov = 1 (run once)
-  baseline      (optional) speed.ini with lyapunov = 0 run by another build (--baseline)
+  baseline, baseline_l1   (optional) speed.ini with lyapunov = 0 and 1 run by another build
+                (--baseline)
 Writes CSV (metric, value, unit, target, met, detail) and prints it:
   - the CPU-time ratios l1 / l0 and l10 / l0 (medians over the repeats; target l1 ≤ 1.6);
   - the -j 2 wall time of l1 and its projection to the 3601 jobs of speed.ini (wall × 3601 / 73;
@@ -13,7 +14,9 @@ Writes CSV (metric, value, unit, target, met, detail) and prints it:
     with a baseline, the CPU-time ratios l0 / baseline and l1 / baseline (the wall-time ones
     beside them) and the projection scaled by the CPU ratio from the baseline's 12.2 s on 2
     idle cores (FIXED_BASELINE_S; target ≤ 300 s);
-  - label agreement with the reference: `period` and `dynamics` both equal (target ≥ 97 %),
+  - with a baseline, also the CPU-time ratio l1 / baseline_l1: the exponents and the verdict
+    against the other build's (target ≤ 1.1);
+  - label agreement with the reference: `period` and `dynamics` both equal (target ≥ 98 %),
     the speeds that differ listed;
   - on the speeds both call chaotic, the 5–95 % spread of the Poincaré samples of y_p
     against the reference's: the median of the ratios over those speeds (target within
@@ -80,6 +83,12 @@ def main():
             add("projected_3601_idle_%s" % c, "%.0f" % proj, "s", 300 if c == "l1" else "",
                 str(proj <= 300).lower() if c == "l1" else "",
                 "CPU ratio × %.1f s × 3601 / 73 (the baseline's 10.1 min on 2 idle cores)" % FIXED_BASELINE_S)
+    if "baseline_l1" in by:
+        ratio = med("l1", "cpu_s") / med("baseline_l1", "cpu_s")
+        add("cpu_ratio_l1_over_baseline_l1", "%.3f" % ratio, "", 1.1, str(ratio <= 1.1).lower(),
+            "CPU %.1f s against %.1f s (medians of %d); wall ratio %.3f"
+            % (med("l1", "cpu_s"), med("baseline_l1", "cpu_s"), len(by["l1"]),
+               med("l1", "wall_s") / med("baseline_l1", "wall_s")))
     ref_dir = os.path.join(rundir, "reference_r0")
     l1_dir = os.path.join(rundir, "l1_r0")
     ref = {r["job"]: r for r in gsresult.read_summary(ref_dir)}
@@ -92,7 +101,7 @@ def main():
         else:
             differ.append("%s r/min %s/%s vs %s/%s" % (r["speed_rpm"], a[0], a[1], b[0], b[1]))
     frac = same / len(new)
-    add("labels_equal", "%.3f" % frac, "", 0.97, str(frac >= 0.97).lower(),
+    add("labels_equal", "%.3f" % frac, "", 0.98, str(frac >= 0.98).lower(),
         "%d of %d; differ: %s" % (same, len(new), "; ".join(differ) or "none"))
     s_new, s_ref = spreads(l1_dir), spreads(ref_dir)
     chaotic = sorted(int(j) for j, r in new.items() if r["dynamics"] == "chaotic" and ref[j]["dynamics"] == "chaotic")

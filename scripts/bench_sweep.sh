@@ -22,7 +22,7 @@
 # speeds, speed.ini as is with lyapunov = 0, 1 and 10 (-j 2, --reps repeats, rotated), a
 # reference with a long fixed transient (transient = fixed, transient_periods = 40,
 # record_periods = 64, lyapunov = 1, once), and with --baseline BIN the same speed.ini run
-# by another build's gearsweep BIN (e.g. main's, before the verdict) beside l0 and l1.
+# by another build's gearsweep BIN (e.g. main's) with lyapunov = 0 and 1 beside l0 and l1.
 #
 # Usage: scripts/bench_sweep.sh [--reps N] [--csv FILE] [--keep] [--speeds A:B:S] [--chaos [--baseline BIN]]
 #   --reps N   repeats of each configuration (default 3, ~3 min each on 2 idle cores)
@@ -101,14 +101,15 @@ if [ "$chaos" = 1 ]; then
   set_key "$tmp/reference.ini" run transient_periods 40
   set_key "$tmp/reference.ini" run record_periods 64
   cp "$tmp/l0.ini" "$tmp/baseline.ini"
+  cp "$tmp/l1.ini" "$tmp/baseline_l1.ini"
   echo "config,rep,wall_s,cpu_s,load1" > "$tmp/runs.csv"
   names=(l0 l1 l10)
-  [ -z "$baseline" ] || names+=(baseline)
+  [ -z "$baseline" ] || names+=(baseline baseline_l1)
   for ((r = 0; r < reps; r++)); do
     for ((i = 0; i < ${#names[@]}; i++)); do
       name=${names[$(((i + r) % ${#names[@]}))]}
       bin=$gs
-      [ "$name" != baseline ] || bin=$baseline
+      [ "${name#baseline}" = "$name" ] || bin=$baseline
       timed_run "$name" "$tmp/$name.ini" "$r" "$bin"
     done
   done
