@@ -25,8 +25,13 @@
  *     τ = 0) is not touched by it, bit for bit.
  *  7. the cap's window keeps rtol: at 750 r/min, on starts of basin_fractions.ini's box with
  *     t_end = 1 s, a job that reaches the cap unjudged shows the slow edge's period 8 in its
- *     window at rtol, while the same window integrated on its own from the same state at
- *     aperiodic_rtol shows none — why job.c runs only judged windows apart.
+ *     window at rtol (repeating with it, converged or still creeping toward it), while the
+ *     same window integrated on its own from the same state at aperiodic_rtol shows none —
+ *     why job.c runs only judged windows apart.
+ *  8. the edge of the first chaotic range (b_b = 0, τ = 0, 892–900 r/min in 0.2 r/min
+ *     steps): the chaotic speeds of 895–900 r/min have errors of at most 15 % of λ₁, and no
+ *     speed is `periodic` with λ₁ > Λ (a repeat beside a positive λ₁ is decided by the
+ *     samples after the window, with the reason in the message).
  * tier: fast
  */
 #include <stdlib.h>
@@ -217,7 +222,9 @@ static void run_start(const sweep_plan *s, size_t j, gs_config *cfg, double *s0,
 
 /* The window of job o (of cfg, from s0), which reached the cap, integrated again on its own
  * from the state the transient reached there at rtol: the same common periods at relative
- * tolerance rtol.  Returns its period. */
+ * tolerance rtol.  Returns the period its samples repeat with: its period, or the one it
+ * creeps with (job.h: repeats, not converged yet — the slow edge at the cap is still
+ * converging). */
 static int cap_window_again(const gs_config *cfg, const double *s0, const job_output *o, double rtol)
 {
     const double Tc = o->model.d.common_period;
@@ -241,7 +248,7 @@ static int cap_window_again(const gs_config *cfg, const double *s0, const job_ou
     const job_options opt = {.poincare_period = o->observer.poincare_period};
     if (job_run(ws, &tc, tr.s_final, &opt, &w) != GS_OK) fail_msg("window: %s", w.message);
     integ_workspace_free(ws);
-    const int period = w.period;
+    const int period = w.period > 0 ? w.period : w.creeping > 0 ? w.creeping : w.period;
     job_output_free(&tr);
     job_output_free(&w);
     return period;
@@ -269,9 +276,10 @@ static void test_cap_window_keeps_rtol(void **state)
         run_start(&s, starts[i], &cfg, s0, &o);
         const int capped = o.transient_end == JOB_END_CAP && !o.lyap_tested;
         const int loose = capped ? cap_window_again(&cfg, s0, &o, cfg.run.aperiodic_rtol) : -1;
-        printf("  750 r/min, start %zu: %s, period %d at rtol; its window at aperiodic_rtol: period %d\n", starts[i],
-               capped ? "the cap" : "judged", o.period, loose);
-        if (capped && o.period == 8) {
+        const int shows = o.period > 0 ? o.period : o.creeping;
+        printf("  750 r/min, start %zu: %s, period %d (creeping %d) at rtol; its window at aperiodic_rtol: period %d\n",
+               starts[i], capped ? "the cap" : "judged", o.period, o.creeping, loose);
+        if (capped && shows == 8) {
             /* the re-run is the job's window: at rtol it shows the period again */
             assert_int_equal(cap_window_again(&cfg, s0, &o, cfg.run.rtol), 8);
             shown |= loose <= 0;
@@ -280,6 +288,45 @@ static void test_cap_window_keeps_rtol(void **state)
     }
     plan_free(&s);
     assert_true(shown);
+}
+
+/* 8. The edge of the first chaotic range at b_b = 0, τ = 0: every speed of 892–900 r/min in
+ * 0.2 r/min steps, each from rest (speed.ini's protocol).  Their exponents are averaged to
+ * their accuracy: the chaotic ones of 895–900 r/min have errors of at most 15 % of λ₁ (the
+ * rule's Λ is three of them); and no job is `periodic` with λ₁ > Λ — a window that repeats
+ * beside a positive λ₁ (893.6 r/min: a period-2 band narrower than settle_tol) is decided by
+ * the samples after it. */
+static void test_chaotic_edge(void **state)
+{
+    (void)state;
+    int chaotic = 0, in_range = 0, repeats_chaotic = 0;
+    for (int i = 0; i <= 40; i++) {
+        char rpm[16];
+        snprintf(rpm, sizeof rpm, "%.1f", 892.0 + 0.2 * i);
+        job_output o;
+        run_at(rpm, 1, &o);
+        const double n = atof(rpm), lam = o.lyap.lambda[0], err = o.lyap.error[0];
+        const double bound = dynamics_lambda_bound(err, o.observer.poincare_period);
+        if (o.dynamics == DYN_PERIODIC && lam > bound)
+            fail_msg("%s r/min: periodic (period %d) with lambda_1 = %.1f +- %.1f > %.1f", rpm, o.period, lam, err, bound);
+        if (o.period > 0 && lam > bound) {
+            repeats_chaotic++;
+            assert_non_null(strstr(o.message, "dynamics: "));
+        }
+        if (n >= 895.0 - 1e-9) {
+            in_range++;
+            if (o.dynamics == DYN_CHAOTIC) {
+                chaotic++;
+                if (!(err <= 0.15 * lam)) fail_msg("%s r/min: chaotic, lambda_1 = %.1f +- %.1f (over 15 %%)", rpm, lam, err);
+            }
+        }
+        job_output_free(&o);
+    }
+    printf("  892-900 r/min: %d of the %d speeds of 895-900 chaotic, %d windows that repeat with lambda_1 > Lambda\n",
+           chaotic, in_range, repeats_chaotic);
+    /* the range is chaotic (so the error bound was tested), and the disagreement occurred */
+    assert_true(chaotic >= in_range - 2);
+    assert_true(repeats_chaotic >= 1);
 }
 
 int main(void)
@@ -292,6 +339,7 @@ int main(void)
         cmocka_unit_test(test_aperiodic_rtol),
         cmocka_unit_test(test_lyapunov_ends_transient),
         cmocka_unit_test(test_cap_window_keeps_rtol),
+        cmocka_unit_test(test_chaotic_edge),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
