@@ -112,4 +112,47 @@ typedef struct {
 gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, double t0,
                         const double *s0, double *s_final, lyap_result *res, char *err, size_t errlen);
 
+/* ---- the flow without renormalisation (MODEL.md §12: the monodromy matrix) ---- */
+
+/* A thread's integrator for lyap_flow_run: a system of n states and k tangent vectors. */
+typedef struct lyap_flow lyap_flow;
+
+/* What a flow cost; lyap_flow_run adds to it. */
+typedef struct {
+    ode_stats stats;
+    long switches;            /* located switches */
+} lyap_flow_stats;
+
+gs_status lyap_flow_create(lyap_flow **f, int n, int k, char *err, size_t errlen);
+void lyap_flow_free(lyap_flow *f);
+
+/* From (t0, y) to t1 > t0: the state y (n entries, in and out) and the flow's k tangent
+ * vectors V (column j at V + n j, in the system's own units: in, the start vectors; out,
+ * their images ∂φ/∂y₀ V — with V = I the monodromy-type matrix of the span), integrated as
+ * lyapunov_run integrates them (one error control for both, every switch located and J
+ * held on its piece, every break in time stopped at) but never renormalised.  Of opt only
+ * rtol, tangent_atol (on the vectors in the units of sys->scale), erk_table and max_steps
+ * are used; k and n are the flow's.  With k = 0 no switch is located (the state alone).
+ * stats (may be NULL) is added to. */
+gs_status lyap_flow_run(lyap_flow *f, const lyap_system *sys, const lyap_options *opt, double t0, double t1,
+                        double *y, double *V, lyap_flow_stats *stats, char *err, size_t errlen);
+
+/* The gear model through lyap_flow_run: a thread's workspace for k tangent vectors of the
+ * 10 states (k = 10 and V = I: the monodromy matrix, MODEL.md §12). */
+typedef struct lyap_gear_flow lyap_gear_flow;
+
+gs_status lyap_gear_flow_create(lyap_gear_flow **f, int k, char *err, size_t errlen);
+void lyap_gear_flow_free(lyap_gear_flow *f);
+
+/* The model of cfg->model, with cfg->run's rtol, atol_um, erk_table and max_steps (the
+ * tangent vectors' absolute tolerance rtol, in the tangent space of lyapunov_gear:
+ * displacements, velocities / ω_m); called again whenever cfg changes. */
+gs_status lyap_gear_flow_configure(lyap_gear_flow *f, const gs_config *cfg, char *err, size_t errlen);
+const gear_model *lyap_gear_flow_model(const lyap_gear_flow *f);
+
+/* The gear model's flow from (t0, s) to t1: s (10, in and out) and Phi (10 × k, column j
+ * at Phi + 10 j, in the state's units) as lyap_flow_run. */
+gs_status lyap_gear_flow_run(lyap_gear_flow *f, double t0, double t1, double *s, double *Phi,
+                             lyap_flow_stats *stats, char *err, size_t errlen);
+
 #endif

@@ -306,6 +306,88 @@ done:
     return st;
 }
 
+/* ---- the flow without renormalisation ---- */
+
+struct lyap_flow {
+    int n, k;
+    ode_integrator *ode;     /* of n (k + 1) */
+    double *Y, *atol;        /* n (k + 1) each */
+};
+
+gs_status lyap_flow_create(lyap_flow **out, int n, int k, char *err, size_t errlen)
+{
+    *out = NULL;
+    if (n < 1 || n > LYAP_MAX_DIM || k < 0 || k > n)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov flow: %d vectors of a %d-dimensional system", k, n);
+    lyap_flow *f = calloc(1, sizeof *f);
+    const size_t N = (size_t)n * (size_t)(k + 1);
+    if (!f || !(f->Y = calloc(2 * N, sizeof *f->Y))) {
+        free(f);
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov flow: out of memory");
+    }
+    f->n = n;
+    f->k = k;
+    f->atol = f->Y + N;
+    gs_status st = ode_create(&f->ode, (int)N, err, errlen);
+    if (st != GS_OK) {
+        lyap_flow_free(f);
+        return st;
+    }
+    *out = f;
+    return GS_OK;
+}
+
+void lyap_flow_free(lyap_flow *f)
+{
+    if (!f) return;
+    ode_free(f->ode);
+    free(f->Y);
+    free(f);
+}
+
+gs_status lyap_flow_run(lyap_flow *f, const lyap_system *sys, const lyap_options *opt, double t0, double t1,
+                        double *y, double *V, lyap_flow_stats *stats, char *err, size_t errlen)
+{
+    const int n = f->n, k = f->k;
+    if (sys->n != n) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov flow: a %d-state system on a flow of %d", sys->n, n);
+    if (!(t1 > t0)) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov flow: the end %.17g is not after the start %.17g", t1, t0);
+    const lyap_options o = {.k = k, .interval = t1 - t0, .intervals = 2, .blocks = 2, .rtol = opt->rtol,
+                            .tangent_atol = k > 0 ? opt->tangent_atol : 1.0, .erk_table = opt->erk_table,
+                            .max_steps = opt->max_steps};
+    gs_status st = check_run(sys, &o, err, errlen);
+    if (st != GS_OK) return st;
+    extended e;
+    extended_init(&e, sys, k);
+    const int N = n * (k + 1);
+    double *Y = f->Y, *atol = f->atol;
+    memcpy(Y, y, (size_t)n * sizeof *y);
+    for (int i = 0; i < n * k; i++) Y[n + i] = V[i] * e.inv_scale_k[i];
+    memcpy(atol, sys->atol, (size_t)n * sizeof *atol);
+    for (int i = n; i < N; i++) atol[i] = o.tangent_atol;
+    /* as lyapunov_run: the switches matter to the tangent vectors only */
+    const int nswitch = k > 0 ? sys->nswitch : 0;
+    if ((st = start_sides(&e, nswitch, t0, Y, err, errlen)) != GS_OK) return st;
+    if ((st = ode_start(f->ode, extended_rhs, &e, o.erk_table, o.rtol, atol, o.max_steps, nswitch,
+                        nswitch ? switch_functions : NULL, t0, Y, err, errlen)) != GS_OK)
+        return st;
+    if (sys->enter_piece)
+        sys->enter_piece(sys->user, t0, sys->next_break ? sys->next_break(sys->user, t0) : INFINITY);
+    st = advance_to(f->ode, &e, t1, Y, err, errlen);
+    if (stats) {
+        ode_stats s1;
+        ode_get_stats(f->ode, &s1);
+        stats->stats.steps += s1.steps;
+        stats->stats.rejected += s1.rejected;
+        stats->stats.rhs_evals += s1.rhs_evals;
+        stats->stats.restarts += s1.restarts;
+        stats->switches += e.located;
+    }
+    if (st != GS_OK) return st;
+    memcpy(y, Y, (size_t)n * sizeof *y);
+    for (int i = 0; i < n * k; i++) V[i] = Y[n + i] * e.scale_k[i];
+    return GS_OK;
+}
+
 /* ---- the gear model through it ---- */
 
 typedef struct {
@@ -443,4 +525,73 @@ gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, dou
     if (st == GS_OK && s_final) memcpy(s_final, y, sizeof y);
     free(g);
     return st;
+}
+
+/* ---- the gear model's flow ---- */
+
+struct lyap_gear_flow {
+    gear_system g;
+    lyap_flow *flow;
+    lyap_system sys;
+    lyap_options opt;
+    double atol[MODEL_NSTATE], scale[MODEL_NSTATE];
+    int configured;
+};
+
+gs_status lyap_gear_flow_create(lyap_gear_flow **out, int k, char *err, size_t errlen)
+{
+    *out = NULL;
+    lyap_gear_flow *f = calloc(1, sizeof *f);
+    if (!f) return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov flow: out of memory");
+    gs_status st = lyap_flow_create(&f->flow, MODEL_NSTATE, k, err, errlen);
+    if (st != GS_OK) {
+        free(f);
+        return st;
+    }
+    *out = f;
+    return GS_OK;
+}
+
+void lyap_gear_flow_free(lyap_gear_flow *f)
+{
+    if (!f) return;
+    lyap_flow_free(f->flow);
+    free(f);
+}
+
+gs_status lyap_gear_flow_configure(lyap_gear_flow *f, const gs_config *cfg, char *err, size_t errlen)
+{
+    f->configured = 0;
+    gear_system *g = &f->g;
+    gs_status st = model_init(&g->m, &cfg->model, err, errlen);
+    if (st != GS_OK) return st;
+    g->hold = cfg->model.mesh_k_shape == MESH_K_RECTANGULAR;
+    gear_tolerances(g, cfg, f->atol, f->scale);
+    f->sys = (lyap_system){
+        .n = MODEL_NSTATE,
+        .nswitch = model_switch_count(&g->m),
+        .switches = gear_switches,
+        .sides_changed = gear_sides_changed,
+        .rhs = gear_rhs,
+        .jacobian = gear_jacobian,
+        .tangent = gear_tangent,
+        .next_break = g->hold ? gear_next_break : NULL,
+        .enter_piece = g->hold ? gear_enter_piece : NULL,
+        .user = g,
+        .atol = f->atol,
+        .scale = f->scale,
+    };
+    f->opt = (lyap_options){.rtol = cfg->run.rtol, .tangent_atol = cfg->run.rtol, .erk_table = cfg->run.erk_table,
+                            .max_steps = cfg->run.max_steps};
+    f->configured = 1;
+    return GS_OK;
+}
+
+const gear_model *lyap_gear_flow_model(const lyap_gear_flow *f) { return &f->g.m; }
+
+gs_status lyap_gear_flow_run(lyap_gear_flow *f, double t0, double t1, double *s, double *Phi, lyap_flow_stats *stats,
+                             char *err, size_t errlen)
+{
+    if (!f->configured) return gs_fail(err, errlen, GS_ERR_INTERNAL, "lyapunov flow: no model configured");
+    return lyap_flow_run(f->flow, &f->sys, &f->opt, t0, t1, s, Phi, stats, err, errlen);
 }
