@@ -37,7 +37,7 @@ gs_status manifest_write_config(const char *dir, const manifest_info *mi, const 
 /* The command whose results DIR holds, into name (n bytes): "sim" or "hbm" (their
  * manifest's "command"), "run" (a sweep's manifest, journal.bin, spec.ini, poincare.npy or
  * run.lock; merge writes the same), "hbm" (frf.csv or coeffs.npy), "sim" (timeseries.npy or
- * spectrum.csv); "" when DIR is missing, empty, or holds none of these. */
+ * spectrum.csv), "shoot" (branch.csv or bifurcation_curves.csv); "" when DIR is missing, empty, or holds none of these. */
 void manifest_dir_owner(const char *dir, char *name, size_t n);
 
 /* The output directory of `sim` or `hbm` (command): refused when it holds another command's

@@ -102,11 +102,45 @@ typedef struct {
 /* The [model] keys `param` can name (NULL-terminated). */
 extern const char *const hbm_param_names[];
 
+/* Keys of the [shoot] section (periodic orbits by shooting and their continuation:
+ * include/shoot.h, continuation.h, branches.h, bifcurves.h). */
+typedef enum { SHOOT_START_TRANSIENT = 0, SHOOT_START_RECURRENCE = 1, SHOOT_START_HBM = 2 } shoot_start_mode;
+typedef enum { SHOOT_DIR_BOTH = 0, SHOOT_DIR_UP = 1, SHOOT_DIR_DOWN = 2 } shoot_direction;
+typedef struct {
+    int period;                /* p, common periods */
+    int segments;              /* per period; 0: auto */
+    int param;                 /* continuation parameter: index into shoot_param_names */
+    double from, to;           /* its bounds, user unit; NaN: one point at the [model] value */
+    int direction;             /* shoot_direction from the [model] value */
+    double step;               /* first step, user units (0: 1/100 of the range) */
+    int max_points;            /* points per direction of a branch at most */
+    double locate_tol;         /* bifurcations located to this, user units (0: 1e-6 of the range) */
+    double rtol;               /* the flows' relative tolerance */
+    double tol;                /* Newton tolerance on the scaled residual */
+    int max_iters;             /* Newton iterations at most */
+    int start;                 /* shoot_start_mode */
+    int recurrence_periods;    /* start = recurrence: common periods searched */
+    int doublings;             /* branch switching at period doublings, levels */
+    int curve_param;           /* second parameter of the bifurcation curves: index into shoot_curve_names (0: none) */
+    double curve_from, curve_to, curve_step; /* its values, user unit */
+    int curve_refine;          /* bisections of each turn of a curve in curve_param */
+} shoot_settings;
+/* The [model] keys shoot.param can name (every real one; NULL-terminated), and those of
+ * shoot.curve_param: "none", then the same. */
+extern const char *const shoot_param_names[];
+extern const char *const shoot_curve_names[];
+
 typedef struct {
     gear_params model;
     run_options run;
     hbm_options hbm;
+    shoot_settings shoot;
 } gs_config;
+
+/* The sections of gs_config's keys, in table order (NULL-terminated). */
+extern const char *const config_sections[];
+/* 1 when section holds keys of the table. */
+int config_is_section(const char *section);
 
 typedef enum { KEY_REAL, KEY_INT, KEY_ENUM, KEY_BOOL } key_type;
 

@@ -23,6 +23,10 @@
  * s receives the state there (phase 0). */
 gs_status shoot_start_transient(const gs_config *cfg, const double *s0, double *s, char *err, size_t errlen);
 
+/* From (t0, s) on to the next whole common period at or after t0 (s in and out): a state
+ * a job ended with, at whatever time, brought to phase 0. */
+gs_status shoot_start_advance(const gs_config *cfg, double t0, double *s, char *err, size_t errlen);
+
 /* The closest return to itself after p common periods among `periods` stroboscopic points
  * after a transient from rest; *distance (may be NULL): max |P_{k+p} − P_k| / scale over
  * the radial and torsional states (the axial pair may float). */
@@ -31,5 +35,9 @@ gs_status shoot_start_recurrence(const gs_config *cfg, int p, int periods, doubl
 
 /* The harmonic-balance solution's state at t = 0. */
 gs_status shoot_start_hbm(const gs_config *cfg, int p, double *s, char *err, size_t errlen);
+
+/* The start of cfg->shoot.start (transient, recurrence or hbm) for period p at cfg's
+ * [model] values; label (n bytes) says which. */
+gs_status shoot_start_config(const gs_config *cfg, int p, double *s, char *label, size_t n, char *err, size_t errlen);
 
 #endif

@@ -18,7 +18,7 @@
 
 /* Where each key's value came from, so that a check involving several keys
  * (config_validate) can still say FILE:LINE or --set. */
-enum { SPEC_MAX_KEYS = 64 };
+enum { SPEC_MAX_KEYS = 128 };
 typedef struct {
     const char *path;                    /* spec file, or NULL */
     int line[SPEC_MAX_KEYS];             /* by config key index; 0 = default */

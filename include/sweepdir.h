@@ -40,6 +40,12 @@ void sweepdir_key_columns(FILE *fp, const sweep_plan *s, size_t unit);
 gs_status sweepdir_start_state(const char *dir, const sweep_plan *s, size_t unit, double *s0, long *from_unit,
                                char *err, size_t errlen);
 
+/* The final state of `unit` in DIR/journal.bin (of spec s) into s_final (MODEL_NSTATE
+ * values); GS_ERR_INPUT when the journal is another spec's, lacks the unit, or holds it as
+ * failed (the message names which). */
+gs_status sweepdir_final_state(const char *dir, const sweep_plan *s, size_t unit, double *s_final, char *err,
+                               size_t errlen);
+
 /* DIR/spec.ini: the spec's bytes as read (what `merge` and `--resume` compare; crash-safe). */
 gs_status sweepdir_write_spec(const char *dir, const sweep_plan *s, char *err, size_t errlen);
 

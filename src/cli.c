@@ -2,6 +2,7 @@
 #include "cli.h"
 #include "cli_hbm.h"
 #include "cli_attractors.h"
+#include "cli_shoot.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -42,6 +43,12 @@ static const struct {
     {"hbm", "hbm [SPEC] [--set KEY=VALUE ...] -o DIR [--force]",
      "harmonic balance ([hbm] keys): periodic solution, continued over hbm.from..to in\n"
      "      hbm.param; write DIR/frf.csv (one row per point), coeffs.npy, manifest.json\n"},
+    {"shoot",
+     "shoot [SPEC] [--set KEY=VALUE ...] -o DIR [--force] [-j N] [--from RUNDIR --job N [--direction up|down]]\n"
+     "      [--attractors DIR [--attractor POINT:ID]]",
+     "periodic orbits by shooting ([shoot] keys): one, or branches in shoot.param over\n"
+     "      shoot.from..to with their Floquet multipliers and bifurcations (and with shoot.curve_param,\n"
+     "      the bifurcation curves in two parameters); write DIR/branch.csv, bifurcations.csv, states.npy, …\n"},
     {"expand", "expand SPEC [--max-jobs N]",
      "print the sweep's job table (CSV: job + one column per axis); the count on stderr\n"},
     {"run", "run SPEC -o DIR [-j N] [--resume] [--shard K/N] [--quiet] [--max-jobs N]",
@@ -237,7 +244,12 @@ static gs_status load_job_config(const cli_args *a, gs_config *cfg, loaded_confi
 /* The key's admissible values; `bar` separates choices (" \\| " inside a Markdown table). */
 static void print_range(const config_key *k, const char *bar, char *buf, size_t n)
 {
-    if (k->type == KEY_ENUM) {
+    int choices = 0;
+    while (k->type == KEY_ENUM && k->choices[choices]) choices++;
+    if (choices > 8) {
+        /* a list of keys (shoot.param): its help says which */
+        snprintf(buf, n, "%s%s… (%d keys)", k->choices[0], bar, choices);
+    } else if (k->type == KEY_ENUM) {
         buf[0] = '\0';
         for (int i = 0; k->choices[i]; i++)
             snprintf(buf + strlen(buf), n - strlen(buf), "%s%s", i ? bar : "", k->choices[i]);
@@ -282,10 +294,11 @@ static int range_column_width(const char *section)
 /* The inputs, section by section: key, value, unit, range and meaning. */
 static void print_keys(const gs_config *cfg, int md)
 {
-    static const char *const sections[] = {"model", "run", "hbm"};
+    static const char *const sections[] = {"model", "run", "hbm", "shoot"};
     static const char *const titles[] = {"**[model]** — the model's parameters (§7)\n\n", "\n**[run]** — protocol and solver\n\n",
-                                         "\n**[hbm]** — harmonic balance (`gearsweep hbm`)\n\n"};
-    for (int sec = 0; sec < 3; sec++) {
+                                         "\n**[hbm]** — harmonic balance (`gearsweep hbm`)\n\n",
+                                         "\n**[shoot]** — periodic orbits by shooting (`gearsweep shoot`)\n\n"};
+    for (int sec = 0; sec < 4; sec++) {
         const char *section = sections[sec];
         if (md)
             printf("%s| key | symbol | unit | value | range | meaning |\n|---|---|---|---|---|---|\n", titles[sec]);
@@ -915,6 +928,7 @@ int cli_main(int argc, char **argv)
     for (int i = 2; i < argc; i++)
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) return print_command_usage(command);
     if (!strcmp(argv[1], "hbm")) return cli_hbm(argc, argv);
+    if (!strcmp(argv[1], "shoot")) return cli_shoot(argc, argv);
     if (!strcmp(argv[1], "attractors")) return cli_attractors(argc, argv);
     if (!strcmp(argv[1], "expand")) return cmd_expand(argc, argv);
     if (!strcmp(argv[1], "run")) return cmd_run(argc, argv);

@@ -120,12 +120,13 @@ static void json_value(FILE *fp, const gs_config *cfg, const config_key *k)
         fputs(val, fp);
 }
 
-/* "parameters": {"model": {…}, "run": {…}, "hbm": {…}}, every key in table order. */
+/* "parameters": {"model": {…}, "run": {…}, "hbm": {…}, "shoot": {…}}, every key in table
+ * order. */
 static void write_parameters(FILE *fp, const gs_config *cfg)
 {
-    static const char *const sections[] = {"model", "run", "hbm"};
+    const char *const *sections = config_sections;
     fputs("  \"parameters\": {", fp);
-    for (int sec = 0; sec < 3; sec++) {
+    for (int sec = 0; sections[sec]; sec++) {
         fprintf(fp, "%s\n    \"%s\": {", sec ? "," : "", sections[sec]);
         int first = 1;
         for (size_t i = 0; i < config_key_count(); i++) {
@@ -224,6 +225,8 @@ void manifest_dir_owner(const char *dir, char *name, size_t n)
         snprintf(name, n, "hbm");
     else if (dir_has(dir, "timeseries.npy") || dir_has(dir, "spectrum.csv"))
         snprintf(name, n, "sim");
+    else if (dir_has(dir, "branch.csv") || dir_has(dir, "bifurcation_curves.csv"))
+        snprintf(name, n, "shoot");
 }
 
 gs_status manifest_prepare_dir(const char *dir, const char *command, int force, char *err, size_t errlen)

@@ -32,6 +32,18 @@ const char *const hbm_param_names[] = {"speed_rpm", "torque_Nm", "te_um", "mesh_
                                        "backlash_um", "bearing_clearance_um", "bearing_c_radial",
                                        "bearing_c_axial", NULL};
 
+const char *const config_sections[] = {"model", "run", "hbm", "shoot", NULL};
+
+/* every real [model] key, speed first (the default) */
+#define SHOOT_MODEL_KEYS "speed_rpm", "torque_Nm", "torque_fluct", "te_um", "backlash_um", "bearing_clearance_um",   \
+    "mesh_k", "mesh_k_var", "mesh_c", "bearing_k_radial", "bearing_k_axial", "bearing_c_radial", "bearing_c_axial", \
+    "mass_pinion", "mass_gear", "inertia_pinion", "inertia_gear", "module_mm", "pressure_angle_deg",                 \
+    "cone_angle_deg", "addendum_coef", "face_width_mm"
+const char *const shoot_param_names[] = {SHOOT_MODEL_KEYS, NULL};
+const char *const shoot_curve_names[] = {"none", SHOOT_MODEL_KEYS, NULL};
+static const char *const shoot_start_choices[] = {"transient", "recurrence", "hbm", NULL};
+static const char *const shoot_direction_choices[] = {"both", "up", "down", NULL};
+
 #define MODEL_REAL(name, sym, unit, field, scale, def, lo, lo_open, hi, hi_open, help) \
     {"model", name, sym, unit, KEY_REAL, offsetof(gs_config, model.field), scale, def,  \
      lo, hi, lo_open, hi_open, NULL, help}
@@ -48,6 +60,13 @@ const char *const hbm_param_names[] = {"speed_rpm", "torque_Nm", "te_um", "mesh_
     {"hbm", name, "", "", KEY_REAL, offsetof(gs_config, hbm.field), 1.0, def, lo, hi, lo_open, hi_open, NULL, help}
 #define HBM_ENUM(name, field, choices, help) \
     {"hbm", name, "", "", KEY_ENUM, offsetof(gs_config, hbm.field), 1.0, 0, 0, 0, 0, 0, choices, help}
+
+#define SHOOT_INT(name, field, def, lo, hi, help) \
+    {"shoot", name, "", "", KEY_INT, offsetof(gs_config, shoot.field), 1.0, def, lo, hi, 0, 0, NULL, help}
+#define SHOOT_REAL(name, field, def, lo, lo_open, hi, hi_open, help) \
+    {"shoot", name, "", "", KEY_REAL, offsetof(gs_config, shoot.field), 1.0, def, lo, hi, lo_open, hi_open, NULL, help}
+#define SHOOT_ENUM(name, field, choices, help) \
+    {"shoot", name, "", "", KEY_ENUM, offsetof(gs_config, shoot.field), 1.0, 0, 0, 0, 0, 0, choices, help}
 
 static const config_key keys[] = {
     MODEL_INT("teeth_pinion", "z_p", teeth_pinion, 45, 3, 10000, "teeth of the pinion (external, input)"),
@@ -141,7 +160,43 @@ static const config_key keys[] = {
     HBM_REAL("tol", tol, 1e-10, 0, 1, 1, 0, "Newton tolerance: residual in units of the force of 1 μm mesh deflection"),
     HBM_ENUM("start", start, hbm_start_choices,
              "first point from: auto (linear solution, then an e_r homotopy, then integration) or integrate ([run] settings)"),
+
+    /* [shoot]: periodic orbits by shooting, their continuation and bifurcations (include/shoot.h) */
+    SHOOT_INT("period", period, 1, 1, 64, "the orbit's period p in common periods (mesh at τ = 0, else shaft)"),
+    SHOOT_INT("segments", segments, 0, 0, 4096,
+              "multiple shooting: segments per period (0: one per ≤ 5 mesh periods, at least one per common period)"),
+    SHOOT_ENUM("param", param, shoot_param_names, "continuation parameter: any real [model] key"),
+    SHOOT_REAL("from", from, NAN, -1e300, 0, 1e300, 0,
+               "lower bound of the continuation, user unit of param (nan: one orbit at the [model] value)"),
+    SHOOT_REAL("to", to, NAN, -1e300, 0, 1e300, 0, "upper bound of the continuation, user unit of param"),
+    SHOOT_ENUM("direction", direction, shoot_direction_choices,
+               "from the [model] value of param: both ways, up or down to the bounds"),
+    SHOOT_REAL("step", step, 0, 0, 0, 1e300, 0,
+               "first continuation step in param (0: 1/100 of the range); it adapts between 1/64 and 2 times it"),
+    SHOOT_INT("max_points", max_points, 2000, 1, 100000000, "points per direction of a branch at most"),
+    SHOOT_REAL("locate_tol", locate_tol, 0, 0, 0, 1e300, 0,
+               "bifurcations located to this, user unit of param (0: 1e-6 of the range)"),
+    SHOOT_REAL("rtol", rtol, 1e-10, 1e-14, 0, 1e-4, 0, "relative tolerance of the period map and its monodromy"),
+    SHOOT_REAL("tol", tol, 1e-7, 0, 1, 1, 0, "Newton tolerance: residual over each state's linear response size"),
+    SHOOT_INT("max_iters", max_iters, 20, 1, 1000, "Newton iterations per orbit at most"),
+    SHOOT_ENUM("start", start, shoot_start_choices,
+               "first orbit from: transient ([run] protocol from rest), recurrence (a close return after it) or hbm"),
+    SHOOT_INT("recurrence_periods", recurrence_periods, 400, 2, 1000000, "start = recurrence: common periods searched"),
+    SHOOT_INT("doublings", doublings, 0, 0, 8, "branch switching: follow the period-2p branch of each doubling, this many levels"),
+    SHOOT_ENUM("curve_param", curve_param, shoot_curve_names,
+               "bifurcation curves: the second parameter, any real [model] key (none: one continuation)"),
+    SHOOT_REAL("curve_from", curve_from, NAN, -1e300, 0, 1e300, 0, "first value of curve_param, its user unit"),
+    SHOOT_REAL("curve_to", curve_to, NAN, -1e300, 0, 1e300, 0, "last value of curve_param"),
+    SHOOT_REAL("curve_step", curve_step, 0, 0, 0, 1e300, 0, "spacing of curve_param's values (turns are refined between them)"),
+    SHOOT_INT("curve_refine", curve_refine, 3, 0, 10, "bisections in curve_param of each place where a curve turns"),
 };
+
+int config_is_section(const char *section)
+{
+    for (int i = 0; config_sections[i]; i++)
+        if (!strcmp(section, config_sections[i])) return 1;
+    return 0;
+}
 
 size_t config_key_count(void) { return sizeof keys / sizeof keys[0]; }
 

@@ -3,6 +3,7 @@
 #include "shoot_start.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -38,6 +39,17 @@ gs_status shoot_start_transient(const gs_config *cfg, const double *s0, double *
         st = to_phase_zero(ws, &job.model, &c.run, job.t_final, s, err, errlen);
     }
     job_output_free(&job);
+    integ_workspace_free(ws);
+    return st;
+}
+
+gs_status shoot_start_advance(const gs_config *cfg, double t0, double *s, char *err, size_t errlen)
+{
+    gear_model m;
+    gs_status st = model_init(&m, &cfg->model, err, errlen);
+    integ_workspace *ws = NULL;
+    if (st == GS_OK) st = integ_workspace_create(&ws, err, errlen);
+    if (st == GS_OK) st = to_phase_zero(ws, &m, &cfg->run, t0, s, err, errlen);
     integ_workspace_free(ws);
     return st;
 }
@@ -103,4 +115,22 @@ gs_status shoot_start_hbm(const gs_config *cfg, int p, double *s, char *err, siz
     free(X);
     hbm_free(hp);
     return st;
+}
+
+gs_status shoot_start_config(const gs_config *cfg, int p, double *s, char *label, size_t n, char *err, size_t errlen)
+{
+    switch (cfg->shoot.start) {
+    case SHOOT_START_RECURRENCE: {
+        double dist = NAN;
+        const gs_status st = shoot_start_recurrence(cfg, p, cfg->shoot.recurrence_periods, s, &dist, err, errlen);
+        snprintf(label, n, "close return (%.3g)", dist);
+        return st;
+    }
+    case SHOOT_START_HBM:
+        snprintf(label, n, "harmonic balance");
+        return shoot_start_hbm(cfg, p, s, err, errlen);
+    default:
+        snprintf(label, n, "transient from rest");
+        return shoot_start_transient(cfg, NULL, s, err, errlen);
+    }
 }

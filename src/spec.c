@@ -194,7 +194,7 @@ static int on_key(void *user, const char *section, const char *name, const char 
     const int continuation = r->indented_line == r->line && !strcmp(name, r->last_name);
     snprintf(r->last_name, sizeof r->last_name, "%s", name);
     r->have_prev_name = 1;
-    const int model_run = !strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm");
+    const int model_run = config_is_section(section);
     const int ki = model_run && !continuation ? key_index(config_find(section, name)) : -1;
     /* inih ends a value at a blank followed by ';'; any other comment mark stays in the value */
     if (strchr(value, '#') || strchr(value, ';'))
@@ -203,7 +203,7 @@ static int on_key(void *user, const char *section, const char *name, const char 
                      "%s: '%s' holds a comment mark; a comment after a value needs a blank before its ';' "
                      "(\"0.5  ; note\"), and '#' starts a comment only at the beginning of a line", name, value);
     }
-    else if (continuation && (!strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm")))
+    else if (continuation && model_run)
     {
         st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
                      "%s: this indented line ('%s') would continue the value of %s on the line above; "
@@ -229,8 +229,7 @@ static int on_key(void *user, const char *section, const char *name, const char 
                      "%s: section [%s] belongs to a sweep spec; this command runs one configuration "
                      "(gearsweep sim SPEC --job N runs job N of a sweep, as expand lists them)", name, section);
     else {
-        static const char *const known[] = {"model", "run", "hbm", NULL};
-        const char *near = config_suggest(section, known);
+        const char *near = config_suggest(section, config_sections);
         st = gs_fail(msg, sizeof msg, GS_ERR_INPUT, "%s: unknown section [%s]%s%s%s", name, section,
                      near ? "; did you mean [" : "", near ? near : "", near ? "]?" : "");
     }

@@ -271,3 +271,44 @@ gs_status sweepdir_start_state(const char *dir, const sweep_plan *s, size_t unit
     free(C.s_final);
     return st;
 }
+
+/* The one unit sweepdir_final_state looks for. */
+typedef struct {
+    size_t unit;
+    int found, ok;
+    double s_final[MODEL_NSTATE];
+} unit_state;
+
+static gs_status unit_record(void *ctx, const journal_record *r, long offset)
+{
+    (void)offset;
+    unit_state *u = ctx;
+    if (r->unit != u->unit || u->found) return GS_OK;
+    u->found = 1;
+    u->ok = r->status == GS_OK;
+    memcpy(u->s_final, r->s_final, sizeof u->s_final);
+    return GS_OK;
+}
+
+gs_status sweepdir_final_state(const char *dir, const sweep_plan *s, size_t unit, double *s_final, char *err,
+                               size_t errlen)
+{
+    char jpath[4096];
+    sweepdir_path(jpath, sizeof jpath, dir, "journal.bin");
+    journal_header h;
+    gs_status st = journal_read_header(jpath, &h, err, errlen);
+    if (st != GS_OK) return st;
+    if (h.hash != s->hash || h.n_units != s->n_units)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: the journal of another spec (not %s's)", jpath, s->path);
+    unit_state u = {.unit = unit};
+    if ((st = journal_scan(jpath, &h, unit_record, &u, NULL, NULL, err, errlen)) != GS_OK) return st;
+    const char *d = sweepdir_direction(s, unit);
+    if (!u.found)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: job %zu%s%s is not in the journal (not run, or another shard's)",
+                       dir, unit / (size_t)s->n_dir, d ? " " : "", d ? d : "");
+    if (!u.ok)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: job %zu%s%s failed: it has no final state", dir,
+                       unit / (size_t)s->n_dir, d ? " " : "", d ? d : "");
+    memcpy(s_final, u.s_final, sizeof u.s_final);
+    return GS_OK;
+}
