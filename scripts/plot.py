@@ -100,28 +100,20 @@ NAMES = {
 SHORT_NAMES = {"force_ratio": "max F_y r_p / T_at", "f_dom_order": "dominant order",
                "transient_s": "transient [s]"}
 STAT_NAMES = {"mean": "mean", "min": "min", "max": "max", "p2p": "peak-to-peak", "rms": "RMS"}
-UNITS = {
-    "mesh_k": "N/m", "bearing_k_radial": "N/m", "bearing_k_axial": "N/m",
-    "bearing_c_radial": "N s/m", "bearing_c_axial": "N s/m", "mesh_c": "N s/m",
-    "mass_pinion": "kg", "mass_gear": "kg", "inertia_pinion": "kg m²", "inertia_gear": "kg m²",
-    "F_y": "N", "t": "s",
-}
+# Units of what is not a parameter (a parameter's is the key table's, PARAM_UNITS); the rest
+# by the column's suffix (summary.csv's <obs>_<stat>_um).
+UNITS = {"F_y": "N", "t": "s"}
 SUFFIX_UNITS = [("_rpm", "r/min"), ("_um", "μm"), ("_mm", "mm"), ("_deg", "deg"), ("_Nm", "N m")]
-# The model's symbols for its parameters (the table of `gearsweep params`, README §7), so
-# that legends and titles say "b_b = 20 μm" where the axes say "bearing clearance b_b [μm]".
-SYMBOLS = {
-    "teeth_pinion": "z_p", "teeth_gear": "z_g", "module_mm": "m", "pressure_angle_deg": "α_n",
-    "cone_angle_deg": "δ", "addendum_coef": "h_a*", "face_width_mm": "b_w", "mass_pinion": "m_p",
-    "mass_gear": "m_g", "inertia_pinion": "I_p", "inertia_gear": "I_g", "bearing_k_radial": "k_y",
-    "bearing_k_axial": "k_z", "bearing_c_radial": "c_y", "bearing_c_axial": "c_z",
-    "bearing_clearance_um": "b_b", "mesh_k": "k̄_m", "mesh_k_var": "ε_k", "mesh_c": "c_m",
-    "backlash_um": "2b", "te_um": "e_r", "speed_rpm": "n", "torque_Nm": "T_at", "torque_fluct": "τ",
-}
+# The parameters' symbols and units (MODEL.md §7) from the program's key table
+# (`gearsweep params --json`, gsresult.param_keys), so that legends and titles say
+# "b_b = 20 μm" where the axes say "bearing clearance b_b [μm]".
+SYMBOLS = {k: e["symbol"] for k, e in gsresult.param_keys().items() if e["symbol"]}
+PARAM_UNITS = {k: e["unit"] for k, e in gsresult.param_keys().items()}
 
 # MODEL.md §7 defaults, used only to place mesh orders when neither the axes nor the
 # manifest give the speed or the tooth count.
-DEFAULT_SPEED_RPM = 1000.0
-DEFAULT_TEETH_PINION = 45.0
+DEFAULT_SPEED_RPM = float(gsresult.param_default("speed_rpm"))
+DEFAULT_TEETH_PINION = float(gsresult.param_default("teeth_pinion"))
 
 
 class UserError(Exception):
@@ -129,6 +121,8 @@ class UserError(Exception):
 
 
 def unit_of(name):
+    if name in PARAM_UNITS:
+        return PARAM_UNITS[name]
     if name in UNITS:
         return UNITS[name]
     for suf, unit in SUFFIX_UNITS:
@@ -815,12 +809,10 @@ class JobData:
         spec_csv = os.path.join(self.run_dir, "spectrum.csv")
         if not self.from_run and os.path.isfile(spec_csv):
             try:
-                with open(spec_csv, newline="") as f:
-                    r = csv.DictReader(f)
-                    for row in r:
-                        fr, od = to_float(row.get("freq_hz")), to_float(row.get("order"))
-                        if od > 0 and fr > 0:
-                            return fr / od
+                for row in gsresult.read_csv(spec_csv):
+                    fr, od = to_float(row.get("freq_hz")), to_float(row.get("order"))
+                    if od > 0 and fr > 0:
+                        return fr / od
             except (OSError, csv.Error, UnicodeDecodeError):
                 pass
         n, _ = self._param("speed_rpm", DEFAULT_SPEED_RPM)
@@ -977,8 +969,7 @@ def job_spectrum(jd, coords):
     else the same one-sided amplitude spectrum (|X_0|/N, 2|X_j|/N, no window) as the engine's
     spectrum module, computed here from the time history."""
     if jd.spectrum_csv and os.path.isfile(jd.spectrum_csv) and all(c in OBS for c in coords):
-        with open(jd.spectrum_csv, newline="") as f:
-            rows = list(csv.reader(f))
+        rows = gsresult.read_csv_table(jd.spectrum_csv)
         if not rows:
             raise UserError("%s: empty file" % jd.spectrum_csv)
         head = [h.strip() for h in rows[0]]
@@ -1083,8 +1074,7 @@ class FRF(Columns):
     def __init__(self, run_dir):
         self.path = need_file(os.path.join(run_dir, "frf.csv"), "the response curve `gearsweep hbm` writes")
         try:
-            with open(self.path, newline="") as f:
-                rows = [r for r in csv.reader(f) if r and any(c.strip() for c in r)]
+            rows = [r for r in gsresult.read_csv_table(self.path) if r and any(c.strip() for c in r)]
         except (OSError, UnicodeDecodeError, csv.Error) as e:
             raise UserError("%s: cannot read: %s" % (self.path, e))
         if len(rows) < 2:

@@ -2,6 +2,7 @@
 #include "cli.h"
 #include "cli_hbm.h"
 #include "cli_attractors.h"
+#include "cli_options.h"
 #include "cli_shoot.h"
 
 #include <math.h>
@@ -34,8 +35,9 @@
 static const struct {
     const char *name, *synopsis, *what;
 } commands[] = {
-    {"params", "params [SPEC] [--set KEY=VALUE ...] [--markdown]",
-     "print every parameter (inputs and derived) and the linearised modes\n"},
+    {"params", "params [SPEC] [--set KEY=VALUE ...] [--markdown | --json]",
+     "print every parameter (inputs and derived) and the linearised modes;\n"
+     "      --json: every key and derived quantity with its symbol, unit and value, as JSON\n"},
     {"sim", "sim [SPEC|RUNDIR] [--set KEY=VALUE ...] -o DIR [--force] [--csv] [--job N [--direction up|down] [--from RUNDIR]]",
      "integrate one operating point; write DIR/summary.csv, timeseries.npy, spectrum.csv, manifest.json;\n"
      "      --job N: job N of the sweep SPEC (of RUNDIR/spec.ini), from the state its chain handed it\n"
@@ -82,17 +84,23 @@ static int print_command_usage(int c)
     return 0;
 }
 
+const char *cli_synopsis(const char *command)
+{
+    for (int c = 0; c < N_COMMANDS; c++)
+        if (!strcmp(command, commands[c].name)) return commands[c].synopsis;
+    return command;
+}
+
 /* `run` and `merge` when every job ran but some failed: the files are complete, yet a
  * batch script should notice (a failure of the run itself is 1). */
 enum { EXIT_JOBS_FAILED = 3 };
 
-/* Options shared by the commands that read a configuration. */
+/* The arguments of `params` and `sim`. */
 typedef struct {
     const char *spec;
     const char *out_dir;
-    int markdown, force, csv;
-    const char *sets[256];
-    int n_sets;
+    int markdown, json, force, csv;
+    cli_list sets;
     long job;                   /* sim --job N; −1: none */
     const char *direction;      /* sim --direction up|down */
     const char *from;           /* sim --from RUNDIR */
@@ -100,55 +108,44 @@ typedef struct {
     char **argv;
 } cli_args;
 
-static int parse_args(int argc, char **argv, cli_args *a, char *err, size_t errlen)
+static const char *const directions[] = {"up", "down", NULL};
+
+static gs_status parse_args(int argc, char **argv, cli_args *a, char *err, size_t errlen)
 {
     memset(a, 0, sizeof *a);
     a->job = -1;
     a->argc = argc;
     a->argv = argv;
+    const cli_option sim_options[] = {
+        {.name = "--set", .kind = CLI_LIST, .to = &a->sets, .needs = "KEY=VALUE"},
+        {.name = "-o", .alias = "--output", .kind = CLI_TEXT, .to = &a->out_dir, .value = "DIR",
+         .needs = "a directory", .required = 1},
+        {.name = "--force", .kind = CLI_FLAG, .to = &a->force},
+        {.name = "--csv", .kind = CLI_FLAG, .to = &a->csv},
+        {.name = "--job", .kind = CLI_COUNT, .to = &a->job, .needs = "a job id (0, 1, …: expand lists them)",
+         .lo = 0, .hi = 1e15},
+        {.name = "--direction", .kind = CLI_TEXT, .to = &a->direction, .needs = "up or down", .choices = directions},
+        {.name = "--from", .kind = CLI_TEXT, .to = &a->from, .needs = "a run directory"},
+    };
+    const cli_option params_options[] = {
+        {.name = "--set", .kind = CLI_LIST, .to = &a->sets, .needs = "KEY=VALUE"},
+        {.name = "--markdown", .kind = CLI_FLAG, .to = &a->markdown},
+        {.name = "--json", .kind = CLI_FLAG, .to = &a->json},
+    };
     const int is_sim = !strcmp(argv[1], "sim");
-    for (int i = 2; i < argc; i++) {
-        const char *s = argv[i];
-        if (is_sim && !strcmp(s, "--job")) {
-            char *end;
-            const char *v = i + 1 < argc ? argv[++i] : "";
-            const long n = strtol(v, &end, 10);
-            if (!*v || *end || n < 0) return snprintf(err, errlen, "--job needs a job id (0, 1, …: expand lists them)"), -1;
-            a->job = n;
-        } else if (is_sim && !strcmp(s, "--direction")) {
-            a->direction = i + 1 < argc ? argv[++i] : "";
-            if (strcmp(a->direction, "up") && strcmp(a->direction, "down"))
-                return snprintf(err, errlen, "--direction needs up or down"), -1;
-        } else if (is_sim && !strcmp(s, "--from")) {
-            if (i + 1 >= argc) return snprintf(err, errlen, "--from needs a run directory"), -1;
-            a->from = argv[++i];
-        } else if (!strcmp(s, "--set")) {
-            if (i + 1 >= argc) return snprintf(err, errlen, "--set needs KEY=VALUE"), -1;
-            if (a->n_sets >= 256) return snprintf(err, errlen, "too many --set options"), -1;
-            a->sets[a->n_sets++] = argv[++i];
-        } else if (!strncmp(s, "--set=", 6)) {
-            if (a->n_sets >= 256) return snprintf(err, errlen, "too many --set options"), -1;
-            a->sets[a->n_sets++] = s + 6;
-        } else if (!strcmp(s, "-o") || !strcmp(s, "--output")) {
-            if (i + 1 >= argc) return snprintf(err, errlen, "%s needs a directory", s), -1;
-            a->out_dir = argv[++i];
-        } else if (!strcmp(s, "--markdown")) {
-            a->markdown = 1;
-        } else if (!strcmp(s, "--force")) {
-            a->force = 1;
-        } else if (!strcmp(s, "--csv")) {
-            a->csv = 1;
-        } else if (s[0] == '-' && s[1] != '\0') {
-            return snprintf(err, errlen, "unknown option '%s'", s), -1;
-        } else if (!a->spec) {
-            a->spec = s;
-        } else {
-            return snprintf(err, errlen, "unexpected argument '%s' (one SPEC file at most)", s), -1;
-        }
-    }
+    cli_list spec = {.n = 0};
+    const cli_command c = {
+        .synopsis = cli_synopsis(argv[1]), .options = is_sim ? sim_options : params_options,
+        .n_options = is_sim ? (int)(sizeof sim_options / sizeof *sim_options)
+                            : (int)(sizeof params_options / sizeof *params_options),
+        .operand = "SPEC file", .min_operands = 0, .max_operands = 1, .operands = &spec,
+    };
+    gs_status st = cli_options_parse(&c, argc, argv, 2, err, errlen);
+    if (st != GS_OK) return st;
+    a->spec = spec.n ? spec.item[0] : NULL;
     if ((a->direction || a->from) && a->job < 0)
-        return snprintf(err, errlen, "%s needs --job N", a->direction ? "--direction" : "--from"), -1;
-    return 0;
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s needs --job N", a->direction ? "--direction" : "--from");
+    return GS_OK;
 }
 
 /* A configuration as loaded: the spec's text (NULL: none; owned), where each key came from,
@@ -174,8 +171,8 @@ static void loaded_free(loaded_config *l)
 static gs_status apply_sets(const cli_args *a, gs_config *cfg, loaded_config *l, char *err, size_t errlen)
 {
     gs_status st;
-    for (int i = 0; i < a->n_sets; i++)
-        if ((st = spec_apply_set(cfg, &l->origin, a->sets[i], err, errlen)) != GS_OK) return st;
+    for (int i = 0; i < a->sets.n; i++)
+        if ((st = spec_apply_set(cfg, &l->origin, a->sets.item[i], err, errlen)) != GS_OK) return st;
     char msg[512];
     if ((st = config_validate(cfg, msg, sizeof msg)) != GS_OK) {
         spec_locate(&l->origin, msg, err, errlen);
@@ -294,11 +291,11 @@ static int range_column_width(const char *section)
 /* The inputs, section by section: key, value, unit, range and meaning. */
 static void print_keys(const gs_config *cfg, int md)
 {
-    static const char *const sections[] = {"model", "run", "hbm", "shoot"};
+    const char *const *sections = config_sections;
     static const char *const titles[] = {"**[model]** — the model's parameters (§7)\n\n", "\n**[run]** — protocol and solver\n\n",
                                          "\n**[hbm]** — harmonic balance (`gearsweep hbm`)\n\n",
                                          "\n**[shoot]** — periodic orbits by shooting (`gearsweep shoot`)\n\n"};
-    for (int sec = 0; sec < 4; sec++) {
+    for (int sec = 0; sections[sec]; sec++) {
         const char *section = sections[sec];
         if (md)
             printf("%s| key | symbol | unit | value | range | meaning |\n|---|---|---|---|---|---|\n", titles[sec]);
@@ -324,10 +321,13 @@ static void print_keys(const gs_config *cfg, int md)
     }
 }
 
-/* The derived quantities of MODEL.md §2 at the values above. */
-static void print_derived(const gear_derived *d, int md)
+/* The derived quantities of MODEL.md §2 at the configured values, in user units. */
+typedef struct { const char *name, *sym, *unit; double v; } derived_row;
+enum { N_DERIVED = 14 };
+
+static void derived_rows(const gear_derived *d, derived_row derived[N_DERIVED])
 {
-    struct { const char *name, *sym, *unit; double v; } derived[] = {
+    const derived_row rows[N_DERIVED] = {
         {"alpha_t", "α_t", "deg", d->alpha_t * 180 / M_PI},
         {"beta", "β", "deg", d->beta * 180 / M_PI},
         {"R_p", "R_p", "mm", d->R_p * 1e3},
@@ -343,11 +343,18 @@ static void print_derived(const gear_derived *d, int md)
         {"h_z", "h_z", "μm", d->h_z * 1e6},
         {"F0", "T_at/r_p", "N", d->F0},
     };
+    memcpy(derived, rows, sizeof rows);
+}
+
+static void print_derived(const gear_derived *d, int md)
+{
+    derived_row derived[N_DERIVED];
+    derived_rows(d, derived);
     if (md)
         printf("\n**Derived** (§2, at the values above)\n\n| quantity | symbol | unit | value |\n|---|---|---|---|\n");
     else
         printf("\n[derived]\n");
-    for (size_t i = 0; i < sizeof derived / sizeof derived[0]; i++)
+    for (int i = 0; i < N_DERIVED; i++)
         if (md)
             printf("| %s | %s | %s | %.6g |\n", derived[i].name, derived[i].sym, derived[i].unit, derived[i].v);
         else
@@ -379,10 +386,61 @@ static void print_modes(const linear_modes *modes, int teeth_pinion, int md)
     }
 }
 
+/* One "name": {"symbol": …, "unit": …, "value": …} member of params --json (value: the
+ * key's, or the number v when k is NULL). */
+static void json_member(const char *name, const char *symbol, const char *unit, const gs_config *cfg,
+                        const config_key *k, double v, int last)
+{
+    printf("      ");
+    manifest_json_string(stdout, name);
+    printf(": {\"symbol\": ");
+    manifest_json_string(stdout, symbol);
+    printf(", \"unit\": ");
+    manifest_json_string(stdout, unit);
+    printf(", \"value\": ");
+    if (k)
+        manifest_json_value(stdout, cfg, k);
+    else if (isfinite(v))
+        printf("%.17g", v);
+    else
+        printf("null");
+    printf("}%s\n", last ? "" : ",");
+}
+
+/* `params --json`: {"parameters": {"model": {KEY: {symbol, unit, value}, …}, "run": …,
+ * "hbm": …, "shoot": …}, "derived": {NAME: {symbol, unit, value}, …}}, values in user units — the key
+ * table the scripts read (scripts/gsresult.py) instead of keeping their own. */
+static void print_params_json(const gs_config *cfg, const gear_derived *d)
+{
+    const char *const *sections = config_sections;
+    printf("{\n  \"parameters\": {\n");
+    for (int sec = 0; sections[sec]; sec++) {
+        printf("    \"%s\": {\n", sections[sec]);
+        size_t last = 0;
+        for (size_t i = 0; i < config_key_count(); i++)
+            if (!strcmp(config_key_at(i)->section, sections[sec])) last = i;
+        for (size_t i = 0; i < config_key_count(); i++) {
+            const config_key *k = config_key_at(i);
+            if (!strcmp(k->section, sections[sec])) json_member(k->name, k->symbol, k->unit, cfg, k, 0, i == last);
+        }
+        printf("    }%s\n", sections[sec + 1] ? "," : "");
+    }
+    printf("  },\n  \"derived\": {\n");
+    derived_row derived[N_DERIVED];
+    derived_rows(d, derived);
+    for (int i = 0; i < N_DERIVED; i++)
+        json_member(derived[i].name, derived[i].sym, derived[i].unit, cfg, NULL, derived[i].v, i == N_DERIVED - 1);
+    printf("  }\n}\n");
+}
+
 /* `params`: the configuration, the model made from it and its modes, then the three
- * listings. */
+ * listings (or, with --json, the keys and derived quantities). */
 static int cmd_params(const cli_args *a)
 {
+    if (a->markdown && a->json) {
+        fprintf(stderr, "gearsweep params: --markdown and --json exclude each other\n");
+        return 2;
+    }
     char err[1024];
     gs_config cfg;
     loaded_config l;
@@ -391,10 +449,14 @@ static int cmd_params(const cli_args *a)
     gear_model m;
     linear_modes modes;
     if (st == GS_OK) st = model_init(&m, &cfg.model, err, sizeof err);
-    if (st == GS_OK) st = modes_linear(&m, &modes, err, sizeof err);
+    if (st == GS_OK && !a->json) st = modes_linear(&m, &modes, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
         return gs_status_exit_code(st);
+    }
+    if (a->json) {
+        print_params_json(&cfg, &m.d);
+        return 0;
     }
     print_keys(&cfg, a->markdown);
     print_derived(&m.d, a->markdown);
@@ -531,7 +593,7 @@ static gs_status write_sim_manifest(const cli_args *a, const loaded_config *l, c
         .command = "sim", .version = GEARSWEEP_VERSION, .command_line = cmdline,
         .spec_path = a->spec ? l->spec_path : NULL,
         .spec_text = l->have_plan ? l->plan.text : l->text, .spec_len = l->have_plan ? l->plan.text_len : l->len,
-        .sets = a->sets, .n_sets = a->n_sets, .job = a->job,
+        .sets = a->sets.item, .n_sets = a->sets.n, .job = a->job,
         .direction = a->direction, .from = from,
     };
     return manifest_write_config(a->out_dir, &mi, cfg, given, err, errlen);
@@ -579,7 +641,6 @@ static int cmd_sim(const cli_args *a)
     const double *s0;
     const char *from;
     gs_status st = sim_setup(a, &cfg, &l, s0_buf, &s0, &from, err, sizeof err);
-    if (st == GS_OK && !a->out_dir) st = gs_fail(err, sizeof err, GS_ERR_INPUT, "sim: -o DIR is required");
     if (st == GS_OK) st = manifest_prepare_dir(a->out_dir, "sim", a->force, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
@@ -636,78 +697,61 @@ static int cmd_sim(const cli_args *a)
 
 /* ---- sweeps: expand, run, merge ---- */
 
+/* The arguments of `expand`, `run` and `merge`. */
 typedef struct {
     const char *spec;
     const char *out_dir;
-    const char *dirs[256];  /* merge: the shard directories */
-    int n_dirs;
-    int threads, resume, quiet, shard_k, shard_n;
-    size_t max_jobs;
+    cli_list dirs;              /* the operands: run, expand: the SPEC; merge: the shard directories */
+    long threads, max_jobs;
+    int resume, quiet;
+    int shard[2];               /* K, N */
 } sweep_args;
 
 /* The word for n things: "1 job", "2 jobs". */
 static const char *plural(size_t n, const char *one, const char *many) { return n == 1 ? one : many; }
 
-static int parse_count(const char *s, double lo, double hi, double *v)
+/* --shard K/N into shard[0], shard[1]. */
+static int parse_shard(const char *v, void *to)
 {
-    char *end;
-    *v = strtod(s, &end);
-    return end != s && *end == '\0' && *v >= lo && *v <= hi && *v == floor(*v) ? 0 : -1;
+    int k, n, used = 0;
+    if (sscanf(v, "%d/%d%n", &k, &n, &used) != 2 || v[used] != '\0' || n < 1 || k < 1 || k > n) return -1;
+    int *shard = to;
+    shard[0] = k, shard[1] = n;
+    return 0;
 }
 
-static int parse_sweep_args(int argc, char **argv, sweep_args *a, char *err, size_t errlen)
+/* the spec's bytes are what the manifest hashes and --resume and merge compare */
+static const char no_set[] =
+    "the manifest's spec hash must cover everything a sweep runs, so that --resume and merge can check it; put "
+    "the key into the spec's [model] or [run] section (a copy of the spec, if it is shared)";
+
+static gs_status parse_sweep_args(int argc, char **argv, sweep_args *a, char *err, size_t errlen)
 {
     memset(a, 0, sizeof *a);
-    a->shard_k = a->shard_n = 1;
+    a->shard[0] = a->shard[1] = 1;
     a->max_jobs = 1000000;
     const int is_run = !strcmp(argv[1], "run"), is_merge = !strcmp(argv[1], "merge");
-    for (int i = 2; i < argc; i++) {
-        const char *s = argv[i];
-        double v;
-        if ((!strcmp(s, "-o") || !strcmp(s, "--output")) && strcmp(argv[1], "expand")) {
-            if (i + 1 >= argc) return snprintf(err, errlen, "%s needs a directory", s), -1;
-            a->out_dir = argv[++i];
-        } else if (is_run && (!strcmp(s, "-j") || !strncmp(s, "-j", 2))) {
-            const char *n = s[2] ? s + 2 : (i + 1 < argc ? argv[++i] : "");
-            if (parse_count(n, 1, 4096, &v)) return snprintf(err, errlen, "-j '%s': need a thread count ≥ 1", n), -1;
-            a->threads = (int)v;
-        } else if (is_run && !strcmp(s, "--resume")) {
-            a->resume = 1;
-        } else if (is_run && !strcmp(s, "--quiet")) {
-            a->quiet = 1;
-        } else if (is_run && !strcmp(s, "--shard")) {
-            int k, n, used = 0;
-            if (i + 1 >= argc || sscanf(argv[i + 1], "%d/%d%n", &k, &n, &used) != 2 || argv[i + 1][used] != '\0' ||
-                n < 1 || k < 1 || k > n)
-                return snprintf(err, errlen, "--shard needs K/N with 1 ≤ K ≤ N"), -1;
-            a->shard_k = k, a->shard_n = n;
-            i++;
-        } else if (!strcmp(s, "--max-jobs")) {
-            if (i + 1 >= argc || parse_count(argv[i + 1], 1, 1e12, &v))
-                return snprintf(err, errlen, "--max-jobs needs a whole number ≥ 1"), -1;
-            a->max_jobs = (size_t)v;
-            i++;
-        } else if (!strcmp(s, "--set") || !strncmp(s, "--set=", 6)) {
-            /* the spec's bytes are what the manifest hashes and --resume and merge compare */
-            return snprintf(err, errlen,
-                            "takes no --set: the manifest's spec hash must cover everything a sweep runs, so "
-                            "that --resume and merge can check it; put the key into the spec's [model] or "
-                            "[run] section (a copy of the spec, if it is shared)"), -1;
-        } else if (s[0] == '-' && s[1] != '\0') {
-            return snprintf(err, errlen, "unknown option '%s'", s), -1;
-        } else if (is_merge) {
-            if (a->n_dirs >= 256) return snprintf(err, errlen, "too many shard directories"), -1;
-            a->dirs[a->n_dirs++] = s;
-        } else if (!a->spec) {
-            a->spec = s;
-        } else {
-            return snprintf(err, errlen, "unexpected argument '%s' (one SPEC file)", s), -1;
-        }
-    }
-    if (!is_merge && !a->spec) return snprintf(err, errlen, "a SPEC file is required"), -1;
-    if ((is_run || is_merge) && !a->out_dir) return snprintf(err, errlen, "-o DIR is required"), -1;
-    if (is_merge && a->n_dirs == 0) return snprintf(err, errlen, "no shard directories given"), -1;
-    return 0;
+    const cli_option options[] = {
+        {.name = "--max-jobs", .kind = CLI_COUNT, .to = &a->max_jobs, .needs = "a whole number ≥ 1", .lo = 1,
+         .hi = 1e12},
+        {.name = "--set", .kind = CLI_REFUSED, .needs = no_set},
+        {.name = "-o", .alias = "--output", .kind = CLI_TEXT, .to = &a->out_dir, .value = "DIR",
+         .needs = "a directory", .required = 1},
+        {.name = "-j", .kind = CLI_COUNT, .to = &a->threads, .needs = "a thread count from 1 to 4096", .lo = 1,
+         .hi = 4096},
+        {.name = "--resume", .kind = CLI_FLAG, .to = &a->resume},
+        {.name = "--quiet", .kind = CLI_FLAG, .to = &a->quiet},
+        {.name = "--shard", .kind = CLI_CHECKED, .to = a->shard, .needs = "K/N with 1 ≤ K ≤ N", .check = parse_shard},
+    };
+    /* expand: the first two; merge: the first three; run: all */
+    const cli_command c = {
+        .synopsis = cli_synopsis(argv[1]), .options = options, .n_options = is_run ? 7 : is_merge ? 3 : 2,
+        .operand = is_merge ? "shard directory" : "SPEC file", .min_operands = 1,
+        .max_operands = is_merge ? CLI_LIST_MAX : 1, .operands = &a->dirs,
+    };
+    gs_status st = cli_options_parse(&c, argc, argv, 2, err, errlen);
+    if (st == GS_OK && !is_merge) a->spec = a->dirs.item[0];
+    return st;
 }
 
 /* The arguments and the expanded spec of `expand` and `run`: 0 when both are good,
@@ -719,7 +763,7 @@ static int load_sweep(int argc, char **argv, sweep_args *a, sweep_plan *s)
         fprintf(stderr, "gearsweep %s: %s\n", argv[1], err);
         return 2;
     }
-    gs_status st = plan_load(a->spec, a->max_jobs, s, err, sizeof err);
+    gs_status st = plan_load(a->spec, (size_t)a->max_jobs, s, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
         plan_free(s);
@@ -845,8 +889,8 @@ static int cmd_run(int argc, char **argv)
     manifest_command_line(argc, argv, cmdline, sizeof cmdline);
     progress_state ps = {.tty = isatty(STDERR_FILENO), .last = -1e9};
     sweep_options o = {
-        .out_dir = a.out_dir, .threads = a.threads, .resume = a.resume, .shard_k = a.shard_k,
-        .shard_n = a.shard_n, .version = GEARSWEEP_VERSION, .command_line = cmdline, .signals = &sweep_signals,
+        .out_dir = a.out_dir, .threads = (int)a.threads, .resume = a.resume, .shard_k = a.shard[0],
+        .shard_n = a.shard[1], .version = GEARSWEEP_VERSION, .command_line = cmdline, .signals = &sweep_signals,
         .progress = a.quiet ? NULL : print_progress, .progress_ctx = &ps,
     };
     struct sigaction sa, old_int, old_term;
@@ -896,13 +940,14 @@ static int cmd_merge(int argc, char **argv)
     char cmdline[8192];
     manifest_command_line(argc, argv, cmdline, sizeof cmdline);
     sweep_result r;
-    gs_status st = merge_shards(a.dirs, a.n_dirs, a.out_dir, a.max_jobs, GEARSWEEP_VERSION, cmdline, &r, err, sizeof err);
+    gs_status st = merge_shards(a.dirs.item, a.dirs.n, a.out_dir, (size_t)a.max_jobs, GEARSWEEP_VERSION, cmdline, &r,
+                                err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep merge: %s\n", err);
         return gs_status_exit_code(st);
     }
-    fprintf(stderr, "gearsweep merge: %d %s, %zu %s (%zu failed) → %s\n", a.n_dirs,
-            plural((size_t)a.n_dirs, "shard", "shards"), r.p.done, plural(r.p.done, "job", "jobs"), r.p.failed,
+    fprintf(stderr, "gearsweep merge: %d %s, %zu %s (%zu failed) → %s\n", a.dirs.n,
+            plural((size_t)a.dirs.n, "shard", "shards"), r.p.done, plural(r.p.done, "job", "jobs"), r.p.failed,
             a.out_dir);
     return r.p.failed ? EXIT_JOBS_FAILED : 0;
 }

@@ -33,6 +33,7 @@
 #include "bifcurves.h"
 #include "branches.h"
 #include "cli.h"
+#include "cli_options.h"
 #include "manifest.h"
 #include "params.h"
 #include "plan.h"
@@ -48,8 +49,9 @@ static const char *const obs_names[OBS_DISPLACEMENTS] = {"y_p", "z_p", "y_g", "z
 
 typedef struct {
     const char *spec, *out_dir;
-    const char *sets[256];
-    int n_sets, force, threads;
+    cli_list sets;
+    int force;
+    long threads;
     const char *from_dir;       /* --from RUNDIR */
     long job;                   /* --job N (−1: none) */
     const char *direction;      /* --direction up|down */
@@ -57,63 +59,45 @@ typedef struct {
     long attr_point, attr_id;   /* --attractor POINT:ID (−1: every one) */
 } shoot_args;
 
-/* Returns 0, or the exit code 2 after a message on stderr.  (Kept apart, so that the
- * project's one option parser can take its place.) */
+static int parse_attractor(const char *v, void *to)
+{
+    long *pid = to;
+    int used = 0;
+    return sscanf(v, "%ld:%ld%n", &pid[0], &pid[1], &used) == 2 && !v[used] && pid[0] >= 0 && pid[1] >= 0 ? 0 : -1;
+}
+
+static const char *const directions[] = {"up", "down", NULL};
+
+/* Returns 0, or the exit code 2 after a message on stderr. */
 static int parse_shoot_args(int argc, char **argv, shoot_args *a)
 {
     memset(a, 0, sizeof *a);
     a->job = a->attr_point = a->attr_id = -1;
+    long attr[2] = {-1, -1};
+    const cli_option options[] = {
+        {.name = "--set", .kind = CLI_LIST, .to = &a->sets, .needs = "KEY=VALUE"},
+        {.name = "-o", .alias = "--output", .kind = CLI_TEXT, .to = &a->out_dir, .value = "DIR",
+         .needs = "a directory", .required = 1},
+        {.name = "--force", .kind = CLI_FLAG, .to = &a->force},
+        {.name = "-j", .kind = CLI_COUNT, .to = &a->threads, .needs = "a thread count", .lo = 1, .hi = 4096},
+        {.name = "--from", .kind = CLI_TEXT, .to = &a->from_dir, .needs = "a run directory"},
+        {.name = "--job", .kind = CLI_COUNT, .to = &a->job, .needs = "a job id (0, 1, …: expand lists them)",
+         .lo = 0, .hi = 1e15},
+        {.name = "--direction", .kind = CLI_TEXT, .to = &a->direction, .needs = "up or down", .choices = directions},
+        {.name = "--attractors", .kind = CLI_TEXT, .to = &a->attractors,
+         .needs = "the directory of a [basins] run (its attractors.csv)"},
+        {.name = "--attractor", .kind = CLI_CHECKED, .to = attr, .needs = "POINT:ID (a row of attractors.csv)",
+         .check = parse_attractor},
+    };
+    cli_list spec = {.n = 0};
+    const cli_command c = {.synopsis = cli_synopsis("shoot"), .options = options,
+                           .n_options = sizeof options / sizeof *options, .operand = "SPEC file",
+                           .min_operands = 0, .max_operands = 1, .operands = &spec};
+    char err[1024];
     const char *bad = NULL;
-    for (int i = 2; i < argc && !bad; i++) {
-        const char *s = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(s, "--set") || !strncmp(s, "--set=", 6)) {
-            const char *val = s[5] == '=' ? s + 6 : (i++, v);
-            if (!val) bad = "--set needs KEY=VALUE";
-            else if (a->n_sets >= 256) bad = "too many --set options";
-            else a->sets[a->n_sets++] = val;
-        } else if (!strcmp(s, "-o") || !strcmp(s, "--output")) {
-            if (!v) bad = "-o needs a directory";
-            a->out_dir = v, i++;
-        } else if (!strcmp(s, "--force")) {
-            a->force = 1;
-        } else if (!strcmp(s, "-j") || !strncmp(s, "-j", 2)) {
-            const char *n = s[2] ? s + 2 : (i++, v);
-            char *end;
-            const long t = n ? strtol(n, &end, 10) : 0;
-            if (!n || *end || t < 1 || t > 4096) bad = "-j needs a thread count ≥ 1";
-            a->threads = (int)t;
-        } else if (!strcmp(s, "--from")) {
-            if (!v) bad = "--from needs a run directory";
-            a->from_dir = v, i++;
-        } else if (!strcmp(s, "--job")) {
-            char *end;
-            a->job = v ? strtol(v, &end, 10) : -1;
-            if (!v || *end || a->job < 0) bad = "--job needs a job id (0, 1, …: expand lists them)";
-            i++;
-        } else if (!strcmp(s, "--direction")) {
-            a->direction = v ? v : "";
-            if (strcmp(a->direction, "up") && strcmp(a->direction, "down")) bad = "--direction needs up or down";
-            i++;
-        } else if (!strcmp(s, "--attractors")) {
-            if (!v) bad = "--attractors needs the directory of a [basins] run (its attractors.csv)";
-            a->attractors = v, i++;
-        } else if (!strcmp(s, "--attractor")) {
-            int used = 0;
-            if (!v || sscanf(v, "%ld:%ld%n", &a->attr_point, &a->attr_id, &used) != 2 || v[used] || a->attr_point < 0 ||
-                a->attr_id < 0)
-                bad = "--attractor needs POINT:ID (a row of attractors.csv)";
-            i++;
-        } else if (s[0] == '-' && s[1]) {
-            fprintf(stderr, "gearsweep shoot: unknown option '%s'\n", s);
-            return 2;
-        } else if (!a->spec) {
-            a->spec = s;
-        } else {
-            fprintf(stderr, "gearsweep shoot: unexpected argument '%s' (one SPEC file at most)\n", s);
-            return 2;
-        }
-    }
-    if (!bad && !a->out_dir) bad = "-o DIR is required";
+    if (cli_options_parse(&c, argc, argv, 2, err, sizeof err) != GS_OK) bad = err;
+    a->spec = spec.n ? spec.item[0] : NULL;
+    a->attr_point = attr[0], a->attr_id = attr[1];
     if (!bad && (a->from_dir != NULL) != (a->job >= 0)) bad = "--from RUNDIR and --job N go together";
     if (!bad && a->direction && !a->from_dir) bad = "--direction goes with --from RUNDIR --job N";
     if (!bad && a->from_dir && a->attractors) bad = "--from and --attractors are two kinds of start: give one";
@@ -167,7 +151,7 @@ static gs_status load_config(const shoot_args *a, shoot_config_src *c, char *err
         if ((st = spec_parse(a->spec, c->text, c->len, &c->cfg, &c->origin, NULL, NULL, err, errlen)) != GS_OK)
             return st;
     }
-    for (int i = 0; i < a->n_sets && st == GS_OK; i++) st = apply_set(&c->cfg, &c->origin, a->sets[i], err, errlen);
+    for (int i = 0; i < a->sets.n && st == GS_OK; i++) st = apply_set(&c->cfg, &c->origin, a->sets.item[i], err, errlen);
     char msg[512];
     if (st == GS_OK && (st = config_validate(&c->cfg, msg, sizeof msg)) != GS_OK) spec_locate(&c->origin, msg, err, errlen);
     return st;
@@ -228,7 +212,7 @@ static gs_status start_from_job(const shoot_args *a, shoot_config_src *c, branch
     if (!a->spec) {
         /* the run's configuration with this command's [shoot] and --set on top */
         job.shoot = c->cfg.shoot;
-        for (int i = 0; i < a->n_sets && st == GS_OK; i++) st = apply_set(&job, &c->origin, a->sets[i], err, errlen);
+        for (int i = 0; i < a->sets.n && st == GS_OK; i++) st = apply_set(&job, &c->origin, a->sets.item[i], err, errlen);
         if (st != GS_OK) return st;
         c->cfg = job;
     }
@@ -581,8 +565,8 @@ static gs_status write_manifest(int argc, char **argv, const shoot_args *a, cons
     for (size_t i = 0; i < config_key_count() && i < SPEC_MAX_KEYS; i++)
         given[i] = c->origin.line[i] > 0 || c->origin.option[i] != NULL;
     const manifest_info mi = {.command = "shoot", .version = GEARSWEEP_VERSION, .command_line = cmdline,
-                              .spec_path = a->spec, .spec_text = c->text, .spec_len = c->len, .sets = a->sets,
-                              .n_sets = a->n_sets, .job = a->job, .direction = a->direction,
+                              .spec_path = a->spec, .spec_text = c->text, .spec_len = c->len, .sets = a->sets.item,
+                              .n_sets = a->sets.n, .job = a->job, .direction = a->direction,
                               .from = a->from_dir ? a->from_dir : a->attractors};
     return manifest_write_config(a->out_dir, &mi, &c->cfg, given, err, errlen);
 }
@@ -754,7 +738,7 @@ int cli_shoot(int argc, char **argv)
         if (c.have_plan) plan_free(&c.plan);
         return gs_status_exit_code(st);
     }
-    pl.threads = a.threads;
+    pl.threads = (int)a.threads;
     const char *param = pl.param->name;
     if (c.cfg.shoot.curve_param > 0) {
         rc = bifcurves_command(&pl, a.out_dir, err, sizeof err);

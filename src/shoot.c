@@ -467,7 +467,7 @@ static gs_status newton_step(shoot_problem *sp, const newton_ctx *c, const doubl
 #define NEWTON_MAX_STEP 4.0
 /* A residual within this factor of tol that no step along Newton's direction lowers is
  * accepted as converged. */
-#define NEWTON_NOISE_FACTOR 100.0
+#define NEWTON_NOISE_FACTOR 10.0
 
 /* Newton from S (and *lambda when tan): the orbit equations, the axial-centre condition
  * when floating (target: the guess's value), the arclength condition when tan; a line
