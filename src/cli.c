@@ -243,7 +243,7 @@ static void print_range(const config_key *k, const char *bar, char *buf, size_t 
 {
     int choices = 0;
     while (k->type == KEY_ENUM && k->choices[choices]) choices++;
-    if (choices > 8) {
+    if (choices > 10) {
         /* a list of keys (shoot.param): its help says which */
         snprintf(buf, n, "%s%s… (%d keys)", k->choices[0], bar, choices);
     } else if (k->type == KEY_ENUM) {

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Plain `gearsweep params` (what a terminal shows): every [model] and [run] key's line holds
+# Plain `gearsweep params` (what a terminal shows): every key's line (by section) holds
 # its range exactly as `params --markdown` gives it, and the columns (value, unit, range,
 # meaning) start at the same character column on every line — counted in characters, so
 # that units written in UTF-8 (μm, kg m²) line up with ASCII ones.  Same for [derived].
@@ -20,11 +20,13 @@ def check(ok, msg):
     print(("PASS: " if ok else "FAIL: ") + msg)
     fails += not ok
 # Markdown rows of the key tables: | `key` | symbol | unit | value | range | meaning |
-keys = {}
+keys, md_section = {}, None
 for row in md:
+    if row.startswith("**["):
+        md_section = row.split("**")[1]
     cells = [c.strip() for c in row.split(" | ")]
     if row.startswith("| `") and len(cells) == 6:
-        keys[cells[0].strip("|` ")] = (cells[2], cells[3], cells[4].replace("\\|", "|"), cells[5].rstrip(" |"))
+        keys[(md_section, cells[0].strip("|` "))] = (cells[2], cells[3], cells[4].replace("\\|", "|"), cells[5].rstrip(" |"))
 check(len(keys) > 30, "%d keys in the Markdown tables" % len(keys))
 section, starts, missing = None, {}, []
 for line in plain:
@@ -32,8 +34,8 @@ for line in plain:
         section = line.split("]")[0] + "]"
         continue
     name = line.split("=")[0].strip()
-    if section in ("[model]", "[run]", "[hbm]") and name in keys:
-        unit, value, rng, meaning = keys[name]
+    if section in ("[model]", "[run]", "[hbm]", "[shoot]") and (section, name) in keys:
+        unit, value, rng, meaning = keys[(section, name)]
         cols = []
         pos = 0
         for field in (value, unit, rng, meaning):
@@ -47,9 +49,9 @@ for line in plain:
             cols.append(i)  # str indices count code points, not bytes
             pos = i + len(field)
         starts.setdefault(section, []).append((name, cols))
-        keys[name] = None
+        keys[(section, name)] = None
 check(not missing, "every line shows value, unit, range and meaning%s" % ("" if not missing else ": " + "; ".join(missing[:3])))
-left = [k for k, v in keys.items() if v is not None]
+left = ["%s %s" % k for k, v in keys.items() if v is not None]
 check(not left, "every key of --markdown is listed%s" % (": missing " + ", ".join(left) if left else ""))
 for section, rows in starts.items():
     for f, what in enumerate(("value", "unit", "range", "meaning")):
