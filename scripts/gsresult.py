@@ -122,6 +122,31 @@ def load_orbit(run_dir):
     return load_npy(os.path.join(run_dir, "orbit.npy"))
 
 
+def is_shoot_dir(run_dir):
+    """A `gearsweep shoot -o DIR` directory (branch.csv, no summary.csv)."""
+    return os.path.isfile(os.path.join(run_dir, "branch.csv")) and not os.path.isfile(summary_path(run_dir))
+
+
+def read_shoot(run_dir):
+    """The files of `gearsweep shoot -o DIR`: {"branch": rows of branch.csv, "branches":
+    rows of branches.csv, "bifurcations": rows of bifurcations.csv, "poincare": the array of
+    poincare.npy ([slice, value,] branch, point, k, parameter, the 10 states at k T_c, SI),
+    "param": the continuation parameter's column name, "slices": whether rows lead with a
+    slice and its curve_param value; "curves": rows of bifurcation_curves.csv or None}
+    (OSError, ValueError when a file is unreadable)."""
+    d = {"branch": read_csv(os.path.join(run_dir, "branch.csv")),
+         "branches": read_csv(os.path.join(run_dir, "branches.csv")),
+         "bifurcations": read_csv(os.path.join(run_dir, "bifurcations.csv")),
+         "poincare": load_npy(os.path.join(run_dir, "poincare.npy"))}
+    head = read_csv_table(os.path.join(run_dir, "branch.csv"))[0]
+    d["slices"] = head[0] == "slice"
+    d["curve_param"] = head[1] if d["slices"] else None
+    d["param"] = head[5] if d["slices"] else head[3]
+    path = os.path.join(run_dir, "bifurcation_curves.csv")
+    d["curves"] = read_csv(path) if os.path.isfile(path) else None
+    return d
+
+
 def timeseries_path(run_dir, job=None, direction=None):
     """DIR/timeseries.npy of a sim (job None), else DIR/timeseries_<job>[_<direction>].npy."""
     if job is None:

@@ -40,6 +40,10 @@ Kinds of figure (one subcommand each; `all` draws every kind the directory suppo
                points marked (one panel per sweep point, --where picks one)
   fractions    a [basins] run after `gearsweep attractors DIR`: each attractor's share of
                the starts against the swept parameter, stacked
+  curves       `gearsweep shoot` with curve_param: the bifurcation curves in two parameters
+               (bifurcation_curves.csv), with --map RUNDIR over that grid sweep's `dynamics`
+The bifurcation kind's --branches SHOOTDIR draws a `gearsweep shoot` directory's branches over
+the Poincaré dots (stable solid, unstable dashed, bifurcations marked and labelled).
 
 Examples:
   plot.py all out/speed                               every figure, into out/speed/
@@ -48,6 +52,8 @@ Examples:
   plot.py phase out/smoke --job 3 -o phase.png --size 6x6 --dpi 150
   plot.py map out/speed_clearance --stat rms
   plot.py frf out/hbm --obs y_p,delta_y_h2_um
+  plot.py bifurcation out/speed --branches out/shoot
+  plot.py curves out/curves --map out/speed_backlash
   plot.py time out/smoke --where speed_rpm=800 --where bearing_clearance_um=20 --whole
   make plot RUN=out/speed [PLOT_KIND=bifurcation] [PLOT_ARGS='--coord z_p']
 
@@ -570,6 +576,169 @@ def draw_lyapunov(ax_diagram, ax, summ, gmask, pos, dirs):
                   loc="upper left", fontsize=7, ncol=len(present), title="dynamics (background)", title_fontsize=7)
 
 
+# Markers of the bifurcations a `shoot` directory located (bifurcations.csv `kind`).
+BIF_MARK = {"fold": ("s", "C2", "F"), "pd": ("D", "C3", "PD"), "ns": ("^", "C4", "NS"),
+            "graze": ("v", "C1", "G"), "bp": ("o", "C5", "BP")}
+
+
+def shoot_coord(states, coord):
+    """A coordinate of shoot's stroboscopic states (rows of 10, SI), shown units; δ_y at
+    phase 0 is y_p − y_g + x (e(t) vanishes at whole mesh periods, MODEL.md §3, §5)."""
+    scale, _ = coord_scale(coord)
+    if coord == "delta_y":
+        return (states[:, 0] - states[:, 2] + states[:, 4]) * scale
+    if coord not in gsresult.STATES:
+        raise UserError("--branches: %s is not a state a shoot directory keeps (%s, delta_y)"
+                        % (coord, " ".join(gsresult.STATES)))
+    return states[:, gsresult.STATES.index(coord)] * scale
+
+
+def draw_branches(ax, shoot_dir, axis, coord, where=()):
+    """The branches of `gearsweep shoot -o SHOOTDIR` over a diagram: each branch's
+    stroboscopic points (p curves for period p) against the parameter, solid where the orbit
+    is stable (max |μ| < 1) and dashed where not; its located bifurcations marked and
+    labelled with their parameter.  Returns the number of branches drawn."""
+    try:
+        d = gsresult.read_shoot(shoot_dir)
+    except (OSError, ValueError, UnicodeDecodeError, IndexError) as e:
+        raise UserError("--branches %s: not a readable `gearsweep shoot` directory (%s)" % (shoot_dir, e))
+    if d["param"] != axis:
+        raise UserError("--branches %s: its branches are in %s, the diagram's axis is %s"
+                        % (shoot_dir, d["param"], axis))
+    if d["slices"]:
+        raise UserError("--branches %s: a two-parameter run (curve_param): draw it with `plot.py curves`" % shoot_dir)
+    pc = d["poincare"]
+    if pc.ndim != 2 or pc.shape[1] != 14:
+        raise UserError("--branches %s: poincare.npy has %s columns, not 14" % (shoot_dir, pc.shape[1:]))
+    stable = {}
+    for r in d["branch"]:
+        stable[(int(r["branch"]), int(r["point"]))] = r["stable"] == "1"
+    dup = set(int(r["branch"]) for r in d["branches"] if r["duplicate"] == "1")
+    drawn = 0
+    for b in sorted(set(pc[:, 0].astype(int))):
+        if b in dup:
+            continue
+        rows = pc[pc[:, 0] == b]
+        colour = "C%d" % (drawn % 10 if drawn % 10 not in (3, 1) else (drawn + 5) % 10)
+        for k in sorted(set(rows[:, 2].astype(int))):
+            rk = rows[rows[:, 2] == k]
+            x, y = rk[:, 3], shoot_coord(rk[:, 4:14], coord)
+            st = np.array([stable.get((b, int(i)), False) for i in rk[:, 1]])
+            # runs of one stability, each drawn to the next point so that the line is unbroken
+            start = 0
+            for i in range(1, len(x) + 1):
+                if i == len(x) or st[i] != st[start]:
+                    j = min(i + 1, len(x))
+                    ax.plot(x[start:j], y[start:j], "-" if st[start] else "--", color=colour, lw=1.4,
+                            label=None, zorder=3)
+                    start = i
+        drawn += 1
+    n_marked = 0
+    for r in d["bifurcations"]:
+        if int(r["branch"]) in dup or r["kind"] not in BIF_MARK or not r[axis]:
+            continue
+        marker, colour, short = BIF_MARK[r["kind"]]
+        lam = float(r[axis])
+        yv = shoot_coord(np.array([[float(r.get(c + "_um", "nan") or "nan") * 1e-6 for c in ("y_p", "z_p", "y_g")]
+                                   + [0.0] + [float(r.get("x_um", "nan") or "nan") * 1e-6] + [0.0] * 5]), coord)[0] \
+            if coord in ("y_p", "z_p", "y_g", "x", "delta_y") else None
+        if yv is None or not math.isfinite(yv):
+            continue
+        ax.plot([lam], [yv], marker, color=colour, ms=6, mec="k", mew=0.6, zorder=5)
+        # labels of neighbouring points alternate above and below
+        ax.annotate("%s %.6g" % (short, lam), (lam, yv), xytext=(3, 4 if n_marked % 2 == 0 else -9),
+                    textcoords="offset points", fontsize=6, color=colour, zorder=6)
+        n_marked += 1
+    return drawn
+
+
+def branch_legend(ax):
+    """Legend entries for the branch overlay: the line styles and the markers."""
+    from matplotlib.lines import Line2D
+    h = [Line2D([], [], color="k", ls="-", label="stable orbit (shooting)"),
+         Line2D([], [], color="k", ls="--", label="unstable orbit")]
+    h += [Line2D([], [], ls="", marker=m, color=c, mec="k", label={"F": "fold", "PD": "period doubling",
+                                                                      "NS": "Neimark–Sacker", "G": "grazing",
+                                                                      "BP": "branch point"}[t])
+          for m, c, t in BIF_MARK.values()]
+    return h
+
+
+# the map under the curves: the `dynamics` verdict of each job (periodic unshaded)
+DYNAMICS_MAP = [("periodic", "#ffffff"), ("quasiperiodic", "#7fbf7f"), ("chaotic", "#f4a582"),
+                ("undetermined", "#bdbdbd"), ("failed", "#000000")]
+
+
+def plot_curves(shoot_dir, args, out):
+    """Bifurcation curves in two parameters (`gearsweep shoot` with curve_param): each
+    curve of bifurcation_curves.csv through its points in order, coloured by its kind; with
+    --map RUNDIR over the map of that sweep's `dynamics` (a grid of the same two axes)."""
+    try:
+        d = gsresult.read_shoot(shoot_dir)
+    except (OSError, ValueError, UnicodeDecodeError, IndexError) as e:
+        raise UserError("%s: not a readable `gearsweep shoot` directory (%s)" % (shoot_dir, e))
+    if d["curves"] is None:
+        raise UserError("%s: no bifurcation_curves.csv (a shoot run with curve_param)" % shoot_dir)
+    p1, p2 = d["param"], d["curve_param"]
+    fig, axs = out.figure(1, 1)
+    ax = axs[0][0]
+    handles = []
+    from matplotlib.patches import Patch
+    from matplotlib.lines import Line2D
+    if args.map:
+        summ = Summary(os.path.join(args.map, "summary.csv"))
+        for a in (p1, p2):
+            if a not in summ.axes:
+                raise UserError("--map %s: no axis %s (its axes: %s)" % (args.map, a, ", ".join(summ.axes)))
+        if not summ.has("dynamics"):
+            raise UserError("--map %s: no dynamics column (run the sweep with lyapunov ≥ 1)" % args.map)
+        xs = np.array([to_float(v) for v in summ.raw[p1]])
+        ys = np.array([to_float(v) for v in summ.raw[p2]])
+        ux, uy = np.unique(xs), np.unique(ys)
+        names = [n for n, _ in DYNAMICS_MAP]
+        Z = np.full((len(uy), len(ux)), np.nan)
+        for i in range(summ.n):
+            if summ.directions()[i] == "down":
+                continue  # the up branch's verdict (the lower one of a continuation = both sweep is alike)
+            v = summ.raw["dynamics"][i] if summ.ok[i] else "failed"
+            Z[np.searchsorted(uy, ys[i]), np.searchsorted(ux, xs[i])] = names.index(v) if v in names else 3
+        from matplotlib.colors import ListedColormap, BoundaryNorm
+        cmap = ListedColormap([c for _, c in DYNAMICS_MAP])
+        norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, len(names))
+        xe, _ = cell_edges(ux)
+        ye, _ = cell_edges(uy)
+        ax.pcolormesh(xe, ye, np.ma.masked_invalid(Z), cmap=cmap, norm=norm, shading="flat", zorder=0)
+        present = sorted(set(int(z) for z in Z[np.isfinite(Z)]))
+        handles += [Patch(facecolor=DYNAMICS_MAP[j][1], edgecolor="0.5", label=DYNAMICS_MAP[j][0]) for j in present]
+    kinds = {"pd": ("C3", "period doubling"), "fold": ("C2", "fold"), "ns": ("C4", "Neimark–Sacker"),
+             "graze": ("C1", "grazing")}
+    styles = {1: "-", 2: "--", 4: ":", 8: "-."}
+    curves = {}
+    for r in d["curves"]:
+        curves.setdefault(int(r["curve"]), []).append(r)
+    seen = set()
+    for c, rows in sorted(curves.items()):
+        kind = rows[0]["kind"]
+        colour, text = kinds.get(kind, ("k", kind))
+        per = int(rows[0]["period"])
+        x = [float(r[p1]) for r in rows]
+        y = [float(r[p2]) for r in rows]
+        if rows[0]["closed"] == "1":
+            x.append(x[0]), y.append(y[0])
+        ax.plot(x, y, styles.get(per, "-"), color=colour, lw=1.4, marker="." if len(x) < 3 else None, ms=4, zorder=3)
+        if (kind, per) not in seen:
+            seen.add((kind, per))
+            handles.append(Line2D([], [], color=colour, ls=styles.get(per, "-"), label="%s, period %d" % (text, per)))
+    ax.set_xlabel(label(p1))
+    ax.set_ylabel(label(p2))
+    ax.grid(True, lw=0.3, alpha=0.5)
+    if handles:
+        ax.legend(handles=handles, loc="best", fontsize=7)
+    fig.suptitle("Bifurcation curves in %s and %s%s" % (NAMES.get(p1, p1), NAMES.get(p2, p2),
+                                                        " over the map of the sweep's dynamics" if args.map else ""))
+    out.save(fig, "curves")
+
+
 def plot_bifurcation(run_dir, summ, args, out):
     axis = pick_axis(summ, args)
     coord = args.coord
@@ -618,8 +787,14 @@ def plot_bifurcation(run_dir, summ, args, out):
             ax.set_title(desc, loc="left", fontsize=8)
         ax.set_ylabel(ts_label(coord, len(groups)))
         ax.grid(True, lw=0.3, alpha=0.5)
-        if ax.get_legend_handles_labels()[1]:
-            ax.legend(loc="best", markerscale=max(1.0, 5.0 / math.sqrt(args.dot_size)), title="continuation")
+        extra = []
+        if getattr(args, "branches", None):
+            draw_branches(ax, args.branches, axis, coord)
+            extra = branch_legend(ax)
+        h = ax.get_legend_handles_labels()[0]
+        if h or extra:
+            ax.legend(handles=h + extra, loc="best", markerscale=max(1.0, 5.0 / math.sqrt(args.dot_size)) if h else 1.0,
+                      title="continuation" if h else None, fontsize=7)
     if drawn == 0:
         pyplot().close(fig)
         raise UserError("%s: no Poincaré sample belongs to the selected jobs" % os.path.join(run_dir, "poincare.npy"))
@@ -1572,6 +1747,9 @@ def build_parser():
     s.add_argument("--lyapunov", action="store_true",
                    help="λ₁ ± its uncertainty in a panel under the diagram, backgrounds shaded by dynamics "
                    "(a run with lyapunov ≥ 1)")
+    s.add_argument("--branches", metavar="SHOOTDIR",
+                   help="draw the branches of `gearsweep shoot -o SHOOTDIR` over the dots: stable solid, "
+                   "unstable dashed, bifurcations marked and labelled")
 
     s = sub.add_parser("amplitude", help="a statistic of observables vs the swept parameter")
     common(s)
@@ -1620,6 +1798,12 @@ def build_parser():
                    help="comma-separated observables (%s) or frf.csv columns (e.g. delta_y_h2_um); "
                    "default y_p,z_p" % " ".join(OBS))
     s.add_argument("--stat", choices=["p2p", "mean"], default="p2p", help="default p2p")
+
+    s = sub.add_parser("curves", help="`gearsweep shoot` with curve_param: the bifurcation curves in two "
+                       "parameters, over a sweep's map of dynamics")
+    common(s)
+    s.add_argument("--map", metavar="RUNDIR", help="a grid sweep of the same two axes with lyapunov ≥ 1: its "
+                   "`dynamics` drawn under the curves")
 
     s = sub.add_parser("basins", help="[basins] grid after `gearsweep attractors`: the starting plane "
                        "coloured by attractor")
@@ -1701,6 +1885,11 @@ def main(argv=None):
         if not os.path.isdir(run_dir):
             raise UserError("%s: no such directory" % run_dir)
         out = Out(args, run_dir)
+        if args.kind == "curves":
+            plot_curves(run_dir, args, out)
+            for path in out.written:
+                print(path)
+            return 0
         if is_hbm_dir(run_dir) or args.kind == "frf":
             if args.kind not in ("frf", "all"):
                 raise UserError("%s: a `gearsweep hbm` directory (frf.csv, no summary.csv): draw it with "

@@ -72,8 +72,14 @@ static void run_task(const branch_plan *pl, const branch_start *starts, const br
     shoot_options so = pl->shoot;
     so.period = par ? 2 * par->curve.period : starts[t->start].period;
     so.segments = par ? 2 * par->curve.m : pl->shoot.segments;
+    /* the problem made at the branch's first parameter value: the period and the state
+     * scales are those of its first orbit */
+    gs_config cfg = pl->cfg;
+    char value[64];
+    snprintf(value, sizeof value, "%.17g", par ? pd->lambda : starts[t->start].lambda);
     shoot_problem *sp = NULL;
-    gs_status st = shoot_create(&sp, &pl->cfg, pl->param, &so, err, sizeof err);
+    gs_status st = config_set(&cfg, "model", pl->param->name, value, err, sizeof err);
+    if (st == GS_OK) st = shoot_create(&sp, &cfg, pl->param, &so, err, sizeof err);
     if (st == GS_OK && !par) {
         double *S = malloc(shoot_unknowns(sp) * sizeof *S);
         if (!S) st = gs_fail(err, sizeof err, GS_ERR_NOMEM, "out of memory");
