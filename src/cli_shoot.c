@@ -210,11 +210,13 @@ static gs_status start_from_job(const shoot_args *a, shoot_config_src *c, branch
     gs_config job;
     if ((st = plan_config(s, (size_t)a->job, &job, err, errlen)) != GS_OK) return st;
     if (!a->spec) {
-        /* the run's configuration with this command's [shoot] and --set on top */
-        job.shoot = c->cfg.shoot;
-        for (int i = 0; i < a->sets.n && st == GS_OK; i++) st = apply_set(&job, &c->origin, a->sets.item[i], err, errlen);
+        /* the run's configuration with this command's [shoot] and --set on top (a --set of
+         * a [model] key then makes it another model than the job's: refused below) */
+        gs_config run = job;
+        run.shoot = c->cfg.shoot;
+        for (int i = 0; i < a->sets.n && st == GS_OK; i++) st = apply_set(&run, &c->origin, a->sets.item[i], err, errlen);
         if (st != GS_OK) return st;
-        c->cfg = job;
+        c->cfg = run;
     }
     const config_key *param = config_find("model", shoot_param_names[c->cfg.shoot.param]);
     char what[4200];
