@@ -6,7 +6,8 @@
  * Part of the CLI layer (it prints).  Reads [model], [run] and [shoot] from SPEC and --set
  * (a bare KEY that names a [shoot] key is that key: from, to, step, …); the starts come
  * from shoot.start (a transient from rest, a close return, harmonic balance), from a
- * sweep's job (--from RUNDIR --job N: its final state in the journal), or from the
+ * sweep's jobs (--from RUNDIR --job N …: their final states in the journal, each with the
+ * period its summary.csv row detected), or from the
  * attractors of a [basins] run (--attractors DIR: each representative job run again from
  * its own start).  A start whose configuration differs from this run's in a [model] key
  * other than the continuation parameter is refused: its state is another model's.
@@ -53,7 +54,8 @@ typedef struct {
     int force;
     long threads;
     const char *from_dir;       /* --from RUNDIR */
-    long job;                   /* --job N (−1: none) */
+    cli_list jobs;              /* --job N, repeatable */
+    long job;                   /* the first of them (−1: none) */
     const char *direction;      /* --direction up|down */
     const char *attractors;     /* --attractors DIR */
     long attr_point, attr_id;   /* --attractor POINT:ID (−1: every one) */
@@ -81,8 +83,7 @@ static int parse_shoot_args(int argc, char **argv, shoot_args *a)
         {.name = "--force", .kind = CLI_FLAG, .to = &a->force},
         {.name = "-j", .kind = CLI_COUNT, .to = &a->threads, .needs = "a thread count", .lo = 1, .hi = 4096},
         {.name = "--from", .kind = CLI_TEXT, .to = &a->from_dir, .needs = "a run directory"},
-        {.name = "--job", .kind = CLI_COUNT, .to = &a->job, .needs = "a job id (0, 1, …: expand lists them)",
-         .lo = 0, .hi = 1e15},
+        {.name = "--job", .kind = CLI_LIST, .to = &a->jobs, .needs = "a job id (0, 1, …: expand lists them)"},
         {.name = "--direction", .kind = CLI_TEXT, .to = &a->direction, .needs = "up or down", .choices = directions},
         {.name = "--attractors", .kind = CLI_TEXT, .to = &a->attractors,
          .needs = "the directory of a [basins] run (its attractors.csv)"},
@@ -98,6 +99,12 @@ static int parse_shoot_args(int argc, char **argv, shoot_args *a)
     if (cli_options_parse(&c, argc, argv, 2, err, sizeof err) != GS_OK) bad = err;
     a->spec = spec.n ? spec.item[0] : NULL;
     a->attr_point = attr[0], a->attr_id = attr[1];
+    for (int i = 0; !bad && i < a->jobs.n; i++) {
+        char *end;
+        const long j = strtol(a->jobs.item[i], &end, 10);
+        if (!*a->jobs.item[i] || *end || j < 0) bad = "--job needs a job id (0, 1, …: expand lists them)";
+        if (i == 0) a->job = j;
+    }
     if (!bad && (a->from_dir != NULL) != (a->job >= 0)) bad = "--from RUNDIR and --job N go together";
     if (!bad && a->direction && !a->from_dir) bad = "--direction goes with --from RUNDIR --job N";
     if (!bad && a->from_dir && a->attractors) bad = "--from and --attractors are two kinds of start: give one";
@@ -194,42 +201,8 @@ static gs_status job_state(const sweep_plan *plan, const char *dir, size_t job, 
     return cfg->run.transient == TRANSIENT_AUTO ? GS_OK : shoot_start_advance(cfg, t_to, s, err, errlen);
 }
 
-/* --from RUNDIR --job N: job N's configuration (SPEC must agree with it) and final state. */
-static gs_status start_from_job(const shoot_args *a, shoot_config_src *c, branch_start *st0, char *err, size_t errlen)
-{
-    char spec[4096];
-    snprintf(spec, sizeof spec, "%s/spec.ini", a->from_dir);
-    gs_status st = plan_load(spec, 10000000, &c->plan, err, errlen);
-    c->have_plan = 1;
-    if (st != GS_OK) return st;
-    const sweep_plan *s = &c->plan;
-    if ((size_t)a->job >= s->n_jobs)
-        return gs_fail(err, errlen, GS_ERR_INPUT, "--job %ld: %s has jobs 0 … %zu", a->job, spec, s->n_jobs - 1);
-    if (s->n_dir == 2 && !a->direction)
-        return gs_fail(err, errlen, GS_ERR_INPUT, "--job %ld: the run went up and down: say --direction up or down", a->job);
-    gs_config job;
-    if ((st = plan_config(s, (size_t)a->job, &job, err, errlen)) != GS_OK) return st;
-    if (!a->spec) {
-        /* the run's configuration with this command's [shoot] and --set on top (a --set of
-         * a [model] key then makes it another model than the job's: refused below) */
-        gs_config run = job;
-        run.shoot = c->cfg.shoot;
-        for (int i = 0; i < a->sets.n && st == GS_OK; i++) st = apply_set(&run, &c->origin, a->sets.item[i], err, errlen);
-        if (st != GS_OK) return st;
-        c->cfg = run;
-    }
-    const config_key *param = config_find("model", shoot_param_names[c->cfg.shoot.param]);
-    char what[4200];
-    snprintf(what, sizeof what, "--from %s --job %ld", a->from_dir, a->job);
-    if ((st = same_model(&c->cfg, &job, param, what, err, errlen)) != GS_OK) return st;
-    st0->lambda = config_get_user(&job, param);
-    st0->period = c->cfg.shoot.period;
-    snprintf(st0->label, sizeof st0->label, "job %ld%s%s", a->job, a->direction ? " " : "", a->direction ? a->direction : "");
-    return job_state(s, a->from_dir, (size_t)a->job, a->direction && !strcmp(a->direction, "down"), &job, st0->state,
-                     err, errlen);
-}
-
-/* The fields of a CSV line without quotes (attractors.csv's), in place. */
+/* The fields of a CSV line without quotes (attractors.csv's, summary.csv's first columns),
+ * in place. */
 static int split_fields(char *line, char **f, int max)
 {
     int n = 0;
@@ -241,6 +214,82 @@ static int split_fields(char *line, char **f, int max)
         p = c + 1;
     }
     return n;
+}
+
+/* The period summary.csv of DIR reports for the unit (job, down) — its stroboscopic
+ * period, the common period where poincare = auto —, or 0 when it has none (aperiodic,
+ * not determined, no file). */
+static int unit_period(const char *dir, long job, int down)
+{
+    char path[4096], line[8192], *f[512];
+    snprintf(path, sizeof path, "%s/summary.csv", dir);
+    FILE *fp = fopen(path, "r");
+    if (!fp) return 0;
+    int cj = -1, cd = -1, cp = -1, nf = 0, period = 0;
+    if (fgets(line, sizeof line, fp)) {
+        line[strcspn(line, "\r\n")] = '\0';
+        nf = split_fields(line, f, 512);
+        for (int i = 0; i < nf; i++) {
+            if (!strcmp(f[i], "job")) cj = i;
+            if (!strcmp(f[i], "direction")) cd = i;
+            if (!strcmp(f[i], "period")) cp = i;
+        }
+    }
+    while (cj >= 0 && cp >= 0 && fgets(line, sizeof line, fp)) {
+        line[strcspn(line, "\r\n")] = '\0';
+        if (split_fields(line, f, 512) < nf || strtol(f[cj], NULL, 10) != job) continue;
+        if (cd >= 0 && strcmp(f[cd], down ? "down" : "up")) continue;
+        period = (int)strtol(f[cp], NULL, 10);
+        break;
+    }
+    fclose(fp);
+    return period > 0 && period <= 64 ? period : 0;
+}
+
+/* --from RUNDIR --job N …: each job's final state (SPEC must agree with the run's
+ * configuration; without SPEC the run's is this one's), with the period summary.csv gives
+ * it (else shoot.period). */
+static gs_status starts_from_jobs(const shoot_args *a, shoot_config_src *c, branch_start **starts, int *n, char *err,
+                                  size_t errlen)
+{
+    char spec[4096];
+    snprintf(spec, sizeof spec, "%s/spec.ini", a->from_dir);
+    gs_status st = plan_load(spec, 10000000, &c->plan, err, errlen);
+    c->have_plan = 1;
+    if (st != GS_OK) return st;
+    const sweep_plan *s = &c->plan;
+    if (s->n_dir == 2 && !a->direction)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "--job %ld: the run went up and down: say --direction up or down", a->job);
+    if (!(*starts = calloc((size_t)a->jobs.n, sizeof **starts))) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
+    const int down = a->direction && !strcmp(a->direction, "down");
+    for (int i = 0; i < a->jobs.n && st == GS_OK; i++) {
+        const long jn = strtol(a->jobs.item[i], NULL, 10);
+        if ((size_t)jn >= s->n_jobs)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "--job %ld: %s has jobs 0 … %zu", jn, spec, s->n_jobs - 1);
+        gs_config job;
+        if ((st = plan_config(s, (size_t)jn, &job, err, errlen)) != GS_OK) return st;
+        if (!a->spec && i == 0) {
+            /* the run's configuration with this command's [shoot] and --set on top (a --set
+             * of a [model] key then makes it another model than the job's: refused below) */
+            gs_config run = job;
+            run.shoot = c->cfg.shoot;
+            for (int k = 0; k < a->sets.n && st == GS_OK; k++) st = apply_set(&run, &c->origin, a->sets.item[k], err, errlen);
+            if (st != GS_OK) return st;
+            c->cfg = run;
+        }
+        const config_key *param = config_find("model", shoot_param_names[c->cfg.shoot.param]);
+        char what[4200];
+        snprintf(what, sizeof what, "--from %s --job %ld", a->from_dir, jn);
+        if ((st = same_model(&c->cfg, &job, param, what, err, errlen)) != GS_OK) return st;
+        branch_start *b = &(*starts)[i];
+        b->lambda = config_get_user(&job, param);
+        const int p = unit_period(a->from_dir, jn, down);
+        b->period = p > 0 ? p : c->cfg.shoot.period;
+        snprintf(b->label, sizeof b->label, "job %ld%s%s", jn, a->direction ? " " : "", a->direction ? a->direction : "");
+        st = job_state(s, a->from_dir, (size_t)jn, down, &job, b->state, err, errlen);
+        *n = i + 1;
+    }
+    return st;
 }
 
 /* --attractors DIR: one start per settled attractor row (or the one --attractor names),
@@ -288,6 +337,14 @@ static gs_status starts_from_attractors(const shoot_args *a, shoot_config_src *c
         }
         gs_config job;
         if ((st = plan_config(&c->plan, (size_t)rep, &job, err, errlen)) != GS_OK) break;
+        if (!a->spec && *n == 0) {
+            /* without SPEC the run's configuration, this command's [shoot] and --set on top */
+            gs_config run = job;
+            run.shoot = c->cfg.shoot;
+            for (int k = 0; k < a->sets.n && st == GS_OK; k++) st = apply_set(&run, &c->origin, a->sets.item[k], err, errlen);
+            if (st != GS_OK) break;
+            c->cfg = run;
+        }
         char what[4200];
         snprintf(what, sizeof what, "%s:%d (job %ld)", path, row, rep);
         if ((st = same_model(&c->cfg, &job, param, what, err, errlen)) != GS_OK) break;
@@ -705,11 +762,13 @@ static gs_status make_starts(const shoot_args *a, shoot_config_src *c, const bra
     }
     if (a->attractors) {
         st = starts_from_attractors(a, c, starts, n, err, errlen);
+    } else if (a->from_dir) {
+        st = starts_from_jobs(a, c, starts, n, err, errlen);
     } else {
         *starts = calloc(1, sizeof **starts);
         if (!*starts) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
         *n = 1;
-        st = a->from_dir ? start_from_job(a, c, *starts, err, errlen) : start_own(&c->cfg, pl->param, *starts, err, errlen);
+        st = start_own(&c->cfg, pl->param, *starts, err, errlen);
     }
     for (int i = 0; i < *n && st == GS_OK; i++) st = branches_check_start(pl, (*starts)[i].lambda, err, errlen);
     return st;
@@ -732,7 +791,7 @@ int cli_shoot(int argc, char **argv)
     if (st == GS_OK) st = manifest_prepare_dir(a.out_dir, "shoot", a.force, err, sizeof err);
     const double t0 = wallclock_seconds();
     if (st == GS_OK) st = make_starts(&a, &c, &pl, &starts, &n_starts, err, sizeof err);
-    if (st == GS_OK && a.from_dir && !a.spec) st = branches_plan(&c.cfg, &pl, err, sizeof err);
+    if (st == GS_OK && (a.from_dir || a.attractors) && !a.spec) st = branches_plan(&c.cfg, &pl, err, sizeof err);
     if (st != GS_OK) {
         fprintf(stderr, "gearsweep: shoot: %s\n", err);
         free(starts);
