@@ -5,8 +5,9 @@
  * Method: one continuation per value of λ₂ on the grid curve_from : curve_step : curve_to
  * (a slice; the slices in parallel, each from its own start), then the slices' points of
  * each kind (and period, and for a grazing its contact) joined into curves:
- *  - between neighbouring slices points are paired nearest first (within 15 % of the λ₁
- *    range);
+ *  - between neighbouring slices the points are paired in their order along λ₁ (curves of
+ *    one kind do not cross), at the least total displacement, a point left over costing
+ *    half the λ₁ range;
  *  - points left over on one side come in neighbours along λ₁: such a pair is a curve
  *    that turns in λ₂ between the slices (two doublings that merge and vanish, a cusp of
  *    two folds).  The turn is joined, not cut: it is refined by bisection in λ₂ (a slice

@@ -10,9 +10,11 @@
 
 #include "shoot_start.h"
 
-/* Points of neighbouring slices farther apart than this fraction of the λ₁ range are not
- * the same curve. */
-#define MATCH_FRACTION 0.15
+/* The cost of a point of one slice left without a partner in the next, in units of the
+ * λ₁ range: a pair is preferred to two such points unless they lie a whole range apart. */
+#define UNPAIRED_COST 0.5
+
+enum { MAX_PER_SLICE = 64 };
 
 void bifcurves_free(bif_slice *s, int n_s, bif_curve *c, int n_c)
 {
@@ -136,24 +138,39 @@ typedef struct {
     double l1a, l1b, lo, hi;
 } turn;
 
-/* Greedy nearest-first pairing of A (na, sorted) and B: match[i] = j or −1. */
-static void pair_nearest(const double *A, int na, const double *B, int nb, double range, int *ma, int *mb)
+/* The pairing of A (na, ascending) with B (nb, ascending) that keeps their order (curves
+ * of one kind do not cross) at the least cost: |A_i − B_j| / range per pair, UNPAIRED_COST
+ * per point left over (edit-distance dynamic programme).  ma[i] = j or −1, mb[j] = i or −1. */
+static void pair_in_order(const double *A, int na, const double *B, int nb, double range, int *ma, int *mb)
 {
+    double cost[MAX_PER_SLICE + 1][MAX_PER_SLICE + 1];
+    signed char how[MAX_PER_SLICE + 1][MAX_PER_SLICE + 1];
+    for (int i = 0; i <= na; i++)
+        for (int j = 0; j <= nb; j++) {
+            if (i == 0 || j == 0) {
+                cost[i][j] = UNPAIRED_COST * (i + j);
+                how[i][j] = i ? 1 : 2;
+                continue;
+            }
+            const double pair = cost[i - 1][j - 1] + fabs(A[i - 1] - B[j - 1]) / range;
+            const double skip_a = cost[i - 1][j] + UNPAIRED_COST, skip_b = cost[i][j - 1] + UNPAIRED_COST;
+            cost[i][j] = pair, how[i][j] = 0;
+            if (skip_a < cost[i][j]) cost[i][j] = skip_a, how[i][j] = 1;
+            if (skip_b < cost[i][j]) cost[i][j] = skip_b, how[i][j] = 2;
+        }
     for (int i = 0; i < na; i++) ma[i] = -1;
     for (int j = 0; j < nb; j++) mb[j] = -1;
-    for (;;) {
-        int bi = -1, bj = -1;
-        double best = MATCH_FRACTION * range;
-        for (int i = 0; i < na; i++)
-            for (int j = 0; j < nb; j++)
-                if (ma[i] < 0 && mb[j] < 0 && fabs(A[i] - B[j]) <= best) best = fabs(A[i] - B[j]), bi = i, bj = j;
-        if (bi < 0) return;
-        ma[bi] = bj;
-        mb[bj] = bi;
+    for (int i = na, j = nb; i > 0 || j > 0;) {
+        if (i > 0 && j > 0 && how[i][j] == 0) {
+            ma[i - 1] = j - 1, mb[j - 1] = i - 1;
+            i--, j--;
+        } else if (i > 0 && (j == 0 || how[i][j] == 1)) {
+            i--;
+        } else {
+            j--;
+        }
     }
 }
-
-enum { MAX_PER_SLICE = 64 };
 
 /* Leftovers of one side that are neighbours in λ₁ (no matched point between them) become
  * turn pairs: joined through a vertex between the slices, and reported in turns (may be
@@ -188,7 +205,7 @@ static int build_graph(const bif_slice *s, int n_s, const curve_key *k, double r
             if ((id[cur][j] = add_node(G, i, L[cur][j], s[i].value)) < 0) return -1;
         if (i == 0) continue;
         int ma[MAX_PER_SLICE], mb[MAX_PER_SLICE];
-        pair_nearest(L[prev], cnt[prev], L[cur], cnt[cur], range, ma, mb);
+        pair_in_order(L[prev], cnt[prev], L[cur], cnt[cur], range, ma, mb);
         for (int j = 0; j < cnt[prev]; j++)
             if (ma[j] >= 0) link_nodes(G, id[prev][j], id[cur][ma[j]]);
         if (pair_leftovers(G, id[prev], L[prev], cnt[prev], ma, s[i - 1].value, s[i].value, turns, n_turns, cap_turns) ||

@@ -46,8 +46,7 @@ static const struct {
      "harmonic balance ([hbm] keys): periodic solution, continued over hbm.from..to in\n"
      "      hbm.param; write DIR/frf.csv (one row per point), coeffs.npy, manifest.json\n"},
     {"shoot",
-     "shoot [SPEC] [--set KEY=VALUE ...] -o DIR [--force] [-j N] [--from RUNDIR --job N ... [--direction up|down]]\n"
-     "      [--attractors DIR [--attractor POINT:ID]]",
+     "shoot [SPEC] [--set KEY=VALUE ...] -o DIR [--force] [-j N] [--from RUNDIR --job N ... [--direction up|down] | --attractors DIR [--attractor POINT:ID]]",
      "periodic orbits by shooting ([shoot] keys): one, or branches in shoot.param over\n"
      "      shoot.from..to with their Floquet multipliers and bifurcations (and with shoot.curve_param,\n"
      "      the bifurcation curves in two parameters); write DIR/branch.csv, bifurcations.csv, states.npy, …\n"},
