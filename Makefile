@@ -35,8 +35,9 @@ $(BUILD)/tests/%: tests/%.c $(BUILD)/libgearsweep.a | $(BUILD)/tests
 $(BUILD)/tests:
 	mkdir -p $@
 
-# Single-job benchmarks: the integrator (scripts/bench.sh) and the Lyapunov exponents' cost (scripts/bench_lyapunov.sh).
-bench: $(BUILD)/bench_sim $(BUILD)/bench_lyapunov
+# Single-job benchmarks: the integrator (scripts/bench.sh), the Lyapunov exponents' cost
+# (scripts/bench_lyapunov.sh) and one shooting Newton iteration's (scripts/bench_shoot.sh).
+bench: $(BUILD)/bench_sim $(BUILD)/bench_lyapunov $(BUILD)/bench_shoot
 
 $(BUILD)/bench_sim: scripts/bench_sim.c $(BUILD)/libgearsweep.a
 	$(CC) $(CFLAGS) -MMD -MP $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
@@ -88,6 +89,10 @@ fuzz-ci:
 
 fuzz-cc:
 	@command -v $(FUZZ_CC) > /dev/null || { echo "make fuzz: $(FUZZ_CC) not found (Debian: apt-get install clang libclang-rt-14-dev)" >&2; exit 2; }
+
+# What one Newton iteration of shooting costs against one period's integration; scripts/bench_shoot.sh runs it.
+$(BUILD)/bench_shoot: scripts/bench_shoot.c $(BUILD)/libgearsweep.a
+	$(CC) $(CFLAGS) -MMD -MP $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
 
 # What the Lyapunov exponents cost against the job's integration; scripts/bench_lyapunov.sh runs it.
 $(BUILD)/bench_lyapunov: scripts/bench_lyapunov.c $(BUILD)/libgearsweep.a

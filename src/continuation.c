@@ -417,7 +417,10 @@ static gs_status push_bif(tracer *tr, bif_kind kind, double at, const cont_point
     f->info = pt->info;
     f->mu = NAN;
     f->rejoin = rejoin;
-    snprintf(f->contact, sizeof f->contact, "%s", contact ? contact : rejoin ? "meets its parent" : "");
+    if (rejoin)
+        snprintf(f->contact, sizeof f->contact, "meets period %d", (tr->p / 2) % 1000);
+    else
+        snprintf(f->contact, sizeof f->contact, "%s", contact ? contact : "");
     const size_t n = (size_t)tr->n, np = (size_t)tr->p * SHOOT_N;
     if (!(f->S = malloc((n + np) * sizeof *f->S))) return gs_fail(err, errlen, GS_ERR_NOMEM, "continuation: out of memory");
     memcpy(f->S, pt->S, n * sizeof *f->S);
@@ -652,7 +655,7 @@ static gs_status trace(tracer *tr, cont_point *a, char *err, size_t errlen)
             break;
         }
         if (rejoin) {
-            snprintf(b->end, sizeof b->end, "met the period-%d branch at its period doubling (%.10g)", tr->p / 2,
+            snprintf(b->end, sizeof b->end, "met the period-%d orbit at its period doubling (%.10g)", tr->p / 2,
                      b->bifs[b->nbif - 1].lambda);
             break;
         }
@@ -685,6 +688,9 @@ static void tracer_init(tracer *tr, shoot_problem *sp, const cont_options *o, co
     *tr = (tracer){.sp = sp, .o = o, .b = b, .n = (int)shoot_unknowns(sp), .p = shoot_period_count(sp)};
     b->period = tr->p;
     b->m = shoot_segments(sp);
+    /* an even period over an even number of segments: where its two halves meet, the
+     * branch reaches the doubling of the period-p/2 orbit it came from (or merges into) */
+    if (tr->p % 2 == 0 && b->m % 2 == 0) tr->m_half = b->m / 2;
     const double h0 = (o->step > 0 ? o->step : 0.01 * (o->to - o->from)) / o->lambda_ref;
     tr->h = h0;
     tr->h_min = h0 * STEP_MIN_FRACTION;
@@ -711,6 +717,7 @@ gs_status cont_trace(shoot_problem *sp, const double *S0, double lambda0, int di
     }
     if ((st = shoot_tangent(sp, a.S, tan0 ? 0 : dir, tan0, a.tan, err, errlen)) != GS_OK) goto done;
     if ((st = measure(&tr, &a, err, errlen)) != GS_OK) goto done;
+    if (tr.m_half > 0) tr.half_max = half_difference(&tr, &a);
     if ((st = push_point(&tr, &a, err, errlen)) != GS_OK) goto done;
     if (o->max_points <= 1)
         snprintf(b->end, sizeof b->end, "one orbit");
@@ -729,6 +736,7 @@ gs_status cont_switch_pd(shoot_problem *sp2, const cont_bif *pd, int m_parent, c
     tracer tr;
     tracer_init(&tr, sp2, o, b);
     tr.m_half = m_parent;
+    tr.half_max = 0;
     if (!pd->V || tr.n != 2 * m_parent * SHOOT_N)
         return gs_fail(err, errlen, GS_ERR_INTERNAL, "branch switching: not a doubling of this problem");
     const int half = m_parent * SHOOT_N;
