@@ -52,7 +52,7 @@ FUZZ_CFLAGS  := -std=c11 -D_GNU_SOURCE -Wall -Wextra -Iinclude -g -O1 -fno-omit-
                 -fsanitize=address,undefined -fno-sanitize-recover=undefined
 FUZZ_TARGETS := journal spec
 FUZZ_SRC_journal := journal status
-FUZZ_SRC_spec    := plan basins spec params status
+FUZZ_SRC_spec    := plan basins spec params numtext status
 FUZZ_REPLAY := $(FUZZ_TARGETS:%=$(BUILD)/fuzz/replay_%)
 
 $(BUILD)/fuzz/obj/%.o: src/%.c | $(BUILD)/fuzz/obj
@@ -105,13 +105,27 @@ deps:
 test-deps:
 	scripts/install_deps.sh build test
 
-# The README's test command: every unit and CLI test, then the same under ASan + UBSan.
+# Tests in two tiers (tests/README.md), run JOBS at once (default: one per CPU).
+# check: the fast tier.  check-slow: the slow tier (the statistical tests at full size).
+# test, the README's command: both tiers in one plain pass (each test once, a test of both
+# tiers at its slow size), then the fast tier under ASan + UBSan.
 test: test-deps
-	$(MAKE) check
+	$(MAKE) check-all
 	$(MAKE) check-sanitize
 
-check: $(BUILD)/gearsweep $(TEST_BIN) $(FUZZ_REPLAY)
-	scripts/run_tests.sh $(BUILD)
+TEST_PROGRAMS := $(BUILD)/gearsweep $(TEST_BIN) $(FUZZ_REPLAY)
+check: $(TEST_PROGRAMS)
+	scripts/run_tests.sh -t fast $(BUILD)
+
+check-slow: $(TEST_PROGRAMS)
+	scripts/run_tests.sh -t slow $(BUILD)
+
+check-all: $(TEST_PROGRAMS)
+	scripts/run_tests.sh -t all $(BUILD)
+
+# The tests that need root, the network and minutes (scripts/fresh_check.sh interrupted); CI runs them.
+check-ci:
+	scripts/run_tests.sh -t ci $(BUILD)
 
 # The scripts/slurm/ files on a one-node SLURM cluster that the test starts on this host, as
 # root, under a temporary directory (installs slurm-wlm and munge if missing); not part of test.
@@ -130,18 +144,16 @@ check-sanitize:
 readme: $(BUILD)/gearsweep
 	scripts/update_readme.sh $(BUILD)/gearsweep
 
-# The README's first command: set up (with the plotting packages), build, run the smoke sweep
-# and show its table and the paths of its bifurcation diagram and amplitude curve.
+# The README's first command: set up (with the plotting packages), build, then
+# scripts/demo.sh: run sweeps/demo.ini (400–4000 r/min, up and down, λ₁) with its progress,
+# show its speed ranges by dynamics and period and the paths of its bifurcation diagram
+# (λ₁ under it) and amplitude curves.
 demo:
-	scripts/install_deps.sh build plot
-	$(MAKE) $(BUILD)/gearsweep
-	rm -rf $(BUILD)/demo
-	$(BUILD)/gearsweep run sweeps/smoke.ini -o $(BUILD)/demo
-	@echo; echo "== $(BUILD)/demo/summary.csv: sweeps/smoke.ini (speed x bearing clearance)"
-	@scripts/summary_table.py $(BUILD)/demo/summary.csv
-	@echo; echo "== figures of the same sweep (scripts/plot.py; make plot RUN=$(BUILD)/demo draws them all)"
-	@/usr/bin/python3 scripts/plot.py bifurcation $(BUILD)/demo
-	@/usr/bin/python3 scripts/plot.py amplitude $(BUILD)/demo
+	@echo "== demo: installing the Debian packages that are missing (scripts/install_deps.sh build plot)"
+	@scripts/install_deps.sh build plot
+	@echo "== demo: building $(BUILD)/gearsweep"
+	@$(MAKE) --no-print-directory $(BUILD)/gearsweep
+	@scripts/demo.sh $(BUILD)/gearsweep $(BUILD)/demo
 
 # Figures of a result directory (sim, run or hbm): make plot RUN=DIR [PLOT_KIND=bifurcation]
 # [PLOT_ARGS='--coord z_p'].  Installs python3-numpy and python3-matplotlib if missing.
@@ -175,4 +187,4 @@ clean:
 # The header dependencies that -MMD recorded (none before the first build).
 -include $(wildcard $(BUILD)/obj/*.d $(BUILD)/tests/*.d $(BUILD)/fuzz/*.d $(BUILD)/fuzz/obj/*.d $(BUILD)/*.d)
 
-.PHONY: all clean install uninstall readme demo deps test-deps test test-slurm check check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc
+.PHONY: all clean install uninstall readme demo deps test-deps test test-slurm check check-slow check-all check-ci check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc

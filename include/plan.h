@@ -21,7 +21,11 @@
  *                              (each start is its own state, not the previous job's).
  *
  * Every axis value is checked through config_set (range, unit, type) and every job through
- * config_validate before anything runs; errors read "FILE:LINE: KEY: what is wrong".
+ * config_validate before anything runs; errors read "FILE:LINE: KEY: what is wrong".  Two
+ * values of one axis that configure the same (1000, 1e3) are refused.  A numeric value is
+ * kept as the shortest text that reads back as it (numtext_exact; a range's or lin/log's
+ * point: numtext_near, as meant to within the rounding of computing it), so expand, the
+ * summary's columns, the manifest and the job all see one exact value.
  *
  * Work units.  With continuation = both every job is run twice (up, down); a unit is one
  * (job, direction) pair, unit = job · n_dir + dir (dir 0 = up, 1 = down), so outputs ordered
@@ -45,13 +49,16 @@
 #include "status.h"
 
 enum { PLAN_MAX_AXES = 16 };
+/* --max-jobs: 1 000 000 unless given; at most 10^9 (a plan checks every job before any
+ * runs).  --shard K/N: N ≤ 2^31 − 1 (shards past the chain count are empty). */
+enum { PLAN_MAX_JOBS_DEFAULT = 1000000, PLAN_MAX_JOBS_LIMIT = 1000000000, PLAN_MAX_SHARDS = 2147483647 };
 typedef enum { PLAN_GRID = 0, PLAN_ZIP = 1 } plan_mode;
 
 typedef struct {
     const config_key *key;  /* the parameter varied */
     int line;               /* its line in the spec */
     size_t n;               /* number of values */
-    char **values;          /* each as handed to config_set: "%.12g" for numbers, the word for enums */
+    char **values;          /* each as handed to config_set: numbers by numtext.h (exact), words for enums */
 } plan_axis;
 
 typedef struct {
@@ -89,9 +96,11 @@ void plan_free(sweep_plan *s);
 /* The sweep point of a job and its start index there (0 without [basins]). */
 static inline size_t plan_point(const sweep_plan *s, size_t job) { return job / s->basins.n_starts; }
 static inline size_t plan_start(const sweep_plan *s, size_t job) { return job % s->basins.n_starts; }
-/* The job's own starting state in SI (basins.h) into s0 and 1; 0 when it has none (rest, or
- * the state a continuation hands on). */
-int plan_start_state(const sweep_plan *s, size_t job, double *s0);
+/* The state a unit starts from, the one rule that `run` and `sim --job` both follow: the
+ * job's own starting state of [basins] (basins.h, in SI, written into own), else the state
+ * its continuation chain handed it (handed; NULL: rest).  Returns own, handed, or NULL for
+ * rest. */
+const double *plan_unit_start(const sweep_plan *s, size_t unit, const double *handed, double own[BASINS_STATE]);
 
 /* The value index of every axis for a job (first axis slowest in grid mode). */
 void plan_indices(const sweep_plan *s, size_t job, size_t *idx);
@@ -105,6 +114,10 @@ size_t plan_chain_unit(const sweep_plan *s, size_t c, size_t pos);
 static inline int plan_chain_in_shard(size_t c, int k, int n) { return (int)(c % (size_t)n) == k - 1; }
 /* The chain a unit belongs to. */
 size_t plan_unit_chain(const sweep_plan *s, size_t unit);
+
+/* The fewest stroboscopic samples the window of a job of shard k/n holds, that job in *job
+ * (the first such); (size_t)−1 when the shard holds no job (more shards than chains). */
+size_t plan_fewest_samples(const sweep_plan *s, int shard_k, int shard_n, size_t *job);
 
 /* 1 if job is listed in keep_timeseries. */
 int plan_keep_timeseries(const sweep_plan *s, size_t job);

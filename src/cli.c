@@ -5,6 +5,7 @@
 #include "cli_options.h"
 #include "cli_shoot.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,21 +15,22 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "basins.h"
 #include "integ.h"
 #include "job.h"
 #include "lyapunov.h"
+#include "model.h"
 #include "modes.h"
+#include "numtext.h"
 #include "params.h"
 #include "spec.h"
-#include "spectrum.h"
 #include "status.h"
-#include "store.h"
-#include "summary.h"
 #include "plan.h"
 #include "sweep.h"
 #include "wallclock.h"
 #include "merge.h"
 #include "manifest.h"
+#include "simdir.h"
 #include "sweepdir.h"
 
 /* One entry per command: its synopsis and what it does (the usage text and `CMD --help`). */
@@ -66,7 +68,8 @@ static const char usage_tail[] =
     "\n"
     "SPEC is an INI file with [model] and [run] sections; --set KEY=VALUE (or\n"
     "SECTION.KEY=VALUE) overrides it.  Exit codes: 0 ok, 1 run failed, 2 bad input,\n"
-    "3 a sweep finished but some of its jobs failed (see summary.csv), 130 interrupted.\n";
+    "3 a sweep finished but some of its jobs failed (see summary.csv), 130 interrupted\n"
+    "(SIGINT, SIGTERM or SIGHUP: --resume continues).\n";
 
 static void print_usage(FILE *fp)
 {
@@ -121,8 +124,8 @@ static gs_status parse_args(int argc, char **argv, cli_args *a, char *err, size_
          .needs = "a directory", .required = 1},
         {.name = "--force", .kind = CLI_FLAG, .to = &a->force},
         {.name = "--csv", .kind = CLI_FLAG, .to = &a->csv},
-        {.name = "--job", .kind = CLI_COUNT, .to = &a->job, .needs = "a job id (0, 1, …: expand lists them)",
-         .lo = 0, .hi = 1e15},
+        {.name = "--job", .kind = CLI_COUNT, .to = &a->job, .needs = "a job id", .lo = 0,
+         .hi = PLAN_MAX_JOBS_LIMIT - 1},
         {.name = "--direction", .kind = CLI_TEXT, .to = &a->direction, .needs = "up or down", .choices = directions},
         {.name = "--from", .kind = CLI_TEXT, .to = &a->from, .needs = "a run directory"},
     };
@@ -216,7 +219,7 @@ static gs_status load_job_config(const cli_args *a, gs_config *cfg, loaded_confi
     } else {
         snprintf(l->spec_path, sizeof l->spec_path, "%s", a->spec);
     }
-    gs_status st = plan_load(l->spec_path, 1000000, &l->plan, err, errlen);
+    gs_status st = plan_load(l->spec_path, PLAN_MAX_JOBS_DEFAULT, &l->plan, err, errlen);
     l->have_plan = 1;
     if (st != GS_OK) return st;
     const sweep_plan *s = &l->plan;
@@ -465,73 +468,6 @@ static int cmd_params(const cli_args *a)
 
 /* ---- sim ---- */
 
-/* summary.csv: one row, job 0 with sim's columns; for `sim --job`, the sweep's key
- * columns and summary columns (a row of the sweep's summary.csv). */
-static gs_status write_sim_summary(const cli_args *a, const loaded_config *l, const job_output *job, char *err,
-                                   size_t errlen)
-{
-    char path[4096];
-    gs_status st;
-    store_file f;
-    snprintf(path, sizeof path, "%s/summary.csv", a->out_dir);
-    if ((st = store_open(&f, path, err, errlen)) != GS_OK) return st;
-    const summary_kind kind = l->have_plan ? SUMMARY_SWEEP : SUMMARY_SIM;
-    size_t row_len;
-    const int lyap_k = l->have_plan ? l->plan.base.run.lyapunov : 0;
-    char *row = summary_row(job, kind, lyap_k, &row_len);
-    if (!row) {
-        store_abort(&f);
-        return gs_fail(err, errlen, GS_ERR_NOMEM, "summary row: out of memory");
-    }
-    if (l->have_plan) sweepdir_key_header(f.fp, &l->plan); else fputs("job", f.fp);
-    fputc(',', f.fp);
-    summary_header(f.fp, kind, lyap_k);
-    fputc('\n', f.fp);
-    if (l->have_plan) sweepdir_key_columns(f.fp, &l->plan, l->unit); else fputc('0', f.fp);
-    fprintf(f.fp, ",%s\n", row);
-    free(row);
-    return store_commit(&f, err, errlen);
-}
-
-static gs_status write_sim_outputs(const cli_args *a, const loaded_config *l, const job_output *job, char *err,
-                                   size_t errlen, double *dominant_order)
-{
-    char path[4096];
-    gs_status st;
-    if ((st = write_sim_summary(a, l, job, err, errlen)) != GS_OK) return st;
-
-    const observer *o = &job->observer;
-    snprintf(path, sizeof path, "%s/timeseries.npy", a->out_dir);
-    if ((st = store_npy_write(path, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK) return st;
-    if (a->csv) {
-        char ts_header[256];
-        size_t at = 0;
-        for (int c = 0; c < OBS_TS_COLS; c++)
-            at += (size_t)snprintf(ts_header + at, sizeof ts_header - at, "%s%s", c ? "," : "", observe_ts_names[c]);
-        snprintf(path, sizeof path, "%s/timeseries.csv", a->out_dir);
-        if ((st = store_csv_matrix(path, ts_header, o->samples, o->n_samples, OBS_TS_COLS, err, errlen)) != GS_OK)
-            return st;
-    }
-
-    /* spectrum.csv: y_p z_p y_g z_g x delta_y in μm, orders of the mesh frequency */
-    *dominant_order = NAN;
-    if (o->n_samples >= 2) {
-        static const int cols[6] = {1 + Q_YP, 1 + Q_ZP, 1 + Q_YG, 1 + Q_ZG, 1 + Q_X, 1 + MODEL_NSTATE};
-        double *table;
-        size_t rows;
-        const double f_mesh = job->model.d.omega_m / (2 * M_PI);
-        if ((st = spectrum_table(o->samples, o->n_samples, OBS_TS_COLS, cols, 6, o->sample_dt, f_mesh, 1e6, &table,
-                                 &rows, dominant_order, err, errlen)) != GS_OK)
-            return st;
-        snprintf(path, sizeof path, "%s/spectrum.csv", a->out_dir);
-        st = store_csv_matrix(path, "freq_hz,order,y_p_um,z_p_um,y_g_um,z_g_um,x_um,delta_y_um", table, rows, 8, err,
-                              errlen);
-        free(table);
-        if (st != GS_OK) return st;
-    }
-    return GS_OK;
-}
-
 /* `lyapunov = k`: the job's k largest exponents over lyapunov_periods stroboscopic
  * periods (MODEL.md §11) — continued from where it ended (its final state and time), or
  * those of the λ₁ test that ended its transient, just before its window — and its
@@ -581,25 +517,38 @@ static void print_settling(const gs_config *cfg, const job_output *job)
 /* The manifest of a sim directory: what ran (every key), what the spec, an axis or --set
  * gave, and for a sweep's job which one and where its start state came from. */
 static gs_status write_sim_manifest(const cli_args *a, const loaded_config *l, const gs_config *cfg,
-                                    const char *from, char *err, size_t errlen)
+                                    const char *from, const double *s0, char *err, size_t errlen)
 {
     char cmdline[8192];
     manifest_command_line(a->argc, a->argv, cmdline, sizeof cmdline);
-    int given[SPEC_MAX_KEYS] = {0};
-    for (size_t i = 0; i < config_key_count() && i < SPEC_MAX_KEYS; i++)
-        given[i] = l->origin.line[i] > 0 || l->origin.option[i] != NULL;
     const manifest_info mi = {
         .command = "sim", .version = GEARSWEEP_VERSION, .command_line = cmdline,
         .spec_path = a->spec ? l->spec_path : NULL,
         .spec_text = l->have_plan ? l->plan.text : l->text, .spec_len = l->have_plan ? l->plan.text_len : l->len,
         .sets = a->sets.item, .n_sets = a->sets.n, .job = a->job,
-        .direction = a->direction, .from = from,
+        .direction = a->direction, .from = from, .start_state = s0,
     };
-    return manifest_write_config(a->out_dir, &mi, cfg, given, err, errlen);
+    return manifest_write_config(a->out_dir, &mi, cfg, &l->origin, err, errlen);
+}
+
+/* "y_p = -30 um, x = 5 um": the varied coordinates of a job's own start of [basins]. */
+static void describe_start(const sweep_plan *s, size_t job, char *buf, size_t n)
+{
+    const basins_spec *b = &s->basins;
+    double v[BASINS_STATE];
+    basins_start_values(b, plan_point(s, job), plan_start(s, job), v);
+    buf[0] = '\0';
+    for (int i = 0; i < b->n_coords; i++) {
+        const size_t at = strlen(buf);
+        snprintf(buf + at, n - at, "%s%s = %.12g %s", i ? ", " : "", basins_coord_name(b->coord[i]), v[i],
+                 b->coord[i] < MODEL_DOF ? "um" : "m/s");
+    }
 }
 
 /* The configuration of `sim` (or of `sim --job`) and its start state: s0 stays NULL for
- * rest; *from is the run directory whose journal gave it. */
+ * rest; *from is the run directory given (--from, or RUNDIR as SPEC), whose journal must be
+ * the sweep's.  The start is the plan's rule (plan_unit_start) with what that journal's
+ * continuation chain handed the unit. */
 static gs_status sim_setup(const cli_args *a, gs_config *cfg, loaded_config *l, double *s0_buf, const double **s0,
                            const char **from, char *err, size_t errlen)
 {
@@ -608,27 +557,62 @@ static gs_status sim_setup(const cli_args *a, gs_config *cfg, loaded_config *l, 
     if (a->job < 0) return load_config(a, cfg, l, err, errlen);
     gs_status st = load_job_config(a, cfg, l, from, err, errlen);
     if (st != GS_OK) return st;
-    if (l->plan.base.run.continuation == CONTINUATION_NONE) return GS_OK;
+    const sweep_plan *s = &l->plan;
+    double handed[MODEL_NSTATE];
+    long v = -1;
+    if (*from && (st = sweepdir_start_state(*from, s, l->unit, handed, &v, err, errlen)) != GS_OK) return st;
+    const double *start = plan_unit_start(s, l->unit, v >= 0 ? handed : NULL, s0_buf);
+    if (start == handed) memcpy(s0_buf, handed, sizeof handed);
+    *s0 = start ? s0_buf : NULL;
+    if (s->basins.kind != BASINS_NONE) {
+        char values[256];
+        describe_start(s, (size_t)a->job, values, sizeof values);
+        printf("gearsweep sim: job %ld starts from start %zu of its [basins] (%s), as in the sweep\n", a->job,
+               plan_start(s, (size_t)a->job), values);
+        return GS_OK;
+    }
+    if (s->base.run.continuation == CONTINUATION_NONE) return GS_OK;
     if (!*from) {
-        const size_t c = plan_unit_chain(&l->plan, l->unit);
-        if (plan_chain_unit(&l->plan, c, 0) != l->unit)
+        const size_t c = plan_unit_chain(s, l->unit);
+        if (plan_chain_unit(s, c, 0) != l->unit)
             fprintf(stderr,
                     "gearsweep sim: warning: job %ld runs from rest, not from the state its continuation chain "
                     "handed it in the sweep; --from RUNDIR (or RUNDIR as SPEC) takes that state from the sweep's "
                     "journal\n", a->job);
-        return GS_OK;
-    }
-    long v;
-    if ((st = sweepdir_start_state(*from, &l->plan, l->unit, s0_buf, &v, err, errlen)) != GS_OK) return st;
-    if (v >= 0) {
-        *s0 = s0_buf;
-        const char *d = sweepdir_direction(&l->plan, (size_t)v);
+    } else if (v >= 0) {
+        const char *d = sweepdir_direction(s, (size_t)v);
         printf("gearsweep sim: job %ld starts from the final state of job %ld%s%s in %s/journal.bin\n", a->job,
-               v / l->plan.n_dir, d ? " " : "", d ? d : "", *from);
+               v / s->n_dir, d ? " " : "", d ? d : "", *from);
     } else {
         printf("gearsweep sim: job %ld starts from rest, as in the sweep (the first good job of its chain)\n", a->job);
     }
     return GS_OK;
+}
+
+/* What a finished sim reports on stdout: the window, its observables and cost (wall: the
+ * job's seconds), the files when they were written (written), then the exponents. */
+static void print_sim_report(const cli_args *a, const gs_config *cfg, const job_output *job, double dom_order,
+                             double wall, int written)
+{
+    const gear_derived *d = &job->model.d;
+    const obs_result *r = &job->obs;
+    printf("gearsweep sim: n = %g r/min, T_at = %g N m, window %.6g–%.6g s (%.4g mesh periods)\n",
+           cfg->model.speed * 60 / (2 * M_PI), cfg->model.torque, r->t_from, r->t_to,
+           (r->t_to - r->t_from) / d->mesh_period);
+    if (cfg->run.transient == TRANSIENT_AUTO) print_settling(cfg, job);
+    printf("  contact regime       %s\n", observe_regime_name(r->regime));
+    printf("  y_p  p2p %9.4f um   mean %9.4f um\n", r->stat[OBS_YP].p2p * 1e6, r->stat[OBS_YP].mean * 1e6);
+    printf("  z_p  p2p %9.4f um   mean %9.4f um (axial means depend on the start: README, the model §6)\n",
+           r->stat[OBS_ZP].p2p * 1e6, r->stat[OBS_ZP].mean * 1e6);
+    printf("  dynamic mesh force   max F_y / (T_at/r_p) = %.4g\n", r->force_ratio);
+    printf("  dominant line of y_p order %.4g of the mesh frequency (%.6g Hz)\n", dom_order,
+           dom_order * d->omega_m / (2 * M_PI));
+    printf("  cost                 %ld steps (%ld rejected), %ld RHS evaluations, %ld switch restarts, %.3f s\n",
+           job->stats.steps, job->stats.rejected, job->stats.rhs_evals, job->stats.switch_restarts, wall);
+    if (written)
+        printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s, manifest.json\n", a->out_dir,
+               job->observer.n_samples, a->csv ? ", timeseries.csv" : "");
+    if (job->have_lyap) print_lyapunov(cfg, job);
 }
 
 static int cmd_sim(const cli_args *a)
@@ -640,14 +624,14 @@ static int cmd_sim(const cli_args *a)
     const double *s0;
     const char *from;
     gs_status st = sim_setup(a, &cfg, &l, s0_buf, &s0, &from, err, sizeof err);
+    char msg[512];
+    /* sim keeps the window's time history */
+    if (st == GS_OK && (st = config_check_timeseries(&cfg, msg, sizeof msg)) != GS_OK)
+        spec_locate(&l.origin, msg, err, sizeof err);
     if (st == GS_OK) st = manifest_prepare_dir(a->out_dir, "sim", a->force, err, sizeof err);
-    if (st != GS_OK) {
-        fprintf(stderr, "gearsweep: %s\n", err);
-        loaded_free(&l);
-        return gs_status_exit_code(st);
-    }
     integ_workspace *ws = NULL;
-    if ((st = integ_workspace_create(&ws, err, sizeof err)) != GS_OK) {
+    if (st == GS_OK) st = integ_workspace_create(&ws, err, sizeof err);
+    if (st != GS_OK) {
         fprintf(stderr, "gearsweep: %s\n", err);
         loaded_free(&l);
         return gs_status_exit_code(st);
@@ -663,33 +647,14 @@ static int cmd_sim(const cli_args *a)
     integ_workspace_free(ws);
 
     double dom_order = NAN;
-    gs_status wst = write_sim_outputs(a, &l, &job, err, sizeof err, &dom_order);
-    if (wst == GS_OK) wst = write_sim_manifest(a, &l, &cfg, from, err, sizeof err);
+    gs_status wst = simdir_write(a->out_dir, &job, l.have_plan ? &l.plan : NULL, l.unit, a->csv, &dom_order, err,
+                                 sizeof err);
+    if (wst == GS_OK) wst = write_sim_manifest(a, &l, &cfg, from, s0, err, sizeof err);
     loaded_free(&l);
-    const gear_derived *d = &job.model.d;
     const int rc = job.status != GS_OK ? gs_status_exit_code(job.status) : gs_status_exit_code(wst);
     if (job.status != GS_OK) fprintf(stderr, "gearsweep: sim: %s: %s\n", gs_status_text(job.status), job.message);
     if (wst != GS_OK) fprintf(stderr, "gearsweep: %s\n", err);
-    if (job.status == GS_OK) {
-        const obs_result *r = &job.obs;
-        printf("gearsweep sim: n = %g r/min, T_at = %g N m, window %.6g–%.6g s (%.4g mesh periods)\n",
-               cfg.model.speed * 60 / (2 * M_PI), cfg.model.torque, r->t_from, r->t_to,
-               (r->t_to - r->t_from) / d->mesh_period);
-        if (cfg.run.transient == TRANSIENT_AUTO) print_settling(&cfg, &job);
-        printf("  contact regime       %s\n", observe_regime_name(r->regime));
-        printf("  y_p  p2p %9.4f um   mean %9.4f um\n", r->stat[OBS_YP].p2p * 1e6, r->stat[OBS_YP].mean * 1e6);
-        printf("  z_p  p2p %9.4f um   mean %9.4f um (axial means depend on the start: README, the model §6)\n",
-               r->stat[OBS_ZP].p2p * 1e6, r->stat[OBS_ZP].mean * 1e6);
-        printf("  dynamic mesh force   max F_y / (T_at/r_p) = %.4g\n", r->force_ratio);
-        printf("  dominant line of y_p order %.4g of the mesh frequency (%.6g Hz)\n", dom_order,
-               dom_order * d->omega_m / (2 * M_PI));
-        printf("  cost                 %ld steps (%ld rejected), %ld RHS evaluations, %ld switch restarts, %.3f s\n",
-               job.stats.steps, job.stats.rejected, job.stats.rhs_evals, job.stats.switch_restarts, wall);
-        if (wst == GS_OK)
-            printf("  wrote %s/summary.csv, timeseries.npy (%zu rows), spectrum.csv%s, manifest.json\n", a->out_dir,
-                   job.observer.n_samples, a->csv ? ", timeseries.csv" : "");
-    }
-    if (job.status == GS_OK && job.have_lyap) print_lyapunov(&cfg, &job);
+    if (job.status == GS_OK) print_sim_report(a, &cfg, &job, dom_order, wall, wst == GS_OK);
     job_output_free(&job);
     return rc;
 }
@@ -709,13 +674,20 @@ typedef struct {
 /* The word for n things: "1 job", "2 jobs". */
 static const char *plural(size_t n, const char *one, const char *many) { return n == 1 ? one : many; }
 
-/* --shard K/N into shard[0], shard[1]. */
+/* --shard K/N into shard[0], shard[1]: two whole numbers, 1 ≤ K ≤ N ≤ PLAN_MAX_SHARDS (the
+ * limit its option's message names). */
+_Static_assert(PLAN_MAX_SHARDS == 2147483647, "--shard's message names another limit");
 static int parse_shard(const char *v, void *to)
 {
-    int k, n, used = 0;
-    if (sscanf(v, "%d/%d%n", &k, &n, &used) != 2 || v[used] != '\0' || n < 1 || k < 1 || k > n) return -1;
+    const char *slash = strchr(v, '/');
+    char k_text[64];
+    uint64_t k, n;
+    if (!slash || (size_t)(slash - v) >= sizeof k_text) return -1;
+    snprintf(k_text, sizeof k_text, "%.*s", (int)(slash - v), v);
+    if (numtext_whole(slash + 1, 1, PLAN_MAX_SHARDS, &n) != NUMTEXT_OK || numtext_whole(k_text, 1, n, &k) != NUMTEXT_OK)
+        return -1;
     int *shard = to;
-    shard[0] = k, shard[1] = n;
+    shard[0] = (int)k, shard[1] = (int)n;
     return 0;
 }
 
@@ -728,19 +700,19 @@ static gs_status parse_sweep_args(int argc, char **argv, sweep_args *a, char *er
 {
     memset(a, 0, sizeof *a);
     a->shard[0] = a->shard[1] = 1;
-    a->max_jobs = 1000000;
+    a->max_jobs = PLAN_MAX_JOBS_DEFAULT;
     const int is_run = !strcmp(argv[1], "run"), is_merge = !strcmp(argv[1], "merge");
     const cli_option options[] = {
-        {.name = "--max-jobs", .kind = CLI_COUNT, .to = &a->max_jobs, .needs = "a whole number ≥ 1", .lo = 1,
-         .hi = 1e12},
+        {.name = "--max-jobs", .kind = CLI_COUNT, .to = &a->max_jobs, .needs = "a job count", .lo = 1,
+         .hi = PLAN_MAX_JOBS_LIMIT},
         {.name = "--set", .kind = CLI_REFUSED, .needs = no_set},
         {.name = "-o", .alias = "--output", .kind = CLI_TEXT, .to = &a->out_dir, .value = "DIR",
          .needs = "a directory", .required = 1},
-        {.name = "-j", .kind = CLI_COUNT, .to = &a->threads, .needs = "a thread count from 1 to 4096", .lo = 1,
-         .hi = 4096},
+        {.name = "-j", .kind = CLI_COUNT, .to = &a->threads, .needs = "a thread count", .lo = 1, .hi = 4096},
         {.name = "--resume", .kind = CLI_FLAG, .to = &a->resume},
         {.name = "--quiet", .kind = CLI_FLAG, .to = &a->quiet},
-        {.name = "--shard", .kind = CLI_CHECKED, .to = a->shard, .needs = "K/N with 1 ≤ K ≤ N", .check = parse_shard},
+        {.name = "--shard", .kind = CLI_CHECKED, .to = a->shard, .needs = "K/N with 1 ≤ K ≤ N ≤ 2147483647",
+         .check = parse_shard},
     };
     /* expand: the first two; merge: the first three; run: all */
     const cli_command c = {
@@ -776,10 +748,11 @@ static int load_sweep(int argc, char **argv, sweep_args *a, sweep_plan *s)
  * the start-up and hands an unsettled state down the chain.  A warning rather than a
  * refusal: the spec is consistent, and short chains from rest are how the runner's own
  * mechanics are checked.  Returns 1 when it warned. */
-static int warn_window_at_rest(const char *command, const sweep_plan *s)
+static int warn_window_at_rest(const char *command, const sweep_plan *s, int shard_k, int shard_n)
 {
     if (s->base.run.continuation == CONTINUATION_NONE) return 0;
     for (size_t c = 0; c < s->n_chains; c++) {
+        if (!plan_chain_in_shard(c, shard_k, shard_n)) continue;
         const size_t job = plan_chain_unit(s, c, 0) / (size_t)s->n_dir;
         gs_config cfg;
         char msg[512];
@@ -822,12 +795,13 @@ static int cmd_expand(int argc, char **argv)
     if (s.basins.kind != BASINS_NONE)
         fprintf(stderr, "gearsweep expand: %zu sweep points × %zu starts ([basins] %s)\n", s.n_points,
                 s.basins.n_starts, s.basins.kind == BASINS_GRID ? "grid" : "random");
-    warn_window_at_rest("expand", &s);
+    warn_window_at_rest("expand", &s, 1, 1);
     plan_free(&s);
     return 0;
 }
 
-/* SIGINT/SIGTERM while a sweep runs: counted, acted on by the runner's supervisor. */
+/* SIGINT, SIGTERM or SIGHUP (a closed terminal or ssh session) while a sweep runs: counted,
+ * acted on by the runner's supervisor. */
 static volatile sig_atomic_t sweep_signals;
 
 static void on_sweep_signal(int sig)
@@ -878,12 +852,18 @@ static int cmd_run(int argc, char **argv)
     int rc = load_sweep(argc, argv, &a, &s);
     if (rc != 0) return rc;
     gs_status st;
-    if (s.min_poincare_samples < 8)
+    /* about the jobs this run runs: a shard's own */
+    size_t few_job = 0;
+    const size_t few = plan_fewest_samples(&s, a.shard[0], a.shard[1], &few_job);
+    if (few == (size_t)-1)
+        fprintf(stderr, "gearsweep run: note: shard %d/%d holds no jobs (the sweep's %zu chain%s go to shards 1–%zu)\n",
+                a.shard[0], a.shard[1], s.n_chains, s.n_chains == 1 ? "" : "s", s.n_chains);
+    else if (few < 8)
         fprintf(stderr,
                 "gearsweep run: warning: the recording window of job %zu holds only %zu stroboscopic sample%s "
                 "(fewer than 8); raise record_periods (or the window) to see the response's period\n",
-                s.min_poincare_job, s.min_poincare_samples, s.min_poincare_samples == 1 ? "" : "s");
-    warn_window_at_rest("run", &s);
+                few_job, few, few == 1 ? "" : "s");
+    warn_window_at_rest("run", &s, a.shard[0], a.shard[1]);
     char cmdline[8192];
     manifest_command_line(argc, argv, cmdline, sizeof cmdline);
     progress_state ps = {.tty = isatty(STDERR_FILENO), .last = -1e9};
@@ -892,15 +872,23 @@ static int cmd_run(int argc, char **argv)
         .shard_n = a.shard[1], .version = GEARSWEEP_VERSION, .command_line = cmdline, .signals = &sweep_signals,
         .progress = a.quiet ? NULL : print_progress, .progress_ctx = &ps,
     };
-    struct sigaction sa, old_int, old_term;
+    struct sigaction sa, old_int, old_term, old_hup;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_sweep_signal;
     sa.sa_flags = SA_RESTART; /* a signal must not turn a write into an error */
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, &old_int);
     sigaction(SIGTERM, &sa, &old_term);
+    sigaction(SIGHUP, &sa, &old_hup);
     sweep_result r;
     st = sweep_run(&s, &o, &r, err, sizeof err);
+    if (r.cut_bytes > 0 && r.cut_records == 0)
+        fprintf(stderr, "gearsweep run: %s/journal.bin: its last %ld bytes, from byte %ld, were cut off (a torn or "
+                        "damaged record): its job is run again\n", a.out_dir, r.cut_bytes, r.cut_at);
+    else if (r.cut_bytes > 0)
+        fprintf(stderr, "gearsweep run: %s/journal.bin: its last %ld bytes, from byte %ld, were cut off (a damaged "
+                        "or torn record, and %zu complete record%s after it): their jobs are run again\n", a.out_dir,
+                r.cut_bytes, r.cut_at, r.cut_records, r.cut_records == 1 ? "" : "s");
     if (r.abandoned) {
         /* the running jobs still hold the spec: leave without freeing or waiting for them */
         fprintf(stderr, "gearsweep run: second signal: running jobs abandoned; %zu/%zu done and written to %s; "
@@ -910,6 +898,7 @@ static int cmd_run(int argc, char **argv)
     }
     sigaction(SIGINT, &old_int, NULL);
     sigaction(SIGTERM, &old_term, NULL);
+    sigaction(SIGHUP, &old_hup, NULL);
     rc = gs_status_exit_code(st);
     if (st == GS_INTERRUPTED)
         fprintf(stderr, "gearsweep run: %s (%s)\n", err, a.out_dir);
@@ -951,7 +940,7 @@ static int cmd_merge(int argc, char **argv)
     return r.p.failed ? EXIT_JOBS_FAILED : 0;
 }
 
-int cli_main(int argc, char **argv)
+static int dispatch(int argc, char **argv)
 {
     if (argc < 2 || !strcmp(argv[1], "-h") || !strcmp(argv[1], "--help") || !strcmp(argv[1], "help")) {
         print_usage(argc < 2 ? stderr : stdout);
@@ -985,4 +974,21 @@ int cli_main(int argc, char **argv)
     }
     if (!strcmp(argv[1], "params")) return cmd_params(&a);
     return cmd_sim(&a);
+}
+
+/* Everything a command printed has reached its destination, or the command fails: a table
+ * on a full disk (expand > /dev/full) is no table. */
+static int check_stdout(const char *command, int rc)
+{
+    errno = 0;
+    const int bad = fflush(stdout) != 0 || ferror(stdout);
+    if (!bad) return rc;
+    fprintf(stderr, "gearsweep%s%s: writing to standard output failed%s%s\n", command ? " " : "", command ? command : "",
+            errno ? ": " : "", errno ? strerror(errno) : "");
+    return rc ? rc : gs_status_exit_code(GS_ERR_IO);
+}
+
+int cli_main(int argc, char **argv)
+{
+    return check_stdout(argc >= 2 ? argv[1] : NULL, dispatch(argc, argv));
 }

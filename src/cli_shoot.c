@@ -362,9 +362,10 @@ static gs_status starts_from_attractors(const shoot_args *a, shoot_config_src *c
         b->lambda = config_get_user(&job, param);
         b->period = (int)period;
         snprintf(b->label, sizeof b->label, "attractor %ld of point %ld (job %ld)", id, point, rep);
-        double s0[SHOOT_N];
-        const int own = plan_start_state(&c->plan, (size_t)rep, s0);
-        if ((st = shoot_start_transient(&job, own ? s0 : NULL, b->state, err, errlen)) != GS_OK) break;
+        /* the representative's own start ([basins] runs have no continuation: unit = job) */
+        double own[BASINS_STATE];
+        const double *s0 = plan_unit_start(&c->plan, (size_t)rep * (size_t)c->plan.n_dir, NULL, own);
+        if ((st = shoot_start_transient(&job, s0, b->state, err, errlen)) != GS_OK) break;
         (*n)++;
     }
     fclose(fp);
@@ -620,14 +621,11 @@ static gs_status write_manifest(int argc, char **argv, const shoot_args *a, cons
 {
     char cmdline[8192];
     manifest_command_line(argc, argv, cmdline, sizeof cmdline);
-    int given[SPEC_MAX_KEYS] = {0};
-    for (size_t i = 0; i < config_key_count() && i < SPEC_MAX_KEYS; i++)
-        given[i] = c->origin.line[i] > 0 || c->origin.option[i] != NULL;
     const manifest_info mi = {.command = "shoot", .version = GEARSWEEP_VERSION, .command_line = cmdline,
                               .spec_path = a->spec, .spec_text = c->text, .spec_len = c->len, .sets = a->sets.item,
                               .n_sets = a->sets.n, .job = a->job, .direction = a->direction,
                               .from = a->from_dir ? a->from_dir : a->attractors};
-    return manifest_write_config(a->out_dir, &mi, &c->cfg, given, err, errlen);
+    return manifest_write_config(a->out_dir, &mi, &c->cfg, &c->origin, err, errlen);
 }
 
 /* The exit code of the branches (1: a start found no orbit, or a branch ended in a Newton

@@ -6,6 +6,8 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "model.h"
+#include "numtext.h"
 #include "observe.h"
 #include "store.h"
 
@@ -143,8 +145,8 @@ static void write_parameters(FILE *fp, const gs_config *cfg)
     fputs("\n  }\n", fp);
 }
 
-gs_status manifest_write_config(const char *dir, const manifest_info *mi, const gs_config *cfg, const int *given,
-                                char *err, size_t errlen)
+gs_status manifest_write_config(const char *dir, const manifest_info *mi, const gs_config *cfg,
+                                const spec_origin *origin, char *err, size_t errlen)
 {
     store_file f;
     gs_status st = open_manifest(dir, &f, err, errlen);
@@ -174,12 +176,23 @@ gs_status manifest_write_config(const char *dir, const manifest_info *mi, const 
         if (mi->direction) json_cstr(fp, mi->direction); else fputs("null", fp);
         fputs(",\n  \"start_from\": ", fp);
         if (mi->from) json_cstr(fp, mi->from); else fputs("null", fp);
+        fputs(",\n  \"start_state\": ", fp);
+        if (mi->start_state) {
+            for (int i = 0; i < MODEL_NSTATE; i++) {
+                char v[NUMTEXT_MAX];
+                numtext_exact(mi->start_state[i], v);
+                fprintf(fp, "%s%s", i ? ", " : "[", v);
+            }
+            fputs("]", fp);
+        } else {
+            fputs("null", fp);
+        }
         fputs(",\n", fp);
     }
     fputs("  \"given\": {", fp);
     int first = 1;
-    for (size_t i = 0; given && i < config_key_count(); i++) {
-        if (!given[i]) continue;
+    for (size_t i = 0; i < config_key_count() && i < SPEC_MAX_KEYS; i++) {
+        if (!(origin->line[i] > 0 || origin->option[i] != NULL)) continue;
         const config_key *k = config_key_at(i);
         fprintf(fp, "%s\"%s\": ", first ? "" : ", ", k->name);
         manifest_json_value(fp, cfg, k);
@@ -243,6 +256,7 @@ gs_status manifest_prepare_dir(const char *dir, const char *command, int force, 
     if (st == GS_ERR_EXISTS && owner[0])
         return gs_fail(err, errlen, GS_ERR_EXISTS, "%s: holds results of `gearsweep %s` already; --force overwrites them",
                        dir, command);
+    if (st == GS_OK) store_remove_stale(dir);
     return st;
 }
 

@@ -10,6 +10,7 @@
  *    F_a; the dynamic one adds entries only in the axial rows' transverse columns).
  * 3. Nonlinear periodic cases (b_b = 0, τ = 0 at 800 and 1400 r/min): p2p of y_p and δ_y
  *    converge with H toward a long, tight time integration (job_run); the table is printed.
+ * tier: fast
  */
 #include <complex.h>
 #include <stdlib.h>
@@ -18,6 +19,7 @@
 #include "testutil.h"
 
 #include "cli_hbm.h"
+#include "frf.h"
 #include "hbm.h"
 #include "integ.h"
 #include "job.h"
@@ -75,7 +77,7 @@ static void build_linear(const gear_params *p, linear_system *L)
     L->M[0][0] = L->M[1][1] = p->mass_pinion;
     L->M[2][2] = L->M[3][3] = p->mass_gear;
     L->M[4][4] = d.m_e;
-    /* δ_y = y_p − y_g + x − e_y;  δ_z = z_p − z_g − tan β δ_y  (MODEL.md §5) */
+    /* δ_y = y_p − y_g + x − e_y;  δ_z = z_p − z_g − tan β (y_p − y_g + x) − e_z  (MODEL.md §5) */
     const double gy[5] = {1, 0, -1, 0, 1};
     const double gz[5] = {-tb, 1, tb, -1, -tb};
     /* F_y enters rows y_p (+), y_g (−), x (+); F_z rows z_p (+), z_g (−)  (MODEL.md §6, left side) */
@@ -97,12 +99,11 @@ static void build_linear(const gear_params *p, linear_system *L)
     const double e_y = p->te * cb;
     L->omega_m = d.omega_m;
     L->Omega = d.Omega;
-    /* the −e_y sin ω_m t inside δ_y (and −tan β times it inside δ_z) moved to the right */
+    /* the −e_y sin ω_m t inside δ_y and the −e_z sin ω_m t inside δ_z moved to the right */
+    const double e_z = p->te * sb;
     for (int i = 0; i < 5; i++) {
-        const double dirn = ry[i] * km * cb - rz[i] * km * sb * tb;
-        const double dirc = ry[i] * cm * cb - rz[i] * cm * sb * tb;
-        L->Fm_sin[i] = e_y * dirn;
-        L->Fm_cos[i] = e_y * d.omega_m * dirc;
+        L->Fm_sin[i] = ry[i] * km * cb * e_y + rz[i] * km * sb * e_z;
+        L->Fm_cos[i] = d.omega_m * (ry[i] * cm * cb * e_y + rz[i] * cm * sb * e_z);
     }
     /* F_a of MODEL.md §3: from the input torque (static), or c_a F_y (dynamic), whose δ_y and
      * δ̇_y terms join the axial rows (−c_a on z_p, +c_a on z_g, moved left) and whose e(t)
@@ -987,33 +988,70 @@ static void test_continuation_speed(void **state)
     }
 }
 
+/* The integrator's up-sweep of cfg (each job from the previous one's final state) over a
+ * few speeds below and above 1222 r/min: the two speeds between which y_p's p2p more than
+ * doubles (NaN: no such jump) — where the lower branch ends. */
+static void up_sweep_jump(const gs_config *cfg, double *jump_lo, double *jump_hi)
+{
+    gs_config ic = *cfg;
+    ic.run.rtol = 1e-9;
+    set(&ic, "atol_um", "1e-8");
+    ic.run.transient_periods = 1500;
+    ic.run.record_periods = 20;
+    char err[512];
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    static const double speeds[] = {1200, 1210, 1215, 1219, 1221, 1222, 1222.5, 1223, 1224};
+    double s_prev[MODEL_NSTATE], p2p_prev = NAN;
+    *jump_lo = *jump_hi = NAN;
+    for (size_t k = 0; k < sizeof speeds / sizeof speeds[0]; k++) {
+        char v[32];
+        snprintf(v, sizeof v, "%g", speeds[k]);
+        set(&ic, "speed_rpm", v);
+        job_output out;
+        const job_options jopt = {0};
+        if (job_run(ws, &ic, k ? s_prev : NULL, &jopt, &out) != GS_OK) fail_msg("job_run: %s", out.message);
+        memcpy(s_prev, out.s_final, sizeof s_prev);
+        const double p2p = out.obs.stat[OBS_YP].p2p;
+        job_output_free(&out);
+        if (k > 0 && isnan(*jump_hi) && p2p > 2 * p2p_prev) *jump_lo = speeds[k - 1], *jump_hi = speeds[k];
+        p2p_prev = p2p;
+    }
+    integ_workspace_free(ws);
+}
+
+/* The rows of f where the parameter turns back by more than `reversal` (at most max of
+ * them, into at); their count. */
+static int turning_points(const frf_table *f, double reversal, long *at, int max)
+{
+    int turns = 0;
+    const double l0 = frf_param(f, 0);
+    double ext = l0;
+    long iext = 0;
+    int dirn = 0;
+    for (size_t k = 1; k < f->rows; k++) {
+        const double l = frf_param(f, k);
+        if (dirn == 0) {
+            if (fabs(l - l0) > reversal) dirn = l > l0 ? 1 : -1, ext = l, iext = (long)k;
+            continue;
+        }
+        if (dirn * (l - ext) > 0) {
+            ext = l, iext = (long)k;
+            continue;
+        }
+        if (dirn * (ext - l) <= reversal) continue;
+        if (turns < max) at[turns] = iext;
+        turns++;
+        dirn = -dirn, ext = l, iext = (long)k;
+    }
+    return turns;
+}
+
 /* Folds: with light damping (mesh_c and bearing damping × 0.2) and e_r = 5 μm the primary
  * resonance bends over at contact loss; the arc-length continuation must pass both turning
  * points of the resulting S (speed reverses twice), with the stability flipping there and
- * labelled a fold (a real multiplier through +1). */
-typedef struct {
-    long n;
-    double lambda[256];
-    double mmax[256];
-    char bif[256][8];
-    double mr[10], mi[10];
-} fold_curve;
-
-static int collect_fold(void *ctx, const hbm_problem *hp, double lambda, const double *X, const hbm_solve_info *info)
-{
-    (void)hp;
-    (void)X;
-    fold_curve *c = ctx;
-    if (c->n >= 256) return 1;
-    /* the multipliers hbm_continue computed for its step control */
-    c->mmax[c->n] = info->max_multiplier;
-    snprintf(c->bif[c->n], sizeof c->bif[c->n], "%s", c->n ? hbm_classify(c->mr, c->mi, info->mu_re, info->mu_im) : "");
-    memcpy(c->mr, info->mu_re, sizeof c->mr);
-    memcpy(c->mi, info->mu_im, sizeof c->mi);
-    c->lambda[c->n++] = lambda;
-    return 0;
-}
-
+ * frf.h's table labelling it a fold (a real multiplier through +1) located at the turning
+ * point. */
 static void test_folds(void **state)
 {
     (void)state;
@@ -1030,69 +1068,38 @@ static void test_folds(void **state)
     char err[512];
     hbm_problem *hp = NULL;
     assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
-    static fold_curve c;
-    memset(&c, 0, sizeof c);
+    frf_table f;
+    frf_init(&f, hp);
     long np = 0;
     double fp = 0, fr = 0;
-    assert_int_equal(hbm_continue(hp, collect_fold, &c, &np, &fp, &fr, err, sizeof err), GS_OK);
+    assert_int_equal(hbm_continue(hp, frf_add_point, &f, &np, &fp, &fr, err, sizeof err), GS_OK);
+    frf_locate(hp, &f);
     hbm_free(hp);
-    int turns = 0;
-    double first_fold = NAN;
     /* turning points of the parameter: reversals by more than 0.5 r/min (near a fold the
      * AFT's sampled contact makes the nearly vertical curve wiggle by less) */
     const double reversal = 0.5;
-    double ext = c.lambda[0];
-    long iext = 0;
-    int dirn = 0;
-    for (long k = 1; k < c.n; k++) {
-        const double l = c.lambda[k];
-        if (dirn == 0) {
-            if (fabs(l - c.lambda[0]) > reversal) dirn = l > c.lambda[0] ? 1 : -1, ext = l, iext = k;
-            continue;
-        }
-        if (dirn * (l - ext) > 0) {
-            ext = l, iext = k;
-            continue;
-        }
-        if (dirn * (ext - l) <= reversal) continue;
-        const long i = iext;
-        dirn = -dirn, ext = l, iext = k;
-        turns++;
-        /* the fold label sits on the turning point or near it */
-        int labelled = 0;
-        for (long j = i - 3; j <= i + 3; j++) labelled |= j >= 0 && j < c.n && !strcmp(c.bif[j], "fold");
-        printf("  turning point %d at %.3f r/min (max |mu| %.3f, %.3f, %.3f around it), fold label %s\n", turns,
-               c.lambda[i], c.mmax[i - 1], c.mmax[i], c.mmax[i + 1], labelled ? "yes" : "no");
-        assert_true(labelled);
-        if (turns == 1) first_fold = c.lambda[i];
+    long at[8];
+    const int turns = turning_points(&f, reversal, at, 8);
+    double first_fold = NAN;
+    for (int t = 0; t < turns && t < 8; t++) {
+        const size_t i = (size_t)at[t];
+        /* the fold label sits on the turning point or near it, and is located there */
+        long labelled = -1;
+        for (long j = at[t] - 3; j <= at[t] + 3; j++)
+            if (j >= 0 && j < (long)f.rows && !strcmp(f.bif[j], "fold")) labelled = j;
+        printf("  turning point %d at %.3f r/min (max |mu| %.3f, %.3f, %.3f around it), fold label %s, at %.3f\n",
+               t + 1, frf_param(&f, i), frf_max_multiplier(&f, i - 1), frf_max_multiplier(&f, i),
+               frf_max_multiplier(&f, i + 1), labelled >= 0 ? "yes" : "no", labelled >= 0 ? f.bif_at[labelled] : NAN);
+        assert_true(labelled >= 0);
+        assert_close(f.bif_at[labelled], frf_param(&f, i), 0, reversal, "fold's bifurcation_at vs the turning point");
+        if (t == 0) first_fold = frf_param(&f, i);
     }
     assert_int_equal(turns, 2);
+    frf_free(&f);
 
-    /* the integrator's up-sweep (each job from the previous one's final state) must jump off
-     * the lower branch at the first fold: lower-branch p2p just below it, a jump just above */
-    gs_config ic = cfg;
-    ic.run.rtol = 1e-9;
-    set(&ic, "atol_um", "1e-8");
-    ic.run.transient_periods = 1500;
-    ic.run.record_periods = 20;
-    integ_workspace *ws = NULL;
-    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
-    static const double speeds[] = {1200, 1210, 1215, 1219, 1221, 1222, 1222.5, 1223, 1224};
-    double s_prev[MODEL_NSTATE], jump_lo = NAN, jump_hi = NAN, p2p_prev = NAN;
-    for (size_t k = 0; k < sizeof speeds / sizeof speeds[0]; k++) {
-        char v[32];
-        snprintf(v, sizeof v, "%g", speeds[k]);
-        set(&ic, "speed_rpm", v);
-        job_output out;
-        const job_options jopt = {0};
-        if (job_run(ws, &ic, k ? s_prev : NULL, &jopt, &out) != GS_OK) fail_msg("job_run: %s", out.message);
-        memcpy(s_prev, out.s_final, sizeof s_prev);
-        const double p2p = out.obs.stat[OBS_YP].p2p;
-        job_output_free(&out);
-        if (k > 0 && isnan(jump_hi) && p2p > 2 * p2p_prev) jump_lo = speeds[k - 1], jump_hi = speeds[k];
-        p2p_prev = p2p;
-    }
-    integ_workspace_free(ws);
+    /* the integrator's up-sweep must jump off the lower branch at the first fold */
+    double jump_lo, jump_hi;
+    up_sweep_jump(&cfg, &jump_lo, &jump_hi);
     printf("  integrator up-sweep jumps between %g and %g r/min; HB fold at %.3f r/min\n", jump_lo, jump_hi, first_fold);
     assert_true(isfinite(jump_lo));
     assert_true(first_fold >= jump_lo && first_fold <= jump_hi);
@@ -1113,7 +1120,10 @@ static double row_mismatch(const double *Ja, const double *Jf, size_t n, size_t 
 /* MODEL.md §6 at the defaults' clearances (b_b = 20 μm; τ = 0): the axial pair floats.
  * The balance is regular with the axial centre condition (mean of z_p + z_g zero), and the
  * solution is the one a start from rest settles on: same axial means, same p2p; the
- * common axial shift's multiplier is 1 and is not what decides stability. */
+ * common axial shift's multiplier is 1 and is not what decides stability.  H = 64: the
+ * axial mesh deflection, driven by e_z (MODEL.md §5), crosses its dead zone ±h_z every mesh
+ * period (inside it 8 % of the time here), and the series of those kinks converges slowly:
+ * z_p's mean is 2.3e-5 from the integration's at H = 16, 1.4e-5 at H = 32, 6e-7 at H = 64. */
 static void test_default_clearances(void **state)
 {
     (void)state;
@@ -1121,7 +1131,7 @@ static void test_default_clearances(void **state)
     config_defaults(&cfg);
     set(&cfg, "torque_fluct", "0");
     set(&cfg, "speed_rpm", "600");
-    cfg.hbm.harmonics = 16;
+    cfg.hbm.harmonics = 64;
     char err[512];
     hbm_problem *hp = NULL;
     assert_int_equal(hbm_create(&hp, &cfg, err, sizeof err), GS_OK);
@@ -1131,8 +1141,8 @@ static void test_default_clearances(void **state)
     hbm_solve_info info;
     if (hbm_solve_cold(hp, X, &info, err, sizeof err) != GS_OK) fail_msg("default clearances, 600 r/min: %s", err);
     const double zp0 = X[1 * nc], zg0 = X[3 * nc];
-    printf("  b_b = 20 um, 600 r/min, H = 16: %ld Newton iterations; axial means %.10f, %.10f um\n", info.iters,
-           zp0 * 1e6, zg0 * 1e6);
+    printf("  b_b = 20 um, 600 r/min, H = %d: %ld Newton iterations; axial means %.10f, %.10f um\n", cfg.hbm.harmonics,
+           info.iters, zp0 * 1e6, zg0 * 1e6);
     assert_true(fabs(zp0 + zg0) <= 1e-12 * fabs(zp0));
 
     /* the integrator from rest at q = 0 */

@@ -14,6 +14,7 @@
  *    axial position is the neutral direction); the floating pair's multiplier is set apart (exactly 1 in
  *    entry 9, out of max |μ| < 1), and the orbit shifted along it is an orbit too.
  * 4. Bad options are refused (p ≤ 0); a start far from any orbit fails with a message.
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>
@@ -229,16 +230,29 @@ static void test_defaults_600(void **state)
     assert_true(info.mu_re[9] == 1.0 && info.mu_im[9] == 0.0);
     assert_true(info.max_multiplier < 1.0);
     assert_close(info.max_multiplier, hypot(info.mu_re[0], info.mu_im[0]), 1e-15, 0, "max |mu| is entry 0");
-    /* the orbit shifted by 0.1 μm along e = (z_p, z_g) is an orbit: converged as it is */
+    /* the orbit shifted by 0.1 μm along e = (z_p, z_g) is an orbit too: Newton from it keeps
+     * the shift (the axial-centre condition holds the start's invariant) and the rest */
+    const size_t n = shoot_unknowns(sp);
+    double *T = malloc(n * sizeof *T);
+    assert_non_null(T);
+    memcpy(T, S, n * sizeof *T);
     for (int j = 0; j < shoot_segments(sp); j++) {
-        S[j * MODEL_NSTATE + Q_ZP] += 1e-7;
-        S[j * MODEL_NSTATE + Q_ZG] += 1e-7;
+        T[j * MODEL_NSTATE + Q_ZP] += 1e-7;
+        T[j * MODEL_NSTATE + Q_ZG] += 1e-7;
     }
     shoot_info shifted;
-    assert_int_equal(shoot_solve(sp, S, &shifted, err, sizeof err), GS_OK);
-    printf("  shifted by 0.1 um along the neutral direction: residual %.2g, %d iterations\n", shifted.residual,
-           shifted.iters);
-    assert_int_equal(shifted.iters, 0);
+    assert_int_equal(shoot_solve(sp, T, &shifted, err, sizeof err), GS_OK);
+    double moved = 0;
+    for (size_t i = 0; i < n; i++) {
+        const int q = (int)(i % MODEL_NSTATE);
+        const double want = (q == Q_ZP || q == Q_ZG) ? S[i] + 1e-7 : S[i];
+        moved = fmax(moved, fabs(T[i] - want) / D[q]);
+    }
+    printf("  shifted by 0.1 um along the neutral direction: %d iterations, residual %.2g, the orbit moved "
+           "otherwise by %.2g of the sizes\n", shifted.iters, shifted.residual, moved);
+    assert_true(shifted.iters <= 1);
+    assert_true(moved < 1e-7);
+    free(T);
     free(S);
     shoot_free(sp);
 }

@@ -1,4 +1,5 @@
-/* test_shoot_slow.c — shooting and continuation checks that take minutes (tier: slow).
+/* test_shoot_slow.c — shooting and continuation checks that take minutes.
+ * tier: slow
  *
  * 1. Unstable orbits at chaotic speeds (defaults, 1500 and 900 r/min): multiple shooting
  *    from a close return of the integrated trajectory converges, max |μ| > 1; at 900 r/min
@@ -411,10 +412,10 @@ static void test_third_orbit(void **state)
         fail_msg("plan_load: %s", err);
     gs_config cfg;
     assert_int_equal(plan_config(&plan, (size_t)rep, &cfg, err, sizeof err), GS_OK);
-    double s0[MODEL_NSTATE], s[MODEL_NSTATE];
-    const int own = plan_start_state(&plan, (size_t)rep, s0);
+    double own[BASINS_STATE], s[MODEL_NSTATE];
+    const double *s0 = plan_unit_start(&plan, (size_t)rep * (size_t)plan.n_dir, NULL, own);
+    assert_int_equal(shoot_start_transient(&cfg, s0, s, err, sizeof err), GS_OK);
     plan_free(&plan);
-    assert_int_equal(shoot_start_transient(&cfg, own ? s0 : NULL, s, err, sizeof err), GS_OK);
     const shoot_options so = {.period = 2, .rtol = 1e-10, .tol = 1e-7, .max_iters = 20};
     shoot_problem *sp = NULL;
     assert_int_equal(shoot_create(&sp, &cfg, config_find("model", "speed_rpm"), &so, err, sizeof err), GS_OK);
