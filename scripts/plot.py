@@ -605,7 +605,7 @@ def draw_branches(ax, shoot_dir, axis, coord, where=()):
     """The branches of `gearsweep shoot -o SHOOTDIR` over a diagram: each branch's
     stroboscopic points (p curves for period p) against the parameter, solid where the orbit
     is stable (max |μ| < 1) and dashed where not; its located bifurcations marked and
-    labelled with their parameter.  Returns the number of branches drawn."""
+    labelled with their parameter.  Returns the kinds of bifurcation marked."""
     try:
         d = gsresult.read_shoot(shoot_dir)
     except (OSError, ValueError, UnicodeDecodeError, IndexError) as e:
@@ -641,7 +641,7 @@ def draw_branches(ax, shoot_dir, axis, coord, where=()):
                             label=None, zorder=3)
                     start = i
         drawn += 1
-    n_marked = 0
+    n_marked, kinds = 0, set()
     for r in d["bifurcations"]:
         if int(r["branch"]) in dup or r["kind"] not in BIF_MARK or not r[axis]:
             continue
@@ -653,22 +653,23 @@ def draw_branches(ax, shoot_dir, axis, coord, where=()):
         if yv is None or not math.isfinite(yv):
             continue
         ax.plot([lam], [yv], marker, color=colour, ms=6, mec="k", mew=0.6, zorder=5)
+        kinds.add(r["kind"])
         # labels of neighbouring points alternate above and below
         ax.annotate("%s %.6g" % (short, lam), (lam, yv), xytext=(3, 4 if n_marked % 2 == 0 else -9),
                     textcoords="offset points", fontsize=6, color=colour, zorder=6)
         n_marked += 1
-    return drawn
+    return kinds
 
 
-def branch_legend(ax):
-    """Legend entries for the branch overlay: the line styles and the markers."""
+def branch_legend(kinds):
+    """Legend entries for the branch overlay: the line styles and the markers of kinds."""
     from matplotlib.lines import Line2D
     h = [Line2D([], [], color="k", ls="-", label="stable orbit (shooting)"),
          Line2D([], [], color="k", ls="--", label="unstable orbit")]
     h += [Line2D([], [], ls="", marker=m, color=c, mec="k", label={"F": "fold", "PD": "period doubling",
                                                                       "NS": "Neimark–Sacker", "G": "grazing",
                                                                       "BP": "branch point"}[t])
-          for m, c, t in BIF_MARK.values()]
+          for k, (m, c, t) in BIF_MARK.items() if k in kinds]
     return h
 
 
@@ -797,8 +798,7 @@ def plot_bifurcation(run_dir, summ, args, out):
         ax.grid(True, lw=0.3, alpha=0.5)
         extra = []
         if getattr(args, "branches", None):
-            draw_branches(ax, args.branches, axis, coord)
-            extra = branch_legend(ax)
+            extra = branch_legend(draw_branches(ax, args.branches, axis, coord))
         h = ax.get_legend_handles_labels()[0]
         if h or extra:
             ax.legend(handles=h + extra, loc="best", markerscale=max(1.0, 5.0 / math.sqrt(args.dot_size)) if h else 1.0,

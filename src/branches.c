@@ -15,7 +15,6 @@ gs_status branches_plan(const gs_config *cfg, branch_plan *pl, char *err, size_t
     const shoot_settings *k = &cfg->shoot;
     pl->param = config_find("model", shoot_param_names[k->param]);
     if (!pl->param) return gs_fail(err, errlen, GS_ERR_INTERNAL, "param: no key %s", shoot_param_names[k->param]);
-    const char *name = pl->param->name;
     const double lambda0 = config_get_user(cfg, pl->param);
     double from = k->from, to = k->to;
     if (isnan(from) != isnan(to))
@@ -27,7 +26,6 @@ gs_status branches_plan(const gs_config *cfg, branch_plan *pl, char *err, size_t
     } else if (!(from < to)) {
         return gs_fail(err, errlen, GS_ERR_INPUT, "to: %.10g is not above from = %.10g", to, from);
     }
-    (void)name;
     const double range = single ? fmax(fabs(lambda0), 1.0) : to - from;
     pl->cont = (cont_options){.from = from, .to = to, .step = k->step > 0 ? k->step : 0.01 * range,
                               .lambda_ref = range, .max_points = single ? 1 : k->max_points,
