@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # tier: fast
-# Plain `gearsweep params` (what a terminal shows): every [model] and [run] key's line holds
+# Plain `gearsweep params` (what a terminal shows): every key's line (by section) holds
 # its range exactly as `params --markdown` gives it, and the columns (value, unit, range,
 # meaning) start at the same character column on every line — counted in characters, so
 # that units written in UTF-8 (μm, kg m²) line up with ASCII ones.  Same for [derived].
@@ -21,11 +21,13 @@ def check(ok, msg):
     print(("PASS: " if ok else "FAIL: ") + msg)
     fails += not ok
 # Markdown rows of the key tables: | `key` | symbol | unit | value | range | meaning |
-keys = {}
+keys, md_section = {}, None
 for row in md:
+    if row.startswith("**["):
+        md_section = row.split("**")[1]
     cells = [c.strip() for c in row.split(" | ")]
     if row.startswith("| `") and len(cells) == 6:
-        keys[cells[0].strip("|` ")] = (cells[2], cells[3], cells[4].replace("\\|", "|"), cells[5].rstrip(" |"))
+        keys[(md_section, cells[0].strip("|` "))] = (cells[2], cells[3], cells[4].replace("\\|", "|"), cells[5].rstrip(" |"))
 check(len(keys) > 30, "%d keys in the Markdown tables" % len(keys))
 section, starts, missing = None, {}, []
 for line in plain:
@@ -33,8 +35,8 @@ for line in plain:
         section = line.split("]")[0] + "]"
         continue
     name = line.split("=")[0].strip()
-    if section in ("[model]", "[run]", "[hbm]") and name in keys:
-        unit, value, rng, meaning = keys[name]
+    if section in ("[model]", "[run]", "[hbm]", "[shoot]") and (section, name) in keys:
+        unit, value, rng, meaning = keys[(section, name)]
         cols = []
         pos = 0
         for field in (value, unit, rng, meaning):
@@ -48,9 +50,9 @@ for line in plain:
             cols.append(i)  # str indices count code points, not bytes
             pos = i + len(field)
         starts.setdefault(section, []).append((name, cols))
-        keys[name] = None
+        keys[(section, name)] = None
 check(not missing, "every line shows value, unit, range and meaning%s" % ("" if not missing else ": " + "; ".join(missing[:3])))
-left = [k for k, v in keys.items() if v is not None]
+left = ["%s %s" % k for k, v in keys.items() if v is not None]
 check(not left, "every key of --markdown is listed%s" % (": missing " + ", ".join(left) if left else ""))
 for section, rows in starts.items():
     for f, what in enumerate(("value", "unit", "range", "meaning")):
@@ -75,7 +77,7 @@ sys.exit(1 if fails else 0)
 PY
 rc_plain=$?
 # `params --json` (the key table scripts/gsresult.py reads): the same keys, symbols, units and
-# values as --markdown, in its three sections; --set shows in it; the derived quantities match
+# values as --markdown, in its four sections; --set shows in it; the derived quantities match
 # the Markdown's; --markdown with --json is refused with exit 2.
 json=$(mktemp) json_set=$(mktemp)
 trap 'rm -f "$plain" "$md" "$json" "$json_set"' EXIT
@@ -99,7 +101,7 @@ def same(md_value, v, rel=1e-9):
     if v is None:
         return md_value == "nan"
     return math.isclose(float(md_value), v, rel_tol=rel, abs_tol=0.0)
-sections = {"**[model]**": "model", "**[run]**": "run", "**[hbm]**": "hbm", "**Derived**": "derived",
+sections = {"**[model]**": "model", "**[run]**": "run", "**[hbm]**": "hbm", "**[shoot]**": "shoot", "**Derived**": "derived",
             "**Linearised": None}
 section, bad, n = None, [], 0
 for row in md:
@@ -108,7 +110,7 @@ for row in md:
         section = sections[head]
         continue
     cells = [c.strip() for c in row.strip("|").split(" | ")]
-    if section in ("model", "run", "hbm") and row.startswith("| `"):
+    if section in ("model", "run", "hbm", "shoot") and row.startswith("| `"):
         key, sym, unit, value = cells[0].strip("`"), cells[1], cells[2], cells[3]
         got = d["parameters"][section].get(key)
     elif section == "derived" and len(cells) == 4 and not row.startswith("|---") and cells[0] != "quantity":
