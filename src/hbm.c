@@ -51,6 +51,9 @@ gs_status hbm_derive_model(hbm_problem *hp, char *err, size_t errlen)
     return GS_OK;
 }
 
+/* The memory a harmonic-balance problem may ask for (check_options). */
+#define HBM_MAX_BYTES (4.0 * 1073741824.0)
+
 static int default_samples(int H)
 {
     int N = 1;
@@ -84,6 +87,17 @@ static gs_status check_options(const gs_config *cfg, int *N, char *err, size_t e
     if (*N < 2 * o->harmonics + 1)
         return gs_fail(err, errlen, GS_ERR_INPUT,
                        "samples: %d is below 2·harmonics + 1 = %d (the AFT would alias)", *N, 2 * o->harmonics + 1);
+    /* Newton and the continuation hold dense matrices of the n = 5(2H + 1) unknowns (the
+     * Jacobian, its copy bordered by the arc, the factor), and the AFT a cosine and sine
+     * table of N (H + 1): refused before allocation where they pass HBM_MAX_BYTES, so that a
+     * typo in harmonics is an error, not a machine driven into swap */
+    const double n_unk = (double)MODEL_DOF * (2.0 * o->harmonics + 1), bytes =
+        8.0 * (3.0 * (n_unk + 1) * (n_unk + 1) + 2.0 * (double)*N * (o->harmonics + 1));
+    if (bytes > HBM_MAX_BYTES)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "harmonics: %d (with samples = %d) needs %.1f GiB for its dense Newton matrices "
+                       "(%.0f unknowns), more than the %.0f GiB allowed: lower harmonics",
+                       o->harmonics, *N, bytes / 1073741824.0, n_unk, HBM_MAX_BYTES / 1073741824.0);
     const int have_range = isfinite(o->from) || isfinite(o->to);
     if (have_range && !(isfinite(o->from) && isfinite(o->to)))
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: a range needs both from and to",

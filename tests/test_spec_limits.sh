@@ -78,4 +78,11 @@ expect_refused "keep_timeseries of 6.4e7 samples" "time-history samples, more th
   "$G" expand "$T/l.ini"
 [ -e "$T/o" ] && fail "a refused sim created $T/o"
 ok "the limits sit where stated (10^7 points, max_steps, 5·10^7 samples of a kept history)"
+# harmonic balance's dense matrices grow as H²: refused where they would pass 4 GiB, by the
+# harmonics' line, before anything is allocated or written (H = 64 runs in test_hbm_cli.sh)
+printf '[model]\ntorque_fluct = 0\n[hbm]\nharmonics = 1500\n' > "$T/h.ini"
+expect_refused "hbm H = 1500" "h.ini:4: harmonics: 1500 (with samples = 16384) needs 5.4 GiB" "$G" hbm "$T/h.ini" -o "$T/h"
+[ -e "$T/h" ] && fail "a refused hbm created $T/h"
+expect_refused "hbm --set harmonics=10000" "needs 243.1 GiB" "$G" hbm --set torque_fluct=0 --set harmonics=10000 -o "$T/h"
+ok "harmonic balance's memory bounded before it is allocated (H = 1500 and 10000 refused)"
 echo "PASS: specs and their lengths are bounded before anything runs"
