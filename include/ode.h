@@ -26,6 +26,10 @@ typedef struct {
     long rejected;   /* steps rejected by the error test */
     long rhs_evals;  /* right-hand-side evaluations */
     long restarts;   /* ode_reset calls */
+    long brief;      /* crossings of contacts shorter than their step: located because the
+                      * root function's extremum was a root too (ode_set_root_rates) */
+    long unlocated;  /* crossings nothing located: a root function found on the other side
+                      * of the one it held at a stop, and reported there, late */
 } ode_stats;
 
 gs_status ode_create(ode_integrator **out, int n, char *err, size_t errlen);
@@ -38,15 +42,33 @@ gs_status ode_start(ode_integrator *o, ode_rhs_fn f, void *user, int table_choic
                     double max_steps, int nroots, ode_root_fn g, double t0, const double *y0, char *err,
                     size_t errlen);
 
+/* Optional, after ode_start and before the first ode_advance: the rates ġ_i (t, y) — the
+ * time derivatives along the flow — of the nroots root functions.  ERKStep looks for a
+ * root only where some root function has different signs at the two ends of a step, so a
+ * g_i that crosses zero and back within one step (a contact shorter than a step) goes
+ * unseen.  With the rates, each extremum of a g_i (a zero of ġ_i) is a root too: the search
+ * narrowing on it tries times inside such a contact and so finds its first crossing, which
+ * is the stop (ode_stats.brief); the second is then an ordinary root.  An extremum with no
+ * crossing is not a stop. */
+gs_status ode_set_root_rates(ode_integrator *o, ode_root_fn g_rate, char *err, size_t errlen);
+
 /* Integrate from the current time to tout exactly (a stop time: no right-hand side is
- * evaluated beyond tout), or to the first root of g before it; y (n entries) receives the
- * state there.  root_dirs (nroots entries, may be NULL) receives for each root function
- * +1 or −1 if it crossed zero rising or falling at the stop, else 0.  After a root the
- * step that found it lies beyond: continue with ode_reset. */
+ * evaluated beyond tout), or to the first crossing of a root function before it; y (n
+ * entries) receives the state there.  Each root function holds a side: the sign of g_i at
+ * ode_start (+1 for 0), then the side of each crossing reported.  The state at a crossing
+ * is integrated, not interpolated: the step that found it is integrated again from its
+ * start up to it, because beyond the crossing that step ran on the old side, and where f
+ * depends on the sides (a Jacobian held per piece, MODEL.md §12) its interpolant is wrong
+ * there.  root_dirs (nroots entries, may be NULL) receives for each root function +1 or
+ * −1 if it crossed to that side at the stop, else 0; also at tout, for a function found
+ * there on the other side of the one it held (a crossing nothing located, taken late:
+ * ode_stats.unlocated).  After a crossing continue with ode_reset. */
 gs_status ode_advance(ode_integrator *o, double tout, double *y, int *root_dirs, char *err, size_t errlen);
 
 /* Continue from the current time with the state y instead (a changed state, or a new
- * smooth piece of f): a fresh start that keeps the last step size as its first guess. */
+ * smooth piece of f): a fresh start that keeps the last step size as its first guess.  The
+ * sides carry over (a state handed on across a switching surface is caught at the next
+ * stop, as unlocated). */
 gs_status ode_reset(ode_integrator *o, const double *y, char *err, size_t errlen);
 
 double ode_time(const ode_integrator *o);
