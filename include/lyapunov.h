@@ -5,7 +5,9 @@
  * kept orthonormal by a QR factorisation (modified Gram–Schmidt) at the end of every
  * renormalisation interval: the logarithms of R's diagonal are the growth of the volumes
  * the vectors span (Benettin; Shimada–Nagashima), and their time averages the k largest
- * exponents.  Each exponent's uncertainty is the standard error of its block averages.
+ * exponents.  Each exponent's uncertainty is the standard error of its block averages,
+ * combined with the tolerance's share, measured by integrating some intervals a second time
+ * at tighter tolerances (lyap_options.checks).
  *
  * Generic over the system (function pointers and user data) so that it can be checked on
  * other systems; lyapunov_gear is the gear model of model.h through it.  The forces of the
@@ -13,7 +15,11 @@
  * where a clearance opens or closes (MODEL.md §11) — but J jumps there, and an error-
  * controlled step across a jump of the tangent's derivative shrinks without end; so each
  * switch is located (ERKStep's rootfinding on the system's switching functions), the
- * integration restarts on it, and J is held on the piece's side of every switch.  Jumps in
+ * integration restarts on it from a state integrated up to it (integ.h: not the
+ * interpolant of a step that ran past it with J on the old side), and J is held on the
+ * piece's side of every switch.  A contact shorter than a step — just past a grazing —
+ * changes no switching function's sign between two steps; the switching functions' rates
+ * (switch_rates) make its extremum a root, and so both its switches are located.  Jumps in
  * time (the rectangular mesh stiffness) are stops of the integration: the system names them
  * (next_break) and is told when a smooth piece starts (enter_piece), as integ.c does for
  * the gear job.  With k = 0 (the state alone, a baseline) no switch is located.
@@ -40,6 +46,12 @@ typedef struct {
      * tangent equations then see no jump inside a step. */
     int nswitch;              /* 0 … LYAP_MAX_SWITCHES */
     ode_root_fn switches;
+    /* optional: the switching functions' rates dg_i/dt along the flow.  With them a
+     * function that changes sign and back within one step (a contact shorter than a step)
+     * is found at its extremum and both its switches located (integ.h,
+     * ode_set_root_rates); without them such a pair goes unseen, and J stays on the wrong
+     * branch for the contact. */
+    ode_root_fn switch_rates;
     /* optional: the sides changed (at the start and at every located switch) — where a
      * system derives what it holds per piece from them */
     void (*sides_changed)(void *user, const signed char *side);
@@ -72,17 +84,33 @@ typedef struct {
     double tangent_atol;      /* absolute tolerance of the (scaled, unit) tangent vectors */
     int erk_table;            /* erk_table of params.h */
     double max_steps;         /* steps per renormalisation interval at most */
+    /* The tolerance's share of each exponent's error: `checks` of the averaged intervals
+     * (one at a fixed pseudo-random place in each of `checks` equal groups) are integrated
+     * a second time from the same start, with rtol and every absolute tolerance divided by
+     * check_factor (> 1); the mean difference of the logarithms of R's diagonal, per unit
+     * time, is the tolerance's bias, and its standard error how well that is known.  0: no
+     * check (tol_error 0). */
+    int checks;               /* 0 … intervals */
+    double check_factor;
 } lyap_options;
 
 typedef struct {
     int k;
     double lambda[LYAP_MAX_DIM]; /* exponents in 1/(time unit), in the order of the vectors (largest first) */
-    double error[LYAP_MAX_DIM];  /* standard error of each from its block averages */
+    double error[LYAP_MAX_DIM];  /* each one's uncertainty: stat_error and tol_error combined
+                                  * (the root of the sum of their squares) */
+    double stat_error[LYAP_MAX_DIM]; /* the standard error of its block averages */
+    double tol_error[LYAP_MAX_DIM];  /* the tolerance's share (lyap_options.checks: the bias
+                                      * measured, with its own standard error) */
     double sum;                  /* Σ of the k exponents (for k = n: the mean of tr J) */
     int blocks;                  /* block averages behind the errors */
+    int checks;                  /* intervals integrated a second time for tol_error */
     double t_start, t_end;       /* the averaging span */
     ode_stats stats;             /* the whole integration's cost (discarded intervals included) */
     long switches;               /* located switches (restarts among stats.restarts) */
+    long brief;                  /* of them, switches of contacts shorter than a step: located by
+                                  * integrating that step again (switch_rates) */
+    long unlocated;              /* switches nothing located, taken late where found */
 } lyap_result;
 
 /* From (t0, y) integrate discard + intervals renormalisation intervals; y (n entries)
@@ -104,7 +132,12 @@ typedef struct {
                                * nearly independent (short ones are correlated, and their
                                * spread understates the uncertainty) */
     double tangent_atol;      /* 0: the default (see lyapunov_gear) */
+    int checks;               /* intervals checked at 10× tighter tolerances for the
+                               * tolerance's share of the error; 0: the default, one in
+                               * LYAP_GEAR_CHECK_EVERY (at least 1); −1: none */
 } lyap_gear_options;
+
+enum { LYAP_GEAR_CHECK_EVERY = 16 };
 
 /* The k largest exponents (1/s) of the gear model of cfg continued from (t0, s0): s0 and
  * t0 are where a job ended (or rest at t = 0 for a cold start: the start transient is then

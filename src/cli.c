@@ -463,13 +463,22 @@ static void print_lyapunov(const gs_config *cfg, const job_output *job)
            job->transient_end == JOB_END_LYAPUNOV ? "the test that ended the transient" : "continued from the job's end",
            r->t_start, r->t_end, cfg->run.lyapunov_periods);
     for (int j = 0; j < r->k; j++)
-        printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages)\n", j + 1, r->lambda[j],
-               r->error[j], r->blocks);
+        if (r->checks > 0)
+            printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages %.3f, tolerance %.3f)\n",
+                   j + 1, r->lambda[j], r->error[j], r->blocks, r->stat_error[j], r->tol_error[j]);
+        else
+            printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages)\n", j + 1, r->lambda[j],
+                   r->error[j], r->blocks);
     if (r->k == MODEL_NSTATE)
         printf("    sum        %+12.3f /s  (-tr M^-1 C = %+.3f /s, MODEL.md §11)\n", r->sum,
                -model_damping_trace(&job->model));
     printf("    cost       %ld steps (%ld rejected), %ld RHS evaluations\n", r->stats.steps, r->stats.rejected,
            r->stats.rhs_evals);
+    if (r->checks > 0)
+        printf("    tolerance  %d of the intervals integrated again at lyapunov_rtol / 10 (the error's tolerance share)\n",
+               r->checks);
+    printf("    switches   %ld located, %ld of them in contacts shorter than a step, %ld not located\n", r->switches,
+           r->brief, r->unlocated);
     printf("  dynamics             %s (%zu Poincare points)\n", dynamics_name(job->dynamics), job->observer.n_poincare);
 }
 

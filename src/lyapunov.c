@@ -56,11 +56,18 @@ static int extended_rhs(void *user, double t, const double *y, double *dy)
     return 0;
 }
 
-/* The system's switching functions of the state part of the extended vector. */
+/* The system's switching functions of the state part of the extended vector, and their
+ * rates. */
 static int switch_functions(void *user, double t, const double *y, double *g)
 {
     const extended *e = user;
     return e->sys->switches(e->sys->user, t, y, g);
+}
+
+static int switch_rates(void *user, double t, const double *y, double *dg)
+{
+    const extended *e = user;
+    return e->sys->switch_rates(e->sys->user, t, y, dg);
 }
 
 /* Modified Gram–Schmidt on the k columns U (n each, contiguous): U becomes Q, r the
@@ -85,19 +92,24 @@ static int orthonormalise(int n, int k, double *U, double *r)
     return -1;
 }
 
-/* The tangent vectors' start: k orthonormal vectors of fixed pseudo-random entries
- * (xorshift64, a fixed seed: runs repeat).  Unit vectors e_1 … e_k would be a poor start:
- * a direction of the dominant subspace nearly orthogonal to all of them is reached only
- * after a long alignment, which biases the average. */
+/* Pseudo-random numbers from fixed seeds (Marsaglia's xorshift64): runs repeat. */
+static uint64_t xorshift64(uint64_t *x)
+{
+    *x ^= *x << 13;
+    *x ^= *x >> 7;
+    *x ^= *x << 17;
+    return *x;
+}
+
+/* The tangent vectors' start: k orthonormal vectors of fixed pseudo-random entries.  Unit
+ * vectors e_1 … e_k would be a poor start: a direction of the dominant subspace nearly
+ * orthogonal to all of them is reached only after a long alignment, which biases the
+ * average. */
 static void start_vectors(int n, int k, double *U)
 {
     uint64_t x = 0x9e3779b97f4a7c15u;
-    for (int i = 0; i < n * k; i++) {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        U[i] = (double)(x >> 11) / 9007199254740992.0 - 0.5; /* uniform in [−0.5, 0.5) */
-    }
+    for (int i = 0; i < n * k; i++)
+        U[i] = (double)(xorshift64(&x) >> 11) / 9007199254740992.0 - 0.5; /* uniform in [−0.5, 0.5) */
     double r[LYAP_MAX_DIM];
     (void)orthonormalise(n, k, U, r); /* independent with probability one */
 }
@@ -114,12 +126,18 @@ static gs_status advance_to(ode_integrator *ode, extended *e, double t_to, doubl
         int dirs[LYAP_MAX_SWITCHES] = {0};
         gs_status st = ode_advance(ode, stop, y, dirs, err, errlen);
         if (st != GS_OK) return st;
+        int crossed = 0;
+        for (int i = 0; i < LYAP_MAX_SWITCHES; i++)
+            if (dirs[i]) {
+                /* the crossing functions change side (also at a stop, for a crossing
+                 * nothing located), a new piece starts */
+                e->side[i] = dirs[i] > 0 ? 1 : -1;
+                crossed = 1;
+            }
+        if (crossed && sys->sides_changed) sys->sides_changed(sys->user, e->side);
         if (ode_time(ode) < stop) {
-            /* a located switch: the crossing functions change side, a new piece starts */
-            for (int i = 0; i < LYAP_MAX_SWITCHES; i++)
-                if (dirs[i]) e->side[i] = dirs[i] > 0 ? 1 : -1;
+            /* a located switch */
             e->located++;
-            if (sys->sides_changed) sys->sides_changed(sys->user, e->side);
             if ((st = ode_reset(ode, y, err, errlen)) != GS_OK) return st;
             continue;
         }
@@ -155,6 +173,9 @@ static gs_status check_run(const lyap_system *sys, const lyap_options *opt, char
     for (int i = 0; i < n; i++)
         if (sys->scale && !(sys->scale[i] > 0.0))
             return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: scale %d is not positive", i);
+    if (opt->checks < 0 || opt->checks > opt->intervals || (opt->checks > 0 && !(opt->check_factor > 1.0)))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: %d intervals checked of %ld, %g times tighter (0 … intervals, > 1)",
+                       opt->checks, opt->intervals, opt->check_factor);
     if (k > 0 && !(opt->tangent_atol > 0.0))
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: tangent_atol %g is not positive", opt->tangent_atol);
     return GS_OK;
@@ -211,13 +232,33 @@ static void accumulate(lyap_accumulator *acc, long a, const double *r)
     }
 }
 
-/* The exponents (time averages) and their standard errors from the spread of the block
- * means. */
-static void finish(const lyap_accumulator *acc, const lyap_options *opt, double t0, lyap_result *res)
+/* The tolerance's share of the error, from renormalisation intervals integrated a second
+ * time at tighter tolerances from the same start (state and vectors): the differences d of
+ * the logarithms of R's diagonal between the two.  Their mean over the intervals checked,
+ * per unit time, is the bias the tolerance puts into each exponent; the spread gives the
+ * uncertainty of that estimate. */
+typedef struct {
+    ode_integrator *ode;
+    extended e;
+    double *Y, *atol;         /* the second integration's vector and absolute tolerances */
+    double r[LYAP_MAX_DIM];   /* its R diagonal over the interval being checked */
+    long groups, group_len;   /* one interval checked per group of group_len averaged ones */
+    long next;                /* the next one (index among the averaged intervals; −1: none) */
+    int done;
+    ode_stats stats;          /* the cost of the checks so far */
+    uint64_t rng;             /* where in its group each falls (fixed seed: runs repeat) */
+    double sum[LYAP_MAX_DIM], sum2[LYAP_MAX_DIM];
+} tolerance_check;
+
+/* The exponents (time averages), the standard errors of their block means, and the
+ * tolerance's share (tc, may be NULL); error combines the two. */
+static void finish(const lyap_accumulator *acc, const tolerance_check *tc, const lyap_options *opt, double t0,
+                   lyap_result *res)
 {
     const int k = acc->k;
     res->k = k;
     res->blocks = opt->blocks;
+    res->checks = tc ? tc->done : 0;
     res->t_start = t0 + (double)opt->discard * opt->interval;
     res->t_end = t0 + (double)(opt->discard + opt->intervals) * opt->interval;
     const double span = (double)opt->intervals * opt->interval;
@@ -232,32 +273,110 @@ static void finish(const lyap_accumulator *acc, const lyap_options *opt, double 
             const double d = acc->block_sum[b * k + j] / ((double)acc->block_count[b] * opt->interval) - mean;
             ss += d * d;
         }
-        res->error[j] = sqrt(ss / (opt->blocks - 1) / opt->blocks);
+        res->stat_error[j] = sqrt(ss / (opt->blocks - 1) / opt->blocks);
+        if (res->checks > 0) {
+            const double m = res->checks, bias = tc->sum[j] / m;
+            const double var = m > 1 ? fmax(tc->sum2[j] - m * bias * bias, 0.0) / (m - 1) : bias * bias;
+            res->tol_error[j] = sqrt(bias * bias + var / m) / opt->interval;
+        }
+        res->error[j] = hypot(res->stat_error[j], res->tol_error[j]);
     }
 }
 
+/* Start ode on the extended system e at (t0, Y) with every tolerance divided by tighter
+ * (1: the run's own): the sides, the root functions and their rates, the first smooth
+ * piece. */
+static gs_status start_extended(ode_integrator *ode, extended *e, const lyap_options *opt, double tighter, double t0,
+                                const double *Y, double *atol, char *err, size_t errlen)
+{
+    const lyap_system *sys = e->sys;
+    const int n = e->n, N = n * (e->k + 1);
+    for (int i = 0; i < n; i++) atol[i] = sys->atol[i] / tighter;
+    for (int i = n; i < N; i++) atol[i] = opt->tangent_atol / tighter;
+    /* the switches matter to the tangent vectors only: the state alone (k = 0) steps across */
+    const int nswitch = e->k > 0 ? sys->nswitch : 0;
+    gs_status st = start_sides(e, nswitch, t0, Y, err, errlen);
+    if (st == GS_OK)
+        st = ode_start(ode, extended_rhs, e, opt->erk_table, opt->rtol / tighter, atol, opt->max_steps, nswitch,
+                       nswitch ? switch_functions : NULL, t0, Y, err, errlen);
+    if (st == GS_OK && nswitch && sys->switch_rates) st = ode_set_root_rates(ode, switch_rates, err, errlen);
+    if (st == GS_OK && sys->enter_piece)
+        sys->enter_piece(sys->user, t0, sys->next_break ? sys->next_break(sys->user, t0) : INFINITY);
+    return st;
+}
+
+/* The averaged interval that group g checks. */
+static long check_pick(tolerance_check *tc, long g)
+{
+    if (g >= tc->groups) return -1;
+    return g * tc->group_len + (long)(xorshift64(&tc->rng) % (uint64_t)tc->group_len);
+}
+
+static void add_stats(ode_stats *sum, const ode_stats *s)
+{
+    sum->steps += s->steps;
+    sum->rejected += s->rejected;
+    sum->rhs_evals += s->rhs_evals;
+    sum->restarts += s->restarts;
+}
+
+/* The interval [t_a, t_b] integrated a second time, at the tighter tolerances, from the
+ * main integration's start Y (state and orthonormal vectors): its R diagonal into tc->r.
+ * The system's per-piece state (sides, the piece in time) is the main integration's again
+ * afterwards. */
+static gs_status check_interval(tolerance_check *tc, const extended *main_e, const lyap_options *opt, double t_a,
+                                double t_b, const double *Y, char *err, size_t errlen)
+{
+    const lyap_system *sys = main_e->sys;
+    const int n = main_e->n, k = main_e->k;
+    memcpy(tc->Y, Y, (size_t)n * (k + 1) * sizeof *Y);
+    extended_init(&tc->e, sys, k);
+    gs_status st = start_extended(tc->ode, &tc->e, opt, opt->check_factor, t_a, tc->Y, tc->atol, err, errlen);
+    if (st == GS_OK) st = advance_to(tc->ode, &tc->e, t_b, tc->Y, err, errlen);
+    ode_stats cs;
+    ode_get_stats(tc->ode, &cs); /* each start counts from zero */
+    add_stats(&tc->stats, &cs);
+    if (st == GS_OK && orthonormalise(n, k, tc->Y + n, tc->r) >= 0)
+        st = gs_fail(err, errlen, GS_ERR_NAN, "lyapunov: a tangent vector collapsed at t = %.9g (tolerance check)", t_b);
+    if (main_e->sides && sys->sides_changed) sys->sides_changed(sys->user, main_e->side);
+    if (sys->enter_piece) sys->enter_piece(sys->user, t_a, sys->next_break ? sys->next_break(sys->user, t_a) : INFINITY);
+    return st;
+}
+
 /* The renormalisation intervals: advance, orthonormalise, restart, and average the growth
- * of those after the discarded ones. */
+ * of those after the discarded ones; the intervals tc picks are also checked. */
 static gs_status integrate_intervals(ode_integrator *ode, extended *e, const lyap_options *opt, double t0, double *Y,
-                                     lyap_accumulator *acc, char *err, size_t errlen)
+                                     lyap_accumulator *acc, tolerance_check *tc, char *err, size_t errlen)
 {
     const int n = e->n, k = e->k;
     const long n_all = opt->discard + opt->intervals;
     for (long i = 1; i <= n_all; i++) {
         /* interval ends from their index: no drift of the renormalisation times */
         const double t_i = t0 + (double)i * opt->interval;
-        gs_status st = advance_to(ode, e, t_i, Y, err, errlen);
-        if (st != GS_OK) return st;
+        const long a = i - opt->discard - 1; /* index among the averaged intervals */
+        const int checked = tc && a == tc->next;
+        gs_status st = GS_OK;
+        if (checked && (st = check_interval(tc, e, opt, t_i - opt->interval, t_i, Y, err, errlen)) != GS_OK) return st;
+        if ((st = advance_to(ode, e, t_i, Y, err, errlen)) != GS_OK) return st;
         if (k == 0) continue;
         double r[LYAP_MAX_DIM];
         const int lost = orthonormalise(n, k, Y + n, r);
         if (lost >= 0)
             return gs_fail(err, errlen, GS_ERR_NAN, "lyapunov: tangent vector %d collapsed at t = %.9g", lost + 1, t_i);
         if ((st = ode_reset(ode, Y, err, errlen)) != GS_OK) return st;
-        if (i > opt->discard) accumulate(acc, i - opt->discard - 1, r);
+        if (i > opt->discard) accumulate(acc, a, r);
+        if (checked) {
+            for (int j = 0; j < k; j++) {
+                const double d = log(r[j]) - log(tc->r[j]);
+                tc->sum[j] += d;
+                tc->sum2[j] += d * d;
+            }
+            tc->next = check_pick(tc, ++tc->done);
+        }
     }
     return GS_OK;
 }
+
 
 gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t0, double *y, lyap_result *res,
                        char *err, size_t errlen)
@@ -266,40 +385,45 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
     gs_status st = check_run(sys, opt, err, errlen);
     if (st != GS_OK) return st;
     const int n = sys->n, k = opt->k;
+    const int checks = k > 0 ? opt->checks : 0;
     extended e;
     extended_init(&e, sys, k);
     const int N = n * (k + 1);
-    double *Y = calloc((size_t)N * 2 + (size_t)opt->blocks * (size_t)(k + 1), sizeof *Y);
+    /* Y, atol, the block sums with one spare row; then the check's Y and atol */
+    double *Y = calloc((size_t)N * 4 + (size_t)opt->blocks * (size_t)(k + 1), sizeof *Y);
     long *block_count = calloc((size_t)opt->blocks, sizeof *block_count);
     if (!Y || !block_count) {
         free(Y);
         free(block_count);
         return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
     }
-    double *atol = Y + N; /* then the block sums, with one spare row */
+    double *atol = Y + N;
     lyap_accumulator acc = {.k = k, .blocks = opt->blocks, .intervals = opt->intervals, .block_sum = atol + N,
                             .block_count = block_count};
+    tolerance_check tc = {.Y = acc.block_sum + (size_t)opt->blocks * (size_t)(k + 1), .rng = 0x2545f4914f6cdd1du};
+    tc.atol = tc.Y + N;
+    tc.groups = checks;
+    tc.group_len = checks > 0 ? opt->intervals / checks : 0;
     memcpy(Y, y, (size_t)n * sizeof *y);
     start_vectors(n, k, Y + n);
-    memcpy(atol, sys->atol, (size_t)n * sizeof *atol);
-    for (int i = n; i < N; i++) atol[i] = opt->tangent_atol;
 
     ode_integrator *ode = NULL;
-    /* the switches matter to the tangent vectors only: the state alone (k = 0) steps across */
-    const int nswitch = k > 0 ? sys->nswitch : 0;
-    if ((st = start_sides(&e, nswitch, t0, Y, err, errlen)) != GS_OK) goto done;
     if ((st = ode_create(&ode, N, err, errlen)) != GS_OK) goto done;
-    if ((st = ode_start(ode, extended_rhs, &e, opt->erk_table, opt->rtol, atol, opt->max_steps, nswitch,
-                        nswitch ? switch_functions : NULL, t0, Y, err, errlen)) != GS_OK)
-        goto done;
-    if (sys->enter_piece)
-        sys->enter_piece(sys->user, t0, sys->next_break ? sys->next_break(sys->user, t0) : INFINITY);
-    if ((st = integrate_intervals(ode, &e, opt, t0, Y, &acc, err, errlen)) != GS_OK) goto done;
-    finish(&acc, opt, t0, res);
+    if (checks > 0) {
+        if ((st = ode_create(&tc.ode, N, err, errlen)) != GS_OK) goto done;
+        tc.next = check_pick(&tc, 0);
+    }
+    if ((st = start_extended(ode, &e, opt, 1.0, t0, Y, atol, err, errlen)) != GS_OK) goto done;
+    if ((st = integrate_intervals(ode, &e, opt, t0, Y, &acc, checks > 0 ? &tc : NULL, err, errlen)) != GS_OK) goto done;
+    finish(&acc, checks > 0 ? &tc : NULL, opt, t0, res);
     memcpy(y, Y, (size_t)n * sizeof *y);
 done:
     if (ode) ode_get_stats(ode, &res->stats);
     res->switches = e.located;
+    res->brief = res->stats.brief;
+    res->unlocated = res->stats.unlocated;
+    add_stats(&res->stats, &tc.stats);
+    ode_free(tc.ode);
     ode_free(ode);
     free(block_count);
     free(Y);
@@ -354,6 +478,13 @@ static int gear_switches(void *user, double t, const double *y, double *g)
     return 0;
 }
 
+static int gear_switch_rates(void *user, double t, const double *y, double *dg)
+{
+    const gear_system *gs = user;
+    model_switch_rates(&gs->m, t, y, dg);
+    return 0;
+}
+
 static double gear_next_break(void *user, double t)
 {
     const gear_system *g = user;
@@ -402,6 +533,11 @@ static gs_status gear_schedule(const gs_config *cfg, const gear_derived *d, cons
         .erk_table = cfg->run.erk_table,
         .max_steps = cfg->run.max_steps,
     };
+    if (gopt->checks >= 0 && opt->k > 0) {
+        const long every = (opt->intervals + LYAP_GEAR_CHECK_EVERY - 1) / LYAP_GEAR_CHECK_EVERY;
+        opt->checks = gopt->checks > 0 ? gopt->checks : (int)every;
+        opt->check_factor = 10.0;
+    }
     return GS_OK;
 }
 
@@ -424,6 +560,7 @@ gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, dou
         .n = MODEL_NSTATE,
         .nswitch = model_switch_count(&g->m),
         .switches = gear_switches,
+        .switch_rates = gear_switch_rates,
         .sides_changed = gear_sides_changed,
         .rhs = gear_rhs,
         .jacobian = gear_jacobian,

@@ -216,6 +216,31 @@ void model_switch_functions(const gear_model *m, double t, const double *s, doub
     }
 }
 
+void model_switch_rates(const gear_model *m, double t, const double *s, double *dg)
+{
+    /* the order of model_switch_functions; u ∓ h both change at u̇ */
+    int n = 0;
+    if (m->d.b_b > 0) {
+        static const int coord[4] = {Q_YP, Q_ZP, Q_YG, Q_ZG};
+        for (int i = 0; i < 4; i++) {
+            dg[n++] = s[5 + coord[i]];
+            dg[n++] = s[5 + coord[i]];
+        }
+    }
+    if (m->d.h_y > 0 || m->d.h_z > 0) {
+        const double dy_rate = deflection_rate(m, s, cos(m->d.omega_m * t));
+        if (m->d.h_y > 0) {
+            dg[n++] = dy_rate;
+            dg[n++] = dy_rate;
+        }
+        if (m->d.h_z > 0) {
+            const double dz_rate = (s[5 + Q_ZP] - s[5 + Q_ZG]) - dy_rate * m->tan_beta;
+            dg[n++] = dz_rate;
+            dg[n++] = dz_rate;
+        }
+    }
+}
+
 void model_linear_matrices(const gear_model *m, double M[25], double C[25], double K[25])
 {
     const gear_params *p = &m->p;
