@@ -27,7 +27,9 @@ typedef enum {
 
 typedef struct {
     gs_status status;
-    char message[512];
+    char message[512];      /* why the job failed; on a job that is ok, empty or a notice
+                             * (its exponents' integration met contacts shorter than a step
+                             * or switches it could not locate) */
     gear_model model;
     obs_result obs;
     integ_stats stats;

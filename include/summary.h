@@ -7,7 +7,8 @@
  *   and for a sweep also: period, f_dom_order, transient_s, then with lyapunov = k > 0
  *   lyap_1 … lyap_k (1/s), lyap_1_err and dynamics (dynamics.h), then message
  * A value that is not defined for the job (a failed job's statistics, an undetected period)
- * is an empty field; a failed job's message is quoted, with line breaks turned to spaces.
+ * is an empty field; the message (a failed job's reason, or an ok job's notice: job.h) is
+ * quoted, with line breaks turned to spaces.
  */
 #ifndef GS_SUMMARY_H
 #define GS_SUMMARY_H

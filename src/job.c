@@ -491,6 +491,18 @@ static gs_status collect(const job_ctx *c, const gs_config *cfg, gs_status st, j
     return dominant_order(c, &out->f_dom_order, out->message, sizeof out->message);
 }
 
+/* The job's notice (message, on a job that is ok) when its exponents' integration met
+ * contacts shorter than a solver step (just past a grazing, MODEL.md §12: located through
+ * their extremum) or switches it could not locate (taken late, where found). */
+static void contact_notice(const lyap_result *r, job_output *out)
+{
+    if (r->brief == 0 && r->unlocated == 0) return;
+    const size_t len = strlen(out->message);
+    snprintf(out->message + len, sizeof out->message - len,
+             "%slyapunov: %ld of %ld clearance switches in contacts shorter than a step, %ld not located",
+             len ? "; " : "", r->brief, r->switches + r->unlocated, r->unlocated);
+}
+
 /* Step 12: the exponents from the job's end, and the dynamics verdict. */
 static gs_status exponents(const gs_config *cfg, job_output *out)
 {
@@ -499,6 +511,7 @@ static gs_status exponents(const gs_config *cfg, job_output *out)
         if (st != GS_OK) return st;
         out->have_lyap = 1;
     }
+    contact_notice(&out->lyap, out);
     const observer *o = &out->observer;
     const int curve = dynamics_closed_curve(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE);
     out->dynamics = dynamics_classify(out->period, 1, out->lyap.lambda[0], out->lyap.error[0], o->poincare_period,

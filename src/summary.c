@@ -59,7 +59,8 @@ static void csv_quoted(FILE *fp, const char *s)
 }
 
 /* period (or "aperiodic"), f_dom_order, transient_s, the exponents and the dynamics
- * verdict (lyap_k > 0), and the message of a failed job. */
+ * verdict (lyap_k > 0), and the message: why a job failed, or the notice of one that is ok
+ * (job.h). */
 static void sweep_values(FILE *fp, const job_output *out, int ok, int lyap_k)
 {
     if (ok && out->period > 0)
@@ -77,7 +78,10 @@ static void sweep_values(FILE *fp, const job_output *out, int ok, int lyap_k)
         fprintf(fp, ",%s", ok ? dynamics_name(out->dynamics) : "");
     }
     fputc(',', fp);
-    if (!ok) csv_quoted(fp, out->message[0] ? out->message : gs_status_text(out->status));
+    if (!ok)
+        csv_quoted(fp, out->message[0] ? out->message : gs_status_text(out->status));
+    else if (out->message[0])
+        csv_quoted(fp, out->message);
 }
 
 char *summary_row(const job_output *out, summary_kind kind, int lyap_k, size_t *len)

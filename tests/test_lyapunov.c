@@ -16,6 +16,15 @@
  *    uncertainty with a two-trajectory (finite separation, renormalised) estimate made
  *    here with the generic integrator on the same span, and is positive beyond it.
  * 7. Bad options are refused with a message.
+ * 8. The switching functions' rates (model_switch_rates) equal central differences of the
+ *    switching functions along the flow, at states near every switching surface.
+ * 9. Just past back-flank grazing (b_b = 0, τ = 0, 893.35 r/min, 800 periods; MODEL.md
+ *    §12), where the orbit's back-flank contacts are shorter than a solver step at the
+ *    default lyapunov_rtol: λ₁ at that default (k = 1 and k = 2) within 3 % of the value
+ *    at rtol 1e-9 computed here, and within 3 of its reported errors, which are below
+ *    twice those at 1e-9; some of the switches were in contacts shorter than a step, none
+ *    unlocated.  A job there says so in its message, and its summary row carries it; a job
+ *    before grazing (893.2 r/min) has no message.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -30,6 +39,7 @@
 #include "modes.h"
 #include "params.h"
 #include "spectrum.h"
+#include "summary.h"
 
 static int cmp_desc(const void *a, const void *b)
 {
@@ -407,6 +417,130 @@ static void test_bad_options(void **state)
     assert_non_null(strstr(err, "lyapunov_periods: 1 is below 2"));
 }
 
+/* ---- 8. the switching functions' rates ---- */
+
+static void test_switch_rates(void **state)
+{
+    (void)state;
+    const char *axial[2] = {"static", "dynamic"};
+    for (int a = 0; a < 2; a++) {
+        gs_config cfg;
+        config_defaults(&cfg);
+        set(&cfg, "axial_force", axial[a]);
+        char err[512];
+        gear_model m;
+        assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
+        const int ns = model_switch_count(&m);
+        assert_int_equal(ns, MODEL_MAX_SWITCHES); /* b_b, h_y and h_z all > 0: every function */
+        const double s[10] = {1.9e-5, -2.2e-5, 2.1e-5, 1.8e-5, 4e-6, 0.013, -0.021, 0.034, 0.017, -0.043};
+        const double t = 3.1e-4, h = 1e-9;
+        double f[10], sp[10], sm[10], gp[MODEL_MAX_SWITCHES], gm[MODEL_MAX_SWITCHES], dg[MODEL_MAX_SWITCHES];
+        model_rhs(&m, t, s, f);
+        for (int i = 0; i < 10; i++) {
+            sp[i] = s[i] + h * f[i];
+            sm[i] = s[i] - h * f[i];
+        }
+        model_switch_functions(&m, t + h, sp, gp);
+        model_switch_functions(&m, t - h, sm, gm);
+        model_switch_rates(&m, t, s, dg);
+        for (int i = 0; i < ns; i++) {
+            const double fd = (gp[i] - gm[i]) / (2 * h);
+            assert_close(dg[i], fd, 1e-6, 1e-12, "switch rate vs central difference along the flow");
+        }
+        printf("  %s F_a: the %d switching rates equal differences along the flow\n", axial[a], ns);
+    }
+}
+
+/* ---- 9. just past grazing ---- */
+
+static void grazing_case(const gs_config *cfg, int k, double rtol, const double *s, double t0, lyap_result *r)
+{
+    gs_config c = *cfg;
+    c.run.rtol = rtol;
+    char err[512];
+    const lyap_gear_options g = {.k = k, .periods = 800};
+    if (lyapunov_gear(&c, &g, t0, s, NULL, r, err, sizeof err) != GS_OK) fail_msg("lyapunov_gear: %s", err);
+    printf("  893.35 r/min, k = %d, rtol %g: lambda_1 = %.3f ± %.3f /s (blocks %.3f, tolerance %.3f); %ld switches, %ld "
+           "in contacts shorter than a step, %ld not located; %ld steps\n",
+           k, rtol, r->lambda[0], r->error[0], r->stat_error[0], r->tol_error[0], r->switches, r->brief, r->unlocated,
+           r->stats.steps);
+}
+
+static void test_grazing(void **state)
+{
+    (void)state;
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "bearing_clearance_um", "0");
+    set(&cfg, "torque_fluct", "0");
+    set(&cfg, "speed_rpm", "893.35");
+    const double rtol_default = fmax(cfg.run.rtol, cfg.run.lyapunov_rtol); /* as a job runs them */
+    double s[10], t0;
+    settle(&cfg, 2610, s, &t0); /* 3.9 s from rest */
+    lyap_result ref, r;
+    grazing_case(&cfg, 2, 1e-9, s, t0, &ref);
+    for (int k = 1; k <= 2; k++) {
+        grazing_case(&cfg, k, rtol_default, s, t0, &r);
+        assert_true(r.brief > 0); /* the case is what it is meant to be */
+        assert_int_equal(r.unlocated, 0);
+        assert_close(r.lambda[0], ref.lambda[0], 0.03, 0, "lambda_1 at the default tolerance vs at 1e-9 (3 %)");
+        assert_close(r.lambda[0], ref.lambda[0], 0, 3 * r.error[0], "lambda_1 at the default tolerance vs at 1e-9 (3 errors)");
+        /* and that error is the orbit's, not noise of the integration's own: a restart
+         * state taken from the interpolant of a step integrated past the switch on the old
+         * branch agreed too, but with an error ten times the converged one's */
+        assert_true(r.error[0] < 2 * ref.error[0]);
+    }
+}
+
+/* The job at speed (b_b = 0, τ = 0, λ₁ over 100 periods from the end of 1 s) and its
+ * summary row (the caller frees both). */
+static char *grazing_job(const char *speed, job_output *out)
+{
+    gs_config cfg;
+    config_defaults(&cfg);
+    set(&cfg, "bearing_clearance_um", "0");
+    set(&cfg, "torque_fluct", "0");
+    set(&cfg, "speed_rpm", speed);
+    set(&cfg, "t_end", "1");
+    set(&cfg, "lyapunov", "1");
+    set(&cfg, "lyapunov_periods", "100");
+    const job_options jopt = {0};
+    run_job_alone(&cfg, &jopt, out);
+    size_t len;
+    char *row = summary_row(out, SUMMARY_SWEEP, 1, &len);
+    assert_non_null(row);
+    printf("  %s r/min: %ld of %ld switches brief; message \"%s\"\n", speed, out->lyap.brief, out->lyap.switches,
+           out->message);
+    return row;
+}
+
+static void test_grazing_notice(void **state)
+{
+    (void)state;
+    job_output out;
+    char *row = grazing_job("893.35", &out);
+    assert_int_equal(out.status, GS_OK);
+    assert_true(out.lyap.brief > 0);
+    char want[128];
+    snprintf(want, sizeof want, "lyapunov: %ld of %ld clearance switches in contacts shorter than a step, 0 not located",
+             out.lyap.brief, out.lyap.switches);
+    assert_string_equal(out.message, want);
+    /* the row's last field, quoted (the message holds commas) */
+    char quoted[160];
+    snprintf(quoted, sizeof quoted, ",\"%s\"", want);
+    assert_true(strlen(row) > strlen(quoted));
+    assert_string_equal(row + strlen(row) - strlen(quoted), quoted);
+    free(row);
+    job_output_free(&out);
+
+    row = grazing_job("893.2", &out);
+    assert_int_equal(out.lyap.brief, 0);
+    assert_string_equal(out.message, "");
+    assert_int_equal(row[strlen(row) - 1], ',');
+    free(row);
+    job_output_free(&out);
+}
+
 int main(void)
 {
     spectrum_global_init();
@@ -418,6 +552,9 @@ int main(void)
         cmocka_unit_test(test_floquet),
         cmocka_unit_test(test_two_trajectory),
         cmocka_unit_test(test_bad_options),
+        cmocka_unit_test(test_switch_rates),
+        cmocka_unit_test(test_grazing),
+        cmocka_unit_test(test_grazing_notice),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
