@@ -18,8 +18,9 @@
  * integration restarts on it from a state integrated up to it (integ.h: not the
  * interpolant of a step that ran past it with J on the old side), and J is held on the
  * piece's side of every switch.  A contact shorter than a step — just past a grazing —
- * changes no switching function's sign between two steps; the switching functions' rates
- * (switch_rates) make its extremum a root, and so both its switches are located.  Jumps in
+ * changes no switching function's sign between two steps; with the switching functions'
+ * rates (switch_rates) each step is looked at for an extremum that reaches zero, and so
+ * both its switches are located.  Jumps in
  * time (the rectangular mesh stiffness) are stops of the integration: the system names them
  * (next_break) and is told when a smooth piece starts (enter_piece), as integ.c does for
  * the gear job.  With k = 0 (the state alone, a baseline) no switch is located.
@@ -48,7 +49,7 @@ typedef struct {
     ode_root_fn switches;
     /* optional: the switching functions' rates dg_i/dt along the flow.  With them a
      * function that changes sign and back within one step (a contact shorter than a step)
-     * is found at its extremum and both its switches located (integ.h,
+     * is found through its extremum and both its switches located (integ.h,
      * ode_set_root_rates); without them such a pair goes unseen, and J stays on the wrong
      * branch for the contact. */
     ode_root_fn switch_rates;
@@ -124,7 +125,9 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
  * periods (run_poincare_period); the renormalisation interval is the mesh period (a
  * whole fraction of every stroboscopic period), one stroboscopic period is discarded;
  * rtol, atol_um and erk_table from the run options (method = erk whatever `method` says);
- * the tangent vectors' absolute tolerance rtol unless tangent_atol is given. */
+ * the tangent vectors' absolute tolerance rtol unless tangent_atol is given; the
+ * clearances' switching functions with their rates (model.h); the tolerance's share of the
+ * error from one interval in LYAP_GEAR_CHECK_EVERY. */
 typedef struct {
     int k;
     double periods;           /* stroboscopic periods averaged */
@@ -132,12 +135,12 @@ typedef struct {
                                * nearly independent (short ones are correlated, and their
                                * spread understates the uncertainty) */
     double tangent_atol;      /* 0: the default (see lyapunov_gear) */
-    int checks;               /* intervals checked at 10× tighter tolerances for the
-                               * tolerance's share of the error; 0: the default, one in
-                               * LYAP_GEAR_CHECK_EVERY (at least 1); −1: none */
+    int checks;               /* intervals checked at LYAP_GEAR_CHECK_FACTOR times tighter
+                               * tolerances for the tolerance's share of the error; 0: the
+                               * default, one in LYAP_GEAR_CHECK_EVERY (at least 1); −1: none */
 } lyap_gear_options;
 
-enum { LYAP_GEAR_CHECK_EVERY = 16 };
+enum { LYAP_GEAR_CHECK_EVERY = 32, LYAP_GEAR_CHECK_FACTOR = 10 };
 
 /* The k largest exponents (1/s) of the gear model of cfg continued from (t0, s0): s0 and
  * t0 are where a job ended (or rest at t = 0 for a cold start: the start transient is then

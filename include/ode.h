@@ -44,12 +44,14 @@ gs_status ode_start(ode_integrator *o, ode_rhs_fn f, void *user, int table_choic
 
 /* Optional, after ode_start and before the first ode_advance: the rates ġ_i (t, y) — the
  * time derivatives along the flow — of the nroots root functions.  ERKStep looks for a
- * root only where some root function has different signs at the two ends of a step, so a
- * g_i that crosses zero and back within one step (a contact shorter than a step) goes
- * unseen.  With the rates, each extremum of a g_i (a zero of ġ_i) is a root too: the search
- * narrowing on it tries times inside such a contact and so finds its first crossing, which
- * is the stop (ode_stats.brief); the second is then an ordinary root.  An extremum with no
- * crossing is not a stop. */
+ * root only where a root function has different signs at the two ends of a step, so a g_i
+ * that crosses zero and back within one step (a contact shorter than a step) goes unseen.
+ * With the rates every step is looked at: where a g_i's rate turns inside it from toward
+ * zero to away, with the ends near enough to zero for the turn to reach it (within h·|Δġ|,
+ * twice the dip of a quadratic with the ends' rates), the extremum is located on the step's
+ * interpolant; beyond zero, the step is integrated again up to the first crossing, which
+ * is the stop (ode_stats.brief); the second is then an ordinary root.  (Two turns inside
+ * one step, a wiggle, are not looked for.) */
 gs_status ode_set_root_rates(ode_integrator *o, ode_root_fn g_rate, char *err, size_t errlen);
 
 /* Integrate from the current time to tout exactly (a stop time: no right-hand side is

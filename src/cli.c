@@ -464,7 +464,8 @@ static void print_lyapunov(const gs_config *cfg, const job_output *job)
            r->t_start, r->t_end, cfg->run.lyapunov_periods);
     for (int j = 0; j < r->k; j++)
         if (r->checks > 0)
-            printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages %.3f, tolerance %.3f)\n",
+            printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages %.3f, the tolerance's "
+                   "share %.3f)\n",
                    j + 1, r->lambda[j], r->error[j], r->blocks, r->stat_error[j], r->tol_error[j]);
         else
             printf("    lambda_%-2d %+12.3f /s  ± %.3f (standard error of %d block averages)\n", j + 1, r->lambda[j],
@@ -475,8 +476,8 @@ static void print_lyapunov(const gs_config *cfg, const job_output *job)
     printf("    cost       %ld steps (%ld rejected), %ld RHS evaluations\n", r->stats.steps, r->stats.rejected,
            r->stats.rhs_evals);
     if (r->checks > 0)
-        printf("    tolerance  %d of the intervals integrated again at lyapunov_rtol / 10 (the error's tolerance share)\n",
-               r->checks);
+        printf("    tolerance  its share from %d of the intervals integrated again at lyapunov_rtol / %d\n", r->checks,
+               LYAP_GEAR_CHECK_FACTOR);
     printf("    switches   %ld located, %ld of them in contacts shorter than a step, %ld not located\n", r->switches,
            r->brief, r->unlocated);
     printf("  dynamics             %s (%zu Poincare points)\n", dynamics_name(job->dynamics), job->observer.n_poincare);

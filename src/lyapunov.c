@@ -536,7 +536,7 @@ static gs_status gear_schedule(const gs_config *cfg, const gear_derived *d, cons
     if (gopt->checks >= 0 && opt->k > 0) {
         const long every = (opt->intervals + LYAP_GEAR_CHECK_EVERY - 1) / LYAP_GEAR_CHECK_EVERY;
         opt->checks = gopt->checks > 0 ? gopt->checks : (int)every;
-        opt->check_factor = 10.0;
+        opt->check_factor = LYAP_GEAR_CHECK_FACTOR;
     }
     return GS_OK;
 }

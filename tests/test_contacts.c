@@ -14,10 +14,9 @@
  *
  * 1. The generic integrator (integ.h) with the rates: both switches of every contact are
  *    stops, at cos t = cos(d/2) to 1e-9; the entries are counted as contacts shorter than
- *    a step; the 2×2 fundamental matrix integrated alongside equals Φ to 1e-7 (1.6e-8
- *    measured; 5.8e-7 when the stops take the state at the crossing from the interpolant
- *    of the step that stepped over it, instead of integrating that step again).  Without
- *    the rates no contact is seen, and the matrix is wrong by more than 10 %.
+ *    a step; the 2×2 fundamental matrix integrated alongside equals Φ to 1e-7 (9.9e-9
+ *    measured).  Without the rates no contact is seen, and the matrix is wrong by more
+ *    than 10 %.
  * 2. A root function found on the other side of its side at a stop (a changed state handed
  *    to ode_reset) is reported there and counted as not located.
  * 3. lyapunov_run on the same system: λ₁, λ₂ = ln|μ|/T of Φ's eigenvalues to 1e-6

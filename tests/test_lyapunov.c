@@ -485,9 +485,9 @@ static void test_grazing(void **state)
         assert_int_equal(r.unlocated, 0);
         assert_close(r.lambda[0], ref.lambda[0], 0.03, 0, "lambda_1 at the default tolerance vs at 1e-9 (3 %)");
         assert_close(r.lambda[0], ref.lambda[0], 0, 3 * r.error[0], "lambda_1 at the default tolerance vs at 1e-9 (3 errors)");
-        /* and that error is the orbit's, not noise of the integration's own: a restart
-         * state taken from the interpolant of a step integrated past the switch on the old
-         * branch agreed too, but with an error ten times the converged one's */
+        /* and that error is the orbit's, not noise of the integration's own (restart states
+         * taken from the interpolant of a step integrated past the switch on the old
+         * branch: λ₁ = −691 ± 19 for k = 2) */
         assert_true(r.error[0] < 2 * ref.error[0]);
     }
 }
