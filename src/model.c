@@ -228,13 +228,14 @@ void model_switch_rates(const gear_model *m, double t, const double *s, double *
         }
     }
     if (m->d.h_y > 0 || m->d.h_z > 0) {
-        const double dy_rate = deflection_rate(m, s, cos(m->d.omega_m * t));
+        const double cos_wt = cos(m->d.omega_m * t);
         if (m->d.h_y > 0) {
+            const double dy_rate = deflection_rate(m, s, cos_wt);
             dg[n++] = dy_rate;
             dg[n++] = dy_rate;
         }
         if (m->d.h_z > 0) {
-            const double dz_rate = (s[5 + Q_ZP] - s[5 + Q_ZG]) - dy_rate * m->tan_beta;
+            const double dz_rate = axial_deflection_rate(m, s, cos_wt);
             dg[n++] = dz_rate;
             dg[n++] = dz_rate;
         }
