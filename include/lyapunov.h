@@ -15,7 +15,7 @@
  * where a clearance opens or closes (MODEL.md §11) — but J jumps there, and an error-
  * controlled step across a jump of the tangent's derivative shrinks without end; so each
  * switch is located (ERKStep's rootfinding on the system's switching functions), the
- * integration restarts on it from a state integrated up to it (integ.h: not the
+ * integration restarts on it from a state integrated up to it (ode.h: not the
  * interpolant of a step that ran past it with J on the old side), and J is held on the
  * piece's side of every switch.  A contact shorter than a step — just past a grazing —
  * changes no switching function's sign between two steps; with the switching functions'
@@ -49,7 +49,7 @@ typedef struct {
     ode_root_fn switches;
     /* optional: the switching functions' rates dg_i/dt along the flow.  With them a
      * function that changes sign and back within one step (a contact shorter than a step)
-     * is found through its extremum and both its switches located (integ.h,
+     * is found through its extremum and both its switches located (ode.h,
      * ode_set_root_rates); without them such a pair goes unseen, and J stays on the wrong
      * branch for the contact. */
     ode_root_fn switch_rates;

@@ -81,7 +81,7 @@ int model_switch_count(const gear_model *m);
 void model_switch_functions(const gear_model *m, double t, const double *s, double *g);
 /* Their rates d g_i / dt along the flow at (t, s), in the same order: u̇ of each u ∓ h.
  * Where a rate is zero a switching function has an extremum: a contact that begins and ends
- * between two solver steps is found through it (integ.h, ode_set_root_rates). */
+ * between two solver steps is found through it (ode.h, ode_set_root_rates). */
 void model_switch_rates(const gear_model *m, double t, const double *s, double *dg);
 
 /* F_a of MODEL.md §3 given F_y and sin Ω t: from the input torque (static) or c_a F_y

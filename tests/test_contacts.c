@@ -12,7 +12,7 @@
  * ln|μ|/T are the system's Lyapunov exponents.  With d = 0.004 the contact lasts under a
  * tenth of the solver's mean step (K d = 0.8: it moves λ₁ from −1 to −1.26).
  *
- * 1. The generic integrator (integ.h) with the rates: both switches of every contact are
+ * 1. The generic integrator (ode.h) with the rates: both switches of every contact are
  *    stops, at cos t = cos(d/2) to 1e-9; the entries are counted as contacts shorter than
  *    a step; the 2×2 fundamental matrix integrated alongside equals Φ to 1e-7 (9.9e-9
  *    measured).  Without the rates no contact is seen, and the matrix is wrong by more
@@ -32,7 +32,7 @@
 
 #include "testutil.h"
 
-#include "integ.h"
+#include "ode.h"
 #include "lyapunov.h"
 
 enum { K0 = 2, C_DAMP = 3 };
