@@ -37,12 +37,13 @@ struct ode_integrator {
     double h_resume;              /* > 0: the step to resume with after a step integrated again */
     /* per root function (capacity entries): its side on the current piece (the sign of
      * g_i, +1 for g_i = 0 at a start); g and its rate at the end of the last step (at
-     * t_ends, NAN: none since the last start), and at a step's start; scratch for both;
-     * ERKStep's root info; the directions reported */
+     * t_ends, NAN: none since the last start), and at a step's start; g on the interpolant
+     * where a step integrated again is to end; scratch for g and its rate; ERKStep's root
+     * info; the directions reported */
     int capacity;
     signed char *side;
     double t_ends;
-    double *g_end, *rate_end, *g_start, *rate_start, *gv;
+    double *g_end, *rate_end, *g_start, *rate_start, *g_cross, *gv;
     int *info, *dirs;
     char solver_msg[256];
 };
@@ -162,7 +163,7 @@ static gs_status root_storage(ode_integrator *o, int nroots, char *err, size_t e
     if (nroots <= o->capacity) return GS_OK;
     signed char *side = realloc(o->side, (size_t)nroots * sizeof *side);
     if (side) o->side = side;
-    double *g = realloc(o->g_end, 6 * (size_t)nroots * sizeof *g);
+    double *g = realloc(o->g_end, 7 * (size_t)nroots * sizeof *g);
     if (g) o->g_end = g;
     int *info = realloc(o->info, (size_t)nroots * sizeof *info);
     if (info) o->info = info;
@@ -172,7 +173,8 @@ static gs_status root_storage(ode_integrator *o, int nroots, char *err, size_t e
     o->rate_end = o->g_end + nroots;
     o->g_start = o->rate_end + nroots;
     o->rate_start = o->g_start + nroots;
-    o->gv = o->rate_start + nroots;
+    o->g_cross = o->rate_start + nroots;
+    o->gv = o->g_cross + nroots;
     o->capacity = nroots;
     return GS_OK;
 }
@@ -402,13 +404,18 @@ static gs_status restart_step(ode_integrator *o, double t_lo, char *err, size_t 
  * functions): g into o->gv, and where a crossing function's state there is still short of
  * its new side — the step's interpolant, on which the crossing was located, and the
  * integrated state differ at the crossing by the interpolant's error — on a little further:
- * a Newton step on the function's rate, doubled, at most three times and not past tout. */
-static gs_status reach_new_sides(ode_integrator *o, const int *dirs, double tout, char *err, size_t errlen)
+ * a Newton step on the function's rate, doubled, at most three times and not past tout.
+ * Another function on its held side there on the interpolant (o->g_cross) and beyond it
+ * here crossed within that difference, or on such a bit: a crossing here too (in dirs). */
+static gs_status reach_new_sides(ode_integrator *o, int *dirs, double tout, char *err, size_t errlen)
 {
     double *g = o->gv, *rate = o->gv + o->nroots;
     for (int tries = 0;; tries++) {
         gs_status st = eval_roots(o, o->t, VDATA(o->y), g, o->g_rate ? rate : NULL, err, errlen);
-        if (st != GS_OK || !o->g_rate || tries == 3 || !(o->t < tout)) return st;
+        if (st != GS_OK) return st;
+        for (int i = 0; i < o->nroots; i++)
+            if (!dirs[i] && beyond(g[i], o->side[i]) && !beyond(o->g_cross[i], o->side[i])) dirs[i] = -o->side[i];
+        if (!o->g_rate || tries == 3 || !(o->t < tout)) return GS_OK;
         double dt = 0;
         for (int i = 0; i < o->nroots; i++) {
             if (!dirs[i] || !beyond(g[i], (signed char)dirs[i])) continue;
@@ -479,6 +486,7 @@ gs_status ode_advance(ode_integrator *o, double tout, double *y, int *root_dirs,
              * integrated with the functions on their old sides: where f depends on the sides
              * (a Jacobian held per piece) that part is wrong, and so is the interpolated
              * state.  The step is integrated again up to the crossing. */
+            if ((st = eval_roots(o, tret, VDATA(o->y), o->g_cross, NULL, err, errlen)) != GS_OK) return st;
             if ((st = restart_step(o, t_lo, err, errlen)) != GS_OK) return st;
             stop = tret;
             again = 1;
@@ -491,6 +499,8 @@ gs_status ode_advance(ode_integrator *o, double tout, double *y, int *root_dirs,
             double t_cross, t_lo;
             if ((st = step_excursion(o, &which, &t_cross, &t_lo, err, errlen)) != GS_OK) return st;
             if (which >= 0) {
+                ODE_CHECK(ERKStepGetDky(o->erk_mem, t_cross, 0, o->dense));
+                if ((st = eval_roots(o, t_cross, VDATA(o->dense), o->g_cross, NULL, err, errlen)) != GS_OK) return st;
                 if ((st = restart_step(o, t_lo, err, errlen)) != GS_OK) return st;
                 stop = t_cross;
                 again = 1;
