@@ -35,8 +35,9 @@ $(BUILD)/tests/%: tests/%.c $(BUILD)/libgearsweep.a | $(BUILD)/tests
 $(BUILD)/tests:
 	mkdir -p $@
 
-# Single-job benchmarks: the integrator (scripts/bench.sh) and the Lyapunov exponents' cost (scripts/bench_lyapunov.sh).
-bench: $(BUILD)/bench_sim $(BUILD)/bench_lyapunov
+# Single-job benchmarks: the integrator (scripts/bench.sh), the Lyapunov exponents' cost
+# (scripts/bench_lyapunov.sh) and one shooting Newton iteration's (scripts/bench_shoot.sh).
+bench: $(BUILD)/bench_sim $(BUILD)/bench_lyapunov $(BUILD)/bench_shoot
 
 $(BUILD)/bench_sim: scripts/bench_sim.c $(BUILD)/libgearsweep.a
 	$(CC) $(CFLAGS) -MMD -MP $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
@@ -51,7 +52,7 @@ FUZZ_CFLAGS  := -std=c11 -D_GNU_SOURCE -Wall -Wextra -Iinclude -g -O1 -fno-omit-
                 -fsanitize=address,undefined -fno-sanitize-recover=undefined
 FUZZ_TARGETS := journal spec
 FUZZ_SRC_journal := journal status
-FUZZ_SRC_spec    := plan basins spec params status
+FUZZ_SRC_spec    := plan basins spec params numtext status
 FUZZ_REPLAY := $(FUZZ_TARGETS:%=$(BUILD)/fuzz/replay_%)
 
 $(BUILD)/fuzz/obj/%.o: src/%.c | $(BUILD)/fuzz/obj
@@ -89,6 +90,10 @@ fuzz-ci:
 fuzz-cc:
 	@command -v $(FUZZ_CC) > /dev/null || { echo "make fuzz: $(FUZZ_CC) not found (Debian: apt-get install clang libclang-rt-14-dev)" >&2; exit 2; }
 
+# What one Newton iteration of shooting costs against one period's integration; scripts/bench_shoot.sh runs it.
+$(BUILD)/bench_shoot: scripts/bench_shoot.c $(BUILD)/libgearsweep.a
+	$(CC) $(CFLAGS) -MMD -MP $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
+
 # What the Lyapunov exponents cost against the job's integration; scripts/bench_lyapunov.sh runs it.
 $(BUILD)/bench_lyapunov: scripts/bench_lyapunov.c $(BUILD)/libgearsweep.a
 	$(CC) $(CFLAGS) -MMD -MP $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
@@ -100,13 +105,27 @@ deps:
 test-deps:
 	scripts/install_deps.sh build test
 
-# The README's test command: every unit and CLI test, then the same under ASan + UBSan.
+# Tests in two tiers (tests/README.md), run JOBS at once (default: one per CPU).
+# check: the fast tier.  check-slow: the slow tier (the statistical tests at full size).
+# test, the README's command: both tiers in one plain pass (each test once, a test of both
+# tiers at its slow size), then the fast tier under ASan + UBSan.
 test: test-deps
-	$(MAKE) check
+	$(MAKE) check-all
 	$(MAKE) check-sanitize
 
-check: $(BUILD)/gearsweep $(TEST_BIN) $(FUZZ_REPLAY)
-	scripts/run_tests.sh $(BUILD)
+TEST_PROGRAMS := $(BUILD)/gearsweep $(TEST_BIN) $(FUZZ_REPLAY)
+check: $(TEST_PROGRAMS)
+	scripts/run_tests.sh -t fast $(BUILD)
+
+check-slow: $(TEST_PROGRAMS)
+	scripts/run_tests.sh -t slow $(BUILD)
+
+check-all: $(TEST_PROGRAMS)
+	scripts/run_tests.sh -t all $(BUILD)
+
+# The tests that need root, the network and minutes (scripts/fresh_check.sh interrupted); CI runs them.
+check-ci:
+	scripts/run_tests.sh -t ci $(BUILD)
 
 # The scripts/slurm/ files on a one-node SLURM cluster that the test starts on this host, as
 # root, under a temporary directory (installs slurm-wlm and munge if missing); not part of test.
@@ -168,4 +187,4 @@ clean:
 # The header dependencies that -MMD recorded (none before the first build).
 -include $(wildcard $(BUILD)/obj/*.d $(BUILD)/tests/*.d $(BUILD)/fuzz/*.d $(BUILD)/fuzz/obj/*.d $(BUILD)/*.d)
 
-.PHONY: all clean install uninstall readme demo deps test-deps test test-slurm check check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc
+.PHONY: all clean install uninstall readme demo deps test-deps test test-slurm check check-slow check-all check-ci check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc

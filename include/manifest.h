@@ -18,8 +18,9 @@ gs_status manifest_write(const char *dir, const sweep_plan *s, int shard_k, int 
 
 /* What made the directory of a single-configuration command (`sim`, `hbm`): its name,
  * version and command line, the spec's path and text (NULL: none) and the --set options;
- * for `sim --job`, the job, its direction (NULL: none) and the run directory its start
- * state came from (NULL: rest). */
+ * for `sim --job`, the job, its direction (NULL: none), the run directory given for its
+ * start (--from or RUNDIR; NULL: none) and the state it started from (NULL: rest) — its
+ * own of [basins], or the one its continuation chain handed it. */
 typedef struct {
     const char *command, *version, *command_line;
     const char *spec_path, *spec_text;
@@ -28,6 +29,7 @@ typedef struct {
     int n_sets;
     long job;               /* −1: not a sweep's job */
     const char *direction, *from;
+    const double *start_state;  /* MODEL_NSTATE values, SI */
 } manifest_info;
 
 /* DIR/manifest.json of `sim` or `hbm` (crash-safe): the fields of *mi, "parameters" — every
@@ -39,7 +41,7 @@ gs_status manifest_write_config(const char *dir, const manifest_info *mi, const 
 /* The command whose results DIR holds, into name (n bytes): "sim" or "hbm" (their
  * manifest's "command"), "run" (a sweep's manifest, journal.bin, spec.ini, poincare.npy or
  * run.lock; merge writes the same), "hbm" (frf.csv or coeffs.npy), "sim" (timeseries.npy or
- * spectrum.csv); "" when DIR is missing, empty, or holds none of these. */
+ * spectrum.csv), "shoot" (branch.csv or bifurcation_curves.csv); "" when DIR is missing, empty, or holds none of these. */
 void manifest_dir_owner(const char *dir, char *name, size_t n);
 
 /* The output directory of `sim` or `hbm` (command): refused when it holds another command's

@@ -40,6 +40,10 @@ Kinds of figure (one subcommand each; `all` draws every kind the directory suppo
                points marked (one panel per sweep point, --where picks one)
   fractions    a [basins] run after `gearsweep attractors DIR`: each attractor's share of
                the starts against the swept parameter, stacked
+  curves       `gearsweep shoot` with curve_param: the bifurcation curves in two parameters
+               (bifurcation_curves.csv), with --map RUNDIR over that grid sweep's `dynamics`
+The bifurcation kind's --branches SHOOTDIR draws a `gearsweep shoot` directory's branches over
+the Poincaré dots (stable solid, unstable dashed, bifurcations marked and labelled).
 
 Examples:
   plot.py all out/speed                               every figure, into out/speed/
@@ -48,6 +52,8 @@ Examples:
   plot.py phase out/smoke --job 3 -o phase.png --size 6x6 --dpi 150
   plot.py map out/speed_clearance --stat rms
   plot.py frf out/hbm --obs y_p,delta_y_h2_um
+  plot.py bifurcation out/speed --branches out/shoot
+  plot.py curves out/curves --map out/speed_backlash
   plot.py time out/smoke --where speed_rpm=800 --where bearing_clearance_um=20 --whole
   make plot RUN=out/speed [PLOT_KIND=bifurcation] [PLOT_ARGS='--coord z_p']
 
@@ -578,6 +584,170 @@ def draw_lyapunov(ax_diagram, ax, summ, gmask, pos, dirs):
                   title="dynamics (background%s)" % halves, title_fontsize=7)
 
 
+# Markers of the bifurcations a `shoot` directory located (bifurcations.csv `kind`).
+BIF_MARK = {"fold": ("s", "C2", "F"), "pd": ("D", "C3", "PD"), "ns": ("^", "C4", "NS"),
+            "graze": ("v", "C1", "G"), "bp": ("o", "C5", "BP")}
+
+
+def shoot_coord(states, coord):
+    """A coordinate of shoot's stroboscopic states (rows of 10, SI), shown units; δ_y at
+    phase 0 is y_p − y_g + x (e(t) vanishes at whole mesh periods, MODEL.md §3, §5)."""
+    scale, _ = coord_scale(coord)
+    if coord == "delta_y":
+        return (states[:, 0] - states[:, 2] + states[:, 4]) * scale
+    if coord not in gsresult.STATES:
+        raise UserError("--branches: %s is not a state a shoot directory keeps (%s, delta_y)"
+                        % (coord, " ".join(gsresult.STATES)))
+    return states[:, gsresult.STATES.index(coord)] * scale
+
+
+def draw_branches(ax, shoot_dir, axis, coord, where=()):
+    """The branches of `gearsweep shoot -o SHOOTDIR` over a diagram: each branch's
+    stroboscopic points (p curves for period p) against the parameter, solid where the orbit
+    is stable (max |μ| < 1) and dashed where not; its located bifurcations marked and
+    labelled with their parameter.  Returns the kinds of bifurcation marked."""
+    try:
+        d = gsresult.read_shoot(shoot_dir)
+    except (OSError, ValueError, UnicodeDecodeError, IndexError) as e:
+        raise UserError("--branches %s: not a readable `gearsweep shoot` directory (%s)" % (shoot_dir, e))
+    if d["param"] != axis:
+        raise UserError("--branches %s: its branches are in %s, the diagram's axis is %s"
+                        % (shoot_dir, d["param"], axis))
+    if d["slices"]:
+        raise UserError("--branches %s: a two-parameter run (curve_param): draw it with `plot.py curves`" % shoot_dir)
+    pc = d["poincare"]
+    if pc.ndim != 2 or pc.shape[1] != 14:
+        raise UserError("--branches %s: poincare.npy has %s columns, not 14" % (shoot_dir, pc.shape[1:]))
+    stable = {}
+    for r in d["branch"]:
+        stable[(int(r["branch"]), int(r["point"]))] = r["stable"] == "1"
+    dup = set(int(r["branch"]) for r in d["branches"] if r["duplicate"] == "1")
+    drawn = 0
+    for b in sorted(set(pc[:, 0].astype(int))):
+        if b in dup:
+            continue
+        rows = pc[pc[:, 0] == b]
+        colour = "C%d" % (drawn % 10 if drawn % 10 not in (3, 1) else (drawn + 5) % 10)
+        for k in sorted(set(rows[:, 2].astype(int))):
+            rk = rows[rows[:, 2] == k]
+            x, y = rk[:, 3], shoot_coord(rk[:, 4:14], coord)
+            st = np.array([stable.get((b, int(i)), False) for i in rk[:, 1]])
+            # runs of one stability, each drawn to the next point so that the line is unbroken
+            start = 0
+            for i in range(1, len(x) + 1):
+                if i == len(x) or st[i] != st[start]:
+                    j = min(i + 1, len(x))
+                    ax.plot(x[start:j], y[start:j], "-" if st[start] else "--", color=colour, lw=1.4,
+                            label=None, zorder=3)
+                    start = i
+        drawn += 1
+    n_marked, kinds = 0, set()
+    for r in d["bifurcations"]:
+        if int(r["branch"]) in dup or r["kind"] not in BIF_MARK or not r[axis]:
+            continue
+        marker, colour, short = BIF_MARK[r["kind"]]
+        lam = float(r[axis])
+        yv = shoot_coord(np.array([[float(r.get(c + "_um", "nan") or "nan") * 1e-6 for c in ("y_p", "z_p", "y_g")]
+                                   + [0.0] + [float(r.get("x_um", "nan") or "nan") * 1e-6] + [0.0] * 5]), coord)[0] \
+            if coord in ("y_p", "z_p", "y_g", "x", "delta_y") else None
+        if yv is None or not math.isfinite(yv):
+            continue
+        ax.plot([lam], [yv], marker, color=colour, ms=6, mec="k", mew=0.6, zorder=5)
+        kinds.add(r["kind"])
+        # labels of neighbouring points alternate above and below
+        ax.annotate("%s %.6g" % (short, lam), (lam, yv), xytext=(3, 4 if n_marked % 2 == 0 else -9),
+                    textcoords="offset points", fontsize=6, color=colour, zorder=6)
+        n_marked += 1
+    return kinds
+
+
+def branch_legend(kinds):
+    """Legend entries for the branch overlay: the line styles and the markers of kinds."""
+    from matplotlib.lines import Line2D
+    h = [Line2D([], [], color="k", ls="-", label="stable orbit (shooting)"),
+         Line2D([], [], color="k", ls="--", label="unstable orbit")]
+    h += [Line2D([], [], ls="", marker=m, color=c, mec="k", label={"F": "fold", "PD": "period doubling",
+                                                                      "NS": "Neimark–Sacker", "G": "grazing",
+                                                                      "BP": "branch point"}[t])
+          for k, (m, c, t) in BIF_MARK.items() if k in kinds]
+    return h
+
+
+# the map under the curves: the `dynamics` verdict of each job (periodic unshaded)
+DYNAMICS_MAP = [("periodic", "#ffffff"), ("quasiperiodic", "#7fbf7f"), ("chaotic", "#f4a582"),
+                ("undetermined", "#bdbdbd"), ("failed", "#000000")]
+
+
+def plot_curves(shoot_dir, args, out):
+    """Bifurcation curves in two parameters (`gearsweep shoot` with curve_param): each
+    curve of bifurcation_curves.csv through its points in order, coloured by its kind; with
+    --map RUNDIR over the map of that sweep's `dynamics` (a grid of the same two axes)."""
+    try:
+        d = gsresult.read_shoot(shoot_dir)
+    except (OSError, ValueError, UnicodeDecodeError, IndexError) as e:
+        raise UserError("%s: not a readable `gearsweep shoot` directory (%s)" % (shoot_dir, e))
+    if d["curves"] is None:
+        raise UserError("%s: no bifurcation_curves.csv (a shoot run with curve_param)" % shoot_dir)
+    p1, p2 = d["param"], d["curve_param"]
+    fig, axs = out.figure(1, 1)
+    ax = axs[0][0]
+    handles = []
+    from matplotlib.patches import Patch
+    from matplotlib.lines import Line2D
+    if args.map:
+        summ = Summary(os.path.join(args.map, "summary.csv"))
+        for a in (p1, p2):
+            if a not in summ.axes:
+                raise UserError("--map %s: no axis %s (its axes: %s)" % (args.map, a, ", ".join(summ.axes)))
+        if not summ.has("dynamics"):
+            raise UserError("--map %s: no dynamics column (run the sweep with lyapunov ≥ 1)" % args.map)
+        xs = np.array([to_float(v) for v in summ.raw[p1]])
+        ys = np.array([to_float(v) for v in summ.raw[p2]])
+        ux, uy = np.unique(xs), np.unique(ys)
+        names = [n for n, _ in DYNAMICS_MAP]
+        Z = np.full((len(uy), len(ux)), np.nan)
+        for i in range(summ.n):
+            if summ.directions()[i] == "down":
+                continue  # the up branch's verdict (the lower one of a continuation = both sweep is alike)
+            v = summ.raw["dynamics"][i] if summ.ok[i] else "failed"
+            Z[np.searchsorted(uy, ys[i]), np.searchsorted(ux, xs[i])] = names.index(v) if v in names else 3
+        from matplotlib.colors import ListedColormap, BoundaryNorm
+        cmap = ListedColormap([c for _, c in DYNAMICS_MAP])
+        norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, len(names))
+        xe, _ = cell_edges(ux)
+        ye, _ = cell_edges(uy)
+        ax.pcolormesh(xe, ye, np.ma.masked_invalid(Z), cmap=cmap, norm=norm, shading="flat", zorder=0)
+        present = sorted(set(int(z) for z in Z[np.isfinite(Z)]))
+        handles += [Patch(facecolor=DYNAMICS_MAP[j][1], edgecolor="0.5", label=DYNAMICS_MAP[j][0]) for j in present]
+    kinds = {"pd": ("C3", "period doubling"), "fold": ("C2", "fold"), "ns": ("C4", "Neimark–Sacker"),
+             "graze": ("C1", "grazing")}
+    styles = {1: "-", 2: "--", 4: ":", 8: "-."}
+    curves = {}
+    for r in d["curves"]:
+        curves.setdefault(int(r["curve"]), []).append(r)
+    seen = set()
+    for c, rows in sorted(curves.items()):
+        kind = rows[0]["kind"]
+        colour, text = kinds.get(kind, ("k", kind))
+        per = int(rows[0]["period"])
+        x = [float(r[p1]) for r in rows]
+        y = [float(r[p2]) for r in rows]
+        if rows[0]["closed"] == "1":
+            x.append(x[0]), y.append(y[0])
+        ax.plot(x, y, styles.get(per, "-"), color=colour, lw=1.4, marker="." if len(x) < 3 else None, ms=4, zorder=3)
+        if (kind, per) not in seen:
+            seen.add((kind, per))
+            handles.append(Line2D([], [], color=colour, ls=styles.get(per, "-"), label="%s, period %d" % (text, per)))
+    ax.set_xlabel(label(p1))
+    ax.set_ylabel(label(p2))
+    ax.grid(True, lw=0.3, alpha=0.5)
+    if handles:
+        ax.legend(handles=handles, loc="best", fontsize=7)
+    fig.suptitle("Bifurcation curves in %s and %s%s" % (NAMES.get(p1, p1), NAMES.get(p2, p2),
+                                                        " over the map of the sweep's dynamics" if args.map else ""))
+    out.save(fig, "curves")
+
+
 def plot_bifurcation(run_dir, summ, args, out):
     axis = pick_axis(summ, args)
     coord = args.coord
@@ -626,8 +796,13 @@ def plot_bifurcation(run_dir, summ, args, out):
             ax.set_title(desc, loc="left", fontsize=8)
         ax.set_ylabel(ts_label(coord, len(groups)))
         ax.grid(True, lw=0.3, alpha=0.5)
-        if ax.get_legend_handles_labels()[1]:
-            ax.legend(loc="best", markerscale=max(1.0, 5.0 / math.sqrt(args.dot_size)), title="continuation")
+        extra = []
+        if getattr(args, "branches", None):
+            extra = branch_legend(draw_branches(ax, args.branches, axis, coord))
+        h = ax.get_legend_handles_labels()[0]
+        if h or extra:
+            ax.legend(handles=h + extra, loc="best", markerscale=max(1.0, 5.0 / math.sqrt(args.dot_size)) if h else 1.0,
+                      title="continuation" if h else None, fontsize=7)
     if drawn == 0:
         pyplot().close(fig)
         raise UserError("%s: no Poincaré sample belongs to the selected jobs" % os.path.join(run_dir, "poincare.npy"))
@@ -837,7 +1012,8 @@ class JobData:
         # zero of e(t) and k_m(t), MODEL.md §3) by cubic Hermite interpolation between the
         # stored samples, which carry each displacement's velocity.
         period = 1.0 / self.f_mesh
-        if args.strobe == "shaft":
+        strobe = self.job_strobe() if args.strobe == "job" else args.strobe
+        if strobe == "shaft":
             z, _ = self._param("teeth_pinion", DEFAULT_TEETH_PINION)
             period *= z
         t = self.ts[:, 0]
@@ -852,7 +1028,21 @@ class JobData:
             rows[:, 3 + ci] = hermite(t, self.ts[:, 1 + ci], self.ts[:, 6 + ci], tk)
             rows[:, 8 + ci] = np.interp(tk, t, self.ts[:, 6 + ci])
         rows[:, 13] = np.interp(tk, t, self.ts[:, 11])
-        return rows, "every %s period (interpolated)" % args.strobe
+        return rows, "every %s period (interpolated)" % strobe
+
+    def job_strobe(self):
+        """The job's stroboscope, as the engine takes it (run_poincare_period): the manifest's
+        `poincare` key, auto (the default) meaning the shaft period where torque_fluct ≠ 0 (the
+        excitations' common period) and the mesh period where it is 0."""
+        m = read_manifest(self.run_dir) or {}
+        params = m.get("parameters") if isinstance(m.get("parameters"), dict) else {}
+        run = params.get("run") if isinstance(params.get("run"), dict) else {}
+        model = params.get("model") if isinstance(params.get("model"), dict) else {}
+        choice = run.get("poincare", "auto")
+        if choice in ("mesh", "shaft"):
+            return choice
+        tau, _ = self._param("torque_fluct", to_float(model.get("torque_fluct", gsresult.param_default("torque_fluct"))))
+        return "shaft" if tau != 0 else "mesh"
 
 
 def kept_series(run_dir):
@@ -1210,16 +1400,17 @@ def is_hbm_dir(run_dir):
 
 def cell_edges(v):
     """Edges of the cells of the sorted distinct values v: halfway between neighbours
-    (geometric halfway when the axis is log-spaced), and the outer edges at the first and
-    last value, so that a map covers the swept range and nothing beyond it (no cell of
-    clearance below 0)."""
+    (geometric halfway when the axis is log-spaced), the edge cells as wide as their one
+    neighbour interval on both sides, so that every value sits in the middle of a full cell
+    however unevenly the values are spaced."""
     if len(v) == 1:
         w = 0.05 * abs(v[0]) if v[0] != 0 else 0.5
-        return (np.array([v[0], v[0] + 2 * w]) if v[0] == 0 else np.array([v[0] - w, v[0] + w])), False
+        return np.array([v[0] - w, v[0] + w]), False
     logsp = bool(np.all(v > 0) and len(v) > 2 and np.allclose(np.diff(np.log(v)), np.log(v[1] / v[0]), rtol=1e-6)
                  and not np.allclose(np.diff(v), v[1] - v[0], rtol=1e-6))
-    w = np.log(v) if logsp else v
-    e = np.concatenate([[w[0]], (w[1:] + w[:-1]) / 2, [w[-1]]])
+    w = np.log(v) if logsp else np.asarray(v, float)
+    mid = (w[1:] + w[:-1]) / 2
+    e = np.concatenate([[w[0] - (mid[0] - w[0])], mid, [w[-1] + (w[-1] - mid[-1])]])
     return (np.exp(e) if logsp else e), logsp
 
 
@@ -1245,7 +1436,112 @@ def period_categories(summ, idx):
     return numeric, codes
 
 
+# The dynamics map's classes after the periodic ones (by period), with their colours: the
+# periods in shades of blue, the rest apart from them and from each other.
+DYNAMICS_CLASSES = [("quasiperiodic", "#2ca02c"), ("chaotic", "#d62728"), ("undetermined", "0.8"),
+                    ("failed", "#ff00ff")]
+PERIOD_EXTRA = [("aperiodic", "k"), ("not determined", "0.85"), ("failed", "#ff00ff")]
+
+
+def periodic_colours(n):
+    """n shades of blue, dark to light (period 1 darkest), for the periodic classes."""
+    cm = pyplot().get_cmap("Blues")
+    return [cm(0.95 - 0.6 * j / max(n - 1, 1)) for j in range(n)]
+
+
+def dynamics_categories(summ, idx):
+    """The classes of the dynamics map: `periodic` by its period (a periodic row without a
+    numeric period is 'periodic'), then quasiperiodic, chaotic, undetermined and failed jobs:
+    (names, colours, a code per row)."""
+    dyn, per = summ.raw["dynamics"], summ.raw["period"]
+    periods = sorted(set(int(to_float(per[i])) for i in idx if summ.ok[i] and dyn[i] == "periodic"
+                         and math.isfinite(to_float(per[i]))))
+    loose = any(summ.ok[i] and dyn[i] == "periodic" and not math.isfinite(to_float(per[i])) for i in idx)
+    names = ["period %d" % p for p in periods] + (["periodic"] if loose else [])
+    colours = periodic_colours(len(names)) + [c for _, c in DYNAMICS_CLASSES]
+    names += [n for n, _ in DYNAMICS_CLASSES]
+    codes = np.full(summ.n, -1, dtype=int)
+    for i in idx:
+        if not summ.ok[i]:
+            codes[i] = names.index("failed")
+        elif dyn[i] == "periodic":
+            p = to_float(per[i])
+            codes[i] = names.index("period %d" % int(p)) if math.isfinite(p) else names.index("periodic")
+        elif dyn[i] in ("quasiperiodic", "chaotic"):
+            codes[i] = names.index(dyn[i])
+        else:
+            codes[i] = names.index("undetermined")
+    return names, colours, codes
+
+
+SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
+# summary.csv's columns other than <obs>_<stat>_um, the axes and λ: label and unit
+COLUMN_LABELS = {"force_ratio": ("mesh force ratio max F_y / (T_at/r_p)", ""),
+                 "f_dom_order": ("dominant line of y_p", "mesh orders"),
+                 "transient_s": ("transient integrated", "s"), "steps": ("solver steps", ""),
+                 "rhs_evals": ("right-hand-side evaluations", "")}
+# columns that hold text: mapped by class (dynamics, period) or not at all
+TEXT_COLUMNS = ("status", "regime", "direction", "message")
+
+
+def lambda_symbol(k):
+    return "λ" + str(k).translate(SUBSCRIPTS)
+
+
+def column_label(col):
+    """The label of a summary column with its own unit: '<obs> <stat> [μm]', 'λ₁ [1/s]', …"""
+    for o in OBS:
+        for st in STATS:
+            if col == "%s_%s_um" % (o, st):
+                return "%s %s [μm]" % (NAMES.get(o, o), STAT_NAMES[st])
+    if col.startswith("lyap_"):
+        rest = col[5:]
+        if rest.endswith("_err") and rest[:-4].isdigit():
+            return "standard error of %s [1/s]" % lambda_symbol(int(rest[:-4]))
+        if rest.isdigit():
+            return "%s [1/s]" % lambda_symbol(int(rest))
+    if col in COLUMN_LABELS:
+        text, unit = COLUMN_LABELS[col]
+        return "%s [%s]" % (text, unit) if unit else text
+    return label(col)
+
+
+def map_column(summ, args):
+    """The column --coord (with --stat for an observable) names: an observable's
+    <obs>_<stat>_um, or any column of summary.csv; a text column other than dynamics and
+    period, or one without a number among the mapped jobs, cannot be mapped."""
+    col = "%s_%s_um" % (args.coord, args.stat) if args.coord in OBS else args.coord
+    if not summ.has(col):
+        raise UserError("%s: no column '%s' (--coord/--stat: an observable of %s, or a column of summary.csv: %s)"
+                        % (summ.path, col, " ".join(OBS), ", ".join(summ.header)))
+    if col in TEXT_COLUMNS or col in summ.axes or col == "job":
+        raise UserError("--coord %s: %s cannot be mapped (a map shows a result of each job: an observable, "
+                        "lyap_1, force_ratio, …, or the classes of dynamics or period)"
+                        % (args.coord, "a swept axis" if col in summ.axes else "text"))
+    return col
+
+
+def draw_cells(ax, grid, xs, ys, xcats, ycats, ix, iy, xpos, ypos, z, kw):
+    """One panel of a map: the cells of a grid (bounded mid-way between values), or squares
+    at the points of a sweep that is not one."""
+    if grid:
+        Z = np.full((len(ys), len(xs)), np.nan)
+        Z[iy, ix] = z
+        xe, xlog = cell_edges(xs) if xcats is None else (np.arange(len(xs) + 1) - 0.5, False)
+        ye, ylog = cell_edges(ys) if ycats is None else (np.arange(len(ys) + 1) - 0.5, False)
+        m = ax.pcolormesh(xe, ye, np.ma.masked_invalid(Z), shading="flat", **kw)
+        ax.set_xlim(xe[0], xe[-1])
+        ax.set_ylim(ye[0], ye[-1])
+        if xlog:
+            ax.set_xscale("log")
+        if ylog:
+            ax.set_yscale("log")
+        return m
+    return ax.scatter(xpos, ypos, c=z, marker="s", s=30, **kw)
+
+
 MAP_FEW = 10
+MAP_NO_VALUE = "0.55"
 
 
 def plot_map(run_dir, summ, args, out):
@@ -1268,6 +1564,9 @@ def plot_map(run_dir, summ, args, out):
         raise UserError("axes %s also vary: fix them with --where NAME=VALUE" % ", ".join(rest))
     if not summ.has("period"):
         raise UserError("%s: no column 'period' (written by `gearsweep run`)" % summ.path)
+    col = map_column(summ, args)
+    if col == "dynamics" and not summ.has("dynamics"):
+        raise UserError("%s: no column 'dynamics' (written with lyapunov > 0)" % summ.path)
     idx = np.nonzero(mask)[0]
     xpos, xcats = axis_positions(summ.raw[xa])
     ypos, ycats = axis_positions(summ.raw[ya])
@@ -1275,42 +1574,58 @@ def plot_map(run_dir, summ, args, out):
     ix, iy = np.searchsorted(xs, xpos[idx]), np.searchsorted(ys, ypos[idx])
     cells = set(zip(ix.tolist(), iy.tolist()))
     grid = len(cells) == len(idx) == len(xs) * len(ys)
-
-    numeric, codes = period_categories(summ, idx)
-    extra = [("aperiodic", "k"), ("not determined", "0.85"), ("failed", "#ff00ff")]
-    cat_names = ["period %d" % p for p in numeric]
-    cmap_colours = [pyplot().get_cmap("tab20")(j % 20) for j in range(len(numeric))] + [c for _, c in extra]
-    names = cat_names + [n for n, _ in extra]
-    from matplotlib.colors import ListedColormap, BoundaryNorm
+    from matplotlib.colors import ListedColormap, BoundaryNorm, TwoSlopeNorm
     from matplotlib.patches import Patch
-    cmap = ListedColormap(cmap_colours)
-    norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, len(names))
 
-    col = "%s_%s_um" % (args.coord, args.stat) if args.coord in OBS else args.coord
-    if not summ.has(col):
-        raise UserError("%s: no column '%s' (--coord/--stat)" % (summ.path, col))
-    val = summ.num(col)
-    val[~summ.ok] = np.nan
+    def classes(kind):
+        """(names, colours, codes, title) of the dynamics or the period map."""
+        if kind == "dynamics":
+            names, colours, codes = dynamics_categories(summ, idx)
+            return names, colours, codes, "dynamics"
+        numeric, codes = period_categories(summ, idx)
+        names = ["period %d" % p for p in numeric] + [n for n, _ in PERIOD_EXTRA]
+        colours = periodic_colours(len(numeric)) + [c for _, c in PERIOD_EXTRA]
+        return names, colours, codes, "detected period of the Poincaré map"
 
+    # the panels: the motion (dynamics where summary.csv has it, else the period), then the
+    # column asked for — one panel when that is the motion's own classes
+    motion = "dynamics" if summ.has("dynamics") else "period"
+    panels = [col] if col in ("dynamics", "period") else [motion, col]
+    values = None
+    if col not in ("dynamics", "period"):
+        values = summ.num(col)
+        values[~summ.ok] = np.nan
+        if not np.any(np.isfinite(values[idx])):
+            raise UserError("--coord %s: column %s holds no number for the jobs mapped (a failed sweep, or a "
+                            "column of text)" % (args.coord, col))
     fixed = fixed_text(run_dir, summ.axes, where)
-    fig, axs = out.figure(1, 2)
+    fig, axs = out.figure(1, len(panels))
     for k, ax in enumerate(axs[0]):
-        if k == 0:
-            z, kw = codes.astype(float), dict(cmap=cmap, norm=norm)
+        what = panels[k]
+        if what in ("dynamics", "period"):
+            names, colours, codes, title = classes(what)
+            cmap = ListedColormap(colours)
+            norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, len(names))
+            draw_cells(ax, grid, xs, ys, xcats, ycats, ix, iy, xpos[idx], ypos[idx], codes[idx].astype(float),
+                       dict(cmap=cmap, norm=norm))
+            present = sorted(set(codes[idx].tolist()))
+            ax.legend(handles=[Patch(color=colours[j], label=names[j]) for j in present],
+                      loc="upper left", bbox_to_anchor=(1.02, 1), borderaxespad=0, fontsize=7)
+            ax.set_title(title)
         else:
-            z, kw = val, dict(cmap="viridis")
-        if grid:
-            Z = np.full((len(ys), len(xs)), np.nan)
-            Z[iy, ix] = z[idx]
-            xe, xlog = cell_edges(xs) if xcats is None else (np.arange(len(xs) + 1) - 0.5, False)
-            ye, ylog = cell_edges(ys) if ycats is None else (np.arange(len(ys) + 1) - 0.5, False)
-            m = ax.pcolormesh(xe, ye, np.ma.masked_invalid(Z), shading="flat", **kw)
-            if xlog:
-                ax.set_xscale("log")
-            if ylog:
-                ax.set_yscale("log")
-        else:
-            m = ax.scatter(xpos[idx], ypos[idx], c=z[idx], marker="s", s=30, **kw)
+            z = values[idx]
+            if what.startswith("lyap_") and not what.endswith("_err"):
+                # a diverging scale centred on 0: contraction blue, growth red
+                lim = float(np.nanmax(np.abs(z))) or 1.0
+                kw = dict(cmap="RdBu_r", norm=TwoSlopeNorm(vmin=-lim, vcenter=0.0, vmax=lim))
+            else:
+                kw = dict(cmap="viridis")
+            # a cell without a value (a failed job) shows the background: grey, off every scale
+            ax.set_facecolor(MAP_NO_VALUE)
+            m = draw_cells(ax, grid, xs, ys, xcats, ycats, ix, iy, xpos[idx], ypos[idx], z, kw)
+            cb = fig.colorbar(m, ax=ax)
+            cb.set_label(column_label(what))
+            ax.set_title(column_label(what).split(" [")[0])
         ax.set_xlabel(label(xa))
         ax.set_ylabel(label(ya))
         set_axis_ticks(ax, xcats, "x")
@@ -1320,17 +1635,8 @@ def plot_map(run_dir, summ, args, out):
             ax.set_xticks(xs)
         if ycats is None and len(ys) <= MAP_FEW:
             ax.set_yticks(ys)
-        if k == 0:
-            present = sorted(set(codes[idx].tolist()))
-            ax.legend(handles=[Patch(color=cmap_colours[j], label=names[j]) for j in present],
-                      loc="upper left", bbox_to_anchor=(1.02, 1), borderaxespad=0, fontsize=7)
-            ax.set_title("detected period of the Poincaré map")
-        else:
-            cb = fig.colorbar(m, ax=ax)
-            cb.set_label("%s %s [%s]" % (args.coord, STAT_NAMES.get(args.stat, args.stat), unit_of(col) or "μm"))
-            ax.set_title("%s %s" % (NAMES.get(args.coord, args.coord), STAT_NAMES.get(args.stat, args.stat)))
     fig.suptitle(title_for("Two-parameter map", "%s and %s" % (NAMES.get(xa, xa), NAMES.get(ya, ya)), fixed))
-    out.save(fig, "map_%s_%s" % (xa, ya))
+    out.save(fig, "map_%s_%s%s" % (xa, ya, "" if col == "%s_%s_um" % ("y_p", "p2p") else "_" + col))
 
 
 # ---------------------------------------------------------------------------------------
@@ -1437,12 +1743,15 @@ def plot_basins(run_dir, summ, args, out):
                 pts = pc[pc[:, 0] == rep]
                 px = pts[:, 3 + COORDS.index(coord[0])] * coord_scale(coord[0])[0]
                 py = pts[:, 3 + COORDS.index(coord[1])] * coord_scale(coord[1])[0]
-                ax.plot(px, py, "o", ms=4, mfc=colours[a], mec="k", mew=0.8)
+                # white discs ringed in the attractor's colour on a black halo: they stand out
+                # on every basin, their own included
+                ax.plot(px, py, "o", ms=6.5, mfc="none", mec="k", mew=2.2, zorder=3)
+                ax.plot(px, py, "o", ms=5, mfc="white", mec=colours[a], mew=1.5, zorder=4)
         ax.set_xlim(xe[0], xe[-1])
         ax.set_ylim(ye[0], ye[-1])
         ax.set_xlabel("start %s" % coord_label(coord[0]))
         ax.set_ylabel("start %s" % coord_label(coord[1]))
-        where = ", ".join("%s = %s" % (a, summ.raw[a][int(np.nonzero(sel)[0][0])]) for a in summ.axes)
+        where = ", ".join(value_text(a, summ.raw[a][int(np.nonzero(sel)[0][0])]) for a in summ.axes)
         ax.set_title(where or "basins")
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1), borderaxespad=0, fontsize=7)
     fig.suptitle("Basins of attraction: the attractor each start ends on (circles: its Poincaré points)")
@@ -1580,6 +1889,9 @@ def build_parser():
     s.add_argument("--lyapunov", action="store_true",
                    help="λ₁ ± its uncertainty in a panel under the diagram, backgrounds shaded by dynamics "
                    "(a run with lyapunov ≥ 1)")
+    s.add_argument("--branches", metavar="SHOOTDIR",
+                   help="draw the branches of `gearsweep shoot -o SHOOTDIR` over the dots: stable solid, "
+                   "unstable dashed, bifurcations marked and labelled")
 
     s = sub.add_parser("amplitude", help="a statistic of observables vs the swept parameter")
     common(s)
@@ -1610,15 +1922,19 @@ def build_parser():
     s.add_argument("--coord", default="y_p", help="displacement (default y_p)")
     s.add_argument("--t-range", type=parse_range, metavar="T0:T1",
                    help="part of the window to show, in s (default: all of it)")
-    s.add_argument("--strobe", choices=["mesh", "shaft"], default="mesh",
-                   help="sim directories: sample every mesh or shaft period (default mesh); "
-                   "run directories use poincare.npy")
+    s.add_argument("--strobe", choices=["job", "mesh", "shaft"], default="job",
+                   help="sim directories: sample every stroboscopic period of the job (default: its `poincare`, "
+                   "auto = the shaft period when torque_fluct ≠ 0, else the mesh period), or every mesh or shaft "
+                   "period; run directories use poincare.npy")
 
-    s = sub.add_parser("map", help="two-parameter sweep: map of detected period and of a statistic")
+    s = sub.add_parser("map", help="two-parameter sweep: map of the dynamics (or the detected period) and of a "
+                       "result")
     common(s)
     s.add_argument("--axis", help="axis on x (default: the first)")
     s.add_argument("--axis2", help="axis on y (default: the next)")
-    s.add_argument("--coord", default="y_p", help="observable of the right-hand map (default y_p)")
+    s.add_argument("--coord", default="y_p",
+                   help="the right-hand map: an observable (%s, with --stat; default y_p) or a column of summary.csv "
+                        "(lyap_1, force_ratio, …); dynamics or period: that map alone" % " ".join(OBS))
     s.add_argument("--stat", choices=STATS, default="p2p", help="default p2p")
 
     s = sub.add_parser("frf", help="harmonic balance (`gearsweep hbm -o DIR`): response curve with "
@@ -1628,6 +1944,12 @@ def build_parser():
                    help="comma-separated observables (%s) or frf.csv columns (e.g. delta_y_h2_um); "
                    "default y_p,z_p" % " ".join(OBS))
     s.add_argument("--stat", choices=["p2p", "mean"], default="p2p", help="default p2p")
+
+    s = sub.add_parser("curves", help="`gearsweep shoot` with curve_param: the bifurcation curves in two "
+                       "parameters, over a sweep's map of dynamics")
+    common(s)
+    s.add_argument("--map", metavar="RUNDIR", help="a grid sweep of the same two axes with lyapunov ≥ 1: its "
+                   "`dynamics` drawn under the curves")
 
     s = sub.add_parser("basins", help="[basins] grid after `gearsweep attractors`: the starting plane "
                        "coloured by attractor")
@@ -1709,6 +2031,11 @@ def main(argv=None):
         if not os.path.isdir(run_dir):
             raise UserError("%s: no such directory" % run_dir)
         out = Out(args, run_dir)
+        if args.kind == "curves":
+            plot_curves(run_dir, args, out)
+            for path in out.written:
+                print(path)
+            return 0
         if is_hbm_dir(run_dir) or args.kind == "frf":
             if args.kind not in ("frf", "all"):
                 raise UserError("%s: a `gearsweep hbm` directory (frf.csv, no summary.csv): draw it with "

@@ -3,7 +3,8 @@
  *
  *  1. fixed: the window of run_window, recorded from the start (rest, or s0: MODEL.md §6).
  *  2. auto: the settle detector (settle.h) samples the state once a mesh period.
- *  3. While it is near passing, a candidate window follows from each common period.
+ *  3. While it is near passing, a candidate window follows from each common period (kept
+ *     while a pass awaits confirmation, settle.h).
  *  4. A pass: the window is the candidate if it began in the span found to repeat, else the next.
  *  5. The aperiodic verdict places an aperiodic window at the next common period.
  *  6. lyapunov > 0: a long transient stops at a common period for one λ₁ test.
@@ -24,6 +25,7 @@
 #include "dynamics.h"
 #include "lyapunov.h"
 #include "modes.h"
+#include "poincare.h"
 #include "settle.h"
 #include "spectrum.h"
 #include "tolerance.h"
@@ -77,7 +79,9 @@ typedef struct {
     job_transient_end transient_end;
     const integ_workspace *ws;  /* the current segment, for the detector's state callback */
     double seg_t0;
-    double s_end[MODEL_NSTATE]; /* PHASE_DONE: the state at the window's end (dense solution) */
+    double s_end[MODEL_NSTATE]; /* PHASE_DONE: the state at the window's end (dense solution);
+                                 * also a candidate's, kept when it ends before a pass */
+    int candidate_ended;        /* the candidate window has ended, its end state in s_end */
     char err[256];
 } job_ctx;
 
@@ -109,6 +113,7 @@ static int window_follow(job_ctx *c, double t_from)
     c->win_from = t_from;
     c->win_to = t_from + c->win_len;
     c->yp_n = 0;
+    c->candidate_ended = 0;
     c->phase = PHASE_CANDIDATE;
     observe_free(c->obs);
     if (observe_init(c->obs, c->m, c->win_from, c->win_to, c->opt->samples_per_period, c->opt->poincare_period,
@@ -125,16 +130,16 @@ static int window_place(job_ctx *c, double t_from)
     return 0;
 }
 
-/* The detector passed at x: keep the candidate if it started inside the span just found
- * to repeat and has not ended yet (a window shorter than the span may have), else start
- * the window at the next common period. */
+/* The detector passed at x: keep the candidate if it started inside the span found to
+ * repeat (where the run of passes began, settle.h) — the job's window, ended already if the
+ * pass came after its end (its end state was kept: the job ends there) — else start the
+ * window at the next common period. */
 static int window_place_settled(job_ctx *c, const settle_sample *x)
 {
     c->settled_period = x->period;
     c->transient_end = JOB_END_SETTLED;
-    const double verified_from = x->t - x->period * c->T_s;
-    if (c->phase == PHASE_CANDIDATE && c->win_from >= verified_from - 1e-9 * c->T_m && c->win_to >= x->t) {
-        c->phase = PHASE_WINDOW;
+    if (c->phase == PHASE_CANDIDATE && c->win_from >= x->from - 1e-9 * c->T_m) {
+        c->phase = c->candidate_ended ? PHASE_DONE : PHASE_WINDOW;
         return 0;
     }
     return window_place(c, next_common(x->t, c->T_c));
@@ -185,7 +190,9 @@ static int window_search(job_ctx *c, const integ_workspace *ws, double t0, doubl
     while ((rc = settle_step(c->settle, t1, settle_state_at, c, &x)) > 0) {
         if (x.period > 0) return window_place_settled(c, &x);
         if (x.stalled) return window_place_aperiodic(c, next_common(x.t, c->T_c), JOB_END_VERDICT);
-        if (x.k > 0 && x.k % c->n_common == 0) {
+        /* a new candidate at each common period, but not while a pass awaits the samples
+         * that must hold it: the candidate that began in its span is the one it keeps */
+        if (x.k > 0 && x.k % c->n_common == 0 && !(x.pending && c->phase == PHASE_CANDIDATE)) {
             c->phase = PHASE_TRANSIENT;
             if (x.near && window_follow(c, (double)(x.k / c->n_common) * c->T_c)) return -1;
         }
@@ -203,7 +210,8 @@ static int take_yp(job_ctx *c, const integ_workspace *ws, double t0, double t1)
     double s[MODEL_NSTATE];
     while (c->yp_n < c->yp_cap) {
         const double ts = c->win_from + (double)c->yp_n * c->yp_dt;
-        if (ts > t1) break;
+        /* the window's end is left out (window_setup_yp); a candidate ends there too */
+        if (ts > t1 || ts > c->win_to - 0.5 * c->yp_dt) break;
         if (dense_at(c, ws, t0, ts, s)) return -1;
         c->yp[c->yp_n++] = s[Q_YP];
     }
@@ -220,7 +228,8 @@ static int window_stop_apart(job_ctx *c, const integ_workspace *ws, double t0, d
 
 /* The window, or before it is placed the candidate (clipped to its own start): the
  * observer and the spectrum's samples; auto: the job ends exactly at the window's end (a
- * whole common period), not at the step's. */
+ * whole common period), not at the step's — a candidate that ends before the detector
+ * passes keeps its end state for that. */
 static int window_record(job_ctx *c, const integ_workspace *ws, double t0, double t1, const double *s1)
 {
     int rc = observe_segment(c->obs, ws, t0, t1, s1);
@@ -229,10 +238,14 @@ static int window_record(job_ctx *c, const integ_workspace *ws, double t0, doubl
         return rc;
     }
     if (c->yp && t1 >= c->win_from && take_yp(c, ws, t0, t1)) return -1;
-    if (!c->auto_mode || c->phase != PHASE_WINDOW || t1 < c->win_to) return 0;
+    if (!c->auto_mode || t1 < c->win_to || (c->phase == PHASE_CANDIDATE && c->candidate_ended)) return 0;
     if (integ_dense_state(ws, c->win_to, c->s_end) != GS_OK) {
         snprintf(c->err, sizeof c->err, "dense output failed at t = %.9g s", c->win_to);
         return -1;
+    }
+    if (c->phase == PHASE_CANDIDATE) {
+        c->candidate_ended = 1;
+        return 0;
     }
     c->phase = PHASE_DONE;
     return 1;
@@ -376,13 +389,44 @@ static gs_status integrate_from(job_ctx *c, integ_workspace *ws, const run_optio
     return st;
 }
 
-/* The k largest exponents from (t0, s0) over lyapunov_periods stroboscopic periods at
- * their own tolerance (their uncertainty is the spread of block averages, far above the
- * integration error of a looser tolerance than the job's); s_final may be NULL. */
-static gs_status job_exponents(const gs_config *cfg, double t0, const double *s0, double *s_final,
-                               lyap_result *res, job_output *out)
+/* The stroboscopic samples of the exponents' integration after the window (the verdict's
+ * longer look, dynamics.h): the newest JOB_LOOK_KEEP in a ring. */
+enum { JOB_LOOK_KEEP = 96 };
+typedef struct {
+    double s[JOB_LOOK_KEEP][MODEL_NSTATE];
+    size_t n;                 /* taken; the newest min(n, JOB_LOOK_KEEP) are kept */
+} job_look;
+
+static void look_take(void *ctx, double t, const double *s)
 {
-    const lyap_gear_options g = {.k = cfg->run.lyapunov, .periods = cfg->run.lyapunov_periods};
+    (void)t;
+    job_look *l = ctx;
+    memcpy(l->s[l->n++ % JOB_LOOK_KEEP], s, sizeof l->s[0]);
+}
+
+/* The λ₁ test of a long transient has said enough once λ₁ is not positive beyond Λ (the
+ * transient goes on, its exponents discarded); ctx: the stroboscopic period. */
+static int test_decided(void *ctx, double lambda1, double err1)
+{
+    const double *T = ctx;
+    return !(lambda1 > dynamics_lambda_bound(err1, *T));
+}
+
+/* The k largest exponents from (t0, s0), averaged over lyapunov_periods stroboscopic periods
+ * and lyapunov_min_s at least, on to λ₁'s error target or lyapunov_max_s (lyapunov.h), at
+ * their own tolerance (their uncertainty is the spread of block averages, far above the
+ * integration error of a looser tolerance than the job's); s_final may be NULL, and so may
+ * look (else it receives the integration's stroboscopic samples).  test: the λ₁ test of a
+ * long transient, which stops at the minimum unless λ₁ > Λ (test_decided). */
+static gs_status job_exponents(const gs_config *cfg, double t0, const double *s0, double *s_final,
+                               lyap_result *res, job_look *look, int test, job_output *out)
+{
+    const run_options *r = &cfg->run;
+    double T = run_poincare_period(r, &out->model.d);
+    const lyap_gear_options g = {.k = r->lyapunov, .periods = r->lyapunov_periods, .min_s = r->lyapunov_min_s,
+                                 .max_s = r->lyapunov_max_s, .err_abs = r->lyapunov_err_abs,
+                                 .err_rel = r->lyapunov_err_rel, .strobe = look ? look_take : NULL, .strobe_ctx = look,
+                                 .enough = test ? test_decided : NULL, .enough_ctx = &T};
     gs_config lc = *cfg;
     lc.run.rtol = fmax(cfg->run.rtol, cfg->run.lyapunov_rtol);
     char err[256];
@@ -402,7 +446,7 @@ static gs_status lyap_test_run(job_ctx *c, integ_workspace *ws, const gs_config 
     out->lyap_tested = 1;
     double s_l[MODEL_NSTATE];
     lyap_result res;
-    gs_status st = job_exponents(cfg, c->t_test, c->s_test, s_l, &res, out);
+    gs_status st = job_exponents(cfg, c->t_test, c->s_test, s_l, &res, NULL, 1, out);
     if (st != GS_OK) return st;
     if (!(res.lambda[0] > dynamics_lambda_bound(res.error[0], c->T_s)))
         return integrate_from(c, ws, &cfg->run, c->t_test, c->s_test, c->t_stop, out);
@@ -467,7 +511,7 @@ static gs_status dominant_order(const job_ctx *c, double *order, char *err, size
 
 /* Period of the window's Poincaré samples (−1 without), judged as the detector judges,
  * keeping the period the transient settled on where the window is too short to show it. */
-static int window_period(const job_ctx *c, const observer *o, double rel_tol)
+static int window_period(const job_ctx *c, const observer *o, double rel_tol, int *creeping)
 {
     double ext[MODEL_NSTATE];
     for (int i = 0; i < MODEL_DOF; i++) {
@@ -476,7 +520,7 @@ static int window_period(const job_ctx *c, const observer *o, double rel_tol)
     }
     const int same_strobe = fabs(o->poincare_period - c->T_s) <= 1e-12 * c->T_s;
     return settle_window_period(o->poincare, o->n_poincare, OBS_PC_COLS, 1, ext, rel_tol, c->atol,
-                                c->settled_period, same_strobe);
+                                c->settled_period, same_strobe, creeping);
 }
 
 /* Step 11: the window's statistics, period and dominant order (the last two only after a
@@ -487,35 +531,85 @@ static gs_status collect(const job_ctx *c, const gs_config *cfg, gs_status st, j
     out->transient_end = c->auto_mode ? c->transient_end : JOB_END_FIXED;
     observe_result(&out->observer, &out->obs);
     if (st != GS_OK) return st;
-    out->period = window_period(c, &out->observer, cfg->run.settle_tol);
+    out->period = window_period(c, &out->observer, cfg->run.settle_tol, &out->creeping);
     return dominant_order(c, &out->f_dom_order, out->message, sizeof out->message);
 }
 
-/* The job's notice (message, on a job that is ok) when its exponents' integration met
- * contacts shorter than a solver step (just past a grazing, MODEL.md §12: located through
- * their extremum) or switches it could not locate (taken late, where found). */
+/* The period of the look's samples, judged as the window's (settle_window_period, at the
+ * window's size and tolerances), or −1 when it holds too few or another stroboscope. */
+static int look_period(const job_look *l, const job_output *out, double rel_tol, const double *atol, double T)
+{
+    const observer *o = &out->observer;
+    const size_t n = l->n < JOB_LOOK_KEEP ? l->n : JOB_LOOK_KEEP;
+    if (n < poincare_samples_needed(1) || fabs(o->poincare_period - T) > 1e-12 * T) return -1;
+    double rows[JOB_LOOK_KEEP][MODEL_NSTATE], ext[MODEL_NSTATE];
+    for (size_t i = 0; i < n; i++) memcpy(rows[i], l->s[(l->n - n + i) % JOB_LOOK_KEEP], sizeof rows[i]);
+    for (int i = 0; i < MODEL_DOF; i++) {
+        ext[i] = o->max[OBS_YP + i] - o->min[OBS_YP + i];
+        ext[MODEL_DOF + i] = o->max[OBS_V_YP + i] - o->min[OBS_V_YP + i];
+    }
+    const int p = settle_window_period(&rows[0][0], n, MODEL_NSTATE, 0, ext, rel_tol, atol, 0, 0, NULL);
+    return p > 0 ? p : 0;
+}
+
+/* Append a sentence to the job's message ("; " between sentences). */
+static void message_add(job_output *out, const char *text)
+{
+    if (!text[0]) return;
+    const size_t len = strlen(out->message);
+    snprintf(out->message + len, sizeof out->message - len, "%s%s", len ? "; " : "", text);
+}
+
+/* The job's notice when its exponents' integration met contacts shorter than a solver step
+ * (just past a grazing, MODEL.md §12: located through their extremum) or switches it could
+ * not locate (taken late, where found). */
 static void contact_notice(const lyap_result *r, job_output *out)
 {
     if (r->brief == 0 && r->unlocated == 0) return;
-    const size_t len = strlen(out->message);
-    snprintf(out->message + len, sizeof out->message - len,
-             "%slyapunov: %ld of %ld clearance switches in contacts shorter than a step, %ld not located",
-             len ? "; " : "", r->brief, r->switches + r->unlocated, r->unlocated);
+    char text[160];
+    snprintf(text, sizeof text, "lyapunov: %ld of %ld clearance switches in contacts shorter than a step, %ld not located",
+             r->brief, r->switches + r->unlocated, r->unlocated);
+    message_add(out, text);
 }
 
-/* Step 12: the exponents from the job's end, and the dynamics verdict. */
-static gs_status exponents(const gs_config *cfg, job_output *out)
+/* Step 12: the exponents from the job's end — also where the λ₁ test's came before a window
+ * that repeats: the test measured the transient, not the window — and the dynamics verdict,
+ * with the stroboscopic samples of the exponents' integration as its longer look and its
+ * reason in the message. */
+static gs_status exponents(const gs_config *cfg, const job_ctx *c, job_output *out)
 {
-    if (!out->have_lyap) {
-        gs_status st = job_exponents(cfg, out->t_final, out->s_final, NULL, &out->lyap, out);
-        if (st != GS_OK) return st;
+    job_look *look = calloc(1, sizeof *look);
+    if (!look) return gs_fail(out->message, sizeof out->message, GS_ERR_NOMEM, "job: out of memory");
+    const observer *o = &out->observer;
+    if (!out->have_lyap || (out->transient_end == JOB_END_LYAPUNOV && out->period > 0)) {
+        gs_status st = job_exponents(cfg, out->t_final, out->s_final, NULL, &out->lyap, look, 0, out);
+        if (st != GS_OK) {
+            free(look);
+            return st;
+        }
         out->have_lyap = 1;
     }
+    const dynamics_inputs in = {
+        .period = out->period,
+        .creeping = out->creeping,
+        .have_lambda = 1,
+        .lambda1 = out->lyap.lambda[0],
+        .err1 = out->lyap.error[0],
+        .T = o->poincare_period,
+        .n_points = o->n_poincare,
+        .closed_curve = dynamics_closed_curve(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE),
+        .look_period = look->n ? look_period(look, out, cfg->run.settle_tol, c->atol,
+                                             run_poincare_period(&cfg->run, &out->model.d))
+                               : -1,
+        .look_points = look->n < JOB_LOOK_KEEP ? look->n : JOB_LOOK_KEEP,
+    };
+    free(look);
     contact_notice(&out->lyap, out);
-    const observer *o = &out->observer;
-    const int curve = dynamics_closed_curve(o->poincare, o->n_poincare, OBS_PC_COLS, 1, MODEL_NSTATE);
-    out->dynamics = dynamics_classify(out->period, 1, out->lyap.lambda[0], out->lyap.error[0], o->poincare_period,
-                                      o->n_poincare, curve);
+    dynamics_why why;
+    out->dynamics = dynamics_judge(&in, &why);
+    char text[400];
+    dynamics_explain(out->dynamics, why, &in, text, sizeof text);
+    message_add(out, text);
     return GS_OK;
 }
 
@@ -534,7 +628,7 @@ gs_status job_run(integ_workspace *ws, const gs_config *cfg, const double *s0,
     if (st == GS_OK) {
         st = integrate(&c, ws, cfg, s0, out);
         st = collect(&c, cfg, st, out);
-        if (st == GS_OK && cfg->run.lyapunov > 0) st = exponents(cfg, out);
+        if (st == GS_OK && cfg->run.lyapunov > 0) st = exponents(cfg, &c, out);
     }
     settle_free(c.settle);
     free(c.yp);

@@ -22,6 +22,10 @@ typedef struct {
     signed char side[LYAP_MAX_SWITCHES]; /* sign of each switching function on this piece */
     const signed char *sides;            /* side, or NULL without switches */
     long located;                        /* switches located */
+    /* the neutral direction (lyap_system.neutral) */
+    int project;                         /* kept out of the vectors: they span the quotient */
+    int broken;                          /* a piece without it came since it was kept out */
+    double e_hat[LYAP_MAX_DIM];          /* its unit vector in the scaled units */
 } extended;
 
 static int extended_rhs(void *user, double t, const double *y, double *dy)
@@ -92,6 +96,28 @@ static int orthonormalise(int n, int k, double *U, double *r)
     return -1;
 }
 
+/* The renormalisation: the k columns U made orthonormal, r the growth of each.  Where the
+ * neutral direction ê is kept out (project), it is the first column of the QR: each of the
+ * first min(k, n − 1) columns loses its ê component first, and with k = n the last column
+ * is ê itself, its growth 1 (exponent 0) by construction. */
+static int renormalise(const extended *e, double *U, double *r)
+{
+    const int n = e->n, k = e->k;
+    if (!e->project) return orthonormalise(n, k, U, r);
+    const int km = k < n ? k : n - 1;
+    for (int j = 0; j < km; j++) {
+        double *u = U + (size_t)j * n, d = 0.0;
+        for (int l = 0; l < n; l++) d += e->e_hat[l] * u[l];
+        for (int l = 0; l < n; l++) u[l] -= d * e->e_hat[l];
+    }
+    const int lost = orthonormalise(n, km, U, r);
+    if (km < k) {
+        memcpy(U + (size_t)km * n, e->e_hat, (size_t)n * sizeof *U);
+        r[km] = 1.0;
+    }
+    return lost;
+}
+
 /* Pseudo-random numbers from fixed seeds (Marsaglia's xorshift64): runs repeat. */
 static uint64_t xorshift64(uint64_t *x)
 {
@@ -114,6 +140,16 @@ static void start_vectors(int n, int k, double *U)
     (void)orthonormalise(n, k, U, r); /* independent with probability one */
 }
 
+/* The sides changed: the system is told, and a piece without the neutral direction ends
+ * its projection (at the next renormalisation). */
+static void sides_now(extended *e)
+{
+    const lyap_system *sys = e->sys;
+    if (sys->sides_changed) sys->sides_changed(sys->user, e->side);
+    double dummy[LYAP_MAX_DIM];
+    if (e->project && !sys->neutral(sys->user, e->sides, dummy)) e->broken = 1;
+}
+
 /* Integrate the extended system from the current time to t_to, stopping at the system's
  * breaks in time and restarting after each with the next piece entered. */
 static gs_status advance_to(ode_integrator *ode, extended *e, double t_to, double *y, char *err, size_t errlen)
@@ -134,7 +170,7 @@ static gs_status advance_to(ode_integrator *ode, extended *e, double t_to, doubl
                 e->side[i] = dirs[i] > 0 ? 1 : -1;
                 crossed = 1;
             }
-        if (crossed && sys->sides_changed) sys->sides_changed(sys->user, e->side);
+        if (crossed) sides_now(e);
         if (ode_time(ode) < stop) {
             /* a located switch */
             e->located++;
@@ -165,6 +201,9 @@ static gs_status check_run(const lyap_system *sys, const lyap_options *opt, char
     if (opt->blocks < 2 || opt->blocks > opt->intervals)
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: %d blocks for %ld intervals (2 … intervals)", opt->blocks,
                        opt->intervals);
+    if (!(opt->err_abs >= 0.0) || !(opt->err_rel >= 0.0))
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: error target %g + %g |lambda_1| is not positive",
+                       opt->err_abs, opt->err_rel);
     if (k > 0 && !sys->jacobian && !sys->tangent)
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: the system has no Jacobian");
     if (sys->nswitch < 0 || sys->nswitch > LYAP_MAX_SWITCHES || (sys->nswitch > 0 && !sys->switches))
@@ -173,11 +212,12 @@ static gs_status check_run(const lyap_system *sys, const lyap_options *opt, char
     for (int i = 0; i < n; i++)
         if (sys->scale && !(sys->scale[i] > 0.0))
             return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: scale %d is not positive", i);
-    if (opt->checks < 0 || opt->checks > opt->intervals || (opt->checks > 0 && !(opt->check_factor > 1.0)))
-        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: %d intervals checked of %ld, %g times tighter (0 … intervals, > 1)",
-                       opt->checks, opt->intervals, opt->check_factor);
     if (k > 0 && !(opt->tangent_atol > 0.0))
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: tangent_atol %g is not positive", opt->tangent_atol);
+    if (opt->check_every < 0 || opt->check_every > opt->intervals || (opt->check_every > 0 && !(opt->check_factor > 1.0)))
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "lyapunov: one interval checked in %ld of %ld, %g times tighter (0 … intervals, > 1)",
+                       opt->check_every, opt->intervals, opt->check_factor);
     return GS_OK;
 }
 
@@ -198,82 +238,155 @@ static void extended_init(extended *e, const lyap_system *sys, int k)
 }
 
 /* The sides of the nswitch switching functions at the start (a function exactly at zero
- * counts as positive), handed to the system. */
+ * counts as positive), handed to the system; and whether the start's piece has the neutral
+ * direction — then it is kept out (e->project) with its unit vector in the scaled units. */
 static gs_status start_sides(extended *e, int nswitch, double t0, const double *y, char *err, size_t errlen)
 {
     const lyap_system *sys = e->sys;
-    if (nswitch == 0) return GS_OK;
-    double g[LYAP_MAX_SWITCHES];
-    if (sys->switches(sys->user, t0, y, g))
-        return gs_fail(err, errlen, GS_ERR_INTERNAL, "lyapunov: the switching functions failed at t = %.9g", t0);
-    for (int i = 0; i < nswitch; i++) e->side[i] = g[i] >= 0 ? 1 : -1;
-    e->sides = e->side;
-    if (sys->sides_changed) sys->sides_changed(sys->user, e->side);
+    if (nswitch > 0) {
+        double g[LYAP_MAX_SWITCHES];
+        if (sys->switches(sys->user, t0, y, g))
+            return gs_fail(err, errlen, GS_ERR_INTERNAL, "lyapunov: the switching functions failed at t = %.9g", t0);
+        for (int i = 0; i < nswitch; i++) e->side[i] = g[i] >= 0 ? 1 : -1;
+        e->sides = e->side;
+        if (sys->sides_changed) sys->sides_changed(sys->user, e->side);
+    }
+    double v[LYAP_MAX_DIM], len = 0.0;
+    if (e->k == 0 || !sys->neutral || !sys->neutral(sys->user, e->sides, v)) return GS_OK;
+    for (int i = 0; i < e->n; i++) {
+        e->e_hat[i] = v[i] * e->inv_scale[i];
+        len += e->e_hat[i] * e->e_hat[i];
+    }
+    len = sqrt(len);
+    if (!(len > 0.0) || !isfinite(len))
+        return gs_fail(err, errlen, GS_ERR_INTERNAL, "lyapunov: the neutral direction has no length");
+    for (int i = 0; i < e->n; i++) e->e_hat[i] /= len;
+    e->project = 1;
     return GS_OK;
 }
 
-/* Block sums of the logarithms of R's diagonal over the averaged intervals. */
+/* The growth of the averaged intervals in blocks of b intervals (lyap_options): the sums of
+ * the logarithms of R's diagonal per complete block, and of the block being filled. */
 typedef struct {
-    int k, blocks;
-    long intervals;
-    double total[LYAP_MAX_DIM];
-    double *block_sum;        /* block_sum[b * k + j] */
-    long *block_count;
+    int k, nb_min;
+    long b0, b;               /* intervals per block: at the start, now */
+    long filling;             /* intervals in the block being filled */
+    int nb;                   /* complete blocks, < 2 nb_min */
+    long averaged;            /* intervals in the complete blocks */
+    double cur[LYAP_MAX_DIM];
+    double *block_sum;        /* block_sum[b * k + j], 2 nb_min rows */
 } lyap_accumulator;
 
-static void accumulate(lyap_accumulator *acc, long a, const double *r)
+static void accumulator_reset(lyap_accumulator *acc)
 {
-    const long b = a * acc->blocks / acc->intervals;
-    acc->block_count[b]++;
-    for (int j = 0; j < acc->k; j++) {
-        const double g = log(r[j]);
-        acc->total[j] += g;
-        acc->block_sum[b * acc->k + j] += g;
+    acc->b = acc->b0;
+    acc->filling = 0;
+    acc->nb = 0;
+    acc->averaged = 0;
+    memset(acc->cur, 0, sizeof acc->cur);
+}
+
+/* One averaged interval; 1 when it completes a block. */
+static int accumulate(lyap_accumulator *acc, const double *r)
+{
+    const int k = acc->k;
+    for (int j = 0; j < k; j++) acc->cur[j] += log(r[j]);
+    if (++acc->filling < acc->b) return 0;
+    memcpy(acc->block_sum + (size_t)acc->nb * k, acc->cur, (size_t)k * sizeof *acc->cur);
+    memset(acc->cur, 0, sizeof acc->cur);
+    acc->filling = 0;
+    acc->averaged += acc->b;
+    if (++acc->nb == 2 * acc->nb_min) {
+        /* pairs into blocks twice as long: fewer, longer, nearly independent blocks */
+        for (int i = 0; i < acc->nb_min; i++)
+            for (int j = 0; j < k; j++)
+                acc->block_sum[(size_t)i * k + j] =
+                    acc->block_sum[(size_t)(2 * i) * k + j] + acc->block_sum[(size_t)(2 * i + 1) * k + j];
+        acc->nb = acc->nb_min;
+        acc->b *= 2;
     }
+    return 1;
+}
+
+/* Exponent j (the time average over the complete blocks) and the standard error of its
+ * block means. */
+static void exponent(const lyap_accumulator *acc, double interval, int j, double *lambda, double *error)
+{
+    const int k = acc->k, nb = acc->nb;
+    const double block_t = (double)acc->b * interval;
+    double mean = 0.0, ss = 0.0;
+    for (int i = 0; i < nb; i++) mean += acc->block_sum[(size_t)i * k + j] / block_t;
+    mean /= nb;
+    for (int i = 0; i < nb; i++) {
+        const double d = acc->block_sum[(size_t)i * k + j] / block_t - mean;
+        ss += d * d;
+    }
+    *lambda = mean;
+    *error = nb > 1 ? sqrt(ss / (nb - 1) / nb) : INFINITY;
+}
+
+/* Whether the averaging is done after a completed block (lyap_options): the minimum
+ * reached, and the first exponent's error within its target, or the cap. */
+static int averaged_enough(const lyap_accumulator *acc, const lyap_options *opt)
+{
+    if (acc->averaged < opt->intervals) return 0;
+    if (acc->averaged >= opt->max_intervals || (opt->err_abs <= 0.0 && opt->err_rel <= 0.0)) return 1;
+    if (acc->nb < 2) return 0;
+    double lambda, error;
+    exponent(acc, opt->interval, 0, &lambda, &error);
+    if (opt->enough && opt->enough(opt->ctx, lambda, error)) return 1;
+    return error <= fmax(opt->err_abs, opt->err_rel * fabs(lambda));
 }
 
 /* The tolerance's share of the error, from renormalisation intervals integrated a second
  * time at tighter tolerances from the same start (state and vectors): the differences d of
  * the logarithms of R's diagonal between the two.  Their mean over the intervals checked,
  * per unit time, is the bias the tolerance puts into each exponent; the spread gives the
- * uncertainty of that estimate. */
+ * uncertainty of that estimate.  One interval is checked in each group of check_every
+ * averaged ones, at a pseudo-random place in it; the groups count from the average's start,
+ * so that a run of any length has its checks spread over the whole of it. */
 typedef struct {
     ode_integrator *ode;
     extended e;
     double *Y, *atol;         /* the second integration's vector and absolute tolerances */
     double r[LYAP_MAX_DIM];   /* its R diagonal over the interval being checked */
-    long groups, group_len;   /* one interval checked per group of group_len averaged ones */
-    long next;                /* the next one (index among the averaged intervals; −1: none) */
+    long every;               /* averaged intervals per group */
+    long next;                /* the next one checked (index among the averaged intervals) */
     int done;
     ode_stats stats;          /* the cost of the checks so far */
     uint64_t rng;             /* where in its group each falls (fixed seed: runs repeat) */
     double sum[LYAP_MAX_DIM], sum2[LYAP_MAX_DIM];
 } tolerance_check;
 
+/* The averaged interval that group g checks. */
+static long check_pick(tolerance_check *tc, long g)
+{
+    return g * tc->every + (long)(xorshift64(&tc->rng) % (uint64_t)tc->every);
+}
+
+/* No checks yet (the average starts, or starts again). */
+static void check_reset(tolerance_check *tc)
+{
+    tc->done = 0;
+    memset(tc->sum, 0, sizeof tc->sum);
+    memset(tc->sum2, 0, sizeof tc->sum2);
+    tc->next = check_pick(tc, 0);
+}
+
 /* The exponents (time averages), the standard errors of their block means, and the
  * tolerance's share (tc, may be NULL); error combines the two. */
-static void finish(const lyap_accumulator *acc, const tolerance_check *tc, const lyap_options *opt, double t0,
-                   lyap_result *res)
+static void finish(const lyap_accumulator *acc, const tolerance_check *tc, const lyap_options *opt, double t_start,
+                   double t_end, lyap_result *res)
 {
-    const int k = acc->k;
-    res->k = k;
-    res->blocks = opt->blocks;
+    res->k = acc->k;
+    res->blocks = acc->nb;
+    res->intervals = acc->averaged;
     res->checks = tc ? tc->done : 0;
-    res->t_start = t0 + (double)opt->discard * opt->interval;
-    res->t_end = t0 + (double)(opt->discard + opt->intervals) * opt->interval;
-    const double span = (double)opt->intervals * opt->interval;
-    for (int j = 0; j < k; j++) {
-        res->lambda[j] = acc->total[j] / span;
+    res->t_start = t_start;
+    res->t_end = t_end;
+    for (int j = 0; j < acc->k; j++) {
+        exponent(acc, opt->interval, j, &res->lambda[j], &res->stat_error[j]);
         res->sum += res->lambda[j];
-        double mean = 0.0, ss = 0.0;
-        for (int b = 0; b < opt->blocks; b++)
-            mean += acc->block_sum[b * k + j] / ((double)acc->block_count[b] * opt->interval);
-        mean /= opt->blocks;
-        for (int b = 0; b < opt->blocks; b++) {
-            const double d = acc->block_sum[b * k + j] / ((double)acc->block_count[b] * opt->interval) - mean;
-            ss += d * d;
-        }
-        res->stat_error[j] = sqrt(ss / (opt->blocks - 1) / opt->blocks);
         if (res->checks > 0) {
             const double m = res->checks, bias = tc->sum[j] / m;
             const double var = m > 1 ? fmax(tc->sum2[j] - m * bias * bias, 0.0) / (m - 1) : bias * bias;
@@ -283,9 +396,9 @@ static void finish(const lyap_accumulator *acc, const tolerance_check *tc, const
     }
 }
 
-/* Start ode on the extended system e at (t0, Y) with every tolerance divided by tighter
- * (1: the run's own): the sides, the root functions and their rates, the first smooth
- * piece. */
+/* Start ode on the extended system e at (t0, Y), its sides already set (start_sides), with
+ * every tolerance divided by tighter (1: the run's own): the root functions and their
+ * rates, the first smooth piece. */
 static gs_status start_extended(ode_integrator *ode, extended *e, const lyap_options *opt, double tighter, double t0,
                                 const double *Y, double *atol, char *err, size_t errlen)
 {
@@ -293,23 +406,13 @@ static gs_status start_extended(ode_integrator *ode, extended *e, const lyap_opt
     const int n = e->n, N = n * (e->k + 1);
     for (int i = 0; i < n; i++) atol[i] = sys->atol[i] / tighter;
     for (int i = n; i < N; i++) atol[i] = opt->tangent_atol / tighter;
-    /* the switches matter to the tangent vectors only: the state alone (k = 0) steps across */
-    const int nswitch = e->k > 0 ? sys->nswitch : 0;
-    gs_status st = start_sides(e, nswitch, t0, Y, err, errlen);
-    if (st == GS_OK)
-        st = ode_start(ode, extended_rhs, e, opt->erk_table, opt->rtol / tighter, atol, opt->max_steps, nswitch,
-                       nswitch ? switch_functions : NULL, t0, Y, err, errlen);
+    const int nswitch = e->sides ? sys->nswitch : 0;
+    gs_status st = ode_start(ode, extended_rhs, e, opt->erk_table, opt->rtol / tighter, atol, opt->max_steps, nswitch,
+                             nswitch ? switch_functions : NULL, t0, Y, err, errlen);
     if (st == GS_OK && nswitch && sys->switch_rates) st = ode_set_root_rates(ode, switch_rates, err, errlen);
     if (st == GS_OK && sys->enter_piece)
         sys->enter_piece(sys->user, t0, sys->next_break ? sys->next_break(sys->user, t0) : INFINITY);
     return st;
-}
-
-/* The averaged interval that group g checks. */
-static long check_pick(tolerance_check *tc, long g)
-{
-    if (g >= tc->groups) return -1;
-    return g * tc->group_len + (long)(xorshift64(&tc->rng) % (uint64_t)tc->group_len);
 }
 
 static void add_stats(ode_stats *sum, const ode_stats *s)
@@ -318,12 +421,14 @@ static void add_stats(ode_stats *sum, const ode_stats *s)
     sum->rejected += s->rejected;
     sum->rhs_evals += s->rhs_evals;
     sum->restarts += s->restarts;
+    sum->brief += s->brief;
+    sum->unlocated += s->unlocated;
 }
 
 /* The interval [t_a, t_b] integrated a second time, at the tighter tolerances, from the
- * main integration's start Y (state and orthonormal vectors): its R diagonal into tc->r.
- * The system's per-piece state (sides, the piece in time) is the main integration's again
- * afterwards. */
+ * main integration's start Y (state and orthonormal vectors), with the main integration's
+ * neutral direction kept out as it is there: its R diagonal into tc->r.  The system's
+ * per-piece state (sides, the piece in time) is the main integration's again afterwards. */
 static gs_status check_interval(tolerance_check *tc, const extended *main_e, const lyap_options *opt, double t_a,
                                 double t_b, const double *Y, char *err, size_t errlen)
 {
@@ -331,52 +436,82 @@ static gs_status check_interval(tolerance_check *tc, const extended *main_e, con
     const int n = main_e->n, k = main_e->k;
     memcpy(tc->Y, Y, (size_t)n * (k + 1) * sizeof *Y);
     extended_init(&tc->e, sys, k);
-    gs_status st = start_extended(tc->ode, &tc->e, opt, opt->check_factor, t_a, tc->Y, tc->atol, err, errlen);
+    gs_status st = start_sides(&tc->e, sys->nswitch, t_a, tc->Y, err, errlen);
+    tc->e.project = main_e->project;
+    memcpy(tc->e.e_hat, main_e->e_hat, sizeof tc->e.e_hat);
+    if (st == GS_OK) st = start_extended(tc->ode, &tc->e, opt, opt->check_factor, t_a, tc->Y, tc->atol, err, errlen);
     if (st == GS_OK) st = advance_to(tc->ode, &tc->e, t_b, tc->Y, err, errlen);
     ode_stats cs;
     ode_get_stats(tc->ode, &cs); /* each start counts from zero */
+    cs.brief = cs.unlocated = 0; /* the main integration's switches are the ones reported */
     add_stats(&tc->stats, &cs);
-    if (st == GS_OK && orthonormalise(n, k, tc->Y + n, tc->r) >= 0)
+    if (st == GS_OK && renormalise(&tc->e, tc->Y + n, tc->r) >= 0)
         st = gs_fail(err, errlen, GS_ERR_NAN, "lyapunov: a tangent vector collapsed at t = %.9g (tolerance check)", t_b);
     if (main_e->sides && sys->sides_changed) sys->sides_changed(sys->user, main_e->side);
     if (sys->enter_piece) sys->enter_piece(sys->user, t_a, sys->next_break ? sys->next_break(sys->user, t_a) : INFINITY);
     return st;
 }
 
-/* The renormalisation intervals: advance, orthonormalise, restart, and average the growth
- * of those after the discarded ones; the intervals tc picks are also checked. */
+/* The renormalisation intervals: advance, orthonormalise, restart; average the growth of
+ * those after the discarded ones, until averaged_enough; the intervals tc picks (may be
+ * NULL) are also checked.  Should the neutral direction break on a piece, its projection
+ * ends and the average (and its checks) starts again (with a discard: the vectors align in
+ * the whole space). */
 static gs_status integrate_intervals(ode_integrator *ode, extended *e, const lyap_options *opt, double t0, double *Y,
-                                     lyap_accumulator *acc, tolerance_check *tc, char *err, size_t errlen)
+                                     lyap_accumulator *acc, tolerance_check *tc, lyap_result *res, char *err,
+                                     size_t errlen)
 {
     const int n = e->n, k = e->k;
-    const long n_all = opt->discard + opt->intervals;
-    for (long i = 1; i <= n_all; i++) {
+    long discard_left = opt->discard;
+    double t_start = t0 + (double)opt->discard * opt->interval;
+    for (long i = 1;; i++) {
         /* interval ends from their index: no drift of the renormalisation times */
         const double t_i = t0 + (double)i * opt->interval;
-        const long a = i - opt->discard - 1; /* index among the averaged intervals */
-        const int checked = tc && a == tc->next;
+        /* checked: to be averaged, and tc's pick */
+        const int checked = tc && discard_left == 0 && acc->averaged + acc->filling == tc->next;
         gs_status st = GS_OK;
         if (checked && (st = check_interval(tc, e, opt, t_i - opt->interval, t_i, Y, err, errlen)) != GS_OK) return st;
         if ((st = advance_to(ode, e, t_i, Y, err, errlen)) != GS_OK) return st;
-        if (k == 0) continue;
+        if (opt->on_interval) opt->on_interval(opt->ctx, t_i, Y);
+        if (k == 0) {
+            if (i >= opt->discard + opt->intervals) {
+                finish(acc, NULL, opt, t_start, t_i, res);
+                return GS_OK;
+            }
+            continue;
+        }
+        if (e->project && e->broken) {
+            e->project = 0;
+            res->restarted = 1;
+            accumulator_reset(acc);
+            if (tc) check_reset(tc);
+            discard_left = opt->discard + 1; /* this interval too */
+            t_start = t_i + (double)opt->discard * opt->interval;
+        }
         double r[LYAP_MAX_DIM];
-        const int lost = orthonormalise(n, k, Y + n, r);
+        const int lost = renormalise(e, Y + n, r);
         if (lost >= 0)
             return gs_fail(err, errlen, GS_ERR_NAN, "lyapunov: tangent vector %d collapsed at t = %.9g", lost + 1, t_i);
         if ((st = ode_reset(ode, Y, err, errlen)) != GS_OK) return st;
-        if (i > opt->discard) accumulate(acc, a, r);
+        if (discard_left > 0) {
+            discard_left--;
+            continue;
+        }
         if (checked) {
             for (int j = 0; j < k; j++) {
                 const double d = log(r[j]) - log(tc->r[j]);
                 tc->sum[j] += d;
                 tc->sum2[j] += d * d;
             }
-            tc->next = check_pick(tc, ++tc->done);
+            tc->done++;
+            tc->next = check_pick(tc, tc->next / tc->every + 1);
+        }
+        if (accumulate(acc, r) && averaged_enough(acc, opt)) {
+            finish(acc, tc, opt, t_start, t_i, res);
+            return GS_OK;
         }
     }
-    return GS_OK;
 }
-
 
 gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t0, double *y, lyap_result *res,
                        char *err, size_t errlen)
@@ -385,37 +520,40 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
     gs_status st = check_run(sys, opt, err, errlen);
     if (st != GS_OK) return st;
     const int n = sys->n, k = opt->k;
-    const int checks = k > 0 ? opt->checks : 0;
+    const int checking = k > 0 && opt->check_every > 0;
     extended e;
     extended_init(&e, sys, k);
     const int N = n * (k + 1);
-    /* Y, atol, the block sums with one spare row; then the check's Y and atol */
-    double *Y = calloc((size_t)N * 4 + (size_t)opt->blocks * (size_t)(k + 1), sizeof *Y);
-    long *block_count = calloc((size_t)opt->blocks, sizeof *block_count);
-    if (!Y || !block_count) {
-        free(Y);
-        free(block_count);
-        return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
-    }
+    /* Y, atol, the block sums; then the check's Y and atol */
+    double *Y = calloc((size_t)N * 4 + (size_t)opt->blocks * 2 * (size_t)(k + 1), sizeof *Y);
+    if (!Y) return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
     double *atol = Y + N;
-    lyap_accumulator acc = {.k = k, .blocks = opt->blocks, .intervals = opt->intervals, .block_sum = atol + N,
-                            .block_count = block_count};
-    tolerance_check tc = {.Y = acc.block_sum + (size_t)opt->blocks * (size_t)(k + 1), .rng = 0x2545f4914f6cdd1du};
+    const long b0 = opt->intervals / opt->blocks;
+    lyap_accumulator acc = {.k = k, .nb_min = opt->blocks, .b0 = b0 > 0 ? b0 : 1, .block_sum = atol + N};
+    accumulator_reset(&acc);
+    tolerance_check tc = {.Y = acc.block_sum + (size_t)opt->blocks * 2 * (size_t)(k + 1), .every = opt->check_every,
+                          .rng = 0x2545f4914f6cdd1du};
     tc.atol = tc.Y + N;
-    tc.groups = checks;
-    tc.group_len = checks > 0 ? opt->intervals / checks : 0;
     memcpy(Y, y, (size_t)n * sizeof *y);
-    start_vectors(n, k, Y + n);
 
     ode_integrator *ode = NULL;
+    /* the switches matter to the tangent vectors only: the state alone (k = 0) steps across */
+    if ((st = start_sides(&e, k > 0 ? sys->nswitch : 0, t0, Y, err, errlen)) != GS_OK) goto done;
+    start_vectors(n, k, Y + n);
+    if (e.project) {
+        double r[LYAP_MAX_DIM];
+        (void)renormalise(&e, Y + n, r); /* the start in the quotient, independent with probability one */
+    }
+    res->neutral = e.project;
     if ((st = ode_create(&ode, N, err, errlen)) != GS_OK) goto done;
-    if (checks > 0) {
+    if (checking) {
         if ((st = ode_create(&tc.ode, N, err, errlen)) != GS_OK) goto done;
-        tc.next = check_pick(&tc, 0);
+        check_reset(&tc);
     }
     if ((st = start_extended(ode, &e, opt, 1.0, t0, Y, atol, err, errlen)) != GS_OK) goto done;
-    if ((st = integrate_intervals(ode, &e, opt, t0, Y, &acc, checks > 0 ? &tc : NULL, err, errlen)) != GS_OK) goto done;
-    finish(&acc, checks > 0 ? &tc : NULL, opt, t0, res);
+    if ((st = integrate_intervals(ode, &e, opt, t0, Y, &acc, checking ? &tc : NULL, res, err, errlen)) != GS_OK)
+        goto done;
+    res->neutral = e.project;
     memcpy(y, Y, (size_t)n * sizeof *y);
 done:
     if (ode) ode_get_stats(ode, &res->stats);
@@ -425,9 +563,79 @@ done:
     add_stats(&res->stats, &tc.stats);
     ode_free(tc.ode);
     ode_free(ode);
-    free(block_count);
     free(Y);
     return st;
+}
+
+/* ---- the flow without renormalisation ---- */
+
+struct lyap_flow {
+    int n, k;
+    ode_integrator *ode;     /* of n (k + 1) */
+    double *Y, *atol;        /* n (k + 1) each */
+};
+
+gs_status lyap_flow_create(lyap_flow **out, int n, int k, char *err, size_t errlen)
+{
+    *out = NULL;
+    if (n < 1 || n > LYAP_MAX_DIM || k < 0 || k > n)
+        return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov flow: %d vectors of a %d-dimensional system", k, n);
+    lyap_flow *f = calloc(1, sizeof *f);
+    const size_t N = (size_t)n * (size_t)(k + 1);
+    if (!f || !(f->Y = calloc(2 * N, sizeof *f->Y))) {
+        free(f);
+        return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov flow: out of memory");
+    }
+    f->n = n;
+    f->k = k;
+    f->atol = f->Y + N;
+    gs_status st = ode_create(&f->ode, (int)N, err, errlen);
+    if (st != GS_OK) {
+        lyap_flow_free(f);
+        return st;
+    }
+    *out = f;
+    return GS_OK;
+}
+
+void lyap_flow_free(lyap_flow *f)
+{
+    if (!f) return;
+    ode_free(f->ode);
+    free(f->Y);
+    free(f);
+}
+
+gs_status lyap_flow_run(lyap_flow *f, const lyap_system *sys, const lyap_options *opt, double t0, double t1,
+                        double *y, double *V, lyap_flow_stats *stats, char *err, size_t errlen)
+{
+    const int n = f->n, k = f->k;
+    if (sys->n != n) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov flow: a %d-state system on a flow of %d", sys->n, n);
+    if (!(t1 > t0)) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov flow: the end %.17g is not after the start %.17g", t1, t0);
+    const lyap_options o = {.k = k, .interval = t1 - t0, .intervals = 2, .blocks = 2, .rtol = opt->rtol,
+                            .tangent_atol = k > 0 ? opt->tangent_atol : 1.0, .erk_table = opt->erk_table,
+                            .max_steps = opt->max_steps};
+    gs_status st = check_run(sys, &o, err, errlen);
+    if (st != GS_OK) return st;
+    extended e;
+    extended_init(&e, sys, k);
+    double *Y = f->Y, *atol = f->atol;
+    memcpy(Y, y, (size_t)n * sizeof *y);
+    for (int i = 0; i < n * k; i++) Y[n + i] = V[i] * e.inv_scale_k[i];
+    /* as lyapunov_run: the switches matter to the tangent vectors only */
+    if ((st = start_sides(&e, k > 0 ? sys->nswitch : 0, t0, Y, err, errlen)) != GS_OK) return st;
+    if ((st = start_extended(f->ode, &e, &o, 1.0, t0, Y, atol, err, errlen)) != GS_OK) return st;
+    st = advance_to(f->ode, &e, t1, Y, err, errlen);
+    if (stats) {
+        ode_stats s1;
+        ode_get_stats(f->ode, &s1);
+        add_stats(&stats->stats, &s1);
+        stats->switches += e.located;
+    }
+    if (st != GS_OK) return st;
+    memcpy(y, Y, (size_t)n * sizeof *y);
+    for (int i = 0; i < n * k; i++) V[i] = Y[n + i] * e.scale_k[i];
+    return GS_OK;
 }
 
 /* ---- the gear model through it ---- */
@@ -437,6 +645,9 @@ typedef struct {
     int hold;        /* rectangular shape: k_m held per piece, as integ.c holds it */
     double k_piece;  /* the current piece's k_m */
     signed char br[MODEL_BRANCHES]; /* the dead zones' branches on the current piece */
+    /* the stroboscope of lyap_gear_options.strobe: every `per` intervals */
+    const lyap_gear_options *gopt;
+    long per, ends;
 } gear_system;
 
 static int gear_rhs(void *user, double t, const double *y, const signed char *side, double *dy)
@@ -469,6 +680,30 @@ static void gear_sides_changed(void *user, const signed char *side)
 {
     gear_system *g = user;
     model_branches_from_sides(&g->m, side, g->br);
+}
+
+/* MODEL.md §12: while both axial bearings are inside their clearance (b_b > 0, branch 0),
+ * no spring holds the pair's common axial position — shifting z_p and z_g alike changes no
+ * deflection and no force (δ_z holds z_p − z_g), so J (1 on z_p and z_g, 0 elsewhere) = 0. */
+static int gear_neutral(void *user, const signed char *side, double *e)
+{
+    const gear_system *g = user;
+    if (!side || !(g->m.p.bearing_clearance > 0.0) || g->br[Q_ZP] != 0 || g->br[Q_ZG] != 0) return 0;
+    for (int i = 0; i < MODEL_NSTATE; i++) e[i] = 0.0;
+    e[Q_ZP] = e[Q_ZG] = 1.0;
+    return 1;
+}
+
+static void gear_interval(void *ctx, double t, const double *y)
+{
+    gear_system *g = ctx;
+    if (++g->ends % g->per == 0) g->gopt->strobe(g->gopt->strobe_ctx, t, y);
+}
+
+static int gear_enough(void *ctx, double lambda1, double err1)
+{
+    const gear_system *g = ctx;
+    return g->gopt->enough(g->gopt->enough_ctx, lambda1, err1);
 }
 
 static int gear_switches(void *user, double t, const double *y, double *g)
@@ -512,51 +747,47 @@ static void gear_tolerances(const gear_system *g, const gs_config *cfg, double *
 
 /* The schedule: renormalised every mesh period (the spread of the exponents times the
  * interval stays a few units, far from what Gram–Schmidt would lose to rounding), one
- * stroboscopic period discarded to align, then lyapunov_periods of them averaged. */
+ * stroboscopic period discarded to align, then whole stroboscopic periods averaged: at least
+ * max(periods, min_s / P), on to the error target up to max(max_s / P, that). */
 static gs_status gear_schedule(const gs_config *cfg, const gear_derived *d, const lyap_gear_options *gopt,
-                               lyap_options *opt, char *err, size_t errlen)
+                               lyap_options *opt, long *per_out, char *err, size_t errlen)
 {
     const double P = run_poincare_period(&cfg->run, d);
     const long per = lround(P / d->mesh_period);
     if (per < 1 || fabs((double)per * d->mesh_period - P) > 1e-9 * P)
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: the stroboscopic period %.9g s is not a whole number of mesh periods", P);
-    const long periods = lround(gopt->periods);
-    if (periods < 2) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov_periods: %g is below 2", gopt->periods);
+    if (lround(gopt->periods) < 2) return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov_periods: %g is below 2", gopt->periods);
+    const long periods = (long)fmax((double)lround(gopt->periods), ceil(gopt->min_s / P - 1e-9));
+    const long max_periods = (long)fmax((double)periods, ceil(gopt->max_s / P - 1e-9));
+    const int adapts = max_periods > periods && (gopt->err_abs > 0 || gopt->err_rel > 0);
+    const int blocks = gopt->blocks > 0 ? gopt->blocks : adapts ? LYAP_GEAR_BLOCKS : (periods < 5 ? (int)periods : 5);
+    *per_out = per;
     *opt = (lyap_options){
         .k = gopt->k,
         .interval = d->mesh_period,
         .discard = per,
         .intervals = periods * per,
-        .blocks = gopt->blocks > 0 ? gopt->blocks : (periods < 5 ? (int)periods : 5),
+        .blocks = blocks,
+        .max_intervals = max_periods * per,
+        .err_abs = gopt->err_abs,
+        .err_rel = gopt->err_rel,
         .rtol = cfg->run.rtol,
         .tangent_atol = gopt->tangent_atol > 0 ? gopt->tangent_atol : cfg->run.rtol,
         .erk_table = cfg->run.erk_table,
         .max_steps = cfg->run.max_steps,
     };
-    if (gopt->checks >= 0 && opt->k > 0) {
-        const long every = (opt->intervals + LYAP_GEAR_CHECK_EVERY - 1) / LYAP_GEAR_CHECK_EVERY;
-        opt->checks = gopt->checks > 0 ? gopt->checks : (int)every;
+    if (gopt->check_every >= 0 && opt->k > 0) {
+        const long every = gopt->check_every > 0 ? gopt->check_every : LYAP_GEAR_CHECK_EVERY;
+        opt->check_every = every < opt->intervals ? every : opt->intervals;
         opt->check_factor = LYAP_GEAR_CHECK_FACTOR;
     }
     return GS_OK;
 }
 
-gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, double t0, const double *s0,
-                        double *s_final, lyap_result *res, char *err, size_t errlen)
+/* The gear model as a lyap_system (the neutral direction named unless full_space). */
+static lyap_system gear_lyap_system(gear_system *g, const double *atol, const double *scale, int full_space)
 {
-    gear_system *g = calloc(1, sizeof *g);
-    if (!g) return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
-    gs_status st = model_init(&g->m, &cfg->model, err, errlen);
-    lyap_options opt;
-    if (st == GS_OK) st = gear_schedule(cfg, &g->m.d, gopt, &opt, err, errlen);
-    if (st != GS_OK) {
-        free(g);
-        return st;
-    }
-    g->hold = cfg->model.mesh_k_shape == MESH_K_RECTANGULAR;
-    double atol[MODEL_NSTATE], scale[MODEL_NSTATE];
-    gear_tolerances(g, cfg, atol, scale);
-    const lyap_system sys = {
+    return (lyap_system){
         .n = MODEL_NSTATE,
         .nswitch = model_switch_count(&g->m),
         .switches = gear_switches,
@@ -567,10 +798,33 @@ gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, dou
         .tangent = gear_tangent,
         .next_break = g->hold ? gear_next_break : NULL,
         .enter_piece = g->hold ? gear_enter_piece : NULL,
+        .neutral = full_space ? NULL : gear_neutral,
         .user = g,
         .atol = atol,
         .scale = scale,
     };
+}
+
+gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, double t0, const double *s0,
+                        double *s_final, lyap_result *res, char *err, size_t errlen)
+{
+    gear_system *g = calloc(1, sizeof *g);
+    if (!g) return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
+    gs_status st = model_init(&g->m, &cfg->model, err, errlen);
+    lyap_options opt;
+    if (st == GS_OK) st = gear_schedule(cfg, &g->m.d, gopt, &opt, &g->per, err, errlen);
+    if (st != GS_OK) {
+        free(g);
+        return st;
+    }
+    g->hold = cfg->model.mesh_k_shape == MESH_K_RECTANGULAR;
+    double atol[MODEL_NSTATE], scale[MODEL_NSTATE];
+    gear_tolerances(g, cfg, atol, scale);
+    const lyap_system sys = gear_lyap_system(g, atol, scale, gopt->full_space);
+    g->gopt = gopt;
+    opt.ctx = g;
+    if (gopt->strobe) opt.on_interval = gear_interval;
+    if (gopt->enough) opt.enough = gear_enough;
     double y[MODEL_NSTATE];
     if (s0)
         memcpy(y, s0, sizeof y);
@@ -580,4 +834,61 @@ gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, dou
     if (st == GS_OK && s_final) memcpy(s_final, y, sizeof y);
     free(g);
     return st;
+}
+
+/* ---- the gear model's flow ---- */
+
+struct lyap_gear_flow {
+    gear_system g;
+    lyap_flow *flow;
+    lyap_system sys;
+    lyap_options opt;
+    double atol[MODEL_NSTATE], scale[MODEL_NSTATE];
+    int configured;
+};
+
+gs_status lyap_gear_flow_create(lyap_gear_flow **out, int k, char *err, size_t errlen)
+{
+    *out = NULL;
+    lyap_gear_flow *f = calloc(1, sizeof *f);
+    if (!f) return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov flow: out of memory");
+    gs_status st = lyap_flow_create(&f->flow, MODEL_NSTATE, k, err, errlen);
+    if (st != GS_OK) {
+        free(f);
+        return st;
+    }
+    *out = f;
+    return GS_OK;
+}
+
+void lyap_gear_flow_free(lyap_gear_flow *f)
+{
+    if (!f) return;
+    lyap_flow_free(f->flow);
+    free(f);
+}
+
+gs_status lyap_gear_flow_configure(lyap_gear_flow *f, const gs_config *cfg, char *err, size_t errlen)
+{
+    f->configured = 0;
+    gear_system *g = &f->g;
+    gs_status st = model_init(&g->m, &cfg->model, err, errlen);
+    if (st != GS_OK) return st;
+    g->hold = cfg->model.mesh_k_shape == MESH_K_RECTANGULAR;
+    gear_tolerances(g, cfg, f->atol, f->scale);
+    /* the whole tangent space: the monodromy matrix (shoot borders the neutral pair itself) */
+    f->sys = gear_lyap_system(g, f->atol, f->scale, 1);
+    f->opt = (lyap_options){.rtol = cfg->run.rtol, .tangent_atol = cfg->run.rtol, .erk_table = cfg->run.erk_table,
+                            .max_steps = cfg->run.max_steps};
+    f->configured = 1;
+    return GS_OK;
+}
+
+const gear_model *lyap_gear_flow_model(const lyap_gear_flow *f) { return &f->g.m; }
+
+gs_status lyap_gear_flow_run(lyap_gear_flow *f, double t0, double t1, double *s, double *Phi, lyap_flow_stats *stats,
+                             char *err, size_t errlen)
+{
+    if (!f->configured) return gs_fail(err, errlen, GS_ERR_INTERNAL, "lyapunov flow: no model configured");
+    return lyap_flow_run(f->flow, &f->sys, &f->opt, t0, t1, s, Phi, stats, err, errlen);
 }

@@ -6,6 +6,8 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "model.h"
+#include "numtext.h"
 #include "observe.h"
 #include "store.h"
 
@@ -122,12 +124,13 @@ void manifest_json_value(FILE *fp, const gs_config *cfg, const config_key *k)
         fputs(val, fp);
 }
 
-/* "parameters": {"model": {…}, "run": {…}, "hbm": {…}}, every key in table order. */
+/* "parameters": {"model": {…}, "run": {…}, "hbm": {…}, "shoot": {…}}, every key in table
+ * order. */
 static void write_parameters(FILE *fp, const gs_config *cfg)
 {
-    static const char *const sections[] = {"model", "run", "hbm"};
+    const char *const *sections = config_sections;
     fputs("  \"parameters\": {", fp);
-    for (int sec = 0; sec < 3; sec++) {
+    for (int sec = 0; sections[sec]; sec++) {
         fprintf(fp, "%s\n    \"%s\": {", sec ? "," : "", sections[sec]);
         int first = 1;
         for (size_t i = 0; i < config_key_count(); i++) {
@@ -173,6 +176,17 @@ gs_status manifest_write_config(const char *dir, const manifest_info *mi, const 
         if (mi->direction) json_cstr(fp, mi->direction); else fputs("null", fp);
         fputs(",\n  \"start_from\": ", fp);
         if (mi->from) json_cstr(fp, mi->from); else fputs("null", fp);
+        fputs(",\n  \"start_state\": ", fp);
+        if (mi->start_state) {
+            for (int i = 0; i < MODEL_NSTATE; i++) {
+                char v[NUMTEXT_MAX];
+                numtext_exact(mi->start_state[i], v);
+                fprintf(fp, "%s%s", i ? ", " : "[", v);
+            }
+            fputs("]", fp);
+        } else {
+            fputs("null", fp);
+        }
         fputs(",\n", fp);
     }
     fputs("  \"given\": {", fp);
@@ -226,6 +240,8 @@ void manifest_dir_owner(const char *dir, char *name, size_t n)
         snprintf(name, n, "hbm");
     else if (dir_has(dir, "timeseries.npy") || dir_has(dir, "spectrum.csv"))
         snprintf(name, n, "sim");
+    else if (dir_has(dir, "branch.csv") || dir_has(dir, "bifurcation_curves.csv"))
+        snprintf(name, n, "shoot");
 }
 
 gs_status manifest_prepare_dir(const char *dir, const char *command, int force, char *err, size_t errlen)
@@ -240,6 +256,7 @@ gs_status manifest_prepare_dir(const char *dir, const char *command, int force, 
     if (st == GS_ERR_EXISTS && owner[0])
         return gs_fail(err, errlen, GS_ERR_EXISTS, "%s: holds results of `gearsweep %s` already; --force overwrites them",
                        dir, command);
+    if (st == GS_OK) store_remove_stale(dir);
     return st;
 }
 

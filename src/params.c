@@ -4,6 +4,7 @@
  * marked choices for mesh_k, mesh_k_var, mesh_k_shape and axial_force).
  */
 #include "params.h"
+#include "numtext.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -32,6 +33,18 @@ const char *const hbm_param_names[] = {"speed_rpm", "torque_Nm", "te_um", "mesh_
                                        "backlash_um", "bearing_clearance_um", "bearing_c_radial",
                                        "bearing_c_axial", NULL};
 
+const char *const config_sections[] = {"model", "run", "hbm", "shoot", NULL};
+
+/* every real [model] key, speed first (the default) */
+#define SHOOT_MODEL_KEYS "speed_rpm", "torque_Nm", "torque_fluct", "te_um", "backlash_um", "bearing_clearance_um",   \
+    "mesh_k", "mesh_k_var", "mesh_c", "bearing_k_radial", "bearing_k_axial", "bearing_c_radial", "bearing_c_axial", \
+    "mass_pinion", "mass_gear", "inertia_pinion", "inertia_gear", "module_mm", "pressure_angle_deg",                 \
+    "cone_angle_deg", "addendum_coef", "face_width_mm"
+const char *const shoot_param_names[] = {SHOOT_MODEL_KEYS, NULL};
+const char *const shoot_curve_names[] = {"none", SHOOT_MODEL_KEYS, NULL};
+static const char *const shoot_start_choices[] = {"transient", "recurrence", "hbm", NULL};
+static const char *const shoot_direction_choices[] = {"both", "up", "down", NULL};
+
 #define MODEL_REAL(name, sym, unit, field, scale, def, lo, lo_open, hi, hi_open, help) \
     {"model", name, sym, unit, KEY_REAL, offsetof(gs_config, model.field), scale, def,  \
      lo, hi, lo_open, hi_open, NULL, help}
@@ -48,6 +61,13 @@ const char *const hbm_param_names[] = {"speed_rpm", "torque_Nm", "te_um", "mesh_
     {"hbm", name, "", "", KEY_REAL, offsetof(gs_config, hbm.field), 1.0, def, lo, hi, lo_open, hi_open, NULL, help}
 #define HBM_ENUM(name, field, choices, help) \
     {"hbm", name, "", "", KEY_ENUM, offsetof(gs_config, hbm.field), 1.0, 0, 0, 0, 0, 0, choices, help}
+
+#define SHOOT_INT(name, field, def, lo, hi, help) \
+    {"shoot", name, "", "", KEY_INT, offsetof(gs_config, shoot.field), 1.0, def, lo, hi, 0, 0, NULL, help}
+#define SHOOT_REAL(name, field, def, lo, lo_open, hi, hi_open, help) \
+    {"shoot", name, "", "", KEY_REAL, offsetof(gs_config, shoot.field), 1.0, def, lo, hi, lo_open, hi_open, NULL, help}
+#define SHOOT_ENUM(name, field, choices, help) \
+    {"shoot", name, "", "", KEY_ENUM, offsetof(gs_config, shoot.field), 1.0, 0, 0, 0, 0, 0, choices, help}
 
 static const config_key keys[] = {
     MODEL_INT("teeth_pinion", "z_p", teeth_pinion, 45, 3, 10000, "teeth of the pinion (external, input)"),
@@ -117,7 +137,15 @@ static const config_key keys[] = {
             "the k largest Lyapunov exponents, continued from the job's end (or ending a long transient), and the "
             "dynamics verdict (0: none; run's default is 1, sim's 0; MODEL.md §11)"),
     RUN_REAL("lyapunov_periods", "periods", lyapunov_periods, 1.0, 10, 2, 0, 1e9, 0,
-             "stroboscopic periods the exponents are averaged over (lyapunov > 0)"),
+             "stroboscopic periods the exponents are averaged over at least (lyapunov > 0)"),
+    RUN_REAL("lyapunov_min_s", "s", lyapunov_min_s, 1.0, 0.1, 0, 0, 1e6, 0,
+             "the exponents' averaging lasts this long at least, in whole stroboscopic periods"),
+    RUN_REAL("lyapunov_max_s", "s", lyapunov_max_s, 1.0, 0.5, 0, 0, 1e6, 0,
+             "... and goes on until lambda_1's standard error is within its target, at most this long (or the minimum)"),
+    RUN_REAL("lyapunov_err_abs", "1/s", lyapunov_err_abs, 1.0, 1.0, 0, 0, 1e9, 0,
+             "the target of lambda_1's standard error: at most max(lyapunov_err_abs, lyapunov_err_rel |lambda_1|)"),
+    RUN_REAL("lyapunov_err_rel", "", lyapunov_err_rel, 1.0, 0.1, 0, 0, 1, 0,
+             "the relative part of that target (both 0: the minimum length only)"),
     RUN_REAL("lyapunov_rtol", "", lyapunov_rtol, 1.0, 1e-6, 0, 0, 1e-2, 0,
              "relative tolerance of the exponents' integration, at least rtol (0: rtol)"),
 
@@ -141,7 +169,43 @@ static const config_key keys[] = {
     HBM_REAL("tol", tol, 1e-10, 0, 1, 1, 0, "Newton tolerance: residual in units of the force of 1 μm mesh deflection"),
     HBM_ENUM("start", start, hbm_start_choices,
              "first point from: auto (linear solution, then an e_r homotopy, then integration) or integrate ([run] settings)"),
+
+    /* [shoot]: periodic orbits by shooting, their continuation and bifurcations (include/shoot.h) */
+    SHOOT_INT("period", period, 1, 1, 64, "the orbit's period p in common periods (mesh at τ = 0, else shaft)"),
+    SHOOT_INT("segments", segments, 0, 0, 4096,
+              "multiple shooting: segments per period (0: one per ≤ 5 mesh periods, at least one per common period)"),
+    SHOOT_ENUM("param", param, shoot_param_names, "continuation parameter: any real [model] key"),
+    SHOOT_REAL("from", from, NAN, -1e300, 0, 1e300, 0,
+               "lower bound of the continuation, user unit of param (nan: one orbit at the [model] value)"),
+    SHOOT_REAL("to", to, NAN, -1e300, 0, 1e300, 0, "upper bound of the continuation, user unit of param"),
+    SHOOT_ENUM("direction", direction, shoot_direction_choices,
+               "from the [model] value of param: both ways, up or down to the bounds"),
+    SHOOT_REAL("step", step, 0, 0, 0, 1e300, 0,
+               "first continuation step in param (0: 1/100 of the range); it adapts between 1/64 and 2 times it"),
+    SHOOT_INT("max_points", max_points, 2000, 1, 100000000, "points per direction of a branch at most"),
+    SHOOT_REAL("locate_tol", locate_tol, 0, 0, 0, 1e300, 0,
+               "bifurcations located to this, user unit of param (0: 1e-6 of the range)"),
+    SHOOT_REAL("rtol", rtol, 1e-10, 1e-14, 0, 1e-4, 0, "relative tolerance of the period map and its monodromy"),
+    SHOOT_REAL("tol", tol, 1e-7, 0, 1, 1, 0, "Newton tolerance: residual over each state's linear response size"),
+    SHOOT_INT("max_iters", max_iters, 20, 1, 1000, "Newton iterations per orbit at most"),
+    SHOOT_ENUM("start", start, shoot_start_choices,
+               "first orbit from: transient ([run] protocol from rest), recurrence (a close return after it) or hbm"),
+    SHOOT_INT("recurrence_periods", recurrence_periods, 400, 2, 1000000, "start = recurrence: common periods searched"),
+    SHOOT_INT("doublings", doublings, 0, 0, 8, "branch switching: follow the period-2p branch of each doubling, this many levels"),
+    SHOOT_ENUM("curve_param", curve_param, shoot_curve_names,
+               "bifurcation curves: the second parameter, any real [model] key (none: one continuation)"),
+    SHOOT_REAL("curve_from", curve_from, NAN, -1e300, 0, 1e300, 0, "first value of curve_param, its user unit"),
+    SHOOT_REAL("curve_to", curve_to, NAN, -1e300, 0, 1e300, 0, "last value of curve_param"),
+    SHOOT_REAL("curve_step", curve_step, 0, 0, 0, 1e300, 0, "spacing of curve_param's values (turns are refined between them)"),
+    SHOOT_INT("curve_refine", curve_refine, 3, 0, 10, "bisections in curve_param of each place where a curve turns"),
 };
+
+int config_is_section(const char *section)
+{
+    for (int i = 0; config_sections[i]; i++)
+        if (!strcmp(section, config_sections[i])) return 1;
+    return 0;
+}
 
 size_t config_key_count(void) { return sizeof keys / sizeof keys[0]; }
 
@@ -215,6 +279,12 @@ void config_defaults(gs_config *c)
         store_user_value(c, &keys[i], keys[i].def);
 }
 
+double config_get_stored(const gs_config *c, const config_key *k)
+{
+    if (k->type == KEY_REAL) return *(const double *)field_cptr(c, k);
+    return *(const int *)field_cptr(c, k);
+}
+
 double config_get_user(const gs_config *c, const config_key *k)
 {
     if (k->type == KEY_REAL)
@@ -229,8 +299,15 @@ void config_format(const gs_config *c, const config_key *k, char *buf, size_t n)
         snprintf(buf, n, "%s", k->choices[(int)v]);
     else if (k->type == KEY_BOOL)
         snprintf(buf, n, "%s", v != 0 ? "true" : "false");
-    else
-        snprintf(buf, n, "%.10g", v);
+    else {
+        /* the shortest text from 10 digits on that configures the value held: a value given
+         * with more digits (an axis, --set) is shown as it runs */
+        const double held = config_get_stored(c, k);
+        for (int p = 10; p <= 17; p++) {
+            snprintf(buf, n, "%.*g", p, v);
+            if (k->type != KEY_REAL || strtod(buf, NULL) * k->scale == held) break;
+        }
+    }
 }
 
 /* Strict number parse: the whole string (modulo surrounding blanks) must be one finite number. */
@@ -304,6 +381,19 @@ gs_status config_set(gs_config *c, const char *section, const char *name,
     }
 
     double v;
+    if (k->type == KEY_INT) {
+        /* a count: read by the one parser of whole numbers, refused as written past its range */
+        uint64_t n;
+        const numtext_result r = numtext_whole(value, (uint64_t)k->min, (uint64_t)k->max, &n);
+        char range[80];
+        format_range(k, range, sizeof range);
+        if (r == NUMTEXT_NOT_NUMBER)
+            return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s' is not a number", name, value);
+        if (r == NUMTEXT_NOT_WHOLE) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %s is not a whole number", name, value);
+        if (r != NUMTEXT_OK) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %s is out of range %s", name, value, range);
+        store_user_value(c, k, (double)n);
+        return GS_OK;
+    }
     int rc = parse_number(value, &v);
     if (rc == -1)
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: '%s' is not a number%s%s%s", name, value,
@@ -315,11 +405,11 @@ gs_status config_set(gs_config *c, const char *section, const char *name,
     if ((k->min_open ? v <= k->min : v < k->min) || (k->max_open ? v >= k->max : v > k->max))
         return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %.10g%s%s is out of range %s", name, v,
                        k->unit[0] ? " " : "", k->unit, range);
-    if (k->type == KEY_INT && v != floor(v))
-        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: %.10g is not a whole number", name, v);
     store_user_value(c, k, v);
     return GS_OK;
 }
+
+static gs_status check_lengths(const run_options *r, const gear_derived *d, char *err, size_t errlen);
 
 gs_status config_validate(const gs_config *c, char *err, size_t errlen)
 {
@@ -342,7 +432,94 @@ gs_status config_validate(const gs_config *c, char *err, size_t errlen)
                        "record_from: %.10g s must be before t_end = %.10g s", r->record_from, r->t_end);
     }
     gear_derived d;
-    return params_derive(p, &d, err, errlen);
+    gs_status st = params_derive(p, &d, err, errlen);
+    return st == GS_OK ? check_lengths(r, &d, err, errlen) : st;
+}
+
+/* The windows a job may record and the least it integrates (job.h's plan, MODEL.md §8):
+ * transient = fixed, the window of run_window; auto, a window of record_periods from the
+ * first common period after settle_min_periods stroboscopic periods at the earliest, or of
+ * aperiodic_periods after the verdict.  *key: the key that makes the longest window. */
+typedef struct {
+    double window;          /* s: the longest window */
+    const char *window_key;
+    double least_end;       /* s: the integration runs at least to here */
+    const char *end_key;
+} run_extent;
+
+static run_extent extent_of(const run_options *r, const gear_derived *d)
+{
+    run_extent e;
+    const double T_c = d->common_period;
+    if (r->transient == TRANSIENT_AUTO) {
+        const double W_rec = r->record_periods * T_c, W_ap = fmax(r->record_periods, r->aperiodic_periods) * T_c;
+        const double start = ceil(r->settle_min_periods * run_poincare_period(r, d) / T_c - 1e-9) * T_c;
+        e.window = fmax(W_rec, W_ap);
+        e.window_key = W_ap > W_rec ? "aperiodic_periods" : "record_periods";
+        e.least_end = start + W_rec;
+        e.end_key = start > W_rec ? "settle_min_periods" : "record_periods";
+        return e;
+    }
+    double t_from, t_to;
+    run_window(r, d, &t_from, &t_to);
+    e.window = t_to - t_from;
+    e.least_end = t_to;
+    if (r->record_periods > 0) {
+        e.window_key = "record_periods";
+        e.end_key = r->transient_periods > r->record_periods ? "transient_periods" : "record_periods";
+    } else {
+        e.window_key = e.end_key = "t_end"; /* the window is record_from … t_end */
+    }
+    return e;
+}
+
+/* What a job allocates and runs, against its limits, before anything runs: the window's
+ * stroboscopic points (kept in memory and in the journal record), the integration (one step
+ * per mesh period at the least, whatever the method, against max_steps) and the Lyapunov
+ * exponents' renormalisation intervals (one step each at the least). */
+static gs_status check_lengths(const run_options *r, const gear_derived *d, char *err, size_t errlen)
+{
+    const run_extent e = extent_of(r, d);
+    const double T_s = run_poincare_period(r, d), T_m = d->mesh_period;
+    const double points = floor(e.window / T_s + 1e-9) + 1;
+    if (points > RUN_MAX_POINCARE)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "%s: a window of %.6g s holds %.0f stroboscopic points (one per %.6g s), more than the %d a job "
+                       "keeps: shorten the window", e.window_key, e.window, points, T_s, RUN_MAX_POINCARE);
+    const double periods = e.least_end / T_m;
+    if (periods > r->max_steps)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "%s: the integration runs to t = %.6g s at least, %.0f mesh periods of at least one step each: "
+                       "more than max_steps = %.10g (shorten it, or raise max_steps)", e.end_key, e.least_end, periods,
+                       r->max_steps);
+    if (r->lyapunov > 0) {
+        /* lyapunov.c renormalises every mesh period, over one stroboscopic period to align
+         * and at most max(lyapunov_periods, lyapunov_min_s, lyapunov_max_s) of them */
+        const double longest = fmax(r->lyapunov_periods, ceil(fmax(r->lyapunov_min_s, r->lyapunov_max_s) / T_s - 1e-9));
+        const double intervals = (longest + 1) * round(T_s / T_m);
+        if (intervals > r->max_steps)
+            return gs_fail(err, errlen, GS_ERR_INPUT,
+                           "lyapunov_periods: up to %.10g stroboscopic periods (lyapunov_periods, lyapunov_min_s, "
+                           "lyapunov_max_s) are %.0f mesh periods renormalised one by one, of at least one step each: "
+                           "more than max_steps = %.10g (shorten them, or raise max_steps)",
+                           longest, intervals, r->max_steps);
+    }
+    return GS_OK;
+}
+
+gs_status config_check_timeseries(const gs_config *c, char *err, size_t errlen)
+{
+    gear_derived d;
+    gs_status st = params_derive(&c->model, &d, err, errlen);
+    if (st != GS_OK) return st;
+    const run_extent e = extent_of(&c->run, &d);
+    const double samples = floor(e.window / (d.mesh_period / c->run.samples_per_period) + 1e-9);
+    if (samples > RUN_MAX_SAMPLES)
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "%s: a window of %.6g s at samples_per_period = %d holds %.0f time-history samples, more than "
+                       "the %d a job keeps: shorten the window or lower samples_per_period", e.window_key, e.window,
+                       c->run.samples_per_period, samples, RUN_MAX_SAMPLES);
+    return GS_OK;
 }
 
 /* MODEL.md §2 (geometry), §3 (periods), §4 (clearances). */

@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include <ini.h>
 
@@ -194,7 +195,7 @@ static int on_key(void *user, const char *section, const char *name, const char 
     const int continuation = r->indented_line == r->line && !strcmp(name, r->last_name);
     snprintf(r->last_name, sizeof r->last_name, "%s", name);
     r->have_prev_name = 1;
-    const int model_run = !strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm");
+    const int model_run = config_is_section(section);
     const int ki = model_run && !continuation ? key_index(config_find(section, name)) : -1;
     /* inih ends a value at a blank followed by ';'; any other comment mark stays in the value */
     if (strchr(value, '#') || strchr(value, ';'))
@@ -203,7 +204,7 @@ static int on_key(void *user, const char *section, const char *name, const char 
                      "%s: '%s' holds a comment mark; a comment after a value needs a blank before its ';' "
                      "(\"0.5  ; note\"), and '#' starts a comment only at the beginning of a line", name, value);
     }
-    else if (continuation && (!strcmp(section, "model") || !strcmp(section, "run") || !strcmp(section, "hbm")))
+    else if (continuation && model_run)
     {
         st = gs_fail(msg, sizeof msg, GS_ERR_INPUT,
                      "%s: this indented line ('%s') would continue the value of %s on the line above; "
@@ -229,8 +230,7 @@ static int on_key(void *user, const char *section, const char *name, const char 
                      "%s: section [%s] belongs to a sweep spec; this command runs one configuration "
                      "(gearsweep sim SPEC --job N runs job N of a sweep, as expand lists them)", name, section);
     else {
-        static const char *const known[] = {"model", "run", "hbm", NULL};
-        const char *near = config_suggest(section, known);
+        const char *near = config_suggest(section, config_sections);
         st = gs_fail(msg, sizeof msg, GS_ERR_INPUT, "%s: unknown section [%s]%s%s%s", name, section,
                      near ? "; did you mean [" : "", near ? near : "", near ? "]?" : "");
     }
@@ -247,8 +247,14 @@ gs_status spec_read_file(const char *path, char **text, size_t *len, char *err, 
     *len = 0;
     FILE *fp = fopen(path, "rb");
     if (!fp) return gs_fail(err, errlen, GS_ERR_INPUT, "%s: cannot open: %s", path, strerror(errno));
+    struct stat sb;
+    if (fstat(fileno(fp), &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        fclose(fp);
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: a directory, not a spec file", path);
+    }
     size_t cap = 4096, n = 0;
     char *buf = malloc(cap);
+    int too_big = 0;
     while (buf) {
         if (n + 1 >= cap) {
             char *p = realloc(buf, cap *= 2);
@@ -262,10 +268,20 @@ gs_status spec_read_file(const char *path, char **text, size_t *len, char *err, 
         size_t got = fread(buf + n, 1, cap - n - 1, fp);
         n += got;
         if (got == 0) break;
+        /* a stream that never ends (/dev/zero) or a file that is no spec ends here */
+        if (n > SPEC_MAX_BYTES) {
+            too_big = 1;
+            break;
+        }
     }
     int bad = ferror(fp);
     fclose(fp);
     if (!buf) return gs_fail(err, errlen, GS_ERR_NOMEM, "%s: out of memory", path);
+    if (too_big) {
+        free(buf);
+        return gs_fail(err, errlen, GS_ERR_INPUT, "%s: more than %d bytes (%d MiB), not a spec file", path,
+                       SPEC_MAX_BYTES, SPEC_MAX_BYTES >> 20);
+    }
     if (bad) {
         free(buf);
         return gs_fail(err, errlen, GS_ERR_IO, "%s: read error", path);

@@ -30,6 +30,7 @@
  *    state identical;
  *  - the grid's b_b = 0 jobs (periodic) with erk at rtol 1e-10: to the solver's accuracy,
  *    1e-5 of p2p (the step sizes see the axial error too).
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>

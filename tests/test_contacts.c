@@ -22,10 +22,14 @@
  * 3. lyapunov_run on the same system: λ₁, λ₂ = ln|μ|/T of Φ's eigenvalues to 1e-6
  *    relative (10 periods discarded: the vectors align by |μ₂/μ₁| = 0.05 per period), 2
  *    switches per period, none unlocated; without the rates λ₁ is off by more than 10 %.
- * 4. The tolerance's share of the error (lyap_options.checks): at a loose rtol (1e-4,
- *    where this periodic system's block averages agree to rounding, so the error is that
- *    share alone) the estimate lies within 3 of its error bars of the exact exponent and
- *    that bar is not zero; the options are checked.
+ * 4. The tolerance's share of the error (lyap_options.check_every): at a loose rtol (1e-4,
+ *    where the tolerance's bias in this periodic system exceeds the spread of its block
+ *    averages: 1.3e-4 against 5.1e-5 measured) the estimate lies within 3 of its error bars
+ *    of the exact exponent, though beyond 3 of the block averages' standard errors; one
+ *    interval in 5 of the 40 averaged is checked, also when the average runs on to its cap
+ *    (80, one in 5 again); the options are checked.
+ *
+ * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>
@@ -288,7 +292,7 @@ static void lp_sides(void *user, const signed char *side)
     p->contact = side[0] > 0;
 }
 
-static lyap_result lyap_case(int with_rates, double rtol, int checks, long *changes)
+static lyap_result lyap_case(int with_rates, double rtol, long check_every, long max_intervals, long *changes)
 {
     lyap_piece p = {0};
     const double atol[2] = {1e-12, 1e-12};
@@ -297,7 +301,8 @@ static lyap_result lyap_case(int with_rates, double rtol, int checks, long *chan
                              .rhs = lp_rhs, .jacobian = lp_jacobian, .user = &p, .atol = atol};
     const lyap_options opt = {.k = 2, .interval = T_PERIOD, .discard = 10, .intervals = 40, .blocks = 5,
                               .rtol = rtol, .tangent_atol = rtol, .erk_table = ERK_TABLE_CASH_KARP,
-                              .max_steps = 1e6, .checks = checks, .check_factor = 10};
+                              .max_steps = 1e6, .check_every = check_every, .check_factor = 10,
+                              .max_intervals = max_intervals, .err_abs = max_intervals > 40 ? 1e-300 : 0};
     double y[2] = {1e-3, 0};
     lyap_result r;
     char err[512];
@@ -313,7 +318,7 @@ static void test_lyapunov_contact(void **state)
     monodromy(1.0, Phi);
     floquet_exponents(Phi, want);
     long changes;
-    lyap_result r = lyap_case(1, 1e-8, 0, &changes);
+    lyap_result r = lyap_case(1, 1e-8, 0, 0, &changes);
     printf("  with the rates: lambda = %.8f, %.8f (exact %.8f, %.8f); %ld switches (%ld brief), %ld sides changed\n",
            r.lambda[0], r.lambda[1], want[0], want[1], r.switches, r.brief, changes);
     assert_close(r.lambda[0], want[0], 1e-6, 0, "lambda_1 vs ln|mu_1|/T of the product of matrix exponentials");
@@ -325,7 +330,7 @@ static void test_lyapunov_contact(void **state)
     /* the contact matters: without it λ₁ would be −1 */
     assert_true(fabs(want[0] + 1.0) > 0.1);
 
-    r = lyap_case(0, 1e-8, 0, &changes);
+    r = lyap_case(0, 1e-8, 0, 0, &changes);
     printf("  without the rates: lambda = %.6f, %.6f; %ld switches\n", r.lambda[0], r.lambda[1], r.switches);
     assert_true(fabs(r.lambda[0] - want[0]) > 0.1 * fabs(want[0]));
 }
@@ -337,7 +342,7 @@ static void test_tolerance_share(void **state)
     monodromy(1.0, Phi);
     floquet_exponents(Phi, want);
     long changes;
-    const lyap_result r = lyap_case(1, 1e-4, 8, &changes);
+    lyap_result r = lyap_case(1, 1e-4, 5, 0, &changes);
     printf("  rtol 1e-4: lambda_1 = %.8f ± %.3g (block averages %.3g, tolerance %.3g from %d checks), exact %.8f, "
            "off by %.3g\n",
            r.lambda[0], r.error[0], r.stat_error[0], r.tol_error[0], r.checks, want[0], fabs(r.lambda[0] - want[0]));
@@ -348,19 +353,26 @@ static void test_tolerance_share(void **state)
     /* the block averages alone would not cover it: the share is what makes the bar honest */
     assert_true(fabs(r.lambda[0] - want[0]) > 3 * r.stat_error[0]);
 
+    /* an average that runs on (a target it cannot meet, to its cap of 80 intervals) keeps
+     * checking one in 5 */
+    r = lyap_case(1, 1e-4, 5, 80, &changes);
+    printf("  rtol 1e-4, to the cap: %ld intervals averaged, %d checks\n", r.intervals, r.checks);
+    assert_int_equal(r.intervals, 80);
+    assert_int_equal(r.checks, 16);
+
     /* the options are checked */
     const double atol[2] = {1e-12, 1e-12};
     lyap_piece p = {0};
     const lyap_system sys = {.n = 2, .nswitch = 1, .switches = switching_function, .sides_changed = lp_sides,
                              .rhs = lp_rhs, .jacobian = lp_jacobian, .user = &p, .atol = atol};
     lyap_options opt = {.k = 1, .interval = T_PERIOD, .discard = 0, .intervals = 4, .blocks = 2, .rtol = 1e-6,
-                        .tangent_atol = 1e-6, .max_steps = 1e5, .checks = 5, .check_factor = 10};
+                        .tangent_atol = 1e-6, .max_steps = 1e5, .check_every = 5, .check_factor = 10};
     double y[2] = {1e-3, 0};
     lyap_result bad;
     char err[512];
     assert_int_equal(lyapunov_run(&sys, &opt, 1.0, y, &bad, err, sizeof err), GS_ERR_INPUT);
-    assert_non_null(strstr(err, "5 intervals checked of 4"));
-    opt.checks = 2;
+    assert_non_null(strstr(err, "one interval checked in 5 of 4"));
+    opt.check_every = 2;
     opt.check_factor = 1;
     assert_int_equal(lyapunov_run(&sys, &opt, 1.0, y, &bad, err, sizeof err), GS_ERR_INPUT);
     assert_non_null(strstr(err, "1 times tighter"));
