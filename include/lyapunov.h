@@ -5,9 +5,10 @@
  * kept orthonormal by a QR factorisation (modified Gram–Schmidt) at the end of every
  * renormalisation interval: the logarithms of R's diagonal are the growth of the volumes
  * the vectors span (Benettin; Shimada–Nagashima), and their time averages the k largest
- * exponents.  Each exponent's uncertainty is the standard error of its block averages; the
- * averaging goes on, block by block, until that of the first is within a target or a cap is
- * reached (lyap_options).
+ * exponents.  Each exponent's uncertainty is the standard error of its block averages,
+ * combined with the tolerance's share, measured by integrating some intervals a second time
+ * at tighter tolerances (lyap_options.check_every); the averaging goes on, block by block,
+ * until the first's standard error is within a target or a cap is reached (lyap_options).
  *
  * A neutral direction (a tangent direction e the flow leaves exactly unchanged, J e = 0 on
  * every piece: MODEL.md §12, the floating axial pair) has exponent 0 whatever the motion
@@ -24,7 +25,12 @@
  * where a clearance opens or closes (MODEL.md §11) — but J jumps there, and an error-
  * controlled step across a jump of the tangent's derivative shrinks without end; so each
  * switch is located (ERKStep's rootfinding on the system's switching functions), the
- * integration restarts on it, and J is held on the piece's side of every switch.  Jumps in
+ * integration restarts on it from a state integrated up to it (ode.h: not the
+ * interpolant of a step that ran past it with J on the old side), and J is held on the
+ * piece's side of every switch.  A contact shorter than a step — just past a grazing —
+ * changes no switching function's sign between two steps; with the switching functions'
+ * rates (switch_rates) each step is looked at for an extremum that reaches zero, and so
+ * both its switches are located.  Jumps in
  * time (the rectangular mesh stiffness) are stops of the integration: the system names them
  * (next_break) and is told when a smooth piece starts (enter_piece), as integ.c does for
  * the gear job.  With k = 0 (the state alone, a baseline) no switch is located.
@@ -52,6 +58,12 @@ typedef struct {
      * tangent equations then see no jump inside a step. */
     int nswitch;              /* 0 … LYAP_MAX_SWITCHES */
     ode_root_fn switches;
+    /* optional: the switching functions' rates dg_i/dt along the flow.  With them a
+     * function that changes sign and back within one step (a contact shorter than a step)
+     * is found through its extremum and both its switches located (ode.h,
+     * ode_set_root_rates); without them such a pair goes unseen, and J stays on the wrong
+     * branch for the contact. */
+    ode_root_fn switch_rates;
     /* optional: the sides changed (at the start and at every located switch) — where a
      * system derives what it holds per piece from them */
     void (*sides_changed)(void *user, const signed char *side);
@@ -101,21 +113,38 @@ typedef struct {
     double tangent_atol;      /* absolute tolerance of the (scaled, unit) tangent vectors */
     int erk_table;            /* erk_table of params.h */
     double max_steps;         /* steps per renormalisation interval at most */
+    /* The tolerance's share of each exponent's error: one averaged interval in each group of
+     * check_every (at a fixed pseudo-random place in the group) is integrated a second time
+     * from the same start, with rtol and every absolute tolerance divided by check_factor
+     * (> 1); the mean difference of the logarithms of R's diagonal, per unit time, is the
+     * tolerance's bias, and its standard error how well that is known.  0: no check
+     * (tol_error 0).  The error target above is on the block averages' share alone: a
+     * longer average does not shrink the tolerance's. */
+    long check_every;         /* 0 … intervals */
+    double check_factor;
 } lyap_options;
 
 typedef struct {
     int k;
     double lambda[LYAP_MAX_DIM]; /* exponents in 1/(time unit), in the order of the vectors (largest first);
                                   * with neutral, those of the motion, then (k = n) the neutral 0 */
-    double error[LYAP_MAX_DIM];  /* standard error of each from its block averages */
+    double error[LYAP_MAX_DIM];  /* each one's uncertainty: stat_error and tol_error combined
+                                  * (the root of the sum of their squares) */
+    double stat_error[LYAP_MAX_DIM]; /* the standard error of its block averages */
+    double tol_error[LYAP_MAX_DIM];  /* the tolerance's share (lyap_options.check_every: the
+                                      * bias measured, with its own standard error) */
     double sum;                  /* Σ of the k exponents (for k = n: the mean of tr J) */
     int blocks;                  /* block averages behind the errors */
+    int checks;                  /* intervals integrated a second time for tol_error */
     long intervals;              /* intervals averaged */
     int neutral;                 /* the neutral direction was kept out (the exponents are the motion's) */
     int restarted;               /* the average started again when the neutral direction broke */
     double t_start, t_end;       /* the averaging span */
     ode_stats stats;             /* the whole integration's cost (discarded intervals included) */
     long switches;               /* located switches (restarts among stats.restarts) */
+    long brief;                  /* of them, switches of contacts shorter than a step: located by
+                                  * integrating that step again (switch_rates) */
+    long unlocated;              /* switches nothing located, taken late where found */
 } lyap_result;
 
 /* From (t0, y) integrate discard + intervals renormalisation intervals; y (n entries)
@@ -131,7 +160,9 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
  * max_s = 0 and no target: exactly the minimum); the renormalisation interval is the mesh
  * period (a whole fraction of every stroboscopic period), one stroboscopic period is
  * discarded; rtol, atol_um and erk_table from the run options (method = erk whatever
- * `method` says); the tangent vectors' absolute tolerance rtol unless tangent_atol is given.
+ * `method` says); the tangent vectors' absolute tolerance rtol unless tangent_atol is given;
+ * the clearances' switching functions with their rates (model.h); the tolerance's share of
+ * the error from one interval in LYAP_GEAR_CHECK_EVERY (or in all the minimum's, if fewer).
  * With b_b > 0 the common axial shift of the floating pair, z_p = z_g = 1 (MODEL.md §12), is
  * the neutral direction while both axial bearings are inside their clearance: kept out
  * unless full_space. */
@@ -146,6 +177,9 @@ typedef struct {
     double min_s, max_s;      /* averaged at least min_s, at most max(max_s, the minimum) seconds */
     double err_abs, err_rel;  /* λ₁'s error target */
     int full_space;           /* keep the neutral direction in (the whole tangent space) */
+    long check_every;         /* one interval in check_every checked at LYAP_GEAR_CHECK_FACTOR
+                               * times tighter tolerances for the tolerance's share of the
+                               * error; 0: LYAP_GEAR_CHECK_EVERY; −1: none */
     /* optional: the state at the end of every stroboscopic period of the integration, the
      * discarded one included */
     void (*strobe)(void *ctx, double t, const double *s);
@@ -155,7 +189,7 @@ typedef struct {
     void *enough_ctx;
 } lyap_gear_options;
 
-enum { LYAP_GEAR_BLOCKS = 8 };
+enum { LYAP_GEAR_BLOCKS = 8, LYAP_GEAR_CHECK_EVERY = 32, LYAP_GEAR_CHECK_FACTOR = 10 };
 
 /* The k largest exponents (1/s) of the gear model of cfg continued from (t0, s0): s0 and
  * t0 are where a job ended (or rest at t = 0 for a cold start: the start transient is then
@@ -180,7 +214,8 @@ void lyap_flow_free(lyap_flow *f);
 /* From (t0, y) to t1 > t0: the state y (n entries, in and out) and the flow's k tangent
  * vectors V (column j at V + n j, in the system's own units: in, the start vectors; out,
  * their images ∂φ/∂y₀ V — with V = I the monodromy-type matrix of the span), integrated as
- * lyapunov_run integrates them (one error control for both, every switch located and J
+ * lyapunov_run integrates them (one error control for both, every switch located — with
+ * switch_rates those of contacts shorter than a step too, counted in stats.brief — and J
  * held on its piece, every break in time stopped at) but never renormalised.  Of opt only
  * rtol, tangent_atol (on the vectors in the units of sys->scale), erk_table and max_steps
  * are used; k and n are the flow's.  With k = 0 no switch is located (the state alone).

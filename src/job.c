@@ -560,6 +560,18 @@ static void message_add(job_output *out, const char *text)
     snprintf(out->message + len, sizeof out->message - len, "%s%s", len ? "; " : "", text);
 }
 
+/* The job's notice when its exponents' integration met contacts shorter than a solver step
+ * (just past a grazing, MODEL.md §12: located through their extremum) or switches it could
+ * not locate (taken late, where found). */
+static void contact_notice(const lyap_result *r, job_output *out)
+{
+    if (r->brief == 0 && r->unlocated == 0) return;
+    char text[160];
+    snprintf(text, sizeof text, "lyapunov: %ld of %ld clearance switches in contacts shorter than a step, %ld not located",
+             r->brief, r->switches + r->unlocated, r->unlocated);
+    message_add(out, text);
+}
+
 /* Step 12: the exponents from the job's end — also where the λ₁ test's came before a window
  * that repeats: the test measured the transient, not the window — and the dynamics verdict,
  * with the stroboscopic samples of the exponents' integration as its longer look and its
@@ -592,6 +604,7 @@ static gs_status exponents(const gs_config *cfg, const job_ctx *c, job_output *o
         .look_points = look->n < JOB_LOOK_KEEP ? look->n : JOB_LOOK_KEEP,
     };
     free(look);
+    contact_notice(&out->lyap, out);
     dynamics_why why;
     out->dynamics = dynamics_judge(&in, &why);
     char text[400];

@@ -60,11 +60,18 @@ static int extended_rhs(void *user, double t, const double *y, double *dy)
     return 0;
 }
 
-/* The system's switching functions of the state part of the extended vector. */
+/* The system's switching functions of the state part of the extended vector, and their
+ * rates. */
 static int switch_functions(void *user, double t, const double *y, double *g)
 {
     const extended *e = user;
     return e->sys->switches(e->sys->user, t, y, g);
+}
+
+static int switch_rates(void *user, double t, const double *y, double *dg)
+{
+    const extended *e = user;
+    return e->sys->switch_rates(e->sys->user, t, y, dg);
 }
 
 /* Modified Gram–Schmidt on the k columns U (n each, contiguous): U becomes Q, r the
@@ -111,19 +118,24 @@ static int renormalise(const extended *e, double *U, double *r)
     return lost;
 }
 
-/* The tangent vectors' start: k orthonormal vectors of fixed pseudo-random entries
- * (xorshift64, a fixed seed: runs repeat).  Unit vectors e_1 … e_k would be a poor start:
- * a direction of the dominant subspace nearly orthogonal to all of them is reached only
- * after a long alignment, which biases the average. */
+/* Pseudo-random numbers from fixed seeds (Marsaglia's xorshift64): runs repeat. */
+static uint64_t xorshift64(uint64_t *x)
+{
+    *x ^= *x << 13;
+    *x ^= *x >> 7;
+    *x ^= *x << 17;
+    return *x;
+}
+
+/* The tangent vectors' start: k orthonormal vectors of fixed pseudo-random entries.  Unit
+ * vectors e_1 … e_k would be a poor start: a direction of the dominant subspace nearly
+ * orthogonal to all of them is reached only after a long alignment, which biases the
+ * average. */
 static void start_vectors(int n, int k, double *U)
 {
     uint64_t x = 0x9e3779b97f4a7c15u;
-    for (int i = 0; i < n * k; i++) {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        U[i] = (double)(x >> 11) / 9007199254740992.0 - 0.5; /* uniform in [−0.5, 0.5) */
-    }
+    for (int i = 0; i < n * k; i++)
+        U[i] = (double)(xorshift64(&x) >> 11) / 9007199254740992.0 - 0.5; /* uniform in [−0.5, 0.5) */
     double r[LYAP_MAX_DIM];
     (void)orthonormalise(n, k, U, r); /* independent with probability one */
 }
@@ -150,12 +162,18 @@ static gs_status advance_to(ode_integrator *ode, extended *e, double t_to, doubl
         int dirs[LYAP_MAX_SWITCHES] = {0};
         gs_status st = ode_advance(ode, stop, y, dirs, err, errlen);
         if (st != GS_OK) return st;
+        int crossed = 0;
+        for (int i = 0; i < LYAP_MAX_SWITCHES; i++)
+            if (dirs[i]) {
+                /* the crossing functions change side (also at a stop, for a crossing
+                 * nothing located), a new piece starts */
+                e->side[i] = dirs[i] > 0 ? 1 : -1;
+                crossed = 1;
+            }
+        if (crossed) sides_now(e);
         if (ode_time(ode) < stop) {
-            /* a located switch: the crossing functions change side, a new piece starts */
-            for (int i = 0; i < LYAP_MAX_SWITCHES; i++)
-                if (dirs[i]) e->side[i] = dirs[i] > 0 ? 1 : -1;
+            /* a located switch */
             e->located++;
-            sides_now(e);
             if ((st = ode_reset(ode, y, err, errlen)) != GS_OK) return st;
             continue;
         }
@@ -196,6 +214,10 @@ static gs_status check_run(const lyap_system *sys, const lyap_options *opt, char
             return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: scale %d is not positive", i);
     if (k > 0 && !(opt->tangent_atol > 0.0))
         return gs_fail(err, errlen, GS_ERR_INPUT, "lyapunov: tangent_atol %g is not positive", opt->tangent_atol);
+    if (opt->check_every < 0 || opt->check_every > opt->intervals || (opt->check_every > 0 && !(opt->check_factor > 1.0)))
+        return gs_fail(err, errlen, GS_ERR_INPUT,
+                       "lyapunov: one interval checked in %ld of %ld, %g times tighter (0 … intervals, > 1)",
+                       opt->check_every, opt->intervals, opt->check_factor);
     return GS_OK;
 }
 
@@ -316,28 +338,128 @@ static int averaged_enough(const lyap_accumulator *acc, const lyap_options *opt)
     return error <= fmax(opt->err_abs, opt->err_rel * fabs(lambda));
 }
 
-/* The exponents (time averages) and their standard errors from the spread of the block
- * means. */
-static void finish(const lyap_accumulator *acc, const lyap_options *opt, double t_start, double t_end,
-                   lyap_result *res)
+/* The tolerance's share of the error, from renormalisation intervals integrated a second
+ * time at tighter tolerances from the same start (state and vectors): the differences d of
+ * the logarithms of R's diagonal between the two.  Their mean over the intervals checked,
+ * per unit time, is the bias the tolerance puts into each exponent; the spread gives the
+ * uncertainty of that estimate.  One interval is checked in each group of check_every
+ * averaged ones, at a pseudo-random place in it; the groups count from the average's start,
+ * so that a run of any length has its checks spread over the whole of it. */
+typedef struct {
+    ode_integrator *ode;
+    extended e;
+    double *Y, *atol;         /* the second integration's vector and absolute tolerances */
+    double r[LYAP_MAX_DIM];   /* its R diagonal over the interval being checked */
+    long every;               /* averaged intervals per group */
+    long next;                /* the next one checked (index among the averaged intervals) */
+    int done;
+    ode_stats stats;          /* the cost of the checks so far */
+    uint64_t rng;             /* where in its group each falls (fixed seed: runs repeat) */
+    double sum[LYAP_MAX_DIM], sum2[LYAP_MAX_DIM];
+} tolerance_check;
+
+/* The averaged interval that group g checks. */
+static long check_pick(tolerance_check *tc, long g)
+{
+    return g * tc->every + (long)(xorshift64(&tc->rng) % (uint64_t)tc->every);
+}
+
+/* No checks yet (the average starts, or starts again). */
+static void check_reset(tolerance_check *tc)
+{
+    tc->done = 0;
+    memset(tc->sum, 0, sizeof tc->sum);
+    memset(tc->sum2, 0, sizeof tc->sum2);
+    tc->next = check_pick(tc, 0);
+}
+
+/* The exponents (time averages), the standard errors of their block means, and the
+ * tolerance's share (tc, may be NULL); error combines the two. */
+static void finish(const lyap_accumulator *acc, const tolerance_check *tc, const lyap_options *opt, double t_start,
+                   double t_end, lyap_result *res)
 {
     res->k = acc->k;
     res->blocks = acc->nb;
     res->intervals = acc->averaged;
+    res->checks = tc ? tc->done : 0;
     res->t_start = t_start;
     res->t_end = t_end;
     for (int j = 0; j < acc->k; j++) {
-        exponent(acc, opt->interval, j, &res->lambda[j], &res->error[j]);
+        exponent(acc, opt->interval, j, &res->lambda[j], &res->stat_error[j]);
         res->sum += res->lambda[j];
+        if (res->checks > 0) {
+            const double m = res->checks, bias = tc->sum[j] / m;
+            const double var = m > 1 ? fmax(tc->sum2[j] - m * bias * bias, 0.0) / (m - 1) : bias * bias;
+            res->tol_error[j] = sqrt(bias * bias + var / m) / opt->interval;
+        }
+        res->error[j] = hypot(res->stat_error[j], res->tol_error[j]);
     }
 }
 
+/* Start ode on the extended system e at (t0, Y), its sides already set (start_sides), with
+ * every tolerance divided by tighter (1: the run's own): the root functions and their
+ * rates, the first smooth piece. */
+static gs_status start_extended(ode_integrator *ode, extended *e, const lyap_options *opt, double tighter, double t0,
+                                const double *Y, double *atol, char *err, size_t errlen)
+{
+    const lyap_system *sys = e->sys;
+    const int n = e->n, N = n * (e->k + 1);
+    for (int i = 0; i < n; i++) atol[i] = sys->atol[i] / tighter;
+    for (int i = n; i < N; i++) atol[i] = opt->tangent_atol / tighter;
+    const int nswitch = e->sides ? sys->nswitch : 0;
+    gs_status st = ode_start(ode, extended_rhs, e, opt->erk_table, opt->rtol / tighter, atol, opt->max_steps, nswitch,
+                             nswitch ? switch_functions : NULL, t0, Y, err, errlen);
+    if (st == GS_OK && nswitch && sys->switch_rates) st = ode_set_root_rates(ode, switch_rates, err, errlen);
+    if (st == GS_OK && sys->enter_piece)
+        sys->enter_piece(sys->user, t0, sys->next_break ? sys->next_break(sys->user, t0) : INFINITY);
+    return st;
+}
+
+static void add_stats(ode_stats *sum, const ode_stats *s)
+{
+    sum->steps += s->steps;
+    sum->rejected += s->rejected;
+    sum->rhs_evals += s->rhs_evals;
+    sum->restarts += s->restarts;
+    sum->brief += s->brief;
+    sum->unlocated += s->unlocated;
+}
+
+/* The interval [t_a, t_b] integrated a second time, at the tighter tolerances, from the
+ * main integration's start Y (state and orthonormal vectors), with the main integration's
+ * neutral direction kept out as it is there: its R diagonal into tc->r.  The system's
+ * per-piece state (sides, the piece in time) is the main integration's again afterwards. */
+static gs_status check_interval(tolerance_check *tc, const extended *main_e, const lyap_options *opt, double t_a,
+                                double t_b, const double *Y, char *err, size_t errlen)
+{
+    const lyap_system *sys = main_e->sys;
+    const int n = main_e->n, k = main_e->k;
+    memcpy(tc->Y, Y, (size_t)n * (k + 1) * sizeof *Y);
+    extended_init(&tc->e, sys, k);
+    gs_status st = start_sides(&tc->e, sys->nswitch, t_a, tc->Y, err, errlen);
+    tc->e.project = main_e->project;
+    memcpy(tc->e.e_hat, main_e->e_hat, sizeof tc->e.e_hat);
+    if (st == GS_OK) st = start_extended(tc->ode, &tc->e, opt, opt->check_factor, t_a, tc->Y, tc->atol, err, errlen);
+    if (st == GS_OK) st = advance_to(tc->ode, &tc->e, t_b, tc->Y, err, errlen);
+    ode_stats cs;
+    ode_get_stats(tc->ode, &cs); /* each start counts from zero */
+    cs.brief = cs.unlocated = 0; /* the main integration's switches are the ones reported */
+    add_stats(&tc->stats, &cs);
+    if (st == GS_OK && renormalise(&tc->e, tc->Y + n, tc->r) >= 0)
+        st = gs_fail(err, errlen, GS_ERR_NAN, "lyapunov: a tangent vector collapsed at t = %.9g (tolerance check)", t_b);
+    if (main_e->sides && sys->sides_changed) sys->sides_changed(sys->user, main_e->side);
+    if (sys->enter_piece) sys->enter_piece(sys->user, t_a, sys->next_break ? sys->next_break(sys->user, t_a) : INFINITY);
+    return st;
+}
+
 /* The renormalisation intervals: advance, orthonormalise, restart; average the growth of
- * those after the discarded ones, until averaged_enough.  Should the neutral direction
- * break on a piece, its projection ends and the average starts again (with a discard: the
- * vectors align in the whole space). */
+ * those after the discarded ones, until averaged_enough; the intervals tc picks (may be
+ * NULL) are also checked.  Should the neutral direction break on a piece, its projection
+ * ends and the average (and its checks) starts again (with a discard: the vectors align in
+ * the whole space). */
 static gs_status integrate_intervals(ode_integrator *ode, extended *e, const lyap_options *opt, double t0, double *Y,
-                                     lyap_accumulator *acc, lyap_result *res, char *err, size_t errlen)
+                                     lyap_accumulator *acc, tolerance_check *tc, lyap_result *res, char *err,
+                                     size_t errlen)
 {
     const int n = e->n, k = e->k;
     long discard_left = opt->discard;
@@ -345,12 +467,15 @@ static gs_status integrate_intervals(ode_integrator *ode, extended *e, const lya
     for (long i = 1;; i++) {
         /* interval ends from their index: no drift of the renormalisation times */
         const double t_i = t0 + (double)i * opt->interval;
-        gs_status st = advance_to(ode, e, t_i, Y, err, errlen);
-        if (st != GS_OK) return st;
+        /* checked: to be averaged, and tc's pick */
+        const int checked = tc && discard_left == 0 && acc->averaged + acc->filling == tc->next;
+        gs_status st = GS_OK;
+        if (checked && (st = check_interval(tc, e, opt, t_i - opt->interval, t_i, Y, err, errlen)) != GS_OK) return st;
+        if ((st = advance_to(ode, e, t_i, Y, err, errlen)) != GS_OK) return st;
         if (opt->on_interval) opt->on_interval(opt->ctx, t_i, Y);
         if (k == 0) {
             if (i >= opt->discard + opt->intervals) {
-                finish(acc, opt, t_start, t_i, res);
+                finish(acc, NULL, opt, t_start, t_i, res);
                 return GS_OK;
             }
             continue;
@@ -359,6 +484,7 @@ static gs_status integrate_intervals(ode_integrator *ode, extended *e, const lya
             e->project = 0;
             res->restarted = 1;
             accumulator_reset(acc);
+            if (tc) check_reset(tc);
             discard_left = opt->discard + 1; /* this interval too */
             t_start = t_i + (double)opt->discard * opt->interval;
         }
@@ -371,8 +497,17 @@ static gs_status integrate_intervals(ode_integrator *ode, extended *e, const lya
             discard_left--;
             continue;
         }
+        if (checked) {
+            for (int j = 0; j < k; j++) {
+                const double d = log(r[j]) - log(tc->r[j]);
+                tc->sum[j] += d;
+                tc->sum2[j] += d * d;
+            }
+            tc->done++;
+            tc->next = check_pick(tc, tc->next / tc->every + 1);
+        }
         if (accumulate(acc, r) && averaged_enough(acc, opt)) {
-            finish(acc, opt, t_start, t_i, res);
+            finish(acc, tc, opt, t_start, t_i, res);
             return GS_OK;
         }
     }
@@ -385,23 +520,25 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
     gs_status st = check_run(sys, opt, err, errlen);
     if (st != GS_OK) return st;
     const int n = sys->n, k = opt->k;
+    const int checking = k > 0 && opt->check_every > 0;
     extended e;
     extended_init(&e, sys, k);
     const int N = n * (k + 1);
-    double *Y = calloc((size_t)N * 2 + (size_t)opt->blocks * 2 * (size_t)(k + 1), sizeof *Y);
+    /* Y, atol, the block sums; then the check's Y and atol */
+    double *Y = calloc((size_t)N * 4 + (size_t)opt->blocks * 2 * (size_t)(k + 1), sizeof *Y);
     if (!Y) return gs_fail(err, errlen, GS_ERR_NOMEM, "lyapunov: out of memory");
-    double *atol = Y + N; /* then the block sums */
+    double *atol = Y + N;
     const long b0 = opt->intervals / opt->blocks;
     lyap_accumulator acc = {.k = k, .nb_min = opt->blocks, .b0 = b0 > 0 ? b0 : 1, .block_sum = atol + N};
     accumulator_reset(&acc);
+    tolerance_check tc = {.Y = acc.block_sum + (size_t)opt->blocks * 2 * (size_t)(k + 1), .every = opt->check_every,
+                          .rng = 0x2545f4914f6cdd1du};
+    tc.atol = tc.Y + N;
     memcpy(Y, y, (size_t)n * sizeof *y);
-    memcpy(atol, sys->atol, (size_t)n * sizeof *atol);
-    for (int i = n; i < N; i++) atol[i] = opt->tangent_atol;
 
     ode_integrator *ode = NULL;
     /* the switches matter to the tangent vectors only: the state alone (k = 0) steps across */
-    const int nswitch = k > 0 ? sys->nswitch : 0;
-    if ((st = start_sides(&e, nswitch, t0, Y, err, errlen)) != GS_OK) goto done;
+    if ((st = start_sides(&e, k > 0 ? sys->nswitch : 0, t0, Y, err, errlen)) != GS_OK) goto done;
     start_vectors(n, k, Y + n);
     if (e.project) {
         double r[LYAP_MAX_DIM];
@@ -409,17 +546,22 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
     }
     res->neutral = e.project;
     if ((st = ode_create(&ode, N, err, errlen)) != GS_OK) goto done;
-    if ((st = ode_start(ode, extended_rhs, &e, opt->erk_table, opt->rtol, atol, opt->max_steps, nswitch,
-                        nswitch ? switch_functions : NULL, t0, Y, err, errlen)) != GS_OK)
+    if (checking) {
+        if ((st = ode_create(&tc.ode, N, err, errlen)) != GS_OK) goto done;
+        check_reset(&tc);
+    }
+    if ((st = start_extended(ode, &e, opt, 1.0, t0, Y, atol, err, errlen)) != GS_OK) goto done;
+    if ((st = integrate_intervals(ode, &e, opt, t0, Y, &acc, checking ? &tc : NULL, res, err, errlen)) != GS_OK)
         goto done;
-    if (sys->enter_piece)
-        sys->enter_piece(sys->user, t0, sys->next_break ? sys->next_break(sys->user, t0) : INFINITY);
-    if ((st = integrate_intervals(ode, &e, opt, t0, Y, &acc, res, err, errlen)) != GS_OK) goto done;
     res->neutral = e.project;
     memcpy(y, Y, (size_t)n * sizeof *y);
 done:
     if (ode) ode_get_stats(ode, &res->stats);
     res->switches = e.located;
+    res->brief = res->stats.brief;
+    res->unlocated = res->stats.unlocated;
+    add_stats(&res->stats, &tc.stats);
+    ode_free(tc.ode);
     ode_free(ode);
     free(Y);
     return st;
@@ -477,28 +619,17 @@ gs_status lyap_flow_run(lyap_flow *f, const lyap_system *sys, const lyap_options
     if (st != GS_OK) return st;
     extended e;
     extended_init(&e, sys, k);
-    const int N = n * (k + 1);
     double *Y = f->Y, *atol = f->atol;
     memcpy(Y, y, (size_t)n * sizeof *y);
     for (int i = 0; i < n * k; i++) Y[n + i] = V[i] * e.inv_scale_k[i];
-    memcpy(atol, sys->atol, (size_t)n * sizeof *atol);
-    for (int i = n; i < N; i++) atol[i] = o.tangent_atol;
     /* as lyapunov_run: the switches matter to the tangent vectors only */
-    const int nswitch = k > 0 ? sys->nswitch : 0;
-    if ((st = start_sides(&e, nswitch, t0, Y, err, errlen)) != GS_OK) return st;
-    if ((st = ode_start(f->ode, extended_rhs, &e, o.erk_table, o.rtol, atol, o.max_steps, nswitch,
-                        nswitch ? switch_functions : NULL, t0, Y, err, errlen)) != GS_OK)
-        return st;
-    if (sys->enter_piece)
-        sys->enter_piece(sys->user, t0, sys->next_break ? sys->next_break(sys->user, t0) : INFINITY);
+    if ((st = start_sides(&e, k > 0 ? sys->nswitch : 0, t0, Y, err, errlen)) != GS_OK) return st;
+    if ((st = start_extended(f->ode, &e, &o, 1.0, t0, Y, atol, err, errlen)) != GS_OK) return st;
     st = advance_to(f->ode, &e, t1, Y, err, errlen);
     if (stats) {
         ode_stats s1;
         ode_get_stats(f->ode, &s1);
-        stats->stats.steps += s1.steps;
-        stats->stats.rejected += s1.rejected;
-        stats->stats.rhs_evals += s1.rhs_evals;
-        stats->stats.restarts += s1.restarts;
+        add_stats(&stats->stats, &s1);
         stats->switches += e.located;
     }
     if (st != GS_OK) return st;
@@ -582,6 +713,13 @@ static int gear_switches(void *user, double t, const double *y, double *g)
     return 0;
 }
 
+static int gear_switch_rates(void *user, double t, const double *y, double *dg)
+{
+    const gear_system *gs = user;
+    model_switch_rates(&gs->m, t, y, dg);
+    return 0;
+}
+
 static double gear_next_break(void *user, double t)
 {
     const gear_system *g = user;
@@ -638,7 +776,33 @@ static gs_status gear_schedule(const gs_config *cfg, const gear_derived *d, cons
         .erk_table = cfg->run.erk_table,
         .max_steps = cfg->run.max_steps,
     };
+    if (gopt->check_every >= 0 && opt->k > 0) {
+        const long every = gopt->check_every > 0 ? gopt->check_every : LYAP_GEAR_CHECK_EVERY;
+        opt->check_every = every < opt->intervals ? every : opt->intervals;
+        opt->check_factor = LYAP_GEAR_CHECK_FACTOR;
+    }
     return GS_OK;
+}
+
+/* The gear model as a lyap_system (the neutral direction named unless full_space). */
+static lyap_system gear_lyap_system(gear_system *g, const double *atol, const double *scale, int full_space)
+{
+    return (lyap_system){
+        .n = MODEL_NSTATE,
+        .nswitch = model_switch_count(&g->m),
+        .switches = gear_switches,
+        .switch_rates = gear_switch_rates,
+        .sides_changed = gear_sides_changed,
+        .rhs = gear_rhs,
+        .jacobian = gear_jacobian,
+        .tangent = gear_tangent,
+        .next_break = g->hold ? gear_next_break : NULL,
+        .enter_piece = g->hold ? gear_enter_piece : NULL,
+        .neutral = full_space ? NULL : gear_neutral,
+        .user = g,
+        .atol = atol,
+        .scale = scale,
+    };
 }
 
 gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, double t0, const double *s0,
@@ -656,21 +820,7 @@ gs_status lyapunov_gear(const gs_config *cfg, const lyap_gear_options *gopt, dou
     g->hold = cfg->model.mesh_k_shape == MESH_K_RECTANGULAR;
     double atol[MODEL_NSTATE], scale[MODEL_NSTATE];
     gear_tolerances(g, cfg, atol, scale);
-    const lyap_system sys = {
-        .n = MODEL_NSTATE,
-        .nswitch = model_switch_count(&g->m),
-        .switches = gear_switches,
-        .sides_changed = gear_sides_changed,
-        .rhs = gear_rhs,
-        .jacobian = gear_jacobian,
-        .tangent = gear_tangent,
-        .next_break = g->hold ? gear_next_break : NULL,
-        .enter_piece = g->hold ? gear_enter_piece : NULL,
-        .neutral = gopt->full_space ? NULL : gear_neutral,
-        .user = g,
-        .atol = atol,
-        .scale = scale,
-    };
+    const lyap_system sys = gear_lyap_system(g, atol, scale, gopt->full_space);
     g->gopt = gopt;
     opt.ctx = g;
     if (gopt->strobe) opt.on_interval = gear_interval;
@@ -726,20 +876,8 @@ gs_status lyap_gear_flow_configure(lyap_gear_flow *f, const gs_config *cfg, char
     if (st != GS_OK) return st;
     g->hold = cfg->model.mesh_k_shape == MESH_K_RECTANGULAR;
     gear_tolerances(g, cfg, f->atol, f->scale);
-    f->sys = (lyap_system){
-        .n = MODEL_NSTATE,
-        .nswitch = model_switch_count(&g->m),
-        .switches = gear_switches,
-        .sides_changed = gear_sides_changed,
-        .rhs = gear_rhs,
-        .jacobian = gear_jacobian,
-        .tangent = gear_tangent,
-        .next_break = g->hold ? gear_next_break : NULL,
-        .enter_piece = g->hold ? gear_enter_piece : NULL,
-        .user = g,
-        .atol = f->atol,
-        .scale = f->scale,
-    };
+    /* the whole tangent space: the monodromy matrix (shoot borders the neutral pair itself) */
+    f->sys = gear_lyap_system(g, f->atol, f->scale, 1);
     f->opt = (lyap_options){.rtol = cfg->run.rtol, .tangent_atol = cfg->run.rtol, .erk_table = cfg->run.erk_table,
                             .max_steps = cfg->run.max_steps};
     f->configured = 1;
