@@ -1,10 +1,33 @@
 # gearsweep — build, test and run.  `make` builds build/gearsweep.
 CC      ?= cc
 CFLAGS  ?= -O2 -g
-override CFLAGS += -std=c11 -D_GNU_SOURCE -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -fopenmp -Iinclude
-LDLIBS  = -lsundials_kinsol -lsundials_arkode -lsundials_cvode -lsundials_nvecserial -lsundials_sunlinsoldense \
-          -lsundials_sunmatrixdense -lsundials_generic -lfftw3_threads -lfftw3 -linih -llapack -lm
 BUILD   ?= build
+
+# SUNDIALS: Debian's libsundials-dev, or the prefix SUNDIALS_DIR names (include/ and lib/,
+# lib64/ or lib/<multiarch>/; linked with an rpath), e.g. a cluster's module or the
+# optimised build of `make sundials` in build/sundials, which is the default once it exists
+# (SUNDIALS_DIR= chooses Debian's even then).  scripts/sundials_config.sh stops the build
+# when the chosen one is missing, and names it in $(BUILD)/sundials_build.h.
+SUNDIALS_LOCAL := build/sundials
+comma := ,
+ifeq ($(origin SUNDIALS_DIR),undefined)
+SUNDIALS_DIR := $(if $(wildcard $(SUNDIALS_LOCAL)/gearsweep-sundials.txt),$(abspath $(SUNDIALS_LOCAL)))
+endif
+ifneq ($(SUNDIALS_DIR),)
+SUNDIALS_PREFIX := $(abspath $(SUNDIALS_DIR))
+SUNDIALS_LIBDIR := $(patsubst %/,%,$(dir $(firstword $(foreach d,lib64 lib lib/$(shell $(CC) -print-multiarch 2>/dev/null),\
+                     $(wildcard $(SUNDIALS_PREFIX)/$(d)/libsundials_arkode.so $(SUNDIALS_PREFIX)/$(d)/libsundials_arkode.a)))))
+SUNDIALS_INC    := $(if $(filter /usr,$(SUNDIALS_PREFIX)),,-I$(SUNDIALS_PREFIX)/include)
+SUNDIALS_LDFLAGS := $(if $(SUNDIALS_LIBDIR),-L$(SUNDIALS_LIBDIR) -Wl$(comma)-rpath$(comma)$(SUNDIALS_LIBDIR))
+else
+SUNDIALS_LIBDIR := $(patsubst %/,%,$(dir $(realpath $(shell $(CC) -print-file-name=libsundials_arkode.so))))
+endif
+
+override CFLAGS += -std=c11 -D_GNU_SOURCE -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -fopenmp -Iinclude \
+                   $(SUNDIALS_INC)
+LDLIBS  = $(SUNDIALS_LDFLAGS) -lsundials_kinsol -lsundials_arkode -lsundials_cvode -lsundials_nvecserial \
+          -lsundials_sunlinsoldense -lsundials_sunmatrixdense -lsundials_generic -lfftw3_threads -lfftw3 -linih \
+          -llapack -lm
 
 LIB_SRC := $(filter-out src/main.c,$(wildcard src/*.c))
 LIB_OBJ := $(LIB_SRC:src/%.c=$(BUILD)/obj/%.o)
@@ -14,9 +37,22 @@ all: $(BUILD)/gearsweep
 TEST_SRC := $(wildcard tests/test_*.c)
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 
-# Each object depends on the headers it includes: -MMD -MP writes them to a .d file beside it.
-$(BUILD)/obj/%.o: src/%.c | $(BUILD)/obj
+# Each object depends on the headers it includes: -MMD -MP writes them to a .d file beside it;
+# and every one on the choice of SUNDIALS (another SUNDIALS_DIR rebuilds them all).
+$(BUILD)/obj/%.o: src/%.c $(BUILD)/sundials_build.h | $(BUILD)/obj
 	$(CC) $(CFLAGS) -MMD -MP -c $< -o $@
+
+$(BUILD)/obj/sundials_info.o: override CFLAGS += -I$(BUILD)
+
+# Made afresh at every build, rewritten only when the choice of SUNDIALS changed.
+$(BUILD)/sundials_build.h: FORCE | $(BUILD)/obj
+	@scripts/sundials_config.sh $@ '$(SUNDIALS_PREFIX)' '$(SUNDIALS_LIBDIR)'
+
+# SUNDIALS 6.4.1 with optimisation from Debian's source package into build/sundials, then
+# the program linked with it (scripts/build_sundials.sh).
+sundials:
+	scripts/build_sundials.sh $(SUNDIALS_LOCAL)
+	$(MAKE) all
 
 $(BUILD)/obj:
 	mkdir -p $@
@@ -168,4 +204,6 @@ clean:
 # The header dependencies that -MMD recorded (none before the first build).
 -include $(wildcard $(BUILD)/obj/*.d $(BUILD)/tests/*.d $(BUILD)/fuzz/*.d $(BUILD)/fuzz/obj/*.d $(BUILD)/*.d)
 
-.PHONY: all clean install uninstall readme demo deps test-deps test test-slurm check check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc
+FORCE:
+
+.PHONY: all sundials FORCE clean install uninstall readme demo deps test-deps test test-slurm check check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc

@@ -21,6 +21,7 @@
 #include "spectrum.h"
 #include "status.h"
 #include "store.h"
+#include "sundials_info.h"
 #include "summary.h"
 #include "plan.h"
 #include "sweep.h"
@@ -901,7 +902,11 @@ int cli_main(int argc, char **argv)
         return argc < 2 ? 2 : 0;
     }
     if (!strcmp(argv[1], "--version")) {
-        printf("gearsweep %s\n", GEARSWEEP_VERSION);
+        sundials_info si;
+        char line[2048];
+        sundials_info_get(&si);
+        sundials_info_line(&si, line, sizeof line);
+        printf("gearsweep %s\n%s\n", GEARSWEEP_VERSION, line);
         return 0;
     }
     int command = -1;

@@ -8,6 +8,7 @@
 
 #include "observe.h"
 #include "store.h"
+#include "sundials_info.h"
 
 static void json_string(FILE *fp, const char *s, size_t n)
 {
@@ -31,6 +32,23 @@ static void json_string(FILE *fp, const char *s, size_t n)
 }
 
 static void json_cstr(FILE *fp, const char *s) { json_string(fp, s ? s : "", s ? strlen(s) : 0); }
+
+/* "sundials": the SUNDIALS this process runs on (sundials_info.h), after "version": a result
+ * records which build produced it. */
+static void write_sundials(FILE *fp)
+{
+    sundials_info si;
+    sundials_info_get(&si);
+    fputs(",\n  \"sundials\": {\"version\": ", fp);
+    json_cstr(fp, si.version);
+    fputs(", \"library\": ", fp);
+    json_cstr(fp, si.library);
+    fputs(", \"origin\": ", fp);
+    json_cstr(fp, si.origin);
+    fputs(", \"cflags\": ", fp);
+    json_cstr(fp, si.linked ? si.cflags : "unknown");
+    fprintf(fp, ", \"loaded_is_linked\": %s}", si.linked ? "true" : "false");
+}
 
 /* The expanded axes: name, section, unit, line and values (numbers bare, words quoted). */
 static void write_axes(FILE *fp, const sweep_plan *s)
@@ -71,6 +89,7 @@ gs_status manifest_write(const char *dir, const sweep_plan *s, int shard_k, int 
     static const char *const cont_names[] = {"none", "up", "down", "both"};
     fprintf(fp, "{\n  \"program\": \"gearsweep\",\n  \"version\": ");
     json_cstr(fp, version);
+    write_sundials(fp);
     fprintf(fp, ",\n  \"command_line\": ");
     json_cstr(fp, command_line);
     fprintf(fp, ",\n  \"spec_path\": ");
@@ -149,6 +168,7 @@ gs_status manifest_write_config(const char *dir, const manifest_info *mi, const 
     FILE *fp = f.fp;
     fputs("{\n  \"program\": \"gearsweep\",\n  \"version\": ", fp);
     json_cstr(fp, mi->version);
+    write_sundials(fp);
     fputs(",\n  \"command\": ", fp);
     json_cstr(fp, mi->command);
     fputs(",\n  \"command_line\": ", fp);

@@ -62,7 +62,7 @@ ok "merge into a used directory: $(cat "$T/err")"
 "$NUMPY" - "$T/sim/manifest.json" "$T/hbm/manifest.json" "$G" <<'PY' || fail "manifests"
 import json, subprocess, sys
 sim, hbm = (json.load(open(p)) for p in sys.argv[1:3])
-version = subprocess.run([sys.argv[3], "--version"], capture_output=True, text=True).stdout.split()[-1]
+version = subprocess.run([sys.argv[3], "--version"], capture_output=True, text=True).stdout.splitlines()[0].split()[-1]
 for m, cmd in ((sim, "sim"), (hbm, "hbm")):
     assert m["program"] == "gearsweep" and m["command"] == cmd and m["version"] == version, m
     assert (" %s " % cmd) in m["command_line"], m["command_line"]
