@@ -4,32 +4,30 @@
  * Each kernel computes what its nvector_serial.c counterpart computes, element by element
  * in the same order, including the special cases of LinearSum (a = b → a(x + y),
  * a = −b → a(x − y)); a linear combination sums its terms in the order i = 0, 1, … as
- * nvector_serial does.  Where two elements are taken at a time the arithmetic per lane is
- * the scalar IEEE arithmetic, so the results do not change. */
+ * nvector_serial does.  Where two elements are taken at a time (SSE2 lanes, lanes.h), or
+ * four (AVX, where the processor has it), the arithmetic per lane is the scalar IEEE
+ * arithmetic, never contracted, so the results do not change. */
 #include "nvector_kernels.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
 #include <nvector/nvector_serial.h>
 
+#include "lanes.h"
 #include "model.h"
 
 #define VDATA(v) NV_DATA_S(v)
 #define VLEN(v) NV_LENGTH_S(v)
 
-#if defined(__GNUC__)
-/* Two-lane vectors (SSE2, the x86-64 baseline); the gear state's length MODEL_NSTATE has
- * loops of its own, unrolled, as the hot case. */
+#ifdef LANES
+/* The gear state's length MODEL_NSTATE has loops of its own, in pairs of lanes (lanes.h),
+ * unrolled, as the hot case. */
 #define VK_LANES 1
-typedef double v2d __attribute__((vector_size(16)));
-static inline v2d ld2(const double *p)
-{
-    v2d v;
-    memcpy(&v, p, sizeof v);
-    return v;
-}
-static inline void st2(double *p, v2d v) { memcpy(p, &v, sizeof v); }
+/* loops over the state's five lane pairs unrolled: the loop's own instructions are a third
+ * of those of so short a body */
+#define VK_UNROLL _Pragma("GCC unroll 8")
 #endif
 
 static void vk_linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z)
@@ -37,6 +35,22 @@ static void vk_linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vect
     const realtype *xd = VDATA(x), *yd = VDATA(y);
     realtype *zd = VDATA(z);
     const sunindextype n = VLEN(z);
+#ifdef VK_LANES
+    if (n == MODEL_NSTATE) {
+        const v2d aa = {a, a}, bb = {b, b};
+        if (a == b) {
+            VK_UNROLL
+            for (int j = 0; j < MODEL_NSTATE; j += 2) st2(zd + j, aa * (ld2(xd + j) + ld2(yd + j)));
+        } else if (a == -b) {
+            VK_UNROLL
+            for (int j = 0; j < MODEL_NSTATE; j += 2) st2(zd + j, aa * (ld2(xd + j) - ld2(yd + j)));
+        } else {
+            VK_UNROLL
+            for (int j = 0; j < MODEL_NSTATE; j += 2) st2(zd + j, aa * ld2(xd + j) + bb * ld2(yd + j));
+        }
+        return;
+    }
+#endif
     if (a == b)
         for (sunindextype i = 0; i < n; i++) zd[i] = a * (xd[i] + yd[i]);
     else if (a == -b)
@@ -52,7 +66,13 @@ static void vk_scale(realtype c, N_Vector x, N_Vector z)
     const sunindextype n = VLEN(z);
 #ifdef VK_LANES
     if (n == MODEL_NSTATE) {
+        /* most calls are copies, N_VScale(1, x, z): 1·x is x to the bit */
+        if (c == 1.0) {
+            if (zd != xd) memcpy(zd, xd, MODEL_NSTATE * sizeof *zd);
+            return;
+        }
         const v2d cc = {c, c};
+        VK_UNROLL
         for (int j = 0; j < MODEL_NSTATE; j += 2) st2(zd + j, cc * ld2(xd + j));
         return;
     }
@@ -104,6 +124,18 @@ static realtype vk_wsqrsum(N_Vector x, N_Vector w)
     const realtype *xd = VDATA(x), *wd = VDATA(w);
     const sunindextype n = VLEN(x);
     realtype sum = 0.0;
+#ifdef VK_LANES
+    if (n == MODEL_NSTATE) {
+        /* the squares two at a time, their sum in the order i = 0, 1, … */
+        VK_UNROLL
+        for (int j = 0; j < MODEL_NSTATE; j += 2) {
+            const v2d p = ld2(xd + j) * ld2(wd + j), q = p * p;
+            sum += q[0];
+            sum += q[1];
+        }
+        return sum;
+    }
+#endif
     for (sunindextype i = 0; i < n; i++) {
         const realtype p = xd[i] * wd[i];
         sum += p * p;
@@ -201,6 +233,89 @@ static int vk_linear_combination(int nvec, realtype *c, N_Vector *X, N_Vector z)
     return 0;
 }
 
+#if defined(VK_LANES) && defined(__x86_64__)
+/* The same ten sums in lanes of four (AVX: 4 + 4 + 2), on processors that have it: each
+ * lane is the same IEEE multiply and add in the same order as above — AVX without FMA,
+ * so nothing is contracted — and the results are the same to the bit, in about half the
+ * instructions.  vk_linear_combination stays for every other case. */
+#define VK_AVX 1
+typedef double v4d __attribute__((vector_size(32)));
+__attribute__((target("avx"))) static inline v4d ld4(const double *p)
+{
+    v4d v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+__attribute__((target("avx"))) static inline void combine_10_avx(int nvec, const realtype *c, N_Vector *X, realtype *zd,
+                                                                   sunindextype i0)
+{
+    const v4d c0 = {c[0], c[0], c[0], c[0]};
+    const v2d c0h = {c[0], c[0]};
+    const realtype *x0 = VDATA(X[0]) + i0;
+    v4d a0 = c0 * ld4(x0), a1 = c0 * ld4(x0 + 4);
+    v2d a2 = c0h * ld2(x0 + 8);
+    for (int k = 1; k < nvec; k++) {
+        const v4d ck = {c[k], c[k], c[k], c[k]};
+        const v2d ckh = {c[k], c[k]};
+        const realtype *xk = VDATA(X[k]) + i0;
+        a0 += ck * ld4(xk);
+        a1 += ck * ld4(xk + 4);
+        a2 += ckh * ld2(xk + 8);
+    }
+    memcpy(zd + i0, &a0, sizeof a0);
+    memcpy(zd + i0 + 4, &a1, sizeof a1);
+    st2(zd + i0 + 8, a2);
+}
+
+/* Twenty elements at once from i0: the state with one tangent vector (λ₁), each
+ * coefficient and vector read once for both blocks of ten. */
+__attribute__((target("avx"))) static inline void combine_20_avx(int nvec, const realtype *c, N_Vector *X, realtype *zd,
+                                                                   sunindextype i0)
+{
+    const v4d c0 = {c[0], c[0], c[0], c[0]};
+    const realtype *x0 = VDATA(X[0]) + i0;
+    v4d a0 = c0 * ld4(x0), a1 = c0 * ld4(x0 + 4), a2 = c0 * ld4(x0 + 8), a3 = c0 * ld4(x0 + 12),
+        a4 = c0 * ld4(x0 + 16);
+    for (int k = 1; k < nvec; k++) {
+        const v4d ck = {c[k], c[k], c[k], c[k]};
+        const realtype *xk = VDATA(X[k]) + i0;
+        a0 += ck * ld4(xk);
+        a1 += ck * ld4(xk + 4);
+        a2 += ck * ld4(xk + 8);
+        a3 += ck * ld4(xk + 12);
+        a4 += ck * ld4(xk + 16);
+    }
+    memcpy(zd + i0, &a0, sizeof a0);
+    memcpy(zd + i0 + 4, &a1, sizeof a1);
+    memcpy(zd + i0 + 8, &a2, sizeof a2);
+    memcpy(zd + i0 + 12, &a3, sizeof a3);
+    memcpy(zd + i0 + 16, &a4, sizeof a4);
+}
+
+/* The Lyapunov module's extended systems (multiples of the state's length) in blocks of
+ * twenty and ten; apart, so that the call for the state itself stays lean. */
+__attribute__((target("avx"), noinline)) static void combine_blocks_avx(int nvec, const realtype *c, N_Vector *X,
+                                                                        realtype *zd, sunindextype n)
+{
+    sunindextype i0 = 0;
+    for (; i0 + 2 * MODEL_NSTATE <= n; i0 += 2 * MODEL_NSTATE) combine_20_avx(nvec, c, X, zd, i0);
+    if (i0 < n) combine_10_avx(nvec, c, X, zd, i0);
+}
+
+/* The gear state and multiples of its length with AVX; any other length, and one or two
+ * terms, as vk_linear_combination does them. */
+__attribute__((target("avx"))) static int vk_linear_combination_avx(int nvec, realtype *c, N_Vector *X, N_Vector z)
+{
+    if (nvec >= 3 && VLEN(z) == MODEL_NSTATE) {
+        combine_10_avx(nvec, c, X, VDATA(z), 0);
+        return 0;
+    }
+    if (nvec < 3 || VLEN(z) % MODEL_NSTATE != 0) return vk_linear_combination(nvec, c, X, z);
+    combine_blocks_avx(nvec, c, X, VDATA(z), VLEN(z));
+    return 0;
+}
+#endif
+
 /* Z_k = a_k x + Y_k */
 static int vk_scale_add_multi(int nvec, realtype *a, N_Vector x, N_Vector *Y, N_Vector *Z)
 {
@@ -215,7 +330,54 @@ static int vk_scale_add_multi(int nvec, realtype *a, N_Vector x, N_Vector *Y, N_
     return 0;
 }
 
-void nvector_kernels_install(N_Vector v)
+int nvector_kernels_error_weights(realtype rtol, N_Vector y, N_Vector atol, N_Vector w)
+{
+    const realtype *yd = VDATA(y), *ad = VDATA(atol);
+    realtype *wd = VDATA(w);
+    const sunindextype n = VLEN(y);
+#ifdef VK_LANES
+    if (n == MODEL_NSTATE) {
+        const v2d r = {rtol, rtol}, one = {1.0, 1.0}, zero = {0.0, 0.0};
+        v2l positive = {-1, -1};
+        VK_UNROLL
+        for (int j = 0; j < MODEL_NSTATE; j += 2) {
+            const v2d d = r * abs2(ld2(yd + j)) + one * ld2(ad + j);
+            positive &= d > zero;
+            st2(wd + j, one / d);
+        }
+        return positive[0] && positive[1] ? 0 : -1;
+    }
+#endif
+    int positive = 1;
+    for (sunindextype i = 0; i < n; i++) {
+        const realtype d = rtol * fabs(yd[i]) + 1.0 * ad[i];
+        positive &= d > 0.0;
+        wd[i] = 1.0 / d;
+    }
+    return positive ? 0 : -1;
+}
+
+int nvector_kernels_all_finite(const realtype *x, int nonzero)
+{
+#ifdef VK_LANES
+    const v2d big = {DBL_MAX, DBL_MAX}, zero = {0.0, 0.0};
+    v2l finite = {-1, -1}, nonzero_ = {-1, -1};
+    VK_UNROLL
+    for (int j = 0; j < MODEL_NSTATE; j += 2) {
+        const v2d a = abs2(ld2(x + j));
+        finite &= a <= big; /* false for inf and NaN */
+        nonzero_ &= a != zero;
+    }
+    if (nonzero) finite &= nonzero_;
+    return (finite[0] & finite[1]) != 0;
+#else
+    int ok = 1;
+    for (int i = 0; i < MODEL_NSTATE; i++) ok &= (fabs(x[i]) <= DBL_MAX) & (!nonzero | (x[i] != 0.0));
+    return ok;
+#endif
+}
+
+void nvector_kernels_install_width(N_Vector v, int wide)
 {
     v->ops->nvlinearsum = vk_linear_sum;
     v->ops->nvscale = vk_scale;
@@ -228,5 +390,21 @@ void nvector_kernels_install(N_Vector v)
     v->ops->nvwrmsnorm = vk_wrms_norm;
     v->ops->nvmaxnorm = vk_max_norm;
     v->ops->nvlinearcombination = vk_linear_combination;
+#ifdef VK_AVX
+    if (wide) v->ops->nvlinearcombination = vk_linear_combination_avx;
+#else
+    (void)wide;
+#endif
     v->ops->nvscaleaddmulti = vk_scale_add_multi;
 }
+
+int nvector_kernels_wide(void)
+{
+#ifdef VK_AVX
+    return __builtin_cpu_supports("avx") != 0;
+#else
+    return 0;
+#endif
+}
+
+void nvector_kernels_install(N_Vector v) { nvector_kernels_install_width(v, nvector_kernels_wide()); }
