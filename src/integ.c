@@ -16,7 +16,8 @@
  *    against 7: ERKStep does not reuse the last stage) at the same accuracy;
  *    erk_table = dormand_prince selects the latter.
  *  - The error weights are SUNDIALS' own, w_i = 1/(rtol |y_i| + atol_i), with one absolute
- *    tolerance per state from tolerance.h (scaled from the problem, or the user's atol_um).
+ *    tolerance per state from tolerance.h (scaled from the problem, or the user's atol_um);
+ *    for ERKStep they are made in one pass (error_weights), the same to the bit.
  *  - Every vector carries the kernels of nvector_kernels.h (the library's own are built
  *    without optimisation).
  *  - The rectangular mesh stiffness jumps at known times: the integration stops there
@@ -40,6 +41,8 @@
 #include "nvector_kernels.h"
 #include "tolerance.h"
 
+enum { SEG_LANES = MODEL_DOF + 1 };
+
 struct integ_workspace {
     SUNContext ctx;
     N_Vector y, atol, dky;
@@ -59,11 +62,19 @@ struct integ_workspace {
     double k_segment;           /* rectangular: stiffness of the current piece */
     int hold_stiffness;         /* 1 for the rectangular shape */
     char solver_msg[256];       /* last message of SUNDIALS' error handler */
+    double rtol;                /* the job's relative tolerance (error_weights) */
+    /* the last right-hand side evaluated: its time and the vector it went into (step_end_rhs) */
+    double rhs_t;
+    N_Vector rhs_out;
     /* dense output of the current segment (see "dense output" below) */
     double seg_t0, seg_t1, seg_h;
     double seg_y0[MODEL_NSTATE], seg_y1[MODEL_NSTATE];
-    double seg_f1[MODEL_NSTATE];  /* right-hand side at its end */
-    double seg_c[MODEL_DOF][6]; /* quintic of each coordinate in s = (t − t0)/h */
+    double seg_f0[MODEL_NSTATE], seg_f1[MODEL_NSTATE]; /* right-hand sides at its ends */
+    int seg_fitted;             /* seg_c holds this segment's quintics (made at the first evaluation) */
+    /* the quintics in s = (t − t0)/h, seg_c[j][i] the coefficient of s^j of coordinate i:
+     * each power's coefficients side by side, with one lane to spare (always 0), so that
+     * an evaluation of all coordinates runs in pairs of lanes */
+    double seg_c[6][SEG_LANES];
 };
 
 #define VDATA(v) NV_DATA_S(v)
@@ -73,12 +84,23 @@ struct integ_workspace {
 static int rhs(realtype t, N_Vector y, N_Vector ydot, void *user_data)
 {
     integ_workspace *ws = user_data;
+    ws->rhs_t = t;
+    ws->rhs_out = ydot;
     /* NV_DATA_S, not N_VGetArrayPointer: two unoptimised library calls less per evaluation */
     if (ws->hold_stiffness)
         model_rhs_k(ws->model, t, ws->k_segment, VDATA(y), VDATA(ydot));
     else
         model_rhs(ws->model, t, VDATA(y), VDATA(ydot));
     return 0;
+}
+
+/* The error weights w_i = 1/(rtol |y_i| + atol_i), as ERKStepSVtolerances would make them
+ * (the same arithmetic, so the same weights to the bit) in one pass instead of four vector
+ * operations and the library's N_VMin per step. */
+static int error_weights(N_Vector y, N_Vector ewt, void *user_data)
+{
+    const integ_workspace *ws = user_data;
+    return nvector_kernels_error_weights(ws->rtol, y, ws->atol, ewt);
 }
 
 static int switches(realtype t, N_Vector y, realtype *g, void *user_data)
@@ -198,52 +220,87 @@ void integ_workspace_free(integ_workspace *ws)
  * h, the velocities of order 5, like the 5(4) methods themselves, and an evaluation is
  * a few Horner steps.  The end data come from the solver's interpolant at the two ends
  * (exact there: ERKStep's values and right-hand sides, CVODE's Nordsieck history), set
- * to the cubic degree that needs no extra evaluations. */
+ * to the cubic degree that needs no extra evaluations; at an ordinary ERKStep step end
+ * the right-hand side is read from where the solver's last evaluation put it instead
+ * (step_end_rhs).  A segment is fitted at its first evaluation only: most steps of a
+ * transient are never evaluated inside. */
 
 static gs_status solver_error(integ_workspace *ws, const char *call, int flag, char *err, size_t errlen);
 
-static void fit_segment(integ_workspace *ws, double t0, double t1, const double *y0, const double *f0,
-                        const double *y1, const double *f1)
+/* The quintics of the current segment from its end data.  The workspace is const to the
+ * callbacks that evaluate the segment, but never a const object (integ_workspace_create
+ * allocates it): the fit is a cache filled at their first evaluation. */
+static void fit_segment(const integ_workspace *cws)
 {
-    const double h = t1 - t0;
-    ws->seg_t0 = t0;
-    ws->seg_t1 = t1;
-    ws->seg_h = h;
-    memcpy(ws->seg_y0, y0, sizeof ws->seg_y0);
-    memcpy(ws->seg_y1, y1, sizeof ws->seg_y1);
+    integ_workspace *ws = (integ_workspace *)cws;
+    const double h = ws->seg_h;
+    const double *y0 = ws->seg_y0, *y1 = ws->seg_y1, *f0 = ws->seg_f0, *f1 = ws->seg_f1;
+    ws->seg_fitted = 1;
     for (int i = 0; i < MODEL_DOF; i++) {
         const double dq = y1[i] - y0[i];
         const double v0 = h * y0[MODEL_DOF + i], v1 = h * y1[MODEL_DOF + i];
         const double a0 = h * h * f0[MODEL_DOF + i], a1 = h * h * f1[MODEL_DOF + i];
-        double *c = ws->seg_c[i];
-        c[0] = y0[i];
-        c[1] = v0;
-        c[2] = 0.5 * a0;
-        c[3] = 10.0 * dq - 6.0 * v0 - 4.0 * v1 - 0.5 * (3.0 * a0 - a1);
-        c[4] = -15.0 * dq + 8.0 * v0 + 7.0 * v1 + 0.5 * (3.0 * a0 - 2.0 * a1);
-        c[5] = 6.0 * dq - 3.0 * (v0 + v1) - 0.5 * (a0 - a1);
+        double (*c)[SEG_LANES] = ws->seg_c;
+        c[0][i] = y0[i];
+        c[1][i] = v0;
+        c[2][i] = 0.5 * a0;
+        c[3][i] = 10.0 * dq - 6.0 * v0 - 4.0 * v1 - 0.5 * (3.0 * a0 - a1);
+        c[4][i] = -15.0 * dq + 8.0 * v0 + 7.0 * v1 + 0.5 * (3.0 * a0 - 2.0 * a1);
+        c[5][i] = 6.0 * dq - 3.0 * (v0 + v1) - 0.5 * (a0 - a1);
     }
 }
 
-/* Fit the step just taken, [t0, t1], from the solver's end values: its start is the
- * previous step's end, or the state the solver was (re)started from (start_segment), so
- * one interpolant call per step, and the dense solution is continuous with two
- * derivatives across steps.  (ERKStep's interpolant read back at t0 after the step is
- * not exactly the previous end in the accelerations.) */
-static gs_status fit_step(integ_workspace *ws, double t0, double t1, const double *y1, char *err, size_t errlen)
+/* What ended a step: nothing (an ordinary step), the stop time (a stiffness jump or
+ * t_end) or a located switch. */
+typedef enum { STEP_ON, STEP_AT_STOP, STEP_AT_SWITCH } step_end;
+
+/* The right-hand side at the end t1 of the step just taken, into f1: the derivative of the
+ * solver's interpolant there (ERKStepGetDky, CVodeGetDky).  For ERKStep that interpolant
+ * is the cubic Hermite through the step's end values, whose derivative at its end is
+ * 0·y_old − 0·y_new + 0·f_old + 1·f_new: the right-hand side ERKStep evaluated last, at
+ * (t1, y1) (the end of a table without first-same-as-last, the last stage of one with
+ * it).  That evaluation is still in the vector rhs() last wrote, so where its time is t1
+ * the values are read from there, which is the same to the bit when no element is zero
+ * or not finite (a zero's sign would come from the other terms); otherwise, at a located
+ * switch (the interpolant is read inside the step), and for CVODE the interpolant is
+ * asked. */
+static gs_status step_end_rhs(integ_workspace *ws, double t1, step_end end, double *f1, char *err, size_t errlen)
+{
+    const int bdf = ws->active_method == METHOD_BDF;
+    if (!bdf && end != STEP_AT_SWITCH && ws->rhs_out && ws->rhs_t == t1) {
+        const double *f = NV_DATA_S(ws->rhs_out);
+        if (nvector_kernels_all_finite(f, 1)) {
+            memcpy(f1, f, MODEL_NSTATE * sizeof *f1);
+            return GS_OK;
+        }
+    }
+    const int flag = bdf ? CVodeGetDky(ws->cvode_mem, t1, 1, ws->dky) : ERKStepGetDky(ws->erk_mem, t1, 1, ws->dky);
+    if (flag < 0) return solver_error(ws, bdf ? "CVodeGetDky" : "ERKStepGetDky", flag, err, errlen);
+    memcpy(f1, NV_DATA_S(ws->dky), MODEL_NSTATE * sizeof *f1);
+    return GS_OK;
+}
+
+/* The step just taken, [t0, t1], as the current segment, from the solver's end values: its
+ * start is the previous step's end, or the state the solver was (re)started from
+ * (start_segment), so one right-hand side per step, and the dense solution is continuous
+ * with two derivatives across steps.  (ERKStep's interpolant read back at t0 after the
+ * step is not exactly the previous end in the accelerations.) */
+static gs_status fit_step(integ_workspace *ws, double t0, double t1, const double *y1, step_end end, char *err,
+                          size_t errlen)
 {
     if (ws->seg_t1 != t0)
         return gs_fail(err, errlen, GS_ERR_INTERNAL,
                        "dense output: the step from t = %.17g s does not start at the last end or restart (%.17g s)", t0,
                        ws->seg_t1);
-    const int bdf = ws->active_method == METHOD_BDF;
-    const int flag = bdf ? CVodeGetDky(ws->cvode_mem, t1, 1, ws->dky) : ERKStepGetDky(ws->erk_mem, t1, 1, ws->dky);
-    if (flag < 0) return solver_error(ws, bdf ? "CVodeGetDky" : "ERKStepGetDky", flag, err, errlen);
-    double y0[MODEL_NSTATE], f0[MODEL_NSTATE];
-    memcpy(y0, ws->seg_y1, sizeof y0);
-    memcpy(f0, ws->seg_f1, sizeof f0);
-    fit_segment(ws, t0, t1, y0, f0, y1, NV_DATA_S(ws->dky));
-    memcpy(ws->seg_f1, NV_DATA_S(ws->dky), sizeof ws->seg_f1);
+    memcpy(ws->seg_y0, ws->seg_y1, sizeof ws->seg_y0);
+    memcpy(ws->seg_f0, ws->seg_f1, sizeof ws->seg_f0);
+    gs_status st = step_end_rhs(ws, t1, end, ws->seg_f1, err, errlen);
+    if (st != GS_OK) return st;
+    memcpy(ws->seg_y1, y1, sizeof ws->seg_y1);
+    ws->seg_t0 = t0;
+    ws->seg_t1 = t1;
+    ws->seg_h = t1 - t0;
+    ws->seg_fitted = 0;
     return GS_OK;
 }
 
@@ -261,11 +318,12 @@ static void start_segment(integ_workspace *ws, double t)
 
 void integ_dense_coordinate(const integ_workspace *ws, int i, double t, double *q, double *v)
 {
+    if (!ws->seg_fitted) fit_segment(ws);
     const double h = ws->seg_h;
     const double x = h != 0.0 ? (t - ws->seg_t0) / h : 0.0;
-    const double *c = ws->seg_c[i];
-    *q = c[0] + x * (c[1] + x * (c[2] + x * (c[3] + x * (c[4] + x * c[5]))));
-    *v = h != 0.0 ? (c[1] + x * (2.0 * c[2] + x * (3.0 * c[3] + x * (4.0 * c[4] + x * 5.0 * c[5])))) / h
+    const double (*c)[SEG_LANES] = ws->seg_c;
+    *q = c[0][i] + x * (c[1][i] + x * (c[2][i] + x * (c[3][i] + x * (c[4][i] + x * c[5][i]))));
+    *v = h != 0.0 ? (c[1][i] + x * (2.0 * c[2][i] + x * (3.0 * c[3][i] + x * (4.0 * c[4][i] + x * 5.0 * c[5][i])))) / h
                   : ws->seg_y0[MODEL_DOF + i];
 }
 
@@ -285,12 +343,17 @@ gs_status integ_dense_state(const integ_workspace *ws, double t, double *s)
         memcpy(s, ws->seg_y0, sizeof ws->seg_y0);
         return GS_OK;
     }
+    if (!ws->seg_fitted) fit_segment(ws);
     const double x = (t - ws->seg_t0) / h;
-    for (int i = 0; i < MODEL_DOF; i++) {
-        const double *c = ws->seg_c[i];
-        s[i] = c[0] + x * (c[1] + x * (c[2] + x * (c[3] + x * (c[4] + x * c[5]))));
-        s[MODEL_DOF + i] = (c[1] + x * (2.0 * c[2] + x * (3.0 * c[3] + x * (4.0 * c[4] + x * 5.0 * c[5])))) / h;
+    const double (*c)[SEG_LANES] = ws->seg_c;
+    /* all lanes alike (the compiler pairs them), the spare one dropped */
+    double q[SEG_LANES], v[SEG_LANES];
+    for (int i = 0; i < SEG_LANES; i++) {
+        q[i] = c[0][i] + x * (c[1][i] + x * (c[2][i] + x * (c[3][i] + x * (c[4][i] + x * c[5][i]))));
+        v[i] = (c[1][i] + x * (2.0 * c[2][i] + x * (3.0 * c[3][i] + x * (4.0 * c[4][i] + x * 5.0 * c[5][i])))) / h;
     }
+    memcpy(s, q, MODEL_DOF * sizeof *s);
+    memcpy(s + MODEL_DOF, v, MODEL_DOF * sizeof *s);
     return GS_OK;
 }
 
@@ -380,7 +443,8 @@ static gs_status setup_erk(integ_workspace *ws, const run_options *opt, double t
         CHECK(ERKStepSetFixedStep(ws->erk_mem, m->d.mesh_period / opt->rk4_steps_per_period));
     } else {
         CHECK(ERKStepSetFixedStep(ws->erk_mem, 0.0)); /* back to adaptive */
-        CHECK(ERKStepSVtolerances(ws->erk_mem, opt->rtol, ws->atol));
+        ws->rtol = opt->rtol;
+        CHECK(ERKStepWFtolerances(ws->erk_mem, error_weights));
         /* the step controller is 6.4.1's default PI: where the step is held by
          * stability (a damped state at rest) the plain I controller jitters more than
          * tests/test_static.c allows */
@@ -422,10 +486,6 @@ static gs_status read_counters(integ_workspace *ws, integ_stats *acc, char *err,
     acc->rejected += netf;
     return GS_OK;
 }
-
-/* What ended a step: nothing (an ordinary step), the stop time (a stiffness jump or
- * t_end) or a located switch. */
-typedef enum { STEP_ON, STEP_AT_STOP, STEP_AT_SWITCH } step_end;
 
 /* Restart the solver at (t, y) after a stiffness jump (the next piece: its stiffness and
  * stop time, *tstop) or a located switch, keeping the last step size as the first guess. */
@@ -502,8 +562,9 @@ static gs_status take_step(integ_workspace *ws, double t, double tstop, double *
                          : ERKStepEvolve(ws->erk_mem, tstop, ws->y, &tr, ARK_ONE_STEP);
     if (flag < 0) return solver_error(ws, bdf ? "CVode" : "ERKStepEvolve", flag, err, errlen);
     const double *y = NV_DATA_S(ws->y);
-    for (int i = 0; i < MODEL_NSTATE; i++)
-        if (!isfinite(y[i])) return gs_fail(err, errlen, GS_ERR_NAN, "state %d is not finite at t = %.9g s", i, tr);
+    if (!nvector_kernels_all_finite(y, 0))
+        for (int i = 0; i < MODEL_NSTATE; i++)
+            if (!isfinite(y[i])) return gs_fail(err, errlen, GS_ERR_NAN, "state %d is not finite at t = %.9g s", i, tr);
     *tret = tr;
     if (flag == (bdf ? CV_TSTOP_RETURN : ARK_TSTOP_RETURN))
         *end = STEP_AT_STOP;
@@ -517,10 +578,10 @@ static gs_status take_step(integ_workspace *ws, double t, double tstop, double *
 /* Fit the step [t, tret] and hand it to the segment callback; *stop = 1 if the callback
  * ends the integration there. */
 static gs_status observe_step(integ_workspace *ws, integ_segment_fn on_segment, void *ctx, double t, double tret,
-                              int *stop, char *err, size_t errlen)
+                              step_end end, int *stop, char *err, size_t errlen)
 {
     const double *y = NV_DATA_S(ws->y);
-    gs_status st = fit_step(ws, t, tret, y, err, errlen);
+    gs_status st = fit_step(ws, t, tret, y, end, err, errlen);
     if (st != GS_OK) return st;
     const int rc = on_segment(ctx, ws, t, tret, y);
     if (rc < 0) return gs_fail(err, errlen, GS_ERR_INTERNAL, "observer failed at t = %.9g s", tret);
@@ -547,7 +608,7 @@ gs_status integ_run(integ_workspace *ws, const gear_model *m, const run_options 
         if ((st = take_step(ws, t, tstop, &tret, &end, err, errlen)) != GS_OK) break;
         if (on_segment) {
             int stop = 0;
-            if ((st = observe_step(ws, on_segment, ctx, t, tret, &stop, err, errlen)) != GS_OK) break;
+            if ((st = observe_step(ws, on_segment, ctx, t, tret, end, &stop, err, errlen)) != GS_OK) break;
             if (stop) {
                 t = tret;
                 break;
