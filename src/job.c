@@ -240,6 +240,7 @@ static int job_segment(void *ctx, const integ_workspace *ws, double t0, double t
     if (c->apart) return stop_at_apart(c, ws, t0, t1);
     /* the window, or before it is placed the candidate (clipped to its own start) */
     if (!c->recording && !c->candidate) return 0;
+    if (t1 < c->win_from) return 0; /* the observer's window and the y_p samples start there */
     int rc = observe_segment(c->obs, ws, t0, t1, s1);
     if (rc) {
         if (!c->err[0]) snprintf(c->err, sizeof c->err, "observer failed on [%.9g, %.9g] s", t0, t1);

@@ -5,6 +5,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "lanes.h"
+
 /* The names of the five coordinates and of their velocities in state order (MODEL.md §2):
  * the one list that every column header, the manifest and the plots take their names from. */
 #define POSITION_NAMES "y_p", "z_p", "y_g", "z_g", "x"
@@ -291,10 +293,28 @@ static int fold_force_max(observer *o, const integ_workspace *ws, const segment_
 }
 
 /* One pass over the channels: the new points' extrema, and the quadrature of the mean and
- * the mean square. */
+ * the mean square.  With lanes (lanes.h) two channels at a time: each sees the same
+ * operations in the same order as below. */
 static void fold_channels(observer *o, const segment_points *p)
 {
     const double half = p->half;
+#ifdef LANES
+    _Static_assert(OBS_COUNT % 2 == 0, "channels in pairs of lanes");
+    const v2d h = splat2(half), w0 = splat2(gauss_w[0]), w1 = splat2(gauss_w[1]), w2 = splat2(gauss_w[2]);
+    for (int c = 0; c < OBS_COUNT; c += 2) {
+        v2d lo = ld2(o->min + c), hi = ld2(o->max + c);
+        for (int k = p->have_start; k < 5; k++) {
+            const v2d v = ld2(p->ch[k] + c);
+            lo = min2(v, lo);
+            hi = max2(v, hi);
+        }
+        st2(o->min + c, lo);
+        st2(o->max + c, hi);
+        const v2d y1 = ld2(p->ch[1] + c), y2 = ld2(p->ch[2] + c), y3 = ld2(p->ch[3] + c);
+        st2(o->sum + c, ld2(o->sum + c) + h * (w0 * y1 + w1 * y2 + w2 * y3));
+        st2(o->sumsq + c, ld2(o->sumsq + c) + h * (w0 * y1 * y1 + w1 * y2 * y2 + w2 * y3 * y3));
+    }
+#else
     for (int c = 0; c < OBS_COUNT; c++) {
         double lo = o->min[c], hi = o->max[c];
         for (int k = p->have_start; k < 5; k++) {
@@ -308,12 +328,22 @@ static void fold_channels(observer *o, const segment_points *p)
         o->sum[c] += half * (gauss_w[0] * y1 + gauss_w[1] * y2 + gauss_w[2] * y3);
         o->sumsq[c] += half * (gauss_w[0] * y1 * y1 + gauss_w[1] * y2 * y2 + gauss_w[2] * y3 * y3);
     }
+#endif
 }
 
 /* Extrema of the displacements between the evaluation points: where a velocity changes
  * sign (an end at exactly 0 is an extremum there, folded in already). */
 static int fold_inner_extrema(observer *o, const integ_workspace *ws, const segment_points *p)
 {
+#ifdef LANES
+    /* most segments have none: all products at once, two channels a lane pair */
+    _Static_assert(OBS_DISPLACEMENTS % 2 == 0, "channels in pairs of lanes");
+    v2l change = {0, 0};
+    for (int k = 0; k < 4; k++)
+        for (int c = 0; c < OBS_DISPLACEMENTS; c += 2)
+            change |= ld2(p->ch[k] + c + OBS_V_YP) * ld2(p->ch[k + 1] + c + OBS_V_YP) < splat2(0.0);
+    if (!(change[0] | change[1])) return 0;
+#endif
     for (int k = 0; k < 4; k++)
         for (int c = 0; c < OBS_DISPLACEMENTS; c++) {
             const double va = p->ch[k][c + OBS_V_YP], vb = p->ch[k + 1][c + OBS_V_YP];
