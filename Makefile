@@ -136,10 +136,19 @@ deps:
 test-deps:
 	scripts/install_deps.sh build test
 
-# The README's test command: every unit and CLI test, then the same under ASan + UBSan.
+# The README's test command: every unit and CLI test, then the same under ASan + UBSan, on
+# the optimised SUNDIALS (make sundials: about a minute once, and every test's integration
+# about 1.4x faster).
 test: test-deps
+	$(MAKE) sundials
 	$(MAKE) check
 	$(MAKE) check-sanitize
+
+# Debian's SUNDIALS and the optimised one give byte-identical results on the reference runs
+# (tests/sundials/builds.sh: builds the program against both; not part of test).
+test-sundials: test-deps
+	$(MAKE) sundials
+	tests/sundials/builds.sh
 
 check: $(BUILD)/gearsweep $(TEST_BIN) $(FUZZ_REPLAY)
 	scripts/run_tests.sh $(BUILD)
@@ -206,4 +215,4 @@ clean:
 
 FORCE:
 
-.PHONY: all sundials FORCE clean install uninstall readme demo deps test-deps test test-slurm check check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc
+.PHONY: all sundials FORCE clean install uninstall readme demo deps test-deps test test-sundials test-slurm check check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc
