@@ -11,7 +11,13 @@
 # Tolerances: scripts/bench_tol.sh (the same 73 speeds at the default tolerances, rtol 1e-6
 # and the uniform atol_um = 1e-6, against rtol 1e-10); writes results/bench/tolerance.csv (~4 min).
 #
+# SUNDIALS: --sundials runs scripts/bench_sundials.sh instead (one job on Debian's and on
+# the optimised SUNDIALS against the floor, XPPAUT as a peer, the overnight sweep on both
+# builds; results/bench/sundials_job.csv, peer.csv, sundials_sweep.csv); the arguments
+# after it go to that script (e.g. --reps 7 --baseline BIN).
+#
 # Usage: scripts/bench.sh [--sim-only | --sweep-only | --tol-only] [--sweep-reps N] [bench_sim args...]
+#        scripts/bench.sh --sundials [bench_sundials.sh args...]
 # Other arguments go to bench_sim (e.g. --reps 3, --set switch_roots=false, --engine-only).
 set -eu
 cd "$(dirname "$0")/.."
@@ -21,6 +27,7 @@ while [ $# -gt 0 ]; do
     --sim-only) sweep=0; tol=0; shift ;;
     --sweep-only) sim=0; tol=0; shift ;;
     --tol-only) sim=0; sweep=0; shift ;;
+    --sundials) shift; exec scripts/bench_sundials.sh "$@" ;;
     --sweep-reps) sweep_reps=$2; shift 2 ;;
     *) break ;;
   esac

@@ -28,8 +28,17 @@
  * show how far each is from converged.
  *
  * Usage: bench_sim [--reps N] [--csv FILE] [--set KEY=VALUE]... [--engine-only | --core]
- * (--core: only the engine's default and the DP5 floor, e.g. to compare them under
- * valgrind --tool=callgrind, whose instruction counts do not depend on the load)
+ *        bench_sim --only engine|floor [--case base|bb0] [--set KEY=VALUE]...
+ *        bench_sim --xppaut FILE [--case base|bb0] [--set KEY=VALUE]...
+ * (--core: only the engine's default and the DP5 floor; --only: one job of one of them,
+ * nothing else (after one uncounted job of the engine, which makes its FFTW plan and solver
+ * memory as a sweep's thread does once), the job alone wrapped in CALLGRIND_TOGGLE_COLLECT, so that
+ * `valgrind --tool=callgrind --collect-atstart=no` counts its instructions, which do not
+ * depend on the load; prints "case,solver,steps,rejected,rhs_evals,wall_s,cpu_s", the
+ * times of that one job)
+ * (--xppaut: the case's job as an XPPAUT model file, for scripts/bench.sh --peer: the
+ * equations of model.c — harmonic mesh stiffness — with the numbers of model_init, from
+ * rest over [0, t_end], stored from record_from on)
  * --set applies to every job (e.g. --set switch_roots=false).  Prints a table to
  * stdout; writes FILE (CSV, one row per case × solver) if given.
  */
@@ -38,6 +47,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+
+#include <valgrind/callgrind.h>
 
 #include "integ.h"
 #include "job.h"
@@ -381,10 +392,142 @@ static void print_row(const bench_row *r, double floor_wall, double floor_cpu)
     printf("\n");
 }
 
+/* --xppaut: the job of cfg as an XPPAUT model (MODEL.md §3–§6 as model.c writes them, the
+ * harmonic stiffness only), its constants those of model_init, written with 17 digits. */
+static int write_xppaut(const char *path, const gs_config *cfg)
+{
+    char err[512];
+    gear_model m;
+    if (model_init(&m, &cfg->model, err, sizeof err) != GS_OK) {
+        fprintf(stderr, "bench_sim: %s\n", err);
+        return 2;
+    }
+    if (m.p.mesh_k_shape == MESH_K_RECTANGULAR) {
+        fprintf(stderr, "bench_sim: --xppaut writes the harmonic mesh stiffness only\n");
+        return 2;
+    }
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        perror(path);
+        return 1;
+    }
+    const gear_params *p = &m.p;
+    const gear_derived *d = &m.d;
+    fprintf(f, "# gear pair of gearsweep (MODEL.md §3-§6), written by scripts/bench_sim.c --xppaut\n");
+    fprintf(f, "par wm=%.17g, om=%.17g, ey=%.17g, km=%.17g, ek=%.17g\n", d->omega_m, d->Omega, m.e_y, p->mesh_k,
+            p->mesh_k_var);
+    fprintf(f, "par cb=%.17g, sb=%.17g, tb=%.17g, cc=%.17g, cs=%.17g\n", m.cos_beta, m.sin_beta, m.tan_beta, m.cc, m.cs);
+    fprintf(f, "par hy=%.17g, hz=%.17g, bb=%.17g, ca=%.17g, fa0=%.17g, tau=%.17g, dyn=%d\n", d->h_y, d->h_z, d->b_b,
+            m.c_a, m.F_a0, p->torque_fluct, m.axial_dynamic);
+    fprintf(f, "par mp=%.17g, mg=%.17g, me=%.17g, kr=%.17g, cr=%.17g, ka=%.17g, cz=%.17g\n", p->mass_pinion,
+            p->mass_gear, d->m_e, p->bearing_k_radial, p->bearing_c_radial, p->bearing_k_axial, p->bearing_c_axial);
+    fprintf(f, "par fx0=%.17g, fx1=%.17g\n", m.x_force0, m.x_force_fluct);
+    fputs("f(u,h)=if(u>h)then(u-h)else(if(u<(-h))then(u+h)else(0))\n"
+          "dely=yp-yg+x-ey*sin(wm*t)\n"
+          "delyr=vyp-vyg+vx-ey*wm*cos(wm*t)\n"
+          "delz=(zp-zg)-dely*tb\n"
+          "delzr=(vzp-vzg)-delyr*tb\n"
+          "kt=km*(1+ek*cos(wm*t))\n"
+          "fy=kt*cb*f(dely,hy)+cc*delyr\n"
+          "fz=kt*sb*f(delz,hz)+cs*delzr\n"
+          "fa=if(dyn>0)then(ca*fy)else(fa0*(1+tau*sin(om*t)))\n"
+          "yp'=vyp\nzp'=vzp\nyg'=vyg\nzg'=vzg\nx'=vx\n"
+          "vyp'=(-fy-cr*vyp-kr*f(yp,bb))/mp\n"
+          "vzp'=(-fz+fa-cz*vzp-ka*f(zp,bb))/mp\n"
+          "vyg'=(fy-cr*vyg-kr*f(yg,bb))/mg\n"
+          "vzg'=(fz-fa-cz*vzg-ka*f(zg,bb))/mg\n"
+          "vx'=(fx0+fx1*sin(om*t)-fy)/me\n",
+          f);
+    double t_from, t_to;
+    run_window(&cfg->run, d, &t_from, &t_to);
+    /* output every 1/64 mesh period over the window: the engine's sample grid */
+    fprintf(f, "@ total=%.17g, trans=%.17g, dt=%.17g, maxstor=%ld, bound=1e12\n", t_to, t_from,
+            d->mesh_period / 64.0, (long)((t_to - t_from) / (d->mesh_period / 64.0)) + 100);
+    fputs("done\n", f);
+    if (fclose(f) != 0) {
+        perror(path);
+        return 1;
+    }
+    return 0;
+}
+
+/* --only: one job of the engine or the floor on the case, its instructions alone collected. */
+static int only_one(const char *what, const char *case_name, int nsets, char **sets)
+{
+    char err[512];
+    gs_config cfg;
+    config_defaults(&cfg);
+    if (!strcmp(case_name, "bb0") && config_set(&cfg, "model", "bearing_clearance_um", "0", err, sizeof err) != GS_OK) {
+        fprintf(stderr, "bench_sim: %s\n", err);
+        return 1;
+    }
+    if (set_all(&cfg, nsets, sets)) return 2;
+    gear_model m;
+    if (model_init(&m, &cfg.model, err, sizeof err) != GS_OK) {
+        fprintf(stderr, "bench_sim: %s\n", err);
+        return 2;
+    }
+    long steps = 0, rejected = 0, rhs_evals = 0;
+    double t0 = 0, t1 = 0, c0 = 0, c1 = 0;
+    if (!strcmp(what, "engine")) {
+        integ_workspace *ws = NULL;
+        if (integ_workspace_create(&ws, err, sizeof err) != GS_OK) {
+            fprintf(stderr, "bench_sim: %s\n", err);
+            return 1;
+        }
+        const job_options jopt = {0, 0.0};
+        job_output out;
+        /* a first job, not counted, as the first of a sweep's thread: its FFTW plan and
+         * solver memory are made once, then reused, as in the median of bench_sim's runs */
+        if (job_run(ws, &cfg, NULL, &jopt, &out) != GS_OK) {
+            fprintf(stderr, "bench_sim: job failed: %s\n", out.message);
+            job_output_free(&out);
+            integ_workspace_free(ws);
+            return 1;
+        }
+        job_output_free(&out);
+        t0 = now_s(), c0 = cpu_s();
+        CALLGRIND_TOGGLE_COLLECT;
+        gs_status st = job_run(ws, &cfg, NULL, &jopt, &out);
+        CALLGRIND_TOGGLE_COLLECT;
+        c1 = cpu_s(), t1 = now_s();
+        integ_workspace_free(ws);
+        if (st != GS_OK) {
+            fprintf(stderr, "bench_sim: job failed: %s\n", out.message);
+            job_output_free(&out);
+            return 1;
+        }
+        steps = out.stats.steps;
+        rejected = out.stats.rejected;
+        rhs_evals = out.stats.rhs_evals;
+        job_output_free(&out);
+    } else if (!strcmp(what, "floor")) {
+        double t_from, t_to;
+        run_window(&cfg.run, &m.d, &t_from, &t_to);
+        t0 = now_s(), c0 = cpu_s();
+        CALLGRIND_TOGGLE_COLLECT;
+        const plain_result pr = plain_dp5(&m, &cfg.run, t_from, t_to);
+        CALLGRIND_TOGGLE_COLLECT;
+        c1 = cpu_s(), t1 = now_s();
+        if (!pr.ok) {
+            fprintf(stderr, "bench_sim: plain DP5 diverged\n");
+            return 1;
+        }
+        steps = pr.steps;
+        rejected = pr.rejected;
+        rhs_evals = pr.rhs_evals;
+    } else {
+        fprintf(stderr, "bench_sim: --only %s: engine or floor\n", what);
+        return 2;
+    }
+    printf("%s,%s,%ld,%ld,%ld,%.6f,%.6f\n", case_name, what, steps, rejected, rhs_evals, t1 - t0, c1 - c0);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     int reps = 5, engine_only = 0, core_only = 0, nsets = 0;
-    const char *csv = NULL;
+    const char *csv = NULL, *only = NULL, *only_case = "bb0", *xppaut = NULL;
     char *sets[MAX_SETS];
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--reps") && i + 1 < argc)
@@ -397,11 +540,31 @@ int main(int argc, char **argv)
             engine_only = 1;
         else if (!strcmp(argv[i], "--core"))
             core_only = 1;
+        else if (!strcmp(argv[i], "--only") && i + 1 < argc)
+            only = argv[++i];
+        else if (!strcmp(argv[i], "--case") && i + 1 < argc)
+            only_case = argv[++i];
+        else if (!strcmp(argv[i], "--xppaut") && i + 1 < argc)
+            xppaut = argv[++i];
         else {
-            fprintf(stderr, "usage: bench_sim [--reps N] [--csv FILE] [--set KEY=VALUE]... [--engine-only | --core]\n");
+            fprintf(stderr, "usage: bench_sim [--reps N] [--csv FILE] [--set KEY=VALUE]... [--engine-only | --core]\n"
+                            "       bench_sim --only engine|floor [--case base|bb0] [--set KEY=VALUE]...\n"
+                            "       bench_sim --xppaut FILE [--case base|bb0] [--set KEY=VALUE]...\n");
             return 2;
         }
     }
+    if (xppaut) {
+        char err[512];
+        gs_config cfg;
+        config_defaults(&cfg);
+        if (!strcmp(only_case, "bb0") && config_set(&cfg, "model", "bearing_clearance_um", "0", err, sizeof err) != GS_OK) {
+            fprintf(stderr, "bench_sim: %s\n", err);
+            return 1;
+        }
+        if (set_all(&cfg, nsets, sets)) return 2;
+        return write_xppaut(xppaut, &cfg);
+    }
+    if (only) return only_one(only, only_case, nsets, sets);
     if (reps < 1) reps = 1;
 
     char err[512];

@@ -24,23 +24,31 @@
 # record_periods = 64, lyapunov = 1, once), and with --baseline BIN the same speed.ini run
 # by another build's gearsweep BIN (e.g. main's, before the verdict) beside l0 and l1.
 #
-# Usage: scripts/bench_sweep.sh [--reps N] [--csv FILE] [--keep] [--speeds A:B:S] [--chaos [--baseline BIN]]
+# --sundials runs instead the overnight configuration (speed.ini as is: transient = auto,
+# λ₁ on, -j 2, the same 73 speeds) with the program on Debian's SUNDIALS
+# (build/debian-sundials/gearsweep, built here) and on make sundials' build
+# (build/gearsweep), and with --baseline BIN that program too (e.g. main's before); --reps
+# repeats, rotated; writes results/bench/sundials_sweep.csv unless --csv: the medians,
+# their ratios, and whether the summaries are byte-identical.
+#
+# Usage: scripts/bench_sweep.sh [--reps N] [--csv FILE] [--keep] [--speeds A:B:S] [--chaos | --sundials] [--baseline BIN]
 #   --reps N   repeats of each configuration (default 3, ~3 min each on 2 idle cores)
 #   --keep     keep the run directories (their path is printed)
 #   --speeds   another speed axis (default 400:4000:50), e.g. a quick check of the script
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-reps=3 csv=results/bench/sweep.csv keep=0 speeds=400:4000:50 chaos=0 baseline=
+reps=3 csv=results/bench/sweep.csv keep=0 speeds=400:4000:50 chaos=0 sundials=0 baseline=
 while [ $# -gt 0 ]; do
   case $1 in
     --chaos) chaos=1; [ "$csv" != results/bench/sweep.csv ] || csv=results/bench/chaos.csv; shift ;;
+    --sundials) sundials=1; [ "$csv" != results/bench/sweep.csv ] || csv=results/bench/sundials_sweep.csv; shift ;;
     --baseline) baseline=$2; shift 2 ;;
     --reps) reps=$2; shift 2 ;;
     --csv) csv=$2; shift 2 ;;
     --keep) keep=1; shift ;;
     --speeds) speeds=$2; shift 2 ;;
-    *) echo "usage: scripts/bench_sweep.sh [--reps N] [--csv FILE] [--keep] [--speeds A:B:S] [--chaos [--baseline BIN]]" >&2; exit 2 ;;
+    *) echo "usage: scripts/bench_sweep.sh [--reps N] [--csv FILE] [--keep] [--speeds A:B:S] [--chaos | --sundials] [--baseline BIN]" >&2; exit 2 ;;
   esac
 done
 case $reps in ''|*[!0-9]*|0) echo "bench_sweep: --reps needs a positive integer" >&2; exit 2 ;; esac
@@ -115,6 +123,48 @@ if [ "$chaos" = 1 ]; then
   timed_run reference "$tmp/reference.ini" 0 "$gs"
   mkdir -p "$(dirname "$csv")"
   "$py" scripts/bench_chaos.py "$tmp" "$csv"
+  [ "$keep" = 1 ] && echo "bench_sweep: run directories kept in $tmp" >&2
+  exit 0
+fi
+
+if [ "$sundials" = 1 ]; then
+  [ -e build/sundials/gearsweep-sundials.txt ] || make -s sundials > /dev/null
+  make -s -j"$(nproc)" BUILD=build/debian-sundials SUNDIALS_DIR= build/debian-sundials/gearsweep
+  cp sweeps/speed.ini "$tmp/overnight.ini"
+  set_key "$tmp/overnight.ini" sweep speed_rpm "$speeds"
+  declare -A bins=([debian]=build/debian-sundials/gearsweep [optimised]=$gs)
+  names=(debian optimised)
+  [ -z "$baseline" ] || { bins[baseline]=$baseline; names+=(baseline); }
+  echo "config,rep,wall_s,cpu_s,load1" > "$tmp/runs.csv"
+  for ((r = 0; r < reps; r++)); do
+    for ((i = 0; i < ${#names[@]}; i++)); do
+      name=${names[$(((i + r) % ${#names[@]}))]}
+      timed_run "$name" "$tmp/overnight.ini" "$r" "${bins[$name]}"
+    done
+  done
+  mkdir -p "$(dirname "$csv")"
+  "$py" - "$tmp" "$csv" "$reps" "${names[@]}" <<'PY'
+import csv, hashlib, os, statistics, sys
+tmp, out, reps, names = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4:]
+rows = list(csv.DictReader(open(os.path.join(tmp, "runs.csv"))))
+md5 = lambda name: hashlib.md5(open(os.path.join(tmp, "%s_r0" % name, "summary.csv"), "rb").read()).hexdigest()
+res = {}
+for n in names:
+    sel = [r for r in rows if r["config"] == n]
+    res[n] = (statistics.median(float(r["wall_s"]) for r in sel), statistics.median(float(r["cpu_s"]) for r in sel),
+              statistics.median(float(r["load1"]) for r in sel), " ".join(r["wall_s"] for r in sel))
+with open(out, "w", newline="") as fh:
+    w = csv.writer(fh)
+    w.writerow(["run", "reps", "wall_median_s", "cpu_median_s", "wall_over_debian", "cpu_over_debian",
+                "wall_over_baseline", "cpu_over_baseline", "summary_as_debian", "load1_median", "walls"])
+    for n in names:
+        wall, cpu, load, walls = res[n]
+        b = res.get("baseline")
+        w.writerow([n, reps, "%.2f" % wall, "%.2f" % cpu, "%.3f" % (wall / res["debian"][0]), "%.3f" % (cpu / res["debian"][1]),
+                    "%.3f" % (wall / b[0]) if b else "", "%.3f" % (cpu / b[1]) if b else "",
+                    "yes" if md5(n) == md5("debian") else "no", "%.2f" % load, walls])
+print(open(out).read())
+PY
   [ "$keep" = 1 ] && echo "bench_sweep: run directories kept in $tmp" >&2
   exit 0
 fi

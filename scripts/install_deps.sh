@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Install the Debian packages gearsweep builds, tests and plots with — only those missing.
-# Usage: scripts/install_deps.sh [build|test|plot|slurm|fuzz|sundials]...   (default: build)
+# Usage: scripts/install_deps.sh [build|test|plot|slurm|fuzz|sundials|bench]...   (default: build)
 # A Python package counts as present only when /usr/bin/python3 imports its module (the
 # scripts and tests run that interpreter); dpkg's word alone is not enough.
 set -euo pipefail
@@ -13,7 +13,8 @@ for group in "${@:-build}"; do
     slurm) want+=(slurm-wlm munge python3) ;;
     fuzz) want+=(clang libclang-rt-14-dev) ;;
     sundials) want+=(cmake dpkg-dev xz-utils) ;;
-    *) echo "install_deps.sh: unknown group '$group' (build, test, plot, slurm, fuzz, sundials)" >&2; exit 2 ;;
+    bench) want+=(valgrind xppaut python3-numpy) ;;
+    *) echo "install_deps.sh: unknown group '$group' (build, test, plot, slurm, fuzz, sundials, bench)" >&2; exit 2 ;;
   esac
 done
 py=/usr/bin/python3
