@@ -71,8 +71,9 @@ $(BUILD)/tests/%: tests/%.c $(BUILD)/libgearsweep.a | $(BUILD)/tests
 $(BUILD)/tests:
 	mkdir -p $@
 
-# Single-job benchmarks: the integrator (scripts/bench.sh) and the Lyapunov exponents' cost (scripts/bench_lyapunov.sh).
-bench: $(BUILD)/bench_sim $(BUILD)/bench_lyapunov
+# Single-job benchmarks: the integrator (scripts/bench.sh), the Lyapunov exponents' cost
+# (scripts/bench_lyapunov.sh) and one shooting Newton iteration's (scripts/bench_shoot.sh).
+bench: $(BUILD)/bench_sim $(BUILD)/bench_lyapunov $(BUILD)/bench_shoot
 
 $(BUILD)/bench_sim: scripts/bench_sim.c $(BUILD)/libgearsweep.a
 	$(CC) $(CFLAGS) -MMD -MP $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
@@ -87,7 +88,7 @@ FUZZ_CFLAGS  := -std=c11 -D_GNU_SOURCE -Wall -Wextra -Iinclude -g -O1 -fno-omit-
                 -fsanitize=address,undefined -fno-sanitize-recover=undefined
 FUZZ_TARGETS := journal spec
 FUZZ_SRC_journal := journal status
-FUZZ_SRC_spec    := plan basins spec params status
+FUZZ_SRC_spec    := plan basins spec params numtext status
 FUZZ_REPLAY := $(FUZZ_TARGETS:%=$(BUILD)/fuzz/replay_%)
 
 $(BUILD)/fuzz/obj/%.o: src/%.c | $(BUILD)/fuzz/obj
@@ -125,6 +126,10 @@ fuzz-ci:
 fuzz-cc:
 	@command -v $(FUZZ_CC) > /dev/null || { echo "make fuzz: $(FUZZ_CC) not found (Debian: apt-get install clang libclang-rt-14-dev)" >&2; exit 2; }
 
+# What one Newton iteration of shooting costs against one period's integration; scripts/bench_shoot.sh runs it.
+$(BUILD)/bench_shoot: scripts/bench_shoot.c $(BUILD)/libgearsweep.a
+	$(CC) $(CFLAGS) -MMD -MP $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
+
 # What the Lyapunov exponents cost against the job's integration; scripts/bench_lyapunov.sh runs it.
 $(BUILD)/bench_lyapunov: scripts/bench_lyapunov.c $(BUILD)/libgearsweep.a
 	$(CC) $(CFLAGS) -MMD -MP $< $(BUILD)/libgearsweep.a $(LDLIBS) -o $@
@@ -136,22 +141,35 @@ deps:
 test-deps:
 	scripts/install_deps.sh build test
 
-# The README's test command: every unit and CLI test, then the same under ASan + UBSan, on
-# the optimised SUNDIALS (make sundials: about a minute once, and every test's integration
-# about 1.4x faster).
+# Tests in two tiers (tests/README.md), run JOBS at once (default: one per CPU).
+# check: the fast tier.  check-slow: the slow tier (the statistical tests at full size).
+# test, the README's command: the optimised SUNDIALS first (make sundials: built once into
+# build/sundials and kept there), then both tiers in one plain pass (each test once, a test
+# of both tiers at its slow size), then the fast tier under ASan + UBSan, all linked with it.
 test: test-deps
 	$(MAKE) sundials
-	$(MAKE) check
+	$(MAKE) check-all
 	$(MAKE) check-sanitize
 
-# Debian's SUNDIALS and the optimised one give byte-identical results on the reference runs
-# (tests/sundials/builds.sh: builds the program against both; not part of test).
-test-sundials: test-deps
-	$(MAKE) sundials
-	tests/sundials/builds.sh
+TEST_PROGRAMS := $(BUILD)/gearsweep $(TEST_BIN) $(FUZZ_REPLAY)
+check: $(TEST_PROGRAMS)
+	scripts/run_tests.sh -t fast $(BUILD)
 
-check: $(BUILD)/gearsweep $(TEST_BIN) $(FUZZ_REPLAY)
-	scripts/run_tests.sh $(BUILD)
+check-slow: $(TEST_PROGRAMS)
+	scripts/run_tests.sh -t slow $(BUILD)
+
+check-all: $(TEST_PROGRAMS)
+	scripts/run_tests.sh -t all $(BUILD)
+
+# The tests that need root, the network and minutes (scripts/fresh_check.sh interrupted;
+# the results on Debian's SUNDIALS against the optimised one's); CI runs them.
+check-ci:
+	scripts/run_tests.sh -t ci $(BUILD)
+
+# Debian's SUNDIALS and the optimised one give byte-identical results on the reference runs
+# (tests/test_sundials_builds.sh, of the ci tier: it builds the program against both).
+test-sundials: test-deps
+	scripts/run_tests.sh $(BUILD) test_sundials_builds
 
 # The scripts/slurm/ files on a one-node SLURM cluster that the test starts on this host, as
 # root, under a temporary directory (installs slurm-wlm and munge if missing); not part of test.
@@ -164,22 +182,22 @@ check-sanitize:
 	$(MAKE) BUILD=build/sanitize CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
 	    GS_SANITIZE=1 check
 
-# Regenerate the README's parameter table from the program.
+# Regenerate the generated parts of the docs from their sources: sweeps/README.md's parameter
+# table and scripts/params.json (the key table the scripts read) from the program,
+# results/hbm/README.md's bifurcation paragraph from results/hbm/bifurcations.md.
 readme: $(BUILD)/gearsweep
 	scripts/update_readme.sh $(BUILD)/gearsweep
 
-# The README's first command: set up (with the plotting packages), build, run the smoke sweep
-# and show its table and the paths of its bifurcation diagram and amplitude curve.
+# The README's first command: set up (with the plotting packages), build, then
+# scripts/demo.sh: run sweeps/demo.ini (400–4000 r/min, up and down, λ₁) with its progress,
+# show its speed ranges by dynamics and period and the paths of its bifurcation diagram
+# (λ₁ under it) and amplitude curves.
 demo:
-	scripts/install_deps.sh build plot
-	$(MAKE) $(BUILD)/gearsweep
-	rm -rf $(BUILD)/demo
-	$(BUILD)/gearsweep run sweeps/smoke.ini -o $(BUILD)/demo
-	@echo; echo "== $(BUILD)/demo/summary.csv: sweeps/smoke.ini (speed x bearing clearance)"
-	@scripts/summary_table.py $(BUILD)/demo/summary.csv
-	@echo; echo "== figures of the same sweep (scripts/plot.py; make plot RUN=$(BUILD)/demo draws them all)"
-	@/usr/bin/python3 scripts/plot.py bifurcation $(BUILD)/demo
-	@/usr/bin/python3 scripts/plot.py amplitude $(BUILD)/demo
+	@echo "== demo: installing the Debian packages that are missing (scripts/install_deps.sh build plot)"
+	@scripts/install_deps.sh build plot
+	@echo "== demo: building $(BUILD)/gearsweep"
+	@$(MAKE) --no-print-directory $(BUILD)/gearsweep
+	@scripts/demo.sh $(BUILD)/gearsweep $(BUILD)/demo
 
 # Figures of a result directory (sim, run or hbm): make plot RUN=DIR [PLOT_KIND=bifurcation]
 # [PLOT_ARGS='--coord z_p'].  Installs python3-numpy and python3-matplotlib if missing.
@@ -215,4 +233,4 @@ clean:
 
 FORCE:
 
-.PHONY: all sundials FORCE clean install uninstall readme demo deps test-deps test test-sundials test-slurm check check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc
+.PHONY: all sundials FORCE clean install uninstall readme demo deps test-deps test test-sundials test-slurm check check-slow check-all check-ci check-sanitize bench plot paper fuzz fuzz-ci fuzz-cc

@@ -4,7 +4,7 @@
  * Every user-facing key lives in one table (name, section, unit, default, range, help).
  * Values are held in SI inside gs_config; the table's `scale` converts the user's unit
  * (μm, mm, deg, r/min) to SI.  The table drives INI parsing, --set, validation, the
- * `params` listing and the README's parameter table, so none of them can drift.
+ * `params` listing and sweeps/README.md's parameter table, so none of them can drift.
  */
 #ifndef GS_PARAMS_H
 #define GS_PARAMS_H
@@ -77,7 +77,9 @@ typedef struct {
     double aperiodic_periods;  /* transient = auto: window of a job that does not repeat, common periods */
     double aperiodic_rtol;     /* its relative tolerance (at least rtol; 0: rtol) */
     int lyapunov;              /* k largest Lyapunov exponents after the job (0: none) */
-    double lyapunov_periods;   /* their averaging length, stroboscopic periods */
+    double lyapunov_periods;   /* their averaging length at least, stroboscopic periods */
+    double lyapunov_min_s, lyapunov_max_s; /* ... at least, at most (s) */
+    double lyapunov_err_abs, lyapunov_err_rel; /* the target of λ₁'s standard error (1/s, relative) */
     double lyapunov_rtol;      /* their integration's relative tolerance (at least rtol; 0: rtol) */
 } run_options;
 
@@ -102,11 +104,45 @@ typedef struct {
 /* The [model] keys `param` can name (NULL-terminated). */
 extern const char *const hbm_param_names[];
 
+/* Keys of the [shoot] section (periodic orbits by shooting and their continuation:
+ * include/shoot.h, continuation.h, branches.h, bifcurves.h). */
+typedef enum { SHOOT_START_TRANSIENT = 0, SHOOT_START_RECURRENCE = 1, SHOOT_START_HBM = 2 } shoot_start_mode;
+typedef enum { SHOOT_DIR_BOTH = 0, SHOOT_DIR_UP = 1, SHOOT_DIR_DOWN = 2 } shoot_direction;
+typedef struct {
+    int period;                /* p, common periods */
+    int segments;              /* per period; 0: auto */
+    int param;                 /* continuation parameter: index into shoot_param_names */
+    double from, to;           /* its bounds, user unit; NaN: one point at the [model] value */
+    int direction;             /* shoot_direction from the [model] value */
+    double step;               /* first step, user units (0: 1/100 of the range) */
+    int max_points;            /* points per direction of a branch at most */
+    double locate_tol;         /* bifurcations located to this, user units (0: 1e-6 of the range) */
+    double rtol;               /* the flows' relative tolerance */
+    double tol;                /* Newton tolerance on the scaled residual */
+    int max_iters;             /* Newton iterations at most */
+    int start;                 /* shoot_start_mode */
+    int recurrence_periods;    /* start = recurrence: common periods searched */
+    int doublings;             /* branch switching at period doublings, levels */
+    int curve_param;           /* second parameter of the bifurcation curves: index into shoot_curve_names (0: none) */
+    double curve_from, curve_to, curve_step; /* its values, user unit */
+    int curve_refine;          /* bisections of each turn of a curve in curve_param */
+} shoot_settings;
+/* The [model] keys shoot.param can name (every real one; NULL-terminated), and those of
+ * shoot.curve_param: "none", then the same. */
+extern const char *const shoot_param_names[];
+extern const char *const shoot_curve_names[];
+
 typedef struct {
     gear_params model;
     run_options run;
     hbm_options hbm;
+    shoot_settings shoot;
 } gs_config;
+
+/* The sections of gs_config's keys, in table order (NULL-terminated). */
+extern const char *const config_sections[];
+/* 1 when section holds keys of the table. */
+int config_is_section(const char *section);
 
 typedef enum { KEY_REAL, KEY_INT, KEY_ENUM, KEY_BOOL } key_type;
 
@@ -146,14 +182,30 @@ void config_defaults(gs_config *c);
 gs_status config_set(gs_config *c, const char *section, const char *name,
                      const char *value, char *err, size_t errlen);
 
-/* The key's current value in user units, formatted (%.10g, or the enum's name). */
+/* The key's current value in user units, formatted: the enum's name, or the shortest of
+ * %.10g … %.17g that config_set would turn into the value held (%.10g for any value given
+ * with at most 10 digits). */
 void config_format(const gs_config *c, const config_key *k, char *buf, size_t n);
 /* The key's current value in user units (ENUM/BOOL: index). */
 double config_get_user(const gs_config *c, const config_key *k);
+/* The key's value as held (SI; ENUM/BOOL: index): equal for two texts exactly when they
+ * configure the same. */
+double config_get_stored(const gs_config *c, const config_key *k);
+
+/* What one job may keep: stroboscopic points of its window (each a row of poincare.npy and
+ * of its journal record), and time-history samples (sim, keep_timeseries). */
+enum { RUN_MAX_POINCARE = 10000000, RUN_MAX_SAMPLES = 50000000 };
 
 /* Checks that involve more than one key (teeth, window, contact ratio for the
- * rectangular stiffness). err: "KEY: what is wrong". */
+ * rectangular stiffness), and every length against what it allocates or runs: the
+ * window's stroboscopic points (RUN_MAX_POINCARE), the integration's mesh periods and the
+ * Lyapunov exponents' intervals (at least one step each, against max_steps).
+ * err: "KEY: what is wrong". */
 gs_status config_validate(const gs_config *c, char *err, size_t errlen);
+
+/* The time history of a job's window (sim, a kept job of a sweep): at most RUN_MAX_SAMPLES
+ * samples at samples_per_period. */
+gs_status config_check_timeseries(const gs_config *c, char *err, size_t errlen);
 
 /* Derived quantities of MODEL.md §2 and §4. */
 typedef struct {

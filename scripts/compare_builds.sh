@@ -16,7 +16,7 @@
 # differs (named), 2 on bad usage.
 #
 # Usage: scripts/compare_builds.sh [--full] BIN_A BIN_B
-#   e.g. Debian's SUNDIALS against the optimised one (tests/sundials_builds.sh), or a
+#   e.g. Debian's SUNDIALS against the optimised one (tests/test_sundials_builds.sh), or a
 #   change of the engine against the build before it.
 set -euo pipefail
 cd "$(dirname "$0")/.."

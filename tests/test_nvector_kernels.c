@@ -13,6 +13,7 @@
  * are compared with memcmp.  The error weights and the finiteness test, which have no
  * single SUNDIALS counterpart, are compared with SUNDIALS' own sequence of operations
  * and with the C expression they stand for.
+ * tier: fast
  */
 #include <float.h>
 #include <stdlib.h>
