@@ -20,7 +20,7 @@ SUNDIALS_LIBDIR := $(patsubst %/,%,$(dir $(firstword $(foreach d,lib64 lib lib/$
 SUNDIALS_INC    := $(if $(filter /usr,$(SUNDIALS_PREFIX)),,-I$(SUNDIALS_PREFIX)/include)
 SUNDIALS_LDFLAGS := $(if $(SUNDIALS_LIBDIR),-L$(SUNDIALS_LIBDIR) -Wl$(comma)-rpath$(comma)$(SUNDIALS_LIBDIR))
 else
-SUNDIALS_LIBDIR := $(patsubst %/,%,$(dir $(realpath $(shell $(CC) -print-file-name=libsundials_arkode.so))))
+SUNDIALS_LIBDIR := $(patsubst %/,%,$(dir $(realpath $(shell $(CC) -print-file-name=libsundials_arkode.so 2>/dev/null))))
 endif
 
 override CFLAGS += -std=c11 -D_GNU_SOURCE -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -fopenmp -Iinclude \

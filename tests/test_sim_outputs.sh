@@ -67,7 +67,9 @@ version = subprocess.run([sys.argv[3], "--version"], capture_output=True, text=T
 for m, cmd in ((sim, "sim"), (hbm, "hbm")):
     assert m["program"] == "gearsweep" and m["command"] == cmd and m["version"] == version, m
     assert (" %s " % cmd) in m["command_line"], m["command_line"]
-    assert set(m["parameters"]) == {"model", "run", "hbm"}, m["parameters"].keys()
+    assert set(m["parameters"]) == {"model", "run", "hbm", "shoot"}, m["parameters"].keys()
+# the SUNDIALS the process ran on (test_sundials_info.sh checks it against the loader's)
+assert sim["sundials"]["version"] and hbm["sundials"] == sim["sundials"], (sim["sundials"], hbm.get("sundials"))
 assert sim["parameters"]["model"]["speed_rpm"] == 1200 and sim["given"]["speed_rpm"] == 1200, sim["given"]
 assert sim["parameters"]["run"]["t_end"] == 0.05 and sim["set"][-1] == "speed_rpm=1200", sim["set"]
 assert "te_um" not in sim["given"] and sim["parameters"]["model"]["te_um"] == 20
