@@ -77,7 +77,8 @@ ok "counts in words: $(cat "$T/err")"
 # sim with transient = auto says whether it settled, from when, and the period found
 "$G" sim --set torque_fluct=0 --set bearing_clearance_um=0 --set transient=auto --set record_periods=4 \
   -o "$T/auto" > "$T/out" || fail "sim transient = auto"
-grep -qE "transient = auto +settled: window from t = [0-9.e-]+ s .*period 1 at the" "$T/out" ||
+grep -qE "transient = auto +settled: window from t = [0-9.e-]+ s " "$T/out" &&
+  grep -qE "^  window +period 1 at the [0-9.e-]+ s stroboscope" "$T/out" ||
   fail "sim auto, settled: $(cat "$T/out")"
 "$G" sim --set transient=auto --set record_periods=2 --set t_end=0.05 -o "$T/auto2" > "$T/out" || fail "sim auto 2"
 grep -qF "not settled before t_end = 0.05 s" "$T/out" || fail "sim auto, not settled: $(cat "$T/out")"

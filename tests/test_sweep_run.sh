@@ -77,7 +77,7 @@ same "$T/m1" "$T/m2" summary.csv poincare.npy
 ok "method axis: -j 1 and -j 2 byte-identical"
 
 # a job that fails (step limit) gets its status and message; the others go on
-printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 20\nrecord_periods = 10\n[sweep]\nmax_steps = 1e8, 50\nspeed_rpm = 900, 1000\n' > "$T/f.ini"
+printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 20\nrecord_periods = 10\nlyapunov = 0\n[sweep]\nmax_steps = 1e8, 50\nspeed_rpm = 900, 1000\n' > "$T/f.ini"
 "$G" run "$T/f.ini" -o "$T/f" -j 2 2> "$T/f.err"; rc=$?
 [ $rc -eq 3 ] || fail "a sweep with failed jobs must finish and exit 3, got $rc"
 [ "$(tail -n +2 "$T/f/summary.csv" | cut -d, -f4 | tr '\n' ' ')" = "ok ok step_limit step_limit " ] ||

@@ -37,7 +37,7 @@ done
 ok "gaps, overlaps, different specs and shard mix-ups refused"
 
 # shards holding failed jobs: each shard and the merge finish, and exit 3 like one run
-printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 20\nrecord_periods = 10\n[sweep]\nmax_steps = 1e8, 50\nspeed_rpm = 900, 1000\n' > "$T/f.ini"
+printf '[model]\ntorque_fluct = 0\n[run]\ntransient_periods = 20\nrecord_periods = 10\nlyapunov = 0\n[sweep]\nmax_steps = 1e8, 50\nspeed_rpm = 900, 1000\n' > "$T/f.ini"
 for k in 1 2; do
   "$G" run "$T/f.ini" -o "$T/f.s$k" --shard $k/2 -j 1 --quiet; rc=$?
   [ $rc -eq 3 ] || fail "shard $k/2 with a failed job: exit $rc, expected 3"

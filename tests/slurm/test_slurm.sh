@@ -207,6 +207,7 @@ torque_fluct = 0
 [run]
 transient_periods = 20
 record_periods = 10
+lyapunov = 0
 [sweep]
 speed_rpm = 800, 900, 1000, 1100
 max_steps = 1e8, 1e8, 50, 1e8
