@@ -451,17 +451,25 @@ static int write_xppaut(const char *path, const gs_config *cfg)
     return 0;
 }
 
+/* The defaults of the case (bb0: b_b = 0), then the --set keys: 0, or the exit status. */
+static int case_config(gs_config *cfg, const char *case_name, int nsets, char **sets)
+{
+    char err[512];
+    config_defaults(cfg);
+    if (!strcmp(case_name, "bb0") && config_set(cfg, "model", "bearing_clearance_um", "0", err, sizeof err) != GS_OK) {
+        fprintf(stderr, "bench_sim: %s\n", err);
+        return 1;
+    }
+    return set_all(cfg, nsets, sets) ? 2 : 0;
+}
+
 /* --only: one job of the engine or the floor on the case, its instructions alone collected. */
 static int only_one(const char *what, const char *case_name, int nsets, char **sets)
 {
     char err[512];
     gs_config cfg;
-    config_defaults(&cfg);
-    if (!strcmp(case_name, "bb0") && config_set(&cfg, "model", "bearing_clearance_um", "0", err, sizeof err) != GS_OK) {
-        fprintf(stderr, "bench_sim: %s\n", err);
-        return 1;
-    }
-    if (set_all(&cfg, nsets, sets)) return 2;
+    int rc = case_config(&cfg, case_name, nsets, sets);
+    if (rc) return rc;
     gear_model m;
     if (model_init(&m, &cfg.model, err, sizeof err) != GS_OK) {
         fprintf(stderr, "bench_sim: %s\n", err);
@@ -554,15 +562,9 @@ int main(int argc, char **argv)
         }
     }
     if (xppaut) {
-        char err[512];
         gs_config cfg;
-        config_defaults(&cfg);
-        if (!strcmp(only_case, "bb0") && config_set(&cfg, "model", "bearing_clearance_um", "0", err, sizeof err) != GS_OK) {
-            fprintf(stderr, "bench_sim: %s\n", err);
-            return 1;
-        }
-        if (set_all(&cfg, nsets, sets)) return 2;
-        return write_xppaut(xppaut, &cfg);
+        int rc = case_config(&cfg, only_case, nsets, sets);
+        return rc ? rc : write_xppaut(xppaut, &cfg);
     }
     if (only) return only_one(only, only_case, nsets, sets);
     if (reps < 1) reps = 1;

@@ -21,11 +21,17 @@
 # with /usr/bin/time, rotated as above; the largest difference of y_p from gearsweep's over
 # the window's samples, relative to p2p(y_p), says that both solve the same problem.
 #
+# With --baseline BIN (another build's gearsweep, e.g. main's before the engine's cuts) and
+# callgrind on: the instructions of the whole `sim` process of the same job (b_b = 0,
+# atol_um = 1e-6, and the defaults) by BIN, by the engine on Debian's SUNDIALS and on the
+# optimised one, in results/bench/sundials_sim_instructions.csv: what the engine's own cuts
+# and the optimised SUNDIALS each save, at equal work (the same steps).
+#
 # Then (unless --no-sweep) scripts/bench_sweep.sh --sundials: the 73-speed overnight
 # configuration on both builds (and --baseline BIN).
 #
-# Writes results/bench/sundials_job.csv and results/bench/peer.csv (and sundials_sweep.csv)
-# and prints them.  Wall times on a shared machine are noisy: the CPU times and the
+# Writes results/bench/sundials_job.csv and results/bench/peer.csv (and sundials_sweep.csv,
+# sundials_sim_instructions.csv) and prints them.  Wall times on a shared machine are noisy: the CPU times and the
 # instruction counts are the repeatable columns.
 #
 # Usage: scripts/bench_sundials.sh [--reps N] [--no-callgrind] [--no-peer] [--no-sweep]
@@ -87,6 +93,29 @@ if [ "$callgrind" = 1 ]; then
   done
 fi
 
+# the whole sim process of the job under callgrind, by the baseline and by both builds
+if [ "$callgrind" = 1 ] && [ -n "$baseline" ]; then
+  echo "run,weights,instructions,instr_over_baseline" > results/bench/sundials_sim_instructions.csv
+  for w in floor defaults; do
+    set_w=(--set bearing_clearance_um=0)
+    [ "$w" = floor ] && set_w+=(--set atol_um=1e-6)
+    base=
+    for x in baseline debian optimised; do
+      bin=build/gearsweep
+      [ "$x" = debian ] && bin=build/debian-sundials/gearsweep
+      [ "$x" = baseline ] && bin=$baseline
+      rm -rf "$tmp/cg_sim"
+      valgrind --tool=callgrind --callgrind-out-file="$tmp/cg.out" "$bin" sim "${set_w[@]}" -o "$tmp/cg_sim" \
+        > /dev/null 2> "$tmp/cg.err" || { cat "$tmp/cg.err" >&2; exit 1; }
+      ir=$(sed -n 's/.*Collected : \([0-9]*\).*/\1/p' "$tmp/cg.err")
+      [ -n "$base" ] || base=$ir
+      echo "$x,$w,$ir,$(awk -v a="$ir" -v b="$base" 'BEGIN { printf "%.3f", a / b }')" >> results/bench/sundials_sim_instructions.csv
+    done
+  done
+  echo "== results/bench/sundials_sim_instructions.csv (the whole sim process; baseline $baseline)"
+  cat results/bench/sundials_sim_instructions.csv
+fi
+
 if [ "$peer" = 1 ]; then
   build/bench_sim --xppaut "$tmp/job.ode" --case bb0 --set atol_um=1e-6
   for m in cvode 5dp; do
@@ -121,6 +150,13 @@ tmp, reps = sys.argv[1], int(sys.argv[2])
 rows = list(csv.DictReader(open(os.path.join(tmp, "jobs.csv"))))
 ir = {(r["weights"], r["who"]): int(r["instructions"]) for r in csv.DictReader(open(os.path.join(tmp, "ir.csv")))}
 med = lambda xs: statistics.median(xs)
+def write(path, rows, title):   # the CSV, then printed
+    with open(path, "w", newline="") as fh:
+        wr = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        wr.writeheader()
+        wr.writerows(rows)
+    print("== %s (%s)" % (path, title))
+    print(open(path).read())
 out = []
 for w in ("floor", "defaults"):
     m = {}
@@ -136,12 +172,7 @@ for w in ("floor", "defaults"):
                     "cpu_over_debian": "%.3f" % (x["cpu"] / m["debian"]["cpu"]),
                     "instructions": x["ir"] or "",
                     "instr_over_floor": "%.3f" % (x["ir"] / f["ir"]) if x["ir"] and f["ir"] else ""})
-with open("results/bench/sundials_job.csv", "w", newline="") as fh:
-    wr = csv.DictWriter(fh, fieldnames=list(out[0]))
-    wr.writeheader()
-    wr.writerows(out)
-print("== results/bench/sundials_job.csv (one job, b_b = 0, 1000 r/min, 0-3 s; medians of %d)" % reps)
-print(open("results/bench/sundials_job.csv").read())
+write("results/bench/sundials_job.csv", out, "one job, b_b = 0, 1000 r/min, 0-3 s; medians of %d" % reps)
 pp = os.path.join(tmp, "peer.csv")
 if os.path.exists(pp):
     import numpy as np
@@ -162,12 +193,7 @@ if os.path.exists(pp):
         out.append({"peer": name, "weights": w, "reps": reps, "wall_median_s": "%.3f" % med([float(r["wall_s"]) for r in sel]),
                     "cpu_median_s": "%.3f" % cpu, "cpu_over_gearsweep": "%.2f" % (cpu / base),
                     "max_dy_p_over_p2p": "%.2e" % dev("xpp_" + name[7:]) if name.startswith("xppaut") else ""})
-    with open("results/bench/peer.csv", "w", newline="") as fh:
-        wr = csv.DictWriter(fh, fieldnames=list(out[0]))
-        wr.writeheader()
-        wr.writerows(out)
-    print("== results/bench/peer.csv (the same job, whole processes; medians of %d)" % reps)
-    print(open("results/bench/peer.csv").read())
+    write("results/bench/peer.csv", out, "the same job, whole processes; medians of %d" % reps)
 PY
 
 if [ "$sweep" = 1 ]; then
