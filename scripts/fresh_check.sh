@@ -5,10 +5,11 @@
 # mounts /proc, /sys, /dev, /dev/pts and a /dev/shm into it, installs git and make there and
 # nothing else, clones this checkout's committed HEAD into /root/gearsweep, and runs there
 # (FRESH_CHECK_FORM):
-#   light (the default)  `make demo`, then `make test-deps check`: both README commands'
-#                        installs from nothing, the demo and the fast tier.  CI uses it: its
-#                        `make test` on the host has just run the sanitizer pass and the slow
-#                        tier, which need no package more.
+#   light (the default)  `make demo`, then `make test-deps sundials` and `make check`: both
+#                        README commands' installs from nothing (the optimised SUNDIALS
+#                        that `make test` builds first among them), the demo and the fast
+#                        tier.  CI uses it: its `make test` on the host has just run the
+#                        sanitizer pass and the slow tier, which need no package more.
 #   full                 `make demo`, then `make test`, exactly as the README writes them.
 #   check                `make test-deps check` only (tests/test_fresh_check_interrupt.sh).
 # It passes only when each command exits 0, the demo printed its table and two PNG paths that
@@ -42,7 +43,7 @@ fi
 say() { echo "fresh_check: $*"; }
 cannot() { say "cannot run here: $*" >&2; exit 2; }
 case ${FRESH_CHECK_FORM:=light} in
-  light) commands=("make demo" "make test-deps check") ;;
+  light) commands=("make demo" "make test-deps sundials" "make check") ;;
   full) commands=("make demo" "make test") ;;
   check) commands=("make test-deps check") ;;
   *) echo "fresh_check: FRESH_CHECK_FORM=$FRESH_CHECK_FORM: light, full or check" >&2; exit 2 ;;

@@ -25,6 +25,7 @@
 #include "params.h"
 #include "spec.h"
 #include "status.h"
+#include "sundials_info.h"
 #include "plan.h"
 #include "sweep.h"
 #include "wallclock.h"
@@ -973,7 +974,11 @@ static int dispatch(int argc, char **argv)
         return argc < 2 ? 2 : 0;
     }
     if (!strcmp(argv[1], "--version")) {
-        printf("gearsweep %s\n", GEARSWEEP_VERSION);
+        sundials_info si;
+        char line[2048];
+        sundials_info_get(&si);
+        sundials_info_line(&si, line, sizeof line);
+        printf("gearsweep %s\n%s\n", GEARSWEEP_VERSION, line);
         return 0;
     }
     int command = -1;
