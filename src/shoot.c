@@ -192,21 +192,13 @@ static gs_status evaluate(shoot_problem *sp, const double *S, int jac, long *ste
         gs_status st;
         const double t0 = segment_time(sp, j), t1 = segment_time(sp, j + 1);
         if (jac) {
-            /* Φ_j from the tangent flow; its end state is not the residual's: its error is
-             * controlled together with the ten tangent columns, and sits a few 1e-7 of the
-             * scales off the state-only flow's at rtol 1e-10 (the defaults' period-2 orbit at
-             * 800 r/min), above tol — every residual comes from the state-only flow, as the
-             * line search's and ∂R/∂λ's do, so that Newton's steps and its test agree */
-            double *P = sp->Phi + (size_t)j * SHOOT_N * SHOOT_N, sj[SHOOT_N];
-            memcpy(sj, s, sizeof sj);
+            double *P = sp->Phi + (size_t)j * SHOOT_N * SHOOT_N;
             memset(P, 0, SHOOT_N * SHOOT_N * sizeof *P);
             for (int i = 0; i < SHOOT_N; i++) P[i * SHOOT_N + i] = 1.0;
-            st = lyap_gear_flow_run(sp->tangent, t0, t1, sj, P, &fs, err, errlen);
-            if (steps) *steps += fs.stats.steps;
-            if (st != GS_OK) return st;
-            fs = (lyap_flow_stats){0};
+            st = lyap_gear_flow_run(sp->tangent, t0, t1, s, P, &fs, err, errlen);
+        } else {
+            st = lyap_gear_flow_run(sp->state, t0, t1, s, NULL, &fs, err, errlen);
         }
-        st = lyap_gear_flow_run(sp->state, t0, t1, s, NULL, &fs, err, errlen);
         if (steps) *steps += fs.stats.steps;
         if (st != GS_OK) return st;
         const double *next = S + (size_t)((j + 1) % m) * SHOOT_N;
@@ -474,13 +466,8 @@ static gs_status newton_step(shoot_problem *sp, const newton_ctx *c, const doubl
  * from the orbit must not throw the integration into states of no physical meaning. */
 #define NEWTON_MAX_STEP 4.0
 /* A residual within this factor of tol that no step along Newton's direction lowers is
- * accepted as converged; so is one there that a full step lowers by less than the factor
- * NEWTON_STALL (Newton converges quadratically: in the noise band it only wanders — the
- * tangent flow's state, its error measured with the ten tangent columns, is a few 1e-7 of
- * the scales off the state-only flow at rtol 1e-10, e.g. on the defaults' period-2 orbit
- * at 800 r/min). */
+ * accepted as converged. */
 #define NEWTON_NOISE_FACTOR 10.0
-#define NEWTON_STALL 0.5
 
 /* Newton from S (and *lambda when tan): the orbit equations, the axial-centre condition
  * when floating (target: the guess's value), the arclength condition when tan; a line
@@ -528,7 +515,7 @@ static gs_status newton(shoot_problem *sp, double *S, double *lambda, const doub
         double alpha = big > NEWTON_MAX_STEP ? NEWTON_MAX_STEP / big : 1.0;
         /* the full step with its monodromy; shorter ones with the state alone, until the
          * merit falls, then the monodromy there */
-        int accepted = 0, stalled = 0;
+        int accepted = 0;
         for (int k = 0; k < 9 && !accepted; k++, alpha *= 0.5) {
             for (int i = 0; i < n; i++) sp->S_try[i] = S[i] + alpha * delta[i] * sp->D[i % SHOOT_N];
             const double lam_try = tan ? lam + alpha * delta[n] * sp->lambda_ref : lam;
@@ -541,21 +528,12 @@ static gs_status newton(shoot_problem *sp, double *S, double *lambda, const doub
             if (!(merit_try <= (1.0 - 1e-4 * alpha) * merit) && res_try > sp->opt.tol) continue;
             memcpy(S, sp->S_try, (size_t)n * sizeof *S);
             lam = lam_try;
-            /* a full step from within the noise band that does not halve the residual: the
-             * step is following the integration's noise, not the orbit */
-            stalled = k == 0 && res <= NEWTON_NOISE_FACTOR * sp->opt.tol &&
-                      res_try <= NEWTON_NOISE_FACTOR * sp->opt.tol && res_try > NEWTON_STALL * res;
             res = res_try, merit = merit_try;
             if (k > 0) {
                 info->evaluations++;
                 if ((st = evaluate(sp, S, 1, &info->steps, err, errlen)) != GS_OK) goto done;
             }
             accepted = 1;
-        }
-        if (stalled) {
-            info->residual = res;
-            info->iters = it + 1;
-            break;
         }
         if (!accepted && res <= NEWTON_NOISE_FACTOR * sp->opt.tol) {
             /* no step lowers a residual this small: it is the integration's noise (the
