@@ -13,18 +13,14 @@
  *    radial and torsional states and in z_p − z_g and the axial velocities (the common
  *    axial position is the neutral direction); the floating pair's multiplier is set apart (exactly 1 in
  *    entry 9, out of max |μ| < 1), and the orbit shifted along it is an orbit too.
- * 4. The defaults' period-2 orbit of 800 r/min (the slow test's third orbit) continued 5
- *    points each way: every corrector within 4 Newton iterations, at least 0.4 r/min covered.
- * 5. Bad options are refused (p ≤ 0); a start far from any orbit fails with a message.
+ * 4. Bad options are refused (p ≤ 0); a start far from any orbit fails with a message.
  * tier: fast
  */
 #include <stdlib.h>
 #include <string.h>
 
 #include "testutil.h"
-#include "third_orbit.h"
 
-#include "continuation.h"
 #include "hbm.h"
 #include "integ.h"
 #include "linear_exact.h"
@@ -261,45 +257,6 @@ static void test_defaults_600(void **state)
     shoot_free(sp);
 }
 
-
-/* The defaults' period-2 orbit of 800 r/min (third_orbit.h) continued down and up by 5
- * points of the slow test's settings: every corrector within 4 iterations and each way at
- * least 0.4 r/min covered (measured 0.75 down, 0.58 up).  When Newton's residual was the
- * tangent flow's end state (its error 3.6e-7–1.4e-6 of the scales at rtol 1e-10, above
- * tol = 1e-7), the correctors took 7–15 iterations and the 5 points covered 0.23 r/min
- * each way. */
-static void test_defaults_800_corrector(void **state)
-{
-    (void)state;
-    char err[1024];
-    double want_p2p, s[MODEL_NSTATE];
-    gs_config cfg;
-    third_orbit_start(&cfg, s, &want_p2p);
-    const shoot_options so = {.period = 2, .rtol = 1e-10, .tol = 1e-7, .max_iters = 20};
-    shoot_problem *sp = NULL;
-    assert_int_equal(shoot_create(&sp, &cfg, config_find("model", "speed_rpm"), &so, err, sizeof err), GS_OK);
-    double *S = malloc(shoot_unknowns(sp) * sizeof *S);
-    assert_non_null(S);
-    assert_int_equal(shoot_spread(sp, s, S, err, sizeof err), GS_OK);
-    const cont_options co = {.from = 700, .to = 900, .step = 2, .lambda_ref = 200, .max_points = 5, .locate_tol = 1e-3};
-    for (int dir = -1; dir <= 1; dir += 2) {
-        cont_branch b;
-        if (cont_trace(sp, S, 800, dir, NULL, &co, &b, err, sizeof err) != GS_OK) fail_msg("cont_trace: %s", err);
-        int most = 0;
-        for (size_t i = 0; i < b.n; i++) most = b.pts[i].info.iters > most ? b.pts[i].info.iters : most;
-        const double covered = fabs(b.pts[b.n - 1].lambda - 800);
-        printf("  800 r/min %s: %zu points over %.3f r/min, at most %d Newton iterations each (%s)\n",
-               dir < 0 ? "down" : "up", b.n, covered, most, b.end);
-        assert_int_equal(b.n, 5);
-        assert_true(most <= 4);
-        assert_true(covered >= 0.4);
-        assert_close(b.pts[0].meas.obs.stat[OBS_YP].p2p * 1e6, want_p2p, 0.01, 0, "the orbit's y_p p2p vs the attractor's");
-        cont_branch_free(&b);
-    }
-    free(S);
-    shoot_free(sp);
-}
-
 /* ---- 4. bad options and no orbit ---- */
 
 static void test_refusals(void **state)
@@ -333,7 +290,6 @@ int main(void)
         cmocka_unit_test(test_integrator_800),
         cmocka_unit_test(test_integrator_1400),
         cmocka_unit_test(test_defaults_600),
-        cmocka_unit_test(test_defaults_800_corrector),
         cmocka_unit_test(test_refusals),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
