@@ -1,10 +1,10 @@
 /* test_shoot_slow.c — shooting and continuation checks that take minutes.
  * tier: slow
  *
- * 1. Unstable orbits at chaotic speeds (defaults, 1500 and 900 r/min): multiple shooting
+ * 1. Unstable orbits at chaotic speeds (defaults, 1550 and 900 r/min): multiple shooting
  *    from a close return of the integrated trajectory converges, max |μ| > 1; at 900 r/min
  *    one period integrated from the orbit stays within 1e-6 of y_p's p2p of its segment
- *    starts (at 1500 r/min the orbits found have max |μ| of 1e5–1e8 per shaft period,
+ *    starts (at 1550 r/min the orbits found have max |μ| of 1e5–1e8 per shaft period,
  *    which amplifies even a 1e-12 integration error past 1e-6 within one period).
  * 2. Period doublings at b_b = 0, τ = 0: the period-1 branch of a continuation over
  *    700–1100 r/min has exactly two; each is located to 0.05 r/min (the orbits 0.025 r/min
@@ -22,6 +22,7 @@
 #include <string.h>
 
 #include "testutil.h"
+#include "third_orbit.h"
 
 #include "continuation.h"
 #include "hbm.h"
@@ -100,13 +101,15 @@ static void unstable_orbit(const char *speed, double *max_mu, double *stray)
     shoot_free(sp);
 }
 
-/* 1500 r/min: converges, unstable; the integration check at 900 r/min, also chaotic
- * (results/speed), where max |μ| is a few hundred. */
+/* 1550 r/min (aperiodic both ways in results/speed): converges, unstable — at 1500 r/min
+ * the close return of 400 periods, 0.034 of the sizes since the axial mesh deflection δ_z
+ * of MODEL.md §5, leads Newton nowhere; the integration check at 900 r/min, also chaotic
+ * (results/speed), where max |μ| is a few thousand. */
 static void test_unstable(void **state)
 {
     (void)state;
     double mu, stray;
-    unstable_orbit("1500", &mu, &stray);
+    unstable_orbit("1550", &mu, &stray);
     assert_true(mu > 1.0);
     unstable_orbit("900", &mu, &stray);
     assert_true(mu > 1.0);
@@ -357,29 +360,6 @@ static int settled_period(const gs_config *base, double lam, const double *s0, i
     return 0;
 }
 
-/* The row of results/basins/basin_fractions/attractors.csv at 800 r/min of period 2 with
- * the largest y_p p2p: its representative job and that p2p (μm). */
-static long third_attractor(double *p2p_um)
-{
-    FILE *fp = fopen("results/basins/basin_fractions/attractors.csv", "r");
-    if (!fp) fail_msg("results/basins/basin_fractions/attractors.csv: cannot open (run from the source tree)");
-    char line[4096];
-    long rep = -1;
-    *p2p_um = 0;
-    if (!fgets(line, sizeof line, fp)) fail_msg("attractors.csv is empty");
-    while (fgets(line, sizeof line, fp)) {
-        /* point,speed_rpm,attractor,jobs,fraction,fraction_se,representative,period,y_p_p2p_um,… */
-        double speed, frac, se, p2p;
-        long point, id, jobs, r, period;
-        if (sscanf(line, "%ld,%lf,%ld,%ld,%lf,%lf,%ld,%ld,%lf", &point, &speed, &id, &jobs, &frac, &se, &r, &period,
-                   &p2p) == 9 && speed == 800 && period == 2 && p2p > *p2p_um)
-            *p2p_um = p2p, rep = r;
-    }
-    fclose(fp);
-    if (rep < 0) fail_msg("attractors.csv: no period-2 attractor at 800 r/min");
-    return rep;
-}
-
 /* The first change of stability along b from its first point, its parameter; the stable
  * side's nearest point into *inside. */
 static double first_end(const cont_branch *b, size_t *inside)
@@ -405,17 +385,9 @@ static void test_third_orbit(void **state)
 {
     (void)state;
     char err[1024];
-    double want_p2p;
-    const long rep = third_attractor(&want_p2p);
-    sweep_plan plan;
-    if (plan_load("results/basins/basin_fractions/spec.ini", 1000000, &plan, err, sizeof err) != GS_OK)
-        fail_msg("plan_load: %s", err);
+    double want_p2p, s[MODEL_NSTATE];
     gs_config cfg;
-    assert_int_equal(plan_config(&plan, (size_t)rep, &cfg, err, sizeof err), GS_OK);
-    double own[BASINS_STATE], s[MODEL_NSTATE];
-    const double *s0 = plan_unit_start(&plan, (size_t)rep * (size_t)plan.n_dir, NULL, own);
-    assert_int_equal(shoot_start_transient(&cfg, s0, s, err, sizeof err), GS_OK);
-    plan_free(&plan);
+    third_orbit_start(&cfg, s, &want_p2p);
     const shoot_options so = {.period = 2, .rtol = 1e-10, .tol = 1e-7, .max_iters = 20};
     shoot_problem *sp = NULL;
     assert_int_equal(shoot_create(&sp, &cfg, config_find("model", "speed_rpm"), &so, err, sizeof err), GS_OK);
@@ -428,7 +400,7 @@ static void test_third_orbit(void **state)
         cont_branch b;
         if (cont_trace(sp, S, 800, dir, NULL, &co, &b, err, sizeof err) != GS_OK) fail_msg("cont_trace: %s", err);
         const double p2p = b.pts[0].meas.obs.stat[OBS_YP].p2p * 1e6;
-        printf("  800 r/min, job %ld's attractor: y_p p2p %.4f um (attractors.csv %.4f); %s: %zu points, %s\n", rep, p2p,
+        printf("  800 r/min, the attractor's orbit: y_p p2p %.4f um (attractors.csv %.4f); %s: %zu points, %s\n", p2p,
                want_p2p, dir < 0 ? "down" : "up", b.n, b.end);
         assert_close(p2p, want_p2p, 0.01, 0, "the orbit's y_p p2p vs the attractor's");
         assert_true(b.pts[0].info.max_multiplier < 1);
