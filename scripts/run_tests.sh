@@ -10,6 +10,8 @@
 #   tier: slow                  the slow tier (make check-slow)
 #   tier: fast, slow            both: the test reads GS_TIER (fast or slow) and sizes itself
 #   tier: ci                    CI only (make check-ci): it needs root, the network, minutes
+#   tier: manual                in no tier: runs only when named (a check not yet within any
+#                               tier's budget; tests/README.md says which and why)
 #   ..., threads=2              it keeps 2 CPUs busy (gearsweep run -j 2): it gets 2 slots
 #   ..., serial                 it needs the tree to itself: run alone, after the others
 # A test without that line fails.  A test that reports a skip (a line starting "SKIP", or
@@ -71,7 +73,7 @@ tier_line() { # the text after "tier:" in the first 40 lines of FILE, without a 
   head -n 40 "$1" | sed -n -E 's/^[[:space:]]*(#|\/\/|\/\*|\*)[[:space:]]*tier:[[:space:]]*//p' | head -n 1 | sed 's|[[:space:]]*\*/.*||'
 }
 add() { # add NAME SOURCE COMMAND...
-  local name=$1 src=$2 line w in_fast=0 in_slow=0 in_ci=0 nthreads=1 alone=0 err=
+  local name=$1 src=$2 line w in_fast=0 in_slow=0 in_ci=0 in_manual=0 nthreads=1 alone=0 err=
   shift 2
   line=$(tier_line "$src")
   [ -n "$line" ] || err="$src has no 'tier:' line (tests/README.md)"
@@ -80,12 +82,13 @@ add() { # add NAME SOURCE COMMAND...
       fast) in_fast=1 ;;
       slow) in_slow=1 ;;
       ci) in_ci=1 ;;
+      manual) in_manual=1 ;;
       threads=[1-9] | threads=[1-9][0-9]) nthreads=${w#threads=} ;;
       serial) alone=1 ;;
       *) err="$src: tier line '$line': unknown word '$w'" ;;
     esac
   done
-  [ -n "$err" ] || [ $((in_fast + in_slow + in_ci)) -gt 0 ] || err="$src: tier line '$line' names no tier (fast, slow, ci)"
+  [ -n "$err" ] || [ $((in_fast + in_slow + in_ci + in_manual)) -gt 0 ] || err="$src: tier line '$line' names no tier (fast, slow, ci, manual)"
   [ -n "$err" ] || [ "$1" = bash ] || [ "$1" = "$py" ] || [ -x "$1" ] || err="$1 is not built (make check builds it)"
   # which tier it runs in here, if any
   local size=
@@ -98,6 +101,7 @@ add() { # add NAME SOURCE COMMAND...
     done
     [ $hit = 1 ] || return 0
     if [ $in_ci = 1 ]; then size=ci
+    elif [ $in_manual = 1 ]; then size=slow
     elif [ $in_slow = 1 ] && { [ $in_fast = 0 ] || [ "$tier" != fast ]; }; then size=slow; else size=fast; fi
   else
     case $tier in

@@ -79,6 +79,14 @@ check "-t ci: the ci tier only (exit $rc)" \
 run -j 2 build test_slowonly
 check "a test named on the command line runs whatever its tier (exit $rc)" \
   '[ $rc -eq 0 ] && [ "$(tail -n 1 "$T/log")" = "test programs: 1 passed, 0 failed" ]'
+# a manual test: in no tier (not even all), run only when named, at GS_TIER=slow
+fake test_manual manual 'echo "$GS_TIER" > "$OUT/manual ran"'
+for t in fast slow all ci; do run -j 2 -t $t build; [ -e "$T/out/manual ran" ] && break; done
+check "a manual test runs in no tier (fast, slow, all, ci)" '[ ! -e "$T/out/manual ran" ]'
+run -j 2 build test_manual
+check "a manual test runs when named, at GS_TIER=slow (exit $rc)" \
+  '[ $rc -eq 0 ] && [ "$(cat "$T/out/manual ran" 2>/dev/null)" = slow ]'
+rm -f "$tree/tests/test_manual.sh"
 run -j 2 build test_nonesuch
 check "a test name that matches nothing: exit 2 (exit $rc)" '[ $rc -eq 2 ]'
 
