@@ -397,10 +397,13 @@ static void finish(const lyap_accumulator *acc, const tolerance_check *tc, const
 }
 
 /* Start ode on the extended system e at (t0, Y), its sides already set (start_sides), with
- * every tolerance divided by tighter (1: the run's own): the root functions and their
- * rates, the first smooth piece. */
-static gs_status start_extended(ode_integrator *ode, extended *e, const lyap_options *opt, double tighter, double t0,
-                                const double *Y, double *atol, char *err, size_t errlen)
+ * every tolerance divided by tighter (1: the run's own): the root functions, with rates
+ * their rates (contacts shorter than a step found), the first smooth piece.  The flow
+ * without renormalisation (lyap_flow_run, shooting's monodromy) starts without the rates:
+ * with them the continuation of the b_b = 0, τ = 0 period-1 branch turned back at the
+ * grazing at 893.22 r/min and never reached its doublings (test_shoot_slow). */
+static gs_status start_extended(ode_integrator *ode, extended *e, const lyap_options *opt, double tighter, int rates,
+                                double t0, const double *Y, double *atol, char *err, size_t errlen)
 {
     const lyap_system *sys = e->sys;
     const int n = e->n, N = n * (e->k + 1);
@@ -409,7 +412,7 @@ static gs_status start_extended(ode_integrator *ode, extended *e, const lyap_opt
     const int nswitch = e->sides ? sys->nswitch : 0;
     gs_status st = ode_start(ode, extended_rhs, e, opt->erk_table, opt->rtol / tighter, atol, opt->max_steps, nswitch,
                              nswitch ? switch_functions : NULL, t0, Y, err, errlen);
-    if (st == GS_OK && nswitch && sys->switch_rates) st = ode_set_root_rates(ode, switch_rates, err, errlen);
+    if (st == GS_OK && nswitch && rates && sys->switch_rates) st = ode_set_root_rates(ode, switch_rates, err, errlen);
     if (st == GS_OK && sys->enter_piece)
         sys->enter_piece(sys->user, t0, sys->next_break ? sys->next_break(sys->user, t0) : INFINITY);
     return st;
@@ -439,7 +442,7 @@ static gs_status check_interval(tolerance_check *tc, const extended *main_e, con
     gs_status st = start_sides(&tc->e, sys->nswitch, t_a, tc->Y, err, errlen);
     tc->e.project = main_e->project;
     memcpy(tc->e.e_hat, main_e->e_hat, sizeof tc->e.e_hat);
-    if (st == GS_OK) st = start_extended(tc->ode, &tc->e, opt, opt->check_factor, t_a, tc->Y, tc->atol, err, errlen);
+    if (st == GS_OK) st = start_extended(tc->ode, &tc->e, opt, opt->check_factor, 1, t_a, tc->Y, tc->atol, err, errlen);
     if (st == GS_OK) st = advance_to(tc->ode, &tc->e, t_b, tc->Y, err, errlen);
     ode_stats cs;
     ode_get_stats(tc->ode, &cs); /* each start counts from zero */
@@ -550,7 +553,7 @@ gs_status lyapunov_run(const lyap_system *sys, const lyap_options *opt, double t
         if ((st = ode_create(&tc.ode, N, err, errlen)) != GS_OK) goto done;
         check_reset(&tc);
     }
-    if ((st = start_extended(ode, &e, opt, 1.0, t0, Y, atol, err, errlen)) != GS_OK) goto done;
+    if ((st = start_extended(ode, &e, opt, 1.0, 1, t0, Y, atol, err, errlen)) != GS_OK) goto done;
     if ((st = integrate_intervals(ode, &e, opt, t0, Y, &acc, checking ? &tc : NULL, res, err, errlen)) != GS_OK)
         goto done;
     res->neutral = e.project;
@@ -624,7 +627,7 @@ gs_status lyap_flow_run(lyap_flow *f, const lyap_system *sys, const lyap_options
     for (int i = 0; i < n * k; i++) Y[n + i] = V[i] * e.inv_scale_k[i];
     /* as lyapunov_run: the switches matter to the tangent vectors only */
     if ((st = start_sides(&e, k > 0 ? sys->nswitch : 0, t0, Y, err, errlen)) != GS_OK) return st;
-    if ((st = start_extended(f->ode, &e, &o, 1.0, t0, Y, atol, err, errlen)) != GS_OK) return st;
+    if ((st = start_extended(f->ode, &e, &o, 1.0, 0, t0, Y, atol, err, errlen)) != GS_OK) return st;
     st = advance_to(f->ode, &e, t1, Y, err, errlen);
     if (stats) {
         ode_stats s1;

@@ -56,7 +56,10 @@ static double *solve_from(shoot_problem *sp, const double *s0, shoot_info *info)
 
 /* Multiple shooting from a close return of the trajectory at speed; the orbit, max |μ|
  * and how far one period integrated from it (segment by segment ends compared, the
- * integration carried on) strays from it relative to y_p's p2p. */
+ * integration carried on) strays from it relative to y_p's p2p.  The orbit is solved at
+ * rtol 1e-13, tighter than the checking integration's 1e-12, so that the stray measures
+ * the orbit and the integrator, not the shooting flow's own error (at 1e-12 both, 900 r/min
+ * strayed 1.3e-6). */
 static void unstable_orbit(const char *speed, double *max_mu, double *stray)
 {
     gs_config cfg;
@@ -66,7 +69,7 @@ static void unstable_orbit(const char *speed, double *max_mu, double *stray)
     cfg.run.rtol = 1e-10;
     double s0[MODEL_NSTATE], dist;
     assert_int_equal(shoot_start_recurrence(&cfg, 1, 400, s0, &dist, err, sizeof err), GS_OK);
-    shoot_problem *sp = make(&cfg, 1, 0, 1e-12, 1e-9);
+    shoot_problem *sp = make(&cfg, 1, 0, 1e-13, 1e-9);
     shoot_info info;
     double *S = solve_from(sp, s0, &info);
     gear_model m;
