@@ -11,7 +11,9 @@
 #                        tier.  CI uses it: its `make test` on the host has just run the
 #                        sanitizer pass and the slow tier, which need no package more.
 #   full                 `make demo`, then `make test`, exactly as the README writes them.
-#   check                `make test-deps check` only (tests/test_fresh_check_interrupt.sh).
+#   check                `make test-deps`, then `make check` only (tests/test_fresh_check_interrupt.sh;
+#                        two commands: a make that starts before the packages are installed
+#                        has looked for SUNDIALS already).
 # It passes only when each command exits 0, the demo printed its table and two PNG paths that
 # are PNG files, its output passes tests/demo_check.py (the ranges it prints, its figures
 # read back), and no line of any output reports a skipped test.  Every mount is undone and
@@ -45,7 +47,7 @@ cannot() { say "cannot run here: $*" >&2; exit 2; }
 case ${FRESH_CHECK_FORM:=light} in
   light) commands=("make demo" "make test-deps sundials" "make check") ;;
   full) commands=("make demo" "make test") ;;
-  check) commands=("make test-deps check") ;;
+  check) commands=("make test-deps" "make check") ;;
   *) echo "fresh_check: FRESH_CHECK_FORM=$FRESH_CHECK_FORM: light, full or check" >&2; exit 2 ;;
 esac
 

@@ -2,7 +2,7 @@
 # tier: ci, serial
 # test_fresh_check_interrupt.sh — scripts/fresh_check.sh interrupted mid-test: started in the
 # background of this script (so with SIGINT ignored on entry, as a CI job's children are), in
-# its `check` form (`make test-deps check` in the root, no demo), and sent SIGINT 10 s after
+# its `check` form (`make test-deps`, then `make check` in the root, no demo), and sent SIGINT 10 s after
 # the root's `make check` started its tests (the runner's first line), it must leave within
 # 30 s no process whose root is the new root, no mount below the root, and no root, and exit
 # 130.  Needs what fresh_check.sh needs: root, the network, about 3 min.
