@@ -20,6 +20,7 @@
 #include <string.h>
 
 #include "testutil.h"
+#include "shoot_testutil.h"
 
 #include "hbm.h"
 #include "integ.h"
@@ -31,26 +32,6 @@
 #include "shoot.h"
 #include "shoot_start.h"
 #include "tolerance.h"
-
-static shoot_problem *make(const gs_config *cfg, int p, int segments, double rtol, double tol)
-{
-    char err[512];
-    const shoot_options o = {.period = p, .segments = segments, .rtol = rtol, .tol = tol, .max_iters = 30};
-    shoot_problem *sp = NULL;
-    if (shoot_create(&sp, cfg, NULL, &o, err, sizeof err) != GS_OK) fail_msg("shoot_create: %s", err);
-    return sp;
-}
-
-/* Newton from s0 (at phase 0) spread over the segments; S (10 m) is allocated here. */
-static double *solve_from(shoot_problem *sp, const double *s0, shoot_info *info)
-{
-    char err[512];
-    double *S = malloc(shoot_unknowns(sp) * sizeof *S);
-    assert_non_null(S);
-    if (shoot_spread(sp, s0, S, err, sizeof err) != GS_OK) fail_msg("shoot_spread: %s", err);
-    if (shoot_solve(sp, S, info, err, sizeof err) != GS_OK) fail_msg("shoot_solve: %s", err);
-    return S;
-}
 
 /* The integrator's state after n common periods from rest, at rtol. */
 static void long_integration(const gs_config *cfg, double n, double rtol, double *s)
