@@ -4,6 +4,7 @@
  * and basins.npy.
  */
 #include "basinmap.h"
+#include "growbuf.h"
 
 #include <limits.h>
 #include <math.h>
@@ -204,13 +205,9 @@ static attr_job make_job(const basinmap_unit *u, double omega_m)
 
 static int add_row(basinmap *T, basinmap_row r)
 {
-    if (T->n_rows == T->cap) {
-        size_t cap = T->cap ? 2 * T->cap : 64;
-        basinmap_row *p = realloc(T->rows, cap * sizeof *p);
-        if (!p) return -1;
-        T->rows = p;
-        T->cap = cap;
-    }
+    basinmap_row *p = grow_array(T->rows, &T->cap, T->n_rows + 1, sizeof *p, 64);
+    if (!p) return -1;
+    T->rows = p;
     T->rows[T->n_rows++] = r;
     return 0;
 }

@@ -1,6 +1,7 @@
 /* branches.c — the branches of a shoot run: starts, both directions, branch switching at
  * period doublings, in parallel; the cascades' Feigenbaum ratios. */
 #include "branches.h"
+#include "growbuf.h"
 
 #include <math.h>
 #include <omp.h>
@@ -103,14 +104,12 @@ static void run_tasks(const branch_plan *pl, const branch_start *starts, const b
 
 static gs_status grow(branch_result **res, int *cap, int need, char *err, size_t errlen)
 {
-    if (need <= *cap) return GS_OK;
-    int c = *cap ? *cap : 8;
-    while (c < need) c *= 2;
-    branch_result *r = realloc(*res, (size_t)c * sizeof *r);
+    size_t old = (size_t)*cap, c = old;
+    branch_result *r = grow_array(*res, &c, (size_t)need, sizeof *r, 8);
     if (!r) return gs_fail(err, errlen, GS_ERR_NOMEM, "out of memory");
-    memset(r + *cap, 0, (size_t)(c - *cap) * sizeof *r);
+    memset(r + old, 0, (c - old) * sizeof *r);
     *res = r;
-    *cap = c;
+    *cap = (int)c;
     return GS_OK;
 }
 

@@ -1,6 +1,7 @@
 /* continuation.c — pseudo-arclength continuation of periodic orbits, their bifurcations
  * located on the arc, branch switching at period doublings (MODEL.md §12). */
 #include "continuation.h"
+#include "growbuf.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -144,13 +145,9 @@ gs_status cont_branch_join(cont_branch *down, cont_branch *up, cont_branch *out,
 static gs_status push_point(tracer *tr, const cont_point *pt, char *err, size_t errlen)
 {
     cont_branch *b = tr->b;
-    if (b->n == b->cap) {
-        const size_t cap = b->cap ? 2 * b->cap : 64;
-        cont_point *q = realloc(b->pts, cap * sizeof *q);
-        if (!q) return gs_fail(err, errlen, GS_ERR_NOMEM, "continuation: out of memory");
-        b->pts = q;
-        b->cap = cap;
-    }
+    cont_point *q = grow_array(b->pts, &b->cap, b->n + 1, sizeof *q, 64);
+    if (!q) return gs_fail(err, errlen, GS_ERR_NOMEM, "continuation: out of memory");
+    b->pts = q;
     cont_point *dst = &b->pts[b->n];
     gs_status st = point_alloc(dst, tr->n, tr->p, err, errlen);
     if (st != GS_OK) return st;
@@ -402,13 +399,9 @@ static gs_status push_bif(tracer *tr, bif_kind kind, double at, const cont_point
                           int rejoin, char *err, size_t errlen)
 {
     cont_branch *b = tr->b;
-    if (b->nbif == b->capbif) {
-        const size_t cap = b->capbif ? 2 * b->capbif : 16;
-        cont_bif *q = realloc(b->bifs, cap * sizeof *q);
-        if (!q) return gs_fail(err, errlen, GS_ERR_NOMEM, "continuation: out of memory");
-        b->bifs = q;
-        b->capbif = cap;
-    }
+    cont_bif *q = grow_array(b->bifs, &b->capbif, b->nbif + 1, sizeof *q, 16);
+    if (!q) return gs_fail(err, errlen, GS_ERR_NOMEM, "continuation: out of memory");
+    b->bifs = q;
     cont_bif *f = &b->bifs[b->nbif];
     memset(f, 0, sizeof *f);
     f->kind = kind;
