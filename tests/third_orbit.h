@@ -1,16 +1,27 @@
 /* third_orbit.h — the start of the defaults' "third orbit" at 800 r/min for the shooting
  * tests: the period-2 attractor of results/basins/basin_fractions with the largest y_p
  * p2p, its representative job run again from its own start, then on to phase 0
- * (shoot_start_transient).  Read from the source tree. */
+ * (shoot_start_transient).  Read from the source tree.  And what both ends of its
+ * continuation are checked with: the period the integrator settles to, the first change of
+ * stability along a branch. */
 #ifndef GS_THIRD_ORBIT_H
 #define GS_THIRD_ORBIT_H
 
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "testutil.h"
 
+#include "continuation.h"
+#include "integ.h"
+#include "model.h"
+#include "params.h"
 #include "plan.h"
+#include "shoot.h"
 #include "shoot_start.h"
+#include "tolerance.h"
 
 /* The row of attractors.csv at 800 r/min of period 2 with the largest y_p p2p: its
  * representative job and that p2p (μm). */
@@ -49,6 +60,113 @@ static inline void third_orbit_start(gs_config *cfg, double *s, double *p2p_um)
     const double *s0 = plan_unit_start(&plan, (size_t)rep * (size_t)plan.n_dir, NULL, own);
     if (shoot_start_transient(cfg, s0, s, err, sizeof err) != GS_OK) fail_msg("shoot_start_transient: %s", err);
     plan_free(&plan);
+}
+
+/* The smallest q of 1, 2, 4, 8 with |P_{n+q} − P_n| < 1e-6 of the sizes (radial and
+ * torsional states: the axial pair floats) after n common periods of the integrator at
+ * speed lam from s0 (rtol 1e-10), or 0 (aperiodic, or still settling). */
+static inline int settled_period(const gs_config *base, double lam, const double *s0, int n)
+{
+    gs_config cfg = *base;
+    char buf[32], err[512];
+    snprintf(buf, sizeof buf, "%.10g", lam);
+    set(&cfg, "speed_rpm", buf);
+    gear_model m;
+    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
+    double D[MODEL_NSTATE], P[9][MODEL_NSTATE];
+    tolerance_scales(&m, D);
+    run_options r = cfg.run;
+    r.rtol = 1e-10;
+    integ_workspace *ws = NULL;
+    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
+    memcpy(P[0], s0, sizeof P[0]);
+    const double Tc = m.d.common_period;
+    if (integ_run(ws, &m, &r, 0.0, P[0], n * Tc, NULL, NULL, P[0], NULL, NULL, err, sizeof err) != GS_OK)
+        fail_msg("integ_run: %s", err);
+    for (int k = 1; k < 9; k++) {
+        memcpy(P[k], P[k - 1], sizeof P[k]);
+        if (integ_run(ws, &m, &r, 0.0, P[k], Tc, NULL, NULL, P[k], NULL, NULL, err, sizeof err) != GS_OK)
+            fail_msg("integ_run: %s", err);
+    }
+    integ_workspace_free(ws);
+    for (int q = 1; q <= 8; q *= 2) {
+        double d = 0;
+        for (int i = 0; i < MODEL_NSTATE; i++)
+            if (i % MODEL_DOF != Q_ZP && i % MODEL_DOF != Q_ZG) d = fmax(d, fabs(P[q][i] - P[0][i]) / D[i]);
+        if (d < 1e-6) return q;
+    }
+    return 0;
+}
+
+/* The first change of stability along b from its first point, its parameter; the stable
+ * side's nearest point into *inside. */
+static inline double first_end(const cont_branch *b, size_t *inside)
+{
+    for (size_t i = 1; i < b->n; i++)
+        if ((b->pts[i].info.max_multiplier < 1) != (b->pts[i - 1].info.max_multiplier < 1)) {
+            *inside = i - 1;
+            for (size_t k = 0; k < b->nbif; k++)
+                if (b->bifs[k].after == i - 1 && isfinite(b->bifs[k].lambda) &&
+                    (b->bifs[k].kind == BIF_PD || b->bifs[k].kind == BIF_FOLD || b->bifs[k].kind == BIF_NS ||
+                     b->bifs[k].kind == BIF_BP || b->bifs[k].kind == BIF_GRAZE)) {
+                    printf("    ends at %s %.4f r/min (%s)\n", bif_kind_names[b->bifs[k].kind], b->bifs[k].lambda,
+                           b->bifs[k].contact);
+                    return b->bifs[k].lambda;
+                }
+            return 0.5 * (b->pts[i].lambda + b->pts[i - 1].lambda);
+        }
+    *inside = b->n - 1;
+    return NAN;
+}
+
+/* The third orbit followed from 800 r/min in the direction dir (−1 down, +1 up) with at
+ * most max_points points, to the first change of its stability (first_end): the orbit at
+ * 800 r/min is the attractor's (y_p p2p within 1 %) and stable; 0.5 r/min short of the end
+ * the integrator from the orbit stays on period 2, 0.5 r/min past it not.  The end's
+ * parameter is returned. */
+static inline double third_orbit_end(int dir, int max_points)
+{
+    char err[1024];
+    double want_p2p, s[MODEL_NSTATE];
+    gs_config cfg;
+    third_orbit_start(&cfg, s, &want_p2p);
+    const shoot_options so = {.period = 2, .rtol = 1e-10, .tol = 1e-7, .max_iters = 20};
+    shoot_problem *sp = NULL;
+    assert_int_equal(shoot_create(&sp, &cfg, config_find("model", "speed_rpm"), &so, err, sizeof err), GS_OK);
+    double *S = malloc(shoot_unknowns(sp) * sizeof *S);
+    assert_non_null(S);
+    assert_int_equal(shoot_spread(sp, s, S, err, sizeof err), GS_OK);
+    /* the ends are checked 0.5 r/min either side: located to 0.01 r/min is enough */
+    const cont_options co = {.from = 700, .to = 900, .step = 2, .lambda_ref = 200, .max_points = max_points,
+                             .locate_tol = 1e-2};
+    cont_branch b;
+    if (cont_trace(sp, S, 800, dir, NULL, &co, &b, err, sizeof err) != GS_OK) fail_msg("cont_trace: %s", err);
+    const double p2p = b.pts[0].meas.obs.stat[OBS_YP].p2p * 1e6;
+    printf("  800 r/min, the attractor's orbit: y_p p2p %.4f um (attractors.csv %.4f); %s: %zu points to %.4f r/min, %s\n",
+           p2p, want_p2p, dir < 0 ? "down" : "up", b.n, b.pts[b.n - 1].lambda, b.end);
+    assert_close(p2p, want_p2p, 0.01, 0, "the orbit's y_p p2p vs the attractor's");
+    assert_true(b.pts[0].info.max_multiplier < 1);
+    size_t in;
+    const double end = first_end(&b, &in);
+    if (!isfinite(end)) fail_msg("no change of stability within %zu points (to %.4f r/min)", b.n, b.pts[b.n - 1].lambda);
+    /* just short of the end the integrator stays on the period-2 orbit, just past it not */
+    double *Sin = malloc(shoot_unknowns(sp) * sizeof *Sin);
+    assert_non_null(Sin);
+    memcpy(Sin, b.pts[in].S, shoot_unknowns(sp) * sizeof *Sin);
+    const double short_of = end - dir * 0.5, past = end + dir * 0.5;
+    shoot_info info;
+    assert_int_equal(shoot_set_param(sp, short_of, err, sizeof err), GS_OK);
+    if (shoot_solve(sp, Sin, &info, err, sizeof err) != GS_OK) fail_msg("the orbit short of the end: %s", err);
+    const int p_short = settled_period(&cfg, short_of, Sin, 100), p_past = settled_period(&cfg, past, Sin, 100);
+    printf("    the integrator from the orbit: period %d at %.4f r/min, %d at %.4f r/min\n", p_short, short_of, p_past,
+           past);
+    assert_int_equal(p_short, 2);
+    assert_true(p_past != 2);
+    cont_branch_free(&b);
+    free(Sin);
+    free(S);
+    shoot_free(sp);
+    return end;
 }
 
 #endif
