@@ -162,7 +162,8 @@ check-all: $(TEST_PROGRAMS)
 	scripts/run_tests.sh -t all $(BUILD)
 
 # The tests that need root, the network and minutes (scripts/fresh_check.sh interrupted;
-# the results on Debian's SUNDIALS against the optimised one's); CI runs them.
+# the results on Debian's SUNDIALS against the optimised one's).  CI runs each on its own:
+# the first in the background beside make test (.ci/run), the second as make test-sundials.
 check-ci:
 	scripts/run_tests.sh -t ci $(BUILD)
 
