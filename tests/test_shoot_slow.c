@@ -14,8 +14,7 @@
  *    side's orbit) changes the period from 1 there (to 2 at the first); the period-2 branch switched onto at the first meets the integrator's
  *    period-2 points at 915 r/min (from rest) to 1e-6 of each state's size.
  * 3. The third orbit of the defaults at 800 r/min, followed to its ends, is
- *    tests/test_shoot_third_orbit.c (down, slow tier) and test_shoot_third_orbit_up.c (up,
- *    tier manual: it does not pass yet).
+ *    tests/test_shoot_third_orbit.c (down) and test_shoot_third_orbit_up.c (up).
  */
 #include <stdlib.h>
 #include <string.h>

@@ -10,8 +10,7 @@
  * not.  About 65 CPU-s: the branch reaches the doubling in
  * some 30 points of 18 segments each.
  *
- * The other end, going up, is tests/test_shoot_third_orbit_up.c (tier manual: it does not
- * pass yet).
+ * The other end, going up, is tests/test_shoot_third_orbit_up.c.
  */
 #include "testutil.h"
 #include "third_orbit.h"
@@ -19,7 +18,7 @@
 static void test_third_orbit_down(void **state)
 {
     (void)state;
-    const double end = third_orbit_end(-1, 40);
+    const double end = third_orbit_end(-1, 40, 0.5);
     assert_true(end > 700 && end < 800);
 }
 

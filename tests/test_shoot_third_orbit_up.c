@@ -1,21 +1,16 @@
 /* test_shoot_third_orbit_up.c — the third orbit of the defaults at 800 r/min followed up in
  * speed by shooting to its end (MODEL.md §12).
- * tier: manual
+ * tier: slow
  *
- * Not in make test (scripts/run_tests.sh build test_shoot_third_orbit_up runs it): it does
- * not pass yet, and is kept whole so that it shows when the tangent flow is fixed.
- *
- * What it meets.  Going up from 800 r/min the orbit gains tooth contacts (δ_y) and then ring
- * bearing contacts (y_g), one grazing after another: 35 located between 821 and 842.1 r/min,
- * 20 of them within the last r/min, so the continuation's steps fall to 0.01 r/min and
- * below, each grazing located by bisection (80 points reach 842.11 r/min, 170 CPU-s).  Its
- * multipliers there jump about (max |μ| 0.52, 0.70, 0.56, 0.10 at 841.14–841.23) and stay
- * below 1, so no end is found; but the integrator started on the orbit at 842.11 r/min
- * (where shooting says max |μ| = 0.72) settles on period 4, not 2.  The monodromy misses
- * something there — most likely the contacts shorter than a step, which the shooting flow
- * does not locate (it runs without the switching rates, src/lyapunov.c start_extended) —
- * and the branch's true end, a doubling or a grazing-induced loss of stability, lies in or
- * before that accumulation.
+ * The orbit of tests/test_shoot_third_orbit.c (the basins' period-2 attractor of 34.6 μm
+ * y_p p2p), followed up.  It gains tooth contacts (δ_y) and then ring bearing contacts
+ * (y_g), one grazing after another: some 40 located between 821 and 842.1 r/min, half of
+ * them within the last r/min, where its critical multiplier sweeps from −0.22 to −1 in 0.13
+ * r/min and the continuation's steps fall to a few thousandths of a r/min.  It loses its
+ * stability at a period doubling near 842.12 r/min and regains it at a second one near
+ * 842.52 (a bubble of period 4 and beyond between them), so the end is checked by the
+ * integrator 0.05 r/min either side: period 2 below, not period 2 above.  About 150 CPU-s:
+ * the doubling comes after some 80 points of 18 segments each.
  */
 #include "testutil.h"
 #include "third_orbit.h"
@@ -23,7 +18,7 @@
 static void test_third_orbit_up(void **state)
 {
     (void)state;
-    const double end = third_orbit_end(+1, 400);
+    const double end = third_orbit_end(+1, 100, 0.05);
     assert_true(end > 800 && end < 900);
 }
 

@@ -109,8 +109,8 @@ static inline double first_end(const cont_branch *b, size_t *inside)
                 if (b->bifs[k].after == i - 1 && isfinite(b->bifs[k].lambda) &&
                     (b->bifs[k].kind == BIF_PD || b->bifs[k].kind == BIF_FOLD || b->bifs[k].kind == BIF_NS ||
                      b->bifs[k].kind == BIF_BP || b->bifs[k].kind == BIF_GRAZE)) {
-                    printf("    ends at %s %.4f r/min (%s)\n", bif_kind_names[b->bifs[k].kind], b->bifs[k].lambda,
-                           b->bifs[k].contact);
+                    printf("    ends at %s %.4f r/min%s%s\n", bif_kind_names[b->bifs[k].kind], b->bifs[k].lambda,
+                           b->bifs[k].contact[0] ? ", " : "", b->bifs[k].contact);
                     return b->bifs[k].lambda;
                 }
             return 0.5 * (b->pts[i].lambda + b->pts[i - 1].lambda);
@@ -121,10 +121,10 @@ static inline double first_end(const cont_branch *b, size_t *inside)
 
 /* The third orbit followed from 800 r/min in the direction dir (−1 down, +1 up) with at
  * most max_points points, to the first change of its stability (first_end): the orbit at
- * 800 r/min is the attractor's (y_p p2p within 1 %) and stable; 0.5 r/min short of the end
- * the integrator from the orbit stays on period 2, 0.5 r/min past it not.  The end's
- * parameter is returned. */
-static inline double third_orbit_end(int dir, int max_points)
+ * 800 r/min is the attractor's (y_p p2p within 1 %) and stable; `offset` r/min short of
+ * the end the integrator from the orbit stays on period 2, `offset` r/min past it not.
+ * The end's parameter is returned. */
+static inline double third_orbit_end(int dir, int max_points, double offset)
 {
     char err[1024];
     double want_p2p, s[MODEL_NSTATE];
@@ -136,7 +136,7 @@ static inline double third_orbit_end(int dir, int max_points)
     double *S = malloc(shoot_unknowns(sp) * sizeof *S);
     assert_non_null(S);
     assert_int_equal(shoot_spread(sp, s, S, err, sizeof err), GS_OK);
-    /* the ends are checked 0.5 r/min either side: located to 0.01 r/min is enough */
+    /* the ends are checked `offset` r/min either side (≥ 0.05): located to 0.01 r/min */
     const cont_options co = {.from = 700, .to = 900, .step = 2, .lambda_ref = 200, .max_points = max_points,
                              .locate_tol = 1e-2};
     cont_branch b;
@@ -153,7 +153,7 @@ static inline double third_orbit_end(int dir, int max_points)
     double *Sin = malloc(shoot_unknowns(sp) * sizeof *Sin);
     assert_non_null(Sin);
     memcpy(Sin, b.pts[in].S, shoot_unknowns(sp) * sizeof *Sin);
-    const double short_of = end - dir * 0.5, past = end + dir * 0.5;
+    const double short_of = end - dir * offset, past = end + dir * offset;
     shoot_info info;
     assert_int_equal(shoot_set_param(sp, short_of, err, sizeof err), GS_OK);
     if (shoot_solve(sp, Sin, &info, err, sizeof err) != GS_OK) fail_msg("the orbit short of the end: %s", err);
