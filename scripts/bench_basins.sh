@@ -13,13 +13,18 @@
 # fraction, standard error, and per run the wall time and jobs/s (1-minute load average
 # before each run beside them: the machine is shared).
 #
-# Usage: scripts/bench_basins.sh [--n1 N] [--n2 N] [--csv FILE] [--keep] [--from DIR]
+# Usage: scripts/bench_basins.sh [--n1 N] [--n2 N] [--csv FILE] [--keep] [--from DIR] [--lyapunov K]
 #   defaults: --n1 200 --n2 800 --csv results/bench/basins.csv
 #   --from DIR: analyse the runs a --keep run left in DIR again, without running them
+#   --lyapunov K: the runs with lyapunov = K instead of the protocol's (default 1).  0 for
+#     the test: the attractors are grouped by period and y_p p2p, and at 900 r/min the λ₁
+#     test of a long transient (about 17 shaft periods past its start, 1.1 s) never comes before
+#     t_end = 1 s, so λ₁ changes no window and no attractor — it only costs a sixth of
+#     each start's time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-n1=200 n2=800 csv=results/bench/basins.csv keep=0 from=
+n1=200 n2=800 csv=results/bench/basins.csv keep=0 from= lyapunov=
 while [ $# -gt 0 ]; do
   case $1 in
     --n1) n1=$2; shift 2 ;;
@@ -27,12 +32,14 @@ while [ $# -gt 0 ]; do
     --csv) csv=$2; shift 2 ;;
     --keep) keep=1; shift ;;
     --from) from=$2; shift 2 ;;
-    *) echo "usage: scripts/bench_basins.sh [--n1 N] [--n2 N] [--csv FILE] [--keep] [--from DIR]" >&2; exit 2 ;;
+    --lyapunov) lyapunov=$2; shift 2 ;;
+    *) echo "usage: scripts/bench_basins.sh [--n1 N] [--n2 N] [--csv FILE] [--keep] [--from DIR] [--lyapunov K]" >&2; exit 2 ;;
   esac
 done
 for n in "$n1" "$n2"; do
   case $n in ''|*[!0-9]*|0) echo "bench_basins: --n1/--n2 need a positive integer" >&2; exit 2 ;; esac
 done
+case $lyapunov in ''|[0-9]|10) ;; *) echo "bench_basins: --lyapunov needs 0 … 10" >&2; exit 2 ;; esac
 py=/usr/bin/python3
 [ -x "$py" ] || py=python3
 # GEARSWEEP: another build of the program (the test suite's sanitizer pass); else this tree's
@@ -54,8 +61,9 @@ for k in 1 2; do
   [ -n "$from" ] && break
   n=$([ $k = 1 ] && echo "$n1" || echo "$n2")
   sed -e "s/^speed_rpm = .*/speed_rpm = 900/" -e "s/^random = .*/random = $n/" -e "s/^seed = .*/seed = $k/" \
-    sweeps/basin_fractions.ini > "$T/s$k.ini"
+    ${lyapunov:+-e "s/^\[run\]\$/[run]\nlyapunov = $lyapunov/"} sweeps/basin_fractions.ini > "$T/s$k.ini"
   grep -q "^random = $n$" "$T/s$k.ini" && grep -q "^seed = $k$" "$T/s$k.ini" || { echo "bench_basins: spec edit failed" >&2; exit 1; }
+  [ -z "$lyapunov" ] || grep -q "^lyapunov = $lyapunov$" "$T/s$k.ini" || { echo "bench_basins: spec edit failed" >&2; exit 1; }
   cut -d' ' -f1 /proc/loadavg > "$T/load$k"
   t0=$(date +%s.%N)
   "$G" run "$T/s$k.ini" -o "$T/r$k" -j 2 --quiet

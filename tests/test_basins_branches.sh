@@ -24,8 +24,13 @@ box='y_p = -40, 20
 x = 0, 100
 v_x = -0.2, 0.2'
 printf '%s\ncontinuation = both\n[sweep]\nspeed_rpm = 700:1100:50\n' "$protocol" > "$T/branches.ini"
-printf '%s\n[sweep]\nspeed_rpm = %s\n[basins]\n%s\nrandom = %d\nseed = 1\n' "$protocol" "$band" "$box" $N > "$T/band.ini"
-printf '%s\n[sweep]\nspeed_rpm = 500\n[basins]\n%s\nrandom = %d\nseed = 1\n' "$protocol" "$box" $n_low > "$T/low.ini"
+# The random starts leave λ₁ out: the attractors are grouped by period and y_p p2p, and at
+# 500, 800 and 900 r/min the λ₁ test of a long transient (about 17 shaft periods past its
+# start, 1.1 s and more) never comes before t_end = 1 s, so it changes no window; it would
+# cost a sixth of every start.  The branches keep it: at 1050 and 1100 r/min, where their
+# down branch starts, it can end a transient.
+printf '%s\nlyapunov = 0\n[sweep]\nspeed_rpm = %s\n[basins]\n%s\nrandom = %d\nseed = 1\n' "$protocol" "$band" "$box" $N > "$T/band.ini"
+printf '%s\nlyapunov = 0\n[sweep]\nspeed_rpm = 500\n[basins]\n%s\nrandom = %d\nseed = 1\n' "$protocol" "$box" $n_low > "$T/low.ini"
 for s in branches band low; do
   "$G" run "$T/$s.ini" -o "$T/$s" -j 2 --quiet || fail "run $s"
   "$G" attractors "$T/$s" > "$T/$s.txt" 2> "$T/$s.err" || fail "attractors $s: $(cat "$T/$s.err")"
