@@ -128,24 +128,8 @@ static int integrated_period(double lam, const double *s0)
     char buf[32];
     snprintf(buf, sizeof buf, "%.10g", lam);
     pd_config(&cfg, buf);
-    gear_model m;
-    char err[512];
-    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
     double D[MODEL_NSTATE], P[3][MODEL_NSTATE];
-    tolerance_scales(&m, D);
-    run_options r = cfg.run;
-    r.rtol = 1e-11;
-    integ_workspace *ws = NULL;
-    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
-    memcpy(P[0], s0, sizeof P[0]);
-    if (integ_run(ws, &m, &r, 0.0, P[0], 3000 * m.d.mesh_period, NULL, NULL, P[0], NULL, NULL, err, sizeof err) != GS_OK)
-        fail_msg("integ_run: %s", err);
-    for (int k = 1; k < 3; k++) {
-        memcpy(P[k], P[k - 1], sizeof P[k]);
-        if (integ_run(ws, &m, &r, 0.0, P[k], m.d.mesh_period, NULL, NULL, P[k], NULL, NULL, err, sizeof err) != GS_OK)
-            fail_msg("integ_run: %s", err);
-    }
-    integ_workspace_free(ws);
+    stroboscopic_points(&cfg, 1e-11, s0, 3000, 2, P, D); /* τ = 0: the common period is the mesh period */
     double d1 = 0, d2 = 0;
     for (int i = 0; i < MODEL_NSTATE; i++) {
         d1 = fmax(d1, fabs(P[1][i] - P[0][i]) / D[i]);

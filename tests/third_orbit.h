@@ -13,15 +13,14 @@
 #include <string.h>
 
 #include "testutil.h"
+#include "shoot_testutil.h"
 
 #include "continuation.h"
-#include "integ.h"
 #include "model.h"
 #include "params.h"
 #include "plan.h"
 #include "shoot.h"
 #include "shoot_start.h"
-#include "tolerance.h"
 
 /* The row of attractors.csv at 800 r/min of period 2 with the largest y_p p2p: its
  * representative job and that p2p (μm). */
@@ -68,27 +67,11 @@ static inline void third_orbit_start(gs_config *cfg, double *s, double *p2p_um)
 static inline int settled_period(const gs_config *base, double lam, const double *s0, int n)
 {
     gs_config cfg = *base;
-    char buf[32], err[512];
+    char buf[32];
     snprintf(buf, sizeof buf, "%.10g", lam);
     set(&cfg, "speed_rpm", buf);
-    gear_model m;
-    assert_int_equal(model_init(&m, &cfg.model, err, sizeof err), GS_OK);
     double D[MODEL_NSTATE], P[9][MODEL_NSTATE];
-    tolerance_scales(&m, D);
-    run_options r = cfg.run;
-    r.rtol = 1e-10;
-    integ_workspace *ws = NULL;
-    assert_int_equal(integ_workspace_create(&ws, err, sizeof err), GS_OK);
-    memcpy(P[0], s0, sizeof P[0]);
-    const double Tc = m.d.common_period;
-    if (integ_run(ws, &m, &r, 0.0, P[0], n * Tc, NULL, NULL, P[0], NULL, NULL, err, sizeof err) != GS_OK)
-        fail_msg("integ_run: %s", err);
-    for (int k = 1; k < 9; k++) {
-        memcpy(P[k], P[k - 1], sizeof P[k]);
-        if (integ_run(ws, &m, &r, 0.0, P[k], Tc, NULL, NULL, P[k], NULL, NULL, err, sizeof err) != GS_OK)
-            fail_msg("integ_run: %s", err);
-    }
-    integ_workspace_free(ws);
+    stroboscopic_points(&cfg, 1e-10, s0, n, 8, P, D);
     for (int q = 1; q <= 8; q *= 2) {
         double d = 0;
         for (int i = 0; i < MODEL_NSTATE; i++)
