@@ -811,7 +811,10 @@ def plot_bifurcation(run_dir, summ, args, out):
     set_axis_ticks(bottom[-1][0], cats)
     fig.align_ylabels([a[0] for a in bottom])
     fixed = fixed_text(run_dir, summ.axes, args.where)
-    if coord in ("z_p", "z_g"):
+    # the floating axial pair's note, unless the run holds the bearing clearance at 0
+    b_b = (read_manifest_spec(run_dir) or {}).get("bearing_clearance_um")
+    no_clearance = b_b is not None and to_float(b_b) == 0 and "bearing_clearance_um" not in summ.axes
+    if coord in ("z_p", "z_g") and not no_clearance:
         fixed = (fixed + "\n" if fixed else "") + ("with bearing clearance the axial pair floats: its position "
                                                    "depends on the start state (README, the model §6)")
     fig.suptitle(title_for("Bifurcation diagram: Poincaré samples of %s" % coord, NAMES.get(axis, axis), fixed))
