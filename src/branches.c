@@ -138,6 +138,13 @@ static gs_status level_zero(const branch_plan *pl, const branch_start *starts, i
         branch_result *r = &(*res)[s];
         *r = (branch_result){.start = s, .parent = -1, .parent_bif = -1, .origin = starts[s].lambda};
         task *a = &tasks[s * per], *b = both ? &tasks[s * per + 1] : NULL;
+        /* a half that a signal stopped before its first point is an empty half: the other
+         * half's points are kept */
+        int cut = 0;
+        for (int h = 0; b && h < 2; h++) {
+            task *x = h ? b : a, *y = h ? a : b;
+            if (x->status == GS_INTERRUPTED && y->status == GS_OK) x->status = GS_OK, cut = 1;
+        }
         r->status = a->status != GS_OK ? a->status : (b ? b->status : GS_OK);
         snprintf(r->message, sizeof r->message, "%s", a->status != GS_OK ? a->message : b ? b->message : "");
         if (r->status == GS_OK && b)
@@ -146,6 +153,7 @@ static gs_status level_zero(const branch_plan *pl, const branch_start *starts, i
             r->curve = a->curve;
             memset(&a->curve, 0, sizeof a->curve);
         }
+        if (cut) r->curve.interrupted = 1;
         *n = s + 1;
     }
     for (int i = 0; i < n_starts * per; i++) cont_branch_free(&tasks[i].curve);

@@ -26,10 +26,12 @@
 #include "cli_shoot.h"
 
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "bifcurves.h"
 #include "branches.h"
@@ -638,7 +640,9 @@ static int report(const char *param, const result_set *sets, int n_sets, const b
             const branch_result *x = &sets[s].r[b];
             char where[96] = "";
             if (isfinite(sets[s].slice_value)) snprintf(where, sizeof where, " (slice %d)", sets[s].slice);
-            if (x->status != GS_OK) {
+            if (x->status == GS_INTERRUPTED) {
+                fprintf(stderr, "gearsweep shoot: branch %d%s: %s\n", b, where, x->message);
+            } else if (x->status != GS_OK) {
                 fprintf(stderr, "gearsweep shoot: branch %d%s from %s at %s = %.10g: %s\n", b, where,
                         starts ? starts[x->start].label : "its start", param, x->origin, x->message);
                 rc = 1;
@@ -745,6 +749,46 @@ static int bifcurves_command(const branch_plan *pl, const char *dir, char *err, 
 
 /* ---- the command ---- */
 
+/* SIGINT, SIGTERM or SIGHUP while branches are traced: the first has every branch end at
+ * its next point and what was found written (exit 130); a second exits at once. */
+static volatile sig_atomic_t shoot_signals;
+
+static void on_shoot_signal(int sig)
+{
+    (void)sig;
+    if (shoot_signals++ == 0) {
+        static const char msg[] = "gearsweep shoot: signal: every branch stops at its next point, and what was found is "
+                                  "written (a second signal exits at once)\n";
+        const ssize_t w = write(STDERR_FILENO, msg, sizeof msg - 1);
+        (void)w;
+    } else {
+        _exit(gs_status_exit_code(GS_INTERRUPTED));
+    }
+}
+
+/* Progress on stderr while branches are traced, from whichever thread gains a point: a line
+ * every 10 s. */
+typedef struct {
+    const char *param;
+    double t0, last;
+    long points;
+} shoot_progress;
+
+static void on_point(void *ctx, const cont_branch_view *v)
+{
+    shoot_progress *p = ctx;
+#pragma omp critical(shoot_progress)
+    {
+        p->points++;
+        const double now = wallclock_seconds();
+        if (now - p->last >= 10.0) {
+            p->last = now;
+            fprintf(stderr, "gearsweep shoot: %ld points in %.0f s; a period-%d branch at %s = %.10g (its %zu points)\n",
+                    p->points, now - p->t0, v->period, p->param, v->lambda, v->n);
+        }
+    }
+}
+
 static gs_status make_starts(const shoot_args *a, shoot_config_src *c, const branch_plan *pl, branch_start **starts,
                              int *n, char *err, size_t errlen)
 {
@@ -799,6 +843,18 @@ int cli_shoot(int argc, char **argv)
     }
     pl.threads = (int)a.threads;
     const char *param = pl.param->name;
+    shoot_progress progress = {.param = param, .t0 = t0, .last = t0};
+    pl.cont.stop = &shoot_signals;
+    pl.cont.on_point = on_point;
+    pl.cont.ctx = &progress;
+    struct sigaction sa, old_int, old_term, old_hup;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_shoot_signal;
+    sa.sa_flags = SA_RESTART; /* a signal must not turn a write into an error */
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int);
+    sigaction(SIGTERM, &sa, &old_term);
+    sigaction(SIGHUP, &sa, &old_hup);
     if (c.cfg.shoot.curve_param > 0) {
         rc = bifcurves_command(&pl, a.out_dir, err, sizeof err);
         if (rc == 0 || rc == 1) {
@@ -829,6 +885,13 @@ int cli_shoot(int argc, char **argv)
             }
         }
         branches_free(res, n_res);
+    }
+    sigaction(SIGINT, &old_int, NULL);
+    sigaction(SIGTERM, &old_term, NULL);
+    sigaction(SIGHUP, &old_hup, NULL);
+    if (shoot_signals && rc <= 1) {
+        fprintf(stderr, "gearsweep shoot: interrupted: the points found so far are written to %s\n", a.out_dir);
+        rc = gs_status_exit_code(GS_INTERRUPTED);
     }
     free(starts);
     free(c.text);

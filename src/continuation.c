@@ -132,6 +132,7 @@ gs_status cont_branch_join(cont_branch *down, cont_branch *up, cont_branch *out,
         out->nbif++;
     }
     out->failed = down->failed || up->failed;
+    out->interrupted = down->interrupted || up->interrupted;
     snprintf(out->end, sizeof out->end, "down: %.500s; up: %.500s", down->end, up->end);
     free(down->pts);
     free(down->bifs);
@@ -153,8 +154,14 @@ static gs_status push_point(tracer *tr, const cont_point *pt, char *err, size_t 
     if (st != GS_OK) return st;
     point_copy(dst, pt, tr->n, tr->p);
     b->n++;
+    if (tr->o->on_point) {
+        const cont_branch_view v = {.period = b->period, .n = b->n, .lambda = pt->lambda};
+        tr->o->on_point(tr->o->ctx, &v);
+    }
     return GS_OK;
 }
+
+static int stopped(const cont_options *o) { return o->stop && *o->stop; }
 
 /* The orbit at the point measured (the observer and the contact gaps) with its Poincaré
  * points. */
@@ -593,6 +600,12 @@ static gs_status trace(tracer *tr, cont_point *a, char *err, size_t errlen)
     gs_status st = point_alloc(&next, tr->n, tr->p, err, errlen);
     if (st != GS_OK) return st;
     for (;;) {
+        if (stopped(o)) {
+            b->interrupted = 1;
+            snprintf(b->end, sizeof b->end, "interrupted (a signal) at %.10g after %zu points",
+                     fmt_lambda(a->lambda), b->n);
+            break;
+        }
         if ((int)b->n >= o->max_points) {
             snprintf(b->end, sizeof b->end, "the point budget (max_points = %d) is used up", o->max_points);
             break;
@@ -702,6 +715,10 @@ gs_status cont_trace(shoot_problem *sp, const double *S0, double lambda0, int di
     memcpy(a.S, S0, (size_t)tr.n * sizeof *a.S);
     a.lambda = lambda0;
     char serr[512];
+    if (stopped(o)) {
+        st = gs_fail(err, errlen, GS_INTERRUPTED, "interrupted (a signal) before its first point");
+        goto done;
+    }
     if ((st = shoot_set_param(sp, lambda0, err, errlen)) != GS_OK) goto done;
     if (shoot_solve(sp, a.S, &a.info, serr, sizeof serr) != GS_OK) {
         st = gs_fail(err, errlen, GS_ERR_SOLVER, "no periodic orbit of period %d found at %.10g: %s", tr.p, lambda0,
@@ -753,6 +770,10 @@ gs_status cont_switch_pd(shoot_problem *sp2, const cont_bif *pd, int m_parent, c
     const double first_step = o->step > 0 ? o->step : 0.01 * (o->to - o->from);
     start.info = pd->info;
     char cerr[512];
+    if (stopped(o)) {
+        st = gs_fail(err, errlen, GS_INTERRUPTED, "interrupted (a signal) before its first point");
+        goto done;
+    }
     if ((st = shoot_set_param(sp2, pd->lambda, err, errlen)) != GS_OK) goto done;
     /* the first point: the corrector from the doubling along the critical direction, the
      * step halved until it lands on an orbit whose halves differ */

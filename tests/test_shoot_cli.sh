@@ -12,7 +12,9 @@
 #    states.npy with -j 1 and -j 2 (results independent of the thread count), its rows are
 #    continuous in the parameter, and it finds the period doubling near 893.3 r/min;
 #  - an existing result directory is not overwritten without --force (exit 2), nor another
-#    command's with it.
+#    command's with it;
+#  - a long continuation sent SIGTERM stops at its next point, writes the points it found
+#    (branch.csv short of the bound, branches.csv's end saying "interrupted") and exits 130.
 set -u
 bin=${GEARSWEEP:-build/gearsweep}
 py=/usr/bin/python3
@@ -117,4 +119,35 @@ rc=$?
 [ "$rc" -eq 2 ] && grep -q "gearsweep run" "$tmp/stderr" && [ -f "$tmp/sweep/journal.bin" ] &&
   pass "a sweep's directory is refused even with --force (exit 2), its files kept" ||
   fail "a sweep's directory with --force: exit $rc, $(cat "$tmp/stderr")"
+
+# SIGTERM in a long continuation (700 → 4000 r/min in small steps: minutes): within 30 s
+# exit 130, and what was found is written
+"$bin" shoot "${base[@]}" --set speed_rpm=700 --set from=700 --set to=4000 --set step=0.5 -o "$tmp/term" \
+  >"$tmp/stdout" 2>"$tmp/stderr" &
+pid=$!
+sleep 4
+kill -TERM $pid
+for _ in $(seq 30); do kill -0 $pid 2>/dev/null || break; sleep 1; done
+if kill -0 $pid 2>/dev/null; then
+  kill -KILL $pid
+  fail "SIGTERM: still running 30 s later"
+else
+  wait $pid
+  rc=$?
+  if [ "$rc" -eq 130 ] && grep -q "interrupted: the points found so far are written" "$tmp/stderr" &&
+    "$py" - "$tmp/term" <<'EOF'
+import csv, sys
+d = sys.argv[1]
+rows = list(csv.DictReader(open(d + "/branch.csv")))
+br = list(csv.DictReader(open(d + "/branches.csv")))
+lam = [float(r["speed_rpm"]) for r in rows]
+sys.exit(0 if len(rows) >= 2 and lam[0] == 700 and lam[-1] < 4000 and len(br) == 1 and "interrupted" in br[0]["end"]
+         else 1)
+EOF
+  then
+    pass "SIGTERM: exit 130 with $(($(wc -l <"$tmp/term/branch.csv") - 1)) points written, the branch ended 'interrupted'"
+  else
+    fail "SIGTERM: exit $rc, stderr '$(cat "$tmp/stderr")', files: $(ls "$tmp/term" 2>&1)"
+  fi
+fi
 [ "$fails" -eq 0 ]
