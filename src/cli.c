@@ -70,7 +70,7 @@ static const char usage_tail[] =
     "SPEC is an INI file with [model] and [run] sections; --set KEY=VALUE (or\n"
     "SECTION.KEY=VALUE) overrides it.  Exit codes: 0 ok, 1 run failed, 2 bad input,\n"
     "3 a sweep finished but some of its jobs failed (see summary.csv), 130 interrupted\n"
-    "(SIGINT, SIGTERM or SIGHUP: --resume continues).\n";
+    "(SIGINT, SIGTERM or SIGHUP: run --resume continues; shoot writes what it found).\n";
 
 static void print_usage(FILE *fp)
 {
