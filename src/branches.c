@@ -161,6 +161,14 @@ static gs_status level_zero(const branch_plan *pl, const branch_start *starts, i
     return st;
 }
 
+/* A doubling of r that a period-2p branch is switched onto: located (its parameter finite:
+ * a doubling whose location failed has none to start from) and with its critical vector. */
+static int switchable(const branch_result *r, size_t k)
+{
+    const cont_bif *f = &r->curve.bifs[k];
+    return !r->duplicate && r->status == GS_OK && f->kind == BIF_PD && f->V != NULL && isfinite(f->lambda);
+}
+
 gs_status branches_run(const branch_plan *pl, const branch_start *starts, int n_starts, branch_result **out,
                        int *n_out, char *err, size_t errlen)
 {
@@ -175,9 +183,7 @@ gs_status branches_run(const branch_plan *pl, const branch_start *starts, int n_
         /* the doublings of the level before, in order of branch and doubling */
         int nt = 0;
         for (int b = level_from; b < level_to; b++)
-            for (size_t k = 0; k < res[b].curve.nbif; k++)
-                nt += !res[b].duplicate && res[b].status == GS_OK && res[b].curve.bifs[k].kind == BIF_PD &&
-                      res[b].curve.bifs[k].V != NULL;
+            for (size_t k = 0; k < res[b].curve.nbif; k++) nt += switchable(&res[b], k);
         if (nt == 0) break;
         task *tasks = calloc((size_t)nt, sizeof *tasks);
         if (!tasks) {
@@ -187,9 +193,7 @@ gs_status branches_run(const branch_plan *pl, const branch_start *starts, int n_
         int t = 0;
         for (int b = level_from; b < level_to; b++)
             for (size_t k = 0; k < res[b].curve.nbif; k++)
-                if (!res[b].duplicate && res[b].status == GS_OK && res[b].curve.bifs[k].kind == BIF_PD &&
-                    res[b].curve.bifs[k].V != NULL)
-                    tasks[t++] = (task){.start = res[b].start, .parent = b, .bif = (int)k};
+                if (switchable(&res[b], k)) tasks[t++] = (task){.start = res[b].start, .parent = b, .bif = (int)k};
         run_tasks(pl, starts, res, tasks, nt);
         if ((st = grow(&res, &cap, n + nt, err, errlen)) != GS_OK) {
             for (int i = 0; i < nt; i++) cont_branch_free(&tasks[i].curve);
