@@ -601,6 +601,9 @@ def shoot_coord(states, coord):
     return states[:, gsresult.STATES.index(coord)] * scale
 
 
+MAX_LABELLED_GRAZINGS = 12
+
+
 def draw_branches(ax, shoot_dir, axis, coord, where=()):
     """The branches of `gearsweep shoot -o SHOOTDIR` over a diagram: each branch's
     stroboscopic points (p curves for period p) against the parameter, solid where the orbit
@@ -642,9 +645,11 @@ def draw_branches(ax, shoot_dir, axis, coord, where=()):
                     start = i
         drawn += 1
     n_marked, kinds = 0, set()
-    for r in d["bifurcations"]:
-        if int(r["branch"]) in dup or r["kind"] not in BIF_MARK or not r[axis]:
-            continue
+    shown = [r for r in d["bifurcations"] if int(r["branch"]) not in dup and r["kind"] in BIF_MARK and r[axis]]
+    # grazings come by the dozen where a branch gains contact after contact: then they are
+    # marked without their parameter, so that the other labels stay readable
+    label_grazings = sum(r["kind"] == "graze" for r in shown) <= MAX_LABELLED_GRAZINGS
+    for r in shown:
         marker, colour, short = BIF_MARK[r["kind"]]
         lam = float(r[axis])
         yv = shoot_coord(np.array([[float(r.get(c + "_um", "nan") or "nan") * 1e-6 for c in ("y_p", "z_p", "y_g")]
@@ -654,6 +659,8 @@ def draw_branches(ax, shoot_dir, axis, coord, where=()):
             continue
         ax.plot([lam], [yv], marker, color=colour, ms=6, mec="k", mew=0.6, zorder=5)
         kinds.add(r["kind"])
+        if r["kind"] == "graze" and not label_grazings:
+            continue
         # labels of neighbouring points alternate above and below
         ax.annotate("%s %.6g" % (short, lam), (lam, yv), xytext=(3, 4 if n_marked % 2 == 0 else -9),
                     textcoords="offset points", fontsize=6, color=colour, zorder=6)
@@ -799,10 +806,15 @@ def plot_bifurcation(run_dir, summ, args, out):
         extra = []
         if getattr(args, "branches", None):
             extra = branch_legend(draw_branches(ax, args.branches, axis, coord))
-        h = ax.get_legend_handles_labels()[0]
+        h, names = ax.get_legend_handles_labels()
         if h or extra:
-            ax.legend(handles=h + extra, loc="best", markerscale=max(1.0, 5.0 / math.sqrt(args.dot_size)) if h else 1.0,
-                      title="continuation" if h else None, fontsize=7)
+            # the dots' entries as markers of a readable size of their own (a markerscale
+            # would blow up the branch markers beside them too)
+            from matplotlib.lines import Line2D
+            dots = [Line2D([], [], ls="", marker="o", ms=5, label=n,
+                           color=x.get_facecolor()[0] if hasattr(x, "get_facecolor") else x.get_color())
+                    for x, n in zip(h, names)]
+            ax.legend(handles=dots + extra, loc="best", title="continuation" if h else None, fontsize=7)
     if drawn == 0:
         pyplot().close(fig)
         raise UserError("%s: no Poincaré sample belongs to the selected jobs" % os.path.join(run_dir, "poincare.npy"))
