@@ -30,13 +30,18 @@ enum { FUZZ_MAX_JOBS = 64 };
         }                                                                                                            \
     } while (0)
 
-/* Every numeric axis value is the exact text of the value it configures, and no two values
- * of an axis configure the same. */
+/* Every numeric axis value is the exact text of the value it configures; in grid mode no
+ * two values of an axis configure the same, and in zip mode (where a value may repeat on
+ * one axis) no two jobs configure the same on every axis. */
 static void check_axes(const sweep_plan *s)
 {
+    const int zip = s->mode == PLAN_ZIP;
+    const size_t n = s->n_axes > 0 ? s->axes[0].n : 0; /* zip: the jobs */
+    double *jobs = zip ? malloc(((size_t)s->n_axes * n + 1) * sizeof *jobs) : NULL;
+    CHECK(!zip || jobs != NULL);
     for (int a = 0; a < s->n_axes; a++) {
         const plan_axis *ax = &s->axes[a];
-        double *held = malloc(ax->n * sizeof *held);
+        double *held = malloc((ax->n + 1) * sizeof *held);
         CHECK(held != NULL);
         for (size_t i = 0; i < ax->n; i++) {
             gs_config c = s->base;
@@ -47,10 +52,21 @@ static void check_axes(const sweep_plan *s)
                 numtext_exact(strtod(ax->values[i], NULL), text);
                 CHECK(!strcmp(text, ax->values[i]));
             }
-            for (size_t k = 0; k < i; k++) CHECK(held[k] != held[i]);
+            for (size_t k = 0; k < i && !zip; k++) CHECK(held[k] != held[i]);
+        }
+        if (zip) {
+            CHECK(ax->n == n);
+            memcpy(jobs + (size_t)a * n, held, n * sizeof *held);
         }
         free(held);
     }
+    for (size_t i = 0; zip && i < n; i++)
+        for (size_t k = 0; k < i; k++) {
+            int same = 1;
+            for (int a = 0; a < s->n_axes && same; a++) same = jobs[(size_t)a * n + k] == jobs[(size_t)a * n + i];
+            CHECK(!same);
+        }
+    free(jobs);
 }
 
 /* The state every unit starts from, by the plan's one rule (what run and sim --job both
