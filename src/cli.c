@@ -827,6 +827,23 @@ static int cmd_expand(int argc, char **argv)
     return 0;
 }
 
+static const int interrupting_signals[3] = {SIGINT, SIGTERM, SIGHUP};
+
+void cli_catch_signals(void (*handler)(int), cli_saved_signals *saved)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = handler;
+    sa.sa_flags = SA_RESTART;
+    sigemptyset(&sa.sa_mask);
+    for (int i = 0; i < 3; i++) sigaction(interrupting_signals[i], &sa, &saved->action[i]);
+}
+
+void cli_restore_signals(const cli_saved_signals *saved)
+{
+    for (int i = 0; i < 3; i++) sigaction(interrupting_signals[i], &saved->action[i], NULL);
+}
+
 /* SIGINT, SIGTERM or SIGHUP (a closed terminal or ssh session) while a sweep runs: counted,
  * acted on by the runner's supervisor. */
 static volatile sig_atomic_t sweep_signals;
@@ -899,14 +916,8 @@ static int cmd_run(int argc, char **argv)
         .shard_n = a.shard[1], .version = GEARSWEEP_VERSION, .command_line = cmdline, .signals = &sweep_signals,
         .progress = a.quiet ? NULL : print_progress, .progress_ctx = &ps,
     };
-    struct sigaction sa, old_int, old_term, old_hup;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_sweep_signal;
-    sa.sa_flags = SA_RESTART; /* a signal must not turn a write into an error */
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_int);
-    sigaction(SIGTERM, &sa, &old_term);
-    sigaction(SIGHUP, &sa, &old_hup);
+    cli_saved_signals saved;
+    cli_catch_signals(on_sweep_signal, &saved);
     sweep_result r;
     st = sweep_run(&s, &o, &r, err, sizeof err);
     if (r.cut_bytes > 0 && r.cut_records == 0)
@@ -923,9 +934,7 @@ static int cmd_run(int argc, char **argv)
         fflush(NULL);
         _exit(gs_status_exit_code(GS_INTERRUPTED));
     }
-    sigaction(SIGINT, &old_int, NULL);
-    sigaction(SIGTERM, &old_term, NULL);
-    sigaction(SIGHUP, &old_hup, NULL);
+    cli_restore_signals(&saved);
     rc = gs_status_exit_code(st);
     if (st == GS_INTERRUPTED)
         fprintf(stderr, "gearsweep run: %s (%s)\n", err, a.out_dir);

@@ -847,14 +847,8 @@ int cli_shoot(int argc, char **argv)
     pl.cont.stop = &shoot_signals;
     pl.cont.on_point = on_point;
     pl.cont.ctx = &progress;
-    struct sigaction sa, old_int, old_term, old_hup;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_shoot_signal;
-    sa.sa_flags = SA_RESTART; /* a signal must not turn a write into an error */
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_int);
-    sigaction(SIGTERM, &sa, &old_term);
-    sigaction(SIGHUP, &sa, &old_hup);
+    cli_saved_signals saved;
+    cli_catch_signals(on_shoot_signal, &saved);
     if (c.cfg.shoot.curve_param > 0) {
         rc = bifcurves_command(&pl, a.out_dir, err, sizeof err);
         if (rc == 0 || rc == 1) {
@@ -886,9 +880,7 @@ int cli_shoot(int argc, char **argv)
         }
         branches_free(res, n_res);
     }
-    sigaction(SIGINT, &old_int, NULL);
-    sigaction(SIGTERM, &old_term, NULL);
-    sigaction(SIGHUP, &old_hup, NULL);
+    cli_restore_signals(&saved);
     if (shoot_signals && rc <= 1) {
         fprintf(stderr, "gearsweep shoot: interrupted: the points found so far are written to %s\n", a.out_dir);
         rc = gs_status_exit_code(GS_INTERRUPTED);
