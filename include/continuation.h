@@ -46,7 +46,7 @@ typedef struct {
     int max_points;           /* points of the branch at most (in this direction) */
     double locate_tol;        /* a bifurcation's parameter to this, user units */
     /* May be NULL.  stop: while *stop is nonzero (a signal came) a branch ends at its next
-     * point, what it has kept (b->interrupted).  on_point: called with the branch after
+     * point, keeping what it has (b->end says "interrupted").  on_point: called with the branch after
      * each point it gains (from the thread that traces it; progress reports). */
     volatile sig_atomic_t *stop;
     void (*on_point)(void *ctx, const cont_branch_view *b);
@@ -90,7 +90,6 @@ typedef struct {
     size_t nbif, capbif;
     cont_bif *bifs;
     int failed;               /* ended by a failure of the corrector */
-    int interrupted;          /* ended by cont_options.stop: the points so far are kept */
     char end[1024];           /* why it ended */
 } cont_branch;
 
@@ -104,7 +103,7 @@ gs_status cont_branch_join(cont_branch *down, cont_branch *up, cont_branch *out,
 /* Continue from (S0, λ0) — solved here at fixed λ0 first; GS_ERR_SOLVER with "no periodic
  * orbit …" when that fails — in the direction dir (+1: the parameter grows, −1: falls),
  * or along tan0 when given (10 m + 1 scaled values: branch switching), until a bound, the
- * point budget, a failure (b->failed, b->end) or o->stop (b->interrupted); the status stays
+ * point budget, a failure (b->failed, b->end) or o->stop (b->end); the status stays
  * GS_OK when at least the first point was found, and is GS_INTERRUPTED when o->stop came
  * before it.  sp's parameter is the branch's. */
 gs_status cont_trace(shoot_problem *sp, const double *S0, double lambda0, int dir, const double *tan0,

@@ -140,11 +140,8 @@ static gs_status level_zero(const branch_plan *pl, const branch_start *starts, i
         task *a = &tasks[s * per], *b = both ? &tasks[s * per + 1] : NULL;
         /* a half that a signal stopped before its first point is an empty half: the other
          * half's points are kept */
-        int cut = 0;
-        for (int h = 0; b && h < 2; h++) {
-            task *x = h ? b : a, *y = h ? a : b;
-            if (x->status == GS_INTERRUPTED && y->status == GS_OK) x->status = GS_OK, cut = 1;
-        }
+        if (b && a->status == GS_INTERRUPTED && b->status == GS_OK) a->status = GS_OK;
+        if (b && b->status == GS_INTERRUPTED && a->status == GS_OK) b->status = GS_OK;
         r->status = a->status != GS_OK ? a->status : (b ? b->status : GS_OK);
         snprintf(r->message, sizeof r->message, "%s", a->status != GS_OK ? a->message : b ? b->message : "");
         if (r->status == GS_OK && b)
@@ -153,7 +150,6 @@ static gs_status level_zero(const branch_plan *pl, const branch_start *starts, i
             r->curve = a->curve;
             memset(&a->curve, 0, sizeof a->curve);
         }
-        if (cut) r->curve.interrupted = 1;
         *n = s + 1;
     }
     for (int i = 0; i < n_starts * per; i++) cont_branch_free(&tasks[i].curve);

@@ -132,7 +132,6 @@ gs_status cont_branch_join(cont_branch *down, cont_branch *up, cont_branch *out,
         out->nbif++;
     }
     out->failed = down->failed || up->failed;
-    out->interrupted = down->interrupted || up->interrupted;
     snprintf(out->end, sizeof out->end, "down: %.500s; up: %.500s", down->end, up->end);
     free(down->pts);
     free(down->bifs);
@@ -162,6 +161,12 @@ static gs_status push_point(tracer *tr, const cont_point *pt, char *err, size_t 
 }
 
 static int stopped(const cont_options *o) { return o->stop && *o->stop; }
+
+/* A branch not begun because the stop came first. */
+static gs_status refuse_if_stopped(const cont_options *o, char *err, size_t errlen)
+{
+    return stopped(o) ? gs_fail(err, errlen, GS_INTERRUPTED, "interrupted (a signal) before its first point") : GS_OK;
+}
 
 /* The orbit at the point measured (the observer and the contact gaps) with its Poincaré
  * points. */
@@ -601,7 +606,6 @@ static gs_status trace(tracer *tr, cont_point *a, char *err, size_t errlen)
     if (st != GS_OK) return st;
     for (;;) {
         if (stopped(o)) {
-            b->interrupted = 1;
             snprintf(b->end, sizeof b->end, "interrupted (a signal) at %.10g after %zu points",
                      fmt_lambda(a->lambda), b->n);
             break;
@@ -715,10 +719,7 @@ gs_status cont_trace(shoot_problem *sp, const double *S0, double lambda0, int di
     memcpy(a.S, S0, (size_t)tr.n * sizeof *a.S);
     a.lambda = lambda0;
     char serr[512];
-    if (stopped(o)) {
-        st = gs_fail(err, errlen, GS_INTERRUPTED, "interrupted (a signal) before its first point");
-        goto done;
-    }
+    if ((st = refuse_if_stopped(o, err, errlen)) != GS_OK) goto done;
     if ((st = shoot_set_param(sp, lambda0, err, errlen)) != GS_OK) goto done;
     if (shoot_solve(sp, a.S, &a.info, serr, sizeof serr) != GS_OK) {
         st = gs_fail(err, errlen, GS_ERR_SOLVER, "no periodic orbit of period %d found at %.10g: %s", tr.p, lambda0,
@@ -770,10 +771,7 @@ gs_status cont_switch_pd(shoot_problem *sp2, const cont_bif *pd, int m_parent, c
     const double first_step = o->step > 0 ? o->step : 0.01 * (o->to - o->from);
     start.info = pd->info;
     char cerr[512];
-    if (stopped(o)) {
-        st = gs_fail(err, errlen, GS_INTERRUPTED, "interrupted (a signal) before its first point");
-        goto done;
-    }
+    if ((st = refuse_if_stopped(o, err, errlen)) != GS_OK) goto done;
     if ((st = shoot_set_param(sp2, pd->lambda, err, errlen)) != GS_OK) goto done;
     /* the first point: the corrector from the doubling along the critical direction, the
      * step halved until it lands on an orbit whose halves differ */
