@@ -89,9 +89,7 @@ static inline double first_end(const cont_branch *b, size_t *inside)
         if ((b->pts[i].info.max_multiplier < 1) != (b->pts[i - 1].info.max_multiplier < 1)) {
             *inside = i - 1;
             for (size_t k = 0; k < b->nbif; k++)
-                if (b->bifs[k].after == i - 1 && isfinite(b->bifs[k].lambda) &&
-                    (b->bifs[k].kind == BIF_PD || b->bifs[k].kind == BIF_FOLD || b->bifs[k].kind == BIF_NS ||
-                     b->bifs[k].kind == BIF_BP || b->bifs[k].kind == BIF_GRAZE)) {
+                if (b->bifs[k].after == i - 1 && isfinite(b->bifs[k].lambda) && b->bifs[k].kind != BIF_NONE) {
                     printf("    ends at %s %.4f r/min%s%s\n", bif_kind_names[b->bifs[k].kind], b->bifs[k].lambda,
                            b->bifs[k].contact[0] ? ", " : "", b->bifs[k].contact);
                     return b->bifs[k].lambda;
