@@ -18,7 +18,8 @@
 # cmocka's "[  SKIPPED ]") counts as failed: on a machine `make test` set up, every test runs.
 #
 # Scheduling: JOBS slots; a test takes min(threads, JOBS) of them and starts when they are
-# free (the multi-threaded ones first, so that none waits behind the rest).  When JOBS is at
+# free (those at their slow size first, then the multi-threaded ones, so that none waits
+# behind the rest).  When JOBS is at
 # most the number of CPUs this process may use, each slot is one CPU and a test runs pinned
 # to its slots' CPUs (taskset), so no test can use more than its share: `gearsweep run`
 # without -j then uses as many threads as the test has CPUs (omp_get_num_procs).
@@ -200,13 +201,17 @@ wait_one() { # wait for any running test to end and finish it
   for i in "${!pid_of[@]}"; do [ "${pid_of[$i]}" = "$p" ] && { finish "$i" "$rc"; return; }; done
 }
 
-# the order: multi-threaded first, then the rest, each group in name order; serial ones last
+# the order: the tests run at their slow size first (the long ones: none is left to end
+# alone on one CPU while the other idles), then the rest; within each, multi-threaded
+# first, then one-slot, each group in name order; serial ones last
 order=()
-for pass in many one alone; do
+for pass in slow-many slow-one many one alone; do
   for i in "${!names[@]}"; do
-    if [ "${serial[$i]}" = 1 ]; then [ $pass = alone ] && order+=("$i")
-    elif [ "${threads[$i]}" -gt 1 ]; then [ $pass = many ] && order+=("$i")
-    else [ $pass = one ] && order+=("$i"); fi
+    group=one
+    if [ "${serial[$i]}" = 1 ]; then group=alone
+    elif [ "${threads[$i]}" -gt 1 ]; then group=many; fi
+    [ "${sizes[$i]}" = slow ] && [ $group != alone ] && group=slow-$group
+    [ $pass = $group ] && order+=("$i")
   done
 done
 echo "run_tests: ${#order[@]} test programs (tier $tier) in $build, $jobs at once$([ $pin = 1 ] && echo ", pinned to CPUs ${cpus[*]:0:$jobs}")"
@@ -228,7 +233,9 @@ done
 
 sort -rn "$logs/times" > "$build/test_times.txt" 2>/dev/null
 echo
-echo "run_tests: tier $tier, $jobs at once: $(awk -v a="$t0" -v b="$EPOCHREALTIME" 'BEGIN { printf "%.0f", b - a }') s wall; longest: $(sort -rn "$logs/times" | head -n 3 | awk '{ printf "%s%s %s s", (NR > 1 ? ", " : ""), $2, $1 }')"
+# slot-seconds: each test's wall time × its slots, summed; over the slots, the least wall
+# time any schedule of these tests could take
+echo "run_tests: tier $tier, $jobs at once: $(awk -v a="$t0" -v b="$EPOCHREALTIME" 'BEGIN { printf "%.0f", b - a }') s wall, $(awk '{ s += $1 * $4 } END { printf "%.0f", s }' "$logs/times") slot-s; longest: $(sort -rn "$logs/times" | head -n 3 | awk '{ printf "%s%s %s s", (NR > 1 ? ", " : ""), $2, $1 }')"
 [ ${#failures[@]} -gt 0 ] && printf 'failed: %s\n' "${failures[@]}"
 echo "test programs: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

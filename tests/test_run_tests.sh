@@ -5,7 +5,8 @@
 # cmocka's "[  SKIPPED ]") counts as failed; a test without a tier line fails; the closing
 # line counts right; only the asked tier runs, with GS_TIER set; two tests run at once with
 # -j 2, but a threads=2 test and a serial one run alone, and each test is pinned to as many
-# CPUs as its slots; SIGINT or SIGTERM stops the running tests at once.
+# CPUs as its slots; the tests at their slow size start first; SIGINT or SIGTERM stops the
+# running tests at once.
 set -u
 root=$(cd "$(dirname "$0")/.." && pwd)
 runner=$root/scripts/run_tests.sh
@@ -108,6 +109,19 @@ check "a threads=2 test runs alone with -j 2" 'apart test_wide test_a && apart t
 check "a serial test runs alone" 'apart test_alone test_a && apart test_alone test_b'
 check "a one-slot test sees 1 CPU, a threads=2 test 2" '[ "$(cat "$T/out/a.cpus")" = 1 ] && [ "$(cat "$T/out/wide.cpus")" = 2 ]'
 check "each log is printed whole when its test ends" '[ "$(grep -c "^=== tests/test_" "$T/log")" -eq 4 ]'
+
+# the order: at -j 1 the logs come in the order the tests ran: the slow-size ones first
+# (multi-threaded, then one-slot), then the fast ones (multi-threaded, then one-slot), then
+# the serial one
+new_tree e
+fake test_a_fast fast 'echo a'
+fake test_b_wide 'fast, threads=2' 'echo b'
+fake test_c_slow slow 'echo c'
+fake test_d_both 'fast, slow, threads=2' 'echo d'
+fake test_e_alone 'fast, serial' 'echo e'
+run -j 1 -t all build
+check "the slow-size tests first, multi-threaded before one-slot, serial last (exit $rc)" \
+  '[ $rc -eq 0 ] && [ "$(grep "^=== " "$T/log" | sed -E "s|^=== tests/test_(.)_.*|\1|" | tr -d "\n")" = dcbae ]'
 
 new_tree d
 fake test_alone 'fast, serial' 'echo alone'
