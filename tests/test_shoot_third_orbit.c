@@ -7,7 +7,7 @@
  * down it gains one bearing contact after another (the ring's y_g: a dozen grazings between
  * 792 and 772 r/min) and loses its stability at a period doubling near 772 r/min.  0.5 r/min
  * above the end the integrator from the orbit stays on period 2, 0.5 r/min below it does
- * not.  About 65 CPU-s: the branch reaches the doubling in
+ * not.  About 45 CPU-s: the branch reaches the doubling in
  * some 30 points of 18 segments each.
  *
  * The other end, going up, is tests/test_shoot_third_orbit_up.c.

@@ -9,7 +9,7 @@
  * r/min and the continuation's steps fall to a few thousandths of a r/min.  It loses its
  * stability at a period doubling near 842.12 r/min and regains it at a second one near
  * 842.52 (a bubble of period 4 and beyond between them), so the end is checked by the
- * integrator 0.05 r/min either side: period 2 below, not period 2 above.  About 150 CPU-s:
+ * integrator 0.05 r/min either side: period 2 below, not period 2 above.  About 100 CPU-s:
  * the doubling comes after some 80 points of 18 segments each.
  */
 #include "testutil.h"

@@ -111,7 +111,9 @@ static inline double third_orbit_end(int dir, int max_points, double offset)
     double want_p2p, s[MODEL_NSTATE];
     gs_config cfg;
     third_orbit_start(&cfg, s, &want_p2p);
-    const shoot_options so = {.period = 2, .rtol = 1e-10, .tol = 1e-7, .max_iters = 20};
+    /* rtol 1e-9 (shoot's default is 1e-10): both ends come out the same to 1e-4 r/min
+     * (771.9750 and 842.1220) at 0.69 of the cost */
+    const shoot_options so = {.period = 2, .rtol = 1e-9, .tol = 1e-7, .max_iters = 20};
     shoot_problem *sp = NULL;
     assert_int_equal(shoot_create(&sp, &cfg, config_find("model", "speed_rpm"), &so, err, sizeof err), GS_OK);
     double *S = malloc(shoot_unknowns(sp) * sizeof *S);
