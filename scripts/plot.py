@@ -687,8 +687,9 @@ DYNAMICS_MAP = [("periodic", "#ffffff"), ("quasiperiodic", "#7fbf7f"), ("chaotic
 
 def plot_curves(shoot_dir, args, out):
     """Bifurcation curves in two parameters (`gearsweep shoot` with curve_param): each
-    curve of bifurcation_curves.csv through its points in order, coloured by its kind; with
-    --map RUNDIR over the map of that sweep's `dynamics` (a grid of the same two axes)."""
+    curve of bifurcation_curves.csv through its points in order, coloured by its kind, each
+    slice's continuation a thin line over the range its branches covered; with --map RUNDIR
+    over the map of that sweep's `dynamics` (a grid of the same two axes)."""
     try:
         d = gsresult.read_shoot(shoot_dir)
     except (OSError, ValueError, UnicodeDecodeError, IndexError) as e:
@@ -741,10 +742,23 @@ def plot_curves(shoot_dir, args, out):
         y = [float(r[p2]) for r in rows]
         if rows[0]["closed"] == "1":
             x.append(x[0]), y.append(y[0])
-        ax.plot(x, y, styles.get(per, "-"), color=colour, lw=1.4, marker="." if len(x) < 3 else None, ms=4, zorder=3)
+        ax.plot(x, y, styles.get(per, "-"), color=colour, lw=1.4, marker="." if len(x) < 3 else None, ms=4, zorder=3,
+                gid="curve")
         if (kind, per) not in seen:
             seen.add((kind, per))
             handles.append(Line2D([], [], color=colour, ls=styles.get(per, "-"), label="%s, period %d" % (text, per)))
+    # each slice's continuation as a thin line over the range of the parameter its branches
+    # covered: a curve that stops where its slice's line stops ended with the branch (a
+    # point budget, a failed corrector), not with the bifurcation
+    span = {}
+    for r in d["branch"]:
+        v, lam = float(r[p2]), float(r[p1])
+        lo, hi = span.get(v, (lam, lam))
+        span[v] = (min(lo, lam), max(hi, lam))
+    for v, (lo, hi) in sorted(span.items()):
+        ax.plot([lo, hi], [v, v], color="0.3", lw=0.6, alpha=0.8, zorder=2, gid="slice-coverage")
+    if span:
+        handles.append(Line2D([], [], color="0.3", lw=0.6, label="each slice's continuation"))
     ax.set_xlabel(label(p1))
     ax.set_ylabel(label(p2))
     ax.grid(True, lw=0.3, alpha=0.5)

@@ -12,8 +12,9 @@
 #    slice at 20 μm gives the same doublings as a plain `shoot` at backlash_um = 20;
 #  - the grazing of the back flank is one open curve with one point per slice, in order;
 #  - -j 1 and -j 2 write the same files (the slices run in parallel);
-#  - scripts/plot.py curves draws them over a sweep's dynamics map, and refuses a map
-#    without the curves' axes and a shoot directory without curves.
+#  - scripts/plot.py curves draws them over a sweep's dynamics map, a line per curve and per
+#    slice a line over the speeds its continuation covered, and refuses a map without the
+#    curves' axes and a shoot directory without curves.
 set -u
 bin=${GEARSWEEP:-build/gearsweep}
 py=/usr/bin/python3
@@ -122,6 +123,33 @@ if "$py" scripts/plot.py curves "$tmp/c1" --map "$tmp/map" -o "$tmp/curves.png" 
 else
   fail "plot.py curves --map: $(cat "$tmp/plot.out")"
 fi
+# what the figure holds: a line per curve through its points, and per slice a line over the
+# speeds its branch covered (read from the figure plot.py laid out)
+"$py" - "$tmp/c1" "$tmp/map" "$tmp/inspect.png" <<'PY' || fails=$((fails + 1))
+import csv, importlib.util, sys
+d, m, png = sys.argv[1:4]
+spec = importlib.util.spec_from_file_location("plot", "scripts/plot.py")
+plot = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(plot)
+figs = []
+plot.Out.inspect = lambda fig, path: figs.append(fig)
+rc = plot.main(["curves", d, "--map", m, "-o", png])
+lines = [l for f in figs for a in f.axes for l in a.get_lines()]
+drawn = sorted((min(l.get_xdata()), max(l.get_xdata()), l.get_ydata()[0]) for l in lines if l.get_gid() == "slice-coverage")
+span = {}
+for r in csv.DictReader(open(d + "/branch.csv")):
+    v, s = float(r["backlash_um"]), float(r["speed_rpm"])
+    lo, hi = span.get(v, (s, s))
+    span[v] = (min(lo, s), max(hi, s))
+want = sorted((lo, hi, v) for v, (lo, hi) in span.items())
+rows = list(csv.DictReader(open(d + "/bifurcation_curves.csv")))
+n_curves = len(set(r["curve"] for r in rows))
+n_drawn = sum(l.get_gid() == "curve" for l in lines)
+ok = rc == 0 and drawn == want and n_drawn == n_curves
+print(("PASS" if ok else "FAIL") + ": the chart: %d curve lines for %d curves; slice lines %s, the slices' ranges %s"
+      % (n_drawn, n_curves, [(round(a, 2), round(b, 2), v) for a, b, v in drawn], [(round(a, 2), round(b, 2), v) for a, b, v in want]))
+sys.exit(0 if ok else 1)
+PY
 cat >"$tmp/map1.ini" <<'EOF'
 [model]
 bearing_clearance_um = 0
