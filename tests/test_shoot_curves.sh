@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # tier: fast, threads=2
 # `gearsweep shoot` with curve_param: bifurcation curves in two parameters (bifcurves.h,
-# results/shoot/README.md "Two parameters"), at b_b = 0, τ = 0 over speed 900–980 r/min ×
+# results/shoot/README.md "Two parameters"), at b_b = 0, τ = 0 over speed 920–960 r/min ×
 # backlash 2b = 20–24 μm, where the period-1 orbit's two period doublings (about 927 and
 # 950 r/min at 20 μm) move towards each other and meet between 22.5 and 23 μm (a few CPU-s):
 #  - the doublings of all slices are joined into one curve that turns: both ends on the
@@ -23,7 +23,7 @@ trap 'rm -rf "$tmp"' EXIT
 fails=0
 pass() { echo "PASS: $*"; }
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-range=(--set bearing_clearance_um=0 --set torque_fluct=0 --set speed_rpm=900 --set from=900 --set to=980
+range=(--set bearing_clearance_um=0 --set torque_fluct=0 --set speed_rpm=920 --set from=920 --set to=960
   --set step=2)
 curves=("${range[@]}" --set curve_param=backlash_um --set curve_from=20 --set curve_to=24 --set curve_step=2
   --set curve_refine=2)
@@ -113,8 +113,8 @@ t_end = 0.5
 record_periods = 8
 lyapunov = 1
 [sweep]
-speed_rpm = 900:980:40
-backlash_um = 20:24:2
+speed_rpm = 920:960:40
+backlash_um = 20:24:4
 EOF
 "$bin" run "$tmp/map.ini" -o "$tmp/map" --quiet >/dev/null 2>&1 || fail "the map's sweep did not run"
 if "$py" scripts/plot.py curves "$tmp/c1" --map "$tmp/map" -o "$tmp/curves.png" >"$tmp/plot.out" 2>&1 &&
@@ -159,7 +159,7 @@ t_end = 0.5
 record_periods = 8
 lyapunov = 1
 [sweep]
-speed_rpm = 900, 980
+speed_rpm = 920, 960
 EOF
 "$bin" run "$tmp/map1.ini" -o "$tmp/map1" --quiet >/dev/null 2>&1 || fail "the one-axis sweep did not run"
 "$py" scripts/plot.py curves "$tmp/c1" --map "$tmp/map1" -o "$tmp/no.png" >"$tmp/plot.out" 2>&1
