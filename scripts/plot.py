@@ -763,7 +763,8 @@ def plot_curves(shoot_dir, args, out):
     ax.set_ylabel(label(p2))
     ax.grid(True, lw=0.3, alpha=0.5)
     if handles:
-        ax.legend(handles=handles, loc="best", fontsize=7)
+        # beside the axes: over the map it would hide cells
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1), borderaxespad=0, fontsize=7)
     fig.suptitle("Bifurcation curves in %s and %s%s" % (NAMES.get(p1, p1), NAMES.get(p2, p2),
                                                         " over the map of the sweep's dynamics" if args.map else ""))
     out.save(fig, "curves")

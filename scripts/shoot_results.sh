@@ -65,7 +65,7 @@ INI
     timed "$w's curves (shoot)" build/gearsweep shoot "sweeps/shoot_curves$suffix.ini" -j "$threads" \
       -o "$work/curves$suffix" --force || echo "shoot_results.sh: a slice stopped short (above); the curves drawn"
     $py scripts/plot.py curves "$work/curves$suffix" --map "$work/map$suffix" -o "results/shoot/curves_$name.png" \
-      --size 9x6 --dpi 100
+      --size 11x6 --dpi 100
     cp "$work/curves$suffix/bifurcation_curves.csv" "results/shoot/curves_$name.csv"
     ;;
   *) echo "usage: scripts/shoot_results.sh [-j N] [-w WORKDIR] [cascade] [curves_bb0] [curves]" >&2; exit 2 ;;
