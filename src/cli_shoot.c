@@ -31,6 +31,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "bifcurves.h"
@@ -750,18 +751,34 @@ static int bifcurves_command(const branch_plan *pl, const char *dir, char *err, 
 /* ---- the command ---- */
 
 /* SIGINT, SIGTERM or SIGHUP while branches are traced: the first has every branch end at
- * its next point and what was found written (exit 130); a second exits at once. */
+ * its next point and what was found written (exit 130); a second one at least
+ * SECOND_SIGNAL_NS later exits at once, writing nothing.  One sooner is the first one
+ * delivered twice, not a person insisting: timeout(1), for one, signals both the command
+ * and its process group, and a batch system may signal every process of a job. */
+#define SECOND_SIGNAL_NS 1000000000LL
 static volatile sig_atomic_t shoot_signals;
+static long long first_signal_ns;
+
+static long long monotonic_ns(void)
+{
+    struct timespec t;
+    /* clock_gettime is async-signal-safe (POSIX) */
+    if (clock_gettime(CLOCK_MONOTONIC, &t) != 0) return 0;
+    return (long long)t.tv_sec * 1000000000LL + t.tv_nsec;
+}
 
 static void on_shoot_signal(int sig)
 {
     (void)sig;
-    if (shoot_signals++ == 0) {
+    const long long now = monotonic_ns();
+    if (shoot_signals == 0) {
+        first_signal_ns = now;
+        shoot_signals = 1;
         static const char msg[] = "gearsweep shoot: signal: every branch stops at its next point, and what was found is "
-                                  "written (a second signal exits at once)\n";
+                                  "written (another signal a second or more later exits at once)\n";
         const ssize_t w = write(STDERR_FILENO, msg, sizeof msg - 1);
         (void)w;
-    } else {
+    } else if (now - first_signal_ns >= SECOND_SIGNAL_NS) {
         _exit(gs_status_exit_code(GS_INTERRUPTED));
     }
 }

@@ -13,8 +13,9 @@
 #    continuous in the parameter, and it finds the period doubling near 893.3 r/min;
 #  - an existing result directory is not overwritten without --force (exit 2), nor another
 #    command's with it;
-#  - a long continuation sent SIGTERM stops at its next point, writes the points it found
-#    (branch.csv short of the bound, branches.csv's end saying "interrupted") and exits 130.
+#  - a long continuation sent SIGTERM (twice at once, as timeout(1) does) stops at its next
+#    point, writes the points it found (branch.csv short of the bound, branches.csv's end
+#    saying "interrupted") and exits 130.
 set -u
 bin=${GEARSWEEP:-build/gearsweep}
 py=/usr/bin/python3
@@ -121,11 +122,14 @@ rc=$?
   fail "a sweep's directory with --force: exit $rc, $(cat "$tmp/stderr")"
 
 # SIGTERM in a long continuation (700 → 4000 r/min in small steps: minutes): within 30 s
-# exit 130, and what was found is written
+# exit 130, and what was found is written.  It comes twice at once, as timeout(1) sends it
+# (to the command and to its process group): the second is the same one, not a request to
+# exit at once
 "$bin" shoot "${base[@]}" --set speed_rpm=700 --set from=700 --set to=4000 --set step=0.5 -o "$tmp/term" \
   >"$tmp/stdout" 2>"$tmp/stderr" &
 pid=$!
 sleep 4
+kill -TERM $pid
 kill -TERM $pid
 for _ in $(seq 30); do kill -0 $pid 2>/dev/null || break; sleep 1; done
 if kill -0 $pid 2>/dev/null; then
