@@ -601,7 +601,7 @@ def shoot_coord(states, coord):
     return states[:, gsresult.STATES.index(coord)] * scale
 
 
-MAX_LABELLED_GRAZINGS = 12
+MAX_LABELLED_PER_KIND = 12
 
 
 def draw_branches(ax, shoot_dir, axis, coord, where=()):
@@ -641,14 +641,19 @@ def draw_branches(ax, shoot_dir, axis, coord, where=()):
                 if i == len(x) or st[i] != st[start]:
                     j = min(i + 1, len(x))
                     ax.plot(x[start:j], y[start:j], "-" if st[start] else "--", color=colour, lw=1.4,
-                            label=None, zorder=3)
+                            label=None, zorder=3, gid="branch-stable" if st[start] else "branch-unstable")
                     start = i
         drawn += 1
     n_marked, kinds = 0, set()
     shown = [r for r in d["bifurcations"] if int(r["branch"]) not in dup and r["kind"] in BIF_MARK and r[axis]]
-    # grazings come by the dozen where a branch gains contact after contact: then they are
-    # marked without their parameter, so that the other labels stay readable
-    label_grazings = sum(r["kind"] == "graze" for r in shown) <= MAX_LABELLED_GRAZINGS
+    # grazings come by the dozen where a branch gains contact after contact, and folds and
+    # doublings where an unstable branch winds through a chaotic range: a kind with more
+    # than MAX_LABELLED_PER_KIND points is marked without their parameters, so that the
+    # other labels stay readable
+    count = {}
+    for r in shown:
+        count[r["kind"]] = count.get(r["kind"], 0) + 1
+    labelled = set(k for k, n in count.items() if n <= MAX_LABELLED_PER_KIND)
     for r in shown:
         marker, colour, short = BIF_MARK[r["kind"]]
         lam = float(r[axis])
@@ -657,13 +662,13 @@ def draw_branches(ax, shoot_dir, axis, coord, where=()):
             if coord in ("y_p", "z_p", "y_g", "x", "delta_y") else None
         if yv is None or not math.isfinite(yv):
             continue
-        ax.plot([lam], [yv], marker, color=colour, ms=6, mec="k", mew=0.6, zorder=5)
+        ax.plot([lam], [yv], marker, color=colour, ms=6, mec="k", mew=0.6, zorder=5, gid="branch-marker")
         kinds.add(r["kind"])
-        if r["kind"] == "graze" and not label_grazings:
+        if r["kind"] not in labelled:
             continue
         # labels of neighbouring points alternate above and below
         ax.annotate("%s %.6g" % (short, lam), (lam, yv), xytext=(3, 4 if n_marked % 2 == 0 else -9),
-                    textcoords="offset points", fontsize=6, color=colour, zorder=6)
+                    textcoords="offset points", fontsize=6, color=colour, zorder=6, gid="branch-bifurcation")
         n_marked += 1
     return kinds
 
