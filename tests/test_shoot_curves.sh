@@ -150,17 +150,8 @@ print(("PASS" if ok else "FAIL") + ": the chart: %d curve lines for %d curves; s
       % (n_drawn, n_curves, [(round(a, 2), round(b, 2), v) for a, b, v in drawn], [(round(a, 2), round(b, 2), v) for a, b, v in want]))
 sys.exit(0 if ok else 1)
 PY
-cat >"$tmp/map1.ini" <<'EOF'
-[model]
-bearing_clearance_um = 0
-torque_fluct = 0
-[run]
-t_end = 0.5
-record_periods = 8
-lyapunov = 1
-[sweep]
-speed_rpm = 920, 960
-EOF
+# the same sweep over speed alone
+sed -e '/^backlash_um/d' "$tmp/map.ini" >"$tmp/map1.ini"
 "$bin" run "$tmp/map1.ini" -o "$tmp/map1" --quiet >/dev/null 2>&1 || fail "the one-axis sweep did not run"
 "$py" scripts/plot.py curves "$tmp/c1" --map "$tmp/map1" -o "$tmp/no.png" >"$tmp/plot.out" 2>&1
 rc=$?
