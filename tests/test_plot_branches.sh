@@ -11,14 +11,7 @@
 #  - a kind with more than 12 points is marked without labels (here 13 grazings written
 #    into a copy of the run), the other kinds keep theirs;
 #  - --branches of a two-parameter run, or of a run in another parameter, is refused.
-set -u
-bin=${GEARSWEEP:-build/gearsweep}
-py=/usr/bin/python3
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-base=(--set bearing_clearance_um=0 --set torque_fluct=0)
+source "$(dirname "$0")/shoot_common.inc"
 "$bin" shoot "${base[@]}" --set speed_rpm=880 --set from=880 --set to=935 --set step=2 -o "$tmp/shoot" \
   >"$tmp/shoot.out" 2>&1 || fail "the shoot run: $(tail -n 3 "$tmp/shoot.out")"
 cat >"$tmp/run.ini" <<'EOF'

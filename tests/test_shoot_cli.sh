@@ -16,15 +16,7 @@
 #  - a long continuation sent SIGTERM (twice at once, as timeout(1) does) stops at its next
 #    point, writes the points it found (branch.csv short of the bound, branches.csv's end
 #    saying "interrupted") and exits 130.
-set -u
-bin=${GEARSWEEP:-build/gearsweep}
-py=/usr/bin/python3
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0
-pass() { echo "PASS: $*"; }
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-base=(--set bearing_clearance_um=0 --set torque_fluct=0)
+source "$(dirname "$0")/shoot_common.inc"
 
 expect_refusal() { # what, expected text, args…
   local what=$1 text=$2

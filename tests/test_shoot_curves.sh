@@ -15,16 +15,8 @@
 #  - scripts/plot.py curves draws them over a sweep's dynamics map, a line per curve and per
 #    slice a line over the speeds its continuation covered, and refuses a map without the
 #    curves' axes and a shoot directory without curves.
-set -u
-bin=${GEARSWEEP:-build/gearsweep}
-py=/usr/bin/python3
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0
-pass() { echo "PASS: $*"; }
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-range=(--set bearing_clearance_um=0 --set torque_fluct=0 --set speed_rpm=920 --set from=920 --set to=960
-  --set step=2)
+source "$(dirname "$0")/shoot_common.inc"
+range=("${base[@]}" --set speed_rpm=920 --set from=920 --set to=960 --set step=2)
 curves=("${range[@]}" --set curve_param=backlash_um --set curve_from=20 --set curve_to=24 --set curve_step=2
   --set curve_refine=2)
 
