@@ -65,6 +65,7 @@ matplotlib missing (install them with `scripts/install_deps.sh plot`).
 """
 
 import argparse
+import collections
 import configparser
 import csv
 import json
@@ -650,9 +651,7 @@ def draw_branches(ax, shoot_dir, axis, coord, where=()):
     # doublings where an unstable branch winds through a chaotic range: a kind with more
     # than MAX_LABELLED_PER_KIND points is marked without their parameters, so that the
     # other labels stay readable
-    count = {}
-    for r in shown:
-        count[r["kind"]] = count.get(r["kind"], 0) + 1
+    count = collections.Counter(r["kind"] for r in shown)
     labelled = set(k for k, n in count.items() if n <= MAX_LABELLED_PER_KIND)
     for r in shown:
         marker, colour, short = BIF_MARK[r["kind"]]

@@ -28,7 +28,7 @@ cd "$(dirname "$0")/.."
 [ $# -ge 3 ] || { echo "usage: scripts/shoot_speed.sh RUNDIR OUTDIR NAME [MIN]" >&2; exit 2; }
 run=$1 out=$2 name=$3 min=${4:-10}
 max_points=${MAX_POINTS:-300} doublings=${DOUBLINGS:-0} budget=${BUDGET:-}
-case $budget in '' | *[!0-9]*) [ -z "$budget" ] || { echo "shoot_speed.sh: BUDGET=$budget: whole seconds" >&2; exit 2; } ;; esac
+case $budget in *[!0-9]*) echo "shoot_speed.sh: BUDGET=$budget: whole seconds" >&2; exit 2 ;; esac
 limit=${budget:+timeout -s TERM $budget}
 py=/usr/bin/python3
 [ -f "$run/summary.csv" ] || { echo "shoot_speed.sh: $run/summary.csv: not a finished run" >&2; exit 2; }
