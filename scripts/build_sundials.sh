@@ -5,9 +5,10 @@
 # -DCMAKE_C_FLAGS=-fcommon, which replaces dpkg's CFLAGS (-O2 among them).  This script
 # fetches the same source package (`apt-get source sundials=VERSION`, VERSION the source
 # version of the installed libsundials-dev, else the suite's), unpacked with Debian's
-# patches by dpkg-source, and builds it with CMake with C flags "-O2 -fcommon" (Debian's
-# flag, plus optimisation; no -march, so the arithmetic is the same SSE2 code as Debian's
-# and results stay bit-identical), only what gearsweep links: ARKODE, CVODE, KINSOL, the
+# patches by dpkg-source, and builds it with CMake with C flags "-O2 -fcommon -flto=auto
+# -fno-semantic-interposition" (Debian's flag, plus optimisation and calls inside each
+# library resolved at link time; no -march, so the arithmetic is the same SSE2 code as
+# Debian's and results stay bit-identical), only what gearsweep links: ARKODE, CVODE, KINSOL, the
 # serial N_Vector and the dense matrix and linear solver (the small SUNMATRIX/SUNLINSOL
 # modules SUNDIALS always builds come along), shared libraries only.
 #
@@ -20,7 +21,7 @@
 # and every manifest).  The work directory PREFIX.work is removed on success.
 #
 # Usage: scripts/build_sundials.sh PREFIX
-#   SUNDIALS_CFLAGS='…'   other C flags (default "-O2 -fcommon")
+#   SUNDIALS_CFLAGS='…'   other C flags (default "-O2 -fcommon -flto=auto -fno-semantic-interposition")
 # Exit: 0 built (or already built with these flags), 1 fetch or build failed, 2 bad usage.
 set -euo pipefail
 [ $# -eq 1 ] || { echo "usage: scripts/build_sundials.sh PREFIX" >&2; exit 2; }
