@@ -11,3 +11,8 @@ fails=0
 pass() { echo "PASS: $*"; }
 fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
 base=(--set bearing_clearance_um=0 --set torque_fluct=0)
+# shot_spec FILE RUN SWEEP: a run spec of that model into FILE, RUN and SWEEP the lines of
+# its [run] and [sweep] sections (newline-separated).
+shot_spec() {
+  printf '[model]\nbearing_clearance_um = 0\ntorque_fluct = 0\n[run]\n%s\n[sweep]\n%s\n' "$2" "$3" >"$1"
+}

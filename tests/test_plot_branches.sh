@@ -14,17 +14,7 @@
 source "$(dirname "$0")/shoot_common.inc"
 "$bin" shoot "${base[@]}" --set speed_rpm=880 --set from=880 --set to=935 --set step=2 -o "$tmp/shoot" \
   >"$tmp/shoot.out" 2>&1 || fail "the shoot run: $(tail -n 3 "$tmp/shoot.out")"
-cat >"$tmp/run.ini" <<'EOF'
-[model]
-bearing_clearance_um = 0
-torque_fluct = 0
-[run]
-t_end = 0.5
-record_periods = 8
-lyapunov = 0
-[sweep]
-speed_rpm = 880:935:5
-EOF
+shot_spec "$tmp/run.ini" $'t_end = 0.5\nrecord_periods = 8\nlyapunov = 0' 'speed_rpm = 880:935:5'
 "$bin" run "$tmp/run.ini" -o "$tmp/run" --quiet >/dev/null 2>&1 || fail "the brute-force run did not run"
 # a copy whose bifurcations.csv holds 13 grazings: the first one's row, its speed moved
 cp -r "$tmp/shoot" "$tmp/many"

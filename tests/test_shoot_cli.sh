@@ -47,17 +47,7 @@ else
 fi
 
 # a sweep's job as the start
-cat >"$tmp/sweep.ini" <<'EOF'
-[model]
-bearing_clearance_um = 0
-torque_fluct = 0
-[run]
-t_end = 0.5
-record_from = 0.45
-lyapunov = 0
-[sweep]
-speed_rpm = 800, 810
-EOF
+shot_spec "$tmp/sweep.ini" $'t_end = 0.5\nrecord_from = 0.45\nlyapunov = 0' 'speed_rpm = 800, 810'
 "$bin" run "$tmp/sweep.ini" -o "$tmp/sweep" --quiet >/dev/null 2>&1 || fail "the sweep for --from did not run"
 expect_refusal "--from another configuration" "belongs to another configuration" --from "$tmp/sweep" --job 1 \
   --set backlash_um=20

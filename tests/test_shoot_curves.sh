@@ -96,18 +96,7 @@ sys.exit(1 if bad else 0)
 PY
 
 # the chart over a small map of the same plane
-cat >"$tmp/map.ini" <<'EOF'
-[model]
-bearing_clearance_um = 0
-torque_fluct = 0
-[run]
-t_end = 0.5
-record_periods = 8
-lyapunov = 1
-[sweep]
-speed_rpm = 920:960:40
-backlash_um = 20:24:4
-EOF
+shot_spec "$tmp/map.ini" $'t_end = 0.5\nrecord_periods = 8\nlyapunov = 1' $'speed_rpm = 920:960:40\nbacklash_um = 20:24:4'
 "$bin" run "$tmp/map.ini" -o "$tmp/map" --quiet >/dev/null 2>&1 || fail "the map's sweep did not run"
 if "$py" scripts/plot.py curves "$tmp/c1" --map "$tmp/map" -o "$tmp/curves.png" >"$tmp/plot.out" 2>&1 &&
    [ "$(head -c 4 "$tmp/curves.png" | od -An -c | tr -d ' ')" = "211PNG" ]; then
